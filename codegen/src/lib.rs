@@ -1,0 +1,1 @@
+//! Symbolic system → Rust kernel source (filled by the code-generation issue).

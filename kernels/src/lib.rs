@@ -1,0 +1,2 @@
+//! Generated equation kernels and the numeric analysis on top of them.
+#![no_std]

@@ -1,0 +1,546 @@
+//! The grammar of `.eom` files, parsed with syn from a `proc_macro2::TokenStream`.
+//!
+//! One small parse function per grammar node. Errors are `syn::Error`s whose
+//! message also carries a label and a help text (see [`fail`]); the body is
+//! parsed statement by statement with recovery at `;`, so independent syntax
+//! errors are all reported in one run.
+
+use crate::ast::*;
+use crate::diag::{Diagnostic, SourceFile, Span};
+use crate::rational::Rational;
+use proc_macro2::{Delimiter, TokenStream, TokenTree};
+use std::cell::Cell;
+use syn::ext::IdentExt;
+use syn::parse::{ParseStream, Parser};
+use syn::{Ident, LitFloat, LitInt, LitStr, Token};
+
+/// Words of the model language that cannot name a symbol.
+pub const DSL_KEYWORDS: &[&str] =
+    &["model", "param", "coord", "input", "let", "mass", "spring", "damper", "force", "along", "on", "require", "der"];
+
+/// Rust's keywords (strict and reserved): names become Rust identifiers in the kernel.
+const RUST_KEYWORDS: &[&str] = &[
+    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in",
+    "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
+    "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box",
+    "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
+];
+
+/// Statement keywords; a recovery skip stops before one that starts a line.
+const STATEMENT_KEYWORDS: &[&str] = &["param", "coord", "input", "let", "mass", "spring", "damper", "force", "require"];
+
+/// Deepest nesting of parentheses accepted (keeps recursion bounded).
+const MAX_DEPTH: usize = 64;
+
+const SEP: char = '\u{1f}';
+
+/// A syn error carrying a label and a help text alongside the message.
+fn fail(span: proc_macro2::Span, message: impl AsRef<str>, label: impl AsRef<str>, help: impl AsRef<str>) -> syn::Error {
+    syn::Error::new(span, format!("{}{SEP}{}{SEP}{}", message.as_ref(), label.as_ref(), help.as_ref()))
+}
+
+struct Cx<'a> {
+    file: &'a SourceFile,
+    depth: Cell<usize>,
+}
+
+impl Cx<'_> {
+    fn sp(&self, s: proc_macro2::Span) -> Span {
+        self.file.span_of(s)
+    }
+}
+
+/// Converts a syn error; an empty span at 1:1 is syn's "end of input" and goes to `end`.
+fn to_diagnostics(e: syn::Error, file: &SourceFile, end: Span) -> Vec<Diagnostic> {
+    e.into_iter()
+        .map(|e| {
+            let (a, b) = (e.span().start(), e.span().end());
+            let span = if a == b && a.line == 1 && a.column == 0 { end } else { file.span_of(e.span()) };
+            let text = e.to_string();
+            let mut parts = text.split(SEP);
+            let message = parts.next().unwrap_or_default().to_string();
+            let label = parts.next().unwrap_or_default().to_string();
+            let help = parts.next().filter(|h| !h.is_empty()).map(str::to_string);
+            let (message, label, help) = if label.is_empty() && help.is_none() {
+                // A message of syn's own, e.g. "expected identifier".
+                (message, "here".to_string(), None)
+            } else {
+                (message, label, help)
+            };
+            let mut d = Diagnostic::error(span, message).with_label(label);
+            d.help = help;
+            d
+        })
+        .collect()
+}
+
+/// Parses a tokenized file. Returns the model, or every syntax error found.
+pub fn parse_file(file: &SourceFile, tokens: TokenStream) -> Result<Model, Vec<Diagnostic>> {
+    let cx = Cx { file, depth: Cell::new(0) };
+    let mut errors: Vec<syn::Error> = Vec::new();
+    let result = (|input: ParseStream| parse_model(input, &cx, &mut errors)).parse2(tokens);
+    let mut diags = Vec::new();
+    for e in errors {
+        diags.extend(to_diagnostics(e, file, file.end_span()));
+    }
+    match result {
+        Ok(model) if diags.is_empty() => Ok(model),
+        Ok(_) => Err(diags),
+        Err(e) => {
+            diags.extend(to_diagnostics(e, file, file.end_span()));
+            Err(diags)
+        }
+    }
+}
+
+fn parse_docs(input: ParseStream, inner: bool) -> syn::Result<Vec<(String, proc_macro2::Span)>> {
+    let mut docs = Vec::new();
+    loop {
+        let fork = input.fork();
+        let ok = fork.parse::<Token![#]>().is_ok() && (!inner || fork.parse::<Token![!]>().is_ok()) && fork.peek(syn::token::Bracket);
+        if !ok {
+            return Ok(docs);
+        }
+        let pound: Token![#] = input.parse()?;
+        if inner {
+            input.parse::<Token![!]>()?;
+        }
+        let content;
+        syn::bracketed!(content in input);
+        let key = Ident::parse_any(&content)?;
+        if key != "doc" {
+            return Err(fail(key.span(), "attributes are not part of the model language", "unexpected attribute", "write documentation as `///` comments; remove other `#[...]` attributes"));
+        }
+        content.parse::<Token![=]>()?;
+        let text: LitStr = content.parse()?;
+        docs.push((text.value(), pound.span));
+    }
+}
+
+fn clean_doc(lines: Vec<(String, proc_macro2::Span)>) -> Vec<String> {
+    lines.into_iter().map(|(t, _)| t.strip_prefix(' ').unwrap_or(&t).trim_end().to_string()).collect()
+}
+
+fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> syn::Result<Model> {
+    let mut doc = clean_doc(parse_docs(input, true)?);
+    doc.extend(clean_doc(parse_docs(input, false)?));
+    if input.is_empty() {
+        return Err(fail(input.span(), "empty model file", "expected `model <name> { … }` here", "a model file holds one `model name { … }` block; see model_spec/models/ for examples"));
+    }
+    let kw = Ident::parse_any(input).map_err(|_| {
+        fail(input.span(), "expected `model <name> { … }`", "expected the keyword `model`", "a model file starts with `model name {`")
+    })?;
+    if kw != "model" {
+        return Err(fail(kw.span(), format!("expected `model`, found `{kw}`"), "expected the keyword `model`", "wrap the declarations in `model name { … }`"));
+    }
+    let name = parse_name(input, cx, "the model")?;
+    if !input.peek(syn::token::Brace) {
+        return Err(fail(input.span(), "expected `{` after the model name", "expected `{`", format!("write `model {} {{ … }}`", name.text)));
+    }
+    let body;
+    let brace = syn::braced!(body in input);
+    let items = parse_body(&body, cx, errors);
+    if !input.is_empty() {
+        return Err(fail(input.span(), "unexpected tokens after the model", "only one model per file", "remove everything after the model's closing `}`"));
+    }
+    Ok(Model { name, doc, items, end: cx.sp(brace.span.close()) })
+}
+
+fn first_on_line(tt: &TokenTree, prev_line: usize) -> bool {
+    tt.span().start().line > prev_line
+}
+
+/// Parses statements until the end of the body, recovering after each error.
+fn parse_body(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> Vec<Item> {
+    let mut items: Vec<Item> = Vec::new();
+    let mut last_line = 0usize;
+    while !input.is_empty() {
+        let start = input.span().start();
+        match parse_item(input, cx, &mut items, last_line) {
+            Ok(Some((item, end_line))) => {
+                items.push(item);
+                last_line = end_line;
+            }
+            Ok(None) => {}
+            Err(e) => {
+                errors.push(e);
+                let no_progress = input.span().start() == start;
+                skip_statement(input, no_progress);
+            }
+        }
+    }
+    items
+}
+
+/// Skips to just after the next `;`, or to just before a statement keyword that starts a line.
+fn skip_statement(input: ParseStream, must_advance: bool) {
+    let _ = input.step(|cursor| {
+        let mut c = *cursor;
+        let mut advanced = false;
+        let mut prev_line = 0usize;
+        while let Some((tt, next)) = c.token_tree() {
+            if let TokenTree::Punct(p) = &tt {
+                if p.as_char() == ';' {
+                    return Ok(((), next));
+                }
+            }
+            if let TokenTree::Ident(i) = &tt {
+                let is_kw = STATEMENT_KEYWORDS.iter().any(|k| i == k);
+                if is_kw && (advanced || !must_advance) && first_on_line(&tt, prev_line) {
+                    return Ok(((), c));
+                }
+            }
+            prev_line = tt.span().end().line;
+            advanced = true;
+            c = next;
+        }
+        Ok(((), c))
+    });
+}
+
+/// One statement with its docs. `None` when only trailing docs of the previous one were read.
+fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize) -> syn::Result<Option<(Item, usize)>> {
+    let mut doc = Vec::new();
+    for (text, span) in parse_docs(input, false)? {
+        if span.start().line == last_line && last_line > 0 {
+            if let Some(prev) = items.last_mut() {
+                prev.doc.extend(clean_doc(vec![(text, span)]));
+                continue;
+            }
+        }
+        doc.push((text, span));
+    }
+    if input.is_empty() {
+        if let Some((_, span)) = doc.first() {
+            return Err(fail(*span, "doc comment documents nothing", "nothing follows this comment", "put `///` comments before a declaration, or use `//` for a plain comment"));
+        }
+        return Ok(None);
+    }
+    let start = input.span();
+    let kw = match Ident::parse_any(input) {
+        Ok(kw) => kw,
+        Err(_) => {
+            return Err(fail(input.span(), "expected a declaration or an element", "expected a keyword", STATEMENT_HELP));
+        }
+    };
+    let kind = match kw.to_string().as_str() {
+        "param" => parse_decl(input, cx, DeclKind::Param)?,
+        "coord" => parse_decl(input, cx, DeclKind::Coord)?,
+        "input" => parse_decl(input, cx, DeclKind::Input)?,
+        "let" => {
+            let name = parse_name(input, cx, "a `let`")?;
+            expect_punct::<Token![=]>(input, input.peek(Token![=]) && !input.peek(Token![==]), "`=`", &format!("write `let {} = <expression>;`", name.text))?;
+            let value = parse_expr(input, cx)?;
+            ItemKind::Let { name, value }
+        }
+        "mass" => {
+            let coef = parse_expr(input, cx)?;
+            expect_word(input, "on", "write `mass <coefficient> on <combination of coordinates>;`")?;
+            let on = parse_expr(input, cx)?;
+            ItemKind::Mass { coef, on }
+        }
+        "spring" | "damper" => parse_spring_damper(input, cx, &kw)?,
+        "force" => {
+            let magnitude = parse_expr(input, cx)?;
+            expect_word(input, "along", "write `force <input> along <combination of coordinates>;`")?;
+            let along = parse_expr(input, cx)?;
+            ItemKind::Force { magnitude, along }
+        }
+        "require" => {
+            let lhs = parse_expr(input, cx)?;
+            expect_punct::<Token![==]>(input, input.peek(Token![==]), "`==`", "write `require <expression> == <expression>;`")?;
+            let rhs = parse_expr(input, cx)?;
+            ItemKind::Require { lhs, rhs }
+        }
+        other => {
+            return Err(fail(kw.span(), format!("unknown statement `{other}`"), "expected a keyword", STATEMENT_HELP));
+        }
+    };
+    let semi_span = input.span();
+    if !input.peek(Token![;]) {
+        let found = if input.is_empty() { "the end of the block".to_string() } else { format!("`{}`", input.cursor().token_tree().map(|(t, _)| t.to_string()).unwrap_or_default()) };
+        return Err(fail(semi_span, format!("expected `;`, found {found}"), "expected `;` here", "end every statement with `;`"));
+    }
+    let semi: Token![;] = input.parse()?;
+    let span = cx.sp(start).join(cx.sp(semi.span));
+    Ok(Some((Item { kind, span, doc: clean_doc(doc) }, semi.span.end().line)))
+}
+
+const STATEMENT_HELP: &str = "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force` and `require`, each ending with `;`";
+
+fn expect_punct<T: syn::parse::Parse>(input: ParseStream, present: bool, what: &str, help: &str) -> syn::Result<T> {
+    if present {
+        return input.parse();
+    }
+    Err(fail(input.span(), format!("expected {what}"), format!("expected {what} here"), help))
+}
+
+fn expect_word(input: ParseStream, word: &str, help: &str) -> syn::Result<()> {
+    let fork = input.fork();
+    if let Ok(i) = Ident::parse_any(&fork) {
+        if i == word {
+            Ident::parse_any(input)?;
+            return Ok(());
+        }
+    }
+    Err(fail(input.span(), format!("expected `{word}`"), format!("expected `{word}` here"), help))
+}
+
+fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> syn::Result<ItemKind> {
+    let (mut spring, mut damper) = (None, None);
+    let mut kw = first.clone();
+    loop {
+        let coef = parse_expr(input, cx)?;
+        let slot = if kw == "spring" { &mut spring } else { &mut damper };
+        if slot.is_some() {
+            return Err(fail(kw.span(), format!("`{kw}` given twice"), "second coefficient", "give each of `spring` and `damper` at most once"));
+        }
+        *slot = Some(coef);
+        if input.peek(Token![,]) {
+            input.parse::<Token![,]>()?;
+            let next = Ident::parse_any(input)
+                .ok()
+                .filter(|i| i == "spring" || i == "damper")
+                .ok_or_else(|| fail(input.span(), "expected `spring` or `damper` after `,`", "expected `spring` or `damper`", "write `spring K, damper C on <deflection>;`"))?;
+            kw = next;
+            continue;
+        }
+        break;
+    }
+    expect_word(input, "on", "write `spring K, damper C on <deflection>;` (a comma separates spring and damper)")?;
+    let on = parse_expr(input, cx)?;
+    Ok(ItemKind::SpringDamper { spring, damper, on })
+}
+
+fn parse_decl(input: ParseStream, cx: &Cx, kind: DeclKind) -> syn::Result<ItemKind> {
+    let name = parse_name(input, cx, &format!("a {}", kind.noun()))?;
+    expect_punct::<Token![:]>(input, input.peek(Token![:]) && !input.peek(Token![::]), "`:` and a unit", &format!("write `{} {}: <unit>;`, e.g. `: kg` or `: N*m/rad`", kind.keyword(), name.text))?;
+    let unit = parse_unit(input, cx)?;
+    Ok(ItemKind::Decl { kind, name, unit })
+}
+
+/// A declared or bound name: an identifier that is neither a Rust nor a DSL keyword.
+fn parse_name(input: ParseStream, cx: &Cx, what: &str) -> syn::Result<Name> {
+    let ident = Ident::parse_any(input)
+        .map_err(|_| fail(input.span(), format!("expected a name for {what}"), "expected an identifier", "names are identifiers such as `m_s` or `K_lf`"))?;
+    let text = ident.to_string();
+    if text.starts_with("r#") {
+        return Err(fail(ident.span(), "raw identifiers are not allowed", "raw identifier", format!("rename it, e.g. `{}_`", &text[2..])));
+    }
+    if RUST_KEYWORDS.contains(&text.as_str()) {
+        return Err(fail(ident.span(), format!("`{text}` is a Rust keyword and cannot name {what}"), "Rust keyword", format!("the name becomes a Rust identifier in the generated kernel; rename it, e.g. `{text}_`")));
+    }
+    if DSL_KEYWORDS.contains(&text.as_str()) {
+        return Err(fail(ident.span(), format!("`{text}` is a keyword of the model language and cannot name {what}"), "keyword", format!("rename it, e.g. `{text}_`")));
+    }
+    if text == "_" {
+        return Err(fail(ident.span(), "`_` cannot be a name", "placeholder", "give it a descriptive name"));
+    }
+    Ok(Name { text, span: cx.sp(ident.span()) })
+}
+
+fn parse_unit(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
+    let mut lhs = parse_unit_power(input, cx)?;
+    loop {
+        if input.peek(Token![*]) {
+            input.parse::<Token![*]>()?;
+            lhs = Unit::Mul(Box::new(lhs), Box::new(parse_unit_power(input, cx)?));
+        } else if input.peek(Token![/]) {
+            input.parse::<Token![/]>()?;
+            lhs = Unit::Div(Box::new(lhs), Box::new(parse_unit_power(input, cx)?));
+        } else {
+            return Ok(lhs);
+        }
+    }
+}
+
+fn parse_unit_power(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
+    let base = parse_unit_atom(input, cx)?;
+    if input.peek(Token![^]) {
+        input.parse::<Token![^]>()?;
+        let (n, span) = parse_exponent(input, cx)?;
+        return Ok(Unit::Pow(Box::new(base), n, span));
+    }
+    Ok(base)
+}
+
+const UNIT_HELP: &str = "units are built from kg, m, s, N, J, W, Pa and rad with `*`, `/`, `^n` and parentheses, or `1` for dimensionless";
+
+fn parse_unit_atom(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
+    if input.peek(syn::token::Paren) {
+        let inner;
+        syn::parenthesized!(inner in input);
+        let u = nested(cx, &inner, |i| parse_unit(i, cx))?;
+        if !inner.is_empty() {
+            return Err(fail(inner.span(), "unexpected token in unit", "expected `*`, `/` or `)`", UNIT_HELP));
+        }
+        return Ok(u);
+    }
+    if input.peek(LitInt) {
+        let lit: LitInt = input.parse()?;
+        if lit.base10_digits() == "1" && lit.suffix().is_empty() {
+            return Ok(Unit::One(cx.sp(lit.span())));
+        }
+        return Err(fail(lit.span(), "a unit cannot contain a number other than 1", "number in unit", UNIT_HELP));
+    }
+    match Ident::parse_any(input) {
+        Ok(i) => Ok(Unit::Named(Name { text: i.to_string(), span: cx.sp(i.span()) })),
+        Err(_) => Err(fail(input.span(), "expected a unit", "expected a unit here", UNIT_HELP)),
+    }
+}
+
+/// `n`, `-n` or `(-n)` after `^`.
+fn parse_exponent(input: ParseStream, cx: &Cx) -> syn::Result<(i32, Span)> {
+    let start = input.span();
+    let body = |input: ParseStream| -> syn::Result<(i32, proc_macro2::Span)> {
+        let neg = input.peek(Token![-]);
+        if neg {
+            input.parse::<Token![-]>()?;
+        }
+        let lit: LitInt = input.parse().map_err(|_| fail(input.span(), "expected an integer exponent after `^`", "expected an integer", "exponents are integers, e.g. `^2` or `^-1`"))?;
+        if !lit.suffix().is_empty() {
+            return Err(fail(lit.span(), "numeric suffixes are not allowed", "suffix", "write the plain integer"));
+        }
+        let n: i32 = lit.base10_parse().map_err(|_| fail(lit.span(), "exponent out of range", "too large", "use an exponent between -1000 and 1000"))?;
+        if n.abs() > 1000 {
+            return Err(fail(lit.span(), "exponent out of range", "too large", "use an exponent between -1000 and 1000"));
+        }
+        Ok((if neg { -n } else { n }, lit.span()))
+    };
+    let (n, end) = if input.peek(syn::token::Paren) {
+        let inner;
+        let p = syn::parenthesized!(inner in input);
+        let (n, _) = body(&inner)?;
+        (n, p.span.close())
+    } else {
+        body(input)?
+    };
+    Ok((n, cx.sp(start).join(cx.sp(end))))
+}
+
+fn nested<T>(cx: &Cx, input: ParseStream, f: impl FnOnce(ParseStream) -> syn::Result<T>) -> syn::Result<T> {
+    let d = cx.depth.get() + 1;
+    if d > MAX_DEPTH {
+        return Err(fail(input.span(), "expression nested too deeply", "too deep", format!("use at most {MAX_DEPTH} levels of parentheses; name parts with `let`")));
+    }
+    cx.depth.set(d);
+    let r = f(input);
+    cx.depth.set(d - 1);
+    r
+}
+
+/// Parses a standalone expression (e.g. a parameter relation given by a tool or a test).
+pub fn parse_standalone_expr(file: &SourceFile, tokens: TokenStream) -> Result<Expr, Vec<Diagnostic>> {
+    let cx = Cx { file, depth: Cell::new(0) };
+    let r = (|input: ParseStream| {
+        let e = parse_expr(input, &cx)?;
+        if !input.is_empty() {
+            return Err(fail(input.span(), "unexpected token after the expression", "expected the end", EXPR_HELP));
+        }
+        Ok(e)
+    })
+    .parse2(tokens);
+    r.map_err(|e| to_diagnostics(e, file, file.end_span()))
+}
+
+/// `term (('+' | '-') term)*`
+fn parse_expr(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+    let mut lhs = parse_term(input, cx)?;
+    loop {
+        let op = if input.peek(Token![+]) {
+            cx.sp(input.parse::<Token![+]>()?.span)
+        } else if input.peek(Token![-]) && !input.peek(Token![->]) {
+            cx.sp(input.parse::<Token![-]>()?.span)
+        } else {
+            return Ok(lhs);
+        };
+        let is_add = cx.file.text().get(op.lo..op.hi) == Some("+");
+        let rhs = parse_term(input, cx)?;
+        let span = lhs.span.join(rhs.span);
+        let bop = if is_add { BinOp::Add } else { BinOp::Sub };
+        lhs = Expr { kind: ExprKind::Binary(bop, Box::new(lhs), Box::new(rhs), op), span };
+    }
+}
+
+/// `unary (('*' | '/') unary)*`
+fn parse_term(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+    let mut lhs = parse_unary(input, cx)?;
+    loop {
+        let (bop, op) = if input.peek(Token![*]) {
+            (BinOp::Mul, cx.sp(input.parse::<Token![*]>()?.span))
+        } else if input.peek(Token![/]) {
+            (BinOp::Div, cx.sp(input.parse::<Token![/]>()?.span))
+        } else {
+            return Ok(lhs);
+        };
+        let rhs = parse_unary(input, cx)?;
+        let span = lhs.span.join(rhs.span);
+        lhs = Expr { kind: ExprKind::Binary(bop, Box::new(lhs), Box::new(rhs), op), span };
+    }
+}
+
+/// `'-' unary | power`
+fn parse_unary(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+    if input.peek(Token![-]) {
+        let minus = cx.sp(input.parse::<Token![-]>()?.span);
+        let inner = nested(cx, input, |i| parse_unary(i, cx))?;
+        let span = minus.join(inner.span);
+        return Ok(Expr { kind: ExprKind::Neg(Box::new(inner)), span });
+    }
+    let base = parse_atom(input, cx)?;
+    if input.peek(Token![^]) {
+        input.parse::<Token![^]>()?;
+        let (n, span) = parse_exponent(input, cx)?;
+        let span = base.span.join(span);
+        return Ok(Expr { kind: ExprKind::Pow(Box::new(base), n), span });
+    }
+    Ok(base)
+}
+
+const EXPR_HELP: &str = "expressions combine names and numbers with `+ - * /`, integer powers `^n` and parentheses";
+
+fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+    if input.peek(syn::token::Paren) {
+        let inner;
+        let p = syn::parenthesized!(inner in input);
+        if inner.is_empty() {
+            return Err(fail(p.span.join(), "empty parentheses", "expected an expression inside", EXPR_HELP));
+        }
+        let e = nested(cx, &inner, |i| parse_expr(i, cx))?;
+        if !inner.is_empty() {
+            return Err(fail(inner.span(), "unexpected token in expression", "expected an operator or `)`", EXPR_HELP));
+        }
+        return Ok(Expr { kind: e.kind, span: cx.sp(p.span.join()) });
+    }
+    if input.peek(LitInt) || input.peek(LitFloat) {
+        let (digits, suffix, span) = if input.peek(LitInt) {
+            let l: LitInt = input.parse()?;
+            (l.base10_digits().to_string(), l.suffix().to_string(), l.span())
+        } else {
+            let l: LitFloat = input.parse()?;
+            (l.base10_digits().to_string(), l.suffix().to_string(), l.span())
+        };
+        if !suffix.is_empty() {
+            return Err(fail(span, format!("numeric suffix `{suffix}` is not allowed"), "suffix", "numbers are exact rationals: write `2`, `0.5` or `1e-3` without a type suffix"));
+        }
+        let q = Rational::parse_decimal(&digits)
+            .map_err(|_| fail(span, "number too large or too precise for exact arithmetic", "out of range", "numbers must fit a 128-bit exact fraction; use a parameter for very large or small values"))?;
+        return Ok(Expr { kind: ExprKind::Number(q), span: cx.sp(span) });
+    }
+    if input.peek(Ident::peek_any) {
+        let fork = input.fork();
+        let ident = Ident::parse_any(&fork)?;
+        let text = ident.to_string();
+        if DSL_KEYWORDS.contains(&text.as_str()) || text.starts_with("r#") || text == "_" {
+            return Err(fail(ident.span(), format!("expected an expression, found `{text}`"), "expected a name or a number", EXPR_HELP));
+        }
+        Ident::parse_any(input)?;
+        return Ok(Expr { kind: ExprKind::Name(text), span: cx.sp(ident.span()) });
+    }
+    let found = match input.cursor().token_tree() {
+        Some((TokenTree::Group(g), _)) if g.delimiter() == Delimiter::Brace => "`{`".to_string(),
+        Some((t, _)) => format!("`{t}`"),
+        None => "the end of the statement".to_string(),
+    };
+    Err(fail(input.span(), format!("expected an expression, found {found}"), "expected a name, a number or `(`", EXPR_HELP))
+}
