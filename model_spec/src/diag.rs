@@ -61,8 +61,7 @@ impl SourceFile {
     /// (where "unexpected end of input" belongs).
     pub fn end_span(&self) -> Span {
         let end = self.text.trim_end().len();
-        let start = self.text[..end].char_indices().next_back().map_or(0, |(i, _)| i);
-        Span::new(start, end)
+        Span::new(end, end)
     }
 
     /// Byte offset of a 1-based line and a 0-based column counted in characters,
@@ -257,7 +256,7 @@ mod tests {
         assert_eq!(f.line_col(5), (2, 2));
         assert_eq!(f.line_col(0), (1, 1));
         assert_eq!(f.offset(99, 0), f.text().len());
-        assert_eq!(f.end_span(), Span::new(7, 8));
+        assert_eq!(f.end_span(), Span::new(8, 8));
     }
 
     #[test]

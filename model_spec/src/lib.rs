@@ -3,12 +3,60 @@
 //! Pipeline: text → tokens ([`lex`]) → syntax tree ([`parse`]) → checked model
 //! ([`elab`]) → exact symbolic equations of motion ([`derive`]), plus an
 //! element-by-element numeric evaluator of T, V, D ([`energy`]) as an
-//! independent path for tests.
+//! independent path for tests. [`compile`] runs it all.
 
 pub mod ast;
+pub mod derive;
 pub mod diag;
+pub mod elab;
+pub mod energy;
 pub mod lex;
 pub mod parse;
 pub mod poly;
 pub mod rational;
 pub mod units;
+
+pub use derive::{Matrix, System};
+pub use diag::{Diagnostic, Report, Severity, SourceFile, Span};
+pub use elab::{Element, ElementKind, Linear, Model, Require, Symbol};
+pub use poly::Poly;
+
+/// A model that passed every check, with its equations and any warnings.
+#[derive(Debug, Clone)]
+pub struct Compiled {
+    /// The checked model.
+    pub model: Model,
+    /// Its symbolic equations of motion.
+    pub system: System,
+    /// Warnings (no errors), renderable as text.
+    pub warnings: Report,
+}
+
+/// Parses and checks a model without deriving its matrices.
+pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
+    let file = SourceFile::new(file_name, text);
+    let report = |diagnostics| Report { file: file.clone(), diagnostics };
+    let tokens = lex::tokenize(&file).map_err(|d| report(vec![d]))?;
+    let ast = parse::parse_file(&file, tokens).map_err(report)?;
+    let (model, warnings) = elab::elaborate(&ast, &file).map_err(report)?;
+    Ok((model, report(warnings)))
+}
+
+/// Parses, checks and derives a model: the whole front end.
+pub fn compile(file_name: &str, text: &str) -> Result<Compiled, Report> {
+    let (model, warnings) = check(file_name, text)?;
+    let system = derive::derive(&model).map_err(|d| Report { file: model.source.clone(), diagnostics: vec![d] })?;
+    Ok(Compiled { model, system, warnings })
+}
+
+/// Reads and compiles a model file; an unreadable file is reported like a model error.
+pub fn compile_path(path: &std::path::Path) -> Result<Compiled, Report> {
+    let name = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => compile(&name, &text),
+        Err(e) => Err(Report {
+            file: SourceFile::new(&name, ""),
+            diagnostics: vec![Diagnostic::error(Span::default(), format!("cannot read {name}: {e}")).with_label("").with_help("check the path")],
+        }),
+    }
+}

@@ -77,7 +77,6 @@ impl Dim {
             ("N/m", Dim::new(1, 0, -2)),
             ("N·s/m", Dim::new(1, 0, -1)),
             ("N·m·s", Dim::new(1, 2, -1)),
-            ("kg·m²", Dim::new(1, 2, 0)),
             ("m/s", Dim::new(0, 1, -1)),
         ];
         COMMON.iter().find(|(_, d)| *d == self).map(|&(n, _)| n)

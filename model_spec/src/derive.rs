@@ -1,0 +1,109 @@
+//! Lagrangian derivation: exact symbolic M, C, K, B0, B1 from the elements.
+//!
+//! With T = Σ ½ m (L·q̇)², V = Σ ½ k (L·q + G·u)², D = Σ ½ c (L·q̇ + G·u̇)² and
+//! virtual work Σ F(u)·(L·δq), Lagrange's equations give M q̈ + C q̇ + K q = B0 u + B1 u̇:
+//! a mass adds m L Lᵀ to M; a spring adds k L Lᵀ to K and −k L Gᵀ to B0; a damper
+//! likewise to C and B1; a force of magnitude Σ f_j u_j adds L fᵀ to B0.
+
+use crate::diag::Diagnostic;
+use crate::elab::{ElementKind, Linear, Model};
+use crate::poly::{AlgebraError, Poly};
+
+/// A dense matrix of exact polynomials, row-major.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Matrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<Poly>,
+}
+
+impl Matrix {
+    /// All zeros.
+    pub fn zeros(rows: usize, cols: usize) -> Matrix {
+        Matrix { rows, cols, data: vec![Poly::zero(); rows * cols] }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Entry `(i, j)`.
+    pub fn get(&self, i: usize, j: usize) -> &Poly {
+        &self.data[i * self.cols + j]
+    }
+
+    fn add_to(&mut self, i: usize, j: usize, p: &Poly) -> Result<(), AlgebraError> {
+        let cell = &mut self.data[i * self.cols + j];
+        *cell = cell.add(p)?;
+        Ok(())
+    }
+
+    /// Is it equal to its transpose (structurally, which for canonical entries is exactly)?
+    pub fn is_symmetric(&self) -> bool {
+        self.rows == self.cols && (0..self.rows).all(|i| (0..i).all(|j| self.get(i, j) == self.get(j, i)))
+    }
+
+    /// Number of entries that are not identically zero.
+    pub fn nonzeros(&self) -> usize {
+        self.data.iter().filter(|p| !p.is_zero()).count()
+    }
+
+    /// Numeric values, row-major.
+    pub fn eval(&self, params: &[f64]) -> Vec<f64> {
+        self.data.iter().map(|p| p.eval(params)).collect()
+    }
+}
+
+/// The symbolic equations of motion `M q̈ + C q̇ + K q = B0 u + B1 u̇`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct System {
+    /// Mass matrix, N×N.
+    pub m: Matrix,
+    /// Damping matrix, N×N.
+    pub c: Matrix,
+    /// Stiffness matrix, N×N.
+    pub k: Matrix,
+    /// Input matrix of u, N×inputs.
+    pub b0: Matrix,
+    /// Input matrix of u̇, N×inputs.
+    pub b1: Matrix,
+}
+
+/// `target += s · a bᵀ` over the coordinate part of `a` and the coordinate (`b_inputs == false`)
+/// or input part of `b`.
+fn outer(target: &mut Matrix, s: &Poly, a: &Linear, b: &[(usize, Poly)]) -> Result<(), AlgebraError> {
+    for (i, ai) in &a.coords {
+        let sa = s.mul(ai)?;
+        for (j, bj) in b {
+            target.add_to(*i, *j, &sa.mul(bj)?)?;
+        }
+    }
+    Ok(())
+}
+
+/// Derives the system; an exact-arithmetic failure is reported at the element.
+pub fn derive(model: &Model) -> Result<System, Diagnostic> {
+    let (n, nu) = (model.coords.len(), model.inputs.len());
+    let mut sys = System { m: Matrix::zeros(n, n), c: Matrix::zeros(n, n), k: Matrix::zeros(n, n), b0: Matrix::zeros(n, nu), b1: Matrix::zeros(n, nu) };
+    for e in &model.elements {
+        let neg = e.coef.neg();
+        let r = neg.and_then(|neg| match &e.kind {
+            ElementKind::Mass => outer(&mut sys.m, &e.coef, &e.delta, &e.delta.coords),
+            ElementKind::Spring => outer(&mut sys.k, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b0, &neg, &e.delta, &e.delta.inputs)),
+            ElementKind::Damper => outer(&mut sys.c, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b1, &neg, &e.delta, &e.delta.inputs)),
+            ElementKind::Force(mag) => outer(&mut sys.b0, &e.coef, &e.delta, &mag.inputs),
+        });
+        r.map_err(|err| {
+            Diagnostic::error(e.span, format!("cannot derive this element's terms exactly: {err}"))
+                .with_label("here")
+                .with_help("simplify its coefficients, or introduce a parameter for part of them")
+        })?;
+    }
+    Ok(sys)
+}

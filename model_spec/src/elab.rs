@@ -1,0 +1,767 @@
+//! Elaboration: names resolved, `let`s substituted, every term checked linear,
+//! coefficients checked to be parameter expressions, and every element's energy
+//! checked to be in joules.
+//!
+//! All independent errors are collected; a `let` whose value failed is poisoned so
+//! that its uses do not repeat the error.
+
+use crate::ast::{self, BinOp, DeclKind, ExprKind, ItemKind, Unit};
+use crate::diag::{Diagnostic, SourceFile, Span};
+use crate::poly::{AlgebraError, Poly};
+use crate::rational::Rational;
+use crate::units::{Dim, UNIT_NAMES};
+use std::collections::{BTreeMap, HashMap};
+
+/// A declared parameter, coordinate or input.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Symbol {
+    /// Its name.
+    pub name: String,
+    /// Its unit as written, e.g. `N*m/rad`.
+    pub unit: String,
+    /// Its dimension.
+    pub dim: Dim,
+    /// Its `///` documentation.
+    pub doc: Vec<String>,
+    /// Its declaration.
+    pub span: Span,
+}
+
+/// A linear combination `Σ L_i q_i + Σ G_j u_j` with parameter-expression coefficients.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Linear {
+    /// `(coordinate index, coefficient)`, sorted, no zero coefficients.
+    pub coords: Vec<(usize, Poly)>,
+    /// `(input index, coefficient)`, sorted, no zero coefficients.
+    pub inputs: Vec<(usize, Poly)>,
+}
+
+impl Linear {
+    /// Numeric value `L·q + G·u` for given parameter values.
+    pub fn eval(&self, params: &[f64], q: &[f64], u: &[f64]) -> f64 {
+        let lq: f64 = self.coords.iter().map(|(i, c)| c.eval(params) * q[*i]).sum();
+        let gu: f64 = self.inputs.iter().map(|(j, c)| c.eval(params) * u[*j]).sum();
+        lq + gu
+    }
+}
+
+/// What an element contributes to the equations of motion.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ElementKind {
+    /// `T += ½ c Δ̇²`
+    Mass,
+    /// `V += ½ k Δ²`
+    Spring,
+    /// `D += ½ c Δ̇²` (Rayleigh dissipation)
+    Damper,
+    /// Virtual work `F δΔ`; the coefficient is 1 and the magnitude is `force`.
+    Force(Linear),
+}
+
+/// One element of the model.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Element {
+    /// Mass, spring, damper or force.
+    pub kind: ElementKind,
+    /// The coefficient (mass, stiffness, damping); 1 for a force.
+    pub coef: Poly,
+    /// The combination Δ it acts on.
+    pub delta: Linear,
+    /// The statement that declared it.
+    pub span: Span,
+}
+
+/// A relation among parameters that the kernel must validate.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Require {
+    /// Left side.
+    pub lhs: Poly,
+    /// Right side.
+    pub rhs: Poly,
+    /// The statement, for messages.
+    pub span: Span,
+    /// The relation as written, e.g. `x_f + x_a == l`.
+    pub text: String,
+}
+
+/// A checked model: the input of derivation and code generation.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The model's name.
+    pub name: String,
+    /// Its documentation.
+    pub doc: Vec<String>,
+    /// Parameters in declaration order (the symbol indices of every [`Poly`]).
+    pub params: Vec<Symbol>,
+    /// Generalized coordinates in declaration order.
+    pub coords: Vec<Symbol>,
+    /// Inputs in declaration order.
+    pub inputs: Vec<Symbol>,
+    /// Elements in source order.
+    pub elements: Vec<Element>,
+    /// Parameter relations.
+    pub requires: Vec<Require>,
+    /// The source it came from.
+    pub source: SourceFile,
+}
+
+impl Model {
+    /// Parameter names, indexable by symbol, for printing polynomials.
+    pub fn param_names(&self) -> Vec<String> {
+        self.params.iter().map(|p| p.name.clone()).collect()
+    }
+
+    /// Index of a parameter by name.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Index of a coordinate by name.
+    pub fn coord_index(&self, name: &str) -> Option<usize> {
+        self.coords.iter().position(|p| p.name == name)
+    }
+
+    /// Index of an input by name.
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|p| p.name == name)
+    }
+
+    /// 1-based source line of a span.
+    pub fn line_of(&self, span: Span) -> usize {
+        self.source.line_col(span.lo).0
+    }
+
+    /// Parses a parameter expression such as `m1 + m2 + (m3 + m4)*a^2/4` in this
+    /// model's parameter names (for tools and tests).
+    pub fn param_expr(&self, text: &str) -> Result<Poly, crate::diag::Report> {
+        let file = SourceFile::new("<expression>", text);
+        let report = |diagnostics| crate::diag::Report { file: file.clone(), diagnostics };
+        let tokens = crate::lex::tokenize(&file).map_err(|d| report(vec![d]))?;
+        let expr = crate::parse::parse_standalone_expr(&file, tokens).map_err(report)?;
+        let mut names = HashMap::new();
+        for (i, p) in self.params.iter().enumerate() {
+            names.insert(p.name.clone(), Binding::Param(i));
+        }
+        let mut el = Elaborator { names, lets: Vec::new(), params: self.params.clone(), coords: Vec::new(), inputs: Vec::new(), diags: Vec::new() };
+        match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
+            Ok(p) => Ok(p),
+            Err(()) => Err(report(el.diags)),
+        }
+    }
+}
+
+/// What a name refers to.
+#[derive(Debug, Clone, Copy)]
+enum Binding {
+    Param(usize),
+    Coord(usize),
+    Input(usize),
+    Let(usize),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Var {
+    Coord(usize),
+    Input(usize),
+}
+
+/// A value during elaboration: `konst + Σ terms[v]·v`, all of dimension `dim`.
+#[derive(Debug, Clone)]
+struct Val {
+    dim: Dim,
+    konst: Poly,
+    terms: BTreeMap<Var, Poly>,
+}
+
+impl Val {
+    fn number(q: Rational) -> Val {
+        Val { dim: Dim::ONE, konst: Poly::constant(q), terms: BTreeMap::new() }
+    }
+
+    fn is_exact_zero(&self) -> bool {
+        self.konst.is_zero() && self.terms.is_empty()
+    }
+}
+
+#[derive(Debug)]
+enum LetState {
+    Pending,
+    Done(Val),
+    Poisoned,
+}
+
+#[derive(Debug)]
+struct Let {
+    span: Span,
+    state: LetState,
+}
+
+struct Elaborator {
+    names: HashMap<String, Binding>,
+    lets: Vec<Let>,
+    params: Vec<Symbol>,
+    coords: Vec<Symbol>,
+    inputs: Vec<Symbol>,
+    diags: Vec<Diagnostic>,
+}
+
+type Res<T> = Result<T, ()>;
+
+fn unit_text(file: &SourceFile, u: &Unit) -> String {
+    let s = u.span();
+    file.text().get(s.lo..s.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Checks a parsed model. Warnings come back with the model; errors instead of it.
+pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diagnostic>), Vec<Diagnostic>> {
+    let mut el = Elaborator { names: HashMap::new(), lets: Vec::new(), params: Vec::new(), coords: Vec::new(), inputs: Vec::new(), diags: Vec::new() };
+    let mut first_decl: HashMap<String, Span> = HashMap::new();
+
+    // Pass 1: declarations and `let` names, so that declarations may come in any order.
+    for item in &ast.items {
+        let name = match &item.kind {
+            ItemKind::Decl { name, .. } | ItemKind::Let { name, .. } => name,
+            _ => continue,
+        };
+        if let Some(first) = first_decl.get(&name.text) {
+            el.diags.push(
+                Diagnostic::error(name.span, format!("`{}` is declared twice", name.text))
+                    .with_label("second declaration")
+                    .with_secondary(*first, "first declared here")
+                    .with_help("every parameter, coordinate, input and `let` needs its own name; rename or remove one"),
+            );
+            continue;
+        }
+        first_decl.insert(name.text.clone(), name.span);
+        let binding = match &item.kind {
+            ItemKind::Decl { kind, unit, .. } => {
+                let dim = el.unit_dim(unit);
+                let sym = Symbol { name: name.text.clone(), unit: unit_text(file, unit), dim: dim.unwrap_or(Dim::ONE), doc: item.doc.clone(), span: name.span };
+                let (list, make): (&mut Vec<Symbol>, fn(usize) -> Binding) = match kind {
+                    DeclKind::Param => (&mut el.params, Binding::Param),
+                    DeclKind::Coord => (&mut el.coords, Binding::Coord),
+                    DeclKind::Input => (&mut el.inputs, Binding::Input),
+                };
+                list.push(sym);
+                make(list.len() - 1)
+            }
+            _ => {
+                el.lets.push(Let { span: name.span, state: LetState::Pending });
+                Binding::Let(el.lets.len() - 1)
+            }
+        };
+        el.names.insert(name.text.clone(), binding);
+    }
+    if el.coords.is_empty() {
+        el.diags.push(
+            Diagnostic::error(ast.name.span, format!("model `{}` has no coordinates", ast.name.text))
+                .with_label("declares no `coord`")
+                .with_help("declare the generalized coordinates, e.g. `coord y: m;`, and the masses and springs that act on them"),
+        );
+    }
+
+    // Pass 2: lets, elements and relations in source order.
+    let mut elements = Vec::new();
+    let mut requires = Vec::new();
+    for item in &ast.items {
+        match &item.kind {
+            ItemKind::Decl { .. } => {}
+            ItemKind::Let { name, value } => {
+                // A duplicate name is already reported; only the first binding is evaluated.
+                let Some(Binding::Let(i)) = el.names.get(&name.text).copied() else { continue };
+                if el.lets[i].span != name.span {
+                    continue;
+                }
+                el.lets[i].state = match el.eval(value) {
+                    Ok(v) => LetState::Done(v),
+                    Err(()) => LetState::Poisoned,
+                };
+            }
+            ItemKind::Mass { coef, on } => {
+                if let Ok(e) = el.element("mass", coef, on, item.span, ElementKind::Mass) {
+                    elements.push(e);
+                }
+            }
+            ItemKind::SpringDamper { spring, damper, on } => {
+                for (word, coef, kind) in [("spring", spring, ElementKind::Spring), ("damper", damper, ElementKind::Damper)] {
+                    if let Some(coef) = coef {
+                        if let Ok(e) = el.element(word, coef, on, item.span, kind) {
+                            elements.push(e);
+                        }
+                    }
+                }
+            }
+            ItemKind::Force { magnitude, along } => {
+                if let Ok(e) = el.force(magnitude, along, item.span) {
+                    elements.push(e);
+                }
+            }
+            ItemKind::Require { lhs, rhs } => {
+                if let Ok(r) = el.require(lhs, rhs, item.span, file) {
+                    requires.push(r);
+                }
+            }
+        }
+    }
+
+    el.check_masses(&elements);
+    if !el.diags.iter().any(Diagnostic::is_error) {
+        // Unused-symbol warnings are noise while elements are failing.
+        el.warn_unused(&elements, &requires);
+    }
+    if el.diags.iter().any(Diagnostic::is_error) {
+        el.diags.sort_by_key(|d| d.span.lo);
+        return Err(el.diags);
+    }
+    el.diags.sort_by_key(|d| d.span.lo);
+    let model = Model {
+        name: ast.name.text.clone(),
+        doc: ast.doc.clone(),
+        params: el.params,
+        coords: el.coords,
+        inputs: el.inputs,
+        elements,
+        requires,
+        source: file.clone(),
+    };
+    Ok((model, el.diags))
+}
+
+const UNIT_FIX: &str = "units are built from kg, m, s, N, J, W, Pa and rad with `*`, `/`, `^n` and parentheses";
+
+impl Elaborator {
+    fn unit_dim(&mut self, u: &Unit) -> Res<Dim> {
+        let overflow = |el: &mut Elaborator, s: Span| {
+            el.diags.push(Diagnostic::error(s, "unit exponent out of range").with_label("too large").with_help(UNIT_FIX));
+        };
+        match u {
+            Unit::One(_) => Ok(Dim::ONE),
+            Unit::Named(n) => Dim::named(&n.text).ok_or_else(|| {
+                let names: Vec<&str> = UNIT_NAMES.iter().map(|(n, _)| *n).collect();
+                self.diags.push(
+                    Diagnostic::error(n.span, format!("unknown unit `{}`", n.text))
+                        .with_label("not a unit of the model language")
+                        .with_help(format!("use one of {} (SI, no prefixes: write `N` and give values in newtons)", names.join(", "))),
+                );
+            }),
+            Unit::Mul(a, b) | Unit::Div(a, b) => {
+                let (da, db) = (self.unit_dim(a), self.unit_dim(b));
+                let (da, db) = (da?, db?);
+                let r = if matches!(u, Unit::Mul(..)) { da.mul(db) } else { da.div(db) };
+                r.ok_or_else(|| overflow(self, u.span()))
+            }
+            Unit::Pow(a, n, _) => {
+                let d = self.unit_dim(a)?;
+                d.pow(*n).ok_or_else(|| overflow(self, u.span()))
+            }
+        }
+    }
+
+    fn algebra(&mut self, r: Result<Poly, AlgebraError>, span: Span) -> Res<Poly> {
+        r.map_err(|e| {
+            let help = match e {
+                AlgebraError::Overflow => "exact coefficients must fit 128-bit fractions; simplify the expression or introduce a parameter for part of it",
+                AlgebraError::TooLarge => "the expanded polynomial would be too large; introduce a parameter for part of it",
+                AlgebraError::NotMonomial => "divide only by a single product of parameters",
+                AlgebraError::NegativePowerOfSum => "a negative power of a sum is not a polynomial; introduce a parameter for it",
+            };
+            self.diags.push(Diagnostic::error(span, format!("cannot evaluate this expression exactly: {e}")).with_label("here").with_help(help));
+        })
+    }
+
+    fn describe_vars(&self, v: &Val) -> String {
+        let names: Vec<String> = v
+            .terms
+            .keys()
+            .take(3)
+            .map(|k| match k {
+                Var::Coord(i) => format!("coordinate `{}`", self.coords[*i].name),
+                Var::Input(i) => format!("input `{}`", self.inputs[*i].name),
+            })
+            .collect();
+        names.join(", ")
+    }
+
+    fn eval(&mut self, e: &ast::Expr) -> Res<Val> {
+        match &e.kind {
+            ExprKind::Number(q) => Ok(Val::number(*q)),
+            ExprKind::Name(n) => self.lookup(n, e.span),
+            ExprKind::Neg(a) => {
+                let v = self.eval(a)?;
+                self.scale(v, &Poly::int(-1), e.span)
+            }
+            ExprKind::Pow(a, n) => {
+                let v = self.eval(a)?;
+                if !v.terms.is_empty() && *n != 1 {
+                    self.diags.push(
+                        Diagnostic::error(e.span, format!("power {n} of a term that depends on {}", self.describe_vars(&v)))
+                            .with_label("not linear")
+                            .with_help("the equations must be linear in coordinates and inputs; only parameters may be raised to a power"),
+                    );
+                    return Err(());
+                }
+                if *n == 1 {
+                    return Ok(v);
+                }
+                let k = self.algebra(v.konst.pow(*n), e.span)?;
+                let dim = v.dim.pow(*n).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                Ok(Val { dim, konst: k, terms: BTreeMap::new() })
+            }
+            ExprKind::Binary(op, a, b, op_span) => {
+                let (va, vb) = (self.eval(a), self.eval(b));
+                let (va, vb) = (va?, vb?);
+                match op {
+                    BinOp::Add | BinOp::Sub => self.add(va, vb, *op == BinOp::Sub, a.span, b.span, *op_span),
+                    BinOp::Mul => {
+                        if !va.terms.is_empty() && !vb.terms.is_empty() {
+                            self.diags.push(
+                                Diagnostic::error(*op_span, "product of two terms that both depend on coordinates or inputs")
+                                    .with_label("not linear")
+                                    .with_secondary(a.span, format!("depends on {}", self.describe_vars(&va)))
+                                    .with_secondary(b.span, format!("depends on {}", self.describe_vars(&vb)))
+                                    .with_help("the equations must be linear: every term is (parameter expression) × (one coordinate or input); linearize, e.g. for small angles"),
+                            );
+                            return Err(());
+                        }
+                        let (lin, k) = if va.terms.is_empty() { (vb, va) } else { (va, vb) };
+                        let dim = lin.dim.mul(k.dim).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                        let mut r = self.scale(lin, &k.konst, e.span)?;
+                        r.dim = dim;
+                        Ok(r)
+                    }
+                    BinOp::Div => {
+                        if !vb.terms.is_empty() {
+                            self.diags.push(
+                                Diagnostic::error(b.span, format!("division by a term that depends on {}", self.describe_vars(&vb)))
+                                    .with_label("not linear")
+                                    .with_help("divide only by parameter expressions"),
+                            );
+                            return Err(());
+                        }
+                        if vb.konst.is_zero() {
+                            self.diags.push(Diagnostic::error(b.span, "division by zero").with_label("this is zero").with_help("remove the division"));
+                            return Err(());
+                        }
+                        if vb.konst.as_monomial().is_none() {
+                            let text = self.show(&vb.konst);
+                            self.diags.push(
+                                Diagnostic::error(b.span, format!("division by a sum `{text}`"))
+                                    .with_label("not a single product of parameters")
+                                    .with_help("exact Laurent polynomials allow division only by a monomial such as `2*l` or `d`; declare a parameter for this quantity and relate it with `require`"),
+                            );
+                            return Err(());
+                        }
+                        let recip = self.algebra(Poly::int(1).div(&vb.konst), b.span)?;
+                        let dim = va.dim.div(vb.dim).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                        let mut r = self.scale(va, &recip, e.span)?;
+                        r.dim = dim;
+                        Ok(r)
+                    }
+                }
+            }
+        }
+    }
+
+    fn show(&self, p: &Poly) -> String {
+        let names: Vec<String> = self.params.iter().map(|s| s.name.clone()).collect();
+        p.display(&names).to_string()
+    }
+
+    fn lookup(&mut self, n: &str, span: Span) -> Res<Val> {
+        let Some(b) = self.names.get(n).copied() else {
+            let mut d = Diagnostic::error(span, format!("unknown name `{n}`")).with_label("not declared");
+            d = match self.similar(n) {
+                Some(s) => d.with_help(format!("did you mean `{s}`? Otherwise declare it with `param`, `coord`, `input` or `let`")),
+                None => d.with_help(format!("declare it, e.g. `param {n}: <unit>;`, `coord {n}: <unit>;`, `input {n}: <unit>;` or `let {n} = …;`")),
+            };
+            self.diags.push(d);
+            return Err(());
+        };
+        let one = Poly::int(1);
+        Ok(match b {
+            Binding::Param(i) => Val { dim: self.params[i].dim, konst: Poly::symbol(i as u32), terms: BTreeMap::new() },
+            Binding::Coord(i) => Val { dim: self.coords[i].dim, konst: Poly::zero(), terms: BTreeMap::from([(Var::Coord(i), one)]) },
+            Binding::Input(i) => Val { dim: self.inputs[i].dim, konst: Poly::zero(), terms: BTreeMap::from([(Var::Input(i), one)]) },
+            Binding::Let(i) => match &self.lets[i].state {
+                LetState::Done(v) => v.clone(),
+                LetState::Poisoned => return Err(()),
+                LetState::Pending => {
+                    let at = self.lets[i].span;
+                    self.diags.push(
+                        Diagnostic::error(span, format!("`{n}` is used before its `let`"))
+                            .with_label("used here")
+                            .with_secondary(at, "defined later here")
+                            .with_help("move the `let` above its first use (a `let` cannot refer to itself or to later ones)"),
+                    );
+                    return Err(());
+                }
+            },
+        })
+    }
+
+    /// A declared name close to `n` (edit distance ≤ 2, or equal ignoring case).
+    fn similar(&self, n: &str) -> Option<String> {
+        let mut best: Option<(usize, &String)> = None;
+        for name in self.names.keys() {
+            let d = if name.eq_ignore_ascii_case(n) { 0 } else { edit_distance(name, n) };
+            if d <= 2 && best.is_none_or(|(bd, bn)| d < bd || (d == bd && name < bn)) {
+                best = Some((d, name));
+            }
+        }
+        best.map(|(_, s)| s.clone())
+    }
+
+    fn scale(&mut self, v: Val, k: &Poly, span: Span) -> Res<Val> {
+        let konst = self.algebra(v.konst.mul(k), span)?;
+        let mut terms = BTreeMap::new();
+        for (var, c) in v.terms {
+            let c = self.algebra(c.mul(k), span)?;
+            if !c.is_zero() {
+                terms.insert(var, c);
+            }
+        }
+        Ok(Val { dim: v.dim, konst, terms })
+    }
+
+    fn add(&mut self, a: Val, b: Val, subtract: bool, sa: Span, sb: Span, op: Span) -> Res<Val> {
+        if a.dim != b.dim && !a.is_exact_zero() && !b.is_exact_zero() {
+            self.diags.push(
+                Diagnostic::error(op, format!("cannot {} quantities of different units", if subtract { "subtract" } else { "add" }))
+                    .with_label("unit mismatch")
+                    .with_secondary(sa, format!("this has unit {}", a.dim))
+                    .with_secondary(sb, format!("this has unit {}", b.dim))
+                    .with_help("every term of a sum needs the same unit; look for a missing lever arm or length (e.g. `x_f*psi_c`)"),
+            );
+            return Err(());
+        }
+        let dim = if a.is_exact_zero() { b.dim } else { a.dim };
+        let b = if subtract { self.scale(b, &Poly::int(-1), op)? } else { b };
+        let konst = self.algebra(a.konst.add(&b.konst), op)?;
+        let mut terms = a.terms;
+        for (var, c) in b.terms {
+            let s = match terms.get(&var) {
+                Some(x) => self.algebra(x.add(&c), op)?,
+                None => c,
+            };
+            if s.is_zero() {
+                terms.remove(&var);
+            } else {
+                terms.insert(var, s);
+            }
+        }
+        Ok(Val { dim, konst, terms })
+    }
+
+    fn param_only(&mut self, v: &Val, span: Span, what: &str) -> Res<Poly> {
+        if v.terms.is_empty() {
+            return Ok(v.konst.clone());
+        }
+        self.diags.push(
+            Diagnostic::error(span, format!("{what} must be a parameter expression, but it depends on {}", self.describe_vars(v)))
+                .with_label("not a parameter expression")
+                .with_help("coefficients are built from parameters and numbers only; coordinates and inputs go after `on` or `along`"),
+        );
+        Err(())
+    }
+
+    /// Splits Δ into its coordinate and input parts, enforcing the rules of the element.
+    fn delta(&mut self, v: &Val, span: Span, word: &str, allow_inputs: bool) -> Res<Linear> {
+        if !v.konst.is_zero() {
+            self.diags.push(
+                Diagnostic::error(span, format!("the {word}'s combination has a constant part `{}`", self.show(&v.konst)))
+                    .with_label("not a combination of coordinates and inputs")
+                    .with_help("a linear model has no offsets or preloads: remove the constant term"),
+            );
+            return Err(());
+        }
+        let mut lin = Linear::default();
+        for (var, c) in &v.terms {
+            match var {
+                Var::Coord(i) => lin.coords.push((*i, c.clone())),
+                Var::Input(j) => lin.inputs.push((*j, c.clone())),
+            }
+        }
+        if !allow_inputs && !lin.inputs.is_empty() {
+            let name = &self.inputs[lin.inputs[0].0].name;
+            let help = if word == "mass" {
+                "inertia acts on coordinates only: the model form M q̈ + C q̇ + K q = B0 u + B1 u̇ has no input accelerations"
+            } else {
+                "a force does work only through the coordinates; put input-dependent deflections in a spring or damper"
+            };
+            self.diags.push(Diagnostic::error(span, format!("the {word} acts on the input `{name}`")).with_label("holds an input").with_help(help));
+            return Err(());
+        }
+        if lin.coords.is_empty() {
+            self.diags.push(
+                Diagnostic::error(span, format!("the {word} acts on no coordinate"))
+                    .with_label("holds no coordinate")
+                    .with_help("an element must involve at least one `coord`, or it contributes nothing to the equations"),
+            );
+            return Err(());
+        }
+        Ok(lin)
+    }
+
+    fn element(&mut self, word: &str, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Element> {
+        let (c, d) = (self.eval(coef), self.eval(on));
+        let (c, d) = (c?, d?);
+        let what = match word {
+            "mass" => "the mass coefficient",
+            "spring" => "the stiffness",
+            _ => "the damping coefficient",
+        };
+        let coef_poly = self.param_only(&c, coef.span, what);
+        let delta = self.delta(&d, on.span, word, word != "mass");
+        let (coef_poly, delta) = (coef_poly?, delta?);
+        // Energy of the element: mass ½cΔ̇² in J, spring ½kΔ² in J, damper ½cΔ̇² in W.
+        let d2 = d.dim.pow(2).unwrap_or(Dim::ONE);
+        let (per, target, quantity) = match word {
+            "mass" => (d2.div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::JOULE, "kinetic energy ½·m·Δ̇²"),
+            "spring" => (Some(d2), Dim::JOULE, "potential energy ½·k·Δ²"),
+            _ => (d2.div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::WATT, "dissipation ½·c·Δ̇²"),
+        };
+        let got = per.and_then(|p| c.dim.mul(p));
+        if got != Some(target) {
+            let need = per.and_then(|p| target.div(p));
+            let got_text = got.map_or("out of range".to_string(), |g| g.to_string());
+            let need_text = need.map_or("?".to_string(), |n| n.to_string());
+            self.diags.push(
+                Diagnostic::error(coef.span, format!("unit mismatch in {word}: the {quantity} would be in {got_text}, not {target}"))
+                    .with_label(format!("{what} has unit {}", c.dim))
+                    .with_secondary(on.span, format!("Δ has unit {}", d.dim))
+                    .with_help(format!("for this Δ, {what} needs unit {need_text}; or check the unit of Δ")),
+            );
+            return Err(());
+        }
+        Ok(Element { kind, coef: coef_poly, delta, span })
+    }
+
+    fn force(&mut self, magnitude: &ast::Expr, along: &ast::Expr, span: Span) -> Res<Element> {
+        let (f, d) = (self.eval(magnitude), self.eval(along));
+        let (f, d) = (f?, d?);
+        let mut ok = true;
+        if !f.konst.is_zero() || f.terms.keys().any(|v| matches!(v, Var::Coord(_))) || f.terms.is_empty() {
+            self.diags.push(
+                Diagnostic::error(magnitude.span, "a force magnitude must be a combination of inputs")
+                    .with_label("not a combination of inputs")
+                    .with_help("declare the force as an `input` (e.g. `input F9f: N;`); a force proportional to a coordinate is a `spring`, and a constant force has no place in a linear model"),
+            );
+            ok = false;
+        }
+        let delta = self.delta(&d, along.span, "force", false);
+        if !ok {
+            return Err(());
+        }
+        let delta = delta?;
+        let got = f.dim.mul(d.dim);
+        if got != Some(Dim::JOULE) {
+            let need = Dim::JOULE.div(d.dim).map_or("?".to_string(), |n| n.to_string());
+            self.diags.push(
+                Diagnostic::error(magnitude.span, format!("unit mismatch in force: its virtual work F·δΔ would be in {}, not {}", got.map_or("?".to_string(), |g| g.to_string()), Dim::JOULE))
+                    .with_label(format!("the force has unit {}", f.dim))
+                    .with_secondary(along.span, format!("Δ has unit {}", d.dim))
+                    .with_help(format!("along this Δ the force needs unit {need} (a moment for an angle, a force for a length)")),
+            );
+            return Err(());
+        }
+        let mut mag = Linear::default();
+        for (var, c) in f.terms {
+            if let Var::Input(j) = var {
+                mag.inputs.push((j, c));
+            }
+        }
+        Ok(Element { kind: ElementKind::Force(mag), coef: Poly::int(1), delta, span })
+    }
+
+    fn require(&mut self, lhs: &ast::Expr, rhs: &ast::Expr, span: Span, file: &SourceFile) -> Res<Require> {
+        let (l, r) = (self.eval(lhs), self.eval(rhs));
+        let (l, r) = (l?, r?);
+        let (lp, rp) = (self.param_only(&l, lhs.span, "a relation"), self.param_only(&r, rhs.span, "a relation"));
+        let (lp, rp) = (lp?, rp?);
+        if l.dim != r.dim {
+            self.diags.push(
+                Diagnostic::error(span, "the two sides of the relation have different units")
+                    .with_label("unit mismatch")
+                    .with_secondary(lhs.span, format!("this has unit {}", l.dim))
+                    .with_secondary(rhs.span, format!("this has unit {}", r.dim))
+                    .with_help("a relation compares quantities of one kind, e.g. `x_f + x_a == l`"),
+            );
+            return Err(());
+        }
+        let diff = self.algebra(lp.sub(&rp), span)?;
+        if diff.is_zero() {
+            self.diags.push(Diagnostic::warning(span, "this relation holds for every parameter value").with_label("always true").with_help("remove it, or check that it says what you meant"));
+        }
+        let text = file.text().get(lhs.span.lo..rhs.span.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
+        Ok(Require { lhs: lp, rhs: rp, span, text })
+    }
+
+    fn check_masses(&mut self, elements: &[Element]) {
+        let mut reached = vec![false; self.coords.len()];
+        for e in elements.iter().filter(|e| e.kind == ElementKind::Mass) {
+            for (i, _) in &e.delta.coords {
+                reached[*i] = true;
+            }
+        }
+        for (i, c) in self.coords.iter().enumerate() {
+            if !reached[i] {
+                self.diags.push(
+                    Diagnostic::error(c.span, format!("coordinate `{}` has no mass", c.name))
+                        .with_label("no `mass` term reaches it")
+                        .with_help(format!("M would be singular; add an inertia, e.g. `mass <m> on {}` or a mass on a combination that includes it", c.name)),
+                );
+            }
+        }
+    }
+
+    fn warn_unused(&mut self, elements: &[Element], requires: &[Require]) {
+        let mut used_p = vec![false; self.params.len()];
+        let mut used_u = vec![false; self.inputs.len()];
+        let mut mark = |p: &Poly| p.symbols().into_iter().for_each(|s| used_p[s as usize] = true);
+        for e in elements {
+            mark(&e.coef);
+            let mut lins = vec![&e.delta];
+            if let ElementKind::Force(m) = &e.kind {
+                lins.push(m);
+            }
+            for l in lins {
+                l.coords.iter().for_each(|(_, c)| mark(c));
+                for (j, c) in &l.inputs {
+                    mark(c);
+                    used_u[*j] = true;
+                }
+            }
+        }
+        for r in requires {
+            mark(&r.lhs);
+            mark(&r.rhs);
+        }
+        for p in self.params.iter().zip(&used_p).filter(|(_, used)| !**used).map(|(p, _)| p) {
+            self.diags.push(
+                Diagnostic::warning(p.span, format!("parameter `{}` has no effect on the equations", p.name))
+                    .with_label("unused")
+                    .with_help("remove it, or use it in an element or a `require`"),
+            );
+        }
+        for u in self.inputs.iter().zip(&used_u).filter(|(_, used)| !**used).map(|(u, _)| u) {
+            self.diags.push(
+                Diagnostic::warning(u.span, format!("input `{}` drives nothing", u.name))
+                    .with_label("unused")
+                    .with_help("remove it, or use it in a spring, damper or force"),
+            );
+        }
+    }
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}

@@ -1,0 +1,89 @@
+//! Snapshots of the diagnostics for distinct malformed models: what a user sees.
+//! Each case is a small model with one kind of mistake (one case has several).
+
+fn render(src: &str) -> String {
+    match model_spec::compile("case.eom", src) {
+        Ok(c) if c.warnings.diagnostics.is_empty() => panic!("expected diagnostics, the model compiled cleanly"),
+        Ok(c) => c.warnings.render_plain(),
+        Err(r) => {
+            assert!(r.has_errors());
+            r.render_plain()
+        }
+    }
+}
+
+macro_rules! case {
+    ($name:ident, $src:expr) => {
+        #[test]
+        fn $name() {
+            insta::assert_snapshot!(stringify!($name), render($src));
+        }
+    };
+}
+
+const HEAD: &str = "model m {\n    param m1: kg;\n    param J: kg*m^2;\n    param k: N/m;\n    coord x: m;\n    coord th: rad;\n    input u: m;\n    mass m1 on x;\n    mass J on th;\n";
+
+fn with_head(body: &str) -> String {
+    format!("{HEAD}{body}}}\n")
+}
+
+case!(unknown_name, &with_head("    spring k on x - uu;\n"));
+case!(duplicate_name, &with_head("    param k: N/m;\n    spring k on x;\n"));
+case!(nonlinear_product, &with_head("    spring k on x * th;\n"));
+case!(unit_mismatch_mass, &with_head("    mass k on x;\n"));
+case!(unit_mismatch_spring, &with_head("    spring k on th;\n"));
+case!(unit_mismatch_damper, &with_head("    damper k on x;\n"));
+case!(unit_mismatch_force, "model m {\n    param J: kg*m^2;\n    coord th: rad;\n    input F: N;\n    mass J on th;\n    force F along th;\n}\n");
+case!(unit_mismatch_in_sum, &with_head("    spring k on x + th;\n"));
+case!(coordinate_without_mass, "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    coord y: m;\n    mass m1 on x;\n    spring k on x - y;\n}\n");
+case!(division_by_sum, &with_head("    param m2: kg;\n    spring k*m1/(m1 + m2) on x;\n"));
+case!(division_by_zero, &with_head("    spring k/0 on x;\n"));
+case!(unterminated_input, "model m {\n    param m1: kg;\n    coord x: m;\n    mass m1 on x;\n");
+case!(unbalanced_brace, "model m {\n    param m1: kg;\n    coord x: m;\n    mass m1 on (x;\n}\n");
+case!(stray_closing_brace, "model m {\n    param m1: kg;\n}\n}\n");
+case!(rust_keyword_as_name, "model m {\n    param fn: kg;\n    coord x: m;\n}\n");
+case!(dsl_keyword_as_name, "model m {\n    param on: kg;\n}\n");
+case!(empty_model, "model empty {}\n");
+case!(empty_file, "");
+case!(missing_semicolon, "model m {\n    param m1: kg\n    coord x: m;\n    mass m1 on x;\n}\n");
+case!(end_of_input_after_header, "// a model with no body\nmodel m\n");
+case!(unknown_unit, "model m {\n    param k: kN/m;\n    coord x: m;\n}\n");
+case!(let_used_before_definition, &with_head("    spring k on d;\n    let d = x - u;\n"));
+case!(mass_on_input, &with_head("    mass m1 on x - u;\n"));
+case!(coefficient_depends_on_coordinate, &with_head("    spring k*x on x;\n"));
+case!(constant_offset, &with_head("    param l: m;\n    spring k on x + l/2;\n"));
+case!(force_magnitude_not_input, &with_head("    force k*x along x;\n"));
+case!(require_unit_mismatch, &with_head("    require m1 == k;\n"));
+case!(numeric_suffix, &with_head("    spring 2.0f64*k on x;\n"));
+case!(missing_model_keyword, "param m1: kg;\n");
+case!(unused_parameter_and_input_warn, "model m {\n    param m1: kg;\n    param spare: m;\n    coord x: m;\n    input u: m;\n    mass m1 on x;\n}\n");
+case!(
+    independent_errors_reported_together,
+    &with_head("    spring k on x - uu;\n    damper k on x;\n    mass m1 on x*th;\n    spring q on x;\n")
+);
+case!(
+    syntax_errors_reported_together,
+    "model m {\n    param m1 kg;\n    coord x: m;\n    mass m1 x;\n    spring on on x;\n}\n"
+);
+
+#[test]
+fn locations_name_file_line_and_column() {
+    let src = with_head("    spring k on th;\n");
+    let r = model_spec::compile("freight.eom", &src).unwrap_err();
+    let d = r.errors().next().unwrap();
+    assert_eq!(r.location(d), "freight.eom:10:12");
+}
+
+#[test]
+fn one_token_unit_change_is_rejected_at_that_element() {
+    let ok = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/two_mass_chain.eom")).unwrap();
+    model_spec::compile("chain.eom", &ok).unwrap();
+    // `k2` is N/m; make `c1` a stiffness unit by changing one token of its declaration: N*s/m → N*m/m.
+    let bad = ok.replace("param c1: N*s/m;", "param c1: N*m/m;");
+    let r = model_spec::compile("chain.eom", &bad).unwrap_err();
+    let errors: Vec<_> = r.errors().collect();
+    assert_eq!(errors.len(), 1, "{r}");
+    let line = bad.lines().position(|l| l.contains("spring k1, damper c1 on x1 - u;")).unwrap() + 1;
+    assert!(r.location(errors[0]).starts_with(&format!("chain.eom:{line}:")), "{r}");
+    assert!(errors[0].message.contains("unit mismatch in damper"), "{r}");
+}
