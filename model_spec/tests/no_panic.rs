@@ -1,0 +1,117 @@
+//! The front end never panics: arbitrary text, token soup and mutated valid models
+//! all come back as Ok or as located diagnostics that render.
+
+use proptest::prelude::*;
+
+const MODELS: &[&str] = &[include_str!("../models/two_mass_chain.eom"), include_str!("../models/single_truck_lateral.eom")];
+
+const TOKENS: &[&str] = &[
+    "model", "param", "coord", "input", "let", "mass", "spring", "damper", "force", "along", "on", "require", "der", "m", "kg",
+    "N", "s", "rad", "J", "W", "Pa", "x", "y", "k", "m1", "fn", "type", "1", "0", "2.5", "1e-3", "1e40", "99999999999999999999999999999999999999999",
+    "+", "-", "*", "/", "^", "(", ")", "{", "}", "[", "]", ";", ":", ",", "=", "==", "#", "!", "///", "//", "\n", "\"",
+    "'", "r#x", "_", "é", "\u{0}", "/*", "*/", "2u8", "^-1", "0x1F",
+];
+
+/// Compiles and renders; checks every span lies inside the text.
+fn exercise(src: &str) {
+    match model_spec::compile("fuzz.eom", src) {
+        Ok(c) => {
+            let _ = c.warnings.render_plain();
+        }
+        Err(r) => {
+            assert!(r.has_errors(), "an Err report must hold an error");
+            for d in &r.diagnostics {
+                assert!(d.span.lo <= d.span.hi && d.span.hi <= src.len(), "span {:?} outside a text of {} bytes", d.span, src.len());
+                assert!(src.is_char_boundary(d.span.lo) && src.is_char_boundary(d.span.hi), "span {:?} splits a character", d.span);
+            }
+            let text = r.render_plain();
+            assert!(text.contains("fuzz.eom"), "{text}");
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Mutation {
+    Delete { at: usize, len: usize },
+    Insert { at: usize, token: usize },
+    Replace { at: usize, token: usize },
+    SwapLines { a: usize, b: usize },
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (any::<usize>(), 1usize..12).prop_map(|(at, len)| Mutation::Delete { at, len }),
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Replace { at, token }),
+        (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::SwapLines { a, b }),
+    ]
+}
+
+fn apply(src: &str, m: &Mutation) -> String {
+    let bounds: Vec<usize> = src.char_indices().map(|(i, _)| i).chain([src.len()]).collect();
+    let pick = |at: usize| bounds[at % bounds.len()];
+    match *m {
+        Mutation::Delete { at, len } => {
+            let a = pick(at);
+            let b = bounds.iter().copied().find(|&i| i >= a + len).unwrap_or(src.len());
+            format!("{}{}", &src[..a], &src[b..])
+        }
+        Mutation::Insert { at, token } => {
+            let a = pick(at);
+            format!("{} {} {}", &src[..a], TOKENS[token], &src[a..])
+        }
+        Mutation::Replace { at, token } => {
+            // Replace the word around a position.
+            let a = pick(at);
+            let start = src[..a].rfind(|c: char| c.is_whitespace()).map_or(0, |i| i + 1);
+            let end = src[a..].find(|c: char| c.is_whitespace()).map_or(src.len(), |i| a + i);
+            format!("{}{}{}", &src[..start], TOKENS[token], &src[end..])
+        }
+        Mutation::SwapLines { a, b } => {
+            let mut lines: Vec<&str> = src.lines().collect();
+            let n = lines.len().max(1);
+            lines.swap(a % n, b % n);
+            lines.join("\n")
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_strings(s in any::<String>()) {
+        exercise(&s);
+    }
+
+    #[test]
+    fn dsl_alphabet_strings(s in "[a-z_A-Z0-9 {}();:*/^+\\-=,.#!\\[\\]\"'\n]{0,200}") {
+        exercise(&s);
+    }
+
+    #[test]
+    fn token_soup(tokens in proptest::collection::vec(0..TOKENS.len(), 0..80)) {
+        let s: Vec<&str> = tokens.iter().map(|&t| TOKENS[t]).collect();
+        exercise(&s.join(" "));
+        exercise(&format!("model m {{ {} }}", s.join(" ")));
+    }
+
+    #[test]
+    fn mutated_valid_models(which in 0..MODELS.len(), ms in proptest::collection::vec(mutation(), 1..5)) {
+        let src = ms.iter().fold(MODELS[which].to_string(), |s, m| apply(&s, m));
+        exercise(&src);
+    }
+}
+
+#[test]
+fn pathological_inputs() {
+    exercise(&"(".repeat(10_000));
+    exercise(&format!("model m {{ param a: kg; coord x: m; mass {}a{} on x; }}", "(".repeat(5_000), ")".repeat(5_000)));
+    exercise(&format!("model m {{ param a: kg; coord x: m; mass {}a on x; }}", "-".repeat(5_000)));
+    exercise("model m { param a: kg; param b: kg; coord x: m; mass (a + b)^1000 / a^999 on x; }");
+    exercise("model m { param a: kg; coord x: m; mass a*1e37*1e37 on x; }");
+    exercise("model m { param a: m^2147483647; param b: m^2; coord x: m; mass a*b on x; }");
+    exercise("model m { param a: kg; coord x: m; mass a on x; mass a on x^2; spring a^-1 on x; }");
+    exercise("\u{feff}model m { }");
+    exercise("#!shebang\nmodel m {}");
+}
