@@ -90,13 +90,23 @@ fn outer(target: &mut Matrix, s: &Poly, a: &Linear, b: &[(usize, Poly)]) -> Resu
 /// Derives the system; an exact-arithmetic failure is reported at the element.
 pub fn derive(model: &Model) -> Result<System, Diagnostic> {
     let (n, nu) = (model.coords.len(), model.inputs.len());
-    let mut sys = System { m: Matrix::zeros(n, n), c: Matrix::zeros(n, n), k: Matrix::zeros(n, n), b0: Matrix::zeros(n, nu), b1: Matrix::zeros(n, nu) };
+    let mut sys = System {
+        m: Matrix::zeros(n, n),
+        c: Matrix::zeros(n, n),
+        k: Matrix::zeros(n, n),
+        b0: Matrix::zeros(n, nu),
+        b1: Matrix::zeros(n, nu),
+    };
     for e in &model.elements {
         let neg = e.coef.neg();
         let r = neg.and_then(|neg| match &e.kind {
             ElementKind::Mass => outer(&mut sys.m, &e.coef, &e.delta, &e.delta.coords),
-            ElementKind::Spring => outer(&mut sys.k, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b0, &neg, &e.delta, &e.delta.inputs)),
-            ElementKind::Damper => outer(&mut sys.c, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b1, &neg, &e.delta, &e.delta.inputs)),
+            ElementKind::Spring => {
+                outer(&mut sys.k, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b0, &neg, &e.delta, &e.delta.inputs))
+            }
+            ElementKind::Damper => {
+                outer(&mut sys.c, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b1, &neg, &e.delta, &e.delta.inputs))
+            }
             ElementKind::Force(mag) => outer(&mut sys.b0, &e.coef, &e.delta, &mag.inputs),
         });
         r.map_err(|err| {

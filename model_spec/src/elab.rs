@@ -142,7 +142,8 @@ impl Model {
         for (i, p) in self.params.iter().enumerate() {
             names.insert(p.name.clone(), Binding::Param(i));
         }
-        let mut el = Elaborator { names, lets: Vec::new(), params: self.params.clone(), coords: Vec::new(), inputs: Vec::new(), diags: Vec::new() };
+        let mut el =
+            Elaborator { names, lets: Vec::new(), params: self.params.clone(), coords: Vec::new(), inputs: Vec::new(), diags: Vec::new() };
         match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
             Ok(p) => Ok(p),
             Err(()) => Err(report(el.diags)),
@@ -214,7 +215,14 @@ fn unit_text(file: &SourceFile, u: &Unit) -> String {
 
 /// Checks a parsed model. Warnings come back with the model; errors instead of it.
 pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut el = Elaborator { names: HashMap::new(), lets: Vec::new(), params: Vec::new(), coords: Vec::new(), inputs: Vec::new(), diags: Vec::new() };
+    let mut el = Elaborator {
+        names: HashMap::new(),
+        lets: Vec::new(),
+        params: Vec::new(),
+        coords: Vec::new(),
+        inputs: Vec::new(),
+        diags: Vec::new(),
+    };
     let mut first_decl: HashMap<String, Span> = HashMap::new();
 
     // Pass 1: declarations and `let` names, so that declarations may come in any order.
@@ -236,7 +244,13 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         let binding = match &item.kind {
             ItemKind::Decl { kind, unit, .. } => {
                 let dim = el.unit_dim(unit);
-                let sym = Symbol { name: name.text.clone(), unit: unit_text(file, unit), dim: dim.unwrap_or(Dim::ONE), doc: item.doc.clone(), span: name.span };
+                let sym = Symbol {
+                    name: name.text.clone(),
+                    unit: unit_text(file, unit),
+                    dim: dim.unwrap_or(Dim::ONE),
+                    doc: item.doc.clone(),
+                    span: name.span,
+                };
                 let (list, make): (&mut Vec<Symbol>, fn(usize) -> Binding) = match kind {
                     DeclKind::Param => (&mut el.params, Binding::Param),
                     DeclKind::Coord => (&mut el.coords, Binding::Coord),
@@ -284,10 +298,10 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
             }
             ItemKind::SpringDamper { spring, damper, on } => {
                 for (word, coef, kind) in [("spring", spring, ElementKind::Spring), ("damper", damper, ElementKind::Damper)] {
-                    if let Some(coef) = coef {
-                        if let Ok(e) = el.element(word, coef, on, item.span, kind) {
-                            elements.push(e);
-                        }
+                    if let Some(coef) = coef
+                        && let Ok(e) = el.element(word, coef, on, item.span, kind)
+                    {
+                        elements.push(e);
                     }
                 }
             }
@@ -347,7 +361,7 @@ impl Elaborator {
             Unit::Mul(a, b) | Unit::Div(a, b) => {
                 let (da, db) = (self.unit_dim(a), self.unit_dim(b));
                 let (da, db) = (da?, db?);
-                let r = if matches!(u, Unit::Mul(..)) { da.mul(db) } else { da.div(db) };
+                let r = if matches!(u, Unit::Mul(..)) { da.checked_mul(db) } else { da.checked_div(db) };
                 r.ok_or_else(|| overflow(self, u.span()))
             }
             Unit::Pow(a, n, _) => {
@@ -360,12 +374,15 @@ impl Elaborator {
     fn algebra(&mut self, r: Result<Poly, AlgebraError>, span: Span) -> Res<Poly> {
         r.map_err(|e| {
             let help = match e {
-                AlgebraError::Overflow => "exact coefficients must fit 128-bit fractions; simplify the expression or introduce a parameter for part of it",
+                AlgebraError::Overflow => {
+                    "exact coefficients must fit 128-bit fractions; simplify the expression or introduce a parameter for part of it"
+                }
                 AlgebraError::TooLarge => "the expanded polynomial would be too large; introduce a parameter for part of it",
                 AlgebraError::NotMonomial => "divide only by a single product of parameters",
                 AlgebraError::NegativePowerOfSum => "a negative power of a sum is not a polynomial; introduce a parameter for it",
             };
-            self.diags.push(Diagnostic::error(span, format!("cannot evaluate this expression exactly: {e}")).with_label("here").with_help(help));
+            self.diags
+                .push(Diagnostic::error(span, format!("cannot evaluate this expression exactly: {e}")).with_label("here").with_help(help));
         })
     }
 
@@ -424,7 +441,10 @@ impl Elaborator {
                             return Err(());
                         }
                         let (lin, k) = if va.terms.is_empty() { (vb, va) } else { (va, vb) };
-                        let dim = lin.dim.mul(k.dim).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                        let dim = lin
+                            .dim
+                            .checked_mul(k.dim)
+                            .ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
                         let mut r = self.scale(lin, &k.konst, e.span)?;
                         r.dim = dim;
                         Ok(r)
@@ -439,7 +459,9 @@ impl Elaborator {
                             return Err(());
                         }
                         if vb.konst.is_zero() {
-                            self.diags.push(Diagnostic::error(b.span, "division by zero").with_label("this is zero").with_help("remove the division"));
+                            self.diags.push(
+                                Diagnostic::error(b.span, "division by zero").with_label("this is zero").with_help("remove the division"),
+                            );
                             return Err(());
                         }
                         if vb.konst.as_monomial().is_none() {
@@ -452,7 +474,10 @@ impl Elaborator {
                             return Err(());
                         }
                         let recip = self.algebra(Poly::int(1).div(&vb.konst), b.span)?;
-                        let dim = va.dim.div(vb.dim).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                        let dim = va
+                            .dim
+                            .checked_div(vb.dim)
+                            .ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
                         let mut r = self.scale(va, &recip, e.span)?;
                         r.dim = dim;
                         Ok(r)
@@ -472,7 +497,9 @@ impl Elaborator {
             let mut d = Diagnostic::error(span, format!("unknown name `{n}`")).with_label("not declared");
             d = match self.similar(n) {
                 Some(s) => d.with_help(format!("did you mean `{s}`? Otherwise declare it with `param`, `coord`, `input` or `let`")),
-                None => d.with_help(format!("declare it, e.g. `param {n}: <unit>;`, `coord {n}: <unit>;`, `input {n}: <unit>;` or `let {n} = …;`")),
+                None => d.with_help(format!(
+                    "declare it, e.g. `param {n}: <unit>;`, `coord {n}: <unit>;`, `input {n}: <unit>;` or `let {n} = …;`"
+                )),
             };
             self.diags.push(d);
             return Err(());
@@ -588,7 +615,9 @@ impl Elaborator {
             } else {
                 "a force does work only through the coordinates; put input-dependent deflections in a spring or damper"
             };
-            self.diags.push(Diagnostic::error(span, format!("the {word} acts on the input `{name}`")).with_label("holds an input").with_help(help));
+            self.diags.push(
+                Diagnostic::error(span, format!("the {word} acts on the input `{name}`")).with_label("holds an input").with_help(help),
+            );
             return Err(());
         }
         if lin.coords.is_empty() {
@@ -616,13 +645,13 @@ impl Elaborator {
         // Energy of the element: mass ½cΔ̇² in J, spring ½kΔ² in J, damper ½cΔ̇² in W.
         let d2 = d.dim.pow(2).unwrap_or(Dim::ONE);
         let (per, target, quantity) = match word {
-            "mass" => (d2.div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::JOULE, "kinetic energy ½·m·Δ̇²"),
+            "mass" => (d2.checked_div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::JOULE, "kinetic energy ½·m·Δ̇²"),
             "spring" => (Some(d2), Dim::JOULE, "potential energy ½·k·Δ²"),
-            _ => (d2.div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::WATT, "dissipation ½·c·Δ̇²"),
+            _ => (d2.checked_div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::WATT, "dissipation ½·c·Δ̇²"),
         };
-        let got = per.and_then(|p| c.dim.mul(p));
+        let got = per.and_then(|p| c.dim.checked_mul(p));
         if got != Some(target) {
-            let need = per.and_then(|p| target.div(p));
+            let need = per.and_then(|p| target.checked_div(p));
             let got_text = got.map_or("out of range".to_string(), |g| g.to_string());
             let need_text = need.map_or("?".to_string(), |n| n.to_string());
             self.diags.push(
@@ -653,14 +682,21 @@ impl Elaborator {
             return Err(());
         }
         let delta = delta?;
-        let got = f.dim.mul(d.dim);
+        let got = f.dim.checked_mul(d.dim);
         if got != Some(Dim::JOULE) {
-            let need = Dim::JOULE.div(d.dim).map_or("?".to_string(), |n| n.to_string());
+            let need = Dim::JOULE.checked_div(d.dim).map_or("?".to_string(), |n| n.to_string());
             self.diags.push(
-                Diagnostic::error(magnitude.span, format!("unit mismatch in force: its virtual work F·δΔ would be in {}, not {}", got.map_or("?".to_string(), |g| g.to_string()), Dim::JOULE))
-                    .with_label(format!("the force has unit {}", f.dim))
-                    .with_secondary(along.span, format!("Δ has unit {}", d.dim))
-                    .with_help(format!("along this Δ the force needs unit {need} (a moment for an angle, a force for a length)")),
+                Diagnostic::error(
+                    magnitude.span,
+                    format!(
+                        "unit mismatch in force: its virtual work F·δΔ would be in {}, not {}",
+                        got.map_or("?".to_string(), |g| g.to_string()),
+                        Dim::JOULE
+                    ),
+                )
+                .with_label(format!("the force has unit {}", f.dim))
+                .with_secondary(along.span, format!("Δ has unit {}", d.dim))
+                .with_help(format!("along this Δ the force needs unit {need} (a moment for an angle, a force for a length)")),
             );
             return Err(());
         }
@@ -690,7 +726,11 @@ impl Elaborator {
         }
         let diff = self.algebra(lp.sub(&rp), span)?;
         if diff.is_zero() {
-            self.diags.push(Diagnostic::warning(span, "this relation holds for every parameter value").with_label("always true").with_help("remove it, or check that it says what you meant"));
+            self.diags.push(
+                Diagnostic::warning(span, "this relation holds for every parameter value")
+                    .with_label("always true")
+                    .with_help("remove it, or check that it says what you meant"),
+            );
         }
         let text = file.text().get(lhs.span.lo..rhs.span.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
         Ok(Require { lhs: lp, rhs: rp, span, text })
@@ -708,7 +748,10 @@ impl Elaborator {
                 self.diags.push(
                     Diagnostic::error(c.span, format!("coordinate `{}` has no mass", c.name))
                         .with_label("no `mass` term reaches it")
-                        .with_help(format!("M would be singular; add an inertia, e.g. `mass <m> on {}` or a mass on a combination that includes it", c.name)),
+                        .with_help(format!(
+                            "M would be singular; add an inertia, e.g. `mass <m> on {}` or a mass on a combination that includes it",
+                            c.name
+                        )),
                 );
             }
         }

@@ -81,23 +81,20 @@ fn check_delimiters(file: &SourceFile) -> Result<(), Diagnostic> {
                 // A char literal such as '(' must not count as a delimiter; a lifetime has no closing quote.
                 let rest = &file.text()[i + 1..];
                 let mut chars = rest.char_indices();
-                if let (Some((_, c)), Some((j, '\''))) = (chars.next(), chars.next()) {
-                    if c != '\\' {
-                        i += 1 + j;
-                    }
+                if let (Some((_, c)), Some((j, '\''))) = (chars.next(), chars.next())
+                    && c != '\\'
+                {
+                    i += 1 + j;
                 }
             }
             open @ (b'(' | b'[' | b'{') => stack.push((open, i)),
             close @ (b')' | b']' | b'}') => match stack.pop() {
                 Some((open, _)) if closing(open) == close => {}
                 Some((open, at)) => {
-                    return Err(Diagnostic::error(
-                        Span::new(i, i + 1),
-                        format!("mismatched closing delimiter `{}`", close as char),
-                    )
-                    .with_label(format!("expected `{}` here", closing(open) as char))
-                    .with_secondary(Span::new(at, at + 1), format!("this `{}` is not closed", open as char))
-                    .with_help(format!("close the `{}` with `{}` before this point", open as char, closing(open) as char)));
+                    return Err(Diagnostic::error(Span::new(i, i + 1), format!("mismatched closing delimiter `{}`", close as char))
+                        .with_label(format!("expected `{}` here", closing(open) as char))
+                        .with_secondary(Span::new(at, at + 1), format!("this `{}` is not closed", open as char))
+                        .with_help(format!("close the `{}` with `{}` before this point", open as char, closing(open) as char)));
                 }
                 None => {
                     return Err(Diagnostic::error(Span::new(i, i + 1), format!("unexpected closing delimiter `{}`", close as char))
@@ -114,7 +111,11 @@ fn check_delimiters(file: &SourceFile) -> Result<(), Diagnostic> {
         return Err(Diagnostic::error(Span::new(at, at + 1), format!("unclosed delimiter `{}`", open as char))
             .with_label("this delimiter is never closed")
             .with_secondary(end, "the input ends here")
-            .with_help(format!("add `{}` at the end of the {}", closing(open) as char, if open == b'{' { "block" } else { "expression" })));
+            .with_help(format!(
+                "add `{}` at the end of the {}",
+                closing(open) as char,
+                if open == b'{' { "block" } else { "expression" }
+            )));
     }
     Ok(())
 }

@@ -56,7 +56,9 @@ pub fn compile_path(path: &std::path::Path) -> Result<Compiled, Report> {
         Ok(text) => compile(&name, &text),
         Err(e) => Err(Report {
             file: SourceFile::new(&name, ""),
-            diagnostics: vec![Diagnostic::error(Span::default(), format!("cannot read {name}: {e}")).with_label("").with_help("check the path")],
+            diagnostics: vec![
+                Diagnostic::error(Span::default(), format!("cannot read {name}: {e}")).with_label("").with_help("check the path"),
+            ],
         }),
     }
 }

@@ -20,10 +20,10 @@ pub const DSL_KEYWORDS: &[&str] =
 
 /// Rust's keywords (strict and reserved): names become Rust identifiers in the kernel.
 const RUST_KEYWORDS: &[&str] = &[
-    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in",
-    "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
-    "trait", "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box",
-    "do", "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
+    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in", "let", "loop",
+    "match", "mod", "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe",
+    "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box", "do", "final", "macro", "override", "priv", "typeof",
+    "unsized", "virtual", "yield", "try", "gen", "union",
 ];
 
 /// Statement keywords; a recovery skip stops before one that starts a line.
@@ -109,7 +109,12 @@ fn parse_docs(input: ParseStream, inner: bool) -> syn::Result<Vec<(String, proc_
         syn::bracketed!(content in input);
         let key = Ident::parse_any(&content)?;
         if key != "doc" {
-            return Err(fail(key.span(), "attributes are not part of the model language", "unexpected attribute", "write documentation as `///` comments; remove other `#[...]` attributes"));
+            return Err(fail(
+                key.span(),
+                "attributes are not part of the model language",
+                "unexpected attribute",
+                "write documentation as `///` comments; remove other `#[...]` attributes",
+            ));
         }
         content.parse::<Token![=]>()?;
         let text: LitStr = content.parse()?;
@@ -125,23 +130,43 @@ fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> syn
     let mut doc = clean_doc(parse_docs(input, true)?);
     doc.extend(clean_doc(parse_docs(input, false)?));
     if input.is_empty() {
-        return Err(fail(input.span(), "empty model file", "expected `model <name> { … }` here", "a model file holds one `model name { … }` block; see model_spec/models/ for examples"));
+        return Err(fail(
+            input.span(),
+            "empty model file",
+            "expected `model <name> { … }` here",
+            "a model file holds one `model name { … }` block; see model_spec/models/ for examples",
+        ));
     }
     let kw = Ident::parse_any(input).map_err(|_| {
         fail(input.span(), "expected `model <name> { … }`", "expected the keyword `model`", "a model file starts with `model name {`")
     })?;
     if kw != "model" {
-        return Err(fail(kw.span(), format!("expected `model`, found `{kw}`"), "expected the keyword `model`", "wrap the declarations in `model name { … }`"));
+        return Err(fail(
+            kw.span(),
+            format!("expected `model`, found `{kw}`"),
+            "expected the keyword `model`",
+            "wrap the declarations in `model name { … }`",
+        ));
     }
     let name = parse_name(input, cx, "the model")?;
     if !input.peek(syn::token::Brace) {
-        return Err(fail(input.span(), "expected `{` after the model name", "expected `{`", format!("write `model {} {{ … }}`", name.text)));
+        return Err(fail(
+            input.span(),
+            "expected `{` after the model name",
+            "expected `{`",
+            format!("write `model {} {{ … }}`", name.text),
+        ));
     }
     let body;
     let brace = syn::braced!(body in input);
     let items = parse_body(&body, cx, errors);
     if !input.is_empty() {
-        return Err(fail(input.span(), "unexpected tokens after the model", "only one model per file", "remove everything after the model's closing `}`"));
+        return Err(fail(
+            input.span(),
+            "unexpected tokens after the model",
+            "only one model per file",
+            "remove everything after the model's closing `}`",
+        ));
     }
     Ok(Model { name, doc, items, end: cx.sp(brace.span.close()) })
 }
@@ -179,10 +204,10 @@ fn skip_statement(input: ParseStream, must_advance: bool) {
         let mut advanced = false;
         let mut prev_line = 0usize;
         while let Some((tt, next)) = c.token_tree() {
-            if let TokenTree::Punct(p) = &tt {
-                if p.as_char() == ';' {
-                    return Ok(((), next));
-                }
+            if let TokenTree::Punct(p) = &tt
+                && p.as_char() == ';'
+            {
+                return Ok(((), next));
             }
             if let TokenTree::Ident(i) = &tt {
                 let is_kw = STATEMENT_KEYWORDS.iter().any(|k| i == k);
@@ -202,17 +227,23 @@ fn skip_statement(input: ParseStream, must_advance: bool) {
 fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize) -> syn::Result<Option<(Item, usize)>> {
     let mut doc = Vec::new();
     for (text, span) in parse_docs(input, false)? {
-        if span.start().line == last_line && last_line > 0 {
-            if let Some(prev) = items.last_mut() {
-                prev.doc.extend(clean_doc(vec![(text, span)]));
-                continue;
-            }
+        if span.start().line == last_line
+            && last_line > 0
+            && let Some(prev) = items.last_mut()
+        {
+            prev.doc.extend(clean_doc(vec![(text, span)]));
+            continue;
         }
         doc.push((text, span));
     }
     if input.is_empty() {
         if let Some((_, span)) = doc.first() {
-            return Err(fail(*span, "doc comment documents nothing", "nothing follows this comment", "put `///` comments before a declaration, or use `//` for a plain comment"));
+            return Err(fail(
+                *span,
+                "doc comment documents nothing",
+                "nothing follows this comment",
+                "put `///` comments before a declaration, or use `//` for a plain comment",
+            ));
         }
         return Ok(None);
     }
@@ -229,7 +260,12 @@ fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize)
         "input" => parse_decl(input, cx, DeclKind::Input)?,
         "let" => {
             let name = parse_name(input, cx, "a `let`")?;
-            expect_punct::<Token![=]>(input, input.peek(Token![=]) && !input.peek(Token![==]), "`=`", &format!("write `let {} = <expression>;`", name.text))?;
+            expect_punct::<Token![=]>(
+                input,
+                input.peek(Token![=]) && !input.peek(Token![==]),
+                "`=`",
+                &format!("write `let {} = <expression>;`", name.text),
+            )?;
             let value = parse_expr(input, cx)?;
             ItemKind::Let { name, value }
         }
@@ -258,7 +294,11 @@ fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize)
     };
     let semi_span = input.span();
     if !input.peek(Token![;]) {
-        let found = if input.is_empty() { "the end of the block".to_string() } else { format!("`{}`", input.cursor().token_tree().map(|(t, _)| t.to_string()).unwrap_or_default()) };
+        let found = if input.is_empty() {
+            "the end of the block".to_string()
+        } else {
+            format!("`{}`", input.cursor().token_tree().map(|(t, _)| t.to_string()).unwrap_or_default())
+        };
         return Err(fail(semi_span, format!("expected `;`, found {found}"), "expected `;` here", "end every statement with `;`"));
     }
     let semi: Token![;] = input.parse()?;
@@ -266,7 +306,8 @@ fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize)
     Ok(Some((Item { kind, span, doc: clean_doc(doc) }, semi.span.end().line)))
 }
 
-const STATEMENT_HELP: &str = "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force` and `require`, each ending with `;`";
+const STATEMENT_HELP: &str =
+    "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force` and `require`, each ending with `;`";
 
 fn expect_punct<T: syn::parse::Parse>(input: ParseStream, present: bool, what: &str, help: &str) -> syn::Result<T> {
     if present {
@@ -277,11 +318,11 @@ fn expect_punct<T: syn::parse::Parse>(input: ParseStream, present: bool, what: &
 
 fn expect_word(input: ParseStream, word: &str, help: &str) -> syn::Result<()> {
     let fork = input.fork();
-    if let Ok(i) = Ident::parse_any(&fork) {
-        if i == word {
-            Ident::parse_any(input)?;
-            return Ok(());
-        }
+    if let Ok(i) = Ident::parse_any(&fork)
+        && i == word
+    {
+        Ident::parse_any(input)?;
+        return Ok(());
     }
     Err(fail(input.span(), format!("expected `{word}`"), format!("expected `{word}` here"), help))
 }
@@ -293,15 +334,24 @@ fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> syn::Resul
         let coef = parse_expr(input, cx)?;
         let slot = if kw == "spring" { &mut spring } else { &mut damper };
         if slot.is_some() {
-            return Err(fail(kw.span(), format!("`{kw}` given twice"), "second coefficient", "give each of `spring` and `damper` at most once"));
+            return Err(fail(
+                kw.span(),
+                format!("`{kw}` given twice"),
+                "second coefficient",
+                "give each of `spring` and `damper` at most once",
+            ));
         }
         *slot = Some(coef);
         if input.peek(Token![,]) {
             input.parse::<Token![,]>()?;
-            let next = Ident::parse_any(input)
-                .ok()
-                .filter(|i| i == "spring" || i == "damper")
-                .ok_or_else(|| fail(input.span(), "expected `spring` or `damper` after `,`", "expected `spring` or `damper`", "write `spring K, damper C on <deflection>;`"))?;
+            let next = Ident::parse_any(input).ok().filter(|i| i == "spring" || i == "damper").ok_or_else(|| {
+                fail(
+                    input.span(),
+                    "expected `spring` or `damper` after `,`",
+                    "expected `spring` or `damper`",
+                    "write `spring K, damper C on <deflection>;`",
+                )
+            })?;
             kw = next;
             continue;
         }
@@ -314,24 +364,40 @@ fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> syn::Resul
 
 fn parse_decl(input: ParseStream, cx: &Cx, kind: DeclKind) -> syn::Result<ItemKind> {
     let name = parse_name(input, cx, &format!("a {}", kind.noun()))?;
-    expect_punct::<Token![:]>(input, input.peek(Token![:]) && !input.peek(Token![::]), "`:` and a unit", &format!("write `{} {}: <unit>;`, e.g. `: kg` or `: N*m/rad`", kind.keyword(), name.text))?;
+    expect_punct::<Token![:]>(
+        input,
+        input.peek(Token![:]) && !input.peek(Token![::]),
+        "`:` and a unit",
+        &format!("write `{} {}: <unit>;`, e.g. `: kg` or `: N*m/rad`", kind.keyword(), name.text),
+    )?;
     let unit = parse_unit(input, cx)?;
     Ok(ItemKind::Decl { kind, name, unit })
 }
 
 /// A declared or bound name: an identifier that is neither a Rust nor a DSL keyword.
 fn parse_name(input: ParseStream, cx: &Cx, what: &str) -> syn::Result<Name> {
-    let ident = Ident::parse_any(input)
-        .map_err(|_| fail(input.span(), format!("expected a name for {what}"), "expected an identifier", "names are identifiers such as `m_s` or `K_lf`"))?;
+    let ident = Ident::parse_any(input).map_err(|_| {
+        fail(input.span(), format!("expected a name for {what}"), "expected an identifier", "names are identifiers such as `m_s` or `K_lf`")
+    })?;
     let text = ident.to_string();
-    if text.starts_with("r#") {
-        return Err(fail(ident.span(), "raw identifiers are not allowed", "raw identifier", format!("rename it, e.g. `{}_`", &text[2..])));
+    if let Some(bare) = text.strip_prefix("r#") {
+        return Err(fail(ident.span(), "raw identifiers are not allowed", "raw identifier", format!("rename it, e.g. `{bare}_`")));
     }
     if RUST_KEYWORDS.contains(&text.as_str()) {
-        return Err(fail(ident.span(), format!("`{text}` is a Rust keyword and cannot name {what}"), "Rust keyword", format!("the name becomes a Rust identifier in the generated kernel; rename it, e.g. `{text}_`")));
+        return Err(fail(
+            ident.span(),
+            format!("`{text}` is a Rust keyword and cannot name {what}"),
+            "Rust keyword",
+            format!("the name becomes a Rust identifier in the generated kernel; rename it, e.g. `{text}_`"),
+        ));
     }
     if DSL_KEYWORDS.contains(&text.as_str()) {
-        return Err(fail(ident.span(), format!("`{text}` is a keyword of the model language and cannot name {what}"), "keyword", format!("rename it, e.g. `{text}_`")));
+        return Err(fail(
+            ident.span(),
+            format!("`{text}` is a keyword of the model language and cannot name {what}"),
+            "keyword",
+            format!("rename it, e.g. `{text}_`"),
+        ));
     }
     if text == "_" {
         return Err(fail(ident.span(), "`_` cannot be a name", "placeholder", "give it a descriptive name"));
@@ -397,11 +463,20 @@ fn parse_exponent(input: ParseStream, cx: &Cx) -> syn::Result<(i32, Span)> {
         if neg {
             input.parse::<Token![-]>()?;
         }
-        let lit: LitInt = input.parse().map_err(|_| fail(input.span(), "expected an integer exponent after `^`", "expected an integer", "exponents are integers, e.g. `^2` or `^-1`"))?;
+        let lit: LitInt = input.parse().map_err(|_| {
+            fail(
+                input.span(),
+                "expected an integer exponent after `^`",
+                "expected an integer",
+                "exponents are integers, e.g. `^2` or `^-1`",
+            )
+        })?;
         if !lit.suffix().is_empty() {
             return Err(fail(lit.span(), "numeric suffixes are not allowed", "suffix", "write the plain integer"));
         }
-        let n: i32 = lit.base10_parse().map_err(|_| fail(lit.span(), "exponent out of range", "too large", "use an exponent between -1000 and 1000"))?;
+        let n: i32 = lit
+            .base10_parse()
+            .map_err(|_| fail(lit.span(), "exponent out of range", "too large", "use an exponent between -1000 and 1000"))?;
         if n.abs() > 1000 {
             return Err(fail(lit.span(), "exponent out of range", "too large", "use an exponent between -1000 and 1000"));
         }
@@ -421,7 +496,12 @@ fn parse_exponent(input: ParseStream, cx: &Cx) -> syn::Result<(i32, Span)> {
 fn nested<T>(cx: &Cx, input: ParseStream, f: impl FnOnce(ParseStream) -> syn::Result<T>) -> syn::Result<T> {
     let d = cx.depth.get() + 1;
     if d > MAX_DEPTH {
-        return Err(fail(input.span(), "expression nested too deeply", "too deep", format!("use at most {MAX_DEPTH} levels of parentheses; name parts with `let`")));
+        return Err(fail(
+            input.span(),
+            "expression nested too deeply",
+            "too deep",
+            format!("use at most {MAX_DEPTH} levels of parentheses; name parts with `let`"),
+        ));
     }
     cx.depth.set(d);
     let r = f(input);
@@ -521,10 +601,21 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
             (l.base10_digits().to_string(), l.suffix().to_string(), l.span())
         };
         if !suffix.is_empty() {
-            return Err(fail(span, format!("numeric suffix `{suffix}` is not allowed"), "suffix", "numbers are exact rationals: write `2`, `0.5` or `1e-3` without a type suffix"));
+            return Err(fail(
+                span,
+                format!("numeric suffix `{suffix}` is not allowed"),
+                "suffix",
+                "numbers are exact rationals: write `2`, `0.5` or `1e-3` without a type suffix",
+            ));
         }
-        let q = Rational::parse_decimal(&digits)
-            .map_err(|_| fail(span, "number too large or too precise for exact arithmetic", "out of range", "numbers must fit a 128-bit exact fraction; use a parameter for very large or small values"))?;
+        let q = Rational::parse_decimal(&digits).map_err(|_| {
+            fail(
+                span,
+                "number too large or too precise for exact arithmetic",
+                "out of range",
+                "numbers must fit a 128-bit exact fraction; use a parameter for very large or small values",
+            )
+        })?;
         return Ok(Expr { kind: ExprKind::Number(q), span: cx.sp(span) });
     }
     if input.peek(Ident::peek_any) {

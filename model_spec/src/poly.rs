@@ -66,8 +66,18 @@ impl Ord for Monomial {
                 (None, Some(b)) => b,
                 (Some(a), Some(b)) => a.min(b),
             };
-            let ea = if sa == Some(sym) { i += 1; self.0[i - 1].1 } else { 0 };
-            let eb = if sb == Some(sym) { j += 1; o.0[j - 1].1 } else { 0 };
+            let ea = if sa == Some(sym) {
+                i += 1;
+                self.0[i - 1].1
+            } else {
+                0
+            };
+            let eb = if sb == Some(sym) {
+                j += 1;
+                o.0[j - 1].1
+            } else {
+                0
+            };
             match eb.cmp(&ea) {
                 Ordering::Equal => continue,
                 other => return other,
@@ -142,11 +152,8 @@ impl Monomial {
         if n == 0 {
             return Ok(Monomial::one());
         }
-        let f = self
-            .0
-            .iter()
-            .map(|&(s, e)| e.checked_mul(n).map(|e| (s, e)).ok_or(AlgebraError::Overflow))
-            .collect::<Result<Vec<_>, _>>()?;
+        let f =
+            self.0.iter().map(|&(s, e)| e.checked_mul(n).map(|e| (s, e)).ok_or(AlgebraError::Overflow)).collect::<Result<Vec<_>, _>>()?;
         Ok(Monomial(f))
     }
 

@@ -48,13 +48,13 @@ impl Dim {
     }
 
     /// Product (exponents add); `None` on exponent overflow.
-    pub fn mul(self, o: Dim) -> Option<Dim> {
+    pub fn checked_mul(self, o: Dim) -> Option<Dim> {
         Some(Dim::new(self.mass.checked_add(o.mass)?, self.length.checked_add(o.length)?, self.time.checked_add(o.time)?))
     }
 
     /// Quotient.
-    pub fn div(self, o: Dim) -> Option<Dim> {
-        self.mul(o.pow(-1)?)
+    pub fn checked_div(self, o: Dim) -> Option<Dim> {
+        self.checked_mul(o.pow(-1)?)
     }
 
     /// Integer power.
@@ -125,8 +125,8 @@ mod tests {
     fn derived_units() {
         let n = Dim::named("N").unwrap();
         let m = Dim::named("m").unwrap();
-        assert_eq!(n.mul(m), Some(Dim::JOULE));
-        assert_eq!(Dim::JOULE.div(Dim::SECOND), Some(Dim::WATT));
+        assert_eq!(n.checked_mul(m), Some(Dim::JOULE));
+        assert_eq!(Dim::JOULE.checked_div(Dim::SECOND), Some(Dim::WATT));
         assert_eq!(Dim::named("rad"), Some(Dim::ONE));
         assert_eq!(Dim::JOULE.to_string(), "kg·m²·s⁻² (J)");
         assert_eq!(Dim::new(1, 0, -2).to_string(), "kg·s⁻² (N/m)");

@@ -33,9 +33,15 @@ case!(nonlinear_product, &with_head("    spring k on x * th;\n"));
 case!(unit_mismatch_mass, &with_head("    mass k on x;\n"));
 case!(unit_mismatch_spring, &with_head("    spring k on th;\n"));
 case!(unit_mismatch_damper, &with_head("    damper k on x;\n"));
-case!(unit_mismatch_force, "model m {\n    param J: kg*m^2;\n    coord th: rad;\n    input F: N;\n    mass J on th;\n    force F along th;\n}\n");
+case!(
+    unit_mismatch_force,
+    "model m {\n    param J: kg*m^2;\n    coord th: rad;\n    input F: N;\n    mass J on th;\n    force F along th;\n}\n"
+);
 case!(unit_mismatch_in_sum, &with_head("    spring k on x + th;\n"));
-case!(coordinate_without_mass, "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    coord y: m;\n    mass m1 on x;\n    spring k on x - y;\n}\n");
+case!(
+    coordinate_without_mass,
+    "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    coord y: m;\n    mass m1 on x;\n    spring k on x - y;\n}\n"
+);
 case!(division_by_sum, &with_head("    param m2: kg;\n    spring k*m1/(m1 + m2) on x;\n"));
 case!(division_by_zero, &with_head("    spring k/0 on x;\n"));
 case!(unterminated_input, "model m {\n    param m1: kg;\n    coord x: m;\n    mass m1 on x;\n");
@@ -56,15 +62,15 @@ case!(force_magnitude_not_input, &with_head("    force k*x along x;\n"));
 case!(require_unit_mismatch, &with_head("    require m1 == k;\n"));
 case!(numeric_suffix, &with_head("    spring 2.0f64*k on x;\n"));
 case!(missing_model_keyword, "param m1: kg;\n");
-case!(unused_parameter_and_input_warn, "model m {\n    param m1: kg;\n    param spare: m;\n    coord x: m;\n    input u: m;\n    mass m1 on x;\n}\n");
+case!(
+    unused_parameter_and_input_warn,
+    "model m {\n    param m1: kg;\n    param spare: m;\n    coord x: m;\n    input u: m;\n    mass m1 on x;\n}\n"
+);
 case!(
     independent_errors_reported_together,
     &with_head("    spring k on x - uu;\n    damper k on x;\n    mass m1 on x*th;\n    spring q on x;\n")
 );
-case!(
-    syntax_errors_reported_together,
-    "model m {\n    param m1 kg;\n    coord x: m;\n    mass m1 x;\n    spring on on x;\n}\n"
-);
+case!(syntax_errors_reported_together, "model m {\n    param m1 kg;\n    coord x: m;\n    mass m1 x;\n    spring on on x;\n}\n");
 
 #[test]
 fn locations_name_file_line_and_column() {

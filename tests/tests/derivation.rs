@@ -51,18 +51,8 @@ fn single_truck_reproduces_section_3_1() {
         ],
     );
     // Eqs. (16), (25), (38) with K_l = K1 + K2 (4b), K_b = K3 + K4 (24).
-    assert_matrix(
-        &c,
-        "K",
-        &c.system.k,
-        &[&["K1 + K2", "0", "0"], &["0", "K3 + K4", "-(K3 + K4)"], &["0", "-(K3 + K4)", "K3 + K4 + K_c"]],
-    );
-    assert_matrix(
-        &c,
-        "C",
-        &c.system.c,
-        &[&["C1 + C2", "0", "0"], &["0", "C3 + C4", "-(C3 + C4)"], &["0", "-(C3 + C4)", "C3 + C4 + C_c"]],
-    );
+    assert_matrix(&c, "K", &c.system.k, &[&["K1 + K2", "0", "0"], &["0", "K3 + K4", "-(K3 + K4)"], &["0", "-(K3 + K4)", "K3 + K4 + K_c"]]);
+    assert_matrix(&c, "C", &c.system.c, &[&["C1 + C2", "0", "0"], &["0", "C3 + C4", "-(C3 + C4)"], &["0", "-(C3 + C4)", "C3 + C4 + C_c"]]);
     // Inputs: y_b, psi_c, F9..F16. Right-hand sides of (16), (25), (38).
     assert_matrix(
         &c,
