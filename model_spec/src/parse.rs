@@ -399,6 +399,14 @@ fn parse_name(input: ParseStream, cx: &Cx, what: &str) -> syn::Result<Name> {
             format!("rename it, e.g. `{text}_`"),
         ));
     }
+    if text.starts_with("__") {
+        return Err(fail(
+            ident.span(),
+            format!("`{text}`: names starting with `__` are reserved"),
+            "reserved prefix",
+            "the generated kernel uses `__` names for its temporaries; rename it",
+        ));
+    }
     if text == "_" {
         return Err(fail(ident.span(), "`_` cannot be a name", "placeholder", "give it a descriptive name"));
     }

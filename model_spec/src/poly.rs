@@ -164,7 +164,7 @@ impl Monomial {
 }
 
 /// A canonical Laurent polynomial; see the module documentation.
-#[derive(Clone, PartialEq, Eq, Hash, Default)]
+#[derive(Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
 pub struct Poly {
     terms: BTreeMap<Monomial, Rational>,
 }

@@ -1,0 +1,96 @@
+//! The interface every generated kernel implements, so analysis can be generic over models.
+
+/// A generated model: names, sizes, parameter handling and `assemble`.
+pub trait Model {
+    /// Parameter values (fields named as in the model).
+    type Params: Copy + Default + core::fmt::Debug;
+    /// M, C, K, B0, B1 as fixed-size arrays.
+    type Matrices: Copy + Default + core::fmt::Debug;
+    /// Why a parameter set was rejected.
+    type Error: Copy + core::fmt::Debug + core::fmt::Display;
+    /// Model name.
+    const NAME: &'static str;
+    /// Number of coordinates.
+    const N: usize;
+    /// Number of inputs.
+    const NU: usize;
+    /// Coordinate names (rows and columns of M, C, K).
+    const COORDS: &'static [&'static str];
+    /// Input names (columns of B0, B1).
+    const INPUTS: &'static [&'static str];
+    /// Parameter names (order of `params_from_slice`).
+    const PARAMS: &'static [&'static str];
+    /// Parameter units.
+    const PARAM_UNITS: &'static [&'static str];
+
+    /// Checks a parameter set.
+    fn validate(p: &Self::Params) -> Result<(), Self::Error>;
+    /// Writes every entry of the matrices.
+    fn assemble(p: &Self::Params, out: &mut Self::Matrices);
+    /// Parameters from values in `PARAMS` order.
+    fn params_from_slice(v: &[f64]) -> Option<Self::Params>;
+    /// Sets one parameter by name; `false` if there is none.
+    fn set_param(p: &mut Self::Params, name: &str, value: f64) -> bool;
+    /// A parameter by name.
+    fn get_param(p: &Self::Params, name: &str) -> Option<f64>;
+    /// M, row-major (N×N).
+    fn m(x: &Self::Matrices) -> &[f64];
+    /// C, row-major (N×N).
+    fn c(x: &Self::Matrices) -> &[f64];
+    /// K, row-major (N×N).
+    fn k(x: &Self::Matrices) -> &[f64];
+    /// B0, row-major (N×NU).
+    fn b0(x: &Self::Matrices) -> &[f64];
+    /// B1, row-major (N×NU).
+    fn b1(x: &Self::Matrices) -> &[f64];
+}
+
+/// Implements [`Model`] for `generated::$m::Kernel` (used by the generated `mod.rs`).
+#[macro_export]
+#[doc(hidden)]
+macro_rules! impl_model {
+    ($m:ident) => {
+        impl $crate::Model for $crate::generated::$m::Kernel {
+            type Params = $crate::generated::$m::Params;
+            type Matrices = $crate::generated::$m::Matrices;
+            type Error = $crate::generated::$m::ParamError;
+            const NAME: &'static str = $crate::generated::$m::MODEL;
+            const N: usize = $crate::generated::$m::N;
+            const NU: usize = $crate::generated::$m::NU;
+            const COORDS: &'static [&'static str] = &$crate::generated::$m::COORDS;
+            const INPUTS: &'static [&'static str] = &$crate::generated::$m::INPUTS;
+            const PARAMS: &'static [&'static str] = &$crate::generated::$m::PARAMS;
+            const PARAM_UNITS: &'static [&'static str] = &$crate::generated::$m::PARAM_UNITS;
+            fn validate(p: &Self::Params) -> Result<(), Self::Error> {
+                p.validate()
+            }
+            fn assemble(p: &Self::Params, out: &mut Self::Matrices) {
+                $crate::generated::$m::assemble(p, out)
+            }
+            fn params_from_slice(v: &[f64]) -> Option<Self::Params> {
+                $crate::generated::$m::Params::from_slice(v)
+            }
+            fn set_param(p: &mut Self::Params, name: &str, value: f64) -> bool {
+                p.set(name, value)
+            }
+            fn get_param(p: &Self::Params, name: &str) -> Option<f64> {
+                p.get(name)
+            }
+            fn m(x: &Self::Matrices) -> &[f64] {
+                x.m.as_flattened()
+            }
+            fn c(x: &Self::Matrices) -> &[f64] {
+                x.c.as_flattened()
+            }
+            fn k(x: &Self::Matrices) -> &[f64] {
+                x.k.as_flattened()
+            }
+            fn b0(x: &Self::Matrices) -> &[f64] {
+                x.b0.as_flattened()
+            }
+            fn b1(x: &Self::Matrices) -> &[f64] {
+                x.b1.as_flattened()
+            }
+        }
+    };
+}
