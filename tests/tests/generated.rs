@@ -1,0 +1,146 @@
+//! The committed kernels: current (byte for byte), snapshot-reviewed, equal to the
+//! symbolic system, allocation-free, and the same code the proc-macro expands to.
+
+use kernels::Model;
+use kernels::generated::{single_truck_lateral as truck, two_mass_chain as chain};
+use model_spec::Compiled;
+use proptest::prelude::*;
+
+fn root() -> std::path::PathBuf {
+    xtask::workspace_root()
+}
+
+fn bundled(name: &str) -> Compiled {
+    model_spec::compile_path(&root().join(xtask::MODELS_DIR).join(format!("{name}.eom"))).unwrap_or_else(|r| panic!("{r}"))
+}
+
+#[test]
+fn committed_kernels_are_current() {
+    let out = xtask::generate_all(&root()).unwrap();
+    assert!(out.failures.is_empty(), "a bundled model fails to compile");
+    assert!(!out.models.is_empty());
+    let mut stale = Vec::new();
+    for (path, text) in out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]) {
+        match std::fs::read_to_string(root().join(path)) {
+            Ok(old) if &old == text => {}
+            _ => stale.push(path.display().to_string()),
+        }
+    }
+    stale.extend(xtask::orphans(&root(), &out).unwrap().iter().map(|p| format!("{} (orphan)", p.display())));
+    assert!(stale.is_empty(), "stale generated files (run `cargo xtask gen`): {stale:?}");
+}
+
+#[test]
+fn generation_is_deterministic() {
+    let a = xtask::generate_all(&root()).unwrap();
+    let b = xtask::generate_all(&root()).unwrap();
+    for (x, y) in a.models.iter().zip(&b.models) {
+        assert_eq!(x.files[0].1, y.files[0].1);
+        assert_eq!(x.files[1].1, y.files[1].1);
+    }
+}
+
+#[test]
+fn snapshots_of_kernels_and_listings() {
+    let out = xtask::generate_all(&root()).unwrap();
+    for m in &out.models {
+        insta::assert_snapshot!(format!("{}_kernel", m.name), &m.files[0].1);
+        insta::assert_snapshot!(format!("{}_equations", m.name), &m.files[1].1);
+    }
+}
+
+#[test]
+fn editing_a_coefficient_makes_the_kernel_stale() {
+    // The staleness check compares model-derived text: a changed coefficient changes the kernel.
+    let path = root().join(xtask::MODELS_DIR).join("two_mass_chain.eom");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let edited = text.replace("mass m2 on x2;", "mass 2*m2 on x2;");
+    assert_ne!(text, edited);
+    let a = codegen::generate(&model_spec::compile("x.eom", &text).unwrap(), "x.eom");
+    let b = codegen::generate(&model_spec::compile("x.eom", &edited).unwrap(), "x.eom");
+    assert_ne!(a.kernel, b.kernel);
+    assert_ne!(a.listing, b.listing);
+}
+
+mod via_macro {
+    eom_macros::include_model!("../model_spec/models/two_mass_chain.eom");
+}
+
+#[test]
+fn macro_expands_to_the_committed_items() {
+    let c = bundled("two_mass_chain");
+    let (items, _) = codegen::items_source(&c);
+    let committed = std::fs::read_to_string(root().join(xtask::GENERATED_DIR).join("two_mass_chain.rs")).unwrap();
+    assert!(committed.ends_with(&items), "the file's items are what the macro expands to");
+    let p = via_macro::Params { m1: 1.5, m2: 2.5, k1: 3.0, k2: 4.0, c1: 0.5, c2: 0.25 };
+    let mut a = via_macro::Matrices::zeros();
+    via_macro::assemble(&p, &mut a);
+    let q = chain::Params::from_slice(&p.to_array()).unwrap();
+    let mut b = chain::Matrices::zeros();
+    chain::assemble(&q, &mut b);
+    assert_eq!(a.k, b.k);
+    assert_eq!(a.m, b.m);
+    assert_eq!(via_macro::COORDS, chain::COORDS);
+}
+
+/// Compares a kernel's matrices with the symbolic system evaluated entry by entry.
+fn matches_symbolic<M: Model>(c: &Compiled, values: &[f64]) -> Result<(), TestCaseError> {
+    let p = M::params_from_slice(values).unwrap();
+    let mut out = M::Matrices::default();
+    M::assemble(&p, &mut out);
+    let names = c.model.param_names();
+    for (label, sym, got) in [
+        ("M", &c.system.m, M::m(&out)),
+        ("C", &c.system.c, M::c(&out)),
+        ("K", &c.system.k, M::k(&out)),
+        ("B0", &c.system.b0, M::b0(&out)),
+        ("B1", &c.system.b1, M::b1(&out)),
+    ] {
+        prop_assert_eq!(got.len(), sym.rows() * sym.cols());
+        for i in 0..sym.rows() {
+            for j in 0..sym.cols() {
+                let e = sym.get(i, j);
+                let (want, scale) = (e.eval(values), e.eval_abs(values));
+                let g = got[i * sym.cols() + j];
+                prop_assert!((g - want).abs() <= 1e-12 * scale, "{}[{}][{}] = {} vs {} ({})", label, i, j, g, want, e.display(&names));
+            }
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #[test]
+    fn chain_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, chain::NP)) {
+        matches_symbolic::<chain::Kernel>(&bundled("two_mass_chain"), &v)?;
+    }
+
+    #[test]
+    fn truck_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, truck::NP)) {
+        matches_symbolic::<truck::Kernel>(&bundled("single_truck_lateral"), &v)?;
+    }
+}
+
+#[test]
+fn trait_exposes_names_in_model_order() {
+    assert_eq!(<truck::Kernel as Model>::N, 3);
+    assert_eq!(<truck::Kernel as Model>::COORDS, ["y_s", "psi_s", "psi_b"]);
+    assert_eq!(<chain::Kernel as Model>::INPUTS, ["u", "F"]);
+    assert_eq!(<chain::Kernel as Model>::NAME, "two_mass_chain");
+}
+
+#[test]
+fn validate_names_the_bad_parameter() {
+    let good = chain::Params { m1: 1.0, m2: 1.0, k1: 1.0, k2: 1.0, c1: 0.0, c2: 0.0 };
+    assert_eq!(good.validate(), Ok(()));
+    let nan = chain::Params { k2: f64::NAN, ..good };
+    assert!(matches!(nan.validate(), Err(chain::ParamError::NotFinite { name: "k2", .. })));
+    let neg = chain::Params { m2: -1.0, ..good };
+    let err = neg.validate().unwrap_err();
+    assert_eq!(err, chain::ParamError::NotPositive { name: "m2", value: -1.0 });
+    assert!(err.to_string().contains("`m2`"));
+    let mut p = good;
+    assert!(p.set("k1", 7.0) && p.get("k1") == Some(7.0));
+    assert!(!p.set("nope", 1.0));
+    assert!(chain::Params::from_slice(&[1.0]).is_none());
+}

@@ -1,0 +1,73 @@
+//! `assemble` allocates nothing: a counting global allocator watches it.
+// A global allocator is `unsafe impl` by nature; it only forwards to `System` and counts.
+#![allow(unsafe_code)]
+
+use kernels::Model;
+use kernels::generated::{single_truck_lateral as truck, two_mass_chain as chain};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made on this thread while `f` runs.
+fn allocations_in(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+fn assemble_many<M: Model>(values: &[f64]) -> usize {
+    let p = M::params_from_slice(values).unwrap();
+    let mut out = M::Matrices::default();
+    allocations_in(|| {
+        for _ in 0..1000 {
+            M::assemble(std::hint::black_box(&p), &mut out);
+        }
+        std::hint::black_box(&out);
+    })
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // Guard against a counter that cannot fail.
+    assert!(allocations_in(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+}
+
+#[test]
+fn assemble_does_not_allocate() {
+    assert_eq!(assemble_many::<chain::Kernel>(&[1.0; chain::NP]), 0);
+    assert_eq!(assemble_many::<truck::Kernel>(&[1.5; truck::NP]), 0);
+}
+
+#[test]
+fn validate_does_not_allocate() {
+    let p = truck::Params::from_slice(&[2.0; truck::NP]).unwrap();
+    assert_eq!(allocations_in(|| assert!(std::hint::black_box(&p).validate().is_ok())), 0);
+}
