@@ -136,8 +136,11 @@ impl Model {
     pub fn param_expr(&self, text: &str) -> Result<Poly, crate::diag::Report> {
         let file = SourceFile::new("<expression>", text);
         let report = |diagnostics| crate::diag::Report { file: file.clone(), diagnostics };
-        let tokens = crate::lex::tokenize(&file).map_err(|d| report(vec![d]))?;
-        let expr = crate::parse::parse_standalone_expr(&file, tokens).map_err(report)?;
+        let expr = crate::on_parser_thread(&file, || {
+            let tokens = crate::lex::tokenize(&file).map_err(|d| vec![d])?;
+            crate::parse::parse_standalone_expr(&file, tokens)
+        })
+        .map_err(report)?;
         let mut names = HashMap::new();
         for (i, p) in self.params.iter().enumerate() {
             names.insert(p.name.clone(), Binding::Param(i));

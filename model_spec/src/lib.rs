@@ -32,12 +32,30 @@ pub struct Compiled {
     pub warnings: Report,
 }
 
+/// Runs `f` (which lexes and parses with proc-macro2) on a scoped thread of its own.
+///
+/// proc-macro2 keeps the text of every parsed source in a thread-local map for the
+/// life of the thread; a short-lived thread frees it, so a long-running tool that
+/// compiles thousands of models does not grow. A panic there (a bug) comes back as
+/// an internal-error diagnostic instead of unwinding through the caller.
+pub(crate) fn on_parser_thread<T: Send>(file: &SourceFile, f: impl FnOnce() -> Result<T, Vec<Diagnostic>> + Send) -> Result<T, Vec<Diagnostic>> {
+    std::thread::scope(|s| match s.spawn(f).join() {
+        Ok(r) => r,
+        Err(_) => Err(vec![Diagnostic::error(file.end_span(), "internal error: the parser panicked on this input")
+            .with_label("while reading this file")
+            .with_help("this is a bug in model_spec; please report it with the model file")]),
+    })
+}
+
 /// Parses and checks a model without deriving its matrices.
 pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
     let file = SourceFile::new(file_name, text);
     let report = |diagnostics| Report { file: file.clone(), diagnostics };
-    let tokens = lex::tokenize(&file).map_err(|d| report(vec![d]))?;
-    let ast = parse::parse_file(&file, tokens).map_err(report)?;
+    let ast = on_parser_thread(&file, || {
+        let tokens = lex::tokenize(&file).map_err(|d| vec![d])?;
+        parse::parse_file(&file, tokens)
+    })
+    .map_err(report)?;
     let (model, warnings) = elab::elaborate(&ast, &file).map_err(report)?;
     Ok((model, report(warnings)))
 }

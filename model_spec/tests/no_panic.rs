@@ -81,6 +81,7 @@ fn exercise(src: &str) {
         }
         Err(r) => {
             assert!(r.has_errors(), "an Err report must hold an error");
+            assert!(!r.diagnostics.iter().any(|d| d.message.starts_with("internal error")), "the parser panicked on {src:?}");
             for d in &r.diagnostics {
                 assert!(d.span.lo <= d.span.hi && d.span.hi <= src.len(), "span {:?} outside a text of {} bytes", d.span, src.len());
                 assert!(src.is_char_boundary(d.span.lo) && src.is_char_boundary(d.span.hi), "span {:?} splits a character", d.span);

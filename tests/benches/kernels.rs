@@ -1,0 +1,39 @@
+//! `assemble` per bundled model, and the whole generator (parse + derive + codegen) per model.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use kernels::Model;
+use kernels::generated::{single_truck_lateral as truck, two_mass_chain as chain};
+use std::hint::black_box;
+
+fn assemble<M: Model>(c: &mut Criterion, values: &[f64]) {
+    let p = M::params_from_slice(values).expect("parameter count");
+    let mut out = M::Matrices::default();
+    c.bench_function(&format!("assemble/{}", M::NAME), |b| {
+        b.iter(|| {
+            M::assemble(black_box(&p), &mut out);
+            black_box(&out);
+        })
+    });
+}
+
+fn kernels(c: &mut Criterion) {
+    assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
+    assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
+}
+
+fn generator(c: &mut Criterion) {
+    let root = xtask::workspace_root();
+    for path in xtask::model_files(&root.join(xtask::MODELS_DIR)).expect("models directory") {
+        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
+        let text = std::fs::read_to_string(&path).expect("model file");
+        c.bench_function(&format!("generate/{name}"), |b| {
+            b.iter(|| {
+                let compiled = model_spec::compile("bench.eom", black_box(&text)).expect("bundled model compiles");
+                black_box(codegen::generate(&compiled, "bench.eom"))
+            })
+        });
+    }
+}
+
+criterion_group!(benches, kernels, generator);
+criterion_main!(benches);
