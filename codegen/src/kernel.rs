@@ -78,7 +78,7 @@ pub fn kernel_items(c: &Compiled) -> (TokenStream, Stats) {
     });
     let positive = model.params.iter().zip(&fields).filter(|(s, _)| is_inertia(s)).map(|(s, f)| {
         let name = &s.name;
-        quote!(if !(self.#f > 0.0) { return Err(ParamError::NotPositive { name: #name, value: self.#f }); })
+        quote!(if self.#f <= 0.0 { return Err(ParamError::NotPositive { name: #name, value: self.#f }); })
     });
     let access = |s: u32| {
         let f = &fields[s as usize];
@@ -270,6 +270,7 @@ pub fn kernel_items(c: &Compiled) -> (TokenStream, Stats) {
             /// Rejects non-finite values, non-positive masses and inertias, and violated relations.
             pub fn validate(&self) -> Result<(), ParamError> {
                 #(#finite)*
+                // Values are finite from here on, so `<= 0.0` also catches nothing else.
                 #(#positive)*
                 #(#relations)*
                 Ok(())

@@ -177,10 +177,10 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         let _ = writeln!(s, "### {label} ({} non-zero)", m.nonzeros());
         let _ = writeln!(s);
         for i in 0..m.rows() {
-            for j in 0..m.cols() {
+            for (j, col) in cols.iter().enumerate() {
                 let p = m.get(i, j);
                 if !p.is_zero() {
-                    let _ = writeln!(s, "{label}[{}, {}] = {}", model.coords[i].name, cols[j].name, p.display(&names));
+                    let _ = writeln!(s, "{label}[{}, {}] = {}", model.coords[i].name, col.name, p.display(&names));
                 }
             }
         }

@@ -520,55 +520,55 @@ impl Params {
                 value: self.w,
             });
         }
-        if !(self.m1 > 0.0) {
+        if self.m1 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "m1",
                 value: self.m1,
             });
         }
-        if !(self.m2 > 0.0) {
+        if self.m2 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "m2",
                 value: self.m2,
             });
         }
-        if !(self.m3 > 0.0) {
+        if self.m3 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "m3",
                 value: self.m3,
             });
         }
-        if !(self.m4 > 0.0) {
+        if self.m4 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "m4",
                 value: self.m4,
             });
         }
-        if !(self.J1 > 0.0) {
+        if self.J1 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "J1",
                 value: self.J1,
             });
         }
-        if !(self.J2 > 0.0) {
+        if self.J2 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "J2",
                 value: self.J2,
             });
         }
-        if !(self.J3 > 0.0) {
+        if self.J3 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "J3",
                 value: self.J3,
             });
         }
-        if !(self.J4 > 0.0) {
+        if self.J4 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "J4",
                 value: self.J4,
             });
         }
-        if !(self.J5 > 0.0) {
+        if self.J5 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "J5",
                 value: self.J5,

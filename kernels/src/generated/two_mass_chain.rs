@@ -195,13 +195,13 @@ impl Params {
                 value: self.c2,
             });
         }
-        if !(self.m1 > 0.0) {
+        if self.m1 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "m1",
                 value: self.m1,
             });
         }
-        if !(self.m2 > 0.0) {
+        if self.m2 <= 0.0 {
             return Err(ParamError::NotPositive {
                 name: "m2",
                 value: self.m2,
