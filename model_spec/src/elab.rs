@@ -280,6 +280,7 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
     // Pass 2: lets, elements and relations in source order.
     let mut elements = Vec::new();
     let mut requires = Vec::new();
+    let mut mass_failed = false;
     for item in &ast.items {
         match &item.kind {
             ItemKind::Decl { .. } => {}
@@ -295,8 +296,9 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
                 };
             }
             ItemKind::Mass { coef, on } => {
-                if let Ok(e) = el.element("mass", coef, on, item.span, ElementKind::Mass) {
-                    elements.push(e);
+                match el.element("mass", coef, on, item.span, ElementKind::Mass) {
+                    Ok(e) => elements.push(e),
+                    Err(()) => mass_failed = true,
                 }
             }
             ItemKind::SpringDamper { spring, damper, on } => {
@@ -321,7 +323,10 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         }
     }
 
-    el.check_masses(&elements);
+    if !mass_failed {
+        // A failed mass statement would make "no mass" errors a mere echo of it.
+        el.check_masses(&elements);
+    }
     if !el.diags.iter().any(Diagnostic::is_error) {
         // Unused-symbol warnings are noise while elements are failing.
         el.warn_unused(&elements, &requires);
