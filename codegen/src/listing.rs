@@ -165,6 +165,14 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         let _ = writeln!(s, "{}: {} = {}", coord.name, join(&lhs), join(&rhs));
         let _ = writeln!(s);
     }
+    if !model.requires.is_empty() {
+        let _ = writeln!(s, "## Parameter relations (checked by `Params::validate`)");
+        let _ = writeln!(s);
+        for r in &model.requires {
+            let _ = writeln!(s, "- {}", r.text);
+        }
+        let _ = writeln!(s);
+    }
     let _ = writeln!(s, "## Non-zero entries");
     for (label, m, cols) in [
         ("M", &c.system.m, &model.coords),

@@ -33,6 +33,12 @@ fn main() -> ExitCode {
     }
 }
 
+/// Prints a line; a closed pipe (`cargo xtask gen | head -1`) must not stop the generation.
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stdout(), "{line}");
+}
+
 fn report_failures(out: &Outputs) -> bool {
     for r in &out.failures {
         r.eprint();
@@ -79,7 +85,7 @@ fn gen_cmd(args: &[String]) -> Result<bool, String> {
                     for (path, text) in &m.files {
                         changed |= write_if_changed(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
                     }
-                    println!("{}", summary(&m.name, &m.stats, if changed { "written" } else { "unchanged" }));
+                    say(&summary(&m.name, &m.stats, if changed { "written" } else { "unchanged" }));
                     Ok(true)
                 }
                 Err(r) => {
@@ -105,13 +111,13 @@ fn gen_bundled() -> Result<bool, String> {
         for (path, text) in &m.files {
             changed |= write_if_changed(&root.join(path), text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         }
-        println!("{}", summary(&m.name, &m.stats, if changed { "written" } else { "unchanged" }));
+        say(&summary(&m.name, &m.stats, if changed { "written" } else { "unchanged" }));
     }
     let (path, text) = &out.module;
     write_if_changed(&root.join(path), text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     for orphan in orphans(&root, &out).map_err(|e| e.to_string())? {
         std::fs::remove_file(root.join(&orphan)).map_err(|e| format!("cannot remove {}: {e}", orphan.display()))?;
-        println!("removed {} (no model produces it)", orphan.display());
+        say(&format!("removed {} (no model produces it)", orphan.display()));
     }
     Ok(true)
 }
@@ -135,7 +141,7 @@ fn check_cmd() -> Result<bool, String> {
         stale.push(format!("{} is produced by no model", orphan.display()));
     }
     if stale.is_empty() {
-        println!("{} models, generated files up to date", out.models.len());
+        say(&format!("{} models, generated files up to date", out.models.len()));
         return Ok(true);
     }
     for s in &stale {
