@@ -1,0 +1,172 @@
+//! Parameter sets as TOML: keys are the model's parameter names, plus a `[meta]` table
+//! with `name`, `description` and `sources`. Every problem is a named [`ParamFileError`];
+//! nothing here panics, and nothing is returned unless the whole set is valid.
+
+use crate::Model;
+use std::fmt;
+
+/// A loaded, validated parameter set.
+#[derive(Debug, Clone)]
+pub struct ParamFile<M: Model> {
+    /// `[meta] name`.
+    pub name: String,
+    /// `[meta] description`.
+    pub description: String,
+    /// `[meta] sources`.
+    pub sources: Vec<String>,
+    /// The values, validated by the model's `validate`.
+    pub params: M::Params,
+}
+
+/// Why a parameter file was rejected.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamFileError {
+    /// The file could not be read.
+    Io { path: String, message: String },
+    /// Not valid TOML.
+    Syntax { path: String, message: String },
+    /// A key that is not a parameter of the model.
+    UnknownKey { path: String, key: String, suggestion: Option<String> },
+    /// Parameters the file does not give.
+    MissingKeys { path: String, keys: Vec<String> },
+    /// A value that is not a number.
+    NotANumber { path: String, key: String, found: String },
+    /// NaN or an infinity.
+    NotFinite { path: String, key: String },
+    /// A malformed `[meta]` table.
+    BadMeta { path: String, message: String },
+    /// The model's validation failed (non-positive mass, violated relation, …).
+    Invalid { path: String, message: String },
+}
+
+impl fmt::Display for ParamFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ParamFileError::Io { path, message } => write!(f, "{path}: cannot read: {message}"),
+            ParamFileError::Syntax { path, message } => write!(f, "{path}: not valid TOML: {}", message.trim_end()),
+            ParamFileError::UnknownKey { path, key, suggestion: Some(s) } => write!(f, "{path}: unknown parameter `{key}` (did you mean `{s}`?)"),
+            ParamFileError::UnknownKey { path, key, suggestion: None } => write!(f, "{path}: unknown parameter `{key}`"),
+            ParamFileError::MissingKeys { path, keys } => write!(f, "{path}: missing parameters: {}", keys.join(", ")),
+            ParamFileError::NotANumber { path, key, found } => write!(f, "{path}: parameter `{key}` must be a number, found {found}"),
+            ParamFileError::NotFinite { path, key } => write!(f, "{path}: parameter `{key}` is not finite"),
+            ParamFileError::BadMeta { path, message } => write!(f, "{path}: [meta]: {message}"),
+            ParamFileError::Invalid { path, message } => write!(f, "{path}: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for ParamFileError {}
+
+impl ParamFileError {
+    /// A short machine-readable name of the error kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ParamFileError::Io { .. } => "io",
+            ParamFileError::Syntax { .. } => "syntax",
+            ParamFileError::UnknownKey { .. } => "unknown-key",
+            ParamFileError::MissingKeys { .. } => "missing-keys",
+            ParamFileError::NotANumber { .. } => "not-a-number",
+            ParamFileError::NotFinite { .. } => "not-finite",
+            ParamFileError::BadMeta { .. } => "bad-meta",
+            ParamFileError::Invalid { .. } => "invalid",
+        }
+    }
+}
+
+fn type_name(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => format!("the string {s:?}"),
+        toml::Value::Boolean(b) => format!("the boolean {b}"),
+        toml::Value::Array(_) => "an array".into(),
+        toml::Value::Table(_) => "a table".into(),
+        toml::Value::Datetime(d) => format!("the date {d}"),
+        toml::Value::Integer(_) | toml::Value::Float(_) => "a number".into(),
+    }
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+fn meta_string(t: &toml::Table, key: &str, path: &str) -> Result<String, ParamFileError> {
+    match t.get(key) {
+        None => Ok(String::new()),
+        Some(toml::Value::String(s)) => Ok(s.clone()),
+        Some(v) => Err(ParamFileError::BadMeta { path: path.into(), message: format!("`{key}` must be a string, found {}", type_name(v)) }),
+    }
+}
+
+/// Parses and validates a parameter set for model `M`; `path` names it in errors.
+pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFileError> {
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
+    let mut params = M::Params::default();
+    let mut seen = vec![false; M::PARAMS.len()];
+    let (mut name, mut description, mut sources) = (String::new(), String::new(), Vec::new());
+    for (key, value) in &table {
+        if key == "meta" {
+            let toml::Value::Table(meta) = value else {
+                return Err(ParamFileError::BadMeta { path: path.into(), message: "`meta` must be a table".into() });
+            };
+            for k in meta.keys() {
+                if !["name", "description", "sources"].contains(&k.as_str()) {
+                    let hint = if M::PARAMS.contains(&k.as_str()) {
+                        "; parameters must come before the [meta] table (in TOML every key after a table header belongs to that table)"
+                    } else {
+                        ""
+                    };
+                    return Err(ParamFileError::BadMeta { path: path.into(), message: format!("unknown key `{k}` (expected name, description, sources){hint}") });
+                }
+            }
+            name = meta_string(meta, "name", path)?;
+            description = meta_string(meta, "description", path)?;
+            sources = match meta.get("sources") {
+                None => Vec::new(),
+                Some(toml::Value::Array(items)) => items
+                    .iter()
+                    .map(|v| match v {
+                        toml::Value::String(s) => Ok(s.clone()),
+                        other => Err(ParamFileError::BadMeta { path: path.into(), message: format!("`sources` must hold strings, found {}", type_name(other)) }),
+                    })
+                    .collect::<Result<_, _>>()?,
+                Some(v) => return Err(ParamFileError::BadMeta { path: path.into(), message: format!("`sources` must be an array of strings, found {}", type_name(v)) }),
+            };
+            continue;
+        }
+        let Some(i) = M::PARAMS.iter().position(|p| p == key) else {
+            let suggestion = M::PARAMS.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
+            return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
+        };
+        let x = match value {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(n) => *n as f64,
+            other => return Err(ParamFileError::NotANumber { path: path.into(), key: key.clone(), found: type_name(other) }),
+        };
+        if !x.is_finite() {
+            return Err(ParamFileError::NotFinite { path: path.into(), key: key.clone() });
+        }
+        M::set_param(&mut params, key, x);
+        seen[i] = true;
+    }
+    let missing: Vec<String> = M::PARAMS.iter().zip(&seen).filter(|(_, s)| !**s).map(|(p, _)| p.to_string()).collect();
+    if !missing.is_empty() {
+        return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
+    }
+    M::validate(&params).map_err(|e| ParamFileError::Invalid { path: path.into(), message: e.to_string() })?;
+    Ok(ParamFile { name, description, sources, params })
+}
+
+/// Reads and parses a parameter file.
+pub fn load<M: Model>(path: &std::path::Path) -> Result<ParamFile<M>, ParamFileError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ParamFileError::Io { path: shown.clone(), message: e.to_string() })?;
+    parse(&text, &shown)
+}

@@ -1,0 +1,119 @@
+//! The `freightcar` binary: bundled data by default, named errors and exit code 2 for
+//! bad parameter sets, never a partial result.
+
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_freightcar")).args(args).output().expect("freightcar runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn data(name: &str) -> String {
+    std::fs::read_to_string(format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("freightcar-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn default_json_is_the_bundled_loaded_car() {
+    let o = run(&["matrices", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("valid JSON");
+    assert_eq!(v["model"], "freight_car_13dof");
+    assert_eq!(v["coords"].as_array().unwrap().len(), 13);
+    assert_eq!(v["coords"][0], "y_sf");
+    assert_eq!(v["coords"][12], "alpha");
+    assert_eq!(v["inputs"].as_array().unwrap().len(), 24);
+    assert_eq!(v["inputs"][23], "F16a");
+    assert_eq!(v["params"]["m_s"].as_f64(), Some(4815.1));
+    for key in ["M", "C", "K"] {
+        let m = v[key].as_array().unwrap();
+        assert_eq!(m.len(), 13);
+        for (i, row) in m.iter().enumerate() {
+            let row = row.as_array().unwrap();
+            assert_eq!(row.len(), 13);
+            for (j, x) in row.iter().enumerate() {
+                assert_eq!(x.as_f64(), v[key][j][i].as_f64(), "{key} symmetric at {i},{j}");
+            }
+        }
+    }
+    for key in ["B0", "B1"] {
+        let b = v[key].as_array().unwrap();
+        assert_eq!(b.len(), 13);
+        assert!(b.iter().all(|r| r.as_array().unwrap().len() == 24));
+    }
+    // Row y_sf of B0: F9f − F10f + F11f − F12f (eq. 96).
+    assert_eq!(v["B0"][0][8].as_f64(), Some(1.0));
+    assert_eq!(v["B0"][0][9].as_f64(), Some(-1.0));
+}
+
+#[test]
+fn params_file_and_text_format() {
+    let p = temp_file("empty.toml", &data("empty_100t.toml"));
+    let o = run(&["matrices", "--params", p.to_str().unwrap(), "--format", "text"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("B1 (13×24)") && out.contains("theta_f"), "{out}");
+    let json = run(&["matrices", "--params", p.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
+    assert_eq!(v["params"]["h"].as_f64(), Some(0.9));
+}
+
+/// A bad parameter set: exit code 2, nothing on stdout, the named error on stderr.
+fn rejected(text: &str, kind: &str, mention: &str) {
+    let p = temp_file(&format!("{kind}.toml"), text);
+    let o = run(&["matrices", "--params", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(o.stdout.is_empty(), "no partial result");
+    let e = stderr(&o);
+    assert!(e.contains(&format!("[{kind}]")) && e.contains(mention), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn bad_parameter_sets_are_named_errors() {
+    let good = data("loaded_100t.toml");
+    rejected(&good.replacen("K_lf = ", "K_lff = ", 1), "unknown-key", "K_lff");
+    rejected(&good.replacen("K_lf = 3.2e6", "", 1), "missing-keys", "K_lf");
+    rejected(&good.replacen("K_lf = 3.2e6", "K_lf = \"stiff\"", 1), "not-a-number", "K_lf");
+    rejected(&good.replacen("K_lf = 3.2e6", "K_lf = inf", 1), "not-finite", "K_lf");
+    rejected(&good.replacen("K_lf = 3.2e6", "K_lf = nan", 1), "not-finite", "K_lf");
+    rejected(&good.replacen("l = 12.5", "l = 13.5", 1), "invalid", "x_f + x_a == l");
+    rejected(&good.replacen("m_s = ", "m_s = -", 1), "invalid", "m_s");
+    rejected(&good.replacen("K_lf = 3.2e6", "K_lf = = 3", 1), "syntax", "not valid TOML");
+    rejected(&good.replacen("name = \"loaded_100t\"", "name = 3", 1), "bad-meta", "name");
+    rejected(&format!("{good}K_lf = 1.0\n"), "bad-meta", "before the [meta] table");
+}
+
+#[test]
+fn argument_errors_exit_2() {
+    for args in [&["matrices", "--format", "xml"][..], &["matrices", "--params"], &["frobnicate"], &[], &["matrices", "--params", "/no/such/file.toml"]] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(o.stdout.is_empty());
+        assert!(stderr(&o).starts_with("freightcar: error:"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn bundled_sets_load_and_validate() {
+    use kernels::generated::freight_car_13dof::Kernel;
+    for (name, text) in kernels::data::BUNDLED {
+        let f = kernels::paramfile::parse::<Kernel>(text, name).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(f.name, name);
+        assert!(!f.description.is_empty() && f.sources.len() >= 2, "{name}: describe and cite");
+    }
+}
