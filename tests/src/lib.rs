@@ -26,7 +26,7 @@ pub fn plausible(x: &[f64; DRAWS]) -> Option<Params> {
     let x_cf = x_f * r(0.2, 0.6);
     // m_f (x_f − x_cf) = m_a (x_a − x_ca)
     let x_ca = x_a - m_f * (x_f - x_cf) / m_a;
-    if !(x_ca > 0.1 * x_a) {
+    if x_ca <= 0.1 * x_a || x_ca.is_nan() {
         return None;
     }
     let p = Params {

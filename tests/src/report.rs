@@ -144,10 +144,10 @@ impl Row {
 
     fn side(&mut self, c: S, combo: &[(f64, V)], sign: f64) {
         for &(k, v) in combo {
-            for p in 0..3 {
+            for (p, cp) in c.iter().enumerate() {
                 match v {
-                    Q(j) => self.q[j][p] += sign * k * c[p],
-                    U(j) => self.u[j][p] -= sign * k * c[p],
+                    Q(j) => self.q[j][p] += sign * k * cp,
+                    U(j) => self.u[j][p] -= sign * k * cp,
                 }
             }
         }
