@@ -2,7 +2,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use kernels::Model;
-use kernels::generated::{single_truck_lateral as truck, two_mass_chain as chain};
+use kernels::generated::{freight_car_13dof as car, single_truck_lateral as truck, two_mass_chain as chain};
 use std::hint::black_box;
 
 fn assemble<M: Model>(c: &mut Criterion, values: &[f64]) {
@@ -19,6 +19,8 @@ fn assemble<M: Model>(c: &mut Criterion, values: &[f64]) {
 fn kernels(c: &mut Criterion) {
     assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
+    let loaded = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data");
+    assemble::<car::Kernel>(c, &loaded.params.to_array());
 }
 
 fn generator(c: &mut Criterion) {
