@@ -14,6 +14,8 @@
 pub mod generated;
 mod model;
 
+#[cfg(feature = "analysis")]
+pub mod analysis;
 #[cfg(feature = "cli")]
 pub mod data;
 #[cfg(feature = "cli")]

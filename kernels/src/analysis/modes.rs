@@ -1,0 +1,170 @@
+//! Modes: undamped natural frequencies and M-normalised shapes (Cholesky of M, then a
+//! symmetric eigenproblem), and damped eigenvalues of the 2N state matrix with frequency,
+//! damping ratio and shape; every mode is labelled by its dominant coordinates.
+
+use super::{AnalysisError, Complex, System};
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+
+/// Coordinates carrying a mode's kinetic energy, largest share first (shares ≥ 5 %).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeLabel {
+    /// A descriptive name when the coordinates follow the freight-car nomenclature, else "".
+    pub name: String,
+    /// `(coordinate, share of the kinetic energy)`.
+    pub dominant: Vec<(&'static str, f64)>,
+}
+
+impl ModeLabel {
+    /// `lower sway: y_c 61%, theta_f 19%, theta_a 18%`.
+    pub fn describe(&self) -> String {
+        let coords: Vec<String> = self.dominant.iter().map(|(c, s)| format!("{c} {:.0}%", 100.0 * s)).collect();
+        if self.name.is_empty() { coords.join(", ") } else { format!("{}: {}", self.name, coords.join(", ")) }
+    }
+}
+
+/// An undamped natural mode.
+#[derive(Debug, Clone)]
+pub struct UndampedMode {
+    /// Natural frequency, Hz (negative for a negative stiffness eigenvalue: unstable).
+    pub frequency_hz: f64,
+    /// Shape with φᵀMφ = 1.
+    pub shape: DVector<f64>,
+    /// Dominant coordinates.
+    pub label: ModeLabel,
+}
+
+/// A damped mode (one of each complex-conjugate pair, or a real root).
+#[derive(Debug, Clone)]
+pub struct DampedMode {
+    /// Eigenvalue λ of the state matrix (imaginary part ≥ 0).
+    pub eigenvalue: Complex<f64>,
+    /// |λ| / 2π, Hz.
+    pub frequency_hz: f64,
+    /// Im λ / 2π, Hz.
+    pub damped_frequency_hz: f64,
+    /// −Re λ / |λ|.
+    pub damping_ratio: f64,
+    /// Coordinate part of the eigenvector, scaled to unit kinetic norm.
+    pub shape: DVector<Complex<f64>>,
+    /// Dominant coordinates.
+    pub label: ModeLabel,
+}
+
+fn shares(sys: &System, x: &DVector<Complex<f64>>) -> Vec<f64> {
+    let mx = sys.m.map(|v| Complex::new(v, 0.0)) * x;
+    let e: Vec<f64> = x.iter().zip(mx.iter()).map(|(a, b)| (a.conj() * b).re.max(0.0)).collect();
+    let total: f64 = e.iter().sum();
+    if total > 0.0 { e.iter().map(|v| v / total).collect() } else { vec![0.0; e.len()] }
+}
+
+fn label(sys: &System, x: &DVector<Complex<f64>>) -> ModeLabel {
+    let s = shares(sys, x);
+    let mut dominant: Vec<(&'static str, f64)> = sys.coords.iter().copied().zip(s.iter().copied()).filter(|(_, v)| *v >= 0.05).collect();
+    dominant.sort_by(|a, b| b.1.total_cmp(&a.1));
+    ModeLabel { name: freight_car_name(sys, x, &s), dominant }
+}
+
+/// A name for modes of models that use the freight-car coordinate names, from which
+/// group of coordinates holds most of the kinetic energy and their relative phases.
+fn freight_car_name(sys: &System, x: &DVector<Complex<f64>>, s: &[f64]) -> String {
+    let idx = |n: &str| sys.coords.iter().position(|c| *c == n);
+    let share = |names: &[&str]| names.iter().filter_map(|n| idx(n)).map(|i| s[i]).sum::<f64>();
+    let (Some(yc), Some(tf), Some(ta), Some(zf), Some(za)) = (idx("y_c"), idx("theta_f"), idx("theta_a"), idx("z_f"), idx("z_a")) else {
+        return String::new();
+    };
+    let same_sign = |a: Complex<f64>, b: Complex<f64>| (a * b.conj()).re > 0.0;
+    let groups: [(&str, f64); 6] = [
+        ("sway", share(&["y_c", "theta_f", "theta_a"])),
+        ("carbody yaw", share(&["psi_c"])),
+        ("vertical", share(&["z_f", "z_a"])),
+        ("bending", share(&["alpha"])),
+        ("truck lateral", share(&["y_sf", "y_sa"])),
+        ("truck yaw/warp", share(&["psi_sf", "psi_sa", "psi_bf", "psi_ba"])),
+    ];
+    let Some(&(group, _)) = groups.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else { return String::new() };
+    match group {
+        "sway" => {
+            let roll = if s[tf] >= s[ta] { x[tf] } else { x[ta] };
+            if s[yc] < 0.05 {
+                if same_sign(x[tf], x[ta]) { "roll".into() } else { "carbody twist".into() }
+            } else if same_sign(x[yc], roll) {
+                // Top moves with the C.G.: the body rolls about a point below it.
+                "upper sway".into()
+            } else {
+                "lower sway".into()
+            }
+        }
+        "vertical" => {
+            if same_sign(x[zf], x[za]) { "bounce".into() } else { "pitch".into() }
+        }
+        other => other.into(),
+    }
+}
+
+/// Undamped modes, lowest first.
+pub fn undamped(sys: &System) -> Result<Vec<UndampedMode>, AnalysisError> {
+    let chol = sys.m.clone().cholesky().ok_or(AnalysisError::MassNotPositiveDefinite)?;
+    let l = chol.l();
+    let linv = l.clone().try_inverse().ok_or(AnalysisError::MassNotPositiveDefinite)?;
+    let a = &linv * &sys.k * linv.transpose();
+    let a = (&a + a.transpose()) * 0.5; // exact symmetry against rounding
+    let eig = SymmetricEigen::new(a);
+    let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let lt_inv = linv.transpose();
+    Ok(order
+        .into_iter()
+        .map(|i| {
+            let lam = eig.eigenvalues[i];
+            let shape: DVector<f64> = &lt_inv * eig.eigenvectors.column(i);
+            let x = shape.map(|v| Complex::new(v, 0.0));
+            UndampedMode { frequency_hz: lam.signum() * lam.abs().sqrt() / (2.0 * std::f64::consts::PI), label: label(sys, &x), shape }
+        })
+        .collect())
+}
+
+/// A null vector of Z(λ) = λ²M + λC + K by two steps of shifted inverse iteration.
+fn shape_at(sys: &System, lam: Complex<f64>) -> DVector<Complex<f64>> {
+    let n = sys.n();
+    let shift = lam + Complex::new(1e-9 * lam.norm().max(1.0), 1e-9 * lam.norm().max(1.0));
+    let z = DMatrix::from_fn(n, n, |i, j| shift * shift * sys.m[(i, j)] + shift * sys.c[(i, j)] + Complex::new(sys.k[(i, j)], 0.0));
+    let lu = z.lu();
+    let mut x = DVector::from_fn(n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.05 * i as f64));
+    for _ in 0..2 {
+        if let Some(y) = lu.solve(&x) {
+            let norm = y.norm();
+            if norm > 0.0 && norm.is_finite() {
+                x = y / Complex::new(norm, 0.0);
+            }
+        }
+    }
+    // Unit kinetic norm, largest component real and positive.
+    let mx = sys.m.map(|v| Complex::new(v, 0.0)) * &x;
+    let kin = x.dotc(&mx).re.max(f64::MIN_POSITIVE).sqrt();
+    let big = x.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).unwrap_or(Complex::new(1.0, 0.0));
+    let phase = if big.norm() > 0.0 { big.conj() / big.norm() } else { Complex::new(1.0, 0.0) };
+    x.map(|v| v * phase / kin)
+}
+
+/// Damped modes: eigenvalues of the state matrix with Im λ ≥ 0, by increasing |λ|.
+pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
+    let a = sys.state_matrix()?;
+    let mut ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
+    ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()).then(x.im.total_cmp(&y.im)));
+    Ok(ev
+        .into_iter()
+        .map(|lam| {
+            let lam = Complex::new(lam.re, lam.im.max(0.0));
+            let shape = shape_at(sys, lam);
+            let r = lam.norm();
+            DampedMode {
+                eigenvalue: lam,
+                frequency_hz: r / (2.0 * std::f64::consts::PI),
+                damped_frequency_hz: lam.im / (2.0 * std::f64::consts::PI),
+                damping_ratio: if r > 0.0 { -lam.re / r } else { 0.0 },
+                label: label(sys, &shape),
+                shape,
+            }
+        })
+        .collect())
+}

@@ -1,0 +1,279 @@
+//! Track input at speed: the vertical wheel inputs come from the left and right rail
+//! profiles, each wheel delayed by its distance behind the leading axle, τ = s / V, so
+//! each input column of B carries e^{−jωτ}.
+//!
+//! Two excitations: staggered rail joints (a periodic dip every rail length, the right
+//! rail's joints half a rail length behind the left's: the classic rock-and-roll input),
+//! and the FRA track-class irregularity spectra.
+
+use super::frf::FrfWorkspace;
+use super::{AnalysisError, Complex, System};
+use std::f64::consts::PI;
+
+/// The rail under a wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rail {
+    /// Odd-numbered wheels.
+    Left,
+    /// Even-numbered wheels.
+    Right,
+}
+
+/// A vertical wheel input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wheel {
+    /// Its column in B.
+    pub input: usize,
+    /// Distance behind the leading axle, m.
+    pub behind: f64,
+    /// Its rail.
+    pub rail: Rail,
+}
+
+/// The eight wheels z1…z8 of the freight car (NOMENCLATURE): 1-2 leading wheelset of the
+/// fore truck, 3-4 a behind it, 5-6 ℓ behind, 7-8 ℓ + a behind; odd numbers on the left.
+pub fn freight_car_wheels(sys: &System, l: f64, a: f64) -> Result<Vec<Wheel>, AnalysisError> {
+    let behind = [0.0, 0.0, a, a, l, l, l + a, l + a];
+    (1..=8)
+        .map(|i| {
+            Ok(Wheel { input: sys.input(&format!("z{i}"))?, behind: behind[i - 1], rail: if i % 2 == 1 { Rail::Left } else { Rail::Right } })
+        })
+        .collect()
+}
+
+/// A response quantity: d^k/dt^k of a combination of coordinates and inputs,
+/// e.g. a spring deflection `z_f + b/2·θ_f − (z1 + z3)/2` or a carbody acceleration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Name used in tables and plots.
+    pub name: String,
+    /// Unit of the quantity (after differentiation), for tables.
+    pub unit: String,
+    /// `(coordinate, factor)`.
+    pub q: Vec<(usize, f64)>,
+    /// `(input, factor)`.
+    pub u: Vec<(usize, f64)>,
+    /// Time derivatives: 0 displacement, 1 velocity, 2 acceleration.
+    pub derivative: u32,
+}
+
+/// Evaluates outputs against rail excitations, reusing one FRF workspace.
+#[derive(Debug, Clone)]
+pub struct TrackResponse {
+    ws: FrfWorkspace,
+    wheels: Vec<Wheel>,
+    outputs: Vec<Output>,
+}
+
+impl TrackResponse {
+    /// A response evaluator for `outputs` of `sys` driven through `wheels`.
+    pub fn new(sys: &System, wheels: Vec<Wheel>, outputs: Vec<Output>) -> TrackResponse {
+        let cols: Vec<usize> = wheels.iter().map(|w| w.input).collect();
+        TrackResponse { ws: FrfWorkspace::for_inputs(sys, &cols), wheels, outputs }
+    }
+
+    /// The outputs.
+    pub fn outputs(&self) -> &[Output] {
+        &self.outputs
+    }
+
+    /// Output amplitudes at ω for rail amplitudes `left`, `right` at the leading axle
+    /// (each wheel sees its rail delayed by behind / `speed`). Writes into `out`.
+    pub fn at(&mut self, omega: f64, speed: f64, left: Complex<f64>, right: Complex<f64>, out: &mut [Complex<f64>]) -> Result<(), AnalysisError> {
+        let h = self.ws.solve(omega)?;
+        let jw = Complex::new(0.0, omega);
+        for (o, y) in self.outputs.iter().zip(out.iter_mut()) {
+            let mut sum = Complex::new(0.0, 0.0);
+            for (j, w) in self.wheels.iter().enumerate() {
+                let rail = match w.rail {
+                    Rail::Left => left,
+                    Rail::Right => right,
+                };
+                if rail == Complex::new(0.0, 0.0) {
+                    continue;
+                }
+                let delay = Complex::from_polar(1.0, -omega * w.behind / speed);
+                let mut t: Complex<f64> = o.q.iter().map(|&(i, f)| h.get(i, j) * f).sum();
+                t += o.u.iter().filter(|(k, _)| *k == w.input).map(|(_, f)| Complex::new(*f, 0.0)).sum::<Complex<f64>>();
+                sum += rail * delay * t;
+            }
+            *y = sum * jw.powu(o.derivative);
+        }
+        Ok(())
+    }
+}
+
+/// Periodic joints with a smooth cosine dip on each rail.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RailJoints {
+    /// Rail length, m (39 ft = 11.887 m).
+    pub rail_length: f64,
+    /// Depth of the dip at each joint, m.
+    pub depth: f64,
+    /// Length of the dip, m.
+    pub dip_length: f64,
+    /// Right-rail joints half a rail length behind the left's (staggered) or opposite them.
+    pub staggered: bool,
+    /// Harmonics of the rail length kept.
+    pub harmonics: usize,
+}
+
+impl RailJoints {
+    /// 39-ft staggered joints, a 10 mm dip over 2 m (an assumed, moderately worn joint).
+    pub fn staggered_39ft() -> RailJoints {
+        RailJoints { rail_length: 39.0 * 0.3048, depth: 0.010, dip_length: 2.0, staggered: true, harmonics: 20 }
+    }
+
+    /// Complex Fourier coefficients c_n (n = 1…harmonics) of one rail's profile
+    /// z(x) = Σ c_n e^{j2πnx/L} + c.c., with the dip z = −(depth/2)(1 + cos 2πx/d) at the joint.
+    pub fn coefficients(&self) -> Vec<Complex<f64>> {
+        let samples = 4096;
+        let l = self.rail_length;
+        let profile = |x: f64| {
+            let x = if x > l / 2.0 { x - l } else { x };
+            if x.abs() < self.dip_length / 2.0 { -0.5 * self.depth * (1.0 + (2.0 * PI * x / self.dip_length).cos()) } else { 0.0 }
+        };
+        (1..=self.harmonics)
+            .map(|n| {
+                let mut c = Complex::new(0.0, 0.0);
+                for s in 0..samples {
+                    let x = l * s as f64 / samples as f64;
+                    c += Complex::from_polar(profile(x), -2.0 * PI * n as f64 * x / l);
+                }
+                c / samples as f64
+            })
+            .collect()
+    }
+}
+
+/// RMS and peak (half peak-to-peak) of each output in the periodic steady state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicResponse {
+    /// Speed, m/s.
+    pub speed: f64,
+    /// RMS per output.
+    pub rms: Vec<f64>,
+    /// Largest |y(t)| per output over a period (mean removed).
+    pub peak: Vec<f64>,
+}
+
+/// Steady response to rail joints passed at `speed` m/s.
+pub fn joint_response(tr: &mut TrackResponse, joints: &RailJoints, speed: f64) -> Result<PeriodicResponse, AnalysisError> {
+    if !(speed > 0.0 && speed.is_finite()) {
+        return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
+    }
+    let coeffs = joints.coefficients();
+    let no = tr.outputs.len();
+    let mut amps = vec![vec![Complex::new(0.0, 0.0); no]; coeffs.len()];
+    for (k, c) in coeffs.iter().enumerate() {
+        let n = (k + 1) as f64;
+        let omega = 2.0 * PI * n * speed / joints.rail_length;
+        let right = if joints.staggered { *c * Complex::from_polar(1.0, -PI * n) } else { *c };
+        tr.at(omega, speed, *c, right, &mut amps[k])?;
+    }
+    let rms = (0..no).map(|o| (amps.iter().map(|a| 2.0 * a[o].norm_sqr()).sum::<f64>()).sqrt()).collect();
+    let samples = 256;
+    let peak = (0..no)
+        .map(|o| {
+            (0..samples)
+                .map(|s| {
+                    let phase = 2.0 * PI * s as f64 / samples as f64;
+                    amps.iter().enumerate().map(|(k, a)| 2.0 * (a[o] * Complex::from_polar(1.0, (k + 1) as f64 * phase)).re).sum::<f64>().abs()
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    Ok(PeriodicResponse { speed, rms, peak })
+}
+
+/// US track classes 1–6 of the FRA irregularity spectra.
+///
+/// Source: the FRA spectra as reproduced by Hamid & Yang and in Garg & Dukkipati,
+/// *Dynamics of Railway Vehicle Systems* (1984): S_v(Ω) = k A_v Ω_c² / (Ω²(Ω² + Ω_c²)) for the
+/// vertical profile and S_c(Ω) = 4 k A_v Ω_c² / ((Ω² + Ω_c²)(Ω² + Ω_s²)) for cross-level,
+/// k = 0.25, Ω_c = 0.8245 rad/m, Ω_s = 0.4380 rad/m, A in cm²·rad/m. The class-5 and class-6
+/// A_v agree with ../shared/DOMAIN.md; the other classes' values are the commonly quoted table
+/// [U — check against the source before relying on them].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TrackClass(u8);
+
+impl TrackClass {
+    /// Class 1 (worst) to 6 (best).
+    pub fn new(class: u8) -> Result<TrackClass, AnalysisError> {
+        if (1..=6).contains(&class) { Ok(TrackClass(class)) } else { Err(AnalysisError::BadArgument(format!("track class must be 1 to 6, got {class}"))) }
+    }
+
+    /// The class number.
+    pub fn number(self) -> u8 {
+        self.0
+    }
+
+    /// A_v, cm²·rad/m.
+    pub fn a_v(self) -> f64 {
+        [1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339][usize::from(self.0 - 1)]
+    }
+
+    /// A_a (alignment), cm²·rad/m.
+    pub fn a_a(self) -> f64 {
+        [3.3634, 1.2107, 0.4128, 0.3027, 0.0762, 0.0339][usize::from(self.0 - 1)]
+    }
+}
+
+const K_FRA: f64 = 0.25;
+const OMEGA_C: f64 = 0.8245;
+const OMEGA_S: f64 = 0.4380;
+const CM2: f64 = 1e-4;
+
+/// Vertical profile PSD, m²/(rad/m), at spatial frequency Ω rad/m.
+pub fn profile_psd(class: TrackClass, big_omega: f64) -> f64 {
+    let w2 = big_omega * big_omega;
+    CM2 * K_FRA * class.a_v() * OMEGA_C * OMEGA_C / (w2 * (w2 + OMEGA_C * OMEGA_C))
+}
+
+/// Cross-level PSD (left minus right rail height), m²/(rad/m).
+pub fn crosslevel_psd(class: TrackClass, big_omega: f64) -> f64 {
+    let w2 = big_omega * big_omega;
+    CM2 * 4.0 * K_FRA * class.a_v() * OMEGA_C * OMEGA_C / ((w2 + OMEGA_C * OMEGA_C) * (w2 + OMEGA_S * OMEGA_S))
+}
+
+/// One-sided response PSDs on a frequency grid, and RMS values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RandomResponse {
+    /// Frequencies, Hz.
+    pub frequencies_hz: Vec<f64>,
+    /// PSD per output and frequency, (unit)²/Hz.
+    pub psd: Vec<Vec<f64>>,
+    /// RMS per output over the grid.
+    pub rms: Vec<f64>,
+}
+
+/// Response to a track class at `speed`: vertical profile common to both rails (mean
+/// elevation) and cross-level (difference) as independent processes; temporal PSD
+/// S(ω) = S(Ω)/V at ω = VΩ.
+pub fn random_response(tr: &mut TrackResponse, class: TrackClass, speed: f64, frequencies_hz: &[f64]) -> Result<RandomResponse, AnalysisError> {
+    if !(speed > 0.0 && speed.is_finite()) {
+        return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
+    }
+    let no = tr.outputs.len();
+    let (mut hv, mut hc) = (vec![Complex::new(0.0, 0.0); no], vec![Complex::new(0.0, 0.0); no]);
+    let mut psd = vec![Vec::with_capacity(frequencies_hz.len()); no];
+    for &f in frequencies_hz {
+        let omega = 2.0 * PI * f;
+        tr.at(omega, speed, Complex::new(1.0, 0.0), Complex::new(1.0, 0.0), &mut hv)?;
+        tr.at(omega, speed, Complex::new(0.5, 0.0), Complex::new(-0.5, 0.0), &mut hc)?;
+        let big = omega / speed;
+        // m²/(rad/m) → m²/(rad/s) → m²/Hz
+        let (sv, sc) = (profile_psd(class, big) / speed * 2.0 * PI, crosslevel_psd(class, big) / speed * 2.0 * PI);
+        for o in 0..no {
+            psd[o].push(hv[o].norm_sqr() * sv + hc[o].norm_sqr() * sc);
+        }
+    }
+    let rms = psd
+        .iter()
+        .map(|s| {
+            let area: f64 = frequencies_hz.windows(2).zip(s.windows(2)).map(|(f, p)| 0.5 * (p[0] + p[1]) * (f[1] - f[0])).sum();
+            area.sqrt()
+        })
+        .collect();
+    Ok(RandomResponse { frequencies_hz: frequencies_hz.to_vec(), psd, rms })
+}
