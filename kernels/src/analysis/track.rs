@@ -159,10 +159,28 @@ pub struct PeriodicResponse {
 
 /// Steady response to rail joints passed at `speed` m/s.
 pub fn joint_response(tr: &mut TrackResponse, joints: &RailJoints, speed: f64) -> Result<PeriodicResponse, AnalysisError> {
+    joint_response_with(tr, joints, &joints.coefficients(), speed)
+}
+
+/// Steady responses over a range of speeds (the profile's harmonics computed once);
+/// `progress(i)` is called after each speed.
+pub fn speed_sweep(tr: &mut TrackResponse, joints: &RailJoints, speeds: &[f64], mut progress: impl FnMut(usize)) -> Result<Vec<PeriodicResponse>, AnalysisError> {
+    let coeffs = joints.coefficients();
+    speeds
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let r = joint_response_with(tr, joints, &coeffs, v);
+            progress(i);
+            r
+        })
+        .collect()
+}
+
+fn joint_response_with(tr: &mut TrackResponse, joints: &RailJoints, coeffs: &[Complex<f64>], speed: f64) -> Result<PeriodicResponse, AnalysisError> {
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
     }
-    let coeffs = joints.coefficients();
     let no = tr.outputs.len();
     let mut amps = vec![vec![Complex::new(0.0, 0.0); no]; coeffs.len()];
     for (k, c) in coeffs.iter().enumerate() {
@@ -173,16 +191,20 @@ pub fn joint_response(tr: &mut TrackResponse, joints: &RailJoints, speed: f64) -
     }
     let rms = (0..no).map(|o| (amps.iter().map(|a| 2.0 * a[o].norm_sqr()).sum::<f64>()).sqrt()).collect();
     let samples = 256;
-    let peak = (0..no)
-        .map(|o| {
-            (0..samples)
-                .map(|s| {
-                    let phase = 2.0 * PI * s as f64 / samples as f64;
-                    amps.iter().enumerate().map(|(k, a)| 2.0 * (a[o] * Complex::from_polar(1.0, (k + 1) as f64 * phase)).re).sum::<f64>().abs()
-                })
-                .fold(0.0, f64::max)
-        })
-        .collect();
+    let mut peak = vec![0.0f64; no];
+    for sample in 0..samples {
+        // e^{jkφ} by repeated multiplication: one sin/cos per sample, not per harmonic.
+        let step = Complex::from_polar(1.0, 2.0 * PI * sample as f64 / samples as f64);
+        for (o, pk) in peak.iter_mut().enumerate() {
+            let mut rot = step;
+            let mut y = 0.0;
+            for a in &amps {
+                y += 2.0 * (a[o] * rot).re;
+                rot *= step;
+            }
+            *pk = pk.max(y.abs());
+        }
+    }
     Ok(PeriodicResponse { speed, rms, peak })
 }
 

@@ -1,0 +1,47 @@
+//! Analysis benchmarks on the loaded freight car: modes, one FRF point, a 1000-point sweep
+//! of all 24 inputs, and a rail-joint speed sweep.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use kernels::analysis::frf::{FrfWorkspace, log_sweep};
+use kernels::analysis::track::{self, Output, RailJoints, TrackResponse};
+use kernels::analysis::{System, modes};
+use kernels::generated::freight_car_13dof as car;
+use std::hint::black_box;
+
+fn loaded() -> car::Params {
+    kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data").params
+}
+
+fn benches(c: &mut Criterion) {
+    let p = loaded();
+    let sys = System::of::<car::Kernel>(&p);
+    c.bench_function("modes/undamped", |b| b.iter(|| black_box(modes::undamped(black_box(&sys)).expect("modes"))));
+    c.bench_function("modes/damped", |b| b.iter(|| black_box(modes::damped(black_box(&sys)).expect("modes"))));
+    let mut ws = FrfWorkspace::new(&sys);
+    c.bench_function("frf/point_all_24_inputs", |b| {
+        b.iter(|| {
+            let h = ws.solve(black_box(2.0 * std::f64::consts::PI * 1.7)).expect("regular");
+            black_box(h.get(0, 0));
+        })
+    });
+    let freqs: Vec<f64> = log_sweep(0.1, 30.0, 1000).expect("sweep").iter().map(|f| 2.0 * std::f64::consts::PI * f).collect();
+    c.bench_function("frf/sweep_1000_points_all_24_inputs", |b| {
+        b.iter(|| {
+            for &w in &freqs {
+                let h = ws.solve(w).expect("regular");
+                black_box(h.get(12, 23));
+            }
+        })
+    });
+    let wheels = track::freight_car_wheels(&sys, p.l, p.a).expect("wheels");
+    let outputs = vec![Output { name: "theta_f".into(), unit: "rad".into(), q: vec![(sys.coord("theta_f").expect("coord"), 1.0)], u: vec![], derivative: 0 }];
+    let mut tr = TrackResponse::new(&sys, wheels, outputs);
+    let joints = RailJoints::staggered_39ft();
+    c.bench_function("track/speed_sweep_100_speeds_20_harmonics", |b| {
+        let speeds: Vec<f64> = (0..100).map(|i| 2.0 + 0.3 * i as f64).collect();
+        b.iter(|| black_box(track::speed_sweep(&mut tr, &joints, &speeds, |_| {}).expect("response")))
+    });
+}
+
+criterion_group!(analysis, benches);
+criterion_main!(analysis);
