@@ -73,9 +73,10 @@ pub fn kernel_items(c: &Compiled) -> (TokenStream, Stats) {
     let field_names: Vec<&str> = model.params.iter().map(|s| s.name.as_str()).collect();
 
     // validate(): finiteness, positive inertias, relations.
-    let finite = fields.iter().zip(&field_names).map(|(f, name)| {
-        quote!(if !self.#f.is_finite() { return Err(ParamError::NotFinite { name: #name, value: self.#f }); })
-    });
+    let finite = fields
+        .iter()
+        .zip(&field_names)
+        .map(|(f, name)| quote!(if !self.#f.is_finite() { return Err(ParamError::NotFinite { name: #name, value: self.#f }); }));
     let positive = model.params.iter().zip(&fields).filter(|(s, _)| is_inertia(s)).map(|(s, f)| {
         let name = &s.name;
         quote!(if self.#f <= 0.0 { return Err(ParamError::NotPositive { name: #name, value: self.#f }); })

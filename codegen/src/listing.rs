@@ -38,7 +38,11 @@ fn dotted(name: &str, dots: usize) -> String {
 }
 
 fn math(p: &Poly, names: &[String]) -> String {
-    p.display(names).to_string().replace('*', "·").replace(" - ", " − ").replacen('-', "−", usize::from(p.display(names).to_string().starts_with('-')))
+    p.display(names).to_string().replace('*', "·").replace(" - ", " − ").replacen(
+        '-',
+        "−",
+        usize::from(p.display(names).to_string().starts_with('-')),
+    )
 }
 
 fn leading_negative(p: &Poly) -> bool {

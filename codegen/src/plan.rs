@@ -96,7 +96,8 @@ impl<'a> Plan<'a> {
         }
         // Square-and-multiply over p (e > 0) or 1/p (e < 0).
         let unit = if e > 0 { 1 } else { -1 };
-        let (a, b) = if e % 2 == 0 { (self.factor(s, e / 2), self.factor(s, e / 2)) } else { (self.factor(s, e - unit), self.factor(s, unit)) };
+        let (a, b) =
+            if e % 2 == 0 { (self.factor(s, e / 2), self.factor(s, e / 2)) } else { (self.factor(s, e - unit), self.factor(s, unit)) };
         let name = if e > 0 { format_ident!("__{}_{}", p, e.unsigned_abs()) } else { format_ident!("__inv_{}_{}", p, e.unsigned_abs()) };
         self.bind(key, name, quote!(#a * #b), 1)
     }

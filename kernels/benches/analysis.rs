@@ -34,7 +34,13 @@ fn benches(c: &mut Criterion) {
         })
     });
     let wheels = track::freight_car_wheels(&sys, p.l, p.a).expect("wheels");
-    let outputs = vec![Output { name: "theta_f".into(), unit: "rad".into(), q: vec![(sys.coord("theta_f").expect("coord"), 1.0)], u: vec![], derivative: 0 }];
+    let outputs = vec![Output {
+        name: "theta_f".into(),
+        unit: "rad".into(),
+        q: vec![(sys.coord("theta_f").expect("coord"), 1.0)],
+        u: vec![],
+        derivative: 0,
+    }];
     let mut tr = TrackResponse::new(&sys, wheels, outputs);
     let joints = RailJoints::staggered_39ft();
     c.bench_function("track/speed_sweep_100_speeds_20_harmonics", |b| {

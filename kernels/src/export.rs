@@ -26,14 +26,16 @@ fn number(x: f64) -> String {
 }
 
 fn json_matrix(a: &[f64], cols: usize) -> String {
-    let rows: Vec<String> = a.chunks(cols.max(1)).map(|r| format!("[{}]", r.iter().map(|x| number(*x)).collect::<Vec<_>>().join(", "))).collect();
+    let rows: Vec<String> =
+        a.chunks(cols.max(1)).map(|r| format!("[{}]", r.iter().map(|x| number(*x)).collect::<Vec<_>>().join(", "))).collect();
     if cols == 0 { format!("[{}]", vec!["[]"; a.len()].join(", ")) } else { format!("[\n    {}\n  ]", rows.join(",\n    ")) }
 }
 
 /// `{"model", "coords", "inputs", "params", "M", "C", "K", "B0", "B1"}`.
 pub fn matrices_json<M: Model>(p: &M::Params, m: &M::Matrices) -> String {
     let list = |names: &[&str]| format!("[{}]", names.iter().map(|n| quoted(n)).collect::<Vec<_>>().join(", "));
-    let params: Vec<String> = M::PARAMS.iter().map(|n| format!("{}: {}", quoted(n), number(M::get_param(p, n).unwrap_or(f64::NAN)))).collect();
+    let params: Vec<String> =
+        M::PARAMS.iter().map(|n| format!("{}: {}", quoted(n), number(M::get_param(p, n).unwrap_or(f64::NAN)))).collect();
     let mut s = String::from("{\n");
     let _ = writeln!(s, "  \"model\": {},", quoted(M::NAME));
     let _ = writeln!(s, "  \"coords\": {},", list(M::COORDS));

@@ -22,5 +22,7 @@ pub mod data;
 pub mod export;
 #[cfg(feature = "cli")]
 pub mod paramfile;
+#[cfg(feature = "cli")]
+pub mod plot;
 
 pub use model::Model;

@@ -44,7 +44,9 @@ impl fmt::Display for ParamFileError {
         match self {
             ParamFileError::Io { path, message } => write!(f, "{path}: cannot read: {message}"),
             ParamFileError::Syntax { path, message } => write!(f, "{path}: not valid TOML: {}", message.trim_end()),
-            ParamFileError::UnknownKey { path, key, suggestion: Some(s) } => write!(f, "{path}: unknown parameter `{key}` (did you mean `{s}`?)"),
+            ParamFileError::UnknownKey { path, key, suggestion: Some(s) } => {
+                write!(f, "{path}: unknown parameter `{key}` (did you mean `{s}`?)")
+            }
             ParamFileError::UnknownKey { path, key, suggestion: None } => write!(f, "{path}: unknown parameter `{key}`"),
             ParamFileError::MissingKeys { path, keys } => write!(f, "{path}: missing parameters: {}", keys.join(", ")),
             ParamFileError::NotANumber { path, key, found } => write!(f, "{path}: parameter `{key}` must be a number, found {found}"),
@@ -107,7 +109,8 @@ fn meta_string(t: &toml::Table, key: &str, path: &str) -> Result<String, ParamFi
 
 /// Parses and validates a parameter set for model `M`; `path` names it in errors.
 pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFileError> {
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
+    let table: toml::Table =
+        text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
     let mut params = M::Params::default();
     let mut seen = vec![false; M::PARAMS.len()];
     let (mut name, mut description, mut sources) = (String::new(), String::new(), Vec::new());
@@ -123,7 +126,10 @@ pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFile
                     } else {
                         ""
                     };
-                    return Err(ParamFileError::BadMeta { path: path.into(), message: format!("unknown key `{k}` (expected name, description, sources){hint}") });
+                    return Err(ParamFileError::BadMeta {
+                        path: path.into(),
+                        message: format!("unknown key `{k}` (expected name, description, sources){hint}"),
+                    });
                 }
             }
             name = meta_string(meta, "name", path)?;
@@ -134,15 +140,24 @@ pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFile
                     .iter()
                     .map(|v| match v {
                         toml::Value::String(s) => Ok(s.clone()),
-                        other => Err(ParamFileError::BadMeta { path: path.into(), message: format!("`sources` must hold strings, found {}", type_name(other)) }),
+                        other => Err(ParamFileError::BadMeta {
+                            path: path.into(),
+                            message: format!("`sources` must hold strings, found {}", type_name(other)),
+                        }),
                     })
                     .collect::<Result<_, _>>()?,
-                Some(v) => return Err(ParamFileError::BadMeta { path: path.into(), message: format!("`sources` must be an array of strings, found {}", type_name(v)) }),
+                Some(v) => {
+                    return Err(ParamFileError::BadMeta {
+                        path: path.into(),
+                        message: format!("`sources` must be an array of strings, found {}", type_name(v)),
+                    });
+                }
             };
             continue;
         }
         let Some(i) = M::PARAMS.iter().position(|p| p == key) else {
-            let suggestion = M::PARAMS.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
+            let suggestion =
+                M::PARAMS.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
             return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
         };
         let x = match value {

@@ -67,7 +67,9 @@ fn damped_mode_shapes_are_null_vectors_of_z() {
 
 #[test]
 fn static_frf_is_k_inverse_b0() {
-    for sys in [System::of::<chain::Kernel>(&chain_params()), System::of::<truck::Kernel>(&truck::Params::from_slice(&[2.0; truck::NP]).unwrap())] {
+    for sys in
+        [System::of::<chain::Kernel>(&chain_params()), System::of::<truck::Kernel>(&truck::Params::from_slice(&[2.0; truck::NP]).unwrap())]
+    {
         let want = sys.k.clone().lu().solve(&sys.b0).unwrap();
         let mut ws = FrfWorkspace::new(&sys);
         let h = ws.solve(1e-9).unwrap();
@@ -147,7 +149,11 @@ fn direct_frf_equals_modal_superposition() {
         }
         let h = ws.solve(w).unwrap();
         let scale = modal.norm();
-        let diff: f64 = (0..sys.n()).flat_map(|i| (0..sys.nu()).map(move |j| (i, j))).map(|(i, j)| (h.get(i, j) - modal[(i, j)]).norm_sqr()).sum::<f64>().sqrt();
+        let diff: f64 = (0..sys.n())
+            .flat_map(|i| (0..sys.nu()).map(move |j| (i, j)))
+            .map(|(i, j)| (h.get(i, j) - modal[(i, j)]).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
         assert!(diff <= 1e-8 * scale, "at {f} Hz: |direct − modal| = {diff} of {scale}");
     }
 }
@@ -186,7 +192,8 @@ fn staggered_joints_rock_a_symmetric_car_and_opposite_joints_do_not() {
     let p = loaded();
     let sys = System::of::<car::Kernel>(&p);
     let wheels = track::freight_car_wheels(&sys, p.l, p.a).unwrap();
-    let roll = Output { name: "theta_f".into(), unit: "rad".into(), q: vec![(sys.coord("theta_f").unwrap(), 1.0)], u: vec![], derivative: 0 };
+    let roll =
+        Output { name: "theta_f".into(), unit: "rad".into(), q: vec![(sys.coord("theta_f").unwrap(), 1.0)], u: vec![], derivative: 0 };
     let bounce = Output { name: "z_f".into(), unit: "m".into(), q: vec![(sys.coord("z_f").unwrap(), 1.0)], u: vec![], derivative: 0 };
     let mut tr = TrackResponse::new(&sys, wheels, vec![roll, bounce]);
     let stag = RailJoints::staggered_39ft();

@@ -100,7 +100,13 @@ fn bad_parameter_sets_are_named_errors() {
 
 #[test]
 fn argument_errors_exit_2() {
-    for args in [&["matrices", "--format", "xml"][..], &["matrices", "--params"], &["frobnicate"], &[], &["matrices", "--params", "/no/such/file.toml"]] {
+    for args in [
+        &["matrices", "--format", "xml"][..],
+        &["matrices", "--params"],
+        &["frobnicate"],
+        &[],
+        &["matrices", "--params", "/no/such/file.toml"],
+    ] {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(o.stdout.is_empty());
@@ -115,5 +121,76 @@ fn bundled_sets_load_and_validate() {
         let f = kernels::paramfile::parse::<Kernel>(text, name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(f.name, name);
         assert!(!f.description.is_empty() && f.sources.len() >= 2, "{name}: describe and cite");
+    }
+}
+
+fn plot_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("freightcar-plots-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn analysis_commands_run_on_bundled_data_and_write_plots() {
+    for (cmd, extra) in [
+        ("modes", &[][..]),
+        ("frf", &["--input", "z1,z2", "--output", "z_f,theta_f", "--points", "60"][..]),
+        ("track", &["--class", "3", "--speed", "15", "--points", "80"][..]),
+        ("speed-sweep", &["--steps", "30"][..]),
+        ("time", &["--duration", "1.5", "--dt", "0.005"][..]),
+    ] {
+        let dir = plot_dir(cmd);
+        let prefix = dir.join(cmd);
+        let mut args = if cmd == "modes" { vec![cmd] } else { vec![cmd, "--plot", prefix.to_str().unwrap()] };
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{cmd}: {}", stderr(&o));
+        assert!(!o.stdout.is_empty(), "{cmd} prints its result");
+        if cmd != "modes" {
+            for ext in ["svg", "png"] {
+                let f = prefix.with_extension(ext);
+                let len = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
+                assert!(len > 1000, "{cmd}: {} written ({len} bytes)", f.display());
+            }
+        }
+    }
+}
+
+#[test]
+fn analysis_outputs_parse() {
+    let o = run(&["modes", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("modes JSON");
+    assert_eq!(v["undamped"].as_array().unwrap().len(), 13);
+    assert!(v["damped"].as_array().unwrap().iter().any(|m| m["name"] == "bounce"));
+    let o = run(&["frf", "--format", "json", "--no-plot", "--points", "10"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("frf JSON");
+    assert_eq!(v["frequencies_hz"].as_array().unwrap().len(), 10);
+    assert_eq!(v["pairs"].as_array().unwrap().len(), 2);
+    let o = run(&["speed-sweep", "--format", "json", "--no-plot", "--steps", "20"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("speed-sweep JSON");
+    assert!(v["peak_roll_deg"].as_f64().unwrap() > 0.0);
+    let o = run(&["track", "--format", "csv", "--no-plot", "--points", "5"]);
+    assert_eq!(stdout(&o).lines().count(), 6);
+    let o = run(&["time", "--no-plot", "--duration", "0.1", "--dt", "0.01"]);
+    assert_eq!(stdout(&o).lines().count(), 12);
+}
+
+#[test]
+fn analysis_argument_errors_exit_2() {
+    for args in [
+        &["frf", "--input", "z9"][..],
+        &["frf", "--output", "nope"],
+        &["frf", "--from", "-1"],
+        &["frf", "--points", "1"],
+        &["track", "--class", "7"],
+        &["track", "--speed", "0"],
+        &["speed-sweep", "--from", "10", "--to", "5"],
+        &["time", "--dt", "nan"],
+        &["modes", "--frobnicate", "1"],
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{args:?}");
+        assert!(stderr(&o).starts_with("freightcar: error:"), "{args:?}: {}", stderr(&o));
     }
 }

@@ -295,12 +295,10 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
                     Err(()) => LetState::Poisoned,
                 };
             }
-            ItemKind::Mass { coef, on } => {
-                match el.element("mass", coef, on, item.span, ElementKind::Mass) {
-                    Ok(e) => elements.push(e),
-                    Err(()) => mass_failed = true,
-                }
-            }
+            ItemKind::Mass { coef, on } => match el.element("mass", coef, on, item.span, ElementKind::Mass) {
+                Ok(e) => elements.push(e),
+                Err(()) => mass_failed = true,
+            },
             ItemKind::SpringDamper { spring, damper, on } => {
                 for (word, coef, kind) in [("spring", spring, ElementKind::Spring), ("damper", damper, ElementKind::Damper)] {
                     if let Some(coef) = coef

@@ -38,12 +38,17 @@ pub struct Compiled {
 /// life of the thread; a short-lived thread frees it, so a long-running tool that
 /// compiles thousands of models does not grow. A panic there (a bug) comes back as
 /// an internal-error diagnostic instead of unwinding through the caller.
-pub(crate) fn on_parser_thread<T: Send>(file: &SourceFile, f: impl FnOnce() -> Result<T, Vec<Diagnostic>> + Send) -> Result<T, Vec<Diagnostic>> {
+pub(crate) fn on_parser_thread<T: Send>(
+    file: &SourceFile,
+    f: impl FnOnce() -> Result<T, Vec<Diagnostic>> + Send,
+) -> Result<T, Vec<Diagnostic>> {
     std::thread::scope(|s| match s.spawn(f).join() {
         Ok(r) => r,
-        Err(_) => Err(vec![Diagnostic::error(file.end_span(), "internal error: the parser panicked on this input")
-            .with_label("while reading this file")
-            .with_help("this is a bug in model_spec; please report it with the model file")]),
+        Err(_) => Err(vec![
+            Diagnostic::error(file.end_span(), "internal error: the parser panicked on this input")
+                .with_label("while reading this file")
+                .with_help("this is a bug in model_spec; please report it with the model file"),
+        ]),
     })
 }
 

@@ -39,7 +39,10 @@ fn largest_shift(a: &[Complex<f64>], b: &[Complex<f64>]) -> Option<(f64, f64, f6
     if a.len() != b.len() {
         return None;
     }
-    a.iter().zip(b).map(|(x, y)| (hz(*x), hz(*y) - hz(*x), zeta(*y) - zeta(*x))).max_by(|p, q| (p.1.abs() + p.2.abs()).total_cmp(&(q.1.abs() + q.2.abs())))
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (hz(*x), hz(*y) - hz(*x), zeta(*y) - zeta(*x)))
+        .max_by(|p, q| (p.1.abs() + p.2.abs()).total_cmp(&(q.1.abs() + q.2.abs())))
 }
 
 /// Harmonic response amplitudes |q| = |Z(jω)⁻¹ B(jω) u| of the report system at `f` Hz
@@ -92,15 +95,20 @@ fn main() {
         lift[report::z(i)] = 0.01;
         cross[report::z(i)] = if i % 2 == 1 { 0.005 } else { -0.005 };
     }
-    for ((label, u), (name, p)) in [("10 mm heave of the fore wheels at 1 Hz", &lift), ("10 mm cross-level at the fore truck at 1 Hz", &cross)]
-        .into_iter()
-        .flat_map(|x| [(x, ("loaded_100t", loaded)), (x, ("asymmetric", asym))])
+    for ((label, u), (name, p)) in
+        [("10 mm heave of the fore wheels at 1 Hz", &lift), ("10 mm cross-level at the fore truck at 1 Hz", &cross)]
+            .into_iter()
+            .flat_map(|x| [(x, ("loaded_100t", loaded)), (x, ("asymmetric", asym))])
     {
         let Some(good) = harmonic_response(&report::rows(&p, Form::corrected()), u, 1.0) else { continue };
         println!("{name}, {label}: corrected |z_f| = {:.3} mm, |θ_f| = {:.3} mrad", 1e3 * good[report::Z_F], 1e3 * good[report::THETA_F]);
         for e in [Erratum::Eq49Average, Erratum::Eq92Eq93Damping, Erratum::Eq95RollInputs] {
             if let Some(bad) = harmonic_response(&report::rows(&p, Form::corrected().without(e)), u, 1.0) {
-                println!("  with {e:?} as printed: |z_f| = {:.3} mm, |θ_f| = {:.3} mrad", 1e3 * bad[report::Z_F], 1e3 * bad[report::THETA_F]);
+                println!(
+                    "  with {e:?} as printed: |z_f| = {:.3} mm, |θ_f| = {:.3} mrad",
+                    1e3 * bad[report::Z_F],
+                    1e3 * bad[report::THETA_F]
+                );
             }
         }
     }

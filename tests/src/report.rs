@@ -60,7 +60,8 @@ pub enum Erratum {
 
 impl Erratum {
     /// Every erratum, in the order of docs/ERRATA.md.
-    pub const ALL: [Erratum; 5] = [Erratum::Eq97AftSubscript, Erratum::Eq49Average, Erratum::Eq93MissingS, Erratum::Eq92Eq93Damping, Erratum::Eq95RollInputs];
+    pub const ALL: [Erratum; 5] =
+        [Erratum::Eq97AftSubscript, Erratum::Eq49Average, Erratum::Eq93MissingS, Erratum::Eq92Eq93Damping, Erratum::Eq95RollInputs];
 
     /// The report rows (equation numbers) whose coefficients the erratum changes.
     pub fn rows(self) -> &'static [&'static str] {
@@ -223,10 +224,9 @@ pub fn rows(p: &Params, form: Form) -> Vec<Row> {
     }
 
     // (100), (101)
-    for (eq, psi_b, psi_s, c_b, k_b, c_c, k_c, aft) in [
-        ("100", PSI_BF, PSI_SF, p.C_bf, p.K_bf, p.C_cf, p.K_cf, false),
-        ("101", PSI_BA, PSI_SA, p.C_ba, p.K_ba, p.C_ca, p.K_ca, true),
-    ] {
+    for (eq, psi_b, psi_s, c_b, k_b, c_c, k_c, aft) in
+        [("100", PSI_BF, PSI_SF, p.C_bf, p.K_bf, p.C_cf, p.K_cf, false), ("101", PSI_BA, PSI_SA, p.C_ba, p.K_ba, p.C_ca, p.K_ca, true)]
+    {
         let mut r = Row::new(eq);
         r.lhs([k_b + k_c, c_b + c_c, p.J_b], &[(1.0, Q(psi_b))]);
         r.lhs(cs(-c_b, -k_b), &[(1.0, Q(psi_s))]);

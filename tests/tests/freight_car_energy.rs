@@ -82,7 +82,15 @@ proptest! {
 
 /// Newmark average acceleration (trapezoidal rule) for M q̈ + C q̇ + K q = 0.
 /// Returns the energies ½vᵀMv + ½qᵀKq at each step and the dissipated work Δt·2D(v̄) per step.
-fn free_response(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>, q0: DVector<f64>, v0: DVector<f64>, dt: f64, steps: usize) -> (Vec<f64>, Vec<f64>) {
+fn free_response(
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    q0: DVector<f64>,
+    v0: DVector<f64>,
+    dt: f64,
+    steps: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let energy = |q: &DVector<f64>, v: &DVector<f64>| 0.5 * v.dot(&(m * v)) + 0.5 * q.dot(&(k * q));
     let lhs = (m + c * (dt / 2.0) + k * (dt * dt / 4.0)).lu();
     let (mut q, mut v) = (q0, v0);

@@ -41,7 +41,8 @@ pub struct Outputs {
 
 /// The `.eom` files of a directory, sorted.
 pub fn model_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)?.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "eom")).collect();
+    let mut v: Vec<PathBuf> =
+        std::fs::read_dir(dir)?.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "eom")).collect();
     v.sort();
     Ok(v)
 }
@@ -77,9 +78,15 @@ pub fn generate_all(root: &Path) -> std::io::Result<Outputs> {
         match generate_one(&path, &shown, &kernel) {
             Ok(m) if m.name != stem => {
                 let file = model_spec::SourceFile::new(&shown, std::fs::read_to_string(&path)?);
-                let d = model_spec::Diagnostic::error(model_spec::Span::default(), format!("model `{}` is in a file named `{stem}.eom`", m.name))
-                    .with_label("")
-                    .with_help(format!("a bundled model's name is its module name: rename the file to `{}.eom` or the model to `{stem}`", m.name));
+                let d = model_spec::Diagnostic::error(
+                    model_spec::Span::default(),
+                    format!("model `{}` is in a file named `{stem}.eom`", m.name),
+                )
+                .with_label("")
+                .with_help(format!(
+                    "a bundled model's name is its module name: rename the file to `{}.eom` or the model to `{stem}`",
+                    m.name
+                ));
                 out.failures.push(Report { file, diagnostics: vec![d] });
             }
             Ok(m) => {
@@ -99,7 +106,8 @@ pub fn orphans(root: &Path, out: &Outputs) -> std::io::Result<Vec<PathBuf>> {
     if !dir.exists() {
         return Ok(Vec::new());
     }
-    let expected: Vec<PathBuf> = out.models.iter().flat_map(|m| m.files.iter().map(|(p, _)| p.clone())).chain([out.module.0.clone()]).collect();
+    let expected: Vec<PathBuf> =
+        out.models.iter().flat_map(|m| m.files.iter().map(|(p, _)| p.clone())).chain([out.module.0.clone()]).collect();
     let mut v = Vec::new();
     for e in std::fs::read_dir(&dir)?.filter_map(Result::ok) {
         let rel = PathBuf::from(GENERATED_DIR).join(e.file_name());

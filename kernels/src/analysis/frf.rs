@@ -61,7 +61,9 @@ impl FrfWorkspace {
     pub fn for_inputs(sys: &System, cols: &[usize]) -> FrfWorkspace {
         let n = sys.n();
         let nc = cols.len();
-        let row_major = |a: &nalgebra::DMatrix<f64>| (0..a.nrows()).flat_map(|i| (0..a.ncols()).map(move |j| (i, j))).map(|(i, j)| a[(i, j)]).collect::<Vec<_>>();
+        let row_major = |a: &nalgebra::DMatrix<f64>| {
+            (0..a.nrows()).flat_map(|i| (0..a.ncols()).map(move |j| (i, j))).map(|(i, j)| a[(i, j)]).collect::<Vec<_>>()
+        };
         let pick = |b: &nalgebra::DMatrix<f64>| (0..n).flat_map(|i| cols.iter().map(move |&j| b[(i, j)])).collect::<Vec<_>>();
         let width = n + nc;
         FrfWorkspace {
@@ -115,7 +117,7 @@ impl FrfWorkspace {
                     best = i;
                 }
             }
-            if !(best_mag > 0.0) || !best_mag.is_finite() {
+            if best_mag <= 0.0 || !best_mag.is_finite() {
                 return Err(AnalysisError::Singular { frequency_hz: omega / (2.0 * std::f64::consts::PI) });
             }
             if best != p {

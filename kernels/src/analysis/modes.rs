@@ -95,7 +95,11 @@ fn freight_car_name(sys: &System, x: &DVector<Complex<f64>>, s: &[f64]) -> Strin
             }
         }
         "vertical" => {
-            if same_sign(x[zf], x[za]) { "bounce".into() } else { "pitch".into() }
+            if same_sign(x[zf], x[za]) {
+                "bounce".into()
+            } else {
+                "pitch".into()
+            }
         }
         other => other.into(),
     }
@@ -112,13 +116,18 @@ pub fn undamped(sys: &System) -> Result<Vec<UndampedMode>, AnalysisError> {
     let mut order: Vec<usize> = (0..eig.eigenvalues.len()).collect();
     order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
     let lt_inv = linv.transpose();
+    let scale = eig.eigenvalues.iter().map(|l| l.abs()).fold(0.0, f64::max);
     Ok(order
         .into_iter()
         .map(|i| {
             let lam = eig.eigenvalues[i];
+            // ω² at rounding level of the largest: a rigid-body mode.
+            let rigid = lam.abs() <= RIGID_OMEGA2_TOL * scale;
+            let lam = if rigid { 0.0 } else { lam };
             let shape: DVector<f64> = &lt_inv * eig.eigenvectors.column(i);
             let x = shape.map(|v| Complex::new(v, 0.0));
-            UndampedMode { frequency_hz: lam.signum() * lam.abs().sqrt() / (2.0 * std::f64::consts::PI), label: label(sys, &x), shape }
+            let label = if rigid { rigid_label(sys, &x) } else { label(sys, &x) };
+            UndampedMode { frequency_hz: lam.signum() * lam.abs().sqrt() / (2.0 * std::f64::consts::PI), label, shape }
         })
         .collect())
 }
@@ -151,10 +160,13 @@ pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
     let a = sys.state_matrix()?;
     let mut ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
     ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()).then(x.im.total_cmp(&y.im)));
+    let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
     Ok(ev
         .into_iter()
         .map(|lam| {
-            let lam = Complex::new(lam.re, lam.im.max(0.0));
+            // Roots at rounding level of the largest are the zero roots of rigid-body motion.
+            let rigid = lam.norm() <= RIGID_TOL * scale;
+            let lam = if rigid { Complex::new(0.0, 0.0) } else { Complex::new(lam.re, lam.im.max(0.0)) };
             let shape = shape_at(sys, lam);
             let r = lam.norm();
             DampedMode {
@@ -162,9 +174,18 @@ pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
                 frequency_hz: r / (2.0 * std::f64::consts::PI),
                 damped_frequency_hz: lam.im / (2.0 * std::f64::consts::PI),
                 damping_ratio: if r > 0.0 { -lam.re / r } else { 0.0 },
-                label: label(sys, &shape),
+                label: if rigid { rigid_label(sys, &shape) } else { label(sys, &shape) },
                 shape,
             }
         })
         .collect())
+}
+
+/// Relative size below which a state eigenvalue λ is a rigid-body zero.
+const RIGID_TOL: f64 = 1e-7;
+/// Relative size below which an undamped ω² is a rigid-body zero.
+const RIGID_OMEGA2_TOL: f64 = 1e-10;
+
+fn rigid_label(sys: &System, x: &DVector<Complex<f64>>) -> ModeLabel {
+    ModeLabel { name: "rigid body".into(), ..label(sys, x) }
 }

@@ -36,7 +36,11 @@ pub fn freight_car_wheels(sys: &System, l: f64, a: f64) -> Result<Vec<Wheel>, An
     let behind = [0.0, 0.0, a, a, l, l, l + a, l + a];
     (1..=8)
         .map(|i| {
-            Ok(Wheel { input: sys.input(&format!("z{i}"))?, behind: behind[i - 1], rail: if i % 2 == 1 { Rail::Left } else { Rail::Right } })
+            Ok(Wheel {
+                input: sys.input(&format!("z{i}"))?,
+                behind: behind[i - 1],
+                rail: if i % 2 == 1 { Rail::Left } else { Rail::Right },
+            })
         })
         .collect()
 }
@@ -79,7 +83,14 @@ impl TrackResponse {
 
     /// Output amplitudes at ω for rail amplitudes `left`, `right` at the leading axle
     /// (each wheel sees its rail delayed by behind / `speed`). Writes into `out`.
-    pub fn at(&mut self, omega: f64, speed: f64, left: Complex<f64>, right: Complex<f64>, out: &mut [Complex<f64>]) -> Result<(), AnalysisError> {
+    pub fn at(
+        &mut self,
+        omega: f64,
+        speed: f64,
+        left: Complex<f64>,
+        right: Complex<f64>,
+        out: &mut [Complex<f64>],
+    ) -> Result<(), AnalysisError> {
         let h = self.ws.solve(omega)?;
         let jw = Complex::new(0.0, omega);
         for (o, y) in self.outputs.iter().zip(out.iter_mut()) {
@@ -164,7 +175,12 @@ pub fn joint_response(tr: &mut TrackResponse, joints: &RailJoints, speed: f64) -
 
 /// Steady responses over a range of speeds (the profile's harmonics computed once);
 /// `progress(i)` is called after each speed.
-pub fn speed_sweep(tr: &mut TrackResponse, joints: &RailJoints, speeds: &[f64], mut progress: impl FnMut(usize)) -> Result<Vec<PeriodicResponse>, AnalysisError> {
+pub fn speed_sweep(
+    tr: &mut TrackResponse,
+    joints: &RailJoints,
+    speeds: &[f64],
+    mut progress: impl FnMut(usize),
+) -> Result<Vec<PeriodicResponse>, AnalysisError> {
     let coeffs = joints.coefficients();
     speeds
         .iter()
@@ -177,7 +193,12 @@ pub fn speed_sweep(tr: &mut TrackResponse, joints: &RailJoints, speeds: &[f64], 
         .collect()
 }
 
-fn joint_response_with(tr: &mut TrackResponse, joints: &RailJoints, coeffs: &[Complex<f64>], speed: f64) -> Result<PeriodicResponse, AnalysisError> {
+fn joint_response_with(
+    tr: &mut TrackResponse,
+    joints: &RailJoints,
+    coeffs: &[Complex<f64>],
+    speed: f64,
+) -> Result<PeriodicResponse, AnalysisError> {
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
     }
@@ -222,7 +243,11 @@ pub struct TrackClass(u8);
 impl TrackClass {
     /// Class 1 (worst) to 6 (best).
     pub fn new(class: u8) -> Result<TrackClass, AnalysisError> {
-        if (1..=6).contains(&class) { Ok(TrackClass(class)) } else { Err(AnalysisError::BadArgument(format!("track class must be 1 to 6, got {class}"))) }
+        if (1..=6).contains(&class) {
+            Ok(TrackClass(class))
+        } else {
+            Err(AnalysisError::BadArgument(format!("track class must be 1 to 6, got {class}")))
+        }
     }
 
     /// The class number.
@@ -272,7 +297,12 @@ pub struct RandomResponse {
 /// Response to a track class at `speed`: vertical profile common to both rails (mean
 /// elevation) and cross-level (difference) as independent processes; temporal PSD
 /// S(ω) = S(Ω)/V at ω = VΩ.
-pub fn random_response(tr: &mut TrackResponse, class: TrackClass, speed: f64, frequencies_hz: &[f64]) -> Result<RandomResponse, AnalysisError> {
+pub fn random_response(
+    tr: &mut TrackResponse,
+    class: TrackClass,
+    speed: f64,
+    frequencies_hz: &[f64],
+) -> Result<RandomResponse, AnalysisError> {
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
     }

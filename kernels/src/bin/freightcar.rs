@@ -3,76 +3,624 @@
 //! Exit codes: 0 success, 2 bad arguments or a bad parameter set (a named error on
 //! stderr, nothing on stdout).
 
-use kernels::Model;
+use kernels::analysis::frf::{FrfWorkspace, linear_sweep, log_sweep};
+use kernels::analysis::time::{self, DippedJoint};
+use kernels::analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
+use kernels::analysis::{AnalysisError, Complex, System, modes};
 use kernels::generated::freight_car_13dof::{self as car, Kernel};
-use kernels::{data, export, paramfile};
-use std::io::Write;
+use kernels::plot::{self, Chart, Series};
+use kernels::{Model, data, export, paramfile};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: freightcar matrices [--params FILE] [--format json|text]
+const USAGE: &str = "usage: freightcar COMMAND [OPTIONS]
 
-  matrices   print M, C, K (13×13) and B0, B1 (13×24) of M q̈ + C q̇ + K q = B0 u + B1 u̇,
-             rows and columns in NOMENCLATURE order
-  --params   a TOML parameter set (keys = parameter names, optional [meta]);
-             default: the bundled loaded 100-ton car (kernels/data/loaded_100t.toml)
-  --format   json (default) or text";
+commands:
+  matrices     M, C, K (13×13), B0, B1 (13×24) in NOMENCLATURE order      [--format json|text]
+  modes        undamped and damped modes, labelled by dominant coordinates [--format table|json]
+  frf          frequency response H(jω) = Z⁻¹B for input→coordinate pairs, Bode plot
+               [--input z1[,F9f…]] [--output z_f[,theta_f…]] [--from 0.1] [--to 30] [--points 400]
+               [--scale log|linear] [--format csv|json]
+  track        response PSDs and RMS to an FRA track class at speed
+               [--class 1..6 (4)] [--speed m/s (20)] [--from 0.2] [--to 30] [--points 400] [--format table|csv|json]
+  speed-sweep  staggered 39-ft rail joints versus speed: the rock-and-roll band
+               [--from 2] [--to 30] [--steps 141] [--depth 0.010] [--dip 2.0] [--rail 11.887] [--format table|csv|json]
+  time         time response to one dipped joint on both rails (Newmark average acceleration)
+               [--speed 10] [--depth 0.010] [--length 2.0] [--duration 6] [--dt 0.002] [--format csv]
 
-enum Format {
-    Json,
-    Text,
+common options:
+  --params FILE   a TOML parameter set (default: bundled kernels/data/loaded_100t.toml)
+  --plot PREFIX   where plots go, as PREFIX.svg and PREFIX.png (default: freightcar-plots/COMMAND)
+  --no-plot       write no plot";
+
+/// A user error: printed as `freightcar: error: …`, exit code 2.
+struct Fail(String);
+
+impl From<AnalysisError> for Fail {
+    fn from(e: AnalysisError) -> Fail {
+        Fail(e.to_string())
+    }
 }
 
-fn fail(message: &str) -> ExitCode {
-    eprintln!("freightcar: error: {message}");
-    ExitCode::from(2)
+type Res<T> = Result<T, Fail>;
+
+/// `--key value` options and `--flag`s, each used at most once, every one checked.
+struct Args {
+    pairs: Vec<(String, Option<String>)>,
+    used: Vec<bool>,
+}
+
+const FLAGS: &[&str] = &["--no-plot"];
+
+impl Args {
+    fn parse(raw: &[String]) -> Res<Args> {
+        let mut pairs = Vec::new();
+        let mut it = raw.iter();
+        while let Some(a) = it.next() {
+            if !a.starts_with("--") {
+                return Err(Fail(format!("unexpected argument `{a}`")));
+            }
+            if FLAGS.contains(&a.as_str()) {
+                pairs.push((a.clone(), None));
+            } else {
+                let v = it.next().ok_or_else(|| Fail(format!("{a} needs a value")))?;
+                pairs.push((a.clone(), Some(v.clone())));
+            }
+        }
+        let used = vec![false; pairs.len()];
+        Ok(Args { pairs, used })
+    }
+
+    fn str(&mut self, key: &str) -> Option<String> {
+        let i = self.pairs.iter().position(|(k, _)| k == key)?;
+        self.used[i] = true;
+        self.pairs[i].1.clone()
+    }
+
+    fn flag(&mut self, key: &str) -> bool {
+        match self.pairs.iter().position(|(k, _)| k == key) {
+            Some(i) => {
+                self.used[i] = true;
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn num(&mut self, key: &str, default: f64) -> Res<f64> {
+        match self.str(key) {
+            None => Ok(default),
+            Some(v) => {
+                v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| Fail(format!("{key} needs a finite number, got `{v}`")))
+            }
+        }
+    }
+
+    fn count(&mut self, key: &str, default: usize) -> Res<usize> {
+        match self.str(key) {
+            None => Ok(default),
+            Some(v) => v
+                .parse::<usize>()
+                .ok()
+                .filter(|n| *n >= 2 && *n <= 1_000_000)
+                .ok_or_else(|| Fail(format!("{key} needs a whole number from 2 to 1000000, got `{v}`"))),
+        }
+    }
+
+    fn list(&mut self, key: &str, default: &[&str]) -> Vec<String> {
+        match self.str(key) {
+            None => default.iter().map(|s| s.to_string()).collect(),
+            Some(v) => v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
+        }
+    }
+
+    fn format(&mut self, allowed: &[&str]) -> Res<String> {
+        let f = self.str("--format").unwrap_or_else(|| allowed[0].to_string());
+        if allowed.contains(&f.as_str()) { Ok(f) } else { Err(Fail(format!("unknown format `{f}` (one of {})", allowed.join(", ")))) }
+    }
+
+    /// Every option given must have been read by the command.
+    fn finish(&self) -> Res<()> {
+        match self.pairs.iter().zip(&self.used).find(|(_, u)| !**u) {
+            Some(((k, _), _)) => Err(Fail(format!("unknown option `{k}` for this command"))),
+            None => Ok(()),
+        }
+    }
 }
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        Some("matrices") => matrices(&args[1..]),
-        Some("-h" | "--help" | "help") => {
-            println!("{USAGE}");
+    let raw: Vec<String> = std::env::args().skip(1).collect();
+    let Some(cmd) = raw.first().cloned() else {
+        eprintln!("freightcar: error: no command given\n{USAGE}");
+        return ExitCode::from(2);
+    };
+    if matches!(cmd.as_str(), "-h" | "--help" | "help") {
+        println!("{USAGE}");
+        return ExitCode::SUCCESS;
+    }
+    let result = Args::parse(&raw[1..]).and_then(|mut args| {
+        let out = match cmd.as_str() {
+            "matrices" => matrices(&mut args),
+            "modes" => modes_cmd(&mut args),
+            "frf" => frf_cmd(&mut args),
+            "track" => track_cmd(&mut args),
+            "speed-sweep" => speed_sweep_cmd(&mut args),
+            "time" => time_cmd(&mut args),
+            other => return Err(Fail(format!("unknown command `{other}`\n{USAGE}"))),
+        }?;
+        Ok(out)
+    });
+    match result {
+        Ok(text) => {
+            // A closed pipe (e.g. `| head`) is not an error of ours.
+            let _ = std::io::stdout().lock().write_all(text.as_bytes());
             ExitCode::SUCCESS
         }
-        Some(other) => fail(&format!("unknown command `{other}`\n{USAGE}")),
-        None => fail(&format!("no command given\n{USAGE}")),
+        Err(Fail(msg)) => {
+            eprintln!("freightcar: error: {msg}");
+            ExitCode::from(2)
+        }
     }
 }
 
-fn matrices(args: &[String]) -> ExitCode {
-    let (mut params_path, mut format) = (None, Format::Json);
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--params" => match it.next() {
-                Some(p) => params_path = Some(p.clone()),
-                None => return fail("--params needs a file"),
-            },
-            "--format" => match it.next().map(String::as_str) {
-                Some("json") => format = Format::Json,
-                Some("text") => format = Format::Text,
-                Some(other) => return fail(&format!("unknown format `{other}` (json or text)")),
-                None => return fail("--format needs json or text"),
-            },
-            other => return fail(&format!("unknown argument `{other}`\n{USAGE}")),
-        }
-    }
-    let loaded = match &params_path {
-        Some(path) => paramfile::load::<Kernel>(std::path::Path::new(path)),
+fn params(args: &mut Args) -> Res<(String, car::Params)> {
+    let loaded = match args.str("--params") {
+        Some(path) => paramfile::load::<Kernel>(Path::new(&path)),
         None => paramfile::parse::<Kernel>(data::LOADED_100T, "bundled loaded_100t.toml"),
     };
-    let file = match loaded {
-        Ok(f) => f,
-        Err(e) => return fail(&format!("{} [{}]", e, e.kind())),
-    };
+    loaded.map(|f| (f.name, f.params)).map_err(|e| Fail(format!("{e} [{}]", e.kind())))
+}
+
+fn plot_prefix(args: &mut Args, cmd: &str) -> Res<Option<PathBuf>> {
+    if args.flag("--no-plot") {
+        return Ok(None);
+    }
+    let prefix = PathBuf::from(args.str("--plot").unwrap_or_else(|| format!("freightcar-plots/{cmd}")));
+    if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Fail(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    Ok(Some(prefix))
+}
+
+fn wrote(paths: Result<[PathBuf; 2], String>) -> Res<()> {
+    let [a, b] = paths.map_err(Fail)?;
+    eprintln!("freightcar: wrote {} and {}", a.display(), b.display());
+    Ok(())
+}
+
+fn matrices(args: &mut Args) -> Res<String> {
+    let format = args.format(&["json", "text"])?;
+    let (_, p) = params(args)?;
+    args.finish()?;
     let mut m = car::Matrices::zeros();
-    <Kernel as Model>::assemble(&file.params, &mut m);
-    let text = match format {
-        Format::Json => export::matrices_json::<Kernel>(&file.params, &m),
-        Format::Text => export::matrices_text::<Kernel>(&m),
+    <Kernel as Model>::assemble(&p, &mut m);
+    Ok(if format == "json" { export::matrices_json::<Kernel>(&p, &m) } else { export::matrices_text::<Kernel>(&m) })
+}
+
+fn json_str(s: &str) -> String {
+    format!("{s:?}")
+}
+
+fn modes_cmd(args: &mut Args) -> Res<String> {
+    let format = args.format(&["table", "json"])?;
+    let (name, p) = params(args)?;
+    args.finish()?;
+    let sys = System::of::<Kernel>(&p);
+    let und = modes::undamped(&sys)?;
+    let dam = modes::damped(&sys)?;
+    if format == "json" {
+        let dominant = |l: &modes::ModeLabel| {
+            format!("{{{}}}", l.dominant.iter().map(|(c, s)| format!("{}: {s:.4}", json_str(c))).collect::<Vec<_>>().join(", "))
+        };
+        let u: Vec<String> = und
+            .iter()
+            .map(|m| {
+                format!(
+                    "    {{\"frequency_hz\": {:?}, \"name\": {}, \"dominant\": {}}}",
+                    m.frequency_hz,
+                    json_str(&m.label.name),
+                    dominant(&m.label)
+                )
+            })
+            .collect();
+        let d: Vec<String> = dam
+            .iter()
+            .map(|m| {
+                format!(
+                    "    {{\"eigenvalue\": [{:?}, {:?}], \"frequency_hz\": {:?}, \"damped_frequency_hz\": {:?}, \"damping_ratio\": {:?}, \"name\": {}, \"dominant\": {}}}",
+                    m.eigenvalue.re, m.eigenvalue.im, m.frequency_hz, m.damped_frequency_hz, m.damping_ratio, json_str(&m.label.name), dominant(&m.label)
+                )
+            })
+            .collect();
+        return Ok(format!(
+            "{{\n  \"model\": \"{}\",\n  \"params\": {},\n  \"undamped\": [\n{}\n  ],\n  \"damped\": [\n{}\n  ]\n}}\n",
+            Kernel::NAME,
+            json_str(&name),
+            u.join(",\n"),
+            d.join(",\n")
+        ));
+    }
+    let mut s = format!("{} with {name}\n\nundamped modes (M-normalised shapes)\n  #    f (Hz)   mode\n", Kernel::NAME);
+    for (i, m) in und.iter().enumerate() {
+        s.push_str(&format!("{:3}  {:8.3}   {}\n", i + 1, m.frequency_hz, m.label.describe()));
+    }
+    s.push_str("\ndamped modes (state eigenvalues λ, Im λ ≥ 0)\n  #   |λ|/2π (Hz)  Im λ/2π (Hz)   ζ        mode\n");
+    for (i, m) in dam.iter().enumerate() {
+        s.push_str(&format!(
+            "{:3}  {:10.3}  {:11.3}  {:7.3}   {}\n",
+            i + 1,
+            m.frequency_hz,
+            m.damped_frequency_hz,
+            m.damping_ratio,
+            m.label.describe()
+        ));
+    }
+    Ok(s)
+}
+
+fn frf_cmd(args: &mut Args) -> Res<String> {
+    let format = args.format(&["csv", "json"])?;
+    let (_, p) = params(args)?;
+    let inputs = args.list("--input", &["z1"]);
+    let outputs = args.list("--output", &["z_f", "theta_f"]);
+    let (f0, f1, n) = (args.num("--from", 0.1)?, args.num("--to", 30.0)?, args.count("--points", 400)?);
+    let scale = args.str("--scale").unwrap_or_else(|| "log".into());
+    let plot_to = plot_prefix(args, "frf")?;
+    args.finish()?;
+    let freqs = match scale.as_str() {
+        "log" => log_sweep(f0, f1, n)?,
+        "linear" => linear_sweep(f0, f1, n)?,
+        other => return Err(Fail(format!("unknown scale `{other}` (log or linear)"))),
     };
-    // A closed pipe (e.g. `| head`) is not an error of ours.
-    let _ = std::io::stdout().lock().write_all(text.as_bytes());
-    ExitCode::SUCCESS
+    let sys = System::of::<Kernel>(&p);
+    let cols: Vec<usize> = inputs.iter().map(|i| sys.input(i)).collect::<Result<_, _>>()?;
+    let rows: Vec<usize> = outputs.iter().map(|o| sys.coord(o)).collect::<Result<_, _>>()?;
+    let mut ws = FrfWorkspace::for_inputs(&sys, &cols);
+    let mut h: Vec<Vec<Complex<f64>>> = vec![Vec::with_capacity(freqs.len()); cols.len() * rows.len()];
+    for &f in &freqs {
+        let frf = ws.solve(2.0 * std::f64::consts::PI * f)?;
+        for (a, &r) in rows.iter().enumerate() {
+            for b in 0..cols.len() {
+                h[a * cols.len() + b].push(frf.get(r, b));
+            }
+        }
+    }
+    let pairs: Vec<(String, String)> = outputs.iter().flat_map(|o| inputs.iter().map(move |i| (o.clone(), i.clone()))).collect();
+    let unit = |o: &str, i: &str| {
+        let ou = car::COORD_UNITS[car::COORDS.iter().position(|c| *c == o).unwrap_or(0)];
+        let iu = car::INPUT_UNITS[car::INPUTS.iter().position(|c| *c == i).unwrap_or(0)];
+        format!("{ou}/{iu}")
+    };
+    if let Some(prefix) = plot_to {
+        let mag: Vec<Series> = pairs
+            .iter()
+            .zip(&h)
+            .map(|((o, i), v)| Series { name: format!("{o} / {i} ({})", unit(o, i)), y: v.iter().map(|c| c.norm()).collect() })
+            .collect();
+        let phase: Vec<Series> = pairs
+            .iter()
+            .zip(&h)
+            .map(|((o, i), v)| Series { name: format!("{o} / {i}"), y: v.iter().map(|c| c.arg().to_degrees()).collect() })
+            .collect();
+        wrote(plot::bode(&prefix, "freight car frequency response", "per input unit", &freqs, &mag, &phase))?;
+    }
+    if format == "json" {
+        let body: Vec<String> = pairs
+            .iter()
+            .zip(&h)
+            .map(|((o, i), v)| {
+                let re: Vec<String> = v.iter().map(|c| format!("{:?}", c.re)).collect();
+                let im: Vec<String> = v.iter().map(|c| format!("{:?}", c.im)).collect();
+                format!(
+                    "    {{\"output\": {}, \"input\": {}, \"unit\": {}, \"re\": [{}], \"im\": [{}]}}",
+                    json_str(o),
+                    json_str(i),
+                    json_str(&unit(o, i)),
+                    re.join(", "),
+                    im.join(", ")
+                )
+            })
+            .collect();
+        let f: Vec<String> = freqs.iter().map(|x| format!("{x:?}")).collect();
+        return Ok(format!("{{\n  \"frequencies_hz\": [{}],\n  \"pairs\": [\n{}\n  ]\n}}\n", f.join(", "), body.join(",\n")));
+    }
+    let mut s = String::from("frequency_hz");
+    for (o, i) in &pairs {
+        s.push_str(&format!(",{o}/{i} re,{o}/{i} im,{o}/{i} magnitude,{o}/{i} phase_deg"));
+    }
+    s.push('\n');
+    for (k, f) in freqs.iter().enumerate() {
+        s.push_str(&format!("{f:?}"));
+        for v in &h {
+            let c = v[k];
+            s.push_str(&format!(",{:?},{:?},{:?},{:?}", c.re, c.im, c.norm(), c.arg().to_degrees()));
+        }
+        s.push('\n');
+    }
+    Ok(s)
+}
+
+/// Carbody accelerations and spring deflections of the freight car.
+fn standard_outputs(sys: &System, p: &car::Params) -> Res<Vec<Output>> {
+    let q = |n: &str| sys.coord(n);
+    let u = |n: &str| sys.input(n);
+    let (zf, za, al, tf, ta) = (q("z_f")?, q("z_a")?, q("alpha")?, q("theta_f")?, q("theta_a")?);
+    let acc = |name: &str, q: Vec<(usize, f64)>| Output { name: name.into(), unit: "m/s²".into(), q, u: vec![], derivative: 2 };
+    let defl = |name: &str, z: usize, t: usize, side: f64, w1: &str, w2: &str| -> Res<Output> {
+        Ok(Output {
+            name: name.into(),
+            unit: "m".into(),
+            q: vec![(z, 1.0), (t, side * p.b / 2.0)],
+            u: vec![(u(w1)?, -0.5), (u(w2)?, -0.5)],
+            derivative: 0,
+        })
+    };
+    Ok(vec![
+        acc("vertical acc. over fore truck", vec![(zf, 1.0)]),
+        acc("vertical acc. over aft truck", vec![(za, 1.0)]),
+        // The joint of the two sections at the car centre: z_f/2 + z_a/2 − ℓα/4.
+        acc("vertical acc. at car centre", vec![(zf, 0.5), (za, 0.5), (al, -p.l / 4.0)]),
+        Output { name: "roll acc. fore section".into(), unit: "rad/s²".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 2 },
+        Output { name: "roll acc. aft section".into(), unit: "rad/s²".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 2 },
+        defl("spring deflection fore left", zf, tf, 1.0, "z1", "z3")?,
+        defl("spring deflection fore right", zf, tf, -1.0, "z2", "z4")?,
+        defl("spring deflection aft left", za, ta, 1.0, "z5", "z7")?,
+        defl("spring deflection aft right", za, ta, -1.0, "z6", "z8")?,
+    ])
+}
+
+fn track_cmd(args: &mut Args) -> Res<String> {
+    let format = args.format(&["table", "csv", "json"])?;
+    let (name, p) = params(args)?;
+    let class_num = args.num("--class", 4.0)?;
+    let speed = args.num("--speed", 20.0)?;
+    let (f0, f1, n) = (args.num("--from", 0.2)?, args.num("--to", 30.0)?, args.count("--points", 400)?);
+    let plot_to = plot_prefix(args, "track")?;
+    args.finish()?;
+    if class_num.fract() != 0.0 {
+        return Err(Fail(format!("--class must be a whole number from 1 to 6, got {class_num}")));
+    }
+    let class = TrackClass::new(class_num as u8)?;
+    let sys = System::of::<Kernel>(&p);
+    let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
+    let outputs = standard_outputs(&sys, &p)?;
+    let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
+    let freqs = log_sweep(f0, f1, n)?;
+    let r = track::random_response(&mut tr, class, speed, &freqs)?;
+    if let Some(prefix) = plot_to {
+        let series: Vec<Series> = outputs
+            .iter()
+            .zip(&r.psd)
+            .filter(|(o, _)| o.unit == "m/s²")
+            .map(|(o, s)| Series { name: o.name.clone(), y: s.clone() })
+            .collect();
+        let title = format!("carbody acceleration PSD, FRA class {} track at {speed} m/s ({:.0} mph)", class.number(), speed / 0.44704);
+        wrote(plot::lines(
+            &prefix,
+            &Chart { title: &title, x_label: "frequency (Hz)", y_label: "PSD ((m/s²)²/Hz)", log_x: true, log_y: true },
+            &freqs,
+            &series,
+        ))?;
+    }
+    match format.as_str() {
+        "csv" => {
+            let mut s = String::from("frequency_hz");
+            for o in &outputs {
+                s.push_str(&format!(",{} PSD ({})^2/Hz", o.name, o.unit));
+            }
+            s.push('\n');
+            for (k, f) in freqs.iter().enumerate() {
+                s.push_str(&format!("{f:?}"));
+                for psd in &r.psd {
+                    s.push_str(&format!(",{:?}", psd[k]));
+                }
+                s.push('\n');
+            }
+            Ok(s)
+        }
+        "json" => {
+            let items: Vec<String> = outputs
+                .iter()
+                .zip(&r.rms)
+                .map(|(o, v)| format!("    {{\"output\": {}, \"unit\": {}, \"rms\": {v:?}}}", json_str(&o.name), json_str(&o.unit)))
+                .collect();
+            Ok(format!(
+                "{{\n  \"params\": {},\n  \"class\": {},\n  \"speed_m_s\": {speed:?},\n  \"band_hz\": [{f0:?}, {f1:?}],\n  \"rms\": [\n{}\n  ]\n}}\n",
+                json_str(&name),
+                class.number(),
+                items.join(",\n")
+            ))
+        }
+        _ => {
+            let mut s = format!(
+                "{name}: FRA class {} track at {speed} m/s ({:.1} mph), vertical profile and cross-level, {f0}–{f1} Hz\n\n",
+                class.number(),
+                speed / 0.44704
+            );
+            s.push_str(&format!("{:34} {:>12}  unit\n", "output", "RMS"));
+            for (o, v) in outputs.iter().zip(&r.rms) {
+                s.push_str(&format!("{:34} {:>12.4e}  {}\n", o.name, v, o.unit));
+            }
+            Ok(s)
+        }
+    }
+}
+
+/// A progress bar on stderr, drawn only when stderr is a terminal.
+struct Progress {
+    total: usize,
+    on: bool,
+}
+
+impl Progress {
+    fn new(total: usize) -> Progress {
+        Progress { total, on: std::io::stderr().is_terminal() && total > 20 }
+    }
+    fn tick(&self, done: usize) {
+        if self.on && (done.is_multiple_of((self.total / 50).max(1)) || done + 1 == self.total) {
+            let filled = 40 * (done + 1) / self.total;
+            eprint!("\r[{}{}] {}/{}", "#".repeat(filled), " ".repeat(40 - filled), done + 1, self.total);
+            if done + 1 == self.total {
+                eprintln!();
+            }
+        }
+    }
+}
+
+fn speed_sweep_cmd(args: &mut Args) -> Res<String> {
+    let format = args.format(&["table", "csv", "json"])?;
+    let (name, p) = params(args)?;
+    let (v0, v1, n) = (args.num("--from", 2.0)?, args.num("--to", 30.0)?, args.count("--steps", 141)?);
+    let defaults = RailJoints::staggered_39ft();
+    let joints = RailJoints {
+        depth: args.num("--depth", defaults.depth)?,
+        dip_length: args.num("--dip", defaults.dip_length)?,
+        rail_length: args.num("--rail", defaults.rail_length)?,
+        ..defaults
+    };
+    let plot_to = plot_prefix(args, "speed-sweep")?;
+    args.finish()?;
+    if !(v0 > 0.0 && v1 > v0) {
+        return Err(Fail(format!("speeds need 0 < --from < --to, got {v0} and {v1}")));
+    }
+    if !(joints.depth > 0.0 && joints.dip_length > 0.0 && joints.rail_length > joints.dip_length) {
+        return Err(Fail("need --depth > 0 and 0 < --dip < --rail".into()));
+    }
+    let sys = System::of::<Kernel>(&p);
+    let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
+    let (tf, ta) = (sys.coord("theta_f")?, sys.coord("theta_a")?);
+    let mut outputs = vec![
+        Output { name: "roll fore section".into(), unit: "rad".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 0 },
+        Output { name: "roll aft section".into(), unit: "rad".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 0 },
+    ];
+    outputs.extend(standard_outputs(&sys, &p)?);
+    let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
+    let speeds = linear_sweep(v0, v1, n)?;
+    let bar = Progress::new(speeds.len());
+    let rs = track::speed_sweep(&mut tr, &joints, &speeds, |i| bar.tick(i))?;
+    let roll: Vec<f64> = rs.iter().map(|r| r.peak[0].max(r.peak[1]).to_degrees()).collect();
+    let (imax, rmax) = roll.iter().copied().enumerate().fold((0, 0.0), |a, (i, v)| if v > a.1 { (i, v) } else { a });
+    let band: Vec<f64> = speeds.iter().zip(&roll).filter(|(_, r)| **r >= 0.5 * rmax).map(|(v, _)| *v).collect();
+    let (b0, b1) = (band.first().copied().unwrap_or(v0), band.last().copied().unwrap_or(v1));
+    let mph = |v: f64| v / 0.44704;
+    if let Some(prefix) = plot_to {
+        let x: Vec<f64> = speeds.iter().map(|v| mph(*v)).collect();
+        let series = vec![
+            Series { name: "peak roll, fore section (deg)".into(), y: rs.iter().map(|r| r.peak[0].to_degrees()).collect() },
+            Series { name: "peak roll, aft section (deg)".into(), y: rs.iter().map(|r| r.peak[1].to_degrees()).collect() },
+        ];
+        let title =
+            format!("staggered {:.0}-ft joints, {:.0} mm dips: carbody roll versus speed", joints.rail_length / 0.3048, joints.depth * 1e3);
+        wrote(plot::lines(
+            &prefix,
+            &Chart { title: &title, x_label: "speed (mph)", y_label: "peak roll angle (deg)", log_x: false, log_y: false },
+            &x,
+            &series,
+        ))?;
+    }
+    match format.as_str() {
+        "csv" => {
+            let mut s = String::from("speed_m_s,speed_mph");
+            for o in &outputs {
+                s.push_str(&format!(",{} peak ({}),{} rms ({})", o.name, o.unit, o.name, o.unit));
+            }
+            s.push('\n');
+            for r in &rs {
+                s.push_str(&format!("{:?},{:?}", r.speed, mph(r.speed)));
+                for (pk, rm) in r.peak.iter().zip(&r.rms) {
+                    s.push_str(&format!(",{pk:?},{rm:?}"));
+                }
+                s.push('\n');
+            }
+            Ok(s)
+        }
+        "json" => {
+            let rows: Vec<String> =
+                rs.iter().zip(&roll).map(|(r, d)| format!("    {{\"speed_m_s\": {:?}, \"peak_roll_deg\": {d:?}}}", r.speed)).collect();
+            Ok(format!(
+                "{{\n  \"params\": {},\n  \"peak_speed_m_s\": {:?},\n  \"peak_roll_deg\": {rmax:?},\n  \"band_m_s\": [{b0:?}, {b1:?}],\n  \"sweep\": [\n{}\n  ]\n}}\n",
+                json_str(&name),
+                speeds[imax],
+                rows.join(",\n")
+            ))
+        }
+        _ => {
+            let mut s = format!(
+                "{name}: staggered {:.1} m joints, {:.0} mm × {:.1} m cosine dips, {} speeds {v0}–{v1} m/s\n\n",
+                joints.rail_length,
+                joints.depth * 1e3,
+                joints.dip_length,
+                speeds.len()
+            );
+            s.push_str(&format!(
+                "largest roll: {rmax:.3}° at {:.2} m/s ({:.1} mph); roll above half of it from {b0:.2} to {b1:.2} m/s ({:.1}–{:.1} mph)\n\n",
+                speeds[imax],
+                mph(speeds[imax]),
+                mph(b0),
+                mph(b1)
+            ));
+            s.push_str("  speed (m/s)  (mph)   peak roll fore (deg)  aft (deg)\n");
+            let stride = (rs.len() / 30).max(1);
+            for r in rs.iter().step_by(stride) {
+                s.push_str(&format!(
+                    "  {:10.2}  {:6.1}  {:20.4}  {:9.4}\n",
+                    r.speed,
+                    mph(r.speed),
+                    r.peak[0].to_degrees(),
+                    r.peak[1].to_degrees()
+                ));
+            }
+            Ok(s)
+        }
+    }
+}
+
+fn time_cmd(args: &mut Args) -> Res<String> {
+    let _format = args.format(&["csv"])?;
+    let (_, p) = params(args)?;
+    let speed = args.num("--speed", 10.0)?;
+    let (depth, length) = (args.num("--depth", 0.010)?, args.num("--length", 2.0)?);
+    let (duration, dt) = (args.num("--duration", 6.0)?, args.num("--dt", 0.002)?);
+    let plot_to = plot_prefix(args, "time")?;
+    args.finish()?;
+    if !(speed > 0.0 && depth > 0.0 && length > 0.0 && duration > 0.0 && dt > 0.0 && duration / dt <= 1e7) {
+        return Err(Fail("need positive --speed, --depth, --length, --duration, --dt and at most 1e7 steps".into()));
+    }
+    let sys = System::of::<Kernel>(&p);
+    let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
+    let joint = DippedJoint { depth, length, speed, start: 0.5, left: true, right: true };
+    let steps = (duration / dt).round() as usize;
+    let n = sys.n();
+    let hist = time::newmark(&sys, dt, steps, nalgebra::DVector::zeros(n), nalgebra::DVector::zeros(n), |t, u, ud| {
+        joint.inputs(&wheels, t, u, ud)
+    })?;
+    if let Some(prefix) = plot_to {
+        let pick = |c: usize, scale: f64| hist.q.iter().map(|q| q[c] * scale).collect::<Vec<f64>>();
+        let series = vec![
+            Series { name: "z_f (mm)".into(), y: pick(sys.coord("z_f")?, 1e3) },
+            Series { name: "z_a (mm)".into(), y: pick(sys.coord("z_a")?, 1e3) },
+            Series { name: "alpha (mrad)".into(), y: pick(sys.coord("alpha")?, 1e3) },
+        ];
+        let title = format!("dipped joint ({:.0} mm over {length} m) passed at {speed} m/s", depth * 1e3);
+        wrote(plot::lines(
+            &prefix,
+            &Chart { title: &title, x_label: "time (s)", y_label: "displacement", log_x: false, log_y: false },
+            &hist.t,
+            &series,
+        ))?;
+    }
+    let mut s = String::from("t_s");
+    for c in car::COORDS {
+        s.push_str(&format!(",{c}"));
+    }
+    s.push('\n');
+    for (t, q) in hist.t.iter().zip(&hist.q) {
+        s.push_str(&format!("{t:?}"));
+        for x in q.iter() {
+            s.push_str(&format!(",{x:?}"));
+        }
+        s.push('\n');
+    }
+    Ok(s)
 }

@@ -1,0 +1,155 @@
+//! SVG and PNG plots (plotters). PNG text is drawn with the bundled DejaVu Sans
+//! (assets/DejaVuSans.ttf, Bitstream Vera licence in assets/), registered once.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const SIZE: (u32, u32) = (1024, 720);
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
+
+type PlotResult = Result<(), String>;
+
+fn register_font() -> PlotResult {
+    static ONCE: Once = Once::new();
+    let mut result = Ok(());
+    ONCE.call_once(|| {
+        if plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_err() {
+            result = Err("the bundled font could not be registered".to_string());
+        }
+    });
+    result
+}
+
+/// A named series of y values over the shared x values.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend entry.
+    pub name: String,
+    /// Values, one per x.
+    pub y: Vec<f64>,
+}
+
+/// A line chart: title, axis labels, log axes.
+#[derive(Debug, Clone)]
+pub struct Chart<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// x-axis label.
+    pub x_label: &'a str,
+    /// y-axis label.
+    pub y_label: &'a str,
+    /// Logarithmic x axis.
+    pub log_x: bool,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+}
+
+fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for x in v.filter(|x| x.is_finite() && (!log || *x > 0.0)) {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    if !lo.is_finite() {
+        return if log { (1e-6, 1.0) } else { (0.0, 1.0) };
+    }
+    if hi <= lo {
+        return if log { (lo / 2.0, lo * 2.0) } else { (lo - 1.0, hi + 1.0) };
+    }
+    if log {
+        (lo, hi)
+    } else {
+        let pad = 0.05 * (hi - lo);
+        (lo - pad, hi + pad)
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: &[f64], series: &[Series]) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1) = range(x.iter().copied(), chart.log_x);
+    let (y0, y1) = range(series.iter().flat_map(|s| s.y.iter().copied()), chart.log_y);
+    let mut builder = ChartBuilder::on(root);
+    builder.caption(chart.title, ("sans-serif", 24)).margin(16).x_label_area_size(48).y_label_area_size(84);
+    macro_rules! plot {
+        ($ctx:expr) => {{
+            let mut ctx = $ctx.map_err(e)?;
+            ctx.configure_mesh().x_desc(chart.x_label).y_desc(chart.y_label).label_style(("sans-serif", 15)).draw().map_err(e)?;
+            for (k, s) in series.iter().enumerate() {
+                let color = COLORS[k % COLORS.len()];
+                let points = x
+                    .iter()
+                    .copied()
+                    .zip(s.y.iter().copied())
+                    .filter(|(a, b)| a.is_finite() && b.is_finite() && (!chart.log_x || *a > 0.0) && (!chart.log_y || *b > 0.0));
+                ctx.draw_series(LineSeries::new(points, color.stroke_width(2)))
+                    .map_err(e)?
+                    .label(s.name.clone())
+                    .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color.stroke_width(2)));
+            }
+            ctx.configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(e)?;
+        }};
+    }
+    match (chart.log_x, chart.log_y) {
+        (true, true) => plot!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())),
+        (true, false) => plot!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)),
+        (false, true) => plot!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())),
+        (false, false) => plot!(builder.build_cartesian_2d(x0..x1, y0..y1)),
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Writes `<prefix>.svg` and `<prefix>.png`; returns both paths.
+pub fn lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
+    register_font()?;
+    let svg = prefix.with_extension("svg");
+    let png = prefix.with_extension("png");
+    draw(&SVGBackend::new(&svg, SIZE).into_drawing_area(), chart, x, series).map_err(|e| format!("{}: {e}", svg.display()))?;
+    draw(&BitMapBackend::new(&png, SIZE).into_drawing_area(), chart, x, series).map_err(|e| format!("{}: {e}", png.display()))?;
+    Ok([svg, png])
+}
+
+/// A Bode plot: magnitude (upper panel, log) and phase in degrees (lower panel), log frequency.
+pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], phase: &[Series]) -> Result<[PathBuf; 2], String> {
+    register_font()?;
+    let svg = prefix.with_extension("svg");
+    let png = prefix.with_extension("png");
+    fn both<DB: DrawingBackend>(
+        root: DrawingArea<DB, Shift>,
+        title: &str,
+        unit: &str,
+        f: &[f64],
+        mag: &[Series],
+        phase: &[Series],
+    ) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let (top, bottom) = root.split_vertically(SIZE.1 * 3 / 5);
+        draw(&top, &Chart { title, x_label: "frequency (Hz)", y_label: &format!("|H| ({unit})"), log_x: true, log_y: true }, f, mag)?;
+        draw(&bottom, &Chart { title: "phase", x_label: "frequency (Hz)", y_label: "phase (deg)", log_x: true, log_y: false }, f, phase)?;
+        root.present().map_err(|e| e.to_string())
+    }
+    both(SVGBackend::new(&svg, SIZE).into_drawing_area(), title, unit, f, mag, phase).map_err(|e| format!("{}: {e}", svg.display()))?;
+    both(BitMapBackend::new(&png, SIZE).into_drawing_area(), title, unit, f, mag, phase).map_err(|e| format!("{}: {e}", png.display()))?;
+    Ok([svg, png])
+}
