@@ -55,8 +55,13 @@ fn combination(model: &Model, l: &Linear, dots: usize, names: &[String], first: 
     let mut parts: Vec<(bool, String)> = Vec::new();
     let own = l.coords.iter().filter(|(i, _)| Some(*i) == first);
     let others = l.coords.iter().filter(|(i, _)| Some(*i) != first);
-    let vars = own.chain(others).map(|(i, c)| (&model.coords[*i].name, c)).chain(l.inputs.iter().map(|(j, c)| (&model.inputs[*j].name, c)));
-    for (name, c) in vars {
+    let vars = own
+        .chain(others)
+        .map(|(i, c)| (&model.coords[*i].name, c, dots))
+        .chain(l.inputs.iter().map(|(j, c)| (&model.inputs[*j].name, c, dots)))
+        .chain(l.coord_rates.iter().map(|(i, c)| (&model.coords[*i].name, c, dots + 1)))
+        .chain(l.input_rates.iter().map(|(j, c)| (&model.inputs[*j].name, c, dots + 1)));
+    for (name, c, dots) in vars {
         let neg = leading_negative(c);
         let mag = if neg { c.neg().unwrap_or_else(|_| c.clone()) } else { c.clone() };
         let v = dotted(name, dots);
@@ -149,6 +154,7 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
                         let neg = |l: &Linear| Linear {
                             coords: l.coords.iter().map(|(k, p)| (*k, p.neg().unwrap_or_else(|_| p.clone()))).collect(),
                             inputs: l.inputs.iter().map(|(k, p)| (*k, p.neg().unwrap_or_else(|_| p.clone()))).collect(),
+                            ..Linear::default()
                         };
                         (neg(&e.delta), factor.neg().unwrap_or(factor))
                     } else {

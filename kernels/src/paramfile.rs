@@ -185,3 +185,54 @@ pub fn load<M: Model>(path: &std::path::Path) -> Result<ParamFile<M>, ParamFileE
     let text = std::fs::read_to_string(path).map_err(|e| ParamFileError::Io { path: shown.clone(), message: e.to_string() })?;
     parse(&text, &shown)
 }
+
+/// A parameter set of model `M` layered on a validated set of a base model `B`: every
+/// parameter `M` shares with `B` comes from `base` (checked by `B`'s validation first),
+/// the others from `extra`, which may hold nothing else. E.g. the creep model on top of
+/// the 13-DOF car's set.
+pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)) -> Result<ParamFile<M>, ParamFileError> {
+    let base_file = parse::<B>(base.0, base.1)?;
+    let (text, path) = extra;
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
+    let mut params = M::Params::default();
+    let own: Vec<&str> = M::PARAMS.iter().copied().filter(|p| !B::PARAMS.contains(p)).collect();
+    let mut seen = vec![false; own.len()];
+    let mut sources = base_file.sources.clone();
+    for (key, value) in &table {
+        if key == "meta" {
+            if let toml::Value::Table(meta) = value {
+                if let Some(toml::Value::Array(items)) = meta.get("sources") {
+                    sources.extend(items.iter().filter_map(|v| v.as_str().map(str::to_string)));
+                }
+            }
+            continue;
+        }
+        let Some(i) = own.iter().position(|p| p == key) else {
+            if B::PARAMS.contains(&key.as_str()) {
+                return Err(ParamFileError::UnknownKey { path: path.into(), key: format!("{key}` belongs in the base set `{}", base.1), suggestion: None });
+            }
+            let suggestion = own.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
+            return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
+        };
+        let x = match value {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(n) => *n as f64,
+            other => return Err(ParamFileError::NotANumber { path: path.into(), key: key.clone(), found: type_name(other) }),
+        };
+        if !x.is_finite() {
+            return Err(ParamFileError::NotFinite { path: path.into(), key: key.clone() });
+        }
+        M::set_param(&mut params, key, x);
+        seen[i] = true;
+    }
+    let missing: Vec<String> = own.iter().zip(&seen).filter(|(_, s)| !**s).map(|(p, _)| p.to_string()).collect();
+    if !missing.is_empty() {
+        return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
+    }
+    for name in M::PARAMS.iter().filter(|p| B::PARAMS.contains(p)) {
+        let v = B::get_param(&base_file.params, name).unwrap_or(f64::NAN);
+        M::set_param(&mut params, name, v);
+    }
+    M::validate(&params).map_err(|e| ParamFileError::Invalid { path: path.into(), message: e.to_string() })?;
+    Ok(ParamFile { name: format!("{} + {}", base_file.name, path), description: base_file.description, sources, params })
+}

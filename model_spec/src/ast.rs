@@ -180,4 +180,6 @@ pub enum ExprKind {
     Binary(BinOp, Box<Expr>, Box<Expr>, Span),
     /// `e ^ n`
     Pow(Box<Expr>, i32),
+    /// `der(e)`: the time derivative of a combination of coordinates or inputs.
+    Der(Box<Expr>),
 }

@@ -1,9 +1,10 @@
 //! Lagrangian derivation: exact symbolic M, C, K, B0, B1 from the elements.
 //!
 //! With T = Σ ½ m (L·q̇)², V = Σ ½ k (L·q + G·u)², D = Σ ½ c (L·q̇ + G·u̇)² and
-//! virtual work Σ F(u)·(L·δq), Lagrange's equations give M q̈ + C q̇ + K q = B0 u + B1 u̇:
+//! virtual work Σ F·(L·δq), Lagrange's equations give M q̈ + C q̇ + K q = B0 u + B1 u̇:
 //! a mass adds m L Lᵀ to M; a spring adds k L Lᵀ to K and −k L Gᵀ to B0; a damper
-//! likewise to C and B1; a force of magnitude Σ f_j u_j adds L fᵀ to B0.
+//! likewise to C and B1; a force F = f·u + s·u̇ + g·q + h·q̇ along L adds L fᵀ to B0,
+//! L sᵀ to B1, −L gᵀ to K and −L hᵀ to C (which then need not be symmetric).
 
 use crate::diag::Diagnostic;
 use crate::elab::{ElementKind, Linear, Model};
@@ -107,7 +108,11 @@ pub fn derive(model: &Model) -> Result<System, Diagnostic> {
             ElementKind::Damper => {
                 outer(&mut sys.c, &e.coef, &e.delta, &e.delta.coords).and_then(|()| outer(&mut sys.b1, &neg, &e.delta, &e.delta.inputs))
             }
-            ElementKind::Force(mag) => outer(&mut sys.b0, &e.coef, &e.delta, &mag.inputs),
+            // A force law F = f·u + g·q + h·q̇ + s·u̇ along L: Q = L F, so K −= L gᵀ, C −= L hᵀ.
+            ElementKind::Force(mag) => outer(&mut sys.b0, &e.coef, &e.delta, &mag.inputs)
+                .and_then(|()| outer(&mut sys.b1, &e.coef, &e.delta, &mag.input_rates))
+                .and_then(|()| outer(&mut sys.k, &neg, &e.delta, &mag.coords))
+                .and_then(|()| outer(&mut sys.c, &neg, &e.delta, &mag.coord_rates)),
         });
         r.map_err(|err| {
             Diagnostic::error(e.span, format!("cannot derive this element's terms exactly: {err}"))

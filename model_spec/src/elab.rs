@@ -27,21 +27,38 @@ pub struct Symbol {
     pub span: Span,
 }
 
-/// A linear combination `Σ L_i q_i + Σ G_j u_j` with parameter-expression coefficients.
+/// A linear combination `Σ L_i q_i + Σ G_j u_j` (+ `Σ R_i q̇_i + Σ S_j u̇_j` in force laws)
+/// with parameter-expression coefficients.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Linear {
     /// `(coordinate index, coefficient)`, sorted, no zero coefficients.
     pub coords: Vec<(usize, Poly)>,
     /// `(input index, coefficient)`, sorted, no zero coefficients.
     pub inputs: Vec<(usize, Poly)>,
+    /// `(coordinate index, coefficient)` of rates `der(q)`; only in force magnitudes.
+    pub coord_rates: Vec<(usize, Poly)>,
+    /// `(input index, coefficient)` of rates `der(u)`; only in force magnitudes.
+    pub input_rates: Vec<(usize, Poly)>,
+}
+
+fn dot(terms: &[(usize, Poly)], params: &[f64], x: &[f64]) -> f64 {
+    terms.iter().map(|(i, c)| c.eval(params) * x[*i]).sum()
 }
 
 impl Linear {
-    /// Numeric value `L·q + G·u` for given parameter values.
+    /// Numeric value `L·q + G·u` for given parameter values (rate terms excluded).
     pub fn eval(&self, params: &[f64], q: &[f64], u: &[f64]) -> f64 {
-        let lq: f64 = self.coords.iter().map(|(i, c)| c.eval(params) * q[*i]).sum();
-        let gu: f64 = self.inputs.iter().map(|(j, c)| c.eval(params) * u[*j]).sum();
-        lq + gu
+        dot(&self.coords, params, q) + dot(&self.inputs, params, u)
+    }
+
+    /// Numeric value including rate terms.
+    pub fn eval_with_rates(&self, params: &[f64], q: &[f64], qd: &[f64], u: &[f64], ud: &[f64]) -> f64 {
+        self.eval(params, q, u) + dot(&self.coord_rates, params, qd) + dot(&self.input_rates, params, ud)
+    }
+
+    /// Every coefficient, for scans over the symbols used.
+    pub fn coefficients(&self) -> impl Iterator<Item = &Poly> {
+        self.coords.iter().chain(&self.inputs).chain(&self.coord_rates).chain(&self.input_rates).map(|(_, c)| c)
     }
 }
 
@@ -167,6 +184,8 @@ enum Binding {
 enum Var {
     Coord(usize),
     Input(usize),
+    CoordRate(usize),
+    InputRate(usize),
 }
 
 /// A value during elaboration: `konst + Σ terms[v]·v`, all of dimension `dim`.
@@ -400,6 +419,8 @@ impl Elaborator {
             .map(|k| match k {
                 Var::Coord(i) => format!("coordinate `{}`", self.coords[*i].name),
                 Var::Input(i) => format!("input `{}`", self.inputs[*i].name),
+                Var::CoordRate(i) => format!("the rate of `{}`", self.coords[*i].name),
+                Var::InputRate(i) => format!("the rate of `{}`", self.inputs[*i].name),
             })
             .collect();
         names.join(", ")
@@ -412,6 +433,36 @@ impl Elaborator {
             ExprKind::Neg(a) => {
                 let v = self.eval(a)?;
                 self.scale(v, &Poly::int(-1), e.span)
+            }
+            ExprKind::Der(a) => {
+                let v = self.eval(a)?;
+                if !v.konst.is_zero() {
+                    self.diags.push(
+                        Diagnostic::error(e.span, format!("`der()` of an expression with a constant part `{}`", self.show(&v.konst)))
+                            .with_label("not a combination of coordinates and inputs")
+                            .with_help("take `der()` of coordinates and inputs only, e.g. `der(y_sf + a/2*psi_sf)`"),
+                    );
+                    return Err(());
+                }
+                if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
+                    self.diags.push(
+                        Diagnostic::error(e.span, "`der()` of a rate: second derivatives are not part of a force law")
+                            .with_label("second derivative")
+                            .with_help("inertia belongs in a `mass` element; a force law holds coordinates and their first rates"),
+                    );
+                    return Err(());
+                }
+                let terms = v
+                    .terms
+                    .into_iter()
+                    .map(|(k, c)| match k {
+                        Var::Coord(i) => (Var::CoordRate(i), c),
+                        Var::Input(j) => (Var::InputRate(j), c),
+                        other => (other, c),
+                    })
+                    .collect();
+                let dim = v.dim.checked_div(Dim::SECOND).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                Ok(Val { dim, konst: v.konst, terms })
             }
             ExprKind::Pow(a, n) => {
                 let v = self.eval(a)?;
@@ -607,11 +658,20 @@ impl Elaborator {
             );
             return Err(());
         }
+        if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
+            self.diags.push(
+                Diagnostic::error(span, format!("`der()` in the {word}'s combination"))
+                    .with_label("holds a rate")
+                    .with_help("rates enter through the element itself (a `damper` on Δ, a `mass` on Δ); `der()` belongs in a force magnitude"),
+            );
+            return Err(());
+        }
         let mut lin = Linear::default();
         for (var, c) in &v.terms {
             match var {
                 Var::Coord(i) => lin.coords.push((*i, c.clone())),
                 Var::Input(j) => lin.inputs.push((*j, c.clone())),
+                Var::CoordRate(_) | Var::InputRate(_) => {}
             }
         }
         if !allow_inputs && !lin.inputs.is_empty() {
@@ -675,11 +735,11 @@ impl Elaborator {
         let (f, d) = (self.eval(magnitude), self.eval(along));
         let (f, d) = (f?, d?);
         let mut ok = true;
-        if !f.konst.is_zero() || f.terms.keys().any(|v| matches!(v, Var::Coord(_))) || f.terms.is_empty() {
+        if !f.konst.is_zero() || f.terms.is_empty() {
             self.diags.push(
-                Diagnostic::error(magnitude.span, "a force magnitude must be a combination of inputs")
-                    .with_label("not a combination of inputs")
-                    .with_help("declare the force as an `input` (e.g. `input F9f: N;`); a force proportional to a coordinate is a `spring`, and a constant force has no place in a linear model"),
+                Diagnostic::error(magnitude.span, "a force magnitude must be a linear combination of inputs, coordinates and their rates")
+                    .with_label(if f.terms.is_empty() { "a constant force" } else { "has a constant part" })
+                    .with_help("declare an excitation as an `input` (e.g. `input F9f: N;`) or write a force law such as `-2*f22/V*der(y) + 2*f22*psi`; a constant force has no place in a linear model"),
             );
             ok = false;
         }
@@ -708,8 +768,11 @@ impl Elaborator {
         }
         let mut mag = Linear::default();
         for (var, c) in f.terms {
-            if let Var::Input(j) = var {
-                mag.inputs.push((j, c));
+            match var {
+                Var::Coord(i) => mag.coords.push((i, c)),
+                Var::Input(j) => mag.inputs.push((j, c)),
+                Var::CoordRate(i) => mag.coord_rates.push((i, c)),
+                Var::InputRate(j) => mag.input_rates.push((j, c)),
             }
         }
         Ok(Element { kind: ElementKind::Force(mag), coef: Poly::int(1), delta, span })
@@ -774,9 +837,8 @@ impl Elaborator {
                 lins.push(m);
             }
             for l in lins {
-                l.coords.iter().for_each(|(_, c)| mark(c));
-                for (j, c) in &l.inputs {
-                    mark(c);
+                l.coefficients().for_each(&mut mark);
+                for (j, _) in l.inputs.iter().chain(&l.input_rates) {
                     used_u[*j] = true;
                 }
             }

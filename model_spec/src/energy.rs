@@ -28,7 +28,7 @@ pub struct Energies {
     pub potential: f64,
     /// Rayleigh dissipation D = Σ ½ c (L·q̇ + G·u̇)².
     pub dissipation: f64,
-    /// Power of the forces Σ F(u)·(L·q̇).
+    /// Power of the forces Σ F(q, q̇, u, u̇)·(L·q̇).
     pub power: f64,
 }
 
@@ -42,24 +42,20 @@ pub fn energies(model: &Model, params: &[f64], s: State<'_>) -> Energies {
             ElementKind::Mass => out.kinetic += 0.5 * c * e.delta.eval(params, s.qd, &none).powi(2),
             ElementKind::Spring => out.potential += 0.5 * c * e.delta.eval(params, s.q, s.u).powi(2),
             ElementKind::Damper => out.dissipation += 0.5 * c * e.delta.eval(params, s.qd, s.ud).powi(2),
-            ElementKind::Force(mag) => {
-                let zeros = vec![0.0; model.coords.len()];
-                out.power += mag.eval(params, &zeros, s.u) * e.delta.eval(params, s.qd, &none);
-            }
+            ElementKind::Force(mag) => out.power += mag.eval_with_rates(params, s.q, s.qd, s.u, s.ud) * e.delta.eval(params, s.qd, &none),
         }
     }
     out
 }
 
-/// Virtual work Σ F(u)·(L·δq) of the forces for a virtual displacement `dq`.
-pub fn virtual_work(model: &Model, params: &[f64], u: &[f64], dq: &[f64]) -> f64 {
+/// Virtual work Σ F(state)·(L·δq) of the forces for a virtual displacement `dq`.
+pub fn virtual_work(model: &Model, params: &[f64], s: State<'_>, dq: &[f64]) -> f64 {
     let none = vec![0.0; model.inputs.len()];
-    let zeros = vec![0.0; model.coords.len()];
     model
         .elements
         .iter()
         .filter_map(|e| match &e.kind {
-            ElementKind::Force(mag) => Some(mag.eval(params, &zeros, u) * e.delta.eval(params, dq, &none)),
+            ElementKind::Force(mag) => Some(mag.eval_with_rates(params, s.q, s.qd, s.u, s.ud) * e.delta.eval(params, dq, &none)),
             _ => None,
         })
         .sum()

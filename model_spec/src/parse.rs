@@ -585,7 +585,7 @@ fn parse_unary(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
     Ok(base)
 }
 
-const EXPR_HELP: &str = "expressions combine names and numbers with `+ - * /`, integer powers `^n` and parentheses";
+const EXPR_HELP: &str = "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses and `der(…)`";
 
 fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
     if input.peek(syn::token::Paren) {
@@ -630,6 +630,20 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
         let fork = input.fork();
         let ident = Ident::parse_any(&fork)?;
         let text = ident.to_string();
+        if text == "der" && fork.peek(syn::token::Paren) {
+            Ident::parse_any(input)?;
+            let inner;
+            let p = syn::parenthesized!(inner in input);
+            if inner.is_empty() {
+                return Err(fail(p.span.join(), "empty `der()`", "expected a combination inside", "write `der(y)` for the rate of a coordinate, e.g. `der(y_sf + a/2*psi_sf)`"));
+            }
+            let e = nested(cx, &inner, |i| parse_expr(i, cx))?;
+            if !inner.is_empty() {
+                return Err(fail(inner.span(), "unexpected token in `der()`", "expected an operator or `)`", EXPR_HELP));
+            }
+            let span = cx.sp(ident.span()).join(cx.sp(p.span.close()));
+            return Ok(Expr { kind: ExprKind::Der(Box::new(e)), span });
+        }
         if DSL_KEYWORDS.contains(&text.as_str()) || text.starts_with("r#") || text == "_" {
             return Err(fail(ident.span(), format!("expected an expression, found `{text}`"), "expected a name or a number", EXPR_HELP));
         }

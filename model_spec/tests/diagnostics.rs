@@ -58,7 +58,10 @@ case!(let_used_before_definition, &with_head("    spring k on d;\n    let d = x 
 case!(mass_on_input, &with_head("    mass m1 on x - u;\n"));
 case!(coefficient_depends_on_coordinate, &with_head("    spring k*x on x;\n"));
 case!(constant_offset, &with_head("    param l: m;\n    spring k on x + l/2;\n"));
-case!(force_magnitude_not_input, &with_head("    force k*x along x;\n"));
+case!(force_magnitude_constant, &with_head("    param F0: N;\n    force F0 along x;\n"));
+case!(der_outside_a_force_law, &with_head("    spring k on der(x);\n"));
+case!(second_derivative_in_force_law, &with_head("    param c: N*s/m;\n    force -c*der(der(x)) along x;\n"));
+case!(force_law_unit_mismatch, &with_head("    param c: N*s/m;\n    force -c*x along x;\n"));
 case!(require_unit_mismatch, &with_head("    require m1 == k;\n"));
 case!(numeric_suffix, &with_head("    spring 2.0f64*k on x;\n"));
 case!(missing_model_keyword, "param m1: kg;\n");

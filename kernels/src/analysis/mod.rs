@@ -6,6 +6,7 @@
 
 pub mod frf;
 pub mod modes;
+pub mod stability;
 pub mod time;
 pub mod track;
 

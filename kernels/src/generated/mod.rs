@@ -4,10 +4,19 @@
 #[rustfmt::skip]
 pub mod freight_car_13dof;
 #[rustfmt::skip]
+pub mod freight_car_13dof_creep;
+#[rustfmt::skip]
+pub mod rigid_truck_creep;
+#[rustfmt::skip]
 pub mod single_truck_lateral;
 #[rustfmt::skip]
 pub mod two_mass_chain;
+#[rustfmt::skip]
+pub mod wheelset_creep;
 
 crate::impl_model!(freight_car_13dof);
+crate::impl_model!(freight_car_13dof_creep);
+crate::impl_model!(rigid_truck_creep);
 crate::impl_model!(single_truck_lateral);
 crate::impl_model!(two_mass_chain);
+crate::impl_model!(wheelset_creep);

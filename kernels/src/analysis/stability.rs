@@ -1,0 +1,82 @@
+//! Hunting stability of models with creep forces: eigenvalues versus forward speed (the
+//! model's parameter `V`), and the critical speed — the lowest speed at which a damped
+//! eigenvalue enters the right half plane — found by a grid scan and bisection.
+
+use super::modes::{self, ModeLabel};
+use super::{AnalysisError, Complex, System};
+use crate::Model;
+
+/// State eigenvalues of `M` at speed `v` (the parameter named `V`).
+pub fn eigenvalues<M: Model>(p: &M::Params, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
+    let sys = system_at::<M>(p, v)?;
+    Ok(sys.state_matrix()?.complex_eigenvalues().iter().copied().collect())
+}
+
+fn system_at<M: Model>(p: &M::Params, v: f64) -> Result<System, AnalysisError> {
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(AnalysisError::BadArgument(format!("speed must be positive, got {v}")));
+    }
+    let mut q = *p;
+    if !M::set_param(&mut q, "V", v) {
+        return Err(AnalysisError::BadArgument(format!("model `{}` has no speed parameter `V`", M::NAME)));
+    }
+    Ok(System::of::<M>(&q))
+}
+
+/// The eigenvalue with the largest real part, ignoring roots at rounding level.
+pub fn least_stable(ev: &[Complex<f64>]) -> Option<Complex<f64>> {
+    let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    ev.iter().copied().filter(|l| l.norm() > 1e-9 * scale).max_by(|a, b| a.re.total_cmp(&b.re))
+}
+
+/// The onset of instability.
+#[derive(Debug, Clone)]
+pub struct CriticalSpeed {
+    /// Speed, m/s, within the requested tolerance.
+    pub speed: f64,
+    /// The eigenvalue crossing into the right half plane, at `speed`.
+    pub eigenvalue: Complex<f64>,
+    /// Its frequency, Hz.
+    pub frequency_hz: f64,
+    /// Its mode.
+    pub label: ModeLabel,
+}
+
+/// Scans `v_min..=v_max` in steps of `step`, then bisects to `tol` m/s.
+/// `None` when the model is stable over the whole range.
+pub fn critical_speed<M: Model>(p: &M::Params, v_min: f64, v_max: f64, step: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+    if !(v_min > 0.0 && v_max > v_min && step > 0.0 && tol > 0.0) {
+        return Err(AnalysisError::BadArgument(format!("need 0 < vmin < vmax and positive step and tolerance (got {v_min}, {v_max}, {step}, {tol})")));
+    }
+    let growth = |v: f64| -> Result<f64, AnalysisError> { Ok(least_stable(&eigenvalues::<M>(p, v)?).map_or(f64::NEG_INFINITY, |l| l.re)) };
+    if growth(v_min)? > 0.0 {
+        return finish::<M>(p, v_min);
+    }
+    let mut lo = v_min;
+    let steps = ((v_max - v_min) / step).ceil() as usize;
+    for k in 1..=steps {
+        let hi = (v_min + k as f64 * step).min(v_max);
+        if growth(hi)? > 0.0 {
+            let mut hi = hi;
+            while hi - lo > tol {
+                let mid = 0.5 * (lo + hi);
+                if growth(mid)? > 0.0 { hi = mid } else { lo = mid }
+            }
+            return finish::<M>(p, hi);
+        }
+        lo = hi;
+    }
+    Ok(None)
+}
+
+fn finish<M: Model>(p: &M::Params, v: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+    let sys = system_at::<M>(p, v)?;
+    let damped = modes::damped(&sys)?;
+    let Some(mode) = damped.into_iter().max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re)) else { return Ok(None) };
+    Ok(Some(CriticalSpeed { speed: v, eigenvalue: mode.eigenvalue, frequency_hz: mode.damped_frequency_hz, label: mode.label }))
+}
+
+/// Eigenvalues (Im ≥ 0) at each speed: the root locus.
+pub fn root_locus<M: Model>(p: &M::Params, speeds: &[f64]) -> Result<Vec<Vec<Complex<f64>>>, AnalysisError> {
+    speeds.iter().map(|&v| Ok(eigenvalues::<M>(p, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
+}

@@ -1,0 +1,73 @@
+//! Hunting stability: kinematic wavelengths in the limit of large creep coefficients,
+//! continuity of the root locus, and the critical-speed search.
+
+use kernels::analysis::stability::{self, least_stable};
+use kernels::analysis::Complex;
+use kernels::generated::{freight_car_13dof as base, freight_car_13dof_creep as creep, rigid_truck_creep as truck, wheelset_creep as ws};
+use std::f64::consts::PI;
+
+/// The slowest oscillatory root: the kinematic mode when creep dominates.
+fn kinematic_wavelength(ev: &[Complex<f64>], v: f64) -> f64 {
+    let root = ev.iter().filter(|l| l.im > 1e-9).min_by(|a, b| a.norm().total_cmp(&b.norm())).expect("an oscillatory root");
+    2.0 * PI * v / root.im
+}
+
+#[test]
+fn free_wheelset_approaches_klingel() {
+    let (r0, a0, lambda, v): (f64, f64, f64, f64) = (0.4572, 0.75, 0.2, 20.0);
+    let klingel = 2.0 * PI * (r0 * a0 / lambda).sqrt();
+    let mut errors = Vec::new();
+    for f in [1e6, 1e7, 1e8, 1e9] {
+        let p = ws::Params { m_w: 1777.55, J_w: 1179.6, f11: f, f22: f, lambda, r0, a0, V: v, W: 0.0 };
+        p.validate().unwrap();
+        let l = kinematic_wavelength(&stability::eigenvalues::<ws::Kernel>(&p, v).unwrap(), v);
+        errors.push((l - klingel).abs() / klingel);
+    }
+    assert!(errors.windows(2).all(|w| w[1] <= w[0] + 1e-12), "the error shrinks as creep grows: {errors:?}");
+    assert!(errors[3] < 1e-3, "within 0.1 % at f = 1e9 N: {errors:?}");
+}
+
+#[test]
+fn rigid_truck_kinematic_wavelength() {
+    let (r0, a0, lambda, b, v): (f64, f64, f64, f64, f64) = (0.4572, 0.75, 0.2, 0.9145, 20.0);
+    let want = 2.0 * PI * ((r0 * a0 / lambda) * (1.0 + b * b / (a0 * a0))).sqrt();
+    let p = truck::Params { m_t: 5000.0, J_t: 4000.0, f11: 1e9, f22: 1e9, lambda, r0, a0, b_t: b, V: v };
+    let l = kinematic_wavelength(&stability::eigenvalues::<truck::Kernel>(&p, v).unwrap(), v);
+    assert!((l - want).abs() / want < 1e-3, "{l} vs {want}");
+}
+
+fn loaded_creep() -> creep::Params {
+    kernels::paramfile::parse_layered::<base::Kernel, creep::Kernel>(
+        (kernels::data::LOADED_100T, "loaded_100t.toml"),
+        (kernels::data::CREEP_LOADED_100T, "creep_loaded_100t.toml"),
+    )
+    .unwrap()
+    .params
+}
+
+#[test]
+fn root_locus_is_continuous() {
+    let p = loaded_creep();
+    // A geometric grid (2 % steps): the creep-damped real roots move like 1/V.
+    let speeds: Vec<f64> = (0..=160).map(|i| 2.0 * 1.02f64.powi(i)).collect();
+    // All 2N roots (a real pair that meets and turns complex changes the count with Im ≥ 0).
+    let locus: Vec<Vec<Complex<f64>>> = speeds.iter().map(|&v| stability::eigenvalues::<creep::Kernel>(&p, v).unwrap()).collect();
+    for (k, pair) in locus.windows(2).enumerate() {
+        let (a, b) = (&pair[0], &pair[1]);
+        assert_eq!(a.len(), b.len());
+        for l in b {
+            let nearest = a.iter().map(|m| (l - m).norm()).fold(f64::INFINITY, f64::min);
+            assert!(nearest <= 0.05 * l.norm() + 0.5, "root {l} at {} m/s jumped by {nearest}", speeds[k + 1]);
+        }
+    }
+}
+
+#[test]
+fn critical_speed_is_bracketed_to_a_tenth() {
+    let p = loaded_creep();
+    let c = stability::critical_speed::<creep::Kernel>(&p, 1.0, 80.0, 1.0, 0.05).unwrap().expect("the loaded car hunts below 80 m/s");
+    let below = least_stable(&stability::eigenvalues::<creep::Kernel>(&p, c.speed - 0.1).unwrap()).unwrap();
+    let at = least_stable(&stability::eigenvalues::<creep::Kernel>(&p, c.speed).unwrap()).unwrap();
+    assert!(below.re <= 0.0 && at.re > 0.0, "stable just below ({below}) and unstable at ({at}) {} m/s", c.speed);
+    assert!(c.frequency_hz > 0.0 && !c.label.dominant.is_empty());
+}
