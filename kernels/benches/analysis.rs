@@ -49,5 +49,27 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(analysis, benches);
+fn hunting(c: &mut Criterion) {
+    use kernels::analysis::stability;
+    use kernels::generated::freight_car_13dof_creep as creep;
+    let p = kernels::paramfile::parse_layered::<car::Kernel, creep::Kernel>(
+        (kernels::data::LOADED_100T, "loaded"),
+        (kernels::data::CREEP_LOADED_100T, "creep"),
+    )
+    .expect("bundled data")
+    .params;
+    c.bench_function("stability/critical_speed_1_to_60_m_s", |b| {
+        b.iter(|| black_box(stability::critical_speed::<creep::Kernel>(black_box(&p), 1.0, 60.0, 0.5, 0.05).expect("search")))
+    });
+    let sets: Vec<creep::Params> = (0..8).map(|i| creep::Params { K_bf: 1e6 + 1e6 * i as f64, K_ba: 1e6 + 1e6 * i as f64, ..p }).collect();
+    let mut group = c.benchmark_group("study");
+    group.sample_size(10);
+    group.throughput(criterion::Throughput::Elements(sets.len() as u64));
+    group.bench_function("8_parameter_sets_all_cores", |b| {
+        b.iter(|| black_box(stability::study::<creep::Kernel>(&sets, 1.0, 60.0, |_| {})))
+    });
+    group.finish();
+}
+
+criterion_group!(analysis, benches, hunting);
 criterion_main!(analysis);

@@ -193,7 +193,8 @@ pub fn load<M: Model>(path: &std::path::Path) -> Result<ParamFile<M>, ParamFileE
 pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)) -> Result<ParamFile<M>, ParamFileError> {
     let base_file = parse::<B>(base.0, base.1)?;
     let (text, path) = extra;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
+    let table: toml::Table =
+        text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
     let mut params = M::Params::default();
     let own: Vec<&str> = M::PARAMS.iter().copied().filter(|p| !B::PARAMS.contains(p)).collect();
     let mut seen = vec![false; own.len()];
@@ -209,7 +210,11 @@ pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)
         }
         let Some(i) = own.iter().position(|p| p == key) else {
             if B::PARAMS.contains(&key.as_str()) {
-                return Err(ParamFileError::UnknownKey { path: path.into(), key: format!("{key}` belongs in the base set `{}", base.1), suggestion: None });
+                return Err(ParamFileError::UnknownKey {
+                    path: path.into(),
+                    key: format!("{key}` belongs in the base set `{}", base.1),
+                    suggestion: None,
+                });
             }
             let suggestion = own.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
             return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });

@@ -153,3 +153,44 @@ pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], p
     both(BitMapBackend::new(&png, SIZE).into_drawing_area(), title, unit, f, mag, phase).map_err(|e| format!("{}: {e}", png.display()))?;
     Ok([svg, png])
 }
+
+/// A scatter chart of `(x, y)` point groups, one colour and legend entry per group.
+pub fn scatter(prefix: &Path, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)]) -> Result<[PathBuf; 2], String> {
+    register_font()?;
+    let svg = prefix.with_extension("svg");
+    let png = prefix.with_extension("png");
+    fn one<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)]) -> Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(e)?;
+        let (x0, x1) = range(groups.iter().flat_map(|g| g.1.iter().map(|p| p.0)), false);
+        let (y0, y1) = range(groups.iter().flat_map(|g| g.1.iter().map(|p| p.1)), false);
+        let mut ctx = ChartBuilder::on(&root)
+            .caption(chart.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(84)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        ctx.configure_mesh().x_desc(chart.x_label).y_desc(chart.y_label).label_style(("sans-serif", 15)).draw().map_err(e)?;
+        for (k, (name, pts)) in groups.iter().enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            ctx.draw_series(pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&p| Circle::new(p, 2, color.filled())))
+                .map_err(e)?
+                .label(name.clone())
+                .legend(move |(px, py)| Circle::new((px + 10, py), 4, color.filled()));
+        }
+        ctx.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)
+    }
+    one(SVGBackend::new(&svg, SIZE).into_drawing_area(), chart, groups).map_err(|e| format!("{}: {e}", svg.display()))?;
+    one(BitMapBackend::new(&png, SIZE).into_drawing_area(), chart, groups).map_err(|e| format!("{}: {e}", png.display()))?;
+    Ok([svg, png])
+}

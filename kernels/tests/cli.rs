@@ -194,3 +194,62 @@ fn analysis_argument_errors_exit_2() {
         assert!(stderr(&o).starts_with("freightcar: error:"), "{args:?}: {}", stderr(&o));
     }
 }
+
+#[test]
+fn stability_and_study_run_on_bundled_data_and_write_plots() {
+    let dir = plot_dir("stability");
+    let prefix = dir.join("stability");
+    let o = run(&["stability", "--vmax", "30", "--step", "1", "--format", "json", "--plot", prefix.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("stability JSON");
+    let vc = v["critical"]["speed_m_s"].as_f64().expect("the bundled loaded car has a critical speed below 30 m/s");
+    assert!(vc > 1.0 && vc < 30.0);
+    assert!(std::fs::metadata(prefix.with_extension("png")).map(|m| m.len()).unwrap_or(0) > 1000);
+    let prefix = dir.join("study");
+    let o = run(&[
+        "study",
+        "--param",
+        "K_bf",
+        "--from",
+        "1e6",
+        "--to",
+        "4e6",
+        "--steps",
+        "4",
+        "--vmax",
+        "30",
+        "--format",
+        "csv",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert_eq!(out.lines().count(), 5, "{out}");
+    assert!(out.starts_with("K_bf,critical_speed_m_s"), "{out}");
+    assert!(std::fs::metadata(prefix.with_extension("svg")).map(|m| m.len()).unwrap_or(0) > 1000);
+}
+
+#[test]
+fn stability_argument_errors_exit_2() {
+    for args in [
+        &["study", "--from", "1", "--to", "2"][..],
+        &["study", "--param", "nope", "--from", "1", "--to", "2"],
+        &["study", "--param", "x_f", "--from", "1", "--to", "2", "--steps", "3"],
+        &["stability", "--car", "heavy"],
+        &["stability", "--vmin", "0"],
+        &["stability", "--creep", "/no/such.toml"],
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+    // A creep file that repeats a car parameter is told where it belongs.
+    let p = temp_file("creep_bad.toml", &format!("{}K_lf = 1.0\n", data("creep_loaded_100t.toml").replace("[meta]", "[other]")));
+    let o = run(&["stability", "--creep", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let p = temp_file("creep_dup.toml", &format!("K_lf = 1.0\n{}", data("creep_loaded_100t.toml")));
+    let o = run(&["stability", "--creep", p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("belongs in the base set"), "{}", stderr(&o));
+}

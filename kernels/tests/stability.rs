@@ -1,8 +1,8 @@
 //! Hunting stability: kinematic wavelengths in the limit of large creep coefficients,
 //! continuity of the root locus, and the critical-speed search.
 
-use kernels::analysis::stability::{self, least_stable};
 use kernels::analysis::Complex;
+use kernels::analysis::stability::{self, least_stable};
 use kernels::generated::{freight_car_13dof as base, freight_car_13dof_creep as creep, rigid_truck_creep as truck, wheelset_creep as ws};
 use std::f64::consts::PI;
 

@@ -461,7 +461,10 @@ impl Elaborator {
                         other => (other, c),
                     })
                     .collect();
-                let dim = v.dim.checked_div(Dim::SECOND).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
+                let dim = v
+                    .dim
+                    .checked_div(Dim::SECOND)
+                    .ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
                 Ok(Val { dim, konst: v.konst, terms })
             }
             ExprKind::Pow(a, n) => {
@@ -659,11 +662,9 @@ impl Elaborator {
             return Err(());
         }
         if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
-            self.diags.push(
-                Diagnostic::error(span, format!("`der()` in the {word}'s combination"))
-                    .with_label("holds a rate")
-                    .with_help("rates enter through the element itself (a `damper` on Δ, a `mass` on Δ); `der()` belongs in a force magnitude"),
-            );
+            self.diags.push(Diagnostic::error(span, format!("`der()` in the {word}'s combination")).with_label("holds a rate").with_help(
+                "rates enter through the element itself (a `damper` on Δ, a `mass` on Δ); `der()` belongs in a force magnitude",
+            ));
             return Err(());
         }
         let mut lin = Linear::default();

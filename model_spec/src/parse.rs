@@ -635,7 +635,12 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
             let inner;
             let p = syn::parenthesized!(inner in input);
             if inner.is_empty() {
-                return Err(fail(p.span.join(), "empty `der()`", "expected a combination inside", "write `der(y)` for the rate of a coordinate, e.g. `der(y_sf + a/2*psi_sf)`"));
+                return Err(fail(
+                    p.span.join(),
+                    "empty `der()`",
+                    "expected a combination inside",
+                    "write `der(y)` for the rate of a coordinate, e.g. `der(y_sf + a/2*psi_sf)`",
+                ));
             }
             let e = nested(cx, &inner, |i| parse_expr(i, cx))?;
             if !inner.is_empty() {

@@ -44,9 +44,17 @@ pub struct CriticalSpeed {
 
 /// Scans `v_min..=v_max` in steps of `step`, then bisects to `tol` m/s.
 /// `None` when the model is stable over the whole range.
-pub fn critical_speed<M: Model>(p: &M::Params, v_min: f64, v_max: f64, step: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+pub fn critical_speed<M: Model>(
+    p: &M::Params,
+    v_min: f64,
+    v_max: f64,
+    step: f64,
+    tol: f64,
+) -> Result<Option<CriticalSpeed>, AnalysisError> {
     if !(v_min > 0.0 && v_max > v_min && step > 0.0 && tol > 0.0) {
-        return Err(AnalysisError::BadArgument(format!("need 0 < vmin < vmax and positive step and tolerance (got {v_min}, {v_max}, {step}, {tol})")));
+        return Err(AnalysisError::BadArgument(format!(
+            "need 0 < vmin < vmax and positive step and tolerance (got {v_min}, {v_max}, {step}, {tol})"
+        )));
     }
     let growth = |v: f64| -> Result<f64, AnalysisError> { Ok(least_stable(&eigenvalues::<M>(p, v)?).map_or(f64::NEG_INFINITY, |l| l.re)) };
     if growth(v_min)? > 0.0 {
@@ -79,4 +87,44 @@ fn finish<M: Model>(p: &M::Params, v: f64) -> Result<Option<CriticalSpeed>, Anal
 /// Eigenvalues (Im ≥ 0) at each speed: the root locus.
 pub fn root_locus<M: Model>(p: &M::Params, speeds: &[f64]) -> Result<Vec<Vec<Complex<f64>>>, AnalysisError> {
     speeds.iter().map(|&v| Ok(eigenvalues::<M>(p, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
+}
+
+/// Critical speeds of many parameter sets, in parallel on all cores (one worker per
+/// core pulls the next set); `progress(done)` is called after each set, from the workers.
+pub fn study<M: Model>(
+    sets: &[M::Params],
+    v_min: f64,
+    v_max: f64,
+    progress: impl Fn(usize) + Sync,
+) -> Vec<Result<Option<CriticalSpeed>, AnalysisError>>
+where
+    M::Params: Sync,
+{
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(sets.len().max(1));
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<Option<CriticalSpeed>, AnalysisError>>>> = sets.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= sets.len() {
+                        break;
+                    }
+                    let r = critical_speed::<M>(&sets[i], v_min, v_max, 0.5, 0.05);
+                    if let Ok(mut slot) = slots[i].lock() {
+                        *slot = Some(r);
+                    }
+                    progress(done.fetch_add(1, Ordering::Relaxed));
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|s| s.into_inner().ok().flatten().unwrap_or_else(|| Err(AnalysisError::BadArgument("a study worker did not finish".into()))))
+        .collect()
 }

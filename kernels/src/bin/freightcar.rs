@@ -4,10 +4,12 @@
 //! stderr, nothing on stdout).
 
 use kernels::analysis::frf::{FrfWorkspace, linear_sweep, log_sweep};
+use kernels::analysis::stability;
 use kernels::analysis::time::{self, DippedJoint};
 use kernels::analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
 use kernels::analysis::{AnalysisError, Complex, System, modes};
 use kernels::generated::freight_car_13dof::{self as car, Kernel};
+use kernels::generated::freight_car_13dof_creep as creep;
 use kernels::plot::{self, Chart, Series};
 use kernels::{Model, data, export, paramfile};
 use std::io::{IsTerminal, Write};
@@ -28,9 +30,16 @@ commands:
                [--from 2] [--to 30] [--steps 141] [--depth 0.010] [--dip 2.0] [--rail 11.887] [--format table|csv|json]
   time         time response to one dipped joint on both rails (Newmark average acceleration)
                [--speed 10] [--depth 0.010] [--length 2.0] [--duration 6] [--dt 0.002] [--format csv]
+  stability    hunting: eigenvalues versus speed with creep forces, the critical speed, root locus
+               [--vmin 1] [--vmax 60] [--step 0.5] [--format table|json]
+  study        critical speed versus one parameter, in parallel on all cores
+               --param NAME --from X --to Y [--steps 21] [--vmin 1] [--vmax 60] [--format table|csv]
 
 common options:
-  --params FILE   a TOML parameter set (default: bundled kernels/data/loaded_100t.toml)
+  --car loaded|empty  the bundled car (default loaded): kernels/data/{loaded,empty}_100t.toml
+  --params FILE   a TOML parameter set instead of the bundled car's
+  --creep FILE    (stability, study) creep parameters layered on the car's set
+                  (default: kernels/data/creep_{loaded,empty}_100t.toml)
   --plot PREFIX   where plots go, as PREFIX.svg and PREFIX.png (default: freightcar-plots/COMMAND)
   --no-plot       write no plot";
 
@@ -147,6 +156,8 @@ fn main() -> ExitCode {
             "track" => track_cmd(&mut args),
             "speed-sweep" => speed_sweep_cmd(&mut args),
             "time" => time_cmd(&mut args),
+            "stability" => stability_cmd(&mut args),
+            "study" => study_cmd(&mut args),
             other => return Err(Fail(format!("unknown command `{other}`\n{USAGE}"))),
         }?;
         Ok(out)
@@ -164,12 +175,42 @@ fn main() -> ExitCode {
     }
 }
 
+/// The bundled car chosen by `--car` (loaded or empty): its set and its creep set.
+fn bundled_car(args: &mut Args) -> Res<(&'static str, &'static str, &'static str)> {
+    match args.str("--car").as_deref() {
+        None | Some("loaded") => Ok(("loaded_100t.toml", data::LOADED_100T, data::CREEP_LOADED_100T)),
+        Some("empty") => Ok(("empty_100t.toml", data::EMPTY_100T, data::CREEP_EMPTY_100T)),
+        Some(other) => Err(Fail(format!("unknown car `{other}` (loaded or empty)"))),
+    }
+}
+
+fn read(path: &str) -> Res<String> {
+    std::fs::read_to_string(path).map_err(|e| Fail(format!("{path}: cannot read: {e} [io]")))
+}
+
 fn params(args: &mut Args) -> Res<(String, car::Params)> {
+    let (name, text, _) = bundled_car(args)?;
     let loaded = match args.str("--params") {
         Some(path) => paramfile::load::<Kernel>(Path::new(&path)),
-        None => paramfile::parse::<Kernel>(data::LOADED_100T, "bundled loaded_100t.toml"),
+        None => paramfile::parse::<Kernel>(text, &format!("bundled {name}")),
     };
     loaded.map(|f| (f.name, f.params)).map_err(|e| Fail(format!("{e} [{}]", e.kind())))
+}
+
+/// The car's set with its creep set layered on: parameters of the creep model.
+fn creep_params(args: &mut Args) -> Res<(String, creep::Params)> {
+    let (name, text, creep_text) = bundled_car(args)?;
+    let base = match args.str("--params") {
+        Some(path) => (read(&path)?, path),
+        None => (text.to_string(), format!("bundled {name}")),
+    };
+    let extra = match args.str("--creep") {
+        Some(path) => (read(&path)?, path),
+        None => (creep_text.to_string(), format!("bundled creep_{name}")),
+    };
+    paramfile::parse_layered::<Kernel, creep::Kernel>((&base.0, &base.1), (&extra.0, &extra.1))
+        .map(|f| (f.name, f.params))
+        .map_err(|e| Fail(format!("{e} [{}]", e.kind())))
 }
 
 fn plot_prefix(args: &mut Args, cmd: &str) -> Res<Option<PathBuf>> {
@@ -621,6 +662,148 @@ fn time_cmd(args: &mut Args) -> Res<String> {
             s.push_str(&format!(",{x:?}"));
         }
         s.push('\n');
+    }
+    Ok(s)
+}
+
+fn stability_cmd(args: &mut Args) -> Res<String> {
+    let format = args.format(&["table", "json"])?;
+    let (name, p) = creep_params(args)?;
+    let (v0, v1, step) = (args.num("--vmin", 1.0)?, args.num("--vmax", 60.0)?, args.num("--step", 0.5)?);
+    let plot_to = plot_prefix(args, "stability")?;
+    args.finish()?;
+    if !(v0 > 0.0 && v1 > v0 && step > 0.0 && (v1 - v0) / step <= 1e5) {
+        return Err(Fail(format!("need 0 < --vmin < --vmax and a positive --step (at most 1e5 steps), got {v0}, {v1}, {step}")));
+    }
+    let crit = stability::critical_speed::<creep::Kernel>(&p, v0, v1, step, 0.05)?;
+    let n = ((v1 - v0) / step).round() as usize + 1;
+    let speeds: Vec<f64> = (0..n).map(|i| v0 + step * i as f64).collect();
+    let bar = Progress::new(speeds.len());
+    let mut locus = Vec::with_capacity(speeds.len());
+    for (i, &v) in speeds.iter().enumerate() {
+        locus.push(stability::eigenvalues::<creep::Kernel>(&p, v)?);
+        bar.tick(i);
+    }
+    let least: Vec<f64> = locus.iter().map(|ev| stability::least_stable(ev).map_or(f64::NAN, |l| l.re)).collect();
+    if let Some(prefix) = plot_to {
+        // Root locus: Re λ against the damped frequency, coloured by speed band.
+        let bands = 5;
+        let groups: Vec<(String, Vec<(f64, f64)>)> = (0..bands)
+            .map(|b| {
+                let (lo, hi) = (b * speeds.len() / bands, (b + 1) * speeds.len() / bands);
+                let pts = locus[lo..hi]
+                    .iter()
+                    .flat_map(|ev| ev.iter().filter(|l| l.im > 0.0 && l.re > -40.0).map(|l| (l.re, l.im / (2.0 * std::f64::consts::PI))))
+                    .collect();
+                (format!("V = {:.0}–{:.0} m/s", speeds[lo], speeds[hi - 1]), pts)
+            })
+            .collect();
+        let title = format!("root locus with creep forces, {name}");
+        wrote(plot::scatter(
+            &prefix,
+            &Chart { title: &title, x_label: "Re λ (1/s)", y_label: "Im λ / 2π (Hz)", log_x: false, log_y: false },
+            &groups,
+        ))?;
+    }
+    let mph = |v: f64| v / 0.44704;
+    if format == "json" {
+        let c = match &crit {
+            Some(c) => format!(
+                "{{\"speed_m_s\": {:?}, \"frequency_hz\": {:?}, \"eigenvalue\": [{:?}, {:?}], \"mode\": {}}}",
+                c.speed,
+                c.frequency_hz,
+                c.eigenvalue.re,
+                c.eigenvalue.im,
+                json_str(&c.label.describe())
+            ),
+            None => "null".into(),
+        };
+        let rows: Vec<String> =
+            speeds.iter().zip(&least).map(|(v, r)| format!("    {{\"speed_m_s\": {v:?}, \"max_real_part\": {r:?}}}")).collect();
+        return Ok(format!(
+            "{{\n  \"params\": {},\n  \"critical\": {c},\n  \"sweep\": [\n{}\n  ]\n}}\n",
+            json_str(&name),
+            rows.join(",\n")
+        ));
+    }
+    let mut s = format!("{name}: linear creep, eigenvalues from {v0} to {v1} m/s in steps of {step}\n\n");
+    match &crit {
+        Some(c) => s.push_str(&format!(
+            "critical speed: {:.1} m/s ({:.1} mph), mode at onset {:.3} Hz: {}\n\n",
+            c.speed,
+            mph(c.speed),
+            c.frequency_hz,
+            c.label.describe()
+        )),
+        None => s.push_str(&format!("stable from {v0} to {v1} m/s\n\n")),
+    }
+    s.push_str("  speed (m/s)  (mph)   largest Re λ (1/s)\n");
+    let stride = (speeds.len() / 30).max(1);
+    for (v, r) in speeds.iter().zip(&least).step_by(stride) {
+        s.push_str(&format!("  {v:10.2}  {:6.1}  {r:12.4}\n", mph(*v)));
+    }
+    Ok(s)
+}
+
+fn study_cmd(args: &mut Args) -> Res<String> {
+    let format = args.format(&["table", "csv"])?;
+    let (name, p) = creep_params(args)?;
+    let param = args.str("--param").ok_or_else(|| Fail("--param NAME is required (e.g. --param K_bf)".into()))?;
+    let (x0, x1) = (args.num("--from", f64::NAN)?, args.num("--to", f64::NAN)?);
+    let steps = args.count("--steps", 21)?;
+    let (v0, v1) = (args.num("--vmin", 1.0)?, args.num("--vmax", 60.0)?);
+    let plot_to = plot_prefix(args, "study")?;
+    args.finish()?;
+    if p.get(&param).is_none() {
+        return Err(Fail(format!("unknown parameter `{param}` of {}", creep::MODEL)));
+    }
+    if !(x0.is_finite() && x1.is_finite() && x1 != x0) {
+        return Err(Fail("--from and --to are required and must differ".into()));
+    }
+    let values = linear_sweep(x0.min(x1), x0.max(x1), steps)?;
+    // Every set is validated before any work starts: a bad value is a named error, not a gap.
+    let sets: Vec<creep::Params> = values
+        .iter()
+        .map(|&x| {
+            let mut q = p;
+            q.set(&param, x);
+            q.validate().map(|()| q).map_err(|e| Fail(format!("{param} = {x}: {e}")))
+        })
+        .collect::<Res<_>>()?;
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(sets.len());
+    let bar = Progress::new(sets.len());
+    let crit: Vec<Option<f64>> = stability::study::<creep::Kernel>(&sets, v0, v1, |d| bar.tick(d))
+        .into_iter()
+        .map(|r| r.map(|c| c.map(|c| c.speed)))
+        .collect::<Result<_, _>>()?;
+    if let Some(prefix) = plot_to {
+        let y: Vec<f64> = crit.iter().map(|c| c.unwrap_or(f64::NAN)).collect();
+        let title = format!("critical speed versus {param}, {name}");
+        let unit = creep::PARAM_UNITS[creep::PARAMS.iter().position(|n| *n == param).unwrap_or(0)];
+        wrote(plot::lines(
+            &prefix,
+            &Chart { title: &title, x_label: &format!("{param} ({unit})"), y_label: "critical speed (m/s)", log_x: false, log_y: false },
+            &values,
+            &[Series { name: format!("critical speed (stable up to {v1} m/s: no point)"), y }],
+        ))?;
+    }
+    let show = |c: &Option<f64>| c.map_or(format!("> {v1}"), |v| format!("{v:.1}"));
+    if format == "csv" {
+        let mut s = format!("{param},critical_speed_m_s,critical_speed_mph\n");
+        for (x, c) in values.iter().zip(&crit) {
+            match c {
+                Some(v) => s.push_str(&format!("{x:?},{v:?},{:?}\n", v / 0.44704)),
+                None => s.push_str(&format!("{x:?},,\n")),
+            }
+        }
+        return Ok(s);
+    }
+    let mut s = format!(
+        "{name}: critical speed versus {param}, {} values on {workers} threads\n\n  {param:>14}  critical speed (m/s)\n",
+        values.len()
+    );
+    for (x, c) in values.iter().zip(&crit) {
+        s.push_str(&format!("  {x:>14.6e}  {}\n", show(c)));
     }
     Ok(s)
 }
