@@ -201,10 +201,10 @@ pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)
     let mut sources = base_file.sources.clone();
     for (key, value) in &table {
         if key == "meta" {
-            if let toml::Value::Table(meta) = value {
-                if let Some(toml::Value::Array(items)) = meta.get("sources") {
-                    sources.extend(items.iter().filter_map(|v| v.as_str().map(str::to_string)));
-                }
+            if let toml::Value::Table(meta) = value
+                && let Some(toml::Value::Array(items)) = meta.get("sources")
+            {
+                sources.extend(items.iter().filter_map(|v| v.as_str().map(str::to_string)));
             }
             continue;
         }

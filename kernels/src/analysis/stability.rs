@@ -89,14 +89,12 @@ pub fn root_locus<M: Model>(p: &M::Params, speeds: &[f64]) -> Result<Vec<Vec<Com
     speeds.iter().map(|&v| Ok(eigenvalues::<M>(p, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
 }
 
+/// The outcome for one parameter set of a study.
+pub type StudyResult = Result<Option<CriticalSpeed>, AnalysisError>;
+
 /// Critical speeds of many parameter sets, in parallel on all cores (one worker per
 /// core pulls the next set); `progress(done)` is called after each set, from the workers.
-pub fn study<M: Model>(
-    sets: &[M::Params],
-    v_min: f64,
-    v_max: f64,
-    progress: impl Fn(usize) + Sync,
-) -> Vec<Result<Option<CriticalSpeed>, AnalysisError>>
+pub fn study<M: Model>(sets: &[M::Params], v_min: f64, v_max: f64, progress: impl Fn(usize) + Sync) -> Vec<StudyResult>
 where
     M::Params: Sync,
 {
@@ -105,7 +103,7 @@ where
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(sets.len().max(1));
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<Result<Option<CriticalSpeed>, AnalysisError>>>> = sets.iter().map(|_| Mutex::new(None)).collect();
+    let slots: Vec<Mutex<Option<StudyResult>>> = sets.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
