@@ -52,7 +52,6 @@ fn leading_negative(p: &Poly) -> bool {
 /// `coef·name` terms of Δ with `dots` on every symbol, e.g. `ẏ_c + x_f·ψ̇_c − ẏ_sf`.
 /// `first` (a coordinate index) is written first when present: a row reads from its own coordinate.
 fn combination(model: &Model, l: &Linear, dots: usize, names: &[String], first: Option<usize>) -> (String, usize) {
-    let mut parts: Vec<(bool, String)> = Vec::new();
     let own = l.coords.iter().filter(|(i, _)| Some(*i) == first);
     let others = l.coords.iter().filter(|(i, _)| Some(*i) != first);
     let vars = own
@@ -61,30 +60,8 @@ fn combination(model: &Model, l: &Linear, dots: usize, names: &[String], first: 
         .chain(l.inputs.iter().map(|(j, c)| (&model.inputs[*j].name, c, dots)))
         .chain(l.coord_rates.iter().map(|(i, c)| (&model.coords[*i].name, c, dots + 1)))
         .chain(l.input_rates.iter().map(|(j, c)| (&model.inputs[*j].name, c, dots + 1)));
-    for (name, c, dots) in vars {
-        let neg = leading_negative(c);
-        let mag = if neg { c.neg().unwrap_or_else(|_| c.clone()) } else { c.clone() };
-        let v = dotted(name, dots);
-        let text = if mag == Poly::int(1) {
-            v
-        } else if mag.len() == 1 {
-            format!("{}·{v}", math(&mag, names))
-        } else {
-            format!("({})·{v}", math(&mag, names))
-        };
-        parts.push((neg, text));
-    }
-    let mut s = String::new();
-    for (k, (neg, t)) in parts.iter().enumerate() {
-        match (k, neg) {
-            (0, true) => s.push('−'),
-            (0, false) => {}
-            (_, true) => s.push_str(" − "),
-            (_, false) => s.push_str(" + "),
-        }
-        s.push_str(t);
-    }
-    (s, parts.len())
+    let parts: Vec<(bool, String)> = vars.map(|(name, c, dots)| term(c, &dotted(name, dots), 1, names)).collect();
+    (join(&parts), parts.len())
 }
 
 /// One signed term `factor·(Δ)` of a row, with the sign normalised so that the factor leads positively.

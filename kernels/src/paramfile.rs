@@ -99,6 +99,16 @@ fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+/// A parameter value: a finite TOML float or integer.
+fn number(value: &toml::Value, key: &str, path: &str) -> Result<f64, ParamFileError> {
+    let x = match value {
+        toml::Value::Float(x) => *x,
+        toml::Value::Integer(n) => *n as f64,
+        other => return Err(ParamFileError::NotANumber { path: path.into(), key: key.into(), found: type_name(other) }),
+    };
+    if x.is_finite() { Ok(x) } else { Err(ParamFileError::NotFinite { path: path.into(), key: key.into() }) }
+}
+
 fn meta_string(t: &toml::Table, key: &str, path: &str) -> Result<String, ParamFileError> {
     match t.get(key) {
         None => Ok(String::new()),
@@ -160,14 +170,7 @@ pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFile
                 M::PARAMS.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
             return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
         };
-        let x = match value {
-            toml::Value::Float(x) => *x,
-            toml::Value::Integer(n) => *n as f64,
-            other => return Err(ParamFileError::NotANumber { path: path.into(), key: key.clone(), found: type_name(other) }),
-        };
-        if !x.is_finite() {
-            return Err(ParamFileError::NotFinite { path: path.into(), key: key.clone() });
-        }
+        let x = number(value, key, path)?;
         M::set_param(&mut params, key, x);
         seen[i] = true;
     }
@@ -219,14 +222,7 @@ pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)
             let suggestion = own.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
             return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
         };
-        let x = match value {
-            toml::Value::Float(x) => *x,
-            toml::Value::Integer(n) => *n as f64,
-            other => return Err(ParamFileError::NotANumber { path: path.into(), key: key.clone(), found: type_name(other) }),
-        };
-        if !x.is_finite() {
-            return Err(ParamFileError::NotFinite { path: path.into(), key: key.clone() });
-        }
+        let x = number(value, key, path)?;
         M::set_param(&mut params, key, x);
         seen[i] = true;
     }
