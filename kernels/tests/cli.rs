@@ -228,6 +228,27 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     assert_eq!(out.lines().count(), 5, "{out}");
     assert!(out.starts_with("K_bf,critical_speed_m_s"), "{out}");
     assert!(std::fs::metadata(prefix.with_extension("svg")).map(|m| m.len()).unwrap_or(0) > 1000);
+    // Several parameters can move together; stiffer centerplates raise the critical speed.
+    let o = run(&[
+        "study",
+        "--param",
+        "K_cf,K_ca",
+        "--from",
+        "1e5",
+        "--to",
+        "5e6",
+        "--steps",
+        "2",
+        "--vmax",
+        "40",
+        "--format",
+        "csv",
+        "--no-plot",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let rows: Vec<f64> = out.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert!(out.starts_with("K_cf+K_ca,") && rows.len() == 2 && rows[1] > rows[0], "{out}");
 }
 
 #[test]

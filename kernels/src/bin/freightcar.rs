@@ -33,7 +33,8 @@ commands:
   stability    hunting: eigenvalues versus speed with creep forces, the critical speed, root locus
                [--vmin 1] [--vmax 60] [--step 0.5] [--format table|json]
   study        critical speed versus one parameter, in parallel on all cores
-               --param NAME --from X --to Y [--steps 21] [--vmin 1] [--vmax 60] [--format table|csv]
+               --param NAME[,NAME…] --from X --to Y [--steps 21] [--vmin 1] [--vmax 60] [--format table|csv]
+               (several names move together, e.g. --param K_cf,K_ca)
 
 common options:
   --car loaded|empty  the bundled car (default loaded): kernels/data/{loaded,empty}_100t.toml
@@ -748,14 +749,18 @@ fn stability_cmd(args: &mut Args) -> Res<String> {
 fn study_cmd(args: &mut Args) -> Res<String> {
     let format = args.format(&["table", "csv"])?;
     let (name, p) = creep_params(args)?;
-    let param = args.str("--param").ok_or_else(|| Fail("--param NAME is required (e.g. --param K_bf)".into()))?;
+    let param = args
+        .str("--param")
+        .ok_or_else(|| Fail("--param NAME is required (e.g. --param K_bf, or --param K_cf,K_ca to move both)".into()))?;
+    let names: Vec<&str> = param.split(',').map(str::trim).filter(|n| !n.is_empty()).collect();
+    let param = names.join("+");
     let (x0, x1) = (args.num("--from", f64::NAN)?, args.num("--to", f64::NAN)?);
     let steps = args.count("--steps", 21)?;
     let (v0, v1) = (args.num("--vmin", 1.0)?, args.num("--vmax", 60.0)?);
     let plot_to = plot_prefix(args, "study")?;
     args.finish()?;
-    if p.get(&param).is_none() {
-        return Err(Fail(format!("unknown parameter `{param}` of {}", creep::MODEL)));
+    if let Some(bad) = names.iter().find(|n| p.get(n).is_none()) {
+        return Err(Fail(format!("unknown parameter `{bad}` of {}", creep::MODEL)));
     }
     if !(x0.is_finite() && x1.is_finite() && x1 != x0) {
         return Err(Fail("--from and --to are required and must differ".into()));
@@ -766,7 +771,9 @@ fn study_cmd(args: &mut Args) -> Res<String> {
         .iter()
         .map(|&x| {
             let mut q = p;
-            q.set(&param, x);
+            for n in &names {
+                q.set(n, x);
+            }
             q.validate().map(|()| q).map_err(|e| Fail(format!("{param} = {x}: {e}")))
         })
         .collect::<Res<_>>()?;
@@ -779,7 +786,7 @@ fn study_cmd(args: &mut Args) -> Res<String> {
     if let Some(prefix) = plot_to {
         let y: Vec<f64> = crit.iter().map(|c| c.unwrap_or(f64::NAN)).collect();
         let title = format!("critical speed versus {param}, {name}");
-        let unit = creep::PARAM_UNITS[creep::PARAMS.iter().position(|n| *n == param).unwrap_or(0)];
+        let unit = creep::PARAM_UNITS[creep::PARAMS.iter().position(|n| *n == names[0]).unwrap_or(0)];
         wrote(plot::lines(
             &prefix,
             &Chart { title: &title, x_label: &format!("{param} ({unit})"), y_label: "critical speed (m/s)", log_x: false, log_y: false },
