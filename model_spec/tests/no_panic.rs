@@ -3,7 +3,14 @@
 
 use proptest::prelude::*;
 
-const MODELS: &[&str] = &[include_str!("../models/two_mass_chain.eom"), include_str!("../models/single_truck_lateral.eom")];
+const MODELS: &[&str] = &[
+    include_str!("../models/two_mass_chain.eom"),
+    include_str!("../models/single_truck_lateral.eom"),
+    include_str!("../models/freight_car_13dof.eom"),
+    include_str!("../models/freight_car_13dof_creep.eom"),
+    include_str!("../models/wheelset_creep.eom"),
+    include_str!("../models/rigid_truck_creep.eom"),
+];
 
 const TOKENS: &[&str] = &[
     "model",
