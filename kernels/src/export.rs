@@ -3,8 +3,8 @@
 use crate::Model;
 use std::fmt::Write;
 
-/// JSON string literal.
-fn quoted(s: &str) -> String {
+/// JSON string literal, escaped per RFC 8259.
+pub fn json_string(s: &str) -> String {
     let mut out = String::from("\"");
     for c in s.chars() {
         match c {
@@ -20,24 +20,24 @@ fn quoted(s: &str) -> String {
     out
 }
 
-/// JSON number (values are finite: parameters are validated, matrices are products of them).
-fn number(x: f64) -> String {
+/// JSON number; a non-finite value (which JSON cannot hold) is `null`.
+pub fn json_number(x: f64) -> String {
     if x.is_finite() { format!("{x:?}") } else { "null".into() }
 }
 
 fn json_matrix(a: &[f64], cols: usize) -> String {
     let rows: Vec<String> =
-        a.chunks(cols.max(1)).map(|r| format!("[{}]", r.iter().map(|x| number(*x)).collect::<Vec<_>>().join(", "))).collect();
+        a.chunks(cols.max(1)).map(|r| format!("[{}]", r.iter().map(|x| json_number(*x)).collect::<Vec<_>>().join(", "))).collect();
     if cols == 0 { format!("[{}]", vec!["[]"; a.len()].join(", ")) } else { format!("[\n    {}\n  ]", rows.join(",\n    ")) }
 }
 
 /// `{"model", "coords", "inputs", "params", "M", "C", "K", "B0", "B1"}`.
 pub fn matrices_json<M: Model>(p: &M::Params, m: &M::Matrices) -> String {
-    let list = |names: &[&str]| format!("[{}]", names.iter().map(|n| quoted(n)).collect::<Vec<_>>().join(", "));
+    let list = |names: &[&str]| format!("[{}]", names.iter().map(|n| json_string(n)).collect::<Vec<_>>().join(", "));
     let params: Vec<String> =
-        M::PARAMS.iter().map(|n| format!("{}: {}", quoted(n), number(M::get_param(p, n).unwrap_or(f64::NAN)))).collect();
+        M::PARAMS.iter().map(|n| format!("{}: {}", json_string(n), json_number(M::get_param(p, n).unwrap_or(f64::NAN)))).collect();
     let mut s = String::from("{\n");
-    let _ = writeln!(s, "  \"model\": {},", quoted(M::NAME));
+    let _ = writeln!(s, "  \"model\": {},", json_string(M::NAME));
     let _ = writeln!(s, "  \"coords\": {},", list(M::COORDS));
     let _ = writeln!(s, "  \"inputs\": {},", list(M::INPUTS));
     let _ = writeln!(s, "  \"params\": {{{}}},", params.join(", "));
@@ -81,4 +81,18 @@ pub fn matrices_text<M: Model>(m: &M::Matrices) -> String {
     text_matrix(&mut s, "B0", M::b0(m), M::COORDS, M::INPUTS);
     text_matrix(&mut s, "B1", M::b1(m), M::COORDS, M::INPUTS);
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{json_number, json_string};
+
+    #[test]
+    fn json_escapes_and_non_finite_numbers() {
+        assert_eq!(json_string("a\"b\\c\u{1b}\n"), "\"a\\\"b\\\\c\\u001b\\u000a\"");
+        assert_eq!(json_string("ψ_c"), "\"ψ_c\"");
+        assert_eq!(json_number(f64::NAN), "null");
+        assert_eq!(json_number(f64::INFINITY), "null");
+        assert_eq!(json_number(2.5e-20), "2.5e-20");
+    }
 }

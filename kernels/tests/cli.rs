@@ -169,6 +169,11 @@ fn analysis_outputs_parse() {
     let o = run(&["speed-sweep", "--format", "json", "--no-plot", "--steps", "20"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("speed-sweep JSON");
     assert!(v["peak_roll_deg"].as_f64().unwrap() > 0.0);
+    let o = run(&["track", "--format", "json", "--no-plot", "--points", "5"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("track JSON");
+    assert_eq!(v["rms"].as_array().unwrap().len(), 9);
+    let o = run(&["modes", "--format", "json", "--no-plot"]);
+    assert!(o.status.success(), "--no-plot is accepted everywhere");
     let o = run(&["track", "--format", "csv", "--no-plot", "--points", "5"]);
     assert_eq!(stdout(&o).lines().count(), 6);
     let o = run(&["time", "--no-plot", "--duration", "0.1", "--dt", "0.01"]);

@@ -234,33 +234,33 @@ fn wrote(paths: Result<[PathBuf; 2], String>) -> Res<()> {
 fn matrices(args: &mut Args) -> Res<String> {
     let format = args.format(&["json", "text"])?;
     let (_, p) = params(args)?;
+    args.flag("--no-plot"); // accepted for uniform scripts; matrices writes no plot
     args.finish()?;
     let mut m = car::Matrices::zeros();
     <Kernel as Model>::assemble(&p, &mut m);
     Ok(if format == "json" { export::matrices_json::<Kernel>(&p, &m) } else { export::matrices_text::<Kernel>(&m) })
 }
 
-fn json_str(s: &str) -> String {
-    format!("{s:?}")
-}
+use kernels::export::{json_number as num, json_string as json_str};
 
 fn modes_cmd(args: &mut Args) -> Res<String> {
     let format = args.format(&["table", "json"])?;
     let (name, p) = params(args)?;
+    args.flag("--no-plot"); // accepted for uniform scripts; modes writes no plot
     args.finish()?;
     let sys = System::of::<Kernel>(&p);
     let und = modes::undamped(&sys)?;
     let dam = modes::damped(&sys)?;
     if format == "json" {
         let dominant = |l: &modes::ModeLabel| {
-            format!("{{{}}}", l.dominant.iter().map(|(c, s)| format!("{}: {s:.4}", json_str(c))).collect::<Vec<_>>().join(", "))
+            format!("{{{}}}", l.dominant.iter().map(|(c, s)| format!("{}: {}", json_str(c), num(*s))).collect::<Vec<_>>().join(", "))
         };
         let u: Vec<String> = und
             .iter()
             .map(|m| {
                 format!(
-                    "    {{\"frequency_hz\": {:?}, \"name\": {}, \"dominant\": {}}}",
-                    m.frequency_hz,
+                    "    {{\"frequency_hz\": {}, \"name\": {}, \"dominant\": {}}}",
+                    num(m.frequency_hz),
                     json_str(&m.label.name),
                     dominant(&m.label)
                 )
@@ -270,8 +270,14 @@ fn modes_cmd(args: &mut Args) -> Res<String> {
             .iter()
             .map(|m| {
                 format!(
-                    "    {{\"eigenvalue\": [{:?}, {:?}], \"frequency_hz\": {:?}, \"damped_frequency_hz\": {:?}, \"damping_ratio\": {:?}, \"name\": {}, \"dominant\": {}}}",
-                    m.eigenvalue.re, m.eigenvalue.im, m.frequency_hz, m.damped_frequency_hz, m.damping_ratio, json_str(&m.label.name), dominant(&m.label)
+                    "    {{\"eigenvalue\": [{}, {}], \"frequency_hz\": {}, \"damped_frequency_hz\": {}, \"damping_ratio\": {}, \"name\": {}, \"dominant\": {}}}",
+                    num(m.eigenvalue.re),
+                    num(m.eigenvalue.im),
+                    num(m.frequency_hz),
+                    num(m.damped_frequency_hz),
+                    num(m.damping_ratio),
+                    json_str(&m.label.name),
+                    dominant(&m.label)
                 )
             })
             .collect();
@@ -352,8 +358,8 @@ fn frf_cmd(args: &mut Args) -> Res<String> {
             .iter()
             .zip(&h)
             .map(|((o, i), v)| {
-                let re: Vec<String> = v.iter().map(|c| format!("{:?}", c.re)).collect();
-                let im: Vec<String> = v.iter().map(|c| format!("{:?}", c.im)).collect();
+                let re: Vec<String> = v.iter().map(|c| num(c.re)).collect();
+                let im: Vec<String> = v.iter().map(|c| num(c.im)).collect();
                 format!(
                     "    {{\"output\": {}, \"input\": {}, \"unit\": {}, \"re\": [{}], \"im\": [{}]}}",
                     json_str(o),
@@ -364,7 +370,7 @@ fn frf_cmd(args: &mut Args) -> Res<String> {
                 )
             })
             .collect();
-        let f: Vec<String> = freqs.iter().map(|x| format!("{x:?}")).collect();
+        let f: Vec<String> = freqs.iter().map(|x| num(*x)).collect();
         return Ok(format!("{{\n  \"frequencies_hz\": [{}],\n  \"pairs\": [\n{}\n  ]\n}}\n", f.join(", "), body.join(",\n")));
     }
     let mut s = String::from("frequency_hz");
@@ -465,12 +471,15 @@ fn track_cmd(args: &mut Args) -> Res<String> {
             let items: Vec<String> = outputs
                 .iter()
                 .zip(&r.rms)
-                .map(|(o, v)| format!("    {{\"output\": {}, \"unit\": {}, \"rms\": {v:?}}}", json_str(&o.name), json_str(&o.unit)))
+                .map(|(o, v)| format!("    {{\"output\": {}, \"unit\": {}, \"rms\": {}}}", json_str(&o.name), json_str(&o.unit), num(*v)))
                 .collect();
             Ok(format!(
-                "{{\n  \"params\": {},\n  \"class\": {},\n  \"speed_m_s\": {speed:?},\n  \"band_hz\": [{f0:?}, {f1:?}],\n  \"rms\": [\n{}\n  ]\n}}\n",
+                "{{\n  \"params\": {},\n  \"class\": {},\n  \"speed_m_s\": {},\n  \"band_hz\": [{}, {}],\n  \"rms\": [\n{}\n  ]\n}}\n",
                 json_str(&name),
                 class.number(),
+                num(speed),
+                num(f0),
+                num(f1),
                 items.join(",\n")
             ))
         }
@@ -578,12 +587,18 @@ fn speed_sweep_cmd(args: &mut Args) -> Res<String> {
             Ok(s)
         }
         "json" => {
-            let rows: Vec<String> =
-                rs.iter().zip(&roll).map(|(r, d)| format!("    {{\"speed_m_s\": {:?}, \"peak_roll_deg\": {d:?}}}", r.speed)).collect();
+            let rows: Vec<String> = rs
+                .iter()
+                .zip(&roll)
+                .map(|(r, d)| format!("    {{\"speed_m_s\": {}, \"peak_roll_deg\": {}}}", num(r.speed), num(*d)))
+                .collect();
             Ok(format!(
-                "{{\n  \"params\": {},\n  \"peak_speed_m_s\": {:?},\n  \"peak_roll_deg\": {rmax:?},\n  \"band_m_s\": [{b0:?}, {b1:?}],\n  \"sweep\": [\n{}\n  ]\n}}\n",
+                "{{\n  \"params\": {},\n  \"peak_speed_m_s\": {},\n  \"peak_roll_deg\": {},\n  \"band_m_s\": [{}, {}],\n  \"sweep\": [\n{}\n  ]\n}}\n",
                 json_str(&name),
-                speeds[imax],
+                num(speeds[imax]),
+                num(rmax),
+                num(b0),
+                num(b1),
                 rows.join(",\n")
             ))
         }
@@ -710,17 +725,17 @@ fn stability_cmd(args: &mut Args) -> Res<String> {
     if format == "json" {
         let c = match &crit {
             Some(c) => format!(
-                "{{\"speed_m_s\": {:?}, \"frequency_hz\": {:?}, \"eigenvalue\": [{:?}, {:?}], \"mode\": {}}}",
-                c.speed,
-                c.frequency_hz,
-                c.eigenvalue.re,
-                c.eigenvalue.im,
+                "{{\"speed_m_s\": {}, \"frequency_hz\": {}, \"eigenvalue\": [{}, {}], \"mode\": {}}}",
+                num(c.speed),
+                num(c.frequency_hz),
+                num(c.eigenvalue.re),
+                num(c.eigenvalue.im),
                 json_str(&c.label.describe())
             ),
             None => "null".into(),
         };
         let rows: Vec<String> =
-            speeds.iter().zip(&least).map(|(v, r)| format!("    {{\"speed_m_s\": {v:?}, \"max_real_part\": {r:?}}}")).collect();
+            speeds.iter().zip(&least).map(|(v, r)| format!("    {{\"speed_m_s\": {}, \"max_real_part\": {}}}", num(*v), num(*r))).collect();
         return Ok(format!(
             "{{\n  \"params\": {},\n  \"critical\": {c},\n  \"sweep\": [\n{}\n  ]\n}}\n",
             json_str(&name),
