@@ -67,13 +67,16 @@ pub struct TrackResponse {
     ws: FrfWorkspace,
     wheels: Vec<Wheel>,
     outputs: Vec<Output>,
+    /// Rail amplitude × delay per wheel at the current frequency (reused, no allocation).
+    drive: Vec<Complex<f64>>,
 }
 
 impl TrackResponse {
     /// A response evaluator for `outputs` of `sys` driven through `wheels`.
     pub fn new(sys: &System, wheels: Vec<Wheel>, outputs: Vec<Output>) -> TrackResponse {
         let cols: Vec<usize> = wheels.iter().map(|w| w.input).collect();
-        TrackResponse { ws: FrfWorkspace::for_inputs(sys, &cols), wheels, outputs }
+        let drive = vec![Complex::new(0.0, 0.0); wheels.len()];
+        TrackResponse { ws: FrfWorkspace::for_inputs(sys, &cols), wheels, outputs, drive }
     }
 
     /// The outputs.
@@ -91,22 +94,25 @@ impl TrackResponse {
         right: Complex<f64>,
         out: &mut [Complex<f64>],
     ) -> Result<(), AnalysisError> {
+        // Each wheel's excitation once per frequency, shared by every output.
+        for (d, w) in self.drive.iter_mut().zip(&self.wheels) {
+            let rail = match w.rail {
+                Rail::Left => left,
+                Rail::Right => right,
+            };
+            *d = rail * Complex::from_polar(1.0, -omega * w.behind / speed);
+        }
         let h = self.ws.solve(omega)?;
         let jw = Complex::new(0.0, omega);
         for (o, y) in self.outputs.iter().zip(out.iter_mut()) {
             let mut sum = Complex::new(0.0, 0.0);
-            for (j, w) in self.wheels.iter().enumerate() {
-                let rail = match w.rail {
-                    Rail::Left => left,
-                    Rail::Right => right,
-                };
-                if rail == Complex::new(0.0, 0.0) {
+            for (j, (w, d)) in self.wheels.iter().zip(&self.drive).enumerate() {
+                if *d == Complex::new(0.0, 0.0) {
                     continue;
                 }
-                let delay = Complex::from_polar(1.0, -omega * w.behind / speed);
                 let mut t: Complex<f64> = o.q.iter().map(|&(i, f)| h.get(i, j) * f).sum();
                 t += o.u.iter().filter(|(k, _)| *k == w.input).map(|(_, f)| Complex::new(*f, 0.0)).sum::<Complex<f64>>();
-                sum += rail * delay * t;
+                sum += d * t;
             }
             *y = sum * jw.powu(o.derivative);
         }
