@@ -165,7 +165,7 @@ pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
         .into_iter()
         .map(|lam| {
             // Roots at rounding level of the largest are the zero roots of rigid-body motion.
-            let rigid = lam.norm() <= RIGID_TOL * scale;
+            let rigid = is_rigid(lam, scale);
             let lam = if rigid { Complex::new(0.0, 0.0) } else { Complex::new(lam.re, lam.im.max(0.0)) };
             let shape = shape_at(sys, lam);
             let r = lam.norm();
@@ -183,6 +183,11 @@ pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
 
 /// Relative size below which a state eigenvalue λ is a rigid-body zero.
 const RIGID_TOL: f64 = 1e-7;
+
+/// Is λ a rigid-body zero root, i.e. at rounding level of the largest root `scale`?
+pub fn is_rigid(lam: Complex<f64>, scale: f64) -> bool {
+    lam.norm() <= RIGID_TOL * scale
+}
 /// Relative size below which an undamped ω² is a rigid-body zero.
 const RIGID_OMEGA2_TOL: f64 = 1e-10;
 

@@ -26,7 +26,7 @@ fn system_at<M: Model>(p: &M::Params, v: f64) -> Result<System, AnalysisError> {
 /// The eigenvalue with the largest real part, ignoring roots at rounding level.
 pub fn least_stable(ev: &[Complex<f64>]) -> Option<Complex<f64>> {
     let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    ev.iter().copied().filter(|l| l.norm() > 1e-9 * scale).max_by(|a, b| a.re.total_cmp(&b.re))
+    ev.iter().copied().filter(|l| !modes::is_rigid(*l, scale)).max_by(|a, b| a.re.total_cmp(&b.re))
 }
 
 /// The onset of instability.
