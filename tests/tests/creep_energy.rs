@@ -7,9 +7,13 @@ use kernels::generated::freight_car_13dof_creep::{self as creep, Matrices, N, NU
 use model_spec::energy::{State, energies};
 use proptest::prelude::*;
 
-fn model() -> model_spec::Compiled {
-    let path = xtask::workspace_root().join(xtask::MODELS_DIR).join("freight_car_13dof_creep.eom");
-    model_spec::compile_path(&path).unwrap_or_else(|r| panic!("{r}"))
+/// Compiled once for all cases.
+fn model() -> &'static model_spec::Compiled {
+    static M: std::sync::OnceLock<model_spec::Compiled> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        let path = xtask::workspace_root().join(xtask::MODELS_DIR).join("freight_car_13dof_creep.eom");
+        model_spec::compile_path(&path).unwrap_or_else(|r| panic!("{r}"))
+    })
 }
 
 /// A creep-model parameter set: the plausible car plus creep values.
@@ -36,7 +40,9 @@ proptest! {
         q in proptest::collection::vec(-0.05f64..0.05, N),
         qd in proptest::collection::vec(-0.5f64..0.5, N),
     ) {
-        let Some(p) = creep_params(&x, f, v) else { return Ok(()) };
+        let p = creep_params(&x, f, v);
+        prop_assume!(p.is_some(), "draws outside the plausible set are replaced, not counted");
+        let Some(p) = p else { return Ok(()) };
         let mut m = Matrices::zeros();
         creep::assemble(&p, &mut m);
         let c = model();
