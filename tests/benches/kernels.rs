@@ -2,7 +2,10 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use kernels::Model;
-use kernels::generated::{freight_car_13dof as car, single_truck_lateral as truck, two_mass_chain as chain};
+use kernels::generated::{
+    freight_car_13dof as car, freight_car_13dof_creep as creep, rigid_truck_creep as rigid, single_truck_lateral as truck,
+    two_mass_chain as chain, wheelset_creep as wheelset,
+};
 use std::hint::black_box;
 
 fn assemble<M: Model>(c: &mut Criterion, values: &[f64]) {
@@ -21,6 +24,9 @@ fn kernels(c: &mut Criterion) {
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
     let loaded = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data");
     assemble::<car::Kernel>(c, &loaded.params.to_array());
+    assemble::<creep::Kernel>(c, &[1.25; creep::NP]);
+    assemble::<wheelset::Kernel>(c, &[1.25; wheelset::NP]);
+    assemble::<rigid::Kernel>(c, &[1.25; rigid::NP]);
 }
 
 fn generator(c: &mut Criterion) {
