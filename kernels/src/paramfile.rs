@@ -99,6 +99,12 @@ fn edit_distance(a: &str, b: &str) -> usize {
     prev[b.len()]
 }
 
+/// An unknown key, with the closest known name (edit distance ≤ 2) as a suggestion.
+fn unknown_key(path: &str, key: &str, known: &[&str]) -> ParamFileError {
+    let suggestion = known.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
+    ParamFileError::UnknownKey { path: path.into(), key: key.into(), suggestion }
+}
+
 /// A parameter value: a finite TOML float or integer.
 fn number(value: &toml::Value, key: &str, path: &str) -> Result<f64, ParamFileError> {
     let x = match value {
@@ -166,9 +172,7 @@ pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFile
             continue;
         }
         let Some(i) = M::PARAMS.iter().position(|p| p == key) else {
-            let suggestion =
-                M::PARAMS.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
-            return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
+            return Err(unknown_key(path, key, M::PARAMS));
         };
         let x = number(value, key, path)?;
         M::set_param(&mut params, key, x);
@@ -219,8 +223,7 @@ pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)
                     suggestion: None,
                 });
             }
-            let suggestion = own.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
-            return Err(ParamFileError::UnknownKey { path: path.into(), key: key.clone(), suggestion });
+            return Err(unknown_key(path, key, &own));
         };
         let x = number(value, key, path)?;
         M::set_param(&mut params, key, x);
