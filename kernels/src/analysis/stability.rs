@@ -56,28 +56,41 @@ pub fn critical_speed<M: Model>(
             "need 0 < vmin < vmax and positive step and tolerance (got {v_min}, {v_max}, {step}, {tol})"
         )));
     }
-    let growth = |v: f64| -> Result<f64, AnalysisError> { Ok(least_stable(&eigenvalues::<M>(p, v)?).map_or(f64::NEG_INFINITY, |l| l.re)) };
-    if growth(v_min)? > 0.0 {
-        return finish::<M>(p, v_min);
+    if growth::<M>(p, v_min)? > 0.0 {
+        return onset::<M>(p, v_min);
     }
     let mut lo = v_min;
     let steps = ((v_max - v_min) / step).ceil() as usize;
     for k in 1..=steps {
         let hi = (v_min + k as f64 * step).min(v_max);
-        if growth(hi)? > 0.0 {
-            let mut hi = hi;
-            while hi - lo > tol {
-                let mid = 0.5 * (lo + hi);
-                if growth(mid)? > 0.0 { hi = mid } else { lo = mid }
-            }
-            return finish::<M>(p, hi);
+        if growth::<M>(p, hi)? > 0.0 {
+            return refine::<M>(p, lo, hi, tol);
         }
         lo = hi;
     }
     Ok(None)
 }
 
-fn finish<M: Model>(p: &M::Params, v: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+/// Largest real part of the non-rigid roots at speed `v`.
+fn growth<M: Model>(p: &M::Params, v: f64) -> Result<f64, AnalysisError> {
+    Ok(least_stable(&eigenvalues::<M>(p, v)?).map_or(f64::NEG_INFINITY, |l| l.re))
+}
+
+/// Bisects between a stable speed `lo` and an unstable speed `hi` down to `tol` m/s
+/// (for callers that scanned the speeds themselves, e.g. while drawing a root locus).
+pub fn refine<M: Model>(p: &M::Params, mut lo: f64, mut hi: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+    if !(tol > 0.0 && lo < hi) {
+        return Err(AnalysisError::BadArgument(format!("need lo < hi and a positive tolerance (got {lo}, {hi}, {tol})")));
+    }
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if growth::<M>(p, mid)? > 0.0 { hi = mid } else { lo = mid }
+    }
+    onset::<M>(p, hi)
+}
+
+/// The least stable mode at speed `v`, as the onset of instability.
+pub fn onset<M: Model>(p: &M::Params, v: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
     let sys = system_at::<M>(p, v)?;
     let damped = modes::damped(&sys)?;
     let Some(mode) = damped.into_iter().max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re)) else { return Ok(None) };

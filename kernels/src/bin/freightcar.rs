@@ -691,9 +691,8 @@ fn stability_cmd(args: &mut Args) -> Res<String> {
     if !(v0 > 0.0 && v1 > v0 && step > 0.0 && (v1 - v0) / step <= 1e5) {
         return Err(Fail(format!("need 0 < --vmin < --vmax and a positive --step (at most 1e5 steps), got {v0}, {v1}, {step}")));
     }
-    let crit = stability::critical_speed::<creep::Kernel>(&p, v0, v1, step, 0.05)?;
-    let n = ((v1 - v0) / step).round() as usize + 1;
-    let speeds: Vec<f64> = (0..n).map(|i| v0 + step * i as f64).collect();
+    let n = ((v1 - v0) / step).ceil() as usize + 1;
+    let speeds: Vec<f64> = (0..n).map(|i| (v0 + step * i as f64).min(v1)).collect();
     let bar = Progress::new(speeds.len());
     let mut locus = Vec::with_capacity(speeds.len());
     for (i, &v) in speeds.iter().enumerate() {
@@ -701,6 +700,12 @@ fn stability_cmd(args: &mut Args) -> Res<String> {
         bar.tick(i);
     }
     let least: Vec<f64> = locus.iter().map(|ev| stability::least_stable(ev).map_or(f64::NAN, |l| l.re)).collect();
+    // The scan for the critical speed is the root locus itself; only the bisection is added.
+    let crit = match least.iter().position(|r| *r > 0.0) {
+        None => None,
+        Some(0) => stability::onset::<creep::Kernel>(&p, v0)?,
+        Some(k) => stability::refine::<creep::Kernel>(&p, speeds[k - 1], speeds[k], 0.05)?,
+    };
     if let Some(prefix) = plot_to {
         // Root locus: Re λ against the damped frequency, coloured by speed band.
         let bands = 5;
@@ -744,6 +749,11 @@ fn stability_cmd(args: &mut Args) -> Res<String> {
     }
     let mut s = format!("{name}: linear creep, eigenvalues from {v0} to {v1} m/s in steps of {step}\n\n");
     match &crit {
+        Some(c) if c.speed <= v0 => s.push_str(&format!(
+            "unstable already at {v0} m/s, the lowest speed scanned (lower --vmin to find the onset); least stable mode {:.3} Hz: {}\n\n",
+            c.frequency_hz,
+            c.label.describe()
+        )),
         Some(c) => s.push_str(&format!(
             "critical speed: {:.1} m/s ({:.1} mph), mode at onset {:.3} Hz: {}\n\n",
             c.speed,
