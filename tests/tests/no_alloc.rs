@@ -1,4 +1,5 @@
-//! `assemble` allocates nothing: a counting global allocator watches it.
+//! `assemble` and the frequency-response sweep allocate nothing: a counting global
+//! allocator watches them.
 // A global allocator is `unsafe impl` by nature; it only forwards to `System` and counts.
 #![allow(unsafe_code)]
 
@@ -70,4 +71,22 @@ fn assemble_does_not_allocate() {
 fn validate_does_not_allocate() {
     let p = truck::Params::from_slice(&[2.0; truck::NP]).unwrap();
     assert_eq!(allocations_in(|| assert!(std::hint::black_box(&p).validate().is_ok())), 0);
+}
+
+#[test]
+fn frf_sweep_points_do_not_allocate() {
+    use kernels::analysis::System;
+    use kernels::analysis::frf::FrfWorkspace;
+    use kernels::generated::freight_car_13dof as car;
+    let p = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").unwrap().params;
+    let sys = System::of::<car::Kernel>(&p);
+    let mut ws = FrfWorkspace::new(&sys);
+    let mut acc = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..1000 {
+            acc += ws.solve(0.5 + 0.2 * k as f64).unwrap().get(10, 0).re;
+        }
+    });
+    assert_eq!(n, 0, "allocations during the sweep");
+    assert!(acc.is_finite());
 }

@@ -43,7 +43,8 @@ pub struct CriticalSpeed {
 }
 
 /// Scans `v_min..=v_max` in steps of `step`, then bisects to `tol` m/s.
-/// `None` when the model is stable over the whole range.
+/// `None` when the model is stable over the whole range; `v_min` itself when it is
+/// already unstable there.
 pub fn critical_speed<M: Model>(
     p: &M::Params,
     v_min: f64,
