@@ -1,9 +1,27 @@
 //! Shared helpers of the integration tests: the independent transcription of the
-//! report's equations ([`report`]) and physically plausible parameter sets ([`plausible`]).
+//! report's equations ([`report`]), physically plausible parameter sets ([`plausible`])
+//! and the bundled models compiled once ([`bundled`]).
 
 pub mod report;
 
 use kernels::generated::freight_car_13dof::Params;
+
+/// A bundled model (`model_spec/models/<name>.eom`), compiled once per test binary.
+pub fn bundled(name: &str) -> &'static model_spec::Compiled {
+    static ALL: std::sync::OnceLock<Vec<(String, model_spec::Compiled)>> = std::sync::OnceLock::new();
+    let all = ALL.get_or_init(|| {
+        let dir = xtask::workspace_root().join(xtask::MODELS_DIR);
+        xtask::model_files(&dir)
+            .unwrap_or_default()
+            .iter()
+            .map(|p| {
+                let stem = p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                (stem, model_spec::compile_path(p).unwrap_or_else(|r| panic!("{r}")))
+            })
+            .collect()
+    });
+    &all.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no bundled model `{name}`")).1
+}
 
 /// How many uniform draws [`plausible`] consumes.
 pub const DRAWS: usize = 46;

@@ -2,20 +2,10 @@
 //! by element: q̇ᵀ(K q + C q̇) = q̇ᵀK_s q + 2D − P, where q̇ᵀK_s q comes from the springs'
 //! energy by polarisation and P is the power of the creep forces (model_spec's evaluator).
 
-use eom_tests::{DRAWS, plausible};
+use eom_tests::{DRAWS, bundled, plausible};
 use kernels::generated::freight_car_13dof_creep::{self as creep, Matrices, N, NU};
 use model_spec::energy::{State, energies};
 use proptest::prelude::*;
-
-/// Compiled once for all cases.
-fn model() -> &'static model_spec::Compiled {
-    static M: std::sync::OnceLock<model_spec::Compiled> = std::sync::OnceLock::new();
-    M.get_or_init(|| {
-        let path = xtask::workspace_root().join(xtask::MODELS_DIR).join("freight_car_13dof_creep.eom");
-        model_spec::compile_path(&path).unwrap_or_else(|r| panic!("{r}"))
-    })
-}
-
 /// A creep-model parameter set: the plausible car plus creep values.
 fn creep_params(x: &[f64; DRAWS], f: f64, v: f64) -> Option<creep::Params> {
     let base = plausible(x)?;
@@ -45,7 +35,7 @@ proptest! {
         let Some(p) = p else { return Ok(()) };
         let mut m = Matrices::zeros();
         creep::assemble(&p, &mut m);
-        let c = model();
+        let c = bundled("freight_car_13dof_creep");
         let values = p.to_array();
         let (zq, zu) = (vec![0.0; N], vec![0.0; NU]);
         let e = |q: &[f64], qd: &[f64]| energies(&c.model, &values, State { q, qd, u: &zu, ud: &zu });

@@ -1,13 +1,8 @@
 //! Derived matrices against matrices known by hand: a two-mass chain, and the
 //! single-truck lateral model of the report's §3.1 (eqs. 14–16, 19–25, 36–38).
 
+use eom_tests::bundled;
 use model_spec::{Compiled, Matrix, Poly};
-
-fn compile_bundled(name: &str) -> Compiled {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../model_spec/models").join(name);
-    model_spec::compile_path(&path).unwrap_or_else(|r| panic!("{r}"))
-}
-
 /// Checks every entry of `m` against `expected` (row-major, parameter expressions; "0" for zero).
 fn assert_matrix(c: &Compiled, what: &str, m: &Matrix, expected: &[&[&str]]) {
     assert_eq!(m.rows(), expected.len(), "{what}: rows");
@@ -23,7 +18,7 @@ fn assert_matrix(c: &Compiled, what: &str, m: &Matrix, expected: &[&[&str]]) {
 
 #[test]
 fn two_mass_chain() {
-    let c = compile_bundled("two_mass_chain.eom");
+    let c = bundled("two_mass_chain");
     assert!(c.warnings.diagnostics.is_empty(), "{}", c.warnings);
     assert_matrix(&c, "M", &c.system.m, &[&["m1", "0"], &["0", "m2"]]);
     assert_matrix(&c, "K", &c.system.k, &[&["k1 + k2", "-k2"], &["-k2", "k2"]]);
@@ -35,7 +30,7 @@ fn two_mass_chain() {
 
 #[test]
 fn single_truck_reproduces_section_3_1() {
-    let c = compile_bundled("single_truck_lateral.eom");
+    let c = bundled("single_truck_lateral");
     assert!(c.warnings.diagnostics.is_empty(), "{}", c.warnings);
     let coords: Vec<&str> = c.model.coords.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(coords, ["y_s", "psi_s", "psi_b"]);

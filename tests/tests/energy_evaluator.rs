@@ -2,15 +2,10 @@
 //! ½q̇ᵀMq̇ = T, ½qᵀKq = V(q, 0), ½q̇ᵀCq̇ = D(q̇, 0), and the input couplings B0, B1 are
 //! the bilinear parts of V, D plus the power of the forces. Two paths, one answer.
 
+use eom_tests::bundled;
 use model_spec::Compiled;
 use model_spec::energy::{State, energies};
 use proptest::prelude::*;
-
-fn bundled(name: &str) -> Compiled {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../model_spec/models").join(name);
-    model_spec::compile_path(&path).unwrap_or_else(|r| panic!("{r}"))
-}
-
 fn quad(m: &[f64], n: usize, x: &[f64], y: &[f64]) -> f64 {
     (0..n).map(|i| (0..n).map(|j| x[i] * m[i * n + j] * y[j]).sum::<f64>()).sum()
 }
@@ -55,11 +50,11 @@ fn vec_of(n: usize, lo: f64, hi: f64) -> impl Strategy<Value = Vec<f64>> {
 proptest! {
     #[test]
     fn chain_energies_match_matrices(p in vec_of(6, 0.5, 5.0), q in vec_of(2, -1.0, 1.0), qd in vec_of(2, -1.0, 1.0), u in vec_of(2, -1.0, 1.0), ud in vec_of(2, -1.0, 1.0)) {
-        check(&bundled("two_mass_chain.eom"), &p, &q, &qd, &u, &ud)?;
+        check(&bundled("two_mass_chain"), &p, &q, &qd, &u, &ud)?;
     }
 
     #[test]
     fn truck_energies_match_matrices(p in vec_of(21, 0.5, 5.0), q in vec_of(3, -1.0, 1.0), qd in vec_of(3, -1.0, 1.0), u in vec_of(10, -1.0, 1.0), ud in vec_of(10, -1.0, 1.0)) {
-        check(&bundled("single_truck_lateral.eom"), &p, &q, &qd, &u, &ud)?;
+        check(&bundled("single_truck_lateral"), &p, &q, &qd, &u, &ud)?;
     }
 }

@@ -3,21 +3,11 @@
 //! = V, ½q̇ᵀCq̇ = D (against model_spec's element-by-element evaluator), and a simulated
 //! free response that conserves energy without damping and loses it at the rate 2D.
 
-use eom_tests::{DRAWS, plausible};
+use eom_tests::{DRAWS, bundled, plausible};
 use kernels::generated::freight_car_13dof::{self as car, Matrices, N, NU, Params};
 use model_spec::energy::{State, energies};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use std::sync::OnceLock;
-
-fn model() -> &'static model_spec::Compiled {
-    static M: OnceLock<model_spec::Compiled> = OnceLock::new();
-    M.get_or_init(|| {
-        let path = xtask::workspace_root().join(xtask::MODELS_DIR).join("freight_car_13dof.eom");
-        model_spec::compile_path(&path).unwrap_or_else(|r| panic!("{r}"))
-    })
-}
-
 fn params() -> impl Strategy<Value = Params> {
     proptest::array::uniform::<_, DRAWS>(0.0f64..1.0).prop_filter_map("aft C.G. outside the section", |x| plausible(&x))
 }
@@ -61,7 +51,7 @@ proptest! {
         let b1 = DMatrix::from_fn(N, NU, |i, j| mm.b1[i][j]);
         let zq = vec![0.0; N];
         let zu = vec![0.0; NU];
-        let e = |q: &[f64], qd: &[f64], u: &[f64], ud: &[f64]| energies(&model().model, &values, State { q, qd, u, ud });
+        let e = |q: &[f64], qd: &[f64], u: &[f64], ud: &[f64]| energies(&bundled("freight_car_13dof").model, &values, State { q, qd, u, ud });
 
         let t = 0.5 * qdv.dot(&(&m * &qdv));
         let d = 0.5 * qdv.dot(&(&c * &qdv));

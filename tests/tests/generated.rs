@@ -1,6 +1,7 @@
 //! The committed kernels: current (byte for byte), snapshot-reviewed, equal to the
 //! symbolic system, allocation-free, and the same code the proc-macro expands to.
 
+use eom_tests::bundled;
 use kernels::Model;
 use kernels::generated::{
     freight_car_13dof as car, freight_car_13dof_creep as creep, rigid_truck_creep as rigid, single_truck_lateral as truck,
@@ -12,20 +13,6 @@ use proptest::prelude::*;
 fn root() -> std::path::PathBuf {
     xtask::workspace_root()
 }
-
-/// Every bundled model, compiled once for all proptest cases.
-fn cached(name: &str) -> &'static Compiled {
-    static ALL: std::sync::OnceLock<Vec<(String, Compiled)>> = std::sync::OnceLock::new();
-    let all = ALL.get_or_init(|| {
-        xtask::model_files(&root().join(xtask::MODELS_DIR))
-            .unwrap()
-            .iter()
-            .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), model_spec::compile_path(p).unwrap_or_else(|r| panic!("{r}"))))
-            .collect()
-    });
-    &all.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("no bundled model {name}")).1
-}
-
 #[test]
 fn committed_kernels_are_current() {
     let out = xtask::generate_all(&root()).unwrap();
@@ -80,7 +67,7 @@ mod via_macro {
 
 #[test]
 fn macro_expands_to_the_committed_items() {
-    let (items, _) = codegen::items_source(cached("two_mass_chain"));
+    let (items, _) = codegen::items_source(bundled("two_mass_chain"));
     let committed = std::fs::read_to_string(root().join(xtask::GENERATED_DIR).join("two_mass_chain.rs")).unwrap();
     assert!(committed.ends_with(&items), "the file's items are what the macro expands to");
     let p = via_macro::Params { m1: 1.5, m2: 2.5, k1: 3.0, k2: 4.0, c1: 0.5, c2: 0.25 };
@@ -123,32 +110,32 @@ fn matches_symbolic<M: Model>(c: &Compiled, values: &[f64]) -> Result<(), TestCa
 proptest! {
     #[test]
     fn chain_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, chain::NP)) {
-        matches_symbolic::<chain::Kernel>(cached("two_mass_chain"), &v)?;
+        matches_symbolic::<chain::Kernel>(bundled("two_mass_chain"), &v)?;
     }
 
     #[test]
     fn truck_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, truck::NP)) {
-        matches_symbolic::<truck::Kernel>(cached("single_truck_lateral"), &v)?;
+        matches_symbolic::<truck::Kernel>(bundled("single_truck_lateral"), &v)?;
     }
 
     #[test]
     fn freight_car_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, car::NP)) {
-        matches_symbolic::<car::Kernel>(cached("freight_car_13dof"), &v)?;
+        matches_symbolic::<car::Kernel>(bundled("freight_car_13dof"), &v)?;
     }
 
     #[test]
     fn creep_car_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, creep::NP)) {
-        matches_symbolic::<creep::Kernel>(cached("freight_car_13dof_creep"), &v)?;
+        matches_symbolic::<creep::Kernel>(bundled("freight_car_13dof_creep"), &v)?;
     }
 
     #[test]
     fn wheelset_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, wheelset::NP)) {
-        matches_symbolic::<wheelset::Kernel>(cached("wheelset_creep"), &v)?;
+        matches_symbolic::<wheelset::Kernel>(bundled("wheelset_creep"), &v)?;
     }
 
     #[test]
     fn rigid_truck_kernel_equals_symbolic(v in proptest::collection::vec(0.01f64..1e4, rigid::NP)) {
-        matches_symbolic::<rigid::Kernel>(cached("rigid_truck_creep"), &v)?;
+        matches_symbolic::<rigid::Kernel>(bundled("rigid_truck_creep"), &v)?;
     }
 }
 
