@@ -20,12 +20,12 @@ fn assert_matrix(c: &Compiled, what: &str, m: &Matrix, expected: &[&[&str]]) {
 fn two_mass_chain() {
     let c = bundled("two_mass_chain");
     assert!(c.warnings.diagnostics.is_empty(), "{}", c.warnings);
-    assert_matrix(&c, "M", &c.system.m, &[&["m1", "0"], &["0", "m2"]]);
-    assert_matrix(&c, "K", &c.system.k, &[&["k1 + k2", "-k2"], &["-k2", "k2"]]);
-    assert_matrix(&c, "C", &c.system.c, &[&["c1 + c2", "-c2"], &["-c2", "c2"]]);
+    assert_matrix(c, "M", &c.system.m, &[&["m1", "0"], &["0", "m2"]]);
+    assert_matrix(c, "K", &c.system.k, &[&["k1 + k2", "-k2"], &["-k2", "k2"]]);
+    assert_matrix(c, "C", &c.system.c, &[&["c1 + c2", "-c2"], &["-c2", "c2"]]);
     // inputs: u (base displacement), F (force on the upper mass)
-    assert_matrix(&c, "B0", &c.system.b0, &[&["k1", "0"], &["0", "1"]]);
-    assert_matrix(&c, "B1", &c.system.b1, &[&["c1", "0"], &["0", "0"]]);
+    assert_matrix(c, "B0", &c.system.b0, &[&["k1", "0"], &["0", "1"]]);
+    assert_matrix(c, "B1", &c.system.b1, &[&["c1", "0"], &["0", "0"]]);
 }
 
 #[test]
@@ -36,7 +36,7 @@ fn single_truck_reproduces_section_3_1() {
     assert_eq!(coords, ["y_s", "psi_s", "psi_b"]);
     // Eqs. (14) and (19): m_s (15), J_s (22), J_b (37), and the (m3 − m4)a/2 coupling.
     assert_matrix(
-        &c,
+        c,
         "M",
         &c.system.m,
         &[
@@ -46,11 +46,11 @@ fn single_truck_reproduces_section_3_1() {
         ],
     );
     // Eqs. (16), (25), (38) with K_l = K1 + K2 (4b), K_b = K3 + K4 (24).
-    assert_matrix(&c, "K", &c.system.k, &[&["K1 + K2", "0", "0"], &["0", "K3 + K4", "-(K3 + K4)"], &["0", "-(K3 + K4)", "K3 + K4 + K_c"]]);
-    assert_matrix(&c, "C", &c.system.c, &[&["C1 + C2", "0", "0"], &["0", "C3 + C4", "-(C3 + C4)"], &["0", "-(C3 + C4)", "C3 + C4 + C_c"]]);
+    assert_matrix(c, "K", &c.system.k, &[&["K1 + K2", "0", "0"], &["0", "K3 + K4", "-(K3 + K4)"], &["0", "-(K3 + K4)", "K3 + K4 + K_c"]]);
+    assert_matrix(c, "C", &c.system.c, &[&["C1 + C2", "0", "0"], &["0", "C3 + C4", "-(C3 + C4)"], &["0", "-(C3 + C4)", "C3 + C4 + C_c"]]);
     // Inputs: y_b, psi_c, F9..F16. Right-hand sides of (16), (25), (38).
     assert_matrix(
-        &c,
+        c,
         "B0",
         &c.system.b0,
         &[
@@ -60,7 +60,7 @@ fn single_truck_reproduces_section_3_1() {
         ],
     );
     assert_matrix(
-        &c,
+        c,
         "B1",
         &c.system.b1,
         &[&["C1 + C2", "0", "0", "0", "0", "0", "0", "0", "0", "0"], &["0"; 10], &["0", "C_c", "0", "0", "0", "0", "0", "0", "0", "0"]],

@@ -50,11 +50,11 @@ fn vec_of(n: usize, lo: f64, hi: f64) -> impl Strategy<Value = Vec<f64>> {
 proptest! {
     #[test]
     fn chain_energies_match_matrices(p in vec_of(6, 0.5, 5.0), q in vec_of(2, -1.0, 1.0), qd in vec_of(2, -1.0, 1.0), u in vec_of(2, -1.0, 1.0), ud in vec_of(2, -1.0, 1.0)) {
-        check(&bundled("two_mass_chain"), &p, &q, &qd, &u, &ud)?;
+        check(bundled("two_mass_chain"), &p, &q, &qd, &u, &ud)?;
     }
 
     #[test]
     fn truck_energies_match_matrices(p in vec_of(21, 0.5, 5.0), q in vec_of(3, -1.0, 1.0), qd in vec_of(3, -1.0, 1.0), u in vec_of(10, -1.0, 1.0), ud in vec_of(10, -1.0, 1.0)) {
-        check(&bundled("single_truck_lateral"), &p, &q, &qd, &u, &ud)?;
+        check(bundled("single_truck_lateral"), &p, &q, &qd, &u, &ud)?;
     }
 }
