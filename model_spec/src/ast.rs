@@ -125,10 +125,9 @@ pub enum Unit {
     One(Span),
     /// A unit name.
     Named(Name),
-    /// `a * b`
-    Mul(Box<Unit>, Box<Unit>),
-    /// `a / b`
-    Div(Box<Unit>, Box<Unit>),
+    /// `a * b / c …` left to right: the first factor, then each further factor with
+    /// `true` when it divides. One node for the whole chain, so depth stays bounded.
+    Product(Box<Unit>, Vec<(bool, Unit)>),
     /// `a ^ n`
     Pow(Box<Unit>, i32, Span),
 }
@@ -139,7 +138,7 @@ impl Unit {
         match self {
             Unit::One(s) => *s,
             Unit::Named(n) => n.span,
-            Unit::Mul(a, b) | Unit::Div(a, b) => a.span().join(b.span()),
+            Unit::Product(a, rest) => rest.last().map_or(a.span(), |(_, b)| a.span().join(b.span())),
             Unit::Pow(a, _, s) => a.span().join(*s),
         }
     }
@@ -176,8 +175,12 @@ pub enum ExprKind {
     Name(String),
     /// `-e`
     Neg(Box<Expr>),
-    /// `a op b`, with the operator's span.
-    Binary(BinOp, Box<Expr>, Box<Expr>, Span),
+    /// `a ± b ± c …` (only `Add`/`Sub`) or `a */ b */ c …` (only `Mul`/`Div`), left to right,
+    /// each operand after the first with its operator and the operator's span.
+    ///
+    /// A chain is one node, not a left-deep tree, so a 10,000-term sum is as shallow as a
+    /// two-term one: recursion depth is bounded by parenthesis nesting alone.
+    Chain(Box<Expr>, Vec<(BinOp, Span, Expr)>),
     /// `e ^ n`
     Pow(Box<Expr>, i32),
     /// `der(e)`: the time derivative of a combination of coordinates or inputs.

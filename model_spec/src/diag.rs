@@ -36,6 +36,10 @@ pub struct SourceFile {
     name: String,
     text: String,
     line_starts: Vec<usize>,
+    /// Per line: `None` when the line is ASCII (byte = column), else the byte offset of
+    /// each of its characters from the line start. Converting a token's column is then
+    /// O(1) however long the line, so a megabyte-long line of tokens stays linear.
+    char_offsets: Vec<Option<Vec<u32>>>,
 }
 
 impl SourceFile {
@@ -44,7 +48,16 @@ impl SourceFile {
         let text = text.into();
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        SourceFile { name: name.into(), text, line_starts }
+        let char_offsets = line_starts
+            .iter()
+            .enumerate()
+            .map(|(k, &start)| {
+                let end = line_starts.get(k + 1).map_or(text.len(), |&e| e - 1);
+                let line = &text[start..end];
+                (!line.is_ascii()).then(|| line.char_indices().map(|(i, _)| i as u32).collect())
+            })
+            .collect();
+        SourceFile { name: name.into(), text, line_starts, char_offsets }
     }
 
     /// The name used in reports.
@@ -67,12 +80,15 @@ impl SourceFile {
     /// Byte offset of a 1-based line and a 0-based column counted in characters,
     /// as proc-macro2 reports them. Out-of-range positions clamp to the text.
     pub fn offset(&self, line: usize, column: usize) -> usize {
-        let Some(&start) = self.line_starts.get(line.saturating_sub(1)) else {
+        let k = line.saturating_sub(1);
+        let Some(&start) = self.line_starts.get(k) else {
             return self.text.len();
         };
-        let line_text = &self.text[start..];
-        let line_end = line_text.find('\n').unwrap_or(line_text.len());
-        let byte = line_text[..line_end].char_indices().nth(column).map_or(line_end, |(i, _)| i);
+        let line_len = self.line_starts.get(k + 1).map_or(self.text.len(), |&e| e - 1) - start;
+        let byte = match &self.char_offsets[k] {
+            None => column.min(line_len),
+            Some(offsets) => offsets.get(column).map_or(line_len, |&b| b as usize),
+        };
         start + byte
     }
 
@@ -81,8 +97,20 @@ impl SourceFile {
         let offset = offset.min(self.text.len());
         let line = self.line_starts.partition_point(|&s| s <= offset).max(1);
         let start = self.line_starts[line - 1];
-        let col = self.text.get(start..offset).map_or(0, |s| s.chars().count());
+        let col = match &self.char_offsets[line - 1] {
+            None => offset - start,
+            Some(offsets) => offsets.partition_point(|&b| (b as usize) < offset - start),
+        };
         (line, col + 1)
+    }
+
+    /// Does the span start or end on a line longer than [`MAX_LINE_CHARS`] bytes?
+    fn on_long_line(&self, s: Span) -> bool {
+        [s.lo, s.hi].iter().any(|&b| {
+            let k = self.line_col(b).0 - 1;
+            let end = self.line_starts.get(k + 1).map_or(self.text.len(), |&e| e - 1);
+            end - self.line_starts[k] > MAX_LINE_CHARS
+        })
     }
 
     /// Converts a proc-macro2 span of a token lexed from this file.
@@ -152,15 +180,137 @@ impl Diagnostic {
         self.severity == Severity::Error
     }
 
-    fn to_codespan(&self) -> CsDiagnostic<()> {
+    /// The codespan form, with the byte ranges of [`Diagnostic::spans`] in the rendered text.
+    fn to_codespan(&self, ranges: Vec<std::ops::Range<usize>>) -> CsDiagnostic<()> {
         let base = match self.severity {
             Severity::Error => CsDiagnostic::error(),
             Severity::Warning => CsDiagnostic::warning(),
         };
-        let mut labels = vec![Label::primary((), self.span.lo..self.span.hi).with_message(&self.label)];
-        labels.extend(self.secondary.iter().map(|(s, m)| Label::secondary((), s.lo..s.hi).with_message(m)));
+        let mut ranges = ranges.into_iter();
+        let mut labels = vec![Label::primary((), ranges.next().unwrap_or_default()).with_message(&self.label)];
+        labels.extend(self.secondary.iter().zip(ranges).map(|((_, m), r)| Label::secondary((), r).with_message(m)));
         let notes = self.help.iter().map(|h| format!("help: {h}")).collect();
         base.with_message(&self.message).with_labels(labels).with_notes(notes)
+    }
+
+    /// Every span it points at, primary first.
+    fn spans(&self) -> impl Iterator<Item = Span> + '_ {
+        std::iter::once(self.span).chain(self.secondary.iter().map(|(s, _)| *s))
+    }
+}
+
+/// Most diagnostics rendered per report; the rest are counted in one closing line, so
+/// 20,000 errors on one line cost the same to show as 50.
+pub const MAX_RENDERED: usize = 50;
+
+/// Longest source line shown whole. A label on a longer line is shown in a window of
+/// about this many characters around it, with its true line and column.
+pub const MAX_LINE_CHARS: usize = 240;
+
+/// Characters of context kept on each side of a label in a window.
+const WINDOW_CONTEXT: usize = 60;
+
+/// Longest part of one label shown in a window; a longer label is cut.
+const WINDOW_LABEL: usize = 100;
+
+/// One line of an [`Excerpt`].
+#[derive(Debug)]
+struct ExcerptLine {
+    /// Byte range of the line in the excerpt text, newline included.
+    range: std::ops::Range<usize>,
+    /// 0-based line in the real file.
+    real_line: usize,
+    /// The real byte offset shown at excerpt byte `shown`.
+    real_lo: usize,
+    /// Excerpt byte where the window's own text begins (after a leading `…`).
+    shown: usize,
+}
+
+/// A diagnostic's labels on long lines, each cut to a window, rendered by codespan with
+/// the real line and column numbers (through [`Files`]).
+#[derive(Debug)]
+struct Excerpt<'a> {
+    file: &'a SourceFile,
+    text: String,
+    lines: Vec<ExcerptLine>,
+}
+
+impl<'a> Excerpt<'a> {
+    /// One excerpt line per span; returns the excerpt and each span's range in it.
+    fn new(file: &'a SourceFile, spans: &[Span]) -> (Excerpt<'a>, Vec<std::ops::Range<usize>>) {
+        let t = file.text();
+        let floor = |mut i: usize| {
+            while !t.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let back = |i: usize, n: usize| floor(t[..i].char_indices().rev().nth(n.saturating_sub(1)).map_or(0, |(b, _)| b));
+        let fwd = |i: usize, n: usize, end: usize| t[i..end].char_indices().nth(n).map_or(end, |(b, _)| i + b);
+        let mut order: Vec<usize> = (0..spans.len()).collect();
+        order.sort_by_key(|&k| (spans[k].lo, k));
+        let mut ex = Excerpt { file, text: String::new(), lines: Vec::new() };
+        let mut ranges = vec![0..0; spans.len()];
+        for k in order {
+            let sp = spans[k];
+            let lo = floor(sp.lo.min(t.len()));
+            let (line, _) = file.line_col(lo);
+            let line_start = file.line_starts[line - 1];
+            let line_end = file.line_starts.get(line).map_or(t.len(), |&e| e - 1);
+            let hi = floor(sp.hi.clamp(lo, line_end.max(lo)));
+            let hi = hi.min(fwd(lo, WINDOW_LABEL, line_end.max(lo)));
+            let w_lo = back(lo, WINDOW_CONTEXT).max(line_start);
+            let w_hi = fwd(hi, WINDOW_CONTEXT, line_end.max(hi));
+            let start = ex.text.len();
+            if w_lo > line_start {
+                ex.text.push('…');
+            }
+            let shown = ex.text.len();
+            ex.text.push_str(&t[w_lo..w_hi]);
+            if w_hi < line_end {
+                ex.text.push('…');
+            }
+            ex.text.push('\n');
+            ranges[k] = shown + (lo - w_lo)..shown + (hi - w_lo);
+            ex.lines.push(ExcerptLine { range: start..ex.text.len(), real_line: line - 1, real_lo: w_lo, shown });
+        }
+        (ex, ranges)
+    }
+
+    fn line(&self, id: usize) -> Result<&ExcerptLine, codespan_reporting::files::Error> {
+        self.lines.get(id).ok_or(codespan_reporting::files::Error::LineTooLarge { given: id, max: self.lines.len() })
+    }
+}
+
+impl<'a> codespan_reporting::files::Files<'a> for Excerpt<'a> {
+    type FileId = ();
+    type Name = &'a str;
+    type Source = &'a str;
+
+    fn name(&'a self, (): ()) -> Result<&'a str, codespan_reporting::files::Error> {
+        Ok(self.file.name())
+    }
+
+    fn source(&'a self, (): ()) -> Result<&'a str, codespan_reporting::files::Error> {
+        Ok(&self.text)
+    }
+
+    fn line_index(&'a self, (): (), byte_index: usize) -> Result<usize, codespan_reporting::files::Error> {
+        Ok(self.lines.partition_point(|l| l.range.end <= byte_index).min(self.lines.len().saturating_sub(1)))
+    }
+
+    fn line_number(&'a self, (): (), line_index: usize) -> Result<usize, codespan_reporting::files::Error> {
+        Ok(self.line(line_index)?.real_line + 1)
+    }
+
+    fn column_number(&'a self, (): (), line_index: usize, byte_index: usize) -> Result<usize, codespan_reporting::files::Error> {
+        let l = self.line(line_index)?;
+        let real = l.real_lo + byte_index.saturating_sub(l.shown);
+        Ok(self.file.line_col(real.min(self.file.text().len())).1)
+    }
+
+    fn line_range(&'a self, (): (), line_index: usize) -> Result<std::ops::Range<usize>, codespan_reporting::files::Error> {
+        Ok(self.line(line_index)?.range.clone())
     }
 }
 
@@ -192,15 +342,8 @@ impl Report {
 
     /// Plain-text rendering (no colour codes), as used in files, snapshots and pipes.
     pub fn render_plain(&self) -> String {
-        let file = SimpleFile::new(self.file.name(), self.file.text());
-        let config = term::Config::default();
         let mut out = String::new();
-        for d in &self.diagnostics {
-            // Writing to a String cannot fail for in-range spans; spans are clamped on creation.
-            if term::emit_to_string(&mut out, &config, &file, &d.to_codespan()).is_err() {
-                out.push_str(&format!("{}: {}: {}\n", self.location(d), severity_word(d.severity), d.message));
-            }
-        }
+        self.render(&mut Sink::Text(&mut out));
         out
     }
 
@@ -208,16 +351,66 @@ impl Report {
     pub fn eprint(&self) {
         use term::termcolor::{ColorChoice, StandardStream};
         if std::io::stderr().is_terminal() {
-            let file = SimpleFile::new(self.file.name(), self.file.text());
-            let config = term::Config::default();
             let mut w = StandardStream::stderr(ColorChoice::Auto);
-            for d in &self.diagnostics {
-                if term::emit_to_write_style(&mut w, &config, &file, &d.to_codespan()).is_err() {
-                    eprintln!("{}: {}", self.location(d), d.message);
-                }
-            }
+            self.render(&mut Sink::Color(&mut w));
         } else {
             eprint!("{}", self.render_plain());
+        }
+    }
+
+    /// The first [`MAX_RENDERED`] diagnostics in full, then a count of the rest.
+    fn render(&self, sink: &mut Sink<'_>) {
+        let simple = SimpleFile::new(self.file.name(), self.file.text());
+        let shown = self.diagnostics.len().min(MAX_RENDERED);
+        for d in &self.diagnostics[..shown] {
+            let spans: Vec<Span> = d.spans().collect();
+            let r = if spans.iter().any(|s| self.file.on_long_line(*s)) {
+                let (excerpt, ranges) = Excerpt::new(&self.file, &spans);
+                sink.emit(&excerpt, &d.to_codespan(ranges))
+            } else {
+                sink.emit(&simple, &d.to_codespan(spans.iter().map(|s| s.lo..s.hi).collect()))
+            };
+            if r.is_err() {
+                sink.line(&format!("{}: {}: {}", self.location(d), severity_word(d.severity), d.message));
+            }
+        }
+        let rest = &self.diagnostics[shown..];
+        if !rest.is_empty() {
+            let errors = rest.iter().filter(|d| d.is_error()).count();
+            sink.line(&format!(
+                "note: {errors} more errors and {} more warnings are not shown; fix the ones above and run again",
+                rest.len() - errors
+            ));
+        }
+    }
+}
+
+/// Where a report is rendered: plain text, or a colour terminal.
+enum Sink<'w> {
+    Text(&'w mut String),
+    Color(&'w mut term::termcolor::StandardStream),
+}
+
+impl Sink<'_> {
+    fn emit<'f, F: codespan_reporting::files::Files<'f, FileId = ()>>(
+        &mut self,
+        files: &'f F,
+        d: &CsDiagnostic<()>,
+    ) -> Result<(), codespan_reporting::files::Error> {
+        let config = term::Config::default();
+        match self {
+            Sink::Text(s) => term::emit_to_string(s, &config, files, d),
+            Sink::Color(w) => term::emit_to_write_style(*w, &config, files, d),
+        }
+    }
+
+    fn line(&mut self, text: &str) {
+        match self {
+            Sink::Text(s) => {
+                s.push_str(text);
+                s.push('\n');
+            }
+            Sink::Color(_) => eprintln!("{text}"),
         }
     }
 }

@@ -383,17 +383,26 @@ impl Elaborator {
                         .with_help(format!("use one of {} (SI, no prefixes: write `N` and give values in newtons)", names.join(", "))),
                 );
             }),
-            Unit::Mul(a, b) | Unit::Div(a, b) => {
-                let (da, db) = (self.unit_dim(a), self.unit_dim(b));
-                let (da, db) = (da?, db?);
-                let r = if matches!(u, Unit::Mul(..)) { da.checked_mul(db) } else { da.checked_div(db) };
-                r.ok_or_else(|| overflow(self, u.span()))
+            Unit::Product(first, rest) => {
+                // Every factor is checked, so each unknown unit is reported.
+                let head = self.unit_dim(first);
+                let dims: Vec<Res<Dim>> = rest.iter().map(|(_, f)| self.unit_dim(f)).collect();
+                let mut d = head?;
+                for ((divides, _), f) in rest.iter().zip(dims) {
+                    let f = f?;
+                    d = if *divides { d.checked_div(f) } else { d.checked_mul(f) }.ok_or_else(|| overflow(self, u.span()))?;
+                }
+                Ok(d)
             }
             Unit::Pow(a, n, _) => {
                 let d = self.unit_dim(a)?;
                 d.pow(*n).ok_or_else(|| overflow(self, u.span()))
             }
         }
+    }
+
+    fn algebra_unit(&mut self, r: Result<(), AlgebraError>, span: Span) -> Res<()> {
+        self.algebra(r.map(|()| Poly::zero()), span).map(|_| ())
     }
 
     fn algebra(&mut self, r: Result<Poly, AlgebraError>, span: Span) -> Res<Poly> {
@@ -484,65 +493,72 @@ impl Elaborator {
                 let dim = v.dim.pow(*n).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
                 Ok(Val { dim, konst: k, terms: BTreeMap::new() })
             }
-            ExprKind::Binary(op, a, b, op_span) => {
-                let (va, vb) = (self.eval(a), self.eval(b));
-                let (va, vb) = (va?, vb?);
-                match op {
-                    BinOp::Add | BinOp::Sub => self.add(va, vb, *op == BinOp::Sub, a.span, b.span, *op_span),
-                    BinOp::Mul => {
-                        if !va.terms.is_empty() && !vb.terms.is_empty() {
-                            self.diags.push(
-                                Diagnostic::error(*op_span, "product of two terms that both depend on coordinates or inputs")
-                                    .with_label("not linear")
-                                    .with_secondary(a.span, format!("depends on {}", self.describe_vars(&va)))
-                                    .with_secondary(b.span, format!("depends on {}", self.describe_vars(&vb)))
-                                    .with_help("the equations must be linear: every term is (parameter expression) × (one coordinate or input); linearize, e.g. for small angles"),
-                            );
-                            return Err(());
-                        }
-                        let (lin, k) = if va.terms.is_empty() { (vb, va) } else { (va, vb) };
-                        let dim = lin
-                            .dim
-                            .checked_mul(k.dim)
-                            .ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
-                        let mut r = self.scale(lin, &k.konst, e.span)?;
-                        r.dim = dim;
-                        Ok(r)
-                    }
-                    BinOp::Div => {
-                        if !vb.terms.is_empty() {
-                            self.diags.push(
-                                Diagnostic::error(b.span, format!("division by a term that depends on {}", self.describe_vars(&vb)))
-                                    .with_label("not linear")
-                                    .with_help("divide only by parameter expressions"),
-                            );
-                            return Err(());
-                        }
-                        if vb.konst.is_zero() {
-                            self.diags.push(
-                                Diagnostic::error(b.span, "division by zero").with_label("this is zero").with_help("remove the division"),
-                            );
-                            return Err(());
-                        }
-                        if vb.konst.as_monomial().is_none() {
-                            let text = self.show(&vb.konst);
-                            self.diags.push(
-                                Diagnostic::error(b.span, format!("division by a sum `{text}`"))
-                                    .with_label("not a single product of parameters")
-                                    .with_help("exact Laurent polynomials allow division only by a monomial such as `2*l` or `d`; declare a parameter for this quantity and relate it with `require`"),
-                            );
-                            return Err(());
-                        }
-                        let recip = self.algebra(Poly::int(1).div(&vb.konst), b.span)?;
-                        let dim = va
-                            .dim
-                            .checked_div(vb.dim)
-                            .ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
-                        let mut r = self.scale(va, &recip, e.span)?;
-                        r.dim = dim;
-                        Ok(r)
-                    }
+            ExprKind::Chain(first, rest) => {
+                // Every operand is checked, so independent mistakes are all reported.
+                let head = self.eval(first);
+                let operands: Vec<Res<Val>> = rest.iter().map(|(_, _, x)| self.eval(x)).collect();
+                let mut acc = head?;
+                let mut acc_span = first.span;
+                for ((op, op_span, x), v) in rest.iter().zip(operands) {
+                    acc = self.binary(acc, acc_span, *op, *op_span, v?, x.span)?;
+                    acc_span = acc_span.join(x.span);
                 }
+                Ok(acc)
+            }
+        }
+    }
+
+    /// `a op b` for the value so far `a` (written at `sa`) and the next operand `b` (at `sb`).
+    fn binary(&mut self, a: Val, sa: Span, op: BinOp, op_span: Span, b: Val, sb: Span) -> Res<Val> {
+        let whole = sa.join(sb);
+        match op {
+            BinOp::Add | BinOp::Sub => self.add(a, b, op == BinOp::Sub, sa, sb, op_span),
+            BinOp::Mul => {
+                if !a.terms.is_empty() && !b.terms.is_empty() {
+                    self.diags.push(
+                        Diagnostic::error(op_span, "product of two terms that both depend on coordinates or inputs")
+                            .with_label("not linear")
+                            .with_secondary(sa, format!("depends on {}", self.describe_vars(&a)))
+                            .with_secondary(sb, format!("depends on {}", self.describe_vars(&b)))
+                            .with_help("the equations must be linear: every term is (parameter expression) × (one coordinate or input); linearize, e.g. for small angles"),
+                    );
+                    return Err(());
+                }
+                let (lin, k) = if a.terms.is_empty() { (b, a) } else { (a, b) };
+                let dim =
+                    lin.dim.checked_mul(k.dim).ok_or_else(|| self.diags.push(Diagnostic::error(whole, "unit exponent out of range")))?;
+                let mut r = self.scale(lin, &k.konst, whole)?;
+                r.dim = dim;
+                Ok(r)
+            }
+            BinOp::Div => {
+                if !b.terms.is_empty() {
+                    self.diags.push(
+                        Diagnostic::error(sb, format!("division by a term that depends on {}", self.describe_vars(&b)))
+                            .with_label("not linear")
+                            .with_help("divide only by parameter expressions"),
+                    );
+                    return Err(());
+                }
+                if b.konst.is_zero() {
+                    self.diags.push(Diagnostic::error(sb, "division by zero").with_label("this is zero").with_help("remove the division"));
+                    return Err(());
+                }
+                if b.konst.as_monomial().is_none() {
+                    let text = self.show(&b.konst);
+                    self.diags.push(
+                        Diagnostic::error(sb, format!("division by a sum `{text}`"))
+                            .with_label("not a single product of parameters")
+                            .with_help("exact Laurent polynomials allow division only by a monomial such as `2*l` or `d`; declare a parameter for this quantity and relate it with `require`"),
+                    );
+                    return Err(());
+                }
+                let recip = self.algebra(Poly::int(1).div(&b.konst), sb)?;
+                let dim =
+                    a.dim.checked_div(b.dim).ok_or_else(|| self.diags.push(Diagnostic::error(whole, "unit exponent out of range")))?;
+                let mut r = self.scale(a, &recip, whole)?;
+                r.dim = dim;
+                Ok(r)
             }
         }
     }
@@ -555,7 +571,9 @@ impl Elaborator {
     fn lookup(&mut self, n: &str, span: Span) -> Res<Val> {
         let Some(b) = self.names.get(n).copied() else {
             let mut d = Diagnostic::error(span, format!("unknown name `{n}`")).with_label("not declared");
-            d = match self.similar(n) {
+            // Suggestions past what a report shows would only cost time.
+            let suggestion = if self.diags.len() < crate::diag::MAX_RENDERED { self.similar(n) } else { None };
+            d = match suggestion {
                 Some(s) => d.with_help(format!("did you mean `{s}`? Otherwise declare it with `param`, `coord`, `input` or `let`")),
                 None => d.with_help(format!(
                     "declare it, e.g. `param {n}: <unit>;`, `coord {n}: <unit>;`, `input {n}: <unit>;` or `let {n} = …;`"
@@ -590,8 +608,10 @@ impl Elaborator {
     fn similar(&self, n: &str) -> Option<String> {
         let mut best: Option<(usize, &String)> = None;
         for name in self.names.keys() {
-            let d = if name.eq_ignore_ascii_case(n) { 0 } else { edit_distance(name, n) };
-            if d <= 2 && best.is_none_or(|(bd, bn)| d < bd || (d == bd && name < bn)) {
+            let d = if name.eq_ignore_ascii_case(n) { Some(0) } else { edit_distance_within(name, n, 2) };
+            if let Some(d) = d
+                && best.is_none_or(|(bd, bn)| d < bd || (d == bd && name < bn))
+            {
                 best = Some((d, name));
             }
         }
@@ -623,17 +643,22 @@ impl Elaborator {
         }
         let dim = if a.is_exact_zero() { b.dim } else { a.dim };
         let b = if subtract { self.scale(b, &Poly::int(-1), op)? } else { b };
-        let konst = self.algebra(a.konst.add(&b.konst), op)?;
-        let mut terms = a.terms;
+        // In place: a long sum costs the size of its result per term, not the size of the sum so far.
+        let Val { mut konst, mut terms, .. } = a;
+        let r = konst.add_assign(&b.konst);
+        self.algebra_unit(r, op)?;
         for (var, c) in b.terms {
-            let s = match terms.get(&var) {
-                Some(x) => self.algebra(x.add(&c), op)?,
-                None => c,
-            };
-            if s.is_zero() {
-                terms.remove(&var);
-            } else {
-                terms.insert(var, s);
+            match terms.entry(var) {
+                std::collections::btree_map::Entry::Vacant(v) => {
+                    v.insert(c);
+                }
+                std::collections::btree_map::Entry::Occupied(mut o) => {
+                    let r = o.get_mut().add_assign(&c);
+                    self.algebra_unit(r, op)?;
+                    if o.get().is_zero() {
+                        o.remove();
+                    }
+                }
             }
         }
         Ok(Val { dim, konst, terms })
@@ -709,6 +734,14 @@ impl Elaborator {
         let coef_poly = self.param_only(&c, coef.span, what);
         let delta = self.delta(&d, on.span, word, word != "mass");
         let (coef_poly, delta) = (coef_poly?, delta?);
+        if coef_poly.is_zero() {
+            self.diags.push(
+                Diagnostic::error(coef.span, format!("{what} is identically zero"))
+                    .with_label("zero for every parameter value")
+                    .with_help(format!("this {word} contributes nothing; remove it or correct its coefficient")),
+            );
+            return Err(());
+        }
         // Energy of the element: mass ½cΔ̇² in J, spring ½kΔ² in J, damper ½cΔ̇² in W.
         let d2 = d.dim.pow(2).unwrap_or(Dim::ONE);
         let (per, target, quantity) = match word {
@@ -801,6 +834,20 @@ impl Elaborator {
                     .with_label("always true")
                     .with_help("remove it, or check that it says what you meant"),
             );
+        } else if let Some((_, m)) = diff.as_monomial() {
+            // lhs − rhs = q·Π pᵢ^eᵢ vanishes only where a parameter with eᵢ > 0 is zero.
+            let zero: Vec<&str> = m.factors().iter().filter(|(_, e)| *e > 0).map(|(s, _)| self.params[*s as usize].name.as_str()).collect();
+            let (message, label) = if zero.is_empty() {
+                ("this relation holds for no parameter values".to_string(), "never true")
+            } else {
+                (format!("this relation holds only when `{}` is zero", zero.join("` or `")), "forces a parameter to zero")
+            };
+            self.diags.push(
+                Diagnostic::error(span, message)
+                    .with_label(label)
+                    .with_help(format!("the two sides differ by `{}`; check the relation", self.show(&diff))),
+            );
+            return Err(());
         }
         let text = file.text().get(lhs.span.lo..rhs.span.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
         Ok(Require { lhs: lp, rhs: rp, span, text })
@@ -865,15 +912,85 @@ impl Elaborator {
     }
 }
 
-fn edit_distance(a: &str, b: &str) -> usize {
+/// Levenshtein distance if it is at most `limit`, else `None`. Only a band of width
+/// 2·limit + 1 around the diagonal is computed, so it costs O(limit · len), and names
+/// whose lengths differ by more than `limit` are refused at once: a "did you mean" over
+/// 100,000-character names stays instant.
+fn edit_distance_within(a: &str, b: &str, limit: usize) -> Option<usize> {
     let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
+    if a.len().abs_diff(b.len()) > limit {
+        return None;
+    }
+    let (big, width) = (limit + 1, 2 * limit + 1);
+    // Row i holds distance(a[..i], b[..j]) for j = i − limit + k, k in 0..width; `big` = out of reach.
+    let at = |row: &[usize], i: usize, j: usize| if j + limit < i || j > i + limit { big } else { row[j + limit - i] };
+    let mut prev: Vec<usize> = (0..width).map(|k| if k >= limit { (k - limit).min(big) } else { big }).collect();
+    for i in 1..=a.len() {
+        let mut cur = vec![big; width];
+        for k in 0..width {
+            let Some(j) = (i + k).checked_sub(limit) else { continue };
+            if j > b.len() {
+                break;
+            }
+            let d = if j == 0 {
+                i
+            } else {
+                let sub = at(&prev, i - 1, j - 1) + usize::from(a[i - 1] != b[j - 1]);
+                let left = if k > 0 { cur[k - 1] } else { big };
+                sub.min(at(&prev, i - 1, j) + 1).min(left + 1)
+            };
+            cur[k] = d.min(big);
+        }
+        if cur.iter().all(|&d| d >= big) {
+            return None;
         }
         prev = cur;
     }
-    prev[b.len()]
+    let d = at(&prev, a.len(), b.len());
+    (d <= limit).then_some(d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::edit_distance_within;
+
+    #[test]
+    fn banded_edit_distance() {
+        assert_eq!(edit_distance_within("K_cf", "K_cf", 2), Some(0));
+        assert_eq!(edit_distance_within("K_cf", "K_ca", 2), Some(1));
+        assert_eq!(edit_distance_within("kitten", "sitting", 2), None);
+        assert_eq!(edit_distance_within("kitten", "sitting", 3), Some(3));
+        assert_eq!(edit_distance_within("ab", "ba", 2), Some(2));
+        assert_eq!(edit_distance_within("", "ab", 2), Some(2));
+        assert_eq!(edit_distance_within("abc", "", 2), None);
+        let long = "x".repeat(100_000);
+        assert_eq!(edit_distance_within(&long, &format!("{long}y"), 2), Some(1));
+    }
+
+    /// The banded computation agrees with the full Levenshtein table on every pair of short words.
+    #[test]
+    fn banded_equals_full_table() {
+        fn full(a: &[u8], b: &[u8]) -> usize {
+            let mut prev: Vec<usize> = (0..=b.len()).collect();
+            for (i, ca) in a.iter().enumerate() {
+                let mut cur = vec![i + 1];
+                for (j, cb) in b.iter().enumerate() {
+                    cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
+                }
+                prev = cur;
+            }
+            prev[b.len()]
+        }
+        let words: Vec<String> = (0..=4u32)
+            .flat_map(|len| (0..3u32.pow(len)).map(move |n| (0..len).map(|k| b"abc"[(n / 3u32.pow(k) % 3) as usize] as char).collect()))
+            .collect();
+        for a in &words {
+            for b in &words {
+                for limit in 0..=3 {
+                    let want = full(a.as_bytes(), b.as_bytes());
+                    assert_eq!(edit_distance_within(a, b, limit), (want <= limit).then_some(want), "{a} {b} {limit}");
+                }
+            }
+        }
+    }
 }

@@ -9,8 +9,21 @@ use crate::diag::{Diagnostic, SourceFile, Span};
 use proc_macro2::TokenStream;
 use std::str::FromStr;
 
+/// Deepest nesting of `( [ {` accepted. The tokenizer and syn build nested groups
+/// recursively, so a file of 20,000 `(` would overflow the stack before any parse
+/// rule could refuse it; the pre-scan refuses it first, at the delimiter that is too deep.
+pub const MAX_NESTING: usize = 128;
+
+/// Largest model file accepted, in bytes (a 2,000-coordinate model is a few hundred kB).
+pub const MAX_SOURCE_BYTES: usize = 16 << 20;
+
 /// Tokenizes a whole file.
 pub fn tokenize(file: &SourceFile) -> Result<TokenStream, Diagnostic> {
+    if file.text().len() > MAX_SOURCE_BYTES {
+        return Err(Diagnostic::error(Span::new(0, 0), format!("the model file is {} bytes long", file.text().len()))
+            .with_label("file starts here")
+            .with_help(format!("model files are limited to {} MiB; split generated input or check that this is a model", MAX_SOURCE_BYTES >> 20)));
+    }
     check_delimiters(file)?;
     TokenStream::from_str(file.text()).map_err(|e| {
         let span = file.span_of(e.span());
@@ -87,7 +100,15 @@ fn check_delimiters(file: &SourceFile) -> Result<(), Diagnostic> {
                     i += 1 + j;
                 }
             }
-            open @ (b'(' | b'[' | b'{') => stack.push((open, i)),
+            open @ (b'(' | b'[' | b'{') => {
+                if stack.len() >= MAX_NESTING {
+                    return Err(Diagnostic::error(Span::new(i, i + 1), format!("delimiters nested more than {MAX_NESTING} deep"))
+                        .with_label("too deep")
+                        .with_secondary(Span::new(stack[0].1, stack[0].1 + 1), "the outermost one opens here")
+                        .with_help("name parts of the expression with `let` instead of nesting parentheses"));
+                }
+                stack.push((open, i));
+            }
             close @ (b')' | b']' | b'}') => match stack.pop() {
                 Some((open, _)) if closing(open) == close => {}
                 Some((open, at)) => {
@@ -140,6 +161,17 @@ mod tests {
         let d = err("model m { mass (a on x]; }");
         assert!(d.message.contains("mismatched"), "{}", d.message);
         assert_eq!(d.secondary[0].0, Span::new(15, 16));
+    }
+
+    #[test]
+    fn deep_nesting_is_refused_at_the_first_delimiter_too_deep() {
+        let src = format!("model m {{ mass {}a{} on x; }}", "(".repeat(20_000), ")".repeat(20_000));
+        let d = err(&src);
+        assert!(d.message.contains("nested more than"), "{}", d.message);
+        // `model m {` opens one level, so the (MAX_NESTING)th `(` is the first too deep.
+        assert_eq!(d.span.lo, "model m { mass ".len() + MAX_NESTING - 1);
+        let ok = format!("model m {{ mass {}a{} on x; }}", "(".repeat(MAX_NESTING - 1), ")".repeat(MAX_NESTING - 1));
+        assert!(tokenize(&SourceFile::new("t.eom", ok)).is_ok());
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! Pipeline: text → tokens ([`lex`]) → syntax tree ([`parse`]) → checked model
 //! ([`elab`]) → exact symbolic equations of motion ([`derive`]), plus an
 //! element-by-element numeric evaluator of T, V, D ([`energy`]) as an
-//! independent path for tests. [`compile`] runs it all.
+//! independent path for tests, and the checks of the derived mass matrix ([`structure`]).
+//! [`compile`] runs it all.
 
 pub mod ast;
 pub mod derive;
@@ -14,6 +15,7 @@ pub mod lex;
 pub mod parse;
 pub mod poly;
 pub mod rational;
+pub mod structure;
 pub mod units;
 
 pub use derive::{Matrix, System};
@@ -68,7 +70,12 @@ pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
 /// Parses, checks and derives a model: the whole front end.
 pub fn compile(file_name: &str, text: &str) -> Result<Compiled, Report> {
     let (model, warnings) = check(file_name, text)?;
-    let system = derive::derive(&model).map_err(|d| Report { file: model.source.clone(), diagnostics: vec![d] })?;
+    let report = |diagnostics| Report { file: model.source.clone(), diagnostics };
+    let system = derive::derive(&model).map_err(|d| report(vec![d]))?;
+    let errors = structure::check(&model, &system);
+    if !errors.is_empty() {
+        return Err(report(errors));
+    }
     Ok(Compiled { model, system, warnings })
 }
 

@@ -32,6 +32,9 @@ const STATEMENT_KEYWORDS: &[&str] = &["param", "coord", "input", "let", "mass", 
 /// Deepest nesting of parentheses accepted (keeps recursion bounded).
 const MAX_DEPTH: usize = 64;
 
+/// Syntax errors collected before the parser gives up on the rest of the body.
+const MAX_SYNTAX_ERRORS: usize = 100;
+
 const SEP: char = '\u{1f}';
 
 /// A syn error carrying a label and a help text alongside the message.
@@ -122,8 +125,33 @@ fn parse_docs(input: ParseStream, inner: bool) -> syn::Result<Vec<(String, proc_
     }
 }
 
+/// Doc text as single lines that are safe to emit as `///` comments: a block comment
+/// `/** … */` or `#[doc = "a\nb"]` holding line breaks becomes several lines (a line
+/// break inside a `//!` comment would end it and let the rest become code), and control
+/// and text-direction characters are written as `\u{…}` escapes (a bare CR is an error
+/// in a Rust doc comment, and direction overrides trip a deny-by-default lint).
 fn clean_doc(lines: Vec<(String, proc_macro2::Span)>) -> Vec<String> {
-    lines.into_iter().map(|(t, _)| t.strip_prefix(' ').unwrap_or(&t).trim_end().to_string()).collect()
+    lines
+        .into_iter()
+        .flat_map(|(t, _)| t.replace("\r\n", "\n").split(['\n', '\r']).map(str::to_string).collect::<Vec<_>>())
+        .map(|l| escape_doc_char(l.strip_prefix(' ').unwrap_or(&l).trim_end()))
+        .collect()
+}
+
+fn escape_doc_char(line: &str) -> String {
+    let unsafe_char = |c: char| {
+        (c.is_control() && c != '\t')
+            || matches!(c, '\u{61c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}' | '\u{2028}' | '\u{2029}')
+    };
+    let mut out = String::with_capacity(line.len());
+    for c in line.chars() {
+        if unsafe_char(c) {
+            out.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> syn::Result<Model> {
@@ -189,6 +217,17 @@ fn parse_body(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> Vec<
             Ok(None) => {}
             Err(e) => {
                 errors.push(e);
+                if errors.len() >= MAX_SYNTAX_ERRORS {
+                    // The rest is not read: a report shows the first errors only anyway.
+                    let _ = input.step(|c| {
+                        let mut c = *c;
+                        while let Some((_, next)) = c.token_tree() {
+                            c = next;
+                        }
+                        Ok(((), c))
+                    });
+                    break;
+                }
                 let no_progress = input.span().start() == start;
                 skip_statement(input, no_progress);
             }
@@ -410,21 +449,68 @@ fn parse_name(input: ParseStream, cx: &Cx, what: &str) -> syn::Result<Name> {
     if text == "_" {
         return Err(fail(ident.span(), "`_` cannot be a name", "placeholder", "give it a descriptive name"));
     }
+    if !text.is_ascii() {
+        return Err(fail(
+            ident.span(),
+            format!("`{text}`: names are ASCII letters, digits and `_`"),
+            "not ASCII",
+            format!(
+                "names become identifiers in Rust, C, Python and FMI, where only ASCII is portable; write e.g. `{}` (the equation listing shows Greek names as letters)",
+                transliterate(&text)
+            ),
+        ));
+    }
+    if text.len() > MAX_NAME_LEN {
+        return Err(fail(
+            ident.span(),
+            format!("a name of {} characters", text.len()),
+            "too long",
+            format!("names are at most {MAX_NAME_LEN} characters (C compilers need only distinguish 63); shorten it"),
+        ));
+    }
     Ok(Name { text, span: cx.sp(ident.span()) })
 }
 
+/// Longest name accepted.
+pub const MAX_NAME_LEN: usize = 64;
+
+/// An ASCII spelling of a name for the help text: Greek letters by their names, other
+/// characters as `_`.
+fn transliterate(text: &str) -> String {
+    const GREEK: &str = "alpha beta gamma delta epsilon zeta eta theta iota kappa lambda mu nu xi omicron pi rho sigma tau upsilon phi chi psi omega";
+    let names: Vec<&str> = GREEK.split(' ').collect();
+    let mut out = String::new();
+    for c in text.chars() {
+        let lower = c.to_lowercase().next().unwrap_or(c);
+        let k = match lower {
+            'ς' => Some(17),
+            'α'..='ρ' => Some(lower as usize - 'α' as usize),
+            'σ'..='ω' => Some(lower as usize - 'α' as usize - 1),
+            _ => None,
+        };
+        match k.and_then(|k| names.get(k)) {
+            Some(n) => out.push_str(n),
+            None if c.is_ascii_alphanumeric() || c == '_' => out.push(c),
+            None => out.push('_'),
+        }
+    }
+    out
+}
+
 fn parse_unit(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
-    let mut lhs = parse_unit_power(input, cx)?;
+    let first = parse_unit_power(input, cx)?;
+    let mut rest = Vec::new();
     loop {
-        if input.peek(Token![*]) {
+        let divides = if input.peek(Token![*]) {
             input.parse::<Token![*]>()?;
-            lhs = Unit::Mul(Box::new(lhs), Box::new(parse_unit_power(input, cx)?));
+            false
         } else if input.peek(Token![/]) {
             input.parse::<Token![/]>()?;
-            lhs = Unit::Div(Box::new(lhs), Box::new(parse_unit_power(input, cx)?));
+            true
         } else {
-            return Ok(lhs);
-        }
+            return Ok(if rest.is_empty() { first } else { Unit::Product(Box::new(first), rest) });
+        };
+        rest.push((divides, parse_unit_power(input, cx)?));
     }
 }
 
@@ -531,39 +617,46 @@ pub fn parse_standalone_expr(file: &SourceFile, tokens: TokenStream) -> Result<E
     r.map_err(|e| to_diagnostics(e, file, file.end_span()))
 }
 
-/// `term (('+' | '-') term)*`
+/// `term (('+' | '-') term)*`, as one [`ExprKind::Chain`].
 fn parse_expr(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
-    let mut lhs = parse_term(input, cx)?;
+    let first = parse_term(input, cx)?;
+    let mut rest = Vec::new();
     loop {
         let op = if input.peek(Token![+]) {
-            cx.sp(input.parse::<Token![+]>()?.span)
+            (BinOp::Add, cx.sp(input.parse::<Token![+]>()?.span))
         } else if input.peek(Token![-]) && !input.peek(Token![->]) {
-            cx.sp(input.parse::<Token![-]>()?.span)
+            (BinOp::Sub, cx.sp(input.parse::<Token![-]>()?.span))
         } else {
-            return Ok(lhs);
+            return Ok(chain(first, rest));
         };
-        let is_add = cx.file.text().get(op.lo..op.hi) == Some("+");
-        let rhs = parse_term(input, cx)?;
-        let span = lhs.span.join(rhs.span);
-        let bop = if is_add { BinOp::Add } else { BinOp::Sub };
-        lhs = Expr { kind: ExprKind::Binary(bop, Box::new(lhs), Box::new(rhs), op), span };
+        rest.push((op.0, op.1, parse_term(input, cx)?));
     }
 }
 
-/// `unary (('*' | '/') unary)*`
+/// `unary (('*' | '/') unary)*`, as one [`ExprKind::Chain`].
 fn parse_term(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
-    let mut lhs = parse_unary(input, cx)?;
+    let first = parse_unary(input, cx)?;
+    let mut rest = Vec::new();
     loop {
-        let (bop, op) = if input.peek(Token![*]) {
+        let op = if input.peek(Token![*]) {
             (BinOp::Mul, cx.sp(input.parse::<Token![*]>()?.span))
         } else if input.peek(Token![/]) {
             (BinOp::Div, cx.sp(input.parse::<Token![/]>()?.span))
         } else {
-            return Ok(lhs);
+            return Ok(chain(first, rest));
         };
-        let rhs = parse_unary(input, cx)?;
-        let span = lhs.span.join(rhs.span);
-        lhs = Expr { kind: ExprKind::Binary(bop, Box::new(lhs), Box::new(rhs), op), span };
+        rest.push((op.0, op.1, parse_unary(input, cx)?));
+    }
+}
+
+/// One operand stays itself; several become a chain spanning all of them.
+fn chain(first: Expr, rest: Vec<(BinOp, Span, Expr)>) -> Expr {
+    match rest.last() {
+        None => first,
+        Some((_, _, last)) => {
+            let span = first.span.join(last.span);
+            Expr { kind: ExprKind::Chain(Box::new(first), rest), span }
+        }
     }
 }
 

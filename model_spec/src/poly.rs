@@ -267,10 +267,16 @@ impl Poly {
     /// Exact sum.
     pub fn add(&self, o: &Poly) -> Result<Poly, AlgebraError> {
         let mut out = self.clone();
-        for (m, q) in &o.terms {
-            out.add_term(m.clone(), *q)?;
-        }
+        out.add_assign(o)?;
         Ok(out)
+    }
+
+    /// `self += o` exactly, without copying `self` (long sums stay linear in their length).
+    pub fn add_assign(&mut self, o: &Poly) -> Result<(), AlgebraError> {
+        for (m, q) in &o.terms {
+            self.add_term(m.clone(), *q)?;
+        }
+        Ok(())
     }
 
     /// Exact difference.

@@ -65,6 +65,16 @@ case!(force_law_unit_mismatch, &with_head("    param c: N*s/m;\n    force -c*x a
 case!(require_unit_mismatch, &with_head("    require m1 == k;\n"));
 case!(numeric_suffix, &with_head("    spring 2.0f64*k on x;\n"));
 case!(missing_model_keyword, "param m1: kg;\n");
+case!(negative_mass, "model m {\n    param m1: kg;\n    coord x: m;\n    mass -m1 on x;\n}\n");
+case!(zero_coefficient, &with_head("    spring 0*k on x;\n"));
+case!(
+    singular_mass_matrix,
+    "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    coord y: m;\n    mass m1 on x + y;\n    spring k on x;\n    spring k on y;\n}\n"
+);
+case!(relation_forces_a_parameter_to_zero, &with_head("    require m1 == 2*m1;\n"));
+case!(relation_never_holds, &with_head("    require 1/m1 == 2/m1;\n"));
+case!(non_ascii_name, "model m {\n    param ψ_c: kg;\n    param e\u{301}: kg;\n    coord x: m;\n}\n");
+case!(overlong_name, &format!("model m {{\n    param {}: kg;\n}}\n", "k".repeat(65)));
 case!(
     unused_parameter_and_input_warn,
     "model m {\n    param m1: kg;\n    param spare: m;\n    coord x: m;\n    input u: m;\n    mass m1 on x;\n}\n"

@@ -184,3 +184,30 @@ fn pathological_inputs() {
     exercise("\u{feff}model m { }");
     exercise("#!shebang\nmodel m {}");
 }
+
+/// Inputs that once overflowed the stack, took minutes or rendered gigabytes.
+#[test]
+fn deep_long_and_error_laden_inputs_stay_bounded() {
+    // 20,000 nested parentheses: refused by the delimiter pre-scan, located.
+    let deep = format!("model m {{ param a: kg; coord x: m; mass {}a{} on x; }}", "(".repeat(20_000), ")".repeat(20_000));
+    let r = model_spec::compile("deep.eom", &deep).unwrap_err();
+    assert!(r.errors().next().unwrap().message.contains("nested more than"), "{r}");
+    // A 10,000-term sum is one shallow chain.
+    let terms = vec!["a"; 10_000].join(" + ");
+    let c = model_spec::compile("sum.eom", &format!("model m {{ param a: kg; coord x: m; mass {terms} on x; }}")).unwrap();
+    assert_eq!(c.system.m.get(0, 0).display(&c.model.param_names()).to_string(), "10000*a");
+    // 20,000 errors on one line: the report shows the first 50 in windows of the line.
+    let errors = format!("model m {{ param a: kg; coord x: m; mass a on x; {}}}", "x; ".repeat(20_000));
+    let r = model_spec::compile("errors.eom", &errors).unwrap_err();
+    let text = r.render_plain();
+    assert!(text.len() < 100_000, "{} bytes rendered", text.len());
+    assert!(text.contains("errors.eom:1:49"), "true column of the first error:\n{}", &text[..2000]);
+    assert!(text.contains("more errors and 0 more warnings are not shown"), "{}", &text[text.len() - 300..]);
+    // A "did you mean" over very long names, and 100-character names (refused, located).
+    let long = "a".repeat(60);
+    let src = format!("model m {{ param {long}1: kg; param {long}2: kg; coord x: m; mass {long}3 on x; }}");
+    let r = model_spec::compile("long.eom", &src).unwrap_err();
+    assert!(r.render_plain().contains(&format!("did you mean `{long}1`")), "{r}");
+    let r = model_spec::compile("long.eom", &format!("model m {{ param {}: kg; }}", "b".repeat(100_000))).unwrap_err();
+    assert!(r.errors().next().unwrap().message.contains("100000 characters"), "{r}");
+}
