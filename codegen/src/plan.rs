@@ -1,12 +1,186 @@
 //! Evaluation plan for `assemble`: shared reciprocals, powers and monomial products
 //! are bound once as `let`s, entries that repeat (symmetric pairs, equal or opposite
 //! entries) are computed once, and every arithmetic operation is counted.
+//!
+//! The plan builds expression trees ([`Expr`]), never text. Printing a tree
+//! ([`Expr::tokens`]) inserts exactly the parentheses Rust's precedence needs for that
+//! tree, so no sign or grouping can be lost between the exact polynomial and the
+//! emitted code (a negated group `−(a + b)` once came out as `-a + b` when text was
+//! pasted together). Temporaries get names of their own namespace (`__…`, which no
+//! model name may start with) that are unique by construction ([`Names`]).
 
 use model_spec::poly::{Monomial, Poly};
 use model_spec::rational::Rational;
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// A binary operator of the emitted arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Op {
+    /// `+`
+    Add,
+    /// `-`
+    Sub,
+    /// `*`
+    Mul,
+    /// `/`
+    Div,
+}
+
+impl Op {
+    /// Rust's binding strength: `*` `/` above `+` `-`; both associate to the left.
+    fn prec(self) -> u8 {
+        match self {
+            Op::Add | Op::Sub => 1,
+            Op::Mul | Op::Div => 2,
+        }
+    }
+
+    fn tokens(self) -> TokenStream {
+        match self {
+            Op::Add => quote!(+),
+            Op::Sub => quote!(-),
+            Op::Mul => quote!(*),
+            Op::Div => quote!(/),
+        }
+    }
+}
+
+/// Binding strength of a prefix `-` and of atoms, above every binary operator.
+const PREC_NEG: u8 = 3;
+const PREC_ATOM: u8 = 4;
+
+/// An arithmetic expression of the kernel, as it will be printed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Expr {
+    /// An exact constant, printed as the nearest f64.
+    Lit(Rational),
+    /// Parameter `s` (printed through the [`Printer`]).
+    Param(u32),
+    /// Temporary `k` of the plan.
+    Temp(usize),
+    /// `-e`
+    Neg(Box<Expr>),
+    /// `a op b`
+    Bin(Op, Box<Expr>, Box<Expr>),
+}
+
+/// How the leaves of an [`Expr`] are written.
+pub struct Printer<'a> {
+    /// A parameter, e.g. `p.k1` or `self.k1`.
+    pub param: &'a dyn Fn(u32) -> TokenStream,
+    /// The names of the plan's temporaries.
+    pub temps: &'a [Ident],
+}
+
+impl std::fmt::Debug for Printer<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Printer").field("temps", &self.temps.len()).finish_non_exhaustive()
+    }
+}
+
+impl Expr {
+    /// `a op b`, written so that `a + (−b)` is `a − b` and `a − (−b)` is `a + b`
+    /// (identical in IEEE arithmetic, where subtraction is addition of the negation).
+    pub fn bin(op: Op, a: Expr, b: Expr) -> Expr {
+        match (op, b) {
+            (Op::Add, Expr::Neg(b)) => Expr::Bin(Op::Sub, Box::new(a), b),
+            (Op::Sub, Expr::Neg(b)) => Expr::Bin(Op::Add, Box::new(a), b),
+            (op, b) => Expr::Bin(op, Box::new(a), Box::new(b)),
+        }
+    }
+
+    /// `−e`, with `−(−e)` = `e`, negated constants folded and `−(q·x)` = `(−q)·x` (all
+    /// exact in IEEE arithmetic, where negation only flips the sign bit).
+    pub fn negate(e: Expr) -> Expr {
+        match e {
+            Expr::Neg(inner) => *inner,
+            Expr::Lit(q) => Expr::Lit(q.checked_neg().unwrap_or(q)),
+            Expr::Bin(op @ (Op::Mul | Op::Div), a, b) if matches!(*a, Expr::Lit(_)) => Expr::Bin(op, Box::new(Expr::negate(*a)), b),
+            e => Expr::Neg(Box::new(e)),
+        }
+    }
+
+    /// Is it a name (a parameter or a temporary), which costs nothing to read twice?
+    pub fn is_name(&self) -> bool {
+        matches!(self, Expr::Param(_) | Expr::Temp(_))
+    }
+
+    /// Arithmetic operations it performs: one per operator and per negation.
+    pub fn ops(&self) -> usize {
+        match self {
+            Expr::Lit(_) | Expr::Param(_) | Expr::Temp(_) => 0,
+            Expr::Neg(a) => 1 + a.ops(),
+            Expr::Bin(_, a, b) => 1 + a.ops() + b.ops(),
+        }
+    }
+
+    fn prec(&self) -> u8 {
+        match self {
+            Expr::Bin(op, ..) => op.prec(),
+            Expr::Neg(_) => PREC_NEG,
+            Expr::Lit(q) if q.is_negative() => PREC_NEG,
+            _ => PREC_ATOM,
+        }
+    }
+
+    /// The Rust tokens of the tree.
+    pub fn tokens(&self, pr: &Printer<'_>) -> TokenStream {
+        self.tokens_at(pr, 0)
+    }
+
+    /// Tokens for a position that needs binding strength `min`: parenthesised when weaker.
+    /// A left operand needs its operator's strength, a right operand more (left
+    /// associativity), the operand of `-` an atom (so `−(−x)` never prints as `--x`).
+    fn tokens_at(&self, pr: &Printer<'_>, min: u8) -> TokenStream {
+        let t = match self {
+            Expr::Lit(q) => literal(*q),
+            Expr::Param(s) => (pr.param)(*s),
+            Expr::Temp(k) => {
+                let id = &pr.temps[*k];
+                quote!(#id)
+            }
+            Expr::Neg(a) => {
+                let a = a.tokens_at(pr, PREC_ATOM);
+                quote!(-#a)
+            }
+            Expr::Bin(op, a, b) => {
+                let (l, r, o) = (a.tokens_at(pr, op.prec()), b.tokens_at(pr, op.prec() + 1), op.tokens());
+                quote!(#l #o #r)
+            }
+        };
+        if self.prec() < min { quote!((#t)) } else { t }
+    }
+}
+
+/// f64 literal of an exact rational (correctly rounded when numerator and denominator are exact in f64).
+pub fn literal(q: Rational) -> TokenStream {
+    let lit = Literal::f64_unsuffixed(q.to_f64().abs());
+    if q.is_negative() { quote!(-#lit) } else { quote!(#lit) }
+}
+
+/// Unique identifiers for temporaries. A wished-for name that is taken gets the first
+/// free suffix `_2`, `_3`, …, so two temporaries can never share a name whatever the
+/// model's names are (`x^-2` and `inv_x^2` both wish for a name about `inv_x`).
+#[derive(Debug, Default)]
+pub struct Names {
+    taken: BTreeSet<String>,
+}
+
+impl Names {
+    /// A fresh identifier close to `wish` (which must be a valid identifier).
+    pub fn fresh(&mut self, wish: &str) -> Ident {
+        let mut name = wish.to_string();
+        let mut k = 2;
+        while self.taken.contains(&name) {
+            name = format!("{wish}_{k}");
+            k += 1;
+        }
+        self.taken.insert(name.clone());
+        format_ident!("{}", name)
+    }
+}
 
 /// A named intermediate value.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
@@ -19,23 +193,20 @@ enum Key {
     Product(Vec<(u32, i32)>),
 }
 
-/// Builds `let` bindings and expressions, counting arithmetic.
+/// Longest wished-for name of a product temporary; longer products are `__prod…`.
+const MAX_PRODUCT_NAME: usize = 40;
+
+/// Builds `let` bindings and expressions.
 #[derive(Debug)]
 pub struct Plan<'a> {
     names: &'a [String],
-    lets: Vec<(Ident, TokenStream)>,
-    memo: BTreeMap<Key, Ident>,
-    entries: BTreeMap<Poly, Ident>,
+    /// `(temporary, value)` in dependency order.
+    lets: Vec<(usize, Expr)>,
+    temps: Vec<Ident>,
+    fresh: Names,
+    memo: BTreeMap<Key, usize>,
+    entries: BTreeMap<Poly, usize>,
     uses: BTreeMap<Poly, usize>,
-    /// Arithmetic operations (+, −, ×, ÷, negation) emitted so far.
-    pub ops: usize,
-    next: usize,
-}
-
-/// f64 literal of an exact rational (correctly rounded when numerator and denominator are exact in f64).
-pub fn literal(q: Rational) -> TokenStream {
-    let lit = Literal::f64_unsuffixed(q.to_f64().abs());
-    if q.is_negative() { quote!(-#lit) } else { quote!(#lit) }
 }
 
 impl<'a> Plan<'a> {
@@ -50,172 +221,174 @@ impl<'a> Plan<'a> {
                 *uses.entry(key).or_default() += 1;
             }
         }
-        Plan { names, lets: Vec::new(), memo: BTreeMap::new(), entries: BTreeMap::new(), uses, ops: 0, next: 0 }
+        Plan {
+            names,
+            lets: Vec::new(),
+            temps: Vec::new(),
+            fresh: Names::default(),
+            memo: BTreeMap::new(),
+            entries: BTreeMap::new(),
+            uses,
+        }
     }
 
-    /// Is this expression a plain identifier (a parameter or a bound temporary)?
-    pub fn is_name(&self, e: &TokenStream) -> bool {
-        let mut it = e.clone().into_iter();
-        matches!((it.next(), it.next()), (Some(proc_macro2::TokenTree::Ident(_)), None))
+    /// A new temporary bound to `value`, named close to `wish`.
+    pub fn bind(&mut self, wish: &str, value: Expr) -> usize {
+        let k = self.temps.len();
+        self.temps.push(self.fresh.fresh(wish));
+        self.lets.push((k, value));
+        k
     }
 
-    /// The `let` statements, in dependency order.
-    pub fn lets(&self) -> TokenStream {
-        let stmts = self.lets.iter().map(|(n, e)| quote!(let #n = #e;));
-        quote!(#(#stmts)*)
+    /// A new temporary that the caller binds itself (its value is not in [`Plan::lets`]).
+    pub fn name(&mut self, wish: &str) -> usize {
+        let k = self.temps.len();
+        self.temps.push(self.fresh.fresh(wish));
+        k
     }
 
-    fn param(&self, s: u32) -> Ident {
-        format_ident!("{}", self.names[s as usize])
+    /// The temporaries' names, indexed like [`Expr::Temp`].
+    pub fn temps(&self) -> &[Ident] {
+        &self.temps
     }
 
-    fn bind(&mut self, key: Key, name: Ident, value: TokenStream, ops: usize) -> Ident {
-        self.ops += ops;
-        self.lets.push((name.clone(), value));
-        self.memo.insert(key, name.clone());
-        name
+    /// The shared `let` bindings, in dependency order.
+    pub fn lets(&self) -> &[(usize, Expr)] {
+        &self.lets
     }
 
-    fn temp(&mut self) -> Ident {
-        self.next += 1;
-        format_ident!("__t{}", self.next - 1)
+    fn label(&self, s: u32, e: i32) -> String {
+        let p = &self.names[s as usize];
+        match e {
+            1 => p.clone(),
+            -1 => format!("inv_{p}"),
+            e if e > 0 => format!("{p}_pow{e}"),
+            e => format!("inv_{p}_pow{}", e.unsigned_abs()),
+        }
     }
 
-    fn factor(&mut self, s: u32, e: i32) -> Ident {
+    fn factor(&mut self, s: u32, e: i32) -> Expr {
         if e == 1 {
-            return self.param(s);
+            return Expr::Param(s);
         }
         let key = if e == -1 { Key::Recip(s) } else { Key::Pow(s, e) };
-        if let Some(n) = self.memo.get(&key) {
-            return n.clone();
+        if let Some(&k) = self.memo.get(&key) {
+            return Expr::Temp(k);
         }
-        let p = &self.names[s as usize];
-        if e == -1 {
-            let v = self.param(s);
-            return self.bind(key, format_ident!("__inv_{}", p), quote!(1.0 / #v), 1);
-        }
-        // Square-and-multiply over p (e > 0) or 1/p (e < 0).
-        let unit = if e > 0 { 1 } else { -1 };
-        let (a, b) =
-            if e % 2 == 0 { (self.factor(s, e / 2), self.factor(s, e / 2)) } else { (self.factor(s, e - unit), self.factor(s, unit)) };
-        let name = if e > 0 { format_ident!("__{}_{}", p, e.unsigned_abs()) } else { format_ident!("__inv_{}_{}", p, e.unsigned_abs()) };
-        self.bind(key, name, quote!(#a * #b), 1)
+        let value = if e == -1 {
+            Expr::bin(Op::Div, Expr::Lit(Rational::ONE), Expr::Param(s))
+        } else {
+            // Square-and-multiply over p (e > 0) or 1/p (e < 0).
+            let unit = if e > 0 { 1 } else { -1 };
+            let (a, b) =
+                if e % 2 == 0 { (self.factor(s, e / 2), self.factor(s, e / 2)) } else { (self.factor(s, e - unit), self.factor(s, unit)) };
+            Expr::bin(Op::Mul, a, b)
+        };
+        let wish = format!("__{}", self.label(s, e));
+        let k = self.bind(&wish, value);
+        self.memo.insert(key, k);
+        Expr::Temp(k)
     }
 
-    /// The value of a monomial other than 1, as an identifier.
-    fn monomial(&mut self, m: &Monomial) -> Ident {
+    /// The value of a monomial other than 1.
+    fn monomial(&mut self, m: &Monomial) -> Expr {
         self.product_prefix(m.factors())
     }
 
     /// Left-to-right prefix products, each memoized: a·b·c shares a·b with a·b·d.
-    fn product_prefix(&mut self, f: &[(u32, i32)]) -> Ident {
+    fn product_prefix(&mut self, f: &[(u32, i32)]) -> Expr {
         if f.len() == 1 {
             return self.factor(f[0].0, f[0].1);
         }
         let key = Key::Product(f.to_vec());
-        if let Some(n) = self.memo.get(&key) {
-            return n.clone();
+        if let Some(&k) = self.memo.get(&key) {
+            return Expr::Temp(k);
         }
         let head = self.product_prefix(&f[..f.len() - 1]);
         let last = self.factor(f[f.len() - 1].0, f[f.len() - 1].1);
-        let name = self.temp();
-        self.bind(key, name, quote!(#head * #last), 1)
+        let labels: Vec<String> = f.iter().map(|&(s, e)| self.label(s, e)).collect();
+        let wish = format!("__{}", labels.join("_"));
+        let wish = if wish.len() > MAX_PRODUCT_NAME { "__prod".to_string() } else { wish };
+        let k = self.bind(&wish, Expr::bin(Op::Mul, head, last));
+        self.memo.insert(key, k);
+        Expr::Temp(k)
     }
 
     /// `Σ q·m` without sharing at the entry level. Terms with equal |q| are grouped,
     /// `q·(a − b)` instead of `q·a − q·b`, which saves a multiplication per extra term.
-    fn sum(&mut self, p: &Poly) -> TokenStream {
-        let mut groups: Vec<(Rational, Vec<(bool, &Monomial)>)> = Vec::new();
+    fn sum(&mut self, p: &Poly) -> Expr {
+        // (|q| or zero for the constant, [(negative, monomial, |q|)])
+        type Group<'m> = (Rational, Vec<(bool, &'m Monomial, Rational)>);
+        let mut groups: Vec<Group<'_>> = Vec::new();
         for (m, q) in p.terms() {
-            let mag = if q.is_negative() { q.checked_neg().unwrap_or(q) } else { q };
+            let mag = abs(q);
+            // The constant term is its own group (key zero): it is a literal, not a product.
             let key = if m.is_one() { Rational::ZERO } else { mag };
             match groups.iter_mut().find(|(g, _)| *g == key) {
-                Some((_, v)) => v.push((q.is_negative(), m)),
-                None => groups.push((key, vec![(q.is_negative(), m)])),
+                Some((_, v)) => v.push((q.is_negative(), m, mag)),
+                None => groups.push((key, vec![(q.is_negative(), m, mag)])),
             }
         }
-        let mut out: Option<TokenStream> = None;
-        for (mag, terms) in groups {
-            if mag.is_zero() {
-                // The constant term is a literal.
-                let (neg, _) = terms[0];
-                let q = p.as_constant().unwrap_or(Rational::ZERO);
-                let c = p.terms().find(|(m, _)| m.is_one()).map_or(q, |(_, q)| q);
-                let lit = literal(if neg { c.checked_neg().unwrap_or(c) } else { c });
-                out = Some(self.combine(out, neg, lit));
+        let mut out: Option<Expr> = None;
+        for (key, terms) in groups {
+            if key.is_zero() {
+                let (neg, _, mag) = terms[0];
+                out = Some(combine(out, neg, Expr::Lit(mag)));
                 continue;
             }
             // Inner signed sum, oriented so that its first term is positive.
             let flip = terms[0].0;
-            let mut inner: Option<TokenStream> = None;
-            for (neg, m) in &terms {
+            let mut inner: Option<Expr> = None;
+            for (neg, m, _) in &terms {
                 let v = self.monomial(m);
-                inner = Some(self.combine(inner, *neg != flip, quote!(#v)));
+                inner = Some(combine(inner, *neg != flip, v));
             }
-            let inner = inner.unwrap_or_default();
-            let group = if mag.is_one() {
-                inner
-            } else {
-                self.ops += 1;
-                let lit = literal(mag);
-                if terms.len() > 1 { quote!(#lit * (#inner)) } else { quote!(#lit * #inner) }
-            };
-            let group = if out.is_some() && terms.len() > 1 && mag.is_one() { quote!((#group)) } else { group };
-            out = Some(self.combine(out, flip, group));
+            let inner = inner.unwrap_or(Expr::Lit(Rational::ZERO));
+            let group = if key.is_one() { inner } else { Expr::bin(Op::Mul, Expr::Lit(key), inner) };
+            out = Some(combine(out, flip, group));
         }
-        out.unwrap_or_else(|| quote!(0.0))
+        out.unwrap_or(Expr::Lit(Rational::ZERO))
     }
 
-    /// `acc ± t`, or `t` / `−t` when there is no accumulator yet; counts the operation.
-    fn combine(&mut self, acc: Option<TokenStream>, negative: bool, t: TokenStream) -> TokenStream {
-        match (acc, negative) {
-            (None, false) => t,
-            (None, true) => {
-                self.ops += 1;
-                quote!(-#t)
-            }
-            (Some(a), false) => {
-                self.ops += 1;
-                quote!(#a + #t)
-            }
-            (Some(a), true) => {
-                self.ops += 1;
-                quote!(#a - #t)
-            }
-        }
-    }
-
-    /// The expression assigned for an entry; zero is the literal `0.0` with no arithmetic.
-    pub fn entry(&mut self, p: &Poly) -> TokenStream {
+    /// The expression assigned for an entry; `wish` names its temporary if it is shared.
+    /// Zero and other constants are literals with no arithmetic.
+    pub fn entry(&mut self, p: &Poly, wish: &str) -> Expr {
         if let Some(q) = p.as_constant() {
-            return literal(q);
+            return Expr::Lit(q);
         }
         let key = canonical_sign(p);
         let negated = &key != p;
-        let shared = self.uses.get(&key).copied().unwrap_or(0) > 1;
-        let value = if let Some(n) = self.entries.get(&key) {
-            quote!(#n)
-        } else if shared {
+        let value = if let Some(&k) = self.entries.get(&key) {
+            Expr::Temp(k)
+        } else if self.uses.get(&key).copied().unwrap_or(0) > 1 {
             let body = self.sum(&key);
-            let name = self.temp();
-            self.lets.push((name.clone(), body));
-            self.entries.insert(key.clone(), name.clone());
-            quote!(#name)
+            let k = self.bind(wish, body);
+            self.entries.insert(key, k);
+            Expr::Temp(k)
         } else {
             return self.sum(p);
         };
-        if negated {
-            self.ops += 1;
-            quote!(-#value)
-        } else {
-            value
-        }
+        if negated { Expr::negate(value) } else { value }
     }
+}
+
+/// `acc ± t`, or `t` / `−t` when there is no accumulator yet.
+fn combine(acc: Option<Expr>, negative: bool, t: Expr) -> Expr {
+    match (acc, negative) {
+        (None, false) => t,
+        (None, true) => Expr::negate(t),
+        (Some(a), false) => Expr::bin(Op::Add, a, t),
+        (Some(a), true) => Expr::bin(Op::Sub, a, t),
+    }
+}
+
+fn abs(q: Rational) -> Rational {
+    if q.is_negative() { q.checked_neg().unwrap_or(q) } else { q }
 }
 
 /// A constant or a bare parameter: nothing to share.
 fn trivial(p: &Poly) -> bool {
-    p.as_constant().is_some() || p.as_monomial().is_some_and(|(q, m)| q.is_one() && m.factors() == [(m.factors()[0].0, 1)])
+    p.as_constant().is_some() || p.as_monomial().is_some_and(|(q, m)| q.is_one() && m.factors().len() == 1 && m.factors()[0].1 == 1)
 }
 
 /// `p` or `−p`, whichever has a positive leading coefficient.
@@ -226,39 +399,73 @@ fn canonical_sign(p: &Poly) -> Poly {
     }
 }
 
-/// An expression for `p` with parameters read through `access`, without sharing (for `validate`).
-pub fn inline_expr(p: &Poly, access: &dyn Fn(u32) -> TokenStream) -> TokenStream {
-    if p.is_zero() {
-        return quote!(0.0);
-    }
-    let mut out = TokenStream::new();
-    for (i, (m, q)) in p.terms().enumerate() {
-        let mag = if q.is_negative() { q.checked_neg().unwrap_or(q) } else { q };
-        let mut t = if !mag.is_one() || m.is_one() { Some(literal(mag)) } else { None };
+/// The tree of `p` without sharing: `Σ ±q·Π pᵢ^eᵢ` with powers as repeated products and
+/// negative powers as divisions (for `validate`, which runs once per parameter set).
+pub fn inline(p: &Poly) -> Expr {
+    let mut out: Option<Expr> = None;
+    for (m, q) in p.terms() {
+        let mag = abs(q);
+        let mut t: Option<Expr> = (!mag.is_one() || m.is_one()).then_some(Expr::Lit(mag));
         let mut divisors = Vec::new();
         for &(s, e) in m.factors() {
-            let v = access(s);
             for _ in 0..e.unsigned_abs() {
                 if e > 0 {
                     t = Some(match t {
-                        Some(t) => quote!(#t * #v),
-                        None => v.clone(),
+                        Some(t) => Expr::bin(Op::Mul, t, Expr::Param(s)),
+                        None => Expr::Param(s),
                     });
                 } else {
-                    divisors.push(v.clone());
+                    divisors.push(s);
                 }
             }
         }
-        let mut t = t.unwrap_or_else(|| quote!(1.0));
+        let mut t = t.unwrap_or(Expr::Lit(Rational::ONE));
         for d in divisors {
-            t = quote!(#t / #d);
+            t = Expr::bin(Op::Div, t, Expr::Param(d));
         }
-        out = match (i, q.is_negative()) {
-            (0, false) => t,
-            (0, true) => quote!(-(#t)),
-            (_, false) => quote!(#out + #t),
-            (_, true) => quote!(#out - #t),
-        };
+        out = Some(combine(out, q.is_negative(), t));
     }
-    out
+    out.unwrap_or(Expr::Lit(Rational::ZERO))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn print(e: &Expr) -> String {
+        let names = ["a", "b", "c"];
+        let param = |s: u32| {
+            let id = format_ident!("{}", names[s as usize]);
+            quote!(#id)
+        };
+        e.tokens(&Printer { param: &param, temps: &[] }).to_string()
+    }
+
+    fn p(s: u32) -> Expr {
+        Expr::Param(s)
+    }
+
+    #[test]
+    fn parentheses_follow_the_tree() {
+        let sum = Expr::bin(Op::Add, p(0), p(1));
+        assert_eq!(print(&Expr::negate(sum.clone())), "- (a + b)");
+        assert_eq!(print(&Expr::bin(Op::Sub, p(2), sum.clone())), "c - (a + b)");
+        assert_eq!(print(&Expr::bin(Op::Sub, sum.clone(), p(2))), "a + b - c");
+        assert_eq!(print(&Expr::bin(Op::Mul, Expr::Lit(Rational::int(2)), sum.clone())), "2.0 * (a + b)");
+        assert_eq!(print(&Expr::bin(Op::Div, p(0), Expr::bin(Op::Mul, p(1), p(2)))), "a / (b * c)");
+        assert_eq!(print(&Expr::bin(Op::Mul, Expr::Lit(Rational::int(-2)), p(0))), "- 2.0 * a");
+        assert_eq!(print(&Expr::Neg(Box::new(Expr::Neg(Box::new(p(0)))))), "- (- a)");
+        assert_eq!(print(&Expr::bin(Op::Add, p(0), Expr::negate(p(1)))), "a - b");
+        assert_eq!(print(&Expr::bin(Op::Sub, p(0), Expr::negate(sum))), "a + (a + b)");
+    }
+
+    #[test]
+    fn fresh_names_never_repeat() {
+        let mut n = Names::default();
+        let a = n.fresh("__inv_x_pow2");
+        let b = n.fresh("__inv_x_pow2");
+        let c = n.fresh("__inv_x_pow2_2");
+        assert_eq!((a.to_string(), b.to_string()), ("__inv_x_pow2".into(), "__inv_x_pow2_2".into()));
+        assert_eq!(c.to_string(), "__inv_x_pow2_2_2");
+    }
 }

@@ -92,7 +92,7 @@ fn bad_parameter_sets_are_named_errors() {
     rejected(&good.replacen("K_lf = 3.2e6", "K_lf = inf", 1), "not-finite", "K_lf");
     rejected(&good.replacen("K_lf = 3.2e6", "K_lf = nan", 1), "not-finite", "K_lf");
     rejected(&good.replacen("l = 12.5", "l = 13.5", 1), "invalid", "x_f + x_a == l");
-    rejected(&good.replacen("m_s = ", "m_s = -", 1), "invalid", "m_s");
+    rejected(&good.replacen("m_s = ", "m_s = -", 1), "invalid", "mass matrix is not positive definite");
     rejected(&good.replacen("K_lf = 3.2e6", "K_lf = = 3", 1), "syntax", "not valid TOML");
     rejected(&good.replacen("name = \"loaded_100t\"", "name = 3", 1), "bad-meta", "name");
     rejected(&format!("{good}K_lf = 1.0\n"), "bad-meta", "before the [meta] table");

@@ -153,10 +153,14 @@ fn validate_names_the_bad_parameter() {
     assert_eq!(good.validate(), Ok(()));
     let nan = chain::Params { k2: f64::NAN, ..good };
     assert!(matches!(nan.validate(), Err(chain::ParamError::NotFinite { name: "k2", .. })));
+    // A negative mass makes M indefinite: the error names the coordinate where LDLᵀ fails.
     let neg = chain::Params { m2: -1.0, ..good };
     let err = neg.validate().unwrap_err();
-    assert_eq!(err, chain::ParamError::NotPositive { name: "m2", value: -1.0 });
-    assert!(err.to_string().contains("`m2`"));
+    assert_eq!(err, chain::ParamError::MassNotPositiveDefinite { coordinate: "x2", pivot: -1.0 });
+    assert!(err.to_string().contains("`x2`"), "{err}");
+    // Values whose products overflow are caught in the assembled matrices.
+    let huge = chain::Params { k1: 1e308, k2: 1e308, ..good };
+    assert_eq!(huge.validate(), Err(chain::ParamError::NotFiniteEntry { matrix: "K", row: "x1", col: "x1" }));
     let mut p = good;
     assert!(p.set("k1", 7.0) && p.get("k1") == Some(7.0));
     assert!(!p.set("nope", 1.0));

@@ -265,9 +265,11 @@ pub const PARAM_DOCS: [&str; NP] = [
     "drawbar force from the trailing car",
 ];
 /// Arithmetic operations performed by [`assemble`].
-pub const ASSEMBLE_OPS: usize = 212;
+pub const ASSEMBLE_OPS: usize = 210;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
 pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+/// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
 /// The 13-degree-of-freedom freight car of FRA "Freight Car Truck Design Optimization,
 /// Vol. V — Critique of Frequency Domain Model, Equations of Motion": two three-piece
@@ -279,10 +281,23 @@ pub const REQUIRE_RTOL: f64 = 0.000000001f64;
 /// report's final equations (96)–(101), (56), (102), (70), (72) are its Lagrange rows,
 /// and (92), (93), (95) are combinations of them (tests/src/report.rs, docs/ERRATA.md).
 /// Names and orders: ../shared/NOMENCLATURE.md.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::cmp::Eq,
+    ::core::default::Default
+)]
 pub struct Kernel;
 /// Parameter values, SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::default::Default
+)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// side frames + wheelsets of one truck, lateral (eq. 15)
@@ -433,42 +448,6 @@ pub struct Params {
     /// Unit: `N`.
     pub D_a: f64,
 }
-/// Why a parameter set was rejected.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A mass or inertia is zero or negative.
-    NotPositive { name: &'static str, value: f64 },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-}
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::NotPositive { name, value } => {
-                write!(
-                    f,
-                    "parameter `{}` is a mass or inertia and must be positive, got {}",
-                    name, value
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
-            }
-        }
-    }
-}
-/// |a − b| ≤ REQUIRE_RTOL·max(|a|, |b|), written without `f64::abs` (std-only before Rust 1.85 in core).
-fn close(a: f64, b: f64) -> bool {
-    let d = if a > b { a - b } else { b - a };
-    let s = if a < 0.0 { -a } else { a };
-    let t = if b < 0.0 { -b } else { b };
-    d <= REQUIRE_RTOL * if s > t { s } else { t }
-}
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
@@ -525,11 +504,11 @@ impl Params {
         ]
     }
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
-    pub fn from_slice(v: &[f64]) -> Option<Params> {
+    pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
-            return None;
+            return ::core::option::Option::None;
         }
-        Some(Params {
+        ::core::option::Option::Some(Params {
             m_s: v[0],
             J_s: v[1],
             J_b: v[2],
@@ -582,58 +561,58 @@ impl Params {
         })
     }
     /// The value of a parameter by name.
-    pub fn get(&self, name: &str) -> Option<f64> {
+    pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
-            "m_s" => Some(self.m_s),
-            "J_s" => Some(self.J_s),
-            "J_b" => Some(self.J_b),
-            "m_c" => Some(self.m_c),
-            "J_c" => Some(self.J_c),
-            "J_rf" => Some(self.J_rf),
-            "J_ra" => Some(self.J_ra),
-            "m_f" => Some(self.m_f),
-            "m_a" => Some(self.m_a),
-            "J_pf" => Some(self.J_pf),
-            "J_pa" => Some(self.J_pa),
-            "K_lf" => Some(self.K_lf),
-            "K_la" => Some(self.K_la),
-            "C_lf" => Some(self.C_lf),
-            "C_la" => Some(self.C_la),
-            "K_bf" => Some(self.K_bf),
-            "K_ba" => Some(self.K_ba),
-            "C_bf" => Some(self.C_bf),
-            "C_ba" => Some(self.C_ba),
-            "K_cf" => Some(self.K_cf),
-            "K_ca" => Some(self.K_ca),
-            "C_cf" => Some(self.C_cf),
-            "C_ca" => Some(self.C_ca),
-            "K_of" => Some(self.K_of),
-            "K_ef" => Some(self.K_ef),
-            "K_oa" => Some(self.K_oa),
-            "K_ea" => Some(self.K_ea),
-            "C_of" => Some(self.C_of),
-            "C_ef" => Some(self.C_ef),
-            "C_oa" => Some(self.C_oa),
-            "C_ea" => Some(self.C_ea),
-            "K_r" => Some(self.K_r),
-            "C_r" => Some(self.C_r),
-            "K_a" => Some(self.K_a),
-            "C_a" => Some(self.C_a),
-            "h" => Some(self.h),
-            "a" => Some(self.a),
-            "b" => Some(self.b),
-            "w" => Some(self.w),
-            "l" => Some(self.l),
-            "x_f" => Some(self.x_f),
-            "x_a" => Some(self.x_a),
-            "x_cf" => Some(self.x_cf),
-            "x_ca" => Some(self.x_ca),
-            "x_df" => Some(self.x_df),
-            "x_da" => Some(self.x_da),
-            "d" => Some(self.d),
-            "D_f" => Some(self.D_f),
-            "D_a" => Some(self.D_a),
-            _ => None,
+            "m_s" => ::core::option::Option::Some(self.m_s),
+            "J_s" => ::core::option::Option::Some(self.J_s),
+            "J_b" => ::core::option::Option::Some(self.J_b),
+            "m_c" => ::core::option::Option::Some(self.m_c),
+            "J_c" => ::core::option::Option::Some(self.J_c),
+            "J_rf" => ::core::option::Option::Some(self.J_rf),
+            "J_ra" => ::core::option::Option::Some(self.J_ra),
+            "m_f" => ::core::option::Option::Some(self.m_f),
+            "m_a" => ::core::option::Option::Some(self.m_a),
+            "J_pf" => ::core::option::Option::Some(self.J_pf),
+            "J_pa" => ::core::option::Option::Some(self.J_pa),
+            "K_lf" => ::core::option::Option::Some(self.K_lf),
+            "K_la" => ::core::option::Option::Some(self.K_la),
+            "C_lf" => ::core::option::Option::Some(self.C_lf),
+            "C_la" => ::core::option::Option::Some(self.C_la),
+            "K_bf" => ::core::option::Option::Some(self.K_bf),
+            "K_ba" => ::core::option::Option::Some(self.K_ba),
+            "C_bf" => ::core::option::Option::Some(self.C_bf),
+            "C_ba" => ::core::option::Option::Some(self.C_ba),
+            "K_cf" => ::core::option::Option::Some(self.K_cf),
+            "K_ca" => ::core::option::Option::Some(self.K_ca),
+            "C_cf" => ::core::option::Option::Some(self.C_cf),
+            "C_ca" => ::core::option::Option::Some(self.C_ca),
+            "K_of" => ::core::option::Option::Some(self.K_of),
+            "K_ef" => ::core::option::Option::Some(self.K_ef),
+            "K_oa" => ::core::option::Option::Some(self.K_oa),
+            "K_ea" => ::core::option::Option::Some(self.K_ea),
+            "C_of" => ::core::option::Option::Some(self.C_of),
+            "C_ef" => ::core::option::Option::Some(self.C_ef),
+            "C_oa" => ::core::option::Option::Some(self.C_oa),
+            "C_ea" => ::core::option::Option::Some(self.C_ea),
+            "K_r" => ::core::option::Option::Some(self.K_r),
+            "C_r" => ::core::option::Option::Some(self.C_r),
+            "K_a" => ::core::option::Option::Some(self.K_a),
+            "C_a" => ::core::option::Option::Some(self.C_a),
+            "h" => ::core::option::Option::Some(self.h),
+            "a" => ::core::option::Option::Some(self.a),
+            "b" => ::core::option::Option::Some(self.b),
+            "w" => ::core::option::Option::Some(self.w),
+            "l" => ::core::option::Option::Some(self.l),
+            "x_f" => ::core::option::Option::Some(self.x_f),
+            "x_a" => ::core::option::Option::Some(self.x_a),
+            "x_cf" => ::core::option::Option::Some(self.x_cf),
+            "x_ca" => ::core::option::Option::Some(self.x_ca),
+            "x_df" => ::core::option::Option::Some(self.x_df),
+            "x_da" => ::core::option::Option::Some(self.x_da),
+            "d" => ::core::option::Option::Some(self.d),
+            "D_f" => ::core::option::Option::Some(self.D_f),
+            "D_a" => ::core::option::Option::Some(self.D_a),
+            _ => ::core::option::Option::None,
         }
     }
     /// Sets a parameter by name; `false` if there is no such parameter.
@@ -838,371 +817,433 @@ impl Params {
             _ => false,
         }
     }
-    /// Rejects non-finite values, non-positive masses and inertias, and violated relations.
-    pub fn validate(&self) -> Result<(), ParamError> {
+}
+/// Why a parameter set was rejected.
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => {
+                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
+            }
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(
+                    f,
+                    "parameter `{}` divides terms of the equations and must not be zero",
+                    name
+                )
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(
+                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
+                )
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(
+                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
+                    row, col
+                )
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
+                ::core::write!(
+                    f,
+                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                    coordinate, pivot
+                )
+            }
+        }
+    }
+}
+/// |a − b| ≤ REQUIRE_RTOL·max(|a|, |b|), written without `f64::abs` (std-only before Rust 1.85 in core).
+fn __close(a: f64, b: f64) -> bool {
+    let d = if a > b { a - b } else { b - a };
+    let s = if a < 0.0 { -a } else { a };
+    let t = if b < 0.0 { -b } else { b };
+    d <= REQUIRE_RTOL * if s > t { s } else { t }
+}
+/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks).
+#[allow(clippy::all)]
+fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
+    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
+        for i in 0..N {
+            for j in 0..N {
+                if !a[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: COORDS[j],
+                    });
+                }
+            }
+        }
+    }
+    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
+        for i in 0..N {
+            for j in 0..NU {
+                if !b[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: INPUTS[j],
+                    });
+                }
+            }
+        }
+    }
+    let mut a = x.m;
+    for k in 0..N {
+        let mut d = a[k][k];
+        for j in 0..k {
+            d -= a[k][j] * a[k][j] * a[j][j];
+        }
+        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
+        if !(d > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
+                coordinate: COORDS[k],
+                pivot: d,
+            });
+        }
+        a[k][k] = d;
+        for i in k + 1..N {
+            let mut s = a[i][k];
+            for j in 0..k {
+                s -= a[i][j] * a[k][j] * a[j][j];
+            }
+            a[i][k] = s / d;
+        }
+    }
+    ::core::result::Result::Ok(())
+}
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
         if !self.m_s.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m_s",
                 value: self.m_s,
             });
         }
         if !self.J_s.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_s",
                 value: self.J_s,
             });
         }
         if !self.J_b.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_b",
                 value: self.J_b,
             });
         }
         if !self.m_c.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m_c",
                 value: self.m_c,
             });
         }
         if !self.J_c.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_c",
                 value: self.J_c,
             });
         }
         if !self.J_rf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_rf",
                 value: self.J_rf,
             });
         }
         if !self.J_ra.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_ra",
                 value: self.J_ra,
             });
         }
         if !self.m_f.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m_f",
                 value: self.m_f,
             });
         }
         if !self.m_a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m_a",
                 value: self.m_a,
             });
         }
         if !self.J_pf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_pf",
                 value: self.J_pf,
             });
         }
         if !self.J_pa.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_pa",
                 value: self.J_pa,
             });
         }
         if !self.K_lf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_lf",
                 value: self.K_lf,
             });
         }
         if !self.K_la.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_la",
                 value: self.K_la,
             });
         }
         if !self.C_lf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_lf",
                 value: self.C_lf,
             });
         }
         if !self.C_la.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_la",
                 value: self.C_la,
             });
         }
         if !self.K_bf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_bf",
                 value: self.K_bf,
             });
         }
         if !self.K_ba.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_ba",
                 value: self.K_ba,
             });
         }
         if !self.C_bf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_bf",
                 value: self.C_bf,
             });
         }
         if !self.C_ba.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_ba",
                 value: self.C_ba,
             });
         }
         if !self.K_cf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_cf",
                 value: self.K_cf,
             });
         }
         if !self.K_ca.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_ca",
                 value: self.K_ca,
             });
         }
         if !self.C_cf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_cf",
                 value: self.C_cf,
             });
         }
         if !self.C_ca.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_ca",
                 value: self.C_ca,
             });
         }
         if !self.K_of.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_of",
                 value: self.K_of,
             });
         }
         if !self.K_ef.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_ef",
                 value: self.K_ef,
             });
         }
         if !self.K_oa.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_oa",
                 value: self.K_oa,
             });
         }
         if !self.K_ea.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_ea",
                 value: self.K_ea,
             });
         }
         if !self.C_of.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_of",
                 value: self.C_of,
             });
         }
         if !self.C_ef.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_ef",
                 value: self.C_ef,
             });
         }
         if !self.C_oa.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_oa",
                 value: self.C_oa,
             });
         }
         if !self.C_ea.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_ea",
                 value: self.C_ea,
             });
         }
         if !self.K_r.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_r",
                 value: self.K_r,
             });
         }
         if !self.C_r.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_r",
                 value: self.C_r,
             });
         }
         if !self.K_a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_a",
                 value: self.K_a,
             });
         }
         if !self.C_a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_a",
                 value: self.C_a,
             });
         }
         if !self.h.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "h",
                 value: self.h,
             });
         }
         if !self.a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "a",
                 value: self.a,
             });
         }
         if !self.b.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "b",
                 value: self.b,
             });
         }
         if !self.w.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "w",
                 value: self.w,
             });
         }
         if !self.l.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "l",
                 value: self.l,
             });
         }
         if !self.x_f.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "x_f",
                 value: self.x_f,
             });
         }
         if !self.x_a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "x_a",
                 value: self.x_a,
             });
         }
         if !self.x_cf.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "x_cf",
                 value: self.x_cf,
             });
         }
         if !self.x_ca.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "x_ca",
                 value: self.x_ca,
             });
         }
         if !self.x_df.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "x_df",
                 value: self.x_df,
             });
         }
         if !self.x_da.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "x_da",
                 value: self.x_da,
             });
         }
         if !self.d.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "d",
                 value: self.d,
             });
         }
         if !self.D_f.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "D_f",
                 value: self.D_f,
             });
         }
         if !self.D_a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "D_a",
                 value: self.D_a,
             });
         }
-        if self.m_s <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m_s",
-                value: self.m_s,
+        if self.l == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor {
+                name: "l",
             });
         }
-        if self.J_s <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_s",
-                value: self.J_s,
-            });
-        }
-        if self.J_b <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_b",
-                value: self.J_b,
-            });
-        }
-        if self.m_c <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m_c",
-                value: self.m_c,
-            });
-        }
-        if self.J_c <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_c",
-                value: self.J_c,
-            });
-        }
-        if self.J_rf <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_rf",
-                value: self.J_rf,
-            });
-        }
-        if self.J_ra <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_ra",
-                value: self.J_ra,
-            });
-        }
-        if self.m_f <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m_f",
-                value: self.m_f,
-            });
-        }
-        if self.m_a <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m_a",
-                value: self.m_a,
-            });
-        }
-        if self.J_pf <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_pf",
-                value: self.J_pf,
-            });
-        }
-        if self.J_pa <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_pa",
-                value: self.J_pa,
+        if self.d == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor {
+                name: "d",
             });
         }
         let (lhs, rhs) = (self.x_f + self.x_a, self.l);
-        if !close(lhs, rhs) {
-            return Err(ParamError::Violated {
+        if !__close(lhs, rhs) {
+            return ::core::result::Result::Err(ParamError::Violated {
                 relation: "x_f + x_a == l",
                 lhs,
                 rhs,
@@ -1212,26 +1253,33 @@ impl Params {
             self.m_f * self.x_f - self.m_f * self.x_cf,
             self.m_a * self.x_a - self.m_a * self.x_ca,
         );
-        if !close(lhs, rhs) {
-            return Err(ParamError::Violated {
+        if !__close(lhs, rhs) {
+            return ::core::result::Result::Err(ParamError::Violated {
                 relation: "m_f*(x_f - x_cf) == m_a*(x_a - x_ca)",
                 lhs,
                 rhs,
             });
         }
         let (lhs, rhs) = (self.m_c, self.m_f + self.m_a);
-        if !close(lhs, rhs) {
-            return Err(ParamError::Violated {
+        if !__close(lhs, rhs) {
+            return ::core::result::Result::Err(ParamError::Violated {
                 relation: "m_c == m_f + m_a",
                 lhs,
                 rhs,
             });
         }
-        Ok(())
+        let mut x = Matrices::zeros();
+        assemble(self, &mut x);
+        __check_assembled(&x)
     }
 }
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -1256,7 +1304,7 @@ impl Matrices {
         }
     }
 }
-impl Default for Matrices {
+impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
@@ -1266,156 +1314,104 @@ impl Default for Matrices {
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    let Params {
-        m_s,
-        J_s,
-        J_b,
-        m_c,
-        J_c,
-        J_rf,
-        J_ra,
-        m_f,
-        m_a,
-        J_pf,
-        J_pa,
-        K_lf,
-        K_la,
-        C_lf,
-        C_la,
-        K_bf,
-        K_ba,
-        C_bf,
-        C_ba,
-        K_cf,
-        K_ca,
-        C_cf,
-        C_ca,
-        K_of,
-        K_ef,
-        K_oa,
-        K_ea,
-        C_of,
-        C_ef,
-        C_oa,
-        C_ea,
-        K_r,
-        C_r,
-        K_a,
-        C_a,
-        h,
-        a,
-        b,
-        w,
-        l,
-        x_f,
-        x_a,
-        x_cf,
-        x_ca,
-        x_df,
-        x_da,
-        d,
-        D_f,
-        D_a,
-        ..
-    } = *p;
-    let __inv_l = 1.0 / l;
-    let __inv_l_2 = __inv_l * __inv_l;
-    let __t0 = m_f * __inv_l_2;
-    let __x_cf_2 = x_cf * x_cf;
-    let __t1 = __t0 * __x_cf_2;
-    let __t2 = m_a * __inv_l_2;
-    let __x_ca_2 = x_ca * x_ca;
-    let __t3 = __t2 * __x_ca_2;
-    let __t4 = J_pf * __inv_l_2;
-    let __t5 = J_pa * __inv_l_2;
-    let __t6 = m_f * __inv_l;
-    let __t7 = __t6 * x_cf;
-    let __t8 = m_a * __inv_l;
-    let __t9 = __t8 * x_ca;
-    let __t10 = m_f * x_cf;
-    let __t11 = __t6 * __x_cf_2;
-    let __t12 = __t8 * __x_ca_2;
-    let __t13 = J_pf * __inv_l;
-    let __t14 = J_pa * __inv_l;
-    let __t15 = m_a * x_ca;
-    let __t16 = m_f * __x_cf_2;
-    let __t17 = m_a * __x_ca_2;
-    let __t18 = C_lf * h;
-    let __t19 = __t18;
-    let __t20 = C_lf * x_f;
-    let __t21 = C_la * h;
-    let __t22 = __t21;
-    let __t23 = C_la * x_a;
-    let __h_2 = h * h;
-    let __t24 = C_lf * __h_2;
-    let __b_2 = b * b;
-    let __t25 = C_of * __b_2;
-    let __t26 = C_ef * __b_2;
-    let __t27 = __t18 * x_f;
-    let __t28 = C_of * b;
-    let __t29 = C_ef * b;
-    let __t30 = C_la * __h_2;
-    let __t31 = C_oa * __b_2;
-    let __t32 = C_ea * __b_2;
-    let __t33 = __t21 * x_a;
-    let __t34 = C_oa * b;
-    let __t35 = C_ea * b;
-    let __x_f_2 = x_f * x_f;
-    let __t36 = C_lf * __x_f_2;
-    let __x_a_2 = x_a * x_a;
-    let __t37 = C_la * __x_a_2;
-    let __t38 = K_lf * h;
-    let __t39 = __t38;
-    let __t40 = K_lf * x_f;
-    let __t41 = K_la * h;
-    let __t42 = __t41;
-    let __t43 = K_la * x_a;
-    let __t44 = K_lf * __h_2;
-    let __t45 = K_of * __b_2;
-    let __t46 = K_ef * __b_2;
-    let __t47 = __t38 * x_f;
-    let __t48 = K_of * b;
-    let __t49 = K_ef * b;
-    let __t50 = K_la * __h_2;
-    let __t51 = K_oa * __b_2;
-    let __t52 = K_ea * __b_2;
-    let __t53 = __t41 * x_a;
-    let __t54 = K_oa * b;
-    let __t55 = K_ea * b;
-    let __t56 = K_lf * __x_f_2;
-    let __t57 = K_la * __x_a_2;
-    let __x_df_2 = x_df * x_df;
-    let __inv_d = 1.0 / d;
-    let __t58 = __x_df_2 * __inv_d;
-    let __t59 = __t58 * D_f;
-    let __x_da_2 = x_da * x_da;
-    let __t60 = __x_da_2 * __inv_d;
-    let __t61 = __t60 * D_a;
-    let __t62 = x_df * __inv_d;
-    let __t63 = __t62 * D_f;
-    let __t64 = x_da * __inv_d;
-    let __t65 = __t64 * D_a;
-    let __t66 = __inv_d * D_f;
-    let __t67 = __inv_d * D_a;
-    let __t68 = 0.5 * a;
-    let __t69 = 0.5 * w;
-    let __t70 = 0.25 * __t48;
-    let __t71 = 0.25 * __t49;
-    let __t72 = 0.25 * __t54;
-    let __t73 = 0.25 * __t55;
-    let __t74 = 0.5 * K_of;
-    let __t75 = 0.5 * K_ef;
-    let __t76 = 0.5 * K_oa;
-    let __t77 = 0.5 * K_ea;
-    let __t78 = 0.25 * __t28;
-    let __t79 = 0.25 * __t29;
-    let __t80 = 0.25 * __t34;
-    let __t81 = 0.25 * __t35;
-    let __t82 = 0.5 * C_of;
-    let __t83 = 0.5 * C_ef;
-    let __t84 = 0.5 * C_oa;
-    let __t85 = 0.5 * C_ea;
-    out.m[0][0] = m_s;
+    let __inv_l = 1.0 / p.l;
+    let __inv_l_pow2 = __inv_l * __inv_l;
+    let __m_f_inv_l_pow2 = p.m_f * __inv_l_pow2;
+    let __x_cf_pow2 = p.x_cf * p.x_cf;
+    let __m_f_inv_l_pow2_x_cf_pow2 = __m_f_inv_l_pow2 * __x_cf_pow2;
+    let __m_a_inv_l_pow2 = p.m_a * __inv_l_pow2;
+    let __x_ca_pow2 = p.x_ca * p.x_ca;
+    let __m_a_inv_l_pow2_x_ca_pow2 = __m_a_inv_l_pow2 * __x_ca_pow2;
+    let __J_pf_inv_l_pow2 = p.J_pf * __inv_l_pow2;
+    let __J_pa_inv_l_pow2 = p.J_pa * __inv_l_pow2;
+    let __m_f_inv_l = p.m_f * __inv_l;
+    let __m_f_inv_l_x_cf = __m_f_inv_l * p.x_cf;
+    let __m_a_inv_l = p.m_a * __inv_l;
+    let __m_a_inv_l_x_ca = __m_a_inv_l * p.x_ca;
+    let __m_f_x_cf = p.m_f * p.x_cf;
+    let __m_f_inv_l_x_cf_pow2 = __m_f_inv_l * __x_cf_pow2;
+    let __m_a_inv_l_x_ca_pow2 = __m_a_inv_l * __x_ca_pow2;
+    let __J_pf_inv_l = p.J_pf * __inv_l;
+    let __J_pa_inv_l = p.J_pa * __inv_l;
+    let __m_a_x_ca = p.m_a * p.x_ca;
+    let __m_f_x_cf_pow2 = p.m_f * __x_cf_pow2;
+    let __m_a_x_ca_pow2 = p.m_a * __x_ca_pow2;
+    let __C_lf_h = p.C_lf * p.h;
+    let __c_y_sf_theta_f = __C_lf_h;
+    let __C_lf_x_f = p.C_lf * p.x_f;
+    let __C_la_h = p.C_la * p.h;
+    let __c_y_sa_theta_a = __C_la_h;
+    let __C_la_x_a = p.C_la * p.x_a;
+    let __h_pow2 = p.h * p.h;
+    let __C_lf_h_pow2 = p.C_lf * __h_pow2;
+    let __b_pow2 = p.b * p.b;
+    let __C_of_b_pow2 = p.C_of * __b_pow2;
+    let __C_ef_b_pow2 = p.C_ef * __b_pow2;
+    let __C_lf_h_x_f = __C_lf_h * p.x_f;
+    let __C_of_b = p.C_of * p.b;
+    let __C_ef_b = p.C_ef * p.b;
+    let __C_la_h_pow2 = p.C_la * __h_pow2;
+    let __C_oa_b_pow2 = p.C_oa * __b_pow2;
+    let __C_ea_b_pow2 = p.C_ea * __b_pow2;
+    let __C_la_h_x_a = __C_la_h * p.x_a;
+    let __C_oa_b = p.C_oa * p.b;
+    let __C_ea_b = p.C_ea * p.b;
+    let __x_f_pow2 = p.x_f * p.x_f;
+    let __C_lf_x_f_pow2 = p.C_lf * __x_f_pow2;
+    let __x_a_pow2 = p.x_a * p.x_a;
+    let __C_la_x_a_pow2 = p.C_la * __x_a_pow2;
+    let __K_lf_h = p.K_lf * p.h;
+    let __k_y_sf_theta_f = __K_lf_h;
+    let __K_lf_x_f = p.K_lf * p.x_f;
+    let __K_la_h = p.K_la * p.h;
+    let __k_y_sa_theta_a = __K_la_h;
+    let __K_la_x_a = p.K_la * p.x_a;
+    let __K_lf_h_pow2 = p.K_lf * __h_pow2;
+    let __K_of_b_pow2 = p.K_of * __b_pow2;
+    let __K_ef_b_pow2 = p.K_ef * __b_pow2;
+    let __K_lf_h_x_f = __K_lf_h * p.x_f;
+    let __K_of_b = p.K_of * p.b;
+    let __K_ef_b = p.K_ef * p.b;
+    let __K_la_h_pow2 = p.K_la * __h_pow2;
+    let __K_oa_b_pow2 = p.K_oa * __b_pow2;
+    let __K_ea_b_pow2 = p.K_ea * __b_pow2;
+    let __K_la_h_x_a = __K_la_h * p.x_a;
+    let __K_oa_b = p.K_oa * p.b;
+    let __K_ea_b = p.K_ea * p.b;
+    let __K_lf_x_f_pow2 = p.K_lf * __x_f_pow2;
+    let __K_la_x_a_pow2 = p.K_la * __x_a_pow2;
+    let __x_df_pow2 = p.x_df * p.x_df;
+    let __inv_d = 1.0 / p.d;
+    let __x_df_pow2_inv_d = __x_df_pow2 * __inv_d;
+    let __x_df_pow2_inv_d_D_f = __x_df_pow2_inv_d * p.D_f;
+    let __x_da_pow2 = p.x_da * p.x_da;
+    let __x_da_pow2_inv_d = __x_da_pow2 * __inv_d;
+    let __x_da_pow2_inv_d_D_a = __x_da_pow2_inv_d * p.D_a;
+    let __x_df_inv_d = p.x_df * __inv_d;
+    let __x_df_inv_d_D_f = __x_df_inv_d * p.D_f;
+    let __x_da_inv_d = p.x_da * __inv_d;
+    let __x_da_inv_d_D_a = __x_da_inv_d * p.D_a;
+    let __inv_d_D_f = __inv_d * p.D_f;
+    let __inv_d_D_a = __inv_d * p.D_a;
+    let __b0_psi_sf_F9f = 0.5 * p.a;
+    let __b0_psi_bf_F13f = 0.5 * p.w;
+    let __b0_theta_f_z1 = 0.25 * __K_of_b;
+    let __b0_theta_f_z2 = 0.25 * __K_ef_b;
+    let __b0_theta_a_z5 = 0.25 * __K_oa_b;
+    let __b0_theta_a_z6 = 0.25 * __K_ea_b;
+    let __b0_z_f_z1 = 0.5 * p.K_of;
+    let __b0_z_f_z2 = 0.5 * p.K_ef;
+    let __b0_z_a_z5 = 0.5 * p.K_oa;
+    let __b0_z_a_z6 = 0.5 * p.K_ea;
+    let __b1_theta_f_z1 = 0.25 * __C_of_b;
+    let __b1_theta_f_z2 = 0.25 * __C_ef_b;
+    let __b1_theta_a_z5 = 0.25 * __C_oa_b;
+    let __b1_theta_a_z6 = 0.25 * __C_ea_b;
+    let __b1_z_f_z1 = 0.5 * p.C_of;
+    let __b1_z_f_z2 = 0.5 * p.C_ef;
+    let __b1_z_a_z5 = 0.5 * p.C_oa;
+    let __b1_z_a_z6 = 0.5 * p.C_ea;
+    out.m[0][0] = p.m_s;
     out.m[0][1] = 0.0;
     out.m[1][0] = 0.0;
     out.m[0][2] = 0.0;
@@ -1440,7 +1436,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][0] = 0.0;
     out.m[0][12] = 0.0;
     out.m[12][0] = 0.0;
-    out.m[1][1] = m_s;
+    out.m[1][1] = p.m_s;
     out.m[1][2] = 0.0;
     out.m[2][1] = 0.0;
     out.m[1][3] = 0.0;
@@ -1463,7 +1459,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][1] = 0.0;
     out.m[1][12] = 0.0;
     out.m[12][1] = 0.0;
-    out.m[2][2] = J_s;
+    out.m[2][2] = p.J_s;
     out.m[2][3] = 0.0;
     out.m[3][2] = 0.0;
     out.m[2][4] = 0.0;
@@ -1484,7 +1480,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][2] = 0.0;
     out.m[2][12] = 0.0;
     out.m[12][2] = 0.0;
-    out.m[3][3] = J_s;
+    out.m[3][3] = p.J_s;
     out.m[3][4] = 0.0;
     out.m[4][3] = 0.0;
     out.m[3][5] = 0.0;
@@ -1503,7 +1499,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][3] = 0.0;
     out.m[3][12] = 0.0;
     out.m[12][3] = 0.0;
-    out.m[4][4] = J_b;
+    out.m[4][4] = p.J_b;
     out.m[4][5] = 0.0;
     out.m[5][4] = 0.0;
     out.m[4][6] = 0.0;
@@ -1520,7 +1516,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][4] = 0.0;
     out.m[4][12] = 0.0;
     out.m[12][4] = 0.0;
-    out.m[5][5] = J_b;
+    out.m[5][5] = p.J_b;
     out.m[5][6] = 0.0;
     out.m[6][5] = 0.0;
     out.m[5][7] = 0.0;
@@ -1535,7 +1531,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][5] = 0.0;
     out.m[5][12] = 0.0;
     out.m[12][5] = 0.0;
-    out.m[6][6] = J_rf;
+    out.m[6][6] = p.J_rf;
     out.m[6][7] = 0.0;
     out.m[7][6] = 0.0;
     out.m[6][8] = 0.0;
@@ -1548,7 +1544,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][6] = 0.0;
     out.m[6][12] = 0.0;
     out.m[12][6] = 0.0;
-    out.m[7][7] = J_ra;
+    out.m[7][7] = p.J_ra;
     out.m[7][8] = 0.0;
     out.m[8][7] = 0.0;
     out.m[7][9] = 0.0;
@@ -1559,7 +1555,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][7] = 0.0;
     out.m[7][12] = 0.0;
     out.m[12][7] = 0.0;
-    out.m[8][8] = J_c;
+    out.m[8][8] = p.J_c;
     out.m[8][9] = 0.0;
     out.m[9][8] = 0.0;
     out.m[8][10] = 0.0;
@@ -1568,26 +1564,33 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[11][8] = 0.0;
     out.m[8][12] = 0.0;
     out.m[12][8] = 0.0;
-    out.m[9][9] = m_c;
+    out.m[9][9] = p.m_c;
     out.m[9][10] = 0.0;
     out.m[10][9] = 0.0;
     out.m[9][11] = 0.0;
     out.m[11][9] = 0.0;
     out.m[9][12] = 0.0;
     out.m[12][9] = 0.0;
-    out.m[10][10] = m_f + __t1 + __t3 + __t4 + __t5 - 2.0 * __t7;
-    let __m_10_11 = __t7 - __t1 + __t9 - __t3 - __t4 - __t5;
-    out.m[10][11] = __m_10_11;
-    out.m[11][10] = __m_10_11;
-    let __m_10_12 = -0.5 * (__t10 - __t11 + __t12 - __t13 + __t14);
-    out.m[10][12] = __m_10_12;
-    out.m[12][10] = __m_10_12;
-    out.m[11][11] = __t1 + m_a + __t3 + __t4 + __t5 - 2.0 * __t9;
-    let __m_11_12 = -0.5 * (__t11 + __t15 - __t12 + __t13 - __t14);
-    out.m[11][12] = __m_11_12;
-    out.m[12][11] = __m_11_12;
-    out.m[12][12] = 0.25 * (__t16 + __t17 + J_pf + J_pa);
-    out.c[0][0] = C_lf;
+    out.m[10][10] = p.m_f + __m_f_inv_l_pow2_x_cf_pow2 + __m_a_inv_l_pow2_x_ca_pow2
+        + __J_pf_inv_l_pow2 + __J_pa_inv_l_pow2 - 2.0 * __m_f_inv_l_x_cf;
+    let __m_z_f_z_a = __m_f_inv_l_x_cf - __m_f_inv_l_pow2_x_cf_pow2 + __m_a_inv_l_x_ca
+        - __m_a_inv_l_pow2_x_ca_pow2 - __J_pf_inv_l_pow2 - __J_pa_inv_l_pow2;
+    out.m[10][11] = __m_z_f_z_a;
+    out.m[11][10] = __m_z_f_z_a;
+    let __m_z_f_alpha = -0.5
+        * (__m_f_x_cf - __m_f_inv_l_x_cf_pow2 + __m_a_inv_l_x_ca_pow2 - __J_pf_inv_l
+            + __J_pa_inv_l);
+    out.m[10][12] = __m_z_f_alpha;
+    out.m[12][10] = __m_z_f_alpha;
+    out.m[11][11] = __m_f_inv_l_pow2_x_cf_pow2 + p.m_a + __m_a_inv_l_pow2_x_ca_pow2
+        + __J_pf_inv_l_pow2 + __J_pa_inv_l_pow2 - 2.0 * __m_a_inv_l_x_ca;
+    let __m_z_a_alpha = -0.5
+        * (__m_f_inv_l_x_cf_pow2 + __m_a_x_ca - __m_a_inv_l_x_ca_pow2 + __J_pf_inv_l
+            - __J_pa_inv_l);
+    out.m[11][12] = __m_z_a_alpha;
+    out.m[12][11] = __m_z_a_alpha;
+    out.m[12][12] = 0.25 * (__m_f_x_cf_pow2 + __m_a_x_ca_pow2 + p.J_pf + p.J_pa);
+    out.c[0][0] = p.C_lf;
     out.c[0][1] = 0.0;
     out.c[1][0] = 0.0;
     out.c[0][2] = 0.0;
@@ -1598,23 +1601,23 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[4][0] = 0.0;
     out.c[0][5] = 0.0;
     out.c[5][0] = 0.0;
-    out.c[0][6] = __t19;
-    out.c[6][0] = __t19;
+    out.c[0][6] = __c_y_sf_theta_f;
+    out.c[6][0] = __c_y_sf_theta_f;
     out.c[0][7] = 0.0;
     out.c[7][0] = 0.0;
-    let __c_0_8 = -__t20;
-    out.c[0][8] = __c_0_8;
-    out.c[8][0] = __c_0_8;
-    let __c_0_9 = -C_lf;
-    out.c[0][9] = __c_0_9;
-    out.c[9][0] = __c_0_9;
+    let __c_y_sf_psi_c = -__C_lf_x_f;
+    out.c[0][8] = __c_y_sf_psi_c;
+    out.c[8][0] = __c_y_sf_psi_c;
+    let __c_y_sf_y_c = -p.C_lf;
+    out.c[0][9] = __c_y_sf_y_c;
+    out.c[9][0] = __c_y_sf_y_c;
     out.c[0][10] = 0.0;
     out.c[10][0] = 0.0;
     out.c[0][11] = 0.0;
     out.c[11][0] = 0.0;
     out.c[0][12] = 0.0;
     out.c[12][0] = 0.0;
-    out.c[1][1] = C_la;
+    out.c[1][1] = p.C_la;
     out.c[1][2] = 0.0;
     out.c[2][1] = 0.0;
     out.c[1][3] = 0.0;
@@ -1625,25 +1628,25 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[5][1] = 0.0;
     out.c[1][6] = 0.0;
     out.c[6][1] = 0.0;
-    out.c[1][7] = __t22;
-    out.c[7][1] = __t22;
-    out.c[1][8] = __t23;
-    out.c[8][1] = __t23;
-    let __c_1_9 = -C_la;
-    out.c[1][9] = __c_1_9;
-    out.c[9][1] = __c_1_9;
+    out.c[1][7] = __c_y_sa_theta_a;
+    out.c[7][1] = __c_y_sa_theta_a;
+    out.c[1][8] = __C_la_x_a;
+    out.c[8][1] = __C_la_x_a;
+    let __c_y_sa_y_c = -p.C_la;
+    out.c[1][9] = __c_y_sa_y_c;
+    out.c[9][1] = __c_y_sa_y_c;
     out.c[1][10] = 0.0;
     out.c[10][1] = 0.0;
     out.c[1][11] = 0.0;
     out.c[11][1] = 0.0;
     out.c[1][12] = 0.0;
     out.c[12][1] = 0.0;
-    out.c[2][2] = C_bf;
+    out.c[2][2] = p.C_bf;
     out.c[2][3] = 0.0;
     out.c[3][2] = 0.0;
-    let __c_2_4 = -C_bf;
-    out.c[2][4] = __c_2_4;
-    out.c[4][2] = __c_2_4;
+    let __c_psi_sf_psi_bf = -p.C_bf;
+    out.c[2][4] = __c_psi_sf_psi_bf;
+    out.c[4][2] = __c_psi_sf_psi_bf;
     out.c[2][5] = 0.0;
     out.c[5][2] = 0.0;
     out.c[2][6] = 0.0;
@@ -1660,12 +1663,12 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[11][2] = 0.0;
     out.c[2][12] = 0.0;
     out.c[12][2] = 0.0;
-    out.c[3][3] = C_ba;
+    out.c[3][3] = p.C_ba;
     out.c[3][4] = 0.0;
     out.c[4][3] = 0.0;
-    let __c_3_5 = -C_ba;
-    out.c[3][5] = __c_3_5;
-    out.c[5][3] = __c_3_5;
+    let __c_psi_sa_psi_ba = -p.C_ba;
+    out.c[3][5] = __c_psi_sa_psi_ba;
+    out.c[5][3] = __c_psi_sa_psi_ba;
     out.c[3][6] = 0.0;
     out.c[6][3] = 0.0;
     out.c[3][7] = 0.0;
@@ -1680,16 +1683,16 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[11][3] = 0.0;
     out.c[3][12] = 0.0;
     out.c[12][3] = 0.0;
-    out.c[4][4] = C_bf + C_cf;
+    out.c[4][4] = p.C_bf + p.C_cf;
     out.c[4][5] = 0.0;
     out.c[5][4] = 0.0;
     out.c[4][6] = 0.0;
     out.c[6][4] = 0.0;
     out.c[4][7] = 0.0;
     out.c[7][4] = 0.0;
-    let __c_4_8 = -C_cf;
-    out.c[4][8] = __c_4_8;
-    out.c[8][4] = __c_4_8;
+    let __c_psi_bf_psi_c = -p.C_cf;
+    out.c[4][8] = __c_psi_bf_psi_c;
+    out.c[8][4] = __c_psi_bf_psi_c;
     out.c[4][9] = 0.0;
     out.c[9][4] = 0.0;
     out.c[4][10] = 0.0;
@@ -1698,14 +1701,14 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[11][4] = 0.0;
     out.c[4][12] = 0.0;
     out.c[12][4] = 0.0;
-    out.c[5][5] = C_ba + C_ca;
+    out.c[5][5] = p.C_ba + p.C_ca;
     out.c[5][6] = 0.0;
     out.c[6][5] = 0.0;
     out.c[5][7] = 0.0;
     out.c[7][5] = 0.0;
-    let __c_5_8 = -C_ca;
-    out.c[5][8] = __c_5_8;
-    out.c[8][5] = __c_5_8;
+    let __c_psi_ba_psi_c = -p.C_ca;
+    out.c[5][8] = __c_psi_ba_psi_c;
+    out.c[8][5] = __c_psi_ba_psi_c;
     out.c[5][9] = 0.0;
     out.c[9][5] = 0.0;
     out.c[5][10] = 0.0;
@@ -1714,63 +1717,63 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[11][5] = 0.0;
     out.c[5][12] = 0.0;
     out.c[12][5] = 0.0;
-    out.c[6][6] = __t24 + C_r + 0.25 * (__t25 + __t26);
-    let __c_6_7 = -C_r;
-    out.c[6][7] = __c_6_7;
-    out.c[7][6] = __c_6_7;
-    let __c_6_8 = -__t27;
-    out.c[6][8] = __c_6_8;
-    out.c[8][6] = __c_6_8;
-    let __c_6_9 = -__t19;
-    out.c[6][9] = __c_6_9;
-    out.c[9][6] = __c_6_9;
-    let __c_6_10 = 0.5 * (__t28 - __t29);
-    out.c[6][10] = __c_6_10;
-    out.c[10][6] = __c_6_10;
+    out.c[6][6] = __C_lf_h_pow2 + p.C_r + 0.25 * (__C_of_b_pow2 + __C_ef_b_pow2);
+    let __c_theta_f_theta_a = -p.C_r;
+    out.c[6][7] = __c_theta_f_theta_a;
+    out.c[7][6] = __c_theta_f_theta_a;
+    let __c_theta_f_psi_c = -__C_lf_h_x_f;
+    out.c[6][8] = __c_theta_f_psi_c;
+    out.c[8][6] = __c_theta_f_psi_c;
+    let __c_theta_f_y_c = -__c_y_sf_theta_f;
+    out.c[6][9] = __c_theta_f_y_c;
+    out.c[9][6] = __c_theta_f_y_c;
+    let __c_theta_f_z_f = 0.5 * (__C_of_b - __C_ef_b);
+    out.c[6][10] = __c_theta_f_z_f;
+    out.c[10][6] = __c_theta_f_z_f;
     out.c[6][11] = 0.0;
     out.c[11][6] = 0.0;
     out.c[6][12] = 0.0;
     out.c[12][6] = 0.0;
-    out.c[7][7] = __t30 + C_r + 0.25 * (__t31 + __t32);
-    out.c[7][8] = __t33;
-    out.c[8][7] = __t33;
-    let __c_7_9 = -__t22;
-    out.c[7][9] = __c_7_9;
-    out.c[9][7] = __c_7_9;
+    out.c[7][7] = __C_la_h_pow2 + p.C_r + 0.25 * (__C_oa_b_pow2 + __C_ea_b_pow2);
+    out.c[7][8] = __C_la_h_x_a;
+    out.c[8][7] = __C_la_h_x_a;
+    let __c_theta_a_y_c = -__c_y_sa_theta_a;
+    out.c[7][9] = __c_theta_a_y_c;
+    out.c[9][7] = __c_theta_a_y_c;
     out.c[7][10] = 0.0;
     out.c[10][7] = 0.0;
-    let __c_7_11 = 0.5 * (__t34 - __t35);
-    out.c[7][11] = __c_7_11;
-    out.c[11][7] = __c_7_11;
+    let __c_theta_a_z_a = 0.5 * (__C_oa_b - __C_ea_b);
+    out.c[7][11] = __c_theta_a_z_a;
+    out.c[11][7] = __c_theta_a_z_a;
     out.c[7][12] = 0.0;
     out.c[12][7] = 0.0;
-    out.c[8][8] = __t36 + __t37 + C_cf + C_ca;
-    let __c_8_9 = __t20 - __t23;
-    out.c[8][9] = __c_8_9;
-    out.c[9][8] = __c_8_9;
+    out.c[8][8] = __C_lf_x_f_pow2 + __C_la_x_a_pow2 + p.C_cf + p.C_ca;
+    let __c_psi_c_y_c = __C_lf_x_f - __C_la_x_a;
+    out.c[8][9] = __c_psi_c_y_c;
+    out.c[9][8] = __c_psi_c_y_c;
     out.c[8][10] = 0.0;
     out.c[10][8] = 0.0;
     out.c[8][11] = 0.0;
     out.c[11][8] = 0.0;
     out.c[8][12] = 0.0;
     out.c[12][8] = 0.0;
-    out.c[9][9] = C_lf + C_la;
+    out.c[9][9] = p.C_lf + p.C_la;
     out.c[9][10] = 0.0;
     out.c[10][9] = 0.0;
     out.c[9][11] = 0.0;
     out.c[11][9] = 0.0;
     out.c[9][12] = 0.0;
     out.c[12][9] = 0.0;
-    out.c[10][10] = C_of + C_ef;
+    out.c[10][10] = p.C_of + p.C_ef;
     out.c[10][11] = 0.0;
     out.c[11][10] = 0.0;
     out.c[10][12] = 0.0;
     out.c[12][10] = 0.0;
-    out.c[11][11] = C_oa + C_ea;
+    out.c[11][11] = p.C_oa + p.C_ea;
     out.c[11][12] = 0.0;
     out.c[12][11] = 0.0;
-    out.c[12][12] = C_a;
-    out.k[0][0] = K_lf;
+    out.c[12][12] = p.C_a;
+    out.k[0][0] = p.K_lf;
     out.k[0][1] = 0.0;
     out.k[1][0] = 0.0;
     out.k[0][2] = 0.0;
@@ -1781,23 +1784,23 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[4][0] = 0.0;
     out.k[0][5] = 0.0;
     out.k[5][0] = 0.0;
-    out.k[0][6] = __t39;
-    out.k[6][0] = __t39;
+    out.k[0][6] = __k_y_sf_theta_f;
+    out.k[6][0] = __k_y_sf_theta_f;
     out.k[0][7] = 0.0;
     out.k[7][0] = 0.0;
-    let __k_0_8 = -__t40;
-    out.k[0][8] = __k_0_8;
-    out.k[8][0] = __k_0_8;
-    let __k_0_9 = -K_lf;
-    out.k[0][9] = __k_0_9;
-    out.k[9][0] = __k_0_9;
+    let __k_y_sf_psi_c = -__K_lf_x_f;
+    out.k[0][8] = __k_y_sf_psi_c;
+    out.k[8][0] = __k_y_sf_psi_c;
+    let __k_y_sf_y_c = -p.K_lf;
+    out.k[0][9] = __k_y_sf_y_c;
+    out.k[9][0] = __k_y_sf_y_c;
     out.k[0][10] = 0.0;
     out.k[10][0] = 0.0;
     out.k[0][11] = 0.0;
     out.k[11][0] = 0.0;
     out.k[0][12] = 0.0;
     out.k[12][0] = 0.0;
-    out.k[1][1] = K_la;
+    out.k[1][1] = p.K_la;
     out.k[1][2] = 0.0;
     out.k[2][1] = 0.0;
     out.k[1][3] = 0.0;
@@ -1808,25 +1811,25 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[5][1] = 0.0;
     out.k[1][6] = 0.0;
     out.k[6][1] = 0.0;
-    out.k[1][7] = __t42;
-    out.k[7][1] = __t42;
-    out.k[1][8] = __t43;
-    out.k[8][1] = __t43;
-    let __k_1_9 = -K_la;
-    out.k[1][9] = __k_1_9;
-    out.k[9][1] = __k_1_9;
+    out.k[1][7] = __k_y_sa_theta_a;
+    out.k[7][1] = __k_y_sa_theta_a;
+    out.k[1][8] = __K_la_x_a;
+    out.k[8][1] = __K_la_x_a;
+    let __k_y_sa_y_c = -p.K_la;
+    out.k[1][9] = __k_y_sa_y_c;
+    out.k[9][1] = __k_y_sa_y_c;
     out.k[1][10] = 0.0;
     out.k[10][1] = 0.0;
     out.k[1][11] = 0.0;
     out.k[11][1] = 0.0;
     out.k[1][12] = 0.0;
     out.k[12][1] = 0.0;
-    out.k[2][2] = K_bf;
+    out.k[2][2] = p.K_bf;
     out.k[2][3] = 0.0;
     out.k[3][2] = 0.0;
-    let __k_2_4 = -K_bf;
-    out.k[2][4] = __k_2_4;
-    out.k[4][2] = __k_2_4;
+    let __k_psi_sf_psi_bf = -p.K_bf;
+    out.k[2][4] = __k_psi_sf_psi_bf;
+    out.k[4][2] = __k_psi_sf_psi_bf;
     out.k[2][5] = 0.0;
     out.k[5][2] = 0.0;
     out.k[2][6] = 0.0;
@@ -1843,12 +1846,12 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[11][2] = 0.0;
     out.k[2][12] = 0.0;
     out.k[12][2] = 0.0;
-    out.k[3][3] = K_ba;
+    out.k[3][3] = p.K_ba;
     out.k[3][4] = 0.0;
     out.k[4][3] = 0.0;
-    let __k_3_5 = -K_ba;
-    out.k[3][5] = __k_3_5;
-    out.k[5][3] = __k_3_5;
+    let __k_psi_sa_psi_ba = -p.K_ba;
+    out.k[3][5] = __k_psi_sa_psi_ba;
+    out.k[5][3] = __k_psi_sa_psi_ba;
     out.k[3][6] = 0.0;
     out.k[6][3] = 0.0;
     out.k[3][7] = 0.0;
@@ -1863,16 +1866,16 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[11][3] = 0.0;
     out.k[3][12] = 0.0;
     out.k[12][3] = 0.0;
-    out.k[4][4] = K_bf + K_cf;
+    out.k[4][4] = p.K_bf + p.K_cf;
     out.k[4][5] = 0.0;
     out.k[5][4] = 0.0;
     out.k[4][6] = 0.0;
     out.k[6][4] = 0.0;
     out.k[4][7] = 0.0;
     out.k[7][4] = 0.0;
-    let __k_4_8 = -K_cf;
-    out.k[4][8] = __k_4_8;
-    out.k[8][4] = __k_4_8;
+    let __k_psi_bf_psi_c = -p.K_cf;
+    out.k[4][8] = __k_psi_bf_psi_c;
+    out.k[8][4] = __k_psi_bf_psi_c;
     out.k[4][9] = 0.0;
     out.k[9][4] = 0.0;
     out.k[4][10] = 0.0;
@@ -1881,14 +1884,14 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[11][4] = 0.0;
     out.k[4][12] = 0.0;
     out.k[12][4] = 0.0;
-    out.k[5][5] = K_ba + K_ca;
+    out.k[5][5] = p.K_ba + p.K_ca;
     out.k[5][6] = 0.0;
     out.k[6][5] = 0.0;
     out.k[5][7] = 0.0;
     out.k[7][5] = 0.0;
-    let __k_5_8 = -K_ca;
-    out.k[5][8] = __k_5_8;
-    out.k[8][5] = __k_5_8;
+    let __k_psi_ba_psi_c = -p.K_ca;
+    out.k[5][8] = __k_psi_ba_psi_c;
+    out.k[8][5] = __k_psi_ba_psi_c;
     out.k[5][9] = 0.0;
     out.k[9][5] = 0.0;
     out.k[5][10] = 0.0;
@@ -1897,62 +1900,63 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[11][5] = 0.0;
     out.k[5][12] = 0.0;
     out.k[12][5] = 0.0;
-    out.k[6][6] = __t44 + K_r + 0.25 * (__t45 + __t46);
-    let __k_6_7 = -K_r;
-    out.k[6][7] = __k_6_7;
-    out.k[7][6] = __k_6_7;
-    let __k_6_8 = -__t47;
-    out.k[6][8] = __k_6_8;
-    out.k[8][6] = __k_6_8;
-    let __k_6_9 = -__t39;
-    out.k[6][9] = __k_6_9;
-    out.k[9][6] = __k_6_9;
-    let __k_6_10 = 0.5 * (__t48 - __t49);
-    out.k[6][10] = __k_6_10;
-    out.k[10][6] = __k_6_10;
+    out.k[6][6] = __K_lf_h_pow2 + p.K_r + 0.25 * (__K_of_b_pow2 + __K_ef_b_pow2);
+    let __k_theta_f_theta_a = -p.K_r;
+    out.k[6][7] = __k_theta_f_theta_a;
+    out.k[7][6] = __k_theta_f_theta_a;
+    let __k_theta_f_psi_c = -__K_lf_h_x_f;
+    out.k[6][8] = __k_theta_f_psi_c;
+    out.k[8][6] = __k_theta_f_psi_c;
+    let __k_theta_f_y_c = -__k_y_sf_theta_f;
+    out.k[6][9] = __k_theta_f_y_c;
+    out.k[9][6] = __k_theta_f_y_c;
+    let __k_theta_f_z_f = 0.5 * (__K_of_b - __K_ef_b);
+    out.k[6][10] = __k_theta_f_z_f;
+    out.k[10][6] = __k_theta_f_z_f;
     out.k[6][11] = 0.0;
     out.k[11][6] = 0.0;
     out.k[6][12] = 0.0;
     out.k[12][6] = 0.0;
-    out.k[7][7] = __t50 + K_r + 0.25 * (__t51 + __t52);
-    out.k[7][8] = __t53;
-    out.k[8][7] = __t53;
-    let __k_7_9 = -__t42;
-    out.k[7][9] = __k_7_9;
-    out.k[9][7] = __k_7_9;
+    out.k[7][7] = __K_la_h_pow2 + p.K_r + 0.25 * (__K_oa_b_pow2 + __K_ea_b_pow2);
+    out.k[7][8] = __K_la_h_x_a;
+    out.k[8][7] = __K_la_h_x_a;
+    let __k_theta_a_y_c = -__k_y_sa_theta_a;
+    out.k[7][9] = __k_theta_a_y_c;
+    out.k[9][7] = __k_theta_a_y_c;
     out.k[7][10] = 0.0;
     out.k[10][7] = 0.0;
-    let __k_7_11 = 0.5 * (__t54 - __t55);
-    out.k[7][11] = __k_7_11;
-    out.k[11][7] = __k_7_11;
+    let __k_theta_a_z_a = 0.5 * (__K_oa_b - __K_ea_b);
+    out.k[7][11] = __k_theta_a_z_a;
+    out.k[11][7] = __k_theta_a_z_a;
     out.k[7][12] = 0.0;
     out.k[12][7] = 0.0;
-    out.k[8][8] = __t56 + __t57 + K_cf + K_ca + __t59 + __t61;
-    let __k_8_9 = __t40 - __t43 + __t63 - __t65;
-    out.k[8][9] = __k_8_9;
-    out.k[9][8] = __k_8_9;
+    out.k[8][8] = __K_lf_x_f_pow2 + __K_la_x_a_pow2 + p.K_cf + p.K_ca
+        + __x_df_pow2_inv_d_D_f + __x_da_pow2_inv_d_D_a;
+    let __k_psi_c_y_c = __K_lf_x_f - __K_la_x_a + __x_df_inv_d_D_f - __x_da_inv_d_D_a;
+    out.k[8][9] = __k_psi_c_y_c;
+    out.k[9][8] = __k_psi_c_y_c;
     out.k[8][10] = 0.0;
     out.k[10][8] = 0.0;
     out.k[8][11] = 0.0;
     out.k[11][8] = 0.0;
     out.k[8][12] = 0.0;
     out.k[12][8] = 0.0;
-    out.k[9][9] = K_lf + K_la + __t66 + __t67;
+    out.k[9][9] = p.K_lf + p.K_la + __inv_d_D_f + __inv_d_D_a;
     out.k[9][10] = 0.0;
     out.k[10][9] = 0.0;
     out.k[9][11] = 0.0;
     out.k[11][9] = 0.0;
     out.k[9][12] = 0.0;
     out.k[12][9] = 0.0;
-    out.k[10][10] = K_of + K_ef;
+    out.k[10][10] = p.K_of + p.K_ef;
     out.k[10][11] = 0.0;
     out.k[11][10] = 0.0;
     out.k[10][12] = 0.0;
     out.k[12][10] = 0.0;
-    out.k[11][11] = K_oa + K_ea;
+    out.k[11][11] = p.K_oa + p.K_ea;
     out.k[11][12] = 0.0;
     out.k[12][11] = 0.0;
-    out.k[12][12] = K_a;
+    out.k[12][12] = p.K_a;
     out.b0[0][0] = 0.0;
     out.b0[0][1] = 0.0;
     out.b0[0][2] = 0.0;
@@ -2009,10 +2013,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[2][5] = 0.0;
     out.b0[2][6] = 0.0;
     out.b0[2][7] = 0.0;
-    out.b0[2][8] = __t68;
-    out.b0[2][9] = -__t68;
-    out.b0[2][10] = -__t68;
-    out.b0[2][11] = __t68;
+    out.b0[2][8] = __b0_psi_sf_F9f;
+    out.b0[2][9] = -__b0_psi_sf_F9f;
+    out.b0[2][10] = -__b0_psi_sf_F9f;
+    out.b0[2][11] = __b0_psi_sf_F9f;
     out.b0[2][12] = 0.0;
     out.b0[2][13] = 0.0;
     out.b0[2][14] = 0.0;
@@ -2037,10 +2041,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[3][9] = 0.0;
     out.b0[3][10] = 0.0;
     out.b0[3][11] = 0.0;
-    out.b0[3][12] = __t68;
-    out.b0[3][13] = -__t68;
-    out.b0[3][14] = -__t68;
-    out.b0[3][15] = __t68;
+    out.b0[3][12] = __b0_psi_sf_F9f;
+    out.b0[3][13] = -__b0_psi_sf_F9f;
+    out.b0[3][14] = -__b0_psi_sf_F9f;
+    out.b0[3][15] = __b0_psi_sf_F9f;
     out.b0[3][16] = 0.0;
     out.b0[3][17] = 0.0;
     out.b0[3][18] = 0.0;
@@ -2065,10 +2069,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[4][13] = 0.0;
     out.b0[4][14] = 0.0;
     out.b0[4][15] = 0.0;
-    out.b0[4][16] = -__t69;
-    out.b0[4][17] = __t69;
-    out.b0[4][18] = __t69;
-    out.b0[4][19] = -__t69;
+    out.b0[4][16] = -__b0_psi_bf_F13f;
+    out.b0[4][17] = __b0_psi_bf_F13f;
+    out.b0[4][18] = __b0_psi_bf_F13f;
+    out.b0[4][19] = -__b0_psi_bf_F13f;
     out.b0[4][20] = 0.0;
     out.b0[4][21] = 0.0;
     out.b0[4][22] = 0.0;
@@ -2093,14 +2097,14 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[5][17] = 0.0;
     out.b0[5][18] = 0.0;
     out.b0[5][19] = 0.0;
-    out.b0[5][20] = -__t69;
-    out.b0[5][21] = __t69;
-    out.b0[5][22] = __t69;
-    out.b0[5][23] = -__t69;
-    out.b0[6][0] = __t70;
-    out.b0[6][1] = -__t71;
-    out.b0[6][2] = __t70;
-    out.b0[6][3] = -__t71;
+    out.b0[5][20] = -__b0_psi_bf_F13f;
+    out.b0[5][21] = __b0_psi_bf_F13f;
+    out.b0[5][22] = __b0_psi_bf_F13f;
+    out.b0[5][23] = -__b0_psi_bf_F13f;
+    out.b0[6][0] = __b0_theta_f_z1;
+    out.b0[6][1] = -__b0_theta_f_z2;
+    out.b0[6][2] = __b0_theta_f_z1;
+    out.b0[6][3] = -__b0_theta_f_z2;
     out.b0[6][4] = 0.0;
     out.b0[6][5] = 0.0;
     out.b0[6][6] = 0.0;
@@ -2125,10 +2129,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[7][1] = 0.0;
     out.b0[7][2] = 0.0;
     out.b0[7][3] = 0.0;
-    out.b0[7][4] = __t72;
-    out.b0[7][5] = -__t73;
-    out.b0[7][6] = __t72;
-    out.b0[7][7] = -__t73;
+    out.b0[7][4] = __b0_theta_a_z5;
+    out.b0[7][5] = -__b0_theta_a_z6;
+    out.b0[7][6] = __b0_theta_a_z5;
+    out.b0[7][7] = -__b0_theta_a_z6;
     out.b0[7][8] = 0.0;
     out.b0[7][9] = 0.0;
     out.b0[7][10] = 0.0;
@@ -2193,10 +2197,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[9][21] = 0.0;
     out.b0[9][22] = 0.0;
     out.b0[9][23] = 0.0;
-    out.b0[10][0] = __t74;
-    out.b0[10][1] = __t75;
-    out.b0[10][2] = __t74;
-    out.b0[10][3] = __t75;
+    out.b0[10][0] = __b0_z_f_z1;
+    out.b0[10][1] = __b0_z_f_z2;
+    out.b0[10][2] = __b0_z_f_z1;
+    out.b0[10][3] = __b0_z_f_z2;
     out.b0[10][4] = 0.0;
     out.b0[10][5] = 0.0;
     out.b0[10][6] = 0.0;
@@ -2221,10 +2225,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[11][1] = 0.0;
     out.b0[11][2] = 0.0;
     out.b0[11][3] = 0.0;
-    out.b0[11][4] = __t76;
-    out.b0[11][5] = __t77;
-    out.b0[11][6] = __t76;
-    out.b0[11][7] = __t77;
+    out.b0[11][4] = __b0_z_a_z5;
+    out.b0[11][5] = __b0_z_a_z6;
+    out.b0[11][6] = __b0_z_a_z5;
+    out.b0[11][7] = __b0_z_a_z6;
     out.b0[11][8] = 0.0;
     out.b0[11][9] = 0.0;
     out.b0[11][10] = 0.0;
@@ -2409,10 +2413,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b1[5][21] = 0.0;
     out.b1[5][22] = 0.0;
     out.b1[5][23] = 0.0;
-    out.b1[6][0] = __t78;
-    out.b1[6][1] = -__t79;
-    out.b1[6][2] = __t78;
-    out.b1[6][3] = -__t79;
+    out.b1[6][0] = __b1_theta_f_z1;
+    out.b1[6][1] = -__b1_theta_f_z2;
+    out.b1[6][2] = __b1_theta_f_z1;
+    out.b1[6][3] = -__b1_theta_f_z2;
     out.b1[6][4] = 0.0;
     out.b1[6][5] = 0.0;
     out.b1[6][6] = 0.0;
@@ -2437,10 +2441,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b1[7][1] = 0.0;
     out.b1[7][2] = 0.0;
     out.b1[7][3] = 0.0;
-    out.b1[7][4] = __t80;
-    out.b1[7][5] = -__t81;
-    out.b1[7][6] = __t80;
-    out.b1[7][7] = -__t81;
+    out.b1[7][4] = __b1_theta_a_z5;
+    out.b1[7][5] = -__b1_theta_a_z6;
+    out.b1[7][6] = __b1_theta_a_z5;
+    out.b1[7][7] = -__b1_theta_a_z6;
     out.b1[7][8] = 0.0;
     out.b1[7][9] = 0.0;
     out.b1[7][10] = 0.0;
@@ -2505,10 +2509,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b1[9][21] = 0.0;
     out.b1[9][22] = 0.0;
     out.b1[9][23] = 0.0;
-    out.b1[10][0] = __t82;
-    out.b1[10][1] = __t83;
-    out.b1[10][2] = __t82;
-    out.b1[10][3] = __t83;
+    out.b1[10][0] = __b1_z_f_z1;
+    out.b1[10][1] = __b1_z_f_z2;
+    out.b1[10][2] = __b1_z_f_z1;
+    out.b1[10][3] = __b1_z_f_z2;
     out.b1[10][4] = 0.0;
     out.b1[10][5] = 0.0;
     out.b1[10][6] = 0.0;
@@ -2533,10 +2537,10 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b1[11][1] = 0.0;
     out.b1[11][2] = 0.0;
     out.b1[11][3] = 0.0;
-    out.b1[11][4] = __t84;
-    out.b1[11][5] = __t85;
-    out.b1[11][6] = __t84;
-    out.b1[11][7] = __t85;
+    out.b1[11][4] = __b1_z_a_z5;
+    out.b1[11][5] = __b1_z_a_z6;
+    out.b1[11][6] = __b1_z_a_z5;
+    out.b1[11][7] = __b1_z_a_z6;
     out.b1[11][8] = 0.0;
     out.b1[11][9] = 0.0;
     out.b1[11][10] = 0.0;

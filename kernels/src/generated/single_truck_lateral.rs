@@ -113,6 +113,8 @@ pub const PARAM_DOCS: [&str; NP] = [
 pub const ASSEMBLE_OPS: usize = 38;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
 pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+/// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
 /// One three-piece truck in the horizontal plane, §3.1 of the report
 /// (FRA Freight Car Truck Design Optimization Vol. V), declared body by body:
@@ -120,10 +122,23 @@ pub const REQUIRE_RTOL: f64 = 0.000000001f64;
 /// `y_b` (the report's y_5, locked to the carbody) and the carbody yaw `psi_c`
 /// are inputs here. Deriving it must give eqs. (14), (19)+(20)+(21) and (36),
 /// which reduce to (16), (25) and (38) with m_s, J_s, J_b of (15), (22), (37).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::cmp::Eq,
+    ::core::default::Default
+)]
 pub struct Kernel;
 /// Parameter values, SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::default::Default
+)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// left side frame mass (m_1)
@@ -190,35 +205,6 @@ pub struct Params {
     /// Unit: `m`.
     pub w: f64,
 }
-/// Why a parameter set was rejected.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A mass or inertia is zero or negative.
-    NotPositive { name: &'static str, value: f64 },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-}
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::NotPositive { name, value } => {
-                write!(
-                    f,
-                    "parameter `{}` is a mass or inertia and must be positive, got {}",
-                    name, value
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
-            }
-        }
-    }
-}
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
@@ -247,11 +233,11 @@ impl Params {
         ]
     }
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
-    pub fn from_slice(v: &[f64]) -> Option<Params> {
+    pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
-            return None;
+            return ::core::option::Option::None;
         }
-        Some(Params {
+        ::core::option::Option::Some(Params {
             m1: v[0],
             m2: v[1],
             m3: v[2],
@@ -276,30 +262,30 @@ impl Params {
         })
     }
     /// The value of a parameter by name.
-    pub fn get(&self, name: &str) -> Option<f64> {
+    pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
-            "m1" => Some(self.m1),
-            "m2" => Some(self.m2),
-            "m3" => Some(self.m3),
-            "m4" => Some(self.m4),
-            "J1" => Some(self.J1),
-            "J2" => Some(self.J2),
-            "J3" => Some(self.J3),
-            "J4" => Some(self.J4),
-            "J5" => Some(self.J5),
-            "K1" => Some(self.K1),
-            "K2" => Some(self.K2),
-            "C1" => Some(self.C1),
-            "C2" => Some(self.C2),
-            "K3" => Some(self.K3),
-            "K4" => Some(self.K4),
-            "C3" => Some(self.C3),
-            "C4" => Some(self.C4),
-            "K_c" => Some(self.K_c),
-            "C_c" => Some(self.C_c),
-            "a" => Some(self.a),
-            "w" => Some(self.w),
-            _ => None,
+            "m1" => ::core::option::Option::Some(self.m1),
+            "m2" => ::core::option::Option::Some(self.m2),
+            "m3" => ::core::option::Option::Some(self.m3),
+            "m4" => ::core::option::Option::Some(self.m4),
+            "J1" => ::core::option::Option::Some(self.J1),
+            "J2" => ::core::option::Option::Some(self.J2),
+            "J3" => ::core::option::Option::Some(self.J3),
+            "J4" => ::core::option::Option::Some(self.J4),
+            "J5" => ::core::option::Option::Some(self.J5),
+            "K1" => ::core::option::Option::Some(self.K1),
+            "K2" => ::core::option::Option::Some(self.K2),
+            "C1" => ::core::option::Option::Some(self.C1),
+            "C2" => ::core::option::Option::Some(self.C2),
+            "K3" => ::core::option::Option::Some(self.K3),
+            "K4" => ::core::option::Option::Some(self.K4),
+            "C3" => ::core::option::Option::Some(self.C3),
+            "C4" => ::core::option::Option::Some(self.C4),
+            "K_c" => ::core::option::Option::Some(self.K_c),
+            "C_c" => ::core::option::Option::Some(self.C_c),
+            "a" => ::core::option::Option::Some(self.a),
+            "w" => ::core::option::Option::Some(self.w),
+            _ => ::core::option::Option::None,
         }
     }
     /// Sets a parameter by name; `false` if there is no such parameter.
@@ -392,193 +378,257 @@ impl Params {
             _ => false,
         }
     }
-    /// Rejects non-finite values, non-positive masses and inertias, and violated relations.
-    pub fn validate(&self) -> Result<(), ParamError> {
+}
+/// Why a parameter set was rejected.
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => {
+                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
+            }
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(
+                    f,
+                    "parameter `{}` divides terms of the equations and must not be zero",
+                    name
+                )
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(
+                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
+                )
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(
+                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
+                    row, col
+                )
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
+                ::core::write!(
+                    f,
+                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                    coordinate, pivot
+                )
+            }
+        }
+    }
+}
+/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks).
+#[allow(clippy::all)]
+fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
+    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
+        for i in 0..N {
+            for j in 0..N {
+                if !a[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: COORDS[j],
+                    });
+                }
+            }
+        }
+    }
+    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
+        for i in 0..N {
+            for j in 0..NU {
+                if !b[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: INPUTS[j],
+                    });
+                }
+            }
+        }
+    }
+    let mut a = x.m;
+    for k in 0..N {
+        let mut d = a[k][k];
+        for j in 0..k {
+            d -= a[k][j] * a[k][j] * a[j][j];
+        }
+        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
+        if !(d > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
+                coordinate: COORDS[k],
+                pivot: d,
+            });
+        }
+        a[k][k] = d;
+        for i in k + 1..N {
+            let mut s = a[i][k];
+            for j in 0..k {
+                s -= a[i][j] * a[k][j] * a[j][j];
+            }
+            a[i][k] = s / d;
+        }
+    }
+    ::core::result::Result::Ok(())
+}
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
         if !self.m1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m1",
                 value: self.m1,
             });
         }
         if !self.m2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m2",
                 value: self.m2,
             });
         }
         if !self.m3.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m3",
                 value: self.m3,
             });
         }
         if !self.m4.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m4",
                 value: self.m4,
             });
         }
         if !self.J1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J1",
                 value: self.J1,
             });
         }
         if !self.J2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J2",
                 value: self.J2,
             });
         }
         if !self.J3.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J3",
                 value: self.J3,
             });
         }
         if !self.J4.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J4",
                 value: self.J4,
             });
         }
         if !self.J5.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J5",
                 value: self.J5,
             });
         }
         if !self.K1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K1",
                 value: self.K1,
             });
         }
         if !self.K2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K2",
                 value: self.K2,
             });
         }
         if !self.C1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C1",
                 value: self.C1,
             });
         }
         if !self.C2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C2",
                 value: self.C2,
             });
         }
         if !self.K3.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K3",
                 value: self.K3,
             });
         }
         if !self.K4.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K4",
                 value: self.K4,
             });
         }
         if !self.C3.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C3",
                 value: self.C3,
             });
         }
         if !self.C4.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C4",
                 value: self.C4,
             });
         }
         if !self.K_c.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "K_c",
                 value: self.K_c,
             });
         }
         if !self.C_c.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "C_c",
                 value: self.C_c,
             });
         }
         if !self.a.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "a",
                 value: self.a,
             });
         }
         if !self.w.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "w",
                 value: self.w,
             });
         }
-        if self.m1 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m1",
-                value: self.m1,
-            });
-        }
-        if self.m2 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m2",
-                value: self.m2,
-            });
-        }
-        if self.m3 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m3",
-                value: self.m3,
-            });
-        }
-        if self.m4 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m4",
-                value: self.m4,
-            });
-        }
-        if self.J1 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J1",
-                value: self.J1,
-            });
-        }
-        if self.J2 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J2",
-                value: self.J2,
-            });
-        }
-        if self.J3 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J3",
-                value: self.J3,
-            });
-        }
-        if self.J4 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J4",
-                value: self.J4,
-            });
-        }
-        if self.J5 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J5",
-                value: self.J5,
-            });
-        }
-        Ok(())
+        let mut x = Matrices::zeros();
+        assemble(self, &mut x);
+        __check_assembled(&x)
     }
 }
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -603,7 +653,7 @@ impl Matrices {
         }
     }
 }
-impl Default for Matrices {
+impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
@@ -613,75 +663,51 @@ impl Default for Matrices {
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    let Params {
-        m1,
-        m2,
-        m3,
-        m4,
-        J1,
-        J2,
-        J3,
-        J4,
-        J5,
-        K1,
-        K2,
-        C1,
-        C2,
-        K3,
-        K4,
-        C3,
-        C4,
-        K_c,
-        C_c,
-        a,
-        w,
-        ..
-    } = *p;
-    let __t0 = m3 * a;
-    let __t1 = m4 * a;
-    let __a_2 = a * a;
-    let __t2 = m3 * __a_2;
-    let __t3 = m4 * __a_2;
-    let __w_2 = w * w;
-    let __t4 = m1 * __w_2;
-    let __t5 = m2 * __w_2;
-    let __t6 = C1 + C2;
-    let __t7 = C3 + C4;
-    let __t8 = K1 + K2;
-    let __t9 = K3 + K4;
-    let __t10 = 0.5 * a;
-    let __t11 = 0.5 * w;
-    out.m[0][0] = m1 + m2 + m3 + m4;
-    let __m_0_1 = 0.5 * (__t0 - __t1);
-    out.m[0][1] = __m_0_1;
-    out.m[1][0] = __m_0_1;
+    let __m3_a = p.m3 * p.a;
+    let __m4_a = p.m4 * p.a;
+    let __a_pow2 = p.a * p.a;
+    let __m3_a_pow2 = p.m3 * __a_pow2;
+    let __m4_a_pow2 = p.m4 * __a_pow2;
+    let __w_pow2 = p.w * p.w;
+    let __m1_w_pow2 = p.m1 * __w_pow2;
+    let __m2_w_pow2 = p.m2 * __w_pow2;
+    let __c_y_s_y_s = p.C1 + p.C2;
+    let __c_psi_s_psi_s = p.C3 + p.C4;
+    let __k_y_s_y_s = p.K1 + p.K2;
+    let __k_psi_s_psi_s = p.K3 + p.K4;
+    let __b0_psi_s_F9 = 0.5 * p.a;
+    let __b0_psi_b_F13 = 0.5 * p.w;
+    out.m[0][0] = p.m1 + p.m2 + p.m3 + p.m4;
+    let __m_y_s_psi_s = 0.5 * (__m3_a - __m4_a);
+    out.m[0][1] = __m_y_s_psi_s;
+    out.m[1][0] = __m_y_s_psi_s;
     out.m[0][2] = 0.0;
     out.m[2][0] = 0.0;
-    out.m[1][1] = 0.25 * (__t2 + __t3) + (J1 + J2);
+    out.m[1][1] = 0.25 * (__m3_a_pow2 + __m4_a_pow2) + (p.J1 + p.J2);
     out.m[1][2] = 0.0;
     out.m[2][1] = 0.0;
-    out.m[2][2] = 0.25 * (__t4 + __t5) + (J3 + J4 + J5);
-    out.c[0][0] = __t6;
+    out.m[2][2] = 0.25 * (__m1_w_pow2 + __m2_w_pow2) + (p.J3 + p.J4 + p.J5);
+    out.c[0][0] = __c_y_s_y_s;
     out.c[0][1] = 0.0;
     out.c[1][0] = 0.0;
     out.c[0][2] = 0.0;
     out.c[2][0] = 0.0;
-    out.c[1][1] = __t7;
-    let __c_1_2 = -__t7;
-    out.c[1][2] = __c_1_2;
-    out.c[2][1] = __c_1_2;
-    out.c[2][2] = C3 + C4 + C_c;
-    out.k[0][0] = __t8;
+    out.c[1][1] = __c_psi_s_psi_s;
+    let __c_psi_s_psi_b = -__c_psi_s_psi_s;
+    out.c[1][2] = __c_psi_s_psi_b;
+    out.c[2][1] = __c_psi_s_psi_b;
+    out.c[2][2] = p.C3 + p.C4 + p.C_c;
+    out.k[0][0] = __k_y_s_y_s;
     out.k[0][1] = 0.0;
     out.k[1][0] = 0.0;
     out.k[0][2] = 0.0;
     out.k[2][0] = 0.0;
-    out.k[1][1] = __t9;
-    let __k_1_2 = -__t9;
-    out.k[1][2] = __k_1_2;
-    out.k[2][1] = __k_1_2;
-    out.k[2][2] = K3 + K4 + K_c;
-    out.b0[0][0] = __t8;
+    out.k[1][1] = __k_psi_s_psi_s;
+    let __k_psi_s_psi_b = -__k_psi_s_psi_s;
+    out.k[1][2] = __k_psi_s_psi_b;
+    out.k[2][1] = __k_psi_s_psi_b;
+    out.k[2][2] = p.K3 + p.K4 + p.K_c;
+    out.b0[0][0] = __k_y_s_y_s;
     out.b0[0][1] = 0.0;
     out.b0[0][2] = 1.0;
     out.b0[0][3] = -1.0;
@@ -693,25 +719,25 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b0[0][9] = 0.0;
     out.b0[1][0] = 0.0;
     out.b0[1][1] = 0.0;
-    out.b0[1][2] = __t10;
-    out.b0[1][3] = -__t10;
-    out.b0[1][4] = -__t10;
-    out.b0[1][5] = __t10;
+    out.b0[1][2] = __b0_psi_s_F9;
+    out.b0[1][3] = -__b0_psi_s_F9;
+    out.b0[1][4] = -__b0_psi_s_F9;
+    out.b0[1][5] = __b0_psi_s_F9;
     out.b0[1][6] = 0.0;
     out.b0[1][7] = 0.0;
     out.b0[1][8] = 0.0;
     out.b0[1][9] = 0.0;
     out.b0[2][0] = 0.0;
-    out.b0[2][1] = K_c;
+    out.b0[2][1] = p.K_c;
     out.b0[2][2] = 0.0;
     out.b0[2][3] = 0.0;
     out.b0[2][4] = 0.0;
     out.b0[2][5] = 0.0;
-    out.b0[2][6] = -__t11;
-    out.b0[2][7] = __t11;
-    out.b0[2][8] = __t11;
-    out.b0[2][9] = -__t11;
-    out.b1[0][0] = __t6;
+    out.b0[2][6] = -__b0_psi_b_F13;
+    out.b0[2][7] = __b0_psi_b_F13;
+    out.b0[2][8] = __b0_psi_b_F13;
+    out.b0[2][9] = -__b0_psi_b_F13;
+    out.b1[0][0] = __c_y_s_y_s;
     out.b1[0][1] = 0.0;
     out.b1[0][2] = 0.0;
     out.b1[0][3] = 0.0;
@@ -732,7 +758,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.b1[1][8] = 0.0;
     out.b1[1][9] = 0.0;
     out.b1[2][0] = 0.0;
-    out.b1[2][1] = C_c;
+    out.b1[2][1] = p.C_c;
     out.b1[2][2] = 0.0;
     out.b1[2][3] = 0.0;
     out.b1[2][4] = 0.0;

@@ -39,13 +39,28 @@ pub const PARAM_DOCS: [&str; NP] = [
 pub const ASSEMBLE_OPS: usize = 4;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
 pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+/// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
 /// Two masses in a chain on a moving base: the smallest model with every element kind.
 /// Its matrices are known by hand (see tests/tests/derivation.rs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::cmp::Eq,
+    ::core::default::Default
+)]
 pub struct Kernel;
 /// Parameter values, SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::default::Default
+)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// lower mass
@@ -67,46 +82,17 @@ pub struct Params {
     /// Unit: `N*s/m`.
     pub c2: f64,
 }
-/// Why a parameter set was rejected.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A mass or inertia is zero or negative.
-    NotPositive { name: &'static str, value: f64 },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-}
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::NotPositive { name, value } => {
-                write!(
-                    f,
-                    "parameter `{}` is a mass or inertia and must be positive, got {}",
-                    name, value
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
-            }
-        }
-    }
-}
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
         [self.m1, self.m2, self.k1, self.k2, self.c1, self.c2]
     }
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
-    pub fn from_slice(v: &[f64]) -> Option<Params> {
+    pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
-            return None;
+            return ::core::option::Option::None;
         }
-        Some(Params {
+        ::core::option::Option::Some(Params {
             m1: v[0],
             m2: v[1],
             k1: v[2],
@@ -116,15 +102,15 @@ impl Params {
         })
     }
     /// The value of a parameter by name.
-    pub fn get(&self, name: &str) -> Option<f64> {
+    pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
-            "m1" => Some(self.m1),
-            "m2" => Some(self.m2),
-            "k1" => Some(self.k1),
-            "k2" => Some(self.k2),
-            "c1" => Some(self.c1),
-            "c2" => Some(self.c2),
-            _ => None,
+            "m1" => ::core::option::Option::Some(self.m1),
+            "m2" => ::core::option::Option::Some(self.m2),
+            "k1" => ::core::option::Option::Some(self.k1),
+            "k2" => ::core::option::Option::Some(self.k2),
+            "c1" => ::core::option::Option::Some(self.c1),
+            "c2" => ::core::option::Option::Some(self.c2),
+            _ => ::core::option::Option::None,
         }
     }
     /// Sets a parameter by name; `false` if there is no such parameter.
@@ -157,61 +143,167 @@ impl Params {
             _ => false,
         }
     }
-    /// Rejects non-finite values, non-positive masses and inertias, and violated relations.
-    pub fn validate(&self) -> Result<(), ParamError> {
+}
+/// Why a parameter set was rejected.
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => {
+                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
+            }
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(
+                    f,
+                    "parameter `{}` divides terms of the equations and must not be zero",
+                    name
+                )
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(
+                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
+                )
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(
+                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
+                    row, col
+                )
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
+                ::core::write!(
+                    f,
+                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                    coordinate, pivot
+                )
+            }
+        }
+    }
+}
+/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks).
+#[allow(clippy::all)]
+fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
+    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
+        for i in 0..N {
+            for j in 0..N {
+                if !a[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: COORDS[j],
+                    });
+                }
+            }
+        }
+    }
+    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
+        for i in 0..N {
+            for j in 0..NU {
+                if !b[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: INPUTS[j],
+                    });
+                }
+            }
+        }
+    }
+    let mut a = x.m;
+    for k in 0..N {
+        let mut d = a[k][k];
+        for j in 0..k {
+            d -= a[k][j] * a[k][j] * a[j][j];
+        }
+        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
+        if !(d > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
+                coordinate: COORDS[k],
+                pivot: d,
+            });
+        }
+        a[k][k] = d;
+        for i in k + 1..N {
+            let mut s = a[i][k];
+            for j in 0..k {
+                s -= a[i][j] * a[k][j] * a[j][j];
+            }
+            a[i][k] = s / d;
+        }
+    }
+    ::core::result::Result::Ok(())
+}
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
         if !self.m1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m1",
                 value: self.m1,
             });
         }
         if !self.m2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m2",
                 value: self.m2,
             });
         }
         if !self.k1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "k1",
                 value: self.k1,
             });
         }
         if !self.k2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "k2",
                 value: self.k2,
             });
         }
         if !self.c1.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "c1",
                 value: self.c1,
             });
         }
         if !self.c2.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "c2",
                 value: self.c2,
             });
         }
-        if self.m1 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m1",
-                value: self.m1,
-            });
-        }
-        if self.m2 <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m2",
-                value: self.m2,
-            });
-        }
-        Ok(())
+        let mut x = Matrices::zeros();
+        assemble(self, &mut x);
+        __check_assembled(&x)
     }
 }
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -236,7 +328,7 @@ impl Matrices {
         }
     }
 }
-impl Default for Matrices {
+impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
@@ -246,26 +338,25 @@ impl Default for Matrices {
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    let Params { m1, m2, k1, k2, c1, c2, .. } = *p;
-    out.m[0][0] = m1;
+    out.m[0][0] = p.m1;
     out.m[0][1] = 0.0;
     out.m[1][0] = 0.0;
-    out.m[1][1] = m2;
-    out.c[0][0] = c1 + c2;
-    let __c_0_1 = -c2;
-    out.c[0][1] = __c_0_1;
-    out.c[1][0] = __c_0_1;
-    out.c[1][1] = c2;
-    out.k[0][0] = k1 + k2;
-    let __k_0_1 = -k2;
-    out.k[0][1] = __k_0_1;
-    out.k[1][0] = __k_0_1;
-    out.k[1][1] = k2;
-    out.b0[0][0] = k1;
+    out.m[1][1] = p.m2;
+    out.c[0][0] = p.c1 + p.c2;
+    let __c_x1_x2 = -p.c2;
+    out.c[0][1] = __c_x1_x2;
+    out.c[1][0] = __c_x1_x2;
+    out.c[1][1] = p.c2;
+    out.k[0][0] = p.k1 + p.k2;
+    let __k_x1_x2 = -p.k2;
+    out.k[0][1] = __k_x1_x2;
+    out.k[1][0] = __k_x1_x2;
+    out.k[1][1] = p.k2;
+    out.b0[0][0] = p.k1;
     out.b0[0][1] = 0.0;
     out.b0[1][0] = 0.0;
     out.b0[1][1] = 1.0;
-    out.b1[0][0] = c1;
+    out.b1[0][0] = p.c1;
     out.b1[0][1] = 0.0;
     out.b1[1][0] = 0.0;
     out.b1[1][1] = 0.0;

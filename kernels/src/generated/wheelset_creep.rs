@@ -61,18 +61,33 @@ pub const PARAM_DOCS: [&str; NP] = [
     "axle load (gravitational stiffness W·λ/a0; set 0 to omit it)",
 ];
 /// Arithmetic operations performed by [`assemble`].
-pub const ASSEMBLE_OPS: usize = 17;
+pub const ASSEMBLE_OPS: usize = 16;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
 pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+/// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
 /// A single free wheelset on straight track with linear (Kalker) creep forces, spin
 /// neglected: the smallest hunting model. As the creep coefficients grow, its motion
 /// tends to Klingel's kinematic oscillation of wavelength 2π√(r0·a0/λ).
 /// Creep laws (../shared/DOMAIN.md): lateral −2 f22 (ẏ/V − ψ), yaw −2 f11 a0 (a0 ψ̇/V + λ y/r0).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::cmp::Eq,
+    ::core::default::Default
+)]
 pub struct Kernel;
 /// Parameter values, SI units.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq,
+    ::core::default::Default
+)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// wheelset mass
@@ -103,35 +118,6 @@ pub struct Params {
     /// Unit: `N`.
     pub W: f64,
 }
-/// Why a parameter set was rejected.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A mass or inertia is zero or negative.
-    NotPositive { name: &'static str, value: f64 },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-}
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::NotPositive { name, value } => {
-                write!(
-                    f,
-                    "parameter `{}` is a mass or inertia and must be positive, got {}",
-                    name, value
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
-            }
-        }
-    }
-}
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
@@ -148,11 +134,11 @@ impl Params {
         ]
     }
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
-    pub fn from_slice(v: &[f64]) -> Option<Params> {
+    pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
-            return None;
+            return ::core::option::Option::None;
         }
-        Some(Params {
+        ::core::option::Option::Some(Params {
             m_w: v[0],
             J_w: v[1],
             f11: v[2],
@@ -165,18 +151,18 @@ impl Params {
         })
     }
     /// The value of a parameter by name.
-    pub fn get(&self, name: &str) -> Option<f64> {
+    pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
-            "m_w" => Some(self.m_w),
-            "J_w" => Some(self.J_w),
-            "f11" => Some(self.f11),
-            "f22" => Some(self.f22),
-            "lambda" => Some(self.lambda),
-            "r0" => Some(self.r0),
-            "a0" => Some(self.a0),
-            "V" => Some(self.V),
-            "W" => Some(self.W),
-            _ => None,
+            "m_w" => ::core::option::Option::Some(self.m_w),
+            "J_w" => ::core::option::Option::Some(self.J_w),
+            "f11" => ::core::option::Option::Some(self.f11),
+            "f22" => ::core::option::Option::Some(self.f22),
+            "lambda" => ::core::option::Option::Some(self.lambda),
+            "r0" => ::core::option::Option::Some(self.r0),
+            "a0" => ::core::option::Option::Some(self.a0),
+            "V" => ::core::option::Option::Some(self.V),
+            "W" => ::core::option::Option::Some(self.W),
+            _ => ::core::option::Option::None,
         }
     }
     /// Sets a parameter by name; `false` if there is no such parameter.
@@ -221,79 +207,200 @@ impl Params {
             _ => false,
         }
     }
-    /// Rejects non-finite values, non-positive masses and inertias, and violated relations.
-    pub fn validate(&self) -> Result<(), ParamError> {
+}
+/// Why a parameter set was rejected.
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => {
+                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
+            }
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(
+                    f,
+                    "parameter `{}` divides terms of the equations and must not be zero",
+                    name
+                )
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(
+                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
+                )
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(
+                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
+                    row, col
+                )
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
+                ::core::write!(
+                    f,
+                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                    coordinate, pivot
+                )
+            }
+        }
+    }
+}
+/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks).
+#[allow(clippy::all)]
+fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
+    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
+        for i in 0..N {
+            for j in 0..N {
+                if !a[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: COORDS[j],
+                    });
+                }
+            }
+        }
+    }
+    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
+        for i in 0..N {
+            for j in 0..NU {
+                if !b[i][j].is_finite() {
+                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
+                        matrix,
+                        row: COORDS[i],
+                        col: INPUTS[j],
+                    });
+                }
+            }
+        }
+    }
+    let mut a = x.m;
+    for k in 0..N {
+        let mut d = a[k][k];
+        for j in 0..k {
+            d -= a[k][j] * a[k][j] * a[j][j];
+        }
+        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
+        if !(d > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
+                coordinate: COORDS[k],
+                pivot: d,
+            });
+        }
+        a[k][k] = d;
+        for i in k + 1..N {
+            let mut s = a[i][k];
+            for j in 0..k {
+                s -= a[i][j] * a[k][j] * a[j][j];
+            }
+            a[i][k] = s / d;
+        }
+    }
+    ::core::result::Result::Ok(())
+}
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
         if !self.m_w.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "m_w",
                 value: self.m_w,
             });
         }
         if !self.J_w.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "J_w",
                 value: self.J_w,
             });
         }
         if !self.f11.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "f11",
                 value: self.f11,
             });
         }
         if !self.f22.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "f22",
                 value: self.f22,
             });
         }
         if !self.lambda.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "lambda",
                 value: self.lambda,
             });
         }
         if !self.r0.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "r0",
                 value: self.r0,
             });
         }
         if !self.a0.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "a0",
                 value: self.a0,
             });
         }
         if !self.V.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "V",
                 value: self.V,
             });
         }
         if !self.W.is_finite() {
-            return Err(ParamError::NotFinite {
+            return ::core::result::Result::Err(ParamError::NotFinite {
                 name: "W",
                 value: self.W,
             });
         }
-        if self.m_w <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "m_w",
-                value: self.m_w,
+        if self.r0 == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor {
+                name: "r0",
             });
         }
-        if self.J_w <= 0.0 {
-            return Err(ParamError::NotPositive {
-                name: "J_w",
-                value: self.J_w,
+        if self.a0 == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor {
+                name: "a0",
             });
         }
-        Ok(())
+        if self.V == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor {
+                name: "V",
+            });
+        }
+        let mut x = Matrices::zeros();
+        assemble(self, &mut x);
+        __check_assembled(&x)
     }
 }
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    ::core::fmt::Debug,
+    ::core::clone::Clone,
+    ::core::marker::Copy,
+    ::core::cmp::PartialEq
+)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -318,7 +425,7 @@ impl Matrices {
         }
     }
 }
-impl Default for Matrices {
+impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
@@ -328,29 +435,28 @@ impl Default for Matrices {
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    let Params { m_w, J_w, f11, f22, lambda, r0, a0, V, W, .. } = *p;
-    let __inv_V = 1.0 / V;
-    let __t0 = f22 * __inv_V;
-    let __a0_2 = a0 * a0;
-    let __t1 = f11 * __a0_2;
-    let __t2 = __t1 * __inv_V;
-    let __inv_a0 = 1.0 / a0;
-    let __t3 = lambda * __inv_a0;
-    let __t4 = __t3 * W;
-    let __t5 = f11 * lambda;
-    let __inv_r0 = 1.0 / r0;
-    let __t6 = __t5 * __inv_r0;
-    let __t7 = __t6 * a0;
-    out.m[0][0] = m_w;
+    let __inv_V = 1.0 / p.V;
+    let __f22_inv_V = p.f22 * __inv_V;
+    let __a0_pow2 = p.a0 * p.a0;
+    let __f11_a0_pow2 = p.f11 * __a0_pow2;
+    let __f11_a0_pow2_inv_V = __f11_a0_pow2 * __inv_V;
+    let __inv_a0 = 1.0 / p.a0;
+    let __lambda_inv_a0 = p.lambda * __inv_a0;
+    let __lambda_inv_a0_W = __lambda_inv_a0 * p.W;
+    let __f11_lambda = p.f11 * p.lambda;
+    let __inv_r0 = 1.0 / p.r0;
+    let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
+    let __f11_lambda_inv_r0_a0 = __f11_lambda_inv_r0 * p.a0;
+    out.m[0][0] = p.m_w;
     out.m[0][1] = 0.0;
     out.m[1][0] = 0.0;
-    out.m[1][1] = J_w;
-    out.c[0][0] = 2.0 * __t0;
+    out.m[1][1] = p.J_w;
+    out.c[0][0] = 2.0 * __f22_inv_V;
     out.c[0][1] = 0.0;
     out.c[1][0] = 0.0;
-    out.c[1][1] = 2.0 * __t2;
-    out.k[0][0] = __t4;
-    out.k[0][1] = -2.0 * f22;
-    out.k[1][0] = 2.0 * __t7;
+    out.c[1][1] = 2.0 * __f11_a0_pow2_inv_V;
+    out.k[0][0] = __lambda_inv_a0_W;
+    out.k[0][1] = -2.0 * p.f22;
+    out.k[1][0] = 2.0 * __f11_lambda_inv_r0_a0;
     out.k[1][1] = 0.0;
 }
