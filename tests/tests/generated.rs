@@ -25,7 +25,8 @@ fn committed_kernels_are_current() {
             _ => stale.push(path.display().to_string()),
         }
     }
-    stale.extend(xtask::orphans(&root(), &out).unwrap().iter().map(|p| format!("{} (orphan)", p.display())));
+    let (ours, foreign) = xtask::orphans(&root(), &out).unwrap();
+    stale.extend(ours.iter().chain(&foreign).map(|p| format!("{} (orphan)", p.display())));
     assert!(stale.is_empty(), "stale generated files (run `cargo xtask gen`): {stale:?}");
 }
 

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use xtask::{Outputs, generate_all, generate_one, orphans, summary, workspace_root};
+use xtask::{MODELS_DIR, Outputs, check_targets, generate_all, generate_one, model_files, orphans, summary, workspace_root, write_all_or_nothing};
 
 const USAGE: &str = "usage:
   cargo xtask gen                          regenerate every model_spec/models/*.eom into kernels/src/generated/
@@ -14,6 +14,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("gen") => gen_cmd(&args[1..]),
         Some("check") if args.len() == 1 => check_cmd(),
+        Some("check") => Err(format!("`check` takes no arguments\n{USAGE}")),
         Some("-h" | "--help" | "help") => {
             println!("{USAGE}");
             Ok(true)
@@ -51,51 +52,60 @@ fn report_failures(out: &Outputs) -> bool {
     out.failures.is_empty()
 }
 
-fn write_if_changed(path: &Path, text: &str) -> std::io::Result<bool> {
-    if std::fs::read_to_string(path).is_ok_and(|old| old == text) {
-        return Ok(false);
-    }
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    std::fs::write(path, text)?;
-    Ok(true)
-}
-
-fn gen_cmd(args: &[String]) -> Result<bool, String> {
+/// `--name VALUE` or `--name=VALUE`; a missing value, a repeated option or an unknown
+/// argument is an error (a bare `--model` once regenerated every model and exited 0).
+fn parse_gen_args(args: &[String]) -> Result<(Option<PathBuf>, Option<PathBuf>), String> {
     let (mut model, mut out) = (None, None);
     let mut it = args.iter();
     while let Some(a) = it.next() {
-        match a.as_str() {
-            "--model" => model = it.next().map(PathBuf::from),
-            "--out" => out = it.next().map(PathBuf::from),
+        let (name, inline) = match a.split_once('=') {
+            Some((n, v)) if n.starts_with("--") => (n, Some(v.to_string())),
+            _ => (a.as_str(), None),
+        };
+        let slot = match name {
+            "--model" => &mut model,
+            "--out" => &mut out,
             other => return Err(format!("unknown argument `{other}`\n{USAGE}")),
+        };
+        let value = match inline {
+            Some(v) => v,
+            None => it.next().filter(|v| !v.starts_with("--")).cloned().ok_or_else(|| format!("{name} needs a value\n{USAGE}"))?,
+        };
+        if value.is_empty() {
+            return Err(format!("{name} needs a non-empty value\n{USAGE}"));
+        }
+        if slot.replace(PathBuf::from(value)).is_some() {
+            return Err(format!("{name} is given twice\n{USAGE}"));
         }
     }
-    match (model, out) {
+    Ok((model, out))
+}
+
+fn gen_cmd(args: &[String]) -> Result<bool, String> {
+    match parse_gen_args(args)? {
         (None, None) => gen_bundled(),
-        (Some(model), Some(out)) => {
-            let shown = model.display().to_string();
-            match generate_one(&model, &shown, &out) {
-                Ok(m) => {
-                    if !m.warnings.diagnostics.is_empty() {
-                        m.warnings.eprint();
-                    }
-                    let mut changed = false;
-                    for (path, text) in &m.files {
-                        changed |= write_if_changed(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-                    }
-                    say(&summary(&m.name, &m.stats, if changed { "written" } else { "unchanged" }));
-                    Ok(true)
-                }
-                Err(r) => {
-                    r.eprint();
-                    Ok(false)
-                }
-            }
-        }
+        (Some(model), Some(out)) => gen_user(&model, &out),
         _ => Err(format!("--model and --out go together\n{USAGE}")),
     }
+}
+
+/// One user model: both files written, or neither; never over the model or a file `gen` did not write.
+fn gen_user(model: &Path, out: &Path) -> Result<bool, String> {
+    let shown = model.display().to_string();
+    let m = match generate_one(model, &shown, out) {
+        Ok(m) => m,
+        Err(r) => {
+            r.eprint();
+            return Ok(false);
+        }
+    };
+    if !m.warnings.diagnostics.is_empty() {
+        m.warnings.eprint();
+    }
+    check_targets(&m.files, &[model]).map_err(|e| e.to_string())?;
+    let changed = write_all_or_nothing(&m.files).map_err(|e| e.to_string())?;
+    say(&summary(&m.name, &m.stats, if changed.contains(&true) { "written" } else { "unchanged" }));
+    Ok(true)
 }
 
 fn gen_bundled() -> Result<bool, String> {
@@ -106,18 +116,25 @@ fn gen_bundled() -> Result<bool, String> {
         // Write nothing while any model is malformed: the kernels stay consistent with each other.
         return Ok(false);
     }
+    let files: Vec<(PathBuf, String)> =
+        out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]).map(|(p, t)| (root.join(p), t.clone())).collect();
+    let inputs: Vec<PathBuf> = model_files(&root.join(MODELS_DIR)).unwrap_or_default();
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    check_targets(&files, &inputs).map_err(|e| e.to_string())?;
+    let changed = write_all_or_nothing(&files).map_err(|e| e.to_string())?;
+    let mut k = 0;
     for m in &out.models {
-        let mut changed = false;
-        for (path, text) in &m.files {
-            changed |= write_if_changed(&root.join(path), text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        }
-        say(&summary(&m.name, &m.stats, if changed { "written" } else { "unchanged" }));
+        let c = changed[k..k + m.files.len()].contains(&true);
+        k += m.files.len();
+        say(&summary(&m.name, &m.stats, if c { "written" } else { "unchanged" }));
     }
-    let (path, text) = &out.module;
-    write_if_changed(&root.join(path), text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    for orphan in orphans(&root, &out).map_err(|e| e.to_string())? {
+    let (ours, foreign) = orphans(&root, &out).map_err(|e| e.to_string())?;
+    for orphan in ours {
         std::fs::remove_file(root.join(&orphan)).map_err(|e| format!("cannot remove {}: {e}", orphan.display()))?;
-        say(&format!("removed {} (no model produces it)", orphan.display()));
+        say(&format!("removed {} (generated earlier; no model produces it now)", orphan.display()));
+    }
+    for f in foreign {
+        eprintln!("warning: {} is in the generated directory but was not written by `cargo xtask gen`; left alone", f.display());
     }
     Ok(true)
 }
@@ -137,7 +154,8 @@ fn check_cmd() -> Result<bool, String> {
             Err(_) => stale.push(format!("{} is missing", path.display())),
         }
     }
-    for orphan in orphans(&root, &out).map_err(|e| e.to_string())? {
+    let (ours, foreign) = orphans(&root, &out).map_err(|e| e.to_string())?;
+    for orphan in ours.iter().chain(&foreign) {
         stale.push(format!("{} is produced by no model", orphan.display()));
     }
     if stale.is_empty() {
