@@ -772,7 +772,11 @@ impl Elaborator {
         if !f.konst.is_zero() || f.terms.is_empty() {
             self.diags.push(
                 Diagnostic::error(magnitude.span, "a force magnitude must be a linear combination of inputs, coordinates and their rates")
-                    .with_label(if f.terms.is_empty() { "a constant force" } else { "has a constant part" })
+                    .with_label(match (f.terms.is_empty(), f.konst.is_zero()) {
+                        (true, true) => "identically zero",
+                        (true, false) => "a constant force",
+                        _ => "has a constant part",
+                    })
                     .with_help("declare an excitation as an `input` (e.g. `input F9f: N;`) or write a force law such as `-2*f22/V*der(y) + 2*f22*psi`; a constant force has no place in a linear model"),
             );
             ok = false;

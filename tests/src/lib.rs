@@ -1,7 +1,14 @@
 //! Shared helpers of the integration tests: the independent transcription of the
 //! report's equations ([`report`]), physically plausible parameter sets ([`plausible`])
-//! and the bundled models compiled once ([`bundled`]).
+//! and the bundled models compiled once ([`bundled`]); and the generator's own verification:
+//! random valid models ([`random_model`]), an interpreter of the emitted kernel text
+//! ([`interp`]), a reader of the equation listing ([`listing_check`]) and the check that
+//! ties them together ([`differential`]).
 
+pub mod differential;
+pub mod interp;
+pub mod listing_check;
+pub mod random_model;
 pub mod report;
 
 use kernels::generated::freight_car_13dof::Params;

@@ -1,0 +1,125 @@
+//! The differential check of one compiled model through the whole pipeline: the
+//! emitted kernel text, interpreted ([`crate::interp`]), equals the symbolic system
+//! at random parameters; the listing read back ([`crate::listing_check`]) equals it
+//! too; and the system satisfies Lagrange's equations built element by element from
+//! the energies (model_spec::energy), which never form a matrix.
+
+use crate::interp;
+use crate::listing_check::{self, State};
+use model_spec::Compiled;
+use model_spec::energy::{State as EState, energies, virtual_work};
+
+/// A small deterministic generator of test values (splitmix64).
+#[derive(Debug, Clone)]
+pub struct Values(u64);
+
+impl Values {
+    /// Values from a seed.
+    pub fn new(seed: u64) -> Values {
+        Values(seed)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// ±[0.1, 10], log-uniform in magnitude: never zero, so every division is defined.
+    pub fn param(&mut self) -> f64 {
+        let m = 10f64.powf(2.0 * self.unit() - 1.0);
+        if self.unit() < 0.25 { -m } else { m }
+    }
+
+    /// n values in [−1, 1).
+    pub fn state(&mut self, n: usize) -> Vec<f64> {
+        (0..n).map(|_| 2.0 * self.unit() - 1.0).collect()
+    }
+}
+
+/// Runs every check on `c` at parameter sets and states drawn from `seed`.
+pub fn check(c: &Compiled, seed: u64) -> Result<(), String> {
+    let g = codegen::generate(c, "random.eom");
+    let model = &c.model;
+    let (n, nu) = (model.coords.len(), model.inputs.len());
+    let mut v = Values::new(seed);
+    for _ in 0..2 {
+        let p: Vec<f64> = model.params.iter().map(|_| v.param()).collect();
+        let lookup = |name: &str| model.param_index(name).map(|i| p[i]);
+        let a = interp::assemble(&g.kernel, &lookup)?;
+        let names = |s: &[model_spec::Symbol]| s.iter().map(|x| x.name.clone()).collect::<Vec<_>>();
+        if a.coords != names(&model.coords) || a.inputs != names(&model.inputs) || a.params != names(&model.params) {
+            return Err(format!("the kernel's COORDS/INPUTS/PARAMS differ from the model: {:?} {:?} {:?}", a.coords, a.inputs, a.params));
+        }
+        kernel_equals_symbolic(c, &a, &p)?;
+        let s = State { q: [v.state(n), v.state(n), v.state(n)], u: [v.state(nu), v.state(nu)] };
+        listing_check::check(c, &g.listing, &p, &s).map_err(|e| format!("listing: {e}"))?;
+        lagrange(c, &a, &p, &s, &v.state(n))?;
+    }
+    Ok(())
+}
+
+/// Every entry within 1e-12 of the term scale Σ|q·monomial| of the symbolic entry.
+fn kernel_equals_symbolic(c: &Compiled, a: &interp::Assembled, p: &[f64]) -> Result<(), String> {
+    let sys = &c.system;
+    let names = c.model.param_names();
+    for (k, m) in [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1].into_iter().enumerate() {
+        for i in 0..m.rows() {
+            for j in 0..m.cols() {
+                let e = m.get(i, j);
+                let (want, scale, got) = (e.eval(p), e.eval_abs(p), a.matrices[k][i * m.cols() + j]);
+                // NaN on either side fails too.
+                let close = (got - want).abs() <= 1e-12 * scale;
+                if !close {
+                    return Err(format!(
+                        "kernel {}[{i}][{j}] = {got}, symbolic {want} ({}) at {p:?}",
+                        interp::FIELDS[k],
+                        e.display(&names)
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn mat_vec(m: &[f64], cols: usize, x: &[f64], i: usize) -> f64 {
+    (0..cols).map(|j| m[i * cols + j] * x[j]).sum()
+}
+
+/// δqᵀ(M q̈ + C q̇ + K q − B0 u − B1 u̇) = δT + δV + δD − δW, each variation taken from the
+/// element-wise energies by central differences, exact for quadratic forms.
+fn lagrange(c: &Compiled, a: &interp::Assembled, p: &[f64], s: &State, dq: &[f64]) -> Result<(), String> {
+    let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
+    let [m, cm, k, b0, b1] = &a.matrices;
+    let residual: Vec<f64> = (0..n)
+        .map(|i| {
+            mat_vec(m, n, &s.q[2], i) + mat_vec(cm, n, &s.q[1], i) + mat_vec(k, n, &s.q[0], i)
+                - mat_vec(b0, nu, &s.u[0], i)
+                - mat_vec(b1, nu, &s.u[1], i)
+        })
+        .collect();
+    let lhs: f64 = dq.iter().zip(&residual).map(|(d, r)| d * r).sum();
+    let shift = |x: &[f64], sign: f64| x.iter().zip(dq).map(|(a, d)| a + sign * d).collect::<Vec<f64>>();
+    let e = |q: &[f64], qd: &[f64]| energies(&c.model, p, EState { q, qd, u: &s.u[0], ud: &s.u[1] });
+    let (qp, qm) = (shift(&s.q[0], 1.0), shift(&s.q[0], -1.0));
+    let (vp, vm) = (shift(&s.q[1], 1.0), shift(&s.q[1], -1.0));
+    let (ap, am) = (shift(&s.q[2], 1.0), shift(&s.q[2], -1.0));
+    let d_t = (e(&s.q[0], &ap).kinetic - e(&s.q[0], &am).kinetic) / 2.0;
+    let d_v = (e(&qp, &s.q[1]).potential - e(&qm, &s.q[1]).potential) / 2.0;
+    let d_d = (e(&s.q[0], &vp).dissipation - e(&s.q[0], &vm).dissipation) / 2.0;
+    let d_w = virtual_work(&c.model, p, EState { q: &s.q[0], qd: &s.q[1], u: &s.u[0], ud: &s.u[1] }, dq);
+    let rhs = d_t + d_v + d_d - d_w;
+    let scale = d_t.abs()
+        + d_v.abs()
+        + d_d.abs()
+        + d_w.abs()
+        + [e(&s.q[0], &ap).kinetic, e(&qp, &s.q[1]).potential, e(&s.q[0], &vp).dissipation].iter().map(|x| x.abs()).sum::<f64>();
+    if (lhs - rhs).abs() > 1e-9 * scale.max(1e-300) {
+        return Err(format!("Lagrange's equations fail: δqᵀ·residual = {lhs}, from the energies {rhs} (δT {d_t}, δV {d_v}, δD {d_d}, δW {d_w})"));
+    }
+    Ok(())
+}

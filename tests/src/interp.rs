@@ -1,0 +1,259 @@
+//! An interpreter of the emitted kernel *text*, independent of codegen's plan.
+//!
+//! The generated file is parsed with syn (whose expression parser has Rust's precedence
+//! and associativity) and its `assemble` is executed statement by statement: `let`
+//! bindings with Rust's shadowing (also `let Params { a, .. } = *p;`), writes
+//! `out.<matrix>[i][j] = …`, and arithmetic on f64 literals, locals and `p.<field>`
+//! reads, in Rust's evaluation order. Anything
+//! else in `assemble` is an error, so a construct the interpreter does not know cannot
+//! be skipped silently. What it computes is what rustc's code computes, bit for bit (no
+//! fused multiply–add: Rust does not contract), which the compile test confirms.
+
+use std::collections::HashMap;
+use syn::{BinOp, Expr, Item, Lit, Pat, Stmt, UnOp};
+
+/// The matrices an interpreted `assemble` wrote, row-major, with the names the file declares.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assembled {
+    /// `COORDS` of the file.
+    pub coords: Vec<String>,
+    /// `INPUTS` of the file.
+    pub inputs: Vec<String>,
+    /// `PARAMS` of the file.
+    pub params: Vec<String>,
+    /// M, C, K (N×N) and B0, B1 (N×NU), in that order.
+    pub matrices: [Vec<f64>; 5],
+}
+
+/// Field names of `Matrices`, in the order of [`Assembled::matrices`].
+pub const FIELDS: [&str; 5] = ["m", "c", "k", "b0", "b1"];
+
+/// Runs `assemble` of the kernel source `text` with parameter values looked up by name.
+pub fn assemble(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Assembled, String> {
+    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let coords = string_array(&file, "COORDS")?;
+    let inputs = string_array(&file, "INPUTS")?;
+    let params = string_array(&file, "PARAMS")?;
+    let f = file
+        .items
+        .iter()
+        .find_map(|i| match i {
+            Item::Fn(f) if f.sig.ident == "assemble" => Some(f),
+            _ => None,
+        })
+        .ok_or("no `fn assemble`")?;
+    let (n, nu) = (coords.len(), inputs.len());
+    let sizes = [n * n, n * n, n * n, n * nu, n * nu];
+    let mut out: [Vec<f64>; 5] = sizes.map(|s| vec![f64::NAN; s]);
+    let mut written: [Vec<bool>; 5] = sizes.map(|s| vec![false; s]);
+    let mut env: HashMap<String, f64> = HashMap::new();
+    for stmt in &f.block.stmts {
+        match stmt {
+            Stmt::Local(local) if matches!(local.pat, Pat::Struct(_)) => destructure(local, &file, &mut env, param)?,
+            Stmt::Local(local) => {
+                let Pat::Ident(pi) = &local.pat else { return Err(format!("unsupported pattern in `let`: {}", quote(&local.pat))) };
+                if pi.by_ref.is_some() || pi.mutability.is_some() || pi.subpat.is_some() {
+                    return Err(format!("unsupported binding `{}`", pi.ident));
+                }
+                let init = local.init.as_ref().ok_or_else(|| format!("`let {}` without a value", pi.ident))?;
+                if init.diverge.is_some() {
+                    return Err("`let … else` in assemble".into());
+                }
+                let v = eval(&init.expr, &env, param)?;
+                // A later `let` of the same name shadows the earlier one from here on.
+                env.insert(pi.ident.to_string(), v);
+            }
+            Stmt::Expr(Expr::Assign(a), Some(_)) => {
+                if env.contains_key("out") {
+                    return Err("`out` is shadowed by a local binding".into());
+                }
+                let (field, i, j) = target(&a.left)?;
+                let which = FIELDS.iter().position(|f| *f == field).ok_or_else(|| format!("write to unknown matrix `{field}`"))?;
+                let cols = if which < 3 { n } else { nu };
+                if i >= n || j >= cols {
+                    return Err(format!("write out of bounds: out.{field}[{i}][{j}] of a {n}×{cols} matrix"));
+                }
+                out[which][i * cols + j] = eval(&a.right, &env, param)?;
+                written[which][i * cols + j] = true;
+            }
+            other => return Err(format!("unsupported statement in assemble: {}", quote(other))),
+        }
+    }
+    for (k, w) in written.iter().enumerate() {
+        if let Some(e) = w.iter().position(|w| !w) {
+            let cols = if k < 3 { n } else { nu };
+            return Err(format!("assemble never writes out.{}[{}][{}]", FIELDS[k], e / cols, e % cols));
+        }
+    }
+    Ok(Assembled { coords, inputs, params, matrices: out })
+}
+
+/// The tokens of a syntax node, for messages.
+fn quote(t: &impl quote::ToTokens) -> String {
+    t.to_token_stream().to_string()
+}
+
+/// `let Params { a, b, .. } = *p;`: binds each field to a local of its name, as Rust
+/// does, except that a name which is a constant, unit struct or enum variant in scope
+/// makes Rust read the field pattern as a constant pattern, not a binding: an error.
+fn destructure(local: &syn::Local, file: &syn::File, env: &mut HashMap<String, f64>, param: &dyn Fn(&str) -> Option<f64>) -> Result<(), String> {
+    let Pat::Struct(ps) = &local.pat else { return Err("not a struct pattern".into()) };
+    let init = local.init.as_ref().ok_or("destructuring without a value")?;
+    if quote(&init.expr) != "* p" || !ps.path.is_ident("Params") {
+        return Err(format!("unsupported destructuring {}", quote(local)));
+    }
+    let in_scope = |n: &str| {
+        ["None", "Some", "Ok", "Err"].contains(&n)
+            || file.items.iter().any(|i| match i {
+                Item::Const(c) => c.ident == n,
+                Item::Static(s) => s.ident == n,
+                Item::Struct(s) => s.ident == n && matches!(s.fields, syn::Fields::Unit),
+                _ => false,
+            })
+    };
+    for f in &ps.fields {
+        let syn::Member::Named(name) = &f.member else { return Err("tuple field in a pattern".into()) };
+        let Pat::Ident(pi) = &*f.pat else { return Err(format!("unsupported field pattern {}", quote(f))) };
+        let (field, local) = (name.to_string(), pi.ident.to_string());
+        if in_scope(&local) {
+            return Err(format!("`{local}` in `let Params {{ .. }}` is a constant pattern in Rust, not a binding"));
+        }
+        env.insert(local, param(&field).ok_or_else(|| format!("`{field}` is not a parameter"))?);
+    }
+    Ok(())
+}
+
+/// `pub const NAME: [&str; _] = ["a", "b"];`
+fn string_array(file: &syn::File, name: &str) -> Result<Vec<String>, String> {
+    let c = file
+        .items
+        .iter()
+        .find_map(|i| match i {
+            Item::Const(c) if c.ident == name => Some(c),
+            _ => None,
+        })
+        .ok_or_else(|| format!("no `const {name}`"))?;
+    let Expr::Array(a) = &*c.expr else { return Err(format!("`{name}` is not an array literal")) };
+    a.elems
+        .iter()
+        .map(|e| match e {
+            Expr::Lit(l) => match &l.lit {
+                Lit::Str(s) => Ok(s.value()),
+                _ => Err(format!("`{name}` holds a non-string")),
+            },
+            _ => Err(format!("`{name}` holds a non-literal")),
+        })
+        .collect()
+}
+
+/// `out.<field>[i][j]`
+fn target(e: &Expr) -> Result<(String, usize, usize), String> {
+    let bad = || format!("unsupported assignment target {}", quote(e));
+    let Expr::Index(outer) = e else { return Err(bad()) };
+    let Expr::Index(inner) = &*outer.expr else { return Err(bad()) };
+    let Expr::Field(f) = &*inner.expr else { return Err(bad()) };
+    let Expr::Path(base) = &*f.base else { return Err(bad()) };
+    if !base.path.is_ident("out") {
+        return Err(bad());
+    }
+    let syn::Member::Named(field) = &f.member else { return Err(bad()) };
+    Ok((field.to_string(), index(&inner.index).ok_or_else(bad)?, index(&outer.index).ok_or_else(bad)?))
+}
+
+fn index(e: &Expr) -> Option<usize> {
+    match e {
+        Expr::Lit(l) => match &l.lit {
+            Lit::Int(i) if i.suffix().is_empty() => i.base10_parse().ok(),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+fn eval(e: &Expr, env: &HashMap<String, f64>, param: &dyn Fn(&str) -> Option<f64>) -> Result<f64, String> {
+    Ok(match e {
+        Expr::Lit(l) => match &l.lit {
+            Lit::Float(f) if f.suffix().is_empty() || f.suffix() == "f64" => f.base10_parse::<f64>().map_err(|e| e.to_string())?,
+            Lit::Int(i) if i.suffix().is_empty() || i.suffix() == "f64" => i.base10_parse::<f64>().map_err(|e| e.to_string())?,
+            other => return Err(format!("unsupported literal {}", quote(other))),
+        },
+        Expr::Path(p) => {
+            let id = p.path.get_ident().ok_or_else(|| format!("unsupported path {}", quote(p)))?.to_string();
+            *env.get(&id).ok_or_else(|| format!("`{id}` is read before any `let` binds it"))?
+        }
+        Expr::Field(f) => {
+            let Expr::Path(base) = &*f.base else { return Err(format!("unsupported field read {}", quote(f))) };
+            let syn::Member::Named(name) = &f.member else { return Err(format!("unsupported field read {}", quote(f))) };
+            if !base.path.is_ident("p") {
+                return Err(format!("field read from `{}`, not the parameters `p`", quote(base)));
+            }
+            if env.contains_key("p") {
+                return Err("`p` is shadowed by a local binding".into());
+            }
+            let name = name.to_string();
+            param(&name).ok_or_else(|| format!("`p.{name}` is not a parameter"))?
+        }
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => -eval(&u.expr, env, param)?,
+        Expr::Paren(p) => eval(&p.expr, env, param)?,
+        Expr::Group(g) => eval(&g.expr, env, param)?,
+        Expr::Binary(b) => {
+            let (l, r) = (eval(&b.left, env, param)?, eval(&b.right, env, param)?);
+            match b.op {
+                BinOp::Add(_) => l + r,
+                BinOp::Sub(_) => l - r,
+                BinOp::Mul(_) => l * r,
+                BinOp::Div(_) => l / r,
+                _ => return Err(format!("unsupported operator in {}", quote(b))),
+            }
+        }
+        other => return Err(format!("unsupported expression {}", quote(other))),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "pub const COORDS: [&str; N] = [\"x\", \"y\"]; pub const INPUTS: [&str; NU] = []; pub const PARAMS: [&str; NP] = [\"a\", \"b\"];";
+
+    fn run(body: &str) -> Result<Assembled, String> {
+        let text = format!("{HEAD} pub fn assemble(p: &Params, out: &mut Matrices) {{ {body} }}");
+        assemble(&text, &|n| match n {
+            "a" => Some(2.0),
+            "b" => Some(3.0),
+            _ => None,
+        })
+    }
+
+    fn all_written(extra: &str) -> String {
+        let mut s = String::from(extra);
+        for f in ["m", "c", "k"] {
+            for i in 0..2 {
+                for j in 0..2 {
+                    if !extra.contains(&format!("out.{f}[{i}][{j}] =")) {
+                        s.push_str(&format!("out.{f}[{i}][{j}] = 0.0;"));
+                    }
+                }
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn precedence_and_shadowing_are_rusts() {
+        let r = run(&all_written("let t = p.a; let t = t * 2.0; out.m[0][0] = -(p.a + p.b); out.m[0][1] = -p.a + p.b; out.m[1][0] = t - p.b * 2.0; out.m[1][1] = p.a - p.b - p.a / p.b / 2.0;")).unwrap();
+        assert_eq!(r.matrices[0], vec![-5.0, 1.0, -2.0, 2.0 - 3.0 - 2.0 / 3.0 / 2.0]);
+        assert_eq!(r.coords, vec!["x", "y"]);
+    }
+
+    #[test]
+    fn unknown_constructs_and_missing_writes_are_errors() {
+        assert!(run(&all_written("out.m[0][0] = f(p.a);")).unwrap_err().contains("unsupported expression"));
+        assert!(run(&all_written("out.m[0][0] = q.a;")).unwrap_err().contains("not the parameters"));
+        assert!(run(&all_written("out.m[0][0] = p.z;")).unwrap_err().contains("not a parameter"));
+        assert!(run(&all_written("out.m[0][0] = t;")).unwrap_err().contains("read before"));
+        assert!(run(&all_written("out.m[2][0] = 1.0;")).unwrap_err().contains("out of bounds"));
+        assert!(run("out.m[0][0] = 1.0;").unwrap_err().contains("never writes"));
+        assert!(run(&all_written("if true { out.m[0][0] = 1.0; }")).unwrap_err().contains("unsupported statement"));
+    }
+}

@@ -1,0 +1,307 @@
+//! Reads the equation listing back and evaluates it: the reviewer's view must equal
+//! the kernel. Its rows (`x1: m1·ẍ1 + k1·(x1 − u) = F`) are evaluated at a random
+//! state and compared with the same row of M q̈ + C q̇ + K q − B0 u − B1 u̇; its
+//! non-zero entries (`K[x1, x2] = -k2`) must be exactly the non-zero entries of the
+//! system, each with its value. The parser and the dotted-name convention are written
+//! here from the listing's documented form, not taken from codegen.
+
+use model_spec::Compiled;
+use std::collections::HashMap;
+
+/// Greek names the listing writes as letters (prefix followed by `_`, or the whole name).
+const GREEK: &[(&str, &str)] = &[
+    ("alpha", "α"),
+    ("beta", "β"),
+    ("gamma", "γ"),
+    ("delta", "δ"),
+    ("theta", "θ"),
+    ("lambda", "λ"),
+    ("phi", "φ"),
+    ("psi", "ψ"),
+    ("omega", "ω"),
+];
+
+/// How the listing shows a coordinate or input with `dots` time derivatives.
+fn shown(name: &str, dots: usize) -> String {
+    let marks = ["", "\u{307}", "\u{308}"][dots.min(2)];
+    for (g, letter) in GREEK {
+        if name == *g || name.strip_prefix(g).is_some_and(|r| r.starts_with('_')) {
+            return format!("{letter}{marks}{}", &name[g.len()..]);
+        }
+    }
+    let mut chars = name.chars();
+    let first = chars.next().map(String::from).unwrap_or_default();
+    format!("{first}{marks}{}", chars.as_str())
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Tok {
+    Num(f64),
+    Name(String),
+    Op(char),
+}
+
+fn is_mark(c: char) -> bool {
+    ('\u{300}'..='\u{36f}').contains(&c)
+}
+
+fn tokens(text: &str) -> Result<Vec<Tok>, String> {
+    let mut out = Vec::new();
+    let cs: Vec<char> = text.chars().collect();
+    let mut i = 0;
+    while i < cs.len() {
+        let c = cs[i];
+        if c.is_whitespace() {
+            i += 1;
+        } else if c.is_ascii_digit() {
+            let start = i;
+            while i < cs.len() && (cs[i].is_ascii_digit() || cs[i] == '.') {
+                i += 1;
+            }
+            let s: String = cs[start..i].iter().collect();
+            out.push(Tok::Num(s.parse().map_err(|_| format!("bad number `{s}`"))?));
+        } else if c.is_alphabetic() || c == '_' {
+            let start = i;
+            while i < cs.len() && (cs[i].is_alphanumeric() || cs[i] == '_' || is_mark(cs[i])) {
+                i += 1;
+            }
+            out.push(Tok::Name(cs[start..i].iter().collect()));
+        } else {
+            let op = match c {
+                '−' => '-',
+                '·' => '*',
+                '+' | '-' | '*' | '/' | '^' | '(' | ')' => c,
+                _ => return Err(format!("unexpected character `{c}` in `{text}`")),
+            };
+            out.push(Tok::Op(op));
+            i += 1;
+        }
+    }
+    Ok(out)
+}
+
+struct Parser<'a> {
+    toks: Vec<Tok>,
+    pos: usize,
+    lookup: &'a dyn Fn(&str) -> Option<f64>,
+}
+
+impl Parser<'_> {
+    fn peek_op(&self, op: char) -> bool {
+        self.toks.get(self.pos) == Some(&Tok::Op(op))
+    }
+
+    fn expr(&mut self) -> Result<f64, String> {
+        let mut v = self.term()?;
+        loop {
+            if self.peek_op('+') {
+                self.pos += 1;
+                v += self.term()?;
+            } else if self.peek_op('-') {
+                self.pos += 1;
+                v -= self.term()?;
+            } else {
+                return Ok(v);
+            }
+        }
+    }
+
+    fn term(&mut self) -> Result<f64, String> {
+        let mut v = self.unary()?;
+        loop {
+            if self.peek_op('*') {
+                self.pos += 1;
+                v *= self.unary()?;
+            } else if self.peek_op('/') {
+                self.pos += 1;
+                v /= self.unary()?;
+            } else {
+                return Ok(v);
+            }
+        }
+    }
+
+    fn unary(&mut self) -> Result<f64, String> {
+        if self.peek_op('-') {
+            self.pos += 1;
+            return Ok(-self.unary()?);
+        }
+        let base = self.atom()?;
+        if self.peek_op('^') {
+            self.pos += 1;
+            let neg = self.peek_op('-');
+            if neg {
+                self.pos += 1;
+            }
+            let Some(Tok::Num(e)) = self.toks.get(self.pos).cloned() else { return Err("exponent expected after `^`".into()) };
+            self.pos += 1;
+            return Ok(base.powi(if neg { -(e as i32) } else { e as i32 }));
+        }
+        Ok(base)
+    }
+
+    fn atom(&mut self) -> Result<f64, String> {
+        let t = self.toks.get(self.pos).cloned().ok_or("unexpected end of expression")?;
+        self.pos += 1;
+        match t {
+            Tok::Num(x) => Ok(x),
+            Tok::Name(n) => (self.lookup)(&n).ok_or_else(|| format!("unknown name `{n}` in the listing")),
+            Tok::Op('(') => {
+                let v = self.expr()?;
+                if !self.peek_op(')') {
+                    return Err("`)` expected".into());
+                }
+                self.pos += 1;
+                Ok(v)
+            }
+            Tok::Op(c) => Err(format!("unexpected `{c}`")),
+        }
+    }
+}
+
+/// Evaluates one expression of the listing, names resolved by `lookup`.
+pub fn eval(text: &str, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<f64, String> {
+    let mut p = Parser { toks: tokens(text)?, pos: 0, lookup };
+    let v = p.expr()?;
+    if p.pos != p.toks.len() {
+        return Err(format!("trailing tokens in `{text}`"));
+    }
+    Ok(v)
+}
+
+/// A state at which the rows are evaluated.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// q, q̇, q̈ (each N).
+    pub q: [Vec<f64>; 3],
+    /// u, u̇ (each NU).
+    pub u: [Vec<f64>; 2],
+}
+
+/// The lines of a `## title` section.
+fn section<'a>(listing: &'a str, title: &str) -> impl Iterator<Item = &'a str> {
+    listing.lines().skip_while(move |l| !l.starts_with(&format!("## {title}"))).skip(1).take_while(|l| !l.starts_with("## "))
+}
+
+/// Checks the listing's rows and non-zero entries against the symbolic system at
+/// parameter values `p` (indexed like the model's parameters) and state `s`.
+pub fn check(c: &Compiled, listing: &str, p: &[f64], s: &State) -> Result<(), String> {
+    let model = &c.model;
+    let mut names: HashMap<String, f64> = HashMap::new();
+    let mut bind = |k: String, v: f64| -> Result<(), String> {
+        if names.insert(k.clone(), v).is_some() { Err(format!("the listing name `{k}` stands for two things")) } else { Ok(()) }
+    };
+    for (i, sym) in model.params.iter().enumerate() {
+        bind(sym.name.clone(), p[i])?;
+    }
+    for (i, sym) in model.coords.iter().enumerate() {
+        for d in 0..3 {
+            bind(shown(&sym.name, d), s.q[d][i])?;
+        }
+    }
+    for (j, sym) in model.inputs.iter().enumerate() {
+        for d in 0..2 {
+            bind(shown(&sym.name, d), s.u[d][j])?;
+        }
+    }
+    let lookup = |n: &str| names.get(n).copied();
+    check_rows(c, listing, p, s, &lookup)?;
+    check_entries(c, listing, p)
+}
+
+fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<(), String> {
+    let model = &c.model;
+    let (n, nu) = (model.coords.len(), model.inputs.len());
+    let mats = [&c.system.m, &c.system.c, &c.system.k].map(|m| m.eval(p));
+    let [b0, b1] = [&c.system.b0, &c.system.b1].map(|m| m.eval(p));
+    let mut seen = vec![false; n];
+    for line in section(listing, "Rows").filter(|l| !l.trim().is_empty()) {
+        let (label, eq) = line.split_once(": ").ok_or_else(|| format!("row without a label: {line}"))?;
+        let i = model.coord_index(label).ok_or_else(|| format!("row of unknown coordinate `{label}`"))?;
+        if std::mem::replace(&mut seen[i], true) {
+            return Err(format!("row `{label}` appears twice"));
+        }
+        let (lhs, rhs) = eq.split_once(" = ").ok_or_else(|| format!("row without `=`: {line}"))?;
+        let got = eval(lhs, lookup)? - eval(rhs, lookup)?;
+        // Row i of M q̈ + C q̇ + K q − B0 u − B1 u̇, and the scale of its terms.
+        let (mut want, mut scale) = (0.0, 0.0);
+        for (m, x) in [(&mats[0], &s.q[2]), (&mats[1], &s.q[1]), (&mats[2], &s.q[0])] {
+            for j in 0..n {
+                want += m[i * n + j] * x[j];
+                scale += (m[i * n + j] * x[j]).abs();
+            }
+        }
+        for (b, x) in [(&b0, &s.u[0]), (&b1, &s.u[1])] {
+            for j in 0..nu {
+                want -= b[i * nu + j] * x[j];
+                scale += (b[i * nu + j] * x[j]).abs();
+            }
+        }
+        if (got - want).abs() > 1e-9 * scale.max(1e-300) {
+            return Err(format!("row `{label}` evaluates to {got}, the system's row to {want}\n{line}"));
+        }
+    }
+    match seen.iter().position(|s| !s) {
+        Some(i) => Err(format!("no row for `{}`", model.coords[i].name)),
+        None => Ok(()),
+    }
+}
+
+fn check_entries(c: &Compiled, listing: &str, p: &[f64]) -> Result<(), String> {
+    let model = &c.model;
+    let by_name = |n: &str| model.param_index(n).map(|i| p[i]);
+    let mats = [("M", &c.system.m, false), ("C", &c.system.c, false), ("K", &c.system.k, false), ("B0", &c.system.b0, true), ("B1", &c.system.b1, true)];
+    let mut listed: HashMap<(usize, usize, usize), ()> = HashMap::new();
+    for line in section(listing, "Non-zero entries").filter(|l| l.contains("] = ")) {
+        let (head, value) = line.split_once(" = ").ok_or_else(|| format!("bad entry line {line}"))?;
+        let (label, idx) = head.split_once('[').ok_or_else(|| format!("bad entry line {line}"))?;
+        let (row, col) = idx.trim_end_matches(']').split_once(", ").ok_or_else(|| format!("bad entry line {line}"))?;
+        let which = mats.iter().position(|m| m.0 == label).ok_or_else(|| format!("unknown matrix in {line}"))?;
+        let (_, m, inputs) = mats[which];
+        let i = model.coord_index(row).ok_or_else(|| format!("unknown row in {line}"))?;
+        let j = if inputs { model.input_index(col) } else { model.coord_index(col) }.ok_or_else(|| format!("unknown column in {line}"))?;
+        if listed.insert((which, i, j), ()).is_some() {
+            return Err(format!("entry listed twice: {line}"));
+        }
+        let e = m.get(i, j);
+        if e.is_zero() {
+            return Err(format!("a zero entry is listed: {line}"));
+        }
+        let got = eval(value, &by_name)?;
+        let (want, scale) = (e.eval(p), e.eval_abs(p));
+        if (got - want).abs() > 1e-12 * scale {
+            return Err(format!("{line}: evaluates to {got}, the entry is {want}"));
+        }
+    }
+    for (which, (label, m, inputs)) in mats.iter().enumerate() {
+        for i in 0..m.rows() {
+            for j in 0..m.cols() {
+                if !m.get(i, j).is_zero() && !listed.contains_key(&(which, i, j)) {
+                    let col = if *inputs { &model.inputs[j].name } else { &model.coords[j].name };
+                    return Err(format!("non-zero entry {label}[{}, {col}] is not listed", model.coords[i].name));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_precedence() {
+        assert_eq!(shown("psi_c", 1), "ψ\u{307}_c");
+        assert_eq!(shown("x1", 2), "x\u{308}1");
+        assert_eq!(shown("psis", 0), "psis");
+        let v = |n: &str| match n {
+            "a" => Some(2.0),
+            "ψ\u{307}_c" => Some(3.0),
+            _ => None,
+        };
+        assert_eq!(eval("−a^2/4·ψ̇_c + (a − 1)·2", &v), Ok(-3.0 + 2.0));
+        assert_eq!(eval("a/(4*a) - 2*a^-1", &v), Ok(0.25 - 1.0));
+        assert!(eval("a +", &v).is_err() && eval("b", &v).is_err() && eval("a a", &v).is_err());
+    }
+}

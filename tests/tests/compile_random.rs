@@ -1,0 +1,128 @@
+//! Random models compiled by rustc: 64 fixed-seed models and the reproductions from
+//! the issue are emitted as modules of one scratch crate (`#![deny(warnings)]`), built
+//! with cargo, and run. Each module's `assemble` must equal the interpreter's result
+//! bit for bit and the symbolic system to 1e-12 of the term scale, and its `Params`
+//! API (`from_slice`, `to_array`, `get`, `set`, `validate`) must work by name. This
+//! catches what an interpreter cannot: names, types, hygiene and warnings.
+
+use eom_tests::differential::Values;
+use eom_tests::interp;
+use eom_tests::random_model::{REPRODUCTIONS, seeded_model};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::Command;
+
+/// Number of seeded random models.
+const SEEDED: u64 = 64;
+
+struct Case {
+    compiled: model_spec::Compiled,
+    kernel: String,
+    values: Vec<f64>,
+}
+
+fn cases() -> Vec<Case> {
+    let texts: Vec<String> = (0..SEEDED).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).collect();
+    texts
+        .iter()
+        .enumerate()
+        .map(|(k, text)| {
+            let compiled = model_spec::compile("random.eom", text).unwrap_or_else(|r| panic!("model {k} rejected:\n{text}\n{r}"));
+            let kernel = codegen::generate(&compiled, &format!("random model {k}")).kernel;
+            let mut v = Values::new(k as u64);
+            let values = compiled.model.params.iter().map(|_| v.param()).collect();
+            Case { compiled, kernel, values }
+        })
+        .collect()
+}
+
+fn f64_lit(x: f64) -> String {
+    format!("f64::from_bits({:#018x})", x.to_bits())
+}
+
+/// The scratch crate: one module per case, and a main that prints every entry's bits.
+fn write_crate(dir: &Path, cases: &[Case]) {
+    std::fs::create_dir_all(dir.join("src")).unwrap();
+    std::fs::write(
+        dir.join("Cargo.toml"),
+        "[package]\nname = \"random_kernels\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n[workspace]\n",
+    )
+    .unwrap();
+    let mut lib = String::from("#![deny(warnings)]\n#![no_std]\n");
+    let mut main = String::from("#![deny(warnings)]\nuse random_kernels::*;\n\nfn dump(m: &[f64]) {\n    for v in m {\n        print!(\"{:016x} \", v.to_bits());\n    }\n    println!();\n}\n\nfn main() {\n");
+    for (k, c) in cases.iter().enumerate() {
+        std::fs::write(dir.join(format!("src/k{k}.rs")), &c.kernel).unwrap();
+        let _ = writeln!(lib, "pub mod k{k};");
+        let vals: Vec<String> = c.values.iter().map(|&x| f64_lit(x)).collect();
+        let _ = write!(
+            main,
+            "    {{
+        let v: [f64; k{k}::NP] = [{vals}];
+        let p = k{k}::Params::from_slice(&v).unwrap();
+        assert!(k{k}::Params::from_slice(&v[..v.len().saturating_sub(1)]).is_none() || v.is_empty());
+        assert_eq!(p.to_array(), v);
+        for (i, name) in k{k}::PARAMS.iter().enumerate() {{
+            assert_eq!(p.get(name), Some(v[i]), \"get {{name}}\");
+            let mut q = p;
+            assert!(q.set(name, 0.5) && q.get(name) == Some(0.5), \"set {{name}}\");
+        }}
+        assert!(p.get(\"__not_a_parameter\").is_none());
+        let mut out = k{k}::Matrices::zeros();
+        k{k}::assemble(&p, &mut out);
+        println!(\"model {k} {{}}\", match p.validate() {{ Ok(()) => \"valid\".to_string(), Err(e) => e.to_string().replace(' ', \"_\") }});
+        dump(out.m.as_flattened());
+        dump(out.c.as_flattened());
+        dump(out.k.as_flattened());
+        dump(out.b0.as_flattened());
+        dump(out.b1.as_flattened());
+    }}
+",
+            vals = vals.join(", ")
+        );
+    }
+    main.push_str("}\n");
+    std::fs::write(dir.join("src/lib.rs"), lib).unwrap();
+    std::fs::write(dir.join("src/main.rs"), main).unwrap();
+}
+
+fn parse_bits(line: &str) -> Vec<f64> {
+    line.split_whitespace().map(|h| f64::from_bits(u64::from_str_radix(h, 16).unwrap())).collect()
+}
+
+#[test]
+fn random_kernels_compile_without_warnings_and_compute_their_equations() {
+    let root = xtask::workspace_root();
+    let dir = root.join("target/nested/random_kernels");
+    let _ = std::fs::remove_dir_all(dir.join("src"));
+    let cases = cases();
+    write_crate(&dir, &cases);
+    let out = Command::new(env!("CARGO"))
+        .current_dir(&dir)
+        .args(["run", "--offline", "--quiet", "--target-dir"])
+        .arg(root.join("target/nested"))
+        .env("CARGO_TERM_COLOR", "never")
+        .output()
+        .expect("cargo runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the scratch crate of random kernels failed:\n{stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let mut lines = stdout.lines();
+    for (k, c) in cases.iter().enumerate() {
+        let head = lines.next().unwrap_or_default();
+        assert!(head.starts_with(&format!("model {k} ")), "output out of step at model {k}: {head}");
+        let compiled: [Vec<f64>; 5] = std::array::from_fn(|_| parse_bits(lines.next().unwrap_or_default()));
+        let model = &c.compiled.model;
+        let lookup = |n: &str| model.param_index(n).map(|i| c.values[i]);
+        let interpreted = interp::assemble(&c.kernel, &lookup).unwrap_or_else(|e| panic!("model {k}: {e}"));
+        for (w, (got, sym)) in compiled.iter().zip([&c.compiled.system.m, &c.compiled.system.c, &c.compiled.system.k, &c.compiled.system.b0, &c.compiled.system.b1]).enumerate() {
+            assert_eq!(got.len(), sym.rows() * sym.cols(), "model {k} {}", interp::FIELDS[w]);
+            for (e, &g) in got.iter().enumerate() {
+                let i = interpreted.matrices[w][e];
+                assert!(g.to_bits() == i.to_bits(), "model {k} {}[{e}]: rustc {g}, interpreter {i}", interp::FIELDS[w]);
+                let p = sym.get(e / sym.cols(), e % sym.cols());
+                let (want, scale) = (p.eval(&c.values), p.eval_abs(&c.values));
+                assert!((g - want).abs() <= 1e-12 * scale, "model {k} {}[{e}] = {g}, symbolic {want}", interp::FIELDS[w]);
+            }
+        }
+    }
+}
