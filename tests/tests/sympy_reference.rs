@@ -45,7 +45,7 @@ fn compare_text(text: &str, v: &Value) -> Result<(), String> {
     let value = |n: &str| params.get(n).and_then(Value::as_f64);
     let kernel = codegen::generate(&c, &format!("tests/sympy/models/{name}.eom")).kernel;
     let a = eom_tests::interp::assemble(&kernel, &value)?;
-    let (coords, inputs) = (names(&v, "coordinates"), names(&v, "inputs"));
+    let (coords, inputs) = (names(v, "coordinates"), names(v, "inputs"));
     let row = |i: usize| model.coord_index(&coords[i]).ok_or_else(|| format!("{name}: no coordinate {}", coords[i]));
     let col_input = |j: usize| model.input_index(&inputs[j]).ok_or_else(|| format!("{name}: no input {}", inputs[j]));
     if coords.len() != model.coords.len() || inputs.len() != model.inputs.len() {
@@ -53,7 +53,7 @@ fn compare_text(text: &str, v: &Value) -> Result<(), String> {
     }
     let (n, nu) = (model.coords.len(), model.inputs.len());
     for (k, key) in ["M", "C", "K", "B0", "B1"].iter().enumerate() {
-        let want = matrix(&v, key);
+        let want = matrix(v, key);
         let scale = want.iter().flatten().fold(0.0f64, |s, x| s.max(x.abs())).max(1.0);
         for (i, r) in want.iter().enumerate() {
             for (j, &w) in r.iter().enumerate() {
