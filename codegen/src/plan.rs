@@ -329,25 +329,25 @@ impl<'a> Plan<'a> {
                 None => groups.push((key, vec![(q.is_negative(), m, mag)])),
             }
         }
-        let mut out: Option<Expr> = None;
+        let mut out = Chain::default();
         for (key, terms) in groups {
             if key.is_zero() {
                 let (neg, _, mag) = terms[0];
-                out = Some(combine(out, neg, Expr::Lit(mag)));
+                out.push(self, neg, Expr::Lit(mag));
                 continue;
             }
             // Inner signed sum, oriented so that its first term is positive.
             let flip = terms[0].0;
-            let mut inner: Option<Expr> = None;
+            let mut inner = Chain::default();
             for (neg, m, _) in &terms {
                 let v = self.monomial(m);
-                inner = Some(combine(inner, *neg != flip, v));
+                inner.push(self, *neg != flip, v);
             }
-            let inner = inner.unwrap_or(Expr::Lit(Rational::ZERO));
+            let inner = inner.expr();
             let group = if key.is_one() { inner } else { Expr::bin(Op::Mul, Expr::Lit(key), inner) };
-            out = Some(combine(out, flip, group));
+            out.push(self, flip, group);
         }
-        out.unwrap_or(Expr::Lit(Rational::ZERO))
+        out.expr()
     }
 
     /// The expression assigned for an entry; `wish` names its temporary if it is shared.
@@ -369,6 +369,36 @@ impl<'a> Plan<'a> {
             return self.sum(p);
         };
         if negated { Expr::negate(value) } else { value }
+    }
+}
+
+/// Longest chain of `+`/`-` in one expression. A longer sum continues from a temporary
+/// that holds its first part: the additions happen in the same order, so the value is
+/// bitwise the same, while the expression trees (and syn's and prettyplease's recursion
+/// over them) stay shallow for sums of thousands of terms.
+const MAX_CHAIN: usize = 32;
+
+/// A sum being built left to right.
+#[derive(Debug, Default)]
+struct Chain {
+    acc: Option<Expr>,
+    len: usize,
+}
+
+impl Chain {
+    fn push(&mut self, plan: &mut Plan<'_>, negative: bool, t: Expr) {
+        if self.len == MAX_CHAIN
+            && let Some(a) = self.acc.take()
+        {
+            self.acc = Some(Expr::Temp(plan.bind("__sum", a)));
+            self.len = 1;
+        }
+        self.acc = Some(combine(self.acc.take(), negative, t));
+        self.len += 1;
+    }
+
+    fn expr(self) -> Expr {
+        self.acc.unwrap_or(Expr::Lit(Rational::ZERO))
     }
 }
 
@@ -399,33 +429,49 @@ fn canonical_sign(p: &Poly) -> Poly {
     }
 }
 
-/// The tree of `p` without sharing: `Σ ±q·Π pᵢ^eᵢ` with powers as repeated products and
-/// negative powers as divisions (for `validate`, which runs once per parameter set).
+/// The tree of `p` without sharing: `Σ ±q·Π pᵢ^eᵢ` as products and one division per term
+/// (for `validate`, which runs once per parameter set). Sums and products longer than
+/// [`MAX_CHAIN`] are balanced trees, so depth grows with the logarithm of their length.
 pub fn inline(p: &Poly) -> Expr {
-    let mut out: Option<Expr> = None;
-    for (m, q) in p.terms() {
-        let mag = abs(q);
-        let mut t: Option<Expr> = (!mag.is_one() || m.is_one()).then_some(Expr::Lit(mag));
-        let mut divisors = Vec::new();
-        for &(s, e) in m.factors() {
-            for _ in 0..e.unsigned_abs() {
-                if e > 0 {
-                    t = Some(match t {
-                        Some(t) => Expr::bin(Op::Mul, t, Expr::Param(s)),
-                        None => Expr::Param(s),
-                    });
-                } else {
-                    divisors.push(s);
-                }
-            }
-        }
-        let mut t = t.unwrap_or(Expr::Lit(Rational::ONE));
-        for d in divisors {
-            t = Expr::bin(Op::Div, t, Expr::Param(d));
-        }
-        out = Some(combine(out, q.is_negative(), t));
+    let terms: Vec<(bool, Expr)> = p.terms().map(|(m, q)| (q.is_negative(), inline_term(abs(q), m))).collect();
+    signed_sum(terms).map_or(Expr::Lit(Rational::ZERO), |(neg, e)| if neg { Expr::negate(e) } else { e })
+}
+
+/// `±(a ± b …)` of signed terms: the sign of the whole and its magnitude, left to right
+/// up to [`MAX_CHAIN`] terms, as two balanced halves beyond.
+fn signed_sum(mut terms: Vec<(bool, Expr)>) -> Option<(bool, Expr)> {
+    if terms.len() > MAX_CHAIN {
+        let right = terms.split_off(terms.len() / 2);
+        let ((ln, l), (rn, r)) = (signed_sum(terms)?, signed_sum(right)?);
+        // ±l ± r = sign(l)·(l ± r), the inner sign being the product of the two.
+        return Some((ln, Expr::bin(if ln == rn { Op::Add } else { Op::Sub }, l, r)));
     }
-    out.unwrap_or(Expr::Lit(Rational::ZERO))
+    let mut it = terms.into_iter();
+    let (first_neg, first) = it.next()?;
+    Some((first_neg, it.fold(first, |acc, (neg, t)| Expr::bin(if neg == first_neg { Op::Add } else { Op::Sub }, acc, t))))
+}
+
+/// A product of factors, left to right up to [`MAX_CHAIN`], as balanced halves beyond.
+fn product(mut factors: Vec<Expr>) -> Option<Expr> {
+    if factors.len() > MAX_CHAIN {
+        let right = factors.split_off(factors.len() / 2);
+        return Some(Expr::bin(Op::Mul, product(factors)?, product(right)?));
+    }
+    factors.into_iter().reduce(|a, b| Expr::bin(Op::Mul, a, b))
+}
+
+fn inline_term(mag: Rational, m: &Monomial) -> Expr {
+    let mut top: Vec<Expr> = if !mag.is_one() || m.is_one() { vec![Expr::Lit(mag)] } else { Vec::new() };
+    let mut bottom: Vec<Expr> = Vec::new();
+    for &(s, e) in m.factors() {
+        let side = if e > 0 { &mut top } else { &mut bottom };
+        side.extend(std::iter::repeat_n(Expr::Param(s), e.unsigned_abs() as usize));
+    }
+    let top = product(top).unwrap_or(Expr::Lit(Rational::ONE));
+    match product(bottom) {
+        Some(b) => Expr::bin(Op::Div, top, b),
+        None => top,
+    }
 }
 
 #[cfg(test)]

@@ -113,13 +113,31 @@ fn lagrange(c: &Compiled, a: &interp::Assembled, p: &[f64], s: &State, dq: &[f64
     let d_d = (e(&s.q[0], &vp).dissipation - e(&s.q[0], &vm).dissipation) / 2.0;
     let d_w = virtual_work(&c.model, p, EState { q: &s.q[0], qd: &s.q[1], u: &s.u[0], ud: &s.u[1] }, dq);
     let rhs = d_t + d_v + d_d - d_w;
-    let scale = d_t.abs()
-        + d_v.abs()
-        + d_d.abs()
-        + d_w.abs()
-        + [e(&s.q[0], &ap).kinetic, e(&qp, &s.q[1]).potential, e(&s.q[0], &vp).dissipation].iter().map(|x| x.abs()).sum::<f64>();
-    if (lhs - rhs).abs() > 1e-9 * scale.max(1e-300) {
+    if (lhs - rhs).abs() > 1e-9 * energy_scale(c, p, s, dq).max(1e-300) {
         return Err(format!("Lagrange's equations fail: δqᵀ·residual = {lhs}, from the energies {rhs} (δT {d_t}, δV {d_v}, δD {d_d}, δW {d_w})"));
     }
     Ok(())
+}
+
+/// Σ over elements of |coefficient|·|Δ|² (and |F|·|Δ| for forces) with every polynomial
+/// and state value taken by magnitude: the scale of the rounding error of any of the
+/// energies above, however much their terms cancel.
+fn energy_scale(c: &Compiled, p: &[f64], s: &State, dq: &[f64]) -> f64 {
+    let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
+    let q: Vec<f64> = (0..n).map(|i| s.q.iter().map(|v| v[i].abs()).sum::<f64>() + dq[i].abs()).collect();
+    let u: Vec<f64> = (0..nu).map(|j| s.u.iter().map(|v| v[j].abs()).sum::<f64>()).collect();
+    let lin = |terms: &[(usize, model_spec::Poly)], x: &[f64]| terms.iter().map(|(i, k)| k.eval_abs(p) * x[*i]).sum::<f64>();
+    c.model
+        .elements
+        .iter()
+        .map(|e| {
+            let delta = lin(&e.delta.coords, &q) + lin(&e.delta.inputs, &u);
+            match &e.kind {
+                model_spec::ElementKind::Force(f) => {
+                    (lin(&f.coords, &q) + lin(&f.coord_rates, &q) + lin(&f.inputs, &u) + lin(&f.input_rates, &u)) * delta
+                }
+                _ => e.coef.eval_abs(p) * delta * delta,
+            }
+        })
+        .sum()
 }

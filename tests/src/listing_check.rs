@@ -214,6 +214,10 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
     let (n, nu) = (model.coords.len(), model.inputs.len());
     let mats = [&c.system.m, &c.system.c, &c.system.k].map(|m| m.eval(p));
     let [b0, b1] = [&c.system.b0, &c.system.b1].map(|m| m.eval(p));
+    // Scales: Σ|term| of each entry, so that cancellation inside an entry is allowed for.
+    let abs = |m: &model_spec::Matrix| (0..m.rows() * m.cols()).map(|e| m.get(e / m.cols(), e % m.cols()).eval_abs(p)).collect::<Vec<f64>>();
+    let mats_abs = [&c.system.m, &c.system.c, &c.system.k].map(abs);
+    let [b0_abs, b1_abs] = [&c.system.b0, &c.system.b1].map(abs);
     let mut seen = vec![false; n];
     for line in section(listing, "Rows").filter(|l| !l.trim().is_empty()) {
         let (label, eq) = line.split_once(": ").ok_or_else(|| format!("row without a label: {line}"))?;
@@ -225,20 +229,20 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
         let got = eval(lhs, lookup)? - eval(rhs, lookup)?;
         // Row i of M q̈ + C q̇ + K q − B0 u − B1 u̇, and the scale of its terms.
         let (mut want, mut scale) = (0.0, 0.0);
-        for (m, x) in [(&mats[0], &s.q[2]), (&mats[1], &s.q[1]), (&mats[2], &s.q[0])] {
+        for ((m, ma), x) in [((&mats[0], &mats_abs[0]), &s.q[2]), ((&mats[1], &mats_abs[1]), &s.q[1]), ((&mats[2], &mats_abs[2]), &s.q[0])] {
             for j in 0..n {
                 want += m[i * n + j] * x[j];
-                scale += (m[i * n + j] * x[j]).abs();
+                scale += ma[i * n + j] * x[j].abs();
             }
         }
-        for (b, x) in [(&b0, &s.u[0]), (&b1, &s.u[1])] {
+        for ((b, ba), x) in [((&b0, &b0_abs), &s.u[0]), ((&b1, &b1_abs), &s.u[1])] {
             for j in 0..nu {
                 want -= b[i * nu + j] * x[j];
-                scale += (b[i * nu + j] * x[j]).abs();
+                scale += ba[i * nu + j] * x[j].abs();
             }
         }
         if (got - want).abs() > 1e-9 * scale.max(1e-300) {
-            return Err(format!("row `{label}` evaluates to {got}, the system's row to {want}\n{line}"));
+            return Err(format!("row `{label}` evaluates to {got}, the system's row to {want}\n{}", shorten(line)));
         }
     }
     match seen.iter().position(|s| !s) {
@@ -270,7 +274,7 @@ fn check_entries(c: &Compiled, listing: &str, p: &[f64]) -> Result<(), String> {
         let got = eval(value, &by_name)?;
         let (want, scale) = (e.eval(p), e.eval_abs(p));
         if (got - want).abs() > 1e-12 * scale {
-            return Err(format!("{line}: evaluates to {got}, the entry is {want}"));
+            return Err(format!("{}: evaluates to {got}, the entry is {want}", shorten(line)));
         }
     }
     for (which, (label, m, inputs)) in mats.iter().enumerate() {
@@ -284,6 +288,11 @@ fn check_entries(c: &Compiled, listing: &str, p: &[f64]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// A line cut to 300 characters for a message.
+fn shorten(line: &str) -> String {
+    if line.chars().count() <= 300 { line.to_string() } else { format!("{}…", line.chars().take(300).collect::<String>()) }
 }
 
 #[cfg(test)]

@@ -57,3 +57,21 @@ fn upright_pendulum_chains() {
         check_text(&s, n).unwrap_or_else(|e| panic!("{e}"));
     }
 }
+
+/// Entries and relations of thousands of terms stay shallow: the kernel, syn, prettyplease
+/// and the interpreter all run on a test thread's 2 MiB stack.
+#[test]
+fn entries_of_thousands_of_terms() {
+    // (a + … + h)^7 expands to 3,432 terms with many equal coefficients.
+    let big = "model big { param m: kg; param k: N/m; param a: 1; param b: 1; param c: 1; param d: 1; param e: 1; param f: 1;
+        param g: 1; param h: 1; param l1: m; param l2: m; coord x: m; coord y: m; mass m on x; mass m on y;
+        spring k*(a + b + c + d + e + f + g + h)^7 on x - y; require (l1 + l2)^7 == (l1 + l2)^6*l1 + (l1 + l2)^6*l2 + l1^7 - l1^7; }";
+    let c = model_spec::compile("big.eom", big).unwrap_or_else(|r| panic!("{r}"));
+    assert_eq!(c.system.k.get(0, 1).len(), 3432);
+    differential::check(&c, 3).unwrap();
+    // 3,000 parameters summed in one coefficient.
+    let decls: String = (0..3000).map(|i| format!("param p{i}: kg; ")).collect();
+    let sum: Vec<String> = (0..3000).map(|i| format!("p{i}")).collect();
+    let wide = format!("model wide {{ {decls} coord x: m; mass {} on x; }}", sum.join(" + "));
+    check_text(&wide, 4).unwrap();
+}
