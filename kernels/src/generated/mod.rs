@@ -2,16 +2,22 @@
 //! The generated kernels, one module per `model_spec/models/*.eom`.
 
 #[rustfmt::skip]
+#[allow(non_snake_case)]
 pub mod freight_car_13dof;
 #[rustfmt::skip]
+#[allow(non_snake_case)]
 pub mod freight_car_13dof_creep;
 #[rustfmt::skip]
+#[allow(non_snake_case)]
 pub mod rigid_truck_creep;
 #[rustfmt::skip]
+#[allow(non_snake_case)]
 pub mod single_truck_lateral;
 #[rustfmt::skip]
+#[allow(non_snake_case)]
 pub mod two_mass_chain;
 #[rustfmt::skip]
+#[allow(non_snake_case)]
 pub mod wheelset_creep;
 
 crate::impl_model!(freight_car_13dof);
