@@ -27,3 +27,23 @@ fn hostile_model_through_the_macro_equals_its_equations() {
     assert_eq!(p.get("None"), Some(p.None));
     assert_eq!(hostile::Params { out: 1.0, ..p }.out, 1.0);
 }
+
+mod inertia {
+    eom_macros::include_model!("models/products_of_inertia.eom");
+}
+
+/// Only M positive definite is required: a negative product of inertia and a zero
+/// inertia parameter are valid; an indefinite M is named at the coordinate where LDLᵀ fails.
+#[test]
+fn validate_requires_positive_definite_mass_not_positive_parameters() {
+    let p = inertia::Params { I_xx: 9.2, I_zz: 2.8, I_xz: -0.6, J_extra: 0.0, k_phi: 1.0, k_delta: 1.0 };
+    assert_eq!(p.validate(), Ok(()));
+    let mut m = inertia::Matrices::zeros();
+    inertia::assemble(&p, &mut m);
+    assert_eq!(m.m, [[9.2, -0.6], [-0.6, 2.8]]);
+    // |I_xz| beyond √(I_xx·I_zz) ≈ 5.08: M indefinite, found at the second pivot.
+    let bad = inertia::Params { I_xz: -6.0, ..p };
+    assert!(matches!(bad.validate(), Err(inertia::ParamError::MassNotPositiveDefinite { coordinate: "delta", pivot }) if pivot < 0.0));
+    let singular = inertia::Params { I_xz: (9.2f64 * 2.8).sqrt(), ..p };
+    assert!(matches!(singular.validate(), Err(inertia::ParamError::MassNotPositiveDefinite { coordinate: "delta", .. })));
+}
