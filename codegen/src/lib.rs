@@ -90,3 +90,25 @@ pub fn generated_mod(models: &[String]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comment_text_cannot_end_its_comment() {
+        assert_eq!(comment_text("a\tb ψ̇ — ½"), "a\tb ψ̇ — ½");
+        assert_eq!(comment_text("x\npub fn f() {}"), "x\\u{a}pub fn f() {}");
+        assert_eq!(comment_text("cr\r"), "cr\\u{d}");
+        assert_eq!(comment_text("\u{202e}\u{2066}\u{2028}\u{0}"), "\\u{202e}\\u{2066}\\u{2028}\\u{0}");
+    }
+
+    #[test]
+    fn a_hostile_source_path_stays_in_the_header_comment() {
+        let c = model_spec::compile("m.eom", "model m { param a: kg; coord x: m; mass a on x; }").unwrap();
+        let g = generate(&c, "dir\npub fn injected() {}\n//");
+        let code: Vec<&str> = g.kernel.lines().filter(|l| !l.trim_start().starts_with("//")).collect();
+        assert!(!code.iter().any(|l| l.contains("injected")), "{}", g.kernel);
+        assert!(g.kernel.lines().next().unwrap().contains("dir\\u{a}pub fn injected() {}\\u{a}//"));
+    }
+}
