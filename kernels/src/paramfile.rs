@@ -86,22 +86,17 @@ fn type_name(v: &toml::Value) -> String {
     }
 }
 
-fn edit_distance(a: &str, b: &str) -> usize {
-    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            cur.push((prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1));
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// An unknown key, with the closest known name (edit distance ≤ 2) as a suggestion.
+/// An unknown key, with the closest known name (edit distance ≤ 2) as a suggestion; a key
+/// whose length differs from every name's by more than 2 is not compared at all.
 fn unknown_key(path: &str, key: &str, known: &[&str]) -> ParamFileError {
-    let suggestion = known.iter().map(|p| (edit_distance(p, key), *p)).filter(|(d, _)| *d <= 2).min().map(|(_, p)| p.to_string());
+    let len = key.chars().count();
+    let suggestion = known
+        .iter()
+        .filter(|p| p.chars().count().abs_diff(len) <= 2)
+        .map(|p| (strsim::levenshtein(p, key), *p))
+        .filter(|(d, _)| *d <= 2)
+        .min()
+        .map(|(_, p)| p.to_string());
     ParamFileError::UnknownKey { path: path.into(), key: key.into(), suggestion }
 }
 
