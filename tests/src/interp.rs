@@ -29,7 +29,15 @@ pub struct Assembled {
 pub const FIELDS: [&str; 5] = ["m", "c", "k", "b0", "b1"];
 
 /// Runs `assemble` of the kernel source `text` with parameter values looked up by name.
-pub fn assemble(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Assembled, String> {
+///
+/// The text is parsed on a short-lived thread: proc-macro2 (with span locations) keeps
+/// every parsed source in a per-thread map, which would grow without bound in a fuzzer
+/// or a long test run that interprets thousands of kernels on one thread.
+pub fn assemble(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<Assembled, String> {
+    std::thread::scope(|s| s.spawn(|| assemble_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+}
+
+fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Assembled, String> {
     let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
     let coords = string_array(&file, "COORDS")?;
     let inputs = string_array(&file, "INPUTS")?;
