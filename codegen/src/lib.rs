@@ -8,7 +8,6 @@ mod listing;
 mod plan;
 
 pub use kernel::{MASS_PIVOT_RTOL, REQUIRE_RTOL, Stats};
-pub use plan::{Expr, Op};
 pub use listing::listing;
 use model_spec::Compiled;
 

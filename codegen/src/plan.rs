@@ -74,12 +74,6 @@ pub struct Printer<'a> {
     pub temps: &'a [Ident],
 }
 
-impl std::fmt::Debug for Printer<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Printer").field("temps", &self.temps.len()).finish_non_exhaustive()
-    }
-}
-
 impl Expr {
     /// `a op b`, written so that `a + (−b)` is `a − b` and `a − (−b)` is `a + b`
     /// (identical in IEEE arithmetic, where subtraction is addition of the negation).
@@ -91,13 +85,14 @@ impl Expr {
         }
     }
 
-    /// `−e`, with `−(−e)` = `e`, negated constants folded and `−(q·x)` = `(−q)·x` (all
-    /// exact in IEEE arithmetic, where negation only flips the sign bit).
+    /// `−e`, with `−(−e)` = `e`, negated constants folded and `−(a·b)` = `(−a)·b`,
+    /// `−(a/b)` = `(−a)/b` (all exact in IEEE arithmetic, where negation only flips the
+    /// sign bit and rounding is symmetric), so `−(2·x)` prints as `-2.0 * x`.
     pub fn negate(e: Expr) -> Expr {
         match e {
             Expr::Neg(inner) => *inner,
             Expr::Lit(q) => Expr::Lit(q.checked_neg().unwrap_or(q)),
-            Expr::Bin(op @ (Op::Mul | Op::Div), a, b) if matches!(*a, Expr::Lit(_)) => Expr::Bin(op, Box::new(Expr::negate(*a)), b),
+            Expr::Bin(op @ (Op::Mul | Op::Div), a, b) => Expr::Bin(op, Box::new(Expr::negate(*a)), b),
             e => Expr::Neg(Box::new(e)),
         }
     }
@@ -503,6 +498,11 @@ mod tests {
         assert_eq!(print(&Expr::Neg(Box::new(Expr::Neg(Box::new(p(0)))))), "- (- a)");
         assert_eq!(print(&Expr::bin(Op::Add, p(0), Expr::negate(p(1)))), "a - b");
         assert_eq!(print(&Expr::bin(Op::Sub, p(0), Expr::negate(sum))), "a + (a + b)");
+        // Literals: a negative one binds like a prefix minus, a positive one like an atom.
+        assert_eq!(print(&Expr::Neg(Box::new(Expr::Lit(Rational::int(-2))))), "- (- 2.0)");
+        assert_eq!(print(&Expr::Neg(Box::new(Expr::Lit(Rational::int(2))))), "- 2.0");
+        assert_eq!(print(&Expr::negate(Expr::bin(Op::Mul, p(0), p(1)))), "- a * b");
+        assert_eq!(print(&Expr::negate(Expr::bin(Op::Div, Expr::Lit(Rational::int(3)), p(1)))), "- 3.0 / b");
     }
 
     #[test]
