@@ -505,6 +505,46 @@ mod tests {
         assert_eq!(print(&Expr::negate(Expr::bin(Op::Div, Expr::Lit(Rational::int(3)), p(1)))), "- 3.0 / b");
     }
 
+    /// The `let`s and the expression a plan emits for `p` over parameters `names`.
+    fn emitted(names: &[&str], p: &Poly) -> String {
+        let names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        let mut plan = Plan::new(&names, [p]);
+        let e = plan.entry(p, "__entry");
+        let temps = plan.temps().to_vec();
+        let param = |s: u32| {
+            let id = format_ident!("{}", names[s as usize]);
+            quote!(#id)
+        };
+        let pr = Printer { param: &param, temps: &temps };
+        let mut out: Vec<String> = plan.lets().iter().map(|(k, v)| format!("{} = {}", temps[*k], v.tokens(&pr))).collect();
+        out.push(e.tokens(&pr).to_string());
+        out.join("; ")
+    }
+
+    #[test]
+    fn powers_by_square_and_multiply() {
+        let a = Poly::symbol(0);
+        assert_eq!(emitted(&["a"], &a.pow(3).unwrap()), "__a_pow2 = a * a; __a_pow3 = __a_pow2 * a; __a_pow3");
+        assert_eq!(emitted(&["a"], &a.pow(4).unwrap()), "__a_pow2 = a * a; __a_pow4 = __a_pow2 * __a_pow2; __a_pow4");
+        assert_eq!(
+            emitted(&["a"], &a.pow(-3).unwrap()),
+            "__inv_a = 1.0 / a; __inv_a_pow2 = __inv_a * __inv_a; __inv_a_pow3 = __inv_a_pow2 * __inv_a; __inv_a_pow3"
+        );
+        assert_eq!(emitted(&["a"], &a.pow(-1).unwrap()), "__inv_a = 1.0 / a; __inv_a");
+    }
+
+    #[test]
+    fn products_share_prefixes_and_long_names_are_shortened() {
+        let (a, b) = (Poly::symbol(0), Poly::symbol(1));
+        let ab2 = a.mul(&b.pow(2).unwrap()).unwrap().scale(Rational::int(3)).unwrap();
+        assert_eq!(emitted(&["a", "b"], &ab2), "__b_pow2 = b * b; __a_b_pow2 = a * __b_pow2; 3.0 * __a_b_pow2");
+        // "__" + 19 + "_" + 18 = 40 characters: kept; one more: `__prod`.
+        let (n19, n18) = ("a".repeat(19), "b".repeat(18));
+        assert_eq!(emitted(&[&n19, &n18], &a.mul(&b).unwrap()), format!("__{n19}_{n18} = {n19} * {n18}; __{n19}_{n18}"));
+        let n19b = "b".repeat(19);
+        assert_eq!(emitted(&[&n19, &n19b], &a.mul(&b).unwrap()), format!("__prod = {n19} * {n19b}; __prod"));
+    }
+
     #[test]
     fn fresh_names_never_repeat() {
         let mut n = Names::default();
