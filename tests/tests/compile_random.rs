@@ -69,7 +69,12 @@ fn write_crate(dir: &Path, cases: &[Case]) {
         assert!(p.get(\"__not_a_parameter\").is_none());
         let mut out = k{k}::Matrices::zeros();
         k{k}::assemble(&p, &mut out);
-        println!(\"model {k} {{}}\", match p.validate() {{ Ok(()) => \"valid\".to_string(), Err(e) => e.to_string().replace(' ', \"_\") }});
+        match p.validate() {{
+            Ok(()) => println!(\"model {k} valid\"),
+            Err(k{k}::ParamError::Violated {{ relation, lhs, rhs }}) => println!(\"model {k} violated {{:016x}} {{:016x}} {{}}\", lhs.to_bits(), rhs.to_bits(), relation.replace(' ', \"\")),
+            Err(k{k}::ParamError::MassNotPositiveDefinite {{ coordinate, pivot }}) => println!(\"model {k} mass {{coordinate}} {{:016x}}\", pivot.to_bits()),
+            Err(e) => println!(\"model {k} other {{}}\", e.to_string().replace(' ', \"_\")),
+        }}
         dump(out.m.as_flattened());
         dump(out.c.as_flattened());
         dump(out.k.as_flattened());
@@ -83,6 +88,36 @@ fn write_crate(dir: &Path, cases: &[Case]) {
     main.push_str("}\n");
     std::fs::write(dir.join("src/lib.rs"), lib).unwrap();
     std::fs::write(dir.join("src/main.rs"), main).unwrap();
+}
+
+/// `validate`'s verdict, judged independently: the first `require` that does not hold
+/// (its two sides evaluated from the exact polynomials), else the first LDLᵀ pivot of M
+/// that is not positive (from leading principal minors), else valid. The random values
+/// are finite and never zero, so no other error may occur.
+fn check_validate(k: usize, c: &Case, verdict: &str) {
+    let model = &c.compiled.model;
+    let v = &c.values;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    let words: Vec<&str> = verdict.split(' ').collect();
+    if let Some(r) = model.requires.iter().find(|r| !close(r.lhs.eval(v), r.rhs.eval(v))) {
+        assert_eq!(words[0], "violated", "model {k}: `{}` does not hold, validate says {verdict}", r.text);
+        let (lhs, rhs) = (f64::from_bits(u64::from_str_radix(words[1], 16).unwrap()), f64::from_bits(u64::from_str_radix(words[2], 16).unwrap()));
+        assert_eq!(words[3], r.text.replace(' ', ""), "model {k}: the first violated relation");
+        let tol = |p: &model_spec::Poly| 1e-12 * p.eval_abs(v);
+        assert!((lhs - r.lhs.eval(v)).abs() <= tol(&r.lhs) && (rhs - r.rhs.eval(v)).abs() <= tol(&r.rhs), "model {k}: {verdict} vs {} {}", r.lhs.eval(v), r.rhs.eval(v));
+        return;
+    }
+    let n = model.coords.len();
+    let m = nalgebra::DMatrix::from_row_slice(n, n, &c.compiled.system.m.eval(v));
+    let minor = |j: usize| if j == 0 { 1.0 } else { m.view((0, 0), (j, j)).determinant() };
+    let failing = (0..n).find(|&j| !(minor(j + 1) / minor(j) > 1e-9 * m[(j, j)].abs()));
+    match failing {
+        Some(j) => {
+            assert_eq!(words[0], "mass", "model {k}: M fails at `{}`, validate says {verdict}", model.coords[j].name);
+            assert_eq!(words[1], model.coords[j].name, "model {k}: the coordinate where LDLᵀ fails");
+        }
+        None => assert_eq!(verdict, "valid", "model {k}"),
+    }
 }
 
 fn parse_bits(line: &str) -> Vec<f64> {
@@ -107,9 +142,13 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
     assert!(out.status.success(), "the scratch crate of random kernels failed:\n{stderr}");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let mut lines = stdout.lines();
+    let mut verdicts = std::collections::BTreeSet::new();
     for (k, c) in cases.iter().enumerate() {
         let head = lines.next().unwrap_or_default();
         assert!(head.starts_with(&format!("model {k} ")), "output out of step at model {k}: {head}");
+        let verdict = &head[format!("model {k} ").len()..];
+        check_validate(k, c, verdict);
+        verdicts.insert(verdict.split(' ').next().unwrap_or_default().to_string());
         let compiled: [Vec<f64>; 5] = std::array::from_fn(|_| parse_bits(lines.next().unwrap_or_default()));
         let model = &c.compiled.model;
         let lookup = |n: &str| model.param_index(n).map(|i| c.values[i]);
@@ -125,4 +164,6 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
             }
         }
     }
+    // The random values exercise every verdict: valid, a violated relation, an indefinite M.
+    assert_eq!(verdicts.into_iter().collect::<Vec<_>>(), ["mass", "valid", "violated"]);
 }
