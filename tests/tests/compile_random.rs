@@ -110,7 +110,9 @@ fn check_validate(k: usize, c: &Case, verdict: &str) {
     let n = model.coords.len();
     let m = nalgebra::DMatrix::from_row_slice(n, n, &c.compiled.system.m.eval(v));
     let minor = |j: usize| if j == 0 { 1.0 } else { m.view((0, 0), (j, j)).determinant() };
-    let failing = (0..n).find(|&j| !(minor(j + 1) / minor(j) > 1e-9 * m[(j, j)].abs()));
+    // A NaN pivot fails too: `positive` is false for it.
+    let positive = |j: usize| minor(j + 1) / minor(j) > 1e-9 * m[(j, j)].abs();
+    let failing = (0..n).find(|&j| !positive(j));
     match failing {
         Some(j) => {
             assert_eq!(words[0], "mass", "model {k}: M fails at `{}`, validate says {verdict}", model.coords[j].name);
