@@ -431,7 +431,8 @@ fn assemble(c: &Compiled) -> (TokenStream, usize) {
         let f = &m.field;
         for i in 0..m.poly.rows() {
             for j in 0..m.poly.cols() {
-                if m.symmetric && j < i {
+                // Zeros are already there: `assemble` starts from `Matrices::zeros()`.
+                if (m.symmetric && j < i) || m.poly.get(i, j).is_zero() {
                     continue;
                 }
                 let wish = format!("__{f}_{}_{}", model.coords[i].name, m.cols[j]);
@@ -486,11 +487,13 @@ fn assemble(c: &Compiled) -> (TokenStream, usize) {
         if sys.m.is_symmetric() && sys.c.is_symmetric() && sys.k.is_symmetric() { "" } else { "not all " }
     );
     let body = quote! {
-        /// Writes every entry of M, C, K, B0, B1 for `p`, without allocating.
+        /// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of
+        /// zeros, then each non-zero entry once.
         #[doc = #symmetric_note]
         /// Call [`Params::validate`] first: `assemble` trusts its input.
         #[allow(non_snake_case, clippy::all)]
         pub fn assemble(p: &Params, out: &mut Matrices) {
+            *out = Matrices::zeros();
             #(#lets)*
             #(#assigns)*
         }

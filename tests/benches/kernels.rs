@@ -19,11 +19,25 @@ fn assemble<M: Model>(c: &mut Criterion, values: &[f64]) {
     });
 }
 
+/// The physical floor of `assemble`: writing zeros over the same output once (a memset
+/// of `size_of::<Matrices>()` bytes), measured in the same run.
+fn zero_fill<M: Model>(c: &mut Criterion) {
+    let mut out = M::Matrices::default();
+    let bytes = std::mem::size_of::<M::Matrices>();
+    c.bench_function(&format!("floor/zero_fill_{bytes}_bytes/{}", M::NAME), |b| {
+        b.iter(|| {
+            *black_box(&mut out) = M::Matrices::default();
+            black_box(&out);
+        })
+    });
+}
+
 fn kernels(c: &mut Criterion) {
     assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
     let loaded = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data");
     assemble::<car::Kernel>(c, &loaded.params.to_array());
+    zero_fill::<car::Kernel>(c);
     assemble::<creep::Kernel>(c, &[1.25; creep::NP]);
     assemble::<wheelset::Kernel>(c, &[1.25; wheelset::NP]);
     assemble::<rigid::Kernel>(c, &[1.25; rigid::NP]);

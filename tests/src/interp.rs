@@ -3,7 +3,8 @@
 //! The generated file is parsed with syn (whose expression parser has Rust's precedence
 //! and associativity) and its `assemble` is executed statement by statement: `let`
 //! bindings with Rust's shadowing (also `let Params { a, .. } = *p;`), writes
-//! `out.<matrix>[i][j] = …`, and arithmetic on f64 literals, locals and `p.<field>`
+//! `out.<matrix>[i][j] = …`, the fill `*out = Matrices::zeros();` (checked against the
+//! file's `Matrices::zeros`), and arithmetic on f64 literals, locals and `p.<field>`
 //! reads, in Rust's evaluation order. Anything
 //! else in `assemble` is an error, so a construct the interpreter does not know cannot
 //! be skipped silently. What it computes is what rustc's code computes, bit for bit (no
@@ -70,6 +71,11 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
                 let v = eval(&init.expr, &env, param)?;
                 // A later `let` of the same name shadows the earlier one from here on.
                 env.insert(pi.ident.to_string(), v);
+            }
+            Stmt::Expr(Expr::Assign(a), Some(_)) if is_zero_fill(a) => {
+                zeros_are_zeros(&file)?;
+                out.iter_mut().for_each(|m| m.fill(0.0));
+                written.iter_mut().for_each(|w| w.fill(true));
             }
             Stmt::Expr(Expr::Assign(a), Some(_)) => {
                 if env.contains_key("out") {
@@ -152,6 +158,47 @@ fn string_array(file: &syn::File, name: &str) -> Result<Vec<String>, String> {
             _ => Err(format!("`{name}` holds a non-literal")),
         })
         .collect()
+}
+
+/// `*out = Matrices::zeros();`
+fn is_zero_fill(a: &syn::ExprAssign) -> bool {
+    quote(&a.left) == "* out" && quote(&a.right) == "Matrices :: zeros ()"
+}
+
+/// The file's `Matrices::zeros` builds every field as `[[0.0; _]; _]`, so a zero fill
+/// through it is what the interpreter assumes.
+fn zeros_are_zeros(file: &syn::File) -> Result<(), String> {
+    let zeros = file
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Impl(imp) if imp.trait_.is_none() && quote(&imp.self_ty) == "Matrices" => Some(imp),
+            _ => None,
+        })
+        .flat_map(|imp| &imp.items)
+        .find_map(|i| match i {
+            syn::ImplItem::Fn(f) if f.sig.ident == "zeros" => Some(f),
+            _ => None,
+        })
+        .ok_or("`Matrices::zeros` is not defined in the file")?;
+    let [Stmt::Expr(Expr::Struct(st), None)] = zeros.block.stmts.as_slice() else {
+        return Err("`Matrices::zeros` is not a single struct expression".into());
+    };
+    let mut fields: Vec<String> = st.fields.iter().map(|f| quote(&f.member)).collect();
+    fields.sort();
+    let mut want: Vec<String> = FIELDS.iter().map(|f| f.to_string()).collect();
+    want.sort();
+    let all_zero = st.fields.iter().all(|f| match &f.expr {
+        Expr::Repeat(outer) => match &*outer.expr {
+            Expr::Repeat(inner) => quote(&inner.expr) == "0.0",
+            _ => false,
+        },
+        _ => false,
+    });
+    if fields != want || st.rest.is_some() || !all_zero {
+        return Err(format!("`Matrices::zeros` is not all zeros: {}", quote(st)));
+    }
+    Ok(())
 }
 
 /// `out.<field>[i][j]`
@@ -252,6 +299,23 @@ mod tests {
         let r = run(&all_written("let t = p.a; let t = t * 2.0; out.m[0][0] = -(p.a + p.b); out.m[0][1] = -p.a + p.b; out.m[1][0] = t - p.b * 2.0; out.m[1][1] = p.a - p.b - p.a / p.b / 2.0;")).unwrap();
         assert_eq!(r.matrices[0], vec![-5.0, 1.0, -2.0, 2.0 - 3.0 - 2.0 / 3.0 / 2.0]);
         assert_eq!(r.coords, vec!["x", "y"]);
+    }
+
+    const ZEROS: &str = "impl Matrices { pub const fn zeros() -> Matrices { Matrices { m: [[0.0; N]; N], c: [[0.0; N]; N], k: [[0.0; N]; N], b0: [[0.0; NU]; N], b1: [[0.0; NU]; N] } } }";
+
+    #[test]
+    fn a_zero_fill_writes_every_entry_once_zeros_is_checked() {
+        let text = |zeros: &str, body: &str| format!("{HEAD} {zeros} pub fn assemble(p: &Params, out: &mut Matrices) {{ {body} }}");
+        let param = |n: &str| (n == "a").then_some(2.0);
+        let r = assemble(&text(ZEROS, "*out = Matrices::zeros(); out.k[1][0] = p.a;"), &param).unwrap();
+        assert_eq!(r.matrices[2], vec![0.0, 0.0, 2.0, 0.0]);
+        assert_eq!(r.matrices[0], vec![0.0; 4]);
+        // A fill after a write wipes it, as in Rust.
+        let r = assemble(&text(ZEROS, "out.k[1][0] = p.a; *out = Matrices::zeros();"), &param).unwrap();
+        assert_eq!(r.matrices[2], vec![0.0; 4]);
+        let ones = ZEROS.replacen("[[0.0; N]; N]", "[[1.0; N]; N]", 1);
+        assert!(assemble(&text(&ones, "*out = Matrices::zeros();"), &param).unwrap_err().contains("not all zeros"));
+        assert!(assemble(&text("", "*out = Matrices::zeros();"), &param).unwrap_err().contains("not defined"));
     }
 
     #[test]

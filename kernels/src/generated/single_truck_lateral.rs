@@ -658,11 +658,13 @@ impl ::core::default::Default for Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating.
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of
+/// zeros, then each non-zero entry once.
 /// M, C and K are symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
+    *out = Matrices::zeros();
     let __m3_a = p.m3 * p.a;
     let __m4_a = p.m4 * p.a;
     let __a_pow2 = p.a * p.a;
@@ -681,90 +683,34 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __m_y_s_psi_s = 0.5 * (__m3_a - __m4_a);
     out.m[0][1] = __m_y_s_psi_s;
     out.m[1][0] = __m_y_s_psi_s;
-    out.m[0][2] = 0.0;
-    out.m[2][0] = 0.0;
     out.m[1][1] = 0.25 * (__m3_a_pow2 + __m4_a_pow2) + (p.J1 + p.J2);
-    out.m[1][2] = 0.0;
-    out.m[2][1] = 0.0;
     out.m[2][2] = 0.25 * (__m1_w_pow2 + __m2_w_pow2) + (p.J3 + p.J4 + p.J5);
     out.c[0][0] = __c_y_s_y_s;
-    out.c[0][1] = 0.0;
-    out.c[1][0] = 0.0;
-    out.c[0][2] = 0.0;
-    out.c[2][0] = 0.0;
     out.c[1][1] = __c_psi_s_psi_s;
     let __c_psi_s_psi_b = -__c_psi_s_psi_s;
     out.c[1][2] = __c_psi_s_psi_b;
     out.c[2][1] = __c_psi_s_psi_b;
     out.c[2][2] = p.C3 + p.C4 + p.C_c;
     out.k[0][0] = __k_y_s_y_s;
-    out.k[0][1] = 0.0;
-    out.k[1][0] = 0.0;
-    out.k[0][2] = 0.0;
-    out.k[2][0] = 0.0;
     out.k[1][1] = __k_psi_s_psi_s;
     let __k_psi_s_psi_b = -__k_psi_s_psi_s;
     out.k[1][2] = __k_psi_s_psi_b;
     out.k[2][1] = __k_psi_s_psi_b;
     out.k[2][2] = p.K3 + p.K4 + p.K_c;
     out.b0[0][0] = __k_y_s_y_s;
-    out.b0[0][1] = 0.0;
     out.b0[0][2] = 1.0;
     out.b0[0][3] = -1.0;
     out.b0[0][4] = 1.0;
     out.b0[0][5] = -1.0;
-    out.b0[0][6] = 0.0;
-    out.b0[0][7] = 0.0;
-    out.b0[0][8] = 0.0;
-    out.b0[0][9] = 0.0;
-    out.b0[1][0] = 0.0;
-    out.b0[1][1] = 0.0;
     out.b0[1][2] = __b0_psi_s_F9;
     out.b0[1][3] = -__b0_psi_s_F9;
     out.b0[1][4] = -__b0_psi_s_F9;
     out.b0[1][5] = __b0_psi_s_F9;
-    out.b0[1][6] = 0.0;
-    out.b0[1][7] = 0.0;
-    out.b0[1][8] = 0.0;
-    out.b0[1][9] = 0.0;
-    out.b0[2][0] = 0.0;
     out.b0[2][1] = p.K_c;
-    out.b0[2][2] = 0.0;
-    out.b0[2][3] = 0.0;
-    out.b0[2][4] = 0.0;
-    out.b0[2][5] = 0.0;
     out.b0[2][6] = -__b0_psi_b_F13;
     out.b0[2][7] = __b0_psi_b_F13;
     out.b0[2][8] = __b0_psi_b_F13;
     out.b0[2][9] = -__b0_psi_b_F13;
     out.b1[0][0] = __c_y_s_y_s;
-    out.b1[0][1] = 0.0;
-    out.b1[0][2] = 0.0;
-    out.b1[0][3] = 0.0;
-    out.b1[0][4] = 0.0;
-    out.b1[0][5] = 0.0;
-    out.b1[0][6] = 0.0;
-    out.b1[0][7] = 0.0;
-    out.b1[0][8] = 0.0;
-    out.b1[0][9] = 0.0;
-    out.b1[1][0] = 0.0;
-    out.b1[1][1] = 0.0;
-    out.b1[1][2] = 0.0;
-    out.b1[1][3] = 0.0;
-    out.b1[1][4] = 0.0;
-    out.b1[1][5] = 0.0;
-    out.b1[1][6] = 0.0;
-    out.b1[1][7] = 0.0;
-    out.b1[1][8] = 0.0;
-    out.b1[1][9] = 0.0;
-    out.b1[2][0] = 0.0;
     out.b1[2][1] = p.C_c;
-    out.b1[2][2] = 0.0;
-    out.b1[2][3] = 0.0;
-    out.b1[2][4] = 0.0;
-    out.b1[2][5] = 0.0;
-    out.b1[2][6] = 0.0;
-    out.b1[2][7] = 0.0;
-    out.b1[2][8] = 0.0;
-    out.b1[2][9] = 0.0;
 }
