@@ -1,5 +1,5 @@
-//! The committed kernels: current (byte for byte), snapshot-reviewed, equal to the
-//! symbolic system, allocation-free, and the same code the proc-macro expands to.
+//! The committed kernels: current (byte for byte; the committed kernel and listing are
+//! the one review surface of an equation change), equal to the symbolic system, allocation-free, and the same code the proc-macro expands to.
 
 use eom_tests::bundled;
 use kernels::Model;
@@ -37,15 +37,6 @@ fn generation_is_deterministic() {
     for (x, y) in a.models.iter().zip(&b.models) {
         assert_eq!(x.files[0].1, y.files[0].1);
         assert_eq!(x.files[1].1, y.files[1].1);
-    }
-}
-
-#[test]
-fn snapshots_of_kernels_and_listings() {
-    let out = xtask::generate_all(&root()).unwrap();
-    for m in &out.models {
-        insta::assert_snapshot!(format!("{}_kernel", m.name), &m.files[0].1);
-        insta::assert_snapshot!(format!("{}_equations", m.name), &m.files[1].1);
     }
 }
 
