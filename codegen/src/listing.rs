@@ -96,6 +96,36 @@ fn join(terms: &[(bool, String)]) -> String {
     s
 }
 
+/// One row, one element per line, so that adding an element adds a line to the diff
+/// instead of rewriting the row:
+///
+/// ```text
+/// x2:
+///       m2·ẍ2
+///     + k2·(x2 − x1)
+///   = F
+/// ```
+fn row(coord: &str, lhs: &[(bool, String)], rhs: &[(bool, String)]) -> String {
+    let mut s = format!("{coord}:\n");
+    let side = |s: &mut String, terms: &[(bool, String)], first: &str| {
+        if terms.is_empty() {
+            let _ = writeln!(s, "{first}0");
+        }
+        for (k, (neg, t)) in terms.iter().enumerate() {
+            let sign = match (k, neg) {
+                (0, false) => first.to_string(),
+                (0, true) => format!("{first}−"),
+                (_, true) => "    − ".into(),
+                (_, false) => "    + ".into(),
+            };
+            let _ = writeln!(s, "{sign}{t}");
+        }
+    };
+    side(&mut s, lhs, "      ");
+    side(&mut s, rhs, "  = ");
+    s
+}
+
 /// The listing text for a compiled model.
 pub fn listing(c: &Compiled, source_path: &str) -> String {
     let model = &c.model;
@@ -108,6 +138,7 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
     let _ = writeln!(s);
     let _ = writeln!(s, "## Rows");
     let _ = writeln!(s);
+    let _ = writeln!(s, "```text");
     for (i, coord) in model.coords.iter().enumerate() {
         let mut lhs = Vec::new();
         let mut rhs = Vec::new();
@@ -149,9 +180,13 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
                 }
             }
         }
-        let _ = writeln!(s, "{}: {} = {}", coord.name, join(&lhs), join(&rhs));
-        let _ = writeln!(s);
+        if i > 0 {
+            let _ = writeln!(s);
+        }
+        let _ = write!(s, "{}", row(&coord.name, &lhs, &rhs));
     }
+    let _ = writeln!(s, "```");
+    let _ = writeln!(s);
     if !model.requires.is_empty() {
         let _ = writeln!(s, "## Parameter relations (checked by `Params::validate`)");
         let _ = writeln!(s);
@@ -171,14 +206,16 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         let _ = writeln!(s);
         let _ = writeln!(s, "### {label} ({} non-zero)", m.nonzeros());
         let _ = writeln!(s);
+        let _ = writeln!(s, "```text");
         for i in 0..m.rows() {
             for (j, col) in cols.iter().enumerate() {
                 let p = m.get(i, j);
                 if !p.is_zero() {
-                    let _ = writeln!(s, "{label}[{}, {}] = {}", model.coords[i].name, col.name, p.display(&names));
+                    let _ = writeln!(s, "{label}[{}, {}] = {}", model.coords[i].name, col.name, math(p, &names));
                 }
             }
         }
+        let _ = writeln!(s, "```");
     }
     s
 }

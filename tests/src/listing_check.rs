@@ -183,6 +183,23 @@ fn section<'a>(listing: &'a str, title: &str) -> impl Iterator<Item = &'a str> {
     listing.lines().skip_while(move |l| !l.starts_with(&format!("## {title}"))).skip(1).take_while(|l| !l.starts_with("## "))
 }
 
+/// The rows of the `## Rows` section, each joined onto one line `label: lhs = rhs`: a
+/// row starts with `label:` alone on a line, and its terms follow on indented lines.
+fn rows(listing: &str) -> Result<Vec<String>, String> {
+    let mut rows: Vec<String> = Vec::new();
+    for line in section(listing, "Rows").filter(|l| !l.trim().is_empty() && !l.starts_with("```")) {
+        if line.starts_with(char::is_whitespace) {
+            let row = rows.last_mut().ok_or_else(|| format!("a term before any row label: {line}"))?;
+            row.push(' ');
+            row.push_str(line.trim());
+        } else {
+            let label = line.strip_suffix(':').ok_or_else(|| format!("row label without `:`: {line}"))?;
+            rows.push(format!("{label}:"));
+        }
+    }
+    Ok(rows)
+}
+
 /// Checks the listing's rows and non-zero entries against the symbolic system at
 /// parameter values `p` (indexed like the model's parameters) and state `s`.
 pub fn check(c: &Compiled, listing: &str, p: &[f64], s: &State) -> Result<(), String> {
@@ -219,7 +236,8 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
     let mats_abs = [&c.system.m, &c.system.c, &c.system.k].map(abs);
     let [b0_abs, b1_abs] = [&c.system.b0, &c.system.b1].map(abs);
     let mut seen = vec![false; n];
-    for line in section(listing, "Rows").filter(|l| !l.trim().is_empty()) {
+    for line in rows(listing)? {
+        let line = line.as_str();
         let (label, eq) = line.split_once(": ").ok_or_else(|| format!("row without a label: {line}"))?;
         let i = model.coord_index(label).ok_or_else(|| format!("row of unknown coordinate `{label}`"))?;
         if std::mem::replace(&mut seen[i], true) {
@@ -312,5 +330,13 @@ mod tests {
         assert_eq!(eval("−a^2/4·ψ̇_c + (a − 1)·2", &v), Ok(-3.0 + 2.0));
         assert_eq!(eval("a/(4*a) - 2*a^-1", &v), Ok(0.25 - 1.0));
         assert!(eval("a +", &v).is_err() && eval("b", &v).is_err() && eval("a a", &v).is_err());
+    }
+
+    #[test]
+    fn rows_are_joined_from_their_lines() {
+        let listing = "## Rows\n\n```text\nx:\n      m·ẍ\n    − k·(y − x)\n  = F\n\ny:\n      0\n  = 0\n```\n\n## Non-zero entries\nx:\n";
+        assert_eq!(rows(listing).unwrap(), vec!["x: m·ẍ − k·(y − x) = F", "y: 0 = 0"]);
+        assert!(rows("## Rows\n  + a\n").unwrap_err().contains("before any row"));
+        assert!(rows("## Rows\nx = 1\n").unwrap_err().contains("without `:`"));
     }
 }
