@@ -356,8 +356,11 @@ impl<'a> Plan<'a> {
         let value = if let Some(&k) = self.entries.get(&key) {
             Expr::Temp(k)
         } else if self.uses.get(&key).copied().unwrap_or(0) > 1 {
-            let body = self.sum(&key);
-            let k = self.bind(wish, body);
+            // A body that is already a temporary is shared as it is: no alias `let a = b;`.
+            let k = match self.sum(&key) {
+                Expr::Temp(k) => k,
+                body => self.bind(wish, body),
+            };
             self.entries.insert(key, k);
             Expr::Temp(k)
         } else {

@@ -43,6 +43,7 @@ impl Values {
 /// Runs every check on `c` at parameter sets and states drawn from `seed`.
 pub fn check(c: &Compiled, seed: u64) -> Result<(), String> {
     let g = codegen::generate(c, "random.eom");
+    no_aliases(&g.kernel)?;
     let model = &c.model;
     let (n, nu) = (model.coords.len(), model.inputs.len());
     let mut v = Values::new(seed);
@@ -60,6 +61,19 @@ pub fn check(c: &Compiled, seed: u64) -> Result<(), String> {
         lagrange(c, &a, &p, &s, &v.state(n))?;
     }
     Ok(())
+}
+
+/// No `let a = b;` between locals: a reviewer reads a name once, for one value.
+fn no_aliases(kernel: &str) -> Result<(), String> {
+    let alias = |l: &str| {
+        l.trim().strip_prefix("let ").and_then(|r| r.strip_suffix(';')).and_then(|r| r.split_once(" = ")).is_some_and(|(_, v)| {
+            v.starts_with("__") && v.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        })
+    };
+    match kernel.lines().find(|l| alias(l)) {
+        Some(l) => Err(format!("a dead alias in the kernel: {}", l.trim())),
+        None => Ok(()),
+    }
 }
 
 /// Every entry within 1e-12 of the term scale Σ|q·monomial| of the symbolic entry.

@@ -1339,10 +1339,8 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __m_f_x_cf_pow2 = p.m_f * __x_cf_pow2;
     let __m_a_x_ca_pow2 = p.m_a * __x_ca_pow2;
     let __C_lf_h = p.C_lf * p.h;
-    let __c_y_sf_theta_f = __C_lf_h;
     let __C_lf_x_f = p.C_lf * p.x_f;
     let __C_la_h = p.C_la * p.h;
-    let __c_y_sa_theta_a = __C_la_h;
     let __C_la_x_a = p.C_la * p.x_a;
     let __h_pow2 = p.h * p.h;
     let __C_lf_h_pow2 = p.C_lf * __h_pow2;
@@ -1363,10 +1361,8 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __x_a_pow2 = p.x_a * p.x_a;
     let __C_la_x_a_pow2 = p.C_la * __x_a_pow2;
     let __K_lf_h = p.K_lf * p.h;
-    let __k_y_sf_theta_f = __K_lf_h;
     let __K_lf_x_f = p.K_lf * p.x_f;
     let __K_la_h = p.K_la * p.h;
-    let __k_y_sa_theta_a = __K_la_h;
     let __K_la_x_a = p.K_la * p.x_a;
     let __K_lf_h_pow2 = p.K_lf * __h_pow2;
     let __K_of_b_pow2 = p.K_of * __b_pow2;
@@ -1443,8 +1439,8 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.m[12][11] = __m_z_a_alpha;
     out.m[12][12] = 0.25 * (__m_f_x_cf_pow2 + __m_a_x_ca_pow2 + p.J_pf + p.J_pa);
     out.c[0][0] = p.C_lf;
-    out.c[0][6] = __c_y_sf_theta_f;
-    out.c[6][0] = __c_y_sf_theta_f;
+    out.c[0][6] = __C_lf_h;
+    out.c[6][0] = __C_lf_h;
     let __c_y_sf_psi_c = -__C_lf_x_f;
     out.c[0][8] = __c_y_sf_psi_c;
     out.c[8][0] = __c_y_sf_psi_c;
@@ -1452,8 +1448,8 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[0][9] = __c_y_sf_y_c;
     out.c[9][0] = __c_y_sf_y_c;
     out.c[1][1] = p.C_la;
-    out.c[1][7] = __c_y_sa_theta_a;
-    out.c[7][1] = __c_y_sa_theta_a;
+    out.c[1][7] = __C_la_h;
+    out.c[7][1] = __C_la_h;
     out.c[1][8] = __C_la_x_a;
     out.c[8][1] = __C_la_x_a;
     let __c_y_sa_y_c = -p.C_la;
@@ -1482,7 +1478,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __c_theta_f_psi_c = -__C_lf_h_x_f;
     out.c[6][8] = __c_theta_f_psi_c;
     out.c[8][6] = __c_theta_f_psi_c;
-    let __c_theta_f_y_c = -__c_y_sf_theta_f;
+    let __c_theta_f_y_c = -__C_lf_h;
     out.c[6][9] = __c_theta_f_y_c;
     out.c[9][6] = __c_theta_f_y_c;
     let __c_theta_f_z_f = 0.5 * (__C_of_b - __C_ef_b);
@@ -1491,7 +1487,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[7][7] = __C_la_h_pow2 + p.C_r + 0.25 * (__C_oa_b_pow2 + __C_ea_b_pow2);
     out.c[7][8] = __C_la_h_x_a;
     out.c[8][7] = __C_la_h_x_a;
-    let __c_theta_a_y_c = -__c_y_sa_theta_a;
+    let __c_theta_a_y_c = -__C_la_h;
     out.c[7][9] = __c_theta_a_y_c;
     out.c[9][7] = __c_theta_a_y_c;
     let __c_theta_a_z_a = 0.5 * (__C_oa_b - __C_ea_b);
@@ -1506,8 +1502,8 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.c[11][11] = p.C_oa + p.C_ea;
     out.c[12][12] = p.C_a;
     out.k[0][0] = p.K_lf;
-    out.k[0][6] = __k_y_sf_theta_f;
-    out.k[6][0] = __k_y_sf_theta_f;
+    out.k[0][6] = __K_lf_h;
+    out.k[6][0] = __K_lf_h;
     let __k_y_sf_psi_c = -__K_lf_x_f;
     out.k[0][8] = __k_y_sf_psi_c;
     out.k[8][0] = __k_y_sf_psi_c;
@@ -1515,8 +1511,8 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[0][9] = __k_y_sf_y_c;
     out.k[9][0] = __k_y_sf_y_c;
     out.k[1][1] = p.K_la;
-    out.k[1][7] = __k_y_sa_theta_a;
-    out.k[7][1] = __k_y_sa_theta_a;
+    out.k[1][7] = __K_la_h;
+    out.k[7][1] = __K_la_h;
     out.k[1][8] = __K_la_x_a;
     out.k[8][1] = __K_la_x_a;
     let __k_y_sa_y_c = -p.K_la;
@@ -1545,7 +1541,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __k_theta_f_psi_c = -__K_lf_h_x_f;
     out.k[6][8] = __k_theta_f_psi_c;
     out.k[8][6] = __k_theta_f_psi_c;
-    let __k_theta_f_y_c = -__k_y_sf_theta_f;
+    let __k_theta_f_y_c = -__K_lf_h;
     out.k[6][9] = __k_theta_f_y_c;
     out.k[9][6] = __k_theta_f_y_c;
     let __k_theta_f_z_f = 0.5 * (__K_of_b - __K_ef_b);
@@ -1554,7 +1550,7 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[7][7] = __K_la_h_pow2 + p.K_r + 0.25 * (__K_oa_b_pow2 + __K_ea_b_pow2);
     out.k[7][8] = __K_la_h_x_a;
     out.k[8][7] = __K_la_h_x_a;
-    let __k_theta_a_y_c = -__k_y_sa_theta_a;
+    let __k_theta_a_y_c = -__K_la_h;
     out.k[7][9] = __k_theta_a_y_c;
     out.k[9][7] = __k_theta_a_y_c;
     let __k_theta_a_z_a = 0.5 * (__K_oa_b - __K_ea_b);
