@@ -548,6 +548,75 @@ mod tests {
         assert_eq!(emitted(&[&n19, &n19b], &a.mul(&b).unwrap()), format!("__prod = {n19} * {n19b}; __prod"));
     }
 
+    /// Exact at small integer values: every partial result is an integer below 2^53.
+    fn value(e: &Expr, vals: &[f64]) -> f64 {
+        match e {
+            Expr::Lit(q) => q.to_f64(),
+            Expr::Param(s) => vals[*s as usize],
+            Expr::Temp(_) => panic!("inline trees have no temporaries"),
+            Expr::Neg(a) => -value(a, vals),
+            Expr::Bin(op, a, b) => {
+                let (a, b) = (value(a, vals), value(b, vals));
+                match op {
+                    Op::Add => a + b,
+                    Op::Sub => a - b,
+                    Op::Mul => a * b,
+                    Op::Div => a / b,
+                }
+            }
+        }
+    }
+
+    /// The longest path of nested `+`/`−` (or of nested `·`) operators.
+    fn chain(e: &Expr, mul: bool) -> usize {
+        match e {
+            Expr::Neg(a) => chain(a, mul),
+            Expr::Bin(op, a, b) if matches!(op, Op::Mul) == mul && !matches!(op, Op::Div) => 1 + chain(a, mul).max(chain(b, mul)),
+            Expr::Bin(Op::Div, a, b) if mul => chain(a, mul).max(chain(b, mul)),
+            _ => 0,
+        }
+    }
+
+    /// `n` distinct terms `±(k+1)·a^(k%7+1)·b^(k/7)` with an irregular sign pattern.
+    fn long_sum(n: usize) -> Poly {
+        let (a, b) = (Poly::symbol(0), Poly::symbol(1));
+        let mut p = Poly::zero();
+        for k in 0..n {
+            let sign = if (k * 7) % 5 < 2 { -1 } else { 1 };
+            let t = a.pow(k as i32 % 7 + 1).unwrap().mul(&b.pow(k as i32 / 7).unwrap()).unwrap();
+            p.add_assign(&t.scale(Rational::int(sign * (k as i64 + 1))).unwrap()).unwrap();
+        }
+        p
+    }
+
+    #[test]
+    fn inline_sums_and_products_keep_their_value_and_stay_shallow() {
+        let vals = [2.0, 3.0];
+        for n in [1, 2, 31, 32, 33, 64, 70] {
+            for p in [long_sum(n), long_sum(n).neg().unwrap()] {
+                let e = inline(&p);
+                assert_eq!(value(&e, &vals), p.eval(&vals), "{n} terms");
+                let d = chain(&e, false);
+                if n <= MAX_CHAIN {
+                    // Up to MAX_CHAIN terms: one left-to-right chain.
+                    assert_eq!(d, n - 1, "{n} terms");
+                } else {
+                    assert!(d <= MAX_CHAIN && d < n - 1, "{n} terms: {d} nested sums");
+                }
+            }
+        }
+        // A product of 40 factors (and a quotient by 40) is a balanced tree too.
+        let a40 = Poly::symbol(0).pow(40).unwrap();
+        let e = inline(&a40);
+        assert_eq!(value(&e, &vals), 2f64.powi(40));
+        assert!(chain(&e, true) <= MAX_CHAIN, "{} nested products", chain(&e, true));
+        let e = inline(&a40.pow(-1).unwrap());
+        assert_eq!(value(&e, &vals), 2f64.powi(-40));
+        assert!(chain(&e, true) <= MAX_CHAIN, "{} nested products", chain(&e, true));
+        // Exactly MAX_CHAIN factors: one chain.
+        assert_eq!(chain(&inline(&Poly::symbol(0).pow(MAX_CHAIN as i32).unwrap()), true), MAX_CHAIN - 1);
+    }
+
     #[test]
     fn fresh_names_never_repeat() {
         let mut n = Names::default();
