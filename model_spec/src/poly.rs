@@ -428,6 +428,53 @@ mod tests {
         ["a", "b", "c"].iter().map(|s| s.to_string()).collect()
     }
 
+    /// `Σ_{i<n} x^i` over symbol 0: n distinct terms.
+    fn powers(n: i32) -> Poly {
+        let mut p = Poly::zero();
+        for i in 0..n {
+            p.add_assign(&Poly::symbol(0).pow(i).unwrap()).unwrap();
+        }
+        p
+    }
+
+    #[test]
+    fn size_limits_are_exact() {
+        // Exactly MAX_TERMS terms are allowed, one more is not.
+        let full = powers(MAX_TERMS as i32);
+        assert_eq!(full.len(), MAX_TERMS);
+        let mut over = full.clone();
+        assert_eq!(over.add_assign(&Poly::symbol(1)), Err(AlgebraError::TooLarge));
+        // A product of exactly MAX_TERMS·64 term pairs is formed (512 × 512, 1023 terms).
+        let p512 = powers(512);
+        assert_eq!(p512.mul(&p512).unwrap().len(), 1023);
+        assert_eq!(p512.mul(&powers(513)), Err(AlgebraError::TooLarge));
+        // p¹ needs no squaring of p (600² pairs would exceed the limit).
+        let p600 = powers(600);
+        assert_eq!(p600.pow(1).unwrap(), p600);
+    }
+
+    #[test]
+    fn absolute_scale_and_messages() {
+        let (a, b) = (Poly::symbol(0), Poly::symbol(1));
+        let p = a.mul(&b).unwrap().scale(Rational::int(-2)).unwrap().add(&Poly::int(3)).unwrap();
+        assert_eq!(p.eval(&[-1.5, 2.0]), 9.0);
+        assert_eq!(p.eval_abs(&[-1.5, 2.0]), 9.0);
+        assert_eq!(p.eval_abs(&[1.5, 2.0]), 9.0);
+        assert_eq!(p.eval(&[1.5, 2.0]), -3.0);
+        assert_eq!(format!("{p:?}"), "-2*p0*p1 + 3");
+        let msgs = [AlgebraError::Overflow, AlgebraError::NotMonomial, AlgebraError::NegativePowerOfSum, AlgebraError::TooLarge]
+            .map(|e| e.to_string());
+        assert_eq!(
+            msgs,
+            [
+                "exact arithmetic overflowed 128-bit integers",
+                "division by zero or by a sum",
+                "negative power of a sum",
+                "expansion has too many terms"
+            ]
+        );
+    }
+
     #[test]
     fn binomial_square_is_canonical() {
         let (a, b) = (Poly::symbol(0), Poly::symbol(1));

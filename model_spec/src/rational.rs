@@ -229,6 +229,37 @@ mod tests {
     }
 
     #[test]
+    fn results_near_the_limit_that_fit_are_exact() {
+        // lcm of equal large denominators is the denominator itself, not their product.
+        let tiny = r(1, 1 << 62);
+        assert_eq!(tiny.checked_add(tiny).unwrap(), r(1, 1 << 61));
+        // The last squaring of square-and-multiply is skipped: 2^64 to the first power fits.
+        let big = Rational::int(1 << 40).checked_mul(Rational::int(1 << 24)).unwrap();
+        assert_eq!(big.checked_pow(1).unwrap(), big);
+        assert_eq!(Rational::ZERO.checked_pow(0).unwrap(), Rational::ONE);
+        assert_eq!(Rational::ZERO.checked_pow(3).unwrap(), Rational::ZERO);
+    }
+
+    #[test]
+    fn predicates_and_messages() {
+        assert!(Rational::ONE.is_one() && !r(1, 2).is_one() && !r(2, 1).is_one() && !r(-1, 1).is_one());
+        assert!(!Rational::ZERO.is_negative() && r(-1, 3).is_negative() && !r(1, 3).is_negative());
+        assert_eq!(format!("{:?}", r(-3, 4)), "-3/4");
+        assert_eq!(Overflow.to_string(), "exact rational arithmetic overflowed 128-bit integers");
+    }
+
+    #[test]
+    fn order_is_exact_also_beyond_the_products_range() {
+        // The cross products overflow i128; the order comes from the exact difference.
+        let a = r(i128::MAX / 3, i128::MAX / 2);
+        let b = r(i128::MAX / 3 - 1, i128::MAX / 2);
+        assert_eq!(a.cmp(&b), Ordering::Greater);
+        assert_eq!(b.cmp(&a), Ordering::Less);
+        assert_eq!(a.cmp(&a), Ordering::Equal);
+        assert!(r(1, 3) < r(1, 2) && r(-1, 2) < r(-1, 3));
+    }
+
+    #[test]
     fn overflow_is_an_error() {
         let big = Rational::new(i128::MAX, 1).unwrap();
         assert_eq!(big.checked_add(Rational::ONE), Err(Overflow));
