@@ -143,11 +143,6 @@ impl Model {
         self.inputs.iter().position(|p| p.name == name)
     }
 
-    /// 1-based source line of a span.
-    pub fn line_of(&self, span: Span) -> usize {
-        self.source.line_col(span.lo).0
-    }
-
     /// Parses a parameter expression such as `m1 + m2 + (m3 + m4)*a^2/4` in this
     /// model's parameter names (for tools and tests).
     pub fn param_expr(&self, text: &str) -> Result<Poly, crate::diag::Report> {

@@ -106,3 +106,31 @@ fn one_token_unit_change_is_rejected_at_that_element() {
     assert!(r.location(errors[0]).starts_with(&format!("chain.eom:{line}:")), "{r}");
     assert!(errors[0].message.contains("unit mismatch in damper"), "{r}");
 }
+
+#[test]
+fn a_zero_adds_to_any_unit_and_a_first_power_is_the_term() {
+    // `0` is unitless but exactly zero: it may be added to a length.
+    model_spec::compile("z.eom", &with_head("    spring k on 0 + x;\n")).unwrap();
+    model_spec::compile("z.eom", &with_head("    spring k on (x - u)^1;\n")).unwrap();
+    let r = model_spec::compile("z.eom", &with_head("    spring k on x^2;\n")).unwrap_err();
+    assert!(r.render_plain().contains("power 2 of a term that depends on"), "{}", r.render_plain());
+}
+
+#[test]
+fn a_suggestion_among_equally_close_names_is_the_first_in_order() {
+    // Seven names one edit from `kz`; the suggestion must not depend on the map's order.
+    let params: String = ["kg", "kf", "ke", "kd", "kb", "ka", "kc"].iter().map(|n| format!("    param {n}: N/m;\n")).collect();
+    let src = format!("model m {{\n{params}    param m1: kg;\n    coord x: m;\n    mass m1 on x;\n    spring kz on x;\n}}\n");
+    let src = &src;
+    let r = model_spec::compile("s.eom", src).unwrap_err().render_plain();
+    assert!(r.contains("did you mean `ka`?"), "{r}");
+}
+
+#[test]
+fn force_magnitudes_without_a_linear_part_say_why() {
+    let head = "model m {\n    param m1: kg;\n    param P: N;\n    coord x: m;\n    input F: N;\n    mass m1 on x;\n";
+    let case = |body: &str| model_spec::compile("f.eom", &format!("{head}{body}}}\n")).unwrap_err().render_plain();
+    assert!(case("    force F + P along x;\n").contains("has a constant part"));
+    assert!(case("    force P along x;\n").contains("a constant force"));
+    assert!(case("    force 0*F along x;\n").contains("identically zero"));
+}
