@@ -454,6 +454,17 @@ mod tests {
     }
 
     #[test]
+    fn monomial_order_is_total_and_partial_order_agrees() {
+        let ms = [Monomial::one(), Monomial::symbol(0), Monomial::symbol(1), Monomial::symbol(0).mul(&Monomial::symbol(1)).unwrap()];
+        for a in &ms {
+            for b in &ms {
+                assert_eq!(a.partial_cmp(b), Some(a.cmp(b)));
+                assert_eq!(a == b, a.cmp(b) == std::cmp::Ordering::Equal);
+            }
+        }
+    }
+
+    #[test]
     fn absolute_scale_and_messages() {
         let (a, b) = (Poly::symbol(0), Poly::symbol(1));
         let p = a.mul(&b).unwrap().scale(Rational::int(-2)).unwrap().add(&Poly::int(3)).unwrap();
