@@ -454,6 +454,15 @@ mod tests {
     }
 
     #[test]
+    fn constants_and_emptiness() {
+        assert_eq!(Poly::zero().as_constant(), Some(Rational::ZERO));
+        assert_eq!(Poly::int(3).as_constant(), Some(Rational::int(3)));
+        assert_eq!(Poly::symbol(0).as_constant(), None);
+        assert!(Poly::zero().is_empty() && !Poly::int(3).is_empty());
+        assert_eq!((Poly::zero().len(), Poly::symbol(0).add(&Poly::int(1)).unwrap().len()), (0, 2));
+    }
+
+    #[test]
     fn monomial_order_is_total_and_partial_order_agrees() {
         let ms = [Monomial::one(), Monomial::symbol(0), Monomial::symbol(1), Monomial::symbol(0).mul(&Monomial::symbol(1)).unwrap()];
         for a in &ms {
