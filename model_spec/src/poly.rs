@@ -477,10 +477,10 @@ mod tests {
     fn absolute_scale_and_messages() {
         let (a, b) = (Poly::symbol(0), Poly::symbol(1));
         let p = a.mul(&b).unwrap().scale(Rational::int(-2)).unwrap().add(&Poly::int(3)).unwrap();
-        assert_eq!(p.eval(&[-1.5, 2.0]), 9.0);
-        assert_eq!(p.eval_abs(&[-1.5, 2.0]), 9.0);
-        assert_eq!(p.eval_abs(&[1.5, 2.0]), 9.0);
-        assert_eq!(p.eval(&[1.5, 2.0]), -3.0);
+        assert_eq!(p.eval(&[-1.5, 4.0]), 15.0);
+        assert_eq!(p.eval_abs(&[-1.5, 4.0]), 15.0);
+        assert_eq!(p.eval_abs(&[1.5, 4.0]), 15.0);
+        assert_eq!(p.eval(&[1.5, 4.0]), -9.0);
         assert_eq!(format!("{p:?}"), "-2*p0*p1 + 3");
         let msgs = [AlgebraError::Overflow, AlgebraError::NotMonomial, AlgebraError::NegativePowerOfSum, AlgebraError::TooLarge]
             .map(|e| e.to_string());
