@@ -216,15 +216,7 @@ impl<'a> Plan<'a> {
                 *uses.entry(key).or_default() += 1;
             }
         }
-        Plan {
-            names,
-            lets: Vec::new(),
-            temps: Vec::new(),
-            fresh: Names::default(),
-            memo: BTreeMap::new(),
-            entries: BTreeMap::new(),
-            uses,
-        }
+        Plan { names, lets: Vec::new(), temps: Vec::new(), fresh: Names::default(), memo: BTreeMap::new(), entries: BTreeMap::new(), uses }
     }
 
     /// A new temporary bound to `value`, named close to `wish`.

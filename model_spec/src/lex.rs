@@ -22,7 +22,10 @@ pub fn tokenize(file: &SourceFile) -> Result<TokenStream, Diagnostic> {
     if file.text().len() > MAX_SOURCE_BYTES {
         return Err(Diagnostic::error(Span::new(0, 0), format!("the model file is {} bytes long", file.text().len()))
             .with_label("file starts here")
-            .with_help(format!("model files are limited to {} MiB; split generated input or check that this is a model", MAX_SOURCE_BYTES >> 20)));
+            .with_help(format!(
+                "model files are limited to {} MiB; split generated input or check that this is a model",
+                MAX_SOURCE_BYTES >> 20
+            )));
     }
     check_delimiters(file)?;
     TokenStream::from_str(file.text()).map_err(|e| {

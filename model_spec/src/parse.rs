@@ -477,7 +477,8 @@ pub const MAX_NAME_LEN: usize = 64;
 /// An ASCII spelling of a name for the help text: Greek letters by their names, other
 /// characters as `_`.
 fn transliterate(text: &str) -> String {
-    const GREEK: &str = "alpha beta gamma delta epsilon zeta eta theta iota kappa lambda mu nu xi omicron pi rho sigma tau upsilon phi chi psi omega";
+    const GREEK: &str =
+        "alpha beta gamma delta epsilon zeta eta theta iota kappa lambda mu nu xi omicron pi rho sigma tau upsilon phi chi psi omega";
     let names: Vec<&str> = GREEK.split(' ').collect();
     let mut out = String::new();
     for c in text.chars() {

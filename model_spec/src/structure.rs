@@ -177,7 +177,11 @@ fn negative_diagonal(model: &Model, sys: &System) -> Vec<Diagnostic> {
             let c = &model.coords[i];
             let mut d = Diagnostic::error(
                 c.span,
-                format!("the mass matrix entry M[{0}, {0}] = {1} is negative for positive parameters", c.name, sys.m.get(i, i).display(&names)),
+                format!(
+                    "the mass matrix entry M[{0}, {0}] = {1} is negative for positive parameters",
+                    c.name,
+                    sys.m.get(i, i).display(&names)
+                ),
             )
             .with_label("its kinetic energy would be negative")
             .with_help(format!("check the signs of the `mass` coefficients that reach `{}`", c.name));

@@ -23,7 +23,7 @@ fn assemble<M: Model>(c: &mut Criterion, values: &[f64]) {
 /// of `size_of::<Matrices>()` bytes), measured in the same run.
 fn zero_fill<M: Model>(c: &mut Criterion) {
     let mut out = M::Matrices::default();
-    let bytes = std::mem::size_of::<M::Matrices>();
+    let bytes = size_of::<M::Matrices>();
     c.bench_function(&format!("floor/zero_fill_{bytes}_bytes/{}", M::NAME), |b| {
         b.iter(|| {
             *black_box(&mut out) = M::Matrices::default();

@@ -66,9 +66,11 @@ pub fn check(c: &Compiled, seed: u64) -> Result<(), String> {
 /// No `let a = b;` between locals: a reviewer reads a name once, for one value.
 fn no_aliases(kernel: &str) -> Result<(), String> {
     let alias = |l: &str| {
-        l.trim().strip_prefix("let ").and_then(|r| r.strip_suffix(';')).and_then(|r| r.split_once(" = ")).is_some_and(|(_, v)| {
-            v.starts_with("__") && v.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        })
+        l.trim()
+            .strip_prefix("let ")
+            .and_then(|r| r.strip_suffix(';'))
+            .and_then(|r| r.split_once(" = "))
+            .is_some_and(|(_, v)| v.starts_with("__") && v.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
     };
     match kernel.lines().find(|l| alias(l)) {
         Some(l) => Err(format!("a dead alias in the kernel: {}", l.trim())),
@@ -128,7 +130,9 @@ fn lagrange(c: &Compiled, a: &interp::Assembled, p: &[f64], s: &State, dq: &[f64
     let d_w = virtual_work(&c.model, p, EState { q: &s.q[0], qd: &s.q[1], u: &s.u[0], ud: &s.u[1] }, dq);
     let rhs = d_t + d_v + d_d - d_w;
     if (lhs - rhs).abs() > 1e-9 * energy_scale(c, p, s, dq).max(1e-300) {
-        return Err(format!("Lagrange's equations fail: δqᵀ·residual = {lhs}, from the energies {rhs} (δT {d_t}, δV {d_v}, δD {d_d}, δW {d_w})"));
+        return Err(format!(
+            "Lagrange's equations fail: δqᵀ·residual = {lhs}, from the energies {rhs} (δT {d_t}, δV {d_v}, δD {d_d}, δW {d_w})"
+        ));
     }
     Ok(())
 }

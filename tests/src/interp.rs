@@ -110,7 +110,12 @@ fn quote(t: &impl quote::ToTokens) -> String {
 /// `let Params { a, b, .. } = *p;`: binds each field to a local of its name, as Rust
 /// does, except that a name which is a constant, unit struct or enum variant in scope
 /// makes Rust read the field pattern as a constant pattern, not a binding: an error.
-fn destructure(local: &syn::Local, file: &syn::File, env: &mut HashMap<String, f64>, param: &dyn Fn(&str) -> Option<f64>) -> Result<(), String> {
+fn destructure(
+    local: &syn::Local,
+    file: &syn::File,
+    env: &mut HashMap<String, f64>,
+    param: &dyn Fn(&str) -> Option<f64>,
+) -> Result<(), String> {
     let Pat::Struct(ps) = &local.pat else { return Err("not a struct pattern".into()) };
     let init = local.init.as_ref().ok_or("destructuring without a value")?;
     if quote(&init.expr) != "* p" || !ps.path.is_ident("Params") {
@@ -269,7 +274,8 @@ fn eval(e: &Expr, env: &HashMap<String, f64>, param: &dyn Fn(&str) -> Option<f64
 mod tests {
     use super::*;
 
-    const HEAD: &str = "pub const COORDS: [&str; N] = [\"x\", \"y\"]; pub const INPUTS: [&str; NU] = []; pub const PARAMS: [&str; NP] = [\"a\", \"b\"];";
+    const HEAD: &str =
+        "pub const COORDS: [&str; N] = [\"x\", \"y\"]; pub const INPUTS: [&str; NU] = []; pub const PARAMS: [&str; NP] = [\"a\", \"b\"];";
 
     fn run(body: &str) -> Result<Assembled, String> {
         let text = format!("{HEAD} pub fn assemble(p: &Params, out: &mut Matrices) {{ {body} }}");

@@ -232,7 +232,8 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
     let mats = [&c.system.m, &c.system.c, &c.system.k].map(|m| m.eval(p));
     let [b0, b1] = [&c.system.b0, &c.system.b1].map(|m| m.eval(p));
     // Scales: Σ|term| of each entry, so that cancellation inside an entry is allowed for.
-    let abs = |m: &model_spec::Matrix| (0..m.rows() * m.cols()).map(|e| m.get(e / m.cols(), e % m.cols()).eval_abs(p)).collect::<Vec<f64>>();
+    let abs =
+        |m: &model_spec::Matrix| (0..m.rows() * m.cols()).map(|e| m.get(e / m.cols(), e % m.cols()).eval_abs(p)).collect::<Vec<f64>>();
     let mats_abs = [&c.system.m, &c.system.c, &c.system.k].map(abs);
     let [b0_abs, b1_abs] = [&c.system.b0, &c.system.b1].map(abs);
     let mut seen = vec![false; n];
@@ -247,7 +248,8 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
         let got = eval(lhs, lookup)? - eval(rhs, lookup)?;
         // Row i of M q̈ + C q̇ + K q − B0 u − B1 u̇, and the scale of its terms.
         let (mut want, mut scale) = (0.0, 0.0);
-        for ((m, ma), x) in [((&mats[0], &mats_abs[0]), &s.q[2]), ((&mats[1], &mats_abs[1]), &s.q[1]), ((&mats[2], &mats_abs[2]), &s.q[0])] {
+        for ((m, ma), x) in [((&mats[0], &mats_abs[0]), &s.q[2]), ((&mats[1], &mats_abs[1]), &s.q[1]), ((&mats[2], &mats_abs[2]), &s.q[0])]
+        {
             for j in 0..n {
                 want += m[i * n + j] * x[j];
                 scale += ma[i * n + j] * x[j].abs();
@@ -272,7 +274,13 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
 fn check_entries(c: &Compiled, listing: &str, p: &[f64]) -> Result<(), String> {
     let model = &c.model;
     let by_name = |n: &str| model.param_index(n).map(|i| p[i]);
-    let mats = [("M", &c.system.m, false), ("C", &c.system.c, false), ("K", &c.system.k, false), ("B0", &c.system.b0, true), ("B1", &c.system.b1, true)];
+    let mats = [
+        ("M", &c.system.m, false),
+        ("C", &c.system.c, false),
+        ("K", &c.system.k, false),
+        ("B0", &c.system.b0, true),
+        ("B1", &c.system.b1, true),
+    ];
     let mut listed: HashMap<(usize, usize, usize), ()> = HashMap::new();
     for line in section(listing, "Non-zero entries").filter(|l| l.contains("] = ")) {
         let (head, value) = line.split_once(" = ").ok_or_else(|| format!("bad entry line {line}"))?;

@@ -49,7 +49,9 @@ fn write_crate(dir: &Path, cases: &[Case]) {
     )
     .unwrap();
     let mut lib = String::from("#![deny(warnings)]\n#![no_std]\n");
-    let mut main = String::from("#![deny(warnings)]\nuse random_kernels::*;\n\nfn dump(m: &[f64]) {\n    for v in m {\n        print!(\"{:016x} \", v.to_bits());\n    }\n    println!();\n}\n\nfn main() {\n");
+    let mut main = String::from(
+        "#![deny(warnings)]\nuse random_kernels::*;\n\nfn dump(m: &[f64]) {\n    for v in m {\n        print!(\"{:016x} \", v.to_bits());\n    }\n    println!();\n}\n\nfn main() {\n",
+    );
     for (k, c) in cases.iter().enumerate() {
         std::fs::write(dir.join(format!("src/k{k}.rs")), &c.kernel).unwrap();
         let _ = writeln!(lib, "pub mod k{k};");
@@ -101,10 +103,16 @@ fn check_validate(k: usize, c: &Case, verdict: &str) {
     let words: Vec<&str> = verdict.split(' ').collect();
     if let Some(r) = model.requires.iter().find(|r| !close(r.lhs.eval(v), r.rhs.eval(v))) {
         assert_eq!(words[0], "violated", "model {k}: `{}` does not hold, validate says {verdict}", r.text);
-        let (lhs, rhs) = (f64::from_bits(u64::from_str_radix(words[1], 16).unwrap()), f64::from_bits(u64::from_str_radix(words[2], 16).unwrap()));
+        let (lhs, rhs) =
+            (f64::from_bits(u64::from_str_radix(words[1], 16).unwrap()), f64::from_bits(u64::from_str_radix(words[2], 16).unwrap()));
         assert_eq!(words[3], r.text.replace(' ', ""), "model {k}: the first violated relation");
         let tol = |p: &model_spec::Poly| 1e-12 * p.eval_abs(v);
-        assert!((lhs - r.lhs.eval(v)).abs() <= tol(&r.lhs) && (rhs - r.rhs.eval(v)).abs() <= tol(&r.rhs), "model {k}: {verdict} vs {} {}", r.lhs.eval(v), r.rhs.eval(v));
+        assert!(
+            (lhs - r.lhs.eval(v)).abs() <= tol(&r.lhs) && (rhs - r.rhs.eval(v)).abs() <= tol(&r.rhs),
+            "model {k}: {verdict} vs {} {}",
+            r.lhs.eval(v),
+            r.rhs.eval(v)
+        );
         return;
     }
     let n = model.coords.len();
@@ -155,7 +163,11 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
         let model = &c.compiled.model;
         let lookup = |n: &str| model.param_index(n).map(|i| c.values[i]);
         let interpreted = interp::assemble(&c.kernel, &lookup).unwrap_or_else(|e| panic!("model {k}: {e}"));
-        for (w, (got, sym)) in compiled.iter().zip([&c.compiled.system.m, &c.compiled.system.c, &c.compiled.system.k, &c.compiled.system.b0, &c.compiled.system.b1]).enumerate() {
+        for (w, (got, sym)) in compiled
+            .iter()
+            .zip([&c.compiled.system.m, &c.compiled.system.c, &c.compiled.system.k, &c.compiled.system.b0, &c.compiled.system.b1])
+            .enumerate()
+        {
             assert_eq!(got.len(), sym.rows() * sym.cols(), "model {k} {}", interp::FIELDS[w]);
             for (e, &g) in got.iter().enumerate() {
                 let i = interpreted.matrices[w][e];

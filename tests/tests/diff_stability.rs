@@ -94,7 +94,15 @@ fn adding_an_element_changes_only_what_it_touches() {
         let rows_entered = added_elements * rows.len();
         let listing_other: Vec<String> =
             changed(&g0.listing, &g.listing).into_iter().filter(|l| !listed(&l[1..]) && !l[1..].starts_with("### ")).collect();
-        assert!(at_most(&listing_other, rows_entered), "{added}: listing lines beyond its entries for {rows_entered} rows: {listing_other:#?}");
-        println!("{added}: {} entries; kernel +{} lines beyond them, listing +{}", entries.len(), inserted(&kernel_other), inserted(&listing_other));
+        assert!(
+            at_most(&listing_other, rows_entered),
+            "{added}: listing lines beyond its entries for {rows_entered} rows: {listing_other:#?}"
+        );
+        println!(
+            "{added}: {} entries; kernel +{} lines beyond them, listing +{}",
+            entries.len(),
+            inserted(&kernel_other),
+            inserted(&listing_other)
+        );
     }
 }

@@ -14,7 +14,12 @@ fn dir() -> std::path::PathBuf {
 }
 
 fn matrix(v: &Value, key: &str) -> Vec<Vec<f64>> {
-    v[key].as_array().unwrap_or_else(|| panic!("fixture lacks {key}")).iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect()
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("fixture lacks {key}"))
+        .iter()
+        .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect())
+        .collect()
 }
 
 fn names(v: &Value, key: &str) -> Vec<String> {
@@ -60,7 +65,11 @@ fn compare_text(text: &str, v: &Value) -> Result<(), String> {
                 let (ii, jj) = (row(i)?, if k < 3 { row(j)? } else { col_input(j)? });
                 let got = a.matrices[k][ii * if k < 3 { n } else { nu } + jj];
                 if (got - w).abs() > 1e-12 * scale {
-                    return Err(format!("{name}: {key}[{}, {}] = {got}, SymPy {w}", coords[i], if k < 3 { &coords[j] } else { &inputs[j] }));
+                    return Err(format!(
+                        "{name}: {key}[{}, {}] = {got}, SymPy {w}",
+                        coords[i],
+                        if k < 3 { &coords[j] } else { &inputs[j] }
+                    ));
                 }
             }
         }

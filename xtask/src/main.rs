@@ -2,7 +2,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use xtask::{MODELS_DIR, Outputs, check_targets, generate_all, generate_one, model_files, orphans, summary, workspace_root, write_all_or_nothing};
+use xtask::{
+    MODELS_DIR, Outputs, check_targets, generate_all, generate_one, model_files, orphans, summary, workspace_root, write_all_or_nothing,
+};
 
 const USAGE: &str = "usage:
   cargo xtask gen                          regenerate every model_spec/models/*.eom into kernels/src/generated/
