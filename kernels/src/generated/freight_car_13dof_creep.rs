@@ -1423,8 +1423,8 @@ impl ::core::default::Default for Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of
-/// zeros, then each non-zero entry once.
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
+/// one fill of zeros, then each non-zero entry once.
 /// M, C and K are not all symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]

@@ -423,13 +423,12 @@ impl ::core::default::Default for Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of
-/// zeros, then each non-zero entry once.
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
+/// each entry once.
 /// M, C and K are not all symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    *out = Matrices::zeros();
     let __inv_V = 1.0 / p.V;
     let __f22_inv_V = p.f22 * __inv_V;
     let __a0_pow2 = p.a0 * p.a0;
@@ -443,9 +442,15 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
     let __f11_lambda_inv_r0_a0 = __f11_lambda_inv_r0 * p.a0;
     out.m[0][0] = p.m_t;
+    out.m[0][1] = 0.0;
+    out.m[1][0] = 0.0;
     out.m[1][1] = p.J_t;
     out.c[0][0] = 4.0 * __f22_inv_V;
+    out.c[0][1] = 0.0;
+    out.c[1][0] = 0.0;
     out.c[1][1] = 4.0 * (__f11_a0_pow2_inv_V + __f22_b_t_pow2_inv_V);
+    out.k[0][0] = 0.0;
     out.k[0][1] = -4.0 * p.f22;
     out.k[1][0] = 4.0 * __f11_lambda_inv_r0_a0;
+    out.k[1][1] = 0.0;
 }

@@ -333,14 +333,15 @@ impl ::core::default::Default for Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of
-/// zeros, then each non-zero entry once.
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
+/// each entry once.
 /// M, C and K are symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    *out = Matrices::zeros();
     out.m[0][0] = p.m1;
+    out.m[0][1] = 0.0;
+    out.m[1][0] = 0.0;
     out.m[1][1] = p.m2;
     out.c[0][0] = p.c1 + p.c2;
     let __c_x1_x2 = -p.c2;
@@ -353,6 +354,11 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     out.k[1][0] = __k_x1_x2;
     out.k[1][1] = p.k2;
     out.b0[0][0] = p.k1;
+    out.b0[0][1] = 0.0;
+    out.b0[1][0] = 0.0;
     out.b0[1][1] = 1.0;
     out.b1[0][0] = p.c1;
+    out.b1[0][1] = 0.0;
+    out.b1[1][0] = 0.0;
+    out.b1[1][1] = 0.0;
 }
