@@ -79,21 +79,21 @@ fn term(factor: &Poly, body: &str, body_terms: usize, names: &[String]) -> (bool
     (neg, text)
 }
 
+/// The sign written before term `k`: none or `−` before the first, ` + ` or ` − ` between.
+fn sign(k: usize, negative: bool) -> &'static str {
+    match (k, negative) {
+        (0, false) => "",
+        (0, true) => "−",
+        (_, true) => " − ",
+        (_, false) => " + ",
+    }
+}
+
 fn join(terms: &[(bool, String)]) -> String {
     if terms.is_empty() {
         return "0".into();
     }
-    let mut s = String::new();
-    for (k, (neg, t)) in terms.iter().enumerate() {
-        match (k, neg) {
-            (0, true) => s.push('−'),
-            (0, false) => {}
-            (_, true) => s.push_str(" − "),
-            (_, false) => s.push_str(" + "),
-        }
-        s.push_str(t);
-    }
-    s
+    terms.iter().enumerate().map(|(k, (neg, t))| format!("{}{t}", sign(k, *neg))).collect()
 }
 
 /// One row, one element per line, so that adding an element adds a line to the diff
@@ -112,13 +112,9 @@ fn row(coord: &str, lhs: &[(bool, String)], rhs: &[(bool, String)]) -> String {
             let _ = writeln!(s, "{first}0");
         }
         for (k, (neg, t)) in terms.iter().enumerate() {
-            let sign = match (k, neg) {
-                (0, false) => first.to_string(),
-                (0, true) => format!("{first}−"),
-                (_, true) => "    − ".into(),
-                (_, false) => "    + ".into(),
-            };
-            let _ = writeln!(s, "{sign}{t}");
+            // The first term follows `first`; the others start their own line, signed.
+            let lead = if k == 0 { first } else { "   " };
+            let _ = writeln!(s, "{lead}{}{t}", sign(k, *neg));
         }
     };
     side(&mut s, lhs, "      ");

@@ -88,7 +88,6 @@ fn adding_an_element_changes_only_what_it_touches() {
         // Each added element is one term in each row it enters (a row it enters has a touched entry).
         let added_elements = c.model.elements.len() - base.model.elements.len();
         let mut rows: Vec<usize> = entries.iter().map(|&(_, i, _)| i).collect();
-        rows.dedup();
         rows.sort_unstable();
         rows.dedup();
         let rows_entered = added_elements * rows.len();
