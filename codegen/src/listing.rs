@@ -2,7 +2,8 @@
 //! element by element, followed by every non-zero matrix entry. This is what a
 //! reviewer reads when a model changes.
 
-use model_spec::poly::Poly;
+use model_spec::poly::{Monomial, Poly};
+use model_spec::rational::Rational;
 use model_spec::{Compiled, ElementKind, Linear, Model};
 use std::fmt::Write;
 
@@ -37,16 +38,59 @@ fn dotted(name: &str, dots: usize) -> String {
     format!("{head}{marks}{rest}")
 }
 
-fn math(p: &Poly, names: &[String]) -> String {
-    p.display(names).to_string().replace('*', "·").replace(" - ", " − ").replacen(
-        '-',
-        "−",
-        usize::from(p.display(names).to_string().starts_with('-')),
-    )
+/// The terms of `p` in the order the listing shows them: a positive constant first
+/// (`1 − x_cf/l`), a negative one last (`x_cf/l − 1`), the rest in canonical order.
+fn shown_terms(p: &Poly) -> Vec<(&Monomial, Rational)> {
+    let constant = p.terms().find(|(m, _)| m.is_one());
+    let rest = p.terms().filter(|(m, _)| !m.is_one());
+    match constant {
+        Some(c) if !c.1.is_negative() => std::iter::once(c).chain(rest).collect(),
+        Some(c) => rest.chain(std::iter::once(c)).collect(),
+        None => rest.collect(),
+    }
 }
 
+/// `p` in Unicode math: `·` for products, `−` for minus, `/` before the denominator,
+/// terms in [`shown_terms`] order.
+fn math(p: &Poly, names: &[String]) -> String {
+    let terms = shown_terms(p);
+    if terms.is_empty() {
+        return "0".to_string();
+    }
+    let mut out = String::new();
+    for (k, (m, q)) in terms.into_iter().enumerate() {
+        out.push_str(sign(k, q.is_negative()));
+        let (num, den) = (q.numer().unsigned_abs(), q.denom().unsigned_abs());
+        let (mut top, mut bottom) = (Vec::new(), Vec::new());
+        if num != 1 || m.factors().iter().all(|&(_, e)| e < 0) {
+            top.push(num.to_string());
+        }
+        if den != 1 {
+            bottom.push(den.to_string());
+        }
+        for &(sym, e) in m.factors() {
+            let name = &names[sym as usize];
+            let f = if e.unsigned_abs() == 1 { name.clone() } else { format!("{name}^{}", e.unsigned_abs()) };
+            if e > 0 { top.push(f) } else { bottom.push(f) }
+        }
+        out.push_str(&top.join("·"));
+        match bottom.len() {
+            0 => {}
+            1 => {
+                out.push('/');
+                out.push_str(&bottom[0]);
+            }
+            _ => {
+                let _ = write!(out, "/({})", bottom.join("·"));
+            }
+        }
+    }
+    out
+}
+
+/// Is the first term the listing shows negative?
 fn leading_negative(p: &Poly) -> bool {
-    p.terms().next().is_some_and(|(_, q)| q.is_negative())
+    shown_terms(p).first().is_some_and(|(_, q)| q.is_negative())
 }
 
 /// `coef·name` terms of Δ with `dots` on every symbol, e.g. `ẏ_c + x_f·ψ̇_c − ẏ_sf`.

@@ -3,7 +3,7 @@
 //! entries) are computed once, and every arithmetic operation is counted.
 //!
 //! The plan builds expression trees ([`Expr`]), never text. Printing a tree
-//! ([`Expr::tokens`]) inserts exactly the parentheses Rust's precedence needs for that
+//! ([`Expr::text`]) inserts exactly the parentheses Rust's precedence needs for that
 //! tree, so no sign or grouping can be lost between the exact polynomial and the
 //! emitted code (a negated group `−(a + b)` once came out as `-a + b` when text was
 //! pasted together). Temporaries get names of their own namespace (`__…`, which no
@@ -11,8 +11,6 @@
 
 use model_spec::poly::{Monomial, Poly};
 use model_spec::rational::Rational;
-use proc_macro2::{Ident, Literal, TokenStream};
-use quote::{format_ident, quote};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A binary operator of the emitted arithmetic.
@@ -37,12 +35,12 @@ impl Op {
         }
     }
 
-    fn tokens(self) -> TokenStream {
+    fn symbol(self) -> &'static str {
         match self {
-            Op::Add => quote!(+),
-            Op::Sub => quote!(-),
-            Op::Mul => quote!(*),
-            Op::Div => quote!(/),
+            Op::Add => "+",
+            Op::Sub => "-",
+            Op::Mul => "*",
+            Op::Div => "/",
         }
     }
 }
@@ -69,9 +67,9 @@ pub enum Expr {
 /// How the leaves of an [`Expr`] are written.
 pub struct Printer<'a> {
     /// A parameter, e.g. `p.k1` or `self.k1`.
-    pub param: &'a dyn Fn(u32) -> TokenStream,
+    pub param: &'a dyn Fn(u32) -> String,
     /// The names of the plan's temporaries.
-    pub temps: &'a [Ident],
+    pub temps: &'a [String],
 }
 
 impl Expr {
@@ -120,39 +118,82 @@ impl Expr {
         }
     }
 
-    /// The Rust tokens of the tree.
-    pub fn tokens(&self, pr: &Printer<'_>) -> TokenStream {
-        self.tokens_at(pr, 0)
+    /// The Rust text of the tree.
+    pub fn text(&self, pr: &Printer<'_>) -> String {
+        let mut out = String::new();
+        self.write_at(pr, 0, &mut out);
+        out
     }
 
-    /// Tokens for a position that needs binding strength `min`: parenthesised when weaker.
+    /// The terms of the outermost `+`/`−` chain and the operator before each (none before
+    /// the first), each printed for its position; one term when the tree is not a sum.
+    /// A statement too long for one line is broken before these operators.
+    pub fn sum_terms(&self, pr: &Printer<'_>) -> Vec<(Option<&'static str>, String)> {
+        let mut spine = Vec::new();
+        let mut e = self;
+        while let Expr::Bin(op @ (Op::Add | Op::Sub), a, b) = e {
+            spine.push((op.symbol(), &**b));
+            e = a;
+        }
+        let mut first = String::new();
+        e.write_at(pr, if spine.is_empty() { 0 } else { Op::Add.prec() }, &mut first);
+        let mut terms = vec![(None, first)];
+        for (op, b) in spine.into_iter().rev() {
+            let mut t = String::new();
+            b.write_at(pr, Op::Add.prec() + 1, &mut t);
+            terms.push((Some(op), t));
+        }
+        terms
+    }
+
+    /// `(a, b)` when the tree is `a · (b)` with `b` a sum: the factor printed as a left
+    /// operand of `·`, and the sum, so a long statement can break inside the parentheses.
+    pub fn scaled_sum(&self, pr: &Printer<'_>) -> Option<(String, &Expr)> {
+        match self {
+            Expr::Bin(Op::Mul, a, b) if matches!(**b, Expr::Bin(Op::Add | Op::Sub, ..)) => {
+                let mut t = String::new();
+                a.write_at(pr, Op::Mul.prec(), &mut t);
+                Some((t, b))
+            }
+            _ => None,
+        }
+    }
+
+    /// Text for a position that needs binding strength `min`: parenthesised when weaker.
     /// A left operand needs its operator's strength, a right operand more (left
     /// associativity), the operand of `-` an atom (so `−(−x)` never prints as `--x`).
-    fn tokens_at(&self, pr: &Printer<'_>, min: u8) -> TokenStream {
-        let t = match self {
-            Expr::Lit(q) => literal(*q),
-            Expr::Param(s) => (pr.param)(*s),
-            Expr::Temp(k) => {
-                let id = &pr.temps[*k];
-                quote!(#id)
-            }
+    fn write_at(&self, pr: &Printer<'_>, min: u8, out: &mut String) {
+        let paren = self.prec() < min;
+        if paren {
+            out.push('(');
+        }
+        match self {
+            Expr::Lit(q) => out.push_str(&literal(*q)),
+            Expr::Param(s) => out.push_str(&(pr.param)(*s)),
+            Expr::Temp(k) => out.push_str(&pr.temps[*k]),
             Expr::Neg(a) => {
-                let a = a.tokens_at(pr, PREC_ATOM);
-                quote!(-#a)
+                out.push('-');
+                a.write_at(pr, PREC_ATOM, out);
             }
             Expr::Bin(op, a, b) => {
-                let (l, r, o) = (a.tokens_at(pr, op.prec()), b.tokens_at(pr, op.prec() + 1), op.tokens());
-                quote!(#l #o #r)
+                a.write_at(pr, op.prec(), out);
+                out.push(' ');
+                out.push_str(op.symbol());
+                out.push(' ');
+                b.write_at(pr, op.prec() + 1, out);
             }
-        };
-        if self.prec() < min { quote!((#t)) } else { t }
+        }
+        if paren {
+            out.push(')');
+        }
     }
 }
 
-/// f64 literal of an exact rational (correctly rounded when numerator and denominator are exact in f64).
-pub fn literal(q: Rational) -> TokenStream {
-    let lit = Literal::f64_unsuffixed(q.to_f64().abs());
-    if q.is_negative() { quote!(-#lit) } else { quote!(#lit) }
+/// f64 literal of an exact rational (correctly rounded when numerator and denominator
+/// are exact in f64), as proc-macro2 spells an unsuffixed f64 (always with a `.` or an exponent).
+pub fn literal(q: Rational) -> String {
+    let lit = proc_macro2::Literal::f64_unsuffixed(q.to_f64().abs()).to_string();
+    if q.is_negative() { format!("-{lit}") } else { lit }
 }
 
 /// Unique identifiers for temporaries. A wished-for name that is taken gets the first
@@ -165,7 +206,7 @@ pub struct Names {
 
 impl Names {
     /// A fresh identifier close to `wish` (which must be a valid identifier).
-    pub fn fresh(&mut self, wish: &str) -> Ident {
+    pub fn fresh(&mut self, wish: &str) -> String {
         let mut name = wish.to_string();
         let mut k = 2;
         while self.taken.contains(&name) {
@@ -173,7 +214,7 @@ impl Names {
             k += 1;
         }
         self.taken.insert(name.clone());
-        format_ident!("{}", name)
+        name
     }
 }
 
@@ -197,7 +238,7 @@ pub struct Plan<'a> {
     names: &'a [String],
     /// `(temporary, value)` in dependency order.
     lets: Vec<(usize, Expr)>,
-    temps: Vec<Ident>,
+    temps: Vec<String>,
     fresh: Names,
     memo: BTreeMap<Key, usize>,
     entries: BTreeMap<Poly, usize>,
@@ -235,7 +276,7 @@ impl<'a> Plan<'a> {
     }
 
     /// The temporaries' names, indexed like [`Expr::Temp`].
-    pub fn temps(&self) -> &[Ident] {
+    pub fn temps(&self) -> &[String] {
         &self.temps
     }
 
@@ -470,11 +511,8 @@ mod tests {
 
     fn print(e: &Expr) -> String {
         let names = ["a", "b", "c"];
-        let param = |s: u32| {
-            let id = format_ident!("{}", names[s as usize]);
-            quote!(#id)
-        };
-        e.tokens(&Printer { param: &param, temps: &[] }).to_string()
+        let param = |s: u32| names[s as usize].to_string();
+        e.text(&Printer { param: &param, temps: &[] })
     }
 
     fn p(s: u32) -> Expr {
@@ -484,20 +522,20 @@ mod tests {
     #[test]
     fn parentheses_follow_the_tree() {
         let sum = Expr::bin(Op::Add, p(0), p(1));
-        assert_eq!(print(&Expr::negate(sum.clone())), "- (a + b)");
+        assert_eq!(print(&Expr::negate(sum.clone())), "-(a + b)");
         assert_eq!(print(&Expr::bin(Op::Sub, p(2), sum.clone())), "c - (a + b)");
         assert_eq!(print(&Expr::bin(Op::Sub, sum.clone(), p(2))), "a + b - c");
         assert_eq!(print(&Expr::bin(Op::Mul, Expr::Lit(Rational::int(2)), sum.clone())), "2.0 * (a + b)");
         assert_eq!(print(&Expr::bin(Op::Div, p(0), Expr::bin(Op::Mul, p(1), p(2)))), "a / (b * c)");
-        assert_eq!(print(&Expr::bin(Op::Mul, Expr::Lit(Rational::int(-2)), p(0))), "- 2.0 * a");
-        assert_eq!(print(&Expr::Neg(Box::new(Expr::Neg(Box::new(p(0)))))), "- (- a)");
+        assert_eq!(print(&Expr::bin(Op::Mul, Expr::Lit(Rational::int(-2)), p(0))), "-2.0 * a");
+        assert_eq!(print(&Expr::Neg(Box::new(Expr::Neg(Box::new(p(0)))))), "-(-a)");
         assert_eq!(print(&Expr::bin(Op::Add, p(0), Expr::negate(p(1)))), "a - b");
         assert_eq!(print(&Expr::bin(Op::Sub, p(0), Expr::negate(sum))), "a + (a + b)");
         // Literals: a negative one binds like a prefix minus, a positive one like an atom.
-        assert_eq!(print(&Expr::Neg(Box::new(Expr::Lit(Rational::int(-2))))), "- (- 2.0)");
-        assert_eq!(print(&Expr::Neg(Box::new(Expr::Lit(Rational::int(2))))), "- 2.0");
-        assert_eq!(print(&Expr::negate(Expr::bin(Op::Mul, p(0), p(1)))), "- a * b");
-        assert_eq!(print(&Expr::negate(Expr::bin(Op::Div, Expr::Lit(Rational::int(3)), p(1)))), "- 3.0 / b");
+        assert_eq!(print(&Expr::Neg(Box::new(Expr::Lit(Rational::int(-2))))), "-(-2.0)");
+        assert_eq!(print(&Expr::Neg(Box::new(Expr::Lit(Rational::int(2))))), "-2.0");
+        assert_eq!(print(&Expr::negate(Expr::bin(Op::Mul, p(0), p(1)))), "-a * b");
+        assert_eq!(print(&Expr::negate(Expr::bin(Op::Div, Expr::Lit(Rational::int(3)), p(1)))), "-3.0 / b");
     }
 
     /// The `let`s and the expression a plan emits for `p` over parameters `names`.
@@ -506,13 +544,10 @@ mod tests {
         let mut plan = Plan::new(&names, [p]);
         let e = plan.entry(p, "__entry");
         let temps = plan.temps().to_vec();
-        let param = |s: u32| {
-            let id = format_ident!("{}", names[s as usize]);
-            quote!(#id)
-        };
+        let param = |s: u32| names[s as usize].clone();
         let pr = Printer { param: &param, temps: &temps };
-        let mut out: Vec<String> = plan.lets().iter().map(|(k, v)| format!("{} = {}", temps[*k], v.tokens(&pr))).collect();
-        out.push(e.tokens(&pr).to_string());
+        let mut out: Vec<String> = plan.lets().iter().map(|(k, v)| format!("{} = {}", temps[*k], v.text(&pr))).collect();
+        out.push(e.text(&pr));
         out.join("; ")
     }
 
@@ -615,7 +650,7 @@ mod tests {
         let a = n.fresh("__inv_x_pow2");
         let b = n.fresh("__inv_x_pow2");
         let c = n.fresh("__inv_x_pow2_2");
-        assert_eq!((a.to_string(), b.to_string()), ("__inv_x_pow2".into(), "__inv_x_pow2_2".into()));
-        assert_eq!(c.to_string(), "__inv_x_pow2_2_2");
+        assert_eq!((a.as_str(), b.as_str()), ("__inv_x_pow2", "__inv_x_pow2_2"));
+        assert_eq!(c, "__inv_x_pow2_2_2");
     }
 }

@@ -6,6 +6,9 @@ pub trait Model {
     type Params: Copy + Default + core::fmt::Debug;
     /// M, C, K, B0, B1 as fixed-size arrays.
     type Matrices: Copy + Default + core::fmt::Debug;
+    /// The non-zero entries of M, C, K, B0, B1, each matrix in the order of its pattern
+    /// ([`Model::PATTERNS`]).
+    type Values: Copy + Default + core::fmt::Debug;
     /// Why a parameter set was rejected.
     type Error: Copy + core::fmt::Debug + core::fmt::Display;
     /// Model name.
@@ -22,11 +25,17 @@ pub trait Model {
     const PARAMS: &'static [&'static str];
     /// Parameter units.
     const PARAM_UNITS: &'static [&'static str];
+    /// (row, column) of each entry of M, C, K, B0, B1 in `Values`, row-major.
+    const PATTERNS: [&'static [(usize, usize)]; 5];
 
     /// Checks a parameter set.
     fn validate(p: &Self::Params) -> Result<(), Self::Error>;
     /// Writes every entry of the matrices.
     fn assemble(p: &Self::Params, out: &mut Self::Matrices);
+    /// Writes the non-zero entries only, without touching N² memory.
+    fn assemble_values(p: &Self::Params, out: &mut Self::Values);
+    /// The non-zero values of M, C, K, B0, B1, in the order of [`Model::PATTERNS`].
+    fn values(v: &Self::Values) -> [&[f64]; 5];
     /// Parameters from values in `PARAMS` order.
     fn params_from_slice(v: &[f64]) -> Option<Self::Params>;
     /// Sets one parameter by name; `false` if there is none.
@@ -53,6 +62,7 @@ macro_rules! impl_model {
         impl $crate::Model for $crate::generated::$m::Kernel {
             type Params = $crate::generated::$m::Params;
             type Matrices = $crate::generated::$m::Matrices;
+            type Values = $crate::generated::$m::Values;
             type Error = $crate::generated::$m::ParamError;
             const NAME: &'static str = $crate::generated::$m::MODEL;
             const N: usize = $crate::generated::$m::N;
@@ -61,11 +71,24 @@ macro_rules! impl_model {
             const INPUTS: &'static [&'static str] = &$crate::generated::$m::INPUTS;
             const PARAMS: &'static [&'static str] = &$crate::generated::$m::PARAMS;
             const PARAM_UNITS: &'static [&'static str] = &$crate::generated::$m::PARAM_UNITS;
+            const PATTERNS: [&'static [(usize, usize)]; 5] = [
+                &$crate::generated::$m::M_PATTERN,
+                &$crate::generated::$m::C_PATTERN,
+                &$crate::generated::$m::K_PATTERN,
+                &$crate::generated::$m::B0_PATTERN,
+                &$crate::generated::$m::B1_PATTERN,
+            ];
             fn validate(p: &Self::Params) -> Result<(), Self::Error> {
                 p.validate()
             }
             fn assemble(p: &Self::Params, out: &mut Self::Matrices) {
                 $crate::generated::$m::assemble(p, out)
+            }
+            fn assemble_values(p: &Self::Params, out: &mut Self::Values) {
+                $crate::generated::$m::assemble_values(p, out)
+            }
+            fn values(v: &Self::Values) -> [&[f64]; 5] {
+                [&v.m, &v.c, &v.k, &v.b0, &v.b1]
             }
             fn params_from_slice(v: &[f64]) -> Option<Self::Params> {
                 $crate::generated::$m::Params::from_slice(v)

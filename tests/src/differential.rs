@@ -40,9 +40,17 @@ impl Values {
     }
 }
 
-/// Runs every check on `c` at parameter sets and states drawn from `seed`.
+/// Runs every check on `c` at parameter sets and states drawn from `seed`, for the
+/// kernel of each layout (dense and sparse).
 pub fn check(c: &Compiled, seed: u64) -> Result<(), String> {
-    let g = codegen::generate(c, "random.eom");
+    for layout in [codegen::Layout::Dense, codegen::Layout::Sparse] {
+        check_layout(c, seed, layout).map_err(|e| format!("{layout:?} layout: {e}"))?;
+    }
+    Ok(())
+}
+
+fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), String> {
+    let g = codegen::generate_with(c, "random.eom", layout);
     no_aliases(&g.kernel)?;
     let model = &c.model;
     let (n, nu) = (model.coords.len(), model.inputs.len());

@@ -5,8 +5,15 @@
 //! bindings with Rust's shadowing (also `let Params { a, .. } = *p;`), writes
 //! `out.<matrix>[i][j] = …`, the fill `*out = Matrices::zeros();` (checked against the
 //! file's `Matrices::zeros`), and arithmetic on f64 literals, locals and `p.<field>`
-//! reads, in Rust's evaluation order. Anything
-//! else in `assemble` is an error, so a construct the interpreter does not know cannot
+//! reads, in Rust's evaluation order. Indices are literals or the kernel's index
+//! constants (`coord::z_f`, `input::u`, read from the file's `mod coord` and `mod input`,
+//! and required to be of the right kind for the row or column).
+//!
+//! A kernel of the sparse layout holds its expressions in `assemble_values` (writes
+//! `out.<matrix>[slot] = …`); there the slots are mapped to entries through the file's
+//! `*_PATTERN` constants, and every entry outside the patterns is zero (what the fixed
+//! scatter loop of its `assemble` does, which compiled kernels check). Anything
+//! else in the function is an error, so a construct the interpreter does not know cannot
 //! be skipped silently. What it computes is what rustc's code computes, bit for bit (no
 //! fused multiply–add: Rust does not contract), which the compile test confirms.
 
@@ -43,18 +50,29 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
     let coords = string_array(&file, "COORDS")?;
     let inputs = string_array(&file, "INPUTS")?;
     let params = string_array(&file, "PARAMS")?;
-    let f = file
-        .items
-        .iter()
-        .find_map(|i| match i {
-            Item::Fn(f) if f.sig.ident == "assemble" => Some(f),
-            _ => None,
-        })
-        .ok_or("no `fn assemble`")?;
+    let idx = Indices::of(&file)?;
+    let dense = function(&file, "assemble")?;
+    // The sparse layout's `assemble` is the fixed scatter loop; its expressions are in `assemble_values`.
+    let sparse = dense.block.stmts.iter().any(|s| matches!(s, Stmt::Expr(Expr::ForLoop(_), _)));
+    let f = if sparse { function(&file, "assemble_values")? } else { dense };
     let (n, nu) = (coords.len(), inputs.len());
     let sizes = [n * n, n * n, n * n, n * nu, n * nu];
     let mut out: [Vec<f64>; 5] = sizes.map(|s| vec![f64::NAN; s]);
     let mut written: [Vec<bool>; 5] = sizes.map(|s| vec![false; s]);
+    let patterns = if sparse { Some(patterns(&file, &idx)?) } else { None };
+    if let Some(pats) = &patterns {
+        for k in 0..5 {
+            out[k].fill(0.0);
+            written[k].fill(true);
+            let cols = if k < 3 { n } else { nu };
+            for &(i, j) in &pats[k] {
+                if i >= n || j >= cols {
+                    return Err(format!("{} holds ({i}, {j}), outside a {n}×{cols} matrix", PATTERNS[k]));
+                }
+                written[k][i * cols + j] = false;
+            }
+        }
+    }
     let mut env: HashMap<String, f64> = HashMap::new();
     for stmt in &f.block.stmts {
         match stmt {
@@ -72,7 +90,7 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
                 // A later `let` of the same name shadows the earlier one from here on.
                 env.insert(pi.ident.to_string(), v);
             }
-            Stmt::Expr(Expr::Assign(a), Some(_)) if is_zero_fill(a) => {
+            Stmt::Expr(Expr::Assign(a), Some(_)) if !sparse && is_zero_fill(a) => {
                 zeros_are_zeros(&file)?;
                 out.iter_mut().for_each(|m| m.fill(0.0));
                 written.iter_mut().for_each(|w| w.fill(true));
@@ -81,25 +99,118 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
                 if env.contains_key("out") {
                     return Err("`out` is shadowed by a local binding".into());
                 }
-                let (field, i, j) = target(&a.left)?;
-                let which = FIELDS.iter().position(|f| *f == field).ok_or_else(|| format!("write to unknown matrix `{field}`"))?;
+                let (which, i, j) = match &patterns {
+                    None => dense_target(&a.left, &idx)?,
+                    Some(pats) => {
+                        let (which, slot) = slot_target(&a.left)?;
+                        let &(i, j) = pats[which].get(slot).ok_or_else(|| format!("write to slot {slot} beyond {}", PATTERNS[which]))?;
+                        if written[which][i * if which < 3 { n } else { nu } + j] {
+                            return Err(format!("slot {slot} of `{}` written twice", FIELDS[which]));
+                        }
+                        (which, i, j)
+                    }
+                };
                 let cols = if which < 3 { n } else { nu };
                 if i >= n || j >= cols {
-                    return Err(format!("write out of bounds: out.{field}[{i}][{j}] of a {n}×{cols} matrix"));
+                    return Err(format!("write out of bounds: out.{}[{i}][{j}] of a {n}×{cols} matrix", FIELDS[which]));
                 }
                 out[which][i * cols + j] = eval(&a.right, &env, param)?;
                 written[which][i * cols + j] = true;
             }
-            other => return Err(format!("unsupported statement in assemble: {}", quote(other))),
+            other => return Err(format!("unsupported statement in {}: {}", f.sig.ident, quote(other))),
         }
     }
     for (k, w) in written.iter().enumerate() {
         if let Some(e) = w.iter().position(|w| !w) {
             let cols = if k < 3 { n } else { nu };
-            return Err(format!("assemble never writes out.{}[{}][{}]", FIELDS[k], e / cols, e % cols));
+            return Err(format!("{} never writes out.{}[{}][{}]", f.sig.ident, FIELDS[k], e / cols, e % cols));
         }
     }
     Ok(Assembled { coords, inputs, params, matrices: out })
+}
+
+/// Names of the pattern constants, in the order of [`FIELDS`].
+const PATTERNS: [&str; 5] = ["M_PATTERN", "C_PATTERN", "K_PATTERN", "B0_PATTERN", "B1_PATTERN"];
+
+fn function<'f>(file: &'f syn::File, name: &str) -> Result<&'f syn::ItemFn, String> {
+    file.items
+        .iter()
+        .find_map(|i| match i {
+            Item::Fn(f) if f.sig.ident == name => Some(f),
+            _ => None,
+        })
+        .ok_or_else(|| format!("no `fn {name}`"))
+}
+
+/// The index constants of `mod coord` and `mod input` (`pub const z_f: usize = 10;`).
+#[derive(Debug, Default)]
+struct Indices {
+    coord: HashMap<String, usize>,
+    input: HashMap<String, usize>,
+}
+
+impl Indices {
+    fn of(file: &syn::File) -> Result<Indices, String> {
+        let mut idx = Indices::default();
+        for item in &file.items {
+            let Item::Mod(m) = item else { continue };
+            let map = match m.ident.to_string().as_str() {
+                "coord" => &mut idx.coord,
+                "input" => &mut idx.input,
+                _ => continue,
+            };
+            for it in m.content.iter().flat_map(|(_, items)| items) {
+                let Item::Const(c) = it else { return Err(format!("`mod {}` holds {}", m.ident, quote(it))) };
+                let v = literal_index(&c.expr).ok_or_else(|| format!("`{}::{}` is not an integer literal", m.ident, c.ident))?;
+                map.insert(c.ident.to_string(), v);
+            }
+        }
+        Ok(idx)
+    }
+
+    /// A literal, or `module::name` of the module the position needs.
+    fn resolve(&self, e: &Expr, module: &str) -> Option<usize> {
+        if let Some(v) = literal_index(e) {
+            return Some(v);
+        }
+        let Expr::Path(p) = e else { return None };
+        let segs: Vec<String> = p.path.segments.iter().map(|s| s.ident.to_string()).collect();
+        match segs.as_slice() {
+            [m, name] if m == module && p.path.leading_colon.is_none() => {
+                (if module == "coord" { &self.coord } else { &self.input }).get(name).copied()
+            }
+            _ => None,
+        }
+    }
+}
+
+/// `pub const K_PATTERN: [(usize, usize); _] = [(coord::a, coord::b), …];` for each matrix.
+fn patterns(file: &syn::File, idx: &Indices) -> Result<[Vec<(usize, usize)>; 5], String> {
+    let one = |k: usize| -> Result<Vec<(usize, usize)>, String> {
+        let name = PATTERNS[k];
+        let c = file
+            .items
+            .iter()
+            .find_map(|i| match i {
+                Item::Const(c) if c.ident == name => Some(c),
+                _ => None,
+            })
+            .ok_or_else(|| format!("no `const {name}`"))?;
+        let Expr::Array(a) = &*c.expr else { return Err(format!("`{name}` is not an array literal")) };
+        let col_mod = if k < 3 { "coord" } else { "input" };
+        a.elems
+            .iter()
+            .map(|e| match e {
+                Expr::Tuple(t) if t.elems.len() == 2 => {
+                    let i = idx.resolve(&t.elems[0], "coord");
+                    let j = idx.resolve(&t.elems[1], col_mod);
+                    i.zip(j).ok_or_else(|| format!("`{name}` holds {}", quote(t)))
+                }
+                other => Err(format!("`{name}` holds {}", quote(other))),
+            })
+            .collect()
+    };
+    Ok([one(0)?, one(1)?, one(2)?, one(3)?, one(4)?])
 }
 
 /// The tokens of a syntax node, for messages.
@@ -206,21 +317,35 @@ fn zeros_are_zeros(file: &syn::File) -> Result<(), String> {
     Ok(())
 }
 
-/// `out.<field>[i][j]`
-fn target(e: &Expr) -> Result<(String, usize, usize), String> {
+/// `out.<field>[i][j]`, the row a coordinate, the column a coordinate (M, C, K) or an input (B0, B1).
+fn dense_target(e: &Expr, idx: &Indices) -> Result<(usize, usize, usize), String> {
     let bad = || format!("unsupported assignment target {}", quote(e));
     let Expr::Index(outer) = e else { return Err(bad()) };
     let Expr::Index(inner) = &*outer.expr else { return Err(bad()) };
-    let Expr::Field(f) = &*inner.expr else { return Err(bad()) };
-    let Expr::Path(base) = &*f.base else { return Err(bad()) };
-    if !base.path.is_ident("out") {
-        return Err(bad());
-    }
-    let syn::Member::Named(field) = &f.member else { return Err(bad()) };
-    Ok((field.to_string(), index(&inner.index).ok_or_else(bad)?, index(&outer.index).ok_or_else(bad)?))
+    let which = field_of(&inner.expr).ok_or_else(bad)?;
+    let col_mod = if which < 3 { "coord" } else { "input" };
+    Ok((which, idx.resolve(&inner.index, "coord").ok_or_else(bad)?, idx.resolve(&outer.index, col_mod).ok_or_else(bad)?))
 }
 
-fn index(e: &Expr) -> Option<usize> {
+/// `out.<field>[slot]` of the sparse layout.
+fn slot_target(e: &Expr) -> Result<(usize, usize), String> {
+    let bad = || format!("unsupported assignment target {}", quote(e));
+    let Expr::Index(ix) = e else { return Err(bad()) };
+    Ok((field_of(&ix.expr).ok_or_else(bad)?, literal_index(&ix.index).ok_or_else(bad)?))
+}
+
+/// `out.<field>` as an index into [`FIELDS`].
+fn field_of(e: &Expr) -> Option<usize> {
+    let Expr::Field(f) = e else { return None };
+    let Expr::Path(base) = &*f.base else { return None };
+    let syn::Member::Named(field) = &f.member else { return None };
+    if !base.path.is_ident("out") {
+        return None;
+    }
+    FIELDS.iter().position(|x| field == x)
+}
+
+fn literal_index(e: &Expr) -> Option<usize> {
     match e {
         Expr::Lit(l) => match &l.lit {
             Lit::Int(i) if i.suffix().is_empty() => i.base10_parse().ok(),

@@ -1,7 +1,9 @@
 //! Random models compiled by rustc: 64 fixed-seed models and the reproductions from
-//! the issue are emitted as modules of one scratch crate (`#![deny(warnings)]`), built
-//! with cargo, and run. Each module's `assemble` must equal the interpreter's result
-//! bit for bit and the symbolic system to 1e-12 of the term scale, and its `Params`
+//! the issue, each in both layouts (dense and sparse), are emitted as modules of one
+//! scratch crate (`#![deny(warnings)]`), built with cargo, and run. Each module's
+//! `assemble` must equal the interpreter's result bit for bit and the symbolic system
+//! to 1e-12 of the term scale, its `assemble_values` must hold exactly the entries of
+//! `assemble` at its patterns (and `assemble` zeros everywhere else), and its `Params`
 //! API (`from_slice`, `to_array`, `get`, `set`, `validate`) must work by name. This
 //! catches what an interpreter cannot: names, types, hygiene and warnings.
 
@@ -23,12 +25,14 @@ struct Case {
 
 fn cases() -> Vec<Case> {
     let texts: Vec<String> = (0..SEEDED).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).collect();
+    let layouts = [codegen::Layout::Dense, codegen::Layout::Sparse];
     texts
         .iter()
         .enumerate()
-        .map(|(k, text)| {
+        .flat_map(|(k, text)| layouts.map(|layout| (k, text, layout)))
+        .map(|(k, text, layout)| {
             let compiled = model_spec::compile("random.eom", text).unwrap_or_else(|r| panic!("model {k} rejected:\n{text}\n{r}"));
-            let kernel = codegen::generate(&compiled, &format!("random model {k}")).kernel;
+            let kernel = codegen::generate_with(&compiled, &format!("random model {k}"), layout).kernel;
             let mut v = Values::new(k as u64);
             let values = compiled.model.params.iter().map(|_| v.param()).collect();
             Case { compiled, kernel, values }
@@ -71,6 +75,20 @@ fn write_crate(dir: &Path, cases: &[Case]) {
         assert!(p.get(\"__not_a_parameter\").is_none());
         let mut out = k{k}::Matrices::zeros();
         k{k}::assemble(&p, &mut out);
+        let mut vals = k{k}::Values::zeros();
+        k{k}::assemble_values(&p, &mut vals);
+        let mut seen = k{k}::Matrices::zeros();
+        for (s, &(i, j)) in k{k}::M_PATTERN.iter().enumerate() {{ assert_eq!(vals.m[s].to_bits(), out.m[i][j].to_bits()); seen.m[i][j] = 1.0; }}
+        for (s, &(i, j)) in k{k}::C_PATTERN.iter().enumerate() {{ assert_eq!(vals.c[s].to_bits(), out.c[i][j].to_bits()); seen.c[i][j] = 1.0; }}
+        for (s, &(i, j)) in k{k}::K_PATTERN.iter().enumerate() {{ assert_eq!(vals.k[s].to_bits(), out.k[i][j].to_bits()); seen.k[i][j] = 1.0; }}
+        for (s, &(i, j)) in k{k}::B0_PATTERN.iter().enumerate() {{ assert_eq!(vals.b0[s].to_bits(), out.b0[i][j].to_bits()); seen.b0[i][j] = 1.0; }}
+        for (s, &(i, j)) in k{k}::B1_PATTERN.iter().enumerate() {{ assert_eq!(vals.b1[s].to_bits(), out.b1[i][j].to_bits()); seen.b1[i][j] = 1.0; }}
+        for (a, b) in [(&out.m, &seen.m), (&out.c, &seen.c), (&out.k, &seen.k)] {{
+            assert!(a.as_flattened().iter().zip(b.as_flattened()).all(|(x, s)| *s == 1.0 || x.to_bits() == 0), \"an entry outside the pattern\");
+        }}
+        for (a, b) in [(&out.b0, &seen.b0), (&out.b1, &seen.b1)] {{
+            assert!(a.as_flattened().iter().zip(b.as_flattened()).all(|(x, s)| *s == 1.0 || x.to_bits() == 0), \"an entry outside the pattern\");
+        }}
         match p.validate() {{
             Ok(()) => println!(\"model {k} valid\"),
             Err(k{k}::ParamError::Violated {{ relation, lhs, rhs }}) => println!(\"model {k} violated {{:016x}} {{:016x}} {{}}\", lhs.to_bits(), rhs.to_bits(), relation.replace(' ', \"\")),

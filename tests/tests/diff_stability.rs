@@ -1,7 +1,8 @@
 //! Review diffs stay small: adding one element to the 13-DOF car changes the kernel only
-//! in the entries the element touches, plus at most 10 lines (the source hash, the
-//! operation count, new shared products), and the listing only in those entries plus
-//! one line in each row the element enters.
+//! in the entries the element touches (their statements and pattern lines), plus at most
+//! 10 lines (the source hash, the operation count, non-zero counts, new shared
+//! products), and the listing only in those entries plus one line in each row the
+//! element enters.
 
 use model_spec::{Compiled, Matrix};
 use similar::{ChangeTag, TextDiff};
@@ -49,6 +50,23 @@ fn changed(old: &str, new: &str) -> Vec<String> {
         .collect()
 }
 
+/// The kernel's lines with each statement broken over several lines (a long sum, one
+/// term per line) joined into one, so that a changed term is attributed to its entry.
+fn statements(kernel: &str) -> String {
+    let mut out = String::new();
+    for l in kernel.lines() {
+        let t = l.trim_start();
+        let continues = t.starts_with("+ ") || t.starts_with("- ") || t == ");" || out.ends_with('(');
+        if continues && !out.is_empty() {
+            out.pop();
+            out.push(' ');
+        }
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
+}
+
 fn inserted(lines: &[String]) -> usize {
     lines.iter().filter(|l| l.starts_with('+')).count()
 }
@@ -71,15 +89,19 @@ fn adding_an_element_changes_only_what_it_touches() {
         assert!(!entries.is_empty(), "{added} touches no entry");
         let model = &c.model;
         let col = |f: &str, j: usize| if f.starts_with('b') { &model.inputs[j].name } else { &model.coords[j].name };
-        // Kernel: a line about a touched entry writes it or binds its symmetric pair.
+        // Kernel: a statement about a touched entry writes it, binds its symmetric pair or
+        // lists it in its matrix's sparsity pattern.
+        let cm = |f: &str| if f.starts_with('b') { "input" } else { "coord" };
         let about_entry = |l: &str| {
             entries.iter().any(|&(f, i, j)| {
-                l.contains(&format!("out.{f}[{i}][{j}] "))
+                l.contains(&format!("out.{f}[coord::{}][{}::{}] ", model.coords[i].name, cm(f), col(f, j)))
+                    || l.trim() == format!("(coord::{}, {}::{}),", model.coords[i].name, cm(f), col(f, j))
                     || l.contains(&format!("let __{f}_{}_{} ", model.coords[i].name, col(f, j)))
                     || l.contains(&format!("let __{f}_{}_{} ", col(f, j), model.coords[i].name))
             })
         };
-        let kernel_other: Vec<String> = changed(&g0.kernel, &g.kernel).into_iter().filter(|l| !about_entry(&l[1..])).collect();
+        let kernel_other: Vec<String> =
+            changed(&statements(&g0.kernel), &statements(&g.kernel)).into_iter().filter(|l| !about_entry(&l[1..])).collect();
         assert!(at_most(&kernel_other, 10), "{added}: kernel lines beyond its entries: {kernel_other:#?}");
         // Listing: the touched entries, the counts of their sections, and one term per row.
         let listed = |l: &str| {

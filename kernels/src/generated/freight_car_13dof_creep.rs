@@ -30,7 +30,7 @@ pub const N: usize = 13;
 pub const NU: usize = 8;
 /// Number of parameters.
 pub const NP: usize = 56;
-/// Coordinate names, in the order of the rows and columns of M, C, K.
+/// Coordinate names, in the order of the rows and columns of M, C, K (see [`coord`]).
 pub const COORDS: [&str; N] = [
     "y_sf",
     "y_sa",
@@ -62,7 +62,7 @@ pub const COORD_UNITS: [&str; N] = [
     "m",
     "rad",
 ];
-/// Input names, in the order of the columns of B0, B1.
+/// Input names, in the order of the columns of B0, B1 (see [`input`]).
 pub const INPUTS: [&str; NU] = ["z1", "z2", "z3", "z4", "z5", "z6", "z7", "z8"];
 /// Input units.
 pub const INPUT_UNITS: [&str; NU] = ["m", "m", "m", "m", "m", "m", "m", "m"];
@@ -243,13 +243,15 @@ pub const PARAM_DOCS: [&str; NP] = [
     "axle load",
     "gravitational stiffness switch: 1 includes the lateral stiffness W·λ/a0, 0 omits it",
 ];
-/// Arithmetic operations performed by [`assemble`].
+/// Arithmetic operations performed by one assembly ([`assemble`] or [`assemble_values`]).
 pub const ASSEMBLE_OPS: usize = 253;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
-pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+pub const REQUIRE_RTOL: f64 = 0.000000001;
 /// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
-pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001;
+
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
+///
 /// The 13-DOF freight car (freight_car_13dof.eom) with linear (Kalker) creep forces on its
 /// four wheelsets in place of the wheel–rail force inputs F9–F16: the model for hunting.
 /// Each wheelset moves laterally with its side frames (y_s ± (a/2)ψ_s, eqs. 11, 12) and
@@ -268,23 +270,78 @@ pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
 /// report's final equations (96)–(101), (56), (102), (70), (72) are its Lagrange rows,
 /// and (92), (93), (95) are combinations of them (tests/src/report.rs, docs/ERRATA.md).
 /// Names and orders: ../shared/NOMENCLATURE.md.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::cmp::Eq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::cmp::Eq, ::core::default::Default)]
 pub struct Kernel;
+
+/// Row and column of each coordinate in M, C, K (its row in B0, B1).
+#[allow(non_upper_case_globals)]
+pub mod coord {
+    /// lateral displacement of the fore truck's side frames (eq. 10)
+    /// Unit: `m`.
+    pub const y_sf: ::core::primitive::usize = 0;
+    /// lateral displacement of the aft truck's side frames
+    /// Unit: `m`.
+    pub const y_sa: ::core::primitive::usize = 1;
+    /// yaw of the fore truck's side frames
+    /// Unit: `rad`.
+    pub const psi_sf: ::core::primitive::usize = 2;
+    /// yaw of the aft truck's side frames
+    /// Unit: `rad`.
+    pub const psi_sa: ::core::primitive::usize = 3;
+    /// yaw of the fore bolster (its wheelsets yaw with it)
+    /// Unit: `rad`.
+    pub const psi_bf: ::core::primitive::usize = 4;
+    /// yaw of the aft bolster
+    /// Unit: `rad`.
+    pub const psi_ba: ::core::primitive::usize = 5;
+    /// roll of the fore carbody section (eq. 46)
+    /// Unit: `rad`.
+    pub const theta_f: ::core::primitive::usize = 6;
+    /// roll of the aft carbody section
+    /// Unit: `rad`.
+    pub const theta_a: ::core::primitive::usize = 7;
+    /// yaw of the whole carbody
+    /// Unit: `rad`.
+    pub const psi_c: ::core::primitive::usize = 8;
+    /// lateral displacement of the whole carbody
+    /// Unit: `m`.
+    pub const y_c: ::core::primitive::usize = 9;
+    /// vertical displacement of the carbody end over the fore centerplate (eq. 47)
+    /// Unit: `m`.
+    pub const z_f: ::core::primitive::usize = 10;
+    /// vertical displacement of the carbody end over the aft centerplate
+    /// Unit: `m`.
+    pub const z_a: ::core::primitive::usize = 11;
+    /// relative pitch (bend) angle α = α_f − α_a (eqs. 1, 75)
+    /// Unit: `rad`.
+    pub const alpha: ::core::primitive::usize = 12;
+}
+
+/// Column of each input in B0, B1.
+#[allow(non_upper_case_globals)]
+pub mod input {
+    /// vertical wheel positions; 1-2 leading wheelset of the fore truck, 3-4 its
+    /// trailing one, 5-6 and 7-8 the aft truck; odd numbers on the left
+    /// Unit: `m`.
+    pub const z1: ::core::primitive::usize = 0;
+    /// Unit: `m`.
+    pub const z2: ::core::primitive::usize = 1;
+    /// Unit: `m`.
+    pub const z3: ::core::primitive::usize = 2;
+    /// Unit: `m`.
+    pub const z4: ::core::primitive::usize = 3;
+    /// Unit: `m`.
+    pub const z5: ::core::primitive::usize = 4;
+    /// Unit: `m`.
+    pub const z6: ::core::primitive::usize = 5;
+    /// Unit: `m`.
+    pub const z7: ::core::primitive::usize = 6;
+    /// Unit: `m`.
+    pub const z8: ::core::primitive::usize = 7;
+}
+
 /// Parameter values, SI units.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::default::Default)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// side frames + wheelsets of one truck, lateral (eq. 15)
@@ -456,6 +513,7 @@ pub struct Params {
     /// Unit: `1`.
     pub k_g: f64,
 }
+
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
@@ -518,6 +576,7 @@ impl Params {
             self.k_g,
         ]
     }
+
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
     pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
@@ -582,6 +641,7 @@ impl Params {
             k_g: v[55],
         })
     }
+
     /// The value of a parameter by name.
     pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
@@ -644,6 +704,7 @@ impl Params {
             _ => ::core::option::Option::None,
         }
     }
+
     /// Sets a parameter by name; `false` if there is no such parameter.
     pub fn set(&mut self, name: &str, value: f64) -> bool {
         match name {
@@ -875,525 +936,9 @@ impl Params {
         }
     }
 }
-/// Why a parameter set was rejected.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A parameter that divides terms of the equations is zero.
-    ZeroDivisor { name: &'static str },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-    /// An entry of the assembled matrices overflowed (the values are too large).
-    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
-    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
-    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
-}
-impl ::core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::ZeroDivisor { name } => {
-                ::core::write!(
-                    f,
-                    "parameter `{}` divides terms of the equations and must not be zero",
-                    name
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                ::core::write!(
-                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
-                )
-            }
-            ParamError::NotFiniteEntry { matrix, row, col } => {
-                ::core::write!(
-                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
-                    row, col
-                )
-            }
-            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
-                ::core::write!(
-                    f,
-                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
-                    coordinate, pivot
-                )
-            }
-        }
-    }
-}
-/// |a − b| ≤ REQUIRE_RTOL·max(|a|, |b|), written without `f64::abs` (std-only before Rust 1.85 in core).
-fn __close(a: f64, b: f64) -> bool {
-    let d = if a > b { a - b } else { b - a };
-    let s = if a < 0.0 { -a } else { a };
-    let t = if b < 0.0 { -b } else { b };
-    d <= REQUIRE_RTOL * if s > t { s } else { t }
-}
-/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
-/// square roots (which `core` lacks).
-#[allow(clippy::all)]
-fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
-    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
-        for i in 0..N {
-            for j in 0..N {
-                if !a[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: COORDS[j],
-                    });
-                }
-            }
-        }
-    }
-    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
-        for i in 0..N {
-            for j in 0..NU {
-                if !b[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: INPUTS[j],
-                    });
-                }
-            }
-        }
-    }
-    let mut a = x.m;
-    for k in 0..N {
-        let mut d = a[k][k];
-        for j in 0..k {
-            d -= a[k][j] * a[k][j] * a[j][j];
-        }
-        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
-        if !(d > MASS_PIVOT_RTOL * scale) {
-            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
-                coordinate: COORDS[k],
-                pivot: d,
-            });
-        }
-        a[k][k] = d;
-        for i in k + 1..N {
-            let mut s = a[i][k];
-            for j in 0..k {
-                s -= a[i][j] * a[k][j] * a[j][j];
-            }
-            a[i][k] = s / d;
-        }
-    }
-    ::core::result::Result::Ok(())
-}
-impl Params {
-    /// Rejects non-finite values, zero divisors, violated relations, values for
-    /// which an entry of the matrices overflows, and a mass matrix that is not
-    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
-    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
-        if !self.m_s.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m_s",
-                value: self.m_s,
-            });
-        }
-        if !self.J_s.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_s",
-                value: self.J_s,
-            });
-        }
-        if !self.J_b.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_b",
-                value: self.J_b,
-            });
-        }
-        if !self.m_c.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m_c",
-                value: self.m_c,
-            });
-        }
-        if !self.J_c.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_c",
-                value: self.J_c,
-            });
-        }
-        if !self.J_rf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_rf",
-                value: self.J_rf,
-            });
-        }
-        if !self.J_ra.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_ra",
-                value: self.J_ra,
-            });
-        }
-        if !self.m_f.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m_f",
-                value: self.m_f,
-            });
-        }
-        if !self.m_a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m_a",
-                value: self.m_a,
-            });
-        }
-        if !self.J_pf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_pf",
-                value: self.J_pf,
-            });
-        }
-        if !self.J_pa.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_pa",
-                value: self.J_pa,
-            });
-        }
-        if !self.K_lf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_lf",
-                value: self.K_lf,
-            });
-        }
-        if !self.K_la.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_la",
-                value: self.K_la,
-            });
-        }
-        if !self.C_lf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_lf",
-                value: self.C_lf,
-            });
-        }
-        if !self.C_la.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_la",
-                value: self.C_la,
-            });
-        }
-        if !self.K_bf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_bf",
-                value: self.K_bf,
-            });
-        }
-        if !self.K_ba.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_ba",
-                value: self.K_ba,
-            });
-        }
-        if !self.C_bf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_bf",
-                value: self.C_bf,
-            });
-        }
-        if !self.C_ba.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_ba",
-                value: self.C_ba,
-            });
-        }
-        if !self.K_cf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_cf",
-                value: self.K_cf,
-            });
-        }
-        if !self.K_ca.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_ca",
-                value: self.K_ca,
-            });
-        }
-        if !self.C_cf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_cf",
-                value: self.C_cf,
-            });
-        }
-        if !self.C_ca.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_ca",
-                value: self.C_ca,
-            });
-        }
-        if !self.K_of.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_of",
-                value: self.K_of,
-            });
-        }
-        if !self.K_ef.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_ef",
-                value: self.K_ef,
-            });
-        }
-        if !self.K_oa.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_oa",
-                value: self.K_oa,
-            });
-        }
-        if !self.K_ea.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_ea",
-                value: self.K_ea,
-            });
-        }
-        if !self.C_of.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_of",
-                value: self.C_of,
-            });
-        }
-        if !self.C_ef.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_ef",
-                value: self.C_ef,
-            });
-        }
-        if !self.C_oa.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_oa",
-                value: self.C_oa,
-            });
-        }
-        if !self.C_ea.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_ea",
-                value: self.C_ea,
-            });
-        }
-        if !self.K_r.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_r",
-                value: self.K_r,
-            });
-        }
-        if !self.C_r.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_r",
-                value: self.C_r,
-            });
-        }
-        if !self.K_a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_a",
-                value: self.K_a,
-            });
-        }
-        if !self.C_a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_a",
-                value: self.C_a,
-            });
-        }
-        if !self.h.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "h",
-                value: self.h,
-            });
-        }
-        if !self.a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "a",
-                value: self.a,
-            });
-        }
-        if !self.b.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "b",
-                value: self.b,
-            });
-        }
-        if !self.l.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "l",
-                value: self.l,
-            });
-        }
-        if !self.x_f.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "x_f",
-                value: self.x_f,
-            });
-        }
-        if !self.x_a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "x_a",
-                value: self.x_a,
-            });
-        }
-        if !self.x_cf.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "x_cf",
-                value: self.x_cf,
-            });
-        }
-        if !self.x_ca.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "x_ca",
-                value: self.x_ca,
-            });
-        }
-        if !self.x_df.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "x_df",
-                value: self.x_df,
-            });
-        }
-        if !self.x_da.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "x_da",
-                value: self.x_da,
-            });
-        }
-        if !self.d.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "d",
-                value: self.d,
-            });
-        }
-        if !self.D_f.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "D_f",
-                value: self.D_f,
-            });
-        }
-        if !self.D_a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "D_a",
-                value: self.D_a,
-            });
-        }
-        if !self.f11.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "f11",
-                value: self.f11,
-            });
-        }
-        if !self.f22.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "f22",
-                value: self.f22,
-            });
-        }
-        if !self.lambda.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "lambda",
-                value: self.lambda,
-            });
-        }
-        if !self.r0.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "r0",
-                value: self.r0,
-            });
-        }
-        if !self.a0.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "a0",
-                value: self.a0,
-            });
-        }
-        if !self.V.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "V",
-                value: self.V,
-            });
-        }
-        if !self.W.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "W",
-                value: self.W,
-            });
-        }
-        if !self.k_g.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "k_g",
-                value: self.k_g,
-            });
-        }
-        if self.l == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "l",
-            });
-        }
-        if self.d == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "d",
-            });
-        }
-        if self.r0 == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "r0",
-            });
-        }
-        if self.a0 == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "a0",
-            });
-        }
-        if self.V == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "V",
-            });
-        }
-        let (lhs, rhs) = (self.x_f + self.x_a, self.l);
-        if !__close(lhs, rhs) {
-            return ::core::result::Result::Err(ParamError::Violated {
-                relation: "x_f + x_a == l",
-                lhs,
-                rhs,
-            });
-        }
-        let (lhs, rhs) = (
-            self.m_f * self.x_f - self.m_f * self.x_cf,
-            self.m_a * self.x_a - self.m_a * self.x_ca,
-        );
-        if !__close(lhs, rhs) {
-            return ::core::result::Result::Err(ParamError::Violated {
-                relation: "m_f*(x_f - x_cf) == m_a*(x_a - x_ca)",
-                lhs,
-                rhs,
-            });
-        }
-        let (lhs, rhs) = (self.m_c, self.m_f + self.m_a);
-        if !__close(lhs, rhs) {
-            return ::core::result::Result::Err(ParamError::Violated {
-                relation: "m_c == m_f + m_a",
-                lhs,
-                rhs,
-            });
-        }
-        let mut x = Matrices::zeros();
-        assemble(self, &mut x);
-        __check_assembled(&x)
-    }
-}
+
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -1406,25 +951,574 @@ pub struct Matrices {
     /// Input matrix of u̇.
     pub b1: [[f64; NU]; N],
 }
+
 impl Matrices {
     /// All zeros.
     pub const fn zeros() -> Matrices {
-        Matrices {
-            m: [[0.0; N]; N],
-            c: [[0.0; N]; N],
-            k: [[0.0; N]; N],
-            b0: [[0.0; NU]; N],
-            b1: [[0.0; NU]; N],
-        }
+        Matrices { m: [[0.0; N]; N], c: [[0.0; N]; N], k: [[0.0; N]; N], b0: [[0.0; NU]; N], b1: [[0.0; NU]; N] }
     }
 }
+
 impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
-/// one fill of zeros, then each non-zero entry once.
+
+/// Number of non-zero entries of M (both triangles).
+pub const NNZ_M: usize = 19;
+/// (row, column) of each entry of `Values::m`, row-major.
+pub const M_PATTERN: [(usize, usize); NNZ_M] = [
+    (coord::y_sf, coord::y_sf),
+    (coord::y_sa, coord::y_sa),
+    (coord::psi_sf, coord::psi_sf),
+    (coord::psi_sa, coord::psi_sa),
+    (coord::psi_bf, coord::psi_bf),
+    (coord::psi_ba, coord::psi_ba),
+    (coord::theta_f, coord::theta_f),
+    (coord::theta_a, coord::theta_a),
+    (coord::psi_c, coord::psi_c),
+    (coord::y_c, coord::y_c),
+    (coord::z_f, coord::z_f),
+    (coord::z_f, coord::z_a),
+    (coord::z_f, coord::alpha),
+    (coord::z_a, coord::z_f),
+    (coord::z_a, coord::z_a),
+    (coord::z_a, coord::alpha),
+    (coord::alpha, coord::z_f),
+    (coord::alpha, coord::z_a),
+    (coord::alpha, coord::alpha),
+];
+
+/// Number of non-zero entries of C (both triangles).
+pub const NNZ_C: usize = 49;
+/// (row, column) of each entry of `Values::c`, row-major.
+pub const C_PATTERN: [(usize, usize); NNZ_C] = [
+    (coord::y_sf, coord::y_sf),
+    (coord::y_sf, coord::theta_f),
+    (coord::y_sf, coord::psi_c),
+    (coord::y_sf, coord::y_c),
+    (coord::y_sa, coord::y_sa),
+    (coord::y_sa, coord::theta_a),
+    (coord::y_sa, coord::psi_c),
+    (coord::y_sa, coord::y_c),
+    (coord::psi_sf, coord::psi_sf),
+    (coord::psi_sf, coord::psi_bf),
+    (coord::psi_sa, coord::psi_sa),
+    (coord::psi_sa, coord::psi_ba),
+    (coord::psi_bf, coord::psi_sf),
+    (coord::psi_bf, coord::psi_bf),
+    (coord::psi_bf, coord::psi_c),
+    (coord::psi_ba, coord::psi_sa),
+    (coord::psi_ba, coord::psi_ba),
+    (coord::psi_ba, coord::psi_c),
+    (coord::theta_f, coord::y_sf),
+    (coord::theta_f, coord::theta_f),
+    (coord::theta_f, coord::theta_a),
+    (coord::theta_f, coord::psi_c),
+    (coord::theta_f, coord::y_c),
+    (coord::theta_f, coord::z_f),
+    (coord::theta_a, coord::y_sa),
+    (coord::theta_a, coord::theta_f),
+    (coord::theta_a, coord::theta_a),
+    (coord::theta_a, coord::psi_c),
+    (coord::theta_a, coord::y_c),
+    (coord::theta_a, coord::z_a),
+    (coord::psi_c, coord::y_sf),
+    (coord::psi_c, coord::y_sa),
+    (coord::psi_c, coord::psi_bf),
+    (coord::psi_c, coord::psi_ba),
+    (coord::psi_c, coord::theta_f),
+    (coord::psi_c, coord::theta_a),
+    (coord::psi_c, coord::psi_c),
+    (coord::psi_c, coord::y_c),
+    (coord::y_c, coord::y_sf),
+    (coord::y_c, coord::y_sa),
+    (coord::y_c, coord::theta_f),
+    (coord::y_c, coord::theta_a),
+    (coord::y_c, coord::psi_c),
+    (coord::y_c, coord::y_c),
+    (coord::z_f, coord::theta_f),
+    (coord::z_f, coord::z_f),
+    (coord::z_a, coord::theta_a),
+    (coord::z_a, coord::z_a),
+    (coord::alpha, coord::alpha),
+];
+
+/// Number of non-zero entries of K (both triangles).
+pub const NNZ_K: usize = 53;
+/// (row, column) of each entry of `Values::k`, row-major.
+pub const K_PATTERN: [(usize, usize); NNZ_K] = [
+    (coord::y_sf, coord::y_sf),
+    (coord::y_sf, coord::psi_bf),
+    (coord::y_sf, coord::theta_f),
+    (coord::y_sf, coord::psi_c),
+    (coord::y_sf, coord::y_c),
+    (coord::y_sa, coord::y_sa),
+    (coord::y_sa, coord::psi_ba),
+    (coord::y_sa, coord::theta_a),
+    (coord::y_sa, coord::psi_c),
+    (coord::y_sa, coord::y_c),
+    (coord::psi_sf, coord::psi_sf),
+    (coord::psi_sf, coord::psi_bf),
+    (coord::psi_sa, coord::psi_sa),
+    (coord::psi_sa, coord::psi_ba),
+    (coord::psi_bf, coord::y_sf),
+    (coord::psi_bf, coord::psi_sf),
+    (coord::psi_bf, coord::psi_bf),
+    (coord::psi_bf, coord::psi_c),
+    (coord::psi_ba, coord::y_sa),
+    (coord::psi_ba, coord::psi_sa),
+    (coord::psi_ba, coord::psi_ba),
+    (coord::psi_ba, coord::psi_c),
+    (coord::theta_f, coord::y_sf),
+    (coord::theta_f, coord::theta_f),
+    (coord::theta_f, coord::theta_a),
+    (coord::theta_f, coord::psi_c),
+    (coord::theta_f, coord::y_c),
+    (coord::theta_f, coord::z_f),
+    (coord::theta_a, coord::y_sa),
+    (coord::theta_a, coord::theta_f),
+    (coord::theta_a, coord::theta_a),
+    (coord::theta_a, coord::psi_c),
+    (coord::theta_a, coord::y_c),
+    (coord::theta_a, coord::z_a),
+    (coord::psi_c, coord::y_sf),
+    (coord::psi_c, coord::y_sa),
+    (coord::psi_c, coord::psi_bf),
+    (coord::psi_c, coord::psi_ba),
+    (coord::psi_c, coord::theta_f),
+    (coord::psi_c, coord::theta_a),
+    (coord::psi_c, coord::psi_c),
+    (coord::psi_c, coord::y_c),
+    (coord::y_c, coord::y_sf),
+    (coord::y_c, coord::y_sa),
+    (coord::y_c, coord::theta_f),
+    (coord::y_c, coord::theta_a),
+    (coord::y_c, coord::psi_c),
+    (coord::y_c, coord::y_c),
+    (coord::z_f, coord::theta_f),
+    (coord::z_f, coord::z_f),
+    (coord::z_a, coord::theta_a),
+    (coord::z_a, coord::z_a),
+    (coord::alpha, coord::alpha),
+];
+
+/// Number of non-zero entries of B0.
+pub const NNZ_B0: usize = 16;
+/// (row, column) of each entry of `Values::b0`, row-major.
+pub const B0_PATTERN: [(usize, usize); NNZ_B0] = [
+    (coord::theta_f, input::z1),
+    (coord::theta_f, input::z2),
+    (coord::theta_f, input::z3),
+    (coord::theta_f, input::z4),
+    (coord::theta_a, input::z5),
+    (coord::theta_a, input::z6),
+    (coord::theta_a, input::z7),
+    (coord::theta_a, input::z8),
+    (coord::z_f, input::z1),
+    (coord::z_f, input::z2),
+    (coord::z_f, input::z3),
+    (coord::z_f, input::z4),
+    (coord::z_a, input::z5),
+    (coord::z_a, input::z6),
+    (coord::z_a, input::z7),
+    (coord::z_a, input::z8),
+];
+
+/// Number of non-zero entries of B1.
+pub const NNZ_B1: usize = 16;
+/// (row, column) of each entry of `Values::b1`, row-major.
+pub const B1_PATTERN: [(usize, usize); NNZ_B1] = [
+    (coord::theta_f, input::z1),
+    (coord::theta_f, input::z2),
+    (coord::theta_f, input::z3),
+    (coord::theta_f, input::z4),
+    (coord::theta_a, input::z5),
+    (coord::theta_a, input::z6),
+    (coord::theta_a, input::z7),
+    (coord::theta_a, input::z8),
+    (coord::z_f, input::z1),
+    (coord::z_f, input::z2),
+    (coord::z_f, input::z3),
+    (coord::z_f, input::z4),
+    (coord::z_a, input::z5),
+    (coord::z_a, input::z6),
+    (coord::z_a, input::z7),
+    (coord::z_a, input::z8),
+];
+
+/// The non-zero entries of M, C, K, B0, B1, each matrix in the order of its pattern:
+/// `m[s]` is M at [`M_PATTERN`]`[s]`, and so on. A model of thousands of coordinates
+/// is assembled into these ([`assemble_values`]) without touching N² memory.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub struct Values {
+    /// Non-zero entries of M.
+    pub m: [f64; NNZ_M],
+    /// Non-zero entries of C.
+    pub c: [f64; NNZ_C],
+    /// Non-zero entries of K.
+    pub k: [f64; NNZ_K],
+    /// Non-zero entries of B0.
+    pub b0: [f64; NNZ_B0],
+    /// Non-zero entries of B1.
+    pub b1: [f64; NNZ_B1],
+}
+
+impl Values {
+    /// All zeros.
+    pub const fn zeros() -> Values {
+        Values {
+            m: [0.0; NNZ_M],
+            c: [0.0; NNZ_C],
+            k: [0.0; NNZ_K],
+            b0: [0.0; NNZ_B0],
+            b1: [0.0; NNZ_B1],
+        }
+    }
+}
+
+impl ::core::default::Default for Values {
+    fn default() -> Values {
+        Values::zeros()
+    }
+}
+
+/// Why a parameter set was rejected.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => ::core::write!(f, "parameter `{}` is not finite ({})", name, value),
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(f, "parameter `{}` divides terms of the equations and must not be zero", name)
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(f, "{}[{}, {}] is not finite for these values (overflow)", matrix, row, col)
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => ::core::write!(
+                f,
+                "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                coordinate,
+                pivot
+            ),
+        }
+    }
+}
+
+/// |a − b| ≤ REQUIRE_RTOL·max(|a|, |b|), written without `f64::abs` (std-only before Rust 1.85 in core).
+fn __close(a: f64, b: f64) -> bool {
+    let d = if a > b { a - b } else { b - a };
+    let s = if a < 0.0 { -a } else { a };
+    let t = if b < 0.0 { -b } else { b };
+    d <= REQUIRE_RTOL * if s > t { s } else { t }
+}
+
+/// Entries of L in M = L D Lᵀ (M's lower triangle and its fill).
+const __NNZ_L: usize = 3;
+/// The columns of each row of L, ascending (M's own entries and the fill).
+const __L_ROWS: [&[usize]; N] = [
+    &[], // y_sf
+    &[], // y_sa
+    &[], // psi_sf
+    &[], // psi_sa
+    &[], // psi_bf
+    &[], // psi_ba
+    &[], // theta_f
+    &[], // theta_a
+    &[], // psi_c
+    &[], // y_c
+    &[], // z_f
+    &[10], // z_a
+    &[10, 11], // alpha
+];
+
+/// Every assembled value finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks), over the fill pattern of M (`__L_ROWS`).
+#[allow(clippy::all)]
+fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
+    let blocks: [(&'static str, &[f64], &[(usize, usize)], &[&'static str]); 5] = [
+        ("M", &v.m, &M_PATTERN, &COORDS),
+        ("C", &v.c, &C_PATTERN, &COORDS),
+        ("K", &v.k, &K_PATTERN, &COORDS),
+        ("B0", &v.b0, &B0_PATTERN, &INPUTS),
+        ("B1", &v.b1, &B1_PATTERN, &INPUTS),
+    ];
+    for (matrix, values, pattern, cols) in blocks {
+        for (x, &(i, j)) in values.iter().zip(pattern.iter()) {
+            if !x.is_finite() {
+                return ::core::result::Result::Err(ParamError::NotFiniteEntry { matrix, row: COORDS[i], col: cols[j] });
+            }
+        }
+    }
+    // M[i][j] from the values (M_PATTERN is sorted), zero outside the pattern.
+    let m_at = |i: usize, j: usize| match M_PATTERN.binary_search(&(i, j)) {
+        ::core::result::Result::Ok(s) => v.m[s],
+        ::core::result::Result::Err(_) => 0.0,
+    };
+    // Row k of L is l[start[k]..start[k + 1]], its columns __L_ROWS[k].
+    let mut start = [0usize; N + 1];
+    for k in 0..N {
+        start[k + 1] = start[k] + __L_ROWS[k].len();
+    }
+    let mut l = [0.0f64; __NNZ_L];
+    let mut d = [0.0f64; N];
+    for k in 0..N {
+        let row = __L_ROWS[k];
+        for (a_end, &j) in row.iter().enumerate() {
+            let mut x = m_at(k, j);
+            let (mut a, mut b) = (0, 0);
+            while a < a_end && b < __L_ROWS[j].len() {
+                let (ca, cb) = (row[a], __L_ROWS[j][b]);
+                if ca == cb {
+                    x -= l[start[k] + a] * l[start[j] + b] * d[ca];
+                    a += 1;
+                    b += 1;
+                } else if ca < cb {
+                    a += 1;
+                } else {
+                    b += 1;
+                }
+            }
+            l[start[k] + a_end] = x / d[j];
+        }
+        let diag = m_at(k, k);
+        let mut dk = diag;
+        for (a, &j) in row.iter().enumerate() {
+            dk -= l[start[k] + a] * l[start[k] + a] * d[j];
+        }
+        let scale = if diag < 0.0 { -diag } else { diag };
+        if !(dk > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite { coordinate: COORDS[k], pivot: dk });
+        }
+        d[k] = dk;
+    }
+    ::core::result::Result::Ok(())
+}
+
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Values`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
+        if !self.m_s.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m_s", value: self.m_s });
+        }
+        if !self.J_s.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_s", value: self.J_s });
+        }
+        if !self.J_b.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_b", value: self.J_b });
+        }
+        if !self.m_c.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m_c", value: self.m_c });
+        }
+        if !self.J_c.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_c", value: self.J_c });
+        }
+        if !self.J_rf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_rf", value: self.J_rf });
+        }
+        if !self.J_ra.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_ra", value: self.J_ra });
+        }
+        if !self.m_f.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m_f", value: self.m_f });
+        }
+        if !self.m_a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m_a", value: self.m_a });
+        }
+        if !self.J_pf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_pf", value: self.J_pf });
+        }
+        if !self.J_pa.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_pa", value: self.J_pa });
+        }
+        if !self.K_lf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_lf", value: self.K_lf });
+        }
+        if !self.K_la.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_la", value: self.K_la });
+        }
+        if !self.C_lf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_lf", value: self.C_lf });
+        }
+        if !self.C_la.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_la", value: self.C_la });
+        }
+        if !self.K_bf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_bf", value: self.K_bf });
+        }
+        if !self.K_ba.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_ba", value: self.K_ba });
+        }
+        if !self.C_bf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_bf", value: self.C_bf });
+        }
+        if !self.C_ba.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_ba", value: self.C_ba });
+        }
+        if !self.K_cf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_cf", value: self.K_cf });
+        }
+        if !self.K_ca.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_ca", value: self.K_ca });
+        }
+        if !self.C_cf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_cf", value: self.C_cf });
+        }
+        if !self.C_ca.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_ca", value: self.C_ca });
+        }
+        if !self.K_of.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_of", value: self.K_of });
+        }
+        if !self.K_ef.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_ef", value: self.K_ef });
+        }
+        if !self.K_oa.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_oa", value: self.K_oa });
+        }
+        if !self.K_ea.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_ea", value: self.K_ea });
+        }
+        if !self.C_of.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_of", value: self.C_of });
+        }
+        if !self.C_ef.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_ef", value: self.C_ef });
+        }
+        if !self.C_oa.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_oa", value: self.C_oa });
+        }
+        if !self.C_ea.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_ea", value: self.C_ea });
+        }
+        if !self.K_r.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_r", value: self.K_r });
+        }
+        if !self.C_r.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_r", value: self.C_r });
+        }
+        if !self.K_a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_a", value: self.K_a });
+        }
+        if !self.C_a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_a", value: self.C_a });
+        }
+        if !self.h.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "h", value: self.h });
+        }
+        if !self.a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "a", value: self.a });
+        }
+        if !self.b.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "b", value: self.b });
+        }
+        if !self.l.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "l", value: self.l });
+        }
+        if !self.x_f.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "x_f", value: self.x_f });
+        }
+        if !self.x_a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "x_a", value: self.x_a });
+        }
+        if !self.x_cf.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "x_cf", value: self.x_cf });
+        }
+        if !self.x_ca.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "x_ca", value: self.x_ca });
+        }
+        if !self.x_df.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "x_df", value: self.x_df });
+        }
+        if !self.x_da.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "x_da", value: self.x_da });
+        }
+        if !self.d.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "d", value: self.d });
+        }
+        if !self.D_f.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "D_f", value: self.D_f });
+        }
+        if !self.D_a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "D_a", value: self.D_a });
+        }
+        if !self.f11.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "f11", value: self.f11 });
+        }
+        if !self.f22.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "f22", value: self.f22 });
+        }
+        if !self.lambda.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "lambda", value: self.lambda });
+        }
+        if !self.r0.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "r0", value: self.r0 });
+        }
+        if !self.a0.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "a0", value: self.a0 });
+        }
+        if !self.V.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "V", value: self.V });
+        }
+        if !self.W.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "W", value: self.W });
+        }
+        if !self.k_g.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "k_g", value: self.k_g });
+        }
+        if self.l == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "l" });
+        }
+        if self.d == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "d" });
+        }
+        if self.r0 == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "r0" });
+        }
+        if self.a0 == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "a0" });
+        }
+        if self.V == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "V" });
+        }
+        let (lhs, rhs) = (self.x_f + self.x_a, self.l);
+        if !__close(lhs, rhs) {
+            return ::core::result::Result::Err(ParamError::Violated { relation: "x_f + x_a == l", lhs, rhs });
+        }
+        let (lhs, rhs) = (self.m_f * self.x_f - self.m_f * self.x_cf, self.m_a * self.x_a - self.m_a * self.x_ca);
+        if !__close(lhs, rhs) {
+            return ::core::result::Result::Err(ParamError::Violated { relation: "m_f*(x_f - x_cf) == m_a*(x_a - x_ca)", lhs, rhs });
+        }
+        let (lhs, rhs) = (self.m_c, self.m_f + self.m_a);
+        if !__close(lhs, rhs) {
+            return ::core::result::Result::Err(ParamError::Violated { relation: "m_c == m_f + m_a", lhs, rhs });
+        }
+        let mut x = Values::zeros();
+        assemble_values(self, &mut x);
+        __check_values(&x)
+    }
+}
+
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of zeros, then each non-zero entry once.
 /// M, C and K are not all symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
@@ -1546,182 +1640,243 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __b1_z_f_z2 = 0.5 * p.C_ef;
     let __b1_z_a_z5 = 0.5 * p.C_oa;
     let __b1_z_a_z6 = 0.5 * p.C_ea;
-    out.m[0][0] = p.m_s;
-    out.m[1][1] = p.m_s;
-    out.m[2][2] = p.J_s;
-    out.m[3][3] = p.J_s;
-    out.m[4][4] = p.J_b;
-    out.m[5][5] = p.J_b;
-    out.m[6][6] = p.J_rf;
-    out.m[7][7] = p.J_ra;
-    out.m[8][8] = p.J_c;
-    out.m[9][9] = p.m_c;
-    out.m[10][10] = p.m_f + __m_f_inv_l_pow2_x_cf_pow2 + __m_a_inv_l_pow2_x_ca_pow2
-        + __J_pf_inv_l_pow2 + __J_pa_inv_l_pow2 - 2.0 * __m_f_inv_l_x_cf;
-    let __m_z_f_z_a = __m_f_inv_l_x_cf - __m_f_inv_l_pow2_x_cf_pow2 + __m_a_inv_l_x_ca
-        - __m_a_inv_l_pow2_x_ca_pow2 - __J_pf_inv_l_pow2 - __J_pa_inv_l_pow2;
-    out.m[10][11] = __m_z_f_z_a;
-    out.m[11][10] = __m_z_f_z_a;
-    let __m_z_f_alpha = -0.5
-        * (__m_f_x_cf - __m_f_inv_l_x_cf_pow2 + __m_a_inv_l_x_ca_pow2 - __J_pf_inv_l
-            + __J_pa_inv_l);
-    out.m[10][12] = __m_z_f_alpha;
-    out.m[12][10] = __m_z_f_alpha;
-    out.m[11][11] = __m_f_inv_l_pow2_x_cf_pow2 + p.m_a + __m_a_inv_l_pow2_x_ca_pow2
-        + __J_pf_inv_l_pow2 + __J_pa_inv_l_pow2 - 2.0 * __m_a_inv_l_x_ca;
-    let __m_z_a_alpha = -0.5
-        * (__m_f_inv_l_x_cf_pow2 + __m_a_x_ca - __m_a_inv_l_x_ca_pow2 + __J_pf_inv_l
-            - __J_pa_inv_l);
-    out.m[11][12] = __m_z_a_alpha;
-    out.m[12][11] = __m_z_a_alpha;
-    out.m[12][12] = 0.25 * (__m_f_x_cf_pow2 + __m_a_x_ca_pow2 + p.J_pf + p.J_pa);
-    out.c[0][0] = p.C_lf + 4.0 * __f22_inv_V;
-    out.c[0][6] = __C_lf_h;
-    out.c[6][0] = __C_lf_h;
+    out.m[coord::y_sf][coord::y_sf] = p.m_s;
+    out.m[coord::y_sa][coord::y_sa] = p.m_s;
+    out.m[coord::psi_sf][coord::psi_sf] = p.J_s;
+    out.m[coord::psi_sa][coord::psi_sa] = p.J_s;
+    out.m[coord::psi_bf][coord::psi_bf] = p.J_b;
+    out.m[coord::psi_ba][coord::psi_ba] = p.J_b;
+    out.m[coord::theta_f][coord::theta_f] = p.J_rf;
+    out.m[coord::theta_a][coord::theta_a] = p.J_ra;
+    out.m[coord::psi_c][coord::psi_c] = p.J_c;
+    out.m[coord::y_c][coord::y_c] = p.m_c;
+    out.m[coord::z_f][coord::z_f] = p.m_f
+        + __m_f_inv_l_pow2_x_cf_pow2
+        + __m_a_inv_l_pow2_x_ca_pow2
+        + __J_pf_inv_l_pow2
+        + __J_pa_inv_l_pow2
+        - 2.0 * __m_f_inv_l_x_cf;
+    let __m_z_f_z_a = __m_f_inv_l_x_cf
+        - __m_f_inv_l_pow2_x_cf_pow2
+        + __m_a_inv_l_x_ca
+        - __m_a_inv_l_pow2_x_ca_pow2
+        - __J_pf_inv_l_pow2
+        - __J_pa_inv_l_pow2;
+    out.m[coord::z_f][coord::z_a] = __m_z_f_z_a;
+    out.m[coord::z_a][coord::z_f] = __m_z_f_z_a;
+    let __m_z_f_alpha = -0.5 * (
+        __m_f_x_cf
+        - __m_f_inv_l_x_cf_pow2
+        + __m_a_inv_l_x_ca_pow2
+        - __J_pf_inv_l
+        + __J_pa_inv_l
+    );
+    out.m[coord::z_f][coord::alpha] = __m_z_f_alpha;
+    out.m[coord::alpha][coord::z_f] = __m_z_f_alpha;
+    out.m[coord::z_a][coord::z_a] = __m_f_inv_l_pow2_x_cf_pow2
+        + p.m_a
+        + __m_a_inv_l_pow2_x_ca_pow2
+        + __J_pf_inv_l_pow2
+        + __J_pa_inv_l_pow2
+        - 2.0 * __m_a_inv_l_x_ca;
+    let __m_z_a_alpha = -0.5 * (
+        __m_f_inv_l_x_cf_pow2
+        + __m_a_x_ca
+        - __m_a_inv_l_x_ca_pow2
+        + __J_pf_inv_l
+        - __J_pa_inv_l
+    );
+    out.m[coord::z_a][coord::alpha] = __m_z_a_alpha;
+    out.m[coord::alpha][coord::z_a] = __m_z_a_alpha;
+    out.m[coord::alpha][coord::alpha] = 0.25 * (
+        __m_f_x_cf_pow2
+        + __m_a_x_ca_pow2
+        + p.J_pf
+        + p.J_pa
+    );
+    out.c[coord::y_sf][coord::y_sf] = p.C_lf + 4.0 * __f22_inv_V;
+    out.c[coord::y_sf][coord::theta_f] = __C_lf_h;
+    out.c[coord::theta_f][coord::y_sf] = __C_lf_h;
     let __c_y_sf_psi_c = -__C_lf_x_f;
-    out.c[0][8] = __c_y_sf_psi_c;
-    out.c[8][0] = __c_y_sf_psi_c;
+    out.c[coord::y_sf][coord::psi_c] = __c_y_sf_psi_c;
+    out.c[coord::psi_c][coord::y_sf] = __c_y_sf_psi_c;
     let __c_y_sf_y_c = -p.C_lf;
-    out.c[0][9] = __c_y_sf_y_c;
-    out.c[9][0] = __c_y_sf_y_c;
-    out.c[1][1] = p.C_la + 4.0 * __f22_inv_V;
-    out.c[1][7] = __C_la_h;
-    out.c[7][1] = __C_la_h;
-    out.c[1][8] = __C_la_x_a;
-    out.c[8][1] = __C_la_x_a;
+    out.c[coord::y_sf][coord::y_c] = __c_y_sf_y_c;
+    out.c[coord::y_c][coord::y_sf] = __c_y_sf_y_c;
+    out.c[coord::y_sa][coord::y_sa] = p.C_la + 4.0 * __f22_inv_V;
+    out.c[coord::y_sa][coord::theta_a] = __C_la_h;
+    out.c[coord::theta_a][coord::y_sa] = __C_la_h;
+    out.c[coord::y_sa][coord::psi_c] = __C_la_x_a;
+    out.c[coord::psi_c][coord::y_sa] = __C_la_x_a;
     let __c_y_sa_y_c = -p.C_la;
-    out.c[1][9] = __c_y_sa_y_c;
-    out.c[9][1] = __c_y_sa_y_c;
-    out.c[2][2] = p.C_bf + __a_pow2_f22_inv_V;
+    out.c[coord::y_sa][coord::y_c] = __c_y_sa_y_c;
+    out.c[coord::y_c][coord::y_sa] = __c_y_sa_y_c;
+    out.c[coord::psi_sf][coord::psi_sf] = p.C_bf + __a_pow2_f22_inv_V;
     let __c_psi_sf_psi_bf = -p.C_bf;
-    out.c[2][4] = __c_psi_sf_psi_bf;
-    out.c[4][2] = __c_psi_sf_psi_bf;
-    out.c[3][3] = p.C_ba + __a_pow2_f22_inv_V;
+    out.c[coord::psi_sf][coord::psi_bf] = __c_psi_sf_psi_bf;
+    out.c[coord::psi_bf][coord::psi_sf] = __c_psi_sf_psi_bf;
+    out.c[coord::psi_sa][coord::psi_sa] = p.C_ba + __a_pow2_f22_inv_V;
     let __c_psi_sa_psi_ba = -p.C_ba;
-    out.c[3][5] = __c_psi_sa_psi_ba;
-    out.c[5][3] = __c_psi_sa_psi_ba;
-    out.c[4][4] = p.C_bf + p.C_cf + 4.0 * __f11_a0_pow2_inv_V;
+    out.c[coord::psi_sa][coord::psi_ba] = __c_psi_sa_psi_ba;
+    out.c[coord::psi_ba][coord::psi_sa] = __c_psi_sa_psi_ba;
+    out.c[coord::psi_bf][coord::psi_bf] = p.C_bf + p.C_cf + 4.0 * __f11_a0_pow2_inv_V;
     let __c_psi_bf_psi_c = -p.C_cf;
-    out.c[4][8] = __c_psi_bf_psi_c;
-    out.c[8][4] = __c_psi_bf_psi_c;
-    out.c[5][5] = p.C_ba + p.C_ca + 4.0 * __f11_a0_pow2_inv_V;
+    out.c[coord::psi_bf][coord::psi_c] = __c_psi_bf_psi_c;
+    out.c[coord::psi_c][coord::psi_bf] = __c_psi_bf_psi_c;
+    out.c[coord::psi_ba][coord::psi_ba] = p.C_ba + p.C_ca + 4.0 * __f11_a0_pow2_inv_V;
     let __c_psi_ba_psi_c = -p.C_ca;
-    out.c[5][8] = __c_psi_ba_psi_c;
-    out.c[8][5] = __c_psi_ba_psi_c;
-    out.c[6][6] = __C_lf_h_pow2 + p.C_r + 0.25 * (__C_of_b_pow2 + __C_ef_b_pow2);
+    out.c[coord::psi_ba][coord::psi_c] = __c_psi_ba_psi_c;
+    out.c[coord::psi_c][coord::psi_ba] = __c_psi_ba_psi_c;
+    out.c[coord::theta_f][coord::theta_f] = __C_lf_h_pow2
+        + p.C_r
+        + 0.25 * (__C_of_b_pow2 + __C_ef_b_pow2);
     let __c_theta_f_theta_a = -p.C_r;
-    out.c[6][7] = __c_theta_f_theta_a;
-    out.c[7][6] = __c_theta_f_theta_a;
+    out.c[coord::theta_f][coord::theta_a] = __c_theta_f_theta_a;
+    out.c[coord::theta_a][coord::theta_f] = __c_theta_f_theta_a;
     let __c_theta_f_psi_c = -__C_lf_h_x_f;
-    out.c[6][8] = __c_theta_f_psi_c;
-    out.c[8][6] = __c_theta_f_psi_c;
+    out.c[coord::theta_f][coord::psi_c] = __c_theta_f_psi_c;
+    out.c[coord::psi_c][coord::theta_f] = __c_theta_f_psi_c;
     let __c_theta_f_y_c = -__C_lf_h;
-    out.c[6][9] = __c_theta_f_y_c;
-    out.c[9][6] = __c_theta_f_y_c;
+    out.c[coord::theta_f][coord::y_c] = __c_theta_f_y_c;
+    out.c[coord::y_c][coord::theta_f] = __c_theta_f_y_c;
     let __c_theta_f_z_f = 0.5 * (__C_of_b - __C_ef_b);
-    out.c[6][10] = __c_theta_f_z_f;
-    out.c[10][6] = __c_theta_f_z_f;
-    out.c[7][7] = __C_la_h_pow2 + p.C_r + 0.25 * (__C_oa_b_pow2 + __C_ea_b_pow2);
-    out.c[7][8] = __C_la_h_x_a;
-    out.c[8][7] = __C_la_h_x_a;
+    out.c[coord::theta_f][coord::z_f] = __c_theta_f_z_f;
+    out.c[coord::z_f][coord::theta_f] = __c_theta_f_z_f;
+    out.c[coord::theta_a][coord::theta_a] = __C_la_h_pow2
+        + p.C_r
+        + 0.25 * (__C_oa_b_pow2 + __C_ea_b_pow2);
+    out.c[coord::theta_a][coord::psi_c] = __C_la_h_x_a;
+    out.c[coord::psi_c][coord::theta_a] = __C_la_h_x_a;
     let __c_theta_a_y_c = -__C_la_h;
-    out.c[7][9] = __c_theta_a_y_c;
-    out.c[9][7] = __c_theta_a_y_c;
+    out.c[coord::theta_a][coord::y_c] = __c_theta_a_y_c;
+    out.c[coord::y_c][coord::theta_a] = __c_theta_a_y_c;
     let __c_theta_a_z_a = 0.5 * (__C_oa_b - __C_ea_b);
-    out.c[7][11] = __c_theta_a_z_a;
-    out.c[11][7] = __c_theta_a_z_a;
-    out.c[8][8] = __C_lf_x_f_pow2 + __C_la_x_a_pow2 + p.C_cf + p.C_ca;
+    out.c[coord::theta_a][coord::z_a] = __c_theta_a_z_a;
+    out.c[coord::z_a][coord::theta_a] = __c_theta_a_z_a;
+    out.c[coord::psi_c][coord::psi_c] = __C_lf_x_f_pow2 + __C_la_x_a_pow2 + p.C_cf + p.C_ca;
     let __c_psi_c_y_c = __C_lf_x_f - __C_la_x_a;
-    out.c[8][9] = __c_psi_c_y_c;
-    out.c[9][8] = __c_psi_c_y_c;
-    out.c[9][9] = p.C_lf + p.C_la;
-    out.c[10][10] = p.C_of + p.C_ef;
-    out.c[11][11] = p.C_oa + p.C_ea;
-    out.c[12][12] = p.C_a;
-    out.k[0][0] = p.K_lf + 2.0 * __lambda_inv_a0_W_k_g;
-    out.k[0][4] = -__k_y_sf_psi_bf;
-    out.k[0][6] = __K_lf_h;
-    out.k[0][8] = -__K_lf_x_f;
-    out.k[0][9] = -p.K_lf;
-    out.k[1][1] = p.K_la + 2.0 * __lambda_inv_a0_W_k_g;
-    out.k[1][5] = -__k_y_sf_psi_bf;
-    out.k[1][7] = __K_la_h;
-    out.k[1][8] = __K_la_x_a;
-    out.k[1][9] = -p.K_la;
-    out.k[2][2] = p.K_bf + 0.5 * __a_pow2_lambda_inv_a0_W_k_g;
-    out.k[2][4] = -p.K_bf;
-    out.k[3][3] = p.K_ba + 0.5 * __a_pow2_lambda_inv_a0_W_k_g;
-    out.k[3][5] = -p.K_ba;
-    out.k[4][0] = __k_psi_bf_y_sf;
-    out.k[4][2] = -p.K_bf;
-    out.k[4][4] = p.K_bf + p.K_cf;
-    out.k[4][8] = -p.K_cf;
-    out.k[5][1] = __k_psi_bf_y_sf;
-    out.k[5][3] = -p.K_ba;
-    out.k[5][5] = p.K_ba + p.K_ca;
-    out.k[5][8] = -p.K_ca;
-    out.k[6][0] = __K_lf_h;
-    out.k[6][6] = __K_lf_h_pow2 + p.K_r + 0.25 * (__K_of_b_pow2 + __K_ef_b_pow2);
-    out.k[6][7] = -p.K_r;
-    out.k[6][8] = -__K_lf_h_x_f;
-    out.k[6][9] = -__K_lf_h;
-    out.k[6][10] = __k_theta_f_z_f;
-    out.k[7][1] = __K_la_h;
-    out.k[7][6] = -p.K_r;
-    out.k[7][7] = __K_la_h_pow2 + p.K_r + 0.25 * (__K_oa_b_pow2 + __K_ea_b_pow2);
-    out.k[7][8] = __K_la_h_x_a;
-    out.k[7][9] = -__K_la_h;
-    out.k[7][11] = __k_theta_a_z_a;
-    out.k[8][0] = -__K_lf_x_f;
-    out.k[8][1] = __K_la_x_a;
-    out.k[8][4] = -p.K_cf;
-    out.k[8][5] = -p.K_ca;
-    out.k[8][6] = -__K_lf_h_x_f;
-    out.k[8][7] = __K_la_h_x_a;
-    out.k[8][8] = __K_lf_x_f_pow2 + __K_la_x_a_pow2 + p.K_cf + p.K_ca
-        + __x_df_pow2_inv_d_D_f + __x_da_pow2_inv_d_D_a;
-    out.k[8][9] = __k_psi_c_y_c;
-    out.k[9][0] = -p.K_lf;
-    out.k[9][1] = -p.K_la;
-    out.k[9][6] = -__K_lf_h;
-    out.k[9][7] = -__K_la_h;
-    out.k[9][8] = __k_psi_c_y_c;
-    out.k[9][9] = p.K_lf + p.K_la + __inv_d_D_f + __inv_d_D_a;
-    out.k[10][6] = __k_theta_f_z_f;
-    out.k[10][10] = p.K_of + p.K_ef;
-    out.k[11][7] = __k_theta_a_z_a;
-    out.k[11][11] = p.K_oa + p.K_ea;
-    out.k[12][12] = p.K_a;
-    out.b0[6][0] = __b0_theta_f_z1;
-    out.b0[6][1] = -__b0_theta_f_z2;
-    out.b0[6][2] = __b0_theta_f_z1;
-    out.b0[6][3] = -__b0_theta_f_z2;
-    out.b0[7][4] = __b0_theta_a_z5;
-    out.b0[7][5] = -__b0_theta_a_z6;
-    out.b0[7][6] = __b0_theta_a_z5;
-    out.b0[7][7] = -__b0_theta_a_z6;
-    out.b0[10][0] = __b0_z_f_z1;
-    out.b0[10][1] = __b0_z_f_z2;
-    out.b0[10][2] = __b0_z_f_z1;
-    out.b0[10][3] = __b0_z_f_z2;
-    out.b0[11][4] = __b0_z_a_z5;
-    out.b0[11][5] = __b0_z_a_z6;
-    out.b0[11][6] = __b0_z_a_z5;
-    out.b0[11][7] = __b0_z_a_z6;
-    out.b1[6][0] = __b1_theta_f_z1;
-    out.b1[6][1] = -__b1_theta_f_z2;
-    out.b1[6][2] = __b1_theta_f_z1;
-    out.b1[6][3] = -__b1_theta_f_z2;
-    out.b1[7][4] = __b1_theta_a_z5;
-    out.b1[7][5] = -__b1_theta_a_z6;
-    out.b1[7][6] = __b1_theta_a_z5;
-    out.b1[7][7] = -__b1_theta_a_z6;
-    out.b1[10][0] = __b1_z_f_z1;
-    out.b1[10][1] = __b1_z_f_z2;
-    out.b1[10][2] = __b1_z_f_z1;
-    out.b1[10][3] = __b1_z_f_z2;
-    out.b1[11][4] = __b1_z_a_z5;
-    out.b1[11][5] = __b1_z_a_z6;
-    out.b1[11][6] = __b1_z_a_z5;
-    out.b1[11][7] = __b1_z_a_z6;
+    out.c[coord::psi_c][coord::y_c] = __c_psi_c_y_c;
+    out.c[coord::y_c][coord::psi_c] = __c_psi_c_y_c;
+    out.c[coord::y_c][coord::y_c] = p.C_lf + p.C_la;
+    out.c[coord::z_f][coord::z_f] = p.C_of + p.C_ef;
+    out.c[coord::z_a][coord::z_a] = p.C_oa + p.C_ea;
+    out.c[coord::alpha][coord::alpha] = p.C_a;
+    out.k[coord::y_sf][coord::y_sf] = p.K_lf + 2.0 * __lambda_inv_a0_W_k_g;
+    out.k[coord::y_sf][coord::psi_bf] = -__k_y_sf_psi_bf;
+    out.k[coord::y_sf][coord::theta_f] = __K_lf_h;
+    out.k[coord::y_sf][coord::psi_c] = -__K_lf_x_f;
+    out.k[coord::y_sf][coord::y_c] = -p.K_lf;
+    out.k[coord::y_sa][coord::y_sa] = p.K_la + 2.0 * __lambda_inv_a0_W_k_g;
+    out.k[coord::y_sa][coord::psi_ba] = -__k_y_sf_psi_bf;
+    out.k[coord::y_sa][coord::theta_a] = __K_la_h;
+    out.k[coord::y_sa][coord::psi_c] = __K_la_x_a;
+    out.k[coord::y_sa][coord::y_c] = -p.K_la;
+    out.k[coord::psi_sf][coord::psi_sf] = p.K_bf + 0.5 * __a_pow2_lambda_inv_a0_W_k_g;
+    out.k[coord::psi_sf][coord::psi_bf] = -p.K_bf;
+    out.k[coord::psi_sa][coord::psi_sa] = p.K_ba + 0.5 * __a_pow2_lambda_inv_a0_W_k_g;
+    out.k[coord::psi_sa][coord::psi_ba] = -p.K_ba;
+    out.k[coord::psi_bf][coord::y_sf] = __k_psi_bf_y_sf;
+    out.k[coord::psi_bf][coord::psi_sf] = -p.K_bf;
+    out.k[coord::psi_bf][coord::psi_bf] = p.K_bf + p.K_cf;
+    out.k[coord::psi_bf][coord::psi_c] = -p.K_cf;
+    out.k[coord::psi_ba][coord::y_sa] = __k_psi_bf_y_sf;
+    out.k[coord::psi_ba][coord::psi_sa] = -p.K_ba;
+    out.k[coord::psi_ba][coord::psi_ba] = p.K_ba + p.K_ca;
+    out.k[coord::psi_ba][coord::psi_c] = -p.K_ca;
+    out.k[coord::theta_f][coord::y_sf] = __K_lf_h;
+    out.k[coord::theta_f][coord::theta_f] = __K_lf_h_pow2
+        + p.K_r
+        + 0.25 * (__K_of_b_pow2 + __K_ef_b_pow2);
+    out.k[coord::theta_f][coord::theta_a] = -p.K_r;
+    out.k[coord::theta_f][coord::psi_c] = -__K_lf_h_x_f;
+    out.k[coord::theta_f][coord::y_c] = -__K_lf_h;
+    out.k[coord::theta_f][coord::z_f] = __k_theta_f_z_f;
+    out.k[coord::theta_a][coord::y_sa] = __K_la_h;
+    out.k[coord::theta_a][coord::theta_f] = -p.K_r;
+    out.k[coord::theta_a][coord::theta_a] = __K_la_h_pow2
+        + p.K_r
+        + 0.25 * (__K_oa_b_pow2 + __K_ea_b_pow2);
+    out.k[coord::theta_a][coord::psi_c] = __K_la_h_x_a;
+    out.k[coord::theta_a][coord::y_c] = -__K_la_h;
+    out.k[coord::theta_a][coord::z_a] = __k_theta_a_z_a;
+    out.k[coord::psi_c][coord::y_sf] = -__K_lf_x_f;
+    out.k[coord::psi_c][coord::y_sa] = __K_la_x_a;
+    out.k[coord::psi_c][coord::psi_bf] = -p.K_cf;
+    out.k[coord::psi_c][coord::psi_ba] = -p.K_ca;
+    out.k[coord::psi_c][coord::theta_f] = -__K_lf_h_x_f;
+    out.k[coord::psi_c][coord::theta_a] = __K_la_h_x_a;
+    out.k[coord::psi_c][coord::psi_c] = __K_lf_x_f_pow2
+        + __K_la_x_a_pow2
+        + p.K_cf
+        + p.K_ca
+        + __x_df_pow2_inv_d_D_f
+        + __x_da_pow2_inv_d_D_a;
+    out.k[coord::psi_c][coord::y_c] = __k_psi_c_y_c;
+    out.k[coord::y_c][coord::y_sf] = -p.K_lf;
+    out.k[coord::y_c][coord::y_sa] = -p.K_la;
+    out.k[coord::y_c][coord::theta_f] = -__K_lf_h;
+    out.k[coord::y_c][coord::theta_a] = -__K_la_h;
+    out.k[coord::y_c][coord::psi_c] = __k_psi_c_y_c;
+    out.k[coord::y_c][coord::y_c] = p.K_lf + p.K_la + __inv_d_D_f + __inv_d_D_a;
+    out.k[coord::z_f][coord::theta_f] = __k_theta_f_z_f;
+    out.k[coord::z_f][coord::z_f] = p.K_of + p.K_ef;
+    out.k[coord::z_a][coord::theta_a] = __k_theta_a_z_a;
+    out.k[coord::z_a][coord::z_a] = p.K_oa + p.K_ea;
+    out.k[coord::alpha][coord::alpha] = p.K_a;
+    out.b0[coord::theta_f][input::z1] = __b0_theta_f_z1;
+    out.b0[coord::theta_f][input::z2] = -__b0_theta_f_z2;
+    out.b0[coord::theta_f][input::z3] = __b0_theta_f_z1;
+    out.b0[coord::theta_f][input::z4] = -__b0_theta_f_z2;
+    out.b0[coord::theta_a][input::z5] = __b0_theta_a_z5;
+    out.b0[coord::theta_a][input::z6] = -__b0_theta_a_z6;
+    out.b0[coord::theta_a][input::z7] = __b0_theta_a_z5;
+    out.b0[coord::theta_a][input::z8] = -__b0_theta_a_z6;
+    out.b0[coord::z_f][input::z1] = __b0_z_f_z1;
+    out.b0[coord::z_f][input::z2] = __b0_z_f_z2;
+    out.b0[coord::z_f][input::z3] = __b0_z_f_z1;
+    out.b0[coord::z_f][input::z4] = __b0_z_f_z2;
+    out.b0[coord::z_a][input::z5] = __b0_z_a_z5;
+    out.b0[coord::z_a][input::z6] = __b0_z_a_z6;
+    out.b0[coord::z_a][input::z7] = __b0_z_a_z5;
+    out.b0[coord::z_a][input::z8] = __b0_z_a_z6;
+    out.b1[coord::theta_f][input::z1] = __b1_theta_f_z1;
+    out.b1[coord::theta_f][input::z2] = -__b1_theta_f_z2;
+    out.b1[coord::theta_f][input::z3] = __b1_theta_f_z1;
+    out.b1[coord::theta_f][input::z4] = -__b1_theta_f_z2;
+    out.b1[coord::theta_a][input::z5] = __b1_theta_a_z5;
+    out.b1[coord::theta_a][input::z6] = -__b1_theta_a_z6;
+    out.b1[coord::theta_a][input::z7] = __b1_theta_a_z5;
+    out.b1[coord::theta_a][input::z8] = -__b1_theta_a_z6;
+    out.b1[coord::z_f][input::z1] = __b1_z_f_z1;
+    out.b1[coord::z_f][input::z2] = __b1_z_f_z2;
+    out.b1[coord::z_f][input::z3] = __b1_z_f_z1;
+    out.b1[coord::z_f][input::z4] = __b1_z_f_z2;
+    out.b1[coord::z_a][input::z5] = __b1_z_a_z5;
+    out.b1[coord::z_a][input::z6] = __b1_z_a_z6;
+    out.b1[coord::z_a][input::z7] = __b1_z_a_z5;
+    out.b1[coord::z_a][input::z8] = __b1_z_a_z6;
+}
+
+/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
+/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
+/// is small enough for the dense layout). Call [`Params::validate`] first.
+#[allow(clippy::all)]
+pub fn assemble_values(p: &Params, out: &mut Values) {
+    let mut x = Matrices::zeros();
+    assemble(p, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
 }

@@ -15,38 +15,18 @@ pub const N: usize = 2;
 pub const NU: usize = 0;
 /// Number of parameters.
 pub const NP: usize = 9;
-/// Coordinate names, in the order of the rows and columns of M, C, K.
+/// Coordinate names, in the order of the rows and columns of M, C, K (see [`coord`]).
 pub const COORDS: [&str; N] = ["y", "psi"];
 /// Coordinate units.
 pub const COORD_UNITS: [&str; N] = ["m", "rad"];
-/// Input names, in the order of the columns of B0, B1.
+/// Input names, in the order of the columns of B0, B1 (see [`input`]).
 pub const INPUTS: [&str; NU] = [];
 /// Input units.
 pub const INPUT_UNITS: [&str; NU] = [];
 /// Parameter names, in the order of [`Params::to_array`].
-pub const PARAMS: [&str; NP] = [
-    "m_t",
-    "J_t",
-    "f11",
-    "f22",
-    "lambda",
-    "r0",
-    "a0",
-    "b_t",
-    "V",
-];
+pub const PARAMS: [&str; NP] = ["m_t", "J_t", "f11", "f22", "lambda", "r0", "a0", "b_t", "V"];
 /// Parameter units.
-pub const PARAM_UNITS: [&str; NP] = [
-    "kg",
-    "kg*m^2",
-    "N",
-    "N",
-    "1",
-    "m",
-    "m",
-    "m",
-    "m/s",
-];
+pub const PARAM_UNITS: [&str; NP] = ["kg", "kg*m^2", "N", "N", "1", "m", "m", "m", "m/s"];
 /// Parameter documentation.
 pub const PARAM_DOCS: [&str; NP] = [
     "truck mass (frame and both wheelsets)",
@@ -59,33 +39,39 @@ pub const PARAM_DOCS: [&str; NP] = [
     "half the wheelbase",
     "forward speed",
 ];
-/// Arithmetic operations performed by [`assemble`].
+/// Arithmetic operations performed by one assembly ([`assemble`] or [`assemble_values`]).
 pub const ASSEMBLE_OPS: usize = 17;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
-pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+pub const REQUIRE_RTOL: f64 = 0.000000001;
 /// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
-pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001;
+
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
+///
 /// A rigid two-axle truck (both wheelsets locked to one frame, wheelbase 2·b_t) with
 /// linear creep forces on each wheelset: its kinematic wavelength is
 /// 2π√((r0·a0/λ)·(1 + b_t²/a0²)).
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::cmp::Eq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::cmp::Eq, ::core::default::Default)]
 pub struct Kernel;
+
+/// Row and column of each coordinate in M, C, K (its row in B0, B1).
+#[allow(non_upper_case_globals)]
+pub mod coord {
+    /// lateral displacement of the truck centre
+    /// Unit: `m`.
+    pub const y: ::core::primitive::usize = 0;
+    /// truck yaw
+    /// Unit: `rad`.
+    pub const psi: ::core::primitive::usize = 1;
+}
+
+/// Column of each input in B0, B1.
+#[allow(non_upper_case_globals)]
+pub mod input {
+}
+
 /// Parameter values, SI units.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::default::Default)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// truck mass (frame and both wheelsets)
@@ -116,21 +102,13 @@ pub struct Params {
     /// Unit: `m/s`.
     pub V: f64,
 }
+
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
-        [
-            self.m_t,
-            self.J_t,
-            self.f11,
-            self.f22,
-            self.lambda,
-            self.r0,
-            self.a0,
-            self.b_t,
-            self.V,
-        ]
+        [self.m_t, self.J_t, self.f11, self.f22, self.lambda, self.r0, self.a0, self.b_t, self.V]
     }
+
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
     pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
@@ -148,6 +126,7 @@ impl Params {
             V: v[8],
         })
     }
+
     /// The value of a parameter by name.
     pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
@@ -163,6 +142,7 @@ impl Params {
             _ => ::core::option::Option::None,
         }
     }
+
     /// Sets a parameter by name; `false` if there is no such parameter.
     pub fn set(&mut self, name: &str, value: f64) -> bool {
         match name {
@@ -206,194 +186,9 @@ impl Params {
         }
     }
 }
-/// Why a parameter set was rejected.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A parameter that divides terms of the equations is zero.
-    ZeroDivisor { name: &'static str },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-    /// An entry of the assembled matrices overflowed (the values are too large).
-    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
-    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
-    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
-}
-impl ::core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::ZeroDivisor { name } => {
-                ::core::write!(
-                    f,
-                    "parameter `{}` divides terms of the equations and must not be zero",
-                    name
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                ::core::write!(
-                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
-                )
-            }
-            ParamError::NotFiniteEntry { matrix, row, col } => {
-                ::core::write!(
-                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
-                    row, col
-                )
-            }
-            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
-                ::core::write!(
-                    f,
-                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
-                    coordinate, pivot
-                )
-            }
-        }
-    }
-}
-/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
-/// square roots (which `core` lacks).
-#[allow(clippy::all)]
-fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
-    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
-        for i in 0..N {
-            for j in 0..N {
-                if !a[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: COORDS[j],
-                    });
-                }
-            }
-        }
-    }
-    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
-        for i in 0..N {
-            for j in 0..NU {
-                if !b[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: INPUTS[j],
-                    });
-                }
-            }
-        }
-    }
-    let mut a = x.m;
-    for k in 0..N {
-        let mut d = a[k][k];
-        for j in 0..k {
-            d -= a[k][j] * a[k][j] * a[j][j];
-        }
-        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
-        if !(d > MASS_PIVOT_RTOL * scale) {
-            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
-                coordinate: COORDS[k],
-                pivot: d,
-            });
-        }
-        a[k][k] = d;
-        for i in k + 1..N {
-            let mut s = a[i][k];
-            for j in 0..k {
-                s -= a[i][j] * a[k][j] * a[j][j];
-            }
-            a[i][k] = s / d;
-        }
-    }
-    ::core::result::Result::Ok(())
-}
-impl Params {
-    /// Rejects non-finite values, zero divisors, violated relations, values for
-    /// which an entry of the matrices overflows, and a mass matrix that is not
-    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
-    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
-        if !self.m_t.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m_t",
-                value: self.m_t,
-            });
-        }
-        if !self.J_t.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J_t",
-                value: self.J_t,
-            });
-        }
-        if !self.f11.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "f11",
-                value: self.f11,
-            });
-        }
-        if !self.f22.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "f22",
-                value: self.f22,
-            });
-        }
-        if !self.lambda.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "lambda",
-                value: self.lambda,
-            });
-        }
-        if !self.r0.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "r0",
-                value: self.r0,
-            });
-        }
-        if !self.a0.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "a0",
-                value: self.a0,
-            });
-        }
-        if !self.b_t.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "b_t",
-                value: self.b_t,
-            });
-        }
-        if !self.V.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "V",
-                value: self.V,
-            });
-        }
-        if self.r0 == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "r0",
-            });
-        }
-        if self.V == 0.0 {
-            return ::core::result::Result::Err(ParamError::ZeroDivisor {
-                name: "V",
-            });
-        }
-        let mut x = Matrices::zeros();
-        assemble(self, &mut x);
-        __check_assembled(&x)
-    }
-}
+
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -406,25 +201,235 @@ pub struct Matrices {
     /// Input matrix of u̇.
     pub b1: [[f64; NU]; N],
 }
+
 impl Matrices {
     /// All zeros.
     pub const fn zeros() -> Matrices {
-        Matrices {
-            m: [[0.0; N]; N],
-            c: [[0.0; N]; N],
-            k: [[0.0; N]; N],
-            b0: [[0.0; NU]; N],
-            b1: [[0.0; NU]; N],
-        }
+        Matrices { m: [[0.0; N]; N], c: [[0.0; N]; N], k: [[0.0; N]; N], b0: [[0.0; NU]; N], b1: [[0.0; NU]; N] }
     }
 }
+
 impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
-/// each entry once.
+
+/// Number of non-zero entries of M (both triangles).
+pub const NNZ_M: usize = 2;
+/// (row, column) of each entry of `Values::m`, row-major.
+pub const M_PATTERN: [(usize, usize); NNZ_M] = [(coord::y, coord::y), (coord::psi, coord::psi)];
+
+/// Number of non-zero entries of C (both triangles).
+pub const NNZ_C: usize = 2;
+/// (row, column) of each entry of `Values::c`, row-major.
+pub const C_PATTERN: [(usize, usize); NNZ_C] = [(coord::y, coord::y), (coord::psi, coord::psi)];
+
+/// Number of non-zero entries of K (both triangles).
+pub const NNZ_K: usize = 2;
+/// (row, column) of each entry of `Values::k`, row-major.
+pub const K_PATTERN: [(usize, usize); NNZ_K] = [(coord::y, coord::psi), (coord::psi, coord::y)];
+
+/// Number of non-zero entries of B0.
+pub const NNZ_B0: usize = 0;
+/// (row, column) of each entry of `Values::b0`, row-major.
+pub const B0_PATTERN: [(usize, usize); NNZ_B0] = [];
+
+/// Number of non-zero entries of B1.
+pub const NNZ_B1: usize = 0;
+/// (row, column) of each entry of `Values::b1`, row-major.
+pub const B1_PATTERN: [(usize, usize); NNZ_B1] = [];
+
+/// The non-zero entries of M, C, K, B0, B1, each matrix in the order of its pattern:
+/// `m[s]` is M at [`M_PATTERN`]`[s]`, and so on. A model of thousands of coordinates
+/// is assembled into these ([`assemble_values`]) without touching N² memory.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub struct Values {
+    /// Non-zero entries of M.
+    pub m: [f64; NNZ_M],
+    /// Non-zero entries of C.
+    pub c: [f64; NNZ_C],
+    /// Non-zero entries of K.
+    pub k: [f64; NNZ_K],
+    /// Non-zero entries of B0.
+    pub b0: [f64; NNZ_B0],
+    /// Non-zero entries of B1.
+    pub b1: [f64; NNZ_B1],
+}
+
+impl Values {
+    /// All zeros.
+    pub const fn zeros() -> Values {
+        Values {
+            m: [0.0; NNZ_M],
+            c: [0.0; NNZ_C],
+            k: [0.0; NNZ_K],
+            b0: [0.0; NNZ_B0],
+            b1: [0.0; NNZ_B1],
+        }
+    }
+}
+
+impl ::core::default::Default for Values {
+    fn default() -> Values {
+        Values::zeros()
+    }
+}
+
+/// Why a parameter set was rejected.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => ::core::write!(f, "parameter `{}` is not finite ({})", name, value),
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(f, "parameter `{}` divides terms of the equations and must not be zero", name)
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(f, "{}[{}, {}] is not finite for these values (overflow)", matrix, row, col)
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => ::core::write!(
+                f,
+                "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                coordinate,
+                pivot
+            ),
+        }
+    }
+}
+
+/// Entries of L in M = L D Lᵀ (M's lower triangle and its fill).
+const __NNZ_L: usize = 0;
+/// The columns of each row of L, ascending (M's own entries and the fill).
+const __L_ROWS: [&[usize]; N] = [
+    &[], // y
+    &[], // psi
+];
+
+/// Every assembled value finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks), over the fill pattern of M (`__L_ROWS`).
+#[allow(clippy::all)]
+fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
+    let blocks: [(&'static str, &[f64], &[(usize, usize)], &[&'static str]); 5] = [
+        ("M", &v.m, &M_PATTERN, &COORDS),
+        ("C", &v.c, &C_PATTERN, &COORDS),
+        ("K", &v.k, &K_PATTERN, &COORDS),
+        ("B0", &v.b0, &B0_PATTERN, &INPUTS),
+        ("B1", &v.b1, &B1_PATTERN, &INPUTS),
+    ];
+    for (matrix, values, pattern, cols) in blocks {
+        for (x, &(i, j)) in values.iter().zip(pattern.iter()) {
+            if !x.is_finite() {
+                return ::core::result::Result::Err(ParamError::NotFiniteEntry { matrix, row: COORDS[i], col: cols[j] });
+            }
+        }
+    }
+    // M[i][j] from the values (M_PATTERN is sorted), zero outside the pattern.
+    let m_at = |i: usize, j: usize| match M_PATTERN.binary_search(&(i, j)) {
+        ::core::result::Result::Ok(s) => v.m[s],
+        ::core::result::Result::Err(_) => 0.0,
+    };
+    // Row k of L is l[start[k]..start[k + 1]], its columns __L_ROWS[k].
+    let mut start = [0usize; N + 1];
+    for k in 0..N {
+        start[k + 1] = start[k] + __L_ROWS[k].len();
+    }
+    let mut l = [0.0f64; __NNZ_L];
+    let mut d = [0.0f64; N];
+    for k in 0..N {
+        let row = __L_ROWS[k];
+        for (a_end, &j) in row.iter().enumerate() {
+            let mut x = m_at(k, j);
+            let (mut a, mut b) = (0, 0);
+            while a < a_end && b < __L_ROWS[j].len() {
+                let (ca, cb) = (row[a], __L_ROWS[j][b]);
+                if ca == cb {
+                    x -= l[start[k] + a] * l[start[j] + b] * d[ca];
+                    a += 1;
+                    b += 1;
+                } else if ca < cb {
+                    a += 1;
+                } else {
+                    b += 1;
+                }
+            }
+            l[start[k] + a_end] = x / d[j];
+        }
+        let diag = m_at(k, k);
+        let mut dk = diag;
+        for (a, &j) in row.iter().enumerate() {
+            dk -= l[start[k] + a] * l[start[k] + a] * d[j];
+        }
+        let scale = if diag < 0.0 { -diag } else { diag };
+        if !(dk > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite { coordinate: COORDS[k], pivot: dk });
+        }
+        d[k] = dk;
+    }
+    ::core::result::Result::Ok(())
+}
+
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Values`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
+        if !self.m_t.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m_t", value: self.m_t });
+        }
+        if !self.J_t.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J_t", value: self.J_t });
+        }
+        if !self.f11.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "f11", value: self.f11 });
+        }
+        if !self.f22.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "f22", value: self.f22 });
+        }
+        if !self.lambda.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "lambda", value: self.lambda });
+        }
+        if !self.r0.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "r0", value: self.r0 });
+        }
+        if !self.a0.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "a0", value: self.a0 });
+        }
+        if !self.b_t.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "b_t", value: self.b_t });
+        }
+        if !self.V.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "V", value: self.V });
+        }
+        if self.r0 == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "r0" });
+        }
+        if self.V == 0.0 {
+            return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "V" });
+        }
+        let mut x = Values::zeros();
+        assemble_values(self, &mut x);
+        __check_values(&x)
+    }
+}
+
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: each entry once.
 /// M, C and K are not all symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
@@ -441,16 +446,40 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __inv_r0 = 1.0 / p.r0;
     let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
     let __f11_lambda_inv_r0_a0 = __f11_lambda_inv_r0 * p.a0;
-    out.m[0][0] = p.m_t;
-    out.m[0][1] = 0.0;
-    out.m[1][0] = 0.0;
-    out.m[1][1] = p.J_t;
-    out.c[0][0] = 4.0 * __f22_inv_V;
-    out.c[0][1] = 0.0;
-    out.c[1][0] = 0.0;
-    out.c[1][1] = 4.0 * (__f11_a0_pow2_inv_V + __f22_b_t_pow2_inv_V);
-    out.k[0][0] = 0.0;
-    out.k[0][1] = -4.0 * p.f22;
-    out.k[1][0] = 4.0 * __f11_lambda_inv_r0_a0;
-    out.k[1][1] = 0.0;
+    out.m[coord::y][coord::y] = p.m_t;
+    out.m[coord::y][coord::psi] = 0.0;
+    out.m[coord::psi][coord::y] = 0.0;
+    out.m[coord::psi][coord::psi] = p.J_t;
+    out.c[coord::y][coord::y] = 4.0 * __f22_inv_V;
+    out.c[coord::y][coord::psi] = 0.0;
+    out.c[coord::psi][coord::y] = 0.0;
+    out.c[coord::psi][coord::psi] = 4.0 * (__f11_a0_pow2_inv_V + __f22_b_t_pow2_inv_V);
+    out.k[coord::y][coord::y] = 0.0;
+    out.k[coord::y][coord::psi] = -4.0 * p.f22;
+    out.k[coord::psi][coord::y] = 4.0 * __f11_lambda_inv_r0_a0;
+    out.k[coord::psi][coord::psi] = 0.0;
+}
+
+/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
+/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
+/// is small enough for the dense layout). Call [`Params::validate`] first.
+#[allow(clippy::all)]
+pub fn assemble_values(p: &Params, out: &mut Values) {
+    let mut x = Matrices::zeros();
+    assemble(p, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
 }

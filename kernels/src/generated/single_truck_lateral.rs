@@ -18,11 +18,11 @@ pub const N: usize = 3;
 pub const NU: usize = 10;
 /// Number of parameters.
 pub const NP: usize = 21;
-/// Coordinate names, in the order of the rows and columns of M, C, K.
+/// Coordinate names, in the order of the rows and columns of M, C, K (see [`coord`]).
 pub const COORDS: [&str; N] = ["y_s", "psi_s", "psi_b"];
 /// Coordinate units.
 pub const COORD_UNITS: [&str; N] = ["m", "rad", "rad"];
-/// Input names, in the order of the columns of B0, B1.
+/// Input names, in the order of the columns of B0, B1 (see [`input`]).
 pub const INPUTS: [&str; NU] = [
     "y_b",
     "psi_c",
@@ -109,36 +109,69 @@ pub const PARAM_DOCS: [&str; NP] = [
     "wheelbase",
     "lateral distance between the side frames",
 ];
-/// Arithmetic operations performed by [`assemble`].
+/// Arithmetic operations performed by one assembly ([`assemble`] or [`assemble_values`]).
 pub const ASSEMBLE_OPS: usize = 38;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
-pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+pub const REQUIRE_RTOL: f64 = 0.000000001;
 /// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
-pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001;
+
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
+///
 /// One three-piece truck in the horizontal plane, §3.1 of the report
 /// (FRA Freight Car Truck Design Optimization Vol. V), declared body by body:
 /// two side frames, two wheelsets and a bolster. The bolster's lateral motion
 /// `y_b` (the report's y_5, locked to the carbody) and the carbody yaw `psi_c`
 /// are inputs here. Deriving it must give eqs. (14), (19)+(20)+(21) and (36),
 /// which reduce to (16), (25) and (38) with m_s, J_s, J_b of (15), (22), (37).
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::cmp::Eq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::cmp::Eq, ::core::default::Default)]
 pub struct Kernel;
+
+/// Row and column of each coordinate in M, C, K (its row in B0, B1).
+#[allow(non_upper_case_globals)]
+pub mod coord {
+    /// lateral displacement of the side frames (y_s, eq. 10)
+    /// Unit: `m`.
+    pub const y_s: ::core::primitive::usize = 0;
+    /// yaw of the side frames
+    /// Unit: `rad`.
+    pub const psi_s: ::core::primitive::usize = 1;
+    /// yaw of the bolster (and of the wheelsets, eqs. 29–30)
+    /// Unit: `rad`.
+    pub const psi_b: ::core::primitive::usize = 2;
+}
+
+/// Column of each input in B0, B1.
+#[allow(non_upper_case_globals)]
+pub mod input {
+    /// lateral displacement of the bolster = carbody end (y_5)
+    /// Unit: `m`.
+    pub const y_b: ::core::primitive::usize = 0;
+    /// carbody yaw
+    /// Unit: `rad`.
+    pub const psi_c: ::core::primitive::usize = 1;
+    /// lateral wheel–rail forces on the fore (F9, F10) and aft (F11, F12) wheelsets
+    /// Unit: `N`.
+    pub const F9: ::core::primitive::usize = 2;
+    /// Unit: `N`.
+    pub const F10: ::core::primitive::usize = 3;
+    /// Unit: `N`.
+    pub const F11: ::core::primitive::usize = 4;
+    /// Unit: `N`.
+    pub const F12: ::core::primitive::usize = 5;
+    /// longitudinal wheel–rail forces (eqs. 29, 30)
+    /// Unit: `N`.
+    pub const F13: ::core::primitive::usize = 6;
+    /// Unit: `N`.
+    pub const F14: ::core::primitive::usize = 7;
+    /// Unit: `N`.
+    pub const F15: ::core::primitive::usize = 8;
+    /// Unit: `N`.
+    pub const F16: ::core::primitive::usize = 9;
+}
+
 /// Parameter values, SI units.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::default::Default)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// left side frame mass (m_1)
@@ -205,6 +238,7 @@ pub struct Params {
     /// Unit: `m`.
     pub w: f64,
 }
+
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
@@ -232,6 +266,7 @@ impl Params {
             self.w,
         ]
     }
+
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
     pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
@@ -261,6 +296,7 @@ impl Params {
             w: v[20],
         })
     }
+
     /// The value of a parameter by name.
     pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
@@ -288,6 +324,7 @@ impl Params {
             _ => ::core::option::Option::None,
         }
     }
+
     /// Sets a parameter by name; `false` if there is no such parameter.
     pub fn set(&mut self, name: &str, value: f64) -> bool {
         match name {
@@ -379,256 +416,9 @@ impl Params {
         }
     }
 }
-/// Why a parameter set was rejected.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A parameter that divides terms of the equations is zero.
-    ZeroDivisor { name: &'static str },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-    /// An entry of the assembled matrices overflowed (the values are too large).
-    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
-    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
-    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
-}
-impl ::core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::ZeroDivisor { name } => {
-                ::core::write!(
-                    f,
-                    "parameter `{}` divides terms of the equations and must not be zero",
-                    name
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                ::core::write!(
-                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
-                )
-            }
-            ParamError::NotFiniteEntry { matrix, row, col } => {
-                ::core::write!(
-                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
-                    row, col
-                )
-            }
-            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
-                ::core::write!(
-                    f,
-                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
-                    coordinate, pivot
-                )
-            }
-        }
-    }
-}
-/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
-/// square roots (which `core` lacks).
-#[allow(clippy::all)]
-fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
-    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
-        for i in 0..N {
-            for j in 0..N {
-                if !a[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: COORDS[j],
-                    });
-                }
-            }
-        }
-    }
-    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
-        for i in 0..N {
-            for j in 0..NU {
-                if !b[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: INPUTS[j],
-                    });
-                }
-            }
-        }
-    }
-    let mut a = x.m;
-    for k in 0..N {
-        let mut d = a[k][k];
-        for j in 0..k {
-            d -= a[k][j] * a[k][j] * a[j][j];
-        }
-        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
-        if !(d > MASS_PIVOT_RTOL * scale) {
-            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
-                coordinate: COORDS[k],
-                pivot: d,
-            });
-        }
-        a[k][k] = d;
-        for i in k + 1..N {
-            let mut s = a[i][k];
-            for j in 0..k {
-                s -= a[i][j] * a[k][j] * a[j][j];
-            }
-            a[i][k] = s / d;
-        }
-    }
-    ::core::result::Result::Ok(())
-}
-impl Params {
-    /// Rejects non-finite values, zero divisors, violated relations, values for
-    /// which an entry of the matrices overflows, and a mass matrix that is not
-    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
-    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
-        if !self.m1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m1",
-                value: self.m1,
-            });
-        }
-        if !self.m2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m2",
-                value: self.m2,
-            });
-        }
-        if !self.m3.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m3",
-                value: self.m3,
-            });
-        }
-        if !self.m4.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m4",
-                value: self.m4,
-            });
-        }
-        if !self.J1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J1",
-                value: self.J1,
-            });
-        }
-        if !self.J2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J2",
-                value: self.J2,
-            });
-        }
-        if !self.J3.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J3",
-                value: self.J3,
-            });
-        }
-        if !self.J4.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J4",
-                value: self.J4,
-            });
-        }
-        if !self.J5.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "J5",
-                value: self.J5,
-            });
-        }
-        if !self.K1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K1",
-                value: self.K1,
-            });
-        }
-        if !self.K2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K2",
-                value: self.K2,
-            });
-        }
-        if !self.C1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C1",
-                value: self.C1,
-            });
-        }
-        if !self.C2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C2",
-                value: self.C2,
-            });
-        }
-        if !self.K3.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K3",
-                value: self.K3,
-            });
-        }
-        if !self.K4.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K4",
-                value: self.K4,
-            });
-        }
-        if !self.C3.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C3",
-                value: self.C3,
-            });
-        }
-        if !self.C4.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C4",
-                value: self.C4,
-            });
-        }
-        if !self.K_c.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "K_c",
-                value: self.K_c,
-            });
-        }
-        if !self.C_c.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "C_c",
-                value: self.C_c,
-            });
-        }
-        if !self.a.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "a",
-                value: self.a,
-            });
-        }
-        if !self.w.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "w",
-                value: self.w,
-            });
-        }
-        let mut x = Matrices::zeros();
-        assemble(self, &mut x);
-        __check_assembled(&x)
-    }
-}
+
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -641,25 +431,302 @@ pub struct Matrices {
     /// Input matrix of u̇.
     pub b1: [[f64; NU]; N],
 }
+
 impl Matrices {
     /// All zeros.
     pub const fn zeros() -> Matrices {
-        Matrices {
-            m: [[0.0; N]; N],
-            c: [[0.0; N]; N],
-            k: [[0.0; N]; N],
-            b0: [[0.0; NU]; N],
-            b1: [[0.0; NU]; N],
-        }
+        Matrices { m: [[0.0; N]; N], c: [[0.0; N]; N], k: [[0.0; N]; N], b0: [[0.0; NU]; N], b1: [[0.0; NU]; N] }
     }
 }
+
 impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
-/// one fill of zeros, then each non-zero entry once.
+
+/// Number of non-zero entries of M (both triangles).
+pub const NNZ_M: usize = 5;
+/// (row, column) of each entry of `Values::m`, row-major.
+pub const M_PATTERN: [(usize, usize); NNZ_M] = [
+    (coord::y_s, coord::y_s),
+    (coord::y_s, coord::psi_s),
+    (coord::psi_s, coord::y_s),
+    (coord::psi_s, coord::psi_s),
+    (coord::psi_b, coord::psi_b),
+];
+
+/// Number of non-zero entries of C (both triangles).
+pub const NNZ_C: usize = 5;
+/// (row, column) of each entry of `Values::c`, row-major.
+pub const C_PATTERN: [(usize, usize); NNZ_C] = [
+    (coord::y_s, coord::y_s),
+    (coord::psi_s, coord::psi_s),
+    (coord::psi_s, coord::psi_b),
+    (coord::psi_b, coord::psi_s),
+    (coord::psi_b, coord::psi_b),
+];
+
+/// Number of non-zero entries of K (both triangles).
+pub const NNZ_K: usize = 5;
+/// (row, column) of each entry of `Values::k`, row-major.
+pub const K_PATTERN: [(usize, usize); NNZ_K] = [
+    (coord::y_s, coord::y_s),
+    (coord::psi_s, coord::psi_s),
+    (coord::psi_s, coord::psi_b),
+    (coord::psi_b, coord::psi_s),
+    (coord::psi_b, coord::psi_b),
+];
+
+/// Number of non-zero entries of B0.
+pub const NNZ_B0: usize = 14;
+/// (row, column) of each entry of `Values::b0`, row-major.
+pub const B0_PATTERN: [(usize, usize); NNZ_B0] = [
+    (coord::y_s, input::y_b),
+    (coord::y_s, input::F9),
+    (coord::y_s, input::F10),
+    (coord::y_s, input::F11),
+    (coord::y_s, input::F12),
+    (coord::psi_s, input::F9),
+    (coord::psi_s, input::F10),
+    (coord::psi_s, input::F11),
+    (coord::psi_s, input::F12),
+    (coord::psi_b, input::psi_c),
+    (coord::psi_b, input::F13),
+    (coord::psi_b, input::F14),
+    (coord::psi_b, input::F15),
+    (coord::psi_b, input::F16),
+];
+
+/// Number of non-zero entries of B1.
+pub const NNZ_B1: usize = 2;
+/// (row, column) of each entry of `Values::b1`, row-major.
+pub const B1_PATTERN: [(usize, usize); NNZ_B1] = [
+    (coord::y_s, input::y_b),
+    (coord::psi_b, input::psi_c),
+];
+
+/// The non-zero entries of M, C, K, B0, B1, each matrix in the order of its pattern:
+/// `m[s]` is M at [`M_PATTERN`]`[s]`, and so on. A model of thousands of coordinates
+/// is assembled into these ([`assemble_values`]) without touching N² memory.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub struct Values {
+    /// Non-zero entries of M.
+    pub m: [f64; NNZ_M],
+    /// Non-zero entries of C.
+    pub c: [f64; NNZ_C],
+    /// Non-zero entries of K.
+    pub k: [f64; NNZ_K],
+    /// Non-zero entries of B0.
+    pub b0: [f64; NNZ_B0],
+    /// Non-zero entries of B1.
+    pub b1: [f64; NNZ_B1],
+}
+
+impl Values {
+    /// All zeros.
+    pub const fn zeros() -> Values {
+        Values {
+            m: [0.0; NNZ_M],
+            c: [0.0; NNZ_C],
+            k: [0.0; NNZ_K],
+            b0: [0.0; NNZ_B0],
+            b1: [0.0; NNZ_B1],
+        }
+    }
+}
+
+impl ::core::default::Default for Values {
+    fn default() -> Values {
+        Values::zeros()
+    }
+}
+
+/// Why a parameter set was rejected.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => ::core::write!(f, "parameter `{}` is not finite ({})", name, value),
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(f, "parameter `{}` divides terms of the equations and must not be zero", name)
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(f, "{}[{}, {}] is not finite for these values (overflow)", matrix, row, col)
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => ::core::write!(
+                f,
+                "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                coordinate,
+                pivot
+            ),
+        }
+    }
+}
+
+/// Entries of L in M = L D Lᵀ (M's lower triangle and its fill).
+const __NNZ_L: usize = 1;
+/// The columns of each row of L, ascending (M's own entries and the fill).
+const __L_ROWS: [&[usize]; N] = [
+    &[], // y_s
+    &[0], // psi_s
+    &[], // psi_b
+];
+
+/// Every assembled value finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks), over the fill pattern of M (`__L_ROWS`).
+#[allow(clippy::all)]
+fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
+    let blocks: [(&'static str, &[f64], &[(usize, usize)], &[&'static str]); 5] = [
+        ("M", &v.m, &M_PATTERN, &COORDS),
+        ("C", &v.c, &C_PATTERN, &COORDS),
+        ("K", &v.k, &K_PATTERN, &COORDS),
+        ("B0", &v.b0, &B0_PATTERN, &INPUTS),
+        ("B1", &v.b1, &B1_PATTERN, &INPUTS),
+    ];
+    for (matrix, values, pattern, cols) in blocks {
+        for (x, &(i, j)) in values.iter().zip(pattern.iter()) {
+            if !x.is_finite() {
+                return ::core::result::Result::Err(ParamError::NotFiniteEntry { matrix, row: COORDS[i], col: cols[j] });
+            }
+        }
+    }
+    // M[i][j] from the values (M_PATTERN is sorted), zero outside the pattern.
+    let m_at = |i: usize, j: usize| match M_PATTERN.binary_search(&(i, j)) {
+        ::core::result::Result::Ok(s) => v.m[s],
+        ::core::result::Result::Err(_) => 0.0,
+    };
+    // Row k of L is l[start[k]..start[k + 1]], its columns __L_ROWS[k].
+    let mut start = [0usize; N + 1];
+    for k in 0..N {
+        start[k + 1] = start[k] + __L_ROWS[k].len();
+    }
+    let mut l = [0.0f64; __NNZ_L];
+    let mut d = [0.0f64; N];
+    for k in 0..N {
+        let row = __L_ROWS[k];
+        for (a_end, &j) in row.iter().enumerate() {
+            let mut x = m_at(k, j);
+            let (mut a, mut b) = (0, 0);
+            while a < a_end && b < __L_ROWS[j].len() {
+                let (ca, cb) = (row[a], __L_ROWS[j][b]);
+                if ca == cb {
+                    x -= l[start[k] + a] * l[start[j] + b] * d[ca];
+                    a += 1;
+                    b += 1;
+                } else if ca < cb {
+                    a += 1;
+                } else {
+                    b += 1;
+                }
+            }
+            l[start[k] + a_end] = x / d[j];
+        }
+        let diag = m_at(k, k);
+        let mut dk = diag;
+        for (a, &j) in row.iter().enumerate() {
+            dk -= l[start[k] + a] * l[start[k] + a] * d[j];
+        }
+        let scale = if diag < 0.0 { -diag } else { diag };
+        if !(dk > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite { coordinate: COORDS[k], pivot: dk });
+        }
+        d[k] = dk;
+    }
+    ::core::result::Result::Ok(())
+}
+
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Values`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
+        if !self.m1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m1", value: self.m1 });
+        }
+        if !self.m2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m2", value: self.m2 });
+        }
+        if !self.m3.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m3", value: self.m3 });
+        }
+        if !self.m4.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m4", value: self.m4 });
+        }
+        if !self.J1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J1", value: self.J1 });
+        }
+        if !self.J2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J2", value: self.J2 });
+        }
+        if !self.J3.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J3", value: self.J3 });
+        }
+        if !self.J4.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J4", value: self.J4 });
+        }
+        if !self.J5.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "J5", value: self.J5 });
+        }
+        if !self.K1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K1", value: self.K1 });
+        }
+        if !self.K2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K2", value: self.K2 });
+        }
+        if !self.C1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C1", value: self.C1 });
+        }
+        if !self.C2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C2", value: self.C2 });
+        }
+        if !self.K3.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K3", value: self.K3 });
+        }
+        if !self.K4.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K4", value: self.K4 });
+        }
+        if !self.C3.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C3", value: self.C3 });
+        }
+        if !self.C4.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C4", value: self.C4 });
+        }
+        if !self.K_c.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "K_c", value: self.K_c });
+        }
+        if !self.C_c.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "C_c", value: self.C_c });
+        }
+        if !self.a.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "a", value: self.a });
+        }
+        if !self.w.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "w", value: self.w });
+        }
+        let mut x = Values::zeros();
+        assemble_values(self, &mut x);
+        __check_values(&x)
+    }
+}
+
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: one fill of zeros, then each non-zero entry once.
 /// M, C and K are symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
@@ -679,38 +746,62 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
     let __k_psi_s_psi_s = p.K3 + p.K4;
     let __b0_psi_s_F9 = 0.5 * p.a;
     let __b0_psi_b_F13 = 0.5 * p.w;
-    out.m[0][0] = p.m1 + p.m2 + p.m3 + p.m4;
+    out.m[coord::y_s][coord::y_s] = p.m1 + p.m2 + p.m3 + p.m4;
     let __m_y_s_psi_s = 0.5 * (__m3_a - __m4_a);
-    out.m[0][1] = __m_y_s_psi_s;
-    out.m[1][0] = __m_y_s_psi_s;
-    out.m[1][1] = 0.25 * (__m3_a_pow2 + __m4_a_pow2) + (p.J1 + p.J2);
-    out.m[2][2] = 0.25 * (__m1_w_pow2 + __m2_w_pow2) + (p.J3 + p.J4 + p.J5);
-    out.c[0][0] = __c_y_s_y_s;
-    out.c[1][1] = __c_psi_s_psi_s;
+    out.m[coord::y_s][coord::psi_s] = __m_y_s_psi_s;
+    out.m[coord::psi_s][coord::y_s] = __m_y_s_psi_s;
+    out.m[coord::psi_s][coord::psi_s] = 0.25 * (__m3_a_pow2 + __m4_a_pow2) + (p.J1 + p.J2);
+    out.m[coord::psi_b][coord::psi_b] = 0.25 * (__m1_w_pow2 + __m2_w_pow2) + (p.J3 + p.J4 + p.J5);
+    out.c[coord::y_s][coord::y_s] = __c_y_s_y_s;
+    out.c[coord::psi_s][coord::psi_s] = __c_psi_s_psi_s;
     let __c_psi_s_psi_b = -__c_psi_s_psi_s;
-    out.c[1][2] = __c_psi_s_psi_b;
-    out.c[2][1] = __c_psi_s_psi_b;
-    out.c[2][2] = p.C3 + p.C4 + p.C_c;
-    out.k[0][0] = __k_y_s_y_s;
-    out.k[1][1] = __k_psi_s_psi_s;
+    out.c[coord::psi_s][coord::psi_b] = __c_psi_s_psi_b;
+    out.c[coord::psi_b][coord::psi_s] = __c_psi_s_psi_b;
+    out.c[coord::psi_b][coord::psi_b] = p.C3 + p.C4 + p.C_c;
+    out.k[coord::y_s][coord::y_s] = __k_y_s_y_s;
+    out.k[coord::psi_s][coord::psi_s] = __k_psi_s_psi_s;
     let __k_psi_s_psi_b = -__k_psi_s_psi_s;
-    out.k[1][2] = __k_psi_s_psi_b;
-    out.k[2][1] = __k_psi_s_psi_b;
-    out.k[2][2] = p.K3 + p.K4 + p.K_c;
-    out.b0[0][0] = __k_y_s_y_s;
-    out.b0[0][2] = 1.0;
-    out.b0[0][3] = -1.0;
-    out.b0[0][4] = 1.0;
-    out.b0[0][5] = -1.0;
-    out.b0[1][2] = __b0_psi_s_F9;
-    out.b0[1][3] = -__b0_psi_s_F9;
-    out.b0[1][4] = -__b0_psi_s_F9;
-    out.b0[1][5] = __b0_psi_s_F9;
-    out.b0[2][1] = p.K_c;
-    out.b0[2][6] = -__b0_psi_b_F13;
-    out.b0[2][7] = __b0_psi_b_F13;
-    out.b0[2][8] = __b0_psi_b_F13;
-    out.b0[2][9] = -__b0_psi_b_F13;
-    out.b1[0][0] = __c_y_s_y_s;
-    out.b1[2][1] = p.C_c;
+    out.k[coord::psi_s][coord::psi_b] = __k_psi_s_psi_b;
+    out.k[coord::psi_b][coord::psi_s] = __k_psi_s_psi_b;
+    out.k[coord::psi_b][coord::psi_b] = p.K3 + p.K4 + p.K_c;
+    out.b0[coord::y_s][input::y_b] = __k_y_s_y_s;
+    out.b0[coord::y_s][input::F9] = 1.0;
+    out.b0[coord::y_s][input::F10] = -1.0;
+    out.b0[coord::y_s][input::F11] = 1.0;
+    out.b0[coord::y_s][input::F12] = -1.0;
+    out.b0[coord::psi_s][input::F9] = __b0_psi_s_F9;
+    out.b0[coord::psi_s][input::F10] = -__b0_psi_s_F9;
+    out.b0[coord::psi_s][input::F11] = -__b0_psi_s_F9;
+    out.b0[coord::psi_s][input::F12] = __b0_psi_s_F9;
+    out.b0[coord::psi_b][input::psi_c] = p.K_c;
+    out.b0[coord::psi_b][input::F13] = -__b0_psi_b_F13;
+    out.b0[coord::psi_b][input::F14] = __b0_psi_b_F13;
+    out.b0[coord::psi_b][input::F15] = __b0_psi_b_F13;
+    out.b0[coord::psi_b][input::F16] = -__b0_psi_b_F13;
+    out.b1[coord::y_s][input::y_b] = __c_y_s_y_s;
+    out.b1[coord::psi_b][input::psi_c] = p.C_c;
+}
+
+/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
+/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
+/// is small enough for the dense layout). Call [`Params::validate`] first.
+#[allow(clippy::all)]
+pub fn assemble_values(p: &Params, out: &mut Values) {
+    let mut x = Matrices::zeros();
+    assemble(p, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
 }

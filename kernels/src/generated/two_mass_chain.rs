@@ -14,11 +14,11 @@ pub const N: usize = 2;
 pub const NU: usize = 2;
 /// Number of parameters.
 pub const NP: usize = 6;
-/// Coordinate names, in the order of the rows and columns of M, C, K.
+/// Coordinate names, in the order of the rows and columns of M, C, K (see [`coord`]).
 pub const COORDS: [&str; N] = ["x1", "x2"];
 /// Coordinate units.
 pub const COORD_UNITS: [&str; N] = ["m", "m"];
-/// Input names, in the order of the columns of B0, B1.
+/// Input names, in the order of the columns of B0, B1 (see [`input`]).
 pub const INPUTS: [&str; NU] = ["u", "F"];
 /// Input units.
 pub const INPUT_UNITS: [&str; NU] = ["m", "N"];
@@ -35,32 +35,44 @@ pub const PARAM_DOCS: [&str; NP] = [
     "base ↔ lower mass damping",
     "lower ↔ upper mass damping",
 ];
-/// Arithmetic operations performed by [`assemble`].
+/// Arithmetic operations performed by one assembly ([`assemble`] or [`assemble_values`]).
 pub const ASSEMBLE_OPS: usize = 4;
 /// Relative tolerance of the parameter relations checked by [`Params::validate`].
-pub const REQUIRE_RTOL: f64 = 0.000000001f64;
+pub const REQUIRE_RTOL: f64 = 0.000000001;
 /// Smallest LDLᵀ pivot of M, relative to its diagonal entry, that [`Params::validate`] accepts.
-pub const MASS_PIVOT_RTOL: f64 = 0.000000000001f64;
+pub const MASS_PIVOT_RTOL: f64 = 0.000000000001;
+
 /// Marker type of this model (the `kernels::Model` trait is implemented on it).
+///
 /// Two masses in a chain on a moving base: the smallest model with every element kind.
 /// Its matrices are known by hand (see tests/tests/derivation.rs).
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::cmp::Eq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::cmp::Eq, ::core::default::Default)]
 pub struct Kernel;
+
+/// Row and column of each coordinate in M, C, K (its row in B0, B1).
+#[allow(non_upper_case_globals)]
+pub mod coord {
+    /// displacement of the lower mass
+    /// Unit: `m`.
+    pub const x1: ::core::primitive::usize = 0;
+    /// displacement of the upper mass
+    /// Unit: `m`.
+    pub const x2: ::core::primitive::usize = 1;
+}
+
+/// Column of each input in B0, B1.
+#[allow(non_upper_case_globals)]
+pub mod input {
+    /// base displacement
+    /// Unit: `m`.
+    pub const u: ::core::primitive::usize = 0;
+    /// force on the upper mass
+    /// Unit: `N`.
+    pub const F: ::core::primitive::usize = 1;
+}
+
 /// Parameter values, SI units.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq,
-    ::core::default::Default
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::default::Default)]
 #[allow(non_snake_case)]
 pub struct Params {
     /// lower mass
@@ -82,11 +94,13 @@ pub struct Params {
     /// Unit: `N*s/m`.
     pub c2: f64,
 }
+
 impl Params {
     /// Values in the order of [`PARAMS`].
     pub fn to_array(&self) -> [f64; NP] {
         [self.m1, self.m2, self.k1, self.k2, self.c1, self.c2]
     }
+
     /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.
     pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {
         if v.len() != NP {
@@ -101,6 +115,7 @@ impl Params {
             c2: v[5],
         })
     }
+
     /// The value of a parameter by name.
     pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
         match name {
@@ -113,6 +128,7 @@ impl Params {
             _ => ::core::option::Option::None,
         }
     }
+
     /// Sets a parameter by name; `false` if there is no such parameter.
     pub fn set(&mut self, name: &str, value: f64) -> bool {
         match name {
@@ -144,166 +160,9 @@ impl Params {
         }
     }
 }
-/// Why a parameter set was rejected.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
-pub enum ParamError {
-    /// A value is NaN or infinite.
-    NotFinite { name: &'static str, value: f64 },
-    /// A parameter that divides terms of the equations is zero.
-    ZeroDivisor { name: &'static str },
-    /// A `require` relation of the model does not hold.
-    Violated { relation: &'static str, lhs: f64, rhs: f64 },
-    /// An entry of the assembled matrices overflowed (the values are too large).
-    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
-    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
-    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
-}
-impl ::core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
-        match self {
-            ParamError::NotFinite { name, value } => {
-                ::core::write!(f, "parameter `{}` is not finite ({})", name, value)
-            }
-            ParamError::ZeroDivisor { name } => {
-                ::core::write!(
-                    f,
-                    "parameter `{}` divides terms of the equations and must not be zero",
-                    name
-                )
-            }
-            ParamError::Violated { relation, lhs, rhs } => {
-                ::core::write!(
-                    f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs
-                )
-            }
-            ParamError::NotFiniteEntry { matrix, row, col } => {
-                ::core::write!(
-                    f, "{}[{}, {}] is not finite for these values (overflow)", matrix,
-                    row, col
-                )
-            }
-            ParamError::MassNotPositiveDefinite { coordinate, pivot } => {
-                ::core::write!(
-                    f,
-                    "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
-                    coordinate, pivot
-                )
-            }
-        }
-    }
-}
-/// Every entry finite, and M positive definite by an LDLᵀ factorisation without
-/// square roots (which `core` lacks).
-#[allow(clippy::all)]
-fn __check_assembled(x: &Matrices) -> ::core::result::Result<(), ParamError> {
-    for (matrix, a) in [("M", &x.m), ("C", &x.c), ("K", &x.k)] {
-        for i in 0..N {
-            for j in 0..N {
-                if !a[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: COORDS[j],
-                    });
-                }
-            }
-        }
-    }
-    for (matrix, b) in [("B0", &x.b0), ("B1", &x.b1)] {
-        for i in 0..N {
-            for j in 0..NU {
-                if !b[i][j].is_finite() {
-                    return ::core::result::Result::Err(ParamError::NotFiniteEntry {
-                        matrix,
-                        row: COORDS[i],
-                        col: INPUTS[j],
-                    });
-                }
-            }
-        }
-    }
-    let mut a = x.m;
-    for k in 0..N {
-        let mut d = a[k][k];
-        for j in 0..k {
-            d -= a[k][j] * a[k][j] * a[j][j];
-        }
-        let scale = if x.m[k][k] < 0.0 { -x.m[k][k] } else { x.m[k][k] };
-        if !(d > MASS_PIVOT_RTOL * scale) {
-            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite {
-                coordinate: COORDS[k],
-                pivot: d,
-            });
-        }
-        a[k][k] = d;
-        for i in k + 1..N {
-            let mut s = a[i][k];
-            for j in 0..k {
-                s -= a[i][j] * a[k][j] * a[j][j];
-            }
-            a[i][k] = s / d;
-        }
-    }
-    ::core::result::Result::Ok(())
-}
-impl Params {
-    /// Rejects non-finite values, zero divisors, violated relations, values for
-    /// which an entry of the matrices overflows, and a mass matrix that is not
-    /// positive definite. Assembles into a scratch [`Matrices`] on the stack.
-    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
-        if !self.m1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m1",
-                value: self.m1,
-            });
-        }
-        if !self.m2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "m2",
-                value: self.m2,
-            });
-        }
-        if !self.k1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "k1",
-                value: self.k1,
-            });
-        }
-        if !self.k2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "k2",
-                value: self.k2,
-            });
-        }
-        if !self.c1.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "c1",
-                value: self.c1,
-            });
-        }
-        if !self.c2.is_finite() {
-            return ::core::result::Result::Err(ParamError::NotFinite {
-                name: "c2",
-                value: self.c2,
-            });
-        }
-        let mut x = Matrices::zeros();
-        assemble(self, &mut x);
-        __check_assembled(&x)
-    }
-}
+
 /// M, C, K (N×N) and B0, B1 (N×NU) of  M q̈ + C q̇ + K q = B0 u + B1 u̇.
-#[derive(
-    ::core::fmt::Debug,
-    ::core::clone::Clone,
-    ::core::marker::Copy,
-    ::core::cmp::PartialEq
-)]
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
 pub struct Matrices {
     /// Mass matrix.
     pub m: [[f64; N]; N],
@@ -316,49 +175,278 @@ pub struct Matrices {
     /// Input matrix of u̇.
     pub b1: [[f64; NU]; N],
 }
+
 impl Matrices {
     /// All zeros.
     pub const fn zeros() -> Matrices {
-        Matrices {
-            m: [[0.0; N]; N],
-            c: [[0.0; N]; N],
-            k: [[0.0; N]; N],
-            b0: [[0.0; NU]; N],
-            b1: [[0.0; NU]; N],
-        }
+        Matrices { m: [[0.0; N]; N], c: [[0.0; N]; N], k: [[0.0; N]; N], b0: [[0.0; NU]; N], b1: [[0.0; NU]; N] }
     }
 }
+
 impl ::core::default::Default for Matrices {
     fn default() -> Matrices {
         Matrices::zeros()
     }
 }
-/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating:
-/// each entry once.
+
+/// Number of non-zero entries of M (both triangles).
+pub const NNZ_M: usize = 2;
+/// (row, column) of each entry of `Values::m`, row-major.
+pub const M_PATTERN: [(usize, usize); NNZ_M] = [(coord::x1, coord::x1), (coord::x2, coord::x2)];
+
+/// Number of non-zero entries of C (both triangles).
+pub const NNZ_C: usize = 4;
+/// (row, column) of each entry of `Values::c`, row-major.
+pub const C_PATTERN: [(usize, usize); NNZ_C] = [
+    (coord::x1, coord::x1),
+    (coord::x1, coord::x2),
+    (coord::x2, coord::x1),
+    (coord::x2, coord::x2),
+];
+
+/// Number of non-zero entries of K (both triangles).
+pub const NNZ_K: usize = 4;
+/// (row, column) of each entry of `Values::k`, row-major.
+pub const K_PATTERN: [(usize, usize); NNZ_K] = [
+    (coord::x1, coord::x1),
+    (coord::x1, coord::x2),
+    (coord::x2, coord::x1),
+    (coord::x2, coord::x2),
+];
+
+/// Number of non-zero entries of B0.
+pub const NNZ_B0: usize = 2;
+/// (row, column) of each entry of `Values::b0`, row-major.
+pub const B0_PATTERN: [(usize, usize); NNZ_B0] = [(coord::x1, input::u), (coord::x2, input::F)];
+
+/// Number of non-zero entries of B1.
+pub const NNZ_B1: usize = 1;
+/// (row, column) of each entry of `Values::b1`, row-major.
+pub const B1_PATTERN: [(usize, usize); NNZ_B1] = [(coord::x1, input::u)];
+
+/// The non-zero entries of M, C, K, B0, B1, each matrix in the order of its pattern:
+/// `m[s]` is M at [`M_PATTERN`]`[s]`, and so on. A model of thousands of coordinates
+/// is assembled into these ([`assemble_values`]) without touching N² memory.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub struct Values {
+    /// Non-zero entries of M.
+    pub m: [f64; NNZ_M],
+    /// Non-zero entries of C.
+    pub c: [f64; NNZ_C],
+    /// Non-zero entries of K.
+    pub k: [f64; NNZ_K],
+    /// Non-zero entries of B0.
+    pub b0: [f64; NNZ_B0],
+    /// Non-zero entries of B1.
+    pub b1: [f64; NNZ_B1],
+}
+
+impl Values {
+    /// All zeros.
+    pub const fn zeros() -> Values {
+        Values {
+            m: [0.0; NNZ_M],
+            c: [0.0; NNZ_C],
+            k: [0.0; NNZ_K],
+            b0: [0.0; NNZ_B0],
+            b1: [0.0; NNZ_B1],
+        }
+    }
+}
+
+impl ::core::default::Default for Values {
+    fn default() -> Values {
+        Values::zeros()
+    }
+}
+
+/// Why a parameter set was rejected.
+#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq)]
+pub enum ParamError {
+    /// A value is NaN or infinite.
+    NotFinite { name: &'static str, value: f64 },
+    /// A parameter that divides terms of the equations is zero.
+    ZeroDivisor { name: &'static str },
+    /// A `require` relation of the model does not hold.
+    Violated { relation: &'static str, lhs: f64, rhs: f64 },
+    /// An entry of the assembled matrices overflowed (the values are too large).
+    NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
+    /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
+    MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+}
+
+impl ::core::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+        match self {
+            ParamError::NotFinite { name, value } => ::core::write!(f, "parameter `{}` is not finite ({})", name, value),
+            ParamError::ZeroDivisor { name } => {
+                ::core::write!(f, "parameter `{}` divides terms of the equations and must not be zero", name)
+            }
+            ParamError::Violated { relation, lhs, rhs } => {
+                ::core::write!(f, "relation `{}` does not hold: {} vs {}", relation, lhs, rhs)
+            }
+            ParamError::NotFiniteEntry { matrix, row, col } => {
+                ::core::write!(f, "{}[{}, {}] is not finite for these values (overflow)", matrix, row, col)
+            }
+            ParamError::MassNotPositiveDefinite { coordinate, pivot } => ::core::write!(
+                f,
+                "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
+                coordinate,
+                pivot
+            ),
+        }
+    }
+}
+
+/// Entries of L in M = L D Lᵀ (M's lower triangle and its fill).
+const __NNZ_L: usize = 0;
+/// The columns of each row of L, ascending (M's own entries and the fill).
+const __L_ROWS: [&[usize]; N] = [
+    &[], // x1
+    &[], // x2
+];
+
+/// Every assembled value finite, and M positive definite by an LDLᵀ factorisation without
+/// square roots (which `core` lacks), over the fill pattern of M (`__L_ROWS`).
+#[allow(clippy::all)]
+fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
+    let blocks: [(&'static str, &[f64], &[(usize, usize)], &[&'static str]); 5] = [
+        ("M", &v.m, &M_PATTERN, &COORDS),
+        ("C", &v.c, &C_PATTERN, &COORDS),
+        ("K", &v.k, &K_PATTERN, &COORDS),
+        ("B0", &v.b0, &B0_PATTERN, &INPUTS),
+        ("B1", &v.b1, &B1_PATTERN, &INPUTS),
+    ];
+    for (matrix, values, pattern, cols) in blocks {
+        for (x, &(i, j)) in values.iter().zip(pattern.iter()) {
+            if !x.is_finite() {
+                return ::core::result::Result::Err(ParamError::NotFiniteEntry { matrix, row: COORDS[i], col: cols[j] });
+            }
+        }
+    }
+    // M[i][j] from the values (M_PATTERN is sorted), zero outside the pattern.
+    let m_at = |i: usize, j: usize| match M_PATTERN.binary_search(&(i, j)) {
+        ::core::result::Result::Ok(s) => v.m[s],
+        ::core::result::Result::Err(_) => 0.0,
+    };
+    // Row k of L is l[start[k]..start[k + 1]], its columns __L_ROWS[k].
+    let mut start = [0usize; N + 1];
+    for k in 0..N {
+        start[k + 1] = start[k] + __L_ROWS[k].len();
+    }
+    let mut l = [0.0f64; __NNZ_L];
+    let mut d = [0.0f64; N];
+    for k in 0..N {
+        let row = __L_ROWS[k];
+        for (a_end, &j) in row.iter().enumerate() {
+            let mut x = m_at(k, j);
+            let (mut a, mut b) = (0, 0);
+            while a < a_end && b < __L_ROWS[j].len() {
+                let (ca, cb) = (row[a], __L_ROWS[j][b]);
+                if ca == cb {
+                    x -= l[start[k] + a] * l[start[j] + b] * d[ca];
+                    a += 1;
+                    b += 1;
+                } else if ca < cb {
+                    a += 1;
+                } else {
+                    b += 1;
+                }
+            }
+            l[start[k] + a_end] = x / d[j];
+        }
+        let diag = m_at(k, k);
+        let mut dk = diag;
+        for (a, &j) in row.iter().enumerate() {
+            dk -= l[start[k] + a] * l[start[k] + a] * d[j];
+        }
+        let scale = if diag < 0.0 { -diag } else { diag };
+        if !(dk > MASS_PIVOT_RTOL * scale) {
+            return ::core::result::Result::Err(ParamError::MassNotPositiveDefinite { coordinate: COORDS[k], pivot: dk });
+        }
+        d[k] = dk;
+    }
+    ::core::result::Result::Ok(())
+}
+
+impl Params {
+    /// Rejects non-finite values, zero divisors, violated relations, values for
+    /// which an entry of the matrices overflows, and a mass matrix that is not
+    /// positive definite. Assembles into a scratch [`Values`] on the stack.
+    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
+        if !self.m1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m1", value: self.m1 });
+        }
+        if !self.m2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "m2", value: self.m2 });
+        }
+        if !self.k1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "k1", value: self.k1 });
+        }
+        if !self.k2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "k2", value: self.k2 });
+        }
+        if !self.c1.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "c1", value: self.c1 });
+        }
+        if !self.c2.is_finite() {
+            return ::core::result::Result::Err(ParamError::NotFinite { name: "c2", value: self.c2 });
+        }
+        let mut x = Values::zeros();
+        assemble_values(self, &mut x);
+        __check_values(&x)
+    }
+}
+
+/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: each entry once.
 /// M, C and K are symmetric; each symmetric pair is computed once.
 /// Call [`Params::validate`] first: `assemble` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble(p: &Params, out: &mut Matrices) {
-    out.m[0][0] = p.m1;
-    out.m[0][1] = 0.0;
-    out.m[1][0] = 0.0;
-    out.m[1][1] = p.m2;
-    out.c[0][0] = p.c1 + p.c2;
+    out.m[coord::x1][coord::x1] = p.m1;
+    out.m[coord::x1][coord::x2] = 0.0;
+    out.m[coord::x2][coord::x1] = 0.0;
+    out.m[coord::x2][coord::x2] = p.m2;
+    out.c[coord::x1][coord::x1] = p.c1 + p.c2;
     let __c_x1_x2 = -p.c2;
-    out.c[0][1] = __c_x1_x2;
-    out.c[1][0] = __c_x1_x2;
-    out.c[1][1] = p.c2;
-    out.k[0][0] = p.k1 + p.k2;
+    out.c[coord::x1][coord::x2] = __c_x1_x2;
+    out.c[coord::x2][coord::x1] = __c_x1_x2;
+    out.c[coord::x2][coord::x2] = p.c2;
+    out.k[coord::x1][coord::x1] = p.k1 + p.k2;
     let __k_x1_x2 = -p.k2;
-    out.k[0][1] = __k_x1_x2;
-    out.k[1][0] = __k_x1_x2;
-    out.k[1][1] = p.k2;
-    out.b0[0][0] = p.k1;
-    out.b0[0][1] = 0.0;
-    out.b0[1][0] = 0.0;
-    out.b0[1][1] = 1.0;
-    out.b1[0][0] = p.c1;
-    out.b1[0][1] = 0.0;
-    out.b1[1][0] = 0.0;
-    out.b1[1][1] = 0.0;
+    out.k[coord::x1][coord::x2] = __k_x1_x2;
+    out.k[coord::x2][coord::x1] = __k_x1_x2;
+    out.k[coord::x2][coord::x2] = p.k2;
+    out.b0[coord::x1][input::u] = p.k1;
+    out.b0[coord::x1][input::F] = 0.0;
+    out.b0[coord::x2][input::u] = 0.0;
+    out.b0[coord::x2][input::F] = 1.0;
+    out.b1[coord::x1][input::u] = p.c1;
+    out.b1[coord::x1][input::F] = 0.0;
+    out.b1[coord::x2][input::u] = 0.0;
+    out.b1[coord::x2][input::F] = 0.0;
+}
+
+/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
+/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
+/// is small enough for the dense layout). Call [`Params::validate`] first.
+#[allow(clippy::all)]
+pub fn assemble_values(p: &Params, out: &mut Values) {
+    let mut x = Matrices::zeros();
+    assemble(p, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
 }

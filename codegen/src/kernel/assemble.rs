@@ -1,0 +1,207 @@
+//! Stage 5: the assembly functions. One of them holds the model's expressions, chosen by
+//! the [`Layout`]; the other is derived from it by a loop over the sparsity patterns.
+
+use super::{Layout, Mat};
+use crate::plan::{Expr, Plan, Printer};
+use crate::text::statement;
+use model_spec::Compiled;
+use std::collections::HashMap;
+use std::fmt::Write;
+
+/// Outputs of at most this many entries (512 bytes) are written entry by entry: there a
+/// call to memset and a second pass cost more than the stores of the zeros (measured:
+/// the 20-entry two-mass chain took 7.7 ns zero-filled, 2.9 ns written entry by entry).
+const SMALL_OUTPUT: usize = 64;
+
+/// The assembly functions' source and the arithmetic operations of one assembly.
+pub(super) struct Assembly {
+    pub text: String,
+    pub ops: usize,
+}
+
+/// An entry written once (or, when it is a constant or a name, twice), or a symmetric
+/// pair bound to a temporary and written to both places; (matrix, row, column).
+enum Store {
+    One(usize, usize, usize, Expr),
+    Pair(usize, usize, usize, usize, Expr),
+}
+
+pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assembly {
+    let names = c.model.param_names();
+    let entries: usize = mats.iter().map(|m| m.poly.rows() * m.poly.cols()).sum();
+    // Zeros are written only by a small dense output; elsewhere the fill does it.
+    let with_zeros = layout == Layout::Dense && entries <= SMALL_OUTPUT;
+    let (plan, writes) = plan_writes(&names, mats, with_zeros);
+    let temps = plan.temps().to_vec();
+    let access = |s: u32| format!("p.{}", names[s as usize]);
+    let pr = Printer { param: &access, temps: &temps };
+    let target = Target::new(mats, layout);
+    let mut body = String::new();
+    let mut ops = 0;
+    for (k, e) in plan.lets() {
+        ops += e.ops();
+        statement(&mut body, "    ", &format!("let {}", temps[*k]), e, &pr, None);
+    }
+    for w in &writes {
+        match w {
+            Store::One(m, i, j, e) => {
+                ops += e.ops();
+                let (lhs, note) = target.at(*m, *i, *j);
+                statement(&mut body, "    ", &lhs, e, &pr, note.as_deref());
+            }
+            Store::Pair(m, i, j, k, e) => {
+                ops += e.ops();
+                let name = &temps[*k];
+                statement(&mut body, "    ", &format!("let {name}"), e, &pr, None);
+                for (a, b) in [(*i, *j), (*j, *i)] {
+                    let (lhs, note) = target.at(*m, a, b);
+                    let note = note.map(|n| format!(" // {n}")).unwrap_or_default();
+                    let _ = writeln!(body, "    {lhs} = {name};{note}");
+                }
+            }
+        }
+    }
+    let sym = mats[..3].iter().all(|m| m.symmetric);
+    let symmetric_note = format!("M, C and K are {}symmetric; each symmetric pair is computed once.", if sym { "" } else { "not all " });
+    let text = match layout {
+        Layout::Dense => dense(&body, &symmetric_note, entries > SMALL_OUTPUT) + GATHER,
+        Layout::Sparse => sparse(&body, &symmetric_note) + SCATTER,
+    };
+    Assembly { text, ops }
+}
+
+/// The shared `let`s and the writes, in the order of the entries (row-major; the upper
+/// triangle of a symmetric matrix, whose pairs are written together).
+fn plan_writes<'n>(names: &'n [String], mats: &[Mat<'_>; 5], with_zeros: bool) -> (Plan<'n>, Vec<Store>) {
+    let upper = |m: &Mat<'_>, i: usize, j: usize| !m.symmetric || j >= i;
+    let all: Vec<&model_spec::Poly> = mats
+        .iter()
+        .flat_map(|m| {
+            (0..m.poly.rows()).flat_map(move |i| (0..m.poly.cols()).filter(move |&j| upper(m, i, j)).map(move |j| m.poly.get(i, j)))
+        })
+        .collect();
+    let mut plan = Plan::new(names, all);
+    let mut writes = Vec::new();
+    for (k, m) in mats.iter().enumerate() {
+        let cells: Vec<(usize, usize)> =
+            if with_zeros { (0..m.poly.rows()).flat_map(|i| (0..m.poly.cols()).map(move |j| (i, j))).collect() } else { m.pattern.clone() };
+        for (i, j) in cells.into_iter().filter(|&(i, j)| upper(m, i, j)) {
+            let wish = format!("__{}_{}_{}", m.field, m.rows[i], m.cols[j]);
+            let e = plan.entry(m.poly.get(i, j), &wish);
+            if !m.symmetric || i == j {
+                writes.push(Store::One(k, i, j, e));
+            } else if matches!(e, Expr::Lit(_)) || e.is_name() {
+                // Constants and names cost nothing to write twice.
+                writes.push(Store::One(k, i, j, e.clone()));
+                writes.push(Store::One(k, j, i, e));
+            } else {
+                let t = plan.name(&wish);
+                writes.push(Store::Pair(k, i, j, t, e));
+            }
+        }
+    }
+    (plan, writes)
+}
+
+/// How an entry is addressed: by its names in `Matrices`, or by its slot in `Values`.
+struct Target<'a> {
+    mats: &'a [Mat<'a>; 5],
+    slots: Option<Vec<HashMap<(usize, usize), usize>>>,
+}
+
+impl<'a> Target<'a> {
+    fn new(mats: &'a [Mat<'a>; 5], layout: Layout) -> Target<'a> {
+        let slots = (layout == Layout::Sparse)
+            .then(|| mats.iter().map(|m| m.pattern.iter().enumerate().map(|(s, &ij)| (ij, s)).collect()).collect());
+        Target { mats, slots }
+    }
+
+    /// The place written, and a note naming the entry where the place does not.
+    fn at(&self, k: usize, i: usize, j: usize) -> (String, Option<String>) {
+        let m = &self.mats[k];
+        match &self.slots {
+            None => (format!("out.{}[coord::{}][{}::{}]", m.field, m.rows[i], m.col_mod, m.cols[j]), None),
+            Some(slots) => (format!("out.{}[{}]", m.field, slots[k][&(i, j)]), Some(format!("{}[{}, {}]", m.label, m.rows[i], m.cols[j]))),
+        }
+    }
+}
+
+fn dense(body: &str, symmetric_note: &str, zero_fill: bool) -> String {
+    let how = if zero_fill { "one fill of zeros, then each non-zero entry once" } else { "each entry once" };
+    let fill = if zero_fill { "    *out = Matrices::zeros();\n" } else { "" };
+    format!(
+        "/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: {how}.\n\
+         /// {symmetric_note}\n\
+         /// Call [`Params::validate`] first: `assemble` trusts its input.\n\
+         #[allow(non_snake_case, clippy::all)]\n\
+         pub fn assemble(p: &Params, out: &mut Matrices) {{\n{fill}{body}}}\n\n"
+    )
+}
+
+fn sparse(body: &str, symmetric_note: &str) -> String {
+    format!(
+        "/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without\n\
+         /// allocating and without touching N² memory; each entry once. {symmetric_note}\n\
+         /// Call [`Params::validate`] first: `assemble_values` trusts its input.\n\
+         #[allow(non_snake_case, clippy::all)]\n\
+         pub fn assemble_values(p: &Params, out: &mut Values) {{\n{body}}}\n\n"
+    )
+}
+
+/// `assemble_values` of the dense layout.
+const GATHER: &str = r#"/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
+/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
+/// is small enough for the dense layout). Call [`Params::validate`] first.
+#[allow(clippy::all)]
+pub fn assemble_values(p: &Params, out: &mut Values) {
+    let mut x = Matrices::zeros();
+    assemble(p, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
+}
+"#;
+
+/// `assemble` of the sparse layout.
+const SCATTER: &str = r#"/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: zeros, then the
+/// non-zero entries from [`assemble_values`] (a scratch [`Values`] on the stack). For a
+/// model this large, prefer `assemble_values`. Call [`Params::validate`] first.
+#[allow(clippy::all)]
+pub fn assemble(p: &Params, out: &mut Matrices) {
+    let mut v = Values::zeros();
+    assemble_values(p, &mut v);
+    for row in out.m.iter_mut().chain(out.c.iter_mut()).chain(out.k.iter_mut()) {
+        row.fill(0.0);
+    }
+    for row in out.b0.iter_mut().chain(out.b1.iter_mut()) {
+        row.fill(0.0);
+    }
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[i][j] = v.m[s];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[i][j] = v.c[s];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[i][j] = v.k[s];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[i][j] = v.b0[s];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[i][j] = v.b1[s];
+    }
+}
+"#;

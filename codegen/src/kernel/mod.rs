@@ -1,0 +1,139 @@
+//! The kernel's source, written in named stages, in this order: constants and index
+//! modules ([`consts`]), `Params` ([`params`]), the storage types and sparsity patterns
+//! ([`storage`]), `ParamError` and `Params::validate` ([`validate`]), and the assembly
+//! functions ([`assemble`]).
+//!
+//! The kernel contract (../shared/DESIGN.md): no dependency, `no_std`, every entry
+//! of M, C, K, B0, B1 written, no allocation, a named error for bad parameters.
+//!
+//! Hygiene: a model's names appear in the emitted code only as fields (`p.k1`,
+//! `self.k1`), as constants inside the modules `coord` and `input` (which hold nothing
+//! else), and inside string literals and comments; never as local variables or items
+//! beside the kernel's own, so no model name can shadow or be shadowed by the kernel's
+//! names (`out`, `N`, `Some`, …). The kernel's temporaries start with `__`, which no
+//! model name may. Paths into `core` are absolute (`::core::…`), so the items also
+//! expand correctly into a user's module through `include_model!`.
+
+mod assemble;
+mod consts;
+mod params;
+mod storage;
+mod validate;
+
+use model_spec::{Compiled, Matrix};
+
+/// Relative tolerance for `require` relations in `Params::validate`.
+pub const REQUIRE_RTOL: f64 = 1e-9;
+
+/// Smallest accepted LDLᵀ pivot of M relative to its diagonal entry in `Params::validate`:
+/// below it, M is not positive definite to working precision.
+pub const MASS_PIVOT_RTOL: f64 = 1e-12;
+
+/// Models with at most this many coordinates get the [`Layout::Dense`] kernel by default.
+/// At 64 coordinates and as many inputs the dense `Matrices` is 164 KB, which
+/// `assemble_values` and `Params::validate` of that layout keep on the stack.
+pub const DENSE_MAX_COORDS: usize = 64;
+
+/// Which assembly function holds the model's expressions; the other one is derived
+/// from it by a loop over the sparsity patterns. Both layouts emit the same items.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// `assemble` writes `out.k[coord::a][coord::b] = …`: entries addressed by name,
+    /// the fastest dense assembly, and a review diff that shows only touched entries.
+    Dense,
+    /// `assemble_values` writes `out.k[s] = …` in pattern order: no N² memory is touched,
+    /// for models of hundreds or thousands of coordinates.
+    Sparse,
+}
+
+impl Layout {
+    /// [`Layout::Dense`] up to [`DENSE_MAX_COORDS`] coordinates, else [`Layout::Sparse`].
+    pub fn for_model(c: &Compiled) -> Layout {
+        if c.model.coords.len() <= DENSE_MAX_COORDS { Layout::Dense } else { Layout::Sparse }
+    }
+}
+
+/// Counts of what the kernel computes, for the one-line summary of `cargo xtask gen`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    /// Coordinates.
+    pub coords: usize,
+    /// Parameters.
+    pub params: usize,
+    /// Inputs.
+    pub inputs: usize,
+    /// Non-zero entries of M, C, K, B0, B1.
+    pub nonzeros: [usize; 5],
+    /// Arithmetic operations in the assembly.
+    pub ops: usize,
+}
+
+/// One matrix of the system as the kernel stores it.
+struct Mat<'a> {
+    poly: &'a Matrix,
+    /// Field of `Matrices` and `Values` (`k`).
+    field: &'static str,
+    /// Name in messages and constants (`K`).
+    label: &'static str,
+    /// Written as symmetric pairs?
+    symmetric: bool,
+    /// Path of the column index module: `coord` or `input`.
+    col_mod: &'static str,
+    /// Row names (coordinates).
+    rows: Vec<&'a str>,
+    /// Column names (coordinates or inputs).
+    cols: Vec<&'a str>,
+    /// (row, column) of each non-zero entry, row-major, both triangles.
+    pattern: Vec<(usize, usize)>,
+}
+
+impl Mat<'_> {
+    fn row_name(&self, i: usize) -> &str {
+        self.rows[i]
+    }
+}
+
+fn mat<'a>(
+    poly: &'a Matrix,
+    field: &'static str,
+    label: &'static str,
+    symmetric: bool,
+    (rows, col_mod, cols): (&[&'a str], &'static str, &[&'a str]),
+) -> Mat<'a> {
+    let pattern =
+        (0..poly.rows()).flat_map(|i| (0..poly.cols()).map(move |j| (i, j))).filter(|&(i, j)| !poly.get(i, j).is_zero()).collect();
+    Mat { poly, field, label, symmetric: symmetric && poly.is_symmetric(), col_mod, rows: rows.to_vec(), cols: cols.to_vec(), pattern }
+}
+
+fn matrices(c: &Compiled) -> [Mat<'_>; 5] {
+    let sys = &c.system;
+    let coords: Vec<&str> = c.model.coords.iter().map(|s| s.name.as_str()).collect();
+    let inputs: Vec<&str> = c.model.inputs.iter().map(|s| s.name.as_str()).collect();
+    [
+        mat(&sys.m, "m", "M", true, (&coords, "coord", &coords)),
+        mat(&sys.c, "c", "C", true, (&coords, "coord", &coords)),
+        mat(&sys.k, "k", "K", true, (&coords, "coord", &coords)),
+        mat(&sys.b0, "b0", "B0", false, (&coords, "input", &inputs)),
+        mat(&sys.b1, "b1", "B1", false, (&coords, "input", &inputs)),
+    ]
+}
+
+/// The kernel items for a compiled model as Rust source, and their statistics.
+pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
+    let mats = matrices(c);
+    let mut out = String::with_capacity(64 * 1024);
+    let assembly = assemble::write(c, &mats, layout);
+    consts::write(&mut out, c, assembly.ops);
+    params::write(&mut out, c);
+    storage::write(&mut out, &mats);
+    validate::write(&mut out, c, &mats);
+    out.push_str(&assembly.text);
+    let stats = Stats {
+        coords: c.model.coords.len(),
+        params: c.model.params.len(),
+        inputs: c.model.inputs.len(),
+        nonzeros: [0, 1, 2, 3, 4].map(|k| mats[k].pattern.len()),
+        ops: assembly.ops,
+    };
+    (out, stats)
+}
