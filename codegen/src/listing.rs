@@ -166,6 +166,46 @@ fn row(coord: &str, lhs: &[(bool, String)], rhs: &[(bool, String)]) -> String {
     s
 }
 
+/// Row `i`'s term of a force: `factor·(magnitude)` on the right-hand side.
+fn force_term(model: &Model, e: &model_spec::Element, i: usize, names: &[String]) -> Option<(bool, String)> {
+    let ElementKind::Force(mag) = &e.kind else { return None };
+    let (_, li) = e.delta.coords.iter().find(|(k, _)| *k == i)?;
+    let factor = li.mul(&e.coef).ok()?;
+    let (body, n) = combination(model, mag, 0, names, None);
+    Some(term(&factor, &body, n, names))
+}
+
+/// Row `i`'s term of a mass, spring or damper: `factor·(Δ)` with Δ dotted for its rate
+/// and oriented so that the row's own coordinate enters positively.
+fn element_term(model: &Model, e: &model_spec::Element, i: usize, names: &[String]) -> Option<(bool, String)> {
+    let (_, li) = e.delta.coords.iter().find(|(k, _)| *k == i)?;
+    let factor = li.mul(&e.coef).ok()?;
+    let dots = match e.kind {
+        ElementKind::Mass => 2,
+        ElementKind::Damper => 1,
+        _ => 0,
+    };
+    let (delta, factor) = if leading_negative(li) {
+        let neg = |l: &Linear| Linear {
+            coords: l.coords.iter().map(|(k, p)| (*k, p.neg().unwrap_or_else(|_| p.clone()))).collect(),
+            inputs: l.inputs.iter().map(|(k, p)| (*k, p.neg().unwrap_or_else(|_| p.clone()))).collect(),
+            ..Linear::default()
+        };
+        (neg(&e.delta), factor.neg().unwrap_or(factor))
+    } else {
+        (e.delta.clone(), factor)
+    };
+    if delta.coords.len() == 1 && delta.inputs.is_empty() {
+        // A single-coordinate Δ folds into the factor: `m1·w^2/4·ψ̈_b`, not `m1·w/2·w/2·ψ̈_b`.
+        let (k, ck) = &delta.coords[0];
+        let f = factor.mul(ck).ok()?;
+        Some(term(&f, &dotted(&model.coords[*k].name, dots), 1, names))
+    } else {
+        let (body, n) = combination(model, &delta, dots, names, Some(i));
+        Some(term(&factor, &body, n, names))
+    }
+}
+
 /// The listing text for a compiled model.
 pub fn listing(c: &Compiled, source_path: &str) -> String {
     let model = &c.model;
@@ -179,45 +219,19 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
     let _ = writeln!(s, "## Rows");
     let _ = writeln!(s);
     let _ = writeln!(s, "```text");
+    // Each row lists the elements that act on its coordinate, in source order.
+    let mut acting: Vec<Vec<&model_spec::Element>> = vec![Vec::new(); model.coords.len()];
+    for e in &model.elements {
+        for &(k, _) in &e.delta.coords {
+            acting[k].push(e);
+        }
+    }
     for (i, coord) in model.coords.iter().enumerate() {
-        let mut lhs = Vec::new();
-        let mut rhs = Vec::new();
-        for e in &model.elements {
-            let Some((_, li)) = e.delta.coords.iter().find(|(k, _)| *k == i) else { continue };
-            let Ok(factor) = li.mul(&e.coef) else { continue };
-            let dots = match e.kind {
-                ElementKind::Mass => 2,
-                ElementKind::Damper => 1,
-                _ => 0,
-            };
+        let (mut lhs, mut rhs) = (Vec::new(), Vec::new());
+        for e in &acting[i] {
             match &e.kind {
-                ElementKind::Force(mag) => {
-                    let (body, n) = combination(model, mag, 0, &names, None);
-                    rhs.push(term(&factor, &body, n, &names));
-                }
-                _ => {
-                    // Orient Δ so that this row's own coordinate enters positively.
-                    let flip = leading_negative(li);
-                    let (delta, factor) = if flip {
-                        let neg = |l: &Linear| Linear {
-                            coords: l.coords.iter().map(|(k, p)| (*k, p.neg().unwrap_or_else(|_| p.clone()))).collect(),
-                            inputs: l.inputs.iter().map(|(k, p)| (*k, p.neg().unwrap_or_else(|_| p.clone()))).collect(),
-                            ..Linear::default()
-                        };
-                        (neg(&e.delta), factor.neg().unwrap_or(factor))
-                    } else {
-                        (e.delta.clone(), factor)
-                    };
-                    if delta.coords.len() == 1 && delta.inputs.is_empty() {
-                        // A single-coordinate Δ folds into the factor: `m1·w^2/4·ψ̈_b`, not `m1·w/2·w/2·ψ̈_b`.
-                        let (k, ck) = &delta.coords[0];
-                        let Ok(f) = factor.mul(ck) else { continue };
-                        lhs.push(term(&f, &dotted(&model.coords[*k].name, dots), 1, &names));
-                    } else {
-                        let (body, n) = combination(model, &delta, dots, &names, Some(i));
-                        lhs.push(term(&factor, &body, n, &names));
-                    }
-                }
+                ElementKind::Force(_) => rhs.extend(force_term(model, e, i, &names)),
+                _ => lhs.extend(element_term(model, e, i, &names)),
             }
         }
         if i > 0 {
@@ -247,13 +261,8 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         let _ = writeln!(s, "### {label} ({} non-zero)", m.nonzeros());
         let _ = writeln!(s);
         let _ = writeln!(s, "```text");
-        for i in 0..m.rows() {
-            for (j, col) in cols.iter().enumerate() {
-                let p = m.get(i, j);
-                if !p.is_zero() {
-                    let _ = writeln!(s, "{label}[{}, {}] = {}", model.coords[i].name, col.name, math(p, &names));
-                }
-            }
+        for ((i, j), p) in m.nonzero_entries() {
+            let _ = writeln!(s, "{label}[{}, {}] = {}", model.coords[i].name, cols[j].name, math(p, &names));
         }
         let _ = writeln!(s, "```");
     }

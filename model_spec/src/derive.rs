@@ -9,19 +9,25 @@
 use crate::diag::Diagnostic;
 use crate::elab::{ElementKind, Linear, Model};
 use crate::poly::{AlgebraError, Poly};
+use std::collections::BTreeMap;
 
-/// A dense matrix of exact polynomials, row-major.
+/// A matrix of exact polynomials that stores only its non-zero entries (in row-major
+/// order), so that a model of thousands of coordinates costs memory in its non-zeros,
+/// not in N².
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Matrix {
     rows: usize,
     cols: usize,
-    data: Vec<Poly>,
+    data: BTreeMap<(usize, usize), Poly>,
 }
+
+/// The value of every entry that is not stored.
+static ZERO: Poly = Poly::zero();
 
 impl Matrix {
     /// All zeros.
     pub fn zeros(rows: usize, cols: usize) -> Matrix {
-        Matrix { rows, cols, data: vec![Poly::zero(); rows * cols] }
+        Matrix { rows, cols, data: BTreeMap::new() }
     }
 
     /// Number of rows.
@@ -36,28 +42,42 @@ impl Matrix {
 
     /// Entry `(i, j)`.
     pub fn get(&self, i: usize, j: usize) -> &Poly {
-        &self.data[i * self.cols + j]
+        assert!(i < self.rows && j < self.cols, "entry ({i}, {j}) of a {}×{} matrix", self.rows, self.cols);
+        self.data.get(&(i, j)).unwrap_or(&ZERO)
+    }
+
+    /// The entries that are not identically zero, row-major, as `((row, column), entry)`.
+    pub fn nonzero_entries(&self) -> impl Iterator<Item = ((usize, usize), &Poly)> {
+        self.data.iter().map(|(&ij, p)| (ij, p))
     }
 
     fn add_to(&mut self, i: usize, j: usize, p: &Poly) -> Result<(), AlgebraError> {
-        let cell = &mut self.data[i * self.cols + j];
-        *cell = cell.add(p)?;
+        let sum = self.get(i, j).add(p)?;
+        if sum.is_zero() {
+            self.data.remove(&(i, j));
+        } else {
+            self.data.insert((i, j), sum);
+        }
         Ok(())
     }
 
     /// Is it equal to its transpose (structurally, which for canonical entries is exactly)?
     pub fn is_symmetric(&self) -> bool {
-        self.rows == self.cols && (0..self.rows).all(|i| (0..i).all(|j| self.get(i, j) == self.get(j, i)))
+        self.rows == self.cols && self.data.iter().all(|(&(i, j), p)| self.data.get(&(j, i)) == Some(p))
     }
 
     /// Number of entries that are not identically zero.
     pub fn nonzeros(&self) -> usize {
-        self.data.iter().filter(|p| !p.is_zero()).count()
+        self.data.len()
     }
 
-    /// Numeric values, row-major.
+    /// Numeric values, row-major (dense: N² values).
     pub fn eval(&self, params: &[f64]) -> Vec<f64> {
-        self.data.iter().map(|p| p.eval(params)).collect()
+        let mut out = vec![0.0; self.rows * self.cols];
+        for (&(i, j), p) in &self.data {
+            out[i * self.cols + j] = p.eval(params);
+        }
+        out
     }
 }
 

@@ -171,8 +171,8 @@ pub struct Poly {
 
 impl Poly {
     /// The zero polynomial.
-    pub fn zero() -> Poly {
-        Poly::default()
+    pub const fn zero() -> Poly {
+        Poly { terms: BTreeMap::new() }
     }
 
     /// A rational constant.

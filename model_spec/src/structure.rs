@@ -138,15 +138,10 @@ fn singular_at(sys: &System, params: usize, seed: u64) -> Option<Vec<usize>> {
     let vals = point(params, seed);
     let n = sys.m.rows();
     let mut rows = vec![BTreeMap::new(); n];
-    for (i, row) in rows.iter_mut().enumerate() {
-        for j in 0..n {
-            let e = sys.m.get(i, j);
-            if !e.is_zero() {
-                let v = eval_mod(e, &vals)?;
-                if v != 0 {
-                    row.insert(j, v);
-                }
-            }
+    for ((i, j), e) in sys.m.nonzero_entries() {
+        let v = eval_mod(e, &vals)?;
+        if v != 0 {
+            rows[i].insert(j, v);
         }
     }
     let support = null_support(rows, n);

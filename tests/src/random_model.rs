@@ -720,6 +720,30 @@ pub const REPRODUCTIONS: &[&str] = &[
        coord p: m; coord Matrices: m; input assemble: m;
        mass out + N*Ok on p; mass MODEL + None*Err on Matrices; spring NU*PARAMS on p - assemble; spring NP + Some on p - Matrices;
        damper Kernel*ASSEMBLE_OPS/REQUIRE_RTOL on Matrices; spring COORDS on Matrices; }",
+    // Index constants named like types, crates and the kernel's own items.
+    "model idx { param m: kg; param k: N/m; param assemble_values: kg; param Values: N/m;
+       coord usize: m; coord core: m; coord NNZ_M: m; coord M_PATTERN: m; input Values_: m; input N: m;
+       mass m on usize; mass m on core; mass assemble_values on NNZ_M; mass m on M_PATTERN; spring Values on usize - Values_;
+       spring k on M_PATTERN - N; spring k on core - NNZ_M; }",
     // Doc text that tried to become code.
     "#![doc = \"x\\npub fn g() {}\"]\n/** a block doc\n pub fn f() {} */\nmodel docs { /// */ pub fn h() {}\n param m: kg; coord x: m; mass m on x; }",
 ];
+
+/// A chain of `n` masses, the kind of model the sparse layout is for: a mass on every
+/// coordinate and a coupling mass on every third link (so M has off-diagonal entries and
+/// its factorisation fill), springs and dampers on every link, a base input and a force.
+pub fn chain_model(n: usize) -> String {
+    let mut s = format!("model chain{n} {{\n    param m: kg; param mc: kg; param k: N/m; param c: N*s/m; input u: m; input F: N;\n");
+    for i in 1..=n {
+        s.push_str(&format!("    coord x{i}: m; mass m*{} on x{i};\n", 1 + i % 5));
+    }
+    s.push_str("    spring k, damper c on x1 - u;\n    force F along x1;\n");
+    for i in 1..n {
+        s.push_str(&format!("    spring {}*k, damper c on x{} - x{i};\n", 1 + i % 3, i + 1));
+        if i % 3 == 0 {
+            s.push_str(&format!("    mass mc on x{} - x{i};\n", i + 1));
+        }
+    }
+    s.push_str("}\n");
+    s
+}

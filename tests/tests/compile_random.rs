@@ -1,5 +1,5 @@
-//! Random models compiled by rustc: 64 fixed-seed models and the reproductions from
-//! the issue, each in both layouts (dense and sparse), are emitted as modules of one
+//! Random models compiled by rustc: 64 fixed-seed models, the reproductions from
+//! the issue and a chain of 120 coordinates, each in both layouts (dense and sparse), are emitted as modules of one
 //! scratch crate (`#![deny(warnings)]`), built with cargo, and run. Each module's
 //! `assemble` must equal the interpreter's result bit for bit and the symbolic system
 //! to 1e-12 of the term scale, its `assemble_values` must hold exactly the entries of
@@ -9,7 +9,7 @@
 
 use eom_tests::differential::Values;
 use eom_tests::interp;
-use eom_tests::random_model::{REPRODUCTIONS, seeded_model};
+use eom_tests::random_model::{REPRODUCTIONS, chain_model, seeded_model};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
@@ -24,7 +24,8 @@ struct Case {
 }
 
 fn cases() -> Vec<Case> {
-    let texts: Vec<String> = (0..SEEDED).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).collect();
+    let texts: Vec<String> =
+        (0..SEEDED).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).chain([chain_model(120)]).collect();
     let layouts = [codegen::Layout::Dense, codegen::Layout::Sparse];
     texts
         .iter()

@@ -75,3 +75,15 @@ fn entries_of_thousands_of_terms() {
     let wide = format!("model wide {{ {decls} coord x: m; mass {} on x; }}", sum.join(" + "));
     check_text(&wide, 4).unwrap();
 }
+
+/// Chains of hundreds of coordinates, the sparse layout's default, through every check
+/// in both layouts.
+#[test]
+fn chains_of_hundreds_of_coordinates() {
+    for n in [65, 300] {
+        let text = eom_tests::random_model::chain_model(n);
+        let c = model_spec::compile("chain.eom", &text).unwrap_or_else(|r| panic!("{r}"));
+        assert_eq!(codegen::Layout::for_model(&c), codegen::Layout::Sparse);
+        differential::check(&c, n as u64).unwrap_or_else(|e| panic!("chain of {n}: {e}"));
+    }
+}

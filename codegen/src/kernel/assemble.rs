@@ -74,12 +74,8 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
 /// triangle of a symmetric matrix, whose pairs are written together).
 fn plan_writes<'n>(names: &'n [String], mats: &[Mat<'_>; 5], with_zeros: bool) -> (Plan<'n>, Vec<Store>) {
     let upper = |m: &Mat<'_>, i: usize, j: usize| !m.symmetric || j >= i;
-    let all: Vec<&model_spec::Poly> = mats
-        .iter()
-        .flat_map(|m| {
-            (0..m.poly.rows()).flat_map(move |i| (0..m.poly.cols()).filter(move |&j| upper(m, i, j)).map(move |j| m.poly.get(i, j)))
-        })
-        .collect();
+    // Zeros are constants, which the plan never shares: the non-zeros are all it needs to count.
+    let all = mats.iter().flat_map(|m| m.poly.nonzero_entries().filter(|&((i, j), _)| upper(m, i, j)).map(|(_, p)| p));
     let mut plan = Plan::new(names, all);
     let mut writes = Vec::new();
     for (k, m) in mats.iter().enumerate() {

@@ -100,8 +100,7 @@ fn mat<'a>(
     symmetric: bool,
     (rows, col_mod, cols): (&[&'a str], &'static str, &[&'a str]),
 ) -> Mat<'a> {
-    let pattern =
-        (0..poly.rows()).flat_map(|i| (0..poly.cols()).map(move |j| (i, j))).filter(|&(i, j)| !poly.get(i, j).is_zero()).collect();
+    let pattern = poly.nonzero_entries().map(|(ij, _)| ij).collect();
     Mat { poly, field, label, symmetric: symmetric && poly.is_symmetric(), col_mod, rows: rows.to_vec(), cols: cols.to_vec(), pattern }
 }
 

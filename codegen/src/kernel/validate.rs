@@ -182,7 +182,7 @@ fn divisors(c: &Compiled) -> Vec<usize> {
     let sys = &c.system;
     let polys = [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1]
         .into_iter()
-        .flat_map(|m| (0..m.rows()).flat_map(move |i| (0..m.cols()).map(move |j| m.get(i, j))))
+        .flat_map(|m| m.nonzero_entries().map(|(_, p)| p))
         .chain(c.model.requires.iter().flat_map(|r| [&r.lhs, &r.rhs]));
     for p in polys {
         for (m, _) in p.terms() {
