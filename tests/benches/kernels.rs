@@ -1,4 +1,6 @@
-//! `assemble` per bundled model, and the whole generator (parse + derive + codegen) per model.
+//! `assemble` per bundled model beside its physical floor (a memset of the same output),
+//! `assemble_values` beside its floor, and the whole generator (parse + derive + codegen)
+//! per bundled model and for chains of 200 and 2,000 coordinates.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use kernels::Model;
@@ -32,12 +34,33 @@ fn zero_fill<M: Model>(c: &mut Criterion) {
     });
 }
 
+/// The sparse entry point, and its floor: zeros over the same `Values` (a memset of
+/// 8 bytes per non-zero), in the same run.
+fn values<M: Model>(c: &mut Criterion, values: &[f64]) {
+    let p = M::params_from_slice(values).expect("parameter count");
+    let mut out = M::Values::default();
+    c.bench_function(&format!("assemble_values/{}", M::NAME), |b| {
+        b.iter(|| {
+            M::assemble_values(black_box(&p), &mut out);
+            black_box(&out);
+        })
+    });
+    let bytes = size_of::<M::Values>();
+    c.bench_function(&format!("floor/zero_fill_{bytes}_bytes/values/{}", M::NAME), |b| {
+        b.iter(|| {
+            *black_box(&mut out) = M::Values::default();
+            black_box(&out);
+        })
+    });
+}
+
 fn kernels(c: &mut Criterion) {
     assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
     let loaded = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data");
     assemble::<car::Kernel>(c, &loaded.params.to_array());
     zero_fill::<car::Kernel>(c);
+    values::<car::Kernel>(c, &loaded.params.to_array());
     assemble::<creep::Kernel>(c, &[1.25; creep::NP]);
     assemble::<wheelset::Kernel>(c, &[1.25; wheelset::NP]);
     assemble::<rigid::Kernel>(c, &[1.25; rigid::NP]);
@@ -48,13 +71,21 @@ fn generator(c: &mut Criterion) {
     for path in xtask::model_files(&root.join(xtask::MODELS_DIR)).expect("models directory") {
         let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or_default().to_string();
         let text = std::fs::read_to_string(&path).expect("model file");
-        c.bench_function(&format!("generate/{name}"), |b| {
-            b.iter(|| {
-                let compiled = model_spec::compile("bench.eom", black_box(&text)).expect("bundled model compiles");
-                black_box(codegen::generate(&compiled, "bench.eom"))
-            })
-        });
+        generate(c, &name, &text);
     }
+    for n in [200, 2000] {
+        generate(c, &format!("chain_{n}"), &eom_tests::random_model::chain_model(n));
+    }
+}
+
+/// Text to kernel and listing: parse, elaborate, derive, check, generate.
+fn generate(c: &mut Criterion, name: &str, text: &str) {
+    c.bench_function(&format!("generate/{name}"), |b| {
+        b.iter(|| {
+            let compiled = model_spec::compile("bench.eom", black_box(text)).expect("the model compiles");
+            black_box(codegen::generate(&compiled, "bench.eom"))
+        })
+    });
 }
 
 criterion_group!(benches, kernels, generator);

@@ -64,7 +64,7 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
     let sym = mats[..3].iter().all(|m| m.symmetric);
     let symmetric_note = format!("M, C and K are {}symmetric; each symmetric pair is computed once.", if sym { "" } else { "not all " });
     let text = match layout {
-        Layout::Dense => dense(&body, &symmetric_note, entries > SMALL_OUTPUT) + GATHER,
+        Layout::Dense => dense(&body, &symmetric_note, entries > SMALL_OUTPUT) + &gather(mats),
         Layout::Sparse => sparse(&body, &symmetric_note) + SCATTER,
     };
     Assembly { text, ops }
@@ -144,31 +144,25 @@ fn sparse(body: &str, symmetric_note: &str) -> String {
     )
 }
 
-/// `assemble_values` of the dense layout.
-const GATHER: &str = r#"/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
-/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
-/// is small enough for the dense layout). Call [`Params::validate`] first.
-#[allow(clippy::all)]
-pub fn assemble_values(p: &Params, out: &mut Values) {
-    let mut x = Matrices::zeros();
-    assemble(p, &mut x);
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[s] = x.m[i][j];
+/// `assemble_values` of the dense layout: each `Values` array as a literal of reads from
+/// a dense scratch, one entry per line in pattern order (so a new entry adds one line).
+/// `assemble` inlines into it, and the compiler then drops the scratch's unread zeros.
+fn gather(mats: &[Mat<'_>; 5]) -> String {
+    let mut out = String::from(
+        "/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without\n\
+         /// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model\n\
+         /// is small enough for the dense layout). Call [`Params::validate`] first.\n\
+         #[allow(clippy::all)]\n\
+         pub fn assemble_values(p: &Params, out: &mut Values) {\n    let mut x = Matrices::zeros();\n    assemble(p, &mut x);\n",
+    );
+    for m in mats {
+        let reads: Vec<String> =
+            m.pattern.iter().map(|&(i, j)| format!("x.{}[coord::{}][{}::{}]", m.field, m.rows[i], m.col_mod, m.cols[j])).collect();
+        crate::text::list(&mut out, "    ", &format!("out.{} = ", m.field), &reads, ";", false);
     }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[s] = x.c[i][j];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[s] = x.k[i][j];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[s] = x.b0[i][j];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[s] = x.b1[i][j];
-    }
+    out.push_str("}\n");
+    out
 }
-"#;
 
 /// `assemble` of the sparse layout.
 const SCATTER: &str = r#"/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: zeros, then the

@@ -467,19 +467,9 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
 pub fn assemble_values(p: &Params, out: &mut Values) {
     let mut x = Matrices::zeros();
     assemble(p, &mut x);
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[s] = x.m[i][j];
-    }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[s] = x.c[i][j];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[s] = x.k[i][j];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[s] = x.b0[i][j];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[s] = x.b1[i][j];
-    }
+    out.m = [x.m[coord::y][coord::y], x.m[coord::psi][coord::psi]];
+    out.c = [x.c[coord::y][coord::y], x.c[coord::psi][coord::psi]];
+    out.k = [x.k[coord::y][coord::psi], x.k[coord::psi][coord::y]];
+    out.b0 = [];
+    out.b1 = [];
 }

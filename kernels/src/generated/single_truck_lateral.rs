@@ -789,19 +789,42 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
 pub fn assemble_values(p: &Params, out: &mut Values) {
     let mut x = Matrices::zeros();
     assemble(p, &mut x);
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[s] = x.m[i][j];
-    }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[s] = x.c[i][j];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[s] = x.k[i][j];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[s] = x.b0[i][j];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[s] = x.b1[i][j];
-    }
+    out.m = [
+        x.m[coord::y_s][coord::y_s],
+        x.m[coord::y_s][coord::psi_s],
+        x.m[coord::psi_s][coord::y_s],
+        x.m[coord::psi_s][coord::psi_s],
+        x.m[coord::psi_b][coord::psi_b],
+    ];
+    out.c = [
+        x.c[coord::y_s][coord::y_s],
+        x.c[coord::psi_s][coord::psi_s],
+        x.c[coord::psi_s][coord::psi_b],
+        x.c[coord::psi_b][coord::psi_s],
+        x.c[coord::psi_b][coord::psi_b],
+    ];
+    out.k = [
+        x.k[coord::y_s][coord::y_s],
+        x.k[coord::psi_s][coord::psi_s],
+        x.k[coord::psi_s][coord::psi_b],
+        x.k[coord::psi_b][coord::psi_s],
+        x.k[coord::psi_b][coord::psi_b],
+    ];
+    out.b0 = [
+        x.b0[coord::y_s][input::y_b],
+        x.b0[coord::y_s][input::F9],
+        x.b0[coord::y_s][input::F10],
+        x.b0[coord::y_s][input::F11],
+        x.b0[coord::y_s][input::F12],
+        x.b0[coord::psi_s][input::F9],
+        x.b0[coord::psi_s][input::F10],
+        x.b0[coord::psi_s][input::F11],
+        x.b0[coord::psi_s][input::F12],
+        x.b0[coord::psi_b][input::psi_c],
+        x.b0[coord::psi_b][input::F13],
+        x.b0[coord::psi_b][input::F14],
+        x.b0[coord::psi_b][input::F15],
+        x.b0[coord::psi_b][input::F16],
+    ];
+    out.b1 = [x.b1[coord::y_s][input::y_b], x.b1[coord::psi_b][input::psi_c]];
 }

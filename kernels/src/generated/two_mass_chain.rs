@@ -434,19 +434,19 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
 pub fn assemble_values(p: &Params, out: &mut Values) {
     let mut x = Matrices::zeros();
     assemble(p, &mut x);
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[s] = x.m[i][j];
-    }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[s] = x.c[i][j];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[s] = x.k[i][j];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[s] = x.b0[i][j];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[s] = x.b1[i][j];
-    }
+    out.m = [x.m[coord::x1][coord::x1], x.m[coord::x2][coord::x2]];
+    out.c = [
+        x.c[coord::x1][coord::x1],
+        x.c[coord::x1][coord::x2],
+        x.c[coord::x2][coord::x1],
+        x.c[coord::x2][coord::x2],
+    ];
+    out.k = [
+        x.k[coord::x1][coord::x1],
+        x.k[coord::x1][coord::x2],
+        x.k[coord::x2][coord::x1],
+        x.k[coord::x2][coord::x2],
+    ];
+    out.b0 = [x.b0[coord::x1][input::u], x.b0[coord::x2][input::F]];
+    out.b1 = [x.b1[coord::x1][input::u]];
 }
