@@ -89,13 +89,14 @@ fn adding_an_element_changes_only_what_it_touches() {
         assert!(!entries.is_empty(), "{added} touches no entry");
         let model = &c.model;
         let col = |f: &str, j: usize| if f.starts_with('b') { &model.inputs[j].name } else { &model.coords[j].name };
-        // Kernel: a statement about a touched entry writes it, binds its symmetric pair or
-        // lists it in its matrix's sparsity pattern.
+        // Kernel: a statement about a touched entry writes it, binds its symmetric pair,
+        // lists it in its matrix's sparsity pattern or gathers it into `Values`.
         let cm = |f: &str| if f.starts_with('b') { "input" } else { "coord" };
         let about_entry = |l: &str| {
             entries.iter().any(|&(f, i, j)| {
                 l.contains(&format!("out.{f}[coord::{}][{}::{}] ", model.coords[i].name, cm(f), col(f, j)))
                     || l.trim() == format!("(coord::{}, {}::{}),", model.coords[i].name, cm(f), col(f, j))
+                    || l.trim() == format!("x.{f}[coord::{}][{}::{}],", model.coords[i].name, cm(f), col(f, j))
                     || l.contains(&format!("let __{f}_{}_{} ", model.coords[i].name, col(f, j)))
                     || l.contains(&format!("let __{f}_{}_{} ", col(f, j), model.coords[i].name))
             })
