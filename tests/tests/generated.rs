@@ -15,19 +15,17 @@ fn root() -> std::path::PathBuf {
 }
 #[test]
 fn committed_kernels_are_current() {
-    let out = xtask::generate_all(&root()).unwrap();
-    assert!(out.failures.is_empty(), "a bundled model fails to compile");
-    assert!(!out.models.is_empty());
-    let mut stale = Vec::new();
-    for (path, text) in out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]) {
-        match std::fs::read_to_string(root().join(path)) {
-            Ok(old) if &old == text => {}
-            _ => stale.push(path.display().to_string()),
-        }
-    }
-    let (ours, foreign) = xtask::orphans(&root(), &out).unwrap();
-    stale.extend(ours.iter().chain(&foreign).map(|p| format!("{} (orphan)", p.display())));
-    assert!(stale.is_empty(), "stale generated files (run `cargo xtask gen`): {stale:?}");
+    // The same comparison as `cargo xtask check`.
+    let synced = xtask::sync(&root(), xtask::Mode::Check).unwrap();
+    assert!(synced.outputs.failures.is_empty(), "a bundled model fails to compile");
+    assert!(!synced.outputs.models.is_empty());
+    assert!(
+        synced.is_current(),
+        "stale generated files (run `cargo xtask gen`): {:?} {:?} {:?}",
+        synced.differing,
+        synced.orphans,
+        synced.foreign
+    );
 }
 
 #[test]

@@ -228,6 +228,74 @@ fn write_temp(path: &Path, text: &str) -> std::io::Result<PathBuf> {
     Ok(temp)
 }
 
+/// Whether [`sync`] makes the generated files current or only reports how they differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Write what differs (all or nothing) and remove orphans `gen` wrote earlier.
+    Write,
+    /// Change nothing.
+    Check,
+}
+
+/// What [`sync`] found, and in [`Mode::Write`] did.
+#[derive(Debug, Default)]
+pub struct Synced {
+    /// What the bundled models generate (and the models that failed).
+    pub outputs: Outputs,
+    /// Per model of `outputs.models`: did one of its files differ from what it generates?
+    pub model_changed: Vec<bool>,
+    /// Generated files (relative to the root) that differed or were missing: stale in
+    /// [`Mode::Check`], rewritten in [`Mode::Write`].
+    pub differing: Vec<PathBuf>,
+    /// Files that an earlier `gen` wrote and no model produces now: removed in [`Mode::Write`].
+    pub orphans: Vec<PathBuf>,
+    /// Files in the generated directory that `gen` did not write: never touched.
+    pub foreign: Vec<PathBuf>,
+}
+
+impl Synced {
+    /// Every model compiles and every generated file equals what it generates.
+    pub fn is_current(&self) -> bool {
+        self.outputs.failures.is_empty() && self.differing.is_empty() && self.orphans.is_empty() && self.foreign.is_empty()
+    }
+}
+
+/// The one comparison of the committed generated files with what the bundled models
+/// generate, shared by `cargo xtask gen` ([`Mode::Write`]), `cargo xtask check` and the
+/// staleness test ([`Mode::Check`]), after rust-analyzer's `ensure_file_contents`. While
+/// any model fails, nothing is written: the kernels stay consistent with each other.
+pub fn sync(root: &Path, mode: Mode) -> Result<Synced, String> {
+    let outputs = generate_all(root).map_err(|e| format!("cannot read the models: {e}"))?;
+    let mut synced = Synced { outputs, ..Synced::default() };
+    if !synced.outputs.failures.is_empty() {
+        return Ok(synced);
+    }
+    let out = &synced.outputs;
+    let files: Vec<(PathBuf, String)> =
+        out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]).map(|(p, t)| (root.join(p), t.clone())).collect();
+    let differs: Vec<bool> = files.iter().map(|(p, t)| std::fs::read_to_string(p).ok().as_deref() != Some(t.as_str())).collect();
+    let (orphans, foreign) = orphans(root, out).map_err(|e| e.to_string())?;
+    if mode == Mode::Write {
+        let inputs: Vec<PathBuf> = model_files(&root.join(MODELS_DIR)).unwrap_or_default();
+        let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        check_targets(&files, &inputs).map_err(|e| e.to_string())?;
+        write_all_or_nothing(&files).map_err(|e| e.to_string())?;
+        for orphan in &orphans {
+            std::fs::remove_file(root.join(orphan)).map_err(|e| format!("cannot remove {}: {e}", orphan.display()))?;
+        }
+    }
+    let mut k = 0;
+    for m in &out.models {
+        synced.model_changed.push(differs[k..k + m.files.len()].contains(&true));
+        k += m.files.len();
+    }
+    let relative = out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]).map(|(p, _)| p.clone());
+    synced.differing = relative.zip(&differs).filter(|(_, d)| **d).map(|(p, _)| p).collect();
+    synced.orphans = orphans;
+    synced.foreign = foreign;
+    Ok(synced)
+}
+
 /// The one-line summary printed per model.
 pub fn summary(name: &str, s: &Stats, status: &str) -> String {
     let [m, c, k, b0, b1] = s.nonzeros;

@@ -2,9 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use xtask::{
-    MODELS_DIR, Outputs, check_targets, generate_all, generate_one, model_files, orphans, summary, workspace_root, write_all_or_nothing,
-};
+use xtask::{Mode, Outputs, check_targets, generate_one, summary, sync, workspace_root, write_all_or_nothing};
 
 const USAGE: &str = "usage:
   cargo xtask gen                          regenerate every model_spec/models/*.eom into kernels/src/generated/
@@ -111,61 +109,36 @@ fn gen_user(model: &Path, out: &Path) -> Result<bool, String> {
 }
 
 fn gen_bundled() -> Result<bool, String> {
-    let root = workspace_root();
-    let out = generate_all(&root).map_err(|e| format!("cannot read the models: {e}"))?;
-    let ok = report_failures(&out);
-    if !ok {
-        // Write nothing while any model is malformed: the kernels stay consistent with each other.
+    let synced = sync(&workspace_root(), Mode::Write)?;
+    if !report_failures(&synced.outputs) {
         return Ok(false);
     }
-    let files: Vec<(PathBuf, String)> =
-        out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]).map(|(p, t)| (root.join(p), t.clone())).collect();
-    let inputs: Vec<PathBuf> = model_files(&root.join(MODELS_DIR)).unwrap_or_default();
-    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    check_targets(&files, &inputs).map_err(|e| e.to_string())?;
-    let changed = write_all_or_nothing(&files).map_err(|e| e.to_string())?;
-    let mut k = 0;
-    for m in &out.models {
-        let c = changed[k..k + m.files.len()].contains(&true);
-        k += m.files.len();
-        say(&summary(&m.name, &m.stats, if c { "written" } else { "unchanged" }));
+    for (m, changed) in synced.outputs.models.iter().zip(&synced.model_changed) {
+        say(&summary(&m.name, &m.stats, if *changed { "written" } else { "unchanged" }));
     }
-    let (ours, foreign) = orphans(&root, &out).map_err(|e| e.to_string())?;
-    for orphan in ours {
-        std::fs::remove_file(root.join(&orphan)).map_err(|e| format!("cannot remove {}: {e}", orphan.display()))?;
+    for orphan in &synced.orphans {
         say(&format!("removed {} (generated earlier; no model produces it now)", orphan.display()));
     }
-    for f in foreign {
+    for f in &synced.foreign {
         eprintln!("warning: {} is in the generated directory but was not written by `cargo xtask gen`; left alone", f.display());
     }
     Ok(true)
 }
 
 fn check_cmd() -> Result<bool, String> {
-    let root = workspace_root();
-    let out = generate_all(&root).map_err(|e| format!("cannot read the models: {e}"))?;
-    if !report_failures(&out) {
+    let synced = sync(&workspace_root(), Mode::Check)?;
+    if !report_failures(&synced.outputs) {
         return Ok(false);
     }
-    let mut stale = Vec::new();
-    let files = out.models.iter().flat_map(|m| m.files.iter()).chain([&out.module]);
-    for (path, text) in files {
-        match std::fs::read_to_string(root.join(path)) {
-            Ok(old) if &old == text => {}
-            Ok(_) => stale.push(format!("{} is stale", path.display())),
-            Err(_) => stale.push(format!("{} is missing", path.display())),
-        }
-    }
-    let (ours, foreign) = orphans(&root, &out).map_err(|e| e.to_string())?;
-    for orphan in ours.iter().chain(&foreign) {
-        stale.push(format!("{} is produced by no model", orphan.display()));
-    }
-    if stale.is_empty() {
-        say(&format!("{} models, generated files up to date", out.models.len()));
+    if synced.is_current() {
+        say(&format!("{} models, generated files up to date", synced.outputs.models.len()));
         return Ok(true);
     }
-    for s in &stale {
-        eprintln!("stale: {s}");
+    for path in &synced.differing {
+        eprintln!("stale: {} differs from what its model generates (or is missing)", path.display());
+    }
+    for orphan in synced.orphans.iter().chain(&synced.foreign) {
+        eprintln!("stale: {} is produced by no model", orphan.display());
     }
     eprintln!("run `cargo xtask gen` and commit the result");
     Ok(false)
