@@ -21,8 +21,6 @@ pub struct Model {
     pub doc: Vec<String>,
     /// Declarations and elements in source order.
     pub items: Vec<Item>,
-    /// The closing brace of the body.
-    pub end: Span,
 }
 
 /// One statement of the body with its doc comment.

@@ -75,6 +75,66 @@ pub enum ElementKind {
     Force(Linear),
 }
 
+/// What the language asks of an element kind: its keyword, the name of its coefficient,
+/// the energy it adds (whose unit fixes the coefficient's), and what its Δ may hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rules {
+    /// The statement keyword.
+    pub keyword: &'static str,
+    /// Its coefficient, in messages ("the stiffness").
+    pub coefficient: &'static str,
+    /// The energy (or power) it adds, in messages.
+    pub energy: &'static str,
+    /// The unit of that energy: J for T and V, W for D.
+    pub energy_unit: Dim,
+    /// The time derivative of Δ in the energy: 1 for ½·m·Δ̇² and ½·c·Δ̇², 0 for ½·k·Δ².
+    pub rate_order: i32,
+    /// May Δ hold inputs? `None`, or why not.
+    pub no_inputs: Option<&'static str>,
+}
+
+impl ElementKind {
+    /// The rules of this kind (a force's unit rule is on its magnitude, not a coefficient).
+    pub fn rules(&self) -> Rules {
+        const NO_INPUT_ACCELERATION: &str =
+            "inertia acts on coordinates only: the model form M q̈ + C q̇ + K q = B0 u + B1 u̇ has no input accelerations";
+        match self {
+            ElementKind::Mass => Rules {
+                keyword: "mass",
+                coefficient: "the mass coefficient",
+                energy: "kinetic energy ½·m·Δ̇²",
+                energy_unit: Dim::JOULE,
+                rate_order: 1,
+                no_inputs: Some(NO_INPUT_ACCELERATION),
+            },
+            ElementKind::Spring => Rules {
+                keyword: "spring",
+                coefficient: "the stiffness",
+                energy: "potential energy ½·k·Δ²",
+                energy_unit: Dim::JOULE,
+                rate_order: 0,
+                no_inputs: None,
+            },
+            ElementKind::Damper => Rules {
+                keyword: "damper",
+                coefficient: "the damping coefficient",
+                energy: "dissipation ½·c·Δ̇²",
+                energy_unit: Dim::WATT,
+                rate_order: 1,
+                no_inputs: None,
+            },
+            ElementKind::Force(_) => Rules {
+                keyword: "force",
+                coefficient: "the force magnitude",
+                energy: "virtual work F·δΔ",
+                energy_unit: Dim::JOULE,
+                rate_order: 0,
+                no_inputs: Some("a force does work only through the coordinates; put input-dependent deflections in a spring or damper"),
+            },
+        }
+    }
+}
+
 /// One element of the model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Element {
@@ -240,130 +300,151 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         inputs: Vec::new(),
         diags: Vec::new(),
     };
-    let mut first_decl: HashMap<String, Span> = HashMap::new();
+    el.declare(ast, file);
+    let body = el.evaluate(ast, file);
+    el.finish(ast, file, body)
+}
 
-    // Pass 1: declarations and `let` names, so that declarations may come in any order.
-    for item in &ast.items {
-        let name = match &item.kind {
-            ItemKind::Decl { name, .. } | ItemKind::Let { name, .. } => name,
-            _ => continue,
-        };
-        if let Some(first) = first_decl.get(&name.text) {
-            el.diags.push(
-                Diagnostic::error(name.span, format!("`{}` is declared twice", name.text))
-                    .with_label("second declaration")
-                    .with_secondary(*first, "first declared here")
-                    .with_help("every parameter, coordinate, input and `let` needs its own name; rename or remove one"),
-            );
-            continue;
-        }
-        first_decl.insert(name.text.clone(), name.span);
-        let binding = match &item.kind {
-            ItemKind::Decl { kind, unit, .. } => {
-                let dim = el.unit_dim(unit);
-                let sym = Symbol {
-                    name: name.text.clone(),
-                    unit: unit_text(file, unit),
-                    dim: dim.unwrap_or(Dim::ONE),
-                    doc: item.doc.clone(),
-                    span: name.span,
-                };
-                let (list, make): (&mut Vec<Symbol>, fn(usize) -> Binding) = match kind {
-                    DeclKind::Param => (&mut el.params, Binding::Param),
-                    DeclKind::Coord => (&mut el.coords, Binding::Coord),
-                    DeclKind::Input => (&mut el.inputs, Binding::Input),
-                };
-                list.push(sym);
-                make(list.len() - 1)
-            }
-            _ => {
-                el.lets.push(Let { span: name.span, state: LetState::Pending });
-                Binding::Let(el.lets.len() - 1)
-            }
-        };
-        el.names.insert(name.text.clone(), binding);
-    }
-    if el.coords.is_empty() {
-        el.diags.push(
-            Diagnostic::error(ast.name.span, format!("model `{}` has no coordinates", ast.name.text))
-                .with_label("declares no `coord`")
-                .with_help("declare the generalized coordinates, e.g. `coord y: m;`, and the masses and springs that act on them"),
-        );
-    }
-
-    // Pass 2: lets, elements and relations in source order.
-    let mut elements = Vec::new();
-    let mut requires = Vec::new();
-    let mut mass_failed = false;
-    for item in &ast.items {
-        match &item.kind {
-            ItemKind::Decl { .. } => {}
-            ItemKind::Let { name, value } => {
-                // A duplicate name is already reported; only the first binding is evaluated.
-                let Some(Binding::Let(i)) = el.names.get(&name.text).copied() else { continue };
-                if el.lets[i].span != name.span {
-                    continue;
-                }
-                el.lets[i].state = match el.eval(value) {
-                    Ok(v) => LetState::Done(v),
-                    Err(()) => LetState::Poisoned,
-                };
-            }
-            ItemKind::Mass { coef, on } => match el.element("mass", coef, on, item.span, ElementKind::Mass) {
-                Ok(e) => elements.push(e),
-                Err(()) => mass_failed = true,
-            },
-            ItemKind::SpringDamper { spring, damper, on } => {
-                for (word, coef, kind) in [("spring", spring, ElementKind::Spring), ("damper", damper, ElementKind::Damper)] {
-                    if let Some(coef) = coef
-                        && let Ok(e) = el.element(word, coef, on, item.span, kind)
-                    {
-                        elements.push(e);
-                    }
-                }
-            }
-            ItemKind::Force { magnitude, along } => {
-                if let Ok(e) = el.force(magnitude, along, item.span) {
-                    elements.push(e);
-                }
-            }
-            ItemKind::Require { lhs, rhs } => {
-                if let Ok(r) = el.require(lhs, rhs, item.span, file) {
-                    requires.push(r);
-                }
-            }
-        }
-    }
-
-    if !mass_failed {
-        // A failed mass statement would make "no mass" errors a mere echo of it.
-        el.check_masses(&elements);
-    }
-    if !el.diags.iter().any(Diagnostic::is_error) {
-        // Unused-symbol warnings are noise while elements are failing.
-        el.warn_unused(&elements, &requires);
-    }
-    if el.diags.iter().any(Diagnostic::is_error) {
-        el.diags.sort_by_key(|d| d.span.lo);
-        return Err(el.diags);
-    }
-    el.diags.sort_by_key(|d| d.span.lo);
-    let model = Model {
-        name: ast.name.text.clone(),
-        doc: ast.doc.clone(),
-        params: el.params,
-        coords: el.coords,
-        inputs: el.inputs,
-        elements,
-        requires,
-        source: file.clone(),
-    };
-    Ok((model, el.diags))
+/// What the second pass produced: the elements and relations, and whether a mass failed.
+struct Body {
+    elements: Vec<Element>,
+    requires: Vec<Require>,
+    mass_failed: bool,
 }
 
 const UNIT_FIX: &str = "units are built from kg, m, s, N, J, W, Pa and rad with `*`, `/`, `^n` and parentheses";
 
 impl Elaborator {
+    /// Pass 1: declarations and `let` names, so that declarations may come in any order.
+    fn declare(&mut self, ast: &ast::Model, file: &SourceFile) {
+        let mut first_decl: HashMap<String, Span> = HashMap::new();
+        for item in &ast.items {
+            let name = match &item.kind {
+                ItemKind::Decl { name, .. } | ItemKind::Let { name, .. } => name,
+                _ => continue,
+            };
+            if let Some(first) = first_decl.get(&name.text) {
+                self.diags.push(
+                    Diagnostic::error(name.span, format!("`{}` is declared twice", name.text))
+                        .with_label("second declaration")
+                        .with_secondary(*first, "first declared here")
+                        .with_help("every parameter, coordinate, input and `let` needs its own name; rename or remove one"),
+                );
+                continue;
+            }
+            first_decl.insert(name.text.clone(), name.span);
+            let binding = match &item.kind {
+                ItemKind::Decl { kind, unit, .. } => self.declare_symbol(*kind, name, unit, &item.doc, file),
+                _ => {
+                    self.lets.push(Let { span: name.span, state: LetState::Pending });
+                    Binding::Let(self.lets.len() - 1)
+                }
+            };
+            self.names.insert(name.text.clone(), binding);
+        }
+        if self.coords.is_empty() {
+            self.diags.push(
+                Diagnostic::error(ast.name.span, format!("model `{}` has no coordinates", ast.name.text))
+                    .with_label("declares no `coord`")
+                    .with_help("declare the generalized coordinates, e.g. `coord y: m;`, and the masses and springs that act on them"),
+            );
+        }
+    }
+
+    /// A parameter, coordinate or input with its unit checked.
+    fn declare_symbol(&mut self, kind: DeclKind, name: &ast::Name, unit: &Unit, doc: &[String], file: &SourceFile) -> Binding {
+        let dim = self.unit_dim(unit);
+        let sym = Symbol {
+            name: name.text.clone(),
+            unit: unit_text(file, unit),
+            dim: dim.unwrap_or(Dim::ONE),
+            doc: doc.to_vec(),
+            span: name.span,
+        };
+        let (list, make): (&mut Vec<Symbol>, fn(usize) -> Binding) = match kind {
+            DeclKind::Param => (&mut self.params, Binding::Param),
+            DeclKind::Coord => (&mut self.coords, Binding::Coord),
+            DeclKind::Input => (&mut self.inputs, Binding::Input),
+        };
+        list.push(sym);
+        make(list.len() - 1)
+    }
+
+    /// Pass 2: lets, elements and relations in source order.
+    fn evaluate(&mut self, ast: &ast::Model, file: &SourceFile) -> Body {
+        let mut body = Body { elements: Vec::new(), requires: Vec::new(), mass_failed: false };
+        for item in &ast.items {
+            match &item.kind {
+                ItemKind::Decl { .. } => {}
+                ItemKind::Let { name, value } => self.evaluate_let(name, value),
+                ItemKind::Mass { coef, on } => match self.element(coef, on, item.span, ElementKind::Mass) {
+                    Ok(e) => body.elements.push(e),
+                    Err(()) => body.mass_failed = true,
+                },
+                ItemKind::SpringDamper { spring, damper, on } => {
+                    for (coef, kind) in [(spring, ElementKind::Spring), (damper, ElementKind::Damper)] {
+                        if let Some(coef) = coef
+                            && let Ok(e) = self.element(coef, on, item.span, kind)
+                        {
+                            body.elements.push(e);
+                        }
+                    }
+                }
+                ItemKind::Force { magnitude, along } => {
+                    if let Ok(e) = self.force(magnitude, along, item.span) {
+                        body.elements.push(e);
+                    }
+                }
+                ItemKind::Require { lhs, rhs } => {
+                    if let Ok(r) = self.require(lhs, rhs, item.span, file) {
+                        body.requires.push(r);
+                    }
+                }
+            }
+        }
+        body
+    }
+
+    /// Evaluates a `let`, or poisons it so that its uses are not reported again.
+    fn evaluate_let(&mut self, name: &ast::Name, value: &ast::Expr) {
+        // A duplicate name is already reported; only the first binding is evaluated.
+        let Some(Binding::Let(i)) = self.names.get(&name.text).copied() else { return };
+        if self.lets[i].span != name.span {
+            return;
+        }
+        self.lets[i].state = match self.eval(value) {
+            Ok(v) => LetState::Done(v),
+            Err(()) => LetState::Poisoned,
+        };
+    }
+
+    /// Model-wide checks and warnings, then the model or every error.
+    fn finish(mut self, ast: &ast::Model, file: &SourceFile, body: Body) -> Result<(Model, Vec<Diagnostic>), Vec<Diagnostic>> {
+        if !body.mass_failed {
+            // A failed mass statement would make "no mass" errors a mere echo of it.
+            self.check_masses(&body.elements);
+        }
+        if !self.diags.iter().any(Diagnostic::is_error) {
+            // Unused-symbol warnings are noise while elements are failing.
+            self.warn_unused(&body.elements, &body.requires);
+        }
+        self.diags.sort_by_key(|d| d.span.lo);
+        if self.diags.iter().any(Diagnostic::is_error) {
+            return Err(self.diags);
+        }
+        let model = Model {
+            name: ast.name.text.clone(),
+            doc: ast.doc.clone(),
+            params: self.params,
+            coords: self.coords,
+            inputs: self.inputs,
+            elements: body.elements,
+            requires: body.requires,
+            source: file.clone(),
+        };
+        Ok((model, self.diags))
+    }
+
     fn unit_dim(&mut self, u: &Unit) -> Res<Dim> {
         let overflow = |el: &mut Elaborator, s: Span| {
             el.diags.push(Diagnostic::error(s, "unit exponent out of range").with_label("too large").with_help(UNIT_FIX));
@@ -440,67 +521,77 @@ impl Elaborator {
             }
             ExprKind::Der(a) => {
                 let v = self.eval(a)?;
-                if !v.konst.is_zero() {
-                    self.diags.push(
-                        Diagnostic::error(e.span, format!("`der()` of an expression with a constant part `{}`", self.show(&v.konst)))
-                            .with_label("not a combination of coordinates and inputs")
-                            .with_help("take `der()` of coordinates and inputs only, e.g. `der(y_sf + a/2*psi_sf)`"),
-                    );
-                    return Err(());
-                }
-                if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
-                    self.diags.push(
-                        Diagnostic::error(e.span, "`der()` of a rate: second derivatives are not part of a force law")
-                            .with_label("second derivative")
-                            .with_help("inertia belongs in a `mass` element; a force law holds coordinates and their first rates"),
-                    );
-                    return Err(());
-                }
-                let terms = v
-                    .terms
-                    .into_iter()
-                    .map(|(k, c)| match k {
-                        Var::Coord(i) => (Var::CoordRate(i), c),
-                        Var::Input(j) => (Var::InputRate(j), c),
-                        other => (other, c),
-                    })
-                    .collect();
-                let dim = v
-                    .dim
-                    .checked_div(Dim::SECOND)
-                    .ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
-                Ok(Val { dim, konst: v.konst, terms })
+                self.der(v, e.span)
             }
             ExprKind::Pow(a, n) => {
                 let v = self.eval(a)?;
-                if !v.terms.is_empty() && *n != 1 {
-                    self.diags.push(
-                        Diagnostic::error(e.span, format!("power {n} of a term that depends on {}", self.describe_vars(&v)))
-                            .with_label("not linear")
-                            .with_help("the equations must be linear in coordinates and inputs; only parameters may be raised to a power"),
-                    );
-                    return Err(());
-                }
-                if *n == 1 {
-                    return Ok(v);
-                }
-                let k = self.algebra(v.konst.pow(*n), e.span)?;
-                let dim = v.dim.pow(*n).ok_or_else(|| self.diags.push(Diagnostic::error(e.span, "unit exponent out of range")))?;
-                Ok(Val { dim, konst: k, terms: BTreeMap::new() })
+                self.power(v, *n, e.span)
             }
-            ExprKind::Chain(first, rest) => {
-                // Every operand is checked, so independent mistakes are all reported.
-                let head = self.eval(first);
-                let operands: Vec<Res<Val>> = rest.iter().map(|(_, _, x)| self.eval(x)).collect();
-                let mut acc = head?;
-                let mut acc_span = first.span;
-                for ((op, op_span, x), v) in rest.iter().zip(operands) {
-                    acc = self.binary(acc, acc_span, *op, *op_span, v?, x.span)?;
-                    acc_span = acc_span.join(x.span);
-                }
-                Ok(acc)
-            }
+            ExprKind::Chain(first, rest) => self.chain(first, rest),
         }
+    }
+
+    /// `der(v)`: coordinates and inputs become their rates; a constant part or a rate is an error.
+    fn der(&mut self, v: Val, span: Span) -> Res<Val> {
+        if !v.konst.is_zero() {
+            self.diags.push(
+                Diagnostic::error(span, format!("`der()` of an expression with a constant part `{}`", self.show(&v.konst)))
+                    .with_label("not a combination of coordinates and inputs")
+                    .with_help("take `der()` of coordinates and inputs only, e.g. `der(y_sf + a/2*psi_sf)`"),
+            );
+            return Err(());
+        }
+        if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
+            self.diags.push(
+                Diagnostic::error(span, "`der()` of a rate: second derivatives are not part of a force law")
+                    .with_label("second derivative")
+                    .with_help("inertia belongs in a `mass` element; a force law holds coordinates and their first rates"),
+            );
+            return Err(());
+        }
+        let terms = v
+            .terms
+            .into_iter()
+            .map(|(k, c)| match k {
+                Var::Coord(i) => (Var::CoordRate(i), c),
+                Var::Input(j) => (Var::InputRate(j), c),
+                other => (other, c),
+            })
+            .collect();
+        let dim = v.dim.checked_div(Dim::SECOND).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
+        Ok(Val { dim, konst: v.konst, terms })
+    }
+
+    /// `v^n`: only a parameter expression may be raised to a power other than 1.
+    fn power(&mut self, v: Val, n: i32, span: Span) -> Res<Val> {
+        if !v.terms.is_empty() && n != 1 {
+            self.diags.push(
+                Diagnostic::error(span, format!("power {n} of a term that depends on {}", self.describe_vars(&v)))
+                    .with_label("not linear")
+                    .with_help("the equations must be linear in coordinates and inputs; only parameters may be raised to a power"),
+            );
+            return Err(());
+        }
+        if n == 1 {
+            return Ok(v);
+        }
+        let k = self.algebra(v.konst.pow(n), span)?;
+        let dim = v.dim.pow(n).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
+        Ok(Val { dim, konst: k, terms: BTreeMap::new() })
+    }
+
+    /// An n-ary sum or product, left to right. Every operand is evaluated, so independent
+    /// mistakes are all reported.
+    fn chain(&mut self, first: &ast::Expr, rest: &[(BinOp, Span, ast::Expr)]) -> Res<Val> {
+        let head = self.eval(first);
+        let operands: Vec<Res<Val>> = rest.iter().map(|(_, _, x)| self.eval(x)).collect();
+        let mut acc = head?;
+        let mut acc_span = first.span;
+        for ((op, op_span, x), v) in rest.iter().zip(operands) {
+            acc = self.binary(acc, acc_span, *op, *op_span, v?, x.span)?;
+            acc_span = acc_span.join(x.span);
+        }
+        Ok(acc)
     }
 
     /// `a op b` for the value so far `a` (written at `sa`) and the next operand `b` (at `sb`).
@@ -672,7 +763,8 @@ impl Elaborator {
     }
 
     /// Splits Δ into its coordinate and input parts, enforcing the rules of the element.
-    fn delta(&mut self, v: &Val, span: Span, word: &str, allow_inputs: bool) -> Res<Linear> {
+    fn delta(&mut self, v: &Val, span: Span, rules: Rules) -> Res<Linear> {
+        let word = rules.keyword;
         if !v.konst.is_zero() {
             self.diags.push(
                 Diagnostic::error(span, format!("the {word}'s combination has a constant part `{}`", self.show(&v.konst)))
@@ -695,13 +787,10 @@ impl Elaborator {
                 Var::CoordRate(_) | Var::InputRate(_) => {}
             }
         }
-        if !allow_inputs && !lin.inputs.is_empty() {
+        if let Some(help) = rules.no_inputs
+            && !lin.inputs.is_empty()
+        {
             let name = &self.inputs[lin.inputs[0].0].name;
-            let help = if word == "mass" {
-                "inertia acts on coordinates only: the model form M q̈ + C q̇ + K q = B0 u + B1 u̇ has no input accelerations"
-            } else {
-                "a force does work only through the coordinates; put input-dependent deflections in a spring or damper"
-            };
             self.diags.push(
                 Diagnostic::error(span, format!("the {word} acts on the input `{name}`")).with_label("holds an input").with_help(help),
             );
@@ -718,16 +807,15 @@ impl Elaborator {
         Ok(lin)
     }
 
-    fn element(&mut self, word: &str, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Element> {
+    /// A mass, spring or damper: coefficient of parameters only, Δ a combination of
+    /// coordinates (and inputs where allowed), and units that make its energy a J or a W.
+    fn element(&mut self, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Element> {
         let (c, d) = (self.eval(coef), self.eval(on));
         let (c, d) = (c?, d?);
-        let what = match word {
-            "mass" => "the mass coefficient",
-            "spring" => "the stiffness",
-            _ => "the damping coefficient",
-        };
+        let rules = kind.rules();
+        let (word, what, quantity, target) = (rules.keyword, rules.coefficient, rules.energy, rules.energy_unit);
         let coef_poly = self.param_only(&c, coef.span, what);
-        let delta = self.delta(&d, on.span, word, word != "mass");
+        let delta = self.delta(&d, on.span, rules);
         let (coef_poly, delta) = (coef_poly?, delta?);
         if coef_poly.is_zero() {
             self.diags.push(
@@ -737,13 +825,9 @@ impl Elaborator {
             );
             return Err(());
         }
-        // Energy of the element: mass ½cΔ̇² in J, spring ½kΔ² in J, damper ½cΔ̇² in W.
+        // The element's energy ½·coef·(dᵏΔ/dtᵏ)² must be in its energy unit.
         let d2 = d.dim.pow(2).unwrap_or(Dim::ONE);
-        let (per, target, quantity) = match word {
-            "mass" => (d2.checked_div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::JOULE, "kinetic energy ½·m·Δ̇²"),
-            "spring" => (Some(d2), Dim::JOULE, "potential energy ½·k·Δ²"),
-            _ => (d2.checked_div(Dim::SECOND.pow(2).unwrap_or(Dim::ONE)), Dim::WATT, "dissipation ½·c·Δ̇²"),
-        };
+        let per = d2.checked_div(Dim::SECOND.pow(2 * rules.rate_order).unwrap_or(Dim::ONE));
         let got = per.and_then(|p| c.dim.checked_mul(p));
         if got != Some(target) {
             let need = per.and_then(|p| target.checked_div(p));
@@ -776,7 +860,7 @@ impl Elaborator {
             );
             ok = false;
         }
-        let delta = self.delta(&d, along.span, "force", false);
+        let delta = self.delta(&d, along.span, ElementKind::Force(Linear::default()).rules());
         if !ok {
             return Err(());
         }

@@ -1,27 +1,33 @@
 //! The `.eom` modelling language for linear mechanical systems.
 //!
-//! Pipeline: text → tokens ([`lex`]) → syntax tree ([`parse`]) → checked model
-//! ([`elab`]) → exact symbolic equations of motion ([`derive`]), plus an
-//! element-by-element numeric evaluator of T, V, D ([`energy`]) as an
-//! independent path for tests, and the checks of the derived mass matrix ([`structure`]).
-//! [`compile`] runs it all.
+//! Pipeline (private stages): text → tokens (`lex`) → syntax tree (`parse`) → checked
+//! model (`elab`) → exact symbolic equations of motion (`derive`) → the checks of the
+//! derived mass matrix (`structure`). [`compile`] runs it all and returns a
+//! [`Compiled`] model or a [`Report`]; [`energy`] is an element-by-element numeric
+//! evaluator of T, V, D, an independent path for tests.
 
-pub mod ast;
-pub mod derive;
-pub mod diag;
-pub mod elab;
+// The stages are private: a tool sees the language through `compile` and the types
+// re-exported below; the algebra (`poly`, `rational`) and the energy evaluator are
+// public modules because generators and tests compute with them.
+mod ast;
+mod derive;
+mod diag;
+mod elab;
 pub mod energy;
-pub mod lex;
-pub mod parse;
+mod lex;
+mod parse;
 pub mod poly;
 pub mod rational;
-pub mod structure;
-pub mod units;
+mod structure;
+mod units;
 
 pub use derive::{Matrix, System};
 pub use diag::{Diagnostic, Report, Severity, SourceFile, Span};
-pub use elab::{Element, ElementKind, Linear, Model, Require, Symbol};
-pub use poly::Poly;
+pub use elab::{Element, ElementKind, Linear, Model, Require, Rules, Symbol};
+pub use parse::DSL_KEYWORDS;
+pub use poly::{AlgebraError, Monomial, Poly};
+pub use rational::Rational;
+pub use units::Dim;
 
 /// A model that passed every check, with its equations and any warnings.
 #[derive(Debug, Clone)]

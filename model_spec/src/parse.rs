@@ -1,9 +1,8 @@
 //! The grammar of `.eom` files, parsed with syn from a `proc_macro2::TokenStream`.
 //!
-//! One small parse function per grammar node. Errors are `syn::Error`s whose
-//! message also carries a label and a help text (see [`fail`]); the body is
-//! parsed statement by statement with recovery at `;`, so independent syntax
-//! errors are all reported in one run.
+//! One small parse function per grammar node. Errors are typed [`SyntaxError`]s (message,
+//! label, help; syn's own errors convert into them); the body is parsed statement by
+//! statement with recovery at `;`, so independent syntax errors are all reported in one run.
 
 use crate::ast::*;
 use crate::diag::{Diagnostic, SourceFile, Span};
@@ -26,8 +25,36 @@ const RUST_KEYWORDS: &[&str] = &[
     "unsized", "virtual", "yield", "try", "gen", "union",
 ];
 
-/// Statement keywords; a recovery skip stops before one that starts a line.
-const STATEMENT_KEYWORDS: &[&str] = &["param", "coord", "input", "let", "mass", "spring", "damper", "force", "require"];
+/// A statement of the language: its keyword and the parser of what follows it (up to
+/// the `;`). The one table of statements: dispatch, error recovery (a skip stops before
+/// a keyword that starts a line) and the help text all read it.
+struct Statement {
+    keyword: &'static str,
+    parse: fn(ParseStream, &Cx, &Ident) -> PResult<ItemKind>,
+}
+
+const STATEMENTS: &[Statement] = &[
+    Statement { keyword: "param", parse: |input, cx, _| parse_decl(input, cx, DeclKind::Param) },
+    Statement { keyword: "coord", parse: |input, cx, _| parse_decl(input, cx, DeclKind::Coord) },
+    Statement { keyword: "input", parse: |input, cx, _| parse_decl(input, cx, DeclKind::Input) },
+    Statement { keyword: "let", parse: |input, cx, _| parse_let(input, cx) },
+    Statement { keyword: "mass", parse: |input, cx, _| parse_mass(input, cx) },
+    Statement { keyword: "spring", parse: parse_spring_damper },
+    Statement { keyword: "damper", parse: parse_spring_damper },
+    Statement { keyword: "force", parse: |input, cx, _| parse_force(input, cx) },
+    Statement { keyword: "require", parse: |input, cx, _| parse_require(input, cx) },
+];
+
+fn is_statement_keyword(word: &str) -> bool {
+    STATEMENTS.iter().any(|s| s.keyword == word)
+}
+
+/// "statements are `param`, `coord`, … and `require`, each ending with `;`"
+fn statement_help() -> String {
+    let words: Vec<String> = STATEMENTS.iter().map(|s| format!("`{}`", s.keyword)).collect();
+    let (last, rest) = words.split_last().map(|(l, r)| (l.clone(), r.join(", "))).unwrap_or_default();
+    format!("statements are {rest} and {last}, each ending with `;`")
+}
 
 /// Deepest nesting of parentheses accepted (keeps recursion bounded).
 const MAX_DEPTH: usize = 64;
@@ -35,11 +62,78 @@ const MAX_DEPTH: usize = 64;
 /// Syntax errors collected before the parser gives up on the rest of the body.
 const MAX_SYNTAX_ERRORS: usize = 100;
 
-const SEP: char = '\u{1f}';
+/// A syntax error: where, what, the label under the offending tokens and the help.
+#[derive(Debug)]
+struct SyntaxError {
+    span: proc_macro2::Span,
+    message: String,
+    label: String,
+    help: Option<String>,
+}
 
-/// A syn error carrying a label and a help text alongside the message.
-fn fail(span: proc_macro2::Span, message: impl AsRef<str>, label: impl AsRef<str>, help: impl AsRef<str>) -> syn::Error {
-    syn::Error::new(span, format!("{}{SEP}{}{SEP}{}", message.as_ref(), label.as_ref(), help.as_ref()))
+type PResult<T> = Result<T, SyntaxError>;
+
+/// An error of syn's own ("expected identifier"), labelled "here", without a help.
+impl From<syn::Error> for SyntaxError {
+    fn from(e: syn::Error) -> SyntaxError {
+        SyntaxError { span: e.span(), message: e.to_string(), label: "here".to_string(), help: None }
+    }
+}
+
+/// An error with its label and help.
+fn fail(span: proc_macro2::Span, message: impl AsRef<str>, label: impl AsRef<str>, help: impl AsRef<str>) -> SyntaxError {
+    let help = help.as_ref();
+    SyntaxError {
+        span,
+        message: message.as_ref().to_string(),
+        label: label.as_ref().to_string(),
+        help: (!help.is_empty()).then(|| help.to_string()),
+    }
+}
+
+/// `{ … }`, `( … )`, `[ … ]`: syn's `braced!` and friends return syn's error type.
+fn braces<'a>(input: ParseStream<'a>) -> syn::Result<(syn::token::Brace, syn::parse::ParseBuffer<'a>)> {
+    let content;
+    let b = syn::braced!(content in input);
+    Ok((b, content))
+}
+
+fn parens<'a>(input: ParseStream<'a>) -> syn::Result<(syn::token::Paren, syn::parse::ParseBuffer<'a>)> {
+    let content;
+    let p = syn::parenthesized!(content in input);
+    Ok((p, content))
+}
+
+fn brackets<'a>(input: ParseStream<'a>) -> syn::Result<(syn::token::Bracket, syn::parse::ParseBuffer<'a>)> {
+    let content;
+    let b = syn::bracketed!(content in input);
+    Ok((b, content))
+}
+
+/// Runs a parser over all of `tokens`; what it leaves unread is an error of its own.
+fn run<T>(tokens: TokenStream, f: impl FnOnce(ParseStream) -> PResult<T>) -> PResult<T> {
+    let mut ours = None;
+    let r = (|input: ParseStream| {
+        let out = f(input);
+        if out.is_err() {
+            // The error is reported; what follows it is not read.
+            input.step(|c| {
+                let mut c = *c;
+                while let Some((_, next)) = c.token_tree() {
+                    c = next;
+                }
+                Ok(((), c))
+            })?;
+        }
+        ours = Some(out);
+        Ok(())
+    })
+    .parse2(tokens);
+    match (r, ours) {
+        (Ok(()), Some(out)) => out,
+        (Err(e), _) => Err(e.into()),
+        (Ok(()), None) => unreachable!("the parser ran"),
+    }
 }
 
 struct Cx<'a> {
@@ -53,50 +147,32 @@ impl Cx<'_> {
     }
 }
 
-/// Converts a syn error; an empty span at 1:1 is syn's "end of input" and goes to `end`.
-fn to_diagnostics(e: syn::Error, file: &SourceFile, end: Span) -> Vec<Diagnostic> {
-    e.into_iter()
-        .map(|e| {
-            let (a, b) = (e.span().start(), e.span().end());
-            let span = if a == b && a.line == 1 && a.column == 0 { end } else { file.span_of(e.span()) };
-            let text = e.to_string();
-            let mut parts = text.split(SEP);
-            let message = parts.next().unwrap_or_default().to_string();
-            let label = parts.next().unwrap_or_default().to_string();
-            let help = parts.next().filter(|h| !h.is_empty()).map(str::to_string);
-            let (message, label, help) = if label.is_empty() && help.is_none() {
-                // A message of syn's own, e.g. "expected identifier".
-                (message, "here".to_string(), None)
-            } else {
-                (message, label, help)
-            };
-            let mut d = Diagnostic::error(span, message).with_label(label);
-            d.help = help;
-            d
-        })
-        .collect()
+/// Converts a syntax error; an empty span at 1:1 is syn's "end of input" and goes to `end`.
+fn to_diagnostic(e: SyntaxError, file: &SourceFile, end: Span) -> Diagnostic {
+    let (a, b) = (e.span.start(), e.span.end());
+    let span = if a == b && a.line == 1 && a.column == 0 { end } else { file.span_of(e.span) };
+    let mut d = Diagnostic::error(span, e.message).with_label(e.label);
+    d.help = e.help;
+    d
 }
 
 /// Parses a tokenized file. Returns the model, or every syntax error found.
 pub fn parse_file(file: &SourceFile, tokens: TokenStream) -> Result<Model, Vec<Diagnostic>> {
     let cx = Cx { file, depth: Cell::new(0) };
-    let mut errors: Vec<syn::Error> = Vec::new();
-    let result = (|input: ParseStream| parse_model(input, &cx, &mut errors)).parse2(tokens);
-    let mut diags = Vec::new();
-    for e in errors {
-        diags.extend(to_diagnostics(e, file, file.end_span()));
-    }
+    let mut errors: Vec<SyntaxError> = Vec::new();
+    let result = run(tokens, |input| parse_model(input, &cx, &mut errors));
+    let mut diags: Vec<Diagnostic> = errors.into_iter().map(|e| to_diagnostic(e, file, file.end_span())).collect();
     match result {
         Ok(model) if diags.is_empty() => Ok(model),
         Ok(_) => Err(diags),
         Err(e) => {
-            diags.extend(to_diagnostics(e, file, file.end_span()));
+            diags.push(to_diagnostic(e, file, file.end_span()));
             Err(diags)
         }
     }
 }
 
-fn parse_docs(input: ParseStream, inner: bool) -> syn::Result<Vec<(String, proc_macro2::Span)>> {
+fn parse_docs(input: ParseStream, inner: bool) -> PResult<Vec<(String, proc_macro2::Span)>> {
     let mut docs = Vec::new();
     loop {
         let fork = input.fork();
@@ -108,8 +184,7 @@ fn parse_docs(input: ParseStream, inner: bool) -> syn::Result<Vec<(String, proc_
         if inner {
             input.parse::<Token![!]>()?;
         }
-        let content;
-        syn::bracketed!(content in input);
+        let (_, content) = brackets(input)?;
         let key = Ident::parse_any(&content)?;
         if key != "doc" {
             return Err(fail(
@@ -154,7 +229,7 @@ fn escape_doc_char(line: &str) -> String {
     out
 }
 
-fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> syn::Result<Model> {
+fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<SyntaxError>) -> PResult<Model> {
     let mut doc = clean_doc(parse_docs(input, true)?);
     doc.extend(clean_doc(parse_docs(input, false)?));
     if input.is_empty() {
@@ -185,8 +260,7 @@ fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> syn
             format!("write `model {} {{ … }}`", name.text),
         ));
     }
-    let body;
-    let brace = syn::braced!(body in input);
+    let (_, body) = braces(input)?;
     let items = parse_body(&body, cx, errors);
     if !input.is_empty() {
         return Err(fail(
@@ -196,7 +270,7 @@ fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> syn
             "remove everything after the model's closing `}`",
         ));
     }
-    Ok(Model { name, doc, items, end: cx.sp(brace.span.close()) })
+    Ok(Model { name, doc, items })
 }
 
 fn first_on_line(tt: &TokenTree, prev_line: usize) -> bool {
@@ -204,7 +278,7 @@ fn first_on_line(tt: &TokenTree, prev_line: usize) -> bool {
 }
 
 /// Parses statements until the end of the body, recovering after each error.
-fn parse_body(input: ParseStream, cx: &Cx, errors: &mut Vec<syn::Error>) -> Vec<Item> {
+fn parse_body(input: ParseStream, cx: &Cx, errors: &mut Vec<SyntaxError>) -> Vec<Item> {
     let mut items: Vec<Item> = Vec::new();
     let mut last_line = 0usize;
     while !input.is_empty() {
@@ -249,7 +323,7 @@ fn skip_statement(input: ParseStream, must_advance: bool) {
                 return Ok(((), next));
             }
             if let TokenTree::Ident(i) = &tt {
-                let is_kw = STATEMENT_KEYWORDS.iter().any(|k| i == k);
+                let is_kw = is_statement_keyword(&i.to_string());
                 if is_kw && (advanced || !must_advance) && first_on_line(&tt, prev_line) {
                     return Ok(((), c));
                 }
@@ -263,7 +337,7 @@ fn skip_statement(input: ParseStream, must_advance: bool) {
 }
 
 /// One statement with its docs. `None` when only trailing docs of the previous one were read.
-fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize) -> syn::Result<Option<(Item, usize)>> {
+fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize) -> PResult<Option<(Item, usize)>> {
     let mut doc = Vec::new();
     for (text, span) in parse_docs(input, false)? {
         if span.start().line == last_line
@@ -290,47 +364,14 @@ fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize)
     let kw = match Ident::parse_any(input) {
         Ok(kw) => kw,
         Err(_) => {
-            return Err(fail(input.span(), "expected a declaration or an element", "expected a keyword", STATEMENT_HELP));
+            return Err(fail(input.span(), "expected a declaration or an element", "expected a keyword", statement_help()));
         }
     };
-    let kind = match kw.to_string().as_str() {
-        "param" => parse_decl(input, cx, DeclKind::Param)?,
-        "coord" => parse_decl(input, cx, DeclKind::Coord)?,
-        "input" => parse_decl(input, cx, DeclKind::Input)?,
-        "let" => {
-            let name = parse_name(input, cx, "a `let`")?;
-            expect_punct::<Token![=]>(
-                input,
-                input.peek(Token![=]) && !input.peek(Token![==]),
-                "`=`",
-                &format!("write `let {} = <expression>;`", name.text),
-            )?;
-            let value = parse_expr(input, cx)?;
-            ItemKind::Let { name, value }
-        }
-        "mass" => {
-            let coef = parse_expr(input, cx)?;
-            expect_word(input, "on", "write `mass <coefficient> on <combination of coordinates>;`")?;
-            let on = parse_expr(input, cx)?;
-            ItemKind::Mass { coef, on }
-        }
-        "spring" | "damper" => parse_spring_damper(input, cx, &kw)?,
-        "force" => {
-            let magnitude = parse_expr(input, cx)?;
-            expect_word(input, "along", "write `force <input> along <combination of coordinates>;`")?;
-            let along = parse_expr(input, cx)?;
-            ItemKind::Force { magnitude, along }
-        }
-        "require" => {
-            let lhs = parse_expr(input, cx)?;
-            expect_punct::<Token![==]>(input, input.peek(Token![==]), "`==`", "write `require <expression> == <expression>;`")?;
-            let rhs = parse_expr(input, cx)?;
-            ItemKind::Require { lhs, rhs }
-        }
-        other => {
-            return Err(fail(kw.span(), format!("unknown statement `{other}`"), "expected a keyword", STATEMENT_HELP));
-        }
+    let word = kw.to_string();
+    let Some(statement) = STATEMENTS.iter().find(|s| s.keyword == word) else {
+        return Err(fail(kw.span(), format!("unknown statement `{word}`"), "expected a keyword", statement_help()));
     };
+    let kind = (statement.parse)(input, cx, &kw)?;
     let semi_span = input.span();
     if !input.peek(Token![;]) {
         let found = if input.is_empty() {
@@ -345,17 +386,47 @@ fn parse_item(input: ParseStream, cx: &Cx, items: &mut [Item], last_line: usize)
     Ok(Some((Item { kind, span, doc: clean_doc(doc) }, semi.span.end().line)))
 }
 
-const STATEMENT_HELP: &str =
-    "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force` and `require`, each ending with `;`";
+fn parse_let(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let name = parse_name(input, cx, "a `let`")?;
+    expect_punct::<Token![=]>(
+        input,
+        input.peek(Token![=]) && !input.peek(Token![==]),
+        "`=`",
+        &format!("write `let {} = <expression>;`", name.text),
+    )?;
+    let value = parse_expr(input, cx)?;
+    Ok(ItemKind::Let { name, value })
+}
 
-fn expect_punct<T: syn::parse::Parse>(input: ParseStream, present: bool, what: &str, help: &str) -> syn::Result<T> {
+fn parse_mass(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let coef = parse_expr(input, cx)?;
+    expect_word(input, "on", "write `mass <coefficient> on <combination of coordinates>;`")?;
+    let on = parse_expr(input, cx)?;
+    Ok(ItemKind::Mass { coef, on })
+}
+
+fn parse_force(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let magnitude = parse_expr(input, cx)?;
+    expect_word(input, "along", "write `force <input> along <combination of coordinates>;`")?;
+    let along = parse_expr(input, cx)?;
+    Ok(ItemKind::Force { magnitude, along })
+}
+
+fn parse_require(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let lhs = parse_expr(input, cx)?;
+    expect_punct::<Token![==]>(input, input.peek(Token![==]), "`==`", "write `require <expression> == <expression>;`")?;
+    let rhs = parse_expr(input, cx)?;
+    Ok(ItemKind::Require { lhs, rhs })
+}
+
+fn expect_punct<T: syn::parse::Parse>(input: ParseStream, present: bool, what: &str, help: &str) -> PResult<T> {
     if present {
-        return input.parse();
+        return Ok(input.parse()?);
     }
     Err(fail(input.span(), format!("expected {what}"), format!("expected {what} here"), help))
 }
 
-fn expect_word(input: ParseStream, word: &str, help: &str) -> syn::Result<()> {
+fn expect_word(input: ParseStream, word: &str, help: &str) -> PResult<()> {
     let fork = input.fork();
     if let Ok(i) = Ident::parse_any(&fork)
         && i == word
@@ -366,7 +437,7 @@ fn expect_word(input: ParseStream, word: &str, help: &str) -> syn::Result<()> {
     Err(fail(input.span(), format!("expected `{word}`"), format!("expected `{word}` here"), help))
 }
 
-fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> syn::Result<ItemKind> {
+fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> PResult<ItemKind> {
     let (mut spring, mut damper) = (None, None);
     let mut kw = first.clone();
     loop {
@@ -401,7 +472,7 @@ fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> syn::Resul
     Ok(ItemKind::SpringDamper { spring, damper, on })
 }
 
-fn parse_decl(input: ParseStream, cx: &Cx, kind: DeclKind) -> syn::Result<ItemKind> {
+fn parse_decl(input: ParseStream, cx: &Cx, kind: DeclKind) -> PResult<ItemKind> {
     let name = parse_name(input, cx, &format!("a {}", kind.noun()))?;
     expect_punct::<Token![:]>(
         input,
@@ -414,7 +485,7 @@ fn parse_decl(input: ParseStream, cx: &Cx, kind: DeclKind) -> syn::Result<ItemKi
 }
 
 /// A declared or bound name: an identifier that is neither a Rust nor a DSL keyword.
-fn parse_name(input: ParseStream, cx: &Cx, what: &str) -> syn::Result<Name> {
+fn parse_name(input: ParseStream, cx: &Cx, what: &str) -> PResult<Name> {
     let ident = Ident::parse_any(input).map_err(|_| {
         fail(input.span(), format!("expected a name for {what}"), "expected an identifier", "names are identifiers such as `m_s` or `K_lf`")
     })?;
@@ -498,7 +569,7 @@ fn transliterate(text: &str) -> String {
     out
 }
 
-fn parse_unit(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
+fn parse_unit(input: ParseStream, cx: &Cx) -> PResult<Unit> {
     let first = parse_unit_power(input, cx)?;
     let mut rest = Vec::new();
     loop {
@@ -515,7 +586,7 @@ fn parse_unit(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
     }
 }
 
-fn parse_unit_power(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
+fn parse_unit_power(input: ParseStream, cx: &Cx) -> PResult<Unit> {
     let base = parse_unit_atom(input, cx)?;
     if input.peek(Token![^]) {
         input.parse::<Token![^]>()?;
@@ -527,10 +598,9 @@ fn parse_unit_power(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
 
 const UNIT_HELP: &str = "units are built from kg, m, s, N, J, W, Pa and rad with `*`, `/`, `^n` and parentheses, or `1` for dimensionless";
 
-fn parse_unit_atom(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
+fn parse_unit_atom(input: ParseStream, cx: &Cx) -> PResult<Unit> {
     if input.peek(syn::token::Paren) {
-        let inner;
-        syn::parenthesized!(inner in input);
+        let (_, inner) = parens(input)?;
         let u = nested(cx, &inner, |i| parse_unit(i, cx))?;
         if !inner.is_empty() {
             return Err(fail(inner.span(), "unexpected token in unit", "expected `*`, `/` or `)`", UNIT_HELP));
@@ -551,9 +621,9 @@ fn parse_unit_atom(input: ParseStream, cx: &Cx) -> syn::Result<Unit> {
 }
 
 /// `n`, `-n` or `(-n)` after `^`.
-fn parse_exponent(input: ParseStream, cx: &Cx) -> syn::Result<(i32, Span)> {
+fn parse_exponent(input: ParseStream, cx: &Cx) -> PResult<(i32, Span)> {
     let start = input.span();
-    let body = |input: ParseStream| -> syn::Result<(i32, proc_macro2::Span)> {
+    let body = |input: ParseStream| -> PResult<(i32, proc_macro2::Span)> {
         let neg = input.peek(Token![-]);
         if neg {
             input.parse::<Token![-]>()?;
@@ -578,8 +648,7 @@ fn parse_exponent(input: ParseStream, cx: &Cx) -> syn::Result<(i32, Span)> {
         Ok((if neg { -n } else { n }, lit.span()))
     };
     let (n, end) = if input.peek(syn::token::Paren) {
-        let inner;
-        let p = syn::parenthesized!(inner in input);
+        let (p, inner) = parens(input)?;
         let (n, _) = body(&inner)?;
         (n, p.span.close())
     } else {
@@ -588,7 +657,7 @@ fn parse_exponent(input: ParseStream, cx: &Cx) -> syn::Result<(i32, Span)> {
     Ok((n, cx.sp(start).join(cx.sp(end))))
 }
 
-fn nested<T>(cx: &Cx, input: ParseStream, f: impl FnOnce(ParseStream) -> syn::Result<T>) -> syn::Result<T> {
+fn nested<T>(cx: &Cx, input: ParseStream, f: impl FnOnce(ParseStream) -> PResult<T>) -> PResult<T> {
     let d = cx.depth.get() + 1;
     if d > MAX_DEPTH {
         return Err(fail(
@@ -607,19 +676,18 @@ fn nested<T>(cx: &Cx, input: ParseStream, f: impl FnOnce(ParseStream) -> syn::Re
 /// Parses a standalone expression (e.g. a parameter relation given by a tool or a test).
 pub fn parse_standalone_expr(file: &SourceFile, tokens: TokenStream) -> Result<Expr, Vec<Diagnostic>> {
     let cx = Cx { file, depth: Cell::new(0) };
-    let r = (|input: ParseStream| {
+    let r = run(tokens, |input| {
         let e = parse_expr(input, &cx)?;
         if !input.is_empty() {
             return Err(fail(input.span(), "unexpected token after the expression", "expected the end", EXPR_HELP));
         }
         Ok(e)
-    })
-    .parse2(tokens);
-    r.map_err(|e| to_diagnostics(e, file, file.end_span()))
+    });
+    r.map_err(|e| vec![to_diagnostic(e, file, file.end_span())])
 }
 
 /// `term (('+' | '-') term)*`, as one [`ExprKind::Chain`].
-fn parse_expr(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+fn parse_expr(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     let first = parse_term(input, cx)?;
     let mut rest = Vec::new();
     loop {
@@ -635,7 +703,7 @@ fn parse_expr(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
 }
 
 /// `unary (('*' | '/') unary)*`, as one [`ExprKind::Chain`].
-fn parse_term(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+fn parse_term(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     let first = parse_unary(input, cx)?;
     let mut rest = Vec::new();
     loop {
@@ -662,7 +730,7 @@ fn chain(first: Expr, rest: Vec<(BinOp, Span, Expr)>) -> Expr {
 }
 
 /// `'-' unary | power`
-fn parse_unary(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+fn parse_unary(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     if input.peek(Token![-]) {
         let minus = cx.sp(input.parse::<Token![-]>()?.span);
         let inner = nested(cx, input, |i| parse_unary(i, cx))?;
@@ -681,10 +749,9 @@ fn parse_unary(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
 
 const EXPR_HELP: &str = "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses and `der(…)`";
 
-fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
+fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     if input.peek(syn::token::Paren) {
-        let inner;
-        let p = syn::parenthesized!(inner in input);
+        let (p, inner) = parens(input)?;
         if inner.is_empty() {
             return Err(fail(p.span.join(), "empty parentheses", "expected an expression inside", EXPR_HELP));
         }
@@ -726,8 +793,7 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
         let text = ident.to_string();
         if text == "der" && fork.peek(syn::token::Paren) {
             Ident::parse_any(input)?;
-            let inner;
-            let p = syn::parenthesized!(inner in input);
+            let (p, inner) = parens(input)?;
             if inner.is_empty() {
                 return Err(fail(
                     p.span.join(),
@@ -755,4 +821,22 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> syn::Result<Expr> {
         None => "the end of the statement".to_string(),
     };
     Err(fail(input.span(), format!("expected an expression, found {found}"), "expected a name, a number or `(`", EXPR_HELP))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_statement_keyword_is_reserved_and_named_in_the_help() {
+        let help = statement_help();
+        for s in STATEMENTS {
+            assert!(DSL_KEYWORDS.contains(&s.keyword), "`{}` can name a symbol", s.keyword);
+            assert!(help.contains(&format!("`{}`", s.keyword)), "{help}");
+        }
+        assert_eq!(
+            help,
+            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force` and `require`, each ending with `;`"
+        );
+    }
 }
