@@ -144,6 +144,9 @@ pub struct Element {
     pub coef: Poly,
     /// The combination Δ it acts on.
     pub delta: Linear,
+    /// The `let` that names Δ, when the element is written on a name (`mass m_f on z_cf`):
+    /// the listing shows `z̈_cf` and defines `z_cf` once, as the model does.
+    pub delta_name: Option<String>,
     /// The statement that declared it.
     pub span: Span,
 }
@@ -807,6 +810,14 @@ impl Elaborator {
         Ok(lin)
     }
 
+    /// The name of the `let` that `e` is, if it is one.
+    fn let_name(&self, e: &ast::Expr) -> Option<String> {
+        match &e.kind {
+            ExprKind::Name(n) if matches!(self.names.get(n), Some(Binding::Let(_))) => Some(n.clone()),
+            _ => None,
+        }
+    }
+
     /// A mass, spring or damper: coefficient of parameters only, Δ a combination of
     /// coordinates (and inputs where allowed), and units that make its energy a J or a W.
     fn element(&mut self, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Element> {
@@ -841,7 +852,7 @@ impl Elaborator {
             );
             return Err(());
         }
-        Ok(Element { kind, coef: coef_poly, delta, span })
+        Ok(Element { kind, coef: coef_poly, delta, delta_name: self.let_name(on), span })
     }
 
     fn force(&mut self, magnitude: &ast::Expr, along: &ast::Expr, span: Span) -> Res<Element> {
@@ -892,7 +903,7 @@ impl Elaborator {
                 Var::InputRate(j) => mag.input_rates.push((j, c)),
             }
         }
-        Ok(Element { kind: ElementKind::Force(mag), coef: Poly::int(1), delta, span })
+        Ok(Element { kind: ElementKind::Force(mag), coef: Poly::int(1), delta, delta_name: self.let_name(along), span })
     }
 
     fn require(&mut self, lhs: &ast::Expr, rhs: &ast::Expr, span: Span, file: &SourceFile) -> Res<Require> {

@@ -200,6 +200,41 @@ fn rows(listing: &str) -> Result<Vec<String>, String> {
     Ok(rows)
 }
 
+/// `shown` (a name as the listing writes it) with `dots` marks after its first letter.
+fn with_dots(shown: &str, dots: usize) -> String {
+    let marks = ["", "\u{307}", "\u{308}"][dots.min(2)];
+    let mut chars = shown.chars();
+    let first = chars.next().map(String::from).unwrap_or_default();
+    format!("{first}{marks}{}", chars.as_str())
+}
+
+/// The `## Definitions` section (`z_cf = z_f − x_cf·α_f`): each name as shown, with its
+/// value at the state and, where they exist, its rate and acceleration: the combination
+/// evaluated with parameters as they are and the coordinates' and inputs' names read as
+/// their d-th derivatives (an input has no second derivative in the model form, so a
+/// definition with inputs has no acceleration).
+fn definitions(
+    listing: &str,
+    names: &HashMap<String, f64>,
+    is_param: &dyn Fn(&str) -> bool,
+) -> Result<Vec<(String, Vec<(usize, f64)>)>, String> {
+    let mut out = Vec::new();
+    for line in section(listing, "Definitions").filter(|l| l.contains(" = ")) {
+        let (name, expr) = line.split_once(" = ").ok_or_else(|| format!("bad definition {line}"))?;
+        let mut values = Vec::new();
+        for d in 0..3 {
+            let at = |n: &str| if is_param(n) { names.get(n).copied() } else { names.get(&with_dots(n, d)).copied() };
+            match eval(expr, &at) {
+                Ok(v) => values.push((d, v)),
+                Err(e) if d == 0 => return Err(format!("definition `{name}`: {e}")),
+                Err(_) => {}
+            }
+        }
+        out.push((name.to_string(), values));
+    }
+    Ok(out)
+}
+
 /// Checks the listing's rows and non-zero entries against the symbolic system at
 /// parameter values `p` (indexed like the model's parameters) and state `s`.
 pub fn check(c: &Compiled, listing: &str, p: &[f64], s: &State) -> Result<(), String> {
@@ -219,6 +254,14 @@ pub fn check(c: &Compiled, listing: &str, p: &[f64], s: &State) -> Result<(), St
     for (j, sym) in model.inputs.iter().enumerate() {
         for d in 0..2 {
             bind(shown(&sym.name, d), s.u[d][j])?;
+        }
+    }
+    let is_param = |n: &str| model.param_index(n).is_some();
+    for (shown_name, values) in definitions(listing, &names, &is_param)? {
+        for (d, v) in values {
+            names
+                .insert(with_dots(&shown_name, d), v)
+                .map_or(Ok(()), |_| Err(format!("the listing name `{shown_name}` stands for two things")))?;
         }
     }
     let lookup = |n: &str| names.get(n).copied();
@@ -324,6 +367,22 @@ fn shorten(line: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rows_through_a_named_combination_are_read_through_its_definition() {
+        let text = "model d { param m: kg; param k: N/m; param c: N*s/m; param a: m; coord x1: m; coord th: rad; input u: m;
+            let stretch = x1 + a*th - u; mass m on x1 + a*th; spring k, damper c on stretch; mass m*a^2 on th; }";
+        let c = model_spec::compile("d.eom", text).unwrap();
+        let listing = codegen::generate(&c, "d.eom").listing;
+        assert!(listing.contains("\nstretch = ") && listing.contains("k·stretch") && listing.contains("c·s\u{307}tretch"), "{listing}");
+        let s = State { q: [vec![0.3, -0.7], vec![1.1, 0.2], vec![-0.4, 0.9]], u: [vec![0.25], vec![-1.5]] };
+        let p = [2.0, 3.0, 5.0, 0.7];
+        check(&c, &listing, &p, &s).unwrap();
+        // A wrong definition makes every row that uses it wrong.
+        let wrong = listing.replace("\nstretch = x1 + a·th − u", "\nstretch = x1 − a·th − u");
+        assert_ne!(wrong, listing);
+        assert!(check(&c, &wrong, &p, &s).unwrap_err().contains("evaluates to"));
+    }
 
     #[test]
     fn names_and_precedence() {
