@@ -208,16 +208,15 @@ fn with_dots(shown: &str, dots: usize) -> String {
     format!("{first}{marks}{}", chars.as_str())
 }
 
+/// A defined name as shown, and its `(derivative order, value)` where they exist.
+type Definition = (String, Vec<(usize, f64)>);
+
 /// The `## Definitions` section (`z_cf = z_f − x_cf·α_f`): each name as shown, with its
 /// value at the state and, where they exist, its rate and acceleration: the combination
 /// evaluated with parameters as they are and the coordinates' and inputs' names read as
 /// their d-th derivatives (an input has no second derivative in the model form, so a
 /// definition with inputs has no acceleration).
-fn definitions(
-    listing: &str,
-    names: &HashMap<String, f64>,
-    is_param: &dyn Fn(&str) -> bool,
-) -> Result<Vec<(String, Vec<(usize, f64)>)>, String> {
+fn definitions(listing: &str, names: &HashMap<String, f64>, is_param: &dyn Fn(&str) -> bool) -> Result<Vec<Definition>, String> {
     let mut out = Vec::new();
     for line in section(listing, "Definitions").filter(|l| l.contains(" = ")) {
         let (name, expr) = line.split_once(" = ").ok_or_else(|| format!("bad definition {line}"))?;
