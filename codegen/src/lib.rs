@@ -56,6 +56,13 @@ pub fn items_source(c: &Compiled) -> (String, Stats) {
     kernel::kernel_source(c, Layout::for_model(c))
 }
 
+/// A benchmark floor for the model's dense `assemble`: `fn store_floor(out: &mut
+/// Matrices)` with the same zero fill and a store of `1.0` at every place `assemble`
+/// writes, no arithmetic (criterion times it beside `assemble`; see README "Performance").
+pub fn store_floor_source(c: &Compiled) -> String {
+    kernel::store_floor(c)
+}
+
 /// The complete kernel file and listing for a model read from `source_path`
 /// (as it should be named in the header, e.g. `model_spec/models/x.eom`), in the
 /// model's default [`Layout`].

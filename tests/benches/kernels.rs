@@ -54,12 +54,33 @@ fn values<M: Model>(c: &mut Criterion, values: &[f64]) {
     });
 }
 
+/// The 13-DOF car's `assemble` without its arithmetic: the same zero fill and the same
+/// 173 stores, of a constant (`codegen::store_floor_source`, expanded at compile time).
+mod car_floor {
+    use kernels::generated::freight_car_13dof::{Matrices, coord, input};
+    eom_macros::include_store_floor!("../model_spec/models/freight_car_13dof.eom");
+}
+
+/// The second floor of the dense layout, in the same run: writing each output once with
+/// scattered non-zeros costs the zero fill and one store per non-zero.
+fn zero_fill_and_stores(c: &mut Criterion) {
+    let mut out = car::Matrices::zeros();
+    let stores: usize = car::Kernel::PATTERNS.iter().map(|p| p.len()).sum();
+    c.bench_function(&format!("floor/zero_fill_and_{stores}_stores/freight_car_13dof"), |b| {
+        b.iter(|| {
+            car_floor::store_floor(black_box(&mut out));
+            black_box(&out);
+        })
+    });
+}
+
 fn kernels(c: &mut Criterion) {
     assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
     let loaded = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data");
     assemble::<car::Kernel>(c, &loaded.params.to_array());
     zero_fill::<car::Kernel>(c);
+    zero_fill_and_stores(c);
     values::<car::Kernel>(c, &loaded.params.to_array());
     assemble::<creep::Kernel>(c, &[1.25; creep::NP]);
     assemble::<wheelset::Kernel>(c, &[1.25; wheelset::NP]);

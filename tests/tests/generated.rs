@@ -156,3 +156,27 @@ fn validate_names_the_bad_parameter() {
     assert!(!p.set("nope", 1.0));
     assert!(chain::Params::from_slice(&[1.0]).is_none());
 }
+
+/// The benchmark floor of `assemble` stores at exactly the places `assemble` writes, in
+/// the same order, after the same zero fill.
+#[test]
+fn the_store_floor_writes_where_assemble_writes() {
+    for name in ["freight_car_13dof", "two_mass_chain", "single_truck_lateral"] {
+        let path = root().join(xtask::MODELS_DIR).join(format!("{name}.eom"));
+        let c = model_spec::compile_path(&path).unwrap();
+        let kernel = codegen::generate(&c, "x.eom").kernel;
+        let floor = codegen::store_floor_source(&c);
+        let body = |text: &str, f: &str| -> Vec<String> {
+            let start = text.find(&format!("pub fn {f}(")).unwrap();
+            let end = start + text[start..].find("\n}\n").unwrap();
+            text[start..end]
+                .lines()
+                .filter(|l| l.starts_with("    out.") || l.starts_with("    *out"))
+                .map(|l| l.split(" = ").next().unwrap().to_string())
+                .collect()
+        };
+        let (a, b) = (body(&kernel, "assemble"), body(&floor, "store_floor"));
+        assert!(!a.is_empty());
+        assert_eq!(a, b, "{name}");
+    }
+}

@@ -1,5 +1,7 @@
 //! `include_model!("models/x.eom")`: compiles a model at build time and expands to
 //! exactly the items `cargo xtask gen` writes for it (the same `codegen::items_source`).
+//! `include_store_floor!("models/x.eom")` expands to the benchmark floor of its dense
+//! `assemble` (`codegen::store_floor_source`), for use beside the model's kernel.
 //!
 //! The path is relative to the invoking crate's `CARGO_MANIFEST_DIR`. A model error
 //! becomes a compile error carrying the model's `file:line:col` and the full diagnostic.
@@ -11,6 +13,19 @@ use std::path::PathBuf;
 /// Expands to the kernel items of the model at the given path.
 #[proc_macro]
 pub fn include_model(input: TokenStream) -> TokenStream {
+    expand(input, |c| codegen::items_source(c).0)
+}
+
+/// Expands to `fn store_floor(out: &mut Matrices)`: the zero fill and the stores of the
+/// model's dense `assemble`, of a constant (expand it where the kernel's `Matrices` and
+/// `coord`/`input` modules are in scope).
+#[proc_macro]
+pub fn include_store_floor(input: TokenStream) -> TokenStream {
+    expand(input, codegen::store_floor_source)
+}
+
+/// Compiles the model at the path in `input` and expands to the source `emit` makes of it.
+fn expand(input: TokenStream, emit: fn(&model_spec::Compiled) -> String) -> TokenStream {
     let lit: syn::LitStr = match syn::parse(input) {
         Ok(l) => l,
         Err(e) => return e.to_compile_error().into(),
@@ -28,7 +43,7 @@ pub fn include_model(input: TokenStream) -> TokenStream {
     let outcome = std::panic::catch_unwind(move || -> Result<String, String> {
         let text = std::fs::read_to_string(&read_path).map_err(|e| format!("cannot read model `{}`: {e}", read_path.display()))?;
         match model_spec::compile(&shown, &text) {
-            Ok(c) => Ok(codegen::items_source(&c).0),
+            Ok(c) => Ok(emit(&c)),
             Err(r) => {
                 let first = r.errors().next().map(|d| format!("{}: {}", r.location(d), d.message)).unwrap_or_default();
                 Err(format!("model error at {first}\n\n{}", r.render_plain()))

@@ -144,6 +144,35 @@ fn sparse(body: &str, symmetric_note: &str) -> String {
     )
 }
 
+/// The floor of the dense `assemble`, for benchmarks: its zero fill (when it has one) and
+/// a store of a constant at every place it writes, in the same order, without the
+/// arithmetic. What the kernel costs beyond it is its arithmetic and its loads.
+pub(crate) fn store_floor(c: &Compiled) -> String {
+    let mats = super::matrices(c);
+    let entries: usize = mats.iter().map(|m| m.poly.rows() * m.poly.cols()).sum();
+    let zero_fill = entries > SMALL_OUTPUT;
+    let target = Target::new(&mats, Layout::Dense);
+    let mut out = String::from(
+        "/// The zero fill and the stores of the dense `assemble`, of a constant.\n#[allow(clippy::all)]\npub fn store_floor(out: &mut Matrices) {\n",
+    );
+    if zero_fill {
+        out.push_str("    *out = Matrices::zeros();\n");
+    }
+    for (k, m) in mats.iter().enumerate() {
+        let cells: Vec<(usize, usize)> =
+            if zero_fill { m.pattern.clone() } else { (0..m.poly.rows()).flat_map(|i| (0..m.poly.cols()).map(move |j| (i, j))).collect() };
+        // The order of `plan_writes`: the upper triangle of a symmetric matrix, each pair together.
+        for (i, j) in cells.into_iter().filter(|&(i, j)| !m.symmetric || j >= i) {
+            let _ = writeln!(out, "    {} = 1.0;", target.at(k, i, j).0);
+            if m.symmetric && i != j {
+                let _ = writeln!(out, "    {} = 1.0;", target.at(k, j, i).0);
+            }
+        }
+    }
+    out.push_str("}\n");
+    out
+}
+
 /// `assemble_values` of the dense layout: each `Values` array as a literal of reads from
 /// a dense scratch, one entry per line in pattern order (so a new entry adds one line).
 /// `assemble` inlines into it, and the compiler then drops the scratch's unread zeros.

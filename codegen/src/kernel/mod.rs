@@ -117,6 +117,11 @@ fn matrices(c: &Compiled) -> [Mat<'_>; 5] {
     ]
 }
 
+/// See [`crate::store_floor_source`].
+pub fn store_floor(c: &Compiled) -> String {
+    assemble::store_floor(c)
+}
+
 /// The kernel items for a compiled model as Rust source, and their statistics.
 pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     let mats = matrices(c);
