@@ -188,15 +188,7 @@ impl Indices {
 fn patterns(file: &syn::File, idx: &Indices) -> Result<[Vec<(usize, usize)>; 5], String> {
     let one = |k: usize| -> Result<Vec<(usize, usize)>, String> {
         let name = PATTERNS[k];
-        let c = file
-            .items
-            .iter()
-            .find_map(|i| match i {
-                Item::Const(c) if c.ident == name => Some(c),
-                _ => None,
-            })
-            .ok_or_else(|| format!("no `const {name}`"))?;
-        let Expr::Array(a) = &*c.expr else { return Err(format!("`{name}` is not an array literal")) };
+        let a = const_array(file, name)?;
         let col_mod = if k < 3 { "coord" } else { "input" };
         a.elems
             .iter()
@@ -253,8 +245,8 @@ fn destructure(
     Ok(())
 }
 
-/// `pub const NAME: [&str; _] = ["a", "b"];`
-fn string_array(file: &syn::File, name: &str) -> Result<Vec<String>, String> {
+/// The array literal of the file's `const name`.
+fn const_array<'f>(file: &'f syn::File, name: &str) -> Result<&'f syn::ExprArray, String> {
     let c = file
         .items
         .iter()
@@ -263,8 +255,16 @@ fn string_array(file: &syn::File, name: &str) -> Result<Vec<String>, String> {
             _ => None,
         })
         .ok_or_else(|| format!("no `const {name}`"))?;
-    let Expr::Array(a) = &*c.expr else { return Err(format!("`{name}` is not an array literal")) };
-    a.elems
+    match &*c.expr {
+        Expr::Array(a) => Ok(a),
+        _ => Err(format!("`{name}` is not an array literal")),
+    }
+}
+
+/// `pub const NAME: [&str; _] = ["a", "b"];`
+fn string_array(file: &syn::File, name: &str) -> Result<Vec<String>, String> {
+    const_array(file, name)?
+        .elems
         .iter()
         .map(|e| match e {
             Expr::Lit(l) => match &l.lit {
