@@ -1,27 +1,54 @@
-//! `cargo xtask gen [--model FILE --out FILE]` and `cargo xtask check`.
+//! `cargo xtask gen [--model FILE --out FILE]`, `cargo xtask check` and
+//! `cargo xtask completions SHELL`, parsed by clap.
 
+use clap::{CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use xtask::{Mode, Outputs, check_targets, generate_one, summary, sync, workspace_root, write_all_or_nothing};
 
-const USAGE: &str = "usage:
-  cargo xtask gen                          regenerate every model_spec/models/*.eom into kernels/src/generated/
-  cargo xtask gen --model FILE --out FILE  generate one model's kernel (and FILE's .equations.md listing)
-  cargo xtask check                        exit 1 naming each generated file that is stale";
+/// Project tasks: generate the kernels from the models, or check that the committed
+/// ones are current.
+#[derive(Debug, Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Task,
+}
+
+#[derive(Debug, Subcommand)]
+enum Task {
+    /// Regenerate every model_spec/models/*.eom into kernels/src/generated/, or one
+    /// model's kernel (and its .equations.md listing beside it) with --model and --out.
+    Gen {
+        /// A model file to generate on its own (with --out).
+        #[arg(long, value_name = "FILE", requires = "out", value_parser = non_empty_path)]
+        model: Option<PathBuf>,
+        /// Where its kernel goes (with --model); never over the model or a file gen did not write.
+        #[arg(long, value_name = "FILE", requires = "model", value_parser = non_empty_path)]
+        out: Option<PathBuf>,
+    },
+    /// Exit 1 naming each generated file that is stale.
+    Check,
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+}
+
+/// A path argument; an empty one (`--out=`) is an error rather than the current directory.
+fn non_empty_path(s: &str) -> Result<PathBuf, String> {
+    if s.is_empty() { Err("needs a non-empty value".into()) } else { Ok(PathBuf::from(s)) }
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        Some("gen") => gen_cmd(&args[1..]),
-        Some("check") if args.len() == 1 => check_cmd(),
-        Some("check") => Err(format!("`check` takes no arguments\n{USAGE}")),
-        Some("-h" | "--help" | "help") => {
-            println!("{USAGE}");
+    let result = match Cli::parse().command {
+        Task::Gen { model: Some(model), out: Some(out) } => gen_user(&model, &out),
+        Task::Gen { .. } => gen_bundled(),
+        Task::Check => check_cmd(),
+        Task::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "cargo-xtask", &mut std::io::stdout());
             Ok(true)
-        }
-        _ => {
-            eprintln!("{USAGE}");
-            return ExitCode::from(2);
         }
     };
     match result {
@@ -50,43 +77,6 @@ fn report_failures(out: &Outputs) -> bool {
         }
     }
     out.failures.is_empty()
-}
-
-/// `--name VALUE` or `--name=VALUE`; a missing value, a repeated option or an unknown
-/// argument is an error (a bare `--model` once regenerated every model and exited 0).
-fn parse_gen_args(args: &[String]) -> Result<(Option<PathBuf>, Option<PathBuf>), String> {
-    let (mut model, mut out) = (None, None);
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let (name, inline) = match a.split_once('=') {
-            Some((n, v)) if n.starts_with("--") => (n, Some(v.to_string())),
-            _ => (a.as_str(), None),
-        };
-        let slot = match name {
-            "--model" => &mut model,
-            "--out" => &mut out,
-            other => return Err(format!("unknown argument `{other}`\n{USAGE}")),
-        };
-        let value = match inline {
-            Some(v) => v,
-            None => it.next().filter(|v| !v.starts_with("--")).cloned().ok_or_else(|| format!("{name} needs a value\n{USAGE}"))?,
-        };
-        if value.is_empty() {
-            return Err(format!("{name} needs a non-empty value\n{USAGE}"));
-        }
-        if slot.replace(PathBuf::from(value)).is_some() {
-            return Err(format!("{name} is given twice\n{USAGE}"));
-        }
-    }
-    Ok((model, out))
-}
-
-fn gen_cmd(args: &[String]) -> Result<bool, String> {
-    match parse_gen_args(args)? {
-        (None, None) => gen_bundled(),
-        (Some(model), Some(out)) => gen_user(&model, &out),
-        _ => Err(format!("--model and --out go together\n{USAGE}")),
-    }
 }
 
 /// One user model: both files written, or neither; never over the model or a file `gen` did not write.

@@ -80,12 +80,15 @@ fn command_line_refuses_what_it_cannot_do_safely() {
         assert!(!o.status.success(), "{args:?} succeeded");
         assert!(err.contains(says), "{args:?}: {err}");
     };
-    fails(&["gen", "--model"], "--model needs a value");
-    fails(&["gen", "--model", "--out", "x.rs"], "--model needs a value");
-    fails(&["gen", "--model", "chain.eom", "--model", "chain.eom", "--out", "k.rs"], "given twice");
-    fails(&["gen", "--model", "chain.eom"], "go together");
-    fails(&["gen", "--modle", "chain.eom"], "unknown argument `--modle`");
-    fails(&["check", "extra"], "takes no arguments");
+    // clap's messages: a missing value, a repeat, a missing partner, a misspelling (with a
+    // suggestion), an extra argument, an empty value.
+    fails(&["gen", "--model"], "a value is required for '--model <FILE>'");
+    fails(&["gen", "--model", "--out", "x.rs"], "a value is required for '--model <FILE>'");
+    fails(&["gen", "--model", "chain.eom", "--model", "chain.eom", "--out", "k.rs"], "cannot be used multiple times");
+    fails(&["gen", "--model", "chain.eom"], "--out <FILE>");
+    fails(&["gen", "--modle", "chain.eom"], "tip: a similar argument exists: '--model'");
+    fails(&["check", "extra"], "unexpected argument 'extra'");
+    fails(&["gen", "--model=", "--out=k.rs"], "needs a non-empty value");
     fails(&["gen", "--model", "chain.eom", "--out", "chain.eom"], "both read and written");
     std::fs::write(d.join("mine.rs"), "fn main() {}").unwrap();
     fails(&["gen", "--model", "chain.eom", "--out", "mine.rs"], "not written by `cargo xtask gen`");
@@ -94,6 +97,11 @@ fn command_line_refuses_what_it_cannot_do_safely() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(is_generated(&std::fs::read_to_string(d.join("k.rs")).unwrap()));
     assert!(is_generated(&std::fs::read_to_string(d.join("k.equations.md")).unwrap()));
+    // Help and version answer with exit 0.
+    for args in [&["--help"][..], &["gen", "--help"], &["check", "-h"], &["--version"], &["completions", "bash"]] {
+        let o = xtask(args, &d);
+        assert!(o.status.success() && !o.stdout.is_empty(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
     // Regenerating over its own output is fine.
     assert!(xtask(&["gen", "--model", "chain.eom", "--out", "k.rs"], &d).status.success());
 }
