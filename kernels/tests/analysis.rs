@@ -231,3 +231,37 @@ fn generic_over_models() {
     assert!(count::<chain::Kernel>(&chain_params()) >= 2);
     assert!(count::<car::Kernel>(&loaded()) >= 13);
 }
+
+/// Inputs on which nalgebra's eigen-solvers would not return, or would return noise, are
+/// named errors before any solver runs: a subnormal mass (which `validate` accepts: it is
+/// finite and M stays positive definite relative to its diagonal), a mass 1e-12 of the
+/// others, and an infinite entry.
+#[test]
+fn hostile_masses_are_named_errors_not_hangs() {
+    let mut p = loaded();
+    p.m_s = 5e-324;
+    assert!(p.validate().is_ok(), "validate accepts it: the guard must be the analysis'");
+    let sys = System::of::<car::Kernel>(&p);
+    for e in [modes::undamped(&sys).map(|_| ()), modes::damped(&sys).map(|_| ()), sys.state_matrix().map(|_| ())] {
+        let e = e.unwrap_err().to_string();
+        assert!(e.contains("M[y_sf, y_sf]") && e.contains("normal"), "{e}");
+    }
+    let t = time::newmark(&sys, 0.01, 3, DVector::zeros(sys.n()), DVector::zeros(sys.n()), |_, _, _| {});
+    assert!(t.is_err());
+    p.m_s = 1e-12;
+    let e = modes::undamped(&System::of::<car::Kernel>(&p)).unwrap_err().to_string();
+    assert!(e.contains("nearly singular"), "{e}");
+    let mut sys = System::of::<car::Kernel>(&loaded());
+    sys.k[(0, 0)] = f64::INFINITY;
+    assert!(modes::damped(&sys).unwrap_err().to_string().contains("K[y_sf, y_sf]"));
+    // The bundled car passes.
+    assert!(System::of::<car::Kernel>(&loaded()).check().is_ok());
+}
+
+/// A time response that overflows is an error, never a history of NaN.
+#[test]
+fn an_overflowing_time_response_is_an_error() {
+    let sys = System::of::<chain::Kernel>(&chain_params());
+    let r = time::newmark(&sys, 0.01, 10, DVector::zeros(2), DVector::zeros(2), |_, u, _| u.fill(1e308));
+    assert!(r.unwrap_err().to_string().contains("not finite"));
+}

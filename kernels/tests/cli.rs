@@ -279,3 +279,30 @@ fn stability_argument_errors_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("belongs in the base set"), "{}", stderr(&o));
 }
+
+/// Inputs found by a hostile user: each is a named error with exit code 2 and nothing on
+/// stdout, never a hang, a NaN or an infinity printed with exit 0.
+#[test]
+fn hostile_analysis_inputs_are_named_errors() {
+    let car = data("loaded_100t.toml");
+    assert!(car.contains("m_s = 4815.10 "), "the bundled file changed; update this test");
+    let subnormal = temp_file("subnormal.toml", &car.replace("m_s = 4815.10 ", "m_s = 5e-324 "));
+    let tiny = temp_file("tiny.toml", &car.replace("m_s = 4815.10 ", "m_s = 1e-12 "));
+    let sub = subnormal.to_str().unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (&["modes", "--params", sub, "--no-plot"], "not a finite, normal number"),
+        (&["stability", "--params", sub, "--no-plot"], "not a finite, normal number"),
+        (&["modes", "--params", tiny.to_str().unwrap(), "--no-plot"], "nearly singular"),
+        (
+            &["study", "--param", "K_cf", "--from", "1e5", "--to", "1e6", "--steps", "2", "--vmax", "1e12", "--no-plot"],
+            "more than 100000 speeds",
+        ),
+        (&["track", "--speed", "1e300", "--no-plot"], "not finite"),
+    ];
+    for (args, says) in cases {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{args:?} printed {}", stdout(&o));
+    }
+}

@@ -74,23 +74,68 @@ impl System {
         self.inputs.iter().position(|c| *c == name).ok_or_else(|| AnalysisError::UnknownName { kind: "input", name: name.into() })
     }
 
-    /// The first-order state matrix A of ẋ = A x, x = (q, q̇), with C and K as given.
+    /// Inputs an eigen-solver can work on: every entry finite and normal (or zero), and M
+    /// symmetric positive definite with a reciprocal condition number λmin/λmax of at least
+    /// [`MIN_MASS_RCOND`]. nalgebra's eigen-solvers do not return on NaN or infinite
+    /// input, and a subnormal mass (5e-324) makes M⁻¹K infinite; a nearly singular M
+    /// (one mass 1e-12 of the others) turns most modes into numerical noise.
+    pub fn check(&self) -> Result<(), AnalysisError> {
+        for (name, a) in [("M", &self.m), ("C", &self.c), ("K", &self.k), ("B0", &self.b0), ("B1", &self.b1)] {
+            for i in 0..a.nrows() {
+                for j in 0..a.ncols() {
+                    let v = a[(i, j)];
+                    if !v.is_finite() || (v != 0.0 && !v.is_normal()) {
+                        let col = if name.starts_with('B') { self.inputs[j] } else { self.coords[j] };
+                        return Err(AnalysisError::BadEntry {
+                            matrix: name,
+                            row: self.coords[i].to_string(),
+                            col: col.to_string(),
+                            value: v,
+                        });
+                    }
+                }
+            }
+        }
+        let eig = self.m.clone().symmetric_eigenvalues();
+        let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &l| (lo.min(l), hi.max(l.abs())));
+        if lo.is_nan() || lo <= 0.0 {
+            return Err(AnalysisError::MassNotPositiveDefinite);
+        }
+        if lo / hi < MIN_MASS_RCOND {
+            return Err(AnalysisError::IllConditionedMass { rcond: lo / hi });
+        }
+        Ok(())
+    }
+
+    /// The first-order state matrix A of ẋ = A x, x = (q, q̇), with C and K as given,
+    /// after [`System::check`]; an overflowing entry of A is an error too.
     pub fn state_matrix(&self) -> Result<DMatrix<f64>, AnalysisError> {
+        self.check()?;
         let n = self.n();
         let minv = self.m.clone().cholesky().ok_or(AnalysisError::MassNotPositiveDefinite)?.inverse();
         let mut a = DMatrix::zeros(2 * n, 2 * n);
         a.view_mut((0, n), (n, n)).fill_with_identity();
         a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &self.k));
         a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &self.c));
+        if a.iter().any(|v| !v.is_finite()) {
+            return Err(AnalysisError::BadArgument("the state matrix M⁻¹K, M⁻¹C overflows for these parameters".into()));
+        }
         Ok(a)
     }
 }
+
+/// Smallest accepted λmin/λmax of M in [`System::check`].
+pub const MIN_MASS_RCOND: f64 = 1e-12;
 
 /// Why an analysis could not be done.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AnalysisError {
     /// M is not symmetric positive definite.
     MassNotPositiveDefinite,
+    /// M is positive definite but so badly conditioned that its modes are noise.
+    IllConditionedMass { rcond: f64 },
+    /// An entry of the matrices is NaN, infinite or subnormal.
+    BadEntry { matrix: &'static str, row: String, col: String, value: f64 },
     /// Z(jω) is singular at this frequency (e.g. a rigid-body mode at ω = 0).
     Singular { frequency_hz: f64 },
     /// A coordinate or input name that the model does not have.
@@ -103,6 +148,13 @@ impl fmt::Display for AnalysisError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             AnalysisError::MassNotPositiveDefinite => write!(f, "the mass matrix is not positive definite"),
+            AnalysisError::IllConditionedMass { rcond } => write!(
+                f,
+                "the mass matrix is nearly singular (λmin/λmax = {rcond:.3e} < {MIN_MASS_RCOND:e}): check for a mass or inertia that is tiny next to the others"
+            ),
+            AnalysisError::BadEntry { matrix, row, col, value } => {
+                write!(f, "{matrix}[{row}, {col}] = {value:e} is not a finite, normal number: check the parameters that enter it")
+            }
             AnalysisError::Singular { frequency_hz } => write!(f, "Z(jω) is singular at {frequency_hz} Hz"),
             AnalysisError::UnknownName { kind, name } => write!(f, "unknown {kind} `{name}`"),
             AnalysisError::BadArgument(s) => write!(f, "{s}"),

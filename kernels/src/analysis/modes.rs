@@ -107,6 +107,7 @@ fn freight_car_name(sys: &System, x: &DVector<Complex<f64>>, s: &[f64]) -> Strin
 
 /// Undamped modes, lowest first.
 pub fn undamped(sys: &System) -> Result<Vec<UndampedMode>, AnalysisError> {
+    sys.check()?;
     let chol = sys.m.clone().cholesky().ok_or(AnalysisError::MassNotPositiveDefinite)?;
     let l = chol.l();
     let linv = l.clone().try_inverse().ok_or(AnalysisError::MassNotPositiveDefinite)?;

@@ -42,6 +42,27 @@ pub struct CriticalSpeed {
     pub label: ModeLabel,
 }
 
+/// Most speeds one scan evaluates (each is an eigenvalue problem): a bound on the time
+/// any range can take.
+pub const MAX_SCAN_STEPS: usize = 100_000;
+
+/// The speed step of [`study`]'s scans, m/s.
+pub const STUDY_STEP: f64 = 0.5;
+
+/// A scan range that [`critical_speed`] accepts: 0 < v_min < v_max, finite, a positive
+/// step, and at most [`MAX_SCAN_STEPS`] speeds.
+pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError> {
+    if !(v_min > 0.0 && v_max > v_min && v_max.is_finite() && step > 0.0) {
+        return Err(AnalysisError::BadArgument(format!("need 0 < vmin < vmax and a positive step (got {v_min}, {v_max}, {step})")));
+    }
+    if (v_max - v_min) / step > MAX_SCAN_STEPS as f64 {
+        return Err(AnalysisError::BadArgument(format!(
+            "a scan from {v_min} to {v_max} m/s in steps of {step} m/s has more than {MAX_SCAN_STEPS} speeds: narrow the range or take larger steps"
+        )));
+    }
+    Ok(())
+}
+
 /// Scans `v_min..=v_max` in steps of `step`, then bisects to `tol` m/s.
 /// `None` when the model is stable over the whole range; `v_min` itself when it is
 /// already unstable there.
@@ -52,10 +73,9 @@ pub fn critical_speed<M: Model>(
     step: f64,
     tol: f64,
 ) -> Result<Option<CriticalSpeed>, AnalysisError> {
-    if !(v_min > 0.0 && v_max > v_min && step > 0.0 && tol > 0.0) {
-        return Err(AnalysisError::BadArgument(format!(
-            "need 0 < vmin < vmax and positive step and tolerance (got {v_min}, {v_max}, {step}, {tol})"
-        )));
+    check_scan(v_min, v_max, step)?;
+    if tol.is_nan() || tol <= 0.0 {
+        return Err(AnalysisError::BadArgument(format!("need a positive tolerance, got {tol}")));
     }
     if growth::<M>(p, v_min)? > 0.0 {
         return onset::<M>(p, v_min);
@@ -126,7 +146,7 @@ where
                     if i >= sets.len() {
                         break;
                     }
-                    let r = critical_speed::<M>(&sets[i], v_min, v_max, 0.5, 0.05);
+                    let r = critical_speed::<M>(&sets[i], v_min, v_max, STUDY_STEP, 0.05);
                     if let Ok(mut slot) = slots[i].lock() {
                         *slot = Some(r);
                     }

@@ -30,6 +30,7 @@ pub fn newmark(
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
     }
+    sys.check()?;
     let (n, nu) = (sys.n(), sys.nu());
     let (beta, gamma) = (0.25, 0.5);
     let eff: DMatrix<f64> = &sys.m + &sys.c * (gamma * dt) + &sys.k * (beta * dt * dt);
@@ -52,6 +53,12 @@ pub fn newmark(
         let a1 = lu.solve(&(f - &sys.c * &v_pred - &sys.k * &q_pred)).ok_or(AnalysisError::Singular { frequency_hz: 0.0 })?;
         q = q_pred + &a1 * (beta * dt * dt);
         v = v_pred + &a1 * (gamma * dt);
+        if q.iter().chain(v.iter()).any(|x| !x.is_finite()) {
+            // Never a history of NaN: an input or a state that overflowed is named.
+            return Err(AnalysisError::BadArgument(format!(
+                "the time response is not finite at t = {t} s (an input or a state overflowed)"
+            )));
+        }
         a = a1;
         debug_assert_eq!(q.len(), n);
         hist.t.push(t);

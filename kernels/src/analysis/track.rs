@@ -332,6 +332,11 @@ pub fn random_response(
             let area: f64 = frequencies_hz.windows(2).zip(s.windows(2)).map(|(f, p)| 0.5 * (p[0] + p[1]) * (f[1] - f[0])).sum();
             area.sqrt()
         })
-        .collect();
+        .collect::<Vec<f64>>();
+    if psd.iter().flatten().chain(&rms).any(|x| !x.is_finite()) {
+        return Err(AnalysisError::BadArgument(format!(
+            "the response at {speed:e} m/s is not finite (the track spectrum or the response overflowed): choose a physical speed"
+        )));
+    }
     Ok(RandomResponse { frequencies_hz: frequencies_hz.to_vec(), psd, rms })
 }

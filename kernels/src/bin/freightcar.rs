@@ -163,6 +163,14 @@ fn main() -> ExitCode {
         }?;
         Ok(out)
     });
+    // The last line of defence: a result with NaN or infinity is never printed with exit 0.
+    let result =
+        result.and_then(|text| match text.split(|c: char| c.is_whitespace() || ",;:[]{}()\"".contains(c)).find(|w| is_non_finite(w)) {
+            Some(w) => {
+                Err(Fail(format!("the result holds `{w}`: an input overflowed or is outside the model's range; nothing was printed")))
+            }
+            None => Ok(text),
+        });
     match result {
         Ok(text) => {
             // A closed pipe (e.g. `| head`) is not an error of ours.
@@ -174,6 +182,11 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// `NaN`, `inf`, `-inf`, `infinity` as a number token.
+fn is_non_finite(word: &str) -> bool {
+    word.parse::<f64>().is_ok_and(|x| !x.is_finite())
 }
 
 /// The bundled car chosen by `--car` (loaded or empty): its set and its creep set.
@@ -790,6 +803,7 @@ fn study_cmd(args: &mut Args) -> Res<String> {
     if !(x0.is_finite() && x1.is_finite() && x1 != x0) {
         return Err(Fail("--from and --to are required and must differ".into()));
     }
+    stability::check_scan(v0, v1, stability::STUDY_STEP)?;
     let values = linear_sweep(x0.min(x1), x0.max(x1), steps)?;
     // Every set is validated before any work starts: a bad value is a named error, not a gap.
     let sets: Vec<creep::Params> = values
