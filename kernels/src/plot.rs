@@ -121,18 +121,58 @@ where
 /// Writes `<prefix>.svg` and `<prefix>.png`; returns both paths.
 pub fn lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
     register_font()?;
-    let svg = prefix.with_extension("svg");
-    let png = prefix.with_extension("png");
-    draw(&SVGBackend::new(&svg, SIZE).into_drawing_area(), chart, x, series).map_err(|e| format!("{}: {e}", svg.display()))?;
-    draw(&BitMapBackend::new(&png, SIZE).into_drawing_area(), chart, x, series).map_err(|e| format!("{}: {e}", png.display()))?;
-    Ok([svg, png])
+    write_pair(
+        prefix,
+        |svg| draw(&SVGBackend::new(svg, SIZE).into_drawing_area(), chart, x, series),
+        |png| draw(&BitMapBackend::new(png, SIZE).into_drawing_area(), chart, x, series),
+    )
+}
+
+/// `<prefix>.svg` and `<prefix>.png` (the extension appended, so `run.v2` gives
+/// `run.v2.svg`), both written or neither: each is drawn into a temporary file beside
+/// it and the two are renamed into place only when both are drawn. A directory created
+/// for them is removed again when drawing fails.
+fn write_pair(
+    prefix: &Path,
+    svg: impl FnOnce(&Path) -> Result<(), String>,
+    png: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<[PathBuf; 2], String> {
+    let with = |ext: &str| PathBuf::from(format!("{}.{ext}", prefix.display()));
+    let (svg_path, png_path) = (with("svg"), with("png"));
+    let dir = svg_path.parent().filter(|d| !d.as_os_str().is_empty()).map(Path::to_path_buf);
+    let created = match &dir {
+        Some(d) if !d.exists() => {
+            std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+            true
+        }
+        _ => false,
+    };
+    // The temporary names keep the extension: the bitmap encoder picks its format from it.
+    let temp = |p: &Path, ext: &str| {
+        let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        p.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()))
+    };
+    let (svg_tmp, png_tmp) = (temp(&svg_path, "svg"), temp(&png_path, "png"));
+    let drawn = svg(&svg_tmp)
+        .map_err(|e| format!("{}: {e}", svg_path.display()))
+        .and_then(|()| png(&png_tmp).map_err(|e| format!("{}: {e}", png_path.display())))
+        .and_then(|()| std::fs::rename(&svg_tmp, &svg_path).map_err(|e| format!("{}: {e}", svg_path.display())))
+        .and_then(|()| std::fs::rename(&png_tmp, &png_path).map_err(|e| format!("{}: {e}", png_path.display())));
+    if let Err(e) = drawn {
+        for p in [&svg_tmp, &png_tmp] {
+            let _ = std::fs::remove_file(p);
+        }
+        if created && let Some(d) = &dir {
+            let _ = std::fs::remove_dir(d);
+        }
+        return Err(e);
+    }
+    Ok([svg_path, png_path])
 }
 
 /// A Bode plot: magnitude (upper panel, log) and phase in degrees (lower panel), log frequency.
 pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], phase: &[Series]) -> Result<[PathBuf; 2], String> {
     register_font()?;
-    let svg = prefix.with_extension("svg");
-    let png = prefix.with_extension("png");
     fn both<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
         title: &str,
@@ -149,16 +189,16 @@ pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], p
         draw(&bottom, &Chart { title: "phase", x_label: "frequency (Hz)", y_label: "phase (deg)", log_x: true, log_y: false }, f, phase)?;
         root.present().map_err(|e| e.to_string())
     }
-    both(SVGBackend::new(&svg, SIZE).into_drawing_area(), title, unit, f, mag, phase).map_err(|e| format!("{}: {e}", svg.display()))?;
-    both(BitMapBackend::new(&png, SIZE).into_drawing_area(), title, unit, f, mag, phase).map_err(|e| format!("{}: {e}", png.display()))?;
-    Ok([svg, png])
+    write_pair(
+        prefix,
+        |svg| both(SVGBackend::new(svg, SIZE).into_drawing_area(), title, unit, f, mag, phase),
+        |png| both(BitMapBackend::new(png, SIZE).into_drawing_area(), title, unit, f, mag, phase),
+    )
 }
 
 /// A scatter chart of `(x, y)` point groups, one colour and legend entry per group.
 pub fn scatter(prefix: &Path, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)]) -> Result<[PathBuf; 2], String> {
     register_font()?;
-    let svg = prefix.with_extension("svg");
-    let png = prefix.with_extension("png");
     fn one<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)]) -> Result<(), String>
     where
         DB::ErrorType: 'static,
@@ -190,7 +230,9 @@ pub fn scatter(prefix: &Path, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)
             .map_err(e)?;
         root.present().map_err(e)
     }
-    one(SVGBackend::new(&svg, SIZE).into_drawing_area(), chart, groups).map_err(|e| format!("{}: {e}", svg.display()))?;
-    one(BitMapBackend::new(&png, SIZE).into_drawing_area(), chart, groups).map_err(|e| format!("{}: {e}", png.display()))?;
-    Ok([svg, png])
+    write_pair(
+        prefix,
+        |svg| one(SVGBackend::new(svg, SIZE).into_drawing_area(), chart, groups),
+        |png| one(BitMapBackend::new(png, SIZE).into_drawing_area(), chart, groups),
+    )
 }

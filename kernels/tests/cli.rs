@@ -289,9 +289,10 @@ fn hostile_analysis_inputs_are_named_errors() {
     let subnormal = temp_file("subnormal.toml", &car.replace("m_s = 4815.10 ", "m_s = 5e-324 "));
     let tiny = temp_file("tiny.toml", &car.replace("m_s = 4815.10 ", "m_s = 1e-12 "));
     let sub = subnormal.to_str().unwrap();
+    let creep = format!("{}/data/creep_loaded_100t.toml", env!("CARGO_MANIFEST_DIR"));
     let cases: [(&[&str], &str); 5] = [
         (&["modes", "--params", sub, "--no-plot"], "not a finite, normal number"),
-        (&["stability", "--params", sub, "--no-plot"], "not a finite, normal number"),
+        (&["stability", "--params", sub, "--creep", &creep, "--no-plot"], "not a finite, normal number"),
         (&["modes", "--params", tiny.to_str().unwrap(), "--no-plot"], "nearly singular"),
         (
             &["study", "--param", "K_cf", "--from", "1e5", "--to", "1e6", "--steps", "2", "--vmax", "1e12", "--no-plot"],
@@ -305,4 +306,42 @@ fn hostile_analysis_inputs_are_named_errors() {
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
         assert!(o.stdout.is_empty(), "{args:?} printed {}", stdout(&o));
     }
+}
+
+/// Arguments that ran and should not have: a study of the speed itself, an empty list, a
+/// car set of the user's own silently given the bundled car's creep set.
+#[test]
+fn study_and_stability_refuse_ambiguous_arguments() {
+    let empty = temp_file("empty_car.toml", &data("empty_100t.toml"));
+    let cases: [(&[&str], &str); 3] = [
+        (&["study", "--param", "V", "--from", "10", "--to", "20", "--no-plot"], "the speed is what the study scans"),
+        (&["study", "--param", ",", "--from", "1", "--to", "2", "--no-plot"], "at least one parameter"),
+        (&["stability", "--params", empty.to_str().unwrap(), "--no-plot"], "needs its creep set"),
+    ];
+    for (args, says) in cases {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    }
+}
+
+/// `--plot DIR/run.v2` writes `run.v2.svg` and `run.v2.png` (the extension appended), and a
+/// command that fails leaves no directory behind.
+#[test]
+fn plots_keep_their_prefix_and_failures_leave_nothing() {
+    let dir = std::env::temp_dir().join(format!("freightcar-plots-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let prefix = dir.join("run.v2");
+    let o = run(&["frf", "--plot", prefix.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for ext in ["svg", "png"] {
+        assert!(dir.join(format!("run.v2.{ext}")).is_file(), "run.v2.{ext}");
+    }
+    let names: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names.len(), 2, "no temporary file is left: {names:?}");
+    let failed = dir.join("never");
+    let o = run(&["frf", "--input", "nosuch", "--plot", failed.join("x").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!failed.exists(), "a failed command left {}", failed.display());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -218,8 +218,16 @@ fn creep_params(args: &mut Args) -> Res<(String, creep::Params)> {
         Some(path) => (read(&path)?, path),
         None => (text.to_string(), format!("bundled {name}")),
     };
+    let given_car = base.1 != format!("bundled {name}");
     let extra = match args.str("--creep") {
         Some(path) => (read(&path)?, path),
+        // A car set of the user's own with the bundled car's creep set would mix two cars silently.
+        None if given_car => {
+            return Err(Fail(format!(
+                "--params {} needs its creep set: give --creep FILE (the bundled ones are kernels/data/creep_loaded_100t.toml and creep_empty_100t.toml)",
+                base.1
+            )));
+        }
         None => (creep_text.to_string(), format!("bundled creep_{name}")),
     };
     paramfile::parse_layered::<Kernel, creep::Kernel>((&base.0, &base.1), (&extra.0, &extra.1))
@@ -231,11 +239,8 @@ fn plot_prefix(args: &mut Args, cmd: &str) -> Res<Option<PathBuf>> {
     if args.flag("--no-plot") {
         return Ok(None);
     }
-    let prefix = PathBuf::from(args.str("--plot").unwrap_or_else(|| format!("freightcar-plots/{cmd}")));
-    if let Some(dir) = prefix.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Fail(format!("cannot create {}: {e}", dir.display())))?;
-    }
-    Ok(Some(prefix))
+    // The directory is made when the plots are written (and removed again if they fail).
+    Ok(Some(PathBuf::from(args.str("--plot").unwrap_or_else(|| format!("freightcar-plots/{cmd}")))))
 }
 
 fn wrote(paths: Result<[PathBuf; 2], String>) -> Res<()> {
@@ -797,8 +802,14 @@ fn study_cmd(args: &mut Args) -> Res<String> {
     let (v0, v1) = (args.num("--vmin", 1.0)?, args.num("--vmax", 60.0)?);
     let plot_to = plot_prefix(args, "study")?;
     args.finish()?;
+    if names.is_empty() {
+        return Err(Fail("--param needs at least one parameter name".into()));
+    }
     if let Some(bad) = names.iter().find(|n| p.get(n).is_none()) {
         return Err(Fail(format!("unknown parameter `{bad}` of {}", creep::MODEL)));
+    }
+    if names.contains(&"V") {
+        return Err(Fail("--param V: the speed is what the study scans (--vmin, --vmax); choose a design parameter".into()));
     }
     if !(x0.is_finite() && x1.is_finite() && x1 != x0) {
         return Err(Fail("--from and --to are required and must differ".into()));
