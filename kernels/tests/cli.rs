@@ -15,6 +15,12 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// An error of the tool (`freightcar: error: …`) or of its argument parser (clap's
+/// `error: …`, coloured on a terminal).
+fn is_error(stderr: &str) -> bool {
+    stderr.starts_with("freightcar: error:") || stderr.starts_with("error:")
+}
+
 fn data(name: &str) -> String {
     std::fs::read_to_string(format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
@@ -110,7 +116,8 @@ fn argument_errors_exit_2() {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(o.stdout.is_empty());
-        assert!(stderr(&o).starts_with("freightcar: error:"), "{}", stderr(&o));
+        // No command at all: the usage, on stderr.
+        assert!(is_error(&stderr(&o)) || (args.is_empty() && stderr(&o).contains("Usage: freightcar")), "{}", stderr(&o));
     }
 }
 
@@ -196,7 +203,7 @@ fn analysis_argument_errors_exit_2() {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(o.stdout.is_empty(), "{args:?}");
-        assert!(stderr(&o).starts_with("freightcar: error:"), "{args:?}: {}", stderr(&o));
+        assert!(is_error(&stderr(&o)), "{args:?}: {}", stderr(&o));
     }
 }
 
@@ -344,4 +351,39 @@ fn plots_keep_their_prefix_and_failures_leave_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!failed.exists(), "a failed command left {}", failed.display());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// clap: every command answers --help and -h with exit 0, --version works, `--opt=value`
+/// is accepted, a repeated option and a misspelt one are named as such.
+#[test]
+fn every_command_answers_help_and_names_argument_mistakes() {
+    for cmd in ["matrices", "modes", "frf", "track", "speed-sweep", "time", "stability", "study", "completions"] {
+        for flag in ["--help", "-h"] {
+            let o = run(&[cmd, flag]);
+            assert!(o.status.success() && stdout(&o).contains("Usage: freightcar"), "{cmd} {flag}: {}", stderr(&o));
+        }
+    }
+    assert!(run(&["--version"]).status.success());
+    let o = run(&["matrices", "--format=json"]);
+    assert!(o.status.success() && stdout(&o).starts_with('{'), "{}", stderr(&o));
+    let o = run(&["modes", "--format", "json", "--format", "table"]);
+    assert!(o.status.code() == Some(2) && stderr(&o).contains("cannot be used multiple times"), "{}", stderr(&o));
+    let o = run(&["frf", "--poitns", "10"]);
+    assert!(o.status.code() == Some(2) && stderr(&o).contains("'--points'"), "{}", stderr(&o));
+}
+
+/// `freightcar frf … | head -1`: the closed pipe ends the tool quietly (the output, some
+/// MB, is far more than a pipe buffers).
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_freightcar"))
+        .args(["frf", "--points", "20000", "--no-plot"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 2 bad arguments or a bad parameter set (a named error on
 //! stderr, nothing on stdout).
 
+use clap::{CommandFactory, Parser, Subcommand};
 use kernels::analysis::frf::{FrfWorkspace, linear_sweep, log_sweep};
 use kernels::analysis::stability;
 use kernels::analysis::time::{self, DippedJoint};
@@ -16,33 +17,254 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-const USAGE: &str = "usage: freightcar COMMAND [OPTIONS]
+/// The 13-DOF freight car of the FRA report (Vol. V): matrices, modes, frequency and
+/// track responses, time response, hunting stability and design studies.
+#[derive(Debug, Parser)]
+#[command(name = "freightcar", version, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-commands:
-  matrices     M, C, K (13×13), B0, B1 (13×24) in NOMENCLATURE order      [--format json|text]
-  modes        undamped and damped modes, labelled by dominant coordinates [--format table|json]
-  frf          frequency response H(jω) = Z⁻¹B for input→coordinate pairs, Bode plot
-               [--input z1[,F9f…]] [--output z_f[,theta_f…]] [--from 0.1] [--to 30] [--points 400]
-               [--scale log|linear] [--format csv|json]
-  track        response PSDs and RMS to an FRA track class at speed
-               [--class 1..6 (4)] [--speed m/s (20)] [--from 0.2] [--to 30] [--points 400] [--format table|csv|json]
-  speed-sweep  staggered 39-ft rail joints versus speed: the rock-and-roll band
-               [--from 2] [--to 30] [--steps 141] [--depth 0.010] [--dip 2.0] [--rail 11.887] [--format table|csv|json]
-  time         time response to one dipped joint on both rails (Newmark average acceleration)
-               [--speed 10] [--depth 0.010] [--length 2.0] [--duration 6] [--dt 0.002] [--format csv]
-  stability    hunting: eigenvalues versus speed with creep forces, the critical speed, root locus
-               [--vmin 1] [--vmax 60] [--step 0.5] [--format table|json]
-  study        critical speed versus one parameter, in parallel on all cores
-               --param NAME[,NAME…] --from X --to Y [--steps 21] [--vmin 1] [--vmax 60] [--format table|csv]
-               (several names move together, e.g. --param K_cf,K_ca)
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// M, C, K (13×13), B0, B1 (13×24) in NOMENCLATURE order.
+    Matrices {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Output format.
+        #[arg(long, default_value = "json", value_parser = ["json", "text"])]
+        format: String,
+        /// Accepted for uniform scripts: matrices writes no plot.
+        #[arg(long)]
+        no_plot: bool,
+    },
+    /// Undamped and damped modes, labelled by their dominant coordinates.
+    Modes {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Output format.
+        #[arg(long, default_value = "table", value_parser = ["table", "json"])]
+        format: String,
+        /// Accepted for uniform scripts: modes writes no plot.
+        #[arg(long)]
+        no_plot: bool,
+    },
+    /// Frequency response H(jω) = Z⁻¹B for input→coordinate pairs, with a Bode plot.
+    Frf {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Inputs (comma-separated names of INPUTS).
+        #[arg(long, value_delimiter = ',', default_value = "z1")]
+        input: Vec<String>,
+        /// Outputs (comma-separated coordinate names).
+        #[arg(long, value_delimiter = ',', default_value = "z_f,theta_f")]
+        output: Vec<String>,
+        /// Lowest frequency, Hz.
+        #[arg(long, default_value_t = 0.1, value_parser = finite, allow_negative_numbers = true)]
+        from: f64,
+        /// Highest frequency, Hz.
+        #[arg(long, default_value_t = 30.0, value_parser = finite, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of frequencies.
+        #[arg(long, default_value_t = 400, value_parser = count)]
+        points: usize,
+        /// Frequency spacing.
+        #[arg(long, default_value = "log", value_parser = ["log", "linear"])]
+        scale: String,
+        /// Output format.
+        #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
+        format: String,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
+    /// Response PSDs and RMS to an FRA track class at a speed.
+    Track {
+        #[command(flatten)]
+        car: CarArgs,
+        /// FRA track class, 1 to 6.
+        #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u8).range(1..=6))]
+        class: u8,
+        /// Speed, m/s.
+        #[arg(long, default_value_t = 20.0, value_parser = finite, allow_negative_numbers = true)]
+        speed: f64,
+        /// Lowest frequency, Hz.
+        #[arg(long, default_value_t = 0.2, value_parser = finite, allow_negative_numbers = true)]
+        from: f64,
+        /// Highest frequency, Hz.
+        #[arg(long, default_value_t = 30.0, value_parser = finite, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of frequencies.
+        #[arg(long, default_value_t = 400, value_parser = count)]
+        points: usize,
+        /// Output format.
+        #[arg(long, default_value = "table", value_parser = ["table", "csv", "json"])]
+        format: String,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
+    /// Staggered 39-ft rail joints versus speed: the rock-and-roll band.
+    SpeedSweep {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Lowest speed, m/s.
+        #[arg(long, default_value_t = 2.0, value_parser = finite, allow_negative_numbers = true)]
+        from: f64,
+        /// Highest speed, m/s.
+        #[arg(long, default_value_t = 30.0, value_parser = finite, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of speeds.
+        #[arg(long, default_value_t = 141, value_parser = count)]
+        steps: usize,
+        /// Joint dip depth, m (default: the staggered 39-ft rail's).
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        depth: Option<f64>,
+        /// Dip length, m.
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        dip: Option<f64>,
+        /// Rail length, m.
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        rail: Option<f64>,
+        /// Output format.
+        #[arg(long, default_value = "table", value_parser = ["table", "csv", "json"])]
+        format: String,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
+    /// Time response to one dipped joint on both rails (Newmark average acceleration).
+    Time {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Speed, m/s.
+        #[arg(long, default_value_t = 10.0, value_parser = finite, allow_negative_numbers = true)]
+        speed: f64,
+        /// Dip depth, m.
+        #[arg(long, default_value_t = 0.010, value_parser = finite, allow_negative_numbers = true)]
+        depth: f64,
+        /// Dip length, m.
+        #[arg(long, default_value_t = 2.0, value_parser = finite, allow_negative_numbers = true)]
+        length: f64,
+        /// Duration, s.
+        #[arg(long, default_value_t = 6.0, value_parser = finite, allow_negative_numbers = true)]
+        duration: f64,
+        /// Time step, s.
+        #[arg(long, default_value_t = 0.002, value_parser = finite, allow_negative_numbers = true)]
+        dt: f64,
+        /// Output format.
+        #[arg(long, default_value = "csv", value_parser = ["csv"])]
+        format: String,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
+    /// Hunting: eigenvalues versus speed with creep forces, the critical speed, root locus.
+    Stability {
+        #[command(flatten)]
+        car: CarArgs,
+        #[command(flatten)]
+        creep: CreepArgs,
+        /// Lowest speed, m/s.
+        #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
+        vmin: f64,
+        /// Highest speed, m/s.
+        #[arg(long, default_value_t = 60.0, value_parser = finite, allow_negative_numbers = true)]
+        vmax: f64,
+        /// Speed step of the scan, m/s.
+        #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
+        step: f64,
+        /// Output format.
+        #[arg(long, default_value = "table", value_parser = ["table", "json"])]
+        format: String,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
+    /// Critical speed versus one parameter (several names move together, e.g.
+    /// --param K_cf,K_ca), in parallel on all cores.
+    Study {
+        #[command(flatten)]
+        car: CarArgs,
+        #[command(flatten)]
+        creep: CreepArgs,
+        /// The parameter(s) to vary, comma-separated.
+        #[arg(long, value_delimiter = ',', required = true)]
+        param: Vec<String>,
+        /// First value.
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        from: f64,
+        /// Last value.
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+        to: f64,
+        /// Number of values.
+        #[arg(long, default_value_t = 21, value_parser = count)]
+        steps: usize,
+        /// Lowest speed, m/s.
+        #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
+        vmin: f64,
+        /// Highest speed, m/s.
+        #[arg(long, default_value_t = 60.0, value_parser = finite, allow_negative_numbers = true)]
+        vmax: f64,
+        /// Output format.
+        #[arg(long, default_value = "table", value_parser = ["table", "csv"])]
+        format: String,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
+    /// Print a shell completion script.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+}
 
-common options:
-  --car loaded|empty  the bundled car (default loaded): kernels/data/{loaded,empty}_100t.toml
-  --params FILE   a TOML parameter set instead of the bundled car's
-  --creep FILE    (stability, study) creep parameters layered on the car's set
-                  (default: kernels/data/creep_{loaded,empty}_100t.toml)
-  --plot PREFIX   where plots go, as PREFIX.svg and PREFIX.png (default: freightcar-plots/COMMAND)
-  --no-plot       write no plot";
+/// Which car's parameters.
+#[derive(Debug, Clone, clap::Args)]
+struct CarArgs {
+    /// The bundled car: kernels/data/{loaded,empty}_100t.toml.
+    #[arg(long, default_value = "loaded", value_parser = ["loaded", "empty"])]
+    car: String,
+    /// A TOML parameter set instead of the bundled car's.
+    #[arg(long, value_name = "FILE")]
+    params: Option<String>,
+}
+
+/// The creep set layered on the car's (stability, study).
+#[derive(Debug, Clone, clap::Args)]
+struct CreepArgs {
+    /// Creep parameters (default: kernels/data/creep_{loaded,empty}_100t.toml; required with --params).
+    #[arg(long, value_name = "FILE")]
+    creep: Option<String>,
+}
+
+/// Where plots go.
+#[derive(Debug, Clone, clap::Args)]
+struct PlotArgs {
+    /// Plots as PREFIX.svg and PREFIX.png (default: freightcar-plots/COMMAND).
+    #[arg(long, value_name = "PREFIX", conflicts_with = "no_plot")]
+    plot: Option<PathBuf>,
+    /// Write no plot.
+    #[arg(long)]
+    no_plot: bool,
+}
+
+impl PlotArgs {
+    /// The prefix, unless --no-plot; the directory is made when the plots are written
+    /// (and removed again if they fail).
+    fn prefix(&self, cmd: &str) -> Option<PathBuf> {
+        (!self.no_plot).then(|| self.plot.clone().unwrap_or_else(|| PathBuf::from(format!("freightcar-plots/{cmd}"))))
+    }
+}
+
+/// A finite number.
+fn finite(s: &str) -> Result<f64, String> {
+    s.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("needs a finite number, got `{s}`"))
+}
+
+/// A whole number from 2 to 1,000,000.
+fn count(s: &str) -> Result<usize, String> {
+    s.parse::<usize>()
+        .ok()
+        .filter(|n| (2..=1_000_000).contains(n))
+        .ok_or_else(|| format!("needs a whole number from 2 to 1000000, got `{s}`"))
+}
 
 /// A user error: printed as `freightcar: error: …`, exit code 2.
 struct Fail(String);
@@ -55,114 +277,33 @@ impl From<AnalysisError> for Fail {
 
 type Res<T> = Result<T, Fail>;
 
-/// `--key value` options and `--flag`s, each used at most once, every one checked.
-struct Args {
-    pairs: Vec<(String, Option<String>)>,
-    used: Vec<bool>,
-}
-
-const FLAGS: &[&str] = &["--no-plot"];
-
-impl Args {
-    fn parse(raw: &[String]) -> Res<Args> {
-        let mut pairs = Vec::new();
-        let mut it = raw.iter();
-        while let Some(a) = it.next() {
-            if !a.starts_with("--") {
-                return Err(Fail(format!("unexpected argument `{a}`")));
-            }
-            if FLAGS.contains(&a.as_str()) {
-                pairs.push((a.clone(), None));
-            } else {
-                let v = it.next().ok_or_else(|| Fail(format!("{a} needs a value")))?;
-                pairs.push((a.clone(), Some(v.clone())));
-            }
-        }
-        let used = vec![false; pairs.len()];
-        Ok(Args { pairs, used })
-    }
-
-    fn str(&mut self, key: &str) -> Option<String> {
-        let i = self.pairs.iter().position(|(k, _)| k == key)?;
-        self.used[i] = true;
-        self.pairs[i].1.clone()
-    }
-
-    fn flag(&mut self, key: &str) -> bool {
-        match self.pairs.iter().position(|(k, _)| k == key) {
-            Some(i) => {
-                self.used[i] = true;
-                true
-            }
-            None => false,
-        }
-    }
-
-    fn num(&mut self, key: &str, default: f64) -> Res<f64> {
-        match self.str(key) {
-            None => Ok(default),
-            Some(v) => {
-                v.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| Fail(format!("{key} needs a finite number, got `{v}`")))
-            }
-        }
-    }
-
-    fn count(&mut self, key: &str, default: usize) -> Res<usize> {
-        match self.str(key) {
-            None => Ok(default),
-            Some(v) => v
-                .parse::<usize>()
-                .ok()
-                .filter(|n| *n >= 2 && *n <= 1_000_000)
-                .ok_or_else(|| Fail(format!("{key} needs a whole number from 2 to 1000000, got `{v}`"))),
-        }
-    }
-
-    fn list(&mut self, key: &str, default: &[&str]) -> Vec<String> {
-        match self.str(key) {
-            None => default.iter().map(|s| s.to_string()).collect(),
-            Some(v) => v.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
-        }
-    }
-
-    fn format(&mut self, allowed: &[&str]) -> Res<String> {
-        let f = self.str("--format").unwrap_or_else(|| allowed[0].to_string());
-        if allowed.contains(&f.as_str()) { Ok(f) } else { Err(Fail(format!("unknown format `{f}` (one of {})", allowed.join(", ")))) }
-    }
-
-    /// Every option given must have been read by the command.
-    fn finish(&self) -> Res<()> {
-        match self.pairs.iter().zip(&self.used).find(|(_, u)| !**u) {
-            Some(((k, _), _)) => Err(Fail(format!("unknown option `{k}` for this command"))),
-            None => Ok(()),
-        }
-    }
-}
-
 fn main() -> ExitCode {
-    let raw: Vec<String> = std::env::args().skip(1).collect();
-    let Some(cmd) = raw.first().cloned() else {
-        eprintln!("freightcar: error: no command given\n{USAGE}");
-        return ExitCode::from(2);
+    let result = match Cli::parse().command {
+        Command::Matrices { car, format, no_plot: _ } => matrices(&car, &format),
+        Command::Modes { car, format, no_plot: _ } => modes_cmd(&car, &format),
+        Command::Frf { car, input, output, from, to, points, scale, format, plot } => {
+            frf_cmd(&car, (&input, &output), (from, to, points, &scale), &format, plot.prefix("frf"))
+        }
+        Command::Track { car, class, speed, from, to, points, format, plot } => {
+            track_cmd(&car, (class, speed), (from, to, points), &format, plot.prefix("track"))
+        }
+        Command::SpeedSweep { car, from, to, steps, depth, dip, rail, format, plot } => {
+            speed_sweep_cmd(&car, (from, to, steps), (depth, dip, rail), &format, plot.prefix("speed-sweep"))
+        }
+        Command::Time { car, speed, depth, length, duration, dt, format: _, plot } => {
+            time_cmd(&car, (speed, depth, length), (duration, dt), plot.prefix("time"))
+        }
+        Command::Stability { car, creep, vmin, vmax, step, format, plot } => {
+            stability_cmd(&car, &creep, (vmin, vmax, step), &format, plot.prefix("stability"))
+        }
+        Command::Study { car, creep, param, from, to, steps, vmin, vmax, format, plot } => {
+            study_cmd(&car, &creep, &param, (from, to, steps, vmin, vmax), &format, plot.prefix("study"))
+        }
+        Command::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "freightcar", &mut std::io::stdout());
+            return ExitCode::SUCCESS;
+        }
     };
-    if matches!(cmd.as_str(), "-h" | "--help" | "help") {
-        println!("{USAGE}");
-        return ExitCode::SUCCESS;
-    }
-    let result = Args::parse(&raw[1..]).and_then(|mut args| {
-        let out = match cmd.as_str() {
-            "matrices" => matrices(&mut args),
-            "modes" => modes_cmd(&mut args),
-            "frf" => frf_cmd(&mut args),
-            "track" => track_cmd(&mut args),
-            "speed-sweep" => speed_sweep_cmd(&mut args),
-            "time" => time_cmd(&mut args),
-            "stability" => stability_cmd(&mut args),
-            "study" => study_cmd(&mut args),
-            other => return Err(Fail(format!("unknown command `{other}`\n{USAGE}"))),
-        }?;
-        Ok(out)
-    });
     // The last line of defence: a result with NaN or infinity is never printed with exit 0.
     let result =
         result.and_then(|text| match text.split(|c: char| c.is_whitespace() || ",;:[]{}()\"".contains(c)).find(|w| is_non_finite(w)) {
@@ -190,11 +331,11 @@ fn is_non_finite(word: &str) -> bool {
 }
 
 /// The bundled car chosen by `--car` (loaded or empty): its set and its creep set.
-fn bundled_car(args: &mut Args) -> Res<(&'static str, &'static str, &'static str)> {
-    match args.str("--car").as_deref() {
-        None | Some("loaded") => Ok(("loaded_100t.toml", data::LOADED_100T, data::CREEP_LOADED_100T)),
-        Some("empty") => Ok(("empty_100t.toml", data::EMPTY_100T, data::CREEP_EMPTY_100T)),
-        Some(other) => Err(Fail(format!("unknown car `{other}` (loaded or empty)"))),
+fn bundled_car(car: &CarArgs) -> (&'static str, &'static str, &'static str) {
+    if car.car == "empty" {
+        ("empty_100t.toml", data::EMPTY_100T, data::CREEP_EMPTY_100T)
+    } else {
+        ("loaded_100t.toml", data::LOADED_100T, data::CREEP_LOADED_100T)
     }
 }
 
@@ -202,9 +343,9 @@ fn read(path: &str) -> Res<String> {
     std::fs::read_to_string(path).map_err(|e| Fail(format!("{path}: cannot read: {e} [io]")))
 }
 
-fn params(args: &mut Args) -> Res<(String, car::Params)> {
-    let (name, text, _) = bundled_car(args)?;
-    let loaded = match args.str("--params") {
+fn params(car: &CarArgs) -> Res<(String, car::Params)> {
+    let (name, text, _) = bundled_car(car);
+    let loaded = match &car.params {
         Some(path) => paramfile::load::<Kernel>(Path::new(&path)),
         None => paramfile::parse::<Kernel>(text, &format!("bundled {name}")),
     };
@@ -212,15 +353,15 @@ fn params(args: &mut Args) -> Res<(String, car::Params)> {
 }
 
 /// The car's set with its creep set layered on: parameters of the creep model.
-fn creep_params(args: &mut Args) -> Res<(String, creep::Params)> {
-    let (name, text, creep_text) = bundled_car(args)?;
-    let base = match args.str("--params") {
-        Some(path) => (read(&path)?, path),
+fn creep_params(car: &CarArgs, creep: &CreepArgs) -> Res<(String, creep::Params)> {
+    let (name, text, creep_text) = bundled_car(car);
+    let base = match &car.params {
+        Some(path) => (read(path)?, path.clone()),
         None => (text.to_string(), format!("bundled {name}")),
     };
     let given_car = base.1 != format!("bundled {name}");
-    let extra = match args.str("--creep") {
-        Some(path) => (read(&path)?, path),
+    let extra = match &creep.creep {
+        Some(path) => (read(path)?, path.clone()),
         // A car set of the user's own with the bundled car's creep set would mix two cars silently.
         None if given_car => {
             return Err(Fail(format!(
@@ -235,25 +376,14 @@ fn creep_params(args: &mut Args) -> Res<(String, creep::Params)> {
         .map_err(|e| Fail(format!("{e} [{}]", e.kind())))
 }
 
-fn plot_prefix(args: &mut Args, cmd: &str) -> Res<Option<PathBuf>> {
-    if args.flag("--no-plot") {
-        return Ok(None);
-    }
-    // The directory is made when the plots are written (and removed again if they fail).
-    Ok(Some(PathBuf::from(args.str("--plot").unwrap_or_else(|| format!("freightcar-plots/{cmd}")))))
-}
-
 fn wrote(paths: Result<[PathBuf; 2], String>) -> Res<()> {
     let [a, b] = paths.map_err(Fail)?;
     eprintln!("freightcar: wrote {} and {}", a.display(), b.display());
     Ok(())
 }
 
-fn matrices(args: &mut Args) -> Res<String> {
-    let format = args.format(&["json", "text"])?;
-    let (_, p) = params(args)?;
-    args.flag("--no-plot"); // accepted for uniform scripts; matrices writes no plot
-    args.finish()?;
+fn matrices(car: &CarArgs, format: &str) -> Res<String> {
+    let (_, p) = params(car)?;
     let mut m = car::Matrices::zeros();
     <Kernel as Model>::assemble(&p, &mut m);
     Ok(if format == "json" { export::matrices_json::<Kernel>(&p, &m) } else { export::matrices_text::<Kernel>(&m) })
@@ -261,11 +391,8 @@ fn matrices(args: &mut Args) -> Res<String> {
 
 use kernels::export::{json_number as num, json_string as json_str};
 
-fn modes_cmd(args: &mut Args) -> Res<String> {
-    let format = args.format(&["table", "json"])?;
-    let (name, p) = params(args)?;
-    args.flag("--no-plot"); // accepted for uniform scripts; modes writes no plot
-    args.finish()?;
+fn modes_cmd(car: &CarArgs, format: &str) -> Res<String> {
+    let (name, p) = params(car)?;
     let sys = System::of::<Kernel>(&p);
     let und = modes::undamped(&sys)?;
     let dam = modes::damped(&sys)?;
@@ -325,16 +452,15 @@ fn modes_cmd(args: &mut Args) -> Res<String> {
     Ok(s)
 }
 
-fn frf_cmd(args: &mut Args) -> Res<String> {
-    let format = args.format(&["csv", "json"])?;
-    let (_, p) = params(args)?;
-    let inputs = args.list("--input", &["z1"]);
-    let outputs = args.list("--output", &["z_f", "theta_f"]);
-    let (f0, f1, n) = (args.num("--from", 0.1)?, args.num("--to", 30.0)?, args.count("--points", 400)?);
-    let scale = args.str("--scale").unwrap_or_else(|| "log".into());
-    let plot_to = plot_prefix(args, "frf")?;
-    args.finish()?;
-    let freqs = match scale.as_str() {
+fn frf_cmd(
+    car: &CarArgs,
+    (inputs, outputs): (&[String], &[String]),
+    (f0, f1, n, scale): (f64, f64, usize, &str),
+    format: &str,
+    plot_to: Option<PathBuf>,
+) -> Res<String> {
+    let (_, p) = params(car)?;
+    let freqs = match scale {
         "log" => log_sweep(f0, f1, n)?,
         "linear" => linear_sweep(f0, f1, n)?,
         other => return Err(Fail(format!("unknown scale `{other}` (log or linear)"))),
@@ -436,18 +562,15 @@ fn standard_outputs(sys: &System, p: &car::Params) -> Res<Vec<Output>> {
     ])
 }
 
-fn track_cmd(args: &mut Args) -> Res<String> {
-    let format = args.format(&["table", "csv", "json"])?;
-    let (name, p) = params(args)?;
-    let class_num = args.num("--class", 4.0)?;
-    let speed = args.num("--speed", 20.0)?;
-    let (f0, f1, n) = (args.num("--from", 0.2)?, args.num("--to", 30.0)?, args.count("--points", 400)?);
-    let plot_to = plot_prefix(args, "track")?;
-    args.finish()?;
-    if class_num.fract() != 0.0 {
-        return Err(Fail(format!("--class must be a whole number from 1 to 6, got {class_num}")));
-    }
-    let class = TrackClass::new(class_num as u8)?;
+fn track_cmd(
+    car: &CarArgs,
+    (class_num, speed): (u8, f64),
+    (f0, f1, n): (f64, f64, usize),
+    format: &str,
+    plot_to: Option<PathBuf>,
+) -> Res<String> {
+    let (name, p) = params(car)?;
+    let class = TrackClass::new(class_num)?;
     let sys = System::of::<Kernel>(&p);
     let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
     let outputs = standard_outputs(&sys, &p)?;
@@ -469,7 +592,7 @@ fn track_cmd(args: &mut Args) -> Res<String> {
             &series,
         ))?;
     }
-    match format.as_str() {
+    match format {
         "csv" => {
             let mut s = String::from("frequency_hz");
             for o in &outputs {
@@ -537,19 +660,21 @@ impl Progress {
     }
 }
 
-fn speed_sweep_cmd(args: &mut Args) -> Res<String> {
-    let format = args.format(&["table", "csv", "json"])?;
-    let (name, p) = params(args)?;
-    let (v0, v1, n) = (args.num("--from", 2.0)?, args.num("--to", 30.0)?, args.count("--steps", 141)?);
+fn speed_sweep_cmd(
+    car: &CarArgs,
+    (v0, v1, n): (f64, f64, usize),
+    (depth, dip, rail): (Option<f64>, Option<f64>, Option<f64>),
+    format: &str,
+    plot_to: Option<PathBuf>,
+) -> Res<String> {
+    let (name, p) = params(car)?;
     let defaults = RailJoints::staggered_39ft();
     let joints = RailJoints {
-        depth: args.num("--depth", defaults.depth)?,
-        dip_length: args.num("--dip", defaults.dip_length)?,
-        rail_length: args.num("--rail", defaults.rail_length)?,
+        depth: depth.unwrap_or(defaults.depth),
+        dip_length: dip.unwrap_or(defaults.dip_length),
+        rail_length: rail.unwrap_or(defaults.rail_length),
         ..defaults
     };
-    let plot_to = plot_prefix(args, "speed-sweep")?;
-    args.finish()?;
     if !(v0 > 0.0 && v1 > v0) {
         return Err(Fail(format!("speeds need 0 < --from < --to, got {v0} and {v1}")));
     }
@@ -588,7 +713,7 @@ fn speed_sweep_cmd(args: &mut Args) -> Res<String> {
             &series,
         ))?;
     }
-    match format.as_str() {
+    match format {
         "csv" => {
             let mut s = String::from("speed_m_s,speed_mph");
             for o in &outputs {
@@ -651,14 +776,8 @@ fn speed_sweep_cmd(args: &mut Args) -> Res<String> {
     }
 }
 
-fn time_cmd(args: &mut Args) -> Res<String> {
-    let _format = args.format(&["csv"])?;
-    let (_, p) = params(args)?;
-    let speed = args.num("--speed", 10.0)?;
-    let (depth, length) = (args.num("--depth", 0.010)?, args.num("--length", 2.0)?);
-    let (duration, dt) = (args.num("--duration", 6.0)?, args.num("--dt", 0.002)?);
-    let plot_to = plot_prefix(args, "time")?;
-    args.finish()?;
+fn time_cmd(car: &CarArgs, (speed, depth, length): (f64, f64, f64), (duration, dt): (f64, f64), plot_to: Option<PathBuf>) -> Res<String> {
+    let (_, p) = params(car)?;
     if !(speed > 0.0 && depth > 0.0 && length > 0.0 && duration > 0.0 && dt > 0.0 && duration / dt <= 1e7) {
         return Err(Fail("need positive --speed, --depth, --length, --duration, --dt and at most 1e7 steps".into()));
     }
@@ -700,12 +819,8 @@ fn time_cmd(args: &mut Args) -> Res<String> {
     Ok(s)
 }
 
-fn stability_cmd(args: &mut Args) -> Res<String> {
-    let format = args.format(&["table", "json"])?;
-    let (name, p) = creep_params(args)?;
-    let (v0, v1, step) = (args.num("--vmin", 1.0)?, args.num("--vmax", 60.0)?, args.num("--step", 0.5)?);
-    let plot_to = plot_prefix(args, "stability")?;
-    args.finish()?;
+fn stability_cmd(car: &CarArgs, creep: &CreepArgs, (v0, v1, step): (f64, f64, f64), format: &str, plot_to: Option<PathBuf>) -> Res<String> {
+    let (name, p) = creep_params(car, creep)?;
     if !(v0 > 0.0 && v1 > v0 && step > 0.0 && (v1 - v0) / step <= 1e5) {
         return Err(Fail(format!("need 0 < --vmin < --vmax and a positive --step (at most 1e5 steps), got {v0}, {v1}, {step}")));
     }
@@ -789,19 +904,17 @@ fn stability_cmd(args: &mut Args) -> Res<String> {
     Ok(s)
 }
 
-fn study_cmd(args: &mut Args) -> Res<String> {
-    let format = args.format(&["table", "csv"])?;
-    let (name, p) = creep_params(args)?;
-    let param = args
-        .str("--param")
-        .ok_or_else(|| Fail("--param NAME is required (e.g. --param K_bf, or --param K_cf,K_ca to move both)".into()))?;
-    let names: Vec<&str> = param.split(',').map(str::trim).filter(|n| !n.is_empty()).collect();
+fn study_cmd(
+    car: &CarArgs,
+    creep: &CreepArgs,
+    param: &[String],
+    (x0, x1, steps, v0, v1): (f64, f64, usize, f64, f64),
+    format: &str,
+    plot_to: Option<PathBuf>,
+) -> Res<String> {
+    let (name, p) = creep_params(car, creep)?;
+    let names: Vec<&str> = param.iter().map(|s| s.trim()).filter(|n| !n.is_empty()).collect();
     let param = names.join("+");
-    let (x0, x1) = (args.num("--from", f64::NAN)?, args.num("--to", f64::NAN)?);
-    let steps = args.count("--steps", 21)?;
-    let (v0, v1) = (args.num("--vmin", 1.0)?, args.num("--vmax", 60.0)?);
-    let plot_to = plot_prefix(args, "study")?;
-    args.finish()?;
     if names.is_empty() {
         return Err(Fail("--param needs at least one parameter name".into()));
     }
