@@ -16,6 +16,8 @@ pub struct ParamFile<M: Model> {
     pub sources: Vec<String>,
     /// The values, validated by the model's `validate`.
     pub params: M::Params,
+    /// What is legal but worth a word: a negative stiffness or damping.
+    pub warnings: Vec<String>,
 }
 
 /// Why a parameter file was rejected.
@@ -127,43 +129,7 @@ pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFile
     let (mut name, mut description, mut sources) = (String::new(), String::new(), Vec::new());
     for (key, value) in &table {
         if key == "meta" {
-            let toml::Value::Table(meta) = value else {
-                return Err(ParamFileError::BadMeta { path: path.into(), message: "`meta` must be a table".into() });
-            };
-            for k in meta.keys() {
-                if !["name", "description", "sources"].contains(&k.as_str()) {
-                    let hint = if M::PARAMS.contains(&k.as_str()) {
-                        "; parameters must come before the [meta] table (in TOML every key after a table header belongs to that table)"
-                    } else {
-                        ""
-                    };
-                    return Err(ParamFileError::BadMeta {
-                        path: path.into(),
-                        message: format!("unknown key `{k}` (expected name, description, sources){hint}"),
-                    });
-                }
-            }
-            name = meta_string(meta, "name", path)?;
-            description = meta_string(meta, "description", path)?;
-            sources = match meta.get("sources") {
-                None => Vec::new(),
-                Some(toml::Value::Array(items)) => items
-                    .iter()
-                    .map(|v| match v {
-                        toml::Value::String(s) => Ok(s.clone()),
-                        other => Err(ParamFileError::BadMeta {
-                            path: path.into(),
-                            message: format!("`sources` must hold strings, found {}", type_name(other)),
-                        }),
-                    })
-                    .collect::<Result<_, _>>()?,
-                Some(v) => {
-                    return Err(ParamFileError::BadMeta {
-                        path: path.into(),
-                        message: format!("`sources` must be an array of strings, found {}", type_name(v)),
-                    });
-                }
-            };
+            (name, description, sources) = parse_meta(value, path, M::PARAMS)?;
             continue;
         }
         let Some(i) = M::PARAMS.iter().position(|p| p == key) else {
@@ -178,7 +144,65 @@ pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFile
         return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
     }
     M::validate(&params).map_err(|e| ParamFileError::Invalid { path: path.into(), message: e.to_string() })?;
-    Ok(ParamFile { name, description, sources, params })
+    let warnings = negative_springs_and_dampers::<M>(&params, path);
+    Ok(ParamFile { name, description, sources, params, warnings })
+}
+
+/// The `[meta]` table: `name`, `description` (strings) and `sources` (an array of
+/// strings), nothing else. `params` names the file's parameters, for the hint that a
+/// parameter written after `[meta]` belongs to it in TOML.
+fn parse_meta(value: &toml::Value, path: &str, params: &[&str]) -> Result<(String, String, Vec<String>), ParamFileError> {
+    let toml::Value::Table(meta) = value else {
+        return Err(ParamFileError::BadMeta { path: path.into(), message: "`meta` must be a table".into() });
+    };
+    for k in meta.keys() {
+        if !["name", "description", "sources"].contains(&k.as_str()) {
+            let hint = if params.contains(&k.as_str()) {
+                "; parameters must come before the [meta] table (in TOML every key after a table header belongs to that table)"
+            } else {
+                ""
+            };
+            return Err(ParamFileError::BadMeta {
+                path: path.into(),
+                message: format!("unknown key `{k}` (expected name, description, sources){hint}"),
+            });
+        }
+    }
+    let sources = match meta.get("sources") {
+        None => Vec::new(),
+        Some(toml::Value::Array(items)) => items
+            .iter()
+            .map(|v| match v {
+                toml::Value::String(s) => Ok(s.clone()),
+                other => Err(ParamFileError::BadMeta {
+                    path: path.into(),
+                    message: format!("`sources` must hold strings, found {}", type_name(other)),
+                }),
+            })
+            .collect::<Result<_, _>>()?,
+        Some(v) => {
+            return Err(ParamFileError::BadMeta {
+                path: path.into(),
+                message: format!("`sources` must be an array of strings, found {}", type_name(v)),
+            });
+        }
+    };
+    Ok((meta_string(meta, "name", path)?, meta_string(meta, "description", path)?, sources))
+}
+
+/// A stiffness or damping (a parameter in N/m, N·s/m, N·m/rad or N·m·s/rad) below zero:
+/// legal (a destabilising spring is a model), but worth a word.
+fn negative_springs_and_dampers<M: Model>(p: &M::Params, path: &str) -> Vec<String> {
+    const UNITS: [&str; 4] = ["N/m", "N*s/m", "N*m/rad", "N*m*s/rad"];
+    M::PARAMS
+        .iter()
+        .zip(M::PARAM_UNITS)
+        .filter(|(_, u)| UNITS.contains(u))
+        .filter_map(|(name, unit)| {
+            let v = M::get_param(p, name)?;
+            (v < 0.0).then(|| format!("{path}: `{name}` = {v} {unit} is negative (a destabilising spring or damper); is that meant?"))
+        })
+        .collect()
 }
 
 /// Reads and parses a parameter file.
@@ -203,11 +227,8 @@ pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)
     let mut sources = base_file.sources.clone();
     for (key, value) in &table {
         if key == "meta" {
-            if let toml::Value::Table(meta) = value
-                && let Some(toml::Value::Array(items)) = meta.get("sources")
-            {
-                sources.extend(items.iter().filter_map(|v| v.as_str().map(str::to_string)));
-            }
+            // Checked as strictly as a car file's: a mistyped key is an error, not ignored.
+            sources.extend(parse_meta(value, path, &own)?.2);
             continue;
         }
         let Some(i) = own.iter().position(|p| p == key) else {
@@ -233,5 +254,10 @@ pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)
         M::set_param(&mut params, name, v);
     }
     M::validate(&params).map_err(|e| ParamFileError::Invalid { path: path.into(), message: e.to_string() })?;
-    Ok(ParamFile { name: format!("{} + {}", base_file.name, path), description: base_file.description, sources, params })
+    // The shared parameters were looked at with the base set; here only the file's own.
+    let mut warnings = base_file.warnings;
+    warnings.extend(
+        negative_springs_and_dampers::<M>(&params, path).into_iter().filter(|w| own.iter().any(|p| w.contains(&format!("`{p}` ")))),
+    );
+    Ok(ParamFile { name: format!("{} + {}", base_file.name, path), description: base_file.description, sources, params, warnings })
 }

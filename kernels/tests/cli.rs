@@ -387,3 +387,20 @@ fn a_closed_pipe_is_not_a_panic() {
     let o = child.wait_with_output().unwrap();
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }
+
+/// A negative stiffness is legal (a destabilising spring is a model) but said on stderr;
+/// a creep file's `[meta]` is checked as strictly as a car file's.
+#[test]
+fn negative_springs_are_said_and_creep_meta_is_strict() {
+    let car = data("loaded_100t.toml");
+    assert!(car.contains("K_lf = 3.2e6 "), "the bundled file changed; update this test");
+    let negative = temp_file("negative.toml", &car.replace("K_lf = 3.2e6 ", "K_lf = -3.2e6 "));
+    let o = run(&["modes", "--params", negative.to_str().unwrap()]);
+    assert!(stderr(&o).contains("warning") && stderr(&o).contains("`K_lf` = -3200000 N/m is negative"), "{}", stderr(&o));
+    let creep = data("creep_loaded_100t.toml").replace("[meta]", "[meta]\nsoruces = [\"typo\"]");
+    let creep = temp_file("creep_typo.toml", &creep);
+    let car_file = temp_file("car.toml", &car);
+    let o = run(&["stability", "--params", car_file.to_str().unwrap(), "--creep", creep.to_str().unwrap(), "--no-plot"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("unknown key `soruces`"), "{}", stderr(&o));
+}

@@ -339,6 +339,14 @@ fn bundled_car(car: &CarArgs) -> (&'static str, &'static str, &'static str) {
     }
 }
 
+/// Prints a parameter file's warnings on stderr; passes its name through.
+fn warn(warnings: &[String], name: String) -> String {
+    for w in warnings {
+        eprintln!("freightcar: warning: {w}");
+    }
+    name
+}
+
 fn read(path: &str) -> Res<String> {
     std::fs::read_to_string(path).map_err(|e| Fail(format!("{path}: cannot read: {e} [io]")))
 }
@@ -349,7 +357,7 @@ fn params(car: &CarArgs) -> Res<(String, car::Params)> {
         Some(path) => paramfile::load::<Kernel>(Path::new(&path)),
         None => paramfile::parse::<Kernel>(text, &format!("bundled {name}")),
     };
-    loaded.map(|f| (f.name, f.params)).map_err(|e| Fail(format!("{e} [{}]", e.kind())))
+    loaded.map(|f| (warn(&f.warnings, f.name), f.params)).map_err(|e| Fail(format!("{e} [{}]", e.kind())))
 }
 
 /// The car's set with its creep set layered on: parameters of the creep model.
@@ -372,7 +380,7 @@ fn creep_params(car: &CarArgs, creep: &CreepArgs) -> Res<(String, creep::Params)
         None => (creep_text.to_string(), format!("bundled creep_{name}")),
     };
     paramfile::parse_layered::<Kernel, creep::Kernel>((&base.0, &base.1), (&extra.0, &extra.1))
-        .map(|f| (f.name, f.params))
+        .map(|f| (warn(&f.warnings, f.name), f.params))
         .map_err(|e| Fail(format!("{e} [{}]", e.kind())))
 }
 
