@@ -527,7 +527,8 @@ fn frf_cmd(
     }
     let mut s = String::from("frequency_hz");
     for (o, i) in &pairs {
-        s.push_str(&format!(",{o}/{i} re,{o}/{i} im,{o}/{i} magnitude,{o}/{i} phase_deg"));
+        let u = unit(o, i);
+        s.push_str(&format!(",{o}/{i} re ({u}),{o}/{i} im ({u}),{o}/{i} magnitude ({u}),{o}/{i} phase_deg"));
     }
     s.push('\n');
     for (k, f) in freqs.iter().enumerate() {
@@ -813,8 +814,8 @@ fn time_cmd(car: &CarArgs, (speed, depth, length): (f64, f64, f64), (duration, d
         ))?;
     }
     let mut s = String::from("t_s");
-    for c in car::COORDS {
-        s.push_str(&format!(",{c}"));
+    for (c, u) in car::COORDS.iter().zip(car::COORD_UNITS) {
+        s.push_str(&format!(",{c} ({u})"));
     }
     s.push('\n');
     for (t, q) in hist.t.iter().zip(&hist.q) {
