@@ -404,3 +404,15 @@ fn negative_springs_are_said_and_creep_meta_is_strict() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("unknown key `soruces`"), "{}", stderr(&o));
 }
+
+/// Every column of the frf and time CSV names its unit.
+#[test]
+fn csv_headers_name_their_units() {
+    let frf = stdout(&run(&["frf", "--points", "2", "--no-plot"]));
+    let head = frf.lines().next().unwrap();
+    assert!(head.split(',').skip(1).all(|c| c.ends_with(')') || c.ends_with("phase_deg")), "{head}");
+    assert!(head.contains("z_f/z1 magnitude (m/m)") && head.contains("theta_f/z1 magnitude (rad/m)"), "{head}");
+    let time = stdout(&run(&["time", "--duration", "0.01", "--no-plot"]));
+    let head = time.lines().next().unwrap();
+    assert!(head.starts_with("t_s,y_sf (m),") && head.contains("psi_c (rad)"), "{head}");
+}
