@@ -1,28 +1,14 @@
-//! Generated equation kernels, and (behind features) the tools on top of them.
+//! Generated equation kernels and the [`Model`] trait: `no_std`, no dependency, no feature.
 //!
 //! Every module of [`generated`] is a self-contained file written by `cargo xtask gen`
 //! from a `model_spec/models/*.eom` model: plain Rust with no dependency, usable under
-//! `#![no_std]` (this crate is `no_std` unless the `std` feature is on). A tool can
-//! depend on this crate with `default-features = false`, pulling in no dependency, or
-//! copy a generated file.
-//!
-//! Feature `cli` (default) adds [`paramfile`] (TOML parameter sets with named errors),
-//! [`export`] (JSON and text output) and the `freightcar` binary.
+//! `#![no_std]`. A tool depends on this crate and pulls in nothing else, or copies a
+//! generated file. The analysis of any kernel is the crate `eom_analysis`
+//! (kernels/analysis); the `freightcar` tool is the crate of that name (kernels/tool).
 
-#![cfg_attr(not(feature = "std"), no_std)]
+#![no_std]
 
 pub mod generated;
 mod model;
-
-#[cfg(feature = "analysis")]
-pub mod analysis;
-#[cfg(feature = "cli")]
-pub mod data;
-#[cfg(feature = "cli")]
-pub mod export;
-#[cfg(feature = "cli")]
-pub mod paramfile;
-#[cfg(feature = "cli")]
-pub mod plot;
 
 pub use model::Model;

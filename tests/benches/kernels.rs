@@ -77,7 +77,7 @@ fn zero_fill_and_stores(c: &mut Criterion) {
 fn kernels(c: &mut Criterion) {
     assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
-    let loaded = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data");
+    let loaded = freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled data");
     assemble::<car::Kernel>(c, &loaded.params.to_array());
     zero_fill::<car::Kernel>(c);
     zero_fill_and_stores(c);

@@ -75,10 +75,10 @@ fn validate_does_not_allocate() {
 
 #[test]
 fn frf_sweep_points_do_not_allocate() {
-    use kernels::analysis::System;
-    use kernels::analysis::frf::FrfWorkspace;
+    use eom_analysis::System;
+    use eom_analysis::frf::FrfWorkspace;
     use kernels::generated::freight_car_13dof as car;
-    let p = kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").unwrap().params;
+    let p = freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap().params;
     let sys = System::of::<car::Kernel>(&p);
     let mut ws = FrfWorkspace::new(&sys);
     let mut acc = 0.0;

@@ -2,7 +2,7 @@
 //! with `name`, `description` and `sources`. Every problem is a named [`ParamFileError`];
 //! nothing here panics, and nothing is returned unless the whole set is valid.
 
-use crate::Model;
+use kernels::Model;
 use std::fmt;
 
 /// A loaded, validated parameter set.

@@ -2,14 +2,14 @@
 //! of all 24 inputs, and a rail-joint speed sweep.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use kernels::analysis::frf::{FrfWorkspace, log_sweep};
-use kernels::analysis::track::{self, Output, RailJoints, TrackResponse};
-use kernels::analysis::{System, modes};
+use eom_analysis::frf::{FrfWorkspace, log_sweep};
+use eom_analysis::track::{self, Output, RailJoints, TrackResponse};
+use eom_analysis::{System, modes};
 use kernels::generated::freight_car_13dof as car;
 use std::hint::black_box;
 
 fn loaded() -> car::Params {
-    kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled data").params
+    freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled data").params
 }
 
 fn benches(c: &mut Criterion) {
@@ -50,11 +50,11 @@ fn benches(c: &mut Criterion) {
 }
 
 fn hunting(c: &mut Criterion) {
-    use kernels::analysis::stability;
+    use eom_analysis::stability;
     use kernels::generated::freight_car_13dof_creep as creep;
-    let p = kernels::paramfile::parse_layered::<car::Kernel, creep::Kernel>(
-        (kernels::data::LOADED_100T, "loaded"),
-        (kernels::data::CREEP_LOADED_100T, "creep"),
+    let p = freightcar::paramfile::parse_layered::<car::Kernel, creep::Kernel>(
+        (freightcar::data::LOADED_100T, "loaded"),
+        (freightcar::data::CREEP_LOADED_100T, "creep"),
     )
     .expect("bundled data")
     .params;

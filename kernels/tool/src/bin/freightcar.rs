@@ -4,15 +4,16 @@
 //! stderr, nothing on stdout).
 
 use clap::{CommandFactory, Parser, Subcommand};
-use kernels::analysis::frf::{FrfWorkspace, linear_sweep, log_sweep};
-use kernels::analysis::stability;
-use kernels::analysis::time::{self, DippedJoint};
-use kernels::analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
-use kernels::analysis::{AnalysisError, Complex, System, modes};
+use eom_analysis::frf::{FrfWorkspace, linear_sweep, log_sweep};
+use eom_analysis::stability;
+use eom_analysis::time::{self, DippedJoint};
+use eom_analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
+use eom_analysis::{AnalysisError, Complex, System, modes};
+use freightcar::plot::{self, Chart, Series};
+use freightcar::{data, export, paramfile};
+use kernels::Model;
 use kernels::generated::freight_car_13dof::{self as car, Kernel};
 use kernels::generated::freight_car_13dof_creep as creep;
-use kernels::plot::{self, Chart, Series};
-use kernels::{Model, data, export, paramfile};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -397,7 +398,7 @@ fn matrices(car: &CarArgs, format: &str) -> Res<String> {
     Ok(if format == "json" { export::matrices_json::<Kernel>(&p, &m) } else { export::matrices_text::<Kernel>(&m) })
 }
 
-use kernels::export::{json_number as num, json_string as json_str};
+use freightcar::export::{json_number as num, json_string as json_str};
 
 fn modes_cmd(car: &CarArgs, format: &str) -> Res<String> {
     let (name, p) = params(car)?;

@@ -1,15 +1,15 @@
 //! Verification of the analysis layer against closed forms and against each other.
 
+use eom_analysis::frf::{FrfWorkspace, log_sweep};
+use eom_analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
+use eom_analysis::{Complex, System, modes, time};
 use kernels::Model;
-use kernels::analysis::frf::{FrfWorkspace, log_sweep};
-use kernels::analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
-use kernels::analysis::{Complex, System, modes, time};
 use kernels::generated::{freight_car_13dof as car, single_truck_lateral as truck, two_mass_chain as chain};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
 fn loaded() -> car::Params {
-    kernels::paramfile::parse::<car::Kernel>(kernels::data::LOADED_100T, "loaded").unwrap().params
+    freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap().params
 }
 
 fn undamped_car() -> car::Params {

@@ -1,6 +1,6 @@
 //! M, C, K, B0, B1 of a model as JSON or as a text table, in the model's name order.
 
-use crate::Model;
+use kernels::Model;
 use std::fmt::Write;
 
 /// JSON string literal, escaped per RFC 8259.

@@ -4,7 +4,7 @@
 
 use super::modes::{self, ModeLabel};
 use super::{AnalysisError, Complex, System};
-use crate::Model;
+use kernels::Model;
 
 /// State eigenvalues of `M` at speed `v` (the parameter named `V`).
 pub fn eigenvalues<M: Model>(p: &M::Params, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {

@@ -1,8 +1,8 @@
 //! Hunting stability: kinematic wavelengths in the limit of large creep coefficients,
 //! continuity of the root locus, and the critical-speed search.
 
-use kernels::analysis::Complex;
-use kernels::analysis::stability::{self, least_stable};
+use eom_analysis::Complex;
+use eom_analysis::stability::{self, least_stable};
 use kernels::generated::{freight_car_13dof as base, freight_car_13dof_creep as creep, rigid_truck_creep as truck, wheelset_creep as ws};
 use std::f64::consts::PI;
 
@@ -37,9 +37,9 @@ fn rigid_truck_kinematic_wavelength() {
 }
 
 fn loaded_creep() -> creep::Params {
-    kernels::paramfile::parse_layered::<base::Kernel, creep::Kernel>(
-        (kernels::data::LOADED_100T, "loaded_100t.toml"),
-        (kernels::data::CREEP_LOADED_100T, "creep_loaded_100t.toml"),
+    freightcar::paramfile::parse_layered::<base::Kernel, creep::Kernel>(
+        (freightcar::data::LOADED_100T, "loaded_100t.toml"),
+        (freightcar::data::CREEP_LOADED_100T, "creep_loaded_100t.toml"),
     )
     .unwrap()
     .params

@@ -3,7 +3,7 @@
 //! Z(jω) H = B0 for the frequency response of every coordinate to one input, by hand.
 //! `kernels::analysis` does the same (and more) for any model; this shows the data path.
 //!
-//! `cargo run -p kernels --example embed_nalgebra`
+//! `cargo run -p freightcar --example embed_nalgebra`
 
 use kernels::Model;
 use kernels::generated::freight_car_13dof::{self as car, Kernel};
@@ -12,7 +12,7 @@ use nalgebra::{Complex, DMatrix};
 fn main() {
     // Parameters: from the bundled file here; in your tool, `car::Params { m_s: …, … }` or
     // `Params::from_slice` in `car::PARAMS` order.
-    let p = kernels::paramfile::parse::<Kernel>(kernels::data::LOADED_100T, "loaded").expect("bundled set").params;
+    let p = freightcar::paramfile::parse::<Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled set").params;
     p.validate().expect("a valid parameter set");
     let mut m = car::Matrices::zeros();
     car::assemble(&p, &mut m);
@@ -33,10 +33,10 @@ fn main() {
         println!("  {name:8} {:10.4e} ({})", h[k].norm(), car::COORD_UNITS[k]);
     }
     // The same column from the analysis layer.
-    let sys = kernels::analysis::System::of::<Kernel>(&p);
-    let mut ws = kernels::analysis::frf::FrfWorkspace::for_inputs(&sys, &[input]);
+    let sys = eom_analysis::System::of::<Kernel>(&p);
+    let mut ws = eom_analysis::frf::FrfWorkspace::for_inputs(&sys, &[input]);
     let frf = ws.solve(w).expect("regular at 2 Hz");
     let diff = (0..n).map(|i| (frf.get(i, 0) - h[i]).norm() / h[i].norm().max(1e-300)).fold(0.0, f64::max);
-    println!("kernels::analysis::frf gives the same column: largest relative difference {diff:.1e}");
+    println!("eom_analysis::frf gives the same column: largest relative difference {diff:.1e}");
     assert!(diff < 1e-9, "the two frequency responses differ");
 }

@@ -22,7 +22,7 @@ fn is_error(stderr: &str) -> bool {
 }
 
 fn data(name: &str) -> String {
-    std::fs::read_to_string(format!("{}/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    std::fs::read_to_string(format!("{}/../data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
 fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
@@ -124,8 +124,8 @@ fn argument_errors_exit_2() {
 #[test]
 fn bundled_sets_load_and_validate() {
     use kernels::generated::freight_car_13dof::Kernel;
-    for (name, text) in kernels::data::BUNDLED {
-        let f = kernels::paramfile::parse::<Kernel>(text, name).unwrap_or_else(|e| panic!("{e}"));
+    for (name, text) in freightcar::data::BUNDLED {
+        let f = freightcar::paramfile::parse::<Kernel>(text, name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(f.name, name);
         assert!(!f.description.is_empty() && f.sources.len() >= 2, "{name}: describe and cite");
     }
@@ -296,7 +296,7 @@ fn hostile_analysis_inputs_are_named_errors() {
     let subnormal = temp_file("subnormal.toml", &car.replace("m_s = 4815.10 ", "m_s = 5e-324 "));
     let tiny = temp_file("tiny.toml", &car.replace("m_s = 4815.10 ", "m_s = 1e-12 "));
     let sub = subnormal.to_str().unwrap();
-    let creep = format!("{}/data/creep_loaded_100t.toml", env!("CARGO_MANIFEST_DIR"));
+    let creep = format!("{}/../data/creep_loaded_100t.toml", env!("CARGO_MANIFEST_DIR"));
     let cases: [(&[&str], &str); 5] = [
         (&["modes", "--params", sub, "--no-plot"], "not a finite, normal number"),
         (&["stability", "--params", sub, "--creep", &creep, "--no-plot"], "not a finite, normal number"),

@@ -1,5 +1,5 @@
-//! Numeric analysis over any generated kernel (the [`Model`] trait): modes, frequency
-//! response, track input at speed, time response. Behind the `analysis` feature.
+//! Numeric analysis over any generated kernel (the `kernels::Model` trait): modes,
+//! frequency response, track input at speed, time response, hunting stability.
 //!
 //! Conventions: M q̈ + C q̇ + K q = B0 u + B1 u̇; frequencies in Hz at the interface,
 //! rad/s inside; complex numbers are `nalgebra::Complex<f64>`.
@@ -10,7 +10,7 @@ pub mod stability;
 pub mod time;
 pub mod track;
 
-use crate::Model;
+use kernels::Model;
 use nalgebra::DMatrix;
 use std::fmt;
 
