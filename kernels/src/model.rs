@@ -54,44 +54,52 @@ pub trait Model {
     fn b1(x: &Self::Matrices) -> &[f64];
 }
 
-/// Implements [`Model`] for `generated::$m::Kernel` (used by the generated `mod.rs`).
+/// Implements [`Model`] for the `Kernel` of a generated module, given the module's path:
+/// the bundled kernels use it in the generated `mod.rs`, and a kernel of your own (a file
+/// from `cargo xtask gen --model m.eom --out my_kernel.rs`, or the items of
+/// `include_model!`) gets the trait, and with it every analysis, the same way:
+///
+/// ```ignore
+/// mod my_kernel; // the generated file
+/// kernels::impl_model!(my_kernel);
+/// let sys = eom_analysis::System::of::<my_kernel::Kernel>(&my_kernel::Params { /* … */ });
+/// ```
 #[macro_export]
-#[doc(hidden)]
 macro_rules! impl_model {
-    ($m:ident) => {
-        impl $crate::Model for $crate::generated::$m::Kernel {
-            type Params = $crate::generated::$m::Params;
-            type Matrices = $crate::generated::$m::Matrices;
-            type Values = $crate::generated::$m::Values;
-            type Error = $crate::generated::$m::ParamError;
-            const NAME: &'static str = $crate::generated::$m::MODEL;
-            const N: usize = $crate::generated::$m::N;
-            const NU: usize = $crate::generated::$m::NU;
-            const COORDS: &'static [&'static str] = &$crate::generated::$m::COORDS;
-            const INPUTS: &'static [&'static str] = &$crate::generated::$m::INPUTS;
-            const PARAMS: &'static [&'static str] = &$crate::generated::$m::PARAMS;
-            const PARAM_UNITS: &'static [&'static str] = &$crate::generated::$m::PARAM_UNITS;
+    ($($m:tt)+) => {
+        impl $crate::Model for $($m)+::Kernel {
+            type Params = $($m)+::Params;
+            type Matrices = $($m)+::Matrices;
+            type Values = $($m)+::Values;
+            type Error = $($m)+::ParamError;
+            const NAME: &'static str = $($m)+::MODEL;
+            const N: usize = $($m)+::N;
+            const NU: usize = $($m)+::NU;
+            const COORDS: &'static [&'static str] = &$($m)+::COORDS;
+            const INPUTS: &'static [&'static str] = &$($m)+::INPUTS;
+            const PARAMS: &'static [&'static str] = &$($m)+::PARAMS;
+            const PARAM_UNITS: &'static [&'static str] = &$($m)+::PARAM_UNITS;
             const PATTERNS: [&'static [(usize, usize)]; 5] = [
-                &$crate::generated::$m::M_PATTERN,
-                &$crate::generated::$m::C_PATTERN,
-                &$crate::generated::$m::K_PATTERN,
-                &$crate::generated::$m::B0_PATTERN,
-                &$crate::generated::$m::B1_PATTERN,
+                &$($m)+::M_PATTERN,
+                &$($m)+::C_PATTERN,
+                &$($m)+::K_PATTERN,
+                &$($m)+::B0_PATTERN,
+                &$($m)+::B1_PATTERN,
             ];
             fn validate(p: &Self::Params) -> Result<(), Self::Error> {
                 p.validate()
             }
             fn assemble(p: &Self::Params, out: &mut Self::Matrices) {
-                $crate::generated::$m::assemble(p, out)
+                $($m)+::assemble(p, out)
             }
             fn assemble_values(p: &Self::Params, out: &mut Self::Values) {
-                $crate::generated::$m::assemble_values(p, out)
+                $($m)+::assemble_values(p, out)
             }
             fn values(v: &Self::Values) -> [&[f64]; 5] {
                 [&v.m, &v.c, &v.k, &v.b0, &v.b1]
             }
             fn params_from_slice(v: &[f64]) -> Option<Self::Params> {
-                $crate::generated::$m::Params::from_slice(v)
+                $($m)+::Params::from_slice(v)
             }
             fn set_param(p: &mut Self::Params, name: &str, value: f64) -> bool {
                 p.set(name, value)

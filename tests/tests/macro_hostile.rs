@@ -4,6 +4,8 @@
 mod hostile {
     eom_macros::include_model!("models/hostile.eom");
 }
+// A user's kernel gets the `Model` trait, and every analysis with it.
+kernels::impl_model!(hostile);
 
 #[test]
 fn hostile_model_through_the_macro_equals_its_equations() {
@@ -23,6 +25,12 @@ fn hostile_model_through_the_macro_equals_its_equations() {
         }
     }
     assert_eq!(hostile::COORDS, ["p", "Matrices", "assemble"]);
+    // Through the trait: the same matrices, and the analysis accepts it.
+    use kernels::Model;
+    assert_eq!(<hostile::Kernel as Model>::COORDS, hostile::COORDS);
+    let sys = eom_analysis::System::of::<hostile::Kernel>(&p);
+    assert_eq!(sys.m.as_slice().len(), hostile::N * hostile::N);
+    assert_eq!(sys.m[(0, 0)], out.m[0][0]);
     // The field names are the model's, whatever they shadow in Rust.
     assert_eq!(p.get("None"), Some(p.None));
     assert_eq!(hostile::Params { out: 1.0, ..p }.out, 1.0);
