@@ -30,21 +30,6 @@ pub struct Wheel {
     pub rail: Rail,
 }
 
-/// The eight wheels z1…z8 of the freight car (NOMENCLATURE): 1-2 leading wheelset of the
-/// fore truck, 3-4 a behind it, 5-6 ℓ behind, 7-8 ℓ + a behind; odd numbers on the left.
-pub fn freight_car_wheels(sys: &System, l: f64, a: f64) -> Result<Vec<Wheel>, AnalysisError> {
-    let behind = [0.0, 0.0, a, a, l, l, l + a, l + a];
-    (1..=8)
-        .map(|i| {
-            Ok(Wheel {
-                input: sys.input(&format!("z{i}"))?,
-                behind: behind[i - 1],
-                rail: if i % 2 == 1 { Rail::Left } else { Rail::Right },
-            })
-        })
-        .collect()
-}
-
 /// A response quantity: d^k/dt^k of a combination of coordinates and inputs,
 /// e.g. a spring deflection `z_f + b/2·θ_f − (z1 + z3)/2` or a carbody acceleration.
 #[derive(Debug, Clone, PartialEq)]

@@ -33,7 +33,7 @@ fn benches(c: &mut Criterion) {
             }
         })
     });
-    let wheels = track::freight_car_wheels(&sys, p.l, p.a).expect("wheels");
+    let wheels = freightcar::car::wheels(&sys, p.l, p.a).expect("wheels");
     let outputs = vec![Output {
         name: "theta_f".into(),
         unit: "rad".into(),

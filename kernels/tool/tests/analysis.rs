@@ -191,7 +191,7 @@ fn time_integration_reaches_the_frf_steady_state() {
 fn staggered_joints_rock_a_symmetric_car_and_opposite_joints_do_not() {
     let p = loaded();
     let sys = System::of::<car::Kernel>(&p);
-    let wheels = track::freight_car_wheels(&sys, p.l, p.a).unwrap();
+    let wheels = freightcar::car::wheels(&sys, p.l, p.a).unwrap();
     let roll =
         Output { name: "theta_f".into(), unit: "rad".into(), q: vec![(sys.coord("theta_f").unwrap(), 1.0)], u: vec![], derivative: 0 };
     let bounce = Output { name: "z_f".into(), unit: "m".into(), q: vec![(sys.coord("z_f").unwrap(), 1.0)], u: vec![], derivative: 0 };
@@ -210,7 +210,7 @@ fn staggered_joints_rock_a_symmetric_car_and_opposite_joints_do_not() {
 fn rougher_track_gives_larger_response() {
     let p = loaded();
     let sys = System::of::<car::Kernel>(&p);
-    let wheels = track::freight_car_wheels(&sys, p.l, p.a).unwrap();
+    let wheels = freightcar::car::wheels(&sys, p.l, p.a).unwrap();
     let acc = Output { name: "z_f''".into(), unit: "m/s²".into(), q: vec![(sys.coord("z_f").unwrap(), 1.0)], u: vec![], derivative: 2 };
     let mut tr = TrackResponse::new(&sys, wheels, vec![acc]);
     let freqs = log_sweep(0.2, 20.0, 200).unwrap();

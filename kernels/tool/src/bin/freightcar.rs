@@ -582,7 +582,7 @@ fn track_cmd(
     let (name, p) = params(car)?;
     let class = TrackClass::new(class_num)?;
     let sys = System::of::<Kernel>(&p);
-    let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
+    let wheels = freightcar::car::wheels(&sys, p.l, p.a)?;
     let outputs = standard_outputs(&sys, &p)?;
     let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let freqs = log_sweep(f0, f1, n)?;
@@ -692,7 +692,7 @@ fn speed_sweep_cmd(
         return Err(Fail("need --depth > 0 and 0 < --dip < --rail".into()));
     }
     let sys = System::of::<Kernel>(&p);
-    let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
+    let wheels = freightcar::car::wheels(&sys, p.l, p.a)?;
     let (tf, ta) = (sys.coord("theta_f")?, sys.coord("theta_a")?);
     let mut outputs = vec![
         Output { name: "roll fore section".into(), unit: "rad".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 0 },
@@ -792,7 +792,7 @@ fn time_cmd(car: &CarArgs, (speed, depth, length): (f64, f64, f64), (duration, d
         return Err(Fail("need positive --speed, --depth, --length, --duration, --dt and at most 1e7 steps".into()));
     }
     let sys = System::of::<Kernel>(&p);
-    let wheels = track::freight_car_wheels(&sys, p.l, p.a)?;
+    let wheels = freightcar::car::wheels(&sys, p.l, p.a)?;
     let joint = DippedJoint { depth, length, speed, start: 0.5, left: true, right: true };
     let steps = (duration / dt).round() as usize;
     let n = sys.n();
