@@ -110,8 +110,7 @@ fn combination(model: &Model, l: &Linear, dots: usize, names: &[String], first: 
 
 /// One signed term `factor·(Δ)` of a row, with the sign normalised so that the factor leads positively.
 fn term(factor: &Poly, body: &str, body_terms: usize, names: &[String]) -> (bool, String) {
-    let neg = leading_negative(factor);
-    let mag = if neg { factor.neg().unwrap_or_else(|_| factor.clone()) } else { factor.clone() };
+    let (neg, mag) = signed(factor);
     let body = if body_terms > 1 { format!("({body})") } else { body.to_string() };
     let text = if mag == Poly::int(1) {
         body
@@ -121,6 +120,12 @@ fn term(factor: &Poly, body: &str, body_terms: usize, names: &[String]) -> (bool
         format!("({})·{body}", math(&mag, names))
     };
     (neg, text)
+}
+
+/// Is the first term shown negative, and `p` with its sign so that it is not.
+fn signed(p: &Poly) -> (bool, Poly) {
+    let neg = leading_negative(p);
+    (neg, if neg { p.neg().unwrap_or_else(|_| p.clone()) } else { p.clone() })
 }
 
 /// The sign written before term `k`: none or `−` before the first, ` + ` or ` − ` between.
@@ -173,9 +178,8 @@ fn named_term(coef: &Poly, li: &Poly, body: &str, names: &[String]) -> Option<(b
         // A monomial ∂Δ/∂qᵢ merges with the coefficient: `K_of/2·z_of`.
         return Some(term(&li.mul(coef).ok()?, body, 1, names));
     }
-    let magnitude = |p: &Poly| if leading_negative(p) { p.neg().unwrap_or_else(|_| p.clone()) } else { p.clone() };
-    let neg = leading_negative(coef) != leading_negative(li);
-    let (c, l) = (magnitude(coef), magnitude(li));
+    let ((nc, c), (nl, l)) = (signed(coef), signed(li));
+    let neg = nc != nl;
     let mut parts = Vec::new();
     if c != Poly::int(1) {
         parts.push(if c.len() > 1 { format!("({})", math(&c, names)) } else { math(&c, names) });

@@ -77,32 +77,17 @@ pub fn statement(out: &mut String, indent: &str, lhs: &str, e: &Expr, pr: &Print
     }
 }
 
-/// `[a, b, …]` items at `indent`: on the opening line when it fits, else one per line
-/// (`per_line` false) or packed up to the width (`per_line` true, for number tables).
-pub fn list(out: &mut String, indent: &str, open: &str, items: &[String], close: &str, packed: bool) {
+/// `[a, b, …]` items at `indent`: on the opening line when they fit, else one per line,
+/// so that a new item adds one line to a review diff.
+pub fn list(out: &mut String, indent: &str, open: &str, items: &[String], close: &str) {
     let joined = items.join(", ");
     if indent.len() + open.len() + joined.len() + close.len() + 2 <= WIDTH {
         let _ = writeln!(out, "{indent}{open}[{joined}]{close}");
         return;
     }
     let _ = writeln!(out, "{indent}{open}[");
-    if packed {
-        let mut line = String::new();
-        for it in items {
-            if !line.is_empty() && indent.len() + 4 + line.len() + it.len() + 2 > WIDTH {
-                let _ = writeln!(out, "{indent}    {}", line.trim_end());
-                line.clear();
-            }
-            line.push_str(it);
-            line.push_str(", ");
-        }
-        if !line.is_empty() {
-            let _ = writeln!(out, "{indent}    {}", line.trim_end());
-        }
-    } else {
-        for it in items {
-            let _ = writeln!(out, "{indent}    {it},");
-        }
+    for it in items {
+        let _ = writeln!(out, "{indent}    {it},");
     }
     let _ = writeln!(out, "{indent}]{close}");
 }

@@ -94,6 +94,16 @@ pub struct Rules {
 }
 
 impl ElementKind {
+    /// The rules of a force (whose unit rule is on its magnitude, checked by `force`).
+    pub const FORCE_RULES: Rules = Rules {
+        keyword: "force",
+        coefficient: "the force magnitude",
+        energy: "virtual work F·δΔ",
+        energy_unit: Dim::JOULE,
+        rate_order: 0,
+        no_inputs: Some("a force does work only through the coordinates; put input-dependent deflections in a spring or damper"),
+    };
+
     /// The rules of this kind (a force's unit rule is on its magnitude, not a coefficient).
     pub fn rules(&self) -> Rules {
         const NO_INPUT_ACCELERATION: &str =
@@ -123,14 +133,7 @@ impl ElementKind {
                 rate_order: 1,
                 no_inputs: None,
             },
-            ElementKind::Force(_) => Rules {
-                keyword: "force",
-                coefficient: "the force magnitude",
-                energy: "virtual work F·δΔ",
-                energy_unit: Dim::JOULE,
-                rate_order: 0,
-                no_inputs: Some("a force does work only through the coordinates; put input-dependent deflections in a spring or damper"),
-            },
+            ElementKind::Force(_) => Self::FORCE_RULES,
         }
     }
 }
@@ -871,7 +874,7 @@ impl Elaborator {
             );
             ok = false;
         }
-        let delta = self.delta(&d, along.span, ElementKind::Force(Linear::default()).rules());
+        let delta = self.delta(&d, along.span, ElementKind::FORCE_RULES);
         if !ok {
             return Err(());
         }

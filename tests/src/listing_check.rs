@@ -23,15 +23,12 @@ const GREEK: &[(&str, &str)] = &[
 
 /// How the listing shows a coordinate or input with `dots` time derivatives.
 fn shown(name: &str, dots: usize) -> String {
-    let marks = ["", "\u{307}", "\u{308}"][dots.min(2)];
-    for (g, letter) in GREEK {
-        if name == *g || name.strip_prefix(g).is_some_and(|r| r.starts_with('_')) {
-            return format!("{letter}{marks}{}", &name[g.len()..]);
-        }
-    }
-    let mut chars = name.chars();
-    let first = chars.next().map(String::from).unwrap_or_default();
-    format!("{first}{marks}{}", chars.as_str())
+    let greek = GREEK.iter().find(|(g, _)| name == *g || name.strip_prefix(g).is_some_and(|r| r.starts_with('_')));
+    let plain = match greek {
+        Some((g, letter)) => format!("{letter}{}", &name[g.len()..]),
+        None => name.to_string(),
+    };
+    with_dots(&plain, dots)
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -26,12 +26,17 @@ enum Store {
     Pair(usize, usize, usize, usize, Expr),
 }
 
+/// Does the dense `assemble` start with a zero fill (an output of more than [`SMALL_OUTPUT`]
+/// entries), rather than write its zeros entry by entry?
+fn zero_fills(mats: &[Mat<'_>; 5]) -> bool {
+    mats.iter().map(|m| m.poly.rows() * m.poly.cols()).sum::<usize>() > SMALL_OUTPUT
+}
+
 pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assembly {
     let names = c.model.param_names();
-    let entries: usize = mats.iter().map(|m| m.poly.rows() * m.poly.cols()).sum();
+    let zero_fill = zero_fills(mats);
     // Zeros are written only by a small dense output; elsewhere the fill does it.
-    let with_zeros = layout == Layout::Dense && entries <= SMALL_OUTPUT;
-    let (plan, writes) = plan_writes(&names, mats, with_zeros);
+    let (plan, writes) = plan_writes(&names, mats, layout == Layout::Dense && !zero_fill);
     let temps = plan.temps().to_vec();
     let access = |s: u32| format!("p.{}", names[s as usize]);
     let pr = Printer { param: &access, temps: &temps };
@@ -64,7 +69,7 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
     let sym = mats[..3].iter().all(|m| m.symmetric);
     let symmetric_note = format!("M, C and K are {}symmetric; each symmetric pair is computed once.", if sym { "" } else { "not all " });
     let text = match layout {
-        Layout::Dense => dense(&body, &symmetric_note, entries > SMALL_OUTPUT) + &gather(mats),
+        Layout::Dense => dense(&body, &symmetric_note, zero_fill) + &gather(mats),
         Layout::Sparse => sparse(&body, &symmetric_note) + SCATTER,
     };
     Assembly { text, ops }
@@ -149,8 +154,10 @@ fn sparse(body: &str, symmetric_note: &str) -> String {
 /// arithmetic. What the kernel costs beyond it is its arithmetic and its loads.
 pub(crate) fn store_floor(c: &Compiled) -> String {
     let mats = super::matrices(c);
-    let entries: usize = mats.iter().map(|m| m.poly.rows() * m.poly.cols()).sum();
-    let zero_fill = entries > SMALL_OUTPUT;
+    let names = c.model.param_names();
+    let zero_fill = zero_fills(&mats);
+    // The places and their order are `assemble`'s own: those of its writes.
+    let (_, writes) = plan_writes(&names, &mats, !zero_fill);
     let target = Target::new(&mats, Layout::Dense);
     let mut out = String::from(
         "/// The zero fill and the stores of the dense `assemble`, of a constant.\n#[allow(clippy::all)]\npub fn store_floor(out: &mut Matrices) {\n",
@@ -158,15 +165,13 @@ pub(crate) fn store_floor(c: &Compiled) -> String {
     if zero_fill {
         out.push_str("    *out = Matrices::zeros();\n");
     }
-    for (k, m) in mats.iter().enumerate() {
-        let cells: Vec<(usize, usize)> =
-            if zero_fill { m.pattern.clone() } else { (0..m.poly.rows()).flat_map(|i| (0..m.poly.cols()).map(move |j| (i, j))).collect() };
-        // The order of `plan_writes`: the upper triangle of a symmetric matrix, each pair together.
-        for (i, j) in cells.into_iter().filter(|&(i, j)| !m.symmetric || j >= i) {
+    for w in &writes {
+        let places = match *w {
+            Store::One(k, i, j, _) => vec![(k, i, j)],
+            Store::Pair(k, i, j, _, _) => vec![(k, i, j), (k, j, i)],
+        };
+        for (k, i, j) in places {
             let _ = writeln!(out, "    {} = 1.0;", target.at(k, i, j).0);
-            if m.symmetric && i != j {
-                let _ = writeln!(out, "    {} = 1.0;", target.at(k, j, i).0);
-            }
         }
     }
     out.push_str("}\n");
@@ -187,7 +192,7 @@ fn gather(mats: &[Mat<'_>; 5]) -> String {
     for m in mats {
         let reads: Vec<String> =
             m.pattern.iter().map(|&(i, j)| format!("x.{}[coord::{}][{}::{}]", m.field, m.rows[i], m.col_mod, m.cols[j])).collect();
-        crate::text::list(&mut out, "    ", &format!("out.{} = ", m.field), &reads, ";", false);
+        crate::text::list(&mut out, "    ", &format!("out.{} = ", m.field), &reads, ";");
     }
     out.push_str("}\n");
     out

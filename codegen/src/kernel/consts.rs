@@ -18,7 +18,7 @@ pub(super) fn write(out: &mut String, c: &Compiled, ops: usize) {
     let _ = writeln!(out, "/// Number of parameters.\npub const NP: usize = {};", model.params.len());
     let strs = |out: &mut String, doc_line: &str, name: &str, len: &str, items: Vec<String>| {
         let _ = writeln!(out, "/// {doc_line}");
-        list(out, "", &format!("pub const {name}: [&str; {len}] = "), &items, ";", false);
+        list(out, "", &format!("pub const {name}: [&str; {len}] = "), &items, ";");
     };
     let names = |s: &[Symbol]| s.iter().map(|x| str_lit(&x.name)).collect::<Vec<_>>();
     let units = |s: &[Symbol]| s.iter().map(|x| str_lit(&x.unit)).collect::<Vec<_>>();

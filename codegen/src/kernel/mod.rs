@@ -20,6 +20,8 @@ mod params;
 mod storage;
 mod validate;
 
+pub(crate) use assemble::store_floor;
+
 use model_spec::{Compiled, Matrix};
 
 /// Relative tolerance for `require` relations in `Params::validate`.
@@ -87,12 +89,6 @@ struct Mat<'a> {
     pattern: Vec<(usize, usize)>,
 }
 
-impl Mat<'_> {
-    fn row_name(&self, i: usize) -> &str {
-        self.rows[i]
-    }
-}
-
 fn mat<'a>(
     poly: &'a Matrix,
     field: &'static str,
@@ -115,11 +111,6 @@ fn matrices(c: &Compiled) -> [Mat<'_>; 5] {
         mat(&sys.b0, "b0", "B0", false, (&coords, "input", &inputs)),
         mat(&sys.b1, "b1", "B1", false, (&coords, "input", &inputs)),
     ]
-}
-
-/// See [`crate::store_floor_source`].
-pub fn store_floor(c: &Compiled) -> String {
-    assemble::store_floor(c)
 }
 
 /// The kernel items for a compiled model as Rust source, and their statistics.

@@ -21,7 +21,7 @@ pub(super) fn write(out: &mut String, c: &Compiled) {
     out.push_str("}\n\nimpl Params {\n");
     out.push_str("    /// Values in the order of [`PARAMS`].\n    pub fn to_array(&self) -> [f64; NP] {\n");
     let fields: Vec<String> = params.iter().map(|s| format!("self.{}", s.name)).collect();
-    list(out, "        ", "", &fields, "", false);
+    list(out, "        ", "", &fields, "");
     out.push_str("    }\n\n");
     out.push_str("    /// From values in the order of [`PARAMS`]; `None` unless exactly [`NP`] are given.\n");
     out.push_str("    pub fn from_slice(v: &[f64]) -> ::core::option::Option<Params> {\n");

@@ -64,7 +64,7 @@ fn patterns(out: &mut String, m: &Mat<'_>) {
     let (label, rows) = (m.label, "coord");
     let both = if m.col_mod == "coord" { " (both triangles)" } else { "" };
     let _ = writeln!(out, "/// Number of non-zero entries of {label}{both}.\npub const NNZ_{label}: usize = {};", m.pattern.len());
-    let pairs: Vec<String> = m.pattern.iter().map(|&(i, j)| format!("({rows}::{}, {}::{})", m.row_name(i), m.col_mod, m.cols[j])).collect();
+    let pairs: Vec<String> = m.pattern.iter().map(|&(i, j)| format!("({rows}::{}, {}::{})", m.rows[i], m.col_mod, m.cols[j])).collect();
     let _ = writeln!(out, "/// (row, column) of each entry of `Values::{}`, row-major.", m.field);
-    list(out, "", &format!("pub const {label}_PATTERN: [(usize, usize); NNZ_{label}] = "), &pairs, ";\n", false);
+    list(out, "", &format!("pub const {label}_PATTERN: [(usize, usize); NNZ_{label}] = "), &pairs, ";\n");
 }
