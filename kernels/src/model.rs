@@ -21,6 +21,10 @@ pub trait Model {
     const COORDS: &'static [&'static str];
     /// Input names (columns of B0, B1).
     const INPUTS: &'static [&'static str];
+    /// Coordinate units as written in the model (`m`, `rad`).
+    const COORD_UNITS: &'static [&'static str];
+    /// Input units as written in the model.
+    const INPUT_UNITS: &'static [&'static str];
     /// Parameter names (order of `params_from_slice`).
     const PARAMS: &'static [&'static str];
     /// Parameter units.
@@ -77,6 +81,8 @@ macro_rules! impl_model {
             const NU: usize = $($m)+::NU;
             const COORDS: &'static [&'static str] = &$($m)+::COORDS;
             const INPUTS: &'static [&'static str] = &$($m)+::INPUTS;
+            const COORD_UNITS: &'static [&'static str] = &$($m)+::COORD_UNITS;
+            const INPUT_UNITS: &'static [&'static str] = &$($m)+::INPUT_UNITS;
             const PARAMS: &'static [&'static str] = &$($m)+::PARAMS;
             const PARAM_UNITS: &'static [&'static str] = &$($m)+::PARAM_UNITS;
             const PATTERNS: [&'static [(usize, usize)]; 5] = [

@@ -29,6 +29,13 @@ pub use poly::{AlgebraError, Monomial, Poly};
 pub use rational::Rational;
 pub use units::Dim;
 
+/// Relative tolerance of a `require` relation: `|lhs − rhs| ≤ REQUIRE_RTOL·max(|lhs|, |rhs|)`.
+pub const REQUIRE_RTOL: f64 = 1e-9;
+
+/// Smallest accepted LDLᵀ pivot of M relative to its diagonal entry: below it, M is not
+/// positive definite to working precision.
+pub const MASS_PIVOT_RTOL: f64 = 1e-12;
+
 /// A model that passed every check, with its equations and any warnings.
 #[derive(Debug, Clone)]
 pub struct Compiled {
@@ -38,6 +45,29 @@ pub struct Compiled {
     pub system: System,
     /// Warnings (no errors), renderable as text.
     pub warnings: Report,
+}
+
+impl Compiled {
+    /// Parameters that appear with a negative power in a matrix entry or a relation: a
+    /// parameter set where one of them is zero is invalid.
+    pub fn divisors(&self) -> Vec<usize> {
+        let mut seen = vec![false; self.model.params.len()];
+        let sys = &self.system;
+        let polys = [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1]
+            .into_iter()
+            .flat_map(|m| m.nonzero_entries().map(|(_, p)| p))
+            .chain(self.model.requires.iter().flat_map(|r| [&r.lhs, &r.rhs]));
+        for p in polys {
+            for (m, _) in p.terms() {
+                for &(s, e) in m.factors() {
+                    if e < 0 {
+                        seen[s as usize] = true;
+                    }
+                }
+            }
+        }
+        (0..seen.len()).filter(|&i| seen[i]).collect()
+    }
 }
 
 /// Runs `f` (which lexes and parses with proc-macro2) on a scoped thread of its own.

@@ -77,11 +77,11 @@ fn zero_fill_and_stores(c: &mut Criterion) {
 fn kernels(c: &mut Criterion) {
     assemble::<chain::Kernel>(c, &[1.25; chain::NP]);
     assemble::<truck::Kernel>(c, &[1.25; truck::NP]);
-    let loaded = freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled data");
-    assemble::<car::Kernel>(c, &loaded.params.to_array());
+    let loaded = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled data");
+    assemble::<car::Kernel>(c, &loaded.to_array());
     zero_fill::<car::Kernel>(c);
     zero_fill_and_stores(c);
-    values::<car::Kernel>(c, &loaded.params.to_array());
+    values::<car::Kernel>(c, &loaded.to_array());
     assemble::<creep::Kernel>(c, &[1.25; creep::NP]);
     assemble::<wheelset::Kernel>(c, &[1.25; wheelset::NP]);
     assemble::<rigid::Kernel>(c, &[1.25; rigid::NP]);

@@ -57,7 +57,7 @@ fn harmonic_response(rows: &[Row], u: &[f64; NU], f: f64) -> Option<Vec<f64>> {
 }
 
 fn main() {
-    let loaded = freightcar::paramfile::parse::<Kernel>(freightcar::data::LOADED_100T, "loaded_100t").expect("bundled data").params;
+    let loaded = freightcar::data::params::<Kernel>(freightcar::data::LOADED_100T, "loaded_100t").expect("bundled data");
     let asym = Params {
         K_lf: 1.25 * loaded.K_lf,
         C_of: 0.5 * loaded.C_of,

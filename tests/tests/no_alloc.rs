@@ -78,7 +78,7 @@ fn frf_sweep_points_do_not_allocate() {
     use eom_analysis::System;
     use eom_analysis::frf::FrfWorkspace;
     use kernels::generated::freight_car_13dof as car;
-    let p = freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap().params;
+    let p = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap();
     let sys = System::of::<car::Kernel>(&p);
     let mut ws = FrfWorkspace::new(&sys);
     let mut acc = 0.0;

@@ -24,12 +24,9 @@ pub(crate) use assemble::store_floor;
 
 use model_spec::{Compiled, Matrix};
 
-/// Relative tolerance for `require` relations in `Params::validate`.
-pub const REQUIRE_RTOL: f64 = 1e-9;
-
-/// Smallest accepted LDLᵀ pivot of M relative to its diagonal entry in `Params::validate`:
-/// below it, M is not positive definite to working precision.
-pub const MASS_PIVOT_RTOL: f64 = 1e-12;
+/// What `Params::validate` accepts is the language's rule (model_spec), shared with the
+/// run-time evaluator of the `eom` tool.
+pub use model_spec::{MASS_PIVOT_RTOL, REQUIRE_RTOL};
 
 /// Models with at most this many coordinates get the [`Layout::Dense`] kernel by default.
 /// At 64 coordinates and as many inputs the dense `Matrices` is 164 KB, which

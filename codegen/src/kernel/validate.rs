@@ -153,7 +153,7 @@ fn validate_fn(out: &mut String, c: &Compiled) {
             n = str_lit(&s.name)
         );
     }
-    for i in divisors(c) {
+    for i in c.divisors() {
         let s = &model.params[i];
         let _ = writeln!(
             out,
@@ -174,26 +174,6 @@ fn validate_fn(out: &mut String, c: &Compiled) {
         );
     }
     out.push_str("        let mut x = Values::zeros();\n        assemble_values(self, &mut x);\n        __check_values(&x)\n    }\n}\n\n");
-}
-
-/// Parameters that appear with a negative power anywhere: they must not be zero.
-fn divisors(c: &Compiled) -> Vec<usize> {
-    let mut seen = vec![false; c.model.params.len()];
-    let sys = &c.system;
-    let polys = [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1]
-        .into_iter()
-        .flat_map(|m| m.nonzero_entries().map(|(_, p)| p))
-        .chain(c.model.requires.iter().flat_map(|r| [&r.lhs, &r.rhs]));
-    for p in polys {
-        for (m, _) in p.terms() {
-            for &(s, e) in m.factors() {
-                if e < 0 {
-                    seen[s as usize] = true;
-                }
-            }
-        }
-    }
-    (0..seen.len()).filter(|&i| seen[i]).collect()
 }
 
 /// The rows of L in M = L D Lᵀ: for each row k, the columns j < k where L[k][j] can be

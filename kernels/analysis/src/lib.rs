@@ -3,9 +3,14 @@
 //!
 //! Conventions: M q̈ + C q̇ + K q = B0 u + B1 u̇; frequencies in Hz at the interface,
 //! rad/s inside; complex numbers are `nalgebra::Complex<f64>`.
+//!
+//! The analysis knows no particular model: a [`System`] carries the names and units of
+//! its coordinates and inputs, and a [`Parametric`] model (a generated kernel through
+//! [`Generated`], or a model compiled at run time) assembles one from parameter values.
 
 pub mod frf;
 pub mod modes;
+mod parametric;
 pub mod stability;
 pub mod time;
 pub mod track;
@@ -15,6 +20,7 @@ use nalgebra::DMatrix;
 use std::fmt;
 
 pub use nalgebra::Complex;
+pub use parametric::{Generated, Parametric};
 
 /// The five matrices of a model as dense nalgebra matrices.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,9 +36,13 @@ pub struct System {
     /// Input matrix of u̇, N×NU.
     pub b1: DMatrix<f64>,
     /// Coordinate names.
-    pub coords: Vec<&'static str>,
+    pub coords: Vec<String>,
+    /// Coordinate units (`m`, `rad`).
+    pub coord_units: Vec<String>,
     /// Input names.
-    pub inputs: Vec<&'static str>,
+    pub inputs: Vec<String>,
+    /// Input units.
+    pub input_units: Vec<String>,
 }
 
 impl System {
@@ -43,14 +53,17 @@ impl System {
         let (n, nu) = (M::N, M::NU);
         let sq = |a: &[f64]| DMatrix::from_row_slice(n, n, a);
         let rect = |a: &[f64]| if nu == 0 { DMatrix::zeros(n, 0) } else { DMatrix::from_row_slice(n, nu, a) };
+        let owned = |names: &[&str]| names.iter().map(|s| s.to_string()).collect();
         System {
             m: sq(M::m(&out)),
             c: sq(M::c(&out)),
             k: sq(M::k(&out)),
             b0: rect(M::b0(&out)),
             b1: rect(M::b1(&out)),
-            coords: M::COORDS.to_vec(),
-            inputs: M::INPUTS.to_vec(),
+            coords: owned(M::COORDS),
+            coord_units: owned(M::COORD_UNITS),
+            inputs: owned(M::INPUTS),
+            input_units: owned(M::INPUT_UNITS),
         }
     }
 
@@ -85,13 +98,8 @@ impl System {
                 for j in 0..a.ncols() {
                     let v = a[(i, j)];
                     if !v.is_finite() || (v != 0.0 && !v.is_normal()) {
-                        let col = if name.starts_with('B') { self.inputs[j] } else { self.coords[j] };
-                        return Err(AnalysisError::BadEntry {
-                            matrix: name,
-                            row: self.coords[i].to_string(),
-                            col: col.to_string(),
-                            value: v,
-                        });
+                        let col = if name.starts_with('B') { &self.inputs[j] } else { &self.coords[j] };
+                        return Err(AnalysisError::BadEntry { matrix: name, row: self.coords[i].clone(), col: col.clone(), value: v });
                     }
                 }
             }
@@ -142,6 +150,8 @@ pub enum AnalysisError {
     UnknownName { kind: &'static str, name: String },
     /// A bad argument (range, count, speed …).
     BadArgument(String),
+    /// The model rejected the parameter values (its `validate`).
+    InvalidParams(String),
 }
 
 impl fmt::Display for AnalysisError {
@@ -157,7 +167,7 @@ impl fmt::Display for AnalysisError {
             }
             AnalysisError::Singular { frequency_hz } => write!(f, "Z(jω) is singular at {frequency_hz} Hz"),
             AnalysisError::UnknownName { kind, name } => write!(f, "unknown {kind} `{name}`"),
-            AnalysisError::BadArgument(s) => write!(f, "{s}"),
+            AnalysisError::BadArgument(s) | AnalysisError::InvalidParams(s) => write!(f, "{s}"),
         }
     }
 }

@@ -6,16 +6,18 @@ use super::{AnalysisError, Complex, System};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
 /// Coordinates carrying a mode's kinetic energy, largest share first (shares ≥ 5 %).
+/// A tool that knows its model names the mode from these and the shape (the freight
+/// car's tool says "lower sway"); the analysis only says "rigid body".
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeLabel {
-    /// A descriptive name when the coordinates follow the freight-car nomenclature, else "".
+    /// "rigid body" for a root at rounding level, else "".
     pub name: String,
     /// `(coordinate, share of the kinetic energy)`.
-    pub dominant: Vec<(&'static str, f64)>,
+    pub dominant: Vec<(String, f64)>,
 }
 
 impl ModeLabel {
-    /// `lower sway: y_c 61%, theta_f 19%, theta_a 18%`.
+    /// `y_c 61%, theta_f 19%, theta_a 18%`, after the name if there is one.
     pub fn describe(&self) -> String {
         let coords: Vec<String> = self.dominant.iter().map(|(c, s)| format!("{c} {:.0}%", 100.0 * s)).collect();
         if self.name.is_empty() { coords.join(", ") } else { format!("{}: {}", self.name, coords.join(", ")) }
@@ -50,7 +52,8 @@ pub struct DampedMode {
     pub label: ModeLabel,
 }
 
-fn shares(sys: &System, x: &DVector<Complex<f64>>) -> Vec<f64> {
+/// Each coordinate's share of the kinetic energy x̄ᵢ (M x)ᵢ of a shape (sums to 1).
+pub fn shares(sys: &System, x: &DVector<Complex<f64>>) -> Vec<f64> {
     let mx = sys.m.map(|v| Complex::new(v, 0.0)) * x;
     let e: Vec<f64> = x.iter().zip(mx.iter()).map(|(a, b)| (a.conj() * b).re.max(0.0)).collect();
     let total: f64 = e.iter().sum();
@@ -59,50 +62,9 @@ fn shares(sys: &System, x: &DVector<Complex<f64>>) -> Vec<f64> {
 
 fn label(sys: &System, x: &DVector<Complex<f64>>) -> ModeLabel {
     let s = shares(sys, x);
-    let mut dominant: Vec<(&'static str, f64)> = sys.coords.iter().copied().zip(s.iter().copied()).filter(|(_, v)| *v >= 0.05).collect();
+    let mut dominant: Vec<(String, f64)> = sys.coords.iter().cloned().zip(s.iter().copied()).filter(|(_, v)| *v >= 0.05).collect();
     dominant.sort_by(|a, b| b.1.total_cmp(&a.1));
-    ModeLabel { name: freight_car_name(sys, x, &s), dominant }
-}
-
-/// A name for modes of models that use the freight-car coordinate names, from which
-/// group of coordinates holds most of the kinetic energy and their relative phases.
-fn freight_car_name(sys: &System, x: &DVector<Complex<f64>>, s: &[f64]) -> String {
-    let idx = |n: &str| sys.coords.iter().position(|c| *c == n);
-    let share = |names: &[&str]| names.iter().filter_map(|n| idx(n)).map(|i| s[i]).sum::<f64>();
-    let (Some(yc), Some(tf), Some(ta), Some(zf), Some(za)) = (idx("y_c"), idx("theta_f"), idx("theta_a"), idx("z_f"), idx("z_a")) else {
-        return String::new();
-    };
-    let same_sign = |a: Complex<f64>, b: Complex<f64>| (a * b.conj()).re > 0.0;
-    let groups: [(&str, f64); 6] = [
-        ("sway", share(&["y_c", "theta_f", "theta_a"])),
-        ("carbody yaw", share(&["psi_c"])),
-        ("vertical", share(&["z_f", "z_a"])),
-        ("bending", share(&["alpha"])),
-        ("truck lateral", share(&["y_sf", "y_sa"])),
-        ("truck yaw/warp", share(&["psi_sf", "psi_sa", "psi_bf", "psi_ba"])),
-    ];
-    let Some(&(group, _)) = groups.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else { return String::new() };
-    match group {
-        "sway" => {
-            let roll = if s[tf] >= s[ta] { x[tf] } else { x[ta] };
-            if s[yc] < 0.05 {
-                if same_sign(x[tf], x[ta]) { "roll".into() } else { "carbody twist".into() }
-            } else if same_sign(x[yc], roll) {
-                // Top moves with the C.G.: the body rolls about a point below it.
-                "upper sway".into()
-            } else {
-                "lower sway".into()
-            }
-        }
-        "vertical" => {
-            if same_sign(x[zf], x[za]) {
-                "bounce".into()
-            } else {
-                "pitch".into()
-            }
-        }
-        other => other.into(),
-    }
+    ModeLabel { name: String::new(), dominant }
 }
 
 /// Undamped modes, lowest first.

@@ -1,26 +1,56 @@
-//! Hunting stability of models with creep forces: eigenvalues versus forward speed (the
-//! model's parameter `V`), and the critical speed — the lowest speed at which a damped
-//! eigenvalue enters the right half plane — found by a grid scan and bisection.
+//! Hunting stability of models with creep forces: eigenvalues versus forward speed (one
+//! parameter of the model, named by the caller), and the critical speed — the lowest
+//! speed at which a damped eigenvalue enters the right half plane — found by a grid scan
+//! and bisection.
 
 use super::modes::{self, ModeLabel};
-use super::{AnalysisError, Complex, System};
-use kernels::Model;
+use super::{AnalysisError, Complex, Parametric, System};
+use nalgebra::DVector;
 
-/// State eigenvalues of `M` at speed `v` (the parameter named `V`).
-pub fn eigenvalues<M: Model>(p: &M::Params, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
-    let sys = system_at::<M>(p, v)?;
-    Ok(sys.state_matrix()?.complex_eigenvalues().iter().copied().collect())
+/// A validated parameter set of a model with one parameter, the speed, left free.
+#[derive(Clone)]
+pub struct SpeedFamily<'a> {
+    model: &'a dyn Parametric,
+    values: Vec<f64>,
+    speed: usize,
 }
 
-fn system_at<M: Model>(p: &M::Params, v: f64) -> Result<System, AnalysisError> {
-    if !(v > 0.0 && v.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("speed must be positive, got {v}")));
+impl std::fmt::Debug for SpeedFamily<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpeedFamily").field("model", &self.model.name()).field("values", &self.values).field("speed", &self.speed).finish()
     }
-    let mut q = *p;
-    if !M::set_param(&mut q, "V", v) {
-        return Err(AnalysisError::BadArgument(format!("model `{}` has no speed parameter `V`", M::NAME)));
+}
+
+impl<'a> SpeedFamily<'a> {
+    /// `values` of `model` with the parameter `speed` (in m/s) free; the set is validated
+    /// here with its own speed value, and at every speed the matrices are checked.
+    pub fn new(model: &'a dyn Parametric, values: Vec<f64>, speed: &str) -> Result<SpeedFamily<'a>, AnalysisError> {
+        let index = model
+            .param(speed)
+            .map_err(|_| AnalysisError::BadArgument(format!("model `{}` has no speed parameter `{speed}`", model.name())))?;
+        model.system(&values)?;
+        Ok(SpeedFamily { model, values, speed: index })
     }
-    Ok(System::of::<M>(&q))
+
+    /// The parameter values (the speed's is the one given to [`SpeedFamily::new`]).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The matrices at speed `v`, m/s.
+    pub fn at(&self, v: f64) -> Result<System, AnalysisError> {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(AnalysisError::BadArgument(format!("speed must be positive, got {v}")));
+        }
+        let mut q = self.values.clone();
+        q[self.speed] = v;
+        Ok(self.model.assemble_unchecked(&q))
+    }
+}
+
+/// State eigenvalues at speed `v`.
+pub fn eigenvalues(f: &SpeedFamily<'_>, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
+    Ok(f.at(v)?.state_matrix()?.complex_eigenvalues().iter().copied().collect())
 }
 
 /// The eigenvalue with the largest real part, ignoring roots at rounding level.
@@ -40,6 +70,8 @@ pub struct CriticalSpeed {
     pub frequency_hz: f64,
     /// Its mode.
     pub label: ModeLabel,
+    /// Its shape (coordinate part, unit kinetic norm), for a tool to name the mode.
+    pub shape: DVector<Complex<f64>>,
 }
 
 /// Most speeds one scan evaluates (each is an eigenvalue problem): a bound on the time
@@ -66,26 +98,20 @@ pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError
 /// Scans `v_min..=v_max` in steps of `step`, then bisects to `tol` m/s.
 /// `None` when the model is stable over the whole range; `v_min` itself when it is
 /// already unstable there.
-pub fn critical_speed<M: Model>(
-    p: &M::Params,
-    v_min: f64,
-    v_max: f64,
-    step: f64,
-    tol: f64,
-) -> Result<Option<CriticalSpeed>, AnalysisError> {
+pub fn critical_speed(f: &SpeedFamily<'_>, v_min: f64, v_max: f64, step: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
     check_scan(v_min, v_max, step)?;
     if tol.is_nan() || tol <= 0.0 {
         return Err(AnalysisError::BadArgument(format!("need a positive tolerance, got {tol}")));
     }
-    if growth::<M>(p, v_min)? > 0.0 {
-        return onset::<M>(p, v_min);
+    if growth(f, v_min)? > 0.0 {
+        return onset(f, v_min);
     }
     let mut lo = v_min;
     let steps = ((v_max - v_min) / step).ceil() as usize;
     for k in 1..=steps {
         let hi = (v_min + k as f64 * step).min(v_max);
-        if growth::<M>(p, hi)? > 0.0 {
-            return refine::<M>(p, lo, hi, tol);
+        if growth(f, hi)? > 0.0 {
+            return refine(f, lo, hi, tol);
         }
         lo = hi;
     }
@@ -93,34 +119,40 @@ pub fn critical_speed<M: Model>(
 }
 
 /// Largest real part of the non-rigid roots at speed `v`.
-fn growth<M: Model>(p: &M::Params, v: f64) -> Result<f64, AnalysisError> {
-    Ok(least_stable(&eigenvalues::<M>(p, v)?).map_or(f64::NEG_INFINITY, |l| l.re))
+fn growth(f: &SpeedFamily<'_>, v: f64) -> Result<f64, AnalysisError> {
+    Ok(least_stable(&eigenvalues(f, v)?).map_or(f64::NEG_INFINITY, |l| l.re))
 }
 
 /// Bisects between a stable speed `lo` and an unstable speed `hi` down to `tol` m/s
 /// (for callers that scanned the speeds themselves, e.g. while drawing a root locus).
-pub fn refine<M: Model>(p: &M::Params, mut lo: f64, mut hi: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+pub fn refine(f: &SpeedFamily<'_>, mut lo: f64, mut hi: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
     if !(tol > 0.0 && lo < hi) {
         return Err(AnalysisError::BadArgument(format!("need lo < hi and a positive tolerance (got {lo}, {hi}, {tol})")));
     }
     while hi - lo > tol {
         let mid = 0.5 * (lo + hi);
-        if growth::<M>(p, mid)? > 0.0 { hi = mid } else { lo = mid }
+        if growth(f, mid)? > 0.0 { hi = mid } else { lo = mid }
     }
-    onset::<M>(p, hi)
+    onset(f, hi)
 }
 
 /// The least stable mode at speed `v`, as the onset of instability.
-pub fn onset<M: Model>(p: &M::Params, v: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
-    let sys = system_at::<M>(p, v)?;
+pub fn onset(f: &SpeedFamily<'_>, v: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
+    let sys = f.at(v)?;
     let damped = modes::damped(&sys)?;
     let Some(mode) = damped.into_iter().max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re)) else { return Ok(None) };
-    Ok(Some(CriticalSpeed { speed: v, eigenvalue: mode.eigenvalue, frequency_hz: mode.damped_frequency_hz, label: mode.label }))
+    Ok(Some(CriticalSpeed {
+        speed: v,
+        eigenvalue: mode.eigenvalue,
+        frequency_hz: mode.damped_frequency_hz,
+        label: mode.label,
+        shape: mode.shape,
+    }))
 }
 
 /// Eigenvalues (Im ≥ 0) at each speed: the root locus.
-pub fn root_locus<M: Model>(p: &M::Params, speeds: &[f64]) -> Result<Vec<Vec<Complex<f64>>>, AnalysisError> {
-    speeds.iter().map(|&v| Ok(eigenvalues::<M>(p, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
+pub fn root_locus(f: &SpeedFamily<'_>, speeds: &[f64]) -> Result<Vec<Vec<Complex<f64>>>, AnalysisError> {
+    speeds.iter().map(|&v| Ok(eigenvalues(f, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
 }
 
 /// The outcome for one parameter set of a study.
@@ -128,10 +160,7 @@ pub type StudyResult = Result<Option<CriticalSpeed>, AnalysisError>;
 
 /// Critical speeds of many parameter sets, in parallel on all cores (one worker per
 /// core pulls the next set); `progress(done)` is called after each set, from the workers.
-pub fn study<M: Model>(sets: &[M::Params], v_min: f64, v_max: f64, progress: impl Fn(usize) + Sync) -> Vec<StudyResult>
-where
-    M::Params: Sync,
-{
+pub fn study(sets: &[SpeedFamily<'_>], v_min: f64, v_max: f64, progress: impl Fn(usize) + Sync) -> Vec<StudyResult> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(sets.len().max(1));
@@ -146,7 +175,7 @@ where
                     if i >= sets.len() {
                         break;
                     }
-                    let r = critical_speed::<M>(&sets[i], v_min, v_max, STUDY_STEP, 0.05);
+                    let r = critical_speed(&sets[i], v_min, v_max, STUDY_STEP, 0.05);
                     if let Ok(mut slot) = slots[i].lock() {
                         *slot = Some(r);
                     }

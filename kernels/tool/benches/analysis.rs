@@ -9,7 +9,7 @@ use kernels::generated::freight_car_13dof as car;
 use std::hint::black_box;
 
 fn loaded() -> car::Params {
-    freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled data").params
+    freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled data")
 }
 
 fn benches(c: &mut Criterion) {
@@ -50,24 +50,26 @@ fn benches(c: &mut Criterion) {
 }
 
 fn hunting(c: &mut Criterion) {
-    use eom_analysis::stability;
+    use eom_analysis::Generated;
+    use eom_analysis::stability::{self, SpeedFamily};
     use kernels::generated::freight_car_13dof_creep as creep;
-    let p = freightcar::paramfile::parse_layered::<car::Kernel, creep::Kernel>(
+    let p = freightcar::data::layered::<car::Kernel, creep::Kernel>(
         (freightcar::data::LOADED_100T, "loaded"),
         (freightcar::data::CREEP_LOADED_100T, "creep"),
     )
-    .expect("bundled data")
-    .params;
+    .expect("bundled data");
+    let model = Generated::<creep::Kernel>::new();
+    let family = |p: &creep::Params| SpeedFamily::new(&model, Generated::<creep::Kernel>::values(p), "V").expect("valid set");
+    let f = family(&p);
     c.bench_function("stability/critical_speed_1_to_60_m_s", |b| {
-        b.iter(|| black_box(stability::critical_speed::<creep::Kernel>(black_box(&p), 1.0, 60.0, 0.5, 0.05).expect("search")))
+        b.iter(|| black_box(stability::critical_speed(black_box(&f), 1.0, 60.0, 0.5, 0.05).expect("search")))
     });
-    let sets: Vec<creep::Params> = (0..8).map(|i| creep::Params { K_bf: 1e6 + 1e6 * i as f64, K_ba: 1e6 + 1e6 * i as f64, ..p }).collect();
+    let sets: Vec<SpeedFamily<'_>> =
+        (0..8).map(|i| family(&creep::Params { K_bf: 1e6 + 1e6 * i as f64, K_ba: 1e6 + 1e6 * i as f64, ..p })).collect();
     let mut group = c.benchmark_group("study");
     group.sample_size(10);
     group.throughput(criterion::Throughput::Elements(sets.len() as u64));
-    group.bench_function("8_parameter_sets_all_cores", |b| {
-        b.iter(|| black_box(stability::study::<creep::Kernel>(&sets, 1.0, 60.0, |_| {})))
-    });
+    group.bench_function("8_parameter_sets_all_cores", |b| b.iter(|| black_box(stability::study(&sets, 1.0, 60.0, |_| {}))));
     group.finish();
 }
 

@@ -12,7 +12,7 @@ use nalgebra::{Complex, DMatrix};
 fn main() {
     // Parameters: from the bundled file here; in your tool, `car::Params { m_s: …, … }` or
     // `Params::from_slice` in `car::PARAMS` order.
-    let p = freightcar::paramfile::parse::<Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled set").params;
+    let p = freightcar::data::params::<Kernel>(freightcar::data::LOADED_100T, "loaded").expect("bundled set");
     p.validate().expect("a valid parameter set");
     let mut m = car::Matrices::zeros();
     car::assemble(&p, &mut m);

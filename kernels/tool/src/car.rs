@@ -1,8 +1,10 @@
-//! The 13-DOF freight car's geometry as the analysis needs it: which inputs are its wheels
-//! and where they run. (The generic analysis, `eom_analysis`, knows no particular model.)
+//! What the 13-DOF freight car adds to the generic analysis (`eom_analysis` knows no
+//! particular model): which inputs are its wheels and where they run, and the names of
+//! its modes.
 
 use eom_analysis::track::{Rail, Wheel};
-use eom_analysis::{AnalysisError, System};
+use eom_analysis::{AnalysisError, Complex, System, modes};
+use nalgebra::DVector;
 
 /// The eight wheels z1…z8 of the freight car (NOMENCLATURE): 1-2 leading wheelset of the
 /// fore truck, 3-4 a behind it, 5-6 ℓ behind, 7-8 ℓ + a behind; odd numbers on the left.
@@ -17,4 +19,46 @@ pub fn wheels(sys: &System, l: f64, a: f64) -> Result<Vec<Wheel>, AnalysisError>
             })
         })
         .collect()
+}
+
+/// The freight car's name for a mode (`lower sway`, `bounce`, `truck yaw/warp` …): the
+/// group of coordinates holding most of its kinetic energy, and their relative phases.
+/// `None` for a model without the car's coordinates.
+pub fn mode_name(sys: &System, x: &DVector<Complex<f64>>) -> Option<String> {
+    let s = modes::shares(sys, x);
+    let idx = |n: &str| sys.coords.iter().position(|c| *c == n);
+    let share = |names: &[&str]| names.iter().filter_map(|n| idx(n)).map(|i| s[i]).sum::<f64>();
+    let (yc, tf, ta, zf, za) = (idx("y_c")?, idx("theta_f")?, idx("theta_a")?, idx("z_f")?, idx("z_a")?);
+    let same_sign = |a: Complex<f64>, b: Complex<f64>| (a * b.conj()).re > 0.0;
+    let groups: [(&str, f64); 6] = [
+        ("sway", share(&["y_c", "theta_f", "theta_a"])),
+        ("carbody yaw", share(&["psi_c"])),
+        ("vertical", share(&["z_f", "z_a"])),
+        ("bending", share(&["alpha"])),
+        ("truck lateral", share(&["y_sf", "y_sa"])),
+        ("truck yaw/warp", share(&["psi_sf", "psi_sa", "psi_bf", "psi_ba"])),
+    ];
+    let &(group, _) = groups.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let name = match group {
+        "sway" => {
+            let roll = if s[tf] >= s[ta] { x[tf] } else { x[ta] };
+            if s[yc] < 0.05 {
+                if same_sign(x[tf], x[ta]) { "roll" } else { "carbody twist" }
+            } else if same_sign(x[yc], roll) {
+                // Top moves with the C.G.: the body rolls about a point below it.
+                "upper sway"
+            } else {
+                "lower sway"
+            }
+        }
+        "vertical" => {
+            if same_sign(x[zf], x[za]) {
+                "bounce"
+            } else {
+                "pitch"
+            }
+        }
+        other => other,
+    };
+    Some(name.to_string())
 }

@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
 fn loaded() -> car::Params {
-    freightcar::paramfile::parse::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap().params
+    freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap()
 }
 
 fn undamped_car() -> car::Params {
@@ -91,8 +91,10 @@ fn one_dof_closed_form() {
         k: DMatrix::from_element(1, 1, k),
         b0: DMatrix::from_element(1, 1, k),
         b1: DMatrix::from_element(1, 1, c),
-        coords: vec!["x"],
-        inputs: vec!["base"],
+        coords: vec!["x".into()],
+        coord_units: vec!["m".into()],
+        inputs: vec!["base".into()],
+        input_units: vec!["m".into()],
     };
     let mut ws = FrfWorkspace::new(&sys);
     for f in log_sweep(0.01, 100.0, 50).unwrap() {

@@ -33,52 +33,60 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
     p
 }
 
+/// A matrix of the matrices JSON as rows of numbers, in coordinate order.
+fn json_matrix(v: &serde_json::Value, key: &str) -> Vec<Vec<f64>> {
+    let rows = v[key]["rows"].as_array().unwrap();
+    rows.iter().map(|r| r.as_object().unwrap().values().skip(1).map(|x| x.as_f64().unwrap()).collect()).collect()
+}
+
+fn json_param(v: &serde_json::Value, name: &str) -> Option<f64> {
+    v["params"]["rows"].as_array()?.iter().find(|r| r["name"] == name)?["value"].as_f64()
+}
+
 #[test]
-fn default_json_is_the_bundled_loaded_car() {
+fn matrices_json_is_the_bundled_loaded_car() {
     let o = run(&["matrices", "--format", "json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("valid JSON");
-    assert_eq!(v["model"], "freight_car_13dof");
-    assert_eq!(v["coords"].as_array().unwrap().len(), 13);
-    assert_eq!(v["coords"][0], "y_sf");
-    assert_eq!(v["coords"][12], "alpha");
-    assert_eq!(v["inputs"].as_array().unwrap().len(), 24);
-    assert_eq!(v["inputs"][23], "F16a");
-    assert_eq!(v["params"]["m_s"].as_f64(), Some(4815.1));
+    assert!(v["title"].as_str().unwrap().starts_with("freight_car_13dof"));
+    let row0 = v["M"]["rows"][0].as_object().unwrap();
+    let coords: Vec<&String> = row0.keys().skip(1).collect();
+    assert_eq!(coords.len(), 13);
+    assert_eq!((coords[0].as_str(), coords[12].as_str()), ("y_sf", "alpha"));
+    let inputs: Vec<&String> = v["B0"]["rows"][0].as_object().unwrap().keys().skip(1).collect();
+    assert_eq!((inputs.len(), inputs[23].as_str()), (24, "F16a"));
+    assert_eq!(json_param(&v, "m_s"), Some(4815.1));
     for key in ["M", "C", "K"] {
-        let m = v[key].as_array().unwrap();
+        let m = json_matrix(&v, key);
         assert_eq!(m.len(), 13);
         for (i, row) in m.iter().enumerate() {
-            let row = row.as_array().unwrap();
             assert_eq!(row.len(), 13);
             for (j, x) in row.iter().enumerate() {
-                assert_eq!(x.as_f64(), v[key][j][i].as_f64(), "{key} symmetric at {i},{j}");
+                assert_eq!(*x, m[j][i], "{key} symmetric at {i},{j}");
             }
         }
     }
     for key in ["B0", "B1"] {
-        let b = v[key].as_array().unwrap();
-        assert_eq!(b.len(), 13);
-        assert!(b.iter().all(|r| r.as_array().unwrap().len() == 24));
+        let b = json_matrix(&v, key);
+        assert!(b.len() == 13 && b.iter().all(|r| r.len() == 24));
     }
     // Row y_sf of B0: F9f − F10f + F11f − F12f (eq. 96).
-    assert_eq!(v["B0"][0][8].as_f64(), Some(1.0));
-    assert_eq!(v["B0"][0][9].as_f64(), Some(-1.0));
+    let b0 = json_matrix(&v, "B0");
+    assert_eq!((b0[0][8], b0[0][9]), (1.0, -1.0));
 }
 
 #[test]
 fn params_file_and_text_format() {
     let p = temp_file("empty.toml", &data("empty_100t.toml"));
-    let o = run(&["matrices", "--params", p.to_str().unwrap(), "--format", "text"]);
+    let o = run(&["matrices", "--params", p.to_str().unwrap(), "--format", "table"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("B1 (13×24)") && out.contains("theta_f"), "{out}");
-    let json = run(&["matrices", "--params", p.to_str().unwrap()]);
+    assert!(out.contains("\nB1\n") && out.contains("theta_f"), "{out}");
+    let json = run(&["matrices", "--params", p.to_str().unwrap(), "--format", "json"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
-    assert_eq!(v["params"]["h"].as_f64(), Some(0.9));
+    assert_eq!(json_param(&v, "h"), Some(0.9));
 }
 
-/// A bad parameter set: exit code 2, nothing on stdout, the named error on stderr.
 fn rejected(text: &str, kind: &str, mention: &str) {
     let p = temp_file(&format!("{kind}.toml"), text);
     let o = run(&["matrices", "--params", p.to_str().unwrap()]);
@@ -125,7 +133,7 @@ fn argument_errors_exit_2() {
 fn bundled_sets_load_and_validate() {
     use kernels::generated::freight_car_13dof::Kernel;
     for (name, text) in freightcar::data::BUNDLED {
-        let f = freightcar::paramfile::parse::<Kernel>(text, name).unwrap_or_else(|e| panic!("{e}"));
+        let f = eom::paramfile::parse(&eom_analysis::Generated::<Kernel>::new(), text, name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(f.name, name);
         assert!(!f.description.is_empty() && f.sources.len() >= 2, "{name}: describe and cite");
     }
@@ -154,7 +162,13 @@ fn analysis_commands_run_on_bundled_data_and_write_plots() {
         assert!(o.status.success(), "{cmd}: {}", stderr(&o));
         assert!(!o.stdout.is_empty(), "{cmd} prints its result");
         if cmd != "modes" {
-            for ext in ["svg", "png"] {
+            // The track response draws one chart per unit: every output is plotted.
+            let prefixes: Vec<std::path::PathBuf> = if cmd == "track" {
+                ["vertical", "roll", "deflection"].iter().map(|s| dir.join(format!("{cmd}-{s}"))).collect()
+            } else {
+                vec![prefix.clone()]
+            };
+            for (prefix, ext) in prefixes.iter().flat_map(|p| [(p, "svg"), (p, "png")]) {
                 let f = prefix.with_extension(ext);
                 let len = std::fs::metadata(&f).map(|m| m.len()).unwrap_or(0);
                 assert!(len > 1000, "{cmd}: {} written ({len} bytes)", f.display());
@@ -167,23 +181,27 @@ fn analysis_commands_run_on_bundled_data_and_write_plots() {
 fn analysis_outputs_parse() {
     let o = run(&["modes", "--format", "json"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("modes JSON");
-    assert_eq!(v["undamped"].as_array().unwrap().len(), 13);
-    assert!(v["damped"].as_array().unwrap().iter().any(|m| m["name"] == "bounce"));
+    assert_eq!(v["undamped"]["rows"].as_array().unwrap().len(), 13);
+    assert_eq!(v["undamped"]["units"]["frequency"], "Hz");
+    assert!(v["damped"]["rows"].as_array().unwrap().iter().any(|m| m["description"].as_str().unwrap().starts_with("bounce: ")));
     let o = run(&["frf", "--format", "json", "--no-plot", "--points", "10"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("frf JSON");
-    assert_eq!(v["frequencies_hz"].as_array().unwrap().len(), 10);
-    assert_eq!(v["pairs"].as_array().unwrap().len(), 2);
+    let rows = v["frf"]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 10);
+    assert_eq!(rows[0].as_object().unwrap().len(), 1 + 2 * 4, "frequency and re, im, magnitude, phase of 2 pairs");
+    assert_eq!(v["frf"]["units"]["theta_f/z1_magnitude"], "rad/m");
     let o = run(&["speed-sweep", "--format", "json", "--no-plot", "--steps", "20"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("speed-sweep JSON");
-    assert!(v["peak_roll_deg"].as_f64().unwrap() > 0.0);
+    assert!(v["peak_roll"].as_f64().unwrap() > 0.0 && v["units"]["peak_roll"] == "deg");
     let o = run(&["track", "--format", "json", "--no-plot", "--points", "5"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("track JSON");
-    assert_eq!(v["rms"].as_array().unwrap().len(), 9);
+    assert_eq!(v["rms"]["rows"].as_array().unwrap().len(), 9);
     let o = run(&["modes", "--format", "json", "--no-plot"]);
     assert!(o.status.success(), "--no-plot is accepted everywhere");
+    // Two CSV blocks: "# rms" with 9 outputs, a blank line, "# psd" with 5 frequencies.
     let o = run(&["track", "--format", "csv", "--no-plot", "--points", "5"]);
-    assert_eq!(stdout(&o).lines().count(), 6);
-    let o = run(&["time", "--no-plot", "--duration", "0.1", "--dt", "0.01"]);
+    assert_eq!(stdout(&o).lines().count(), (1 + 1 + 9) + 1 + (1 + 1 + 5), "{}", stdout(&o));
+    let o = run(&["time", "--no-plot", "--duration", "0.1", "--dt", "0.01", "--format", "csv"]);
     assert_eq!(stdout(&o).lines().count(), 12);
 }
 
@@ -214,7 +232,8 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     let o = run(&["stability", "--vmax", "30", "--step", "1", "--format", "json", "--plot", prefix.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("stability JSON");
-    let vc = v["critical"]["speed_m_s"].as_f64().expect("the bundled loaded car has a critical speed below 30 m/s");
+    let vc = v["critical_speed"].as_f64().expect("the bundled loaded car has a critical speed below 30 m/s");
+    assert_eq!(v["units"]["critical_speed"], "m/s");
     assert!(vc > 1.0 && vc < 30.0);
     assert!(std::fs::metadata(prefix.with_extension("png")).map(|m| m.len()).unwrap_or(0) > 1000);
     let prefix = dir.join("study");
@@ -238,7 +257,7 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert_eq!(out.lines().count(), 5, "{out}");
-    assert!(out.starts_with("K_bf,critical_speed_m_s"), "{out}");
+    assert!(out.starts_with("K_bf (N*m/rad),critical_speed (m/s),critical_speed_mph (mph)"), "{out}");
     assert!(std::fs::metadata(prefix.with_extension("svg")).map(|m| m.len()).unwrap_or(0) > 1000);
     // Several parameters can move together; stiffer centerplates raise the critical speed.
     let o = run(&[
@@ -260,7 +279,7 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     let rows: Vec<f64> = out.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
-    assert!(out.starts_with("K_cf+K_ca,") && rows.len() == 2 && rows[1] > rows[0], "{out}");
+    assert!(out.starts_with("K_cf+K_ca (N*m/rad),") && rows.len() == 2 && rows[1] > rows[0], "{out}");
 }
 
 #[test]
@@ -408,11 +427,11 @@ fn negative_springs_are_said_and_creep_meta_is_strict() {
 /// Every column of the frf and time CSV names its unit.
 #[test]
 fn csv_headers_name_their_units() {
-    let frf = stdout(&run(&["frf", "--points", "2", "--no-plot"]));
+    let frf = stdout(&run(&["frf", "--points", "2", "--no-plot", "--format", "csv"]));
     let head = frf.lines().next().unwrap();
-    assert!(head.split(',').skip(1).all(|c| c.ends_with(')') || c.ends_with("phase_deg")), "{head}");
-    assert!(head.contains("z_f/z1 magnitude (m/m)") && head.contains("theta_f/z1 magnitude (rad/m)"), "{head}");
-    let time = stdout(&run(&["time", "--duration", "0.01", "--no-plot"]));
+    assert!(head.split(',').all(|c| c.ends_with(')')), "{head}");
+    assert!(head.contains("z_f/z1_magnitude (m/m)") && head.contains("theta_f/z1_phase (deg)"), "{head}");
+    let time = stdout(&run(&["time", "--duration", "0.01", "--no-plot", "--format", "csv"]));
     let head = time.lines().next().unwrap();
-    assert!(head.starts_with("t_s,y_sf (m),") && head.contains("psi_c (rad)"), "{head}");
+    assert!(head.starts_with("t (s),y_sf (m),") && head.contains("psi_c (rad)"), "{head}");
 }

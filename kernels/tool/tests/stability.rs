@@ -1,8 +1,8 @@
 //! Hunting stability: kinematic wavelengths in the limit of large creep coefficients,
 //! continuity of the root locus, and the critical-speed search.
 
-use eom_analysis::Complex;
-use eom_analysis::stability::{self, least_stable};
+use eom_analysis::stability::{self, SpeedFamily, least_stable};
+use eom_analysis::{Complex, Generated};
 use kernels::generated::{freight_car_13dof as base, freight_car_13dof_creep as creep, rigid_truck_creep as truck, wheelset_creep as ws};
 use std::f64::consts::PI;
 
@@ -20,7 +20,9 @@ fn free_wheelset_approaches_klingel() {
     for f in [1e6, 1e7, 1e8, 1e9] {
         let p = ws::Params { m_w: 1777.55, J_w: 1179.6, f11: f, f22: f, lambda, r0, a0, V: v, W: 0.0 };
         p.validate().unwrap();
-        let l = kinematic_wavelength(&stability::eigenvalues::<ws::Kernel>(&p, v).unwrap(), v);
+        let m = Generated::<ws::Kernel>::new();
+        let f = SpeedFamily::new(&m, Generated::<ws::Kernel>::values(&p), "V").unwrap();
+        let l = kinematic_wavelength(&stability::eigenvalues(&f, v).unwrap(), v);
         errors.push((l - klingel).abs() / klingel);
     }
     assert!(errors.windows(2).all(|w| w[1] <= w[0] + 1e-12), "the error shrinks as creep grows: {errors:?}");
@@ -32,26 +34,29 @@ fn rigid_truck_kinematic_wavelength() {
     let (r0, a0, lambda, b, v): (f64, f64, f64, f64, f64) = (0.4572, 0.75, 0.2, 0.9145, 20.0);
     let want = 2.0 * PI * ((r0 * a0 / lambda) * (1.0 + b * b / (a0 * a0))).sqrt();
     let p = truck::Params { m_t: 5000.0, J_t: 4000.0, f11: 1e9, f22: 1e9, lambda, r0, a0, b_t: b, V: v };
-    let l = kinematic_wavelength(&stability::eigenvalues::<truck::Kernel>(&p, v).unwrap(), v);
+    let m = Generated::<truck::Kernel>::new();
+    let f = SpeedFamily::new(&m, Generated::<truck::Kernel>::values(&p), "V").unwrap();
+    let l = kinematic_wavelength(&stability::eigenvalues(&f, v).unwrap(), v);
     assert!((l - want).abs() / want < 1e-3, "{l} vs {want}");
 }
 
-fn loaded_creep() -> creep::Params {
-    freightcar::paramfile::parse_layered::<base::Kernel, creep::Kernel>(
+fn loaded_creep() -> Vec<f64> {
+    let p = freightcar::data::layered::<base::Kernel, creep::Kernel>(
         (freightcar::data::LOADED_100T, "loaded_100t.toml"),
         (freightcar::data::CREEP_LOADED_100T, "creep_loaded_100t.toml"),
     )
-    .unwrap()
-    .params
+    .unwrap();
+    Generated::<creep::Kernel>::values(&p)
 }
 
 #[test]
 fn root_locus_is_continuous() {
-    let p = loaded_creep();
+    let m = Generated::<creep::Kernel>::new();
+    let p = SpeedFamily::new(&m, loaded_creep(), "V").unwrap();
     // A geometric grid (2 % steps): the creep-damped real roots move like 1/V.
     let speeds: Vec<f64> = (0..=160).map(|i| 2.0 * 1.02f64.powi(i)).collect();
     // All 2N roots (a real pair that meets and turns complex changes the count with Im ≥ 0).
-    let locus: Vec<Vec<Complex<f64>>> = speeds.iter().map(|&v| stability::eigenvalues::<creep::Kernel>(&p, v).unwrap()).collect();
+    let locus: Vec<Vec<Complex<f64>>> = speeds.iter().map(|&v| stability::eigenvalues(&p, v).unwrap()).collect();
     for (k, pair) in locus.windows(2).enumerate() {
         let (a, b) = (&pair[0], &pair[1]);
         assert_eq!(a.len(), b.len());
@@ -64,10 +69,19 @@ fn root_locus_is_continuous() {
 
 #[test]
 fn critical_speed_is_bracketed_to_a_tenth() {
-    let p = loaded_creep();
-    let c = stability::critical_speed::<creep::Kernel>(&p, 1.0, 80.0, 1.0, 0.05).unwrap().expect("the loaded car hunts below 80 m/s");
-    let below = least_stable(&stability::eigenvalues::<creep::Kernel>(&p, c.speed - 0.1).unwrap()).unwrap();
-    let at = least_stable(&stability::eigenvalues::<creep::Kernel>(&p, c.speed).unwrap()).unwrap();
+    let m = Generated::<creep::Kernel>::new();
+    let p = SpeedFamily::new(&m, loaded_creep(), "V").unwrap();
+    let c = stability::critical_speed(&p, 1.0, 80.0, 1.0, 0.05).unwrap().expect("the loaded car hunts below 80 m/s");
+    let below = least_stable(&stability::eigenvalues(&p, c.speed - 0.1).unwrap()).unwrap();
+    let at = least_stable(&stability::eigenvalues(&p, c.speed).unwrap()).unwrap();
     assert!(below.re <= 0.0 && at.re > 0.0, "stable just below ({below}) and unstable at ({at}) {} m/s", c.speed);
     assert!(c.frequency_hz > 0.0 && !c.label.dominant.is_empty());
+}
+
+#[test]
+fn a_model_without_the_speed_parameter_is_named() {
+    let m = Generated::<base::Kernel>::new();
+    let p = freightcar::data::params::<base::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap();
+    let e = SpeedFamily::new(&m, Generated::<base::Kernel>::values(&p), "V").unwrap_err();
+    assert!(e.to_string().contains("no speed parameter `V`"), "{e}");
 }

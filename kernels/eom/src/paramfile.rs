@@ -1,21 +1,22 @@
 //! Parameter sets as TOML: keys are the model's parameter names, plus a `[meta]` table
 //! with `name`, `description` and `sources`. Every problem is a named [`ParamFileError`];
-//! nothing here panics, and nothing is returned unless the whole set is valid.
+//! nothing here panics, and nothing is returned unless the whole set is valid for the
+//! model (any [`Parametric`] model: a generated kernel or one compiled at run time).
 
-use kernels::Model;
+use eom_analysis::Parametric;
 use std::fmt;
 
 /// A loaded, validated parameter set.
 #[derive(Debug, Clone)]
-pub struct ParamFile<M: Model> {
+pub struct ParamFile {
     /// `[meta] name`.
     pub name: String,
     /// `[meta] description`.
     pub description: String,
     /// `[meta] sources`.
     pub sources: Vec<String>,
-    /// The values, validated by the model's `validate`.
-    pub params: M::Params,
+    /// The values in the model's parameter order, validated by the model.
+    pub values: Vec<f64>,
     /// What is legal but worth a word: a negative stiffness or damping.
     pub warnings: Vec<String>,
 }
@@ -90,7 +91,7 @@ fn type_name(v: &toml::Value) -> String {
 
 /// An unknown key, with the closest known name (edit distance ≤ 2) as a suggestion; a key
 /// whose length differs from every name's by more than 2 is not compared at all.
-fn unknown_key(path: &str, key: &str, known: &[&str]) -> ParamFileError {
+fn unknown_key(path: &str, key: &str, known: &[&String]) -> ParamFileError {
     let len = key.chars().count();
     let suggestion = known
         .iter()
@@ -120,44 +121,81 @@ fn meta_string(t: &toml::Table, key: &str, path: &str) -> Result<String, ParamFi
     }
 }
 
-/// Parses and validates a parameter set for model `M`; `path` names it in errors.
-pub fn parse<M: Model>(text: &str, path: &str) -> Result<ParamFile<M>, ParamFileError> {
-    let table: toml::Table =
-        text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
-    let mut params = M::Params::default();
-    let mut seen = vec![false; M::PARAMS.len()];
-    let (mut name, mut description, mut sources) = (String::new(), String::new(), Vec::new());
-    for (key, value) in &table {
+fn toml_table(text: &str, path: &str) -> Result<toml::Table, ParamFileError> {
+    text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })
+}
+
+/// The values of the parameters `own` (indices into `model`'s names) from `table`, which
+/// may hold nothing else but `[meta]`; `elsewhere(key)` explains a key that belongs to
+/// another file. Returns the values by index and the meta table's contents.
+fn read_values(
+    table: &toml::Table,
+    path: &str,
+    model: &dyn Parametric,
+    own: &[usize],
+    elsewhere: impl Fn(&str) -> Option<String>,
+) -> Result<(Vec<(usize, f64)>, Meta), ParamFileError> {
+    let names = model.param_names();
+    let own_names: Vec<&String> = own.iter().map(|&i| &names[i]).collect();
+    let mut values = Vec::with_capacity(own.len());
+    let mut meta = Meta::default();
+    for (key, value) in table {
         if key == "meta" {
-            (name, description, sources) = parse_meta(value, path, M::PARAMS)?;
+            meta = parse_meta(value, path, &own_names)?;
             continue;
         }
-        let Some(i) = M::PARAMS.iter().position(|p| p == key) else {
-            return Err(unknown_key(path, key, M::PARAMS));
+        let Some(&i) = own.iter().find(|&&i| names[i] == *key) else {
+            if let Some(why) = elsewhere(key) {
+                return Err(ParamFileError::UnknownKey { path: path.into(), key: why, suggestion: None });
+            }
+            return Err(unknown_key(path, key, &own_names));
         };
-        let x = number(value, key, path)?;
-        M::set_param(&mut params, key, x);
-        seen[i] = true;
+        values.push((i, number(value, key, path)?));
     }
-    let missing: Vec<String> = M::PARAMS.iter().zip(&seen).filter(|(_, s)| !**s).map(|(p, _)| p.to_string()).collect();
+    let missing: Vec<String> = own.iter().filter(|i| !values.iter().any(|(j, _)| j == *i)).map(|&i| names[i].clone()).collect();
     if !missing.is_empty() {
         return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
     }
-    M::validate(&params).map_err(|e| ParamFileError::Invalid { path: path.into(), message: e.to_string() })?;
-    let warnings = negative_springs_and_dampers::<M>(&params, path);
-    Ok(ParamFile { name, description, sources, params, warnings })
+    Ok((values, meta))
+}
+
+/// `[meta]`: name, description, sources.
+#[derive(Debug, Default)]
+struct Meta {
+    name: String,
+    description: String,
+    sources: Vec<String>,
+}
+
+fn validated(model: &dyn Parametric, values: Vec<f64>, path: &str) -> Result<Vec<f64>, ParamFileError> {
+    model.validate(&values).map_err(|message| ParamFileError::Invalid { path: path.into(), message })?;
+    Ok(values)
+}
+
+/// Parses and validates a parameter set for `model`; `path` names it in errors.
+pub fn parse(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile, ParamFileError> {
+    let table = toml_table(text, path)?;
+    let all: Vec<usize> = (0..model.param_names().len()).collect();
+    let (pairs, meta) = read_values(&table, path, model, &all, |_| None)?;
+    let mut values = vec![f64::NAN; all.len()];
+    for (i, x) in pairs {
+        values[i] = x;
+    }
+    let values = validated(model, values, path)?;
+    let warnings = negative_springs_and_dampers(model, &values, &all, path);
+    Ok(ParamFile { name: meta.name, description: meta.description, sources: meta.sources, values, warnings })
 }
 
 /// The `[meta]` table: `name`, `description` (strings) and `sources` (an array of
 /// strings), nothing else. `params` names the file's parameters, for the hint that a
 /// parameter written after `[meta]` belongs to it in TOML.
-fn parse_meta(value: &toml::Value, path: &str, params: &[&str]) -> Result<(String, String, Vec<String>), ParamFileError> {
+fn parse_meta(value: &toml::Value, path: &str, params: &[&String]) -> Result<Meta, ParamFileError> {
     let toml::Value::Table(meta) = value else {
         return Err(ParamFileError::BadMeta { path: path.into(), message: "`meta` must be a table".into() });
     };
     for k in meta.keys() {
         if !["name", "description", "sources"].contains(&k.as_str()) {
-            let hint = if params.contains(&k.as_str()) {
+            let hint = if params.contains(&k) {
                 "; parameters must come before the [meta] table (in TOML every key after a table header belongs to that table)"
             } else {
                 ""
@@ -187,77 +225,62 @@ fn parse_meta(value: &toml::Value, path: &str, params: &[&str]) -> Result<(Strin
             });
         }
     };
-    Ok((meta_string(meta, "name", path)?, meta_string(meta, "description", path)?, sources))
+    Ok(Meta { name: meta_string(meta, "name", path)?, description: meta_string(meta, "description", path)?, sources })
 }
 
-/// A stiffness or damping (a parameter in N/m, N·s/m, N·m/rad or N·m·s/rad) below zero:
-/// legal (a destabilising spring is a model), but worth a word.
-fn negative_springs_and_dampers<M: Model>(p: &M::Params, path: &str) -> Vec<String> {
+/// A stiffness or damping (a parameter in N/m, N·s/m, N·m/rad or N·m·s/rad) below zero,
+/// among the parameters `which`: legal (a destabilising spring is a model), but worth a word.
+fn negative_springs_and_dampers(model: &dyn Parametric, values: &[f64], which: &[usize], path: &str) -> Vec<String> {
     const UNITS: [&str; 4] = ["N/m", "N*s/m", "N*m/rad", "N*m*s/rad"];
-    M::PARAMS
+    let (names, units) = (model.param_names(), model.param_units());
+    which
         .iter()
-        .zip(M::PARAM_UNITS)
-        .filter(|(_, u)| UNITS.contains(u))
-        .filter_map(|(name, unit)| {
-            let v = M::get_param(p, name)?;
-            (v < 0.0).then(|| format!("{path}: `{name}` = {v} {unit} is negative (a destabilising spring or damper); is that meant?"))
+        .filter(|&&i| UNITS.contains(&units[i].as_str()) && values[i] < 0.0)
+        .map(|&i| {
+            format!("{path}: `{}` = {} {} is negative (a destabilising spring or damper); is that meant?", names[i], values[i], units[i])
         })
         .collect()
 }
 
-/// Reads and parses a parameter file.
-pub fn load<M: Model>(path: &std::path::Path) -> Result<ParamFile<M>, ParamFileError> {
+fn read_text(path: &std::path::Path) -> Result<(String, String), ParamFileError> {
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| ParamFileError::Io { path: shown.clone(), message: e.to_string() })?;
-    parse(&text, &shown)
+    Ok((text, shown))
 }
 
-/// A parameter set of model `M` layered on a validated set of a base model `B`: every
-/// parameter `M` shares with `B` comes from `base` (checked by `B`'s validation first),
-/// the others from `extra`, which may hold nothing else. E.g. the creep model on top of
-/// the 13-DOF car's set.
-pub fn parse_layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)) -> Result<ParamFile<M>, ParamFileError> {
-    let base_file = parse::<B>(base.0, base.1)?;
+/// Reads and parses a parameter file.
+pub fn load(model: &dyn Parametric, path: &std::path::Path) -> Result<ParamFile, ParamFileError> {
+    let (text, shown) = read_text(path)?;
+    parse(model, &text, &shown)
+}
+
+/// A parameter set of `model` layered on a validated set of a `base` model: every
+/// parameter the two share comes from `base` (checked by the base model first), the
+/// others from `extra`, which may hold nothing else. E.g. the creep model on top of the
+/// 13-DOF car's set. Each part is `(text, path)`.
+pub fn parse_layered(
+    (base_model, base): (&dyn Parametric, (&str, &str)),
+    model: &dyn Parametric,
+    extra: (&str, &str),
+) -> Result<ParamFile, ParamFileError> {
+    let base_file = parse(base_model, base.0, base.1)?;
     let (text, path) = extra;
-    let table: toml::Table =
-        text.parse().map_err(|e: toml::de::Error| ParamFileError::Syntax { path: path.into(), message: e.to_string() })?;
-    let mut params = M::Params::default();
-    let own: Vec<&str> = M::PARAMS.iter().copied().filter(|p| !B::PARAMS.contains(p)).collect();
-    let mut seen = vec![false; own.len()];
-    let mut sources = base_file.sources.clone();
-    for (key, value) in &table {
-        if key == "meta" {
-            // Checked as strictly as a car file's: a mistyped key is an error, not ignored.
-            sources.extend(parse_meta(value, path, &own)?.2);
-            continue;
-        }
-        let Some(i) = own.iter().position(|p| p == key) else {
-            if B::PARAMS.contains(&key.as_str()) {
-                return Err(ParamFileError::UnknownKey {
-                    path: path.into(),
-                    key: format!("{key}` belongs in the base set `{}", base.1),
-                    suggestion: None,
-                });
-            }
-            return Err(unknown_key(path, key, &own));
-        };
-        let x = number(value, key, path)?;
-        M::set_param(&mut params, key, x);
-        seen[i] = true;
+    let table = toml_table(text, path)?;
+    let base_names = base_model.param_names();
+    let shared = |n: &String| base_names.iter().position(|b| b == n);
+    let own: Vec<usize> = (0..model.param_names().len()).filter(|&i| shared(&model.param_names()[i]).is_none()).collect();
+    let elsewhere = |key: &str| base_names.iter().any(|b| b == key).then(|| format!("{key}` belongs in the base set `{}", base.1));
+    // Checked as strictly as a car file's: a mistyped key is an error, not ignored.
+    let (pairs, meta) = read_values(&table, path, model, &own, elsewhere)?;
+    let mut values: Vec<f64> = model.param_names().iter().map(|n| shared(n).map_or(f64::NAN, |b| base_file.values[b])).collect();
+    for (i, x) in pairs {
+        values[i] = x;
     }
-    let missing: Vec<String> = own.iter().zip(&seen).filter(|(_, s)| !**s).map(|(p, _)| p.to_string()).collect();
-    if !missing.is_empty() {
-        return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
-    }
-    for name in M::PARAMS.iter().filter(|p| B::PARAMS.contains(p)) {
-        let v = B::get_param(&base_file.params, name).unwrap_or(f64::NAN);
-        M::set_param(&mut params, name, v);
-    }
-    M::validate(&params).map_err(|e| ParamFileError::Invalid { path: path.into(), message: e.to_string() })?;
+    let values = validated(model, values, path)?;
     // The shared parameters were looked at with the base set; here only the file's own.
     let mut warnings = base_file.warnings;
-    warnings.extend(
-        negative_springs_and_dampers::<M>(&params, path).into_iter().filter(|w| own.iter().any(|p| w.contains(&format!("`{p}` ")))),
-    );
-    Ok(ParamFile { name: format!("{} + {}", base_file.name, path), description: base_file.description, sources, params, warnings })
+    warnings.extend(negative_springs_and_dampers(model, &values, &own, path));
+    let mut sources = base_file.sources;
+    sources.extend(meta.sources);
+    Ok(ParamFile { name: format!("{} + {}", base_file.name, path), description: base_file.description, sources, values, warnings })
 }

@@ -30,13 +30,37 @@ fn register_font() -> PlotResult {
     result
 }
 
-/// A named series of y values over the shared x values.
+/// A named series of y values over the shared x values (NaN: no point there).
 #[derive(Debug, Clone)]
 pub struct Series {
     /// Legend entry.
     pub name: String,
     /// Values, one per x.
     pub y: Vec<f64>,
+}
+
+impl Series {
+    /// A series.
+    pub fn new(name: impl Into<String>, y: Vec<f64>) -> Series {
+        Series { name: name.into(), y }
+    }
+}
+
+/// Tick labels an engineer reads: `0.0001`, `1e6`, `250`, never `9.999999999999999e-5`.
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if *v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    } else {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        format!("{m}e{e}")
+    }
 }
 
 /// A line chart: title, axis labels, log axes.
@@ -74,7 +98,32 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: &[f64], series: &[Series]) -> Result<(), String>
+/// The legend in the upper right corner, over a translucent box (plotters' default puts
+/// it in the middle of the data).
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    ctx: &mut ChartContext<'a, DB, CT>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    ctx.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+}
+
+/// How a line chart draws: point marks, and x ticks as speeds in m/s with mph.
+#[derive(Debug, Clone, Copy, Default)]
+struct Style {
+    marks: bool,
+    mph: bool,
+}
+
+/// `10 (22 mph)`: a speed tick in m/s with its value in mph.
+fn mph_tick(v: &f64) -> String {
+    format!("{} ({:.0} mph)", tick(v), v / 0.44704)
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: &[f64], series: &[Series], style: Style) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -87,25 +136,31 @@ where
     macro_rules! plot {
         ($ctx:expr) => {{
             let mut ctx = $ctx.map_err(e)?;
-            ctx.configure_mesh().x_desc(chart.x_label).y_desc(chart.y_label).label_style(("sans-serif", 15)).draw().map_err(e)?;
+            ctx.configure_mesh()
+                .x_desc(chart.x_label)
+                .y_desc(chart.y_label)
+                .x_label_formatter(if style.mph { &mph_tick } else { &tick })
+                .y_label_formatter(&tick)
+                .label_style(("sans-serif", 15))
+                .draw()
+                .map_err(e)?;
             for (k, s) in series.iter().enumerate() {
                 let color = COLORS[k % COLORS.len()];
-                let points = x
+                let points: Vec<(f64, f64)> = x
                     .iter()
                     .copied()
                     .zip(s.y.iter().copied())
-                    .filter(|(a, b)| a.is_finite() && b.is_finite() && (!chart.log_x || *a > 0.0) && (!chart.log_y || *b > 0.0));
+                    .filter(|(a, b)| a.is_finite() && b.is_finite() && (!chart.log_x || *a > 0.0) && (!chart.log_y || *b > 0.0))
+                    .collect();
+                if style.marks {
+                    ctx.draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(e)?;
+                }
                 ctx.draw_series(LineSeries::new(points, color.stroke_width(2)))
                     .map_err(e)?
                     .label(s.name.clone())
                     .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color.stroke_width(2)));
             }
-            ctx.configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 15))
-                .draw()
-                .map_err(e)?;
+            legend(&mut ctx).map_err(e)?;
         }};
     }
     match (chart.log_x, chart.log_y) {
@@ -118,13 +173,27 @@ where
     Ok(())
 }
 
-/// Writes `<prefix>.svg` and `<prefix>.png`; returns both paths.
+/// Line chart as `<prefix>.svg` and `<prefix>.png`; returns both paths.
 pub fn lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
+    line_chart(prefix, chart, x, series, Style::default())
+}
+
+/// Line chart with every point marked (few points, e.g. a study).
+pub fn points(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
+    line_chart(prefix, chart, x, series, Style { marks: true, mph: false })
+}
+
+/// Line chart over speeds in m/s, each tick with its mph.
+pub fn speed_lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
+    line_chart(prefix, chart, x, series, Style { marks: false, mph: true })
+}
+
+fn line_chart(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series], style: Style) -> Result<[PathBuf; 2], String> {
     register_font()?;
     write_pair(
         prefix,
-        |svg| draw(&SVGBackend::new(svg, SIZE).into_drawing_area(), chart, x, series),
-        |png| draw(&BitMapBackend::new(png, SIZE).into_drawing_area(), chart, x, series),
+        |svg| draw(&SVGBackend::new(svg, SIZE).into_drawing_area(), chart, x, series, style),
+        |png| draw(&BitMapBackend::new(png, SIZE).into_drawing_area(), chart, x, series, style),
     )
 }
 
@@ -185,8 +254,15 @@ pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], p
         DB::ErrorType: 'static,
     {
         let (top, bottom) = root.split_vertically(SIZE.1 * 3 / 5);
-        draw(&top, &Chart { title, x_label: "frequency (Hz)", y_label: &format!("|H| ({unit})"), log_x: true, log_y: true }, f, mag)?;
-        draw(&bottom, &Chart { title: "phase", x_label: "frequency (Hz)", y_label: "phase (deg)", log_x: true, log_y: false }, f, phase)?;
+        draw(
+            &top,
+            &Chart { title, x_label: "frequency (Hz)", y_label: &format!("|H| ({unit})"), log_x: true, log_y: true },
+            f,
+            mag,
+            Style::default(),
+        )?;
+        let chart = Chart { title: "phase (unwrapped)", x_label: "frequency (Hz)", y_label: "phase (deg)", log_x: true, log_y: false };
+        draw(&bottom, &chart, f, phase, Style::default())?;
         root.present().map_err(|e| e.to_string())
     }
     write_pair(
@@ -196,17 +272,29 @@ pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], p
     )
 }
 
-/// A scatter chart of `(x, y)` point groups, one colour and legend entry per group.
-pub fn scatter(prefix: &Path, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)]) -> Result<[PathBuf; 2], String> {
+/// A root locus: `(x, y)` point groups, one colour and legend entry per group, the
+/// stability boundary x = 0 drawn, and `marks` (e.g. the critical root) as labelled crosses.
+pub fn root_locus(
+    prefix: &Path,
+    chart: &Chart,
+    groups: &[(String, Vec<(f64, f64)>)],
+    marks: &[(String, (f64, f64))],
+) -> Result<[PathBuf; 2], String> {
     register_font()?;
-    fn one<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)]) -> Result<(), String>
+    fn one<DB: DrawingBackend>(
+        root: DrawingArea<DB, Shift>,
+        chart: &Chart,
+        groups: &[(String, Vec<(f64, f64)>)],
+        marks: &[(String, (f64, f64))],
+    ) -> Result<(), String>
     where
         DB::ErrorType: 'static,
     {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
-        let (x0, x1) = range(groups.iter().flat_map(|g| g.1.iter().map(|p| p.0)), false);
-        let (y0, y1) = range(groups.iter().flat_map(|g| g.1.iter().map(|p| p.1)), false);
+        let xs = groups.iter().flat_map(|g| g.1.iter().map(|p| p.0)).chain(marks.iter().map(|m| m.1.0)).chain([0.0]);
+        let (x0, x1) = range(xs, false);
+        let (y0, y1) = range(groups.iter().flat_map(|g| g.1.iter().map(|p| p.1)).chain([0.0]), false);
         let mut ctx = ChartBuilder::on(&root)
             .caption(chart.title, ("sans-serif", 24))
             .margin(16)
@@ -214,7 +302,18 @@ pub fn scatter(prefix: &Path, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)
             .y_label_area_size(84)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
-        ctx.configure_mesh().x_desc(chart.x_label).y_desc(chart.y_label).label_style(("sans-serif", 15)).draw().map_err(e)?;
+        ctx.configure_mesh()
+            .x_desc(chart.x_label)
+            .y_desc(chart.y_label)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(e)?;
+        ctx.draw_series(LineSeries::new([(0.0, y0), (0.0, y1)], BLACK.stroke_width(3)))
+            .map_err(e)?
+            .label("Re λ = 0 (stability boundary)")
+            .legend(|(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], BLACK.stroke_width(3)));
         for (k, (name, pts)) in groups.iter().enumerate() {
             let color = COLORS[k % COLORS.len()];
             ctx.draw_series(pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&p| Circle::new(p, 2, color.filled())))
@@ -222,17 +321,18 @@ pub fn scatter(prefix: &Path, chart: &Chart, groups: &[(String, Vec<(f64, f64)>)
                 .label(name.clone())
                 .legend(move |(px, py)| Circle::new((px + 10, py), 4, color.filled()));
         }
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
-            .map_err(e)?;
+        for (name, p) in marks {
+            ctx.draw_series([Cross::new(*p, 10, RED.stroke_width(3))])
+                .map_err(e)?
+                .label(name.clone())
+                .legend(|(px, py)| Cross::new((px + 10, py), 6, RED.stroke_width(3)));
+        }
+        legend(&mut ctx).map_err(e)?;
         root.present().map_err(e)
     }
     write_pair(
         prefix,
-        |svg| one(SVGBackend::new(svg, SIZE).into_drawing_area(), chart, groups),
-        |png| one(BitMapBackend::new(png, SIZE).into_drawing_area(), chart, groups),
+        |svg| one(SVGBackend::new(svg, SIZE).into_drawing_area(), chart, groups, marks),
+        |png| one(BitMapBackend::new(png, SIZE).into_drawing_area(), chart, groups, marks),
     )
 }

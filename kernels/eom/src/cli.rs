@@ -1,0 +1,94 @@
+//! What every command line of the project does the same way: number arguments checked
+//! by clap, a progress bar only on a terminal, results on stdout written whole (a closed
+//! pipe ends quietly), errors as `TOOL: error: …` on stderr with exit code 2.
+
+use crate::report::{Format, Report};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// A finite number (a clap value parser).
+pub fn finite(s: &str) -> Result<f64, String> {
+    s.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| format!("needs a finite number, got `{s}`"))
+}
+
+/// A whole number from 2 to 1,000,000 (a clap value parser).
+pub fn count(s: &str) -> Result<usize, String> {
+    s.parse::<usize>()
+        .ok()
+        .filter(|n| (2..=1_000_000).contains(n))
+        .ok_or_else(|| format!("needs a whole number from 2 to 1000000, got `{s}`"))
+}
+
+/// A user error: printed as `TOOL: error: …`, exit code 2.
+#[derive(Debug)]
+pub struct Fail(pub String);
+
+impl<E: std::fmt::Display> From<E> for Fail {
+    fn from(e: E) -> Fail {
+        Fail(e.to_string())
+    }
+}
+
+/// A command's result.
+pub type Res<T> = Result<T, Fail>;
+
+/// A progress bar on stderr, drawn only when stderr is a terminal.
+#[derive(Debug)]
+pub struct Progress {
+    total: usize,
+    on: bool,
+}
+
+impl Progress {
+    /// A bar for `total` steps (none for 20 or fewer).
+    pub fn new(total: usize) -> Progress {
+        Progress { total, on: std::io::stderr().is_terminal() && total > 20 }
+    }
+
+    /// Step `done` (0-based) is finished.
+    pub fn tick(&self, done: usize) {
+        if self.on && (done.is_multiple_of((self.total / 50).max(1)) || done + 1 == self.total) {
+            let filled = 40 * (done + 1) / self.total;
+            eprint!("\r[{}{}] {}/{}", "#".repeat(filled), " ".repeat(40 - filled), done + 1, self.total);
+            if done + 1 == self.total {
+                eprintln!();
+            }
+        }
+    }
+}
+
+/// Says on stderr which plot files were written.
+pub fn wrote(tool: &str, paths: Result<[PathBuf; 2], String>) -> Res<()> {
+    let [a, b] = paths.map_err(Fail)?;
+    eprintln!("{tool}: wrote {} and {}", a.display(), b.display());
+    Ok(())
+}
+
+/// Prints warnings on stderr.
+pub fn warn(tool: &str, warnings: &[String]) {
+    for w in warnings {
+        eprintln!("{tool}: warning: {w}");
+    }
+}
+
+/// Renders a report in `format`; a non-finite number is an error, so that NaN or an
+/// infinity never leaves with exit code 0.
+pub fn render(report: Res<Report>, format: Format) -> Res<String> {
+    report?.render(format).map_err(Fail)
+}
+
+/// Writes the result on stdout (exit 0) or the error on stderr (exit 2).
+pub fn finish(tool: &str, result: Res<String>) -> ExitCode {
+    match result {
+        Ok(text) => {
+            // A closed pipe (e.g. `| head`) is not an error of ours.
+            let _ = std::io::stdout().lock().write_all(text.as_bytes());
+            ExitCode::SUCCESS
+        }
+        Err(Fail(msg)) => {
+            eprintln!("{tool}: error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,377 @@
+//! Every command's result as one [`Report`]: a title, summary fields and tables whose
+//! columns carry units, rendered as an aligned text table, as CSV or as JSON (through
+//! serde_json). Commands build reports and never format numbers themselves, so every
+//! output format of every command has units, the same rounding rules, and the same
+//! refusal to print a non-finite number.
+
+use serde_json::{Map, Value};
+use std::fmt::Write;
+
+/// The output formats of every command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Aligned text, numbers to 5 significant digits.
+    Table,
+    /// Comma-separated values, one block per table, headers `key (unit)`.
+    Csv,
+    /// One JSON object: summary fields, then each table with its units and rows.
+    Json,
+}
+
+/// One cell of a table or one summary value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A number in the column's unit.
+    Num(f64),
+    /// A count or an index (mode number).
+    Int(i64),
+    /// Text (a name, a mode description).
+    Text(String),
+    /// No value (e.g. no critical speed in the range): empty in CSV, null in JSON.
+    Empty(String),
+}
+
+impl From<f64> for Cell {
+    fn from(x: f64) -> Cell {
+        Cell::Num(x)
+    }
+}
+
+impl From<&str> for Cell {
+    fn from(s: &str) -> Cell {
+        Cell::Text(s.into())
+    }
+}
+
+impl From<String> for Cell {
+    fn from(s: String) -> Cell {
+        Cell::Text(s)
+    }
+}
+
+/// A column: its key (CSV header and JSON field) and unit ("" for none).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// `frequency_hz`, `z_f`.
+    pub key: String,
+    /// `Hz`, `m/s²`; "" for text and pure numbers.
+    pub unit: String,
+}
+
+/// A named table.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    /// Its name (JSON field, CSV block title).
+    pub name: String,
+    /// Its columns.
+    pub columns: Vec<Column>,
+    /// Its rows, each as long as `columns`.
+    pub rows: Vec<Vec<Cell>>,
+    /// The text form shows only the first this many columns (a wide table stays
+    /// readable on a terminal; CSV and JSON have all).
+    pub text_columns: Option<usize>,
+}
+
+impl Table {
+    /// An empty table with columns given as `(key, unit)`.
+    pub fn new(name: &str, columns: &[(&str, &str)]) -> Table {
+        Table {
+            name: name.into(),
+            columns: columns.iter().map(|(k, u)| Column { key: (*k).into(), unit: (*u).into() }).collect(),
+            rows: Vec::new(),
+            text_columns: None,
+        }
+    }
+
+    /// Adds a column.
+    pub fn column(&mut self, key: impl Into<String>, unit: impl Into<String>) {
+        self.columns.push(Column { key: key.into(), unit: unit.into() });
+    }
+
+    /// Adds a row.
+    pub fn row(&mut self, cells: Vec<Cell>) {
+        self.rows.push(cells);
+    }
+}
+
+/// A summary value: key, unit, value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field {
+    /// JSON field and label.
+    pub key: String,
+    /// Its unit.
+    pub unit: String,
+    /// Its value.
+    pub value: Cell,
+}
+
+/// A command's result.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Report {
+    /// One line saying what was computed, for the text table.
+    pub title: String,
+    /// Summary values.
+    pub fields: Vec<Field>,
+    /// Tables.
+    pub tables: Vec<Table>,
+    /// At most this many rows of each table in the text form (evenly spaced, the first,
+    /// the last and every `keep` row always shown); `None` shows all.
+    pub text_rows: Option<usize>,
+    /// Rows that the text form must show (e.g. a sweep's peak), by table index.
+    pub keep: Vec<(usize, usize)>,
+}
+
+impl Report {
+    /// A report with a title.
+    pub fn new(title: impl Into<String>) -> Report {
+        Report { title: title.into(), ..Report::default() }
+    }
+
+    /// Adds a summary field.
+    pub fn field(&mut self, key: &str, unit: &str, value: impl Into<Cell>) {
+        self.fields.push(Field { key: key.into(), unit: unit.into(), value: value.into() });
+    }
+
+    /// Renders in `format`; a NaN or infinite number anywhere is an error naming it.
+    pub fn render(&self, format: Format) -> Result<String, String> {
+        self.check_finite()?;
+        Ok(match format {
+            Format::Table => self.text(),
+            Format::Csv => self.csv(),
+            Format::Json => self.json(),
+        })
+    }
+
+    fn check_finite(&self) -> Result<(), String> {
+        let fields = self.fields.iter().map(|f| (f.key.as_str(), &f.value));
+        let cells = self.tables.iter().flat_map(|t| t.rows.iter().flat_map(|r| t.columns.iter().map(|c| c.key.as_str()).zip(r)));
+        match fields.chain(cells).find(|(_, c)| matches!(c, Cell::Num(x) if !x.is_finite())) {
+            Some((key, Cell::Num(x))) => {
+                Err(format!("`{key}` came out as {x}: an input overflowed or is outside the model's range; nothing was printed"))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn text(&self) -> String {
+        let mut s = String::new();
+        if !self.title.is_empty() {
+            let _ = writeln!(s, "{}\n", self.title);
+        }
+        for f in &self.fields {
+            let unit = if f.unit.is_empty() || matches!(f.value, Cell::Text(_)) { String::new() } else { format!(" {}", f.unit) };
+            let _ = writeln!(s, "{}: {}{unit}", f.key, text_cell(&f.value));
+        }
+        if !self.fields.is_empty() {
+            s.push('\n');
+        }
+        for (t, table) in self.tables.iter().enumerate() {
+            let keep: Vec<usize> = self.keep.iter().filter(|(i, _)| *i == t).map(|(_, r)| *r).collect();
+            text_table(&mut s, table, self.text_rows, &keep);
+        }
+        s
+    }
+
+    fn csv(&self) -> String {
+        let mut s = String::new();
+        for (k, t) in self.tables.iter().enumerate() {
+            if self.tables.len() > 1 {
+                if k > 0 {
+                    s.push('\n');
+                }
+                let _ = writeln!(s, "# {}", t.name);
+            }
+            let header: Vec<String> = t.columns.iter().map(|c| csv_text(&header(c))).collect();
+            let _ = writeln!(s, "{}", header.join(","));
+            for r in &t.rows {
+                let cells: Vec<String> = r.iter().map(csv_cell).collect();
+                let _ = writeln!(s, "{}", cells.join(","));
+            }
+        }
+        s
+    }
+
+    fn json(&self) -> String {
+        let mut doc = Map::new();
+        doc.insert("title".into(), Value::String(self.title.clone()));
+        let mut units = Map::new();
+        for f in &self.fields {
+            doc.insert(f.key.clone(), json_cell(&f.value));
+            if !f.unit.is_empty() {
+                units.insert(f.key.clone(), Value::String(f.unit.clone()));
+            }
+        }
+        doc.insert("units".into(), Value::Object(units));
+        for t in &self.tables {
+            let mut table = Map::new();
+            let units: Map<String, Value> =
+                t.columns.iter().filter(|c| !c.unit.is_empty()).map(|c| (c.key.clone(), Value::String(c.unit.clone()))).collect();
+            table.insert("units".into(), Value::Object(units));
+            let rows: Vec<Value> = t
+                .rows
+                .iter()
+                .map(|r| Value::Object(t.columns.iter().zip(r).map(|(c, v)| (c.key.clone(), json_cell(v))).collect()))
+                .collect();
+            table.insert("rows".into(), Value::Array(rows));
+            doc.insert(t.name.clone(), Value::Object(table));
+        }
+        let mut out = serde_json::to_string_pretty(&Value::Object(doc)).unwrap_or_default();
+        out.push('\n');
+        out
+    }
+}
+
+/// `key (unit)`, or the key alone.
+fn header(c: &Column) -> String {
+    if c.unit.is_empty() { c.key.clone() } else { format!("{} ({})", c.key, c.unit) }
+}
+
+/// A number rounded to 15 significant digits, printed in the shortest form that reads
+/// back as that: `0.1`, not the `0.10000000000000002` of a sum of steps.
+pub fn clean(x: f64) -> f64 {
+    format!("{x:.14e}").parse().unwrap_or(x)
+}
+
+/// Numbers to 5 significant digits for reading: fixed notation from 1e-3 to 1e6,
+/// else scientific; exact zero as `0`.
+pub fn readable(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 {
+        "0".into()
+    } else if (1e-3..1e6).contains(&a) {
+        let decimals = (4 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.decimals$}");
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    } else {
+        let s = format!("{x:.4e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+    }
+}
+
+fn text_cell(c: &Cell) -> String {
+    match c {
+        Cell::Num(x) => readable(*x),
+        Cell::Int(n) => n.to_string(),
+        Cell::Text(s) | Cell::Empty(s) => s.clone(),
+    }
+}
+
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+}
+
+fn csv_cell(c: &Cell) -> String {
+    match c {
+        Cell::Num(x) => format!("{:?}", clean(*x)),
+        Cell::Int(n) => n.to_string(),
+        Cell::Text(s) => csv_text(s),
+        Cell::Empty(_) => String::new(),
+    }
+}
+
+fn json_cell(c: &Cell) -> Value {
+    match c {
+        Cell::Num(x) => serde_json::Number::from_f64(clean(*x)).map_or(Value::Null, Value::Number),
+        Cell::Int(n) => Value::from(*n),
+        Cell::Text(s) => Value::String(s.clone()),
+        Cell::Empty(_) => Value::Null,
+    }
+}
+
+/// The rows a text table shows: all, or about `max` evenly spaced plus the last and `keep`.
+fn shown_rows(n: usize, max: Option<usize>, keep: &[usize]) -> Vec<usize> {
+    match max {
+        Some(m) if n > m => {
+            let stride = n.div_ceil(m.max(1));
+            let mut rows: Vec<usize> = (0..n).step_by(stride).chain([n - 1]).chain(keep.iter().copied().filter(|&r| r < n)).collect();
+            rows.sort_unstable();
+            rows.dedup();
+            rows
+        }
+        _ => (0..n).collect(),
+    }
+}
+
+fn text_table(s: &mut String, t: &Table, max: Option<usize>, keep: &[usize]) {
+    let _ = writeln!(s, "{}", t.name);
+    let rows = shown_rows(t.rows.len(), max, keep);
+    let ncols = t.text_columns.unwrap_or(t.columns.len()).min(t.columns.len());
+    let cells: Vec<Vec<String>> = rows.iter().map(|&r| t.rows[r].iter().take(ncols).map(text_cell).collect()).collect();
+    let heads: Vec<String> = t.columns.iter().take(ncols).map(header).collect();
+    let width: Vec<usize> = (0..heads.len())
+        .map(|j| cells.iter().map(|r| r.get(j).map_or(0, |c| c.chars().count())).chain([heads[j].chars().count()]).max().unwrap_or(0))
+        .collect();
+    let numeric: Vec<bool> = (0..heads.len()).map(|j| t.rows.iter().all(|r| !matches!(r.get(j), Some(Cell::Text(_))))).collect();
+    let line = |cells: &[String]| {
+        let parts: Vec<String> = cells
+            .iter()
+            .enumerate()
+            .map(|(j, c)| {
+                let pad = width[j].saturating_sub(c.chars().count());
+                if numeric[j] { format!("{}{c}", " ".repeat(pad)) } else { format!("{c}{}", " ".repeat(pad)) }
+            })
+            .collect();
+        format!("  {}", parts.join("  ").trim_end())
+    };
+    let _ = writeln!(s, "{}", line(&heads));
+    for r in &cells {
+        let _ = writeln!(s, "{}", line(r));
+    }
+    if ncols < t.columns.len() {
+        let _ = writeln!(s, "  ({} more columns in --format csv or json)", t.columns.len() - ncols);
+    }
+    s.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_without_noise() {
+        assert_eq!(format!("{:?}", clean(0.1 + 0.2)), "0.3");
+        assert_eq!(format!("{:?}", clean(2.5e-20)), "2.5e-20");
+        assert_eq!(readable(9.999999999999999e-5), "1e-4");
+        assert_eq!(readable(1_000_000.0), "1e6");
+        assert_eq!(readable(5.075e6), "5.075e6");
+        assert_eq!(readable(123.456789), "123.46");
+        assert_eq!(readable(0.5), "0.5");
+        assert_eq!(readable(-0.0012345), "-0.0012345");
+    }
+
+    #[test]
+    fn non_finite_numbers_are_refused_in_every_format() {
+        let mut r = Report::new("t");
+        let mut t = Table::new("rows", &[("x", "m")]);
+        t.row(vec![Cell::Num(f64::NAN)]);
+        r.tables.push(t);
+        for f in [Format::Table, Format::Csv, Format::Json] {
+            let e = r.render(f).unwrap_err();
+            assert!(e.contains("`x`") && e.contains("NaN"), "{e}");
+        }
+    }
+
+    #[test]
+    fn units_reach_every_format() {
+        let mut r = Report::new("t");
+        r.field("critical_speed", "m/s", 5.25);
+        let mut t = Table::new("sweep", &[("speed", "m/s"), ("mode", "")]);
+        t.row(vec![Cell::Num(1.0), "a, \"b\"".into()]);
+        r.tables.push(t);
+        let csv = r.render(Format::Csv).unwrap();
+        assert_eq!(csv, "speed (m/s),mode\n1.0,\"a, \"\"b\"\"\"\n");
+        let v: Value = serde_json::from_str(&r.render(Format::Json).unwrap()).unwrap();
+        assert_eq!(v["units"]["critical_speed"], "m/s");
+        assert_eq!(v["sweep"]["units"]["speed"], "m/s");
+        assert_eq!(v["sweep"]["rows"][0]["mode"], "a, \"b\"");
+        let text = r.render(Format::Table).unwrap();
+        assert!(text.contains("critical_speed: 5.25 m/s") && text.contains("speed (m/s)"), "{text}");
+    }
+
+    #[test]
+    fn long_tables_keep_first_last_and_marked_rows() {
+        assert_eq!(shown_rows(10, Some(3), &[5]), vec![0, 4, 5, 8, 9]);
+        assert_eq!(shown_rows(3, Some(30), &[]), vec![0, 1, 2]);
+    }
+}

@@ -1,0 +1,166 @@
+//! A `.eom` model compiled at run time: the same front end as the generator
+//! (`model_spec::compile`), its exact matrices evaluated at parameter values, and the
+//! same acceptance rules as a generated kernel's `Params::validate` — so a user needs no
+//! Rust toolchain to analyse a model, and gets the numbers the kernel would give.
+
+use eom_analysis::{Parametric, System};
+use model_spec::{Compiled, MASS_PIVOT_RTOL, Matrix, REQUIRE_RTOL, Report};
+use nalgebra::DMatrix;
+use std::path::Path;
+
+/// A compiled model and the names the analysis needs, owned once.
+#[derive(Debug, Clone)]
+pub struct Runtime {
+    compiled: Compiled,
+    params: Vec<String>,
+    units: Vec<String>,
+    divisors: Vec<usize>,
+}
+
+impl Runtime {
+    /// Reads and compiles a model file; the report names file, line and column.
+    pub fn load(path: &Path) -> Result<Runtime, Report> {
+        model_spec::compile_path(path).map(Runtime::new)
+    }
+
+    /// Compiles model text; `name` is the file name shown in diagnostics.
+    pub fn from_text(name: &str, text: &str) -> Result<Runtime, Report> {
+        model_spec::compile(name, text).map(Runtime::new)
+    }
+
+    fn new(compiled: Compiled) -> Runtime {
+        let params = compiled.model.params.iter().map(|p| p.name.clone()).collect();
+        let units = compiled.model.params.iter().map(|p| p.unit.clone()).collect();
+        let divisors = compiled.divisors();
+        Runtime { compiled, params, units, divisors }
+    }
+
+    /// The model's warnings (unused names …), renderable as text.
+    pub fn warnings(&self) -> &Report {
+        &self.compiled.warnings
+    }
+
+    /// The front end's result.
+    pub fn compiled(&self) -> &Compiled {
+        &self.compiled
+    }
+
+    /// Coordinate names in declaration order.
+    pub fn coords(&self) -> Vec<String> {
+        self.compiled.model.coords.iter().map(|s| s.name.clone()).collect()
+    }
+
+    /// The value every assembled entry must have, or the generated kernel's message.
+    fn check_entries(&self, values: &[f64]) -> Result<(), String> {
+        let m = &self.compiled.model;
+        let sys = &self.compiled.system;
+        for (name, mat, inputs) in
+            [("M", &sys.m, false), ("C", &sys.c, false), ("K", &sys.k, false), ("B0", &sys.b0, true), ("B1", &sys.b1, true)]
+        {
+            for ((i, j), p) in mat.nonzero_entries() {
+                if !p.eval(values).is_finite() {
+                    let col = if inputs { &m.inputs[j].name } else { &m.coords[j].name };
+                    return Err(format!("{name}[{}, {col}] is not finite for these values (overflow)", m.coords[i].name));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// M positive definite by the dense LDLᵀ factorisation whose sums the generated
+    /// kernel's sparse one reproduces, with the same pivot rule.
+    fn check_mass(&self, values: &[f64]) -> Result<(), String> {
+        let n = self.compiled.model.coords.len();
+        let m = dense(&self.compiled.system.m, values);
+        let mut l = DMatrix::<f64>::zeros(n, n);
+        let mut d = vec![0.0; n];
+        for k in 0..n {
+            for j in 0..k {
+                let mut x = m[(k, j)];
+                for c in 0..j {
+                    x -= l[(k, c)] * l[(j, c)] * d[c];
+                }
+                l[(k, j)] = x / d[j];
+            }
+            let diag = m[(k, k)];
+            let dk = (0..k).fold(diag, |acc, j| acc - l[(k, j)] * l[(k, j)] * d[j]);
+            // Written so that a NaN pivot fails too.
+            let positive = dk > MASS_PIVOT_RTOL * diag.abs();
+            if !positive {
+                let coordinate = &self.compiled.model.coords[k].name;
+                return Err(format!(
+                    "the mass matrix is not positive definite: its LDLT pivot at `{coordinate}` is {dk}; check the masses and inertias acting on it"
+                ));
+            }
+            d[k] = dk;
+        }
+        Ok(())
+    }
+}
+
+/// A matrix of polynomials evaluated densely.
+fn dense(a: &Matrix, values: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_row_slice(a.rows(), a.cols(), &a.eval(values))
+}
+
+impl Parametric for Runtime {
+    fn name(&self) -> &str {
+        &self.compiled.model.name
+    }
+
+    fn param_names(&self) -> &[String] {
+        &self.params
+    }
+
+    fn param_units(&self) -> &[String] {
+        &self.units
+    }
+
+    /// The generated `Params::validate`, rule for rule and message for message.
+    fn validate(&self, values: &[f64]) -> Result<(), String> {
+        if values.len() != self.params.len() {
+            return Err(format!("{} takes {} parameter values, got {}", self.name(), self.params.len(), values.len()));
+        }
+        if let Some((name, v)) = self.params.iter().zip(values).find(|(_, v)| !v.is_finite()) {
+            return Err(format!("parameter `{name}` is not finite ({v})"));
+        }
+        if let Some(&i) = self.divisors.iter().find(|&&i| values[i] == 0.0) {
+            return Err(format!("parameter `{}` divides terms of the equations and must not be zero", self.params[i]));
+        }
+        for r in &self.compiled.model.requires {
+            let (lhs, rhs) = (r.lhs.eval(values), r.rhs.eval(values));
+            let holds = (lhs - rhs).abs() <= REQUIRE_RTOL * lhs.abs().max(rhs.abs());
+            if !holds {
+                return Err(format!("relation `{}` does not hold: {lhs} vs {rhs}", r.text));
+            }
+        }
+        self.check_entries(values)?;
+        self.check_mass(values)
+    }
+
+    fn assemble_unchecked(&self, values: &[f64]) -> System {
+        let model = &self.compiled.model;
+        let sys = &self.compiled.system;
+        let names = |s: &[model_spec::Symbol]| s.iter().map(|x| x.name.clone()).collect();
+        let units = |s: &[model_spec::Symbol]| s.iter().map(|x| x.unit.clone()).collect();
+        // A wrong count (a caller's bug) evaluates NaN parameters, which System::check rejects.
+        let nan;
+        let values = if values.len() == self.params.len() {
+            values
+        } else {
+            nan = vec![f64::NAN; self.params.len()];
+            &nan
+        };
+        System {
+            m: dense(&sys.m, values),
+            c: dense(&sys.c, values),
+            k: dense(&sys.k, values),
+            b0: dense(&sys.b0, values),
+            b1: dense(&sys.b1, values),
+            coords: names(&model.coords),
+            coord_units: units(&model.coords),
+            inputs: names(&model.inputs),
+            input_units: units(&model.inputs),
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! `eom` as a user meets it: every subcommand answers --help, a broken model names its
+//! line and column, a bad parameter set or argument is a named error with exit code 2
+//! and nothing on stdout, and the commands run on the tutorial's quarter car.
+
+use std::path::PathBuf;
+use std::process::Output;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn eom(args: &[&str]) -> Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_eom")).args(args).current_dir(root()).output().unwrap()
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn out(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+const QC: &str = "docs/tutorial/quarter_car.eom";
+const QP: &str = "docs/tutorial/quarter_car.toml";
+
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("eom-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Exit 2, nothing on stdout, and stderr mentions `needle`.
+fn refused(o: &Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "stdout {} stderr {}", out(o), err(o));
+    assert!(o.stdout.is_empty(), "nothing on stdout: {}", out(o));
+    assert!(err(o).contains(needle), "stderr names `{needle}`: {}", err(o));
+}
+
+#[test]
+fn every_subcommand_answers_help() {
+    for cmd in ["check", "matrices", "modes", "frf", "time", "stability", "study", "completions"] {
+        for flag in ["--help", "-h"] {
+            let o = eom(&[cmd, flag]);
+            assert!(o.status.success() && out(&o).contains("Usage: eom"), "{cmd} {flag}: {}", err(&o));
+        }
+    }
+    assert!(eom(&["--version"]).status.success());
+    assert!(eom(&["completions", "bash"]).status.success());
+}
+
+#[test]
+fn every_analysis_runs_on_the_quarter_car_in_every_format() {
+    let runs: [&[&str]; 4] = [
+        &["matrices"],
+        &["modes"],
+        &["frf", "--points", "20", "--output", "z_s"],
+        &["time", "--duration", "0.05", "--dt", "0.01", "--signal", "sine", "--frequency", "2"],
+    ];
+    for args in runs {
+        for format in ["table", "csv", "json"] {
+            let mut a = vec![args[0], QC, "--params", QP, "--format", format];
+            a.extend_from_slice(&args[1..]);
+            let o = eom(&a);
+            assert!(o.status.success(), "{a:?}: {}", err(&o));
+            if format == "json" {
+                serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap_or_else(|e| panic!("{a:?}: {e}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_broken_model_names_its_line_and_column() {
+    let text = std::fs::read_to_string(root().join(QC)).unwrap().replace("param k_t: N/m;", "param k_t: N/mm;");
+    let p = temp("broken.eom", &text);
+    let o = eom(&["modes", p.to_str().unwrap(), "--params", QP]);
+    refused(&o, "broken.eom:12:18");
+    assert!(err(&o).contains("help"), "{}", err(&o));
+}
+
+#[test]
+fn bad_parameter_sets_and_arguments_are_named() {
+    refused(&eom(&["modes", QC]), "give --params FILE");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "m_u=0"]), "mass matrix is not positive definite");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "m_s=5e-324"]), "M[z_s, z_s] = 5e-324 is not a finite, normal number");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "k_tt=1"]), "unknown parameter `k_tt`");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "k_t"]), "NAME=VALUE");
+    let p = temp("typo.toml", &std::fs::read_to_string(root().join(QP)).unwrap().replace("k_t =", "k_tt ="));
+    refused(&eom(&["modes", QC, "--params", p.to_str().unwrap()]), "did you mean `k_t`");
+    // No parameter in m/s: stability must be told which parameter is the speed.
+    refused(&eom(&["stability", QC, "--params", QP]), "--speed PARAM");
+    refused(&eom(&["stability", QC, "--params", QP, "--speed", "k_s", "--vmax", "1e12", "--step", "1"]), "more than");
+    refused(&eom(&["study", QC, "--params", QP, "--param", "k_s", "--from", "1", "--to", "1", "--speed", "c_s"]), "must differ");
+    refused(&eom(&["frf", QC, "--params", QP, "--input", "nope"]), "unknown input `nope`");
+    let o = eom(&["modes", QC, "--params", QP, "--format=xml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+}
+
+#[test]
+fn a_huge_value_never_prints_infinity_with_exit_0() {
+    let o = eom(&["time", QC, "--params", QP, "--set", "k_t=1e308", "--set", "k_s=1e308", "--duration", "0.01", "--dt", "0.001"]);
+    assert_eq!(o.status.code(), Some(2), "{}", out(&o));
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn stability_and_study_scan_a_named_speed_parameter() {
+    let model = std::fs::read_to_string(root().join("model_spec/models/wheelset_creep.eom")).unwrap();
+    let m = temp("ws.eom", &model);
+    let params = "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n";
+    let p = temp("ws.toml", params);
+    let (m, p) = (m.to_str().unwrap(), p.to_str().unwrap());
+    let o = eom(&["stability", m, "--params", p, "--vmax", "20", "--step", "2", "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["sweep"]["rows"].as_array().unwrap().len(), 11);
+    let o = eom(&[
+        "study", m, "--params", p, "--param", "f11", "--from", "1e6", "--to", "1e7", "--steps", "2", "--vmax", "20", "--format", "csv",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    assert!(out(&o).starts_with("f11 (N),critical_speed (m/s)"), "{}", out(&o));
+    refused(&eom(&["study", m, "--params", p, "--param", "V", "--from", "1", "--to", "2"]), "the speed is what the study scans");
+}
+
+#[test]
+fn plots_are_written_when_asked() {
+    let dir = std::env::temp_dir().join(format!("eom-plots-{}", std::process::id()));
+    let prefix = dir.join("bode");
+    let o = eom(&["frf", QC, "--params", QP, "--points", "30", "--plot", prefix.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", err(&o));
+    for ext in ["svg", "png"] {
+        assert!(std::fs::metadata(prefix.with_extension(ext)).map(|m| m.len()).unwrap_or(0) > 1000, "{ext}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_eom"))
+        .args(["frf", QC, "--params", QP, "--points", "100000", "--format", "csv"])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    let mut stderr = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    let status = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(status.success() || status.code().is_some(), "ended by itself");
+}
