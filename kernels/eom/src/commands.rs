@@ -237,6 +237,9 @@ pub struct StabilityResult {
     pub critical: Option<CriticalSpeed>,
 }
 
+/// Damping ratio above which a root is left out of the root-locus plot.
+pub const LOCUS_MAX_DAMPING: f64 = 0.5;
+
 /// Speeds from `v0` to `v1` in steps of `step` (the last one `v1`).
 pub fn speed_grid(v0: f64, v1: f64, step: f64) -> Result<Vec<f64>, AnalysisError> {
     stability::check_scan(v0, v1, step)?;
@@ -309,7 +312,9 @@ impl StabilityResult {
         Ok(r)
     }
 
-    /// Root locus: Re λ against Im λ / 2π, coloured by speed band, Re λ = 0 drawn, the
+    /// Root locus: Re λ against Im λ / 2π of the oscillatory roots with damping ratio
+    /// below [`LOCUS_MAX_DAMPING`] (heavily damped roots, far to the left, would squeeze the
+    /// stability boundary into a line), coloured by speed band, Re λ = 0 drawn, the
     /// critical root marked.
     pub fn plot(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
         let bands = 5.min(self.speeds.len());
@@ -318,7 +323,8 @@ impl StabilityResult {
                 let (lo, hi) = (b * self.speeds.len() / bands, (b + 1) * self.speeds.len() / bands);
                 let pts = self.locus[lo..hi]
                     .iter()
-                    .flat_map(|ev| ev.iter().filter(|l| l.im > 0.0).map(|l| (l.re, l.im / (2.0 * std::f64::consts::PI))))
+                    .flat_map(|ev| ev.iter().filter(|l| l.im > 0.0 && -l.re < LOCUS_MAX_DAMPING * l.norm()))
+                    .map(|l| (l.re, l.im / (2.0 * std::f64::consts::PI)))
                     .collect();
                 let (a, z) = (self.speeds[lo], self.speeds[hi - 1]);
                 (format!("V = {a:.3}–{z:.3} m/s ({:.1}–{:.1} mph)", mph(a), mph(z)), pts)
@@ -329,9 +335,10 @@ impl StabilityResult {
             .iter()
             .map(|c| (format!("onset at {:.2} m/s ({:.1} mph)", c.speed, mph(c.speed)), (c.eigenvalue.re, c.frequency_hz)))
             .collect();
+        let title = format!("{title} (roots with ζ < {LOCUS_MAX_DAMPING})");
         plot::root_locus(
             prefix,
-            &Chart { title, x_label: "Re λ (1/s)", y_label: "Im λ / 2π (Hz)", log_x: false, log_y: false },
+            &Chart { title: &title, x_label: "Re λ (1/s)", y_label: "Im λ / 2π (Hz)", log_x: false, log_y: false },
             &groups,
             &marks,
         )

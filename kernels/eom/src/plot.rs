@@ -102,9 +102,10 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 /// it in the middle of the data).
 fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     ctx: &mut ChartContext<'a, DB, CT>,
+    low: bool,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     ctx.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(if low { SeriesLabelPosition::LowerRight } else { SeriesLabelPosition::UpperRight })
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
@@ -116,6 +117,8 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
 struct Style {
     marks: bool,
     mph: bool,
+    /// Legend in the lower right (a study's stable sets run along the top).
+    legend_low: bool,
 }
 
 /// `10 (22 mph)`: a speed tick in m/s with its value in mph.
@@ -160,7 +163,7 @@ where
                     .label(s.name.clone())
                     .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color.stroke_width(2)));
             }
-            legend(&mut ctx).map_err(e)?;
+            legend(&mut ctx, style.legend_low).map_err(e)?;
         }};
     }
     match (chart.log_x, chart.log_y) {
@@ -180,12 +183,12 @@ pub fn lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Resu
 
 /// Line chart with every point marked (few points, e.g. a study).
 pub fn points(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
-    line_chart(prefix, chart, x, series, Style { marks: true, mph: false })
+    line_chart(prefix, chart, x, series, Style { marks: true, mph: false, legend_low: true })
 }
 
 /// Line chart over speeds in m/s, each tick with its mph.
 pub fn speed_lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<[PathBuf; 2], String> {
-    line_chart(prefix, chart, x, series, Style { marks: false, mph: true })
+    line_chart(prefix, chart, x, series, Style { marks: false, mph: true, legend_low: false })
 }
 
 fn line_chart(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series], style: Style) -> Result<[PathBuf; 2], String> {
@@ -327,7 +330,7 @@ pub fn root_locus(
                 .label(name.clone())
                 .legend(|(px, py)| Cross::new((px + 10, py), 6, RED.stroke_width(3)));
         }
-        legend(&mut ctx).map_err(e)?;
+        legend(&mut ctx, false).map_err(e)?;
         root.present().map_err(e)
     }
     write_pair(

@@ -538,7 +538,7 @@ fn stability_cmd(
     let bar = Progress::new(speeds.len());
     let r = StabilityResult::compute(&family, speeds, 0.05, |i| bar.tick(i))?;
     if let Some(prefix) = plot_to {
-        cli::wrote(TOOL, r.plot(&prefix, &format!("root locus with creep forces, {name}")))?;
+        cli::wrote(TOOL, r.plot(&prefix, &format!("root locus with creep, {name}")))?;
     }
     Ok(r.report(&format!("{name}: linear creep, eigenvalues from {v0} to {v1} m/s in steps of {step}"), |v| family.at(v), &car_names)?)
 }
