@@ -65,10 +65,20 @@ pub fn wrote(tool: &str, paths: Result<[PathBuf; 2], String>) -> Res<()> {
     Ok(())
 }
 
+/// `error` or `warning`, in bold red or yellow when stderr is a terminal (as clap's own
+/// messages are), plain in a pipe or a log.
+fn label(word: &str) -> String {
+    if !std::io::stderr().is_terminal() {
+        return word.to_string();
+    }
+    let colour = if word == "error" { "31" } else { "33" };
+    format!("\x1b[1;{colour}m{word}\x1b[0m")
+}
+
 /// Prints warnings on stderr.
 pub fn warn(tool: &str, warnings: &[String]) {
     for w in warnings {
-        eprintln!("{tool}: warning: {w}");
+        eprintln!("{tool}: {}: {w}", label("warning"));
     }
 }
 
@@ -87,7 +97,7 @@ pub fn finish(tool: &str, result: Res<String>) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(Fail(msg)) => {
-            eprintln!("{tool}: error: {msg}");
+            eprintln!("{tool}: {}: {msg}", label("error"));
             ExitCode::from(2)
         }
     }
