@@ -5,7 +5,7 @@
 
 use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table};
-use eom_analysis::frf::FrfWorkspace;
+use eom_analysis::frf::{FrfWorkspace, linear_sweep};
 use eom_analysis::modes::{self, ModeLabel};
 use eom_analysis::stability::{self, CriticalSpeed, SpeedFamily};
 use eom_analysis::time::TimeHistory;
@@ -345,9 +345,93 @@ impl StabilityResult {
     }
 }
 
-/// The parameter sets of a study: `base` with each of `names` set to each of `values`,
-/// every set validated before any work starts (a bad value is a named error, not a gap).
-pub fn study_sets(model: &dyn Parametric, base: &[f64], names: &[&str], speed: &str, values: &[f64]) -> Result<Vec<Vec<f64>>, String> {
+/// A design study: the critical speed of a parameter set with one design parameter (or
+/// several set alike) at each of a range of values, computed on all cores.
+#[derive(Debug, Clone)]
+pub struct StudyResult {
+    /// The studied parameter(s), `K_cf+K_ca`.
+    pub label: String,
+    /// Their unit.
+    pub unit: String,
+    /// The studied values.
+    pub values: Vec<f64>,
+    /// The onset at each value (`None`: stable up to `v_max`).
+    pub critical: Vec<Option<CriticalSpeed>>,
+    /// The top of the speed scan, m/s.
+    pub v_max: f64,
+}
+
+impl StudyResult {
+    /// `base` with `names` set to `steps` values from `from` to `to`, every set validated
+    /// before any work starts (a bad value is a named error, not a gap), each scanned over
+    /// `v_min..v_max` for its critical speed; `progress(done)` after each set.
+    pub fn compute(
+        model: &dyn Parametric,
+        base: &[f64],
+        (names, speed): (&[String], &str),
+        (from, to, steps): (f64, f64, usize),
+        (v_min, v_max): (f64, f64),
+        progress: impl Fn(usize) + Sync,
+    ) -> Result<StudyResult, String> {
+        let names: Vec<&str> = names.iter().map(|s| s.trim()).filter(|n| !n.is_empty()).collect();
+        if from == to {
+            return Err("--from and --to must differ".into());
+        }
+        stability::check_scan(v_min, v_max, stability::STUDY_STEP).map_err(|e| e.to_string())?;
+        let values = linear_sweep(from.min(to), from.max(to), steps).map_err(|e| e.to_string())?;
+        let sets = study_sets(model, base, &names, speed, &values)?;
+        let families: Vec<SpeedFamily<'_>> =
+            sets.into_iter().map(|v| SpeedFamily::new(model, v, speed)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+        let critical =
+            stability::study(&families, v_min, v_max, progress).into_iter().collect::<Result<Vec<_>, _>>().map_err(|e| e.to_string())?;
+        let unit = model.param_units()[model.param(names[0]).map_err(|e| e.to_string())?].clone();
+        Ok(StudyResult { label: names.join("+"), unit, values, critical, v_max })
+    }
+
+    /// Critical speed (m/s and mph) and its frequency by studied value.
+    pub fn report(&self, title: &str) -> Report {
+        let mut t = Table::new(
+            "study",
+            &[(&self.label, &self.unit), ("critical_speed", "m/s"), ("critical_speed_mph", "mph"), ("frequency", "Hz")],
+        );
+        for (x, c) in self.values.iter().zip(&self.critical) {
+            let none = || Cell::Empty(format!("> {}", self.v_max));
+            t.row(match c {
+                Some(c) => vec![Cell::Num(*x), Cell::Num(c.speed), Cell::Num(mph(c.speed)), Cell::Num(c.frequency_hz)],
+                None => vec![Cell::Num(*x), none(), none(), Cell::Empty(String::new())],
+            });
+        }
+        let mut r = Report::new(format!("{title}: critical speed versus {}", self.label));
+        r.tables.push(t);
+        r
+    }
+
+    /// Critical speed against the studied value, one marked series per kind of critical
+    /// mode (its most energetic coordinate), so that a switch of the mode that goes
+    /// unstable shows as a change of colour; stable sets are a series at the top.
+    pub fn plot(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
+        let kind = |c: &CriticalSpeed| c.label.dominant.first().map_or("?".to_string(), |d| d.0.clone());
+        let mut kinds: Vec<String> = self.critical.iter().flatten().map(kind).collect();
+        kinds.sort();
+        kinds.dedup();
+        let mut series: Vec<Series> = kinds
+            .iter()
+            .map(|k| {
+                let y = self.critical.iter().map(|c| c.as_ref().filter(|c| kind(c) == *k).map_or(f64::NAN, |c| c.speed)).collect();
+                Series::new(format!("critical speed, mode led by {k}"), y)
+            })
+            .collect();
+        let stable = self.critical.iter().map(|c| if c.is_none() { self.v_max } else { f64::NAN }).collect();
+        series.push(Series::new(format!("stable up to {} m/s", self.v_max), stable));
+        let x_label = if self.unit.is_empty() { self.label.clone() } else { format!("{} ({})", self.label, self.unit) };
+        let title = format!("{title}: critical speed versus {}", self.label);
+        let chart = Chart { title: &title, x_label: &x_label, y_label: "critical speed (m/s)", log_x: false, log_y: false };
+        plot::points(prefix, &chart, &self.values, &series)
+    }
+}
+
+/// The parameter sets of a study: `base` with each of `names` set to each of `values`.
+fn study_sets(model: &dyn Parametric, base: &[f64], names: &[&str], speed: &str, values: &[f64]) -> Result<Vec<Vec<f64>>, String> {
     if names.is_empty() {
         return Err("--param needs at least one parameter name".into());
     }
@@ -365,48 +449,4 @@ pub fn study_sets(model: &dyn Parametric, base: &[f64], names: &[&str], speed: &
             model.validate(&q).map(|()| q).map_err(|e| format!("{} = {x}: {e}", names.join("+")))
         })
         .collect()
-}
-
-/// A study's critical speeds: a table by value of the studied parameter.
-pub fn study_report(title: &str, param: (&str, &str), values: &[f64], crit: &[Option<CriticalSpeed>], v_max: f64) -> Report {
-    let mut t = Table::new("study", &[(param.0, param.1), ("critical_speed", "m/s"), ("critical_speed_mph", "mph"), ("frequency", "Hz")]);
-    for (x, c) in values.iter().zip(crit) {
-        let none = || Cell::Empty(format!("> {v_max}"));
-        t.row(match c {
-            Some(c) => vec![Cell::Num(*x), Cell::Num(c.speed), Cell::Num(mph(c.speed)), Cell::Num(c.frequency_hz)],
-            None => vec![Cell::Num(*x), none(), none(), Cell::Empty(String::new())],
-        });
-    }
-    let mut r = Report::new(title);
-    r.tables.push(t);
-    r
-}
-
-/// Critical speed against the studied value, one marked series per kind of critical mode
-/// (its most energetic coordinate), so that a switch of the mode that goes unstable shows
-/// as a change of colour; stable sets are drawn as a series at the top of the range.
-pub fn study_plot(
-    prefix: &Path,
-    title: &str,
-    param: (&str, &str),
-    values: &[f64],
-    crit: &[Option<CriticalSpeed>],
-    v_max: f64,
-) -> Result<[PathBuf; 2], String> {
-    let kind = |c: &CriticalSpeed| c.label.dominant.first().map_or("?".to_string(), |d| d.0.clone());
-    let mut kinds: Vec<String> = crit.iter().flatten().map(kind).collect();
-    kinds.dedup();
-    kinds.sort();
-    kinds.dedup();
-    let mut series: Vec<Series> = kinds
-        .iter()
-        .map(|k| {
-            let y = crit.iter().map(|c| c.as_ref().filter(|c| kind(c) == *k).map_or(f64::NAN, |c| c.speed)).collect();
-            Series::new(format!("critical speed, mode led by {k}"), y)
-        })
-        .collect();
-    series
-        .push(Series::new(format!("stable up to {v_max} m/s"), crit.iter().map(|c| if c.is_none() { v_max } else { f64::NAN }).collect()));
-    let x_label = if param.1.is_empty() { param.0.to_string() } else { format!("{} ({})", param.0, param.1) };
-    plot::points(prefix, &Chart { title, x_label: &x_label, y_label: "critical speed (m/s)", log_x: false, log_y: false }, values, &series)
 }

@@ -6,12 +6,12 @@
 
 use clap::{CommandFactory, Parser, Subcommand};
 use eom::cli::{self, Fail, Progress, Res, count, finite};
-use eom::commands::{self, FrfResult, StabilityResult, no_names};
+use eom::commands::{self, FrfResult, StabilityResult, StudyResult, no_names};
 use eom::paramfile;
 use eom::report::{Format, Report};
 use eom::runtime::Runtime;
 use eom_analysis::frf::{linear_sweep, log_sweep};
-use eom_analysis::stability::{self, SpeedFamily};
+use eom_analysis::stability::SpeedFamily;
 use eom_analysis::{Parametric, System, time};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -366,20 +366,10 @@ fn study_cmd(
     title: &str,
 ) -> Res<Report> {
     let name = speed_param(m, speed.speed.as_deref())?;
-    let names: Vec<&str> = param.iter().map(|s| s.trim()).filter(|n| !n.is_empty()).collect();
-    if from == to {
-        return Err(Fail("--from and --to must differ".into()));
-    }
-    stability::check_scan(speed.vmin, speed.vmax, stability::STUDY_STEP)?;
-    let values = linear_sweep(from.min(to), from.max(to), steps)?;
-    let sets = commands::study_sets(m, base, &names, &name, &values).map_err(Fail)?;
-    let families: Vec<SpeedFamily<'_>> = sets.into_iter().map(|v| SpeedFamily::new(m, v, &name)).collect::<Result<_, _>>()?;
-    let bar = Progress::new(families.len());
-    let crit = stability::study(&families, speed.vmin, speed.vmax, |d| bar.tick(d)).into_iter().collect::<Result<Vec<_>, _>>()?;
-    let label = names.join("+");
-    let unit = m.param_units()[m.param(names[0])?].clone();
+    let bar = Progress::new(steps);
+    let r = StudyResult::compute(m, base, (param, &name), (from, to, steps), (speed.vmin, speed.vmax), |d| bar.tick(d)).map_err(Fail)?;
     if let Some(prefix) = plot {
-        cli::wrote(TOOL, commands::study_plot(prefix, &format!("{title}: critical speed"), (&label, &unit), &values, &crit, speed.vmax))?;
+        cli::wrote(TOOL, r.plot(prefix, title))?;
     }
-    Ok(commands::study_report(&format!("{title}: critical speed versus {label}"), (&label, &unit), &values, &crit, speed.vmax))
+    Ok(r.report(title))
 }

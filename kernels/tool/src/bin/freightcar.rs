@@ -5,12 +5,12 @@
 
 use clap::{CommandFactory, Parser, Subcommand};
 use eom::cli::{self, Fail, Progress, Res, count, finite};
-use eom::commands::{self, FrfResult, StabilityResult, mph};
+use eom::commands::{self, FrfResult, StabilityResult, StudyResult, mph};
 use eom::paramfile::{self, ParamFile};
 use eom::plot::{self, Chart, Series};
 use eom::report::{Cell, Format, Report, Table};
 use eom_analysis::frf::{linear_sweep, log_sweep};
-use eom_analysis::stability::{self, SpeedFamily};
+use eom_analysis::stability::SpeedFamily;
 use eom_analysis::time::{self, DippedJoint};
 use eom_analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
 use eom_analysis::{Complex, Generated, Parametric, System};
@@ -551,25 +551,11 @@ fn study_cmd(
     (x0, x1, steps, v0, v1): (f64, f64, usize, f64, f64),
     plot_to: Option<PathBuf>,
 ) -> Res<Report> {
-    let names: Vec<&str> = param.iter().map(|s| s.trim()).filter(|n| !n.is_empty()).collect();
-    if !(x1 != x0) {
-        return Err(Fail("--from and --to are required and must differ".into()));
-    }
-    stability::check_scan(v0, v1, stability::STUDY_STEP)?;
-    let xs = linear_sweep(x0.min(x1), x0.max(x1), steps)?;
-    let sets = commands::study_sets(model, values, &names, SPEED, &xs).map_err(Fail)?;
-    let families: Vec<SpeedFamily<'_>> = sets.into_iter().map(|v| SpeedFamily::new(model, v, SPEED)).collect::<Result<_, _>>()?;
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(families.len());
-    let bar = Progress::new(families.len());
-    let crit = stability::study(&families, v0, v1, |d| bar.tick(d)).into_iter().collect::<Result<Vec<_>, _>>()?;
-    let label = names.join("+");
-    let unit = model.param_units()[model.param(names[0])?].clone();
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(steps);
+    let bar = Progress::new(steps);
+    let r = StudyResult::compute(model, values, (param, SPEED), (x0, x1, steps), (v0, v1), |d| bar.tick(d)).map_err(Fail)?;
     if let Some(prefix) = plot_to {
-        cli::wrote(
-            TOOL,
-            commands::study_plot(&prefix, &format!("critical speed versus {label}, {name}"), (&label, &unit), &xs, &crit, v1),
-        )?;
+        cli::wrote(TOOL, r.plot(&prefix, name))?;
     }
-    let title = format!("{name}: critical speed versus {label}, {} values on {workers} threads", xs.len());
-    Ok(commands::study_report(&title, (&label, &unit), &xs, &crit, v1))
+    Ok(r.report(&format!("{name}, {steps} values on {workers} threads")))
 }
