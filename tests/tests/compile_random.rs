@@ -149,6 +149,27 @@ fn check_validate(k: usize, c: &Case, verdict: &str) {
     }
 }
 
+/// The `eom` tool's run-time model reaches the compiled kernel's verdict on the same
+/// values, naming the same relation or coordinate: on random models with hostile names,
+/// not only on the bundled ones.
+fn run_time_agrees(k: usize, c: &Case, verdict: &str) {
+    use eom_analysis::Parametric;
+    let rt = eom::runtime::Runtime::from_compiled(c.compiled.clone());
+    let got = rt.validate(&c.values);
+    let words: Vec<&str> = verdict.split(' ').collect();
+    match (words[0], &got) {
+        ("valid", Ok(())) => {}
+        ("violated", Err(e)) if e.starts_with("relation `") && e.contains("does not hold") => {
+            let relation = e.split('`').nth(1).unwrap_or_default();
+            assert_eq!(relation.replace(' ', ""), words[3], "model {k}: the first violated relation");
+        }
+        ("mass", Err(e)) => {
+            assert!(e.contains(&format!("pivot at `{}`", words[1])), "model {k}: kernel says {verdict}, run time {e}");
+        }
+        _ => panic!("model {k}: the compiled kernel says {verdict}, the run-time model {got:?}"),
+    }
+}
+
 fn parse_bits(line: &str) -> Vec<f64> {
     line.split_whitespace().map(|h| f64::from_bits(u64::from_str_radix(h, 16).unwrap())).collect()
 }
@@ -177,6 +198,7 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
         assert!(head.starts_with(&format!("model {k} ")), "output out of step at model {k}: {head}");
         let verdict = &head[format!("model {k} ").len()..];
         check_validate(k, c, verdict);
+        run_time_agrees(k, c, verdict);
         verdicts.insert(verdict.split(' ').next().unwrap_or_default().to_string());
         let compiled: [Vec<f64>; 5] = std::array::from_fn(|_| parse_bits(lines.next().unwrap_or_default()));
         let model = &c.compiled.model;

@@ -20,15 +20,16 @@ pub struct Runtime {
 impl Runtime {
     /// Reads and compiles a model file; the report names file, line and column.
     pub fn load(path: &Path) -> Result<Runtime, Report> {
-        model_spec::compile_path(path).map(Runtime::new)
+        model_spec::compile_path(path).map(Runtime::from_compiled)
     }
 
     /// Compiles model text; `name` is the file name shown in diagnostics.
     pub fn from_text(name: &str, text: &str) -> Result<Runtime, Report> {
-        model_spec::compile(name, text).map(Runtime::new)
+        model_spec::compile(name, text).map(Runtime::from_compiled)
     }
 
-    fn new(compiled: Compiled) -> Runtime {
+    /// A model the front end has compiled already.
+    pub fn from_compiled(compiled: Compiled) -> Runtime {
         let params = compiled.model.params.iter().map(|p| p.name.clone()).collect();
         let units = compiled.model.params.iter().map(|p| p.unit.clone()).collect();
         let divisors = compiled.divisors();
