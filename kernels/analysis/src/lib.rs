@@ -106,7 +106,9 @@ impl System {
         }
         let eig = self.m.clone().symmetric_eigenvalues();
         let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &l| (lo.min(l), hi.max(l.abs())));
-        if lo.is_nan() || lo <= 0.0 {
+        // A λmin at rounding level of λmax (either sign) is a conditioning problem (masses
+        // 1e300 and 1e-300), a clearly negative one an indefinite M.
+        if lo.is_nan() || hi <= 0.0 || lo < -MIN_MASS_RCOND * hi {
             return Err(AnalysisError::MassNotPositiveDefinite);
         }
         if lo / hi < MIN_MASS_RCOND {

@@ -86,6 +86,8 @@ fn bad_parameter_sets_and_arguments_are_named() {
     refused(&eom(&["modes", QC]), "give --params FILE");
     refused(&eom(&["modes", QC, "--params", QP, "--set", "m_u=0"]), "mass matrix is not positive definite");
     refused(&eom(&["modes", QC, "--params", QP, "--set", "m_s=5e-324"]), "M[z_s, z_s] = 5e-324 is not a finite, normal number");
+    // Masses 1e300 and 1e-300 pass the kernel's LDLᵀ but leave M singular to rounding.
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "m_s=1e300", "--set", "m_u=1e-300"]), "nearly singular");
     refused(&eom(&["modes", QC, "--params", QP, "--set", "k_tt=1"]), "unknown parameter `k_tt`");
     refused(&eom(&["modes", QC, "--params", QP, "--set", "k_t"]), "NAME=VALUE");
     let p = temp("typo.toml", &std::fs::read_to_string(root().join(QP)).unwrap().replace("k_t =", "k_tt ="));
