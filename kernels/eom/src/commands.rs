@@ -21,10 +21,7 @@ pub fn no_names(_: &System, _: &DVector<Complex<f64>>) -> Option<String> {
     None
 }
 
-/// Miles per hour of a speed in m/s.
-pub fn mph(v: f64) -> f64 {
-    v / 0.44704
-}
+pub use crate::report::mph;
 
 /// A mode's description: the namer's name, else the analysis's ("rigid body"), then
 /// the dominant coordinates.
@@ -235,7 +232,12 @@ pub struct StabilityResult {
     pub least: Vec<f64>,
     /// The onset, if any in the range.
     pub critical: Option<CriticalSpeed>,
+    /// The onset's mode, described (named by the tool's namer) at the critical speed.
+    pub critical_mode: String,
 }
+
+/// The tolerance of the critical speed, m/s.
+pub const CRITICAL_SPEED_TOL: f64 = 0.05;
 
 /// Damping ratio above which a root is left out of the root-locus plot.
 pub const LOCUS_MAX_DAMPING: f64 = 0.5;
@@ -248,8 +250,14 @@ pub fn speed_grid(v0: f64, v1: f64, step: f64) -> Result<Vec<f64>, AnalysisError
 }
 
 impl StabilityResult {
-    /// The root locus on `speeds` and, bisected from it to `tol` m/s, the critical speed.
-    pub fn compute(f: &SpeedFamily<'_>, speeds: Vec<f64>, tol: f64, progress: impl Fn(usize)) -> Result<StabilityResult, AnalysisError> {
+    /// The root locus on `speeds` and, bisected from it to [`CRITICAL_SPEED_TOL`], the
+    /// critical speed and its mode.
+    pub fn compute(
+        f: &SpeedFamily<'_>,
+        speeds: Vec<f64>,
+        namer: Namer<'_>,
+        progress: impl Fn(usize),
+    ) -> Result<StabilityResult, AnalysisError> {
         let mut locus = Vec::with_capacity(speeds.len());
         for (i, &v) in speeds.iter().enumerate() {
             locus.push(stability::eigenvalues(f, v)?);
@@ -260,23 +268,21 @@ impl StabilityResult {
         let critical = match least.iter().position(|r| *r > 0.0) {
             None => None,
             Some(0) => stability::onset(f, speeds[0])?,
-            Some(k) => stability::refine(f, speeds[k - 1], speeds[k], tol)?,
+            Some(k) => stability::refine(f, speeds[k - 1], speeds[k], CRITICAL_SPEED_TOL)?,
         };
-        Ok(StabilityResult { speeds, locus, least, critical })
+        let critical_mode = match &critical {
+            Some(c) => describe(&f.at(c.speed)?, &c.label, &c.shape, namer),
+            None => String::new(),
+        };
+        Ok(StabilityResult { speeds, locus, least, critical, critical_mode })
     }
 
     /// Summary (critical speed in m/s and mph, its mode) and the sweep of the largest Re λ.
-    pub fn report(
-        &self,
-        title: &str,
-        sys_at: impl Fn(f64) -> Result<System, AnalysisError>,
-        namer: Namer<'_>,
-    ) -> Result<Report, AnalysisError> {
+    pub fn report(&self, title: &str) -> Report {
         let mut r = Report::new(title);
         let v0 = self.speeds[0];
         match &self.critical {
             Some(c) => {
-                let sys = sys_at(c.speed)?;
                 if c.speed <= v0 {
                     r.field(
                         "verdict",
@@ -291,7 +297,7 @@ impl StabilityResult {
                 r.field("frequency", "Hz", c.frequency_hz);
                 r.field("eigenvalue_re", "1/s", c.eigenvalue.re);
                 r.field("eigenvalue_im", "1/s", c.eigenvalue.im);
-                r.field("mode", "", describe(&sys, &c.label, &c.shape, namer));
+                r.field("mode", "", self.critical_mode.as_str());
             }
             None => {
                 let v1 = self.speeds[self.speeds.len() - 1];
@@ -309,7 +315,7 @@ impl StabilityResult {
         if let Some(k) = self.critical.as_ref().and_then(|c| self.speeds.iter().position(|v| *v >= c.speed)) {
             r.keep.push((0, k));
         }
-        Ok(r)
+        r
     }
 
     /// Root locus: Re λ against Im λ / 2π of the oscillatory roots with damping ratio

@@ -1,6 +1,7 @@
 //! SVG and PNG plots (plotters). PNG text is drawn with the bundled DejaVu Sans
 //! (assets/DejaVuSans.ttf, Bitstream Vera licence in assets/), registered once.
 
+use crate::report::{mph, significant};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -46,21 +47,9 @@ impl Series {
     }
 }
 
-/// Tick labels an engineer reads: `0.0001`, `1e6`, `250`, never `9.999999999999999e-5`.
+/// Tick labels an engineer reads: `0.002`, `1e-4`, `250`, `1e6`, never `9.999999999999999e-5`.
 fn tick(v: &f64) -> String {
-    let a = v.abs();
-    if *v == 0.0 {
-        "0".into()
-    } else if (1e-3..1e5).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{v:.decimals$}");
-        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
-    } else {
-        let s = format!("{v:.2e}");
-        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
-        format!("{m}e{e}")
-    }
+    significant(*v, 4)
 }
 
 /// A line chart: title, axis labels, log axes.
@@ -123,7 +112,7 @@ struct Style {
 
 /// `10 (22 mph)`: a speed tick in m/s with its value in mph.
 fn mph_tick(v: &f64) -> String {
-    format!("{} ({:.0} mph)", tick(v), v / 0.44704)
+    format!("{} ({:.0} mph)", tick(v), mph(*v))
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: &[f64], series: &[Series], style: Style) -> Result<(), String>

@@ -232,21 +232,32 @@ pub fn clean(x: f64) -> f64 {
     format!("{x:.14e}").parse().unwrap_or(x)
 }
 
-/// Numbers to 5 significant digits for reading: fixed notation from 1e-3 to 1e6,
-/// else scientific; exact zero as `0`.
+/// Numbers to 5 significant digits for reading: see [`significant`].
 pub fn readable(x: f64) -> String {
+    significant(x, 5)
+}
+
+/// `x` to `digits` significant digits without trailing zeros: fixed notation from 1e-3
+/// up to 10^(digits + 1), else scientific (`1e-4`, `5.075e6`); exact zero as `0`. Tables
+/// and plot ticks read alike.
+pub fn significant(x: f64, digits: usize) -> String {
     let a = x.abs();
+    let trim = |s: &str| if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s.to_string() };
     if x == 0.0 {
         "0".into()
-    } else if (1e-3..1e6).contains(&a) {
-        let decimals = (4 - a.log10().floor() as i32).max(0) as usize;
-        let s = format!("{x:.decimals$}");
-        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    } else if a >= 1e-3 && a < 10f64.powi(digits as i32 + 1) {
+        let decimals = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+        trim(&format!("{x:.decimals$}"))
     } else {
-        let s = format!("{x:.4e}");
+        let s = format!("{x:.*e}", digits - 1);
         let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
-        format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+        format!("{}e{e}", trim(m))
     }
+}
+
+/// Miles per hour of a speed in m/s.
+pub fn mph(v: f64) -> f64 {
+    v / 0.44704
 }
 
 fn text_cell(c: &Cell) -> String {

@@ -46,12 +46,7 @@ impl Runtime {
         &self.compiled
     }
 
-    /// Coordinate names in declaration order.
-    pub fn coords(&self) -> Vec<String> {
-        self.compiled.model.coords.iter().map(|s| s.name.clone()).collect()
-    }
-
-    /// The value every assembled entry must have, or the generated kernel's message.
+    /// Every assembled entry finite, or the generated kernel's message naming the first that is not.
     fn check_entries(&self, values: &[f64]) -> Result<(), String> {
         let m = &self.compiled.model;
         let sys = &self.compiled.system;

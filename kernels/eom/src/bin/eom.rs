@@ -204,11 +204,11 @@ fn main() -> ExitCode {
             let family = SpeedFamily::new(m, v.to_vec(), &name)?;
             let speeds = commands::speed_grid(speed.vmin, speed.vmax, step)?;
             let bar = Progress::new(speeds.len());
-            let r = StabilityResult::compute(&family, speeds, 0.05, |i| bar.tick(i))?;
+            let r = StabilityResult::compute(&family, speeds, &no_names, |i| bar.tick(i))?;
             if let Some(prefix) = &plot.plot {
                 cli::wrote(TOOL, r.plot(prefix, &format!("{}: root locus", m.name())))?;
             }
-            Ok(r.report(title, |v| family.at(v), &no_names)?)
+            Ok(r.report(title))
         }),
         Command::Study { set, speed, param, from, to, steps, plot } => {
             with_set(&set, |m, v, title| study_cmd(m, v, (&param, from, to, steps), &speed, plot.plot.as_deref(), title))

@@ -13,7 +13,7 @@ use eom_analysis::frf::{linear_sweep, log_sweep};
 use eom_analysis::stability::SpeedFamily;
 use eom_analysis::time::{self, DippedJoint};
 use eom_analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
-use eom_analysis::{Complex, Generated, Parametric, System};
+use eom_analysis::{Generated, Parametric, System};
 use freightcar::car::mode_name;
 use freightcar::data;
 use kernels::generated::freight_car_13dof::{self as car, Kernel};
@@ -242,17 +242,12 @@ const TOOL: &str = "freightcar";
 /// The creep model's speed parameter.
 const SPEED: &str = "V";
 
-/// The freight car's mode names.
-fn car_names(sys: &System, x: &DVector<Complex<f64>>) -> Option<String> {
-    mode_name(sys, x)
-}
-
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Matrices { car, no_plot: _ } => {
             run(&car, |p, _| Ok(commands::matrices(&Generated::<Kernel>::new(), &Generated::<Kernel>::values(p))?))
         }
-        Command::Modes { car, no_plot: _ } => run(&car, |p, title| Ok(commands::modes(&System::of::<Kernel>(p), title, &car_names)?)),
+        Command::Modes { car, no_plot: _ } => run(&car, |p, title| Ok(commands::modes(&System::of::<Kernel>(p), title, &mode_name)?)),
         Command::Frf { car, input, output, from, to, points, scale, plot } => run(&car, |p, title| {
             let freqs = if scale == "log" { log_sweep(from, to, points)? } else { linear_sweep(from, to, points)? };
             let r = FrfResult::compute(&System::of::<Kernel>(p), &input, &output, freqs)?;
@@ -536,11 +531,11 @@ fn stability_cmd(
     let family = SpeedFamily::new(model, values.to_vec(), SPEED)?;
     let speeds = commands::speed_grid(v0, v1, step)?;
     let bar = Progress::new(speeds.len());
-    let r = StabilityResult::compute(&family, speeds, 0.05, |i| bar.tick(i))?;
+    let r = StabilityResult::compute(&family, speeds, &mode_name, |i| bar.tick(i))?;
     if let Some(prefix) = plot_to {
         cli::wrote(TOOL, r.plot(&prefix, &format!("root locus with creep, {name}")))?;
     }
-    Ok(r.report(&format!("{name}: linear creep, eigenvalues from {v0} to {v1} m/s in steps of {step}"), |v| family.at(v), &car_names)?)
+    Ok(r.report(&format!("{name}: linear creep, eigenvalues from {v0} to {v1} m/s in steps of {step}")))
 }
 
 fn study_cmd(
