@@ -28,7 +28,15 @@ impl<'a> SpeedFamily<'a> {
         let index = model
             .param(speed)
             .map_err(|_| AnalysisError::BadArgument(format!("model `{}` has no speed parameter `{speed}`", model.name())))?;
-        model.system(&values)?;
+        if values.len() != model.param_names().len() {
+            return Err(AnalysisError::BadArgument(format!(
+                "{} takes {} parameter values, got {}",
+                model.name(),
+                model.param_names().len(),
+                values.len()
+            )));
+        }
+        model.validate(&values).map_err(AnalysisError::InvalidParams)?;
         Ok(SpeedFamily { model, values, speed: index })
     }
 

@@ -5,7 +5,7 @@
 
 use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table};
-use eom_analysis::frf::{FrfWorkspace, linear_sweep};
+use eom_analysis::frf::FrfWorkspace;
 use eom_analysis::modes::{self, ModeLabel};
 use eom_analysis::stability::{self, CriticalSpeed, SpeedFamily};
 use eom_analysis::time::TimeHistory;
@@ -363,6 +363,8 @@ pub struct StudyResult {
     pub values: Vec<f64>,
     /// The onset at each value (`None`: stable up to `v_max`).
     pub critical: Vec<Option<CriticalSpeed>>,
+    /// The speed scan, m/s.
+    pub v_min: f64,
     /// The top of the speed scan, m/s.
     pub v_max: f64,
 }
@@ -384,27 +386,32 @@ impl StudyResult {
             return Err("--from and --to must differ".into());
         }
         stability::check_scan(v_min, v_max, stability::STUDY_STEP).map_err(|e| e.to_string())?;
-        let values = linear_sweep(from.min(to), from.max(to), steps).map_err(|e| e.to_string())?;
-        let sets = study_sets(model, base, &names, speed, &values)?;
-        let families: Vec<SpeedFamily<'_>> =
-            sets.into_iter().map(|v| SpeedFamily::new(model, v, speed)).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+        // Evenly spaced, ascending; any sign (a product of inertia may be negative): the
+        // model's validation decides which values are legal.
+        let (lo, hi) = (from.min(to), from.max(to));
+        let values: Vec<f64> = (0..steps.max(2)).map(|i| lo + (hi - lo) * i as f64 / (steps.max(2) - 1) as f64).collect();
+        let families = study_families(model, base, &names, speed, &values)?;
         let critical =
             stability::study(&families, v_min, v_max, progress).into_iter().collect::<Result<Vec<_>, _>>().map_err(|e| e.to_string())?;
         let unit = model.param_units()[model.param(names[0]).map_err(|e| e.to_string())?].clone();
-        Ok(StudyResult { label: names.join("+"), unit, values, critical, v_max })
+        Ok(StudyResult { label: names.join("+"), unit, values, critical, v_min, v_max })
     }
 
     /// Critical speed (m/s and mph) and its frequency by studied value.
     pub fn report(&self, title: &str) -> Report {
         let mut t = Table::new(
             "study",
-            &[(&self.label, &self.unit), ("critical_speed", "m/s"), ("critical_speed_mph", "mph"), ("frequency", "Hz")],
+            &[(&self.label, &self.unit), ("critical_speed", "m/s"), ("critical_speed_mph", "mph"), ("frequency", "Hz"), ("status", "")],
         );
         for (x, c) in self.values.iter().zip(&self.critical) {
             let none = || Cell::Empty(format!("> {}", self.v_max));
             t.row(match c {
-                Some(c) => vec![Cell::Num(*x), Cell::Num(c.speed), Cell::Num(mph(c.speed)), Cell::Num(c.frequency_hz)],
-                None => vec![Cell::Num(*x), none(), none(), Cell::Empty(String::new())],
+                // Unstable at the lowest speed scanned: the onset is at or below it.
+                Some(c) => {
+                    let status = if c.speed <= self.v_min { format!("unstable already at {} m/s", self.v_min) } else { "onset".into() };
+                    vec![Cell::Num(*x), Cell::Num(c.speed), Cell::Num(mph(c.speed)), Cell::Num(c.frequency_hz), status.into()]
+                }
+                None => vec![Cell::Num(*x), none(), none(), Cell::Empty(String::new()), format!("stable up to {} m/s", self.v_max).into()],
             });
         }
         let mut r = Report::new(format!("{title}: critical speed versus {}", self.label));
@@ -436,8 +443,16 @@ impl StudyResult {
     }
 }
 
-/// The parameter sets of a study: `base` with each of `names` set to each of `values`.
-fn study_sets(model: &dyn Parametric, base: &[f64], names: &[&str], speed: &str, values: &[f64]) -> Result<Vec<Vec<f64>>, String> {
+/// The sets of a study, `base` with each of `names` set to each of `values`, each
+/// validated (by [`SpeedFamily::new`]) before any work starts: a bad value is a named
+/// error, not a gap.
+fn study_families<'a>(
+    model: &'a dyn Parametric,
+    base: &[f64],
+    names: &[&str],
+    speed: &str,
+    values: &[f64],
+) -> Result<Vec<SpeedFamily<'a>>, String> {
     if names.is_empty() {
         return Err("--param needs at least one parameter name".into());
     }
@@ -452,7 +467,7 @@ fn study_sets(model: &dyn Parametric, base: &[f64], names: &[&str], speed: &str,
             for &i in &idx {
                 q[i] = x;
             }
-            model.validate(&q).map(|()| q).map_err(|e| format!("{} = {x}: {e}", names.join("+")))
+            SpeedFamily::new(model, q, speed).map_err(|e| format!("{} = {x}: {e}", names.join("+")))
         })
         .collect()
 }

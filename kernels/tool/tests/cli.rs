@@ -435,3 +435,30 @@ fn csv_headers_name_their_units() {
     let head = time.lines().next().unwrap();
     assert!(head.starts_with("t (s),y_sf (m),") && head.contains("psi_c (rad)"), "{head}");
 }
+
+/// A negative design value is the model's to judge, and a set already unstable at the
+/// lowest speed says so instead of passing v_min off as its critical speed.
+#[test]
+fn study_says_when_a_set_is_unstable_from_the_lowest_speed() {
+    let o = run(&[
+        "study",
+        "--param",
+        "K_bf",
+        "--from",
+        "-1e9",
+        "--to",
+        "1e6",
+        "--steps",
+        "2",
+        "--vmax",
+        "20",
+        "--format",
+        "json",
+        "--no-plot",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let rows = v["study"]["rows"].as_array().unwrap();
+    assert_eq!(rows[0]["status"], "unstable already at 1 m/s", "{rows:?}");
+    assert_eq!(rows[1]["status"], "onset", "{rows:?}");
+}
