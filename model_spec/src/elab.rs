@@ -1011,8 +1011,9 @@ impl Elaborator {
 
 /// Levenshtein distance (strsim) when it is at most `limit`. Names whose lengths differ
 /// by more than `limit` are refused before any table is built, so a "did you mean" over
-/// a 100,000-character name costs a length count (declared names have at most 64).
-fn edit_distance_within(a: &str, b: &str, limit: usize) -> Option<usize> {
+/// a 100,000-character name costs a length count (declared names have at most 64). Tools'
+/// "did you mean" (parameter-file keys) use it too.
+pub fn edit_distance_within(a: &str, b: &str, limit: usize) -> Option<usize> {
     if a.chars().count().abs_diff(b.chars().count()) > limit {
         return None;
     }

@@ -92,14 +92,8 @@ fn type_name(v: &toml::Value) -> String {
 /// An unknown key, with the closest known name (edit distance ≤ 2) as a suggestion; a key
 /// whose length differs from every name's by more than 2 is not compared at all.
 fn unknown_key(path: &str, key: &str, known: &[&String]) -> ParamFileError {
-    let len = key.chars().count();
-    let suggestion = known
-        .iter()
-        .filter(|p| p.chars().count().abs_diff(len) <= 2)
-        .map(|p| (strsim::levenshtein(p, key), *p))
-        .filter(|(d, _)| *d <= 2)
-        .min()
-        .map(|(_, p)| p.to_string());
+    let suggestion =
+        known.iter().filter_map(|p| model_spec::edit_distance_within(p, key, 2).map(|d| (d, *p))).min().map(|(_, p)| p.to_string());
     ParamFileError::UnknownKey { path: path.into(), key: key.into(), suggestion }
 }
 
