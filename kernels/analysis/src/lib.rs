@@ -8,6 +8,7 @@
 //! its coordinates and inputs, and a [`Parametric`] model (a generated kernel through
 //! [`Generated`], or a model compiled at run time) assembles one from parameter values.
 
+pub mod bands;
 pub mod frf;
 pub mod modes;
 mod parametric;

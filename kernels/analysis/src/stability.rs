@@ -1,11 +1,10 @@
-//! Hunting stability of models with creep forces: eigenvalues versus forward speed (one
-//! parameter of the model, named by the caller), and the critical speed — the lowest
-//! speed at which a damped eigenvalue enters the right half plane — found by a grid scan
-//! and bisection.
+//! Stability versus forward speed (one parameter of the model, named by the caller): the
+//! family of systems over speed, eigenvalues, root loci, and studies of many parameter
+//! sets on all cores. The bands themselves are found in [`crate::bands`].
 
-use super::modes::{self, ModeLabel};
+use super::bands::{self, ScanSpec, StabilityMap};
+use super::modes;
 use super::{AnalysisError, Complex, Parametric, System};
-use nalgebra::DVector;
 
 /// A validated parameter set of a model with one parameter, the speed, left free.
 #[derive(Clone)]
@@ -45,13 +44,34 @@ impl<'a> SpeedFamily<'a> {
         &self.values
     }
 
-    /// The matrices at speed `v`, m/s.
-    pub fn at(&self, v: f64) -> Result<System, AnalysisError> {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!("speed must be positive, got {v}")));
-        }
+    /// Index of the speed parameter.
+    pub fn speed_index(&self) -> usize {
+        self.speed
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'a dyn Parametric {
+        self.model
+    }
+
+    /// The parameter values at speed `v`, m/s.
+    pub fn values_at(&self, v: f64) -> Vec<f64> {
         let mut q = self.values.clone();
         q[self.speed] = v;
+        q
+    }
+
+    /// The matrices at speed `v` ≥ 0, m/s, validated there: a model that divides by the
+    /// speed (creep forces ∝ 1/V) names the problem at V = 0 instead of overflowing.
+    pub fn at(&self, v: f64) -> Result<System, AnalysisError> {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(AnalysisError::BadArgument(format!("speed must be finite and ≥ 0, got {v}")));
+        }
+        let q = self.values_at(v);
+        if v == 0.0 {
+            let name = &self.model.param_names()[self.speed];
+            self.model.validate(&q).map_err(|e| AnalysisError::InvalidParams(format!("at {name} = 0: {e}")))?;
+        }
         Ok(self.model.assemble_unchecked(&q))
     }
 }
@@ -67,21 +87,6 @@ pub fn least_stable(ev: &[Complex<f64>]) -> Option<Complex<f64>> {
     ev.iter().copied().filter(|l| !modes::is_rigid(*l, scale)).max_by(|a, b| a.re.total_cmp(&b.re))
 }
 
-/// The onset of instability.
-#[derive(Debug, Clone)]
-pub struct CriticalSpeed {
-    /// Speed, m/s, within the requested tolerance.
-    pub speed: f64,
-    /// The eigenvalue crossing into the right half plane, at `speed`.
-    pub eigenvalue: Complex<f64>,
-    /// Its frequency, Hz.
-    pub frequency_hz: f64,
-    /// Its mode.
-    pub label: ModeLabel,
-    /// Its shape (coordinate part, unit kinetic norm), for a tool to name the mode.
-    pub shape: DVector<Complex<f64>>,
-}
-
 /// Most speeds one scan evaluates (each is an eigenvalue problem): a bound on the time
 /// any range can take.
 pub const MAX_SCAN_STEPS: usize = 100_000;
@@ -89,11 +94,14 @@ pub const MAX_SCAN_STEPS: usize = 100_000;
 /// The speed step of [`study`]'s scans, m/s.
 pub const STUDY_STEP: f64 = 0.5;
 
-/// A scan range that [`critical_speed`] accepts: 0 < v_min < v_max, finite, a positive
+/// The bisection bracket of [`study`]'s crossings before polishing, m/s.
+pub const STUDY_TOL: f64 = 0.01;
+
+/// A scan range that [`bands::scan`] accepts: 0 ≤ v_min < v_max, finite, a positive
 /// step, and at most [`MAX_SCAN_STEPS`] speeds.
 pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError> {
-    if !(v_min > 0.0 && v_max > v_min && v_max.is_finite() && step > 0.0) {
-        return Err(AnalysisError::BadArgument(format!("need 0 < vmin < vmax and a positive step (got {v_min}, {v_max}, {step})")));
+    if !(v_min >= 0.0 && v_max > v_min && v_max.is_finite() && step > 0.0) {
+        return Err(AnalysisError::BadArgument(format!("need 0 ≤ vmin < vmax and a positive step (got {v_min}, {v_max}, {step})")));
     }
     if (v_max - v_min) / step > MAX_SCAN_STEPS as f64 {
         return Err(AnalysisError::BadArgument(format!(
@@ -103,72 +111,18 @@ pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError
     Ok(())
 }
 
-/// Scans `v_min..=v_max` in steps of `step`, then bisects to `tol` m/s.
-/// `None` when the model is stable over the whole range; `v_min` itself when it is
-/// already unstable there.
-pub fn critical_speed(f: &SpeedFamily<'_>, v_min: f64, v_max: f64, step: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
-    check_scan(v_min, v_max, step)?;
-    if tol.is_nan() || tol <= 0.0 {
-        return Err(AnalysisError::BadArgument(format!("need a positive tolerance, got {tol}")));
-    }
-    if growth(f, v_min)? > 0.0 {
-        return onset(f, v_min);
-    }
-    let mut lo = v_min;
-    let steps = ((v_max - v_min) / step).ceil() as usize;
-    for k in 1..=steps {
-        let hi = (v_min + k as f64 * step).min(v_max);
-        if growth(f, hi)? > 0.0 {
-            return refine(f, lo, hi, tol);
-        }
-        lo = hi;
-    }
-    Ok(None)
-}
-
-/// Largest real part of the non-rigid roots at speed `v`.
-fn growth(f: &SpeedFamily<'_>, v: f64) -> Result<f64, AnalysisError> {
-    Ok(least_stable(&eigenvalues(f, v)?).map_or(f64::NEG_INFINITY, |l| l.re))
-}
-
-/// Bisects between a stable speed `lo` and an unstable speed `hi` down to `tol` m/s
-/// (for callers that scanned the speeds themselves, e.g. while drawing a root locus).
-pub fn refine(f: &SpeedFamily<'_>, mut lo: f64, mut hi: f64, tol: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
-    if !(tol > 0.0 && lo < hi) {
-        return Err(AnalysisError::BadArgument(format!("need lo < hi and a positive tolerance (got {lo}, {hi}, {tol})")));
-    }
-    while hi - lo > tol {
-        let mid = 0.5 * (lo + hi);
-        if growth(f, mid)? > 0.0 { hi = mid } else { lo = mid }
-    }
-    onset(f, hi)
-}
-
-/// The least stable mode at speed `v`, as the onset of instability.
-pub fn onset(f: &SpeedFamily<'_>, v: f64) -> Result<Option<CriticalSpeed>, AnalysisError> {
-    let sys = f.at(v)?;
-    let damped = modes::damped(&sys)?;
-    let Some(mode) = damped.into_iter().max_by(|a, b| a.eigenvalue.re.total_cmp(&b.eigenvalue.re)) else { return Ok(None) };
-    Ok(Some(CriticalSpeed {
-        speed: v,
-        eigenvalue: mode.eigenvalue,
-        frequency_hz: mode.damped_frequency_hz,
-        label: mode.label,
-        shape: mode.shape,
-    }))
-}
-
 /// Eigenvalues (Im ≥ 0) at each speed: the root locus.
 pub fn root_locus(f: &SpeedFamily<'_>, speeds: &[f64]) -> Result<Vec<Vec<Complex<f64>>>, AnalysisError> {
     speeds.iter().map(|&v| Ok(eigenvalues(f, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
 }
 
 /// The outcome for one parameter set of a study.
-pub type StudyResult = Result<Option<CriticalSpeed>, AnalysisError>;
+pub type StudyResult = Result<StabilityMap, AnalysisError>;
 
-/// Critical speeds of many parameter sets, in parallel on all cores (one worker per
-/// core pulls the next set); `progress(done)` is called after each set, from the workers.
-pub fn study(sets: &[SpeedFamily<'_>], v_min: f64, v_max: f64, progress: impl Fn(usize) + Sync) -> Vec<StudyResult> {
+/// The unstable bands of many parameter sets over `v_min..v_max` (grid [`STUDY_STEP`],
+/// crossings bracketed to [`STUDY_TOL`] and polished), in parallel on all cores (one
+/// worker per core pulls the next set); `progress(done)` after each set, from the workers.
+pub fn study(sets: &[SpeedFamily<'_>], v_min: f64, v_max: f64, body: &[usize], progress: impl Fn(usize) + Sync) -> Vec<StudyResult> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(sets.len().max(1));
@@ -183,7 +137,7 @@ pub fn study(sets: &[SpeedFamily<'_>], v_min: f64, v_max: f64, progress: impl Fn
                     if i >= sets.len() {
                         break;
                     }
-                    let r = critical_speed(&sets[i], v_min, v_max, STUDY_STEP, 0.05);
+                    let r = bands::scan(&sets[i], ScanSpec { v_min, v_max, step: STUDY_STEP, tol: STUDY_TOL }, body, |_| {});
                     if let Ok(mut slot) = slots[i].lock() {
                         *slot = Some(r);
                     }

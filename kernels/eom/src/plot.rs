@@ -115,7 +115,26 @@ fn mph_tick(v: &f64) -> String {
     format!("{} ({:.0} mph)", tick(v), mph(*v))
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart, x: &[f64], series: &[Series], style: Style) -> Result<(), String>
+/// A shaded x range with a legend entry (an unstable speed band); shades of the same
+/// name share one colour and one legend entry.
+#[derive(Debug, Clone)]
+pub struct Shade {
+    /// Legend entry.
+    pub name: String,
+    /// From x.
+    pub from: f64,
+    /// To x.
+    pub to: f64,
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &Chart,
+    x: &[f64],
+    series: &[Series],
+    style: Style,
+    shades: &[Shade],
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -136,6 +155,24 @@ where
                 .label_style(("sans-serif", 15))
                 .draw()
                 .map_err(e)?;
+            let mut names: Vec<&str> = Vec::new();
+            for sh in shades {
+                if !names.contains(&sh.name.as_str()) {
+                    names.push(&sh.name);
+                }
+            }
+            for (k, name) in names.iter().enumerate() {
+                let color = COLORS[(k + 1) % COLORS.len()].mix(0.18);
+                let rects =
+                    shades.iter().filter(|sh| sh.name == *name).map(|sh| Rectangle::new([(sh.from, y0), (sh.to, y1)], color.filled()));
+                ctx.draw_series(rects)
+                    .map_err(e)?
+                    .label(name.to_string())
+                    .legend(move |(px, py)| Rectangle::new([(px, py - 6), (px + 20, py + 6)], color.filled()));
+            }
+            if !shades.is_empty() && y0 < 0.0 && y1 > 0.0 {
+                ctx.draw_series(LineSeries::new([(x0, 0.0), (x1, 0.0)], BLACK.stroke_width(1))).map_err(e)?;
+            }
             for (k, s) in series.iter().enumerate() {
                 let color = COLORS[k % COLORS.len()];
                 let points: Vec<(f64, f64)> = x
@@ -180,12 +217,23 @@ pub fn speed_lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -
     line_chart(prefix, chart, x, series, Style { marks: false, mph: true, legend_low: false })
 }
 
+/// Line chart over speeds with shaded speed ranges (unstable bands) and y = 0 drawn.
+pub fn speed_bands(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series], shades: &[Shade]) -> Result<[PathBuf; 2], String> {
+    register_font()?;
+    let style = Style { marks: false, mph: true, legend_low: false };
+    write_pair(
+        prefix,
+        |svg| draw(&SVGBackend::new(svg, SIZE).into_drawing_area(), chart, x, series, style, shades),
+        |png| draw(&BitMapBackend::new(png, SIZE).into_drawing_area(), chart, x, series, style, shades),
+    )
+}
+
 fn line_chart(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series], style: Style) -> Result<[PathBuf; 2], String> {
     register_font()?;
     write_pair(
         prefix,
-        |svg| draw(&SVGBackend::new(svg, SIZE).into_drawing_area(), chart, x, series, style),
-        |png| draw(&BitMapBackend::new(png, SIZE).into_drawing_area(), chart, x, series, style),
+        |svg| draw(&SVGBackend::new(svg, SIZE).into_drawing_area(), chart, x, series, style, &[]),
+        |png| draw(&BitMapBackend::new(png, SIZE).into_drawing_area(), chart, x, series, style, &[]),
     )
 }
 
@@ -252,9 +300,10 @@ pub fn bode(prefix: &Path, title: &str, unit: &str, f: &[f64], mag: &[Series], p
             f,
             mag,
             Style::default(),
+            &[],
         )?;
         let chart = Chart { title: "phase (unwrapped)", x_label: "frequency (Hz)", y_label: "phase (deg)", log_x: true, log_y: false };
-        draw(&bottom, &chart, f, phase, Style::default())?;
+        draw(&bottom, &chart, f, phase, Style::default(), &[])?;
         root.present().map_err(|e| e.to_string())
     }
     write_pair(

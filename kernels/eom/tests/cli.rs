@@ -93,7 +93,7 @@ fn bad_parameter_sets_and_arguments_are_named() {
     let p = temp("typo.toml", &std::fs::read_to_string(root().join(QP)).unwrap().replace("k_t =", "k_tt ="));
     refused(&eom(&["modes", QC, "--params", p.to_str().unwrap()]), "did you mean `k_t`");
     // No parameter in m/s: stability must be told which parameter is the speed.
-    refused(&eom(&["stability", QC, "--params", QP]), "--speed PARAM");
+    refused(&eom(&["stability", QC, "--params", QP]), "--speed-param PARAM");
     refused(&eom(&["stability", QC, "--params", QP, "--speed", "k_s", "--vmax", "1e12", "--step", "1"]), "more than");
     refused(&eom(&["study", QC, "--params", QP, "--param", "k_s", "--from", "1", "--to", "1", "--speed", "c_s"]), "must differ");
     refused(&eom(&["frf", QC, "--params", QP, "--input", "nope"]), "unknown input `nope`");
@@ -123,7 +123,8 @@ fn stability_and_study_scan_a_named_speed_parameter() {
         "study", m, "--params", p, "--param", "f11", "--from", "1e6", "--to", "1e7", "--steps", "2", "--vmax", "20", "--format", "csv",
     ]);
     assert!(o.status.success(), "{}", err(&o));
-    assert!(out(&o).starts_with("f11 (N),critical_speed (m/s)"), "{}", out(&o));
+    assert!(out(&o).starts_with("# study\nf11 (N),critical_speed (m/s)"), "{}", out(&o));
+    assert!(out(&o).contains("# bands\nf11 (N),from (m/s),to (m/s),class"), "{}", out(&o));
     refused(&eom(&["study", m, "--params", p, "--param", "V", "--from", "1", "--to", "2"]), "the speed is what the study scans");
 }
 
@@ -157,4 +158,72 @@ fn a_closed_pipe_is_not_a_panic() {
     let status = child.wait().unwrap();
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(status.success() || status.code().is_some(), "ended by itself");
+}
+
+const BIKE: &str = "tests/models/benchmark_bicycle.eom";
+const BIKE_P: &str = "tests/models/benchmark_bicycle.toml";
+
+/// The published benchmark (Meijaard et al. 2007, Table 2(a)): self-stable between the
+/// weave speed, where the weave pair leaves the right half plane, and the capsize speed,
+/// where a real root enters it through zero. Both through the CLI, from speed 0, with
+/// the speed parameter named.
+#[test]
+fn benchmark_bicycle_weave_and_capsize_speeds_through_the_cli() {
+    const WEAVE: f64 = 4.29238253634111;
+    const CAPSIZE: f64 = 6.02426201538837;
+    let dir = std::env::temp_dir().join(format!("eom-bike-{}", std::process::id()));
+    let prefix = dir.join("bike");
+    let o = eom(&[
+        "stability",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0",
+        "--vmax",
+        "10",
+        "--step",
+        "0.25",
+        "--format",
+        "json",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let crossings = v["crossings"]["rows"].as_array().unwrap();
+    assert_eq!(crossings.len(), 2, "{crossings:?}");
+    let (weave, capsize) = (&crossings[0], &crossings[1]);
+    assert_eq!((weave["direction"].as_str(), weave["root"].as_str()), (Some("stabilising"), Some("oscillatory")));
+    assert_eq!((capsize["direction"].as_str(), capsize["root"].as_str()), (Some("destabilising"), Some("real")));
+    let rel = |x: &serde_json::Value, want: f64| (x.as_f64().unwrap() - want).abs() / want;
+    assert!(rel(&weave["speed"], WEAVE) < 1e-9, "weave {}", weave["speed"]);
+    assert!(rel(&capsize["speed"], CAPSIZE) < 1e-9, "capsize {}", capsize["speed"]);
+    // Independently: λ = 0 is a root exactly where det(g K0 + v² K2) = 0; with K2's first
+    // column zero that is linear in v².
+    let (g, k0pp, k0pd, k0dd, k2pd, k2dd): (f64, f64, f64, f64, f64, f64) =
+        (9.81, -80.95, -2.59951685249872, -0.80329488458618, 76.59734589573222, 2.65431523794604);
+    let v2 = g * (k0pd * k0pd - k0pp * k0dd) / (k0pp * k2dd - k0pd * k2pd);
+    assert!(rel(&capsize["speed"], v2.sqrt()) < 1e-12, "capsize {} vs det K = 0 at {}", capsize["speed"], v2.sqrt());
+    // Weave frequency at the weave speed, published ω = 3.43503384866144 rad/s.
+    assert!(rel(&weave["frequency"], 3.43503384866144 / (2.0 * std::f64::consts::PI)) < 1e-8);
+    let bands = v["bands"]["rows"].as_array().unwrap();
+    assert_eq!(bands.len(), 2);
+    assert!(bands[0]["from"].is_null() && bands[1]["to"].is_null(), "unstable from 0, and again above the capsize speed: {bands:?}");
+    assert_eq!(bands[1]["class"], "divergence");
+    for p in ["bike.svg", "bike.png", "bike-locus.svg", "bike-locus.png"] {
+        assert!(dir.join(p).is_file(), "{p} written");
+    }
+}
+
+/// A model that divides by the speed cannot be scanned from 0: a named error, not inf.
+#[test]
+fn a_scan_from_zero_speed_of_a_creep_model_is_refused_by_name() {
+    let model = std::fs::read_to_string(root().join("model_spec/models/wheelset_creep.eom")).unwrap();
+    let m = temp("ws0.eom", &model);
+    let params = "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n";
+    let p = temp("ws0.toml", params);
+    refused(&eom(&["stability", m.to_str().unwrap(), "--params", p.to_str().unwrap(), "--vmin", "0"]), "at V = 0");
 }

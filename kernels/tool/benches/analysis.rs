@@ -61,15 +61,16 @@ fn hunting(c: &mut Criterion) {
     let model = Generated::<creep::Kernel>::new();
     let family = |p: &creep::Params| SpeedFamily::new(&model, Generated::<creep::Kernel>::values(p), "V").expect("valid set");
     let f = family(&p);
-    c.bench_function("stability/critical_speed_1_to_60_m_s", |b| {
-        b.iter(|| black_box(stability::critical_speed(black_box(&f), 1.0, 60.0, 0.5, 0.05).expect("search")))
+    let spec = eom_analysis::bands::ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 };
+    c.bench_function("stability/bands_1_to_60_m_s", |b| {
+        b.iter(|| black_box(eom_analysis::bands::scan(black_box(&f), spec, &[], |_| {}).expect("scan")))
     });
     let sets: Vec<SpeedFamily<'_>> =
         (0..8).map(|i| family(&creep::Params { K_bf: 1e6 + 1e6 * i as f64, K_ba: 1e6 + 1e6 * i as f64, ..p })).collect();
     let mut group = c.benchmark_group("study");
     group.sample_size(10);
     group.throughput(criterion::Throughput::Elements(sets.len() as u64));
-    group.bench_function("8_parameter_sets_all_cores", |b| b.iter(|| black_box(stability::study(&sets, 1.0, 60.0, |_| {}))));
+    group.bench_function("8_parameter_sets_all_cores", |b| b.iter(|| black_box(stability::study(&sets, 1.0, 60.0, &[], |_| {}))));
     group.finish();
 }
 

@@ -21,6 +21,15 @@ pub fn wheels(sys: &System, l: f64, a: f64) -> Result<Vec<Wheel>, AnalysisError>
         .collect()
 }
 
+/// The carbody's coordinates (NOMENCLATURE): a mode with most of its kinetic energy in
+/// them is body hunting when it goes unstable, else truck hunting.
+pub const BODY: [&str; 7] = ["theta_f", "theta_a", "psi_c", "y_c", "z_f", "z_a", "alpha"];
+
+/// Indices of [`BODY`] in `sys`.
+pub fn body_coords(sys: &System) -> Result<Vec<usize>, AnalysisError> {
+    BODY.iter().map(|c| sys.coord(c)).collect()
+}
+
 /// The freight car's name for a mode (`lower sway`, `bounce`, `truck yaw/warp` …): the
 /// group of coordinates holding most of its kinetic energy, and their relative phases.
 /// `None` for a model without the car's coordinates.

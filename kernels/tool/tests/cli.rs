@@ -235,7 +235,9 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     let vc = v["critical_speed"].as_f64().expect("the bundled loaded car has a critical speed below 30 m/s");
     assert_eq!(v["units"]["critical_speed"], "m/s");
     assert!(vc > 1.0 && vc < 30.0);
-    assert!(std::fs::metadata(prefix.with_extension("png")).map(|m| m.len()).unwrap_or(0) > 1000);
+    for p in ["stability.png", "stability.svg", "stability-locus.png", "stability-locus.svg"] {
+        assert!(std::fs::metadata(dir.join(p)).map(|m| m.len()).unwrap_or(0) > 1000, "{p}");
+    }
     let prefix = dir.join("study");
     let o = run(&[
         "study",
@@ -256,8 +258,10 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert_eq!(out.lines().count(), 5, "{out}");
-    assert!(out.starts_with("K_bf (N*m/rad),critical_speed (m/s),critical_speed_mph (mph)"), "{out}");
+    let study = out.split("\n\n").next().unwrap();
+    assert_eq!(study.lines().count(), 6, "{out}");
+    assert!(study.starts_with("# study\nK_bf (N*m/rad),critical_speed (m/s),critical_speed_mph (mph)"), "{out}");
+    assert!(out.contains("# bands\nK_bf (N*m/rad),from (m/s),to (m/s),class"), "{out}");
     assert!(std::fs::metadata(prefix.with_extension("svg")).map(|m| m.len()).unwrap_or(0) > 1000);
     // Several parameters can move together; stiffer centerplates raise the critical speed.
     let o = run(&[
@@ -273,13 +277,41 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
         "--vmax",
         "40",
         "--format",
-        "csv",
+        "json",
         "--no-plot",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
-    let rows: Vec<f64> = out.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
-    assert!(out.starts_with("K_cf+K_ca (N*m/rad),") && rows.len() == 2 && rows[1] > rows[0], "{out}");
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let rows: Vec<f64> = v["study"]["rows"].as_array().unwrap().iter().map(|r| r["critical_speed"].as_f64().unwrap()).collect();
+    assert!(v["study"]["units"]["K_cf+K_ca"] == "N*m/rad" && rows.len() == 2 && rows[1] > rows[0], "{v}");
+}
+
+/// The bundled loaded car as the stability command reports it: bands in speed order,
+/// each inner one closed, every band classed, the body-hunting bands bounded, and the
+/// first onset the first band's.
+#[test]
+fn the_loaded_car_has_classified_bands() {
+    let o = run(&["stability", "--format", "json", "--no-plot"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let bands = v["bands"]["rows"].as_array().unwrap();
+    assert!(bands.len() >= 2, "{bands:?}");
+    let mut last = 0.0;
+    for (k, b) in bands.iter().enumerate() {
+        let from = b["from"].as_f64().expect("the loaded car is stable at 1 m/s");
+        assert!(from > last, "bands in order: {bands:?}");
+        let class = b["class"].as_str().unwrap();
+        assert!(["body hunting", "truck hunting"].contains(&class), "{class}");
+        let share = b["body_share"].as_f64().unwrap();
+        assert_eq!(class == "body hunting", share >= 0.5, "class follows the body share: {b}");
+        match b["to"].as_f64() {
+            Some(to) => last = to,
+            None => assert_eq!(k, bands.len() - 1, "only the last band may be unbounded"),
+        }
+        assert!(b["wavelength"].as_f64().unwrap() > 0.0 && b["frequency"].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(v["critical_speed"], bands[0]["from"]);
+    assert_eq!(v["units"]["truck_hunting_speed"], "m/s");
 }
 
 #[test]

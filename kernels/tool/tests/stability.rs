@@ -1,7 +1,8 @@
 //! Hunting stability: kinematic wavelengths in the limit of large creep coefficients,
 //! continuity of the root locus, and the critical-speed search.
 
-use eom_analysis::stability::{self, SpeedFamily, least_stable};
+use eom_analysis::bands::{self, ScanSpec};
+use eom_analysis::stability::{self, SpeedFamily};
 use eom_analysis::{Complex, Generated};
 use kernels::generated::{freight_car_13dof as base, freight_car_13dof_creep as creep, rigid_truck_creep as truck, wheelset_creep as ws};
 use std::f64::consts::PI;
@@ -67,15 +68,33 @@ fn root_locus_is_continuous() {
     }
 }
 
+/// Every crossing the scan reports is a real change of stability: just below it the
+/// count of unstable roots is the one before, just above it the one after (1e-6 m/s away,
+/// so the polished speed is right to that), and the bands alternate with stable ranges.
 #[test]
-fn critical_speed_is_bracketed_to_a_tenth() {
+fn every_crossing_of_the_loaded_car_is_bracketed_to_a_micrometre_per_second() {
     let m = Generated::<creep::Kernel>::new();
     let p = SpeedFamily::new(&m, loaded_creep(), "V").unwrap();
-    let c = stability::critical_speed(&p, 1.0, 80.0, 1.0, 0.05).unwrap().expect("the loaded car hunts below 80 m/s");
-    let below = least_stable(&stability::eigenvalues(&p, c.speed - 0.1).unwrap()).unwrap();
-    let at = least_stable(&stability::eigenvalues(&p, c.speed).unwrap()).unwrap();
-    assert!(below.re <= 0.0 && at.re > 0.0, "stable just below ({below}) and unstable at ({at}) {} m/s", c.speed);
-    assert!(c.frequency_hz > 0.0 && !c.label.dominant.is_empty());
+    let spec = ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 };
+    let map = bands::scan(&p, spec, &[], |_| {}).unwrap();
+    assert!(map.crossings.len() >= 3 && map.bands.len() >= 2, "{} crossings, {} bands", map.crossings.len(), map.bands.len());
+    let unstable = |v: f64| {
+        let ev = stability::eigenvalues(&p, v).unwrap();
+        let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+        ev.iter().filter(|l| l.re > 1e-11 * scale).count()
+    };
+    let mut before = map.unstable[0];
+    for c in &map.crossings {
+        assert!(c.bracket.0 <= c.speed && c.speed <= c.bracket.1 && c.bracket.1 - c.bracket.0 <= 0.01);
+        assert_eq!(unstable(c.speed - 1e-6), before, "count just below the crossing at {} m/s", c.speed);
+        assert_eq!(unstable(c.speed + 1e-6), c.unstable_after, "count just above the crossing at {} m/s", c.speed);
+        assert!(c.eigenvalue.re.abs() < 1e-9, "Re λ = {} at the crossing", c.eigenvalue.re);
+        assert!(c.frequency_hz > 0.0 && !c.label.dominant.is_empty());
+        before = c.unstable_after;
+    }
+    for w in map.bands.windows(2) {
+        assert!(w[0].to().expect("an inner band closes") < w[1].from(1.0));
+    }
 }
 
 #[test]

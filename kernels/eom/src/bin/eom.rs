@@ -10,6 +10,7 @@ use eom::commands::{self, FrfResult, StabilityResult, StudyResult, no_names};
 use eom::paramfile;
 use eom::report::{Format, Report};
 use eom::runtime::Runtime;
+use eom_analysis::bands::ScanSpec;
 use eom_analysis::frf::{linear_sweep, log_sweep};
 use eom_analysis::stability::SpeedFamily;
 use eom_analysis::{Parametric, System, time};
@@ -95,19 +96,23 @@ enum Command {
         #[command(flatten)]
         plot: PlotArgs,
     },
-    /// Eigenvalues versus speed (root locus) and the critical speed.
+    /// Unstable speed bands: every crossing of the imaginary axis, each band's onset,
+    /// end, class and mode; plots of the largest Re λ (bands shaded) and the root locus.
     Stability {
         #[command(flatten)]
         set: SetArgs,
         #[command(flatten)]
         speed: SpeedArgs,
-        /// Speed step of the scan, m/s.
+        /// Speed step of the scan, m/s (a band narrower than this may be missed).
         #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
         step: f64,
+        /// Bisection bracket of each crossing before it is polished to rounding level, m/s.
+        #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
+        tol: f64,
         #[command(flatten)]
         plot: PlotArgs,
     },
-    /// Critical speed versus one design parameter (or several set alike), in parallel.
+    /// Unstable bands versus one design parameter (or several set alike), in parallel.
     Study {
         #[command(flatten)]
         set: SetArgs,
@@ -155,9 +160,13 @@ struct SetArgs {
 #[derive(Debug, Clone, clap::Args)]
 struct SpeedArgs {
     /// The speed parameter (default: the model's only parameter in m/s).
-    #[arg(long, value_name = "PARAM")]
+    #[arg(long = "speed-param", visible_alias = "speed", value_name = "PARAM")]
     speed: Option<String>,
-    /// Lowest speed, m/s.
+    /// Body coordinates (comma-separated): an oscillatory band whose mode has most of its
+    /// kinetic energy in them is body hunting, else truck hunting (default: neither).
+    #[arg(long, value_delimiter = ',', value_name = "COORDS")]
+    body: Vec<String>,
+    /// Lowest speed, m/s (0 allowed when the model does not divide by the speed).
     #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
     vmin: f64,
     /// Highest speed, m/s.
@@ -199,14 +208,16 @@ fn main() -> ExitCode {
             let drive = Drive { signal: &signal, amplitude, rise, frequency };
             time_cmd(&sys, input.as_deref(), &drive, (duration, dt), plot.plot.as_deref(), title)
         }),
-        Command::Stability { set, speed, step, plot } => with_set(&set, |m, v, title| {
+        Command::Stability { set, speed, step, tol, plot } => with_set(&set, |m, v, title| {
             let name = speed_param(m, speed.speed.as_deref())?;
             let family = SpeedFamily::new(m, v.to_vec(), &name)?;
-            let speeds = commands::speed_grid(speed.vmin, speed.vmax, step)?;
-            let bar = Progress::new(speeds.len());
-            let r = StabilityResult::compute(&family, speeds, &no_names, |i| bar.tick(i))?;
+            let body = body_coords(m, v, &speed.body)?;
+            let spec = ScanSpec { v_min: speed.vmin, v_max: speed.vmax, step, tol };
+            let bar = Progress::new(spec.grid()?.len());
+            let r = StabilityResult::compute(&family, spec, &body, &no_names, |i| bar.tick(i))?;
             if let Some(prefix) = &plot.plot {
-                cli::wrote(TOOL, r.plot(prefix, &format!("{}: root locus", m.name())))?;
+                cli::wrote(TOOL, r.plot_growth(prefix, &format!("{}: largest Re λ and unstable bands", m.name())))?;
+                cli::wrote(TOOL, r.plot_locus(&commands::locus_prefix(prefix), &format!("{}: root locus", m.name())))?;
             }
             Ok(r.report(title))
         }),
@@ -292,13 +303,22 @@ fn speed_param(model: &dyn Parametric, given: Option<&str>) -> Res<String> {
     let speeds: Vec<&String> = model.param_names().iter().zip(model.param_units()).filter(|(_, u)| *u == "m/s").map(|(n, _)| n).collect();
     match speeds.as_slice() {
         [one] => Ok((*one).clone()),
-        [] => Err(Fail(format!("model `{}` has no parameter in m/s to scan as the speed: name it with --speed PARAM", model.name()))),
+        [] => Err(Fail(format!("model `{}` has no parameter in m/s to scan as the speed: name it with --speed-param PARAM", model.name()))),
         many => Err(Fail(format!(
-            "model `{}` has several parameters in m/s ({}): name the speed with --speed PARAM",
+            "model `{}` has several parameters in m/s ({}): name the speed with --speed-param PARAM",
             model.name(),
             many.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
         ))),
     }
+}
+
+/// Indices of the `--body` coordinates.
+fn body_coords(m: &dyn Parametric, values: &[f64], names: &[String]) -> Res<Vec<usize>> {
+    if names.is_empty() {
+        return Ok(Vec::new());
+    }
+    let sys = m.system(values)?;
+    Ok(names.iter().map(|n| sys.coord(n.trim())).collect::<Result<_, _>>()?)
 }
 
 /// The input signal of `eom time`.
@@ -366,8 +386,10 @@ fn study_cmd(
     title: &str,
 ) -> Res<Report> {
     let name = speed_param(m, speed.speed.as_deref())?;
+    let body = body_coords(m, base, &speed.body)?;
     let bar = Progress::new(steps);
-    let r = StudyResult::compute(m, base, (param, &name), (from, to, steps), (speed.vmin, speed.vmax), |d| bar.tick(d)).map_err(Fail)?;
+    let r =
+        StudyResult::compute(m, base, (param, &name, &body), (from, to, steps), (speed.vmin, speed.vmax), |d| bar.tick(d)).map_err(Fail)?;
     if let Some(prefix) = plot {
         cli::wrote(TOOL, r.plot(prefix, title))?;
     }

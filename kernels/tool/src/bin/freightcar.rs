@@ -9,6 +9,7 @@ use eom::commands::{self, FrfResult, StabilityResult, StudyResult, mph};
 use eom::paramfile::{self, ParamFile};
 use eom::plot::{self, Chart, Series};
 use eom::report::{Cell, Format, Report, Table};
+use eom_analysis::bands::ScanSpec;
 use eom_analysis::frf::{linear_sweep, log_sweep};
 use eom_analysis::stability::SpeedFamily;
 use eom_analysis::time::{self, DippedJoint};
@@ -143,7 +144,8 @@ enum Command {
         #[command(flatten)]
         plot: PlotArgs,
     },
-    /// Hunting: eigenvalues versus speed with creep forces, the critical speed, root locus.
+    /// Hunting with creep forces: every unstable speed band (onset, end, body or truck
+    /// hunting, frequency, wavelength), every crossing; growth and root-locus plots.
     Stability {
         #[command(flatten)]
         car: CarArgs,
@@ -155,9 +157,12 @@ enum Command {
         /// Highest speed, m/s.
         #[arg(long, default_value_t = 60.0, value_parser = finite, allow_negative_numbers = true)]
         vmax: f64,
-        /// Speed step of the scan, m/s.
+        /// Speed step of the scan, m/s (a band narrower than this may be missed).
         #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
         step: f64,
+        /// Bisection bracket of each crossing before it is polished to rounding level, m/s.
+        #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
+        tol: f64,
         #[command(flatten)]
         plot: PlotArgs,
     },
@@ -265,8 +270,9 @@ fn main() -> ExitCode {
         Command::Time { car, speed, depth, length, duration, dt, plot } => {
             run(&car, |p, title| time_cmd(p, title, (speed, depth, length), (duration, dt), plot.prefix("time")))
         }
-        Command::Stability { car, creep, vmin, vmax, step, plot } => {
-            run_creep(&car, &creep, |m, v, title| stability_cmd(m, v, title, (vmin, vmax, step), plot.prefix("stability")))
+        Command::Stability { car, creep, vmin, vmax, step, tol, plot } => {
+            let spec = ScanSpec { v_min: vmin, v_max: vmax, step, tol };
+            run_creep(&car, &creep, |m, v, title| stability_cmd(m, v, title, spec, plot.prefix("stability")))
         }
         Command::Study { car, creep, param, from, to, steps, vmin, vmax, plot } => {
             run_creep(&car, &creep, |m, v, title| study_cmd(m, v, title, &param, (from, to, steps, vmin, vmax), plot.prefix("study")))
@@ -521,21 +527,17 @@ fn time_cmd(
     Ok(commands::time_report(&sys, &hist, &title))
 }
 
-fn stability_cmd(
-    model: &dyn Parametric,
-    values: &[f64],
-    name: &str,
-    (v0, v1, step): (f64, f64, f64),
-    plot_to: Option<PathBuf>,
-) -> Res<Report> {
+fn stability_cmd(model: &dyn Parametric, values: &[f64], name: &str, spec: ScanSpec, plot_to: Option<PathBuf>) -> Res<Report> {
     let family = SpeedFamily::new(model, values.to_vec(), SPEED)?;
-    let speeds = commands::speed_grid(v0, v1, step)?;
-    let bar = Progress::new(speeds.len());
-    let r = StabilityResult::compute(&family, speeds, &mode_name, |i| bar.tick(i))?;
+    let body = freightcar::car::body_coords(&model.system(values)?)?;
+    let bar = Progress::new(spec.grid()?.len());
+    let r = StabilityResult::compute(&family, spec, &body, &mode_name, |i| bar.tick(i))?;
     if let Some(prefix) = plot_to {
-        cli::wrote(TOOL, r.plot(&prefix, &format!("root locus with creep, {name}")))?;
+        cli::wrote(TOOL, r.plot_growth(&prefix, &format!("hunting with creep, {name}: largest Re λ")))?;
+        cli::wrote(TOOL, r.plot_locus(&commands::locus_prefix(&prefix), &format!("root locus with creep, {name}")))?;
     }
-    Ok(r.report(&format!("{name}: linear creep, eigenvalues from {v0} to {v1} m/s in steps of {step}")))
+    let (v0, v1, step) = (spec.v_min, spec.v_max, spec.step);
+    Ok(r.report(&format!("{name}: linear creep, unstable bands from {v0} to {v1} m/s (grid {step} m/s)")))
 }
 
 fn study_cmd(
@@ -548,7 +550,8 @@ fn study_cmd(
 ) -> Res<Report> {
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(steps);
     let bar = Progress::new(steps);
-    let r = StudyResult::compute(model, values, (param, SPEED), (x0, x1, steps), (v0, v1), |d| bar.tick(d)).map_err(Fail)?;
+    let body = freightcar::car::body_coords(&model.system(values)?)?;
+    let r = StudyResult::compute(model, values, (param, SPEED, &body), (x0, x1, steps), (v0, v1), |d| bar.tick(d)).map_err(Fail)?;
     if let Some(prefix) = plot_to {
         cli::wrote(TOOL, r.plot(&prefix, name))?;
     }
