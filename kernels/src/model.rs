@@ -31,6 +31,8 @@ pub trait Model {
     const PARAM_UNITS: &'static [&'static str];
     /// (row, column) of each entry of M, C, K, B0, B1 in `Values`, row-major.
     const PATTERNS: [&'static [(usize, usize)]; 5];
+    /// Indices of the parameters that enter the matrices (the others' derivatives are 0).
+    const SENSITIVE_PARAMS: &'static [usize];
 
     /// Checks a parameter set.
     fn validate(p: &Self::Params) -> Result<(), Self::Error>;
@@ -38,6 +40,11 @@ pub trait Model {
     fn assemble(p: &Self::Params, out: &mut Self::Matrices);
     /// Writes the non-zero entries only, without touching N² memory.
     fn assemble_values(p: &Self::Params, out: &mut Self::Values);
+    /// ∂/∂(parameter `param`) of every entry, exact (generated); `false` for an index out
+    /// of range.
+    fn assemble_derivative(p: &Self::Params, param: usize, out: &mut Self::Matrices) -> bool;
+    /// The same, only the non-zero pattern, in the order of [`Model::PATTERNS`].
+    fn assemble_derivative_values(p: &Self::Params, param: usize, out: &mut Self::Values) -> bool;
     /// The non-zero values of M, C, K, B0, B1, in the order of [`Model::PATTERNS`].
     fn values(v: &Self::Values) -> [&[f64]; 5];
     /// Parameters from values in `PARAMS` order.
@@ -92,6 +99,7 @@ macro_rules! impl_model {
                 &$($m)+::B0_PATTERN,
                 &$($m)+::B1_PATTERN,
             ];
+            const SENSITIVE_PARAMS: &'static [usize] = &$($m)+::SENSITIVE_PARAMS;
             fn validate(p: &Self::Params) -> Result<(), Self::Error> {
                 p.validate()
             }
@@ -100,6 +108,12 @@ macro_rules! impl_model {
             }
             fn assemble_values(p: &Self::Params, out: &mut Self::Values) {
                 $($m)+::assemble_values(p, out)
+            }
+            fn assemble_derivative(p: &Self::Params, param: usize, out: &mut Self::Matrices) -> bool {
+                $($m)+::assemble_derivative(p, param, out)
+            }
+            fn assemble_derivative_values(p: &Self::Params, param: usize, out: &mut Self::Values) -> bool {
+                $($m)+::assemble_derivative_values(p, param, out)
             }
             fn values(v: &Self::Values) -> [&[f64]; 5] {
                 [&v.m, &v.c, &v.k, &v.b0, &v.b1]

@@ -71,6 +71,18 @@ impl Matrix {
         self.data.len()
     }
 
+    /// ∂/∂s of every entry, exactly; only entries that depend on `s` are stored.
+    pub fn derivative(&self, s: u32) -> Result<Matrix, AlgebraError> {
+        let mut data = BTreeMap::new();
+        for (&ij, p) in &self.data {
+            let d = p.derivative(s)?;
+            if !d.is_zero() {
+                data.insert(ij, d);
+            }
+        }
+        Ok(Matrix { rows: self.rows, cols: self.cols, data })
+    }
+
     /// Numeric values, row-major (dense: N² values).
     pub fn eval(&self, params: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.rows * self.cols];
@@ -94,6 +106,53 @@ pub struct System {
     pub b0: Matrix,
     /// Input matrix of u̇, N×inputs.
     pub b1: Matrix,
+}
+
+impl System {
+    /// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for parameter (symbol) `s`, exactly.
+    pub fn derivative(&self, s: u32) -> Result<System, AlgebraError> {
+        let [m, c, k, b0, b1] = self.matrices().map(|x| x.derivative(s));
+        Ok(System { m: m?, c: c?, k: k?, b0: b0?, b1: b1? })
+    }
+
+    /// [`System::derivative`] for every parameter `0..params`, visiting each entry once
+    /// (an entry is differentiated only by the symbols it contains, so the cost is the
+    /// size of the system, not its size times the number of parameters). An error names
+    /// the parameter whose derivative overflowed.
+    pub fn sensitivities(&self, params: usize) -> Result<Vec<System>, (u32, AlgebraError)> {
+        let zero = |m: &Matrix| Matrix::zeros(m.rows, m.cols);
+        let mut out: Vec<System> = (0..params)
+            .map(|_| System { m: zero(&self.m), c: zero(&self.c), k: zero(&self.k), b0: zero(&self.b0), b1: zero(&self.b1) })
+            .collect();
+        for (which, mat) in self.matrices().into_iter().enumerate() {
+            for (&ij, p) in &mat.data {
+                for s in p.symbols() {
+                    let d = p.derivative(s).map_err(|e| (s, e))?;
+                    if let Some(sys) = out.get_mut(s as usize)
+                        && !d.is_zero()
+                    {
+                        sys.matrix_mut(which).data.insert(ij, d);
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// The matrices in the kernel's order M, C, K, B0, B1.
+    pub fn matrices(&self) -> [&Matrix; 5] {
+        [&self.m, &self.c, &self.k, &self.b0, &self.b1]
+    }
+
+    fn matrix_mut(&mut self, which: usize) -> &mut Matrix {
+        match which {
+            0 => &mut self.m,
+            1 => &mut self.c,
+            2 => &mut self.k,
+            3 => &mut self.b0,
+            _ => &mut self.b1,
+        }
+    }
 }
 
 /// `target += s · a bᵀ` over the coordinate part of `a` and the coordinate (`b_inputs == false`)

@@ -43,6 +43,9 @@ pub struct Compiled {
     pub model: Model,
     /// Its symbolic equations of motion.
     pub system: System,
+    /// ∂system/∂p for each parameter p (in declaration order), exactly: the generated
+    /// sensitivities' source, and the run-time model's.
+    pub sensitivities: Vec<System>,
     /// Warnings (no errors), renderable as text.
     pub warnings: Report,
 }
@@ -112,7 +115,15 @@ pub fn compile(file_name: &str, text: &str) -> Result<Compiled, Report> {
     if !errors.is_empty() {
         return Err(report(errors));
     }
-    Ok(Compiled { model, system, warnings })
+    let sensitivities = system.sensitivities(model.params.len()).map_err(|(s, e)| {
+        let p = &model.params[s as usize];
+        report(vec![
+            Diagnostic::error(p.span, format!("the derivative of the matrices with respect to `{}` cannot be formed: {e}", p.name))
+                .with_label("this parameter")
+                .with_help("simplify the coefficients that contain it (smaller exact numbers or exponents)"),
+        ])
+    })?;
+    Ok(Compiled { model, system, sensitivities, warnings })
 }
 
 /// Reads and compiles a model file; an unreadable file is reported like a model error.

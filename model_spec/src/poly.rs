@@ -264,6 +264,23 @@ impl Poly {
         Ok(())
     }
 
+    /// Exact partial derivative ∂/∂s: each term `q·s^e·rest` becomes `q·e·s^(e−1)·rest`.
+    pub fn derivative(&self, s: u32) -> Result<Poly, AlgebraError> {
+        let mut out = Poly::zero();
+        for (m, q) in &self.terms {
+            let Some(k) = m.0.iter().position(|f| f.0 == s) else { continue };
+            let e = m.0[k].1;
+            let mut f = m.0.clone();
+            if e == 1 {
+                f.remove(k);
+            } else {
+                f[k].1 = e - 1;
+            }
+            out.add_term(Monomial(f), q.checked_mul(Rational::int(i64::from(e)))?)?;
+        }
+        Ok(out)
+    }
+
     /// Exact sum.
     pub fn add(&self, o: &Poly) -> Result<Poly, AlgebraError> {
         let mut out = self.clone();
@@ -426,6 +443,27 @@ mod tests {
 
     fn names() -> Vec<String> {
         ["a", "b", "c"].iter().map(|s| s.to_string()).collect()
+    }
+
+    /// d/da (a²b + 3/a − 2c + 5) = 2ab − 3/a²; d/dc = −2; d/db = a²; and a central
+    /// difference of the value agrees with the derivative's value.
+    #[test]
+    fn derivative_is_exact_and_matches_a_difference() {
+        let (a, b, c) = (Poly::symbol(0), Poly::symbol(1), Poly::symbol(2));
+        let p = a.pow(2).unwrap().mul(&b).unwrap();
+        let p = p.add(&a.pow(-1).unwrap().scale(Rational::int(3)).unwrap()).unwrap();
+        let p = p.sub(&c.scale(Rational::int(2)).unwrap()).unwrap().add(&Poly::int(5)).unwrap();
+        let want = a.mul(&b).unwrap().scale(Rational::int(2)).unwrap().sub(&a.pow(-2).unwrap().scale(Rational::int(3)).unwrap()).unwrap();
+        assert_eq!(p.derivative(0).unwrap(), want);
+        assert_eq!(p.derivative(2).unwrap(), Poly::int(-2));
+        assert_eq!(p.derivative(1).unwrap(), a.pow(2).unwrap());
+        assert!(Poly::int(7).derivative(0).unwrap().is_zero());
+        let x = [1.3, -0.7, 2.0];
+        let h = 1e-6;
+        let f = |d: f64| p.eval(&[x[0] + d, x[1], x[2]]);
+        let fd = (f(h) - f(-h)) / (2.0 * h);
+        let exact = p.derivative(0).unwrap().eval(&x);
+        assert!((fd - exact).abs() < 1e-6 * exact.abs().max(1.0), "{fd} vs {exact}");
     }
 
     /// `Σ_{i<n} x^i` over symbol 0: n distinct terms.

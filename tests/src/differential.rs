@@ -64,6 +64,7 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
             return Err(format!("the kernel's COORDS/INPUTS/PARAMS differ from the model: {:?} {:?} {:?}", a.coords, a.inputs, a.params));
         }
         kernel_equals_symbolic(c, &a, &p)?;
+        derivatives_are_exact(c, &g.kernel, &p)?;
         let s = State { q: [v.state(n), v.state(n), v.state(n)], u: [v.state(nu), v.state(nu)] };
         listing_check::check(c, &g.listing, &p, &s).map_err(|e| format!("listing: {e}"))?;
         lagrange(c, &a, &p, &s, &v.state(n))?;
@@ -103,6 +104,55 @@ fn kernel_equals_symbolic(c: &Compiled, a: &interp::Assembled, p: &[f64]) -> Res
                         interp::FIELDS[k],
                         e.display(&names)
                     ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The emitted `assemble_derivative`, interpreted, equals the symbolic derivative of
+/// every entry for every parameter (1e-12 of its term scale); and the symbolic
+/// derivative equals a central difference of the symbolic entries, which does not use
+/// the derivative code at all (relative step 1e-5: truncation error ~1e-10 of the
+/// entry's scale for the powers a model has, rounding ~1e-11).
+fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
+    let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
+    let interpreted = interp::derivatives(kernel, &lookup)?;
+    let names = c.model.param_names();
+    for (s, got) in interpreted.iter().enumerate() {
+        let h = 1e-5 * p[s].abs();
+        let at = |d: f64| {
+            let mut q = p.to_vec();
+            q[s] += d;
+            q
+        };
+        let (up, down) = (at(h), at(-h));
+        for (k, (m, d)) in c.system.matrices().into_iter().zip(c.sensitivities[s].matrices()).enumerate() {
+            for i in 0..m.rows() {
+                for j in 0..m.cols() {
+                    let (e, de) = (m.get(i, j), d.get(i, j));
+                    let (want, scale) = (de.eval(p), de.eval_abs(p));
+                    let g = got[k][i * m.cols() + j];
+                    if (g - want).abs() > 1e-12 * scale {
+                        return Err(format!(
+                            "kernel ∂{}[{i}][{j}]/∂{} = {g}, symbolic {want} ({})",
+                            interp::FIELDS[k],
+                            names[s],
+                            de.display(&names)
+                        ));
+                    }
+                    let fd = (e.eval(&up) - e.eval(&down)) / (2.0 * h);
+                    let entry_scale = e.eval_abs(p).max(e.eval_abs(&up)) / p[s].abs();
+                    if (fd - want).abs() > 1e-6 * (scale + entry_scale) {
+                        return Err(format!(
+                            "symbolic ∂{}[{i}][{j}]/∂{} = {want} ({}), central difference {fd} of {}",
+                            interp::FIELDS[k],
+                            names[s],
+                            de.display(&names),
+                            e.display(&names)
+                        ));
+                    }
                 }
             }
         }

@@ -76,20 +76,7 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
     let mut env: HashMap<String, f64> = HashMap::new();
     for stmt in &f.block.stmts {
         match stmt {
-            Stmt::Local(local) if matches!(local.pat, Pat::Struct(_)) => destructure(local, &file, &mut env, param)?,
-            Stmt::Local(local) => {
-                let Pat::Ident(pi) = &local.pat else { return Err(format!("unsupported pattern in `let`: {}", quote(&local.pat))) };
-                if pi.by_ref.is_some() || pi.mutability.is_some() || pi.subpat.is_some() {
-                    return Err(format!("unsupported binding `{}`", pi.ident));
-                }
-                let init = local.init.as_ref().ok_or_else(|| format!("`let {}` without a value", pi.ident))?;
-                if init.diverge.is_some() {
-                    return Err("`let … else` in assemble".into());
-                }
-                let v = eval(&init.expr, &env, param)?;
-                // A later `let` of the same name shadows the earlier one from here on.
-                env.insert(pi.ident.to_string(), v);
-            }
+            Stmt::Local(local) => bind(local, &file, &mut env, param)?,
             Stmt::Expr(Expr::Assign(a), Some(_)) if !sparse && is_zero_fill(a) => {
                 zeros_are_zeros(&file)?;
                 out.iter_mut().for_each(|m| m.fill(0.0));
@@ -127,6 +114,100 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
         }
     }
     Ok(Assembled { coords, inputs, params, matrices: out })
+}
+
+/// A `let`: a plain binding (Rust's shadowing: a later `let` of the same name wins from
+/// there on) or `let Params { .. } = *p;`.
+fn bind(local: &syn::Local, file: &syn::File, env: &mut HashMap<String, f64>, param: &dyn Fn(&str) -> Option<f64>) -> Result<(), String> {
+    if matches!(local.pat, Pat::Struct(_)) {
+        return destructure(local, file, env, param);
+    }
+    let Pat::Ident(pi) = &local.pat else { return Err(format!("unsupported pattern in `let`: {}", quote(&local.pat))) };
+    if pi.by_ref.is_some() || pi.mutability.is_some() || pi.subpat.is_some() {
+        return Err(format!("unsupported binding `{}`", pi.ident));
+    }
+    let init = local.init.as_ref().ok_or_else(|| format!("`let {}` without a value", pi.ident))?;
+    if init.diverge.is_some() {
+        return Err("`let … else` in the kernel".into());
+    }
+    let v = eval(&init.expr, env, param)?;
+    env.insert(pi.ident.to_string(), v);
+    Ok(())
+}
+
+/// Runs the kernel text's derivative for every parameter index and returns the
+/// derivative matrices it writes, one set per parameter, dense and row-major like
+/// [`Assembled::matrices`]. The function holding the arms (`assemble_derivative` of the
+/// dense layout, writing `out.<matrix>[coord::a][coord::b]`, or `assemble_derivative_values`
+/// of the sparse one, writing `out.<matrix>[slot]`) must be exactly: a zero fill, then
+/// `match param { <int> => { lets and writes } …, _ => return param < NP, }`, then `true`;
+/// each arm's integer below the file's parameter count and used once, each entry written
+/// at most once (the others keep the fill's zero). Anything else is an error.
+pub fn derivatives(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<Vec<[Vec<f64>; 5]>, String> {
+    std::thread::scope(|s| s.spawn(|| derivatives_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+}
+
+fn derivatives_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<[Vec<f64>; 5]>, String> {
+    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let (n, nu, np) = (string_array(&file, "COORDS")?.len(), string_array(&file, "INPUTS")?.len(), string_array(&file, "PARAMS")?.len());
+    let idx = Indices::of(&file)?;
+    let pats = patterns(&file, &idx)?;
+    let holds_arms = |f: &syn::ItemFn| matches!(f.block.stmts.get(1), Some(Stmt::Expr(Expr::Match(_), _)));
+    let dense = function(&file, "assemble_derivative")?;
+    let (f, sparse) = if holds_arms(dense) { (dense, false) } else { (function(&file, "assemble_derivative_values")?, true) };
+    let [Stmt::Expr(Expr::Assign(fill), Some(_)), Stmt::Expr(Expr::Match(m), _), Stmt::Expr(Expr::Lit(t), None)] = f.block.stmts.as_slice()
+    else {
+        return Err(format!("{} is not fill, match, `true`: {}", f.sig.ident, quote(&f.block)));
+    };
+    let want_fill = if sparse { "* out = Values :: zeros ()" } else { "* out = Matrices :: zeros ()" };
+    if quote(fill) != want_fill || quote(&m.expr) != "param" || quote(t) != "true" {
+        return Err(format!("unexpected {}: {}", f.sig.ident, quote(&f.block)));
+    }
+    if !sparse {
+        zeros_are_zeros(&file)?;
+    }
+    let sizes = [n * n, n * n, n * n, n * nu, n * nu];
+    let mut all: Vec<[Vec<f64>; 5]> = (0..np).map(|_| sizes.map(|s| vec![0.0; s])).collect();
+    let mut seen = vec![false; np];
+    let (last, arms) = m.arms.split_last().ok_or("an empty match")?;
+    if quote(last) != "_ => return param < NP ," && quote(last) != "_ => return param < NP" {
+        return Err(format!("the last arm is `{}`, not `_ => return param < NP`", quote(last)));
+    }
+    for arm in arms {
+        let Pat::Lit(l) = &arm.pat else { return Err(format!("arm pattern {}", quote(&arm.pat))) };
+        let k = match &l.lit {
+            Lit::Int(i) if i.suffix().is_empty() => i.base10_parse::<usize>().map_err(|e| e.to_string())?,
+            _ => return Err(format!("arm pattern {}", quote(l))),
+        };
+        if k >= np || std::mem::replace(&mut seen[k], true) {
+            return Err(format!("arm {k} of {np} parameters, or twice"));
+        }
+        let out = &mut all[k];
+        let mut written: [Vec<bool>; 5] = sizes.map(|s| vec![false; s]);
+        let Expr::Block(b) = &*arm.body else { return Err(format!("arm {k} is not a block")) };
+        let mut env = HashMap::new();
+        for stmt in &b.block.stmts {
+            match stmt {
+                Stmt::Local(local) => bind(local, &file, &mut env, param)?,
+                Stmt::Expr(Expr::Assign(a), Some(_)) => {
+                    let (which, i, j) = if sparse {
+                        let (which, slot) = slot_target(&a.left)?;
+                        let &(i, j) = pats[which].get(slot).ok_or_else(|| format!("write to slot {slot} beyond {}", PATTERNS[which]))?;
+                        (which, i, j)
+                    } else {
+                        dense_target(&a.left, &idx)?
+                    };
+                    let cols = if which < 3 { n } else { nu };
+                    if i >= n || j >= cols || std::mem::replace(&mut written[which][i * cols + j], true) {
+                        return Err(format!("arm {k} writes out.{}[{i}][{j}] twice or out of bounds", FIELDS[which]));
+                    }
+                    out[which][i * cols + j] = eval(&a.right, &env, param)?;
+                }
+                other => return Err(format!("unsupported statement in arm {k}: {}", quote(other))),
+            }
+        }
+    }
+    Ok(all)
 }
 
 /// Names of the pattern constants, in the order of [`FIELDS`].

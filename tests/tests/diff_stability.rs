@@ -103,7 +103,9 @@ fn adding_an_element_changes_only_what_it_touches() {
         };
         let kernel_other: Vec<String> =
             changed(&statements(&g0.kernel), &statements(&g.kernel)).into_iter().filter(|l| !about_entry(&l[1..])).collect();
-        assert!(at_most(&kernel_other, 10), "{added}: kernel lines beyond its entries: {kernel_other:#?}");
+        // The entries are computed twice, in `assemble` and in `assemble_derivative` (once per
+        // parameter they contain): their temporaries and the two operation counts may change.
+        assert!(at_most(&kernel_other, 20), "{added}: kernel lines beyond its entries: {kernel_other:#?}");
         // Listing: the touched entries, the counts of their sections, and one term per row.
         let listed = |l: &str| {
             entries.iter().any(|&(f, i, j)| l.starts_with(&format!("{}[{}, {}] = ", f.to_uppercase(), model.coords[i].name, col(f, j))))

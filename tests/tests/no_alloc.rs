@@ -68,6 +68,23 @@ fn assemble_does_not_allocate() {
 }
 
 #[test]
+fn assemble_derivative_does_not_allocate() {
+    use kernels::generated::freight_car_13dof as car;
+    let p = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap();
+    let (mut dense, mut values) = (car::Matrices::zeros(), car::Values::zeros());
+    let mut acc = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..=car::NP {
+            assert_eq!(car::assemble_derivative(std::hint::black_box(&p), k, &mut dense), k < car::NP);
+            assert_eq!(car::assemble_derivative_values(std::hint::black_box(&p), k, &mut values), k < car::NP);
+            acc += dense.k[3][3] + values.k.iter().sum::<f64>();
+        }
+    });
+    assert_eq!(n, 0);
+    assert!(acc.is_finite());
+}
+
+#[test]
 fn validate_does_not_allocate() {
     let p = truck::Params::from_slice(&[2.0; truck::NP]).unwrap();
     assert_eq!(allocations_in(|| assert!(std::hint::black_box(&p).validate().is_ok())), 0);

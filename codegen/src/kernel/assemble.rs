@@ -105,20 +105,20 @@ fn plan_writes<'n>(names: &'n [String], mats: &[Mat<'_>; 5], with_zeros: bool) -
 }
 
 /// How an entry is addressed: by its names in `Matrices`, or by its slot in `Values`.
-struct Target<'a> {
+pub(super) struct Target<'a> {
     mats: &'a [Mat<'a>; 5],
     slots: Option<Vec<HashMap<(usize, usize), usize>>>,
 }
 
 impl<'a> Target<'a> {
-    fn new(mats: &'a [Mat<'a>; 5], layout: Layout) -> Target<'a> {
+    pub(super) fn new(mats: &'a [Mat<'a>; 5], layout: Layout) -> Target<'a> {
         let slots = (layout == Layout::Sparse)
             .then(|| mats.iter().map(|m| m.pattern.iter().enumerate().map(|(s, &ij)| (ij, s)).collect()).collect());
         Target { mats, slots }
     }
 
     /// The place written, and a note naming the entry where the place does not.
-    fn at(&self, k: usize, i: usize, j: usize) -> (String, Option<String>) {
+    pub(super) fn at(&self, k: usize, i: usize, j: usize) -> (String, Option<String>) {
         let m = &self.mats[k];
         match &self.slots {
             None => (format!("out.{}[coord::{}][{}::{}]", m.field, m.rows[i], m.col_mod, m.cols[j]), None),

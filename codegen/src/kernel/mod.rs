@@ -1,7 +1,7 @@
 //! The kernel's source, written in named stages, in this order: constants and index
 //! modules ([`consts`]), `Params` ([`params`]), the storage types and sparsity patterns
-//! ([`storage`]), `ParamError` and `Params::validate` ([`validate`]), and the assembly
-//! functions ([`assemble`]).
+//! ([`storage`]), `ParamError` and `Params::validate` ([`validate`]), the assembly
+//! functions ([`assemble`]), and the exact parameter derivatives ([`sensitivity`]).
 //!
 //! The kernel contract (../shared/DESIGN.md): no dependency, `no_std`, every entry
 //! of M, C, K, B0, B1 written, no allocation, a named error for bad parameters.
@@ -17,6 +17,7 @@
 mod assemble;
 mod consts;
 mod params;
+mod sensitivity;
 mod storage;
 mod validate;
 
@@ -120,6 +121,8 @@ pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     storage::write(&mut out, &mats);
     validate::write(&mut out, c, &mats);
     out.push_str(&assembly.text);
+    out.push('\n');
+    sensitivity::write(&mut out, c, &mats, layout);
     let stats = Stats {
         coords: c.model.coords.len(),
         params: c.model.params.len(),

@@ -2028,3 +2028,936 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
         x.b1[coord::z_a][input::z8],
     ];
 }
+
+/// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the
+/// Jacobian of the matrices with respect to the parameters.
+pub const NP_SENSITIVE: usize = 56;
+/// Indices (in [`Params::to_array`] order) of the parameters that enter the matrices;
+/// [`assemble_derivative`] writes zeros for every other one.
+pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = [
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+    6,
+    7,
+    8,
+    9,
+    10,
+    11,
+    12,
+    13,
+    14,
+    15,
+    16,
+    17,
+    18,
+    19,
+    20,
+    21,
+    22,
+    23,
+    24,
+    25,
+    26,
+    27,
+    28,
+    29,
+    30,
+    31,
+    32,
+    33,
+    34,
+    35,
+    36,
+    37,
+    38,
+    39,
+    40,
+    41,
+    42,
+    43,
+    44,
+    45,
+    46,
+    47,
+    48,
+    49,
+    50,
+    51,
+    52,
+    53,
+    54,
+    55,
+];
+
+/// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for the parameter of index `param` (in
+/// [`Params::to_array`] order), differentiated exactly by the generator, into
+/// dense [`Matrices`], entries by name (entries that do not depend on it are zero), without
+/// allocating (443 arithmetic operations over all parameters). Returns `false`, and
+/// writes zeros, for an index ≥ [`NP`]. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {
+    *out = Matrices::zeros();
+    match param {
+        0 => {
+            // ∂/∂m_s
+            out.m[coord::y_sf][coord::y_sf] = 1.0;
+            out.m[coord::y_sa][coord::y_sa] = 1.0;
+        }
+        1 => {
+            // ∂/∂J_s
+            out.m[coord::psi_sf][coord::psi_sf] = 1.0;
+            out.m[coord::psi_sa][coord::psi_sa] = 1.0;
+        }
+        2 => {
+            // ∂/∂J_b
+            out.m[coord::psi_bf][coord::psi_bf] = 1.0;
+            out.m[coord::psi_ba][coord::psi_ba] = 1.0;
+        }
+        3 => {
+            // ∂/∂m_c
+            out.m[coord::y_c][coord::y_c] = 1.0;
+        }
+        4 => {
+            // ∂/∂J_c
+            out.m[coord::psi_c][coord::psi_c] = 1.0;
+        }
+        5 => {
+            // ∂/∂J_rf
+            out.m[coord::theta_f][coord::theta_f] = 1.0;
+        }
+        6 => {
+            // ∂/∂J_ra
+            out.m[coord::theta_a][coord::theta_a] = 1.0;
+        }
+        7 => {
+            // ∂/∂m_f
+            let __inv_l = 1.0 / p.l;
+            let __inv_l_x_cf = __inv_l * p.x_cf;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __x_cf_pow2 = p.x_cf * p.x_cf;
+            let __inv_l_pow2_x_cf_pow2 = __inv_l_pow2 * __x_cf_pow2;
+            let __d_m_z_f_z_a = __inv_l_x_cf - __inv_l_pow2_x_cf_pow2;
+            let __inv_l_x_cf_pow2 = __inv_l * __x_cf_pow2;
+            let __d_m_z_f_alpha = 0.5 * (p.x_cf - __inv_l_x_cf_pow2);
+            let __d_m_z_a_alpha = 0.5 * __inv_l_x_cf_pow2;
+            out.m[coord::z_f][coord::z_f] = 1.0 - 2.0 * __inv_l_x_cf + __inv_l_pow2_x_cf_pow2;
+            out.m[coord::z_f][coord::z_a] = __d_m_z_f_z_a;
+            out.m[coord::z_f][coord::alpha] = -__d_m_z_f_alpha;
+            out.m[coord::z_a][coord::z_f] = __d_m_z_f_z_a;
+            out.m[coord::z_a][coord::z_a] = __inv_l_pow2_x_cf_pow2;
+            out.m[coord::z_a][coord::alpha] = -__d_m_z_a_alpha;
+            out.m[coord::alpha][coord::z_f] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_a] = -__d_m_z_a_alpha;
+            out.m[coord::alpha][coord::alpha] = 0.25 * __x_cf_pow2;
+        }
+        8 => {
+            // ∂/∂m_a
+            let __inv_l = 1.0 / p.l;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __x_ca_pow2 = p.x_ca * p.x_ca;
+            let __inv_l_pow2_x_ca_pow2 = __inv_l_pow2 * __x_ca_pow2;
+            let __inv_l_x_ca = __inv_l * p.x_ca;
+            let __d_m_z_f_z_a = __inv_l_x_ca - __inv_l_pow2_x_ca_pow2;
+            let __inv_l_x_ca_pow2 = __inv_l * __x_ca_pow2;
+            let __d_m_z_f_alpha = 0.5 * __inv_l_x_ca_pow2;
+            let __d_m_z_a_alpha = 0.5 * (p.x_ca - __inv_l_x_ca_pow2);
+            out.m[coord::z_f][coord::z_f] = __inv_l_pow2_x_ca_pow2;
+            out.m[coord::z_f][coord::z_a] = __d_m_z_f_z_a;
+            out.m[coord::z_f][coord::alpha] = -__d_m_z_f_alpha;
+            out.m[coord::z_a][coord::z_f] = __d_m_z_f_z_a;
+            out.m[coord::z_a][coord::z_a] = 1.0 - 2.0 * __inv_l_x_ca + __inv_l_pow2_x_ca_pow2;
+            out.m[coord::z_a][coord::alpha] = -__d_m_z_a_alpha;
+            out.m[coord::alpha][coord::z_f] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_a] = -__d_m_z_a_alpha;
+            out.m[coord::alpha][coord::alpha] = 0.25 * __x_ca_pow2;
+        }
+        9 => {
+            // ∂/∂J_pf
+            let __inv_l = 1.0 / p.l;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __d_m_z_f_alpha = 0.5 * __inv_l;
+            out.m[coord::z_f][coord::z_f] = __inv_l_pow2;
+            out.m[coord::z_f][coord::z_a] = -__inv_l_pow2;
+            out.m[coord::z_f][coord::alpha] = __d_m_z_f_alpha;
+            out.m[coord::z_a][coord::z_f] = -__inv_l_pow2;
+            out.m[coord::z_a][coord::z_a] = __inv_l_pow2;
+            out.m[coord::z_a][coord::alpha] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_f] = __d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_a] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::alpha] = 0.25;
+        }
+        10 => {
+            // ∂/∂J_pa
+            let __inv_l = 1.0 / p.l;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __d_m_z_f_alpha = 0.5 * __inv_l;
+            out.m[coord::z_f][coord::z_f] = __inv_l_pow2;
+            out.m[coord::z_f][coord::z_a] = -__inv_l_pow2;
+            out.m[coord::z_f][coord::alpha] = -__d_m_z_f_alpha;
+            out.m[coord::z_a][coord::z_f] = -__inv_l_pow2;
+            out.m[coord::z_a][coord::z_a] = __inv_l_pow2;
+            out.m[coord::z_a][coord::alpha] = __d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_f] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_a] = __d_m_z_f_alpha;
+            out.m[coord::alpha][coord::alpha] = 0.25;
+        }
+        11 => {
+            // ∂/∂K_lf
+            let __h_pow2 = p.h * p.h;
+            let __h_x_f = p.h * p.x_f;
+            let __x_f_pow2 = p.x_f * p.x_f;
+            out.k[coord::y_sf][coord::y_sf] = 1.0;
+            out.k[coord::y_sf][coord::theta_f] = p.h;
+            out.k[coord::y_sf][coord::psi_c] = -p.x_f;
+            out.k[coord::y_sf][coord::y_c] = -1.0;
+            out.k[coord::theta_f][coord::y_sf] = p.h;
+            out.k[coord::theta_f][coord::theta_f] = __h_pow2;
+            out.k[coord::theta_f][coord::psi_c] = -__h_x_f;
+            out.k[coord::theta_f][coord::y_c] = -p.h;
+            out.k[coord::psi_c][coord::y_sf] = -p.x_f;
+            out.k[coord::psi_c][coord::theta_f] = -__h_x_f;
+            out.k[coord::psi_c][coord::psi_c] = __x_f_pow2;
+            out.k[coord::psi_c][coord::y_c] = p.x_f;
+            out.k[coord::y_c][coord::y_sf] = -1.0;
+            out.k[coord::y_c][coord::theta_f] = -p.h;
+            out.k[coord::y_c][coord::psi_c] = p.x_f;
+            out.k[coord::y_c][coord::y_c] = 1.0;
+        }
+        12 => {
+            // ∂/∂K_la
+            let __h_pow2 = p.h * p.h;
+            let __h_x_a = p.h * p.x_a;
+            let __x_a_pow2 = p.x_a * p.x_a;
+            out.k[coord::y_sa][coord::y_sa] = 1.0;
+            out.k[coord::y_sa][coord::theta_a] = p.h;
+            out.k[coord::y_sa][coord::psi_c] = p.x_a;
+            out.k[coord::y_sa][coord::y_c] = -1.0;
+            out.k[coord::theta_a][coord::y_sa] = p.h;
+            out.k[coord::theta_a][coord::theta_a] = __h_pow2;
+            out.k[coord::theta_a][coord::psi_c] = __h_x_a;
+            out.k[coord::theta_a][coord::y_c] = -p.h;
+            out.k[coord::psi_c][coord::y_sa] = p.x_a;
+            out.k[coord::psi_c][coord::theta_a] = __h_x_a;
+            out.k[coord::psi_c][coord::psi_c] = __x_a_pow2;
+            out.k[coord::psi_c][coord::y_c] = -p.x_a;
+            out.k[coord::y_c][coord::y_sa] = -1.0;
+            out.k[coord::y_c][coord::theta_a] = -p.h;
+            out.k[coord::y_c][coord::psi_c] = -p.x_a;
+            out.k[coord::y_c][coord::y_c] = 1.0;
+        }
+        13 => {
+            // ∂/∂C_lf
+            let __h_pow2 = p.h * p.h;
+            let __h_x_f = p.h * p.x_f;
+            let __x_f_pow2 = p.x_f * p.x_f;
+            out.c[coord::y_sf][coord::y_sf] = 1.0;
+            out.c[coord::y_sf][coord::theta_f] = p.h;
+            out.c[coord::y_sf][coord::psi_c] = -p.x_f;
+            out.c[coord::y_sf][coord::y_c] = -1.0;
+            out.c[coord::theta_f][coord::y_sf] = p.h;
+            out.c[coord::theta_f][coord::theta_f] = __h_pow2;
+            out.c[coord::theta_f][coord::psi_c] = -__h_x_f;
+            out.c[coord::theta_f][coord::y_c] = -p.h;
+            out.c[coord::psi_c][coord::y_sf] = -p.x_f;
+            out.c[coord::psi_c][coord::theta_f] = -__h_x_f;
+            out.c[coord::psi_c][coord::psi_c] = __x_f_pow2;
+            out.c[coord::psi_c][coord::y_c] = p.x_f;
+            out.c[coord::y_c][coord::y_sf] = -1.0;
+            out.c[coord::y_c][coord::theta_f] = -p.h;
+            out.c[coord::y_c][coord::psi_c] = p.x_f;
+            out.c[coord::y_c][coord::y_c] = 1.0;
+        }
+        14 => {
+            // ∂/∂C_la
+            let __h_pow2 = p.h * p.h;
+            let __h_x_a = p.h * p.x_a;
+            let __x_a_pow2 = p.x_a * p.x_a;
+            out.c[coord::y_sa][coord::y_sa] = 1.0;
+            out.c[coord::y_sa][coord::theta_a] = p.h;
+            out.c[coord::y_sa][coord::psi_c] = p.x_a;
+            out.c[coord::y_sa][coord::y_c] = -1.0;
+            out.c[coord::theta_a][coord::y_sa] = p.h;
+            out.c[coord::theta_a][coord::theta_a] = __h_pow2;
+            out.c[coord::theta_a][coord::psi_c] = __h_x_a;
+            out.c[coord::theta_a][coord::y_c] = -p.h;
+            out.c[coord::psi_c][coord::y_sa] = p.x_a;
+            out.c[coord::psi_c][coord::theta_a] = __h_x_a;
+            out.c[coord::psi_c][coord::psi_c] = __x_a_pow2;
+            out.c[coord::psi_c][coord::y_c] = -p.x_a;
+            out.c[coord::y_c][coord::y_sa] = -1.0;
+            out.c[coord::y_c][coord::theta_a] = -p.h;
+            out.c[coord::y_c][coord::psi_c] = -p.x_a;
+            out.c[coord::y_c][coord::y_c] = 1.0;
+        }
+        15 => {
+            // ∂/∂K_bf
+            out.k[coord::psi_sf][coord::psi_sf] = 1.0;
+            out.k[coord::psi_sf][coord::psi_bf] = -1.0;
+            out.k[coord::psi_bf][coord::psi_sf] = -1.0;
+            out.k[coord::psi_bf][coord::psi_bf] = 1.0;
+        }
+        16 => {
+            // ∂/∂K_ba
+            out.k[coord::psi_sa][coord::psi_sa] = 1.0;
+            out.k[coord::psi_sa][coord::psi_ba] = -1.0;
+            out.k[coord::psi_ba][coord::psi_sa] = -1.0;
+            out.k[coord::psi_ba][coord::psi_ba] = 1.0;
+        }
+        17 => {
+            // ∂/∂C_bf
+            out.c[coord::psi_sf][coord::psi_sf] = 1.0;
+            out.c[coord::psi_sf][coord::psi_bf] = -1.0;
+            out.c[coord::psi_bf][coord::psi_sf] = -1.0;
+            out.c[coord::psi_bf][coord::psi_bf] = 1.0;
+        }
+        18 => {
+            // ∂/∂C_ba
+            out.c[coord::psi_sa][coord::psi_sa] = 1.0;
+            out.c[coord::psi_sa][coord::psi_ba] = -1.0;
+            out.c[coord::psi_ba][coord::psi_sa] = -1.0;
+            out.c[coord::psi_ba][coord::psi_ba] = 1.0;
+        }
+        19 => {
+            // ∂/∂K_cf
+            out.k[coord::psi_bf][coord::psi_bf] = 1.0;
+            out.k[coord::psi_bf][coord::psi_c] = -1.0;
+            out.k[coord::psi_c][coord::psi_bf] = -1.0;
+            out.k[coord::psi_c][coord::psi_c] = 1.0;
+        }
+        20 => {
+            // ∂/∂K_ca
+            out.k[coord::psi_ba][coord::psi_ba] = 1.0;
+            out.k[coord::psi_ba][coord::psi_c] = -1.0;
+            out.k[coord::psi_c][coord::psi_ba] = -1.0;
+            out.k[coord::psi_c][coord::psi_c] = 1.0;
+        }
+        21 => {
+            // ∂/∂C_cf
+            out.c[coord::psi_bf][coord::psi_bf] = 1.0;
+            out.c[coord::psi_bf][coord::psi_c] = -1.0;
+            out.c[coord::psi_c][coord::psi_bf] = -1.0;
+            out.c[coord::psi_c][coord::psi_c] = 1.0;
+        }
+        22 => {
+            // ∂/∂C_ca
+            out.c[coord::psi_ba][coord::psi_ba] = 1.0;
+            out.c[coord::psi_ba][coord::psi_c] = -1.0;
+            out.c[coord::psi_c][coord::psi_ba] = -1.0;
+            out.c[coord::psi_c][coord::psi_c] = 1.0;
+        }
+        23 => {
+            // ∂/∂K_of
+            let __b_pow2 = p.b * p.b;
+            let __d_k_theta_f_z_f = 0.5 * p.b;
+            let __d_b0_theta_f_z1 = 0.25 * p.b;
+            out.k[coord::theta_f][coord::theta_f] = 0.25 * __b_pow2;
+            out.k[coord::theta_f][coord::z_f] = __d_k_theta_f_z_f;
+            out.k[coord::z_f][coord::theta_f] = __d_k_theta_f_z_f;
+            out.k[coord::z_f][coord::z_f] = 1.0;
+            out.b0[coord::theta_f][input::z1] = __d_b0_theta_f_z1;
+            out.b0[coord::theta_f][input::z3] = __d_b0_theta_f_z1;
+            out.b0[coord::z_f][input::z1] = 0.5;
+            out.b0[coord::z_f][input::z3] = 0.5;
+        }
+        24 => {
+            // ∂/∂K_ef
+            let __b_pow2 = p.b * p.b;
+            let __d_k_theta_f_z_f = 0.5 * p.b;
+            let __d_b0_theta_f_z2 = 0.25 * p.b;
+            out.k[coord::theta_f][coord::theta_f] = 0.25 * __b_pow2;
+            out.k[coord::theta_f][coord::z_f] = -__d_k_theta_f_z_f;
+            out.k[coord::z_f][coord::theta_f] = -__d_k_theta_f_z_f;
+            out.k[coord::z_f][coord::z_f] = 1.0;
+            out.b0[coord::theta_f][input::z2] = -__d_b0_theta_f_z2;
+            out.b0[coord::theta_f][input::z4] = -__d_b0_theta_f_z2;
+            out.b0[coord::z_f][input::z2] = 0.5;
+            out.b0[coord::z_f][input::z4] = 0.5;
+        }
+        25 => {
+            // ∂/∂K_oa
+            let __b_pow2 = p.b * p.b;
+            let __d_k_theta_a_z_a = 0.5 * p.b;
+            let __d_b0_theta_a_z5 = 0.25 * p.b;
+            out.k[coord::theta_a][coord::theta_a] = 0.25 * __b_pow2;
+            out.k[coord::theta_a][coord::z_a] = __d_k_theta_a_z_a;
+            out.k[coord::z_a][coord::theta_a] = __d_k_theta_a_z_a;
+            out.k[coord::z_a][coord::z_a] = 1.0;
+            out.b0[coord::theta_a][input::z5] = __d_b0_theta_a_z5;
+            out.b0[coord::theta_a][input::z7] = __d_b0_theta_a_z5;
+            out.b0[coord::z_a][input::z5] = 0.5;
+            out.b0[coord::z_a][input::z7] = 0.5;
+        }
+        26 => {
+            // ∂/∂K_ea
+            let __b_pow2 = p.b * p.b;
+            let __d_k_theta_a_z_a = 0.5 * p.b;
+            let __d_b0_theta_a_z6 = 0.25 * p.b;
+            out.k[coord::theta_a][coord::theta_a] = 0.25 * __b_pow2;
+            out.k[coord::theta_a][coord::z_a] = -__d_k_theta_a_z_a;
+            out.k[coord::z_a][coord::theta_a] = -__d_k_theta_a_z_a;
+            out.k[coord::z_a][coord::z_a] = 1.0;
+            out.b0[coord::theta_a][input::z6] = -__d_b0_theta_a_z6;
+            out.b0[coord::theta_a][input::z8] = -__d_b0_theta_a_z6;
+            out.b0[coord::z_a][input::z6] = 0.5;
+            out.b0[coord::z_a][input::z8] = 0.5;
+        }
+        27 => {
+            // ∂/∂C_of
+            let __b_pow2 = p.b * p.b;
+            let __d_c_theta_f_z_f = 0.5 * p.b;
+            let __d_b1_theta_f_z1 = 0.25 * p.b;
+            out.c[coord::theta_f][coord::theta_f] = 0.25 * __b_pow2;
+            out.c[coord::theta_f][coord::z_f] = __d_c_theta_f_z_f;
+            out.c[coord::z_f][coord::theta_f] = __d_c_theta_f_z_f;
+            out.c[coord::z_f][coord::z_f] = 1.0;
+            out.b1[coord::theta_f][input::z1] = __d_b1_theta_f_z1;
+            out.b1[coord::theta_f][input::z3] = __d_b1_theta_f_z1;
+            out.b1[coord::z_f][input::z1] = 0.5;
+            out.b1[coord::z_f][input::z3] = 0.5;
+        }
+        28 => {
+            // ∂/∂C_ef
+            let __b_pow2 = p.b * p.b;
+            let __d_c_theta_f_z_f = 0.5 * p.b;
+            let __d_b1_theta_f_z2 = 0.25 * p.b;
+            out.c[coord::theta_f][coord::theta_f] = 0.25 * __b_pow2;
+            out.c[coord::theta_f][coord::z_f] = -__d_c_theta_f_z_f;
+            out.c[coord::z_f][coord::theta_f] = -__d_c_theta_f_z_f;
+            out.c[coord::z_f][coord::z_f] = 1.0;
+            out.b1[coord::theta_f][input::z2] = -__d_b1_theta_f_z2;
+            out.b1[coord::theta_f][input::z4] = -__d_b1_theta_f_z2;
+            out.b1[coord::z_f][input::z2] = 0.5;
+            out.b1[coord::z_f][input::z4] = 0.5;
+        }
+        29 => {
+            // ∂/∂C_oa
+            let __b_pow2 = p.b * p.b;
+            let __d_c_theta_a_z_a = 0.5 * p.b;
+            let __d_b1_theta_a_z5 = 0.25 * p.b;
+            out.c[coord::theta_a][coord::theta_a] = 0.25 * __b_pow2;
+            out.c[coord::theta_a][coord::z_a] = __d_c_theta_a_z_a;
+            out.c[coord::z_a][coord::theta_a] = __d_c_theta_a_z_a;
+            out.c[coord::z_a][coord::z_a] = 1.0;
+            out.b1[coord::theta_a][input::z5] = __d_b1_theta_a_z5;
+            out.b1[coord::theta_a][input::z7] = __d_b1_theta_a_z5;
+            out.b1[coord::z_a][input::z5] = 0.5;
+            out.b1[coord::z_a][input::z7] = 0.5;
+        }
+        30 => {
+            // ∂/∂C_ea
+            let __b_pow2 = p.b * p.b;
+            let __d_c_theta_a_z_a = 0.5 * p.b;
+            let __d_b1_theta_a_z6 = 0.25 * p.b;
+            out.c[coord::theta_a][coord::theta_a] = 0.25 * __b_pow2;
+            out.c[coord::theta_a][coord::z_a] = -__d_c_theta_a_z_a;
+            out.c[coord::z_a][coord::theta_a] = -__d_c_theta_a_z_a;
+            out.c[coord::z_a][coord::z_a] = 1.0;
+            out.b1[coord::theta_a][input::z6] = -__d_b1_theta_a_z6;
+            out.b1[coord::theta_a][input::z8] = -__d_b1_theta_a_z6;
+            out.b1[coord::z_a][input::z6] = 0.5;
+            out.b1[coord::z_a][input::z8] = 0.5;
+        }
+        31 => {
+            // ∂/∂K_r
+            out.k[coord::theta_f][coord::theta_f] = 1.0;
+            out.k[coord::theta_f][coord::theta_a] = -1.0;
+            out.k[coord::theta_a][coord::theta_f] = -1.0;
+            out.k[coord::theta_a][coord::theta_a] = 1.0;
+        }
+        32 => {
+            // ∂/∂C_r
+            out.c[coord::theta_f][coord::theta_f] = 1.0;
+            out.c[coord::theta_f][coord::theta_a] = -1.0;
+            out.c[coord::theta_a][coord::theta_f] = -1.0;
+            out.c[coord::theta_a][coord::theta_a] = 1.0;
+        }
+        33 => {
+            // ∂/∂K_a
+            out.k[coord::alpha][coord::alpha] = 1.0;
+        }
+        34 => {
+            // ∂/∂C_a
+            out.c[coord::alpha][coord::alpha] = 1.0;
+        }
+        35 => {
+            // ∂/∂h
+            let __C_lf_h = p.C_lf * p.h;
+            let __C_lf_x_f = p.C_lf * p.x_f;
+            let __C_la_h = p.C_la * p.h;
+            let __C_la_x_a = p.C_la * p.x_a;
+            let __K_lf_h = p.K_lf * p.h;
+            let __K_lf_x_f = p.K_lf * p.x_f;
+            let __K_la_h = p.K_la * p.h;
+            let __K_la_x_a = p.K_la * p.x_a;
+            out.c[coord::y_sf][coord::theta_f] = p.C_lf;
+            out.c[coord::y_sa][coord::theta_a] = p.C_la;
+            out.c[coord::theta_f][coord::y_sf] = p.C_lf;
+            out.c[coord::theta_f][coord::theta_f] = 2.0 * __C_lf_h;
+            out.c[coord::theta_f][coord::psi_c] = -__C_lf_x_f;
+            out.c[coord::theta_f][coord::y_c] = -p.C_lf;
+            out.c[coord::theta_a][coord::y_sa] = p.C_la;
+            out.c[coord::theta_a][coord::theta_a] = 2.0 * __C_la_h;
+            out.c[coord::theta_a][coord::psi_c] = __C_la_x_a;
+            out.c[coord::theta_a][coord::y_c] = -p.C_la;
+            out.c[coord::psi_c][coord::theta_f] = -__C_lf_x_f;
+            out.c[coord::psi_c][coord::theta_a] = __C_la_x_a;
+            out.c[coord::y_c][coord::theta_f] = -p.C_lf;
+            out.c[coord::y_c][coord::theta_a] = -p.C_la;
+            out.k[coord::y_sf][coord::theta_f] = p.K_lf;
+            out.k[coord::y_sa][coord::theta_a] = p.K_la;
+            out.k[coord::theta_f][coord::y_sf] = p.K_lf;
+            out.k[coord::theta_f][coord::theta_f] = 2.0 * __K_lf_h;
+            out.k[coord::theta_f][coord::psi_c] = -__K_lf_x_f;
+            out.k[coord::theta_f][coord::y_c] = -p.K_lf;
+            out.k[coord::theta_a][coord::y_sa] = p.K_la;
+            out.k[coord::theta_a][coord::theta_a] = 2.0 * __K_la_h;
+            out.k[coord::theta_a][coord::psi_c] = __K_la_x_a;
+            out.k[coord::theta_a][coord::y_c] = -p.K_la;
+            out.k[coord::psi_c][coord::theta_f] = -__K_lf_x_f;
+            out.k[coord::psi_c][coord::theta_a] = __K_la_x_a;
+            out.k[coord::y_c][coord::theta_f] = -p.K_lf;
+            out.k[coord::y_c][coord::theta_a] = -p.K_la;
+        }
+        36 => {
+            // ∂/∂a
+            let __a_f22 = p.a * p.f22;
+            let __inv_V = 1.0 / p.V;
+            let __a_f22_inv_V = __a_f22 * __inv_V;
+            let __d_c_psi_sf_psi_sf = 2.0 * __a_f22_inv_V;
+            let __a_lambda = p.a * p.lambda;
+            let __inv_a0 = 1.0 / p.a0;
+            let __a_lambda_inv_a0 = __a_lambda * __inv_a0;
+            let __a_lambda_inv_a0_W = __a_lambda_inv_a0 * p.W;
+            let __a_lambda_inv_a0_W_k_g = __a_lambda_inv_a0_W * p.k_g;
+            out.c[coord::psi_sf][coord::psi_sf] = __d_c_psi_sf_psi_sf;
+            out.c[coord::psi_sa][coord::psi_sa] = __d_c_psi_sf_psi_sf;
+            out.k[coord::psi_sf][coord::psi_sf] = __a_lambda_inv_a0_W_k_g;
+            out.k[coord::psi_sa][coord::psi_sa] = __a_lambda_inv_a0_W_k_g;
+        }
+        37 => {
+            // ∂/∂b
+            let __C_of_b = p.C_of * p.b;
+            let __C_ef_b = p.C_ef * p.b;
+            let __d_c_theta_f_z_f = 0.5 * (p.C_of - p.C_ef);
+            let __C_oa_b = p.C_oa * p.b;
+            let __C_ea_b = p.C_ea * p.b;
+            let __d_c_theta_a_z_a = 0.5 * (p.C_oa - p.C_ea);
+            let __K_of_b = p.K_of * p.b;
+            let __K_ef_b = p.K_ef * p.b;
+            let __d_k_theta_f_z_f = 0.5 * (p.K_of - p.K_ef);
+            let __K_oa_b = p.K_oa * p.b;
+            let __K_ea_b = p.K_ea * p.b;
+            let __d_k_theta_a_z_a = 0.5 * (p.K_oa - p.K_ea);
+            let __d_b0_theta_f_z1 = 0.25 * p.K_of;
+            let __d_b0_theta_f_z2 = 0.25 * p.K_ef;
+            let __d_b0_theta_a_z5 = 0.25 * p.K_oa;
+            let __d_b0_theta_a_z6 = 0.25 * p.K_ea;
+            let __d_b1_theta_f_z1 = 0.25 * p.C_of;
+            let __d_b1_theta_f_z2 = 0.25 * p.C_ef;
+            let __d_b1_theta_a_z5 = 0.25 * p.C_oa;
+            let __d_b1_theta_a_z6 = 0.25 * p.C_ea;
+            out.c[coord::theta_f][coord::theta_f] = 0.5 * (__C_of_b + __C_ef_b);
+            out.c[coord::theta_f][coord::z_f] = __d_c_theta_f_z_f;
+            out.c[coord::theta_a][coord::theta_a] = 0.5 * (__C_oa_b + __C_ea_b);
+            out.c[coord::theta_a][coord::z_a] = __d_c_theta_a_z_a;
+            out.c[coord::z_f][coord::theta_f] = __d_c_theta_f_z_f;
+            out.c[coord::z_a][coord::theta_a] = __d_c_theta_a_z_a;
+            out.k[coord::theta_f][coord::theta_f] = 0.5 * (__K_of_b + __K_ef_b);
+            out.k[coord::theta_f][coord::z_f] = __d_k_theta_f_z_f;
+            out.k[coord::theta_a][coord::theta_a] = 0.5 * (__K_oa_b + __K_ea_b);
+            out.k[coord::theta_a][coord::z_a] = __d_k_theta_a_z_a;
+            out.k[coord::z_f][coord::theta_f] = __d_k_theta_f_z_f;
+            out.k[coord::z_a][coord::theta_a] = __d_k_theta_a_z_a;
+            out.b0[coord::theta_f][input::z1] = __d_b0_theta_f_z1;
+            out.b0[coord::theta_f][input::z2] = -__d_b0_theta_f_z2;
+            out.b0[coord::theta_f][input::z3] = __d_b0_theta_f_z1;
+            out.b0[coord::theta_f][input::z4] = -__d_b0_theta_f_z2;
+            out.b0[coord::theta_a][input::z5] = __d_b0_theta_a_z5;
+            out.b0[coord::theta_a][input::z6] = -__d_b0_theta_a_z6;
+            out.b0[coord::theta_a][input::z7] = __d_b0_theta_a_z5;
+            out.b0[coord::theta_a][input::z8] = -__d_b0_theta_a_z6;
+            out.b1[coord::theta_f][input::z1] = __d_b1_theta_f_z1;
+            out.b1[coord::theta_f][input::z2] = -__d_b1_theta_f_z2;
+            out.b1[coord::theta_f][input::z3] = __d_b1_theta_f_z1;
+            out.b1[coord::theta_f][input::z4] = -__d_b1_theta_f_z2;
+            out.b1[coord::theta_a][input::z5] = __d_b1_theta_a_z5;
+            out.b1[coord::theta_a][input::z6] = -__d_b1_theta_a_z6;
+            out.b1[coord::theta_a][input::z7] = __d_b1_theta_a_z5;
+            out.b1[coord::theta_a][input::z8] = -__d_b1_theta_a_z6;
+        }
+        38 => {
+            // ∂/∂l
+            let __inv_l = 1.0 / p.l;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __m_f_inv_l_pow2 = p.m_f * __inv_l_pow2;
+            let __m_f_inv_l_pow2_x_cf = __m_f_inv_l_pow2 * p.x_cf;
+            let __inv_l_pow3 = __inv_l_pow2 * __inv_l;
+            let __m_f_inv_l_pow3 = p.m_f * __inv_l_pow3;
+            let __x_cf_pow2 = p.x_cf * p.x_cf;
+            let __m_f_inv_l_pow3_x_cf_pow2 = __m_f_inv_l_pow3 * __x_cf_pow2;
+            let __m_a_inv_l_pow3 = p.m_a * __inv_l_pow3;
+            let __x_ca_pow2 = p.x_ca * p.x_ca;
+            let __m_a_inv_l_pow3_x_ca_pow2 = __m_a_inv_l_pow3 * __x_ca_pow2;
+            let __J_pf_inv_l_pow3 = p.J_pf * __inv_l_pow3;
+            let __J_pa_inv_l_pow3 = p.J_pa * __inv_l_pow3;
+            let __m_a_inv_l_pow2 = p.m_a * __inv_l_pow2;
+            let __m_a_inv_l_pow2_x_ca = __m_a_inv_l_pow2 * p.x_ca;
+            let __d_m_z_f_z_a = __m_f_inv_l_pow2_x_cf
+                + __m_a_inv_l_pow2_x_ca
+                - 2.0 * (__m_f_inv_l_pow3_x_cf_pow2 + __m_a_inv_l_pow3_x_ca_pow2 + __J_pf_inv_l_pow3 + __J_pa_inv_l_pow3);
+            let __m_f_inv_l_pow2_x_cf_pow2 = __m_f_inv_l_pow2 * __x_cf_pow2;
+            let __m_a_inv_l_pow2_x_ca_pow2 = __m_a_inv_l_pow2 * __x_ca_pow2;
+            let __J_pf_inv_l_pow2 = p.J_pf * __inv_l_pow2;
+            let __J_pa_inv_l_pow2 = p.J_pa * __inv_l_pow2;
+            let __d_m_z_f_alpha = 0.5 * (
+                __m_f_inv_l_pow2_x_cf_pow2
+                - __m_a_inv_l_pow2_x_ca_pow2
+                + __J_pf_inv_l_pow2
+                - __J_pa_inv_l_pow2
+            );
+            out.m[coord::z_f][coord::z_f] = 2.0 * (
+                __m_f_inv_l_pow2_x_cf
+                - __m_f_inv_l_pow3_x_cf_pow2
+                - __m_a_inv_l_pow3_x_ca_pow2
+                - __J_pf_inv_l_pow3
+                - __J_pa_inv_l_pow3
+            );
+            out.m[coord::z_f][coord::z_a] = -__d_m_z_f_z_a;
+            out.m[coord::z_f][coord::alpha] = -__d_m_z_f_alpha;
+            out.m[coord::z_a][coord::z_f] = -__d_m_z_f_z_a;
+            out.m[coord::z_a][coord::z_a] = -2.0 * (
+                __m_f_inv_l_pow3_x_cf_pow2
+                - __m_a_inv_l_pow2_x_ca
+                + __m_a_inv_l_pow3_x_ca_pow2
+                + __J_pf_inv_l_pow3
+                + __J_pa_inv_l_pow3
+            );
+            out.m[coord::z_a][coord::alpha] = __d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_f] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_a] = __d_m_z_f_alpha;
+        }
+        39 => {
+            // ∂/∂x_f
+            let __C_lf_h = p.C_lf * p.h;
+            let __C_lf_x_f = p.C_lf * p.x_f;
+            let __K_lf_h = p.K_lf * p.h;
+            let __K_lf_x_f = p.K_lf * p.x_f;
+            out.c[coord::y_sf][coord::psi_c] = -p.C_lf;
+            out.c[coord::theta_f][coord::psi_c] = -__C_lf_h;
+            out.c[coord::psi_c][coord::y_sf] = -p.C_lf;
+            out.c[coord::psi_c][coord::theta_f] = -__C_lf_h;
+            out.c[coord::psi_c][coord::psi_c] = 2.0 * __C_lf_x_f;
+            out.c[coord::psi_c][coord::y_c] = p.C_lf;
+            out.c[coord::y_c][coord::psi_c] = p.C_lf;
+            out.k[coord::y_sf][coord::psi_c] = -p.K_lf;
+            out.k[coord::theta_f][coord::psi_c] = -__K_lf_h;
+            out.k[coord::psi_c][coord::y_sf] = -p.K_lf;
+            out.k[coord::psi_c][coord::theta_f] = -__K_lf_h;
+            out.k[coord::psi_c][coord::psi_c] = 2.0 * __K_lf_x_f;
+            out.k[coord::psi_c][coord::y_c] = p.K_lf;
+            out.k[coord::y_c][coord::psi_c] = p.K_lf;
+        }
+        40 => {
+            // ∂/∂x_a
+            let __C_la_h = p.C_la * p.h;
+            let __C_la_x_a = p.C_la * p.x_a;
+            let __K_la_h = p.K_la * p.h;
+            let __K_la_x_a = p.K_la * p.x_a;
+            out.c[coord::y_sa][coord::psi_c] = p.C_la;
+            out.c[coord::theta_a][coord::psi_c] = __C_la_h;
+            out.c[coord::psi_c][coord::y_sa] = p.C_la;
+            out.c[coord::psi_c][coord::theta_a] = __C_la_h;
+            out.c[coord::psi_c][coord::psi_c] = 2.0 * __C_la_x_a;
+            out.c[coord::psi_c][coord::y_c] = -p.C_la;
+            out.c[coord::y_c][coord::psi_c] = -p.C_la;
+            out.k[coord::y_sa][coord::psi_c] = p.K_la;
+            out.k[coord::theta_a][coord::psi_c] = __K_la_h;
+            out.k[coord::psi_c][coord::y_sa] = p.K_la;
+            out.k[coord::psi_c][coord::theta_a] = __K_la_h;
+            out.k[coord::psi_c][coord::psi_c] = 2.0 * __K_la_x_a;
+            out.k[coord::psi_c][coord::y_c] = -p.K_la;
+            out.k[coord::y_c][coord::psi_c] = -p.K_la;
+        }
+        41 => {
+            // ∂/∂x_cf
+            let __inv_l = 1.0 / p.l;
+            let __m_f_inv_l = p.m_f * __inv_l;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __m_f_inv_l_pow2 = p.m_f * __inv_l_pow2;
+            let __m_f_inv_l_pow2_x_cf = __m_f_inv_l_pow2 * p.x_cf;
+            let __d_m_z_f_z_a = __m_f_inv_l - 2.0 * __m_f_inv_l_pow2_x_cf;
+            let __m_f_inv_l_x_cf = __m_f_inv_l * p.x_cf;
+            let __d_m_z_f_alpha = 0.5 * p.m_f - __m_f_inv_l_x_cf;
+            let __m_f_x_cf = p.m_f * p.x_cf;
+            out.m[coord::z_f][coord::z_f] = -2.0 * (__m_f_inv_l - __m_f_inv_l_pow2_x_cf);
+            out.m[coord::z_f][coord::z_a] = __d_m_z_f_z_a;
+            out.m[coord::z_f][coord::alpha] = -__d_m_z_f_alpha;
+            out.m[coord::z_a][coord::z_f] = __d_m_z_f_z_a;
+            out.m[coord::z_a][coord::z_a] = 2.0 * __m_f_inv_l_pow2_x_cf;
+            out.m[coord::z_a][coord::alpha] = -__m_f_inv_l_x_cf;
+            out.m[coord::alpha][coord::z_f] = -__d_m_z_f_alpha;
+            out.m[coord::alpha][coord::z_a] = -__m_f_inv_l_x_cf;
+            out.m[coord::alpha][coord::alpha] = 0.5 * __m_f_x_cf;
+        }
+        42 => {
+            // ∂/∂x_ca
+            let __inv_l = 1.0 / p.l;
+            let __inv_l_pow2 = __inv_l * __inv_l;
+            let __m_a_inv_l_pow2 = p.m_a * __inv_l_pow2;
+            let __m_a_inv_l_pow2_x_ca = __m_a_inv_l_pow2 * p.x_ca;
+            let __m_a_inv_l = p.m_a * __inv_l;
+            let __d_m_z_f_z_a = __m_a_inv_l - 2.0 * __m_a_inv_l_pow2_x_ca;
+            let __m_a_inv_l_x_ca = __m_a_inv_l * p.x_ca;
+            let __d_m_z_a_alpha = 0.5 * p.m_a - __m_a_inv_l_x_ca;
+            let __m_a_x_ca = p.m_a * p.x_ca;
+            out.m[coord::z_f][coord::z_f] = 2.0 * __m_a_inv_l_pow2_x_ca;
+            out.m[coord::z_f][coord::z_a] = __d_m_z_f_z_a;
+            out.m[coord::z_f][coord::alpha] = -__m_a_inv_l_x_ca;
+            out.m[coord::z_a][coord::z_f] = __d_m_z_f_z_a;
+            out.m[coord::z_a][coord::z_a] = -2.0 * (__m_a_inv_l - __m_a_inv_l_pow2_x_ca);
+            out.m[coord::z_a][coord::alpha] = -__d_m_z_a_alpha;
+            out.m[coord::alpha][coord::z_f] = -__m_a_inv_l_x_ca;
+            out.m[coord::alpha][coord::z_a] = -__d_m_z_a_alpha;
+            out.m[coord::alpha][coord::alpha] = 0.5 * __m_a_x_ca;
+        }
+        43 => {
+            // ∂/∂x_df
+            let __inv_d = 1.0 / p.d;
+            let __x_df_inv_d = p.x_df * __inv_d;
+            let __x_df_inv_d_D_f = __x_df_inv_d * p.D_f;
+            let __inv_d_D_f = __inv_d * p.D_f;
+            out.k[coord::psi_c][coord::psi_c] = 2.0 * __x_df_inv_d_D_f;
+            out.k[coord::psi_c][coord::y_c] = __inv_d_D_f;
+            out.k[coord::y_c][coord::psi_c] = __inv_d_D_f;
+        }
+        44 => {
+            // ∂/∂x_da
+            let __inv_d = 1.0 / p.d;
+            let __x_da_inv_d = p.x_da * __inv_d;
+            let __x_da_inv_d_D_a = __x_da_inv_d * p.D_a;
+            let __inv_d_D_a = __inv_d * p.D_a;
+            out.k[coord::psi_c][coord::psi_c] = 2.0 * __x_da_inv_d_D_a;
+            out.k[coord::psi_c][coord::y_c] = -__inv_d_D_a;
+            out.k[coord::y_c][coord::psi_c] = -__inv_d_D_a;
+        }
+        45 => {
+            // ∂/∂d
+            let __x_df_pow2 = p.x_df * p.x_df;
+            let __inv_d = 1.0 / p.d;
+            let __inv_d_pow2 = __inv_d * __inv_d;
+            let __x_df_pow2_inv_d_pow2 = __x_df_pow2 * __inv_d_pow2;
+            let __x_df_pow2_inv_d_pow2_D_f = __x_df_pow2_inv_d_pow2 * p.D_f;
+            let __x_da_pow2 = p.x_da * p.x_da;
+            let __x_da_pow2_inv_d_pow2 = __x_da_pow2 * __inv_d_pow2;
+            let __x_da_pow2_inv_d_pow2_D_a = __x_da_pow2_inv_d_pow2 * p.D_a;
+            let __x_df_inv_d_pow2 = p.x_df * __inv_d_pow2;
+            let __x_df_inv_d_pow2_D_f = __x_df_inv_d_pow2 * p.D_f;
+            let __x_da_inv_d_pow2 = p.x_da * __inv_d_pow2;
+            let __x_da_inv_d_pow2_D_a = __x_da_inv_d_pow2 * p.D_a;
+            let __d_k_psi_c_y_c = __x_df_inv_d_pow2_D_f - __x_da_inv_d_pow2_D_a;
+            let __inv_d_pow2_D_f = __inv_d_pow2 * p.D_f;
+            let __inv_d_pow2_D_a = __inv_d_pow2 * p.D_a;
+            out.k[coord::psi_c][coord::psi_c] = -(__x_df_pow2_inv_d_pow2_D_f + __x_da_pow2_inv_d_pow2_D_a);
+            out.k[coord::psi_c][coord::y_c] = -__d_k_psi_c_y_c;
+            out.k[coord::y_c][coord::psi_c] = -__d_k_psi_c_y_c;
+            out.k[coord::y_c][coord::y_c] = -(__inv_d_pow2_D_f + __inv_d_pow2_D_a);
+        }
+        46 => {
+            // ∂/∂D_f
+            let __x_df_pow2 = p.x_df * p.x_df;
+            let __inv_d = 1.0 / p.d;
+            let __x_df_pow2_inv_d = __x_df_pow2 * __inv_d;
+            let __x_df_inv_d = p.x_df * __inv_d;
+            out.k[coord::psi_c][coord::psi_c] = __x_df_pow2_inv_d;
+            out.k[coord::psi_c][coord::y_c] = __x_df_inv_d;
+            out.k[coord::y_c][coord::psi_c] = __x_df_inv_d;
+            out.k[coord::y_c][coord::y_c] = __inv_d;
+        }
+        47 => {
+            // ∂/∂D_a
+            let __x_da_pow2 = p.x_da * p.x_da;
+            let __inv_d = 1.0 / p.d;
+            let __x_da_pow2_inv_d = __x_da_pow2 * __inv_d;
+            let __x_da_inv_d = p.x_da * __inv_d;
+            out.k[coord::psi_c][coord::psi_c] = __x_da_pow2_inv_d;
+            out.k[coord::psi_c][coord::y_c] = -__x_da_inv_d;
+            out.k[coord::y_c][coord::psi_c] = -__x_da_inv_d;
+            out.k[coord::y_c][coord::y_c] = __inv_d;
+        }
+        48 => {
+            // ∂/∂f11
+            let __a0_pow2 = p.a0 * p.a0;
+            let __inv_V = 1.0 / p.V;
+            let __a0_pow2_inv_V = __a0_pow2 * __inv_V;
+            let __d_c_psi_bf_psi_bf = 4.0 * __a0_pow2_inv_V;
+            let __inv_r0 = 1.0 / p.r0;
+            let __lambda_inv_r0 = p.lambda * __inv_r0;
+            let __lambda_inv_r0_a0 = __lambda_inv_r0 * p.a0;
+            let __d_k_psi_bf_y_sf = 4.0 * __lambda_inv_r0_a0;
+            out.c[coord::psi_bf][coord::psi_bf] = __d_c_psi_bf_psi_bf;
+            out.c[coord::psi_ba][coord::psi_ba] = __d_c_psi_bf_psi_bf;
+            out.k[coord::psi_bf][coord::y_sf] = __d_k_psi_bf_y_sf;
+            out.k[coord::psi_ba][coord::y_sa] = __d_k_psi_bf_y_sf;
+        }
+        49 => {
+            // ∂/∂f22
+            let __inv_V = 1.0 / p.V;
+            let __d_c_y_sf_y_sf = 4.0 * __inv_V;
+            let __a_pow2 = p.a * p.a;
+            let __a_pow2_inv_V = __a_pow2 * __inv_V;
+            out.c[coord::y_sf][coord::y_sf] = __d_c_y_sf_y_sf;
+            out.c[coord::y_sa][coord::y_sa] = __d_c_y_sf_y_sf;
+            out.c[coord::psi_sf][coord::psi_sf] = __a_pow2_inv_V;
+            out.c[coord::psi_sa][coord::psi_sa] = __a_pow2_inv_V;
+            out.k[coord::y_sf][coord::psi_bf] = -4.0;
+            out.k[coord::y_sa][coord::psi_ba] = -4.0;
+        }
+        50 => {
+            // ∂/∂lambda
+            let __inv_a0 = 1.0 / p.a0;
+            let __inv_a0_W = __inv_a0 * p.W;
+            let __inv_a0_W_k_g = __inv_a0_W * p.k_g;
+            let __d_k_y_sf_y_sf = 2.0 * __inv_a0_W_k_g;
+            let __a_pow2 = p.a * p.a;
+            let __a_pow2_inv_a0 = __a_pow2 * __inv_a0;
+            let __a_pow2_inv_a0_W = __a_pow2_inv_a0 * p.W;
+            let __a_pow2_inv_a0_W_k_g = __a_pow2_inv_a0_W * p.k_g;
+            let __d_k_psi_sf_psi_sf = 0.5 * __a_pow2_inv_a0_W_k_g;
+            let __inv_r0 = 1.0 / p.r0;
+            let __f11_inv_r0 = p.f11 * __inv_r0;
+            let __f11_inv_r0_a0 = __f11_inv_r0 * p.a0;
+            let __d_k_psi_bf_y_sf = 4.0 * __f11_inv_r0_a0;
+            out.k[coord::y_sf][coord::y_sf] = __d_k_y_sf_y_sf;
+            out.k[coord::y_sa][coord::y_sa] = __d_k_y_sf_y_sf;
+            out.k[coord::psi_sf][coord::psi_sf] = __d_k_psi_sf_psi_sf;
+            out.k[coord::psi_sa][coord::psi_sa] = __d_k_psi_sf_psi_sf;
+            out.k[coord::psi_bf][coord::y_sf] = __d_k_psi_bf_y_sf;
+            out.k[coord::psi_ba][coord::y_sa] = __d_k_psi_bf_y_sf;
+        }
+        51 => {
+            // ∂/∂r0
+            let __f11_lambda = p.f11 * p.lambda;
+            let __inv_r0 = 1.0 / p.r0;
+            let __inv_r0_pow2 = __inv_r0 * __inv_r0;
+            let __f11_lambda_inv_r0_pow2 = __f11_lambda * __inv_r0_pow2;
+            let __f11_lambda_inv_r0_pow2_a0 = __f11_lambda_inv_r0_pow2 * p.a0;
+            let __d_k_psi_bf_y_sf = 4.0 * __f11_lambda_inv_r0_pow2_a0;
+            out.k[coord::psi_bf][coord::y_sf] = -__d_k_psi_bf_y_sf;
+            out.k[coord::psi_ba][coord::y_sa] = -__d_k_psi_bf_y_sf;
+        }
+        52 => {
+            // ∂/∂a0
+            let __f11_a0 = p.f11 * p.a0;
+            let __inv_V = 1.0 / p.V;
+            let __f11_a0_inv_V = __f11_a0 * __inv_V;
+            let __d_c_psi_bf_psi_bf = 8.0 * __f11_a0_inv_V;
+            let __inv_a0 = 1.0 / p.a0;
+            let __inv_a0_pow2 = __inv_a0 * __inv_a0;
+            let __lambda_inv_a0_pow2 = p.lambda * __inv_a0_pow2;
+            let __lambda_inv_a0_pow2_W = __lambda_inv_a0_pow2 * p.W;
+            let __lambda_inv_a0_pow2_W_k_g = __lambda_inv_a0_pow2_W * p.k_g;
+            let __d_k_y_sf_y_sf = 2.0 * __lambda_inv_a0_pow2_W_k_g;
+            let __a_pow2 = p.a * p.a;
+            let __a_pow2_lambda = __a_pow2 * p.lambda;
+            let __a_pow2_lambda_inv_a0_pow2 = __a_pow2_lambda * __inv_a0_pow2;
+            let __a_pow2_lambda_inv_a0_pow2_W = __a_pow2_lambda_inv_a0_pow2 * p.W;
+            let __a_pow2_lambda_inv_a0_pow2_W_k_g = __a_pow2_lambda_inv_a0_pow2_W * p.k_g;
+            let __d_k_psi_sf_psi_sf = 0.5 * __a_pow2_lambda_inv_a0_pow2_W_k_g;
+            let __f11_lambda = p.f11 * p.lambda;
+            let __inv_r0 = 1.0 / p.r0;
+            let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
+            let __d_k_psi_bf_y_sf = 4.0 * __f11_lambda_inv_r0;
+            out.c[coord::psi_bf][coord::psi_bf] = __d_c_psi_bf_psi_bf;
+            out.c[coord::psi_ba][coord::psi_ba] = __d_c_psi_bf_psi_bf;
+            out.k[coord::y_sf][coord::y_sf] = -__d_k_y_sf_y_sf;
+            out.k[coord::y_sa][coord::y_sa] = -__d_k_y_sf_y_sf;
+            out.k[coord::psi_sf][coord::psi_sf] = -__d_k_psi_sf_psi_sf;
+            out.k[coord::psi_sa][coord::psi_sa] = -__d_k_psi_sf_psi_sf;
+            out.k[coord::psi_bf][coord::y_sf] = __d_k_psi_bf_y_sf;
+            out.k[coord::psi_ba][coord::y_sa] = __d_k_psi_bf_y_sf;
+        }
+        53 => {
+            // ∂/∂V
+            let __inv_V = 1.0 / p.V;
+            let __inv_V_pow2 = __inv_V * __inv_V;
+            let __f22_inv_V_pow2 = p.f22 * __inv_V_pow2;
+            let __d_c_y_sf_y_sf = 4.0 * __f22_inv_V_pow2;
+            let __a_pow2 = p.a * p.a;
+            let __a_pow2_f22 = __a_pow2 * p.f22;
+            let __a_pow2_f22_inv_V_pow2 = __a_pow2_f22 * __inv_V_pow2;
+            let __a0_pow2 = p.a0 * p.a0;
+            let __f11_a0_pow2 = p.f11 * __a0_pow2;
+            let __f11_a0_pow2_inv_V_pow2 = __f11_a0_pow2 * __inv_V_pow2;
+            let __d_c_psi_bf_psi_bf = 4.0 * __f11_a0_pow2_inv_V_pow2;
+            out.c[coord::y_sf][coord::y_sf] = -__d_c_y_sf_y_sf;
+            out.c[coord::y_sa][coord::y_sa] = -__d_c_y_sf_y_sf;
+            out.c[coord::psi_sf][coord::psi_sf] = -__a_pow2_f22_inv_V_pow2;
+            out.c[coord::psi_sa][coord::psi_sa] = -__a_pow2_f22_inv_V_pow2;
+            out.c[coord::psi_bf][coord::psi_bf] = -__d_c_psi_bf_psi_bf;
+            out.c[coord::psi_ba][coord::psi_ba] = -__d_c_psi_bf_psi_bf;
+        }
+        54 => {
+            // ∂/∂W
+            let __inv_a0 = 1.0 / p.a0;
+            let __lambda_inv_a0 = p.lambda * __inv_a0;
+            let __lambda_inv_a0_k_g = __lambda_inv_a0 * p.k_g;
+            let __d_k_y_sf_y_sf = 2.0 * __lambda_inv_a0_k_g;
+            let __a_pow2 = p.a * p.a;
+            let __a_pow2_lambda = __a_pow2 * p.lambda;
+            let __a_pow2_lambda_inv_a0 = __a_pow2_lambda * __inv_a0;
+            let __a_pow2_lambda_inv_a0_k_g = __a_pow2_lambda_inv_a0 * p.k_g;
+            let __d_k_psi_sf_psi_sf = 0.5 * __a_pow2_lambda_inv_a0_k_g;
+            out.k[coord::y_sf][coord::y_sf] = __d_k_y_sf_y_sf;
+            out.k[coord::y_sa][coord::y_sa] = __d_k_y_sf_y_sf;
+            out.k[coord::psi_sf][coord::psi_sf] = __d_k_psi_sf_psi_sf;
+            out.k[coord::psi_sa][coord::psi_sa] = __d_k_psi_sf_psi_sf;
+        }
+        55 => {
+            // ∂/∂k_g
+            let __inv_a0 = 1.0 / p.a0;
+            let __lambda_inv_a0 = p.lambda * __inv_a0;
+            let __lambda_inv_a0_W = __lambda_inv_a0 * p.W;
+            let __d_k_y_sf_y_sf = 2.0 * __lambda_inv_a0_W;
+            let __a_pow2 = p.a * p.a;
+            let __a_pow2_lambda = __a_pow2 * p.lambda;
+            let __a_pow2_lambda_inv_a0 = __a_pow2_lambda * __inv_a0;
+            let __a_pow2_lambda_inv_a0_W = __a_pow2_lambda_inv_a0 * p.W;
+            let __d_k_psi_sf_psi_sf = 0.5 * __a_pow2_lambda_inv_a0_W;
+            out.k[coord::y_sf][coord::y_sf] = __d_k_y_sf_y_sf;
+            out.k[coord::y_sa][coord::y_sa] = __d_k_y_sf_y_sf;
+            out.k[coord::psi_sf][coord::psi_sf] = __d_k_psi_sf_psi_sf;
+            out.k[coord::psi_sa][coord::psi_sa] = __d_k_psi_sf_psi_sf;
+        }
+        _ => return param < NP,
+    }
+    true
+}
+
+/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an
+/// entry that does not depend on the parameter is a zero there): through a scratch
+/// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].
+#[allow(clippy::all)]
+pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {
+    let mut x = Matrices::zeros();
+    let known = assemble_derivative(p, param, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
+    known
+}

@@ -828,3 +828,202 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
     ];
     out.b1 = [x.b1[coord::y_s][input::y_b], x.b1[coord::psi_b][input::psi_c]];
 }
+
+/// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the
+/// Jacobian of the matrices with respect to the parameters.
+pub const NP_SENSITIVE: usize = 21;
+/// Indices (in [`Params::to_array`] order) of the parameters that enter the matrices;
+/// [`assemble_derivative`] writes zeros for every other one.
+pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = [
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+    6,
+    7,
+    8,
+    9,
+    10,
+    11,
+    12,
+    13,
+    14,
+    15,
+    16,
+    17,
+    18,
+    19,
+    20,
+];
+
+/// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for the parameter of index `param` (in
+/// [`Params::to_array`] order), differentiated exactly by the generator, into
+/// dense [`Matrices`], entries by name (entries that do not depend on it are zero), without
+/// allocating (22 arithmetic operations over all parameters). Returns `false`, and
+/// writes zeros, for an index ≥ [`NP`]. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {
+    *out = Matrices::zeros();
+    match param {
+        0 => {
+            // ∂/∂m1
+            let __w_pow2 = p.w * p.w;
+            out.m[coord::y_s][coord::y_s] = 1.0;
+            out.m[coord::psi_b][coord::psi_b] = 0.25 * __w_pow2;
+        }
+        1 => {
+            // ∂/∂m2
+            let __w_pow2 = p.w * p.w;
+            out.m[coord::y_s][coord::y_s] = 1.0;
+            out.m[coord::psi_b][coord::psi_b] = 0.25 * __w_pow2;
+        }
+        2 => {
+            // ∂/∂m3
+            let __d_m_y_s_psi_s = 0.5 * p.a;
+            let __a_pow2 = p.a * p.a;
+            out.m[coord::y_s][coord::y_s] = 1.0;
+            out.m[coord::y_s][coord::psi_s] = __d_m_y_s_psi_s;
+            out.m[coord::psi_s][coord::y_s] = __d_m_y_s_psi_s;
+            out.m[coord::psi_s][coord::psi_s] = 0.25 * __a_pow2;
+        }
+        3 => {
+            // ∂/∂m4
+            let __d_m_y_s_psi_s = 0.5 * p.a;
+            let __a_pow2 = p.a * p.a;
+            out.m[coord::y_s][coord::y_s] = 1.0;
+            out.m[coord::y_s][coord::psi_s] = -__d_m_y_s_psi_s;
+            out.m[coord::psi_s][coord::y_s] = -__d_m_y_s_psi_s;
+            out.m[coord::psi_s][coord::psi_s] = 0.25 * __a_pow2;
+        }
+        4 => {
+            // ∂/∂J1
+            out.m[coord::psi_s][coord::psi_s] = 1.0;
+        }
+        5 => {
+            // ∂/∂J2
+            out.m[coord::psi_s][coord::psi_s] = 1.0;
+        }
+        6 => {
+            // ∂/∂J3
+            out.m[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        7 => {
+            // ∂/∂J4
+            out.m[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        8 => {
+            // ∂/∂J5
+            out.m[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        9 => {
+            // ∂/∂K1
+            out.k[coord::y_s][coord::y_s] = 1.0;
+            out.b0[coord::y_s][input::y_b] = 1.0;
+        }
+        10 => {
+            // ∂/∂K2
+            out.k[coord::y_s][coord::y_s] = 1.0;
+            out.b0[coord::y_s][input::y_b] = 1.0;
+        }
+        11 => {
+            // ∂/∂C1
+            out.c[coord::y_s][coord::y_s] = 1.0;
+            out.b1[coord::y_s][input::y_b] = 1.0;
+        }
+        12 => {
+            // ∂/∂C2
+            out.c[coord::y_s][coord::y_s] = 1.0;
+            out.b1[coord::y_s][input::y_b] = 1.0;
+        }
+        13 => {
+            // ∂/∂K3
+            out.k[coord::psi_s][coord::psi_s] = 1.0;
+            out.k[coord::psi_s][coord::psi_b] = -1.0;
+            out.k[coord::psi_b][coord::psi_s] = -1.0;
+            out.k[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        14 => {
+            // ∂/∂K4
+            out.k[coord::psi_s][coord::psi_s] = 1.0;
+            out.k[coord::psi_s][coord::psi_b] = -1.0;
+            out.k[coord::psi_b][coord::psi_s] = -1.0;
+            out.k[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        15 => {
+            // ∂/∂C3
+            out.c[coord::psi_s][coord::psi_s] = 1.0;
+            out.c[coord::psi_s][coord::psi_b] = -1.0;
+            out.c[coord::psi_b][coord::psi_s] = -1.0;
+            out.c[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        16 => {
+            // ∂/∂C4
+            out.c[coord::psi_s][coord::psi_s] = 1.0;
+            out.c[coord::psi_s][coord::psi_b] = -1.0;
+            out.c[coord::psi_b][coord::psi_s] = -1.0;
+            out.c[coord::psi_b][coord::psi_b] = 1.0;
+        }
+        17 => {
+            // ∂/∂K_c
+            out.k[coord::psi_b][coord::psi_b] = 1.0;
+            out.b0[coord::psi_b][input::psi_c] = 1.0;
+        }
+        18 => {
+            // ∂/∂C_c
+            out.c[coord::psi_b][coord::psi_b] = 1.0;
+            out.b1[coord::psi_b][input::psi_c] = 1.0;
+        }
+        19 => {
+            // ∂/∂a
+            let __d_m_y_s_psi_s = 0.5 * (p.m3 - p.m4);
+            let __m3_a = p.m3 * p.a;
+            let __m4_a = p.m4 * p.a;
+            out.m[coord::y_s][coord::psi_s] = __d_m_y_s_psi_s;
+            out.m[coord::psi_s][coord::y_s] = __d_m_y_s_psi_s;
+            out.m[coord::psi_s][coord::psi_s] = 0.5 * (__m3_a + __m4_a);
+            out.b0[coord::psi_s][input::F9] = 0.5;
+            out.b0[coord::psi_s][input::F10] = -0.5;
+            out.b0[coord::psi_s][input::F11] = -0.5;
+            out.b0[coord::psi_s][input::F12] = 0.5;
+        }
+        20 => {
+            // ∂/∂w
+            let __m1_w = p.m1 * p.w;
+            let __m2_w = p.m2 * p.w;
+            out.m[coord::psi_b][coord::psi_b] = 0.5 * (__m1_w + __m2_w);
+            out.b0[coord::psi_b][input::F13] = -0.5;
+            out.b0[coord::psi_b][input::F14] = 0.5;
+            out.b0[coord::psi_b][input::F15] = 0.5;
+            out.b0[coord::psi_b][input::F16] = -0.5;
+        }
+        _ => return param < NP,
+    }
+    true
+}
+
+/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an
+/// entry that does not depend on the parameter is a zero there): through a scratch
+/// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].
+#[allow(clippy::all)]
+pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {
+    let mut x = Matrices::zeros();
+    let known = assemble_derivative(p, param, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
+    known
+}

@@ -450,3 +450,81 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
     out.b0 = [x.b0[coord::x1][input::u], x.b0[coord::x2][input::F]];
     out.b1 = [x.b1[coord::x1][input::u]];
 }
+
+/// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the
+/// Jacobian of the matrices with respect to the parameters.
+pub const NP_SENSITIVE: usize = 6;
+/// Indices (in [`Params::to_array`] order) of the parameters that enter the matrices;
+/// [`assemble_derivative`] writes zeros for every other one.
+pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = [0, 1, 2, 3, 4, 5];
+
+/// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for the parameter of index `param` (in
+/// [`Params::to_array`] order), differentiated exactly by the generator, into
+/// dense [`Matrices`], entries by name (entries that do not depend on it are zero), without
+/// allocating (0 arithmetic operations over all parameters). Returns `false`, and
+/// writes zeros, for an index ≥ [`NP`]. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {
+    *out = Matrices::zeros();
+    match param {
+        0 => {
+            // ∂/∂m1
+            out.m[coord::x1][coord::x1] = 1.0;
+        }
+        1 => {
+            // ∂/∂m2
+            out.m[coord::x2][coord::x2] = 1.0;
+        }
+        2 => {
+            // ∂/∂k1
+            out.k[coord::x1][coord::x1] = 1.0;
+            out.b0[coord::x1][input::u] = 1.0;
+        }
+        3 => {
+            // ∂/∂k2
+            out.k[coord::x1][coord::x1] = 1.0;
+            out.k[coord::x1][coord::x2] = -1.0;
+            out.k[coord::x2][coord::x1] = -1.0;
+            out.k[coord::x2][coord::x2] = 1.0;
+        }
+        4 => {
+            // ∂/∂c1
+            out.c[coord::x1][coord::x1] = 1.0;
+            out.b1[coord::x1][input::u] = 1.0;
+        }
+        5 => {
+            // ∂/∂c2
+            out.c[coord::x1][coord::x1] = 1.0;
+            out.c[coord::x1][coord::x2] = -1.0;
+            out.c[coord::x2][coord::x1] = -1.0;
+            out.c[coord::x2][coord::x2] = 1.0;
+        }
+        _ => return param < NP,
+    }
+    true
+}
+
+/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an
+/// entry that does not depend on the parameter is a zero there): through a scratch
+/// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].
+#[allow(clippy::all)]
+pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {
+    let mut x = Matrices::zeros();
+    let known = assemble_derivative(p, param, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
+    known
+}

@@ -482,3 +482,126 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
     out.b0 = [];
     out.b1 = [];
 }
+
+/// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the
+/// Jacobian of the matrices with respect to the parameters.
+pub const NP_SENSITIVE: usize = 9;
+/// Indices (in [`Params::to_array`] order) of the parameters that enter the matrices;
+/// [`assemble_derivative`] writes zeros for every other one.
+pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = [0, 1, 2, 3, 4, 5, 6, 7, 8];
+
+/// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for the parameter of index `param` (in
+/// [`Params::to_array`] order), differentiated exactly by the generator, into
+/// dense [`Matrices`], entries by name (entries that do not depend on it are zero), without
+/// allocating (45 arithmetic operations over all parameters). Returns `false`, and
+/// writes zeros, for an index ≥ [`NP`]. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {
+    *out = Matrices::zeros();
+    match param {
+        0 => {
+            // ∂/∂m_w
+            out.m[coord::y][coord::y] = 1.0;
+        }
+        1 => {
+            // ∂/∂J_w
+            out.m[coord::psi][coord::psi] = 1.0;
+        }
+        2 => {
+            // ∂/∂f11
+            let __a0_pow2 = p.a0 * p.a0;
+            let __inv_V = 1.0 / p.V;
+            let __a0_pow2_inv_V = __a0_pow2 * __inv_V;
+            let __inv_r0 = 1.0 / p.r0;
+            let __lambda_inv_r0 = p.lambda * __inv_r0;
+            let __lambda_inv_r0_a0 = __lambda_inv_r0 * p.a0;
+            out.c[coord::psi][coord::psi] = 2.0 * __a0_pow2_inv_V;
+            out.k[coord::psi][coord::y] = 2.0 * __lambda_inv_r0_a0;
+        }
+        3 => {
+            // ∂/∂f22
+            let __inv_V = 1.0 / p.V;
+            out.c[coord::y][coord::y] = 2.0 * __inv_V;
+            out.k[coord::y][coord::psi] = -2.0;
+        }
+        4 => {
+            // ∂/∂lambda
+            let __inv_a0 = 1.0 / p.a0;
+            let __inv_a0_W = __inv_a0 * p.W;
+            let __inv_r0 = 1.0 / p.r0;
+            let __f11_inv_r0 = p.f11 * __inv_r0;
+            let __f11_inv_r0_a0 = __f11_inv_r0 * p.a0;
+            out.k[coord::y][coord::y] = __inv_a0_W;
+            out.k[coord::psi][coord::y] = 2.0 * __f11_inv_r0_a0;
+        }
+        5 => {
+            // ∂/∂r0
+            let __f11_lambda = p.f11 * p.lambda;
+            let __inv_r0 = 1.0 / p.r0;
+            let __inv_r0_pow2 = __inv_r0 * __inv_r0;
+            let __f11_lambda_inv_r0_pow2 = __f11_lambda * __inv_r0_pow2;
+            let __f11_lambda_inv_r0_pow2_a0 = __f11_lambda_inv_r0_pow2 * p.a0;
+            out.k[coord::psi][coord::y] = -2.0 * __f11_lambda_inv_r0_pow2_a0;
+        }
+        6 => {
+            // ∂/∂a0
+            let __f11_a0 = p.f11 * p.a0;
+            let __inv_V = 1.0 / p.V;
+            let __f11_a0_inv_V = __f11_a0 * __inv_V;
+            let __inv_a0 = 1.0 / p.a0;
+            let __inv_a0_pow2 = __inv_a0 * __inv_a0;
+            let __lambda_inv_a0_pow2 = p.lambda * __inv_a0_pow2;
+            let __lambda_inv_a0_pow2_W = __lambda_inv_a0_pow2 * p.W;
+            let __f11_lambda = p.f11 * p.lambda;
+            let __inv_r0 = 1.0 / p.r0;
+            let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
+            out.c[coord::psi][coord::psi] = 4.0 * __f11_a0_inv_V;
+            out.k[coord::y][coord::y] = -__lambda_inv_a0_pow2_W;
+            out.k[coord::psi][coord::y] = 2.0 * __f11_lambda_inv_r0;
+        }
+        7 => {
+            // ∂/∂V
+            let __inv_V = 1.0 / p.V;
+            let __inv_V_pow2 = __inv_V * __inv_V;
+            let __f22_inv_V_pow2 = p.f22 * __inv_V_pow2;
+            let __a0_pow2 = p.a0 * p.a0;
+            let __f11_a0_pow2 = p.f11 * __a0_pow2;
+            let __f11_a0_pow2_inv_V_pow2 = __f11_a0_pow2 * __inv_V_pow2;
+            out.c[coord::y][coord::y] = -2.0 * __f22_inv_V_pow2;
+            out.c[coord::psi][coord::psi] = -2.0 * __f11_a0_pow2_inv_V_pow2;
+        }
+        8 => {
+            // ∂/∂W
+            let __inv_a0 = 1.0 / p.a0;
+            let __lambda_inv_a0 = p.lambda * __inv_a0;
+            out.k[coord::y][coord::y] = __lambda_inv_a0;
+        }
+        _ => return param < NP,
+    }
+    true
+}
+
+/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an
+/// entry that does not depend on the parameter is a zero there): through a scratch
+/// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].
+#[allow(clippy::all)]
+pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {
+    let mut x = Matrices::zeros();
+    let known = assemble_derivative(p, param, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
+    known
+}

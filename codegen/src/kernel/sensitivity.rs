@@ -1,0 +1,161 @@
+//! Stage 6: exact parameter sensitivities. The generator differentiates the exact
+//! polynomials (model_spec's `Compiled::sensitivities`) and emits, for every parameter
+//! that enters the matrices, one arm of a `match` that writes ∂/∂p of exactly the
+//! entries depending on it. As with `assemble`, the [`Layout`] decides which of the two
+//! entry points holds the arms: `assemble_derivative` (dense `Matrices`, entries by
+//! name, so that adding an element changes only the lines of its entries) or
+//! `assemble_derivative_values` (`Values`, by slot, no N² memory); the other one is a
+//! fixed loop over the sparsity patterns. A caller that wants the Jacobian's non-zero
+//! columns iterates the emitted `SENSITIVE_PARAMS`; every other derivative is zero.
+
+use super::assemble::Target;
+use super::{Layout, Mat};
+use crate::plan::{Plan, Printer};
+use crate::text::{list, statement};
+use model_spec::{Compiled, Poly};
+use std::fmt::Write;
+
+/// One arm: parameter index and its text.
+struct Arm {
+    param: usize,
+    text: String,
+    ops: usize,
+}
+
+pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) {
+    let names = c.model.param_names();
+    let target = Target::new(mats, layout);
+    let arms: Vec<Arm> = (0..names.len()).filter_map(|s| arm(c, mats, &target, &names, s)).collect();
+    let ops: usize = arms.iter().map(|a| a.ops).sum();
+    let _ = writeln!(
+        out,
+        "/// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the\n\
+         /// Jacobian of the matrices with respect to the parameters.\n\
+         pub const NP_SENSITIVE: usize = {};",
+        arms.len()
+    );
+    let idx: Vec<String> = arms.iter().map(|a| format!("{}", a.param)).collect();
+    out.push_str("/// Indices (in [`Params::to_array`] order) of the parameters that enter the matrices;\n");
+    out.push_str("/// [`assemble_derivative`] writes zeros for every other one.\n");
+    list(out, "", "pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = ", &idx, ";\n");
+    let (holder, output, fill) = match layout {
+        Layout::Dense => ("assemble_derivative", "Matrices", "dense [`Matrices`], entries by name"),
+        Layout::Sparse => ("assemble_derivative_values", "Values", "the pattern order of [`Values`]"),
+    };
+    let _ = write!(
+        out,
+        "/// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for the parameter of index `param` (in\n\
+         /// [`Params::to_array`] order), differentiated exactly by the generator, into\n\
+         /// {fill} (entries that do not depend on it are zero), without\n\
+         /// allocating ({ops} arithmetic operations over all parameters). Returns `false`, and\n\
+         /// writes zeros, for an index ≥ [`NP`]. Call [`Params::validate`] first.\n\
+         #[allow(non_snake_case, unused_variables, clippy::all)]\n\
+         pub fn {holder}(p: &Params, param: usize, out: &mut {output}) -> bool {{\n    *out = {output}::zeros();\n    match param {{\n"
+    );
+    for a in &arms {
+        out.push_str(&a.text);
+    }
+    out.push_str("        _ => return param < NP,\n    }\n    true\n}\n\n");
+    out.push_str(match layout {
+        Layout::Dense => GATHER,
+        Layout::Sparse => SCATTER,
+    });
+}
+
+/// `assemble_derivative_values` of the dense layout.
+const GATHER: &str = r#"/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an
+/// entry that does not depend on the parameter is a zero there): through a scratch
+/// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].
+#[allow(clippy::all)]
+pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {
+    let mut x = Matrices::zeros();
+    let known = assemble_derivative(p, param, &mut x);
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[s] = x.m[i][j];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[s] = x.c[i][j];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[s] = x.k[i][j];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[s] = x.b0[i][j];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[s] = x.b1[i][j];
+    }
+    known
+}
+"#;
+
+/// `assemble_derivative` of the sparse layout.
+const SCATTER: &str = r#"/// [`assemble_derivative_values`] as dense [`Matrices`]: zeros, then the non-zero
+/// pattern from a scratch [`Values`] on the stack. For a model this large, prefer
+/// `assemble_derivative_values`. Returns `false` for an index ≥ [`NP`].
+#[allow(clippy::all)]
+pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {
+    let mut v = Values::zeros();
+    let known = assemble_derivative_values(p, param, &mut v);
+    *out = Matrices::zeros();
+    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
+        out.m[i][j] = v.m[s];
+    }
+    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
+        out.c[i][j] = v.c[s];
+    }
+    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
+        out.k[i][j] = v.k[s];
+    }
+    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
+        out.b0[i][j] = v.b0[s];
+    }
+    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
+        out.b1[i][j] = v.b1[s];
+    }
+    known
+}
+"#;
+
+/// The arm of parameter `s`, or `None` when no entry depends on it.
+fn arm(c: &Compiled, mats: &[Mat<'_>; 5], target: &Target<'_>, names: &[String], s: usize) -> Option<Arm> {
+    let d = &c.sensitivities[s];
+    let dm = d.matrices();
+    // (matrix, slot, derivative) in pattern order.
+    let entries: Vec<(usize, usize, &Poly)> = mats
+        .iter()
+        .enumerate()
+        .flat_map(|(k, m)| m.pattern.iter().enumerate().map(move |(slot, &(i, j))| (k, slot, i, j)))
+        .map(|(k, slot, i, j)| (k, slot, dm[k].get(i, j)))
+        .filter(|(_, _, p)| !p.is_zero())
+        .collect();
+    if entries.is_empty() {
+        return None;
+    }
+    let mut plan = Plan::new(names, entries.iter().map(|e| e.2));
+    let writes: Vec<_> = entries
+        .iter()
+        .map(|&(k, slot, p)| {
+            let m = &mats[k];
+            let (i, j) = m.pattern[slot];
+            let e = plan.entry(p, &format!("__d_{}_{}_{}", m.field, m.rows[i], m.cols[j]));
+            let (lhs, note) = target.at(k, i, j);
+            (lhs, note.map(|n| format!("∂{n}")), e)
+        })
+        .collect();
+    let temps = plan.temps().to_vec();
+    let access = |x: u32| format!("p.{}", names[x as usize]);
+    let pr = Printer { param: &access, temps: &temps };
+    let mut text = format!("        {s} => {{\n            // ∂/∂{}\n", crate::comment_text(&names[s]));
+    let mut ops = 0;
+    for (k, e) in plan.lets() {
+        ops += e.ops();
+        statement(&mut text, "            ", &format!("let {}", temps[*k]), e, &pr, None);
+    }
+    for (lhs, note, e) in &writes {
+        ops += e.ops();
+        statement(&mut text, "            ", lhs, e, &pr, note.as_deref());
+    }
+    text.push_str("        }\n");
+    Some(Arm { param: s, text, ops })
+}
