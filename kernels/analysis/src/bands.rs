@@ -291,7 +291,7 @@ impl Probe<'_, '_> {
                 _ => Ok(self.tracked(v, near)?.re),
             }
         };
-        let speed = illinois(residual, lo.0, hi.0)?;
+        let speed = polish_speed(residual, lo.0, hi.0)?;
         let mut c = self.crossing(speed, (lo.0, hi.0), direction, kind, near)?;
         c.unstable_after = hi.1;
         Ok(c)
@@ -428,14 +428,35 @@ fn stiffness_det(sys: &System) -> Result<f64, AnalysisError> {
     Ok(k.lu().determinant())
 }
 
-/// A zero of `g` in `a..b` (where it changes sign, or the midpoint when it does not: then
-/// the bisection bracket is the answer), by the Illinois variant of regula falsi.
-fn illinois(g: impl Fn(f64) -> Result<f64, AnalysisError>, a: f64, b: f64) -> Result<f64, AnalysisError> {
-    let (mut a, mut b) = (a, b);
-    let (mut ga, mut gb) = (g(a)?, g(b)?);
-    if !(ga.is_finite() && gb.is_finite()) || ga.signum() == gb.signum() {
-        return Ok(0.5 * (a + b));
+/// The zero of `g` (Re λ of the crossing root, or det K) for a crossing the count put in
+/// `lo..hi`. The count calls a root with |Re λ| at rounding level ([`NEUTRAL_TOL`])
+/// neutral, so the zero may lie just outside the bracket: g is also evaluated one bracket
+/// width beyond each end, and the sign change nearest the bracket is polished. Without
+/// any sign change, the end with the smaller |g|.
+fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, lo: f64, hi: f64) -> Result<f64, AnalysisError> {
+    let w = hi - lo;
+    let xs = [(lo - w).max(0.0), lo, hi, hi + w];
+    let gs = [g(xs[0])?, g(xs[1])?, g(xs[2])?, g(xs[3])?];
+    // The bracket itself first, then the cells beside it.
+    for k in [1, 0, 2] {
+        let (a, b) = (gs[k], gs[k + 1]);
+        if a.is_finite() && b.is_finite() && (a == 0.0 || b == 0.0 || a.signum() != b.signum()) && xs[k] < xs[k + 1] {
+            return illinois(&g, (xs[k], a), (xs[k + 1], b));
+        }
     }
+    Ok(if gs[1].abs() <= gs[2].abs() { lo } else { hi })
+}
+
+/// A zero of `g` between `a` and `b`, where it changes sign, by the Illinois variant of
+/// regula falsi.
+fn illinois(g: impl Fn(f64) -> Result<f64, AnalysisError>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
+    if ga == 0.0 {
+        return Ok(a);
+    }
+    if gb == 0.0 {
+        return Ok(b);
+    }
+    let (mut a, mut b, mut ga, mut gb) = (a, b, ga, gb);
     let mut side = 0i8;
     for _ in 0..POLISH_STEPS {
         let c = (a * gb - b * ga) / (gb - ga);

@@ -12,6 +12,7 @@ pub mod bands;
 pub mod frf;
 pub mod modes;
 mod parametric;
+pub mod sensitivity;
 pub mod stability;
 pub mod time;
 pub mod track;
@@ -51,16 +52,21 @@ impl System {
     pub fn of<M: Model>(p: &M::Params) -> System {
         let mut out = M::Matrices::default();
         M::assemble(p, &mut out);
+        System::from_matrices::<M>(&out)
+    }
+
+    /// Kernel `M`'s dense output (from `assemble` or `assemble_derivative`) with its names.
+    pub fn from_matrices<M: Model>(out: &M::Matrices) -> System {
         let (n, nu) = (M::N, M::NU);
         let sq = |a: &[f64]| DMatrix::from_row_slice(n, n, a);
         let rect = |a: &[f64]| if nu == 0 { DMatrix::zeros(n, 0) } else { DMatrix::from_row_slice(n, nu, a) };
         let owned = |names: &[&str]| names.iter().map(|s| s.to_string()).collect();
         System {
-            m: sq(M::m(&out)),
-            c: sq(M::c(&out)),
-            k: sq(M::k(&out)),
-            b0: rect(M::b0(&out)),
-            b1: rect(M::b1(&out)),
+            m: sq(M::m(out)),
+            c: sq(M::c(out)),
+            k: sq(M::k(out)),
+            b0: rect(M::b0(out)),
+            b1: rect(M::b1(out)),
             coords: owned(M::COORDS),
             coord_units: owned(M::COORD_UNITS),
             inputs: owned(M::INPUTS),

@@ -26,6 +26,12 @@ pub trait Parametric: Sync {
     /// many times with one parameter changed, e.g. the speed. Callers check the result
     /// with [`System::check`], as every analysis does.
     fn assemble_unchecked(&self, values: &[f64]) -> System;
+    /// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p (as a [`System`] with the model's names) for
+    /// the parameter of index `param` at `values`, exact (differentiated symbolically);
+    /// like [`Parametric::assemble_unchecked`], without validation, and NaN for a bad index.
+    fn derivative_unchecked(&self, values: &[f64], param: usize) -> System;
+    /// Indices of the parameters that enter the matrices: every other derivative is zero.
+    fn sensitive_params(&self) -> Vec<usize>;
 
     /// Index of a parameter by name.
     fn param(&self, name: &str) -> Result<usize, AnalysisError> {
@@ -100,6 +106,19 @@ impl<M: Model> Parametric for Generated<M> {
     fn assemble_unchecked(&self, values: &[f64]) -> System {
         // A wrong count (a caller's bug) assembles NaN parameters, which System::check rejects.
         System::of::<M>(&M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>()))
+    }
+
+    fn derivative_unchecked(&self, values: &[f64], param: usize) -> System {
+        let p = M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>());
+        let mut out = M::Matrices::default();
+        if !M::assemble_derivative(&p, param, &mut out) {
+            return System::of::<M>(&nan_params::<M>());
+        }
+        System::from_matrices::<M>(&out)
+    }
+
+    fn sensitive_params(&self) -> Vec<usize> {
+        M::SENSITIVE_PARAMS.to_vec()
     }
 }
 

@@ -81,28 +81,53 @@ impl TrackResponse {
     ) -> Result<(), AnalysisError> {
         // Each wheel's excitation once per frequency, shared by every output.
         for (d, w) in self.drive.iter_mut().zip(&self.wheels) {
-            let rail = match w.rail {
-                Rail::Left => left,
-                Rail::Right => right,
-            };
-            *d = rail * Complex::from_polar(1.0, -omega * w.behind / speed);
+            *d = rail_at(w, omega, speed, left, right);
         }
         let h = self.ws.solve(omega)?;
-        let jw = Complex::new(0.0, omega);
         for (o, y) in self.outputs.iter().zip(out.iter_mut()) {
-            let mut sum = Complex::new(0.0, 0.0);
-            for (j, (w, d)) in self.wheels.iter().zip(&self.drive).enumerate() {
-                if *d == Complex::new(0.0, 0.0) {
-                    continue;
-                }
-                let mut t: Complex<f64> = o.q.iter().map(|&(i, f)| h.get(i, j) * f).sum();
-                t += o.u.iter().filter(|(k, _)| *k == w.input).map(|(_, f)| Complex::new(*f, 0.0)).sum::<Complex<f64>>();
-                sum += d * t;
-            }
-            *y = sum * jw.powu(o.derivative);
+            *y = output_amplitude(o, &self.wheels, &self.drive, omega, |i, j| h.get(i, j), true);
         }
         Ok(())
     }
+}
+
+/// The rail amplitude a wheel sees at ω: its rail's, delayed by behind / `speed`.
+fn rail_at(w: &Wheel, omega: f64, speed: f64, left: Complex<f64>, right: Complex<f64>) -> Complex<f64> {
+    let rail = match w.rail {
+        Rail::Left => left,
+        Rail::Right => right,
+    };
+    rail * Complex::from_polar(1.0, -omega * w.behind / speed)
+}
+
+/// Each wheel's excitation at ω for rail amplitudes `left`, `right` at the leading axle.
+pub fn wheel_drive(wheels: &[Wheel], omega: f64, speed: f64, left: Complex<f64>, right: Complex<f64>) -> Vec<Complex<f64>> {
+    wheels.iter().map(|w| rail_at(w, omega, speed, left, right)).collect()
+}
+
+/// An output's amplitude at ω: Σ over wheels of drive × (Σ factor·H(coordinate, wheel)
+/// + the output's direct input terms when `direct`), times (jω)^derivative. `h(i, j)` is
+/// H of coordinate i per the j-th wheel's input.
+pub fn output_amplitude(
+    o: &Output,
+    wheels: &[Wheel],
+    drive: &[Complex<f64>],
+    omega: f64,
+    h: impl Fn(usize, usize) -> Complex<f64>,
+    direct: bool,
+) -> Complex<f64> {
+    let mut sum = Complex::new(0.0, 0.0);
+    for (j, (w, d)) in wheels.iter().zip(drive).enumerate() {
+        if *d == Complex::new(0.0, 0.0) {
+            continue;
+        }
+        let mut t: Complex<f64> = o.q.iter().map(|&(i, f)| h(i, j) * f).sum();
+        if direct {
+            t += o.u.iter().filter(|(k, _)| *k == w.input).map(|(_, f)| Complex::new(*f, 0.0)).sum::<Complex<f64>>();
+        }
+        sum += d * t;
+    }
+    sum * Complex::new(0.0, omega).powu(o.derivative)
 }
 
 /// Periodic joints with a smooth cosine dip on each rail.
@@ -274,6 +299,13 @@ pub fn crosslevel_psd(class: TrackClass, big_omega: f64) -> f64 {
     CM2 * 4.0 * K_FRA * class.a_v() * OMEGA_C * OMEGA_C / ((w2 + OMEGA_C * OMEGA_C) * (w2 + OMEGA_S * OMEGA_S))
 }
 
+/// The vertical-profile and cross-level PSDs seen at `speed` at ω rad/s, m²/Hz:
+/// S(ω) = S(Ω)/V at Ω = ω/V (m²/(rad/m) → m²/(rad/s)), times 2π (→ m²/Hz).
+pub fn temporal_psd(class: TrackClass, omega: f64, speed: f64) -> (f64, f64) {
+    let big = omega / speed;
+    (profile_psd(class, big) / speed * 2.0 * PI, crosslevel_psd(class, big) / speed * 2.0 * PI)
+}
+
 /// One-sided response PSDs on a frequency grid, and RMS values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RandomResponse {
@@ -304,9 +336,7 @@ pub fn random_response(
         let omega = 2.0 * PI * f;
         tr.at(omega, speed, Complex::new(1.0, 0.0), Complex::new(1.0, 0.0), &mut hv)?;
         tr.at(omega, speed, Complex::new(0.5, 0.0), Complex::new(-0.5, 0.0), &mut hc)?;
-        let big = omega / speed;
-        // m²/(rad/m) → m²/(rad/s) → m²/Hz
-        let (sv, sc) = (profile_psd(class, big) / speed * 2.0 * PI, crosslevel_psd(class, big) / speed * 2.0 * PI);
+        let (sv, sc) = temporal_psd(class, omega, speed);
         for o in 0..no {
             psd[o].push(hv[o].norm_sqr() * sv + hc[o].norm_sqr() * sc);
         }

@@ -135,8 +135,27 @@ impl Parametric for Runtime {
     }
 
     fn assemble_unchecked(&self, values: &[f64]) -> System {
+        self.evaluate(&self.compiled.system, values)
+    }
+
+    fn derivative_unchecked(&self, values: &[f64], param: usize) -> System {
+        match self.compiled.sensitivities.get(param) {
+            Some(d) => self.evaluate(d, values),
+            None => self.evaluate(&self.compiled.system, &vec![f64::NAN; self.params.len()]),
+        }
+    }
+
+    fn sensitive_params(&self) -> Vec<usize> {
+        let nonzero = |d: &model_spec::System| d.matrices().iter().any(|m| m.nonzeros() > 0);
+        self.compiled.sensitivities.iter().enumerate().filter(|(_, d)| nonzero(d)).map(|(k, _)| k).collect()
+    }
+}
+
+impl Runtime {
+    /// The matrices of `sys` (the model's, or one of its derivatives) at `values`, with
+    /// the model's names.
+    fn evaluate(&self, sys: &model_spec::System, values: &[f64]) -> System {
         let model = &self.compiled.model;
-        let sys = &self.compiled.system;
         let names = |s: &[model_spec::Symbol]| s.iter().map(|x| x.name.clone()).collect();
         let units = |s: &[model_spec::Symbol]| s.iter().map(|x| x.unit.clone()).collect();
         // A wrong count (a caller's bug) evaluates NaN parameters, which System::check rejects.

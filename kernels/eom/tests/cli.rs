@@ -227,3 +227,38 @@ fn a_scan_from_zero_speed_of_a_creep_model_is_refused_by_name() {
     let p = temp("ws0.toml", params);
     refused(&eom(&["stability", m.to_str().unwrap(), "--params", p.to_str().unwrap(), "--vmin", "0"]), "at V = 0");
 }
+
+/// The bicycle's weave and capsize speeds move with its matrices as the exact crossing
+/// derivatives say (implicit function theorem), checked against rescans.
+#[test]
+fn benchmark_bicycle_crossing_derivatives_match_rescans() {
+    use eom_analysis::Parametric;
+    use eom_analysis::bands::{self, ScanSpec};
+    use eom_analysis::sensitivity::crossing_gradient;
+    use eom_analysis::stability::SpeedFamily;
+    let rt = eom::runtime::Runtime::load(&root().join(BIKE)).unwrap();
+    let values = eom::paramfile::load(&rt, &root().join(BIKE_P)).unwrap().values;
+    let spec = ScanSpec { v_min: 0.0, v_max: 10.0, step: 0.25, tol: 0.01 };
+    let scan = |v: &[f64]| bands::scan(&SpeedFamily::new(&rt, v.to_vec(), "v").unwrap(), spec, &[], |_| {}).unwrap();
+    let map = scan(&values);
+    let params: Vec<usize> = ["K2_pd", "C1_dd", "M_dd", "K0_pd", "g"].iter().map(|n| rt.param(n).unwrap()).collect();
+    let family = SpeedFamily::new(&rt, values.clone(), "v").unwrap();
+    for (k, c) in map.crossings.iter().enumerate() {
+        let exact = crossing_gradient(&family, c, &params).unwrap();
+        for (&p, d) in params.iter().zip(&exact) {
+            let h = 1e-5 * values[p].abs();
+            let at = |s: f64| {
+                let mut v = values.clone();
+                v[p] += s * h;
+                scan(&v).crossings[k].speed
+            };
+            let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+            assert!(
+                (fd - d).abs() <= 1e-5 * d.abs() + 1e-9,
+                "crossing {k} at {}: d/d{} exact {d}, rescans {fd}",
+                c.speed,
+                rt.param_names()[p]
+            );
+        }
+    }
+}

@@ -94,6 +94,7 @@ fn run_time_models_equal_every_bundled_kernel() {
         let rt = Runtime::load(&root().join(format!("model_spec/models/{name}.eom"))).unwrap_or_else(|r| panic!("{}", r.render_plain()));
         assert_eq!(rt.param_names(), kernel.param_names(), "{name}");
         assert_eq!(rt.param_units(), kernel.param_units(), "{name}");
+        assert_eq!(rt.sensitive_params(), kernel.sensitive_params(), "{name}");
         let (mut accepted, mut rejected) = (0, 0);
         for v in sets(rt.param_names().len(), seed as u64 + 1, bundled_values(name, kernel.as_ref())) {
             let (a, b) = (rt.validate(&v), kernel.validate(&v));
@@ -101,6 +102,10 @@ fn run_time_models_equal_every_bundled_kernel() {
             if a.is_ok() {
                 accepted += 1;
                 close(&rt.assemble_unchecked(&v), &kernel.assemble_unchecked(&v)).unwrap_or_else(|e| panic!("{name} at {v:?}: {e}"));
+                for k in 0..v.len() {
+                    close(&rt.derivative_unchecked(&v, k), &kernel.derivative_unchecked(&v, k))
+                        .unwrap_or_else(|e| panic!("{name} ∂/∂{} at {v:?}: {e}", rt.param_names()[k]));
+                }
             } else {
                 rejected += 1;
             }

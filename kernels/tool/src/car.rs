@@ -2,7 +2,7 @@
 //! particular model): which inputs are its wheels and where they run, and the names of
 //! its modes.
 
-use eom_analysis::track::{Rail, Wheel};
+use eom_analysis::track::{Output, Rail, Wheel};
 use eom_analysis::{AnalysisError, Complex, System, modes};
 use nalgebra::DVector;
 
@@ -70,4 +70,34 @@ pub fn mode_name(sys: &System, x: &DVector<Complex<f64>>) -> Option<String> {
         other => other,
     };
     Some(name.to_string())
+}
+
+/// Carbody accelerations and spring deflections of the freight car, the outputs of its
+/// track responses: `b` the lateral spacing of the spring groups, `l` the truck centres.
+pub fn standard_outputs(sys: &System, b: f64, l: f64) -> Result<Vec<Output>, AnalysisError> {
+    let q = |n: &str| sys.coord(n);
+    let u = |n: &str| sys.input(n);
+    let (zf, za, al, tf, ta) = (q("z_f")?, q("z_a")?, q("alpha")?, q("theta_f")?, q("theta_a")?);
+    let acc = |name: &str, q: Vec<(usize, f64)>| Output { name: name.into(), unit: "m/s²".into(), q, u: vec![], derivative: 2 };
+    let defl = |name: &str, z: usize, t: usize, side: f64, w1: &str, w2: &str| -> Result<Output, AnalysisError> {
+        Ok(Output {
+            name: name.into(),
+            unit: "m".into(),
+            q: vec![(z, 1.0), (t, side * b / 2.0)],
+            u: vec![(u(w1)?, -0.5), (u(w2)?, -0.5)],
+            derivative: 0,
+        })
+    };
+    Ok(vec![
+        acc("vertical acc. over fore truck", vec![(zf, 1.0)]),
+        acc("vertical acc. over aft truck", vec![(za, 1.0)]),
+        // The joint of the two sections at the car centre: z_f/2 + z_a/2 − ℓα/4.
+        acc("vertical acc. at car centre", vec![(zf, 0.5), (za, 0.5), (al, -l / 4.0)]),
+        Output { name: "roll acc. fore section".into(), unit: "rad/s²".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 2 },
+        Output { name: "roll acc. aft section".into(), unit: "rad/s²".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 2 },
+        defl("spring deflection fore left", zf, tf, 1.0, "z1", "z3")?,
+        defl("spring deflection fore right", zf, tf, -1.0, "z2", "z4")?,
+        defl("spring deflection aft left", za, ta, 1.0, "z5", "z7")?,
+        defl("spring deflection aft right", za, ta, -1.0, "z6", "z8")?,
+    ])
 }

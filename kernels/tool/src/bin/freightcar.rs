@@ -341,35 +341,6 @@ fn run_creep(car: &CarArgs, creep: &CreepArgs, f: impl FnOnce(&dyn Parametric, &
     cli::render(f(&creep_model, &file.values, &file.name), car.format)
 }
 
-/// Carbody accelerations and spring deflections of the freight car.
-fn standard_outputs(sys: &System, p: &car::Params) -> Res<Vec<Output>> {
-    let q = |n: &str| sys.coord(n);
-    let u = |n: &str| sys.input(n);
-    let (zf, za, al, tf, ta) = (q("z_f")?, q("z_a")?, q("alpha")?, q("theta_f")?, q("theta_a")?);
-    let acc = |name: &str, q: Vec<(usize, f64)>| Output { name: name.into(), unit: "m/s²".into(), q, u: vec![], derivative: 2 };
-    let defl = |name: &str, z: usize, t: usize, side: f64, w1: &str, w2: &str| -> Res<Output> {
-        Ok(Output {
-            name: name.into(),
-            unit: "m".into(),
-            q: vec![(z, 1.0), (t, side * p.b / 2.0)],
-            u: vec![(u(w1)?, -0.5), (u(w2)?, -0.5)],
-            derivative: 0,
-        })
-    };
-    Ok(vec![
-        acc("vertical acc. over fore truck", vec![(zf, 1.0)]),
-        acc("vertical acc. over aft truck", vec![(za, 1.0)]),
-        // The joint of the two sections at the car centre: z_f/2 + z_a/2 − ℓα/4.
-        acc("vertical acc. at car centre", vec![(zf, 0.5), (za, 0.5), (al, -p.l / 4.0)]),
-        Output { name: "roll acc. fore section".into(), unit: "rad/s²".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 2 },
-        Output { name: "roll acc. aft section".into(), unit: "rad/s²".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 2 },
-        defl("spring deflection fore left", zf, tf, 1.0, "z1", "z3")?,
-        defl("spring deflection fore right", zf, tf, -1.0, "z2", "z4")?,
-        defl("spring deflection aft left", za, ta, 1.0, "z5", "z7")?,
-        defl("spring deflection aft right", za, ta, -1.0, "z6", "z8")?,
-    ])
-}
-
 /// The track outputs by unit, one chart each: `(file suffix, title, unit)`.
 const TRACK_CHARTS: [(&str, &str, &str); 3] = [
     ("vertical", "carbody vertical acceleration", "m/s²"),
@@ -387,7 +358,7 @@ fn track_cmd(
     let class = TrackClass::new(class_num)?;
     let sys = System::of::<Kernel>(p);
     let wheels = freightcar::car::wheels(&sys, p.l, p.a)?;
-    let outputs = standard_outputs(&sys, p)?;
+    let outputs = freightcar::car::standard_outputs(&sys, p.b, p.l)?;
     let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let freqs = log_sweep(f0, f1, n)?;
     let r = track::random_response(&mut tr, class, speed, &freqs)?;
@@ -453,7 +424,7 @@ fn speed_sweep_cmd(
         Output { name: "roll fore section".into(), unit: "rad".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 0 },
         Output { name: "roll aft section".into(), unit: "rad".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 0 },
     ];
-    outputs.extend(standard_outputs(&sys, p)?);
+    outputs.extend(freightcar::car::standard_outputs(&sys, p.b, p.l)?);
     let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let speeds = linear_sweep(v0, v1, n)?;
     let bar = Progress::new(speeds.len());
