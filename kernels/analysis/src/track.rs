@@ -105,9 +105,9 @@ pub fn wheel_drive(wheels: &[Wheel], omega: f64, speed: f64, left: Complex<f64>,
     wheels.iter().map(|w| rail_at(w, omega, speed, left, right)).collect()
 }
 
-/// An output's amplitude at ω: Σ over wheels of drive × (Σ factor·H(coordinate, wheel)
-/// + the output's direct input terms when `direct`), times (jω)^derivative. `h(i, j)` is
-/// H of coordinate i per the j-th wheel's input.
+/// An output's amplitude at ω: the sum over wheels of drive times (the sum of
+/// factor·H(coordinate, wheel), plus the output's direct input terms when `direct`),
+/// times (jω)^derivative. `h(i, j)` is H of coordinate i per the j-th wheel's input.
 pub fn output_amplitude(
     o: &Output,
     wheels: &[Wheel],
