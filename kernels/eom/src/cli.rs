@@ -102,3 +102,29 @@ pub fn finish(tool: &str, result: Res<String>) -> ExitCode {
         }
     }
 }
+
+/// The design problem of `optimize`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DesignArgs {
+    /// Design variables, comma-separated: NAME (bounds ¼ and 4 × the base value) or NAME=LO:HI.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub vars: Vec<String>,
+    /// Speed range in which the body modes must be damped, FROM:TO m/s (needs --body).
+    #[arg(long, default_value = "1:30")]
+    pub operating: String,
+    /// Least damping ratio of the body modes over the operating range (0: no body hunting there).
+    #[arg(long, default_value_t = 0.0, value_parser = finite, allow_negative_numbers = true)]
+    pub zeta: f64,
+    /// Speed step of the scans, m/s.
+    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
+    pub step: f64,
+    /// Number of starts (the base design and spread designs), run in parallel.
+    #[arg(long, default_value_t = 8, value_parser = count)]
+    pub starts: usize,
+    /// Largest number of L-BFGS iterations per start.
+    #[arg(long, default_value_t = 40, value_parser = count)]
+    pub iters: usize,
+    /// Also trace the optimum against N limits of the last constraint (a Pareto front).
+    #[arg(long, default_value_t = 0)]
+    pub pareto: usize,
+}

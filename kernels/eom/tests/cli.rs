@@ -262,3 +262,38 @@ fn benchmark_bicycle_crossing_derivatives_match_rescans() {
         }
     }
 }
+
+/// `eom optimize` on any model with a speed parameter: the bicycle's first band that
+/// opens in the scan is capsize; the base design is start 0, so the optimum cannot be
+/// worse, and here it moves the capsize speed up.
+#[test]
+fn eom_optimize_raises_the_bicycle_capsize_speed() {
+    let o = eom(&[
+        "optimize",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0",
+        "--vmax",
+        "10",
+        "--step",
+        "0.25",
+        "--vars",
+        "K2_dd=1.5:4,C1_dd=1:3",
+        "--starts",
+        "2",
+        "--iters",
+        "10",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let base = v["base_speed"].as_f64().unwrap();
+    assert!((base - 6.02426201538837).abs() < 1e-9, "{base}");
+    let best = v["optimum_speed"].as_f64().unwrap_or(10.0);
+    assert!(best > base, "{v}");
+}

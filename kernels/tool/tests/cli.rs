@@ -494,3 +494,55 @@ fn study_says_when_a_set_is_unstable_from_the_lowest_speed() {
     assert_eq!(rows[0]["status"], "unstable already at 1 m/s", "{rows:?}");
     assert_eq!(rows[1]["status"], "onset", "{rows:?}");
 }
+
+/// `optimize` on a clean clone: the bundled loaded car, two design variables, a short
+/// run; the report lists the design within its bounds, the body-damping constraint, every
+/// start, and the plot is written. Bad design variables are named errors.
+#[test]
+fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
+    let dir = plot_dir("optimize");
+    let prefix = dir.join("optimize");
+    let o = run(&[
+        "optimize",
+        "--vars",
+        "K_bf,C_lf=1e4:2e5",
+        "--starts",
+        "2",
+        "--iters",
+        "3",
+        "--vmax",
+        "45",
+        "--format",
+        "json",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["objective"], "truck hunting speed");
+    assert!(v["base_speed"].as_f64().unwrap() > 30.0, "{v}");
+    let design = v["design"]["rows"].as_array().unwrap();
+    assert_eq!(design.len(), 2);
+    for d in design {
+        let (x, lo, hi) = (d["optimum"].as_f64().unwrap(), d["lower"].as_f64().unwrap(), d["upper"].as_f64().unwrap());
+        assert!(lo <= x && x <= hi, "{d}");
+        assert!(d["d_speed_d_variable"].as_f64().unwrap().is_finite());
+    }
+    assert_eq!(design[1]["lower"].as_f64(), Some(1e4));
+    assert_eq!(v["constraints"]["rows"].as_array().unwrap().len(), 1);
+    assert_eq!(v["runs"]["rows"].as_array().unwrap().len(), 2);
+    for p in ["optimize.svg", "optimize.png"] {
+        assert!(std::fs::metadata(dir.join(p)).map(|m| m.len()).unwrap_or(0) > 1000, "{p}");
+    }
+    for (args, needle) in [
+        (&["optimize", "--vars", "nope", "--no-plot"][..], "unknown parameter `nope`"),
+        (&["optimize", "--vars", "V", "--no-plot"], "the speed is what the scans vary"),
+        (&["optimize", "--vars", "K_bf=5:1", "--no-plot"], "LO < HI"),
+        (&["optimize", "--vars", "D_f", "--no-plot"], "give bounds"),
+        (&["optimize", "--vars", "K_bf", "--operating", "30:1", "--no-plot"], "--operating"),
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(o.stdout.is_empty() && stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+}

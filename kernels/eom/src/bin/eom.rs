@@ -5,8 +5,9 @@
 //! stderr, nothing on stdout).
 
 use clap::{CommandFactory, Parser, Subcommand};
-use eom::cli::{self, Fail, Progress, Res, count, finite};
-use eom::commands::{self, FrfResult, StabilityResult, StudyResult, no_names};
+use eom::cli::{self, DesignArgs, Fail, Progress, Res, count, finite};
+use eom::commands::{self, FrfResult, OptimizeResult, StabilityResult, StudyResult, no_names};
+use eom::optimize::{self, BodyDamping, Constraint, Problem, Variable};
 use eom::paramfile;
 use eom::report::{Format, Report};
 use eom::runtime::Runtime;
@@ -133,6 +134,19 @@ enum Command {
         #[command(flatten)]
         plot: PlotArgs,
     },
+    /// Maximise the hunting speed over design variables (L-BFGS on exact gradients, several
+    /// starts in parallel): with --body, the truck-hunting onset subject to the body modes
+    /// being damped (ζ ≥ --zeta) over --operating; without, the first onset of any band.
+    Optimize {
+        #[command(flatten)]
+        set: SetArgs,
+        #[command(flatten)]
+        speed: SpeedArgs,
+        #[command(flatten)]
+        design: DesignArgs,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
     /// Print a shell completion script.
     Completions {
         /// The shell.
@@ -223,6 +237,9 @@ fn main() -> ExitCode {
         }),
         Command::Study { set, speed, param, from, to, steps, plot } => {
             with_set(&set, |m, v, title| study_cmd(m, v, (&param, from, to, steps), &speed, plot.plot.as_deref(), title))
+        }
+        Command::Optimize { set, speed, design, plot } => {
+            with_set(&set, |m, v, title| optimize_cmd(m, v, &speed, &design, plot.plot.as_deref(), title))
         }
         Command::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), TOOL, &mut std::io::stdout());
@@ -394,4 +411,33 @@ fn study_cmd(
         cli::wrote(TOOL, r.plot(prefix, title))?;
     }
     Ok(r.report(title))
+}
+
+fn optimize_cmd(m: &Runtime, base: &[f64], speed: &SpeedArgs, design: &DesignArgs, plot: Option<&Path>, title: &str) -> Res<Report> {
+    let name = speed_param(m, speed.speed.as_deref())?;
+    let family = SpeedFamily::new(m, base.to_vec(), &name)?;
+    let body = body_coords(m, base, &speed.body)?;
+    let vars = design.vars.iter().map(|s| Variable::parse(s, m.param_names(), base)).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
+    if vars.iter().any(|v| v.name == name) {
+        return Err(Fail(format!("--vars {name}: the speed is what the scans vary; choose design parameters")));
+    }
+    let scan = ScanSpec { v_min: speed.vmin, v_max: speed.vmax, step: design.step, tol: eom_analysis::stability::STUDY_TOL };
+    scan.grid()?;
+    let mut constraints: Vec<Box<dyn Constraint + '_>> = Vec::new();
+    if !body.is_empty() {
+        let (a, b) = optimize::parse_range(&design.operating).map_err(|e| Fail(format!("--operating {e}")))?;
+        constraints.push(Box::new(BodyDamping {
+            family: family.clone(),
+            body: body.clone(),
+            speeds: optimize::speeds(a, b, 1.0),
+            zeta: design.zeta,
+        }));
+    }
+    let problem = Problem { family, vars, scan, body, constraints };
+    let bar = Progress::new(design.starts * (1 + design.pareto));
+    let r = OptimizeResult::compute(&problem, (design.starts, design.iters as u64, design.pareto), |d| bar.tick(d))?;
+    if let Some(prefix) = plot {
+        cli::wrote(TOOL, r.plot(prefix, &format!("{}: optimum", m.name())))?;
+    }
+    Ok(r.report(&format!("{title}: {} over {}", r.objective, design.vars.join(", "))))
 }

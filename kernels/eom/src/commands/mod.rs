@@ -6,12 +6,14 @@
 use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table};
 
+mod optimize;
 mod stability;
 use eom_analysis::frf::FrfWorkspace;
 use eom_analysis::modes::{self, ModeLabel};
 use eom_analysis::time::TimeHistory;
 use eom_analysis::{AnalysisError, Complex, Parametric, System};
 use nalgebra::DVector;
+pub use optimize::{OptimizeResult, pareto_limits};
 pub use stability::{LOCUS_MAX_DAMPING, StabilityResult, StudyResult, locus_prefix};
 use std::path::{Path, PathBuf};
 

@@ -4,8 +4,9 @@
 //! stderr, nothing on stdout).
 
 use clap::{CommandFactory, Parser, Subcommand};
-use eom::cli::{self, Fail, Progress, Res, count, finite};
-use eom::commands::{self, FrfResult, StabilityResult, StudyResult, mph};
+use eom::cli::{self, DesignArgs, Fail, Progress, Res, count, finite};
+use eom::commands::{self, FrfResult, OptimizeResult, StabilityResult, StudyResult, mph};
+use eom::optimize::{self, BodyDamping, Constraint, Problem, Variable};
 use eom::paramfile::{self, ParamFile};
 use eom::plot::{self, Chart, Series};
 use eom::report::{Cell, Format, Report, Table};
@@ -194,6 +195,38 @@ enum Command {
         #[command(flatten)]
         plot: PlotArgs,
     },
+    /// Truck design optimization: maximise the truck-hunting speed over design variables
+    /// (L-BFGS on exact gradients, several starts on all cores) with the body modes damped
+    /// over an operating range and, with --rms-max, a carbody RMS response on an FRA class
+    /// limited; --pareto traces the optimum against the last constraint's limit.
+    Optimize {
+        #[command(flatten)]
+        car: CarArgs,
+        #[command(flatten)]
+        creep: CreepArgs,
+        #[command(flatten)]
+        design: DesignArgs,
+        /// Lowest speed of the scans, m/s.
+        #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
+        vmin: f64,
+        /// Highest speed of the scans, m/s.
+        #[arg(long, default_value_t = 60.0, value_parser = finite, allow_negative_numbers = true)]
+        vmax: f64,
+        /// Upper limit of the carbody RMS response (no RMS constraint without it).
+        #[arg(long, value_parser = finite)]
+        rms_max: Option<f64>,
+        /// The response limited: vertical acceleration over the fore truck, the aft truck or at the car centre.
+        #[arg(long, default_value = "centre", value_parser = ["fore", "aft", "centre"])]
+        rms_output: String,
+        /// FRA track class of the RMS constraint (1 worst … 6 best).
+        #[arg(long, default_value_t = 4)]
+        rms_class: u8,
+        /// Speed of the RMS constraint, m/s.
+        #[arg(long, default_value_t = 25.0, value_parser = finite)]
+        rms_speed: f64,
+        #[command(flatten)]
+        plot: PlotArgs,
+    },
     /// Print a shell completion script.
     Completions {
         /// The shell.
@@ -277,6 +310,15 @@ fn main() -> ExitCode {
         Command::Study { car, creep, param, from, to, steps, vmin, vmax, plot } => {
             run_creep(&car, &creep, |m, v, title| study_cmd(m, v, title, &param, (from, to, steps, vmin, vmax), plot.prefix("study")))
         }
+        Command::Optimize { car, creep, design, vmin, vmax, rms_max, rms_output, rms_class, rms_speed, plot } => {
+            let rms = match rms_max {
+                Some(limit) => car_file(&car).map(|f| Some((f.values, rms_output.clone(), rms_class, rms_speed, limit))),
+                None => Ok(None),
+            };
+            rms.and_then(|rms| {
+                run_creep(&car, &creep, |m, v, title| optimize_cmd(m, v, title, (&design, vmin, vmax, rms), plot.prefix("optimize")))
+            })
+        }
         Command::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), TOOL, &mut std::io::stdout());
             return ExitCode::SUCCESS;
@@ -307,14 +349,19 @@ fn loaded(file: Result<ParamFile, paramfile::ParamFileError>) -> Res<ParamFile> 
 
 /// The car's parameter set, then `f` on it, rendered in the chosen format.
 fn run(car: &CarArgs, f: impl FnOnce(&car::Params, &str) -> Res<Report>) -> Res<String> {
-    let (name, text, _) = bundled_car(car);
-    let model = Generated::<Kernel>::new();
-    let file = loaded(match &car.params {
-        Some(path) => paramfile::load(&model, Path::new(&path)),
-        None => paramfile::parse(&model, text, &format!("bundled {name}")),
-    })?;
+    let file = car_file(car)?;
     let p = Generated::<Kernel>::params(&file.values).ok_or_else(|| Fail("internal: parameter count".into()))?;
     cli::render(f(&p, &format!("{} with {}", car::MODEL, file.name)), car.format)
+}
+
+/// The car's parameter set: the bundled one or `--params`.
+fn car_file(car: &CarArgs) -> Res<ParamFile> {
+    let (name, text, _) = bundled_car(car);
+    let model = Generated::<Kernel>::new();
+    loaded(match &car.params {
+        Some(path) => paramfile::load(&model, Path::new(&path)),
+        None => paramfile::parse(&model, text, &format!("bundled {name}")),
+    })
 }
 
 /// The car's set with its creep set layered on (parameters of the creep model), then `f`.
@@ -527,4 +574,40 @@ fn study_cmd(
         cli::wrote(TOOL, r.plot(&prefix, name))?;
     }
     Ok(r.report(&format!("{name}, {steps} values on {workers} threads")))
+}
+
+/// The RMS constraint of `optimize`: the car's parameter set (for the track model's own
+/// parameters), output, track class, speed, limit.
+type RmsLimit = (Vec<f64>, String, u8, f64, f64);
+
+fn optimize_cmd(
+    model: &dyn Parametric,
+    values: &[f64],
+    name: &str,
+    (design, vmin, vmax, rms): (&DesignArgs, f64, f64, Option<RmsLimit>),
+    plot_to: Option<PathBuf>,
+) -> Res<Report> {
+    let family = SpeedFamily::new(model, values.to_vec(), SPEED)?;
+    let body = freightcar::car::body_coords(&model.system(values)?)?;
+    let vars = design.vars.iter().map(|s| Variable::parse(s, model.param_names(), values)).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
+    if vars.iter().any(|v| v.name == SPEED) {
+        return Err(Fail(format!("--vars {SPEED}: the speed is what the scans vary; choose design parameters")));
+    }
+    let scan = ScanSpec { v_min: vmin, v_max: vmax, step: design.step, tol: eom_analysis::stability::STUDY_TOL };
+    scan.grid()?;
+    let (a, b) = optimize::parse_range(&design.operating).map_err(|e| Fail(format!("--operating {e}")))?;
+    let mut constraints: Vec<Box<dyn Constraint + '_>> =
+        vec![Box::new(BodyDamping { family: family.clone(), body: body.clone(), speeds: optimize::speeds(a, b, 1.0), zeta: design.zeta })];
+    if let Some((car_values, output, class, speed, limit)) = rms {
+        let k = ["fore", "aft", "centre"].iter().position(|o| *o == output).unwrap_or(2);
+        constraints.push(Box::new(freightcar::car::CarbodyRms::new(model, car_values, k, (TrackClass::new(class)?, speed), limit)?));
+    }
+    let problem = Problem { family, vars, scan, body, constraints };
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(design.starts);
+    let bar = Progress::new(design.starts * (1 + design.pareto));
+    let r = OptimizeResult::compute(&problem, (design.starts, design.iters as u64, design.pareto), |d| bar.tick(d))?;
+    if let Some(prefix) = plot_to {
+        cli::wrote(TOOL, r.plot(&prefix, &format!("truck design optimization, {name}")))?;
+    }
+    Ok(r.report(&format!("{name}: {} over {}, {} starts on {workers} threads", r.objective, design.vars.join(", "), design.starts)))
 }
