@@ -206,3 +206,26 @@ fn speed_derivative_of_the_wheelset_roots() {
         assert!((fd - d).norm() <= 1e-5 * (d.norm() + lam.norm() / 20.0), "dλ/dV at {lam}: {d} vs {fd}");
     }
 }
+
+/// The optimisation constraints' gradients against differences of their values: the
+/// least body damping ratio over an operating range (the active root's exact gradient)
+/// and the carbody RMS on a track class, as the creep model's parameters move.
+#[test]
+fn optimisation_constraint_gradients_match_differences() {
+    use eom::optimize::{BodyDamping, Constraint};
+    let m = Generated::<creep::Kernel>::new();
+    let values = loaded_creep();
+    let family = SpeedFamily::new(&m, values.clone(), "V").unwrap();
+    let body = freightcar::car::body_coords(&m.system(&values).unwrap()).unwrap();
+    let damping = BodyDamping { family, body, speeds: eom::optimize::speeds(2.0, 12.0, 1.0), zeta: 0.0 };
+    let rms = freightcar::car::CarbodyRms::new(&m, loaded_car(), 2, (TrackClass::new(4).unwrap(), 25.0), 1.0).unwrap();
+    let vars: Vec<usize> = ["K_bf", "C_lf", "K_of", "C_of", "f11"].iter().map(|n| m.param(n).unwrap()).collect();
+    for c in [&damping as &dyn Constraint, &rms] {
+        let (value, grad) = c.evaluate(&values, &vars).unwrap();
+        for (&k, g) in vars.iter().zip(&grad) {
+            let h = 1e-6 * values[k].abs();
+            let fd = (c.evaluate(&shifted(&values, k, h), &[]).unwrap().0 - c.evaluate(&shifted(&values, k, -h), &[]).unwrap().0) / (2.0 * h);
+            assert!((fd - g).abs() <= 1e-4 * g.abs() + 1e-5 * value.abs().max(1e-3) / values[k].abs(), "{}: d/d{} exact {g}, difference {fd}", c.name(), m.param_names()[k]);
+        }
+    }
+}
