@@ -11,6 +11,7 @@
 //! it at every speed scanned (a free rigid-body motion), and then it is left out.
 
 use super::modes::{self, ModeLabel};
+use super::sensitivity;
 use super::stability::{self, SpeedFamily};
 use super::{AnalysisError, Complex, System};
 use nalgebra::DVector;
@@ -86,8 +87,8 @@ pub struct Crossing {
     pub frequency_hz: f64,
     /// Kinematic wavelength V / f, m (`None` for a real root).
     pub wavelength_m: Option<f64>,
-    /// dRe λ / dV at the crossing, 1/(s·m/s) (a central difference of the polished
-    /// root; positive for a destabilising crossing).
+    /// dRe λ / dV at the crossing, 1/(s·m/s), exact (the speed parameter's derivative
+    /// matrices); positive for a destabilising crossing.
     pub slope: f64,
     /// The mode's dominant coordinates.
     pub label: ModeLabel,
@@ -327,10 +328,9 @@ impl Probe<'_, '_> {
         near: Complex<f64>,
     ) -> Result<Crossing, AnalysisError> {
         let lam = self.tracked(v, near)?;
-        let h = 1e-6 * v.max(1.0);
-        let lo = (v - h).max(0.0);
-        let slope = (self.tracked(v + h, lam)?.re - self.tracked(lo, lam)?.re) / (v + h - lo);
         let lam = if kind == RootKind::Real { Complex::new(lam.re, 0.0) } else { lam };
+        // dRe λ/dV exactly, from the speed parameter's own derivative matrices.
+        let slope = sensitivity::gradient_at(self.f.model(), &self.f.values_at(v), &self.f.at(v)?, lam, &[self.f.speed_index()])?[0].re;
         self.describe(v, bracket, direction, kind, lam, slope)
     }
 
@@ -345,11 +345,8 @@ impl Probe<'_, '_> {
         slope: f64,
     ) -> Result<Crossing, AnalysisError> {
         let sys = self.f.at(v)?;
-        let damped = modes::damped(&sys)?;
-        let mode = damped
-            .into_iter()
-            .min_by(|a, b| (a.eigenvalue - lam).norm().total_cmp(&(b.eigenvalue - lam).norm()))
-            .ok_or_else(|| AnalysisError::BadArgument("the model has no mode".into()))?;
+        sys.check()?;
+        let mode = modes::mode_of(&sys, lam);
         let shares = modes::shares(&sys, &mode.shape);
         let body_share = self.body.iter().filter_map(|&i| shares.get(i)).sum();
         let frequency_hz = if kind == RootKind::Real { 0.0 } else { lam.im / (2.0 * std::f64::consts::PI) };

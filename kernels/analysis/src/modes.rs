@@ -128,20 +128,29 @@ pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
         .into_iter()
         .map(|lam| {
             // Roots at rounding level of the largest are the zero roots of rigid-body motion.
-            let rigid = is_rigid(lam, scale);
-            let lam = if rigid { Complex::new(0.0, 0.0) } else { Complex::new(lam.re, lam.im.max(0.0)) };
-            let shape = shape_at(sys, lam);
-            let r = lam.norm();
-            DampedMode {
-                eigenvalue: lam,
-                frequency_hz: r / (2.0 * std::f64::consts::PI),
-                damped_frequency_hz: lam.im / (2.0 * std::f64::consts::PI),
-                damping_ratio: if r > 0.0 { -lam.re / r } else { 0.0 },
-                label: if rigid { rigid_label(sys, &shape) } else { label(sys, &shape) },
-                shape,
+            if is_rigid(lam, scale) {
+                let m = mode_of(sys, Complex::new(0.0, 0.0));
+                DampedMode { label: rigid_label(sys, &m.shape), ..m }
+            } else {
+                mode_of(sys, Complex::new(lam.re, lam.im.max(0.0)))
             }
         })
         .collect())
+}
+
+/// The damped mode of one eigenvalue λ of `sys` (already computed, Im λ ≥ 0): its shape
+/// by inverse iteration, frequency, damping ratio and label, without another eigenproblem.
+pub fn mode_of(sys: &System, lam: Complex<f64>) -> DampedMode {
+    let shape = shape_at(sys, lam);
+    let r = lam.norm();
+    DampedMode {
+        eigenvalue: lam,
+        frequency_hz: r / (2.0 * std::f64::consts::PI),
+        damped_frequency_hz: lam.im / (2.0 * std::f64::consts::PI),
+        damping_ratio: if r > 0.0 { -lam.re / r } else { 0.0 },
+        label: label(sys, &shape),
+        shape,
+    }
 }
 
 /// Relative size below which a state eigenvalue λ is a rigid-body zero.

@@ -6,7 +6,6 @@
 //! responses to a track class. Each is one linear solve per parameter, not a repeated
 //! analysis: the point of exact sensitivities for an optimizer.
 
-use super::bands::Crossing;
 use super::stability::SpeedFamily;
 use super::track::{self, Output, TrackClass, Wheel};
 use super::{AnalysisError, Complex, Parametric, System};
@@ -63,28 +62,33 @@ pub fn eigenvalue_derivative(sys: &System, lam: C, (x, y): (&DVector<C>, &DVecto
 /// dλ/dp of the eigenvalue `lam` of `model` at `values` for each parameter index in `params`.
 pub fn eigenvalue_gradient(model: &dyn Parametric, values: &[f64], lam: C, params: &[usize]) -> Result<Vec<C>, AnalysisError> {
     let sys = model.system(values)?;
-    sys.check()?;
-    let (x, y) = null_vectors(&sys, lam)?;
-    params.iter().map(|&k| eigenvalue_derivative(&sys, lam, (&x, &y), &model.derivative_unchecked(values, k))).collect()
+    gradient_at(model, values, &sys, lam, params)
 }
 
-/// dV*/dp of a crossing speed V* (a band's onset or end) for each parameter in `params`:
-/// Re λ(V*, p) = 0 gives dV*/dp = −Re(∂λ/∂p) / Re(∂λ/∂V), with ∂λ/∂V the derivative
-/// with respect to the speed parameter itself (exact too). An error when the root
-/// touches the axis without crossing it (Re ∂λ/∂V = 0).
-pub fn crossing_gradient(f: &SpeedFamily<'_>, c: &Crossing, params: &[usize]) -> Result<Vec<f64>, AnalysisError> {
-    let model = f.model();
-    let values = f.values_at(c.speed);
-    let sys = f.at(c.speed)?;
+/// [`eigenvalue_gradient`] for matrices `sys` already assembled (and checked here) at
+/// `values`, e.g. by a speed scan that validated its set once.
+pub fn gradient_at(model: &dyn Parametric, values: &[f64], sys: &System, lam: C, params: &[usize]) -> Result<Vec<C>, AnalysisError> {
     sys.check()?;
-    let lam = c.eigenvalue;
-    let (x, y) = null_vectors(&sys, lam)?;
-    let dlam = |k: usize| eigenvalue_derivative(&sys, lam, (&x, &y), &model.derivative_unchecked(&values, k));
-    let dv = dlam(f.speed_index())?.re;
+    let (x, y) = null_vectors(sys, lam)?;
+    params.iter().map(|&k| eigenvalue_derivative(sys, lam, (&x, &y), &model.derivative_unchecked(values, k))).collect()
+}
+
+/// dV*/dp of a crossing speed V* (a band's onset or end, with its root `lam` on the
+/// axis) for each parameter in `params`: Re λ(V*, p) = 0 gives
+/// dV*/dp = −Re(∂λ/∂p) / Re(∂λ/∂V), with ∂λ/∂V the derivative with respect to the speed
+/// parameter itself (exact too). An error when the root touches the axis without
+/// crossing it (Re ∂λ/∂V = 0).
+pub fn crossing_gradient(f: &SpeedFamily<'_>, (speed, lam): (f64, C), params: &[usize]) -> Result<Vec<f64>, AnalysisError> {
+    let values = f.values_at(speed);
+    let sys = f.at(speed)?;
+    let mut all = vec![f.speed_index()];
+    all.extend_from_slice(params);
+    let d = gradient_at(f.model(), &values, &sys, lam, &all)?;
+    let dv = d[0].re;
     if dv.abs() <= f64::EPSILON * lam.norm().max(1.0) {
-        return Err(AnalysisError::BadArgument(format!("the root at {} m/s touches the axis without crossing it", c.speed)));
+        return Err(AnalysisError::BadArgument(format!("the root at {speed} m/s touches the axis without crossing it")));
     }
-    params.iter().map(|&k| Ok(-dlam(k)?.re / dv)).collect()
+    Ok(d[1..].iter().map(|x| -x.re / dv).collect())
 }
 
 /// H(jω) = Z(jω)⁻¹(B0 + jωB1) and its derivative dH = Z⁻¹(∂B − ∂Z H) for the derivative

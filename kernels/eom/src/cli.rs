@@ -2,6 +2,7 @@
 //! by clap, a progress bar only on a terminal, results on stdout written whole (a closed
 //! pipe ends quietly), errors as `TOOL: error: …` on stderr with exit code 2.
 
+use crate::optimize::{self, Constraint, Damping};
 use crate::report::{Format, Report};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -18,6 +19,11 @@ pub fn count(s: &str) -> Result<usize, String> {
         .ok()
         .filter(|n| (2..=1_000_000).contains(n))
         .ok_or_else(|| format!("needs a whole number from 2 to 1000000, got `{s}`"))
+}
+
+/// A whole number from 1 to 10,000 (a clap value parser: starts, iterations).
+pub fn small_count(s: &str) -> Result<usize, String> {
+    s.parse::<usize>().ok().filter(|n| (1..=10_000).contains(n)).ok_or_else(|| format!("needs a whole number from 1 to 10000, got `{s}`"))
 }
 
 /// A user error: printed as `TOOL: error: …`, exit code 2.
@@ -109,22 +115,52 @@ pub struct DesignArgs {
     /// Design variables, comma-separated: NAME (bounds ¼ and 4 × the base value) or NAME=LO:HI.
     #[arg(long, value_delimiter = ',', required = true)]
     pub vars: Vec<String>,
-    /// Speed range in which the body modes must be damped, FROM:TO m/s (needs --body).
-    #[arg(long, default_value = "1:30")]
-    pub operating: String,
-    /// Least damping ratio of the body modes over the operating range (0: no body hunting there).
+    /// Operating speeds, FROM:TO m/s: every mode must be stable there (freightcar: 1:30 by default).
+    #[arg(long)]
+    pub operating: Option<String>,
+    /// Least damping ratio of the body modes over the operating range (needs body coordinates).
     #[arg(long, default_value_t = 0.0, value_parser = finite, allow_negative_numbers = true)]
     pub zeta: f64,
     /// Speed step of the scans, m/s.
     #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
     pub step: f64,
     /// Number of starts (the base design and spread designs), run in parallel.
-    #[arg(long, default_value_t = 8, value_parser = count)]
+    #[arg(long, default_value_t = 8, value_parser = small_count)]
     pub starts: usize,
     /// Largest number of L-BFGS iterations per start.
-    #[arg(long, default_value_t = 40, value_parser = count)]
+    #[arg(long, default_value_t = 40, value_parser = small_count)]
     pub iters: usize,
     /// Also trace the optimum against N limits of the last constraint (a Pareto front).
-    #[arg(long, default_value_t = 0)]
-    pub pareto: usize,
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=100))]
+    pub pareto: u16,
+}
+
+impl DesignArgs {
+    /// The constraints over the operating range (`default` when --operating is not
+    /// given): every mode stable there, and with `body` coordinates and a positive --zeta
+    /// the body modes damped to it.
+    pub fn operating_constraints<'a>(
+        &self,
+        family: &eom_analysis::stability::SpeedFamily<'a>,
+        body: &[usize],
+        default: Option<&str>,
+    ) -> Res<Vec<Box<dyn Constraint + 'a>>> {
+        let Some(range) = self.operating.as_deref().or(default) else {
+            if self.zeta != 0.0 {
+                return Err(Fail("--zeta needs an operating range: give --operating FROM:TO".into()));
+            }
+            return Ok(Vec::new());
+        };
+        let (a, b) = optimize::parse_range(range).map_err(|e| Fail(format!("--operating {e}")))?;
+        let speeds = optimize::speeds(a, b, 1.0);
+        let mut out: Vec<Box<dyn Constraint + 'a>> =
+            vec![Box::new(Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 })];
+        if self.zeta != 0.0 {
+            if body.is_empty() {
+                return Err(Fail("--zeta limits the body modes: name them with --body COORDS".into()));
+            }
+            out.push(Box::new(Damping { family: family.clone(), body: body.to_vec(), speeds, zeta: self.zeta }));
+        }
+        Ok(out)
+    }
 }

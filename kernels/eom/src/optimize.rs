@@ -1,8 +1,9 @@
 //! Truck design optimization: maximise the hunting speed over design variables with
 //! bounds, subject to limits on other responses, by L-BFGS (argmin) on exact gradients.
 //!
-//! The objective is the onset speed of the first band of a class (truck hunting when
-//! the caller names body coordinates, else the first band that opens in the scan), from
+//! The objective is the onset speed of the first band that opens in the scan (with the
+//! operating range held stable by a [`Damping`] constraint, that is the truck- or
+//! body-hunting speed above it), from
 //! [`bands::scan`]; its gradient is the crossing's implicit-function derivative
 //! ([`sensitivity::crossing_gradient`]), one eigenvector solve per variable instead of
 //! a rescan per variable. Bounds are removed by a change of variable (log-scale between
@@ -74,15 +75,16 @@ pub trait Constraint: Sync {
     fn with_limit(&self, limit: f64) -> Box<dyn Constraint + '_>;
 }
 
-/// The least damping ratio of the body modes (kinetic energy ≥ 50 % in the body
-/// coordinates) over an operating speed range: ≥ 0 means no body hunting there, a
-/// positive limit asks for margin. Its gradient is the least damped root's
-/// (Danskin: the minimum's derivative is the active member's).
+/// The least damping ratio over an operating speed range of every mode (`body` empty:
+/// ≥ 0 means the model is stable at every operating speed), or of the body modes only
+/// (kinetic energy ≥ 50 % in the `body` coordinates: a positive limit asks body hunting
+/// for margin). Rigid-body zero roots are left out. Its gradient is the least damped
+/// root's (Danskin: the minimum's derivative is the active member's).
 #[derive(Debug, Clone)]
-pub struct BodyDamping<'a> {
+pub struct Damping<'a> {
     /// The model with its speed parameter.
     pub family: SpeedFamily<'a>,
-    /// Body coordinate indices.
+    /// Body coordinate indices (empty: every mode counts).
     pub body: Vec<usize>,
     /// Operating speeds, m/s.
     pub speeds: Vec<f64>,
@@ -90,29 +92,44 @@ pub struct BodyDamping<'a> {
     pub zeta: f64,
 }
 
-impl BodyDamping<'_> {
-    /// The least damped body mode over the speeds: (ζ, its root, its speed).
+impl Damping<'_> {
+    /// The least damped mode over the speeds: (ζ, its root, its speed).
     fn least(&self, values: &[f64]) -> Result<(f64, eom_analysis::Complex<f64>, f64), AnalysisError> {
-        let family = SpeedFamily::new(self.family.model(), values.to_vec(), &self.family.model().param_names()[self.family.speed_index()])?;
+        let model = self.family.model();
+        let family = SpeedFamily::new(model, values.to_vec(), &model.param_names()[self.family.speed_index()])?;
         let mut best: Option<(f64, eom_analysis::Complex<f64>, f64)> = None;
         for &v in &self.speeds {
             let sys = family.at(v)?;
-            for m in modes::damped(&sys)?.into_iter().filter(|m| m.eigenvalue.im > 0.0) {
-                let share: f64 =
-                    modes::shares(&sys, &m.shape).iter().enumerate().filter(|(i, _)| self.body.contains(i)).map(|(_, s)| s).sum();
-                if share >= 0.5 && best.is_none_or(|b| m.damping_ratio < b.0) {
-                    best = Some((m.damping_ratio, m.eigenvalue, v));
+            let ev = sys.state_matrix()?.complex_eigenvalues();
+            let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            for lam in ev.iter().copied().filter(|l| l.im >= 0.0 && !modes::is_rigid(*l, scale)) {
+                let zeta = -lam.re / lam.norm();
+                if best.is_some_and(|b| zeta >= b.0) {
+                    continue;
+                }
+                // Only a root that could become the minimum pays for its shape.
+                let counts = self.body.is_empty() || {
+                    let shares = modes::shares(&sys, &modes::mode_of(&sys, lam).shape);
+                    lam.im > 0.0 && self.body.iter().filter_map(|&i| shares.get(i)).sum::<f64>() >= 0.5
+                };
+                if counts {
+                    best = Some((zeta, lam, v));
                 }
             }
         }
-        best.ok_or_else(|| AnalysisError::BadArgument("no oscillatory body mode in the operating range".into()))
+        best.ok_or_else(|| AnalysisError::BadArgument(format!("no {} in the operating range", self.what())))
+    }
+
+    fn what(&self) -> &'static str {
+        if self.body.is_empty() { "mode" } else { "oscillatory body mode" }
     }
 }
 
-impl Constraint for BodyDamping<'_> {
+impl Constraint for Damping<'_> {
     fn name(&self) -> String {
         let (a, b) = (self.speeds[0], self.speeds[self.speeds.len() - 1]);
-        format!("least damping ratio of the body modes from {a} to {b} m/s")
+        let of = if self.body.is_empty() { "all modes" } else { "the body modes" };
+        format!("least damping ratio of {of} from {a} to {b} m/s")
     }
     fn unit(&self) -> String {
         String::new()
@@ -134,7 +151,7 @@ impl Constraint for BodyDamping<'_> {
         Ok((zeta, grad))
     }
     fn with_limit(&self, limit: f64) -> Box<dyn Constraint + '_> {
-        Box::new(BodyDamping { zeta: limit, ..self.clone() })
+        Box::new(Damping { zeta: limit, ..self.clone() })
     }
 }
 
@@ -147,7 +164,7 @@ pub struct Problem<'a> {
     pub vars: Vec<Variable>,
     /// The speed scan.
     pub scan: ScanSpec,
-    /// Body coordinates (empty: maximise the first onset of any band).
+    /// Body coordinates (for the class of the bands in reports; may be empty).
     pub body: Vec<usize>,
     /// Constraints.
     pub constraints: Vec<Box<dyn Constraint + 'a>>,
@@ -172,10 +189,15 @@ pub struct Evaluation {
     pub design: Vec<f64>,
     /// The maximised onset speed, m/s (the top of the scan when there is none).
     pub speed: f64,
-    /// Whether a band of the class was found (`false`: stable to the top of the scan).
+    /// Whether a band opens in the scan (`false`: stable to the top of the scan).
     pub found: bool,
+    /// The class of that band.
+    pub class: Option<BandClass>,
     /// d speed / d variable.
     pub speed_gradient: Vec<f64>,
+    /// dRe λ/dV of the onset root (near zero: the root touches the axis, the onset is at
+    /// a kink and `speed_gradient` holds only on one side of it).
+    pub onset_slope: f64,
     /// Each constraint's value and gradient.
     pub constraints: Vec<(f64, Vec<f64>)>,
     /// The bands at this design.
@@ -203,10 +225,6 @@ fn violation(c: &dyn Constraint, v: f64) -> f64 {
 const PENALTY: f64 = 100.0;
 
 impl Problem<'_> {
-    fn class(&self) -> Option<BandClass> {
-        (!self.body.is_empty()).then_some(BandClass::TruckHunting)
-    }
-
     /// The parameter values of a design.
     fn values(&self, design: &[f64]) -> Vec<f64> {
         let mut v = self.family.values().to_vec();
@@ -223,21 +241,19 @@ impl Problem<'_> {
         let family = SpeedFamily::new(self.family.model(), values.clone(), speed_name)?;
         let map = bands::scan(&family, self.scan, &self.body, |_| {})?;
         let idx: Vec<usize> = self.vars.iter().map(|v| v.index).collect();
-        // Truck hunting when body coordinates are named; else the first band that opens
-        // inside the scan (a model unstable from the lowest speed, such as a bicycle
-        // below its weave speed, is judged by where it loses stability again).
-        let band = match self.class() {
-            Some(c) => map.first(c),
-            None => map.bands.iter().find(|b| b.onset.is_some()),
-        };
-        let (speed, found, speed_gradient) = match band.and_then(|b| b.onset.as_ref()) {
-            Some(c) => (c.speed, true, sensitivity::crossing_gradient(&family, c, &idx)?),
-            // Unstable from the lowest speed: no onset to move, the worst value.
-            None if band.is_some() => (self.scan.v_min, true, vec![0.0; idx.len()]),
-            None => (self.scan.v_max, false, vec![0.0; idx.len()]),
+        // The first band that opens inside the scan: the speed at which the model loses
+        // stability (a model unstable from the lowest speed, such as a bicycle below its
+        // weave speed, is judged by where it loses stability again). Not "the first
+        // truck-hunting band": a design could then trade truck hunting for an unbounded
+        // body-hunting band and look better.
+        let band = map.bands.iter().find(|b| b.onset.is_some());
+        let class = band.map(|b| b.class);
+        let (speed, found, speed_gradient, onset_slope) = match band.and_then(|b| b.onset.as_ref()) {
+            Some(c) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
+            None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
         };
         let constraints = self.constraints.iter().map(|c| c.evaluate(&values, &idx)).collect::<Result<_, _>>()?;
-        Ok(Evaluation { design: design.to_vec(), speed, found, speed_gradient, constraints, map })
+        Ok(Evaluation { design: design.to_vec(), speed, found, class, speed_gradient, onset_slope, constraints, map })
     }
 
     /// Cost (to minimise) and its gradient in z.
@@ -268,8 +284,13 @@ type Point = (Vec<f64>, f64, Vec<f64>);
 /// pair kept, since L-BFGS asks for both at the same point.
 struct Adapter<'p, 'a> {
     problem: &'p Problem<'a>,
+    /// The cost is divided by this (the start's largest gradient component, at least 1),
+    /// so that L-BFGS's first step, −∇cost, moves z by at most 1: a larger step would
+    /// throw every variable onto a bound, where the change of variable flattens the cost.
+    scale: f64,
     last: Mutex<Option<Point>>,
-    evaluations: Mutex<usize>,
+    /// Outside the adapter, which the executor owns and does not give back on an error.
+    evaluations: &'p Mutex<usize>,
 }
 
 impl Adapter<'_, '_> {
@@ -284,6 +305,7 @@ impl Adapter<'_, '_> {
             *n += 1;
         }
         let (c, g) = self.problem.cost(z).map_err(|e| ArgminError::msg(e.to_string()))?;
+        let (c, g) = (c / self.scale, g.iter().map(|x| x / self.scale).collect::<Vec<f64>>());
         if !c.is_finite() || g.iter().any(|x| !x.is_finite()) {
             return Err(ArgminError::msg("the cost or its gradient is not finite"));
         }
@@ -328,24 +350,26 @@ pub struct Run {
 /// Runs L-BFGS from `start` (design values, inside the bounds) for at most `iters`.
 pub fn run(problem: &Problem<'_>, start: &[f64], iters: u64) -> Result<Run, AnalysisError> {
     let z0: Vec<f64> = problem.vars.iter().zip(start).map(|(v, x)| v.unbounded_of(*x)).collect();
-    let adapter = Adapter { problem, last: Mutex::new(None), evaluations: Mutex::new(0) };
+    let g0 = problem.cost(&z0).map(|(_, g)| g.iter().fold(0.0f64, |a, x| a.max(x.abs()))).unwrap_or(1.0);
+    let scale = if g0.is_finite() { g0.max(1.0) } else { 1.0 };
+    let evaluations = Mutex::new(1);
+    let adapter = Adapter { problem, scale, last: Mutex::new(None), evaluations: &evaluations };
     let solver = LBFGS::new(MoreThuenteLineSearch::new(), 6)
         .with_tolerance_grad(1e-7)
         .and_then(|s| s.with_tolerance_cost(1e-9))
         .map_err(|e| AnalysisError::BadArgument(e.to_string()))?;
     let res = Executor::new(adapter, solver).configure(|s| s.param(z0.clone()).max_iters(iters)).run();
-    let (z, iterations, stop, evaluations) = match res {
+    let (z, iterations, stop) = match res {
         Ok(r) => {
             let st = r.state();
             let z = st.get_best_param().cloned().unwrap_or_else(|| z0.clone());
             let stop = st.get_termination_reason().map_or_else(|| "stopped".to_string(), |t| t.to_string());
-            let n = r.problem.problem.as_ref().and_then(|a| a.evaluations.lock().ok().map(|n| *n)).unwrap_or(0);
-            (z, st.get_iter(), stop, n)
+            (z, st.get_iter(), stop)
         }
-        // A failed line search (a kink of the onset where the critical mode switches) ends
-        // the run at its start; the start is still a design.
-        Err(e) => (z0.clone(), 0, format!("failed: {e}"), 0),
+        // An error of the executor ends the run at its start; the start is still a design.
+        Err(e) => (z0.clone(), 0, format!("failed: {e}")),
     };
+    let evaluations = evaluations.lock().map_or(0, |n| *n);
     let design: Vec<f64> = problem.vars.iter().zip(&z).map(|(v, z)| v.design_of(*z).0).collect();
     Ok(Run { start: start.to_vec(), end: problem.evaluate(&design)?, iterations, evaluations, stop })
 }

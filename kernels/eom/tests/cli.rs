@@ -244,7 +244,7 @@ fn benchmark_bicycle_crossing_derivatives_match_rescans() {
     let params: Vec<usize> = ["K2_pd", "C1_dd", "M_dd", "K0_pd", "g"].iter().map(|n| rt.param(n).unwrap()).collect();
     let family = SpeedFamily::new(&rt, values.clone(), "v").unwrap();
     for (k, c) in map.crossings.iter().enumerate() {
-        let exact = crossing_gradient(&family, c, &params).unwrap();
+        let exact = crossing_gradient(&family, (c.speed, c.eigenvalue), &params).unwrap();
         for (&p, d) in params.iter().zip(&exact) {
             let h = 1e-5 * values[p].abs();
             let at = |s: f64| {

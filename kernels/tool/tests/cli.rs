@@ -519,8 +519,10 @@ fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    assert_eq!(v["objective"], "truck hunting speed");
-    assert!(v["base_speed"].as_f64().unwrap() > 30.0, "{v}");
+    assert_eq!(v["objective"], "hunting speed (first onset of instability)");
+    // The base design's first onset is its body hunting at 5.4 m/s, inside the operating range.
+    assert!(v["base_speed"].as_f64().unwrap() < 10.0, "{v}");
+    assert!(v["constraints"]["rows"][0]["base"].as_f64().unwrap() < 0.0, "{v}");
     let design = v["design"]["rows"].as_array().unwrap();
     assert_eq!(design.len(), 2);
     for d in design {
@@ -540,6 +542,7 @@ fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
         (&["optimize", "--vars", "K_bf=5:1", "--no-plot"], "LO < HI"),
         (&["optimize", "--vars", "D_f", "--no-plot"], "give bounds"),
         (&["optimize", "--vars", "K_bf", "--operating", "30:1", "--no-plot"], "--operating"),
+        (&["optimize", "--vars", "K_bf", "--starts", "0", "--no-plot"], "--starts"),
     ] {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));

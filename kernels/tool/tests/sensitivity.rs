@@ -124,7 +124,7 @@ fn crossing_speed_derivatives_match_differences_of_rescans() {
     // The first onset (body hunting), its end, and the truck-hunting onset.
     let pick = [&map.crossings[0], &map.crossings[1], map.crossings.iter().rev().find(|c| c.speed > 30.0).unwrap()];
     for c in pick {
-        let exact = sensitivity::crossing_gradient(&family, c, &params).unwrap();
+        let exact = sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &params).unwrap();
         for (&k, d) in params.iter().zip(&exact) {
             let h = 1e-4 * values[k].abs();
             // Rescanned near the crossing only.
@@ -208,24 +208,32 @@ fn speed_derivative_of_the_wheelset_roots() {
 }
 
 /// The optimisation constraints' gradients against differences of their values: the
-/// least body damping ratio over an operating range (the active root's exact gradient)
+/// least damping ratio over an operating range, of all modes and of the body modes (the active root's exact gradient)
 /// and the carbody RMS on a track class, as the creep model's parameters move.
 #[test]
 fn optimisation_constraint_gradients_match_differences() {
-    use eom::optimize::{BodyDamping, Constraint};
+    use eom::optimize::{Constraint, Damping};
     let m = Generated::<creep::Kernel>::new();
     let values = loaded_creep();
     let family = SpeedFamily::new(&m, values.clone(), "V").unwrap();
     let body = freightcar::car::body_coords(&m.system(&values).unwrap()).unwrap();
-    let damping = BodyDamping { family, body, speeds: eom::optimize::speeds(2.0, 12.0, 1.0), zeta: 0.0 };
+    let speeds = eom::optimize::speeds(2.0, 12.0, 1.0);
+    let all = Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 };
+    let damping = Damping { family, body, speeds, zeta: 0.0 };
     let rms = freightcar::car::CarbodyRms::new(&m, loaded_car(), 2, (TrackClass::new(4).unwrap(), 25.0), 1.0).unwrap();
     let vars: Vec<usize> = ["K_bf", "C_lf", "K_of", "C_of", "f11"].iter().map(|n| m.param(n).unwrap()).collect();
-    for c in [&damping as &dyn Constraint, &rms] {
+    for c in [&damping as &dyn Constraint, &all, &rms] {
         let (value, grad) = c.evaluate(&values, &vars).unwrap();
         for (&k, g) in vars.iter().zip(&grad) {
             let h = 1e-6 * values[k].abs();
-            let fd = (c.evaluate(&shifted(&values, k, h), &[]).unwrap().0 - c.evaluate(&shifted(&values, k, -h), &[]).unwrap().0) / (2.0 * h);
-            assert!((fd - g).abs() <= 1e-4 * g.abs() + 1e-5 * value.abs().max(1e-3) / values[k].abs(), "{}: d/d{} exact {g}, difference {fd}", c.name(), m.param_names()[k]);
+            let fd =
+                (c.evaluate(&shifted(&values, k, h), &[]).unwrap().0 - c.evaluate(&shifted(&values, k, -h), &[]).unwrap().0) / (2.0 * h);
+            assert!(
+                (fd - g).abs() <= 1e-4 * g.abs() + 1e-5 * value.abs().max(1e-3) / values[k].abs(),
+                "{}: d/d{} exact {g}, difference {fd}",
+                c.name(),
+                m.param_names()[k]
+            );
         }
     }
 }

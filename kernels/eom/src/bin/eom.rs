@@ -7,7 +7,7 @@
 use clap::{CommandFactory, Parser, Subcommand};
 use eom::cli::{self, DesignArgs, Fail, Progress, Res, count, finite};
 use eom::commands::{self, FrfResult, OptimizeResult, StabilityResult, StudyResult, no_names};
-use eom::optimize::{self, BodyDamping, Constraint, Problem, Variable};
+use eom::optimize::{Problem, Variable};
 use eom::paramfile;
 use eom::report::{Format, Report};
 use eom::runtime::Runtime;
@@ -134,9 +134,9 @@ enum Command {
         #[command(flatten)]
         plot: PlotArgs,
     },
-    /// Maximise the hunting speed over design variables (L-BFGS on exact gradients, several
-    /// starts in parallel): with --body, the truck-hunting onset subject to the body modes
-    /// being damped (ζ ≥ --zeta) over --operating; without, the first onset of any band.
+    /// Maximise the hunting speed (the first band that opens in the scan) over design
+    /// variables (L-BFGS on exact gradients, several starts in parallel), with every mode
+    /// stable over --operating and, with --body and --zeta, the body modes damped there.
     Optimize {
         #[command(flatten)]
         set: SetArgs,
@@ -423,19 +423,10 @@ fn optimize_cmd(m: &Runtime, base: &[f64], speed: &SpeedArgs, design: &DesignArg
     }
     let scan = ScanSpec { v_min: speed.vmin, v_max: speed.vmax, step: design.step, tol: eom_analysis::stability::STUDY_TOL };
     scan.grid()?;
-    let mut constraints: Vec<Box<dyn Constraint + '_>> = Vec::new();
-    if !body.is_empty() {
-        let (a, b) = optimize::parse_range(&design.operating).map_err(|e| Fail(format!("--operating {e}")))?;
-        constraints.push(Box::new(BodyDamping {
-            family: family.clone(),
-            body: body.clone(),
-            speeds: optimize::speeds(a, b, 1.0),
-            zeta: design.zeta,
-        }));
-    }
+    let constraints = design.operating_constraints(&family, &body, None)?;
     let problem = Problem { family, vars, scan, body, constraints };
-    let bar = Progress::new(design.starts * (1 + design.pareto));
-    let r = OptimizeResult::compute(&problem, (design.starts, design.iters as u64, design.pareto), |d| bar.tick(d))?;
+    let bar = Progress::new(design.starts * (1 + design.pareto as usize));
+    let r = OptimizeResult::compute(&problem, (design.starts, design.iters as u64, design.pareto as usize), |d| bar.tick(d))?;
     if let Some(prefix) = plot {
         cli::wrote(TOOL, r.plot(prefix, &format!("{}: optimum", m.name())))?;
     }

@@ -15,6 +15,10 @@ const AT_BOUND: f64 = 1e-3;
 /// A constraint is active when its value is within this fraction of its limit's scale.
 const ACTIVE: f64 = 1e-2;
 
+/// |dRe λ/dV| below which an onset counts as a kink (1/s per m/s): the bundled car's
+/// crossings have slopes of 0.08–0.26.
+const KINK_SLOPE: f64 = 1e-3;
+
 /// What `optimize` found.
 #[derive(Debug)]
 pub struct OptimizeResult {
@@ -83,7 +87,7 @@ impl OptimizeResult {
             }
         }
         let constraints = problem.constraints.iter().map(|c| (c.name(), c.unit(), c.limit(), c.at_least())).collect();
-        let objective = if problem.body.is_empty() { "first onset of an unstable band" } else { "truck hunting speed" }.to_string();
+        let objective = "hunting speed (first onset of instability)".to_string();
         Ok(OptimizeResult {
             objective,
             base,
@@ -118,9 +122,22 @@ impl OptimizeResult {
             "mph",
             if e.found { Cell::Num(mph(e.speed)) } else { Cell::Empty(format!("> {:.1}", mph(self.v_max))) },
         );
+        if let Some(c) = e.class {
+            r.field("optimum_band", "", c.name());
+        }
+        if e.onset_slope.is_finite() {
+            r.field("onset_slope", "1/s per m/s", e.onset_slope);
+        }
         let feasible = self.constraints.iter().zip(&e.constraints).all(|(c, (v, _))| satisfied(c, *v));
         r.field("feasible", "", if feasible { "yes" } else { "no: a constraint is violated at the best design found" });
         r.field("evaluations", "", Cell::Int(self.runs.iter().flatten().map(|r| r.evaluations as i64).sum()));
+        if e.onset_slope.is_finite() && e.onset_slope.abs() < KINK_SLOPE {
+            r.field(
+                "note",
+                "",
+                "the onset root barely crosses the axis (|dRe λ/dV| small): the optimum sits at a kink, and the sensitivities hold on one side of it only",
+            );
+        }
         r.tables.push(self.design_table(best));
         r.tables.push(self.constraint_table(e));
         r.tables.push(self.runs_table());

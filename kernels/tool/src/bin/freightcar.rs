@@ -6,7 +6,7 @@
 use clap::{CommandFactory, Parser, Subcommand};
 use eom::cli::{self, DesignArgs, Fail, Progress, Res, count, finite};
 use eom::commands::{self, FrfResult, OptimizeResult, StabilityResult, StudyResult, mph};
-use eom::optimize::{self, BodyDamping, Constraint, Problem, Variable};
+use eom::optimize::{Problem, Variable};
 use eom::paramfile::{self, ParamFile};
 use eom::plot::{self, Chart, Series};
 use eom::report::{Cell, Format, Report, Table};
@@ -195,10 +195,11 @@ enum Command {
         #[command(flatten)]
         plot: PlotArgs,
     },
-    /// Truck design optimization: maximise the truck-hunting speed over design variables
-    /// (L-BFGS on exact gradients, several starts on all cores) with the body modes damped
-    /// over an operating range and, with --rms-max, a carbody RMS response on an FRA class
-    /// limited; --pareto traces the optimum against the last constraint's limit.
+    /// Truck design optimization: maximise the hunting speed (the first band that opens,
+    /// body or truck hunting) over design variables (L-BFGS on exact gradients, several
+    /// starts on all cores) with every mode stable over the operating range (1–30 m/s), the
+    /// body modes damped to --zeta there and, with --rms-max, a carbody RMS response on an
+    /// FRA class limited; --pareto traces the optimum against the last constraint's limit.
     Optimize {
         #[command(flatten)]
         car: CarArgs,
@@ -576,6 +577,10 @@ fn study_cmd(
     Ok(r.report(&format!("{name}, {steps} values on {workers} threads")))
 }
 
+/// The operating speeds of `optimize` unless --operating is given, m/s: the freight car's
+/// range up to 30 m/s (67 mph).
+const OPERATING: &str = "1:30";
+
 /// The RMS constraint of `optimize`: the car's parameter set (for the track model's own
 /// parameters), output, track class, speed, limit.
 type RmsLimit = (Vec<f64>, String, u8, f64, f64);
@@ -595,17 +600,15 @@ fn optimize_cmd(
     }
     let scan = ScanSpec { v_min: vmin, v_max: vmax, step: design.step, tol: eom_analysis::stability::STUDY_TOL };
     scan.grid()?;
-    let (a, b) = optimize::parse_range(&design.operating).map_err(|e| Fail(format!("--operating {e}")))?;
-    let mut constraints: Vec<Box<dyn Constraint + '_>> =
-        vec![Box::new(BodyDamping { family: family.clone(), body: body.clone(), speeds: optimize::speeds(a, b, 1.0), zeta: design.zeta })];
+    let mut constraints = design.operating_constraints(&family, &body, Some(OPERATING))?;
     if let Some((car_values, output, class, speed, limit)) = rms {
         let k = ["fore", "aft", "centre"].iter().position(|o| *o == output).unwrap_or(2);
         constraints.push(Box::new(freightcar::car::CarbodyRms::new(model, car_values, k, (TrackClass::new(class)?, speed), limit)?));
     }
     let problem = Problem { family, vars, scan, body, constraints };
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(design.starts);
-    let bar = Progress::new(design.starts * (1 + design.pareto));
-    let r = OptimizeResult::compute(&problem, (design.starts, design.iters as u64, design.pareto), |d| bar.tick(d))?;
+    let bar = Progress::new(design.starts * (1 + design.pareto as usize));
+    let r = OptimizeResult::compute(&problem, (design.starts, design.iters as u64, design.pareto as usize), |d| bar.tick(d))?;
     if let Some(prefix) = plot_to {
         cli::wrote(TOOL, r.plot(&prefix, &format!("truck design optimization, {name}")))?;
     }
