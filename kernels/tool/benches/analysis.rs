@@ -197,7 +197,7 @@ fn optimisation(c: &mut Criterion) {
     let start: Vec<f64> = problem.vars.iter().map(|v| values[v.index]).collect();
     let run = optimize::run(&problem, &start, 20).expect("run");
     eprintln!(
-        "optimisation run: truck hunting {:.4} → {:.4} m/s in {} iterations, {} cost evaluations ({})",
+        "optimisation run: hunting speed {:.4} → {:.4} m/s in {} iterations, {} cost evaluations ({})",
         problem.evaluate(&start).expect("base").speed,
         run.end.speed,
         run.iterations,
