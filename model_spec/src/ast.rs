@@ -114,6 +114,102 @@ pub enum ItemKind {
         /// Right side.
         rhs: Expr,
     },
+    /// `body NAME: mass M, inertia (Jx, Jy, Jz), free (y = c1, yaw = c2);`: a rigid body
+    /// whose free rigid-body motions are new coordinates (the others fixed), with its
+    /// mass on each free translation and its principal inertia about each free rotation.
+    Body {
+        /// The body's name.
+        name: Name,
+        /// Its mass (needed when a translation is free).
+        mass: Option<Expr>,
+        /// Principal inertias about x, y, z through the reference point (needed for a
+        /// free rotation).
+        inertia: Option<[Expr; 3]>,
+        /// The free motions and the coordinate each becomes.
+        free: Vec<(Dof, Span, Name)>,
+    },
+    /// `point NAME on BODY at (x, y, z);`: a point fixed on a body, offset from its
+    /// reference point.
+    Point {
+        /// The point's name.
+        name: Name,
+        /// The body it is on.
+        body: Name,
+        /// Its offset (parameter expressions, lengths).
+        at: [Expr; 3],
+    },
+    /// `spring K, damper C between A and B along AXIS;`: a spring and/or damper whose
+    /// deflection the small-angle kinematics of two ends (points, `ground`, or an input
+    /// moving the second end along the axis) give.
+    Link {
+        /// Stiffness, if any.
+        spring: Option<Expr>,
+        /// Damping, if any.
+        damper: Option<Expr>,
+        /// First end.
+        a: Name,
+        /// Second end.
+        b: Name,
+        /// The line of action.
+        axis: Axis,
+    },
+}
+
+/// A rigid-body degree of freedom.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dof {
+    /// Translation along x.
+    X,
+    /// Translation along y.
+    Y,
+    /// Translation along z.
+    Z,
+    /// Rotation about x.
+    Roll,
+    /// Rotation about y.
+    Pitch,
+    /// Rotation about z.
+    Yaw,
+}
+
+impl Dof {
+    /// Every degree of freedom, in the order of their words.
+    pub const ALL: [Dof; 6] = [Dof::X, Dof::Y, Dof::Z, Dof::Roll, Dof::Pitch, Dof::Yaw];
+
+    /// `x`, `y`, `z`, `roll`, `pitch`, `yaw`.
+    pub fn word(self) -> &'static str {
+        match self {
+            Dof::X => "x",
+            Dof::Y => "y",
+            Dof::Z => "z",
+            Dof::Roll => "roll",
+            Dof::Pitch => "pitch",
+            Dof::Yaw => "yaw",
+        }
+    }
+
+    /// A rotation?
+    pub fn rotation(self) -> bool {
+        matches!(self, Dof::Roll | Dof::Pitch | Dof::Yaw)
+    }
+
+    /// The axis index 0, 1, 2 (x, y, z) it moves along or about.
+    pub fn axis(self) -> usize {
+        match self {
+            Dof::X | Dof::Roll => 0,
+            Dof::Y | Dof::Pitch => 1,
+            Dof::Z | Dof::Yaw => 2,
+        }
+    }
+}
+
+/// A line of action: `x`, `y`, `z` or `(a, b, c)` with exact components.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    /// Its components.
+    pub n: [Rational; 3],
+    /// Where it is written.
+    pub span: Span,
 }
 
 /// A unit such as `N*m*s/rad` or `kg*m^2`.

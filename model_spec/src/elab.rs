@@ -293,7 +293,13 @@ type Res<T> = Result<T, ()>;
 
 fn unit_text(file: &SourceFile, u: &Unit) -> String {
     let s = u.span();
-    file.text().get(s.lo..s.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ")
+    let written = file.text().get(s.lo..s.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
+    match u {
+        // A unit the front end wrote itself (a body's coordinate: `m` or `rad`) is not
+        // the source text under its span.
+        Unit::Named(n) if n.text != written => n.text.clone(),
+        _ => written,
+    }
 }
 
 /// Checks a parsed model. Warnings come back with the model; errors instead of it.
@@ -406,6 +412,8 @@ impl Elaborator {
                         body.requires.push(r);
                     }
                 }
+                // Lowered to coordinates, masses and springs before elaboration (bodies.rs).
+                ItemKind::Body { .. } | ItemKind::Point { .. } | ItemKind::Link { .. } => {}
             }
         }
         body

@@ -10,6 +10,7 @@
 // re-exported below; the algebra (`poly`, `rational`) and the energy evaluator are
 // public modules because generators and tests compute with them.
 mod ast;
+mod bodies;
 mod derive;
 mod diag;
 mod elab;
@@ -102,6 +103,7 @@ pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
         parse::parse_file(&file, tokens)
     })
     .map_err(report)?;
+    let ast = bodies::lower(&ast).map_err(report)?;
     let (model, warnings) = elab::elaborate(&ast, &file).map_err(report)?;
     Ok((model, report(warnings)))
 }

@@ -14,8 +14,10 @@ use syn::parse::{ParseStream, Parser};
 use syn::{Ident, LitFloat, LitInt, LitStr, Token};
 
 /// Words of the model language that cannot name a symbol.
-pub const DSL_KEYWORDS: &[&str] =
-    &["model", "param", "coord", "input", "let", "mass", "spring", "damper", "force", "along", "on", "require", "der"];
+pub const DSL_KEYWORDS: &[&str] = &[
+    "model", "param", "coord", "input", "let", "mass", "spring", "damper", "force", "along", "on", "require", "der", "body", "point",
+    "between", "ground",
+];
 
 /// Rust's keywords (strict and reserved): names become Rust identifiers in the kernel.
 const RUST_KEYWORDS: &[&str] = &[
@@ -43,6 +45,8 @@ const STATEMENTS: &[Statement] = &[
     Statement { keyword: "damper", parse: parse_spring_damper },
     Statement { keyword: "force", parse: |input, cx, _| parse_force(input, cx) },
     Statement { keyword: "require", parse: |input, cx, _| parse_require(input, cx) },
+    Statement { keyword: "body", parse: |input, cx, _| parse_rigid_body(input, cx) },
+    Statement { keyword: "point", parse: |input, cx, _| parse_point(input, cx) },
 ];
 
 fn is_statement_keyword(word: &str) -> bool {
@@ -467,9 +471,166 @@ fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> PResult<It
         }
         break;
     }
-    expect_word(input, "on", "write `spring K, damper C on <deflection>;` (a comma separates spring and damper)")?;
+    if peek_word(input, "between") {
+        Ident::parse_any(input)?;
+        let a = parse_name(input, cx, "the first end (a point, `ground` or an input)").or_else(|e| ground(input, cx).ok_or(e))?;
+        expect_word(input, "and", "write `spring K between <point> and <point, `ground` or input> along <axis>;`")?;
+        let b = ground(input, cx).map_or_else(|| parse_name(input, cx, "the second end (a point, `ground` or an input)"), Ok)?;
+        expect_word(input, "along", "write `… between A and B along x` (or `y`, `z`, or a unit vector `(a, b, c)`)")?;
+        let axis = parse_axis(input, cx)?;
+        return Ok(ItemKind::Link { spring, damper, a, b, axis });
+    }
+    expect_word(
+        input,
+        "on",
+        "write `spring K, damper C on <deflection>;` (a comma separates spring and damper), or `… between A and B along AXIS;`",
+    )?;
     let on = parse_expr(input, cx)?;
     Ok(ItemKind::SpringDamper { spring, damper, on })
+}
+
+fn peek_word(input: ParseStream, word: &str) -> bool {
+    let fork = input.fork();
+    Ident::parse_any(&fork).is_ok_and(|i| i == word)
+}
+
+/// `ground` (a keyword, so not a name) as an end of a link.
+fn ground(input: ParseStream, cx: &Cx) -> Option<Name> {
+    if !peek_word(input, "ground") {
+        return None;
+    }
+    let i = Ident::parse_any(input).ok()?;
+    Some(Name { text: "ground".into(), span: cx.sp(i.span()) })
+}
+
+const AXIS_HELP: &str = "an axis is `x`, `y`, `z` or a unit vector of numbers `(a, b, c)`, e.g. `(0.6, 0, 0.8)`";
+
+/// `x | y | z | (a, b, c)` with constant components.
+fn parse_axis(input: ParseStream, cx: &Cx) -> PResult<Axis> {
+    if input.peek(syn::token::Paren) {
+        let (p, inner) = parens(input)?;
+        let [a, b, c] = parse_triple(&inner, cx, "an axis")?;
+        let span = cx.sp(p.span.join());
+        let comp = |e: &Expr| constant(e).ok_or_else(|| fail(p.span.join(), "axis components must be numbers", "not a number", AXIS_HELP));
+        return Ok(Axis { n: [comp(&a)?, comp(&b)?, comp(&c)?], span });
+    }
+    let i =
+        Ident::parse_any(input).map_err(|_| fail(input.span(), "expected an axis", "expected `x`, `y`, `z` or `(a, b, c)`", AXIS_HELP))?;
+    let k = ["x", "y", "z"]
+        .iter()
+        .position(|w| i == w)
+        .ok_or_else(|| fail(i.span(), format!("`{i}` is not an axis"), "not an axis", AXIS_HELP))?;
+    let mut n = [Rational::ZERO; 3];
+    n[k] = Rational::ONE;
+    Ok(Axis { n, span: cx.sp(i.span()) })
+}
+
+/// `a, b, c` inside parentheses: exactly three expressions.
+fn parse_triple(inner: ParseStream, cx: &Cx, what: &str) -> PResult<[Expr; 3]> {
+    let mut out = Vec::new();
+    loop {
+        out.push(parse_expr(inner, cx)?);
+        if inner.is_empty() {
+            break;
+        }
+        expect_punct::<Token![,]>(inner, inner.peek(Token![,]), "`,`", &format!("write {what} as `(x, y, z)`"))?;
+    }
+    let n = out.len();
+    out.try_into().map_err(|_| {
+        fail(inner.span(), format!("{what} has {n} components, not 3"), "expected (x, y, z)", format!("write {what} as `(x, y, z)`"))
+    })
+}
+
+/// The value of an expression of numbers only.
+fn constant(e: &Expr) -> Option<Rational> {
+    match &e.kind {
+        ExprKind::Number(q) => Some(*q),
+        ExprKind::Neg(a) => constant(a)?.checked_neg().ok(),
+        ExprKind::Pow(a, n) => constant(a)?.checked_pow(*n).ok(),
+        ExprKind::Chain(first, rest) => rest.iter().try_fold(constant(first)?, |acc, (op, _, x)| {
+            let x = constant(x)?;
+            match op {
+                BinOp::Add => acc.checked_add(x).ok(),
+                BinOp::Sub => acc.checked_sub(x).ok(),
+                BinOp::Mul => acc.checked_mul(x).ok(),
+                BinOp::Div => acc.checked_div(x).ok(),
+            }
+        }),
+        ExprKind::Name(_) | ExprKind::Der(_) => None,
+    }
+}
+
+const BODY_HELP: &str = "write `body NAME: mass M, inertia (Jx, Jy, Jz), free (y = y_c, yaw = psi_c);` (inertia about x, y, z; any of x y z roll pitch yaw free)";
+
+/// `body NAME: mass M, inertia (Jx, Jy, Jz), free (dof = coord, …)`; `mass` and
+/// `inertia` may be left out when no translation or no rotation is free.
+fn parse_rigid_body(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let name = parse_name(input, cx, "a body")?;
+    expect_punct::<Token![:]>(input, input.peek(Token![:]) && !input.peek(Token![::]), "`:`", BODY_HELP)?;
+    let (mut mass, mut inertia, mut free) = (None, None, None);
+    loop {
+        let word = Ident::parse_any(input)
+            .map_err(|_| fail(input.span(), "expected `mass`, `inertia` or `free`", "expected a word", BODY_HELP))?;
+        let twice = || fail(word.span(), format!("`{word}` given twice"), "again", BODY_HELP);
+        match word.to_string().as_str() {
+            "mass" if mass.is_none() => mass = Some(parse_term(input, cx)?),
+            "inertia" if inertia.is_none() => {
+                let (_, inner) = parens(input).map_err(|_| fail(input.span(), "expected `(Jx, Jy, Jz)`", "expected `(`", BODY_HELP))?;
+                inertia = Some(parse_triple(&inner, cx, "the inertias")?);
+            }
+            "free" if free.is_none() => free = Some(parse_free(input, cx)?),
+            "mass" | "inertia" | "free" => return Err(twice()),
+            other => {
+                return Err(fail(
+                    word.span(),
+                    format!("unknown body property `{other}`"),
+                    "expected `mass`, `inertia` or `free`",
+                    BODY_HELP,
+                ));
+            }
+        }
+        if !input.peek(Token![,]) {
+            break;
+        }
+        input.parse::<Token![,]>()?;
+    }
+    let free =
+        free.ok_or_else(|| fail(input.span(), format!("body `{}` says nothing of its motions", name.text), "no `free (…)`", BODY_HELP))?;
+    Ok(ItemKind::Body { name, mass, inertia, free })
+}
+
+/// `(dof = coord, …)`
+fn parse_free(input: ParseStream, cx: &Cx) -> PResult<Vec<(Dof, Span, Name)>> {
+    let (_, inner) = parens(input).map_err(|_| fail(input.span(), "expected `(dof = coordinate, …)`", "expected `(`", BODY_HELP))?;
+    let mut out = Vec::new();
+    while !inner.is_empty() {
+        let w = Ident::parse_any(&inner)
+            .map_err(|_| fail(inner.span(), "expected a motion", "expected x, y, z, roll, pitch or yaw", BODY_HELP))?;
+        let dof = Dof::ALL.into_iter().find(|d| w == d.word()).ok_or_else(|| {
+            fail(w.span(), format!("`{w}` is not a rigid-body motion"), "expected x, y, z, roll, pitch or yaw", BODY_HELP)
+        })?;
+        expect_punct::<Token![=]>(&inner, inner.peek(Token![=]), "`=`", &format!("write `{w} = <coordinate name>`"))?;
+        let coord = parse_name(&inner, cx, "a coordinate")?;
+        out.push((dof, cx.sp(w.span()), coord));
+        if inner.is_empty() {
+            break;
+        }
+        expect_punct::<Token![,]>(&inner, inner.peek(Token![,]), "`,`", BODY_HELP)?;
+    }
+    Ok(out)
+}
+
+const POINT_HELP: &str = "write `point NAME on BODY at (x, y, z);`, the offset from the body's reference point";
+
+/// `point NAME on BODY at (x, y, z)`
+fn parse_point(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let name = parse_name(input, cx, "a point")?;
+    expect_word(input, "on", POINT_HELP)?;
+    let body = parse_name(input, cx, "the body the point is on")?;
+    expect_word(input, "at", POINT_HELP)?;
+    let (_, inner) = parens(input).map_err(|_| fail(input.span(), "expected `(x, y, z)`", "expected `(`", POINT_HELP))?;
+    let at = parse_triple(&inner, cx, "the offset")?;
+    Ok(ItemKind::Point { name, body, at })
 }
 
 fn parse_decl(input: ParseStream, cx: &Cx, kind: DeclKind) -> PResult<ItemKind> {
@@ -836,7 +997,7 @@ mod tests {
         }
         assert_eq!(
             help,
-            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force` and `require`, each ending with `;`"
+            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body` and `point`, each ending with `;`"
         );
     }
 }

@@ -57,6 +57,20 @@ case!(unknown_unit, "model m {\n    param k: kN/m;\n    coord x: m;\n}\n");
 case!(let_used_before_definition, &with_head("    spring k on d;\n    let d = x - u;\n"));
 case!(mass_on_input, &with_head("    mass m1 on x - u;\n"));
 case!(coefficient_depends_on_coordinate, &with_head("    spring k*x on x;\n"));
+const BODY: &str = "model m {\n    param m1: kg;\n    param J: kg*m^2;\n    param k: N/m;\n    param a: m;\n    input u: m;\n    body bar: mass m1, inertia (0, J, 0), free (z = z, pitch = th);\n    point p1 on bar at (a, 0, 0);\n";
+
+fn with_body(rest: &str) -> String {
+    format!("{BODY}{rest}}}\n")
+}
+
+case!(point_on_unknown_body, &with_body("    point p2 on barr at (0, 0, 0);\n    spring k between p2 and ground along z;\n"));
+case!(axis_not_a_unit_vector, &with_body("    spring k between p1 and ground along (1, 0, 1);\n"));
+case!(coordinate_claimed_twice, &with_body("    coord z: m;\n    spring k between p1 and ground along z;\n"));
+case!(free_rotation_without_inertia, "model m {\n    param m1: kg;\n    body b: mass m1, free (z = z, roll = r);\n}\n");
+case!(link_to_unknown_end, &with_body("    spring k between p1 and rail along z;\n"));
+case!(link_that_never_deflects, &with_body("    spring k between p1 and ground along y;\n"));
+case!(body_without_free_motions, "model m {\n    param m1: kg;\n    body b: mass m1;\n}\n");
+case!(axis_word_unknown, &with_body("    spring k between p1 and ground along up;\n"));
 case!(constant_offset, &with_head("    param l: m;\n    spring k on x + l/2;\n"));
 case!(force_magnitude_constant, &with_head("    param F0: N;\n    force F0 along x;\n"));
 case!(der_outside_a_force_law, &with_head("    spring k on der(x);\n"));

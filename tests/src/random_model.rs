@@ -5,7 +5,8 @@
 //! vector, and a fuzzer can drive the same generator with raw bytes. Every construct
 //! the language has appears: 1–12 coordinates in m or rad, masses (also compensated
 //! pairs), springs, dampers, spring–damper pairs, forces from inputs and force laws with
-//! `der()`, base-excitation inputs in Δ, negative, rational, decimal and exponent
+//! `der()`, base-excitation inputs in Δ, rigid bodies with points and links between
+//! points, `ground` and inputs along axes, negative, rational, decimal and exponent
 //! literals, parameter products and powers, monomial divisions, `let`s of coefficients
 //! and of combinations, `require`s, doc comments that try to escape into code, and
 //! names chosen to collide with the kernel's own (`out`, `N`, `Some`, `inv_x`, `k_0` …).
@@ -260,6 +261,9 @@ pub fn random_model(ch: &mut Choices<'_>) -> String {
     }
     if g.ch.chance(25) {
         g.require();
+    }
+    if g.ch.chance(35) {
+        g.bodies();
     }
     g.render(&model_name)
 }
@@ -630,6 +634,60 @@ impl Gen<'_, '_> {
                 self.body.push(format!("spring {k}, damper {c} on {on};"));
             }
             _ => self.force(),
+        }
+    }
+
+    /// One or two rigid bodies, each with 1–4 free motions (at least one translation, so
+    /// every link deflects), points at random offsets, and links from its points to
+    /// `ground`, an input or another body's point along an axis its free translation moves.
+    fn bodies(&mut self) {
+        const MOTIONS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+        let mut points: Vec<(String, usize, Vec<usize>)> = Vec::new(); // (point, body, free translations)
+        for b in 0..1 + self.ch.below(2) {
+            let name = self.fresh("body");
+            let t = self.ch.below(3);
+            let mut free = vec![t];
+            for _ in 0..self.ch.below(4) {
+                let m = self.ch.below(6);
+                if !free.contains(&m) {
+                    free.push(m);
+                }
+            }
+            let mass = self.mass_coef(Dim::Length);
+            let inertia: Vec<String> = (0..3).map(|_| self.mass_coef(Dim::Angle)).collect();
+            let motions: Vec<String> = free.iter().map(|&m| format!("{} = {}", MOTIONS[m], self.fresh("q"))).collect();
+            self.doc();
+            self.body.push(format!("body {name}: mass {mass}, inertia ({}), free ({});", inertia.join(", "), motions.join(", ")));
+            let translations: Vec<usize> = free.iter().copied().filter(|&m| m < 3).collect();
+            for _ in 0..1 + self.ch.below(2) {
+                let p = self.fresh("p");
+                let at: Vec<String> = (0..3).map(|_| if self.ch.chance(30) { "0".to_string() } else { self.length() }).collect();
+                self.body.push(format!("point {p} on {name} at ({});", at.join(", ")));
+                points.push((p, b, translations.clone()));
+            }
+        }
+        for k in 0..points.len() {
+            let (a, body, translations) = points[k].clone();
+            let others: Vec<String> = points.iter().filter(|p| p.1 != body).map(|p| p.0.clone()).collect();
+            let other = match self.ch.below(3) {
+                0 if !others.is_empty() => self.ch.pick(&others).clone(),
+                1 => self.input(Dim::Length),
+                _ => "ground".to_string(),
+            };
+            let t = *self.ch.pick(&translations);
+            let axis = match (t, self.ch.chance(25)) {
+                (0, true) => "(0.6, 0, 0.8)".to_string(),
+                (2, true) => "(0, -0.8, 0.6)".to_string(),
+                _ => ["x", "y", "z"][t].to_string(),
+            };
+            let (sk, dc) = (self.spring_coef(Dim::Length), self.damper_coef(Dim::Length));
+            let coefs = match self.ch.below(3) {
+                0 => format!("spring {sk}"),
+                1 => format!("damper {dc}"),
+                _ => format!("spring {sk}, damper {dc}"),
+            };
+            let (a, other) = if self.ch.chance(30) && other != "ground" { (other, a) } else { (a, other) };
+            self.body.push(format!("{coefs} between {a} and {other} along {axis};"));
         }
     }
 
