@@ -270,6 +270,22 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         let _ = writeln!(s, "```");
         let _ = writeln!(s);
     }
+    if !model.linearised.is_empty() {
+        let _ = writeln!(s, "## Linearised");
+        let _ = writeln!(s);
+        let _ = writeln!(s, "Statements written with sines, cosines or products of coordinates, expanded about q = 0");
+        let _ = writeln!(s, "to the order a linear model keeps (sin θ ≈ θ, cos θ ≈ 1 − θ²/2, third order dropped).");
+        let _ = writeln!(s);
+        let _ = writeln!(s, "```text");
+        for l in &model.linearised {
+            let text = model.source.text().get(l.span.lo..l.span.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
+            let line = model.source.line_col(l.span.lo).0;
+            let _ = writeln!(s, "line {line}: {}", crate::comment_text(&text));
+            let _ = writeln!(s, "    {}", crate::comment_text(&l.result));
+        }
+        let _ = writeln!(s, "```");
+        let _ = writeln!(s);
+    }
     let _ = writeln!(s, "## Rows");
     let _ = writeln!(s);
     let _ = writeln!(s, "```text");

@@ -114,6 +114,12 @@ pub enum ItemKind {
         /// Right side.
         rhs: Expr,
     },
+    /// `potential V;`: a potential energy (gravity, a nonlinear spring) of coordinates and
+    /// inputs, expanded to second order about q = 0; the origin must be an equilibrium.
+    Potential {
+        /// V, in J.
+        value: Expr,
+    },
     /// `body NAME: mass M, inertia (Jx, Jy, Jz), free (y = c1, yaw = c2);`: a rigid body
     /// whose free rigid-body motions are new coordinates (the others fixed), with its
     /// mass on each free translation and its principal inertia about each free rotation.
@@ -279,4 +285,25 @@ pub enum ExprKind {
     Pow(Box<Expr>, i32),
     /// `der(e)`: the time derivative of a combination of coordinates or inputs.
     Der(Box<Expr>),
+    /// `sin(e)`, `cos(e)`: expanded to second order about q = 0.
+    Call(Func, Box<Expr>),
+}
+
+/// The functions of the language.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Func {
+    /// `sin`
+    Sin,
+    /// `cos`
+    Cos,
+}
+
+impl Func {
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+        }
+    }
 }

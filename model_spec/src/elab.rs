@@ -5,7 +5,7 @@
 //! All independent errors are collected; a `let` whose value failed is poisoned so
 //! that its uses do not repeat the error.
 
-use crate::ast::{self, BinOp, DeclKind, ExprKind, ItemKind, Unit};
+use crate::ast::{self, BinOp, DeclKind, ExprKind, Func, ItemKind, Unit};
 use crate::diag::{Diagnostic, SourceFile, Span};
 use crate::poly::{AlgebraError, Poly};
 use crate::rational::Rational;
@@ -184,6 +184,8 @@ pub struct Model {
     pub elements: Vec<Element>,
     /// Parameter relations.
     pub requires: Vec<Require>,
+    /// Statements whose expressions were expanded about q = 0, and what they became.
+    pub linearised: Vec<Linearisation>,
     /// The source it came from.
     pub source: SourceFile,
 }
@@ -223,8 +225,15 @@ impl Model {
         for (i, p) in self.params.iter().enumerate() {
             names.insert(p.name.clone(), Binding::Param(i));
         }
-        let mut el =
-            Elaborator { names, lets: Vec::new(), params: self.params.clone(), coords: Vec::new(), inputs: Vec::new(), diags: Vec::new() };
+        let mut el = Elaborator {
+            names,
+            lets: Vec::new(),
+            params: self.params.clone(),
+            coords: Vec::new(),
+            inputs: Vec::new(),
+            diags: Vec::new(),
+            linearised: Vec::new(),
+        };
         match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
             Ok(p) => Ok(p),
             Err(()) => Err(report(el.diags)),
@@ -249,22 +258,46 @@ enum Var {
     InputRate(usize),
 }
 
-/// A value during elaboration: `konst + Σ terms[v]·v`, all of dimension `dim`.
+/// A value during elaboration, expanded to second order about q = u = 0:
+/// `konst + Σ terms[v]·v + Σ quad[(a, b)]·a·b` (a ≤ b), all of dimension `dim`. Terms of
+/// third order and above are dropped (`nonlinear` records that something was: a product
+/// of variables, a sine or a cosine), which is exact for what a linear model keeps.
 #[derive(Debug, Clone)]
 struct Val {
     dim: Dim,
     konst: Poly,
     terms: BTreeMap<Var, Poly>,
+    quad: BTreeMap<(Var, Var), Poly>,
+    nonlinear: bool,
 }
 
 impl Val {
     fn number(q: Rational) -> Val {
-        Val { dim: Dim::ONE, konst: Poly::constant(q), terms: BTreeMap::new() }
+        Val::of(Dim::ONE, Poly::constant(q), BTreeMap::new())
+    }
+
+    fn of(dim: Dim, konst: Poly, terms: BTreeMap<Var, Poly>) -> Val {
+        Val { dim, konst, terms, quad: BTreeMap::new(), nonlinear: false }
     }
 
     fn is_exact_zero(&self) -> bool {
-        self.konst.is_zero() && self.terms.is_empty()
+        self.konst.is_zero() && self.terms.is_empty() && self.quad.is_empty()
     }
+
+    /// Depends on a coordinate or an input (to first or second order)?
+    fn varies(&self) -> bool {
+        !self.terms.is_empty() || !self.quad.is_empty()
+    }
+}
+
+/// A statement whose expressions the front end expanded about q = 0, for the listing:
+/// where it is and what it became.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Linearisation {
+    /// The statement.
+    pub span: Span,
+    /// What it was linearised to, in words (`Δ ≈ q0 + l0·q1`).
+    pub result: String,
 }
 
 #[derive(Debug)]
@@ -287,6 +320,7 @@ struct Elaborator {
     coords: Vec<Symbol>,
     inputs: Vec<Symbol>,
     diags: Vec<Diagnostic>,
+    linearised: Vec<Linearisation>,
 }
 
 type Res<T> = Result<T, ()>;
@@ -311,6 +345,7 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         coords: Vec::new(),
         inputs: Vec::new(),
         diags: Vec::new(),
+        linearised: Vec::new(),
     };
     el.declare(ast, file);
     let body = el.evaluate(ast, file);
@@ -390,7 +425,7 @@ impl Elaborator {
                 ItemKind::Decl { .. } => {}
                 ItemKind::Let { name, value } => self.evaluate_let(name, value),
                 ItemKind::Mass { coef, on } => match self.element(coef, on, item.span, ElementKind::Mass) {
-                    Ok(e) => body.elements.push(e),
+                    Ok(e) => body.elements.extend(e),
                     Err(()) => body.mass_failed = true,
                 },
                 ItemKind::SpringDamper { spring, damper, on } => {
@@ -398,13 +433,18 @@ impl Elaborator {
                         if let Some(coef) = coef
                             && let Ok(e) = self.element(coef, on, item.span, kind)
                         {
-                            body.elements.push(e);
+                            body.elements.extend(e);
                         }
                     }
                 }
                 ItemKind::Force { magnitude, along } => {
                     if let Ok(e) = self.force(magnitude, along, item.span) {
                         body.elements.push(e);
+                    }
+                }
+                ItemKind::Potential { value } => {
+                    if let Ok(es) = self.potential(value, item.span) {
+                        body.elements.extend(es);
                     }
                 }
                 ItemKind::Require { lhs, rhs } => {
@@ -454,6 +494,7 @@ impl Elaborator {
             inputs: self.inputs,
             elements: body.elements,
             requires: body.requires,
+            linearised: self.linearised,
             source: file.clone(),
         };
         Ok((model, self.diags))
@@ -542,6 +583,10 @@ impl Elaborator {
                 self.power(v, *n, e.span)
             }
             ExprKind::Chain(first, rest) => self.chain(first, rest),
+            ExprKind::Call(f, a) => {
+                let v = self.eval(a)?;
+                self.function(*f, v, e.span)
+            }
         }
     }
 
@@ -573,25 +618,124 @@ impl Elaborator {
             })
             .collect();
         let dim = v.dim.checked_div(Dim::SECOND).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
-        Ok(Val { dim, konst: v.konst, terms })
-    }
-
-    /// `v^n`: only a parameter expression may be raised to a power other than 1.
-    fn power(&mut self, v: Val, n: i32, span: Span) -> Res<Val> {
-        if !v.terms.is_empty() && n != 1 {
+        if !v.quad.is_empty() {
             self.diags.push(
-                Diagnostic::error(span, format!("power {n} of a term that depends on {}", self.describe_vars(&v)))
-                    .with_label("not linear")
-                    .with_help("the equations must be linear in coordinates and inputs; only parameters may be raised to a power"),
+                Diagnostic::error(span, "`der()` of a nonlinear expression")
+                    .with_label("holds a product, sine or cosine of coordinates")
+                    .with_help("take `der()` of a combination of coordinates and inputs; linearise inside it first"),
             );
             return Err(());
         }
+        Ok(Val { nonlinear: v.nonlinear, ..Val::of(dim, v.konst, terms) })
+    }
+
+    /// `v^n`: any power of a parameter expression; a non-negative power of an expression
+    /// of coordinates, expanded to second order.
+    fn power(&mut self, v: Val, n: i32, span: Span) -> Res<Val> {
         if n == 1 {
             return Ok(v);
         }
+        if v.varies() {
+            if n < 0 {
+                self.diags.push(
+                    Diagnostic::error(span, format!("power {n} of a term that depends on {}", self.describe_vars(&v)))
+                        .with_label("a negative power of a coordinate")
+                        .with_help("only parameters may be raised to a negative power; coordinates and inputs enter polynomially"),
+                );
+                return Err(());
+            }
+            // n ≤ 1000 (the parser's bound); each product is truncated to second order.
+            let mut acc = Val::of(Dim::ONE, Poly::int(1), BTreeMap::new());
+            for _ in 0..n {
+                acc = self.product(acc, v.clone(), span)?;
+            }
+            let dim = v.dim.pow(n).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
+            acc.dim = dim;
+            return Ok(acc);
+        }
         let k = self.algebra(v.konst.pow(n), span)?;
         let dim = v.dim.pow(n).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
-        Ok(Val { dim, konst: k, terms: BTreeMap::new() })
+        Ok(Val::of(dim, k, BTreeMap::new()))
+    }
+
+    /// `a·b` to second order (units multiply).
+    fn product(&mut self, a: Val, b: Val, span: Span) -> Res<Val> {
+        let dim = a.dim.checked_mul(b.dim).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
+        let konst = self.algebra(a.konst.mul(&b.konst), span)?;
+        let mut r = Val::of(dim, konst, BTreeMap::new());
+        r.nonlinear = a.nonlinear || b.nonlinear || (a.varies() && b.varies());
+        // Third-order products (quadratic × linear) are dropped.
+        r.nonlinear |= (!a.quad.is_empty() && b.varies()) || (!b.quad.is_empty() && a.varies());
+        for (x, y) in [(&a, &b), (&b, &a)] {
+            for (v, c) in &x.terms {
+                let t = self.algebra(c.mul(&y.konst), span)?;
+                self.accumulate(&mut r.terms, *v, t, span)?;
+            }
+            for (pair, c) in &x.quad {
+                let t = self.algebra(c.mul(&y.konst), span)?;
+                self.accumulate(&mut r.quad, *pair, t, span)?;
+            }
+        }
+        for (va, ca) in &a.terms {
+            for (vb, cb) in &b.terms {
+                let t = self.algebra(ca.mul(cb), span)?;
+                let pair = if va <= vb { (*va, *vb) } else { (*vb, *va) };
+                self.accumulate(&mut r.quad, pair, t, span)?;
+            }
+        }
+        Ok(r)
+    }
+
+    fn accumulate<K: Ord>(&mut self, map: &mut BTreeMap<K, Poly>, k: K, c: Poly, span: Span) -> Res<()> {
+        if c.is_zero() {
+            return Ok(());
+        }
+        match map.entry(k) {
+            std::collections::btree_map::Entry::Vacant(v) => {
+                v.insert(c);
+            }
+            std::collections::btree_map::Entry::Occupied(mut o) => {
+                let r = o.get_mut().add_assign(&c);
+                self.algebra_unit(r, span)?;
+                if o.get().is_zero() {
+                    o.remove();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `sin(v)` or `cos(v)` of a dimensionless expression that vanishes at q = 0, to second
+    /// order: sin v ≈ v, cos v ≈ 1 − v²/2.
+    fn function(&mut self, f: Func, v: Val, span: Span) -> Res<Val> {
+        let name = f.name();
+        if v.dim != Dim::ONE {
+            self.diags.push(
+                Diagnostic::error(span, format!("`{name}` of a quantity with unit {}", v.dim))
+                    .with_label("not dimensionless")
+                    .with_help(format!("`{name}` takes an angle in rad or a ratio; e.g. `{name}(theta)`, not `{name}(x)`")),
+            );
+            return Err(());
+        }
+        if !v.konst.is_zero() {
+            self.diags.push(
+                Diagnostic::error(span, format!("`{name}` of an expression with a parameter part `{}`", self.show(&v.konst)))
+                    .with_label("does not vanish at q = 0")
+                    .with_help("sines and cosines are expanded about q = 0: their argument must be a combination of coordinates and inputs; measure the angle from the equilibrium, or declare a parameter for the constant's sine or cosine"),
+            );
+            return Err(());
+        }
+        let mut r = match f {
+            Func::Sin => Val { terms: v.terms.clone(), quad: v.quad.clone(), ..Val::of(Dim::ONE, Poly::zero(), BTreeMap::new()) },
+            Func::Cos => {
+                let lin = Val { quad: BTreeMap::new(), ..v.clone() };
+                let sq = self.product(lin.clone(), lin, span)?;
+                let half = self.scale(sq, &Poly::constant(Rational::new(-1, 2).unwrap_or(Rational::ZERO)), span)?;
+                Val { konst: Poly::int(1), ..half }
+            }
+        };
+        r.nonlinear = true;
+        Ok(r)
     }
 
     /// An n-ary sum or product, left to right. Every operand is evaluated, so independent
@@ -614,17 +758,11 @@ impl Elaborator {
         match op {
             BinOp::Add | BinOp::Sub => self.add(a, b, op == BinOp::Sub, sa, sb, op_span),
             BinOp::Mul => {
-                if !a.terms.is_empty() && !b.terms.is_empty() {
-                    self.diags.push(
-                        Diagnostic::error(op_span, "product of two terms that both depend on coordinates or inputs")
-                            .with_label("not linear")
-                            .with_secondary(sa, format!("depends on {}", self.describe_vars(&a)))
-                            .with_secondary(sb, format!("depends on {}", self.describe_vars(&b)))
-                            .with_help("the equations must be linear: every term is (parameter expression) × (one coordinate or input); linearize, e.g. for small angles"),
-                    );
-                    return Err(());
+                if a.varies() && b.varies() {
+                    // Expanded to second order; the element or potential decides what it keeps.
+                    return self.product(a, b, whole);
                 }
-                let (lin, k) = if a.terms.is_empty() { (b, a) } else { (a, b) };
+                let (lin, k) = if a.varies() { (a, b) } else { (b, a) };
                 let dim =
                     lin.dim.checked_mul(k.dim).ok_or_else(|| self.diags.push(Diagnostic::error(whole, "unit exponent out of range")))?;
                 let mut r = self.scale(lin, &k.konst, whole)?;
@@ -632,7 +770,7 @@ impl Elaborator {
                 Ok(r)
             }
             BinOp::Div => {
-                if !b.terms.is_empty() {
+                if b.varies() {
                     self.diags.push(
                         Diagnostic::error(sb, format!("division by a term that depends on {}", self.describe_vars(&b)))
                             .with_label("not linear")
@@ -684,9 +822,9 @@ impl Elaborator {
         };
         let one = Poly::int(1);
         Ok(match b {
-            Binding::Param(i) => Val { dim: self.params[i].dim, konst: Poly::symbol(i as u32), terms: BTreeMap::new() },
-            Binding::Coord(i) => Val { dim: self.coords[i].dim, konst: Poly::zero(), terms: BTreeMap::from([(Var::Coord(i), one)]) },
-            Binding::Input(i) => Val { dim: self.inputs[i].dim, konst: Poly::zero(), terms: BTreeMap::from([(Var::Input(i), one)]) },
+            Binding::Param(i) => Val::of(self.params[i].dim, Poly::symbol(i as u32), BTreeMap::new()),
+            Binding::Coord(i) => Val::of(self.coords[i].dim, Poly::zero(), BTreeMap::from([(Var::Coord(i), one)])),
+            Binding::Input(i) => Val::of(self.inputs[i].dim, Poly::zero(), BTreeMap::from([(Var::Input(i), one)])),
             Binding::Let(i) => match &self.lets[i].state {
                 LetState::Done(v) => v.clone(),
                 LetState::Poisoned => return Err(()),
@@ -727,7 +865,14 @@ impl Elaborator {
                 terms.insert(var, c);
             }
         }
-        Ok(Val { dim: v.dim, konst, terms })
+        let mut quad = BTreeMap::new();
+        for (pair, c) in v.quad {
+            let c = self.algebra(c.mul(k), span)?;
+            if !c.is_zero() {
+                quad.insert(pair, c);
+            }
+        }
+        Ok(Val { dim: v.dim, konst, terms, quad, nonlinear: v.nonlinear })
     }
 
     fn add(&mut self, a: Val, b: Val, subtract: bool, sa: Span, sb: Span, op: Span) -> Res<Val> {
@@ -744,28 +889,20 @@ impl Elaborator {
         let dim = if a.is_exact_zero() { b.dim } else { a.dim };
         let b = if subtract { self.scale(b, &Poly::int(-1), op)? } else { b };
         // In place: a long sum costs the size of its result per term, not the size of the sum so far.
-        let Val { mut konst, mut terms, .. } = a;
+        let Val { mut konst, mut terms, mut quad, nonlinear, .. } = a;
         let r = konst.add_assign(&b.konst);
         self.algebra_unit(r, op)?;
         for (var, c) in b.terms {
-            match terms.entry(var) {
-                std::collections::btree_map::Entry::Vacant(v) => {
-                    v.insert(c);
-                }
-                std::collections::btree_map::Entry::Occupied(mut o) => {
-                    let r = o.get_mut().add_assign(&c);
-                    self.algebra_unit(r, op)?;
-                    if o.get().is_zero() {
-                        o.remove();
-                    }
-                }
-            }
+            self.accumulate(&mut terms, var, c, op)?;
         }
-        Ok(Val { dim, konst, terms })
+        for (pair, c) in b.quad {
+            self.accumulate(&mut quad, pair, c, op)?;
+        }
+        Ok(Val { dim, konst, terms, quad, nonlinear: nonlinear || b.nonlinear })
     }
 
     fn param_only(&mut self, v: &Val, span: Span, what: &str) -> Res<Poly> {
-        if v.terms.is_empty() {
+        if !v.varies() {
             return Ok(v.konst.clone());
         }
         self.diags.push(
@@ -831,10 +968,19 @@ impl Elaborator {
 
     /// A mass, spring or damper: coefficient of parameters only, Δ a combination of
     /// coordinates (and inputs where allowed), and units that make its energy a J or a W.
-    fn element(&mut self, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Element> {
+    fn element(&mut self, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Option<Element>> {
         let (c, d) = (self.eval(coef), self.eval(on));
-        let (c, d) = (c?, d?);
+        let (c, mut d) = (c?, d?);
         let rules = kind.rules();
+        if rules.rate_order == 1 && d.nonlinear {
+            // A mass or damper sees only the rate of its Δ: the constant of an expanded
+            // position (the l·cos θ of a pendulum bob) has none.
+            d.konst = Poly::zero();
+        }
+        if self.vanishes(&d, span, rules.keyword)? {
+            return Ok(None);
+        }
+        self.note_linearised(&d, span, &format!("the {}'s Δ", rules.keyword));
         let (word, what, quantity, target) = (rules.keyword, rules.coefficient, rules.energy, rules.energy_unit);
         let coef_poly = self.param_only(&c, coef.span, what);
         let delta = self.delta(&d, on.span, rules);
@@ -863,7 +1009,137 @@ impl Elaborator {
             );
             return Err(());
         }
-        Ok(Element { kind, coef: coef_poly, delta, delta_name: self.let_name(on), span })
+        Ok(Some(Element { kind, coef: coef_poly, delta, delta_name: self.let_name(on), span }))
+    }
+
+    /// A Δ written nonlinearly whose first-order part holds no coordinate contributes only
+    /// at fourth order (½·c·Δ̇² of a second-order Δ). For a mass that is ordinary
+    /// kinematics (a pendulum bob's vertical velocity): no element, a note in the listing.
+    /// For a spring, damper or force it is almost surely a mistake (a nonlinear energy
+    /// belongs in a `potential`): an error, so that `spring k on x*th` does not compile into
+    /// nothing.
+    fn vanishes(&mut self, d: &Val, span: Span, word: &str) -> Res<bool> {
+        let first_order = d.terms.keys().any(|k| matches!(k, Var::Coord(_)));
+        if !d.nonlinear || first_order || !d.konst.is_zero() {
+            return Ok(false);
+        }
+        if word == "mass" {
+            self.linearised.push(Linearisation { span, result: "the mass vanishes (its Δ is of second order)".into() });
+            return Ok(true);
+        }
+        self.diags.push(
+            Diagnostic::error(span, format!("this {word} vanishes when linearised about q = 0"))
+                .with_label("its Δ has no first-order part: a product or an even function of coordinates")
+                .with_help("a linear model keeps only first-order deflections; write a nonlinear energy as `potential V;` (e.g. `potential k/2*(x*th)^2` is of fourth order and also nothing), or linearise Δ"),
+        );
+        Err(())
+    }
+
+    /// Records that a statement was expanded, with its linear result.
+    fn note_linearised(&mut self, v: &Val, span: Span, what: &str) {
+        if !v.nonlinear && v.quad.is_empty() {
+            return;
+        }
+        let text = self.show_linear(v);
+        self.linearised.push(Linearisation { span, result: format!("{what} ≈ {text}") });
+    }
+
+    /// `c1·q1 + c2·q2 …` of a value's first-order part, for notes.
+    fn show_linear(&self, v: &Val) -> String {
+        let parts: Vec<String> = v.terms.iter().map(|(k, c)| format!("({})·{}", self.show(c), self.var_name(*k))).collect();
+        if parts.is_empty() { "0".into() } else { parts.join(" + ") }
+    }
+
+    fn var_name(&self, k: Var) -> String {
+        match k {
+            Var::Coord(i) => self.coords[i].name.clone(),
+            Var::Input(i) => self.inputs[i].name.clone(),
+            Var::CoordRate(i) => format!("der({})", self.coords[i].name),
+            Var::InputRate(i) => format!("der({})", self.inputs[i].name),
+        }
+    }
+
+    /// `potential V;`: V to second order about q = 0. The constant is dropped; a
+    /// first-order term in a coordinate means the origin is not an equilibrium (an error);
+    /// the quadratic part becomes one conservative force per coordinate,
+    /// Q_i = −∂V₂/∂q_i (so K += ∂²V/∂q∂q, B0 −= ∂²V/∂q∂u).
+    fn potential(&mut self, value: &ast::Expr, span: Span) -> Res<Vec<Element>> {
+        let v = self.eval(value)?;
+        if v.dim != Dim::JOULE {
+            self.diags.push(
+                Diagnostic::error(value.span, format!("a potential energy must be in {}, this is in {}", Dim::JOULE, v.dim))
+                    .with_label("not an energy")
+                    .with_help("e.g. gravity `m*g*l*(1 - cos(theta))` or `-m*g*l*cos(theta)` (J = kg·m²/s²)"),
+            );
+            return Err(());
+        }
+        let rate = |k: &Var| matches!(k, Var::CoordRate(_) | Var::InputRate(_));
+        if v.terms.keys().any(rate) || v.quad.keys().any(|(a, b)| rate(a) || rate(b)) {
+            self.diags.push(
+                Diagnostic::error(value.span, "a potential energy depends on positions only")
+                    .with_label("holds a rate")
+                    .with_help("rates belong in a `damper` or a force law"),
+            );
+            return Err(());
+        }
+        let gradient: Vec<String> = v
+            .terms
+            .iter()
+            .filter(|(k, _)| matches!(k, Var::Coord(_)))
+            .map(|(k, c)| format!("∂V/∂{} = {}", self.var_name(*k), self.show(c)))
+            .collect();
+        if !gradient.is_empty() {
+            self.diags.push(
+                Diagnostic::error(value.span, format!("q = 0 is not an equilibrium of this potential: {}", gradient.join(", ")))
+                    .with_label("has a first-order part")
+                    .with_help("expand about the equilibrium: measure the coordinates from it (e.g. the angle of a pendulum from the vertical), or remove the constant load"),
+            );
+            return Err(());
+        }
+        let mut per: BTreeMap<usize, Linear> = BTreeMap::new();
+        let mut push = |el: &mut Elaborator, i: usize, other: Var, c: Result<Poly, AlgebraError>| -> Res<()> {
+            let c = el.algebra(c, span)?;
+            let lin = per.entry(i).or_default();
+            match other {
+                Var::Coord(j) => lin.coords.push((j, c)),
+                Var::Input(j) => lin.inputs.push((j, c)),
+                Var::CoordRate(_) | Var::InputRate(_) => {}
+            }
+            Ok(())
+        };
+        for ((a, b), c) in &v.quad.clone() {
+            match (a, b) {
+                (Var::Coord(i), _) if a == b => push(self, *i, *a, c.scale(Rational::int(-2)))?,
+                _ => {
+                    if let Var::Coord(i) = a {
+                        push(self, *i, *b, c.neg())?;
+                    }
+                    if let Var::Coord(j) = b {
+                        push(self, *j, *a, c.neg())?;
+                    }
+                }
+            }
+        }
+        if per.is_empty() {
+            self.diags.push(
+                Diagnostic::warning(span, "this potential has no second-order part in the coordinates")
+                    .with_label("contributes nothing to the linear equations")
+                    .with_help("remove it, or check the expression"),
+            );
+        }
+        let quad: Vec<String> =
+            v.quad.iter().map(|((a, b), c)| format!("({})·{}·{}", self.show(c), self.var_name(*a), self.var_name(*b))).collect();
+        self.linearised
+            .push(Linearisation { span, result: format!("V ≈ const + {}", if quad.is_empty() { "0".into() } else { quad.join(" + ") }) });
+        Ok(per
+            .into_iter()
+            .map(|(i, mut mag)| {
+                mag.coords.sort_by_key(|t| t.0);
+                mag.inputs.sort_by_key(|t| t.0);
+                let delta = Linear { coords: vec![(i, Poly::int(1))], ..Linear::default() };
+                Element { kind: ElementKind::Force(mag), coef: Poly::int(1), delta, delta_name: None, span }
+            })
+            .collect())
     }
 
     fn force(&mut self, magnitude: &ast::Expr, along: &ast::Expr, span: Span) -> Res<Element> {
@@ -905,6 +1181,8 @@ impl Elaborator {
             );
             return Err(());
         }
+        self.note_linearised(&f, span, "the force");
+        self.note_linearised(&d, span, "the force's direction");
         let mut mag = Linear::default();
         for (var, c) in f.terms {
             match var {

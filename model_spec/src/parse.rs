@@ -15,8 +15,26 @@ use syn::{Ident, LitFloat, LitInt, LitStr, Token};
 
 /// Words of the model language that cannot name a symbol.
 pub const DSL_KEYWORDS: &[&str] = &[
-    "model", "param", "coord", "input", "let", "mass", "spring", "damper", "force", "along", "on", "require", "der", "body", "point",
-    "between", "ground",
+    "model",
+    "param",
+    "coord",
+    "input",
+    "let",
+    "mass",
+    "spring",
+    "damper",
+    "force",
+    "along",
+    "on",
+    "require",
+    "der",
+    "body",
+    "point",
+    "between",
+    "ground",
+    "potential",
+    "sin",
+    "cos",
 ];
 
 /// Rust's keywords (strict and reserved): names become Rust identifiers in the kernel.
@@ -47,6 +65,7 @@ const STATEMENTS: &[Statement] = &[
     Statement { keyword: "require", parse: |input, cx, _| parse_require(input, cx) },
     Statement { keyword: "body", parse: |input, cx, _| parse_rigid_body(input, cx) },
     Statement { keyword: "point", parse: |input, cx, _| parse_point(input, cx) },
+    Statement { keyword: "potential", parse: |input, cx, _| Ok(ItemKind::Potential { value: parse_expr(input, cx)? }) },
 ];
 
 fn is_statement_keyword(word: &str) -> bool {
@@ -556,7 +575,7 @@ fn constant(e: &Expr) -> Option<Rational> {
                 BinOp::Div => acc.checked_div(x).ok(),
             }
         }),
-        ExprKind::Name(_) | ExprKind::Der(_) => None,
+        ExprKind::Name(_) | ExprKind::Der(_) | ExprKind::Call(..) => None,
     }
 }
 
@@ -908,7 +927,8 @@ fn parse_unary(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     Ok(base)
 }
 
-const EXPR_HELP: &str = "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses and `der(…)`";
+const EXPR_HELP: &str =
+    "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses, `der(…)`, `sin(…)` and `cos(…)`";
 
 fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     if input.peek(syn::token::Paren) {
@@ -952,6 +972,26 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
         let fork = input.fork();
         let ident = Ident::parse_any(&fork)?;
         let text = ident.to_string();
+        let func = match text.as_str() {
+            "sin" => Some(Func::Sin),
+            "cos" => Some(Func::Cos),
+            _ => None,
+        };
+        if let Some(func) = func
+            && fork.peek(syn::token::Paren)
+        {
+            let head = Ident::parse_any(input)?;
+            let (p, inner) = parens(input)?;
+            if inner.is_empty() {
+                return Err(fail(p.span.join(), format!("empty `{text}()`"), "expected an angle inside", EXPR_HELP));
+            }
+            let arg = nested(cx, &inner, |i| parse_expr(i, cx))?;
+            if !inner.is_empty() {
+                return Err(fail(inner.span(), "unexpected token", format!("`{text}` takes one argument"), EXPR_HELP));
+            }
+            let span = cx.sp(head.span()).join(cx.sp(p.span.close()));
+            return Ok(Expr { kind: ExprKind::Call(func, Box::new(arg)), span });
+        }
         if text == "der" && fork.peek(syn::token::Paren) {
             Ident::parse_any(input)?;
             let (p, inner) = parens(input)?;

@@ -71,6 +71,10 @@ case!(link_to_unknown_end, &with_body("    spring k between p1 and rail along z;
 case!(link_that_never_deflects, &with_body("    spring k between p1 and ground along y;\n"));
 case!(body_without_free_motions, "model m {\n    param m1: kg;\n    body b: mass m1;\n}\n");
 case!(axis_word_unknown, &with_body("    spring k between p1 and ground along up;\n"));
+case!(potential_off_equilibrium, &with_head("    param g: m/s^2;\n    potential m1*g*x;\n"));
+case!(potential_not_an_energy, &with_head("    potential k*x;\n"));
+case!(sine_of_a_length, &with_head("    spring J*k on sin(x);\n"));
+case!(sine_of_a_parameter_part, &with_head("    param a: 1;\n    spring J*k*a on sin(a + th);\n"));
 case!(constant_offset, &with_head("    param l: m;\n    spring k on x + l/2;\n"));
 case!(force_magnitude_constant, &with_head("    param F0: N;\n    force F0 along x;\n"));
 case!(der_outside_a_force_law, &with_head("    spring k on der(x);\n"));
@@ -126,8 +130,11 @@ fn a_zero_adds_to_any_unit_and_a_first_power_is_the_term() {
     // `0` is unitless but exactly zero: it may be added to a length.
     model_spec::compile("z.eom", &with_head("    spring k on 0 + x;\n")).unwrap();
     model_spec::compile("z.eom", &with_head("    spring k on (x - u)^1;\n")).unwrap();
+    // x² has no first-order part: the spring would vanish, which is refused.
     let r = model_spec::compile("z.eom", &with_head("    spring k on x^2;\n")).unwrap_err();
-    assert!(r.render_plain().contains("power 2 of a term that depends on"), "{}", r.render_plain());
+    assert!(r.render_plain().contains("vanishes when linearised"), "{}", r.render_plain());
+    let r = model_spec::compile("z.eom", &with_head("    spring k on x^-1;\n")).unwrap_err();
+    assert!(r.render_plain().contains("power -1 of a term that depends on"), "{}", r.render_plain());
 }
 
 #[test]

@@ -5,7 +5,8 @@
 //! vector, and a fuzzer can drive the same generator with raw bytes. Every construct
 //! the language has appears: 1–12 coordinates in m or rad, masses (also compensated
 //! pairs), springs, dampers, spring–damper pairs, forces from inputs and force laws with
-//! `der()`, base-excitation inputs in Δ, rigid bodies with points and links between
+//! `der()`, base-excitation inputs in Δ, sines of angles and second-order potentials
+//! (linearised by the generator), rigid bodies with points and links between
 //! points, `ground` and inputs along axes, negative, rational, decimal and exponent
 //! literals, parameter products and powers, monomial divisions, `let`s of coefficients
 //! and of combinations, `require`s, doc comments that try to escape into code, and
@@ -380,6 +381,14 @@ impl Gen<'_, '_> {
     }
 
     fn term(&mut self, target: Dim, var: &str, var_dim: Dim) -> String {
+        // sin θ ≈ θ to first order: the generator linearises it back.
+        let wrapped;
+        let var = if var_dim == Dim::Angle && self.ch.chance(15) {
+            wrapped = format!("sin({var})");
+            wrapped.as_str()
+        } else {
+            var
+        };
         let form = self.ch.below(5);
         if form == 0 && target == var_dim {
             return var.to_string();
@@ -608,7 +617,7 @@ impl Gen<'_, '_> {
 
     fn element(&mut self) {
         self.doc();
-        match self.ch.below(6) {
+        match self.ch.below(7) {
             0 => {
                 let d = self.unit_of_delta();
                 let on = self.delta(d, false);
@@ -633,8 +642,26 @@ impl Gen<'_, '_> {
                 let (k, c) = (self.spring_coef(d), self.damper_coef(d));
                 self.body.push(format!("spring {k}, damper {c} on {on};"));
             }
-            _ => self.force(),
+            5 => self.force(),
+            _ => self.potential(),
         }
+    }
+
+    /// A potential of second order in the coordinates, so q = 0 is an equilibrium:
+    /// a torsion-like `k·(1 − cos θ)`, a cross term `k·x·y`, or a gravity term
+    /// `−m·g·l·cos θ` (its constant is dropped).
+    fn potential(&mut self) {
+        let (q, d) = self.coords[self.ch.below(self.coords.len())].clone();
+        let (r, e) = self.coords[self.ch.below(self.coords.len())].clone();
+        let text = match (d, e, self.ch.below(3)) {
+            (Dim::Angle, _, 0) => format!("{}*(1 - cos({q}))", self.param(Kind::RotStiff)),
+            (Dim::Angle, _, 1) => format!("-{}*{}*cos({q})", self.param(Kind::Force), self.param(Kind::Length)),
+            (Dim::Length, Dim::Length, _) => format!("{}*{q}*{r}/2", self.spring_coef(Dim::Length)),
+            (Dim::Angle, Dim::Angle, _) => format!("{}*{q}*{r}", self.param(Kind::RotStiff)),
+            (Dim::Length, Dim::Angle, _) | (Dim::Angle, Dim::Length, _) => format!("{}*{q}*{r}", self.param(Kind::Force)),
+            _ => format!("{}*{q}^2", self.spring_coef(d)),
+        };
+        self.body.push(format!("potential {text};"));
     }
 
     /// One or two rigid bodies, each with 1–4 free motions (at least one translation, so

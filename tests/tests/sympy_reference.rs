@@ -91,6 +91,36 @@ fn hand_linearised_models_equal_sympy_mechanics() {
     }
 }
 
+/// Automatic linearisation against SymPy: the pendulums of `tests/sympy/nonlinear/` are
+/// written with sines, cosines and gravity potentials (no hand linearisation); the
+/// generator expands them about q = 0 and each must equal SymPy's `linearize` of the same
+/// system, the fixture of the same name.
+#[test]
+fn nonlinear_models_linearised_by_the_generator_equal_sympy() {
+    let mut models: Vec<_> = std::fs::read_dir(dir().join("nonlinear")).unwrap().filter_map(Result::ok).map(|e| e.path()).collect();
+    models.sort();
+    assert!(models.len() >= 10, "the nonlinear corpus is missing: {models:?}");
+    let failures: Vec<String> = models
+        .iter()
+        .filter_map(|m| {
+            let stem = m.file_stem().unwrap().to_string_lossy().into_owned();
+            let v = match read_fixture(&dir().join("fixtures").join(format!("{stem}.json"))) {
+                Ok(v) => v,
+                Err(e) => return Some(format!("{stem}: no SymPy fixture ({e})")),
+            };
+            let text = std::fs::read_to_string(m).map_err(|e| e.to_string());
+            text.and_then(|t| compare_text(&t, &v)).err()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Not vacuous: gravity with the wrong sign (upright written as hanging) is caught.
+    let v = read_fixture(&dir().join("fixtures/pendulum_on_cart_upright_1.json")).unwrap();
+    let text = std::fs::read_to_string(dir().join("nonlinear/pendulum_on_cart_upright_1.eom")).unwrap();
+    let wrong = text.replace("potential m1*g*(l0*cos(q1));", "potential -m1*g*(l0*cos(q1));");
+    assert_ne!(text, wrong);
+    assert!(compare_text(&wrong, &v).unwrap_err().contains("K[q1, q1]"));
+}
+
 /// The comparison is not vacuous: a one-token change to a model (a sign) is caught.
 #[test]
 fn a_wrong_sign_is_caught() {
