@@ -20,6 +20,7 @@ mod parse;
 pub mod poly;
 pub mod rational;
 mod structure;
+mod template;
 mod units;
 
 pub use derive::{Matrix, System};

@@ -284,7 +284,10 @@ fn parse_model(input: ParseStream, cx: &Cx, errors: &mut Vec<SyntaxError>) -> PR
         ));
     }
     let (_, body) = braces(input)?;
-    let items = parse_body(&body, cx, errors);
+    // Components are expanded on the tokens (template.rs) before the body is parsed.
+    let stream: TokenStream = body.parse()?;
+    let expanded = crate::template::expand(stream).map_err(|(span, m, l, h)| fail(span, m, l, h))?;
+    let items = run(expanded, |inner| Ok(parse_body(inner, cx, errors)))?;
     if !input.is_empty() {
         return Err(fail(
             input.span(),
@@ -1037,7 +1040,7 @@ mod tests {
         }
         assert_eq!(
             help,
-            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body` and `point`, each ending with `;`"
+            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body`, `point` and `potential`, each ending with `;`"
         );
     }
 }

@@ -1,0 +1,203 @@
+//! Components: a part written once and instantiated with predictable names.
+//!
+//! ```text
+//! component truck(s) {
+//!     body bolster$s: mass m_b, inertia (0, 0, J_b$s), free (y = y_b$s, yaw = psi_b$s);
+//!     spring K_l$s between bolster$s and ground along y;
+//! }
+//! use truck(f);   // y_bf, psi_bf, K_lf …
+//! use truck(a);
+//! ```
+//!
+//! Expansion is textual, on the tokens of the model body, before parsing: `name$p` becomes
+//! the name with the argument of parameter `p` appended, and `$p` alone the argument; a
+//! `use` is replaced by the component's body so substituted. The substituted tokens keep
+//! the spans of the component's text, so an error inside an instance points at the line
+//! of the component that produced it. Components may use other components, to a bounded
+//! depth (a cycle is an error, not a hang).
+
+use proc_macro2::{Delimiter, Group, Ident, Span, TokenStream, TokenTree};
+use std::collections::HashMap;
+
+/// Deepest nesting of `use` inside components.
+const MAX_DEPTH: usize = 8;
+
+/// An error of the expansion: where, message, label, help.
+pub(crate) type TemplateError = (Span, String, String, String);
+
+struct Component {
+    params: Vec<String>,
+    body: TokenStream,
+}
+
+/// Expands the components of a model body; a body without them comes back unchanged.
+pub(crate) fn expand(body: TokenStream) -> Result<TokenStream, TemplateError> {
+    let tokens: Vec<TokenTree> = body.into_iter().collect();
+    let has = |w: &str| tokens.iter().any(|t| matches!(t, TokenTree::Ident(i) if i == w));
+    if !has("component") && !has("use") {
+        return Ok(tokens.into_iter().collect());
+    }
+    let (rest, components) = collect(tokens)?;
+    instantiate(rest, &components, 0)
+}
+
+/// Takes the `component NAME(PARAMS) { … }` definitions out of the token list.
+fn collect(tokens: Vec<TokenTree>) -> Result<(Vec<TokenTree>, HashMap<String, Component>), TemplateError> {
+    let mut out = Vec::new();
+    let mut components = HashMap::new();
+    let mut i = 0;
+    while i < tokens.len() {
+        if matches!(&tokens[i], TokenTree::Ident(w) if w == "component") {
+            let kw = tokens[i].span();
+            let help = "write `component NAME(p, q) { … }` and instantiate it with `use NAME(x, y);`";
+            let name = match tokens.get(i + 1) {
+                Some(TokenTree::Ident(n)) => n.to_string(),
+                _ => return Err((kw, "expected a component name".into(), "after `component`".into(), help.into())),
+            };
+            let params = match tokens.get(i + 2) {
+                Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Parenthesis => names(g.stream())?,
+                _ => return Err((kw, format!("component `{name}` needs its parameters in `( … )`"), "expected `(`".into(), help.into())),
+            };
+            let body = match tokens.get(i + 3) {
+                Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => g.stream(),
+                _ => return Err((kw, format!("component `{name}` needs a body in `{{ … }}`"), "expected `{`".into(), help.into())),
+            };
+            if components.insert(name.clone(), Component { params, body }).is_some() {
+                return Err((kw, format!("component `{name}` is defined twice"), "second definition".into(), "rename one".into()));
+            }
+            i += 4;
+            continue;
+        }
+        out.push(tokens[i].clone());
+        i += 1;
+    }
+    Ok((out, components))
+}
+
+/// `a, b, c` as names.
+fn names(stream: TokenStream) -> Result<Vec<String>, TemplateError> {
+    let mut out = Vec::new();
+    for t in stream {
+        match t {
+            TokenTree::Ident(i) => out.push(i.to_string()),
+            TokenTree::Punct(p) if p.as_char() == ',' => {}
+            other => {
+                return Err((other.span(), format!("`{other}` is not a parameter name"), "expected a name".into(), "parameters are names: `(side, n)`".into()));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `a, 12, b` as argument tokens.
+fn arguments(stream: TokenStream) -> Vec<TokenTree> {
+    stream.into_iter().filter(|t| !matches!(t, TokenTree::Punct(p) if p.as_char() == ',')).collect()
+}
+
+/// Replaces every `use NAME(ARGS);` in `tokens` by the component's substituted body.
+fn instantiate(tokens: Vec<TokenTree>, components: &HashMap<String, Component>, depth: usize) -> Result<TokenStream, TemplateError> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < tokens.len() {
+        if matches!(&tokens[i], TokenTree::Ident(w) if w == "use") {
+            let kw = tokens[i].span();
+            let help = "write `use NAME(arguments);` for a component defined with `component NAME(…) { … }`";
+            let (name, span) = match tokens.get(i + 1) {
+                Some(TokenTree::Ident(n)) => (n.to_string(), n.span()),
+                _ => return Err((kw, "expected a component name after `use`".into(), "here".into(), help.into())),
+            };
+            let Some(c) = components.get(&name) else {
+                let mut known: Vec<&String> = components.keys().collect();
+                known.sort();
+                let known: Vec<String> = known.iter().map(|k| format!("`{k}`")).collect();
+                let help = if known.is_empty() { help.to_string() } else { format!("the components are {}", known.join(", ")) };
+                return Err((span, format!("unknown component `{name}`"), "not defined".into(), help));
+            };
+            let args = match tokens.get(i + 2) {
+                Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Parenthesis => arguments(g.stream()),
+                _ => return Err((span, format!("`use {name}` needs its arguments in `( … )`"), "expected `(`".into(), help.into())),
+            };
+            if !matches!(tokens.get(i + 3), Some(TokenTree::Punct(p)) if p.as_char() == ';') {
+                return Err((span, "expected `;` after `use …( … )`".into(), "here".into(), help.into()));
+            }
+            if args.len() != c.params.len() {
+                return Err((
+                    span,
+                    format!("component `{name}` takes {} argument(s), {} given", c.params.len(), args.len()),
+                    "wrong number of arguments".into(),
+                    format!("its parameters are ({})", c.params.join(", ")),
+                ));
+            }
+            if depth >= MAX_DEPTH {
+                return Err((span, format!("components nested more than {MAX_DEPTH} deep (a cycle?)"), "here".into(), "a component must not use itself".into()));
+            }
+            let map: HashMap<&str, &TokenTree> = c.params.iter().map(String::as_str).zip(args.iter()).collect();
+            let body = substitute(c.body.clone(), &map)?;
+            out.extend(instantiate(body.into_iter().collect(), components, depth + 1)?);
+            i += 4;
+            continue;
+        }
+        out.push(tokens[i].clone());
+        i += 1;
+    }
+    Ok(out.into_iter().collect())
+}
+
+/// `name$p` → name + argument, `$p` → the argument, inside groups too.
+fn substitute(stream: TokenStream, map: &HashMap<&str, &TokenTree>) -> Result<TokenStream, TemplateError> {
+    let tokens: Vec<TokenTree> = stream.into_iter().collect();
+    let mut out: Vec<TokenTree> = Vec::new();
+    let mut i = 0;
+    while i < tokens.len() {
+        match &tokens[i] {
+            TokenTree::Punct(p) if p.as_char() == '$' => {
+                let Some(TokenTree::Ident(param)) = tokens.get(i + 1) else {
+                    return Err((p.span(), "`$` must be followed by a component parameter".into(), "here".into(), "write `name$param`".into()));
+                };
+                let Some(arg) = map.get(param.to_string().as_str()) else {
+                    return Err((param.span(), format!("`{param}` is not a parameter of this component"), "unknown parameter".into(), "splice a parameter of the component: `name$param`".into()));
+                };
+                let arg_text = arg.to_string();
+                if arg_text.is_empty() || !arg_text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                    return Err((
+                        arg.span(),
+                        format!("`{arg_text}` cannot be spliced into a name"),
+                        "not a name or a whole number".into(),
+                        "arguments are names or whole numbers: `use truck(f);`, `use wheelset(1);`".into(),
+                    ));
+                }
+                // Glued to a preceding name (no space between): a suffix.
+                let glued = matches!(out.last(), Some(TokenTree::Ident(prev)) if adjacent(prev.span(), p.span()));
+                if glued && let Some(TokenTree::Ident(prev)) = out.pop() {
+                    if prev.to_string().starts_with("r#") {
+                        return Err((prev.span(), "raw identifiers are not allowed".into(), "raw identifier".into(), "rename it".into()));
+                    }
+                    let text = format!("{prev}{arg_text}");
+                    out.push(TokenTree::Ident(Ident::new(&text, prev.span())));
+                } else {
+                    let mut t = (*arg).clone();
+                    t.set_span(param.span());
+                    out.push(t);
+                }
+                i += 2;
+            }
+            TokenTree::Group(g) => {
+                let mut ng = Group::new(g.delimiter(), substitute(g.stream(), map)?);
+                ng.set_span(g.span());
+                out.push(TokenTree::Group(ng));
+                i += 1;
+            }
+            t => {
+                out.push(t.clone());
+                i += 1;
+            }
+        }
+    }
+    Ok(out.into_iter().collect())
+}
+
+/// Does `b` start where `a` ends (no space between)?
+fn adjacent(a: Span, b: Span) -> bool {
+    let (e, s) = (a.end(), b.start());
+    e.line == s.line && e.column == s.column
+}
