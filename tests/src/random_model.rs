@@ -6,7 +6,7 @@
 //! the language has appears: 1–12 coordinates in m or rad, masses (also compensated
 //! pairs), springs, dampers, spring–damper pairs, forces from inputs and force laws with
 //! `der()`, base-excitation inputs in Δ, sines of angles and second-order potentials
-//! (linearised by the generator), rigid bodies with points and links between
+//! (linearised by the generator), components used several times, rigid bodies with points and links between
 //! points, `ground` and inputs along axes, negative, rational, decimal and exponent
 //! literals, parameter products and powers, monomial divisions, `let`s of coefficients
 //! and of combinations, `require`s, doc comments that try to escape into code, and
@@ -265,6 +265,9 @@ pub fn random_model(ch: &mut Choices<'_>) -> String {
     }
     if g.ch.chance(35) {
         g.bodies();
+    }
+    if g.ch.chance(25) {
+        g.component();
     }
     g.render(&model_name)
 }
@@ -715,6 +718,24 @@ impl Gen<'_, '_> {
             };
             let (a, other) = if self.ch.chance(30) && other != "ground" { (other, a) } else { (a, other) };
             self.body.push(format!("{coefs} between {a} and {other} along {axis};"));
+        }
+    }
+
+    /// A component of one mass on a spring to an existing coordinate, its names spliced
+    /// with the instance's argument, used one to three times.
+    fn component(&mut self) {
+        self.serial += 1;
+        let n = self.serial;
+        let (q, d) = self.coords[self.ch.below(self.coords.len())].clone();
+        let to = self.term(Dim::Length, &q, d);
+        let k = self.spring_coef(Dim::Length);
+        let c = self.damper_coef(Dim::Length);
+        self.body.push(format!(
+            "component part{n}(s) {{ param mp{n}$s: kg; coord qp{n}$s: m; mass mp{n}$s on qp{n}$s; spring {k}, damper {c} on qp{n}$s - {to}; }}"
+        ));
+        for i in 0..1 + self.ch.below(3) {
+            let arg = *self.ch.pick(&["a", "b", "_f"]);
+            self.body.push(format!("use part{n}({arg}{i});"));
         }
     }
 
