@@ -82,7 +82,12 @@ fn names(stream: TokenStream) -> Result<Vec<String>, TemplateError> {
             TokenTree::Ident(i) => out.push(i.to_string()),
             TokenTree::Punct(p) if p.as_char() == ',' => {}
             other => {
-                return Err((other.span(), format!("`{other}` is not a parameter name"), "expected a name".into(), "parameters are names: `(side, n)`".into()));
+                return Err((
+                    other.span(),
+                    format!("`{other}` is not a parameter name"),
+                    "expected a name".into(),
+                    "parameters are names: `(side, n)`".into(),
+                ));
             }
         }
     }
@@ -129,7 +134,12 @@ fn instantiate(tokens: Vec<TokenTree>, components: &HashMap<String, Component>, 
                 ));
             }
             if depth >= MAX_DEPTH {
-                return Err((span, format!("components nested more than {MAX_DEPTH} deep (a cycle?)"), "here".into(), "a component must not use itself".into()));
+                return Err((
+                    span,
+                    format!("components nested more than {MAX_DEPTH} deep (a cycle?)"),
+                    "here".into(),
+                    "a component must not use itself".into(),
+                ));
             }
             let map: HashMap<&str, &TokenTree> = c.params.iter().map(String::as_str).zip(args.iter()).collect();
             let body = substitute(c.body.clone(), &map)?;
@@ -152,10 +162,20 @@ fn substitute(stream: TokenStream, map: &HashMap<&str, &TokenTree>) -> Result<To
         match &tokens[i] {
             TokenTree::Punct(p) if p.as_char() == '$' => {
                 let Some(TokenTree::Ident(param)) = tokens.get(i + 1) else {
-                    return Err((p.span(), "`$` must be followed by a component parameter".into(), "here".into(), "write `name$param`".into()));
+                    return Err((
+                        p.span(),
+                        "`$` must be followed by a component parameter".into(),
+                        "here".into(),
+                        "write `name$param`".into(),
+                    ));
                 };
                 let Some(arg) = map.get(param.to_string().as_str()) else {
-                    return Err((param.span(), format!("`{param}` is not a parameter of this component"), "unknown parameter".into(), "splice a parameter of the component: `name$param`".into()));
+                    return Err((
+                        param.span(),
+                        format!("`{param}` is not a parameter of this component"),
+                        "unknown parameter".into(),
+                        "splice a parameter of the component: `name$param`".into(),
+                    ));
                 };
                 let arg_text = arg.to_string();
                 if arg_text.is_empty() || !arg_text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {

@@ -99,7 +99,7 @@ fn hand_linearised_models_equal_sympy_mechanics() {
 fn nonlinear_models_linearised_by_the_generator_equal_sympy() {
     let mut models: Vec<_> = std::fs::read_dir(dir().join("nonlinear")).unwrap().filter_map(Result::ok).map(|e| e.path()).collect();
     models.sort();
-    assert!(models.len() >= 10, "the nonlinear corpus is missing: {models:?}");
+    assert!(models.len() >= 12, "the nonlinear corpus is missing: {models:?}");
     let failures: Vec<String> = models
         .iter()
         .filter_map(|m| {
