@@ -22,6 +22,10 @@ use std::collections::HashMap;
 /// Deepest nesting of `use` inside components.
 const MAX_DEPTH: usize = 8;
 
+/// Most tokens the expansion may produce: a component that uses another one a hundred
+/// times, eight deep, would otherwise expand without bound.
+const MAX_TOKENS: usize = 1 << 21;
+
 /// An error of the expansion: where, message, label, help.
 pub(crate) type TemplateError = (Span, String, String, String);
 
@@ -38,7 +42,13 @@ pub(crate) fn expand(body: TokenStream) -> Result<TokenStream, TemplateError> {
         return Ok(tokens.into_iter().collect());
     }
     let (rest, components) = collect(tokens)?;
-    instantiate(rest, &components, 0)
+    let mut budget = MAX_TOKENS;
+    instantiate(rest, &components, 0, &mut budget)
+}
+
+/// Token trees in a stream, groups counted with their contents.
+fn size(stream: &TokenStream) -> usize {
+    stream.clone().into_iter().map(|t| if let TokenTree::Group(g) = &t { 1 + size(&g.stream()) } else { 1 }).sum()
 }
 
 /// Takes the `component NAME(PARAMS) { … }` definitions out of the token list.
@@ -100,7 +110,12 @@ fn arguments(stream: TokenStream) -> Vec<TokenTree> {
 }
 
 /// Replaces every `use NAME(ARGS);` in `tokens` by the component's substituted body.
-fn instantiate(tokens: Vec<TokenTree>, components: &HashMap<String, Component>, depth: usize) -> Result<TokenStream, TemplateError> {
+fn instantiate(
+    tokens: Vec<TokenTree>,
+    components: &HashMap<String, Component>,
+    depth: usize,
+    budget: &mut usize,
+) -> Result<TokenStream, TemplateError> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < tokens.len() {
@@ -142,8 +157,18 @@ fn instantiate(tokens: Vec<TokenTree>, components: &HashMap<String, Component>, 
                 ));
             }
             let map: HashMap<&str, &TokenTree> = c.params.iter().map(String::as_str).zip(args.iter()).collect();
+            let n = size(&c.body);
+            if n > *budget {
+                return Err((
+                    span,
+                    format!("the components expand to more than {MAX_TOKENS} tokens"),
+                    "here".into(),
+                    "use fewer or smaller instances".into(),
+                ));
+            }
+            *budget -= n;
             let body = substitute(c.body.clone(), &map)?;
-            out.extend(instantiate(body.into_iter().collect(), components, depth + 1)?);
+            out.extend(instantiate(body.into_iter().collect(), components, depth + 1, budget)?);
             i += 4;
             continue;
         }

@@ -98,6 +98,18 @@ fn misused_components_are_located_errors() {
     // A component that uses itself stops at a bounded depth instead of recursing forever.
     let e = error("model m {\n    component p(s) {\n        use p(s);\n    }\n    use p(1);\n}\n");
     assert!(e.contains("nested more than"), "{e}");
+    // Exponential expansion (each level uses the next ten times, seven deep: 10⁷ instances)
+    // is refused promptly instead of exhausting memory.
+    let mut src = String::from("model m {\n    param m1: kg;\n");
+    for level in 0..7 {
+        let uses: String = (0..10).map(|i| format!("use c{}({i});", level + 1)).collect();
+        src.push_str(&format!("    component c{level}(s) {{ {uses} }}\n"));
+    }
+    src.push_str("    component c7(s) { coord x$s: m; mass m1 on x$s; }\n    use c0(1);\n}\n");
+    let start = std::time::Instant::now();
+    let e = error(&src);
+    assert!(e.contains("expand to more than"), "{e}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(20), "took {:?}", start.elapsed());
     // Two instances with the same argument declare the same names twice.
     let e = case("    use part(1);\n    use part(1);\n");
     assert!(e.contains("declared twice"), "{e}");
