@@ -124,6 +124,16 @@ impl Lowering {
                     self.bodies.insert(name.text.clone(), BodyInfo { free: slots, span: name.span });
                 }
                 ItemKind::Point { name, body, at } => {
+                    if let Some(input) = self.inputs.get(&name.text) {
+                        // A link's end could mean either: refused.
+                        self.diags.push(
+                            Diagnostic::error(name.span, format!("point `{}` has the name of an input", name.text))
+                                .with_label("ambiguous as a link's end")
+                                .with_secondary(*input, "the input")
+                                .with_help("rename the point, e.g. `p_…`"),
+                        );
+                        continue;
+                    }
                     if let Some(first) = self.points.get(&name.text) {
                         let first = self.bodies.get(&first.body).map_or(name.span, |b| b.span);
                         self.twice(name, first, "point");

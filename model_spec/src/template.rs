@@ -104,9 +104,19 @@ fn names(stream: TokenStream) -> Result<Vec<String>, TemplateError> {
     Ok(out)
 }
 
-/// `a, 12, b` as argument tokens.
-fn arguments(stream: TokenStream) -> Vec<TokenTree> {
-    stream.into_iter().filter(|t| !matches!(t, TokenTree::Punct(p) if p.as_char() == ',')).collect()
+/// `a, 12, -l/2` as arguments, each the tokens between commas.
+fn arguments(stream: TokenStream) -> Vec<Vec<TokenTree>> {
+    let mut out = vec![Vec::new()];
+    for t in stream {
+        match &t {
+            TokenTree::Punct(p) if p.as_char() == ',' => out.push(Vec::new()),
+            _ => out.last_mut().map_or((), |a| a.push(t.clone())),
+        }
+    }
+    if out.len() == 1 && out[0].is_empty() {
+        out.clear();
+    }
+    out
 }
 
 /// Replaces every `use NAME(ARGS);` in `tokens` by the component's substituted body.
@@ -156,7 +166,7 @@ fn instantiate(
                     "a component must not use itself".into(),
                 ));
             }
-            let map: HashMap<&str, &TokenTree> = c.params.iter().map(String::as_str).zip(args.iter()).collect();
+            let map: HashMap<&str, &[TokenTree]> = c.params.iter().map(String::as_str).zip(args.iter().map(Vec::as_slice)).collect();
             let n = size(&c.body);
             if n > *budget {
                 return Err((
@@ -179,7 +189,7 @@ fn instantiate(
 }
 
 /// `name$p` → name + argument, `$p` → the argument, inside groups too.
-fn substitute(stream: TokenStream, map: &HashMap<&str, &TokenTree>) -> Result<TokenStream, TemplateError> {
+fn substitute(stream: TokenStream, map: &HashMap<&str, &[TokenTree]>) -> Result<TokenStream, TemplateError> {
     let tokens: Vec<TokenTree> = stream.into_iter().collect();
     let mut out: Vec<TokenTree> = Vec::new();
     let mut i = 0;
@@ -202,27 +212,35 @@ fn substitute(stream: TokenStream, map: &HashMap<&str, &TokenTree>) -> Result<To
                         "splice a parameter of the component: `name$param`".into(),
                     ));
                 };
-                let arg_text = arg.to_string();
-                if arg_text.is_empty() || !arg_text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                    return Err((
-                        arg.span(),
-                        format!("`{arg_text}` cannot be spliced into a name"),
-                        "not a name or a whole number".into(),
-                        "arguments are names or whole numbers: `use truck(f);`, `use wheelset(1);`".into(),
-                    ));
-                }
-                // Glued to a preceding name (no space between): a suffix.
+                // Glued to a preceding name (no space between): a suffix, one token.
                 let glued = matches!(out.last(), Some(TokenTree::Ident(prev)) if adjacent(prev.span(), p.span()));
                 if glued && let Some(TokenTree::Ident(prev)) = out.pop() {
+                    let arg_text = match arg {
+                        [one] => one.to_string(),
+                        _ => String::new(),
+                    };
+                    if arg_text.is_empty() || !arg_text.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                        return Err((
+                            param.span(),
+                            format!("the argument of `{param}` cannot be spliced into a name"),
+                            "not a name or a whole number".into(),
+                            "arguments spliced into names are names or whole numbers: `use truck(f);`, `use wheelset(1);`".into(),
+                        ));
+                    }
                     if prev.to_string().starts_with("r#") {
                         return Err((prev.span(), "raw identifiers are not allowed".into(), "raw identifier".into(), "rename it".into()));
                     }
                     let text = format!("{prev}{arg_text}");
                     out.push(TokenTree::Ident(Ident::new(&text, prev.span())));
-                } else {
-                    let mut t = (*arg).clone();
+                } else if let [one] = arg {
+                    let mut t = one.clone();
                     t.set_span(param.span());
                     out.push(t);
+                } else {
+                    // An expression argument stands in parentheses: `($x, 0, 0)` with x = -l/2.
+                    let mut g = Group::new(Delimiter::Parenthesis, arg.iter().cloned().collect());
+                    g.set_span(param.span());
+                    out.push(TokenTree::Group(g));
                 }
                 i += 2;
             }

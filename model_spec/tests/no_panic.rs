@@ -10,6 +10,7 @@ const MODELS: &[&str] = &[
     include_str!("../models/freight_car_13dof_creep.eom"),
     include_str!("../models/wheelset_creep.eom"),
     include_str!("../models/rigid_truck_creep.eom"),
+    include_str!("models/language_tour.eom"),
 ];
 
 const TOKENS: &[&str] = &[
@@ -26,6 +27,18 @@ const TOKENS: &[&str] = &[
     "on",
     "require",
     "der",
+    "body",
+    "point",
+    "between",
+    "ground",
+    "free",
+    "inertia",
+    "potential",
+    "sin",
+    "cos",
+    "component",
+    "use",
+    "$",
     "m",
     "kg",
     "N",

@@ -87,3 +87,13 @@ fn chains_of_hundreds_of_coordinates() {
         differential::check(&c, n as u64).unwrap_or_else(|e| panic!("chain of {n}: {e}"));
     }
 }
+
+/// The language tour (every construct in one model: bodies, points, links, components,
+/// sines and potentials) through the same checks.
+#[test]
+fn the_language_tour_passes_every_check() {
+    let text = include_str!("../../model_spec/tests/models/language_tour.eom");
+    for seed in 0..4 {
+        check_text(text, seed).unwrap_or_else(|e| panic!("{e}"));
+    }
+}
