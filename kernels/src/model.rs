@@ -45,6 +45,8 @@ pub trait Model {
     fn assemble_derivative(p: &Self::Params, param: usize, out: &mut Self::Matrices) -> bool;
     /// The same, only the non-zero pattern, in the order of [`Model::PATTERNS`].
     fn assemble_derivative_values(p: &Self::Params, param: usize, out: &mut Self::Values) -> bool;
+    /// The steady load Q0 (N values; the static deflection solves K q = Q0) into `out`.
+    fn assemble_load(p: &Self::Params, out: &mut [f64]);
     /// The non-zero values of M, C, K, B0, B1, in the order of [`Model::PATTERNS`].
     fn values(v: &Self::Values) -> [&[f64]; 5];
     /// Parameters from values in `PARAMS` order.
@@ -114,6 +116,13 @@ macro_rules! impl_model {
             }
             fn assemble_derivative_values(p: &Self::Params, param: usize, out: &mut Self::Values) -> bool {
                 $($m)+::assemble_derivative_values(p, param, out)
+            }
+            fn assemble_load(p: &Self::Params, out: &mut [f64]) {
+                let mut q0 = [0.0; $($m)+::N];
+                $($m)+::assemble_load(p, &mut q0);
+                for (o, v) in out.iter_mut().zip(q0) {
+                    *o = v;
+                }
             }
             fn values(v: &Self::Values) -> [&[f64]; 5] {
                 [&v.m, &v.c, &v.k, &v.b0, &v.b1]

@@ -120,6 +120,16 @@ pub enum ItemKind {
         /// V, in J.
         value: Expr,
     },
+    /// `load V;` or `load F along D;`: a steady load — the potential energy of a constant
+    /// force field (gravity; its first-order part is the load, its second-order part a
+    /// stiffness) or a constant force F along D. The linear model is about q = 0; the load
+    /// gives the static deflection, K q = Q0.
+    Load {
+        /// V (in J), or the force F.
+        value: Expr,
+        /// D, for a force.
+        along: Option<Expr>,
+    },
     /// `body NAME: mass M, inertia (Jx, Jy, Jz), free (y = c1, yaw = c2);`: a rigid body
     /// whose free rigid-body motions are new coordinates (the others fixed), with its
     /// mass on each free translation and its principal inertia about each free rotation.

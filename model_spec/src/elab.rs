@@ -186,6 +186,9 @@ pub struct Model {
     pub requires: Vec<Require>,
     /// Statements whose expressions were expanded about q = 0, and what they became.
     pub linearised: Vec<Linearisation>,
+    /// The steady generalized load Q0 per coordinate (zero without `load` statements):
+    /// the static deflection solves K q = Q0.
+    pub load: Vec<Poly>,
     /// The source it came from.
     pub source: SourceFile,
 }
@@ -233,6 +236,7 @@ impl Model {
             inputs: Vec::new(),
             diags: Vec::new(),
             linearised: Vec::new(),
+            load: Vec::new(),
         };
         match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
             Ok(p) => Ok(p),
@@ -321,6 +325,8 @@ struct Elaborator {
     inputs: Vec<Symbol>,
     diags: Vec<Diagnostic>,
     linearised: Vec<Linearisation>,
+    /// The steady generalized load Q0, per coordinate (empty until a `load`).
+    load: Vec<Poly>,
 }
 
 type Res<T> = Result<T, ()>;
@@ -346,6 +352,7 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         inputs: Vec::new(),
         diags: Vec::new(),
         linearised: Vec::new(),
+        load: Vec::new(),
     };
     el.declare(ast, file);
     let body = el.evaluate(ast, file);
@@ -443,9 +450,17 @@ impl Elaborator {
                     }
                 }
                 ItemKind::Potential { value } => {
-                    if let Ok(es) = self.potential(value, item.span) {
+                    if let Ok(es) = self.potential(value, item.span, false) {
                         body.elements.extend(es);
                     }
+                }
+                ItemKind::Load { value, along: None } => {
+                    if let Ok(es) = self.potential(value, item.span, true) {
+                        body.elements.extend(es);
+                    }
+                }
+                ItemKind::Load { value, along: Some(along) } => {
+                    let _ = self.steady_force(value, along, item.span);
                 }
                 ItemKind::Require { lhs, rhs } => {
                     if let Ok(r) = self.require(lhs, rhs, item.span, file) {
@@ -486,6 +501,7 @@ impl Elaborator {
         if self.diags.iter().any(Diagnostic::is_error) {
             return Err(self.diags);
         }
+        self.load.resize(self.coords.len(), Poly::zero());
         let model = Model {
             name: ast.name.text.clone(),
             doc: ast.doc.clone(),
@@ -495,6 +511,7 @@ impl Elaborator {
             elements: body.elements,
             requires: body.requires,
             linearised: self.linearised,
+            load: self.load,
             source: file.clone(),
         };
         Ok((model, self.diags))
@@ -1044,6 +1061,38 @@ impl Elaborator {
         self.linearised.push(Linearisation { span, result: format!("{what} ≈ {text}") });
     }
 
+    /// `load F along D;`: a constant force F (parameters only) along D adds L·F to Q0.
+    fn steady_force(&mut self, magnitude: &ast::Expr, along: &ast::Expr, span: Span) -> Res<()> {
+        let (f, d) = (self.eval(magnitude), self.eval(along));
+        let (f, d) = (f?, d?);
+        let force = self.param_only(&f, magnitude.span, "a steady load");
+        let delta = self.delta(&d, along.span, ElementKind::FORCE_RULES);
+        let (force, delta) = (force?, delta?);
+        if f.dim.checked_mul(d.dim) != Some(Dim::JOULE) {
+            let need = Dim::JOULE.checked_div(d.dim).map_or("?".to_string(), |n| n.to_string());
+            self.diags.push(
+                Diagnostic::error(magnitude.span, format!("unit mismatch in load: its work F·Δ would not be in {}", Dim::JOULE))
+                    .with_label(format!("the load has unit {}", f.dim))
+                    .with_secondary(along.span, format!("Δ has unit {}", d.dim))
+                    .with_help(format!("along this Δ the load needs unit {need}")),
+            );
+            return Err(());
+        }
+        for (i, c) in &delta.coords {
+            let q = self.algebra(c.mul(&force), span)?;
+            self.add_load(*i, &q, span)?;
+        }
+        Ok(())
+    }
+
+    fn add_load(&mut self, i: usize, q: &Poly, span: Span) -> Res<()> {
+        if self.load.len() < self.coords.len() {
+            self.load.resize(self.coords.len(), Poly::zero());
+        }
+        let r = self.load[i].add_assign(q);
+        self.algebra_unit(r, span)
+    }
+
     /// `c1·q1 + c2·q2 …` of a value's first-order part, for notes.
     fn show_linear(&self, v: &Val) -> String {
         let parts: Vec<String> = v.terms.iter().map(|(k, c)| format!("({})·{}", self.show(c), self.var_name(*k))).collect();
@@ -1063,7 +1112,7 @@ impl Elaborator {
     /// first-order term in a coordinate means the origin is not an equilibrium (an error);
     /// the quadratic part becomes one conservative force per coordinate,
     /// Q_i = −∂V₂/∂q_i (so K += ∂²V/∂q∂q, B0 −= ∂²V/∂q∂u).
-    fn potential(&mut self, value: &ast::Expr, span: Span) -> Res<Vec<Element>> {
+    fn potential(&mut self, value: &ast::Expr, span: Span, load: bool) -> Res<Vec<Element>> {
         let v = self.eval(value)?;
         if v.dim != Dim::JOULE {
             self.diags.push(
@@ -1088,11 +1137,18 @@ impl Elaborator {
             .filter(|(k, _)| matches!(k, Var::Coord(_)))
             .map(|(k, c)| format!("∂V/∂{} = {}", self.var_name(*k), self.show(c)))
             .collect();
-        if !gradient.is_empty() {
+        if load {
+            // The first-order part of a load's potential is the steady load: Q0 = −∇V.
+            for (k, c) in v.terms.iter().filter(|(k, _)| matches!(k, Var::Coord(_))) {
+                let Var::Coord(i) = k else { continue };
+                let q = self.algebra(c.neg(), span)?;
+                self.add_load(*i, &q, span)?;
+            }
+        } else if !gradient.is_empty() {
             self.diags.push(
                 Diagnostic::error(value.span, format!("q = 0 is not an equilibrium of this potential: {}", gradient.join(", ")))
                     .with_label("has a first-order part")
-                    .with_help("expand about the equilibrium: measure the coordinates from it (e.g. the angle of a pendulum from the vertical), or remove the constant load"),
+                    .with_help("expand about the equilibrium: measure the coordinates from it (e.g. the angle of a pendulum from the vertical), or declare a steady load with `load V;`, whose static deflection K q = Q0 the kernel's `assemble_load` gives"),
             );
             return Err(());
         }
@@ -1120,7 +1176,7 @@ impl Elaborator {
                 }
             }
         }
-        if per.is_empty() {
+        if per.is_empty() && !load {
             self.diags.push(
                 Diagnostic::warning(span, "this potential has no second-order part in the coordinates")
                     .with_label("contributes nothing to the linear equations")
@@ -1273,6 +1329,9 @@ impl Elaborator {
                     used_u[*j] = true;
                 }
             }
+        }
+        for q in &self.load {
+            mark(q);
         }
         for r in requires {
             mark(&r.lhs);

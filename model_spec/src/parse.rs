@@ -35,6 +35,8 @@ pub const DSL_KEYWORDS: &[&str] = &[
     "potential",
     "sin",
     "cos",
+    "component",
+    "load",
 ];
 
 /// Rust's keywords (strict and reserved): names become Rust identifiers in the kernel.
@@ -66,6 +68,7 @@ const STATEMENTS: &[Statement] = &[
     Statement { keyword: "body", parse: |input, cx, _| parse_rigid_body(input, cx) },
     Statement { keyword: "point", parse: |input, cx, _| parse_point(input, cx) },
     Statement { keyword: "potential", parse: |input, cx, _| Ok(ItemKind::Potential { value: parse_expr(input, cx)? }) },
+    Statement { keyword: "load", parse: |input, cx, _| parse_load(input, cx) },
 ];
 
 fn is_statement_keyword(word: &str) -> bool {
@@ -642,6 +645,18 @@ fn parse_free(input: ParseStream, cx: &Cx) -> PResult<Vec<(Dof, Span, Name)>> {
     Ok(out)
 }
 
+/// `load V;` or `load F along D;`
+fn parse_load(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let value = parse_expr(input, cx)?;
+    let along = if peek_word(input, "along") {
+        Ident::parse_any(input)?;
+        Some(parse_expr(input, cx)?)
+    } else {
+        None
+    };
+    Ok(ItemKind::Load { value, along })
+}
+
 const POINT_HELP: &str = "write `point NAME on BODY at (x, y, z);`, the offset from the body's reference point";
 
 /// `point NAME on BODY at (x, y, z)`
@@ -1040,7 +1055,7 @@ mod tests {
         }
         assert_eq!(
             help,
-            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body`, `point` and `potential`, each ending with `;`"
+            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body`, `point`, `potential` and `load`, each ending with `;`"
         );
     }
 }

@@ -71,6 +71,8 @@ case!(link_to_unknown_end, &with_body("    spring k between p1 and rail along z;
 case!(link_that_never_deflects, &with_body("    spring k between p1 and ground along y;\n"));
 case!(body_without_free_motions, "model m {\n    param m1: kg;\n    body b: mass m1;\n}\n");
 case!(point_named_like_an_input, &with_body("    point u on bar at (0, 0, 0);\n    spring k between u and ground along z;\n"));
+case!(load_unit_mismatch, &with_head("    load k along x;\n"));
+case!(load_that_depends_on_a_coordinate, &with_head("    load k*x along x;\n"));
 case!(axis_word_unknown, &with_body("    spring k between p1 and ground along up;\n"));
 case!(potential_off_equilibrium, &with_head("    param g: m/s^2;\n    potential m1*g*x;\n"));
 case!(potential_not_an_energy, &with_head("    potential k*x;\n"));

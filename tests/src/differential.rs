@@ -65,6 +65,7 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
         }
         kernel_equals_symbolic(c, &a, &p)?;
         derivatives_are_exact(c, &g.kernel, &p)?;
+        load_is_exact(c, &g.kernel, &p)?;
         let s = State { q: [v.state(n), v.state(n), v.state(n)], u: [v.state(nu), v.state(nu)] };
         listing_check::check(c, &g.listing, &p, &s).map_err(|e| format!("listing: {e}"))?;
         lagrange(c, &a, &p, &s, &v.state(n))?;
@@ -155,6 +156,19 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
                     }
                 }
             }
+        }
+    }
+    Ok(())
+}
+
+/// The emitted `assemble_load`, interpreted, equals the symbolic steady load.
+fn load_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
+    let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
+    let got = interp::load(kernel, &lookup)?;
+    for (i, q) in c.model.load.iter().enumerate() {
+        let (want, scale) = (q.eval(p), q.eval_abs(p));
+        if (got[i] - want).abs() > 1e-12 * scale {
+            return Err(format!("kernel load[{}] = {}, symbolic {want}", c.model.coords[i].name, got[i]));
         }
     }
     Ok(())

@@ -210,6 +210,45 @@ fn derivatives_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<V
     Ok(all)
 }
 
+/// Runs `assemble_load(p, out)` of the kernel text: `*out = [0.0; N];`, lets, and
+/// writes `out[coord::x] = …;`, each coordinate at most once; anything else is an error.
+pub fn load(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<Vec<f64>, String> {
+    std::thread::scope(|s| s.spawn(|| load_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+}
+
+fn load_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<f64>, String> {
+    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let n = string_array(&file, "COORDS")?.len();
+    let idx = Indices::of(&file)?;
+    let f = function(&file, "assemble_load")?;
+    let Some((first, rest)) = f.block.stmts.split_first() else { return Err("an empty assemble_load".into()) };
+    if quote(first) != "* out = [0.0 ; N] ;" {
+        return Err(format!("assemble_load does not start with the zero fill: {}", quote(first)));
+    }
+    let mut out = vec![0.0; n];
+    let mut written = vec![false; n];
+    let mut env = HashMap::new();
+    for stmt in rest {
+        match stmt {
+            Stmt::Local(local) => bind(local, &file, &mut env, param)?,
+            Stmt::Expr(Expr::Assign(a), Some(_)) => {
+                let bad = || format!("unsupported target {}", quote(&a.left));
+                let Expr::Index(ix) = &*a.left else { return Err(bad()) };
+                if quote(&ix.expr) != "out" {
+                    return Err(bad());
+                }
+                let i = idx.resolve(&ix.index, "coord").ok_or_else(bad)?;
+                if i >= n || std::mem::replace(&mut written[i], true) {
+                    return Err(format!("out[{i}] written twice or out of bounds"));
+                }
+                out[i] = eval(&a.right, &env, param)?;
+            }
+            other => return Err(format!("unsupported statement in assemble_load: {}", quote(other))),
+        }
+    }
+    Ok(out)
+}
+
 /// Names of the pattern constants, in the order of [`FIELDS`].
 const PATTERNS: [&str; 5] = ["M_PATTERN", "C_PATTERN", "K_PATTERN", "B0_PATTERN", "B1_PATTERN"];
 

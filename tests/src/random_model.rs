@@ -620,7 +620,7 @@ impl Gen<'_, '_> {
 
     fn element(&mut self) {
         self.doc();
-        match self.ch.below(7) {
+        match self.ch.below(8) {
             0 => {
                 let d = self.unit_of_delta();
                 let on = self.delta(d, false);
@@ -646,8 +646,34 @@ impl Gen<'_, '_> {
                 self.body.push(format!("spring {k}, damper {c} on {on};"));
             }
             5 => self.force(),
-            _ => self.potential(),
+            6 => self.potential(),
+            _ => self.load(),
         }
+    }
+
+    /// A steady load: a potential with a first-order part (`load F·x`, a pendulum's
+    /// `F·l·(1 − cos θ) + k·θ`) or a constant force along Δ.
+    fn load(&mut self) {
+        let (q, d) = self.coords[self.ch.below(self.coords.len())].clone();
+        let text = match (d, self.ch.chance(50)) {
+            (Dim::Length, true) => format!("load {}*{q};", self.param(Kind::Force)),
+            (Dim::Angle, true) => format!(
+                "load {}*{}*(1 - cos({q})) + {}*{q};",
+                self.param(Kind::Force),
+                self.param(Kind::Length),
+                self.param(Kind::RotStiff)
+            ),
+            _ => {
+                let along = self.delta(d, false);
+                let f = if d == Dim::Length {
+                    self.param(Kind::Force)
+                } else {
+                    format!("{}*{}", self.param(Kind::Force), self.param(Kind::Length))
+                };
+                format!("load {f} along {along};")
+            }
+        };
+        self.body.push(text);
     }
 
     /// A potential of second order in the coordinates, so q = 0 is an equilibrium:

@@ -1,7 +1,8 @@
 //! The kernel's source, written in named stages, in this order: constants and index
 //! modules ([`consts`]), `Params` ([`params`]), the storage types and sparsity patterns
 //! ([`storage`]), `ParamError` and `Params::validate` ([`validate`]), the assembly
-//! functions ([`assemble`]), and the exact parameter derivatives ([`sensitivity`]).
+//! functions ([`assemble`]), the exact parameter derivatives ([`sensitivity`]) and the
+//! steady load ([`load`]).
 //!
 //! The kernel contract (../shared/DESIGN.md): no dependency, `no_std`, every entry
 //! of M, C, K, B0, B1 written, no allocation, a named error for bad parameters.
@@ -16,6 +17,7 @@
 
 mod assemble;
 mod consts;
+mod load;
 mod params;
 mod sensitivity;
 mod storage;
@@ -123,6 +125,7 @@ pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     out.push_str(&assembly.text);
     out.push('\n');
     sensitivity::write(&mut out, c, &mats, layout);
+    load::write(&mut out, c);
     let stats = Stats {
         coords: c.model.coords.len(),
         params: c.model.params.len(),

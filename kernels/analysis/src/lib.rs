@@ -141,6 +141,23 @@ impl System {
     }
 }
 
+impl System {
+    /// The static deflection under a steady load Q0: the solution of K q = Q0 (after
+    /// [`System::check`]). A K that is singular (a free rigid-body motion, which no steady
+    /// load can hold) is an error.
+    pub fn static_deflection(&self, load: &[f64]) -> Result<nalgebra::DVector<f64>, AnalysisError> {
+        self.check()?;
+        if load.len() != self.n() || load.iter().any(|x| !x.is_finite()) {
+            return Err(AnalysisError::BadArgument(format!("a load of {} finite values is needed, got {load:?}", self.n())));
+        }
+        let q = self.k.clone().lu().solve(&nalgebra::DVector::from_column_slice(load));
+        match q {
+            Some(q) if q.iter().all(|x| x.is_finite()) => Ok(q),
+            _ => Err(AnalysisError::Singular { frequency_hz: 0.0 }),
+        }
+    }
+}
+
 /// Smallest accepted λmin/λmax of M in [`System::check`].
 pub const MIN_MASS_RCOND: f64 = 1e-12;
 

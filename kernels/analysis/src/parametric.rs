@@ -32,6 +32,9 @@ pub trait Parametric: Sync {
     fn derivative_unchecked(&self, values: &[f64], param: usize) -> System;
     /// Indices of the parameters that enter the matrices: every other derivative is zero.
     fn sensitive_params(&self) -> Vec<usize>;
+    /// The steady load Q0 at `values` (one value per coordinate; zero without `load`
+    /// statements), without validation: the static deflection solves K q = Q0.
+    fn load_unchecked(&self, values: &[f64]) -> Vec<f64>;
 
     /// Index of a parameter by name.
     fn param(&self, name: &str) -> Result<usize, AnalysisError> {
@@ -119,6 +122,13 @@ impl<M: Model> Parametric for Generated<M> {
 
     fn sensitive_params(&self) -> Vec<usize> {
         M::SENSITIVE_PARAMS.to_vec()
+    }
+
+    fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
+        let p = M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>());
+        let mut q0 = vec![0.0; M::N];
+        M::assemble_load(&p, &mut q0);
+        q0
     }
 }
 

@@ -145,6 +145,10 @@ impl Parametric for Runtime {
         }
     }
 
+    fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
+        self.compiled.model.load.iter().map(|p| p.eval(values)).collect()
+    }
+
     fn sensitive_params(&self) -> Vec<usize> {
         let nonzero = |d: &model_spec::System| d.matrices().iter().any(|m| m.nonzeros() > 0);
         self.compiled.sensitivities.iter().enumerate().filter(|(_, d)| nonzero(d)).map(|(k, _)| k).collect()

@@ -297,3 +297,26 @@ fn eom_optimize_raises_the_bicycle_capsize_speed() {
     let best = v["optimum_speed"].as_f64().unwrap_or(10.0);
     assert!(best > base, "{v}");
 }
+
+/// Steady loads: gravity written as a potential with a first-order part and a constant
+/// force along a coordinate give the static deflection K q = Q0.
+#[test]
+fn eom_static_gives_the_deflection_under_gravity_and_a_steady_force() {
+    let m = temp(
+        "hang.eom",
+        "model hanging_mass {\n    param m: kg;\n    param k: N/m;\n    param g: m/s^2;\n    param F0: N;\n    coord z: m;\n    mass m on z;\n    spring k on z;\n    load m*g*z;\n    load F0 along z;\n}\n",
+    );
+    let p = temp("hang.toml", "m = 10.0\nk = 1000.0\ng = 9.81\nF0 = 20.0\n");
+    let o = eom(&["static", m.to_str().unwrap(), "--params", p.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let row = &v["static"]["rows"][0];
+    assert!((row["load"].as_f64().unwrap() - (-10.0 * 9.81 + 20.0)).abs() < 1e-12, "{row}");
+    assert!((row["deflection"].as_f64().unwrap() - (-98.1 + 20.0) / 1000.0).abs() < 1e-14, "{row}");
+    assert!(o.stderr.is_empty(), "no warnings: {}", err(&o));
+    // A free body cannot be held by a steady load.
+    let free =
+        temp("free.eom", "model free {\n    param m: kg;\n    param F0: N;\n    coord x: m;\n    mass m on x;\n    load F0 along x;\n}\n");
+    let p = temp("free.toml", "m = 1.0\nF0 = 1.0\n");
+    refused(&eom(&["static", free.to_str().unwrap(), "--params", p.to_str().unwrap()]), "singular");
+}

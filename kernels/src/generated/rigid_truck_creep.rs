@@ -598,3 +598,11 @@ pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) ->
     }
     known
 }
+/// The steady generalized load Q0 of the model's `load` statements (a force per
+/// translation, a moment per rotation), zero elsewhere: the static deflection under
+/// it solves K q = Q0. Zero for a model without loads. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_load(p: &Params, out: &mut [f64; N]) {
+    *out = [0.0; N];
+}
+

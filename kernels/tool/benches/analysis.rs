@@ -113,6 +113,9 @@ impl eom_analysis::Parametric for Counting<'_> {
     fn sensitive_params(&self) -> Vec<usize> {
         self.inner.sensitive_params()
     }
+    fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
+        self.inner.load_unchecked(values)
+    }
 }
 
 /// The gradient of the truck-hunting speed of the loaded car with respect to five truck

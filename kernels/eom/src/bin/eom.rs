@@ -39,6 +39,11 @@ enum Command {
         #[command(flatten)]
         set: SetArgs,
     },
+    /// The static deflection under the model's steady loads (`load` statements): K q = Q0.
+    Static {
+        #[command(flatten)]
+        set: SetArgs,
+    },
     /// Undamped and damped modes, labelled by their dominant coordinates.
     Modes {
         #[command(flatten)]
@@ -202,6 +207,7 @@ fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Check { model } => check(&model),
         Command::Matrices { set } => with_set(&set, |m, v, _| Ok(commands::matrices(m, v)?)),
+        Command::Static { set } => with_set(&set, |m, v, title| Ok(commands::statics(m, v, title)?)),
         Command::Modes { set } => with_set(&set, |m, v, title| Ok(commands::modes(&m.system(v)?, title, &no_names)?)),
         Command::Frf { set, input, output, from, to, points, scale, plot } => with_set(&set, |m, v, title| {
             let sys = m.system(v)?;

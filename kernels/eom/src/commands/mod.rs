@@ -34,6 +34,24 @@ pub(crate) fn describe(sys: &System, label: &ModeLabel, shape: &DVector<Complex<
     ModeLabel { name, dominant: label.dominant.clone() }.describe()
 }
 
+/// The steady load Q0 of the model's `load` statements and the static deflection
+/// K q = Q0 under it, per coordinate.
+pub fn statics(model: &dyn Parametric, values: &[f64], title: &str) -> Result<Report, AnalysisError> {
+    let sys = model.system(values)?;
+    let load = model.load_unchecked(values);
+    let q = sys.static_deflection(&load)?;
+    let mut t = Table::new("static", &[("coordinate", ""), ("load", "N or N*m"), ("deflection", ""), ("unit", "")]);
+    for i in 0..sys.n() {
+        t.row(vec![sys.coords[i].as_str().into(), Cell::Num(load[i]), Cell::Num(q[i]), sys.coord_units[i].as_str().into()]);
+    }
+    let mut r = Report::new(format!("{title}: static deflection under the steady load (K q = Q0)"));
+    if load.iter().all(|x| *x == 0.0) {
+        r.field("note", "", "the model declares no load: the deflection is zero");
+    }
+    r.tables.push(t);
+    Ok(r)
+}
+
 /// The parameter values with their units.
 pub fn params_table(model: &dyn Parametric, values: &[f64]) -> Table {
     let mut t = Table::new("params", &[("name", ""), ("value", ""), ("unit", "")]);
