@@ -33,6 +33,10 @@ pub trait Model {
     const PATTERNS: [&'static [(usize, usize)]; 5];
     /// Indices of the parameters that enter the matrices (the others' derivatives are 0).
     const SENSITIVE_PARAMS: &'static [usize];
+    /// Output names (rows of the output matrices).
+    const OUTPUTS: &'static [&'static str];
+    /// Output units.
+    const OUTPUT_UNITS: &'static [&'static str];
 
     /// Checks a parameter set.
     fn validate(p: &Self::Params) -> Result<(), Self::Error>;
@@ -47,6 +51,8 @@ pub trait Model {
     fn assemble_derivative_values(p: &Self::Params, param: usize, out: &mut Self::Values) -> bool;
     /// The steady load Q0 (N values; the static deflection solves K q = Q0) into `out`.
     fn assemble_load(p: &Self::Params, out: &mut [f64]);
+    /// C_q (NY×N), C_v (NY×N) and D (NY×NU) of y = C_q q + C_v q̇ + D u, row-major.
+    fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], d: &mut [f64]);
     /// The non-zero values of M, C, K, B0, B1, in the order of [`Model::PATTERNS`].
     fn values(v: &Self::Values) -> [&[f64]; 5];
     /// Parameters from values in `PARAMS` order.
@@ -102,6 +108,8 @@ macro_rules! impl_model {
                 &$($m)+::B1_PATTERN,
             ];
             const SENSITIVE_PARAMS: &'static [usize] = &$($m)+::SENSITIVE_PARAMS;
+            const OUTPUTS: &'static [&'static str] = &$($m)+::OUTPUTS;
+            const OUTPUT_UNITS: &'static [&'static str] = &$($m)+::OUTPUT_UNITS;
             fn validate(p: &Self::Params) -> Result<(), Self::Error> {
                 p.validate()
             }
@@ -122,6 +130,21 @@ macro_rules! impl_model {
                 $($m)+::assemble_load(p, &mut q0);
                 for (o, v) in out.iter_mut().zip(q0) {
                     *o = v;
+                }
+            }
+            fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], d: &mut [f64]) {
+                let mut a = [[0.0; $($m)+::N]; $($m)+::NY];
+                let mut b = [[0.0; $($m)+::N]; $($m)+::NY];
+                let mut c = [[0.0; $($m)+::NU]; $($m)+::NY];
+                $($m)+::assemble_outputs(p, &mut a, &mut b, &mut c);
+                for (o, v) in cq.iter_mut().zip(a.as_flattened()) {
+                    *o = *v;
+                }
+                for (o, v) in cv.iter_mut().zip(b.as_flattened()) {
+                    *o = *v;
+                }
+                for (o, v) in d.iter_mut().zip(c.as_flattened()) {
+                    *o = *v;
                 }
             }
             fn values(v: &Self::Values) -> [&[f64]; 5] {

@@ -120,6 +120,14 @@ pub enum ItemKind {
         /// V, in J.
         value: Expr,
     },
+    /// `output NAME = EXPR;`: a response y = C_q q + C_v q̇ + D u (a deflection, a
+    /// velocity, an acceleration-free combination) that the kernel assembles.
+    Output {
+        /// Its name.
+        name: Name,
+        /// Its value.
+        value: Expr,
+    },
     /// `load V;` or `load F along D;`: a steady load — the potential energy of a constant
     /// force field (gravity; its first-order part is the load, its second-order part a
     /// stiffness) or a constant force F along D. The linear model is about q = 0; the load

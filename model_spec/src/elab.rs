@@ -189,6 +189,8 @@ pub struct Model {
     /// The steady generalized load Q0 per coordinate (zero without `load` statements):
     /// the static deflection solves K q = Q0.
     pub load: Vec<Poly>,
+    /// The `output` responses, in source order.
+    pub outputs: Vec<OutputDef>,
     /// The source it came from.
     pub source: SourceFile,
 }
@@ -237,6 +239,7 @@ impl Model {
             diags: Vec::new(),
             linearised: Vec::new(),
             load: Vec::new(),
+            outputs: Vec::new(),
         };
         match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
             Ok(p) => Ok(p),
@@ -294,6 +297,25 @@ impl Val {
     }
 }
 
+/// An `output`: y = C_q q + C_v q̇ + D u, each part a list of (index, coefficient).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputDef {
+    /// Its name.
+    pub name: String,
+    /// Its unit (SI, from the expression).
+    pub unit: String,
+    /// Its `///` documentation.
+    pub doc: Vec<String>,
+    /// Coefficients of the coordinates.
+    pub cq: Vec<(usize, Poly)>,
+    /// Coefficients of the coordinate rates.
+    pub cv: Vec<(usize, Poly)>,
+    /// Coefficients of the inputs.
+    pub d: Vec<(usize, Poly)>,
+    /// The statement.
+    pub span: Span,
+}
+
 /// A statement whose expressions the front end expanded about q = 0, for the listing:
 /// where it is and what it became.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -327,6 +349,7 @@ struct Elaborator {
     linearised: Vec<Linearisation>,
     /// The steady generalized load Q0, per coordinate (empty until a `load`).
     load: Vec<Poly>,
+    outputs: Vec<OutputDef>,
 }
 
 type Res<T> = Result<T, ()>;
@@ -353,6 +376,7 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         diags: Vec::new(),
         linearised: Vec::new(),
         load: Vec::new(),
+        outputs: Vec::new(),
     };
     el.declare(ast, file);
     let body = el.evaluate(ast, file);
@@ -374,7 +398,7 @@ impl Elaborator {
         let mut first_decl: HashMap<String, Span> = HashMap::new();
         for item in &ast.items {
             let name = match &item.kind {
-                ItemKind::Decl { name, .. } | ItemKind::Let { name, .. } => name,
+                ItemKind::Decl { name, .. } | ItemKind::Let { name, .. } | ItemKind::Output { name, .. } => name,
                 _ => continue,
             };
             if let Some(first) = first_decl.get(&name.text) {
@@ -387,6 +411,10 @@ impl Elaborator {
                 continue;
             }
             first_decl.insert(name.text.clone(), name.span);
+            if matches!(item.kind, ItemKind::Output { .. }) {
+                // An output names a response; expressions cannot read it.
+                continue;
+            }
             let binding = match &item.kind {
                 ItemKind::Decl { kind, unit, .. } => self.declare_symbol(*kind, name, unit, &item.doc, file),
                 _ => {
@@ -462,6 +490,11 @@ impl Elaborator {
                 ItemKind::Load { value, along: Some(along) } => {
                     let _ = self.steady_force(value, along, item.span);
                 }
+                ItemKind::Output { name, value } => {
+                    if let Ok(o) = self.output(name, value, item) {
+                        self.outputs.push(o);
+                    }
+                }
                 ItemKind::Require { lhs, rhs } => {
                     if let Ok(r) = self.require(lhs, rhs, item.span, file) {
                         body.requires.push(r);
@@ -512,6 +545,7 @@ impl Elaborator {
             requires: body.requires,
             linearised: self.linearised,
             load: self.load,
+            outputs: self.outputs,
             source: file.clone(),
         };
         Ok((model, self.diags))
@@ -1061,6 +1095,43 @@ impl Elaborator {
         self.linearised.push(Linearisation { span, result: format!("{what} ≈ {text}") });
     }
 
+    /// `output NAME = EXPR;`: the first-order part of EXPR in coordinates, their rates
+    /// and inputs; a constant part or an input rate is an error.
+    fn output(&mut self, name: &ast::Name, value: &ast::Expr, item: &ast::Item) -> Res<OutputDef> {
+        let v = self.eval(value)?;
+        if !v.konst.is_zero() {
+            self.diags.push(
+                Diagnostic::error(value.span, format!("the output has a constant part `{}`", self.show(&v.konst)))
+                    .with_label("not a combination of coordinates, rates and inputs")
+                    .with_help("an output of a linear model is zero at rest: remove the constant"),
+            );
+            return Err(());
+        }
+        if v.terms.keys().any(|k| matches!(k, Var::InputRate(_))) {
+            self.diags.push(
+                Diagnostic::error(value.span, "an output of an input rate")
+                    .with_label("der() of an input")
+                    .with_help("outputs combine coordinates, their rates and inputs"),
+            );
+            return Err(());
+        }
+        if !v.varies() {
+            self.diags.push(Diagnostic::error(value.span, "the output is identically zero").with_label("zero").with_help("remove it"));
+            return Err(());
+        }
+        self.note_linearised(&v, item.span, &format!("output `{}`", name.text));
+        let (mut cq, mut cv, mut d) = (Vec::new(), Vec::new(), Vec::new());
+        for (k, c) in &v.terms {
+            match k {
+                Var::Coord(i) => cq.push((*i, c.clone())),
+                Var::CoordRate(i) => cv.push((*i, c.clone())),
+                Var::Input(j) => d.push((*j, c.clone())),
+                Var::InputRate(_) => {}
+            }
+        }
+        Ok(OutputDef { name: name.text.clone(), unit: v.dim.written(), doc: item.doc.clone(), cq, cv, d, span: item.span })
+    }
+
     /// `load F along D;`: a constant force F (parameters only) along D adds L·F to Q0.
     fn steady_force(&mut self, magnitude: &ast::Expr, along: &ast::Expr, span: Span) -> Res<()> {
         let (f, d) = (self.eval(magnitude), self.eval(along));
@@ -1332,6 +1403,9 @@ impl Elaborator {
         }
         for q in &self.load {
             mark(q);
+        }
+        for o in &self.outputs {
+            o.cq.iter().chain(&o.cv).chain(&o.d).for_each(|(_, c)| mark(c));
         }
         for r in requires {
             mark(&r.lhs);

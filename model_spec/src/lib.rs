@@ -25,7 +25,7 @@ mod units;
 
 pub use derive::{Matrix, System};
 pub use diag::{Diagnostic, Report, Severity, SourceFile, Span};
-pub use elab::{Element, ElementKind, Linear, Linearisation, Model, Require, Rules, Symbol, edit_distance_within};
+pub use elab::{Element, ElementKind, Linear, Linearisation, Model, OutputDef, Require, Rules, Symbol, edit_distance_within};
 pub use parse::DSL_KEYWORDS;
 pub use poly::{AlgebraError, Monomial, Poly};
 pub use rational::Rational;

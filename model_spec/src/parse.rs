@@ -37,6 +37,7 @@ pub const DSL_KEYWORDS: &[&str] = &[
     "cos",
     "component",
     "load",
+    "output",
 ];
 
 /// Rust's keywords (strict and reserved): names become Rust identifiers in the kernel.
@@ -69,6 +70,7 @@ const STATEMENTS: &[Statement] = &[
     Statement { keyword: "point", parse: |input, cx, _| parse_point(input, cx) },
     Statement { keyword: "potential", parse: |input, cx, _| Ok(ItemKind::Potential { value: parse_expr(input, cx)? }) },
     Statement { keyword: "load", parse: |input, cx, _| parse_load(input, cx) },
+    Statement { keyword: "output", parse: |input, cx, _| parse_output(input, cx) },
 ];
 
 fn is_statement_keyword(word: &str) -> bool {
@@ -645,6 +647,19 @@ fn parse_free(input: ParseStream, cx: &Cx) -> PResult<Vec<(Dof, Span, Name)>> {
     Ok(out)
 }
 
+/// `output NAME = EXPR;`
+fn parse_output(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let name = parse_name(input, cx, "an output")?;
+    expect_punct::<Token![=]>(
+        input,
+        input.peek(Token![=]) && !input.peek(Token![==]),
+        "`=`",
+        &format!("write `output {} = <combination of coordinates, der(…) and inputs>;`", name.text),
+    )?;
+    let value = parse_expr(input, cx)?;
+    Ok(ItemKind::Output { name, value })
+}
+
 /// `load V;` or `load F along D;`
 fn parse_load(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
     let value = parse_expr(input, cx)?;
@@ -1055,7 +1070,7 @@ mod tests {
         }
         assert_eq!(
             help,
-            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body`, `point`, `potential` and `load`, each ending with `;`"
+            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body`, `point`, `potential`, `load` and `output`, each ending with `;`"
         );
     }
 }

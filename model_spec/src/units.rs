@@ -95,6 +95,23 @@ fn superscript(n: i32) -> String {
     s
 }
 
+impl Dim {
+    /// The unit as a model would write it: `m`, `m/s`, `kg*m/s^2`, `1`.
+    pub fn written(&self) -> String {
+        let factor = |sym: &str, e: i32| if e == 1 { sym.to_string() } else { format!("{sym}^{e}") };
+        let (mut up, mut down) = (Vec::new(), Vec::new());
+        for (sym, e) in [("kg", self.mass), ("m", self.length), ("s", self.time)] {
+            match e.signum() {
+                1 => up.push(factor(sym, e)),
+                -1 => down.push(factor(sym, -e)),
+                _ => {}
+            }
+        }
+        let num = if up.is_empty() { "1".to_string() } else { up.join("*") };
+        if down.is_empty() { num } else { format!("{num}/{}", down.join("/")) }
+    }
+}
+
 impl fmt::Display for Dim {
     /// Base SI form such as `kg·m²·s⁻²`, followed by a common name when there is one.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

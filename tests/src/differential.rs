@@ -66,6 +66,7 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
         kernel_equals_symbolic(c, &a, &p)?;
         derivatives_are_exact(c, &g.kernel, &p)?;
         load_is_exact(c, &g.kernel, &p)?;
+        outputs_are_exact(c, &g.kernel, &p)?;
         let s = State { q: [v.state(n), v.state(n), v.state(n)], u: [v.state(nu), v.state(nu)] };
         listing_check::check(c, &g.listing, &p, &s).map_err(|e| format!("listing: {e}"))?;
         lagrange(c, &a, &p, &s, &v.state(n))?;
@@ -169,6 +170,30 @@ fn load_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
         let (want, scale) = (q.eval(p), q.eval_abs(p));
         if (got[i] - want).abs() > 1e-12 * scale {
             return Err(format!("kernel load[{}] = {}, symbolic {want}", c.model.coords[i].name, got[i]));
+        }
+    }
+    Ok(())
+}
+
+/// The emitted `assemble_outputs`, interpreted, equals the symbolic output matrices.
+fn outputs_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
+    let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
+    let got = interp::outputs(kernel, &lookup)?;
+    let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
+    for (r, o) in c.model.outputs.iter().enumerate() {
+        for (k, (terms, cols)) in [(&o.cq, n), (&o.cv, n), (&o.d, nu)].into_iter().enumerate() {
+            let mut want = vec![0.0; cols];
+            let mut scale = vec![0.0; cols];
+            for (j, q) in terms {
+                want[*j] = q.eval(p);
+                scale[*j] = q.eval_abs(p);
+            }
+            for j in 0..cols {
+                let g = got[k][r * cols + j];
+                if (g - want[j]).abs() > 1e-12 * scale[j] {
+                    return Err(format!("kernel output {}[{k}][{j}] = {g}, symbolic {}", o.name, want[j]));
+                }
+            }
         }
     }
     Ok(())

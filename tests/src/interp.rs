@@ -249,6 +249,59 @@ fn load_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<f64>
     Ok(out)
 }
 
+/// Runs `assemble_outputs(p, cq, cv, d)` of the kernel text: the three zero fills, lets,
+/// and writes `cq[output::y][coord::x] = …;` (and `cv`, `d[output::y][input::u]`), each
+/// entry at most once; returns C_q, C_v (NY×N) and D (NY×NU) row-major.
+pub fn outputs(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<[Vec<f64>; 3], String> {
+    std::thread::scope(|s| s.spawn(|| outputs_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+}
+
+fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<f64>; 3], String> {
+    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let (n, nu, ny) = (string_array(&file, "COORDS")?.len(), string_array(&file, "INPUTS")?.len(), string_array(&file, "OUTPUTS")?.len());
+    let idx = Indices::of(&file)?;
+    let mut rows: HashMap<String, usize> = HashMap::new();
+    for item in &file.items {
+        let Item::Mod(m) = item else { continue };
+        if m.ident != "output" {
+            continue;
+        }
+        for it in m.content.iter().flat_map(|(_, items)| items) {
+            let Item::Const(c) = it else { return Err(format!("`mod output` holds {}", quote(it))) };
+            rows.insert(c.ident.to_string(), literal_index(&c.expr).ok_or("an output index is not a literal")?);
+        }
+    }
+    let f = function(&file, "assemble_outputs")?;
+    let fills = ["* cq = [[0.0 ; N] ; NY] ;", "* cv = [[0.0 ; N] ; NY] ;", "* d = [[0.0 ; NU] ; NY] ;"];
+    if f.block.stmts.len() < 3 || f.block.stmts[..3].iter().map(quote).collect::<Vec<_>>() != fills {
+        return Err(format!("assemble_outputs does not start with its three zero fills: {}", quote(&f.block)));
+    }
+    let mut out = [vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * nu]];
+    let mut written = [vec![false; ny * n], vec![false; ny * n], vec![false; ny * nu]];
+    let mut env = HashMap::new();
+    for stmt in &f.block.stmts[3..] {
+        match stmt {
+            Stmt::Local(local) => bind(local, &file, &mut env, param)?,
+            Stmt::Expr(Expr::Assign(a), Some(_)) => {
+                let bad = || format!("unsupported target {}", quote(&a.left));
+                let Expr::Index(outer) = &*a.left else { return Err(bad()) };
+                let Expr::Index(inner) = &*outer.expr else { return Err(bad()) };
+                let which = ["cq", "cv", "d"].iter().position(|m| quote(&inner.expr) == *m).ok_or_else(bad)?;
+                let row_path = quote(&inner.index);
+                let row = row_path.strip_prefix("output :: ").and_then(|r| rows.get(r)).copied().ok_or_else(bad)?;
+                let (module, cols) = if which < 2 { ("coord", n) } else { ("input", nu) };
+                let col = idx.resolve(&outer.index, module).ok_or_else(bad)?;
+                if row >= ny || col >= cols || std::mem::replace(&mut written[which][row * cols + col], true) {
+                    return Err(format!("{} written twice or out of bounds", quote(&a.left)));
+                }
+                out[which][row * cols + col] = eval(&a.right, &env, param)?;
+            }
+            other => return Err(format!("unsupported statement in assemble_outputs: {}", quote(other))),
+        }
+    }
+    Ok(out)
+}
+
 /// Names of the pattern constants, in the order of [`FIELDS`].
 const PATTERNS: [&str; 5] = ["M_PATTERN", "C_PATTERN", "K_PATTERN", "B0_PATTERN", "B1_PATTERN"];
 

@@ -269,6 +269,9 @@ pub fn random_model(ch: &mut Choices<'_>) -> String {
     if g.ch.chance(25) {
         g.component();
     }
+    for _ in 0..g.ch.below(3) {
+        g.output();
+    }
     g.render(&model_name)
 }
 
@@ -763,6 +766,20 @@ impl Gen<'_, '_> {
             let arg = *self.ch.pick(&["a", "b", "_f"]);
             self.body.push(format!("use part{n}({arg}{i});"));
         }
+    }
+
+    /// An output: a combination of coordinates, perhaps a rate and an input, in metres.
+    fn output(&mut self) {
+        let name = self.fresh("y");
+        let mut text = self.delta(Dim::Length, true);
+        if self.ch.chance(40) {
+            let (q, d) = self.coords[self.ch.below(self.coords.len())].clone();
+            let l = if d == Dim::Angle { self.length() } else { self.dimless(false) };
+            text = format!("{text} + ({l})*der({q})*{}", self.param(Kind::Length));
+            // der(q)·length has unit m/s·… : keep the unit m by a time-like factor.
+            text = text.replace(&format!("*der({q})*"), &format!("*der({q})/{}*", self.param(Kind::Speed)));
+        }
+        self.body.push(format!("output {name} = {text};"));
     }
 
     fn require(&mut self) {

@@ -18,6 +18,7 @@
 mod assemble;
 mod consts;
 mod load;
+mod outputs;
 mod params;
 mod sensitivity;
 mod storage;
@@ -126,6 +127,7 @@ pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     out.push('\n');
     sensitivity::write(&mut out, c, &mats, layout);
     load::write(&mut out, c);
+    outputs::write(&mut out, c);
     let stats = Stats {
         coords: c.model.coords.len(),
         params: c.model.params.len(),

@@ -158,6 +158,28 @@ impl System {
     }
 }
 
+/// The output matrices of a model's `output` statements: y = C_q q + C_v q̇ + D u.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Outputs {
+    /// Output names.
+    pub names: Vec<String>,
+    /// Their units (SI).
+    pub units: Vec<String>,
+    /// C_q, NY×N.
+    pub cq: DMatrix<f64>,
+    /// C_v, NY×N.
+    pub cv: DMatrix<f64>,
+    /// D, NY×NU.
+    pub d: DMatrix<f64>,
+}
+
+impl Outputs {
+    /// Index of an output by name.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+}
+
 /// Smallest accepted λmin/λmax of M in [`System::check`].
 pub const MIN_MASS_RCOND: f64 = 1e-12;
 

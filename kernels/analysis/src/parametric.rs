@@ -5,8 +5,9 @@
 //! ([`Generated`]) and on a model compiled from a `.eom` file at run time (the `eom`
 //! tool), and knows nothing of any particular model.
 
-use super::{AnalysisError, System};
+use super::{AnalysisError, Outputs, System};
 use kernels::Model;
+use nalgebra::DMatrix;
 use std::marker::PhantomData;
 
 /// A model that assembles its matrices from parameter values given in the order of
@@ -35,6 +36,8 @@ pub trait Parametric: Sync {
     /// The steady load Q0 at `values` (one value per coordinate; zero without `load`
     /// statements), without validation: the static deflection solves K q = Q0.
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64>;
+    /// The matrices of the model's `output`s at `values`, without validation.
+    fn outputs_unchecked(&self, values: &[f64]) -> Outputs;
 
     /// Index of a parameter by name.
     fn param(&self, name: &str) -> Result<usize, AnalysisError> {
@@ -122,6 +125,21 @@ impl<M: Model> Parametric for Generated<M> {
 
     fn sensitive_params(&self) -> Vec<usize> {
         M::SENSITIVE_PARAMS.to_vec()
+    }
+
+    fn outputs_unchecked(&self, values: &[f64]) -> Outputs {
+        let p = M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>());
+        let (ny, n, nu) = (M::OUTPUTS.len(), M::N, M::NU);
+        let (mut cq, mut cv, mut d) = (vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * nu]);
+        M::assemble_outputs(&p, &mut cq, &mut cv, &mut d);
+        let owned = |s: &[&str]| s.iter().map(|x| x.to_string()).collect();
+        Outputs {
+            names: owned(M::OUTPUTS),
+            units: owned(M::OUTPUT_UNITS),
+            cq: DMatrix::from_row_slice(ny, n, &cq),
+            cv: DMatrix::from_row_slice(ny, n, &cv),
+            d: DMatrix::from_row_slice(ny, nu, &d),
+        }
     }
 
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {

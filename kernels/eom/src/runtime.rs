@@ -145,6 +145,21 @@ impl Parametric for Runtime {
         }
     }
 
+    fn outputs_unchecked(&self, values: &[f64]) -> eom_analysis::Outputs {
+        let m = &self.compiled.model;
+        let (ny, n, nu) = (m.outputs.len(), m.coords.len(), m.inputs.len());
+        let fill = |rows: usize, cols: usize, part: &dyn Fn(&model_spec::OutputDef) -> &Vec<(usize, model_spec::Poly)>| {
+            DMatrix::from_fn(rows, cols, |r, c| part(&m.outputs[r]).iter().find(|(j, _)| *j == c).map_or(0.0, |(_, p)| p.eval(values)))
+        };
+        eom_analysis::Outputs {
+            names: m.outputs.iter().map(|o| o.name.clone()).collect(),
+            units: m.outputs.iter().map(|o| o.unit.clone()).collect(),
+            cq: fill(ny, n, &|o| &o.cq),
+            cv: fill(ny, n, &|o| &o.cv),
+            d: fill(ny, nu, &|o| &o.d),
+        }
+    }
+
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
         self.compiled.model.load.iter().map(|p| p.eval(values)).collect()
     }

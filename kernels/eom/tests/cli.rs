@@ -320,3 +320,34 @@ fn eom_static_gives_the_deflection_under_gravity_and_a_steady_force() {
     let p = temp("free.toml", "m = 1.0\nF0 = 1.0\n");
     refused(&eom(&["static", free.to_str().unwrap(), "--params", p.to_str().unwrap()]), "singular");
 }
+
+/// `output`s in a frequency response: a deflection output equals the difference of its
+/// coordinates' responses, and a rate output jω times the coordinate's, at every frequency.
+#[test]
+fn outputs_respond_as_their_combinations() {
+    let text = std::fs::read_to_string(root().join(QC)).unwrap().replace(
+        "    spring k_t on z_u - z_r;\n}",
+        "    spring k_t on z_u - z_r;\n    /// suspension travel\n    output travel = z_s - z_u;\n    output body_velocity = der(z_s);\n    output tyre = z_u - z_r;\n}",
+    );
+    let m = temp("qc_out.eom", &text);
+    let o = eom(&["frf", m.to_str().unwrap(), "--params", QP, "--points", "12", "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["frf"]["rows"].as_array().unwrap();
+    let h = |row: &serde_json::Value, name: &str| {
+        (row[format!("{name}/z_r_re")].as_f64().unwrap(), row[format!("{name}/z_r_im")].as_f64().unwrap())
+    };
+    assert!(!rows.is_empty());
+    assert_eq!(v["frf"]["units"]["body_velocity/z_r_re"], "m/s/m");
+    for row in rows {
+        let f = row["frequency"].as_f64().unwrap();
+        let w = 2.0 * std::f64::consts::PI * f;
+        let ((sr, si), (ur, ui)) = (h(row, "z_s"), h(row, "z_u"));
+        let (tr, ti) = h(row, "travel");
+        assert!((tr - (sr - ur)).abs() < 1e-12 * (1.0 + sr.abs()) && (ti - (si - ui)).abs() < 1e-12 * (1.0 + si.abs()), "{row}");
+        let (vr, vi) = h(row, "body_velocity");
+        assert!((vr - (-w * si)).abs() < 1e-10 * (1.0 + w * si.abs()) && (vi - w * sr).abs() < 1e-10 * (1.0 + w * sr.abs()), "{row}");
+        let (yr, yi) = h(row, "tyre");
+        assert!((yr - (ur - 1.0)).abs() < 1e-12 && (yi - ui).abs() < 1e-12, "{row}");
+    }
+}

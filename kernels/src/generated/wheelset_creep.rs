@@ -613,3 +613,23 @@ pub fn assemble_load(p: &Params, out: &mut [f64; N]) {
     *out = [0.0; N];
 }
 
+/// Number of outputs (`output` statements).
+pub const NY: usize = 0;
+/// Output names, in the order of the rows of the output matrices (see [`output`]).
+pub const OUTPUTS: [&str; NY] = [];
+/// Output units (SI).
+pub const OUTPUT_UNITS: [&str; NY] = [];
+/// Row of each output in the output matrices.
+#[allow(non_upper_case_globals)]
+pub mod output {
+}
+
+/// The output matrices of y = C_q q + C_v q̇ + D u (one row per output): every entry,
+/// zeros first. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_outputs(p: &Params, cq: &mut [[f64; N]; NY], cv: &mut [[f64; N]; NY], d: &mut [[f64; NU]; NY]) {
+    *cq = [[0.0; N]; NY];
+    *cv = [[0.0; N]; NY];
+    *d = [[0.0; NU]; NY];
+}
+

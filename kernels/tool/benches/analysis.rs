@@ -116,6 +116,9 @@ impl eom_analysis::Parametric for Counting<'_> {
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
         self.inner.load_unchecked(values)
     }
+    fn outputs_unchecked(&self, values: &[f64]) -> eom_analysis::Outputs {
+        self.inner.outputs_unchecked(values)
+    }
 }
 
 /// The gradient of the truck-hunting speed of the loaded car with respect to five truck

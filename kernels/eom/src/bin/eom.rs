@@ -56,7 +56,7 @@ enum Command {
         /// Inputs (comma-separated; default: the first input).
         #[arg(long, value_delimiter = ',')]
         input: Vec<String>,
-        /// Output coordinates (comma-separated; default: all).
+        /// Output coordinates or `output`s (comma-separated; default: all of both).
         #[arg(long, value_delimiter = ',')]
         output: Vec<String>,
         /// Lowest frequency, Hz.
@@ -213,11 +213,12 @@ fn main() -> ExitCode {
             let sys = m.system(v)?;
             let freqs = if scale == "log" { log_sweep(from, to, points)? } else { linear_sweep(from, to, points)? };
             let inputs = if input.is_empty() { sys.inputs.iter().take(1).cloned().collect() } else { input.clone() };
-            let outputs = if output.is_empty() { sys.coords.clone() } else { output.clone() };
+            let outs = m.outputs_unchecked(v);
+            let outputs = if output.is_empty() { sys.coords.iter().chain(&outs.names).cloned().collect() } else { output.clone() };
             if inputs.is_empty() {
                 return Err(Fail(format!("model `{}` has no input to respond to", m.name())));
             }
-            let r = FrfResult::compute(&sys, &inputs, &outputs, freqs)?;
+            let r = FrfResult::compute_with(&sys, &outs, &inputs, &outputs, freqs)?;
             if let Some(prefix) = &plot.plot {
                 cli::wrote(TOOL, r.plot(prefix, &format!("{}: frequency response", m.name())))?;
             }

@@ -11,7 +11,7 @@ mod stability;
 use eom_analysis::frf::FrfWorkspace;
 use eom_analysis::modes::{self, ModeLabel};
 use eom_analysis::time::TimeHistory;
-use eom_analysis::{AnalysisError, Complex, Parametric, System};
+use eom_analysis::{AnalysisError, Complex, Outputs, Parametric, System};
 use nalgebra::DVector;
 pub use optimize::{OptimizeResult, pareto_limits};
 pub use stability::{LOCUS_MAX_DAMPING, StabilityResult, StudyResult, locus_prefix};
@@ -135,6 +135,14 @@ pub struct FrfResult {
     pub h: Vec<Vec<Complex<f64>>>,
 }
 
+/// A row of a frequency response.
+enum Row {
+    /// A coordinate.
+    Coord(usize),
+    /// A model output.
+    Output(usize),
+}
+
 /// Unwrapped phase in degrees: no jumps of 360° between neighbouring frequencies.
 pub fn unwrapped_phase_deg(h: &[Complex<f64>]) -> Vec<f64> {
     let mut out = Vec::with_capacity(h.len());
@@ -154,24 +162,64 @@ pub fn unwrapped_phase_deg(h: &[Complex<f64>]) -> Vec<f64> {
 }
 
 impl FrfResult {
-    /// Solves Z(jω) H = B at each frequency for the named inputs and outputs.
+    /// Solves Z(jω) H = B at each frequency for the named inputs and coordinates.
     pub fn compute(sys: &System, inputs: &[String], outputs: &[String], freqs: Vec<f64>) -> Result<FrfResult, AnalysisError> {
+        FrfResult::compute_with(sys, &Outputs::default(), inputs, outputs, freqs)
+    }
+
+    /// The same for rows that are coordinates or the model's `output`s: an output's
+    /// response is Σᵢ (C_q + jω C_v)ᵢ Hᵢ + D.
+    pub fn compute_with(
+        sys: &System,
+        outs: &Outputs,
+        inputs: &[String],
+        names: &[String],
+        freqs: Vec<f64>,
+    ) -> Result<FrfResult, AnalysisError> {
         let cols: Vec<usize> = inputs.iter().map(|i| sys.input(i)).collect::<Result<_, _>>()?;
-        let rows: Vec<usize> = outputs.iter().map(|o| sys.coord(o)).collect::<Result<_, _>>()?;
+        let rows: Vec<Row> = names
+            .iter()
+            .map(|o| match (sys.coord(o), outs.index(o)) {
+                (Ok(i), _) => Ok(Row::Coord(i)),
+                (Err(_), Some(k)) => Ok(Row::Output(k)),
+                (Err(e), None) => Err(if outs.names.is_empty() {
+                    e
+                } else {
+                    AnalysisError::UnknownName { kind: "coordinate or output", name: o.clone() }
+                }),
+            })
+            .collect::<Result<_, _>>()?;
         let mut ws = FrfWorkspace::for_inputs(sys, &cols);
         let mut h: Vec<Vec<Complex<f64>>> = vec![Vec::with_capacity(freqs.len()); cols.len() * rows.len()];
         for &f in &freqs {
-            let frf = ws.solve(2.0 * std::f64::consts::PI * f)?;
-            for (a, &r) in rows.iter().enumerate() {
-                for b in 0..cols.len() {
-                    h[a * cols.len() + b].push(frf.get(r, b));
+            let omega = 2.0 * std::f64::consts::PI * f;
+            let frf = ws.solve(omega)?;
+            for (a, r) in rows.iter().enumerate() {
+                for (b, &col) in cols.iter().enumerate() {
+                    let v = match *r {
+                        Row::Coord(i) => frf.get(i, b),
+                        Row::Output(k) => {
+                            (0..sys.n())
+                                .map(|i| Complex::new(outs.cq[(k, i)], omega * outs.cv[(k, i)]) * frf.get(i, b))
+                                .sum::<Complex<f64>>()
+                                + outs.d[(k, col)]
+                        }
+                    };
+                    h[a * cols.len() + b].push(v);
                 }
             }
         }
+        let unit = |r: &Row| match *r {
+            Row::Coord(i) => (sys.coords[i].clone(), sys.coord_units[i].clone()),
+            Row::Output(k) => (outs.names[k].clone(), outs.units[k].clone()),
+        };
         let pairs = rows
             .iter()
-            .flat_map(|&r| cols.iter().map(move |&c| (r, c)))
-            .map(|(r, c)| (sys.coords[r].clone(), sys.inputs[c].clone(), format!("{}/{}", sys.coord_units[r], sys.input_units[c])))
+            .flat_map(|r| cols.iter().map(move |&c| (r, c)))
+            .map(|(r, c)| {
+                let (name, u) = unit(r);
+                (name, sys.inputs[c].clone(), format!("{u}/{}", sys.input_units[c]))
+            })
             .collect();
         Ok(FrfResult { freqs, pairs, h })
     }
