@@ -350,4 +350,18 @@ fn outputs_respond_as_their_combinations() {
         let (yr, yi) = h(row, "tyre");
         assert!((yr - (ur - 1.0)).abs() < 1e-12 && (yi - ui).abs() < 1e-12, "{row}");
     }
+    // In the time response too: travel = z_s − z_u, tyre = z_u − z_r(t) at every step.
+    let o = eom(&["time", m.to_str().unwrap(), "--params", QP, "--duration", "0.05", "--dt", "0.005", "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["time"]["rows"].as_array().unwrap();
+    assert!(rows.len() > 5);
+    for row in rows {
+        let g = |k: &str| row[k].as_f64().unwrap();
+        assert!((g("travel") - (g("z_s") - g("z_u"))).abs() < 1e-12, "{row}");
+        let t = g("t");
+        // The default drive: a 1 m half-cosine step over 0.01 s.
+        let zr = if t >= 0.01 { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * t / 0.01).cos()) };
+        assert!((g("tyre") - (g("z_u") - zr)).abs() < 1e-12, "{row}");
+    }
 }

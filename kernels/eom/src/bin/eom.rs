@@ -227,7 +227,7 @@ fn main() -> ExitCode {
         Command::Time { set, input, signal, amplitude, rise, frequency, duration, dt, plot } => with_set(&set, |m, v, title| {
             let sys = m.system(v)?;
             let drive = Drive { signal: &signal, amplitude, rise, frequency };
-            time_cmd(&sys, input.as_deref(), &drive, (duration, dt), plot.plot.as_deref(), title)
+            time_cmd(&sys, &m.outputs_unchecked(v), input.as_deref(), &drive, (duration, dt), plot.plot.as_deref(), title)
         }),
         Command::Stability { set, speed, step, tol, plot } => with_set(&set, |m, v, title| {
             let name = speed_param(m, speed.speed.as_deref())?;
@@ -371,6 +371,7 @@ impl Drive<'_> {
 
 fn time_cmd(
     sys: &System,
+    outs: &eom_analysis::Outputs,
     input: Option<&str>,
     drive: &Drive<'_>,
     (duration, dt): (f64, f64),
@@ -394,9 +395,17 @@ fn time_cmd(
         let all: Vec<usize> = (0..n.min(6)).collect();
         cli::wrote(TOOL, commands::time_plot(sys, &hist, &all, prefix, &format!("{title}: {} in {}", drive.signal, sys.inputs[j])))?;
     }
-    Ok(commands::time_report(
+    let nu = sys.nu();
+    let inputs = |t: f64| {
+        let mut u = vec![0.0; nu];
+        u[j] = drive.at(t).0;
+        u
+    };
+    Ok(commands::time_report_with(
         sys,
         &hist,
+        outs,
+        &inputs,
         &format!("{title}: {} of {} {} in {}", drive.signal, drive.amplitude, sys.input_units[j], sys.inputs[j]),
     ))
 }

@@ -265,13 +265,27 @@ impl FrfResult {
 
 /// A time history as a table: t and every coordinate, in its unit.
 pub fn time_report(sys: &System, hist: &TimeHistory, title: &str) -> Report {
+    time_report_with(sys, hist, &Outputs::default(), &|_| Vec::new(), title)
+}
+
+/// [`time_report`] with the model's `output`s as further columns, y = C_q q + C_v q̇ +
+/// D u(t), `inputs(t)` giving u at each time.
+pub fn time_report_with(sys: &System, hist: &TimeHistory, outs: &Outputs, inputs: &dyn Fn(f64) -> Vec<f64>, title: &str) -> Report {
     let mut t = Table::new("time", &[("t", "s")]);
     for (c, u) in sys.coords.iter().zip(&sys.coord_units) {
         t.column(c.clone(), u.clone());
     }
-    for (time, q) in hist.t.iter().zip(&hist.q) {
+    for (c, u) in outs.names.iter().zip(&outs.units) {
+        t.column(c.clone(), u.clone());
+    }
+    for ((time, q), v) in hist.t.iter().zip(&hist.q).zip(&hist.v) {
         let mut row = vec![Cell::Num(*time)];
         row.extend(q.iter().map(|x| Cell::Num(*x)));
+        if !outs.names.is_empty() {
+            let u = DVector::from_vec(inputs(*time));
+            let y = &outs.cq * q + &outs.cv * v + if u.len() == outs.d.ncols() { &outs.d * u } else { DVector::zeros(outs.names.len()) };
+            row.extend(y.iter().map(|x| Cell::Num(*x)));
+        }
         t.row(row);
     }
     let mut r = Report::new(title);
