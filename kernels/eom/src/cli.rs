@@ -135,6 +135,9 @@ pub struct DesignArgs {
     pub pareto: u16,
 }
 
+/// Widest operating range `optimize` accepts, m/s (checked every 1 m/s).
+pub const MAX_OPERATING_SPAN: f64 = 500.0;
+
 impl DesignArgs {
     /// The constraints over the operating range (`default` when --operating is not
     /// given): every mode stable there, and with `body` coordinates and a positive --zeta
@@ -152,6 +155,11 @@ impl DesignArgs {
             return Ok(Vec::new());
         };
         let (a, b) = optimize::parse_range(range).map_err(|e| Fail(format!("--operating {e}")))?;
+        if b - a > MAX_OPERATING_SPAN {
+            return Err(Fail(format!(
+                "--operating {range}: a range of more than {MAX_OPERATING_SPAN} m/s (every operating speed is an eigenproblem per evaluation); narrow it"
+            )));
+        }
         let speeds = optimize::speeds(a, b, 1.0);
         let mut out: Vec<Box<dyn Constraint + 'a>> =
             vec![Box::new(Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 })];

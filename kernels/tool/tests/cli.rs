@@ -543,6 +543,9 @@ fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
         (&["optimize", "--vars", "D_f", "--no-plot"], "give bounds"),
         (&["optimize", "--vars", "K_bf", "--operating", "30:1", "--no-plot"], "--operating"),
         (&["optimize", "--vars", "K_bf", "--starts", "0", "--no-plot"], "--starts"),
+        (&["optimize", "--vars", "K_bf", "--operating", "1:5e4", "--no-plot"], "narrow it"),
+        (&["optimize", "--vars", "K_bf", "--rms-max", "-1", "--no-plot"], "must be positive"),
+        (&["optimize", "--vars", "K_bf", "--rms-max", "1", "--rms-class", "9", "--no-plot"], "track class"),
     ] {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));

@@ -214,7 +214,7 @@ enum Command {
         #[arg(long, default_value_t = 60.0, value_parser = finite, allow_negative_numbers = true)]
         vmax: f64,
         /// Upper limit of the carbody RMS response (no RMS constraint without it).
-        #[arg(long, value_parser = finite)]
+        #[arg(long, value_parser = finite, allow_negative_numbers = true)]
         rms_max: Option<f64>,
         /// The response limited: vertical acceleration over the fore truck, the aft truck or at the car centre.
         #[arg(long, default_value = "centre", value_parser = ["fore", "aft", "centre"])]
@@ -313,6 +313,7 @@ fn main() -> ExitCode {
         }
         Command::Optimize { car, creep, design, vmin, vmax, rms_max, rms_output, rms_class, rms_speed, plot } => {
             let rms = match rms_max {
+                Some(limit) if !(limit > 0.0) => Err(Fail(format!("--rms-max {limit}: an RMS limit must be positive"))),
                 Some(limit) => car_file(&car).map(|f| Some((f.values, rms_output.clone(), rms_class, rms_speed, limit))),
                 None => Ok(None),
             };
