@@ -313,7 +313,7 @@ fn main() -> ExitCode {
         }
         Command::Optimize { car, creep, design, vmin, vmax, rms_max, rms_output, rms_class, rms_speed, plot } => {
             let rms = match rms_max {
-                Some(limit) if !(limit > 0.0) => Err(Fail(format!("--rms-max {limit}: an RMS limit must be positive"))),
+                Some(limit) if limit <= 0.0 => Err(Fail(format!("--rms-max {limit}: an RMS limit must be positive"))),
                 Some(limit) => car_file(&car).map(|f| Some((f.values, rms_output.clone(), rms_class, rms_speed, limit))),
                 None => Ok(None),
             };
