@@ -354,15 +354,14 @@ struct Elaborator {
 
 type Res<T> = Result<T, ()>;
 
+/// The unit as written: a single name is its own text (also one the front end wrote for a
+/// body's coordinate, `m` or `rad`), a compound unit the source text under its span.
 fn unit_text(file: &SourceFile, u: &Unit) -> String {
-    let s = u.span();
-    let written = file.text().get(s.lo..s.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
-    match u {
-        // A unit the front end wrote itself (a body's coordinate: `m` or `rad`) is not
-        // the source text under its span.
-        Unit::Named(n) if n.text != written => n.text.clone(),
-        _ => written,
+    if let Unit::Named(n) = u {
+        return n.text.clone();
     }
+    let s = u.span();
+    file.text().get(s.lo..s.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// Checks a parsed model. Warnings come back with the model; errors instead of it.

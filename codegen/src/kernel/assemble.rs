@@ -70,7 +70,7 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
     let symmetric_note = format!("M, C and K are {}symmetric; each symmetric pair is computed once.", if sym { "" } else { "not all " });
     let text = match layout {
         Layout::Dense => dense(&body, &symmetric_note, zero_fill) + &gather(mats),
-        Layout::Sparse => sparse(&body, &symmetric_note) + SCATTER,
+        Layout::Sparse => sparse(&body, &symmetric_note) + &scatter(),
     };
     Assembly { text, ops }
 }
@@ -199,33 +199,17 @@ fn gather(mats: &[Mat<'_>; 5]) -> String {
 }
 
 /// `assemble` of the sparse layout.
-const SCATTER: &str = r#"/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: zeros, then the
-/// non-zero entries from [`assemble_values`] (a scratch [`Values`] on the stack). For a
-/// model this large, prefer `assemble_values`. Call [`Params::validate`] first.
-#[allow(clippy::all)]
-pub fn assemble(p: &Params, out: &mut Matrices) {
-    let mut v = Values::zeros();
-    assemble_values(p, &mut v);
-    for row in out.m.iter_mut().chain(out.c.iter_mut()).chain(out.k.iter_mut()) {
-        row.fill(0.0);
-    }
-    for row in out.b0.iter_mut().chain(out.b1.iter_mut()) {
-        row.fill(0.0);
-    }
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[i][j] = v.m[s];
-    }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[i][j] = v.c[s];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[i][j] = v.k[s];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[i][j] = v.b0[s];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[i][j] = v.b1[s];
-    }
+fn scatter() -> String {
+    format!(
+        "/// Writes every entry of M, C, K, B0, B1 for `p`, without allocating: zeros, then the\n\
+         /// non-zero entries from [`assemble_values`] (a scratch [`Values`] on the stack). For a\n\
+         /// model this large, prefer `assemble_values`. Call [`Params::validate`] first.\n\
+         #[allow(clippy::all)]\n\
+         pub fn assemble(p: &Params, out: &mut Matrices) {{\n    \
+         let mut v = Values::zeros();\n    \
+         assemble_values(p, &mut v);\n    \
+         for row in out.m.iter_mut().chain(out.c.iter_mut()).chain(out.k.iter_mut()) {{\n        row.fill(0.0);\n    }}\n    \
+         for row in out.b0.iter_mut().chain(out.b1.iter_mut()) {{\n        row.fill(0.0);\n    }}\n{}}}\n",
+        super::pattern_loops("out", "v", true)
+    )
 }
-"#;

@@ -71,6 +71,19 @@ pub struct Stats {
     pub ops: usize,
 }
 
+/// The fixed loops between dense `Matrices` and pattern-ordered `Values`, one per matrix,
+/// as the scatter and gather functions of both layouts write them: `to_dense` copies
+/// `{values}.m[s]` to `{dense}.m[i][j]`, else the reverse.
+fn pattern_loops(dense: &str, values: &str, to_dense: bool) -> String {
+    let mut out = String::new();
+    for (field, label) in [("m", "M"), ("c", "C"), ("k", "K"), ("b0", "B0"), ("b1", "B1")] {
+        let (d, v) = (format!("{dense}.{field}[i][j]"), format!("{values}.{field}[s]"));
+        let (lhs, rhs) = if to_dense { (d, v) } else { (v, d) };
+        out.push_str(&format!("    for (s, &(i, j)) in {label}_PATTERN.iter().enumerate() {{\n        {lhs} = {rhs};\n    }}\n"));
+    }
+    out
+}
+
 /// One matrix of the system as the kernel stores it.
 struct Mat<'a> {
     poly: &'a Matrix,

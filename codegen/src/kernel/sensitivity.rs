@@ -56,66 +56,40 @@ pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5], layout:
         out.push_str(&a.text);
     }
     out.push_str("        _ => return param < NP,\n    }\n    true\n}\n\n");
-    out.push_str(match layout {
-        Layout::Dense => GATHER,
-        Layout::Sparse => SCATTER,
+    out.push_str(&match layout {
+        Layout::Dense => gather(),
+        Layout::Sparse => scatter(),
     });
 }
 
 /// `assemble_derivative_values` of the dense layout.
-const GATHER: &str = r#"/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an
-/// entry that does not depend on the parameter is a zero there): through a scratch
-/// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].
-#[allow(clippy::all)]
-pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {
-    let mut x = Matrices::zeros();
-    let known = assemble_derivative(p, param, &mut x);
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[s] = x.m[i][j];
-    }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[s] = x.c[i][j];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[s] = x.k[i][j];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[s] = x.b0[i][j];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[s] = x.b1[i][j];
-    }
-    known
+fn gather() -> String {
+    format!(
+        "/// [`assemble_derivative`] as the non-zero pattern of the matrices ([`Values`]; an\n\
+         /// entry that does not depend on the parameter is a zero there): through a scratch\n\
+         /// [`Matrices`] on the stack. Returns `false` for an index ≥ [`NP`].\n\
+         #[allow(clippy::all)]\n\
+         pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {{\n    \
+         let mut x = Matrices::zeros();\n    \
+         let known = assemble_derivative(p, param, &mut x);\n{}    known\n}}\n",
+        super::pattern_loops("x", "out", false)
+    )
 }
-"#;
 
 /// `assemble_derivative` of the sparse layout.
-const SCATTER: &str = r#"/// [`assemble_derivative_values`] as dense [`Matrices`]: zeros, then the non-zero
-/// pattern from a scratch [`Values`] on the stack. For a model this large, prefer
-/// `assemble_derivative_values`. Returns `false` for an index ≥ [`NP`].
-#[allow(clippy::all)]
-pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {
-    let mut v = Values::zeros();
-    let known = assemble_derivative_values(p, param, &mut v);
-    *out = Matrices::zeros();
-    for (s, &(i, j)) in M_PATTERN.iter().enumerate() {
-        out.m[i][j] = v.m[s];
-    }
-    for (s, &(i, j)) in C_PATTERN.iter().enumerate() {
-        out.c[i][j] = v.c[s];
-    }
-    for (s, &(i, j)) in K_PATTERN.iter().enumerate() {
-        out.k[i][j] = v.k[s];
-    }
-    for (s, &(i, j)) in B0_PATTERN.iter().enumerate() {
-        out.b0[i][j] = v.b0[s];
-    }
-    for (s, &(i, j)) in B1_PATTERN.iter().enumerate() {
-        out.b1[i][j] = v.b1[s];
-    }
-    known
+fn scatter() -> String {
+    format!(
+        "/// [`assemble_derivative_values`] as dense [`Matrices`]: zeros, then the non-zero\n\
+         /// pattern from a scratch [`Values`] on the stack. For a model this large, prefer\n\
+         /// `assemble_derivative_values`. Returns `false` for an index ≥ [`NP`].\n\
+         #[allow(clippy::all)]\n\
+         pub fn assemble_derivative(p: &Params, param: usize, out: &mut Matrices) -> bool {{\n    \
+         let mut v = Values::zeros();\n    \
+         let known = assemble_derivative_values(p, param, &mut v);\n    \
+         *out = Matrices::zeros();\n{}    known\n}}\n",
+        super::pattern_loops("out", "v", true)
+    )
 }
-"#;
 
 /// The arm of parameter `s`, or `None` when no entry depends on it.
 fn arm(c: &Compiled, mats: &[Mat<'_>; 5], target: &Target<'_>, names: &[String], s: usize) -> Option<Arm> {

@@ -329,14 +329,17 @@ impl Probe<'_, '_> {
     ) -> Result<Crossing, AnalysisError> {
         let lam = self.tracked(v, near)?;
         let lam = if kind == RootKind::Real { Complex::new(lam.re, 0.0) } else { lam };
+        let sys = self.f.at(v)?;
         // dRe λ/dV exactly, from the speed parameter's own derivative matrices.
-        let slope = sensitivity::gradient_at(self.f.model(), &self.f.values_at(v), &self.f.at(v)?, lam, &[self.f.speed_index()])?[0].re;
-        self.describe(v, bracket, direction, kind, lam, slope)
+        let slope = sensitivity::gradient_at(self.f.model(), &self.f.values_at(v), &sys, lam, &[self.f.speed_index()])?[0].re;
+        self.describe(&sys, v, bracket, direction, kind, lam, slope)
     }
 
-    /// The mode of root `lam` at speed `v`: shape, label, body share.
+    /// The mode of root `lam` of `sys` (the matrices at speed `v`): shape, label, body share.
+    #[allow(clippy::too_many_arguments)]
     fn describe(
         &self,
+        sys: &System,
         v: f64,
         bracket: (f64, f64),
         direction: Direction,
@@ -344,10 +347,9 @@ impl Probe<'_, '_> {
         lam: Complex<f64>,
         slope: f64,
     ) -> Result<Crossing, AnalysisError> {
-        let sys = self.f.at(v)?;
         sys.check()?;
-        let mode = modes::mode_of(&sys, lam);
-        let shares = modes::shares(&sys, &mode.shape);
+        let mode = modes::mode_of(sys, lam);
+        let shares = modes::shares(sys, &mode.shape);
         let body_share = self.body.iter().filter_map(|&i| shares.get(i)).sum();
         let frequency_hz = if kind == RootKind::Real { 0.0 } else { lam.im / (2.0 * std::f64::consts::PI) };
         Ok(Crossing {
@@ -376,7 +378,7 @@ impl Probe<'_, '_> {
             let lam = self.roots(v)?.into_iter().filter(|l| l.im >= 0.0).max_by(|a, b| a.re.total_cmp(&b.re));
             let lam = lam.ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))?;
             let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
-            let mut mode = self.describe(v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;
+            let mut mode = self.describe(&self.f.at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;
             mode.unstable_after = unstable[0];
             open = Some((None, mode));
         }

@@ -11,6 +11,7 @@
 pub mod bands;
 pub mod frf;
 pub mod modes;
+pub mod parallel;
 mod parametric;
 pub mod sensitivity;
 pub mod stability;

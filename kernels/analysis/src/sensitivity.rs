@@ -94,13 +94,21 @@ pub fn crossing_gradient(f: &SpeedFamily<'_>, (speed, lam): (f64, C), params: &[
 /// H(jω) = Z(jω)⁻¹(B0 + jωB1) and its derivative dH = Z⁻¹(∂B − ∂Z H) for the derivative
 /// matrices `d` of one parameter (N × NU each).
 pub fn frf_derivative(sys: &System, d: &System, omega: f64) -> Result<(DMatrix<C>, DMatrix<C>), AnalysisError> {
+    let (h, mut dh) = frf_derivatives(sys, std::slice::from_ref(d), omega)?;
+    Ok((h, dh.remove(0)))
+}
+
+/// H(jω) and dH for the derivative matrices of several parameters, with one
+/// factorisation of Z(jω).
+pub fn frf_derivatives(sys: &System, ds: &[System], omega: f64) -> Result<(DMatrix<C>, Vec<DMatrix<C>>), AnalysisError> {
     let jw = C::new(0.0, omega);
-    let z = z_of(sys, jw);
-    let lu = z.lu();
+    let lu = z_of(sys, jw).lu();
     let singular = || AnalysisError::Singular { frequency_hz: omega / (2.0 * std::f64::consts::PI) };
     let h = lu.solve(&(complex(&sys.b0) + complex(&sys.b1) * jw)).ok_or_else(singular)?;
-    let rhs = complex(&d.b0) + complex(&d.b1) * jw - z_of(d, jw) * &h;
-    let dh = lu.solve(&rhs).ok_or_else(singular)?;
+    let dh = ds
+        .iter()
+        .map(|d| lu.solve(&(complex(&d.b0) + complex(&d.b1) * jw - z_of(d, jw) * &h)).ok_or_else(singular))
+        .collect::<Result<_, _>>()?;
     Ok((h, dh))
 }
 
@@ -114,14 +122,10 @@ pub fn frf_magnitude_gradient(
 ) -> Result<Vec<f64>, AnalysisError> {
     let sys = model.system(values)?;
     sys.check()?;
-    params
-        .iter()
-        .map(|&k| {
-            let (h, dh) = frf_derivative(&sys, &model.derivative_unchecked(values, k), omega)?;
-            let (h, dh) = (h[(i, j)], dh[(i, j)]);
-            Ok(if h.norm() > 0.0 { (h.conj() * dh).re / h.norm() } else { 0.0 })
-        })
-        .collect()
+    let ds: Vec<System> = params.iter().map(|&k| model.derivative_unchecked(values, k)).collect();
+    let (h, dhs) = frf_derivatives(&sys, &ds, omega)?;
+    let h = h[(i, j)];
+    Ok(dhs.iter().map(|dh| if h.norm() > 0.0 { (h.conj() * dh[(i, j)]).re / h.norm() } else { 0.0 }).collect())
 }
 
 /// d RMS/dp of each output of [`track::random_response`] (same track class, speed and
@@ -148,16 +152,14 @@ pub fn rms_gradient(
         let (sv, sc) = track::temporal_psd(class, omega, speed);
         let mut p = vec![0.0; no];
         let mut dp = vec![vec![0.0; no]; params.len()];
-        for (k, d) in derivs.iter().enumerate() {
-            let (h, dh) = frf_derivative(&sys, d, omega)?;
-            for ((left, right), s) in [((1.0, 1.0), sv), ((0.5, -0.5), sc)] {
-                let drive = track::wheel_drive(wheels, omega, speed, C::new(left, 0.0), C::new(right, 0.0));
-                for (o, out) in outputs.iter().enumerate() {
-                    let y = track::output_amplitude(out, wheels, &drive, omega, |i, j| h[(i, wheels[j].input)], true);
+        let (h, dhs) = frf_derivatives(&sys, &derivs, omega)?;
+        for ((left, right), s) in [((1.0, 1.0), sv), ((0.5, -0.5), sc)] {
+            let drive = track::wheel_drive(wheels, omega, speed, C::new(left, 0.0), C::new(right, 0.0));
+            for (o, out) in outputs.iter().enumerate() {
+                let y = track::output_amplitude(out, wheels, &drive, omega, |i, j| h[(i, wheels[j].input)], true);
+                p[o] += y.norm_sqr() * s;
+                for (k, dh) in dhs.iter().enumerate() {
                     let dy = track::output_amplitude(out, wheels, &drive, omega, |i, j| dh[(i, wheels[j].input)], false);
-                    if k == 0 {
-                        p[o] += y.norm_sqr() * s;
-                    }
                     dp[k][o] += 2.0 * (y.conj() * dy).re * s;
                 }
             }

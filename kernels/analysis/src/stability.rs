@@ -121,33 +121,11 @@ pub type StudyResult = Result<StabilityMap, AnalysisError>;
 
 /// The unstable bands of many parameter sets over `v_min..v_max` (grid [`STUDY_STEP`],
 /// crossings bracketed to [`STUDY_TOL`] and polished), in parallel on all cores (one
-/// worker per core pulls the next set); `progress(done)` after each set, from the workers.
+/// worker per core pulls the next set, [`crate::parallel::map`]); `progress(done)` after each set.
 pub fn study(sets: &[SpeedFamily<'_>], v_min: f64, v_max: f64, body: &[usize], progress: impl Fn(usize) + Sync) -> Vec<StudyResult> {
-    use std::sync::Mutex;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(sets.len().max(1));
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<StudyResult>>> = sets.iter().map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= sets.len() {
-                        break;
-                    }
-                    let r = bands::scan(&sets[i], ScanSpec { v_min, v_max, step: STUDY_STEP, tol: STUDY_TOL }, body, |_| {});
-                    if let Ok(mut slot) = slots[i].lock() {
-                        *slot = Some(r);
-                    }
-                    progress(done.fetch_add(1, Ordering::Relaxed));
-                }
-            });
-        }
-    });
-    slots
+    let spec = ScanSpec { v_min, v_max, step: STUDY_STEP, tol: STUDY_TOL };
+    crate::parallel::map(sets, |f| bands::scan(f, spec, body, |_| {}), progress)
         .into_iter()
-        .map(|s| s.into_inner().ok().flatten().unwrap_or_else(|| Err(AnalysisError::BadArgument("a study worker did not finish".into()))))
+        .map(|r| r.unwrap_or_else(|| Err(AnalysisError::BadArgument("a study worker did not finish".into()))))
         .collect()
 }

@@ -200,14 +200,21 @@ pub struct Evaluation {
     pub onset_slope: f64,
     /// Each constraint's value and gradient.
     pub constraints: Vec<(f64, Vec<f64>)>,
+    /// Each constraint's violation relative to its limit's scale (0 when satisfied).
+    pub violations: Vec<f64>,
     /// The bands at this design.
     pub map: StabilityMap,
 }
 
 impl Evaluation {
     /// Largest constraint violation, relative to each limit's scale (0 when feasible).
-    pub fn violation(&self, problem: &Problem<'_>) -> f64 {
-        self.constraints.iter().zip(&problem.constraints).map(|((v, _), c)| violation(c.as_ref(), *v)).fold(0.0, f64::max)
+    pub fn violation(&self) -> f64 {
+        self.violations.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Every constraint satisfied to [`FEASIBLE`]?
+    pub fn feasible(&self) -> bool {
+        self.violation() <= FEASIBLE
     }
 }
 
@@ -219,6 +226,9 @@ fn violation(c: &dyn Constraint, v: f64) -> f64 {
     let g = if c.at_least() { c.limit() - v } else { v - c.limit() };
     (g / scale(c)).max(0.0)
 }
+
+/// Largest relative violation that still counts as satisfied.
+pub const FEASIBLE: f64 = 1e-3;
 
 /// Weight of the squared relative violations against the speed (relative to the top of
 /// the scan): a violation of 1 % costs as much as 1 % of the speed range.
@@ -252,8 +262,9 @@ impl Problem<'_> {
             Some(c) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
             None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
         };
-        let constraints = self.constraints.iter().map(|c| c.evaluate(&values, &idx)).collect::<Result<_, _>>()?;
-        Ok(Evaluation { design: design.to_vec(), speed, found, class, speed_gradient, onset_slope, constraints, map })
+        let constraints: Vec<(f64, Vec<f64>)> = self.constraints.iter().map(|c| c.evaluate(&values, &idx)).collect::<Result<_, _>>()?;
+        let violations = constraints.iter().zip(&self.constraints).map(|((v, _), c)| violation(c.as_ref(), *v)).collect();
+        Ok(Evaluation { design: design.to_vec(), speed, found, class, speed_gradient, onset_slope, constraints, violations, map })
     }
 
     /// Cost (to minimise) and its gradient in z.
@@ -401,38 +412,15 @@ pub fn multistart(
     iters: u64,
     progress: impl Fn(usize) + Sync,
 ) -> Vec<Result<Run, AnalysisError>> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(starts.len().max(1));
-    let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let slots: Vec<Mutex<Option<Result<Run, AnalysisError>>>> = starts.iter().map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    if i >= starts.len() {
-                        break;
-                    }
-                    let r = run(problem, &starts[i], iters);
-                    if let Ok(mut slot) = slots[i].lock() {
-                        *slot = Some(r);
-                    }
-                    progress(done.fetch_add(1, Ordering::Relaxed));
-                }
-            });
-        }
-    });
-    slots
+    eom_analysis::parallel::map(starts, |s| run(problem, s, iters), progress)
         .into_iter()
-        .map(|s| {
-            s.into_inner().ok().flatten().unwrap_or_else(|| Err(AnalysisError::BadArgument("an optimisation worker did not finish".into())))
-        })
+        .map(|r| r.unwrap_or_else(|| Err(AnalysisError::BadArgument("an optimisation worker did not finish".into()))))
         .collect()
 }
 
-/// The best run: feasible first (violation below 1e-3), then the highest speed.
-pub fn best<'r>(problem: &Problem<'_>, runs: &'r [Result<Run, AnalysisError>]) -> Option<&'r Run> {
-    let key = |r: &Run| (r.end.violation(problem) <= 1e-3, r.end.speed, -r.end.violation(problem));
+/// The best run: feasible first ([`FEASIBLE`]), then the highest speed.
+pub fn best(runs: &[Result<Run, AnalysisError>]) -> Option<&Run> {
+    let key = |r: &Run| (r.end.feasible(), r.end.speed, -r.end.violation());
     runs.iter().flatten().max_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
         ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(ka.2.total_cmp(&kb.2))

@@ -62,7 +62,7 @@ impl OptimizeResult {
         let base = problem.evaluate(&base_design)?;
         let points = optimize::starts(problem, starts, 0x5eed);
         let runs = optimize::multistart(problem, &points, iters, &progress);
-        let best = optimize::best(problem, &runs).ok_or_else(|| failed(&runs))?;
+        let best = optimize::best(&runs).ok_or_else(|| failed(&runs))?;
         let best = runs.iter().position(|r| r.as_ref().is_ok_and(|r| std::ptr::eq(r, best))).unwrap_or(0);
         let mut trace = Vec::new();
         if pareto > 0
@@ -82,7 +82,7 @@ impl OptimizeResult {
                     constraints,
                 };
                 let runs = optimize::multistart(&p, &points, iters, &progress);
-                let b = optimize::best(&p, &runs).filter(|r| r.end.violation(&p) <= 1e-3).cloned();
+                let b = optimize::best(&runs).filter(|r| r.end.feasible()).cloned();
                 trace.push((limit, b));
             }
         }
@@ -128,7 +128,7 @@ impl OptimizeResult {
         if e.onset_slope.is_finite() {
             r.field("onset_slope", "1/s per m/s", e.onset_slope);
         }
-        let feasible = self.constraints.iter().zip(&e.constraints).all(|(c, (v, _))| satisfied(c, *v));
+        let feasible = e.feasible();
         r.field("feasible", "", if feasible { "yes" } else { "no: a constraint is violated at the best design found" });
         r.field("evaluations", "", Cell::Int(self.runs.iter().flatten().map(|r| r.evaluations as i64).sum()));
         if e.onset_slope.is_finite() && e.onset_slope.abs() < KINK_SLOPE {
@@ -184,9 +184,10 @@ impl OptimizeResult {
             "constraints",
             &[("constraint", ""), ("unit", ""), ("sense", ""), ("limit", ""), ("base", ""), ("optimum", ""), ("active", "")],
         );
-        for ((c, (v, _)), (b, _)) in self.constraints.iter().zip(&e.constraints).zip(&self.base.constraints) {
+        for (((c, (v, _)), (b, _)), violation) in self.constraints.iter().zip(&e.constraints).zip(&self.base.constraints).zip(&e.violations)
+        {
             let (name, unit, limit, at_least) = c;
-            let active = if !satisfied(c, *v) {
+            let active = if *violation > optimize::FEASIBLE {
                 "violated"
             } else if (v - limit).abs() <= ACTIVE * limit.abs().max(1e-3) {
                 "active"
@@ -212,7 +213,7 @@ impl OptimizeResult {
         for (k, r) in self.runs.iter().enumerate() {
             t.row(match r {
                 Ok(r) => {
-                    let ok = self.constraints.iter().zip(&r.end.constraints).all(|(c, (v, _))| satisfied(c, *v));
+                    let ok = r.end.feasible();
                     vec![
                         Cell::Int(k as i64),
                         if r.end.found { Cell::Num(r.end.speed) } else { Cell::Empty(format!("> {}", self.v_max)) },
@@ -280,11 +281,6 @@ impl OptimizeResult {
         let label = format!("optimum at each limit ({} m/s: stable to the top of the scan)", self.v_max);
         plot::points(prefix, &chart, &x, &[Series::new(label, y)])
     }
-}
-
-fn satisfied((_, _, limit, at_least): &(String, String, f64, bool), v: f64) -> bool {
-    let tol = 1e-3 * limit.abs().max(1e-3);
-    if *at_least { v >= limit - tol } else { v <= limit + tol }
 }
 
 fn at_bound(v: &optimize::Variable, x: f64) -> &'static str {
