@@ -213,12 +213,8 @@ pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl 
 
 /// Roots at rounding level of the largest: rigid-body zeros if present at every speed.
 fn rigid_count(ev: &[Complex<f64>]) -> usize {
-    let scale = scale_of(ev);
+    let scale = modes::root_scale(ev);
     ev.iter().filter(|l| modes::is_rigid(**l, scale)).count()
-}
-
-fn scale_of(ev: &[Complex<f64>]) -> f64 {
-    ev.iter().map(|l| l.norm()).fold(0.0, f64::max)
 }
 
 /// The roots that move with speed: all but the `rigid` smallest in modulus.
@@ -230,7 +226,7 @@ fn moving(ev: &[Complex<f64>], rigid: usize) -> Vec<Complex<f64>> {
 
 /// Roots in the right half plane (each of a complex pair counts).
 fn unstable_count(ev: &[Complex<f64>], rigid: usize) -> usize {
-    let eps = NEUTRAL_TOL * scale_of(ev);
+    let eps = NEUTRAL_TOL * modes::root_scale(ev);
     moving(ev, rigid).iter().filter(|l| l.re > eps).count()
 }
 
@@ -284,7 +280,7 @@ impl Probe<'_, '_> {
     fn polish(&self, lo: Sample, hi: Sample) -> Result<Crossing, AnalysisError> {
         let direction = if hi.1 > lo.1 { Direction::Destabilising } else { Direction::Stabilising };
         let near = self.axis_root(hi.0)?;
-        let scale = scale_of(&self.roots(hi.0)?);
+        let scale = modes::root_scale(&self.roots(hi.0)?);
         let kind = if near.im.abs() <= REAL_TOL * near.norm().max(REAL_TOL * scale) { RootKind::Real } else { RootKind::Oscillatory };
         let residual = |v: f64| -> Result<f64, AnalysisError> {
             match kind {

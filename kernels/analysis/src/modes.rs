@@ -123,7 +123,7 @@ pub fn damped(sys: &System) -> Result<Vec<DampedMode>, AnalysisError> {
     let a = sys.state_matrix()?;
     let mut ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
     ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()).then(x.im.total_cmp(&y.im)));
-    let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let scale = root_scale(&ev);
     Ok(ev
         .into_iter()
         .map(|lam| {
@@ -151,6 +151,11 @@ pub fn mode_of(sys: &System, lam: Complex<f64>) -> DampedMode {
         label: label(sys, &shape),
         shape,
     }
+}
+
+/// The size of the largest root, the scale of every rounding-level test on roots.
+pub fn root_scale(ev: &[Complex<f64>]) -> f64 {
+    ev.iter().map(|l| l.norm()).fold(0.0, f64::max)
 }
 
 /// Relative size below which a state eigenvalue λ is a rigid-body zero.

@@ -3,7 +3,6 @@
 //! sets on all cores. The bands themselves are found in [`crate::bands`].
 
 use super::bands::{self, ScanSpec, StabilityMap};
-use super::modes;
 use super::{AnalysisError, Complex, Parametric, System};
 
 /// A validated parameter set of a model with one parameter, the speed, left free.
@@ -81,12 +80,6 @@ pub fn eigenvalues(f: &SpeedFamily<'_>, v: f64) -> Result<Vec<Complex<f64>>, Ana
     Ok(f.at(v)?.state_matrix()?.complex_eigenvalues().iter().copied().collect())
 }
 
-/// The eigenvalue with the largest real part, ignoring roots at rounding level.
-pub fn least_stable(ev: &[Complex<f64>]) -> Option<Complex<f64>> {
-    let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    ev.iter().copied().filter(|l| !modes::is_rigid(*l, scale)).max_by(|a, b| a.re.total_cmp(&b.re))
-}
-
 /// Most speeds one scan evaluates (each is an eigenvalue problem): a bound on the time
 /// any range can take.
 pub const MAX_SCAN_STEPS: usize = 100_000;
@@ -109,11 +102,6 @@ pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError
         )));
     }
     Ok(())
-}
-
-/// Eigenvalues (Im ≥ 0) at each speed: the root locus.
-pub fn root_locus(f: &SpeedFamily<'_>, speeds: &[f64]) -> Result<Vec<Vec<Complex<f64>>>, AnalysisError> {
-    speeds.iter().map(|&v| Ok(eigenvalues(f, v)?.into_iter().filter(|l| l.im >= 0.0).collect())).collect()
 }
 
 /// The outcome for one parameter set of a study.

@@ -101,7 +101,7 @@ impl Damping<'_> {
         for &v in &self.speeds {
             let sys = family.at(v)?;
             let ev = sys.state_matrix()?.complex_eigenvalues();
-            let scale = ev.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            let scale = modes::root_scale(ev.as_slice());
             for lam in ev.iter().copied().filter(|l| l.im >= 0.0 && !modes::is_rigid(*l, scale)) {
                 let zeta = -lam.re / lam.norm();
                 if best.is_some_and(|b| zeta >= b.0) {
