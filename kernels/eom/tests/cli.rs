@@ -365,3 +365,54 @@ fn outputs_respond_as_their_combinations() {
         assert!((g("tyre") - (g("z_u") - zr)).abs() < 1e-12, "{row}");
     }
 }
+
+/// `--pareto N` traces the optimum against N limits of the last constraint (here the
+/// damping ratio over an operating range inside the bicycle's self-stable window) and
+/// writes its plot; every traced point satisfies its limit (to the optimizer's
+/// feasibility tolerance, `eom::optimize::FEASIBLE` of the limit's scale).
+#[test]
+fn eom_optimize_traces_a_pareto_front_and_plots_it() {
+    let dir = std::env::temp_dir().join(format!("eom-pareto-{}", std::process::id()));
+    let prefix = dir.join("front");
+    let o = eom(&[
+        "optimize",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0",
+        "--vmax",
+        "10",
+        "--step",
+        "0.25",
+        "--vars",
+        "K2_dd=1.5:4,C1_dd=1:3",
+        "--operating",
+        "4.6:5.6",
+        "--starts",
+        "2",
+        "--iters",
+        "5",
+        "--pareto",
+        "3",
+        "--format",
+        "json",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["pareto"]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3, "{v}");
+    for r in rows {
+        if let (Some(limit), Some(value)) = (r["limit"].as_f64(), r["value"].as_f64()) {
+            // Feasible as the optimizer defines it: within 1e-3 of the limit's scale.
+            assert!(value >= limit - 1e-3 * limit.abs().max(0.01), "a traced optimum breaks its limit: {r}");
+        }
+    }
+    for p in ["front.svg", "front.png"] {
+        assert!(dir.join(p).is_file(), "{p} written");
+    }
+}
