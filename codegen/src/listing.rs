@@ -247,10 +247,46 @@ fn element_term(model: &Model, e: &model_spec::Element, i: usize, names: &[Strin
     }
 }
 
+/// Parameter names, then each derived parameter as `func(argument)` in the listing's notation.
+fn symbol_names(model: &Model) -> Vec<String> {
+    let mut names = model.param_names();
+    for d in &model.derived {
+        let shown = format!("{}({})", d.func.name(), math(&d.arg, &names));
+        names.push(shown);
+    }
+    names
+}
+
+/// `## Derived parameters`: what the kernel computes once per call before the matrices,
+/// with its unit and the domain its `validate` enforces.
+fn derived_section(s: &mut String, model: &Model, names: &[String]) {
+    if model.derived.is_empty() {
+        return;
+    }
+    let np = model.params.len();
+    let _ = writeln!(s, "## Derived parameters");
+    let _ = writeln!(s);
+    let _ = writeln!(s, "Functions of the parameters, computed once per call of each kernel function (the rows use");
+    let _ = writeln!(s, "them by these names); `validate` refuses a parameter set outside their domain.");
+    let _ = writeln!(s);
+    let _ = writeln!(s, "```text");
+    for (i, d) in model.derived.iter().enumerate() {
+        let arg = math(&d.arg, names);
+        let domain = match d.func {
+            model_spec::DerivedFunc::Sqrt => format!("{arg} ≥ 0"),
+            model_spec::DerivedFunc::Inv => format!("{arg} ≠ 0"),
+            _ => format!("|{arg}| ≤ 1e6"),
+        };
+        let _ = writeln!(s, "{}  [{}]  where {domain}", crate::comment_text(&names[np + i]), d.dim.written());
+    }
+    let _ = writeln!(s, "```");
+    let _ = writeln!(s);
+}
+
 /// The listing text for a compiled model.
 pub fn listing(c: &Compiled, source_path: &str) -> String {
     let model = &c.model;
-    let names = model.param_names();
+    let names = symbol_names(model);
     let mut s = String::new();
     let _ = writeln!(s, "# `{}`: equations of motion", model.name);
     let _ = writeln!(s);
@@ -270,6 +306,7 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         let _ = writeln!(s, "```");
         let _ = writeln!(s);
     }
+    derived_section(&mut s, model, &names);
     if !model.linearised.is_empty() {
         let _ = writeln!(s, "## Linearised");
         let _ = writeln!(s);

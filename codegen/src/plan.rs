@@ -11,6 +11,7 @@
 
 use model_spec::poly::{Monomial, Poly};
 use model_spec::rational::Rational;
+use model_spec::{Derived, DerivedFunc};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A binary operator of the emitted arithmetic.
@@ -62,6 +63,8 @@ pub enum Expr {
     Neg(Box<Expr>),
     /// `a op b`
     Bin(Op, Box<Expr>, Box<Expr>),
+    /// `__math::f(e)`: the kernel's own `sqrt`, `sin` or `cos` (`core` has none).
+    Call(&'static str, Box<Expr>),
 }
 
 /// How the leaves of an [`Expr`] are written.
@@ -104,7 +107,7 @@ impl Expr {
     pub fn ops(&self) -> usize {
         match self {
             Expr::Lit(_) | Expr::Param(_) | Expr::Temp(_) => 0,
-            Expr::Neg(a) => 1 + a.ops(),
+            Expr::Neg(a) | Expr::Call(_, a) => 1 + a.ops(),
             Expr::Bin(_, a, b) => 1 + a.ops() + b.ops(),
         }
     }
@@ -182,6 +185,13 @@ impl Expr {
                 out.push(' ');
                 b.write_at(pr, op.prec() + 1, out);
             }
+            Expr::Call(f, a) => {
+                out.push_str("__math::");
+                out.push_str(f);
+                out.push('(');
+                a.write_at(pr, 0, out);
+                out.push(')');
+            }
         }
         if paren {
             out.push(')');
@@ -227,6 +237,8 @@ enum Key {
     Pow(u32, i32),
     /// product of the factors, in canonical order (at least two)
     Product(Vec<(u32, i32)>),
+    /// a derived parameter, computed from its argument
+    Derived(u32),
 }
 
 /// Longest wished-for name of a product temporary; longer products are `__prod…`.
@@ -236,6 +248,9 @@ const MAX_PRODUCT_NAME: usize = 40;
 #[derive(Debug)]
 pub struct Plan<'a> {
     names: &'a [String],
+    /// Derived parameters, symbols `params..` (empty: every symbol is a parameter).
+    derived: &'a [Derived],
+    params: usize,
     /// `(temporary, value)` in dependency order.
     lets: Vec<(usize, Expr)>,
     temps: Vec<String>,
@@ -257,7 +272,46 @@ impl<'a> Plan<'a> {
                 *uses.entry(key).or_default() += 1;
             }
         }
-        Plan { names, lets: Vec::new(), temps: Vec::new(), fresh: Names::default(), memo: BTreeMap::new(), entries: BTreeMap::new(), uses }
+        let params = names.len();
+        Plan {
+            names,
+            derived: &[],
+            params,
+            lets: Vec::new(),
+            temps: Vec::new(),
+            fresh: Names::default(),
+            memo: BTreeMap::new(),
+            entries: BTreeMap::new(),
+            uses,
+        }
+    }
+
+    /// The same plan where symbols `params..` are the derived parameters `derived` (and
+    /// `names` labels every symbol): each is bound once, on first use, after what its
+    /// argument uses.
+    pub fn with_derived(mut self, params: usize, derived: &'a [Derived]) -> Plan<'a> {
+        self.params = params;
+        self.derived = derived;
+        self
+    }
+
+    /// The value of symbol `s`: a parameter as it is, a derived parameter through its
+    /// temporary (bound here if this is its first use).
+    pub fn symbol(&mut self, s: u32) -> Expr {
+        let Some(d) = (s as usize).checked_sub(self.params).and_then(|i| self.derived.get(i)) else {
+            return Expr::Param(s);
+        };
+        if let Some(&k) = self.memo.get(&Key::Derived(s)) {
+            return Expr::Temp(k);
+        }
+        let arg = self.sum(&d.arg);
+        let value = match d.func {
+            DerivedFunc::Inv => Expr::bin(Op::Div, Expr::Lit(Rational::ONE), arg),
+            f => Expr::Call(f.name(), Box::new(arg)),
+        };
+        let k = self.bind(&format!("__{}", d.label), value);
+        self.memo.insert(Key::Derived(s), k);
+        Expr::Temp(k)
     }
 
     /// A new temporary bound to `value`, named close to `wish`.
@@ -297,14 +351,14 @@ impl<'a> Plan<'a> {
 
     fn factor(&mut self, s: u32, e: i32) -> Expr {
         if e == 1 {
-            return Expr::Param(s);
+            return self.symbol(s);
         }
         let key = if e == -1 { Key::Recip(s) } else { Key::Pow(s, e) };
         if let Some(&k) = self.memo.get(&key) {
             return Expr::Temp(k);
         }
         let value = if e == -1 {
-            Expr::bin(Op::Div, Expr::Lit(Rational::ONE), Expr::Param(s))
+            Expr::bin(Op::Div, Expr::Lit(Rational::ONE), self.symbol(s))
         } else {
             // Square-and-multiply over p (e > 0) or 1/p (e < 0).
             let unit = if e > 0 { 1 } else { -1 };
@@ -460,51 +514,6 @@ fn canonical_sign(p: &Poly) -> Poly {
     }
 }
 
-/// The tree of `p` without sharing: `Σ ±q·Π pᵢ^eᵢ` as products and one division per term
-/// (for `validate`, which runs once per parameter set). Sums and products longer than
-/// [`MAX_CHAIN`] are balanced trees, so depth grows with the logarithm of their length.
-pub fn inline(p: &Poly) -> Expr {
-    let terms: Vec<(bool, Expr)> = p.terms().map(|(m, q)| (q.is_negative(), inline_term(abs(q), m))).collect();
-    signed_sum(terms).map_or(Expr::Lit(Rational::ZERO), |(neg, e)| if neg { Expr::negate(e) } else { e })
-}
-
-/// `±(a ± b …)` of signed terms: the sign of the whole and its magnitude, left to right
-/// up to [`MAX_CHAIN`] terms, as two balanced halves beyond.
-fn signed_sum(mut terms: Vec<(bool, Expr)>) -> Option<(bool, Expr)> {
-    if terms.len() > MAX_CHAIN {
-        let right = terms.split_off(terms.len() / 2);
-        let ((ln, l), (rn, r)) = (signed_sum(terms)?, signed_sum(right)?);
-        // ±l ± r = sign(l)·(l ± r), the inner sign being the product of the two.
-        return Some((ln, Expr::bin(if ln == rn { Op::Add } else { Op::Sub }, l, r)));
-    }
-    let mut it = terms.into_iter();
-    let (first_neg, first) = it.next()?;
-    Some((first_neg, it.fold(first, |acc, (neg, t)| Expr::bin(if neg == first_neg { Op::Add } else { Op::Sub }, acc, t))))
-}
-
-/// A product of factors, left to right up to [`MAX_CHAIN`], as balanced halves beyond.
-fn product(mut factors: Vec<Expr>) -> Option<Expr> {
-    if factors.len() > MAX_CHAIN {
-        let right = factors.split_off(factors.len() / 2);
-        return Some(Expr::bin(Op::Mul, product(factors)?, product(right)?));
-    }
-    factors.into_iter().reduce(|a, b| Expr::bin(Op::Mul, a, b))
-}
-
-fn inline_term(mag: Rational, m: &Monomial) -> Expr {
-    let mut top: Vec<Expr> = if !mag.is_one() || m.is_one() { vec![Expr::Lit(mag)] } else { Vec::new() };
-    let mut bottom: Vec<Expr> = Vec::new();
-    for &(s, e) in m.factors() {
-        let side = if e > 0 { &mut top } else { &mut bottom };
-        side.extend(std::iter::repeat_n(Expr::Param(s), e.unsigned_abs() as usize));
-    }
-    let top = product(top).unwrap_or(Expr::Lit(Rational::ONE));
-    match product(bottom) {
-        Some(b) => Expr::bin(Op::Div, top, b),
-        None => top,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -573,75 +582,6 @@ mod tests {
         assert_eq!(emitted(&[&n19, &n18], &a.mul(&b).unwrap()), format!("__{n19}_{n18} = {n19} * {n18}; __{n19}_{n18}"));
         let n19b = "b".repeat(19);
         assert_eq!(emitted(&[&n19, &n19b], &a.mul(&b).unwrap()), format!("__prod = {n19} * {n19b}; __prod"));
-    }
-
-    /// Exact at small integer values: every partial result is an integer below 2^53.
-    fn value(e: &Expr, vals: &[f64]) -> f64 {
-        match e {
-            Expr::Lit(q) => q.to_f64(),
-            Expr::Param(s) => vals[*s as usize],
-            Expr::Temp(_) => panic!("inline trees have no temporaries"),
-            Expr::Neg(a) => -value(a, vals),
-            Expr::Bin(op, a, b) => {
-                let (a, b) = (value(a, vals), value(b, vals));
-                match op {
-                    Op::Add => a + b,
-                    Op::Sub => a - b,
-                    Op::Mul => a * b,
-                    Op::Div => a / b,
-                }
-            }
-        }
-    }
-
-    /// The longest path of nested `+`/`−` (or of nested `·`) operators.
-    fn chain(e: &Expr, mul: bool) -> usize {
-        match e {
-            Expr::Neg(a) => chain(a, mul),
-            Expr::Bin(op, a, b) if matches!(op, Op::Mul) == mul && !matches!(op, Op::Div) => 1 + chain(a, mul).max(chain(b, mul)),
-            Expr::Bin(Op::Div, a, b) if mul => chain(a, mul).max(chain(b, mul)),
-            _ => 0,
-        }
-    }
-
-    /// `n` distinct terms `±(k+1)·a^(k%7+1)·b^(k/7)` with an irregular sign pattern.
-    fn long_sum(n: usize) -> Poly {
-        let (a, b) = (Poly::symbol(0), Poly::symbol(1));
-        let mut p = Poly::zero();
-        for k in 0..n {
-            let sign = if (k * 7) % 5 < 2 { -1 } else { 1 };
-            let t = a.pow(k as i32 % 7 + 1).unwrap().mul(&b.pow(k as i32 / 7).unwrap()).unwrap();
-            p.add_assign(&t.scale(Rational::int(sign * (k as i64 + 1))).unwrap()).unwrap();
-        }
-        p
-    }
-
-    #[test]
-    fn inline_sums_and_products_keep_their_value_and_stay_shallow() {
-        let vals = [2.0, 3.0];
-        for n in [1, 2, 31, 32, 33, 64, 70] {
-            for p in [long_sum(n), long_sum(n).neg().unwrap()] {
-                let e = inline(&p);
-                assert_eq!(value(&e, &vals), p.eval(&vals), "{n} terms");
-                let d = chain(&e, false);
-                if n <= MAX_CHAIN {
-                    // Up to MAX_CHAIN terms: one left-to-right chain.
-                    assert_eq!(d, n - 1, "{n} terms");
-                } else {
-                    assert!(d <= MAX_CHAIN && d < n - 1, "{n} terms: {d} nested sums");
-                }
-            }
-        }
-        // A product of 40 factors (and a quotient by 40) is a balanced tree too.
-        let a40 = Poly::symbol(0).pow(40).unwrap();
-        let e = inline(&a40);
-        assert_eq!(value(&e, &vals), 2f64.powi(40));
-        assert!(chain(&e, true) <= MAX_CHAIN, "{} nested products", chain(&e, true));
-        let e = inline(&a40.pow(-1).unwrap());
-        assert_eq!(value(&e, &vals), 2f64.powi(-40));
-        assert!(chain(&e, true) <= MAX_CHAIN, "{} nested products", chain(&e, true));
-        // Exactly MAX_CHAIN factors: one chain.
-        assert_eq!(chain(&inline(&Poly::symbol(0).pow(MAX_CHAIN as i32).unwrap()), true), MAX_CHAIN - 1);
     }
 
     #[test]

@@ -303,7 +303,8 @@ pub enum ExprKind {
     Pow(Box<Expr>, i32),
     /// `der(e)`: the time derivative of a combination of coordinates or inputs.
     Der(Box<Expr>),
-    /// `sin(e)`, `cos(e)`: expanded to second order about q = 0.
+    /// `sin(e)`, `cos(e)`, `sqrt(e)`: of parameters a derived parameter; `sin`, `cos` of
+    /// coordinates expanded to second order about q = 0.
     Call(Func, Box<Expr>),
 }
 
@@ -314,6 +315,8 @@ pub enum Func {
     Sin,
     /// `cos`
     Cos,
+    /// `sqrt`, of parameter expressions only
+    Sqrt,
 }
 
 impl Func {
@@ -322,6 +325,7 @@ impl Func {
         match self {
             Func::Sin => "sin",
             Func::Cos => "cos",
+            Func::Sqrt => "sqrt",
         }
     }
 }

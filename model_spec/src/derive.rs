@@ -115,24 +115,20 @@ impl System {
         Ok(System { m: m?, c: c?, k: k?, b0: b0?, b1: b1? })
     }
 
-    /// [`System::derivative`] for every parameter `0..params`, visiting each entry once
-    /// (an entry is differentiated only by the symbols it contains, so the cost is the
-    /// size of the system, not its size times the number of parameters). An error names
-    /// the parameter whose derivative overflowed.
-    pub fn sensitivities(&self, params: usize) -> Result<Vec<System>, (u32, AlgebraError)> {
+    /// The total derivative d/dp for every parameter `0..params`, through the derived
+    /// parameters (symbols `params..`, whose [`crate::derived::chains`] are `chains`) by
+    /// the chain rule, visiting each entry once (an entry is differentiated only by the
+    /// symbols it contains, so the cost is the size of the system, not its size times the
+    /// number of parameters). An error names the symbol whose derivative overflowed.
+    pub fn sensitivities(&self, params: usize, chains: &[Vec<(u32, Poly)>]) -> Result<Vec<System>, (u32, AlgebraError)> {
         let zero = |m: &Matrix| Matrix::zeros(m.rows, m.cols);
         let mut out: Vec<System> = (0..params)
             .map(|_| System { m: zero(&self.m), c: zero(&self.c), k: zero(&self.k), b0: zero(&self.b0), b1: zero(&self.b1) })
             .collect();
         for (which, mat) in self.matrices().into_iter().enumerate() {
             for (&ij, p) in &mat.data {
-                for s in p.symbols() {
-                    let d = p.derivative(s).map_err(|e| (s, e))?;
-                    if let Some(sys) = out.get_mut(s as usize)
-                        && !d.is_zero()
-                    {
-                        sys.matrix_mut(which).data.insert(ij, d);
-                    }
+                for (s, d) in crate::derived::total_derivatives(p, params, chains)? {
+                    out[s as usize].matrix_mut(which).data.insert(ij, d);
                 }
             }
         }

@@ -6,6 +6,7 @@
 //! that its uses do not repeat the error.
 
 use crate::ast::{self, BinOp, DeclKind, ExprKind, Func, ItemKind, Unit};
+use crate::derived::{Derived, DerivedFunc};
 use crate::diag::{Diagnostic, SourceFile, Span};
 use crate::poly::{AlgebraError, Poly};
 use crate::rational::Rational;
@@ -174,8 +175,11 @@ pub struct Model {
     pub name: String,
     /// Its documentation.
     pub doc: Vec<String>,
-    /// Parameters in declaration order (the symbol indices of every [`Poly`]).
+    /// Parameters in declaration order (symbols `0..NP` of every [`Poly`]).
     pub params: Vec<Symbol>,
+    /// Derived parameters (`sin`, `cos`, `sqrt` of parameters, reciprocals of sums),
+    /// symbols `NP..` in the order they were first written.
+    pub derived: Vec<Derived>,
     /// Generalized coordinates in declaration order.
     pub coords: Vec<Symbol>,
     /// Inputs in declaration order.
@@ -199,6 +203,23 @@ impl Model {
     /// Parameter names, indexable by symbol, for printing polynomials.
     pub fn param_names(&self) -> Vec<String> {
         self.params.iter().map(|p| p.name.clone()).collect()
+    }
+
+    /// Names of every symbol, parameters then derived parameters, for printing polynomials.
+    pub fn symbol_names(&self) -> Vec<String> {
+        self.params.iter().map(|p| p.name.clone()).chain(self.derived.iter().map(|d| d.name.clone())).collect()
+    }
+
+    /// Identifier fragments of every symbol (a parameter's name, a derived parameter's
+    /// label), for naming the kernel's temporaries.
+    pub fn symbol_labels(&self) -> Vec<String> {
+        self.params.iter().map(|p| p.name.clone()).chain(self.derived.iter().map(|d| d.label.clone())).collect()
+    }
+
+    /// The values of every symbol for parameter values `params` (each derived parameter
+    /// computed from them as a kernel computes it; NaN or ±∞ outside its domain).
+    pub fn symbol_values(&self, params: &[f64]) -> Vec<f64> {
+        crate::derived::symbol_values(params, &self.derived)
     }
 
     /// Index of a parameter by name.
@@ -240,8 +261,18 @@ impl Model {
             linearised: Vec::new(),
             load: Vec::new(),
             outputs: Vec::new(),
+            derived: self.derived.clone(),
+            derived_keys: self.derived.iter().enumerate().map(|(i, d)| ((d.func, d.arg.clone()), (self.params.len() + i) as u32)).collect(),
         };
         match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
+            Ok(_) if el.derived.len() > self.derived.len() => Err(report(vec![
+                Diagnostic::error(
+                    expr.span,
+                    format!("`{}` is not a function of parameters that the model computes", el.derived[self.derived.len()].name),
+                )
+                .with_label("not in the model")
+                .with_help("an expression here may use the model's parameters and the functions of them its equations use"),
+            ])),
             Ok(p) => Ok(p),
             Err(()) => Err(report(el.diags)),
         }
@@ -316,6 +347,13 @@ pub struct OutputDef {
     pub span: Span,
 }
 
+impl OutputDef {
+    /// Every coefficient.
+    pub fn polys(&self) -> impl Iterator<Item = &Poly> {
+        self.cq.iter().chain(&self.cv).chain(&self.d).map(|(_, p)| p)
+    }
+}
+
 /// A statement whose expressions the front end expanded about q = 0, for the listing:
 /// where it is and what it became.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -350,9 +388,15 @@ struct Elaborator {
     /// The steady generalized load Q0, per coordinate (empty until a `load`).
     load: Vec<Poly>,
     outputs: Vec<OutputDef>,
+    derived: Vec<Derived>,
+    /// The symbol of each derived parameter by function and argument, so equal ones are one.
+    derived_keys: BTreeMap<(DerivedFunc, Poly), u32>,
 }
 
 type Res<T> = Result<T, ()>;
+
+/// Longest identifier fragment of a derived parameter (the kernel's temporaries add to it).
+const MAX_LABEL: usize = 24;
 
 /// The unit as written: a single name is its own text (also one the front end wrote for a
 /// body's coordinate, `m` or `rad`), a compound unit the source text under its span.
@@ -376,6 +420,8 @@ pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diag
         linearised: Vec::new(),
         load: Vec::new(),
         outputs: Vec::new(),
+        derived: Vec::new(),
+        derived_keys: BTreeMap::new(),
     };
     el.declare(ast, file);
     let body = el.evaluate(ast, file);
@@ -538,6 +584,7 @@ impl Elaborator {
             name: ast.name.text.clone(),
             doc: ast.doc.clone(),
             params: self.params,
+            derived: self.derived,
             coords: self.coords,
             inputs: self.inputs,
             elements: body.elements,
@@ -602,9 +649,9 @@ impl Elaborator {
     }
 
     fn describe_vars(&self, v: &Val) -> String {
-        let names: Vec<String> = v
-            .terms
-            .keys()
+        let vars: std::collections::BTreeSet<Var> = v.terms.keys().copied().chain(v.quad.keys().flat_map(|&(a, b)| [a, b])).collect();
+        let names: Vec<String> = vars
+            .iter()
             .take(3)
             .map(|k| match k {
                 Var::Coord(i) => format!("coordinate `{}`", self.coords[*i].name),
@@ -658,25 +705,30 @@ impl Elaborator {
             );
             return Err(());
         }
-        let terms = v
-            .terms
-            .into_iter()
-            .map(|(k, c)| match k {
-                Var::Coord(i) => (Var::CoordRate(i), c),
-                Var::Input(j) => (Var::InputRate(j), c),
-                other => (other, c),
-            })
-            .collect();
+        let rate = |k: Var| match k {
+            Var::Coord(i) => Var::CoordRate(i),
+            Var::Input(j) => Var::InputRate(j),
+            other => other,
+        };
+        let terms = v.terms.into_iter().map(|(k, c)| (rate(k), c)).collect();
         let dim = v.dim.checked_div(Dim::SECOND).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
-        if !v.quad.is_empty() {
-            self.diags.push(
-                Diagnostic::error(span, "`der()` of a nonlinear expression")
-                    .with_label("holds a product, sine or cosine of coordinates")
-                    .with_help("take `der()` of a combination of coordinates and inputs; linearise inside it first"),
-            );
-            return Err(());
+        let mut r = Val { nonlinear: v.nonlinear, ..Val::of(dim, v.konst, terms) };
+        // d(a·b)/dt = ȧ·b + a·ḃ: second order still, and dropped by what keeps first order.
+        for ((a, b), c) in v.quad {
+            if matches!(a, Var::CoordRate(_) | Var::InputRate(_)) || matches!(b, Var::CoordRate(_) | Var::InputRate(_)) {
+                self.diags.push(
+                    Diagnostic::error(span, "`der()` of a product with a rate: second derivatives are not part of a force law")
+                        .with_label("second derivative")
+                        .with_help("a force law holds coordinates and their first rates; take `der()` of coordinates only"),
+                );
+                return Err(());
+            }
+            for pair in [(rate(a), b), (a, rate(b))] {
+                let pair = if pair.0 <= pair.1 { pair } else { (pair.1, pair.0) };
+                self.accumulate(&mut r.quad, pair, c.clone(), span)?;
+            }
         }
-        Ok(Val { nonlinear: v.nonlinear, ..Val::of(dim, v.konst, terms) })
+        Ok(r)
     }
 
     /// `v^n`: any power of a parameter expression; a non-negative power of an expression
@@ -703,7 +755,12 @@ impl Elaborator {
             acc.dim = dim;
             return Ok(acc);
         }
-        let k = self.algebra(v.konst.pow(n), span)?;
+        let k = if n < 0 && !v.konst.is_zero() && v.konst.as_monomial().is_none() {
+            let r = self.reciprocal(&v.konst, v.dim, span)?;
+            self.algebra(r.pow(-n), span)?
+        } else {
+            self.algebra(v.konst.pow(n), span)?
+        };
         let dim = v.dim.pow(n).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
         Ok(Val::of(dim, k, BTreeMap::new()))
     }
@@ -755,9 +812,14 @@ impl Elaborator {
         Ok(())
     }
 
-    /// `sin(v)` or `cos(v)` of a dimensionless expression that vanishes at q = 0, to second
-    /// order: sin v ≈ v, cos v ≈ 1 − v²/2.
+    /// `sin`, `cos` or `sqrt` of `v`. Of a parameter expression it is a derived parameter;
+    /// `sin` and `cos` of an expression of coordinates are expanded to second order about
+    /// q = 0, around the derived parameters of the constant part c:
+    /// sin(c + δ) ≈ sin c + cos c·δ − sin c·δ²/2 and cos(c + δ) ≈ cos c − sin c·δ − cos c·δ²/2.
     fn function(&mut self, f: Func, v: Val, span: Span) -> Res<Val> {
+        if f == Func::Sqrt {
+            return self.square_root(v, span);
+        }
         let name = f.name();
         if v.dim != Dim::ONE {
             self.diags.push(
@@ -767,25 +829,121 @@ impl Elaborator {
             );
             return Err(());
         }
-        if !v.konst.is_zero() {
+        let (sin_c, cos_c) = self.sin_cos(&v.konst, span)?;
+        let value = if f == Func::Sin { sin_c.clone() } else { cos_c.clone() };
+        if !v.varies() {
+            return Ok(Val::of(Dim::ONE, value, BTreeMap::new()));
+        }
+        let half = Rational::new(-1, 2).map_err(|_| ())?;
+        let (slope, curvature) = match f {
+            Func::Sin => (cos_c, self.algebra(sin_c.scale(half), span)?),
+            _ => (self.algebra(sin_c.neg(), span)?, self.algebra(cos_c.scale(half), span)?),
+        };
+        let delta = Val { konst: Poly::zero(), ..v };
+        let lin = Val { quad: BTreeMap::new(), ..delta.clone() };
+        let square = self.product(lin.clone(), lin, span)?;
+        let first = self.scale(delta, &slope, span)?;
+        let second = self.scale(square, &curvature, span)?;
+        let mut r = self.add(first, second, false, span, span, span)?;
+        r.konst = value;
+        r.dim = Dim::ONE;
+        r.nonlinear = true;
+        Ok(r)
+    }
+
+    /// sin c and cos c of a parameter expression c: (0, 1) for zero, else the derived pair,
+    /// with sin(−u) = −sin u and cos(−u) = cos u so that a sign does not make a new pair.
+    fn sin_cos(&mut self, c: &Poly, span: Span) -> Res<(Poly, Poly)> {
+        if c.is_zero() {
+            return Ok((Poly::zero(), Poly::int(1)));
+        }
+        let negative = c.terms().next().is_some_and(|(_, q)| q.is_negative());
+        let u = if negative { self.algebra(c.neg(), span)? } else { c.clone() };
+        let s = self.atom(DerivedFunc::Sin, u.clone(), Dim::ONE, span);
+        let k = self.atom(DerivedFunc::Cos, u, Dim::ONE, span);
+        self.derived[s as usize - self.params.len()].partner = Some(k);
+        self.derived[k as usize - self.params.len()].partner = Some(s);
+        let sin = if negative { self.algebra(Poly::symbol(s).neg(), span)? } else { Poly::symbol(s) };
+        Ok((sin, Poly::symbol(k)))
+    }
+
+    /// `sqrt(v)` of a parameter expression whose unit has even exponents: a derived
+    /// parameter (a perfect square of a number is folded, `sqrt(9/4)` = 3/2).
+    fn square_root(&mut self, v: Val, span: Span) -> Res<Val> {
+        if v.varies() {
             self.diags.push(
-                Diagnostic::error(span, format!("`{name}` of an expression with a parameter part `{}`", self.show(&v.konst)))
-                    .with_label("does not vanish at q = 0")
-                    .with_help("sines and cosines are expanded about q = 0: their argument must be a combination of coordinates and inputs; measure the angle from the equilibrium, or declare a parameter for the constant's sine or cosine"),
+                Diagnostic::error(span, format!("`sqrt` of an expression that depends on {}", self.describe_vars(&v)))
+                    .with_label("not a parameter expression")
+                    .with_help(
+                        "`sqrt` takes parameter expressions, e.g. `sqrt(k/m)`; a coordinate enters polynomially or through `sin`/`cos`",
+                    ),
             );
             return Err(());
         }
-        let mut r = match f {
-            Func::Sin => Val { terms: v.terms.clone(), quad: v.quad.clone(), ..Val::of(Dim::ONE, Poly::zero(), BTreeMap::new()) },
-            Func::Cos => {
-                let lin = Val { quad: BTreeMap::new(), ..v.clone() };
-                let sq = self.product(lin.clone(), lin, span)?;
-                let half = self.scale(sq, &Poly::constant(Rational::new(-1, 2).unwrap_or(Rational::ZERO)), span)?;
-                Val { konst: Poly::int(1), ..half }
-            }
+        let Some(dim) = v.dim.sqrt() else {
+            self.diags.push(
+                Diagnostic::error(span, format!("`sqrt` of a quantity with unit {}", v.dim))
+                    .with_label("an odd unit exponent")
+                    .with_help("the root of a unit needs even exponents, e.g. `sqrt(k/m)` in 1/s² gives 1/s"),
+            );
+            return Err(());
         };
-        r.nonlinear = true;
-        Ok(r)
+        if let Some(q) = v.konst.as_constant().or(v.konst.is_zero().then_some(Rational::ZERO)) {
+            if q.is_negative() {
+                self.diags.push(
+                    Diagnostic::error(span, format!("`sqrt` of the negative number {q}"))
+                        .with_label("no real square root")
+                        .with_help("check the sign"),
+                );
+                return Err(());
+            }
+            if let Some(r) = q.exact_sqrt() {
+                return Ok(Val::of(dim, Poly::constant(r), BTreeMap::new()));
+            }
+        }
+        let s = self.atom(DerivedFunc::Sqrt, v.konst, dim, span);
+        Ok(Val::of(dim, Poly::symbol(s), BTreeMap::new()))
+    }
+
+    /// 1/b of a non-zero parameter expression: a Laurent monomial for a single product,
+    /// else the derived `inv` of b scaled so that its first coefficient is 1 (so `a + b`,
+    /// `2*a + 2*b` and `-a - b` share one).
+    fn reciprocal(&mut self, b: &Poly, dim: Dim, span: Span) -> Res<Poly> {
+        if b.as_monomial().is_some() {
+            return self.algebra(Poly::int(1).div(b), span);
+        }
+        let lead = b.terms().next().map_or(Rational::ONE, |(_, q)| q);
+        let inv_lead = Rational::ONE
+            .checked_div(lead)
+            .ok()
+            .ok_or_else(|| self.diags.push(Diagnostic::error(span, "exact arithmetic overflowed").with_label("here")))?;
+        let unit = self.algebra(b.scale(inv_lead), span)?;
+        let inv_dim = Dim::ONE.checked_div(dim).ok_or_else(|| self.diags.push(Diagnostic::error(span, "unit exponent out of range")))?;
+        let s = self.atom(DerivedFunc::Inv, unit, inv_dim, span);
+        self.algebra(Poly::symbol(s).scale(inv_lead), span)
+    }
+
+    /// The symbol of `func(arg)`, a new derived parameter unless the same was written before.
+    fn atom(&mut self, func: DerivedFunc, arg: Poly, dim: Dim, span: Span) -> u32 {
+        if let Some(&s) = self.derived_keys.get(&(func, arg.clone())) {
+            return s;
+        }
+        let s = (self.params.len() + self.derived.len()) as u32;
+        let name = format!("{}({})", func.name(), self.show(&arg));
+        let labels: Vec<&str> = arg
+            .symbols()
+            .into_iter()
+            .map(|x| {
+                let x = x as usize;
+                if x < self.params.len() { self.params[x].name.as_str() } else { self.derived[x - self.params.len()].label.as_str() }
+            })
+            .collect();
+        let mut label = format!("{}_{}", func.name(), labels.join("_"));
+        label.truncate(MAX_LABEL);
+        let label = label.trim_end_matches('_').to_string();
+        self.derived.push(Derived { func, arg: arg.clone(), name, label, dim, span, partner: None });
+        self.derived_keys.insert((func, arg), s);
+        s
     }
 
     /// An n-ary sum or product, left to right. Every operand is evaluated, so independent
@@ -832,16 +990,7 @@ impl Elaborator {
                     self.diags.push(Diagnostic::error(sb, "division by zero").with_label("this is zero").with_help("remove the division"));
                     return Err(());
                 }
-                if b.konst.as_monomial().is_none() {
-                    let text = self.show(&b.konst);
-                    self.diags.push(
-                        Diagnostic::error(sb, format!("division by a sum `{text}`"))
-                            .with_label("not a single product of parameters")
-                            .with_help("exact Laurent polynomials allow division only by a monomial such as `2*l` or `d`; declare a parameter for this quantity and relate it with `require`"),
-                    );
-                    return Err(());
-                }
-                let recip = self.algebra(Poly::int(1).div(&b.konst), sb)?;
+                let recip = self.reciprocal(&b.konst, b.dim, sb)?;
                 let dim =
                     a.dim.checked_div(b.dim).ok_or_else(|| self.diags.push(Diagnostic::error(whole, "unit exponent out of range")))?;
                 let mut r = self.scale(a, &recip, whole)?;
@@ -852,7 +1001,7 @@ impl Elaborator {
     }
 
     fn show(&self, p: &Poly) -> String {
-        let names: Vec<String> = self.params.iter().map(|s| s.name.clone()).collect();
+        let names: Vec<String> = self.params.iter().map(|s| s.name.clone()).chain(self.derived.iter().map(|d| d.name.clone())).collect();
         p.display(&names).to_string()
     }
 
@@ -1384,7 +1533,8 @@ impl Elaborator {
     }
 
     fn warn_unused(&mut self, elements: &[Element], requires: &[Require]) {
-        let mut used_p = vec![false; self.params.len()];
+        let np = self.params.len();
+        let mut used_p = vec![false; np + self.derived.len()];
         let mut used_u = vec![false; self.inputs.len()];
         let mut mark = |p: &Poly| p.symbols().into_iter().for_each(|s| used_p[s as usize] = true);
         for e in elements {
@@ -1409,6 +1559,12 @@ impl Elaborator {
         for r in requires {
             mark(&r.lhs);
             mark(&r.rhs);
+        }
+        // A derived parameter in use uses what its argument holds (only earlier symbols).
+        for (i, d) in self.derived.iter().enumerate().rev() {
+            if used_p[np + i] {
+                d.arg.symbols().into_iter().for_each(|s| used_p[s as usize] = true);
+            }
         }
         for p in self.params.iter().zip(&used_p).filter(|(_, used)| !**used).map(|(p, _)| p) {
             self.diags.push(

@@ -34,6 +34,7 @@ pub struct Energies {
 
 /// Sums every element's contribution at `params` (indexed like `model.params`).
 pub fn energies(model: &Model, params: &[f64], s: State<'_>) -> Energies {
+    let params = &model.symbol_values(params);
     let mut out = Energies::default();
     let none: Vec<f64> = vec![0.0; model.inputs.len()];
     for e in &model.elements {
@@ -50,6 +51,7 @@ pub fn energies(model: &Model, params: &[f64], s: State<'_>) -> Energies {
 
 /// Virtual work Σ F(state)·(L·δq) of the forces for a virtual displacement `dq`.
 pub fn virtual_work(model: &Model, params: &[f64], s: State<'_>, dq: &[f64]) -> f64 {
+    let params = &model.symbol_values(params);
     let none = vec![0.0; model.inputs.len()];
     model
         .elements

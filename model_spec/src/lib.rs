@@ -12,10 +12,12 @@
 mod ast;
 mod bodies;
 mod derive;
+pub mod derived;
 mod diag;
 mod elab;
 pub mod energy;
 mod lex;
+pub mod math;
 mod parse;
 pub mod poly;
 pub mod rational;
@@ -24,12 +26,17 @@ mod template;
 mod units;
 
 pub use derive::{Matrix, System};
+pub use derived::{Derived, DerivedFunc};
 pub use diag::{Diagnostic, Report, Severity, SourceFile, Span};
 pub use elab::{Element, ElementKind, Linear, Linearisation, Model, OutputDef, Require, Rules, Symbol, edit_distance_within};
 pub use parse::DSL_KEYWORDS;
 pub use poly::{AlgebraError, Monomial, Poly};
 pub use rational::Rational;
 pub use units::Dim;
+
+/// The text of [`math`], which a generated kernel carries as its `mod __math` when its
+/// model takes sines, cosines or square roots of parameters.
+pub const MATH_SOURCE: &str = include_str!("math.rs");
 
 /// Relative tolerance of a `require` relation: `|lhs − rhs| ≤ REQUIRE_RTOL·max(|lhs|, |rhs|)`.
 pub const REQUIRE_RTOL: f64 = 1e-9;
@@ -53,15 +60,19 @@ pub struct Compiled {
 }
 
 impl Compiled {
-    /// Parameters that appear with a negative power in a matrix entry or a relation: a
-    /// parameter set where one of them is zero is invalid.
+    /// Symbols (parameters, then derived parameters) that appear with a negative power in a
+    /// matrix entry, the load, an output or a relation: a parameter set where one of them is
+    /// zero is invalid.
     pub fn divisors(&self) -> Vec<usize> {
-        let mut seen = vec![false; self.model.params.len()];
+        let mut seen = vec![false; self.model.params.len() + self.model.derived.len()];
         let sys = &self.system;
         let polys = [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1]
             .into_iter()
             .flat_map(|m| m.nonzero_entries().map(|(_, p)| p))
-            .chain(self.model.requires.iter().flat_map(|r| [&r.lhs, &r.rhs]));
+            .chain(self.model.requires.iter().flat_map(|r| [&r.lhs, &r.rhs]))
+            .chain(&self.model.load)
+            .chain(self.model.outputs.iter().flat_map(OutputDef::polys))
+            .chain(self.model.derived.iter().map(|d| &d.arg));
         for p in polys {
             for (m, _) in p.terms() {
                 for &(s, e) in m.factors() {
@@ -118,10 +129,14 @@ pub fn compile(file_name: &str, text: &str) -> Result<Compiled, Report> {
     if !errors.is_empty() {
         return Err(report(errors));
     }
-    let sensitivities = system.sensitivities(model.params.len()).map_err(|(s, e)| {
-        let p = &model.params[s as usize];
+    let np = model.params.len();
+    let sensitivities = derived::chains(np, &model.derived).and_then(|chains| system.sensitivities(np, &chains)).map_err(|(s, e)| {
+        let (name, span) = match model.params.get(s as usize) {
+            Some(p) => (p.name.clone(), p.span),
+            None => (model.derived[s as usize - np].name.clone(), model.derived[s as usize - np].span),
+        };
         report(vec![
-            Diagnostic::error(p.span, format!("the derivative of the matrices with respect to `{}` cannot be formed: {e}", p.name))
+            Diagnostic::error(span, format!("the derivative of the matrices with respect to `{name}` cannot be formed: {e}"))
                 .with_label("this parameter")
                 .with_help("simplify the coefficients that contain it (smaller exact numbers or exponents)"),
         ])

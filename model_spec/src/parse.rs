@@ -35,6 +35,7 @@ pub const DSL_KEYWORDS: &[&str] = &[
     "potential",
     "sin",
     "cos",
+    "sqrt",
     "component",
     "load",
     "output",
@@ -961,7 +962,7 @@ fn parse_unary(input: ParseStream, cx: &Cx) -> PResult<Expr> {
 }
 
 const EXPR_HELP: &str =
-    "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses, `der(…)`, `sin(…)` and `cos(…)`";
+    "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses, `der(…)`, `sin(…)`, `cos(…)` and `sqrt(…)`";
 
 fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     if input.peek(syn::token::Paren) {
@@ -1008,6 +1009,7 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
         let func = match text.as_str() {
             "sin" => Some(Func::Sin),
             "cos" => Some(Func::Cos),
+            "sqrt" => Some(Func::Sqrt),
             _ => None,
         };
         if let Some(func) = func

@@ -121,6 +121,19 @@ impl Rational {
         Rational::new(self.den, self.num)
     }
 
+    /// The exact square root, when numerator and denominator are perfect squares (and the
+    /// value is not negative).
+    pub fn exact_sqrt(self) -> Option<Rational> {
+        let root = |n: i128| -> Option<i128> {
+            if n < 0 {
+                return None;
+            }
+            let r = (n as f64).sqrt() as i128;
+            (r.saturating_sub(1)..=r.saturating_add(1)).find(|&c| c >= 0 && c.checked_mul(c) == Some(n))
+        };
+        Rational::new(root(self.numer())?, root(self.denom())?).ok()
+    }
+
     /// Checked quotient.
     pub fn checked_div(self, o: Rational) -> Result<Rational, Overflow> {
         self.checked_mul(o.checked_recip()?)

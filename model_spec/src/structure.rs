@@ -150,23 +150,30 @@ fn singular_at(sys: &System, params: usize, seed: u64) -> Option<Vec<usize>> {
 
 /// Errors for a mass matrix that cannot be positive definite for any parameter values.
 pub fn check(model: &Model, sys: &System) -> Vec<Diagnostic> {
+    // Derived parameters take independent random values: an identity between them
+    // (sin² + cos² = 1) is not used, so only a singularity of every value is reported.
+    let symbols = model.params.len() + model.derived.len();
     let mut diags = negative_diagonal(model, sys);
     if diags.is_empty()
-        && let Some(support) = singular_at(sys, model.params.len(), 0x5eed_0001)
-        && singular_at(sys, model.params.len(), 0x5eed_0002).is_some()
+        && let Some(support) = singular_at(sys, symbols, 0x5eed_0001)
+        && singular_at(sys, symbols, 0x5eed_0002).is_some()
     {
         diags.push(singular(model, sys, &support));
     }
     diags
 }
 
-/// A diagonal entry M[i, i] whose every term is negative: negative for positive parameters.
+/// A diagonal entry M[i, i] whose every term is negative: negative for positive parameters
+/// (a term with an odd power of a sine, cosine or reciprocal of a sum has no known sign).
 fn negative_diagonal(model: &Model, sys: &System) -> Vec<Diagnostic> {
-    let names = model.param_names();
+    let names = model.symbol_names();
+    let np = model.params.len();
+    let signed =
+        |s: u32, e: i32| (s as usize) < np || e % 2 == 0 || model.derived[s as usize - np].func == crate::derived::DerivedFunc::Sqrt;
     (0..sys.m.rows())
         .filter(|&i| {
             let e = sys.m.get(i, i);
-            !e.is_zero() && e.terms().all(|(_, q)| q.is_negative())
+            !e.is_zero() && e.terms().all(|(m, q)| q.is_negative() && m.factors().iter().all(|&(s, e)| signed(s, e)))
         })
         .map(|i| {
             let c = &model.coords[i];

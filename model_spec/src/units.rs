@@ -62,6 +62,12 @@ impl Dim {
         Some(Dim::new(self.mass.checked_mul(n)?, self.length.checked_mul(n)?, self.time.checked_mul(n)?))
     }
 
+    /// The square root, when every exponent is even.
+    pub fn sqrt(self) -> Option<Dim> {
+        let half = |e: i32| (e % 2 == 0).then_some(e / 2);
+        Some(Dim::new(half(self.mass)?, half(self.length)?, half(self.time)?))
+    }
+
     /// Is this dimensionless?
     pub fn is_one(self) -> bool {
         self == Dim::ONE

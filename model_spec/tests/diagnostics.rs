@@ -42,7 +42,10 @@ case!(
     coordinate_without_mass,
     "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    coord y: m;\n    mass m1 on x;\n    spring k on x - y;\n}\n"
 );
-case!(division_by_sum, &with_head("    param m2: kg;\n    spring k*m1/(m1 + m2) on x;\n"));
+case!(sqrt_of_a_coordinate, &with_head("    spring k on sqrt(x*x);\n"));
+case!(sqrt_of_an_odd_unit, &with_head("    spring k*sqrt(m1)/sqrt(m1) on x;\n"));
+case!(sqrt_of_a_negative_number, &with_head("    spring k*sqrt(-4) on x;\n"));
+case!(sqrt_with_two_arguments, &with_head("    spring k*sqrt(m1, m1) on x;\n"));
 case!(division_by_zero, &with_head("    spring k/0 on x;\n"));
 case!(unterminated_input, "model m {\n    param m1: kg;\n    coord x: m;\n    mass m1 on x;\n");
 case!(unbalanced_brace, "model m {\n    param m1: kg;\n    coord x: m;\n    mass m1 on (x;\n}\n");

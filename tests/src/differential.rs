@@ -56,7 +56,11 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
     let (n, nu) = (model.coords.len(), model.inputs.len());
     let mut v = Values::new(seed);
     for _ in 0..2 {
-        let p: Vec<f64> = model.params.iter().map(|_| v.param()).collect();
+        let mut p: Vec<f64> = model.params.iter().map(|_| v.param()).collect();
+        if model.symbol_values(&p).iter().any(|x| !x.is_finite()) {
+            // A derived parameter outside its domain (a root of a negative): positive values.
+            p.iter_mut().for_each(|x| *x = x.abs());
+        }
         let lookup = |name: &str| model.param_index(name).map(|i| p[i]);
         let a = interp::assemble(&g.kernel, &lookup)?;
         let names = |s: &[model_spec::Symbol]| s.iter().map(|x| x.name.clone()).collect::<Vec<_>>();
@@ -92,12 +96,13 @@ fn no_aliases(kernel: &str) -> Result<(), String> {
 /// Every entry within 1e-12 of the term scale Σ|q·monomial| of the symbolic entry.
 fn kernel_equals_symbolic(c: &Compiled, a: &interp::Assembled, p: &[f64]) -> Result<(), String> {
     let sys = &c.system;
-    let names = c.model.param_names();
+    let names = c.model.symbol_names();
+    let sv = c.model.symbol_values(p);
     for (k, m) in [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1].into_iter().enumerate() {
         for i in 0..m.rows() {
             for j in 0..m.cols() {
                 let e = m.get(i, j);
-                let (want, scale, got) = (e.eval(p), e.eval_abs(p), a.matrices[k][i * m.cols() + j]);
+                let (want, scale, got) = (e.eval(&sv), e.eval_abs(&sv), a.matrices[k][i * m.cols() + j]);
                 // NaN on either side fails too.
                 let close = (got - want).abs() <= 1e-12 * scale;
                 if !close {
@@ -115,26 +120,28 @@ fn kernel_equals_symbolic(c: &Compiled, a: &interp::Assembled, p: &[f64]) -> Res
 
 /// The emitted `assemble_derivative`, interpreted, equals the symbolic derivative of
 /// every entry for every parameter (1e-12 of its term scale); and the symbolic
-/// derivative equals a central difference of the symbolic entries, which does not use
-/// the derivative code at all (relative step 1e-5: truncation error ~1e-10 of the
-/// entry's scale for the powers a model has, rounding ~1e-11).
+/// derivative equals central differences of the symbolic entries (extrapolated), which do
+/// not use the derivative code at all (relative step 1e-5: truncation error ~1e-10 of the
+/// entry's scale for the powers and sines a model has, rounding ~1e-11).
 fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
     let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
     let interpreted = interp::derivatives(kernel, &lookup)?;
-    let names = c.model.param_names();
+    let names = c.model.symbol_names();
+    let sv = c.model.symbol_values(p);
     for (s, got) in interpreted.iter().enumerate() {
         let h = 1e-5 * p[s].abs();
+        // Every symbol's value with parameter s moved by d (derived ones recomputed).
         let at = |d: f64| {
             let mut q = p.to_vec();
             q[s] += d;
-            q
+            c.model.symbol_values(&q)
         };
-        let (up, down) = (at(h), at(-h));
+        let (up, down, up2, down2) = (at(h), at(-h), at(h / 2.0), at(-h / 2.0));
         for (k, (m, d)) in c.system.matrices().into_iter().zip(c.sensitivities[s].matrices()).enumerate() {
             for i in 0..m.rows() {
                 for j in 0..m.cols() {
                     let (e, de) = (m.get(i, j), d.get(i, j));
-                    let (want, scale) = (de.eval(p), de.eval_abs(p));
+                    let (want, scale) = (de.eval(&sv), de.eval_abs(&sv));
                     let g = got[k][i * m.cols() + j];
                     if (g - want).abs() > 1e-12 * scale {
                         return Err(format!(
@@ -144,8 +151,11 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
                             de.display(&names)
                         ));
                     }
-                    let fd = (e.eval(&up) - e.eval(&down)) / (2.0 * h);
-                    let entry_scale = e.eval_abs(p).max(e.eval_abs(&up)) / p[s].abs();
+                    // Richardson's extrapolation of two central differences: error O(h⁴), so
+                    // that sin(250·r) moves by a few hundredths of a radian per step.
+                    let (wide, narrow) = ((e.eval(&up) - e.eval(&down)) / (2.0 * h), (e.eval(&up2) - e.eval(&down2)) / h);
+                    let fd = (4.0 * narrow - wide) / 3.0;
+                    let entry_scale = e.eval_abs(&sv).max(e.eval_abs(&up)) / p[s].abs();
                     if (fd - want).abs() > 1e-6 * (scale + entry_scale) {
                         return Err(format!(
                             "symbolic ∂{}[{i}][{j}]/∂{} = {want} ({}), central difference {fd} of {}",
@@ -166,8 +176,9 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
 fn load_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
     let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
     let got = interp::load(kernel, &lookup)?;
+    let sv = c.model.symbol_values(p);
     for (i, q) in c.model.load.iter().enumerate() {
-        let (want, scale) = (q.eval(p), q.eval_abs(p));
+        let (want, scale) = (q.eval(&sv), q.eval_abs(&sv));
         if (got[i] - want).abs() > 1e-12 * scale {
             return Err(format!("kernel load[{}] = {}, symbolic {want}", c.model.coords[i].name, got[i]));
         }
@@ -179,14 +190,15 @@ fn load_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
 fn outputs_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
     let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
     let got = interp::outputs(kernel, &lookup)?;
+    let sv = c.model.symbol_values(p);
     let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
     for (r, o) in c.model.outputs.iter().enumerate() {
         for (k, (terms, cols)) in [(&o.cq, n), (&o.cv, n), (&o.d, nu)].into_iter().enumerate() {
             let mut want = vec![0.0; cols];
             let mut scale = vec![0.0; cols];
             for (j, q) in terms {
-                want[*j] = q.eval(p);
-                scale[*j] = q.eval_abs(p);
+                want[*j] = q.eval(&sv);
+                scale[*j] = q.eval_abs(&sv);
             }
             for j in 0..cols {
                 let g = got[k][r * cols + j];
@@ -241,6 +253,7 @@ fn energy_scale(c: &Compiled, p: &[f64], s: &State, dq: &[f64]) -> f64 {
     let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
     let q: Vec<f64> = (0..n).map(|i| s.q.iter().map(|v| v[i].abs()).sum::<f64>() + dq[i].abs()).collect();
     let u: Vec<f64> = (0..nu).map(|j| s.u.iter().map(|v| v[j].abs()).sum::<f64>()).collect();
+    let p = &c.model.symbol_values(p);
     let lin = |terms: &[(usize, model_spec::Poly)], x: &[f64]| terms.iter().map(|(i, k)| k.eval_abs(p) * x[*i]).sum::<f64>();
     c.model
         .elements

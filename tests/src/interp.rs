@@ -5,7 +5,9 @@
 //! bindings with Rust's shadowing (also `let Params { a, .. } = *p;`), writes
 //! `out.<matrix>[i][j] = …`, the fill `*out = Matrices::zeros();` (checked against the
 //! file's `Matrices::zeros`), and arithmetic on f64 literals, locals and `p.<field>`
-//! reads, in Rust's evaluation order. Indices are literals or the kernel's index
+//! reads, and calls `__math::sqrt|sin|cos` (the kernel's own functions, after its
+//! `mod __math` is checked to be model_spec's `math.rs`, whose compiled code the calls
+//! run), in Rust's evaluation order. Indices are literals or the kernel's index
 //! constants (`coord::z_f`, `input::u`, read from the file's `mod coord` and `mod input`,
 //! and required to be of the right kind for the row or column).
 //!
@@ -46,7 +48,7 @@ pub fn assemble(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Res
 }
 
 fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Assembled, String> {
-    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let file = parse_kernel(text)?;
     let coords = string_array(&file, "COORDS")?;
     let inputs = string_array(&file, "INPUTS")?;
     let params = string_array(&file, "PARAMS")?;
@@ -148,7 +150,7 @@ pub fn derivatives(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> 
 }
 
 fn derivatives_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<[Vec<f64>; 5]>, String> {
-    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let file = parse_kernel(text)?;
     let (n, nu, np) = (string_array(&file, "COORDS")?.len(), string_array(&file, "INPUTS")?.len(), string_array(&file, "PARAMS")?.len());
     let idx = Indices::of(&file)?;
     let pats = patterns(&file, &idx)?;
@@ -217,7 +219,7 @@ pub fn load(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<
 }
 
 fn load_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<f64>, String> {
-    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let file = parse_kernel(text)?;
     let n = string_array(&file, "COORDS")?.len();
     let idx = Indices::of(&file)?;
     let f = function(&file, "assemble_load")?;
@@ -257,7 +259,7 @@ pub fn outputs(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Resu
 }
 
 fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<f64>; 3], String> {
-    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    let file = parse_kernel(text)?;
     let (n, nu, ny) = (string_array(&file, "COORDS")?.len(), string_array(&file, "INPUTS")?.len(), string_array(&file, "OUTPUTS")?.len());
     let idx = Indices::of(&file)?;
     let mut rows: HashMap<String, usize> = HashMap::new();
@@ -304,6 +306,37 @@ fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<
 
 /// Names of the pattern constants, in the order of [`FIELDS`].
 const PATTERNS: [&str; 5] = ["M_PATTERN", "C_PATTERN", "K_PATTERN", "B0_PATTERN", "B1_PATTERN"];
+
+/// The kernel parsed, with its `mod __math` (if any) checked to be model_spec's `math.rs`
+/// token for token: the interpreter evaluates `__math::f(x)` by calling that code.
+fn parse_kernel(text: &str) -> Result<syn::File, String> {
+    let file = syn::parse_file(text).map_err(|e| format!("the kernel does not parse as Rust: {e}"))?;
+    for item in &file.items {
+        if let Item::Mod(m) = item
+            && m.ident == "__math"
+        {
+            let ours = syn::parse_file(model_spec::MATH_SOURCE).map_err(|e| e.to_string())?;
+            let body = m.content.as_ref().map(|(_, items)| items.iter().map(quote).collect::<Vec<_>>()).unwrap_or_default();
+            let expected: Vec<String> = ours.items.iter().map(quote).collect();
+            if body != expected {
+                return Err("the kernel's `mod __math` is not model_spec's math.rs".into());
+            }
+        }
+    }
+    Ok(file)
+}
+
+/// `__math::f(x)` for the kernel's own `sqrt`, `sin` and `cos`.
+fn math_call(c: &syn::ExprCall, x: f64) -> Result<f64, String> {
+    let Expr::Path(p) = &*c.func else { return Err(format!("unsupported call {}", quote(c))) };
+    let segs: Vec<String> = p.path.segments.iter().map(|s| s.ident.to_string()).collect();
+    match segs.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
+        ["__math", "sqrt"] => Ok(model_spec::math::sqrt(x)),
+        ["__math", "sin"] => Ok(model_spec::math::sin(x)),
+        ["__math", "cos"] => Ok(model_spec::math::cos(x)),
+        _ => Err(format!("unsupported call {}", quote(c))),
+    }
+}
 
 fn function<'f>(file: &'f syn::File, name: &str) -> Result<&'f syn::ItemFn, String> {
     file.items
@@ -564,6 +597,7 @@ fn eval(e: &Expr, env: &HashMap<String, f64>, param: &dyn Fn(&str) -> Option<f64
                 _ => return Err(format!("unsupported operator in {}", quote(b))),
             }
         }
+        Expr::Call(c) if c.args.len() == 1 => math_call(c, eval(&c.args[0], env, param)?)?,
         other => return Err(format!("unsupported expression {}", quote(other))),
     })
 }
@@ -576,7 +610,12 @@ mod tests {
         "pub const COORDS: [&str; N] = [\"x\", \"y\"]; pub const INPUTS: [&str; NU] = []; pub const PARAMS: [&str; NP] = [\"a\", \"b\"];";
 
     fn run(body: &str) -> Result<Assembled, String> {
-        let text = format!("{HEAD} pub fn assemble(p: &Params, out: &mut Matrices) {{ {body} }}");
+        run_with("", body)
+    }
+
+    /// `assemble` with `body`, after the file's other `items`.
+    fn run_with(items: &str, body: &str) -> Result<Assembled, String> {
+        let text = format!("{HEAD} {items} pub fn assemble(p: &Params, out: &mut Matrices) {{ {body} }}");
         assemble(&text, &|n| match n {
             "a" => Some(2.0),
             "b" => Some(3.0),
@@ -622,9 +661,26 @@ mod tests {
         assert!(assemble(&text("", "*out = Matrices::zeros();"), &param).unwrap_err().contains("not defined"));
     }
 
+    /// `__math::f` runs model_spec's functions, and only beside model_spec's own `mod __math`.
+    #[test]
+    fn math_calls_run_the_kernels_own_functions() {
+        let math = |src: &str| format!("mod __math {{ {src} }}");
+        let body = "out.m[0][0] = __math::sin(p.a); out.m[1][1] = __math::sqrt(p.a); out.m[0][1] = __math::cos(p.a);";
+        let r = run_with(&math(model_spec::MATH_SOURCE), &all_written(body)).unwrap();
+        let param = 2.0;
+        assert_eq!(r.matrices[0][0].to_bits(), model_spec::math::sin(param).to_bits());
+        assert_eq!(r.matrices[0][3].to_bits(), model_spec::math::sqrt(param).to_bits());
+        assert_eq!(r.matrices[0][1].to_bits(), model_spec::math::cos(param).to_bits());
+        let altered = model_spec::MATH_SOURCE.replacen("0.5 * (r + y / r)", "0.5 * (r + y / r) + 0.0", 1);
+        assert_ne!(altered, model_spec::MATH_SOURCE);
+        let err = run_with(&math(&altered), &all_written(body)).unwrap_err();
+        assert!(err.contains("not model_spec's math.rs"), "{err}");
+    }
+
     #[test]
     fn unknown_constructs_and_missing_writes_are_errors() {
-        assert!(run(&all_written("out.m[0][0] = f(p.a);")).unwrap_err().contains("unsupported expression"));
+        assert!(run(&all_written("out.m[0][0] = f(p.a);")).unwrap_err().contains("unsupported call"));
+        assert!(run(&all_written("out.m[0][0] = __math::tan(p.a);")).unwrap_err().contains("unsupported call"));
         assert!(run(&all_written("out.m[0][0] = q.a;")).unwrap_err().contains("not the parameters"));
         assert!(run(&all_written("out.m[0][0] = p.z;")).unwrap_err().contains("not a parameter"));
         assert!(run(&all_written("out.m[0][0] = t;")).unwrap_err().contains("read before"));

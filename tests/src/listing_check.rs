@@ -2,7 +2,8 @@
 //! the kernel. Its rows (`x1: m1·ẍ1 + k1·(x1 − u) = F`) are evaluated at a random
 //! state and compared with the same row of M q̈ + C q̇ + K q − B0 u − B1 u̇; its
 //! non-zero entries (`K[x1, x2] = -k2`) must be exactly the non-zero entries of the
-//! system, each with its value. The parser and the dotted-name convention are written
+//! system, each with its value. Derived parameters are read as the functions they are
+//! (`sin(α)`, `sqrt(k·m)`, `inv(m1 + m2)` = 1/(m1 + m2)), evaluated with std's. The parser and the dotted-name convention are written
 //! here from the listing's documented form, not taken from codegen.
 
 use model_spec::Compiled;
@@ -142,6 +143,16 @@ impl Parser<'_> {
         self.pos += 1;
         match t {
             Tok::Num(x) => Ok(x),
+            // A derived parameter `f(…)`: a name directly followed by `(` (a product is `n·(…)`).
+            Tok::Name(n) if self.peek_op('(') && ["sin", "cos", "sqrt", "inv"].contains(&n.as_str()) => {
+                let x = self.atom()?;
+                Ok(match n.as_str() {
+                    "sin" => x.sin(),
+                    "cos" => x.cos(),
+                    "sqrt" => x.sqrt(),
+                    _ => 1.0 / x,
+                })
+            }
             Tok::Name(n) => (self.lookup)(&n).ok_or_else(|| format!("unknown name `{n}` in the listing")),
             Tok::Op('(') => {
                 let v = self.expr()?;
@@ -261,8 +272,10 @@ pub fn check(c: &Compiled, listing: &str, p: &[f64], s: &State) -> Result<(), St
         }
     }
     let lookup = |n: &str| names.get(n).copied();
-    check_rows(c, listing, p, s, &lookup)?;
-    check_entries(c, listing, p)
+    // The system's entries hold derived parameters too: every symbol's value.
+    let symbols = model.symbol_values(p);
+    check_rows(c, listing, &symbols, s, &lookup)?;
+    check_entries(c, listing, &symbols)
 }
 
 fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<(), String> {

@@ -8,7 +8,9 @@
 //! `der()`, base-excitation inputs in Δ, sines of angles and second-order potentials
 //! (linearised by the generator), components used several times, rigid bodies with points and links between
 //! points, `ground` and inputs along axes, negative, rational, decimal and exponent
-//! literals, parameter products and powers, monomial divisions, `let`s of coefficients
+//! literals, parameter products and powers, monomial divisions, derived parameters
+//! (`sqrt`, `sin`, `cos` of parameter expressions, divisions by sums, sines about a
+//! parameter angle), `let`s of coefficients
 //! and of combinations, `require`s, doc comments that try to escape into code, and
 //! names chosen to collide with the kernel's own (`out`, `N`, `Some`, `inv_x`, `k_0` …).
 //! Units are consistent by construction: a model the generator writes must compile.
@@ -342,21 +344,28 @@ impl Gen<'_, '_> {
 
     /// A dimensionless parameter expression (positive for positive parameters if asked).
     fn dimless(&mut self, positive: bool) -> String {
-        match self.ch.below(8) {
+        match self.ch.below(12) {
             0 | 1 => self.number(positive),
             2 => self.param(Kind::Ratio),
             3 => format!("{}/{}", self.param(Kind::Ratio), self.param(Kind::Ratio)),
             4 => format!("({} + 2*{})", self.param(Kind::Ratio), self.param(Kind::Ratio)),
             5 => format!("{}^{}", self.param(Kind::Ratio), *self.ch.pick(&["2", "-1", "3", "-2"])),
             6 => format!("{}/{}", self.param(Kind::Length), self.param(Kind::Length)),
+            // Derived parameters: positive for positive parameters.
+            8 => format!("sqrt({}*{})", self.param(Kind::Ratio), self.param(Kind::Ratio)),
+            9 => format!("{}/({} + {}^2)", self.param(Kind::Ratio), self.param(Kind::Ratio), self.param(Kind::Ratio)),
+            10 => format!("(1 + cos({})^2)", self.dimless(false)),
+            11 if !positive => format!("{}({})", *self.ch.pick(&["sin", "cos"]), self.dimless(false)),
             _ => format!("{}*{}", self.number(positive), self.param(Kind::Ratio)),
         }
     }
 
     fn length(&mut self) -> String {
         let l = self.param(Kind::Length);
-        match self.ch.below(7) {
+        match self.ch.below(9) {
             0 => l,
+            7 => format!("sqrt({l}*{})", self.param(Kind::Length)),
+            8 => format!("{l}/(1 + {})", self.param(Kind::Ratio)),
             1 => format!("2*{l}"),
             2 => format!("{l}*{}", self.param(Kind::Ratio)),
             3 => format!("({l} + {})/2", self.param(Kind::Length)),
@@ -390,7 +399,13 @@ impl Gen<'_, '_> {
         // sin θ ≈ θ to first order: the generator linearises it back.
         let wrapped;
         let var = if var_dim == Dim::Angle && self.ch.chance(15) {
-            wrapped = format!("sin({var})");
+            wrapped = if self.ch.chance(40) {
+                // About an angle that is a parameter: sin(a + θ) − sin(a) ≈ cos(a)·θ.
+                let a = self.dimless(false);
+                format!("(sin({a} + {var}) - sin({a}))")
+            } else {
+                format!("sin({var})")
+            };
             wrapped.as_str()
         } else {
             var
@@ -458,6 +473,10 @@ impl Gen<'_, '_> {
                 match self.ch.below(5) {
                     0 | 1 => m,
                     2 => format!("{m}*{}", self.dimless(true)),
+                    3 if self.ch.chance(40) => {
+                        let other = self.param(Kind::Mass);
+                        if other == m { format!("{m}/2") } else { format!("{m}*{other}/({m} + {other})") }
+                    }
                     3 => format!("({m} + {})", self.param(Kind::Mass)),
                     _ => format!("{m}*{}/{}", self.param(Kind::Length), self.param(Kind::Length)),
                 }

@@ -94,6 +94,7 @@ fn write_crate(dir: &Path, cases: &[Case]) {
             Ok(()) => println!(\"model {k} valid\"),
             Err(k{k}::ParamError::Violated {{ relation, lhs, rhs }}) => println!(\"model {k} violated {{:016x}} {{:016x}} {{}}\", lhs.to_bits(), rhs.to_bits(), relation.replace(' ', \"\")),
             Err(k{k}::ParamError::MassNotPositiveDefinite {{ coordinate, pivot }}) => println!(\"model {k} mass {{coordinate}} {{:016x}}\", pivot.to_bits()),
+            Err(k{k}::ParamError::OutOfDomain {{ derived, .. }}) => println!(\"model {k} domain {{}}\", derived.replace(' ', \"\")),
             Err(e) => println!(\"model {k} other {{}}\", e.to_string().replace(' ', \"_\")),
         }}
         dump(out.m.as_flattened());
@@ -111,15 +112,21 @@ fn write_crate(dir: &Path, cases: &[Case]) {
     std::fs::write(dir.join("src/main.rs"), main).unwrap();
 }
 
-/// `validate`'s verdict, judged independently: the first `require` that does not hold
-/// (its two sides evaluated from the exact polynomials), else the first LDLᵀ pivot of M
-/// that is not positive (from leading principal minors), else valid. The random values
-/// are finite and never zero, so no other error may occur.
+/// `validate`'s verdict, judged independently: the first derived parameter outside its
+/// domain (a root of a negative, from the run-time values), else the first `require`
+/// that does not hold (its two sides evaluated from the exact polynomials), else the
+/// first LDLᵀ pivot of M that is not positive (from leading principal minors), else
+/// valid. The random values are finite and never zero, so no other error may occur.
 fn check_validate(k: usize, c: &Case, verdict: &str) {
     let model = &c.compiled.model;
-    let v = &c.values;
+    let v = &model.symbol_values(&c.values);
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
     let words: Vec<&str> = verdict.split(' ').collect();
+    let np = model.params.len();
+    if let Some(d) = model.derived.iter().zip(&v[np..]).find(|(_, x)| !x.is_finite()).map(|(d, _)| d) {
+        assert_eq!(verdict, format!("domain {}", d.name.replace(' ', "")), "model {k}: `{}` is outside its domain", d.name);
+        return;
+    }
     if let Some(r) = model.requires.iter().find(|r| !close(r.lhs.eval(v), r.rhs.eval(v))) {
         assert_eq!(words[0], "violated", "model {k}: `{}` does not hold, validate says {verdict}", r.text);
         let (lhs, rhs) =
@@ -166,6 +173,10 @@ fn run_time_agrees(k: usize, c: &Case, verdict: &str) {
         ("mass", Err(e)) => {
             assert!(e.contains(&format!("pivot at `{}`", words[1])), "model {k}: kernel says {verdict}, run time {e}");
         }
+        ("domain", Err(e)) => {
+            let name = e.split('`').nth(1).unwrap_or_default();
+            assert_eq!(name.replace(' ', ""), words[1], "model {k}: the first derived parameter outside its domain");
+        }
         _ => panic!("model {k}: the compiled kernel says {verdict}, the run-time model {got:?}"),
     }
 }
@@ -203,6 +214,7 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
         let compiled: [Vec<f64>; 5] = std::array::from_fn(|_| parse_bits(lines.next().unwrap_or_default()));
         let model = &c.compiled.model;
         let lookup = |n: &str| model.param_index(n).map(|i| c.values[i]);
+        let symbols = model.symbol_values(&c.values);
         let interpreted = interp::assemble(&c.kernel, &lookup).unwrap_or_else(|e| panic!("model {k}: {e}"));
         for (w, (got, sym)) in compiled
             .iter()
@@ -214,11 +226,14 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
                 let i = interpreted.matrices[w][e];
                 assert!(g.to_bits() == i.to_bits(), "model {k} {}[{e}]: rustc {g}, interpreter {i}", interp::FIELDS[w]);
                 let p = sym.get(e / sym.cols(), e % sym.cols());
-                let (want, scale) = (p.eval(&c.values), p.eval_abs(&c.values));
-                assert!((g - want).abs() <= 1e-12 * scale, "model {k} {}[{e}] = {g}, symbolic {want}", interp::FIELDS[w]);
+                let (want, scale) = (p.eval(&symbols), p.eval_abs(&symbols));
+                // Outside a derived parameter's domain the entries are NaN on both sides.
+                let domain = verdict.starts_with("domain");
+                assert!(domain || (g - want).abs() <= 1e-12 * scale, "model {k} {}[{e}] = {g}, symbolic {want}", interp::FIELDS[w]);
             }
         }
     }
-    // The random values exercise every verdict: valid, a violated relation, an indefinite M.
-    assert_eq!(verdicts.into_iter().collect::<Vec<_>>(), ["mass", "valid", "violated"]);
+    // The random values exercise every verdict: valid, a violated relation, an indefinite
+    // M, a derived parameter outside its domain.
+    assert_eq!(verdicts.into_iter().collect::<Vec<_>>(), ["domain", "mass", "valid", "violated"]);
 }

@@ -33,10 +33,10 @@ fn zero_fills(mats: &[Mat<'_>; 5]) -> bool {
 }
 
 pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assembly {
-    let names = c.model.param_names();
+    let names = c.model.symbol_labels();
     let zero_fill = zero_fills(mats);
     // Zeros are written only by a small dense output; elsewhere the fill does it.
-    let (plan, writes) = plan_writes(&names, mats, layout == Layout::Dense && !zero_fill);
+    let (plan, writes) = plan_writes(c, &names, mats, layout == Layout::Dense && !zero_fill);
     let temps = plan.temps().to_vec();
     let access = |s: u32| format!("p.{}", names[s as usize]);
     let pr = Printer { param: &access, temps: &temps };
@@ -77,11 +77,11 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
 
 /// The shared `let`s and the writes, in the order of the entries (row-major; the upper
 /// triangle of a symmetric matrix, whose pairs are written together).
-fn plan_writes<'n>(names: &'n [String], mats: &[Mat<'_>; 5], with_zeros: bool) -> (Plan<'n>, Vec<Store>) {
+fn plan_writes<'n>(c: &'n Compiled, names: &'n [String], mats: &[Mat<'_>; 5], with_zeros: bool) -> (Plan<'n>, Vec<Store>) {
     let upper = |m: &Mat<'_>, i: usize, j: usize| !m.symmetric || j >= i;
     // Zeros are constants, which the plan never shares: the non-zeros are all it needs to count.
     let all = mats.iter().flat_map(|m| m.poly.nonzero_entries().filter(|&((i, j), _)| upper(m, i, j)).map(|(_, p)| p));
-    let mut plan = Plan::new(names, all);
+    let mut plan = Plan::new(names, all).with_derived(c.model.params.len(), &c.model.derived);
     let mut writes = Vec::new();
     for (k, m) in mats.iter().enumerate() {
         let cells: Vec<(usize, usize)> =
@@ -154,10 +154,10 @@ fn sparse(body: &str, symmetric_note: &str) -> String {
 /// arithmetic. What the kernel costs beyond it is its arithmetic and its loads.
 pub(crate) fn store_floor(c: &Compiled) -> String {
     let mats = super::matrices(c);
-    let names = c.model.param_names();
+    let names = c.model.symbol_labels();
     let zero_fill = zero_fills(&mats);
     // The places and their order are `assemble`'s own: those of its writes.
-    let (_, writes) = plan_writes(&names, &mats, !zero_fill);
+    let (_, writes) = plan_writes(c, &names, &mats, !zero_fill);
     let target = Target::new(&mats, Layout::Dense);
     let mut out = String::from(
         "/// The zero fill and the stores of the dense `assemble`, of a constant.\n#[allow(clippy::all)]\npub fn store_floor(out: &mut Matrices) {\n",

@@ -8,9 +8,9 @@ use model_spec::{Compiled, Poly};
 use std::fmt::Write;
 
 pub(super) fn write(out: &mut String, c: &Compiled) {
-    let names = c.model.param_names();
+    let names = c.model.symbol_labels();
     let entries: Vec<(usize, &Poly)> = c.model.load.iter().enumerate().filter(|(_, p)| !p.is_zero()).collect();
-    let mut plan = Plan::new(&names, entries.iter().map(|e| e.1));
+    let mut plan = Plan::new(&names, entries.iter().map(|e| e.1)).with_derived(c.model.params.len(), &c.model.derived);
     let writes: Vec<_> = entries
         .iter()
         .map(|&(i, p)| {

@@ -27,6 +27,7 @@ mod validate;
 pub(crate) use assemble::store_floor;
 
 use model_spec::{Compiled, Matrix};
+use std::fmt::Write;
 
 /// What `Params::validate` accepts is the language's rule (model_spec), shared with the
 /// run-time evaluator of the `eom` tool.
@@ -127,6 +128,24 @@ fn matrices(c: &Compiled) -> [Mat<'_>; 5] {
     ]
 }
 
+/// `mod __math` (model_spec's core-only `sqrt`, `sin`, `cos`, verbatim) when a derived
+/// parameter needs one of them: `core` has no such functions, and the kernel stays `no_std`
+/// and free of dependencies.
+fn math_module(out: &mut String, c: &Compiled) {
+    if c.model.derived.iter().all(|d| d.func == model_spec::DerivedFunc::Inv) {
+        return;
+    }
+    out.push_str("/// Square root, sine and cosine in `core` arithmetic, for the derived parameters\n/// (the text of model_spec/src/math.rs).\n#[allow(dead_code, clippy::all)]\nmod __math {\n");
+    for line in model_spec::MATH_SOURCE.lines() {
+        if line.is_empty() {
+            out.push('\n');
+        } else {
+            let _ = writeln!(out, "    {line}");
+        }
+    }
+    out.push_str("}\n");
+}
+
 /// The kernel items for a compiled model as Rust source, and their statistics.
 pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     let mats = matrices(c);
@@ -141,6 +160,7 @@ pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     sensitivity::write(&mut out, c, &mats, layout);
     load::write(&mut out, c);
     outputs::write(&mut out, c);
+    math_module(&mut out, c);
     let stats = Stats {
         coords: c.model.coords.len(),
         params: c.model.params.len(),

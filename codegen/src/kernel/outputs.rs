@@ -25,7 +25,7 @@ pub(super) fn write(out: &mut String, c: &Compiled) {
         let _ = writeln!(out, "    pub const {}: ::core::primitive::usize = {k};", o.name);
     }
     out.push_str("}\n\n");
-    let pnames = model.param_names();
+    let pnames = model.symbol_labels();
     // (matrix, output, column module, column name, coefficient)
     let mut entries: Vec<(&str, &str, &str, &str, &Poly)> = Vec::new();
     for o in outputs {
@@ -39,7 +39,7 @@ pub(super) fn write(out: &mut String, c: &Compiled) {
             entries.push(("d", &o.name, "input", &model.inputs[*j].name, p));
         }
     }
-    let mut plan = Plan::new(&pnames, entries.iter().map(|e| e.4));
+    let mut plan = Plan::new(&pnames, entries.iter().map(|e| e.4)).with_derived(model.params.len(), &model.derived);
     let writes: Vec<_> = entries
         .iter()
         .map(|&(m, o, module, col, p)| (format!("{m}[output::{o}][{module}::{col}]"), plan.entry(p, &format!("__{m}_{o}_{col}"))))

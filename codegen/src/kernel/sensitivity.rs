@@ -23,9 +23,9 @@ struct Arm {
 }
 
 pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) {
-    let names = c.model.param_names();
+    let names = c.model.symbol_labels();
     let target = Target::new(mats, layout);
-    let arms: Vec<Arm> = (0..names.len()).filter_map(|s| arm(c, mats, &target, &names, s)).collect();
+    let arms: Vec<Arm> = (0..c.model.params.len()).filter_map(|s| arm(c, mats, &target, &names, s)).collect();
     let ops: usize = arms.iter().map(|a| a.ops).sum();
     let _ = writeln!(
         out,
@@ -106,7 +106,7 @@ fn arm(c: &Compiled, mats: &[Mat<'_>; 5], target: &Target<'_>, names: &[String],
     if entries.is_empty() {
         return None;
     }
-    let mut plan = Plan::new(names, entries.iter().map(|e| e.2));
+    let mut plan = Plan::new(names, entries.iter().map(|e| e.2)).with_derived(c.model.params.len(), &c.model.derived);
     let writes: Vec<_> = entries
         .iter()
         .map(|&(k, slot, p)| {

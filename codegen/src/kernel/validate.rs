@@ -4,7 +4,8 @@
 //! a model of thousands of coordinates touches no N² memory either).
 
 use super::Mat;
-use crate::plan::{Printer, inline};
+use crate::plan::{Expr, Plan, Printer};
+use crate::text::statement;
 use crate::text::str_lit;
 use model_spec::Compiled;
 use std::fmt::Write;
@@ -22,6 +23,9 @@ pub enum ParamError {
     NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
     /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
     MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+    /// A derived parameter (`sqrt`, `sin`, `cos` of parameters, `inv` of a sum) is not
+    /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad.
+    OutOfDomain { derived: &'static str, value: f64 },
 }
 
 impl ::core::fmt::Display for ParamError {
@@ -42,6 +46,12 @@ impl ::core::fmt::Display for ParamError {
                 "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
                 coordinate,
                 pivot
+            ),
+            ParamError::OutOfDomain { derived, value } => ::core::write!(
+                f,
+                "`{}` is {} for these values: its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)",
+                derived,
+                value
             ),
         }
     }
@@ -144,6 +154,7 @@ fn validate_fn(out: &mut String, c: &Compiled) {
     out.push_str("    /// Rejects non-finite values, zero divisors, violated relations, values for\n");
     out.push_str("    /// which an entry of the matrices overflows, and a mass matrix that is not\n");
     out.push_str("    /// positive definite. Assembles into a scratch [`Values`] on the stack.\n");
+    out.push_str("    #[allow(non_snake_case, clippy::all)]\n");
     out.push_str("    pub fn validate(&self) -> ::core::result::Result<(), ParamError> {\n");
     for s in &model.params {
         let _ = writeln!(
@@ -153,19 +164,37 @@ fn validate_fn(out: &mut String, c: &Compiled) {
             n = str_lit(&s.name)
         );
     }
-    for i in c.divisors() {
-        let s = &model.params[i];
+    let np = model.params.len();
+    // Derived parameters, every one, in order (an argument's own are checked before it).
+    let labels = model.symbol_labels();
+    let mut plan = Plan::new(&labels, []).with_derived(np, &model.derived);
+    let derived: Vec<Expr> = (0..model.derived.len()).map(|i| plan.symbol((np + i) as u32)).collect();
+    let relations: Vec<(Expr, Expr)> = model.requires.iter().map(|r| (plan.entry(&r.lhs, "__lhs"), plan.entry(&r.rhs, "__rhs"))).collect();
+    let temps = plan.temps().to_vec();
+    let access = |s: u32| format!("self.{}", model.params[s as usize].name);
+    let pr = Printer { param: &access, temps: &temps };
+    for (k, e) in plan.lets() {
+        statement(out, "        ", &format!("let {}", temps[*k]), e, &pr, None);
+    }
+    for (d, e) in model.derived.iter().zip(&derived) {
         let _ = writeln!(
             out,
-            "        if self.{f} == 0.0 {{\n            return ::core::result::Result::Err(ParamError::ZeroDivisor {{ name: {n} }});\n        }}",
-            f = s.name,
-            n = str_lit(&s.name)
+            "        if !{v}.is_finite() {{\n            return ::core::result::Result::Err(ParamError::OutOfDomain {{ derived: {n}, value: {v} }});\n        }}",
+            v = e.text(&pr),
+            n = str_lit(&d.name)
         );
     }
-    let access = |s: u32| format!("self.{}", model.params[s as usize].name);
-    let pr = Printer { param: &access, temps: &[] };
-    for r in &model.requires {
-        let (lhs, rhs) = (inline(&r.lhs).text(&pr), inline(&r.rhs).text(&pr));
+    let names = model.symbol_names();
+    for i in c.divisors() {
+        let v = if i < np { format!("self.{}", names[i]) } else { derived[i - np].text(&pr) };
+        let _ = writeln!(
+            out,
+            "        if {v} == 0.0 {{\n            return ::core::result::Result::Err(ParamError::ZeroDivisor {{ name: {n} }});\n        }}",
+            n = str_lit(&names[i])
+        );
+    }
+    for (r, (lhs, rhs)) in model.requires.iter().zip(&relations) {
+        let (lhs, rhs) = (lhs.text(&pr), rhs.text(&pr));
         let _ = writeln!(out, "        let (lhs, rhs) = ({lhs}, {rhs});");
         let _ = writeln!(
             out,

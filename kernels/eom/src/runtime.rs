@@ -47,6 +47,7 @@ impl Runtime {
     }
 
     /// Every assembled entry finite, or the generated kernel's message naming the first that is not.
+    /// `values`: every symbol's (parameters, then derived parameters).
     fn check_entries(&self, values: &[f64]) -> Result<(), String> {
         let m = &self.compiled.model;
         let sys = &self.compiled.system;
@@ -65,6 +66,7 @@ impl Runtime {
 
     /// M positive definite by the dense LDLᵀ factorisation whose sums the generated
     /// kernel's sparse one reproduces, with the same pivot rule.
+    /// `values`: every symbol's (parameters, then derived parameters).
     fn check_mass(&self, values: &[f64]) -> Result<(), String> {
         let n = self.compiled.model.coords.len();
         let m = dense(&self.compiled.system.m, values);
@@ -120,18 +122,28 @@ impl Parametric for Runtime {
         if let Some((name, v)) = self.params.iter().zip(values).find(|(_, v)| !v.is_finite()) {
             return Err(format!("parameter `{name}` is not finite ({v})"));
         }
-        if let Some(&i) = self.divisors.iter().find(|&&i| values[i] == 0.0) {
-            return Err(format!("parameter `{}` divides terms of the equations and must not be zero", self.params[i]));
+        let model = &self.compiled.model;
+        let symbols = model.symbol_values(values);
+        let np = values.len();
+        if let Some((d, v)) = model.derived.iter().zip(&symbols[np..]).find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "`{}` is {v} for these values: its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)",
+                d.name
+            ));
         }
-        for r in &self.compiled.model.requires {
-            let (lhs, rhs) = (r.lhs.eval(values), r.rhs.eval(values));
+        if let Some(&i) = self.divisors.iter().find(|&&i| symbols[i] == 0.0) {
+            let name = if i < np { self.params[i].clone() } else { model.derived[i - np].name.clone() };
+            return Err(format!("parameter `{name}` divides terms of the equations and must not be zero"));
+        }
+        for r in &model.requires {
+            let (lhs, rhs) = (r.lhs.eval(&symbols), r.rhs.eval(&symbols));
             let holds = (lhs - rhs).abs() <= REQUIRE_RTOL * lhs.abs().max(rhs.abs());
             if !holds {
                 return Err(format!("relation `{}` does not hold: {lhs} vs {rhs}", r.text));
             }
         }
-        self.check_entries(values)?;
-        self.check_mass(values)
+        self.check_entries(&symbols)?;
+        self.check_mass(&symbols)
     }
 
     fn assemble_unchecked(&self, values: &[f64]) -> System {
@@ -148,8 +160,9 @@ impl Parametric for Runtime {
     fn outputs_unchecked(&self, values: &[f64]) -> eom_analysis::Outputs {
         let m = &self.compiled.model;
         let (ny, n, nu) = (m.outputs.len(), m.coords.len(), m.inputs.len());
+        let symbols = m.symbol_values(values);
         let fill = |rows: usize, cols: usize, part: &dyn Fn(&model_spec::OutputDef) -> &Vec<(usize, model_spec::Poly)>| {
-            DMatrix::from_fn(rows, cols, |r, c| part(&m.outputs[r]).iter().find(|(j, _)| *j == c).map_or(0.0, |(_, p)| p.eval(values)))
+            DMatrix::from_fn(rows, cols, |r, c| part(&m.outputs[r]).iter().find(|(j, _)| *j == c).map_or(0.0, |(_, p)| p.eval(&symbols)))
         };
         eom_analysis::Outputs {
             names: m.outputs.iter().map(|o| o.name.clone()).collect(),
@@ -161,7 +174,8 @@ impl Parametric for Runtime {
     }
 
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
-        self.compiled.model.load.iter().map(|p| p.eval(values)).collect()
+        let symbols = self.compiled.model.symbol_values(values);
+        self.compiled.model.load.iter().map(|p| p.eval(&symbols)).collect()
     }
 
     fn sensitive_params(&self) -> Vec<usize> {
@@ -185,6 +199,7 @@ impl Runtime {
             nan = vec![f64::NAN; self.params.len()];
             &nan
         };
+        let values = &model.symbol_values(values);
         System {
             m: dense(&sys.m, values),
             c: dense(&sys.c, values),

@@ -1196,6 +1196,9 @@ pub enum ParamError {
     NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
     /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
     MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+    /// A derived parameter (`sqrt`, `sin`, `cos` of parameters, `inv` of a sum) is not
+    /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad.
+    OutOfDomain { derived: &'static str, value: f64 },
 }
 
 impl ::core::fmt::Display for ParamError {
@@ -1216,6 +1219,12 @@ impl ::core::fmt::Display for ParamError {
                 "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
                 coordinate,
                 pivot
+            ),
+            ParamError::OutOfDomain { derived, value } => ::core::write!(
+                f,
+                "`{}` is {} for these values: its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)",
+                derived,
+                value
             ),
         }
     }
@@ -1315,6 +1324,7 @@ impl Params {
     /// Rejects non-finite values, zero divisors, violated relations, values for
     /// which an entry of the matrices overflows, and a mass matrix that is not
     /// positive definite. Assembles into a scratch [`Values`] on the stack.
+    #[allow(non_snake_case, clippy::all)]
     pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
         if !self.m_s.is_finite() {
             return ::core::result::Result::Err(ParamError::NotFinite { name: "m_s", value: self.m_s });
@@ -1463,6 +1473,10 @@ impl Params {
         if !self.D_a.is_finite() {
             return ::core::result::Result::Err(ParamError::NotFinite { name: "D_a", value: self.D_a });
         }
+        let __m_f_x_f = self.m_f * self.x_f;
+        let __m_f_x_cf = self.m_f * self.x_cf;
+        let __m_a_x_a = self.m_a * self.x_a;
+        let __m_a_x_ca = self.m_a * self.x_ca;
         if self.l == 0.0 {
             return ::core::result::Result::Err(ParamError::ZeroDivisor { name: "l" });
         }
@@ -1473,7 +1487,7 @@ impl Params {
         if !__close(lhs, rhs) {
             return ::core::result::Result::Err(ParamError::Violated { relation: "x_f + x_a == l", lhs, rhs });
         }
-        let (lhs, rhs) = (self.m_f * self.x_f - self.m_f * self.x_cf, self.m_a * self.x_a - self.m_a * self.x_ca);
+        let (lhs, rhs) = (__m_f_x_f - __m_f_x_cf, __m_a_x_a - __m_a_x_ca);
         if !__close(lhs, rhs) {
             return ::core::result::Result::Err(ParamError::Violated { relation: "m_f*(x_f - x_cf) == m_a*(x_a - x_ca)", lhs, rhs });
         }

@@ -289,6 +289,9 @@ pub enum ParamError {
     NotFiniteEntry { matrix: &'static str, row: &'static str, col: &'static str },
     /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
     MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
+    /// A derived parameter (`sqrt`, `sin`, `cos` of parameters, `inv` of a sum) is not
+    /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad.
+    OutOfDomain { derived: &'static str, value: f64 },
 }
 
 impl ::core::fmt::Display for ParamError {
@@ -309,6 +312,12 @@ impl ::core::fmt::Display for ParamError {
                 "the mass matrix is not positive definite: its LDLT pivot at `{}` is {}; check the masses and inertias acting on it",
                 coordinate,
                 pivot
+            ),
+            ParamError::OutOfDomain { derived, value } => ::core::write!(
+                f,
+                "`{}` is {} for these values: its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)",
+                derived,
+                value
             ),
         }
     }
@@ -389,6 +398,7 @@ impl Params {
     /// Rejects non-finite values, zero divisors, violated relations, values for
     /// which an entry of the matrices overflows, and a mass matrix that is not
     /// positive definite. Assembles into a scratch [`Values`] on the stack.
+    #[allow(non_snake_case, clippy::all)]
     pub fn validate(&self) -> ::core::result::Result<(), ParamError> {
         if !self.m_t.is_finite() {
             return ::core::result::Result::Err(ParamError::NotFinite { name: "m_t", value: self.m_t });

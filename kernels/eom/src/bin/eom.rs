@@ -276,6 +276,10 @@ fn check(path: &Path) -> Res<String> {
     s.push_str(&list("coordinates", &c.model.coords));
     s.push_str(&list("inputs", &c.model.inputs));
     s.push_str(&list("parameters", &c.model.params));
+    if !c.model.derived.is_empty() {
+        let items: Vec<String> = c.model.derived.iter().map(|d| format!("{} ({})", d.name, d.dim.written())).collect();
+        s.push_str(&format!("  {} derived parameters: {}\n", items.len(), items.join(", ")));
+    }
     Ok(s)
 }
 
