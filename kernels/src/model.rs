@@ -51,8 +51,8 @@ pub trait Model {
     fn assemble_derivative_values(p: &Self::Params, param: usize, out: &mut Self::Values) -> bool;
     /// The steady load Q0 (N values; the static deflection solves K q = Q0) into `out`.
     fn assemble_load(p: &Self::Params, out: &mut [f64]);
-    /// C_q (NY×N), C_v (NY×N) and D (NY×NU) of y = C_q q + C_v q̇ + D u, row-major.
-    fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], d: &mut [f64]);
+    /// C_q, C_v, C_a (NY×N) and D (NY×NU) of y = C_q q + C_v q̇ + C_a q̈ + D u, row-major.
+    fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], ca: &mut [f64], d: &mut [f64]);
     /// The non-zero values of M, C, K, B0, B1, in the order of [`Model::PATTERNS`].
     fn values(v: &Self::Values) -> [&[f64]; 5];
     /// Parameters from values in `PARAMS` order.
@@ -132,15 +132,19 @@ macro_rules! impl_model {
                     *o = v;
                 }
             }
-            fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], d: &mut [f64]) {
+            fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], ca: &mut [f64], d: &mut [f64]) {
                 let mut a = [[0.0; $($m)+::N]; $($m)+::NY];
                 let mut b = [[0.0; $($m)+::N]; $($m)+::NY];
+                let mut e = [[0.0; $($m)+::N]; $($m)+::NY];
                 let mut c = [[0.0; $($m)+::NU]; $($m)+::NY];
-                $($m)+::assemble_outputs(p, &mut a, &mut b, &mut c);
+                $($m)+::assemble_outputs(p, &mut a, &mut b, &mut e, &mut c);
                 for (o, v) in cq.iter_mut().zip(a.as_flattened()) {
                     *o = *v;
                 }
                 for (o, v) in cv.iter_mut().zip(b.as_flattened()) {
+                    *o = *v;
+                }
+                for (o, v) in ca.iter_mut().zip(e.as_flattened()) {
                     *o = *v;
                 }
                 for (o, v) in d.iter_mut().zip(c.as_flattened()) {

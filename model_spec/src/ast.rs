@@ -120,11 +120,13 @@ pub enum ItemKind {
         /// V, in J.
         value: Expr,
     },
-    /// `output NAME = EXPR;`: a response y = C_q q + C_v q̇ + D u (a deflection, a
-    /// velocity, an acceleration-free combination) that the kernel assembles.
+    /// `output NAME [: UNIT] = EXPR;`: a response y = C_q q + C_v q̇ + C_a q̈ + D u (a
+    /// deflection, a velocity, an acceleration) that the kernel assembles.
     Output {
         /// Its name.
         name: Name,
+        /// Its unit as the model writes it (`rad/s^2`), checked against the expression's.
+        unit: Option<Unit>,
         /// Its value.
         value: Expr,
     },

@@ -294,6 +294,8 @@ enum Var {
     Input(usize),
     CoordRate(usize),
     InputRate(usize),
+    /// `der(der(q))`: only an `output` may hold it.
+    CoordAccel(usize),
 }
 
 /// A value during elaboration, expanded to second order about q = u = 0:
@@ -341,6 +343,8 @@ pub struct OutputDef {
     pub cq: Vec<(usize, Poly)>,
     /// Coefficients of the coordinate rates.
     pub cv: Vec<(usize, Poly)>,
+    /// Coefficients of the coordinate accelerations (`der(der(q))`).
+    pub ca: Vec<(usize, Poly)>,
     /// Coefficients of the inputs.
     pub d: Vec<(usize, Poly)>,
     /// The statement.
@@ -350,7 +354,7 @@ pub struct OutputDef {
 impl OutputDef {
     /// Every coefficient.
     pub fn polys(&self) -> impl Iterator<Item = &Poly> {
-        self.cq.iter().chain(&self.cv).chain(&self.d).map(|(_, p)| p)
+        self.cq.iter().chain(&self.cv).chain(&self.ca).chain(&self.d).map(|(_, p)| p)
     }
 }
 
@@ -535,8 +539,8 @@ impl Elaborator {
                 ItemKind::Load { value, along: Some(along) } => {
                     let _ = self.steady_force(value, along, item.span);
                 }
-                ItemKind::Output { name, value } => {
-                    if let Ok(o) = self.output(name, value, item) {
+                ItemKind::Output { name, unit, value } => {
+                    if let Ok(o) = self.output(name, unit.as_ref(), value, item, file) {
                         self.outputs.push(o);
                     }
                 }
@@ -657,6 +661,7 @@ impl Elaborator {
                 Var::Coord(i) => format!("coordinate `{}`", self.coords[*i].name),
                 Var::Input(i) => format!("input `{}`", self.inputs[*i].name),
                 Var::CoordRate(i) => format!("the rate of `{}`", self.coords[*i].name),
+                Var::CoordAccel(i) => format!("the acceleration of `{}`", self.coords[*i].name),
                 Var::InputRate(i) => format!("the rate of `{}`", self.inputs[*i].name),
             })
             .collect();
@@ -687,7 +692,8 @@ impl Elaborator {
         }
     }
 
-    /// `der(v)`: coordinates and inputs become their rates; a constant part or a rate is an error.
+    /// `der(v)`: coordinates and inputs become their rates, coordinate rates accelerations;
+    /// a constant part, an input rate or an acceleration is an error.
     fn der(&mut self, v: Val, span: Span) -> Res<Val> {
         if !v.konst.is_zero() {
             self.diags.push(
@@ -697,16 +703,19 @@ impl Elaborator {
             );
             return Err(());
         }
-        if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
+        let underivable = |k: &Var| matches!(k, Var::InputRate(_) | Var::CoordAccel(_));
+        if v.terms.keys().any(underivable) || v.quad.keys().any(|(a, b)| underivable(a) || underivable(b)) {
             self.diags.push(
-                Diagnostic::error(span, "`der()` of a rate: second derivatives are not part of a force law")
-                    .with_label("second derivative")
-                    .with_help("inertia belongs in a `mass` element; a force law holds coordinates and their first rates"),
+                Diagnostic::error(span, "`der()` of an input rate or of an acceleration")
+                    .with_label("a derivative the language does not have")
+                    .with_help("coordinates have rates and accelerations (`der(der(q))`, in outputs), inputs have rates"),
             );
             return Err(());
         }
+        // q → q̇ → q̈ (an acceleration: only an `output` keeps it), u → u̇.
         let rate = |k: Var| match k {
             Var::Coord(i) => Var::CoordRate(i),
+            Var::CoordRate(i) => Var::CoordAccel(i),
             Var::Input(j) => Var::InputRate(j),
             other => other,
         };
@@ -715,14 +724,6 @@ impl Elaborator {
         let mut r = Val { nonlinear: v.nonlinear, ..Val::of(dim, v.konst, terms) };
         // d(a·b)/dt = ȧ·b + a·ḃ: second order still, and dropped by what keeps first order.
         for ((a, b), c) in v.quad {
-            if matches!(a, Var::CoordRate(_) | Var::InputRate(_)) || matches!(b, Var::CoordRate(_) | Var::InputRate(_)) {
-                self.diags.push(
-                    Diagnostic::error(span, "`der()` of a product with a rate: second derivatives are not part of a force law")
-                        .with_label("second derivative")
-                        .with_help("a force law holds coordinates and their first rates; take `der()` of coordinates only"),
-                );
-                return Err(());
-            }
             for pair in [(rate(a), b), (a, rate(b))] {
                 let pair = if pair.0 <= pair.1 { pair } else { (pair.1, pair.0) };
                 self.accumulate(&mut r.quad, pair, c.clone(), span)?;
@@ -1123,7 +1124,7 @@ impl Elaborator {
             );
             return Err(());
         }
-        if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_))) {
+        if v.terms.keys().any(|k| matches!(k, Var::CoordRate(_) | Var::InputRate(_) | Var::CoordAccel(_))) {
             self.diags.push(Diagnostic::error(span, format!("`der()` in the {word}'s combination")).with_label("holds a rate").with_help(
                 "rates enter through the element itself (a `damper` on Δ, a `mass` on Δ); `der()` belongs in a force magnitude",
             ));
@@ -1134,7 +1135,7 @@ impl Elaborator {
             match var {
                 Var::Coord(i) => lin.coords.push((*i, c.clone())),
                 Var::Input(j) => lin.inputs.push((*j, c.clone())),
-                Var::CoordRate(_) | Var::InputRate(_) => {}
+                Var::CoordRate(_) | Var::InputRate(_) | Var::CoordAccel(_) => {}
             }
         }
         if let Some(help) = rules.no_inputs
@@ -1245,8 +1246,24 @@ impl Elaborator {
 
     /// `output NAME = EXPR;`: the first-order part of EXPR in coordinates, their rates
     /// and inputs; a constant part or an input rate is an error.
-    fn output(&mut self, name: &ast::Name, value: &ast::Expr, item: &ast::Item) -> Res<OutputDef> {
+    fn output(&mut self, name: &ast::Name, unit: Option<&Unit>, value: &ast::Expr, item: &ast::Item, file: &SourceFile) -> Res<OutputDef> {
         let v = self.eval(value)?;
+        let written = match unit {
+            None => v.dim.written(),
+            Some(u) => {
+                let dim = self.unit_dim(u)?;
+                if dim != v.dim {
+                    self.diags.push(
+                        Diagnostic::error(u.span(), format!("the output's unit {dim} is not its expression's, {}", v.dim))
+                            .with_label("declared here")
+                            .with_secondary(value.span, format!("this has unit {}", v.dim))
+                            .with_help(format!("declare `{}` (or an equal unit), or leave the unit out", v.dim.written())),
+                    );
+                    return Err(());
+                }
+                unit_text(file, u)
+            }
+        };
         if !v.konst.is_zero() {
             self.diags.push(
                 Diagnostic::error(value.span, format!("the output has a constant part `{}`", self.show(&v.konst)))
@@ -1268,16 +1285,17 @@ impl Elaborator {
             return Err(());
         }
         self.note_linearised(&v, item.span, &format!("output `{}`", name.text));
-        let (mut cq, mut cv, mut d) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut cq, mut cv, mut ca, mut d) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (k, c) in &v.terms {
             match k {
                 Var::Coord(i) => cq.push((*i, c.clone())),
                 Var::CoordRate(i) => cv.push((*i, c.clone())),
+                Var::CoordAccel(i) => ca.push((*i, c.clone())),
                 Var::Input(j) => d.push((*j, c.clone())),
                 Var::InputRate(_) => {}
             }
         }
-        Ok(OutputDef { name: name.text.clone(), unit: v.dim.written(), doc: item.doc.clone(), cq, cv, d, span: item.span })
+        Ok(OutputDef { name: name.text.clone(), unit: written, doc: item.doc.clone(), cq, cv, ca, d, span: item.span })
     }
 
     /// `load F along D;`: a constant force F (parameters only) along D adds L·F to Q0.
@@ -1323,6 +1341,7 @@ impl Elaborator {
             Var::Coord(i) => self.coords[i].name.clone(),
             Var::Input(i) => self.inputs[i].name.clone(),
             Var::CoordRate(i) => format!("der({})", self.coords[i].name),
+            Var::CoordAccel(i) => format!("der(der({}))", self.coords[i].name),
             Var::InputRate(i) => format!("der({})", self.inputs[i].name),
         }
     }
@@ -1341,7 +1360,7 @@ impl Elaborator {
             );
             return Err(());
         }
-        let rate = |k: &Var| matches!(k, Var::CoordRate(_) | Var::InputRate(_));
+        let rate = |k: &Var| matches!(k, Var::CoordRate(_) | Var::InputRate(_) | Var::CoordAccel(_));
         if v.terms.keys().any(rate) || v.quad.keys().any(|(a, b)| rate(a) || rate(b)) {
             self.diags.push(
                 Diagnostic::error(value.span, "a potential energy depends on positions only")
@@ -1378,7 +1397,7 @@ impl Elaborator {
             match other {
                 Var::Coord(j) => lin.coords.push((j, c)),
                 Var::Input(j) => lin.inputs.push((j, c)),
-                Var::CoordRate(_) | Var::InputRate(_) => {}
+                Var::CoordRate(_) | Var::InputRate(_) | Var::CoordAccel(_) => {}
             }
             Ok(())
         };
@@ -1465,6 +1484,14 @@ impl Elaborator {
                 Var::Input(j) => mag.inputs.push((j, c)),
                 Var::CoordRate(i) => mag.coord_rates.push((i, c)),
                 Var::InputRate(j) => mag.input_rates.push((j, c)),
+                Var::CoordAccel(_) => {
+                    self.diags.push(
+                        Diagnostic::error(magnitude.span, "an acceleration in a force law")
+                            .with_label("holds `der(der(…))`")
+                            .with_help("inertia belongs in a `mass` element; accelerations are for `output`s"),
+                    );
+                    return Err(());
+                }
             }
         }
         Ok(Element { kind: ElementKind::Force(mag), coef: Poly::int(1), delta, delta_name: self.let_name(along), span })

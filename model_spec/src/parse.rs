@@ -651,14 +651,20 @@ fn parse_free(input: ParseStream, cx: &Cx) -> PResult<Vec<(Dof, Span, Name)>> {
 /// `output NAME = EXPR;`
 fn parse_output(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
     let name = parse_name(input, cx, "an output")?;
+    let unit = if input.peek(Token![:]) && !input.peek(Token![::]) {
+        input.parse::<Token![:]>()?;
+        Some(parse_unit(input, cx)?)
+    } else {
+        None
+    };
     expect_punct::<Token![=]>(
         input,
         input.peek(Token![=]) && !input.peek(Token![==]),
         "`=`",
-        &format!("write `output {} = <combination of coordinates, der(…) and inputs>;`", name.text),
+        &format!("write `output {}[: <unit>] = <combination of coordinates, der(…) and inputs>;`", name.text),
     )?;
     let value = parse_expr(input, cx)?;
-    Ok(ItemKind::Output { name, value })
+    Ok(ItemKind::Output { name, unit, value })
 }
 
 /// `load V;` or `load F along D;`

@@ -84,7 +84,10 @@ case!(sine_of_a_parameter_part, &with_head("    param a: 1;\n    spring J*k*a on
 case!(constant_offset, &with_head("    param l: m;\n    spring k on x + l/2;\n"));
 case!(force_magnitude_constant, &with_head("    param F0: N;\n    force F0 along x;\n"));
 case!(der_outside_a_force_law, &with_head("    spring k on der(x);\n"));
-case!(second_derivative_in_force_law, &with_head("    param c: N*s/m;\n    force -c*der(der(x)) along x;\n"));
+case!(second_derivative_in_force_law, &with_head("    force -m1*der(der(x)) along x;\n"));
+case!(third_derivative, &with_head("    output jerk = der(der(der(x)));\n"));
+case!(acceleration_of_an_input, &with_head("    output a_u = der(der(u));\n"));
+case!(output_unit_mismatch, &with_head("    output travel: m/s = x - u;\n"));
 case!(force_law_unit_mismatch, &with_head("    param c: N*s/m;\n    force -c*x along x;\n"));
 case!(require_unit_mismatch, &with_head("    require m1 == k;\n"));
 case!(numeric_suffix, &with_head("    spring 2.0f64*k on x;\n"));

@@ -193,7 +193,7 @@ fn outputs_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String
     let sv = c.model.symbol_values(p);
     let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
     for (r, o) in c.model.outputs.iter().enumerate() {
-        for (k, (terms, cols)) in [(&o.cq, n), (&o.cv, n), (&o.d, nu)].into_iter().enumerate() {
+        for (k, (terms, cols)) in [(&o.cq, n), (&o.cv, n), (&o.ca, n), (&o.d, nu)].into_iter().enumerate() {
             let mut want = vec![0.0; cols];
             let mut scale = vec![0.0; cols];
             for (j, q) in terms {

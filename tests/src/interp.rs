@@ -254,11 +254,12 @@ fn load_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Vec<f64>
 /// Runs `assemble_outputs(p, cq, cv, d)` of the kernel text: the three zero fills, lets,
 /// and writes `cq[output::y][coord::x] = …;` (and `cv`, `d[output::y][input::u]`), each
 /// entry at most once; returns C_q, C_v (NY×N) and D (NY×NU) row-major.
-pub fn outputs(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<[Vec<f64>; 3], String> {
+/// Runs `assemble_outputs`: C_q, C_v, C_a (NY×N) and D (NY×NU), row-major.
+pub fn outputs(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<[Vec<f64>; 4], String> {
     std::thread::scope(|s| s.spawn(|| outputs_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
 }
 
-fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<f64>; 3], String> {
+fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<f64>; 4], String> {
     let file = parse_kernel(text)?;
     let (n, nu, ny) = (string_array(&file, "COORDS")?.len(), string_array(&file, "INPUTS")?.len(), string_array(&file, "OUTPUTS")?.len());
     let idx = Indices::of(&file)?;
@@ -274,24 +275,24 @@ fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<
         }
     }
     let f = function(&file, "assemble_outputs")?;
-    let fills = ["* cq = [[0.0 ; N] ; NY] ;", "* cv = [[0.0 ; N] ; NY] ;", "* d = [[0.0 ; NU] ; NY] ;"];
-    if f.block.stmts.len() < 3 || f.block.stmts[..3].iter().map(quote).collect::<Vec<_>>() != fills {
-        return Err(format!("assemble_outputs does not start with its three zero fills: {}", quote(&f.block)));
+    let fills = ["* cq = [[0.0 ; N] ; NY] ;", "* cv = [[0.0 ; N] ; NY] ;", "* ca = [[0.0 ; N] ; NY] ;", "* d = [[0.0 ; NU] ; NY] ;"];
+    if f.block.stmts.len() < 4 || f.block.stmts[..4].iter().map(quote).collect::<Vec<_>>() != fills {
+        return Err(format!("assemble_outputs does not start with its four zero fills: {}", quote(&f.block)));
     }
-    let mut out = [vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * nu]];
-    let mut written = [vec![false; ny * n], vec![false; ny * n], vec![false; ny * nu]];
+    let mut out = [vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * nu]];
+    let mut written = [vec![false; ny * n], vec![false; ny * n], vec![false; ny * n], vec![false; ny * nu]];
     let mut env = HashMap::new();
-    for stmt in &f.block.stmts[3..] {
+    for stmt in &f.block.stmts[4..] {
         match stmt {
             Stmt::Local(local) => bind(local, &file, &mut env, param)?,
             Stmt::Expr(Expr::Assign(a), Some(_)) => {
                 let bad = || format!("unsupported target {}", quote(&a.left));
                 let Expr::Index(outer) = &*a.left else { return Err(bad()) };
                 let Expr::Index(inner) = &*outer.expr else { return Err(bad()) };
-                let which = ["cq", "cv", "d"].iter().position(|m| quote(&inner.expr) == *m).ok_or_else(bad)?;
+                let which = ["cq", "cv", "ca", "d"].iter().position(|m| quote(&inner.expr) == *m).ok_or_else(bad)?;
                 let row_path = quote(&inner.index);
                 let row = row_path.strip_prefix("output :: ").and_then(|r| rows.get(r)).copied().ok_or_else(bad)?;
-                let (module, cols) = if which < 2 { ("coord", n) } else { ("input", nu) };
+                let (module, cols) = if which < 3 { ("coord", n) } else { ("input", nu) };
                 let col = idx.resolve(&outer.index, module).ok_or_else(bad)?;
                 if row >= ny || col >= cols || std::mem::replace(&mut written[which][row * cols + col], true) {
                     return Err(format!("{} written twice or out of bounds", quote(&a.left)));

@@ -799,6 +799,12 @@ impl Gen<'_, '_> {
             text = text.replace(&format!("*der({q})*"), &format!("*der({q})/{}*", self.param(Kind::Speed)));
         }
         self.body.push(format!("output {name} = {text};"));
+        if self.ch.chance(30) {
+            // An acceleration (of a combination without inputs, whose rates have no rate).
+            let name = self.fresh("acc");
+            let text = self.delta(Dim::Length, false);
+            self.body.push(format!("output {name} = der(der({text}));"));
+        }
     }
 
     fn require(&mut self) {

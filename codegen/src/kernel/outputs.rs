@@ -1,6 +1,7 @@
 //! Stage 8: the model's `output`s. `NY`, `OUTPUTS`, `OUTPUT_UNITS`, the index module
 //! `output` (which holds only output names), and `assemble_outputs`, which writes the
-//! matrices of y = C_q q + C_v q̇ + D u, entries addressed by name.
+//! matrices of y = C_q q + C_v q̇ + C_a q̈ + D u, entries addressed by name (an
+//! acceleration output's q̈ follows from the equations of motion, which a caller solves).
 
 use crate::plan::{Plan, Printer};
 use crate::text::{doc, list, statement, str_lit};
@@ -35,6 +36,9 @@ pub(super) fn write(out: &mut String, c: &Compiled) {
         for (i, p) in &o.cv {
             entries.push(("cv", &o.name, "coord", &model.coords[*i].name, p));
         }
+        for (i, p) in &o.ca {
+            entries.push(("ca", &o.name, "coord", &model.coords[*i].name, p));
+        }
         for (j, p) in &o.d {
             entries.push(("d", &o.name, "input", &model.inputs[*j].name, p));
         }
@@ -48,11 +52,12 @@ pub(super) fn write(out: &mut String, c: &Compiled) {
     let access = |x: u32| format!("p.{}", pnames[x as usize]);
     let pr = Printer { param: &access, temps: &temps };
     out.push_str(
-        "/// The output matrices of y = C_q q + C_v q̇ + D u (one row per output): every entry,\n\
-         /// zeros first. Call [`Params::validate`] first.\n\
+        "/// The output matrices of y = C_q q + C_v q̇ + C_a q̈ + D u (one row per output): every\n\
+         /// entry, zeros first. C_a holds the `der(der(…))` terms; q̈ is that of the equations of\n\
+         /// motion, M⁻¹(B0 u + B1 u̇ − C q̇ − K q). Call [`Params::validate`] first.\n\
          #[allow(non_snake_case, unused_variables, clippy::all)]\n\
-         pub fn assemble_outputs(p: &Params, cq: &mut [[f64; N]; NY], cv: &mut [[f64; N]; NY], d: &mut [[f64; NU]; NY]) {\n    \
-         *cq = [[0.0; N]; NY];\n    *cv = [[0.0; N]; NY];\n    *d = [[0.0; NU]; NY];\n",
+         pub fn assemble_outputs(\n    p: &Params,\n    cq: &mut [[f64; N]; NY],\n    cv: &mut [[f64; N]; NY],\n    ca: &mut [[f64; N]; NY],\n    d: &mut [[f64; NU]; NY],\n) {\n    \
+         *cq = [[0.0; N]; NY];\n    *cv = [[0.0; N]; NY];\n    *ca = [[0.0; N]; NY];\n    *d = [[0.0; NU]; NY];\n",
     );
     for (k, e) in plan.lets() {
         statement(out, "    ", &format!("let {}", temps[*k]), e, &pr, None);

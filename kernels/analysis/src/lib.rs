@@ -159,7 +159,8 @@ impl System {
     }
 }
 
-/// The output matrices of a model's `output` statements: y = C_q q + C_v q̇ + D u.
+/// The output matrices of a model's `output` statements: y = C_q q + C_v q̇ + C_a q̈ + D u,
+/// q̈ that of the equations of motion (accelerations of points, of spring ends …).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Outputs {
     /// Output names.
@@ -170,6 +171,8 @@ pub struct Outputs {
     pub cq: DMatrix<f64>,
     /// C_v, NY×N.
     pub cv: DMatrix<f64>,
+    /// C_a, NY×N.
+    pub ca: DMatrix<f64>,
     /// D, NY×NU.
     pub d: DMatrix<f64>,
 }

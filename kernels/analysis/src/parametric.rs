@@ -130,14 +130,15 @@ impl<M: Model> Parametric for Generated<M> {
     fn outputs_unchecked(&self, values: &[f64]) -> Outputs {
         let p = M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>());
         let (ny, n, nu) = (M::OUTPUTS.len(), M::N, M::NU);
-        let (mut cq, mut cv, mut d) = (vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * nu]);
-        M::assemble_outputs(&p, &mut cq, &mut cv, &mut d);
+        let (mut cq, mut cv, mut ca, mut d) = (vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * n], vec![0.0; ny * nu]);
+        M::assemble_outputs(&p, &mut cq, &mut cv, &mut ca, &mut d);
         let owned = |s: &[&str]| s.iter().map(|x| x.to_string()).collect();
         Outputs {
             names: owned(M::OUTPUTS),
             units: owned(M::OUTPUT_UNITS),
             cq: DMatrix::from_row_slice(ny, n, &cq),
             cv: DMatrix::from_row_slice(ny, n, &cv),
+            ca: DMatrix::from_row_slice(ny, n, &ca),
             d: DMatrix::from_row_slice(ny, nu, &d),
         }
     }

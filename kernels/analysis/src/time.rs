@@ -16,6 +16,9 @@ pub struct TimeHistory {
     pub q: Vec<DVector<f64>>,
     /// q̇ at each time.
     pub v: Vec<DVector<f64>>,
+    /// q̈ at each time: M q̈ + C q̇ + K q = B0 u + B1 u̇ holds there (the average-acceleration
+    /// step solves it at the new state).
+    pub a: Vec<DVector<f64>>,
 }
 
 /// Integrates from rest-or-given state; `input(t, u, ud)` writes u(t) and u̇(t).
@@ -44,7 +47,7 @@ pub fn newmark(
     let f0 = force(0.0, &mut u, &mut ud);
     let mut a = m_lu.solve(&(f0 - &sys.c * &v0 - &sys.k * &q0)).ok_or(AnalysisError::MassNotPositiveDefinite)?;
     let (mut q, mut v) = (q0, v0);
-    let mut hist = TimeHistory { t: vec![0.0], q: vec![q.clone()], v: vec![v.clone()] };
+    let mut hist = TimeHistory { t: vec![0.0], q: vec![q.clone()], v: vec![v.clone()], a: vec![a.clone()] };
     for step in 1..=steps {
         let t = step as f64 * dt;
         let q_pred = &q + &v * dt + &a * ((0.5 - beta) * dt * dt);
@@ -64,6 +67,7 @@ pub fn newmark(
         hist.t.push(t);
         hist.q.push(q.clone());
         hist.v.push(v.clone());
+        hist.a.push(a.clone());
     }
     Ok(hist)
 }

@@ -7,7 +7,7 @@
 //! and the FRA track-class irregularity spectra.
 
 use super::frf::FrfWorkspace;
-use super::{AnalysisError, Complex, System};
+use super::{AnalysisError, Complex, Outputs, System};
 use std::f64::consts::PI;
 
 /// The rail under a wheel.
@@ -44,6 +44,34 @@ pub struct Output {
     pub u: Vec<(usize, f64)>,
     /// Time derivatives: 0 displacement, 1 velocity, 2 acceleration.
     pub derivative: u32,
+}
+
+impl Output {
+    /// Row `k` of a model's `output` statements as a track output: a combination of
+    /// coordinates and inputs (C_q, D), of rates (C_v) or of accelerations (C_a). A row
+    /// that mixes orders, or inputs with rates, has no single derivative: a named error.
+    pub fn from_model(outs: &Outputs, k: usize) -> Result<Output, AnalysisError> {
+        let name = outs.names.get(k).cloned().ok_or_else(|| AnalysisError::BadArgument(format!("no output {k}")))?;
+        let row = |m: &nalgebra::DMatrix<f64>| -> Vec<(usize, f64)> {
+            (0..m.ncols()).filter(|&j| m[(k, j)] != 0.0).map(|j| (j, m[(k, j)])).collect()
+        };
+        let (q, v, a, u) = (row(&outs.cq), row(&outs.cv), row(&outs.ca), row(&outs.d));
+        let orders: Vec<(u32, Vec<(usize, f64)>)> = [(0, q), (1, v), (2, a)].into_iter().filter(|(_, t)| !t.is_empty()).collect();
+        match orders.as_slice() {
+            [(derivative, q)] if u.is_empty() || *derivative == 0 => {
+                Ok(Output { name, unit: outs.units[k].clone(), q: q.clone(), u, derivative: *derivative })
+            }
+            [] => Ok(Output { name, unit: outs.units[k].clone(), q: Vec::new(), u, derivative: 0 }),
+            _ => Err(AnalysisError::BadArgument(format!(
+                "output `{name}` mixes positions, rates and accelerations (or inputs with rates); a track response takes one derivative order per output"
+            ))),
+        }
+    }
+
+    /// Every row of a model's `output`s as track outputs ([`Output::from_model`]).
+    pub fn all_from_model(outs: &Outputs) -> Result<Vec<Output>, AnalysisError> {
+        (0..outs.names.len()).map(|k| Output::from_model(outs, k)).collect()
+    }
 }
 
 /// Evaluates outputs against rail excitations, reusing one FRF workspace.

@@ -169,6 +169,7 @@ impl Parametric for Runtime {
             units: m.outputs.iter().map(|o| o.unit.clone()).collect(),
             cq: fill(ny, n, &|o| &o.cq),
             cv: fill(ny, n, &|o| &o.cv),
+            ca: fill(ny, n, &|o| &o.ca),
             d: fill(ny, nu, &|o| &o.d),
         }
     }

@@ -322,12 +322,15 @@ fn eom_static_gives_the_deflection_under_gravity_and_a_steady_force() {
 }
 
 /// `output`s in a frequency response: a deflection output equals the difference of its
-/// coordinates' responses, and a rate output jω times the coordinate's, at every frequency.
+/// coordinates' responses, a rate output jω times the coordinate's and an acceleration
+/// output −ω² times it, at every frequency; in a time response each at every step, the
+/// acceleration the integrator's (checked by the average-acceleration identity
+/// q₊ − 2q + q₋ = dt²/4·(a₊ + 2a + a₋), exact for its steps).
 #[test]
 fn outputs_respond_as_their_combinations() {
     let text = std::fs::read_to_string(root().join(QC)).unwrap().replace(
         "    spring k_t on z_u - z_r;\n}",
-        "    spring k_t on z_u - z_r;\n    /// suspension travel\n    output travel = z_s - z_u;\n    output body_velocity = der(z_s);\n    output tyre = z_u - z_r;\n}",
+        "    spring k_t on z_u - z_r;\n    /// suspension travel\n    output travel = z_s - z_u;\n    output body_velocity = der(z_s);\n    output tyre = z_u - z_r;\n    output body_acceleration = der(der(z_s));\n}",
     );
     let m = temp("qc_out.eom", &text);
     let o = eom(&["frf", m.to_str().unwrap(), "--params", QP, "--points", "12", "--format", "json"]);
@@ -349,6 +352,9 @@ fn outputs_respond_as_their_combinations() {
         assert!((vr - (-w * si)).abs() < 1e-10 * (1.0 + w * si.abs()) && (vi - w * sr).abs() < 1e-10 * (1.0 + w * sr.abs()), "{row}");
         let (yr, yi) = h(row, "tyre");
         assert!((yr - (ur - 1.0)).abs() < 1e-12 && (yi - ui).abs() < 1e-12, "{row}");
+        let (ar, ai) = h(row, "body_acceleration");
+        let scale = 1e-10 * (1.0 + w * w * (sr.abs() + si.abs()));
+        assert!((ar + w * w * sr).abs() < scale && (ai + w * w * si).abs() < scale, "{row}");
     }
     // In the time response too: travel = z_s − z_u, tyre = z_u − z_r(t) at every step.
     let o = eom(&["time", m.to_str().unwrap(), "--params", QP, "--duration", "0.05", "--dt", "0.005", "--format", "json"]);
@@ -364,6 +370,13 @@ fn outputs_respond_as_their_combinations() {
         let zr = if t >= 0.01 { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * t / 0.01).cos()) };
         assert!((g("tyre") - (g("z_u") - zr)).abs() < 1e-12, "{row}");
     }
+    let dt = 0.005;
+    for w in rows.windows(3) {
+        let (z, a) = (|k: usize| w[k]["z_s"].as_f64().unwrap(), |k: usize| w[k]["body_acceleration"].as_f64().unwrap());
+        let (lhs, rhs) = (z(2) - 2.0 * z(1) + z(0), dt * dt / 4.0 * (a(2) + 2.0 * a(1) + a(0)));
+        assert!((lhs - rhs).abs() <= 1e-9 * (z(1).abs() + dt * dt * a(1).abs() + 1e-12), "{lhs} vs {rhs}");
+    }
+    assert!(rows.iter().any(|r| r["body_acceleration"].as_f64().unwrap().abs() > 1.0), "the drive accelerates the body");
 }
 
 /// `--pareto N` traces the optimum against N limits of the last constraint (here the

@@ -1056,12 +1056,20 @@ pub const OUTPUT_UNITS: [&str; NY] = [];
 pub mod output {
 }
 
-/// The output matrices of y = C_q q + C_v q̇ + D u (one row per output): every entry,
-/// zeros first. Call [`Params::validate`] first.
+/// The output matrices of y = C_q q + C_v q̇ + C_a q̈ + D u (one row per output): every
+/// entry, zeros first. C_a holds the `der(der(…))` terms; q̈ is that of the equations of
+/// motion, M⁻¹(B0 u + B1 u̇ − C q̇ − K q). Call [`Params::validate`] first.
 #[allow(non_snake_case, unused_variables, clippy::all)]
-pub fn assemble_outputs(p: &Params, cq: &mut [[f64; N]; NY], cv: &mut [[f64; N]; NY], d: &mut [[f64; NU]; NY]) {
+pub fn assemble_outputs(
+    p: &Params,
+    cq: &mut [[f64; N]; NY],
+    cv: &mut [[f64; N]; NY],
+    ca: &mut [[f64; N]; NY],
+    d: &mut [[f64; NU]; NY],
+) {
     *cq = [[0.0; N]; NY];
     *cv = [[0.0; N]; NY];
+    *ca = [[0.0; N]; NY];
     *d = [[0.0; NU]; NY];
 }
 

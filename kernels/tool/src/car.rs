@@ -75,33 +75,11 @@ pub fn mode_name(sys: &System, x: &DVector<Complex<f64>>) -> Option<String> {
 }
 
 /// Carbody accelerations and spring deflections of the freight car, the outputs of its
-/// track responses: `b` the lateral spacing of the spring groups, `l` the truck centres.
-pub fn standard_outputs(sys: &System, b: f64, l: f64) -> Result<Vec<Output>, AnalysisError> {
-    let q = |n: &str| sys.coord(n);
-    let u = |n: &str| sys.input(n);
-    let (zf, za, al, tf, ta) = (q("z_f")?, q("z_a")?, q("alpha")?, q("theta_f")?, q("theta_a")?);
-    let acc = |name: &str, q: Vec<(usize, f64)>| Output { name: name.into(), unit: "m/s²".into(), q, u: vec![], derivative: 2 };
-    let defl = |name: &str, z: usize, t: usize, side: f64, w1: &str, w2: &str| -> Result<Output, AnalysisError> {
-        Ok(Output {
-            name: name.into(),
-            unit: "m".into(),
-            q: vec![(z, 1.0), (t, side * b / 2.0)],
-            u: vec![(u(w1)?, -0.5), (u(w2)?, -0.5)],
-            derivative: 0,
-        })
-    };
-    Ok(vec![
-        acc("vertical acc. over fore truck", vec![(zf, 1.0)]),
-        acc("vertical acc. over aft truck", vec![(za, 1.0)]),
-        // The joint of the two sections at the car centre: z_f/2 + z_a/2 − ℓα/4.
-        acc("vertical acc. at car centre", vec![(zf, 0.5), (za, 0.5), (al, -l / 4.0)]),
-        Output { name: "roll acc. fore section".into(), unit: "rad/s²".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 2 },
-        Output { name: "roll acc. aft section".into(), unit: "rad/s²".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 2 },
-        defl("spring deflection fore left", zf, tf, 1.0, "z1", "z3")?,
-        defl("spring deflection fore right", zf, tf, -1.0, "z2", "z4")?,
-        defl("spring deflection aft left", za, ta, 1.0, "z5", "z7")?,
-        defl("spring deflection aft right", za, ta, -1.0, "z6", "z8")?,
-    ])
+/// track responses: the track model's own `output` statements (accelerations over the
+/// trucks and at the car centre, roll accelerations, spring-group deflections), at the
+/// parameter values `values` of `freight_car_13dof`.
+pub fn standard_outputs(values: &[f64]) -> Result<Vec<Output>, AnalysisError> {
+    Output::all_from_model(&Generated::<car::Kernel>::new().outputs_unchecked(values))
 }
 
 /// Carbody RMS response (one of [`standard_outputs`]) to an FRA track class at one speed,
@@ -149,8 +127,8 @@ impl CarbodyRms {
             )));
         }
         let from = track.param_names().iter().map(|n| optimised.param(n).ok()).collect();
-        if output >= 9 {
-            return Err(AnalysisError::BadArgument(format!("output {output}: the car has 9 standard outputs")));
+        if output >= car::NY {
+            return Err(AnalysisError::BadArgument(format!("output {output}: the car has {} standard outputs", car::NY)));
         }
         let frequencies_hz = frf::log_sweep(0.2, 20.0, 200)?;
         Ok(CarbodyRms { output, class, speed, frequencies_hz, limit, from, fixed: car, names: optimised.param_names().to_vec() })
@@ -164,26 +142,18 @@ impl CarbodyRms {
         let track = Generated::<car::Kernel>::new();
         let v = self.track_values(values);
         let sys = track.assemble_unchecked(&v);
-        let (b, l, a) = (v[track.param("b")?], v[track.param("l")?], v[track.param("a")?]);
-        Ok((sys.clone(), wheels(&sys, l, a)?, standard_outputs(&sys, b, l)?))
+        let (l, a) = (v[track.param("l")?], v[track.param("a")?]);
+        Ok((sys.clone(), wheels(&sys, l, a)?, standard_outputs(&v)?))
     }
 }
 
 impl Constraint for CarbodyRms {
     fn name(&self) -> String {
-        let names = ["vertical acc. over fore truck", "vertical acc. over aft truck", "vertical acc. at car centre"];
-        let what = names.get(self.output).copied().unwrap_or("response");
+        let what = car::OUTPUTS.get(self.output).copied().unwrap_or("response");
         format!("RMS {what}, FRA class {} at {} m/s", self.class.number(), self.speed)
     }
     fn unit(&self) -> String {
-        if self.output < 3 {
-            "m/s²"
-        } else if self.output < 5 {
-            "rad/s²"
-        } else {
-            "m"
-        }
-        .into()
+        car::OUTPUT_UNITS.get(self.output).copied().unwrap_or("").into()
     }
     fn limit(&self) -> f64 {
         self.limit

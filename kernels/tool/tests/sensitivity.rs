@@ -166,7 +166,7 @@ fn frf_magnitude_and_rms_derivatives_match_differences() {
     // RMS carbody responses on class-4 track at 20 m/s.
     let p = car::Params::from_slice(&values).unwrap();
     let wheels = freightcar::car::wheels(&sys, p.l, p.a).unwrap();
-    let outputs = freightcar::car::standard_outputs(&sys, p.b, p.l).unwrap();
+    let outputs = freightcar::car::standard_outputs(&values).unwrap();
     let class = TrackClass::new(4).unwrap();
     let freqs = eom_analysis::frf::log_sweep(0.2, 20.0, 300).unwrap();
     let exact = sensitivity::rms_gradient(&m, &values, (&wheels, &outputs), (class, 20.0, &freqs), &params).unwrap();

@@ -168,7 +168,7 @@ impl FrfResult {
     }
 
     /// The same for rows that are coordinates or the model's `output`s: an output's
-    /// response is Σᵢ (C_q + jω C_v)ᵢ Hᵢ + D.
+    /// response is Σᵢ (C_q + jω C_v − ω² C_a)ᵢ Hᵢ + D.
     pub fn compute_with(
         sys: &System,
         outs: &Outputs,
@@ -200,7 +200,9 @@ impl FrfResult {
                         Row::Coord(i) => frf.get(i, b),
                         Row::Output(k) => {
                             (0..sys.n())
-                                .map(|i| Complex::new(outs.cq[(k, i)], omega * outs.cv[(k, i)]) * frf.get(i, b))
+                                .map(|i| {
+                                    Complex::new(outs.cq[(k, i)] - omega * omega * outs.ca[(k, i)], omega * outs.cv[(k, i)]) * frf.get(i, b)
+                                })
                                 .sum::<Complex<f64>>()
                                 + outs.d[(k, col)]
                         }
@@ -269,7 +271,8 @@ pub fn time_report(sys: &System, hist: &TimeHistory, title: &str) -> Report {
 }
 
 /// [`time_report`] with the model's `output`s as further columns, y = C_q q + C_v q̇ +
-/// D u(t), `inputs(t)` giving u at each time.
+/// C_a q̈ + D u(t) (q̈ the integrator's, which satisfies the equations of motion at each
+/// step), `inputs(t)` giving u at each time.
 pub fn time_report_with(sys: &System, hist: &TimeHistory, outs: &Outputs, inputs: &dyn Fn(f64) -> Vec<f64>, title: &str) -> Report {
     let mut t = Table::new("time", &[("t", "s")]);
     for (c, u) in sys.coords.iter().zip(&sys.coord_units) {
@@ -278,12 +281,15 @@ pub fn time_report_with(sys: &System, hist: &TimeHistory, outs: &Outputs, inputs
     for (c, u) in outs.names.iter().zip(&outs.units) {
         t.column(c.clone(), u.clone());
     }
-    for ((time, q), v) in hist.t.iter().zip(&hist.q).zip(&hist.v) {
+    for (((time, q), v), a) in hist.t.iter().zip(&hist.q).zip(&hist.v).zip(&hist.a) {
         let mut row = vec![Cell::Num(*time)];
         row.extend(q.iter().map(|x| Cell::Num(*x)));
         if !outs.names.is_empty() {
             let u = DVector::from_vec(inputs(*time));
-            let y = &outs.cq * q + &outs.cv * v + if u.len() == outs.d.ncols() { &outs.d * u } else { DVector::zeros(outs.names.len()) };
+            let y = &outs.cq * q
+                + &outs.cv * v
+                + &outs.ca * a
+                + if u.len() == outs.d.ncols() { &outs.d * u } else { DVector::zeros(outs.names.len()) };
             row.extend(y.iter().map(|x| Cell::Num(*x)));
         }
         t.row(row);

@@ -392,8 +392,8 @@ fn run_creep(car: &CarArgs, creep: &CreepArgs, f: impl FnOnce(&dyn Parametric, &
 
 /// The track outputs by unit, one chart each: `(file suffix, title, unit)`.
 const TRACK_CHARTS: [(&str, &str, &str); 3] = [
-    ("vertical", "carbody vertical acceleration", "m/s²"),
-    ("roll", "carbody roll acceleration", "rad/s²"),
+    ("vertical", "carbody vertical acceleration", "m/s^2"),
+    ("roll", "carbody roll acceleration", "rad/s^2"),
     ("deflection", "spring deflection", "m"),
 ];
 
@@ -407,7 +407,7 @@ fn track_cmd(
     let class = TrackClass::new(class_num)?;
     let sys = System::of::<Kernel>(p);
     let wheels = freightcar::car::wheels(&sys, p.l, p.a)?;
-    let outputs = freightcar::car::standard_outputs(&sys, p.b, p.l)?;
+    let outputs = freightcar::car::standard_outputs(&p.to_array())?;
     let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let freqs = log_sweep(f0, f1, n)?;
     let r = track::random_response(&mut tr, class, speed, &freqs)?;
@@ -473,7 +473,7 @@ fn speed_sweep_cmd(
         Output { name: "roll fore section".into(), unit: "rad".into(), q: vec![(tf, 1.0)], u: vec![], derivative: 0 },
         Output { name: "roll aft section".into(), unit: "rad".into(), q: vec![(ta, 1.0)], u: vec![], derivative: 0 },
     ];
-    outputs.extend(freightcar::car::standard_outputs(&sys, p.b, p.l)?);
+    outputs.extend(freightcar::car::standard_outputs(&p.to_array())?);
     let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let speeds = linear_sweep(v0, v1, n)?;
     let bar = Progress::new(speeds.len());
