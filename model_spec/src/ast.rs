@@ -153,6 +153,8 @@ pub enum ItemKind {
         inertia: Option<[Expr; 3]>,
         /// The free motions and the coordinate each becomes.
         free: Vec<(Dof, Span, Name)>,
+        /// Motions given by declared coordinates: `moves (z = z_f - x_cf*alpha_f, …)`.
+        moves: Vec<(Dof, Span, Expr)>,
     },
     /// `point NAME on BODY at (x, y, z);`: a point fixed on a body, offset from its
     /// reference point.
@@ -173,12 +175,22 @@ pub enum ItemKind {
         /// Damping, if any.
         damper: Option<Expr>,
         /// First end.
-        a: Name,
+        a: End,
         /// Second end.
-        b: Name,
+        b: End,
         /// The line of action.
         axis: Axis,
     },
+}
+
+/// An end of a link.
+#[derive(Debug, Clone)]
+pub enum End {
+    /// A point, `ground` or an input.
+    Name(Name),
+    /// `(EXPR)`: an expression (of inputs, or coordinates) that moves this end along the
+    /// axis, e.g. the mean of two rails `(z1 + z3)/2`.
+    Expr(Expr),
 }
 
 /// A rigid-body degree of freedom.

@@ -10,8 +10,14 @@
 //! `ground` (u = 0) or an input, which moves that end by its value along n. The result is
 //! ordinary `coord`, `mass` and `spring`/`damper` items with the spans of what the user
 //! wrote, so every later check (units, linearity, the energies) applies unchanged.
+//!
+//! A body may instead (or as well) `moves (MOTION = EXPR, …)`: that motion is a
+//! combination of declared coordinates (the section of a carbody whose heave is
+//! `z_f - x_cf*alpha_f`), with the body's mass or inertia on it if it has one; a body with
+//! neither is a massless frame that only carries points. A link's end may also be a
+//! parenthesised expression of inputs, e.g. the mean of two wheels `(z1 + z3)/2`.
 
-use crate::ast::{Axis, BinOp, DeclKind, Dof, Expr, ExprKind, Item, ItemKind, Model, Name, Unit};
+use crate::ast::{Axis, BinOp, DeclKind, Dof, End, Expr, ExprKind, Item, ItemKind, Model, Name, Unit};
 use crate::diag::{Diagnostic, Span};
 use crate::rational::Rational;
 use std::collections::HashMap;
@@ -23,8 +29,8 @@ const AXIS_TOL: f64 = 1e-9;
 /// A body as the lowering knows it.
 #[derive(Debug, Clone)]
 struct BodyInfo {
-    /// The coordinate of each free motion, by [`Dof`] index.
-    free: [Option<Name>; 6],
+    /// Each motion as an expression of coordinates (a free motion's own name), by [`Dof`] index.
+    free: [Option<Expr>; 6],
     span: Span,
 }
 
@@ -46,7 +52,10 @@ pub fn lower(ast: &Model) -> Result<Model, Vec<Diagnostic>> {
     let mut items = Vec::new();
     for item in &ast.items {
         match &item.kind {
-            ItemKind::Body { name, mass, inertia, free } => items.extend(cx.body(item, name, mass.as_ref(), inertia.as_ref(), free)),
+            ItemKind::Body { name, mass, inertia, free, moves } => {
+                items.extend(cx.body(item, name, mass.as_ref(), inertia.as_ref(), free));
+                items.extend(cx.moved_inertia(item, mass.as_ref(), inertia.as_ref(), moves));
+            }
             ItemKind::Point { .. } => {}
             ItemKind::Link { spring, damper, a, b, axis } => {
                 if let Some(on) = cx.deflection(a, b, axis, item.span) {
@@ -92,23 +101,29 @@ impl Lowering {
         }
         for item in &ast.items {
             match &item.kind {
-                ItemKind::Body { name, free, .. } => {
+                ItemKind::Body { name, free, moves, .. } => {
                     if let Some(first) = self.bodies.get(&name.text) {
                         let first = first.span;
                         self.twice(name, first, "body");
                         continue;
                     }
-                    let mut slots: [Option<Name>; 6] = Default::default();
-                    for (dof, dof_span, coord) in free {
+                    let mut slots: [Option<Expr>; 6] = Default::default();
+                    let named = free.iter().map(|(d, s, c)| (d, s, Expr { kind: ExprKind::Name(c.text.clone()), span: c.span }, Some(c)));
+                    let moved = moves.iter().map(|(d, s, e)| (d, s, e.clone(), None));
+                    for (dof, dof_span, motion, coord) in named.chain(moved) {
                         let k = Dof::ALL.iter().position(|d| d == dof).unwrap_or(0);
                         if slots[k].is_some() {
                             self.diags.push(
-                                Diagnostic::error(*dof_span, format!("`{}` of body `{}` is free twice", dof.word(), name.text))
+                                Diagnostic::error(*dof_span, format!("`{}` of body `{}` is given twice", dof.word(), name.text))
                                     .with_label("again")
-                                    .with_help("name each free motion once"),
+                                    .with_help("give each motion once, in `free (…)` or in `moves (…)`"),
                             );
                             continue;
                         }
+                        let Some(coord) = coord else {
+                            slots[k] = Some(motion);
+                            continue;
+                        };
                         if let Some(first) = claimed.get(&coord.text) {
                             self.diags.push(
                                 Diagnostic::error(coord.span, format!("coordinate `{}` is claimed twice", coord.text))
@@ -119,7 +134,7 @@ impl Lowering {
                             continue;
                         }
                         claimed.insert(coord.text.clone(), coord.span);
-                        slots[k] = Some(coord.clone());
+                        slots[k] = Some(motion);
                     }
                     self.bodies.insert(name.text.clone(), BodyInfo { free: slots, span: name.span });
                 }
@@ -187,7 +202,7 @@ impl Lowering {
             let Some(info) = self.bodies.get(&name.text) else { continue };
             // A motion rejected in `collect` (free twice, claimed twice) is not declared again.
             let k = Dof::ALL.iter().position(|d| d == dof).unwrap_or(0);
-            if info.free[k].as_ref().is_none_or(|c| c.span != coord.span) {
+            if info.free[k].as_ref().is_none_or(|c| c.span != coord.span || !matches!(&c.kind, ExprKind::Name(n) if *n == coord.text)) {
                 continue;
             }
             let unit = Unit::Named(Name { text: if dof.rotation() { "rad" } else { "m" }.into(), span: *dof_span });
@@ -210,9 +225,25 @@ impl Lowering {
         out
     }
 
+    /// The mass or inertia of a body on each motion it `moves` by an expression: none
+    /// for a motion the body has no mass or inertia for (a massless frame).
+    fn moved_inertia(&self, item: &Item, mass: Option<&Expr>, inertia: Option<&[Expr; 3]>, moves: &[(Dof, Span, Expr)]) -> Vec<Item> {
+        moves
+            .iter()
+            .filter_map(|(dof, _, motion)| {
+                let coef = if dof.rotation() { inertia.map(|j| j[dof.axis()].clone()) } else { mass.cloned() }?;
+                // A zero inertia about an axis the body moves about is no element.
+                if matches!(coef.kind, ExprKind::Number(q) if q.is_zero()) {
+                    return None;
+                }
+                Some(Item { kind: ItemKind::Mass { coef, on: motion.clone() }, span: item.span, doc: Vec::new() })
+            })
+            .collect()
+    }
+
     /// Δ = n · (u_a − u_b) as an expression, or an error (unknown end, non-unit axis, an
     /// end that cannot move).
-    fn deflection(&mut self, a: &Name, b: &Name, axis: &Axis, span: Span) -> Option<Expr> {
+    fn deflection(&mut self, a: &End, b: &End, axis: &Axis, span: Span) -> Option<Expr> {
         let n2 = axis.n.iter().map(|c| c.to_f64() * c.to_f64()).sum::<f64>();
         if (n2 - 1.0).abs() > AXIS_TOL {
             self.diags.push(
@@ -227,8 +258,12 @@ impl Lowering {
             self.end_terms(end, sign, axis, &mut terms)?;
         }
         if terms.is_empty() {
+            let show = |e: &End| match e {
+                End::Name(n) => format!("`{}`", n.text),
+                End::Expr(_) => "an expression".to_string(),
+            };
             self.diags.push(
-                Diagnostic::error(span, format!("the link between `{}` and `{}` never deflects", a.text, b.text))
+                Diagnostic::error(span, format!("the link between {} and {} never deflects", show(a), show(b)))
                     .with_label("no free motion moves either end along the axis")
                     .with_help("free a motion of one of the bodies, or choose another axis"),
             );
@@ -238,13 +273,21 @@ impl Lowering {
     }
 
     /// The terms of ±n · u of one end.
-    fn end_terms(&mut self, end: &Name, sign: Rational, axis: &Axis, out: &mut Vec<Term>) -> Option<()> {
+    fn end_terms(&mut self, end: &End, sign: Rational, axis: &Axis, out: &mut Vec<Term>) -> Option<()> {
+        let end = match end {
+            End::Expr(e) => {
+                // An expression of inputs moves this end by its value along the axis.
+                out.push(Term { coef: sign, offset: None, value: e.clone() });
+                return Some(());
+            }
+            End::Name(n) => n,
+        };
         if end.text == "ground" {
             return Some(());
         }
         if self.inputs.contains_key(&end.text) {
             // The input moves this end by its value along the axis.
-            out.push(Term { coef: sign, offset: None, name: end.clone() });
+            out.push(Term { coef: sign, offset: None, value: Expr { kind: ExprKind::Name(end.text.clone()), span: end.span } });
             return Some(());
         }
         let Some(point) = self.points.get(&end.text).cloned() else {
@@ -276,11 +319,11 @@ impl Lowering {
             }
             let c = sign.checked_mul(nk).ok()?;
             if let Some(t) = coord(translation) {
-                out.push(Term { coef: c, offset: None, name: t });
+                out.push(Term { coef: c, offset: None, value: t });
             }
             for (rot, r, s) in rotations {
                 if let Some(theta) = coord(rot) {
-                    out.push(Term { coef: c.checked_mul(Rational::int(s)).ok()?, offset: Some(point.at[r].clone()), name: theta });
+                    out.push(Term { coef: c.checked_mul(Rational::int(s)).ok()?, offset: Some(point.at[r].clone()), value: theta });
                 }
             }
         }
@@ -292,11 +335,11 @@ impl Lowering {
 /// sign) terms.
 type Row = (Dof, [(Dof, usize, i64); 2]);
 
-/// `coef · offset · name`.
+/// `coef · offset · value` (a motion, an input or an end's expression).
 struct Term {
     coef: Rational,
     offset: Option<Expr>,
-    name: Name,
+    value: Expr,
 }
 
 /// Σ terms as one chain, every synthesised node spanning the link statement.
@@ -312,7 +355,7 @@ fn sum(terms: Vec<Term>, span: Span) -> Expr {
             // Parenthesised by construction: the offset is one operand of the product.
             factors.push(o);
         }
-        factors.push(Expr { kind: ExprKind::Name(t.name.text.clone()), span: t.name.span });
+        factors.push(t.value);
         let mut it = factors.into_iter();
         let first = it.next().unwrap_or(Expr { kind: ExprKind::Number(Rational::ONE), span });
         let rest: Vec<(BinOp, Span, Expr)> = it.map(|e| (BinOp::Mul, span, e)).collect();

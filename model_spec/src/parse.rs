@@ -501,9 +501,9 @@ fn parse_spring_damper(input: ParseStream, cx: &Cx, first: &Ident) -> PResult<It
     }
     if peek_word(input, "between") {
         Ident::parse_any(input)?;
-        let a = parse_name(input, cx, "the first end (a point, `ground` or an input)").or_else(|e| ground(input, cx).ok_or(e))?;
-        expect_word(input, "and", "write `spring K between <point> and <point, `ground` or input> along <axis>;`")?;
-        let b = ground(input, cx).map_or_else(|| parse_name(input, cx, "the second end (a point, `ground` or an input)"), Ok)?;
+        let a = parse_end(input, cx, "the first end (a point, `ground`, an input or `(expression of inputs)`)")?;
+        expect_word(input, "and", "write `spring K between <point> and <point, `ground`, input or (expression)> along <axis>;`")?;
+        let b = parse_end(input, cx, "the second end (a point, `ground`, an input or `(expression of inputs)`)")?;
         expect_word(input, "along", "write `… between A and B along x` (or `y`, `z`, or a unit vector `(a, b, c)`)")?;
         let axis = parse_axis(input, cx)?;
         return Ok(ItemKind::Link { spring, damper, a, b, axis });
@@ -523,6 +523,17 @@ fn peek_word(input: ParseStream, word: &str) -> bool {
 }
 
 /// `ground` (a keyword, so not a name) as an end of a link.
+/// A link's end: `ground`, a name, or a parenthesised expression (of inputs).
+fn parse_end(input: ParseStream, cx: &Cx, what: &str) -> PResult<End> {
+    if let Some(g) = ground(input, cx) {
+        return Ok(End::Name(g));
+    }
+    if input.peek(syn::token::Paren) {
+        return Ok(End::Expr(parse_term(input, cx)?));
+    }
+    Ok(End::Name(parse_name(input, cx, what)?))
+}
+
 fn ground(input: ParseStream, cx: &Cx) -> Option<Name> {
     if !peek_word(input, "ground") {
         return None;
@@ -588,17 +599,17 @@ fn constant(e: &Expr) -> Option<Rational> {
     }
 }
 
-const BODY_HELP: &str = "write `body NAME: mass M, inertia (Jx, Jy, Jz), free (y = y_c, yaw = psi_c);` (inertia about x, y, z; any of x y z roll pitch yaw free)";
+const BODY_HELP: &str = "write `body NAME: mass M, inertia (Jx, Jy, Jz), free (y = y_c, yaw = psi_c);` (inertia about x, y, z; any of x y z roll pitch yaw free), or `moves (z = <expression of coordinates>, …)` for motions of declared coordinates";
 
 /// `body NAME: mass M, inertia (Jx, Jy, Jz), free (dof = coord, …)`; `mass` and
 /// `inertia` may be left out when no translation or no rotation is free.
 fn parse_rigid_body(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
     let name = parse_name(input, cx, "a body")?;
     expect_punct::<Token![:]>(input, input.peek(Token![:]) && !input.peek(Token![::]), "`:`", BODY_HELP)?;
-    let (mut mass, mut inertia, mut free) = (None, None, None);
+    let (mut mass, mut inertia, mut free, mut moves) = (None, None, None, None);
     loop {
         let word = Ident::parse_any(input)
-            .map_err(|_| fail(input.span(), "expected `mass`, `inertia` or `free`", "expected a word", BODY_HELP))?;
+            .map_err(|_| fail(input.span(), "expected `mass`, `inertia`, `free` or `moves`", "expected a word", BODY_HELP))?;
         let twice = || fail(word.span(), format!("`{word}` given twice"), "again", BODY_HELP);
         match word.to_string().as_str() {
             "mass" if mass.is_none() => mass = Some(parse_term(input, cx)?),
@@ -606,13 +617,14 @@ fn parse_rigid_body(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
                 let (_, inner) = parens(input).map_err(|_| fail(input.span(), "expected `(Jx, Jy, Jz)`", "expected `(`", BODY_HELP))?;
                 inertia = Some(parse_triple(&inner, cx, "the inertias")?);
             }
-            "free" if free.is_none() => free = Some(parse_free(input, cx)?),
-            "mass" | "inertia" | "free" => return Err(twice()),
+            "free" if free.is_none() => free = Some(parse_motions(input, cx, |i| parse_name(i, cx, "a coordinate"))?),
+            "moves" if moves.is_none() => moves = Some(parse_motions(input, cx, |i| parse_expr(i, cx))?),
+            "mass" | "inertia" | "free" | "moves" => return Err(twice()),
             other => {
                 return Err(fail(
                     word.span(),
                     format!("unknown body property `{other}`"),
-                    "expected `mass`, `inertia` or `free`",
+                    "expected `mass`, `inertia`, `free` or `moves`",
                     BODY_HELP,
                 ));
             }
@@ -622,13 +634,19 @@ fn parse_rigid_body(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
         }
         input.parse::<Token![,]>()?;
     }
-    let free =
-        free.ok_or_else(|| fail(input.span(), format!("body `{}` says nothing of its motions", name.text), "no `free (…)`", BODY_HELP))?;
-    Ok(ItemKind::Body { name, mass, inertia, free })
+    if free.is_none() && moves.is_none() {
+        return Err(fail(
+            input.span(),
+            format!("body `{}` says nothing of its motions", name.text),
+            "no `free (…)` or `moves (…)`",
+            BODY_HELP,
+        ));
+    }
+    Ok(ItemKind::Body { name, mass, inertia, free: free.unwrap_or_default(), moves: moves.unwrap_or_default() })
 }
 
-/// `(dof = coord, …)`
-fn parse_free(input: ParseStream, cx: &Cx) -> PResult<Vec<(Dof, Span, Name)>> {
+/// `(dof = X, …)`: a new coordinate's name (`free`) or an expression (`moves`) per motion.
+fn parse_motions<T>(input: ParseStream, cx: &Cx, value: impl Fn(ParseStream) -> PResult<T>) -> PResult<Vec<(Dof, Span, T)>> {
     let (_, inner) = parens(input).map_err(|_| fail(input.span(), "expected `(dof = coordinate, …)`", "expected `(`", BODY_HELP))?;
     let mut out = Vec::new();
     while !inner.is_empty() {
@@ -637,9 +655,9 @@ fn parse_free(input: ParseStream, cx: &Cx) -> PResult<Vec<(Dof, Span, Name)>> {
         let dof = Dof::ALL.into_iter().find(|d| w == d.word()).ok_or_else(|| {
             fail(w.span(), format!("`{w}` is not a rigid-body motion"), "expected x, y, z, roll, pitch or yaw", BODY_HELP)
         })?;
-        expect_punct::<Token![=]>(&inner, inner.peek(Token![=]), "`=`", &format!("write `{w} = <coordinate name>`"))?;
-        let coord = parse_name(&inner, cx, "a coordinate")?;
-        out.push((dof, cx.sp(w.span()), coord));
+        expect_punct::<Token![=]>(&inner, inner.peek(Token![=]), "`=`", &format!("write `{w} = <coordinate>`"))?;
+        let v = value(&inner)?;
+        out.push((dof, cx.sp(w.span()), v));
         if inner.is_empty() {
             break;
         }

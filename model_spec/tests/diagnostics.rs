@@ -73,6 +73,12 @@ case!(free_rotation_without_inertia, "model m {\n    param m1: kg;\n    body b: 
 case!(link_to_unknown_end, &with_body("    spring k between p1 and rail along z;\n"));
 case!(link_that_never_deflects, &with_body("    spring k between p1 and ground along y;\n"));
 case!(body_without_free_motions, "model m {\n    param m1: kg;\n    body b: mass m1;\n}\n");
+case!(motion_given_twice, &with_head("    body b: mass m1, free (y = q_b), moves (y = x);\n"));
+case!(moves_an_input, &with_head("    body b: mass m1, moves (z = u);\n"));
+case!(
+    link_end_expression_of_the_wrong_unit,
+    &with_head("    body b: mass m1, moves (z = x);\n    point p on b at (0, 0, 0);\n    spring k between p and (u/m1) along z;\n")
+);
 case!(point_named_like_an_input, &with_body("    point u on bar at (0, 0, 0);\n    spring k between u and ground along z;\n"));
 case!(load_unit_mismatch, &with_head("    load k along x;\n"));
 case!(load_that_depends_on_a_coordinate, &with_head("    load k*x along x;\n"));

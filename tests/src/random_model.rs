@@ -733,10 +733,39 @@ impl Gen<'_, '_> {
             }
             let mass = self.mass_coef(Dim::Length);
             let inertia: Vec<String> = (0..3).map(|_| self.mass_coef(Dim::Angle)).collect();
+            // A massless frame moves only by combinations of the model's coordinates.
+            let frame = self.ch.chance(20);
             let motions: Vec<String> = free.iter().map(|&m| format!("{} = {}", MOTIONS[m], self.fresh("q"))).collect();
+            // Further motions given by combinations of coordinates declared so far (`moves`).
+            let mut moved: Vec<usize> = Vec::new();
+            let mut moves: Vec<String> = Vec::new();
+            if frame || self.ch.chance(35) {
+                for (m, motion) in MOTIONS.iter().enumerate() {
+                    if (frame || !free.contains(&m)) && self.ch.chance(40) {
+                        let d = if m < 3 { Dim::Length } else { Dim::Angle };
+                        let e = self.delta(d, false);
+                        moves.push(format!("{motion} = {e}"));
+                        moved.push(m);
+                    }
+                }
+            }
+            if frame && moved.iter().all(|&m| m >= 3) {
+                moves.push(format!("z = {}", self.delta(Dim::Length, false)));
+                moved.push(2);
+            }
             self.doc();
-            self.body.push(format!("body {name}: mass {mass}, inertia ({}), free ({});", inertia.join(", "), motions.join(", ")));
-            let translations: Vec<usize> = free.iter().copied().filter(|&m| m < 3).collect();
+            let moves = if moves.is_empty() { String::new() } else { format!(", moves ({})", moves.join(", ")) };
+            if frame {
+                self.body.push(format!("body {name}: {};", &moves[2..]));
+            } else {
+                self.body.push(format!(
+                    "body {name}: mass {mass}, inertia ({}), free ({}){moves};",
+                    inertia.join(", "),
+                    motions.join(", ")
+                ));
+            }
+            let own: &[usize] = if frame { &[] } else { &free };
+            let translations: Vec<usize> = own.iter().chain(&moved).copied().filter(|&m| m < 3).collect();
             for _ in 0..1 + self.ch.below(2) {
                 let p = self.fresh("p");
                 let at: Vec<String> = (0..3).map(|_| if self.ch.chance(30) { "0".to_string() } else { self.length() }).collect();
@@ -749,6 +778,7 @@ impl Gen<'_, '_> {
             let others: Vec<String> = points.iter().filter(|p| p.1 != body).map(|p| p.0.clone()).collect();
             let other = match self.ch.below(3) {
                 0 if !others.is_empty() => self.ch.pick(&others).clone(),
+                1 if self.ch.chance(30) => format!("({} + {})/2", self.input(Dim::Length), self.input(Dim::Length)),
                 1 => self.input(Dim::Length),
                 _ => "ground".to_string(),
             };
@@ -764,7 +794,7 @@ impl Gen<'_, '_> {
                 1 => format!("damper {dc}"),
                 _ => format!("spring {sk}, damper {dc}"),
             };
-            let (a, other) = if self.ch.chance(30) && other != "ground" { (other, a) } else { (a, other) };
+            let (a, other) = if self.ch.chance(30) && other != "ground" && !other.starts_with('(') { (other, a) } else { (a, other) };
             self.body.push(format!("{coefs} between {a} and {other} along {axis};"));
         }
     }

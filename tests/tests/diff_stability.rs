@@ -8,7 +8,7 @@ use model_spec::{Compiled, Matrix};
 use similar::{ChangeTag, TextDiff};
 
 const MODEL: &str = include_str!("../../model_spec/models/freight_car_13dof.eom");
-const ANCHOR: &str = "    spring K_r, damper C_r on theta_a - theta_f;  // eq. 56\n";
+const ANCHOR: &str = "    use truck(a, -x_a, aft, -x_ca, z5, z7, z6, z8);\n";
 
 /// Elements of different kinds, each added alone, with existing parameters and inputs.
 const ADDED: &[&str] = &[
