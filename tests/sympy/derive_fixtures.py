@@ -173,6 +173,48 @@ def simple_pendulum():
     return ["q"], [], values, lagrange_linear(lm, [q], {q: 0}, values, 1), source
 
 
+def bogie_gravity():
+    """A bogie frame free in roll about a pivot on a laterally moving carriage, its centre
+    of mass h above the pivot under gravity, held by two chevron springs inclined at beta
+    (the derived parameters sin(beta), cos(beta)) and a lateral spring; LagrangesMethod with
+    the exact nonlinear kinematics and spring energies, linearised about y = theta = 0
+    (an equilibrium without preload: the pivot carries the weight)."""
+    y, th = me.dynamicsymbols("y th")
+    yd, thd = me.dynamicsymbols("y th", 1)
+    M, m, J, k, k_y, b, h, g, beta = sm.symbols("M m J k k_y b h g beta")
+    F = me.dynamicsymbols("F")
+    N = me.ReferenceFrame("N")
+    B = N.orientnew("B", "Axis", [th, N.x])
+    B.set_ang_vel(N, thd * N.x)
+    O = me.Point("O")
+    O.set_vel(N, 0)
+    P = O.locatenew("P", y * N.y)
+    P.set_vel(N, yd * N.y)
+    G = P.locatenew("G", h * B.z)
+    G.v2pt_theory(P, N, B)
+    carriage = me.Particle("carriage", P, M)
+    frame = me.RigidBody("frame", G, B, m, (me.inertia(B, J, 0, 0), G))
+    left, right = P.locatenew("L", b * B.y), P.locatenew("R", -b * B.y)
+    d_left = left.pos_from(O) - b * N.y
+    d_right = right.pos_from(O) + b * N.y
+    n_left = sm.cos(beta) * N.y + sm.sin(beta) * N.z
+    n_right = -sm.cos(beta) * N.y + sm.sin(beta) * N.z
+    frame.potential_energy = m * g * G.pos_from(O).dot(N.z)
+    carriage.potential_energy = (k * d_left.dot(n_left) ** 2 + k * d_right.dot(n_right) ** 2 + k_y * y**2) / 2
+    lm = me.LagrangesMethod(me.Lagrangian(N, carriage, frame), [y, th], forcelist=[(P, F * N.y)], frame=N)
+    lm.form_lagranges_equations()
+    values = {M: R(120), m: R(900), J: R(350), k: R(4 * 10**5), k_y: R(3 * 10**5), b: R(1, 1), h: R(3, 5), g: R(981, 100), beta: R(1, 5)}
+    qd = [yd, thd]
+    op_point = {y: 0, th: 0}
+    op_point.update({x: 0 for x in qd})
+    op_point.update({x.diff(): 0 for x in qd})
+    M_full, A, Bm, r = lm.linearize(q_ind=[y, th], qd_ind=qd, op_point=op_point, A_and_B=False)
+    order = [str(x).replace("(t)", "") for x in r]
+    Bm = sm.Matrix.hstack(Bm[:, order.index("F")])
+    source = "LagrangesMethod of a roll-free bogie frame with gravity and inclined springs (exact kinematics), linearized about y = th = 0"
+    return ["y", "th"], ["F"], values, matrices(M_full, A, Bm, 2, values), source
+
+
 def corpus():
     cases = {}
     for n in range(1, 6):
@@ -183,6 +225,7 @@ def corpus():
     cases["kane_two_dof"] = two_dof
     cases["lagrange_double_pendulum"] = double_pendulum
     cases["lagrange_simple_pendulum"] = simple_pendulum
+    cases["bogie_gravity"] = bogie_gravity
     return cases
 
 
