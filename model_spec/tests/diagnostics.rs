@@ -91,6 +91,11 @@ case!(constant_offset, &with_head("    param l: m;\n    spring k on x + l/2;\n")
 case!(force_magnitude_constant, &with_head("    param F0: N;\n    force F0 along x;\n"));
 case!(der_outside_a_force_law, &with_head("    spring k on der(x);\n"));
 case!(second_derivative_in_force_law, &with_head("    force -m1*der(der(x)) along x;\n"));
+case!(unknown_component, &with_head("    component part(s) {\n        mass m1 on x;\n    }\n    use prat(1);\n"));
+case!(component_argument_count, &with_head("    component part(s) {\n        mass m1 on x;\n    }\n    use part(1, 2);\n"));
+case!(component_that_uses_itself, &with_head("    component part(s) {\n        use part(s);\n    }\n    use part(1);\n"));
+case!(error_inside_a_component_instance, &with_head("    component part(s) {\n        spring k on x$s;\n    }\n    use part(_f);\n"));
+case!(output_with_a_constant_part, &with_head("    param l: m;\n    output gap = x + l;\n"));
 case!(third_derivative, &with_head("    output jerk = der(der(der(x)));\n"));
 case!(acceleration_of_an_input, &with_head("    output a_u = der(der(u));\n"));
 case!(output_unit_mismatch, &with_head("    output travel: m/s = x - u;\n"));

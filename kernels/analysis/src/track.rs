@@ -383,3 +383,38 @@ pub fn random_response(
     }
     Ok(RandomResponse { frequencies_hz: frequencies_hz.to_vec(), psd, rms })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    /// Two coordinates, one input; rows: a deflection with its input, a rate, an
+    /// acceleration, and one that mixes a position with a rate.
+    fn outputs() -> Outputs {
+        let m = |rows: &[[f64; 2]]| DMatrix::from_row_slice(rows.len(), 2, rows.as_flattened());
+        Outputs {
+            names: ["defl", "vel", "acc", "mixed"].map(String::from).to_vec(),
+            units: ["m", "m/s", "m/s^2", "m"].map(String::from).to_vec(),
+            cq: m(&[[1.0, -1.0], [0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]),
+            cv: m(&[[0.0, 0.0], [0.0, 2.0], [0.0, 0.0], [0.0, 1.0]]),
+            ca: m(&[[0.0, 0.0], [0.0, 0.0], [0.5, 0.5], [0.0, 0.0]]),
+            d: DMatrix::from_row_slice(4, 1, &[-1.0, 0.0, 0.0, 0.0]),
+        }
+    }
+
+    #[test]
+    fn model_outputs_become_track_outputs_of_one_derivative_order() {
+        let o = outputs();
+        let defl = Output::from_model(&o, 0).unwrap();
+        assert_eq!((defl.q.clone(), defl.u.clone(), defl.derivative), (vec![(0, 1.0), (1, -1.0)], vec![(0, -1.0)], 0));
+        let vel = Output::from_model(&o, 1).unwrap();
+        assert_eq!((vel.q.clone(), vel.derivative, vel.unit.as_str()), (vec![(1, 2.0)], 1, "m/s"));
+        let acc = Output::from_model(&o, 2).unwrap();
+        assert_eq!((acc.q.clone(), acc.derivative), (vec![(0, 0.5), (1, 0.5)], 2));
+        let e = Output::from_model(&o, 3).unwrap_err();
+        assert!(format!("{e:?}").contains("mixes positions, rates and accelerations"), "{e:?}");
+        assert!(Output::from_model(&o, 4).is_err());
+        assert!(Output::all_from_model(&o).is_err());
+    }
+}
