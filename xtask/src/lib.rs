@@ -1,6 +1,8 @@
 //! What `cargo xtask gen` writes, computed in memory so that `check` and the
 //! staleness test compare it byte for byte with the committed files.
 
+pub mod c;
+
 use codegen::Stats;
 use model_spec::Report;
 use std::path::{Path, PathBuf};
@@ -182,12 +184,18 @@ pub fn check_targets(files: &[(PathBuf, String)], inputs: &[&Path]) -> Result<()
 /// file beside it first, and only when all are written are they renamed into place; a
 /// failed rename restores the files already replaced. Returns which files changed.
 pub fn write_all_or_nothing(files: &[(PathBuf, String)]) -> Result<Vec<bool>, WriteError> {
-    let old: Vec<Option<String>> = files.iter().map(|(p, _)| std::fs::read_to_string(p).ok()).collect();
-    let changed: Vec<bool> = files.iter().zip(&old).map(|((_, t), o)| o.as_deref() != Some(t.as_str())).collect();
+    let bytes: Vec<(PathBuf, Vec<u8>)> = files.iter().map(|(p, t)| (p.clone(), t.clone().into_bytes())).collect();
+    write_bytes_all_or_nothing(&bytes)
+}
+
+/// [`write_all_or_nothing`] for any contents (a library beside its header).
+pub fn write_bytes_all_or_nothing(files: &[(PathBuf, Vec<u8>)]) -> Result<Vec<bool>, WriteError> {
+    let old: Vec<Option<Vec<u8>>> = files.iter().map(|(p, _)| std::fs::read(p).ok()).collect();
+    let changed: Vec<bool> = files.iter().zip(&old).map(|((_, t), o)| o.as_deref() != Some(t.as_slice())).collect();
     let mut temps: Vec<(PathBuf, &Path)> = Vec::new();
     let cleanup = |temps: &[(PathBuf, &Path)]| temps.iter().for_each(|(t, _)| drop(std::fs::remove_file(t)));
-    for ((path, text), _) in files.iter().zip(&changed).filter(|(_, c)| **c) {
-        match write_temp(path, text) {
+    for ((path, data), _) in files.iter().zip(&changed).filter(|(_, c)| **c) {
+        match write_temp(path, data) {
             Ok(t) => temps.push((t, path)),
             Err(e) => {
                 cleanup(&temps);
@@ -201,7 +209,7 @@ pub fn write_all_or_nothing(files: &[(PathBuf, String)]) -> Result<Vec<bool>, Wr
             for (_, done) in &temps[..k] {
                 let i = files.iter().position(|(p, _)| p == done).unwrap_or(0);
                 let _ = match &old[i] {
-                    Some(text) => std::fs::write(done, text),
+                    Some(data) => std::fs::write(done, data),
                     None => std::fs::remove_file(done),
                 };
             }
@@ -212,15 +220,15 @@ pub fn write_all_or_nothing(files: &[(PathBuf, String)]) -> Result<Vec<bool>, Wr
     Ok(changed)
 }
 
-/// Writes `text` to a new temporary file in `path`'s directory and syncs it.
-fn write_temp(path: &Path, text: &str) -> std::io::Result<PathBuf> {
+/// Writes `data` to a new temporary file in `path`'s directory and syncs it.
+fn write_temp(path: &Path, data: &[u8]) -> std::io::Result<PathBuf> {
     use std::io::Write;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let temp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&temp)?;
-    let written = f.write_all(text.as_bytes()).and_then(|()| f.sync_all());
+    let written = f.write_all(data).and_then(|()| f.sync_all());
     if let Err(e) = written {
         drop(std::fs::remove_file(&temp));
         return Err(e);

@@ -23,9 +23,14 @@ enum Task {
         /// A model file to generate on its own (with --out).
         #[arg(long, value_name = "FILE", requires = "out", value_parser = non_empty_path)]
         model: Option<PathBuf>,
-        /// Where its kernel goes (with --model); never over the model or a file gen did not write.
-        #[arg(long, value_name = "FILE", requires = "model", value_parser = non_empty_path)]
+        /// Where its kernel goes (with --model): a file for `--emit rust`, a directory for
+        /// `--emit c`; never over the model or a file gen did not write.
+        #[arg(long, value_name = "PATH", requires = "model", value_parser = non_empty_path)]
         out: Option<PathBuf>,
+        /// What to write for --model: the Rust kernel and its listing, or a C header with a
+        /// C-ABI static and shared library (built by cargo).
+        #[arg(long, value_enum, default_value = "rust", requires = "model")]
+        emit: Emit,
     },
     /// Exit 1 naming each generated file that is stale.
     Check,
@@ -36,6 +41,32 @@ enum Task {
     },
 }
 
+/// What `gen --model` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Emit {
+    /// The Rust kernel (`--out FILE.rs`) and its listing beside it.
+    Rust,
+    /// `NAME.h`, `libNAME.a` and the shared library in the directory `--out`.
+    C,
+}
+
+/// One model as a C header and library in `dir`.
+fn gen_c(model: &Path, dir: &Path) -> Result<bool, String> {
+    match xtask::c::emit(model, dir) {
+        Ok(files) => {
+            for f in files {
+                say(&format!("wrote {}", f.display()));
+            }
+            Ok(true)
+        }
+        Err(xtask::c::EmitError::Model(r)) => {
+            r.eprint();
+            Ok(false)
+        }
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// A path argument; an empty one (`--out=`) is an error rather than the current directory.
 fn non_empty_path(s: &str) -> Result<PathBuf, String> {
     if s.is_empty() { Err("needs a non-empty value".into()) } else { Ok(PathBuf::from(s)) }
@@ -43,7 +74,8 @@ fn non_empty_path(s: &str) -> Result<PathBuf, String> {
 
 fn main() -> ExitCode {
     let result = match Cli::parse().command {
-        Task::Gen { model: Some(model), out: Some(out) } => gen_user(&model, &out),
+        Task::Gen { model: Some(model), out: Some(out), emit: Emit::Rust } => gen_user(&model, &out),
+        Task::Gen { model: Some(model), out: Some(out), emit: Emit::C } => gen_c(&model, &out),
         Task::Gen { .. } => gen_bundled(),
         Task::Check => check_cmd(),
         Task::Completions { shell } => {
