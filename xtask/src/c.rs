@@ -106,6 +106,8 @@ fn wrappers(name: &str, tables: &str) -> String {
         r#"//! C ABI of the `{name}` kernel (written by `cargo xtask gen --emit c`).
 #![allow(clippy::missing_safety_doc)]
 
+// The kernel is whole; the C ABI uses part of it.
+#[allow(dead_code)]
 mod kernel;
 use core::ffi::c_char;
 
