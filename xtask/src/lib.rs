@@ -2,6 +2,7 @@
 //! staleness test compare it byte for byte with the committed files.
 
 pub mod c;
+pub mod fmu;
 
 use codegen::Stats;
 use model_spec::Report;

@@ -34,6 +34,19 @@ enum Task {
     },
     /// Exit 1 naming each generated file that is stale.
     Check,
+    /// Export a model as an FMI 2.0 FMU (Model Exchange and Co-Simulation), its
+    /// parameters tunable with start values from --params.
+    Fmu {
+        /// The model file.
+        #[arg(long, value_name = "FILE", value_parser = non_empty_path)]
+        model: PathBuf,
+        /// Parameter start values: a TOML file of `name = value` (without it they start at 0).
+        #[arg(long, value_name = "FILE", value_parser = non_empty_path)]
+        params: Option<PathBuf>,
+        /// The archive to write (`NAME.fmu`); never over a file that is not an FMU this tool wrote.
+        #[arg(long, value_name = "FILE", value_parser = non_empty_path)]
+        out: PathBuf,
+    },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
         /// The shell.
@@ -78,6 +91,17 @@ fn main() -> ExitCode {
         Task::Gen { model: Some(model), out: Some(out), emit: Emit::C } => gen_c(&model, &out),
         Task::Gen { .. } => gen_bundled(),
         Task::Check => check_cmd(),
+        Task::Fmu { model, params, out } => match xtask::fmu::export(&model, params.as_deref(), &out) {
+            Ok(p) => {
+                say(&format!("wrote {}", p.display()));
+                Ok(true)
+            }
+            Err(xtask::fmu::FmuError::Model(r)) => {
+                r.eprint();
+                Ok(false)
+            }
+            Err(e) => Err(e.to_string()),
+        },
         Task::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), "cargo-xtask", &mut std::io::stdout());
             Ok(true)

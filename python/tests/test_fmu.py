@@ -1,0 +1,113 @@
+"""The FMI export: `cargo xtask fmu` of the bundled car passes FMPy's model-description
+validation, and FMPy's simulation of the dipped-joint run (Model Exchange with CVode, and
+Co-Simulation with the FMU's own integrator) equals the Rust time response
+(`freightcar time`, Newmark average acceleration). Needs cargo on PATH (run from the
+repository); skipped without FMPy."""
+
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import read_model_description, simulate_fmu  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+import eom  # noqa: E402
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+CAR = os.path.join(ROOT, "model_spec", "models", "freight_car_13dof.eom")
+LOADED = os.path.join(ROOT, "kernels", "data", "loaded_100t.toml")
+SPEED, DEPTH, LENGTH, START, DURATION, DT = 10.0, 0.01, 2.0, 0.5, 2.0, 2e-4
+# The masters hold an input between their communication points (FMPy applies inputs there):
+# a 2e-5 s interval makes that hold 100 times shorter than the dip's 0.2 s.
+COMM = 2e-5
+
+
+def cargo(*args):
+    out = subprocess.run(["cargo", *args], cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    path = str(tmp_path_factory.mktemp("fmu") / "freight_car_13dof.fmu")
+    cargo("xtask", "fmu", "--model", CAR, "--params", LOADED, "--out", path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def rust():
+    text = cargo("run", "-q", "-p", "freightcar", "--", "time", "--no-plot", "--format", "json",
+                 "--speed", str(SPEED), "--depth", str(DEPTH), "--length", str(LENGTH), "--duration", str(DURATION), "--dt", str(DT))
+    rows = json.loads(text)["time"]["rows"]
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+def dipped_joint_inputs():
+    """z1..z8 of the dipped joint on both rails, as freightcar's DippedJoint writes them."""
+    car = eom.Model.bundled("freight_car_13dof")
+    p = dict(zip(car.param_names, car.params(LOADED)))
+    a, l = p["a"], p["l"]
+    behind = [0.0, 0.0, a, a, l, l, l + a, l + a]
+    t = np.arange(0.0, DURATION + COMM / 2, COMM)
+    names = [f"z{i}" for i in range(1, 9)]
+    signal = np.zeros(len(t), dtype=[("time", float)] + [(n, float) for n in names])
+    signal["time"] = t
+    k = 2 * math.pi / LENGTH
+    for n, b in zip(names, behind):
+        x = SPEED * (t - START) - b
+        on = (x >= 0) & (x < LENGTH)
+        signal[n] = np.where(on, -0.5 * DEPTH * (1 - np.cos(k * x)), 0.0)
+    return signal
+
+
+def test_the_model_description_is_valid(fmu):
+    assert validate_fmu(fmu) == []
+    md = read_model_description(fmu)
+    assert md.fmiVersion == "2.0" and md.modelExchange is not None and md.coSimulation is not None
+    params = [v for v in md.modelVariables if v.causality == "parameter"]
+    assert len(params) == 49 and all(v.variability == "tunable" for v in params)
+    assert len(md.derivatives) == 26
+
+
+# Model Exchange through FMPy's fixed-step Euler at 2e-6 s; FMPy's CVode runs ahead of its
+# communication points (CV_NORMAL) while the inputs change only at them, which delays a
+# moving input, so it is not the reference here. Co-Simulation with the FMU's own RK4.
+# Measured with a 10 times coarser COMM the differences were 10 times larger: what is left
+# is the masters' hold of the input, not the FMU.
+@pytest.mark.parametrize("kind, options, tol", [
+    ("ModelExchange", dict(solver="Euler", step_size=2e-6), 3e-3),
+    ("CoSimulation", dict(), 1e-3),
+])
+def test_the_dipped_joint_run_equals_the_rust_time_response(fmu, rust, kind, options, tol):
+    res = simulate_fmu(fmu, fmi_type=kind, stop_time=DURATION, output_interval=COMM,
+                       input=dipped_joint_inputs(), output=["z_f", "z_a", "alpha", "v.z_f"], **options)
+    # Both rails dip together: the car bounces and bends, it does not roll.
+    for name in ["z_f", "z_a", "alpha"]:
+        got = np.interp(rust["t"], res["time"], res[name])
+        peak = np.max(np.abs(rust[name]))
+        assert peak > 1e-4 * DEPTH, name
+        err = np.max(np.abs(got - rust[name]))
+        assert err <= tol * peak, f"{kind} {name}: max difference {err:.3e} against a peak of {peak:.3e}"
+    # The velocity output is the rate of the coordinate.
+    rate = np.gradient(res["z_f"], res["time"])
+    assert np.max(np.abs(rate - res["v.z_f"])) <= 0.02 * np.max(np.abs(res["v.z_f"]))
+
+
+def test_a_tunable_parameter_changes_the_response(fmu):
+    base = simulate_fmu(fmu, stop_time=DURATION, step_size=DT, output_interval=DT, input=dipped_joint_inputs(), output=["z_f"], fmi_type="CoSimulation")
+    car = eom.Model.bundled("freight_car_13dof")
+    k_of = car.params(LOADED)[car.param_names.index("K_of")]
+    soft = simulate_fmu(fmu, stop_time=DURATION, step_size=DT, output_interval=DT, input=dipped_joint_inputs(), output=["z_f"], fmi_type="CoSimulation",
+                        start_values={"K_of": 0.5 * k_of})
+    assert np.max(np.abs(soft["z_f"] - base["z_f"])) > 0.05 * np.max(np.abs(base["z_f"]))
+
+
+def test_an_invalid_parameter_set_fails_initialisation_by_name(fmu):
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode|Error"):
+        simulate_fmu(fmu, stop_time=0.01, fmi_type="CoSimulation", start_values={"m_c": -1.0}, input=dipped_joint_inputs())

@@ -1,0 +1,371 @@
+//! `cargo xtask fmu`: a model as an FMI 2.0 FMU for Model Exchange and Co-Simulation.
+//!
+//! The FMU's binary is the generated kernel with the FMI runtime (`fmu_runtime.rs`, the
+//! state-space form without u̇, its integrator and the FMI functions) and a per-model
+//! `layout.rs` (value references, start values, the GUID), built by cargo as a `cdylib` in
+//! a scratch crate under `target/eom-fmu/`; `modelDescription.xml` lists the variables in
+//! the same value-reference order. The archive is written whole or not at all, never over
+//! a file that is not an FMU this tool wrote.
+
+use model_spec::Compiled;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Why no FMU was written.
+#[derive(Debug)]
+pub enum FmuError {
+    /// The model does not compile.
+    Model(Box<model_spec::Report>),
+    /// The parameter file is unreadable or incomplete.
+    Params(String),
+    /// cargo could not build the binary; its output.
+    Build(String),
+    /// The target is not ours, or the file system refused.
+    Write(String),
+}
+
+impl std::fmt::Display for FmuError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FmuError::Model(r) => write!(f, "{}", r.render_plain()),
+            FmuError::Params(e) | FmuError::Write(e) => write!(f, "{e}"),
+            FmuError::Build(e) => write!(f, "building the FMU's binary failed:\n{e}"),
+        }
+    }
+}
+
+/// Value-reference bases, in `modelDescription.xml` order.
+struct Layout {
+    np: usize,
+    nu: usize,
+    n: usize,
+    /// The model outputs exported (those without accelerations, which would need u̇).
+    outputs: Vec<usize>,
+}
+
+impl Layout {
+    fn of(c: &Compiled) -> Layout {
+        let m = &c.model;
+        let outputs = m.outputs.iter().enumerate().filter(|(_, o)| o.ca.is_empty()).map(|(k, _)| k).collect();
+        Layout { np: m.params.len(), nu: m.inputs.len(), n: m.coords.len(), outputs }
+    }
+    fn input(&self) -> usize {
+        self.np
+    }
+    fn q(&self) -> usize {
+        self.np + self.nu
+    }
+    fn s(&self) -> usize {
+        self.q() + self.n
+    }
+    fn der_q(&self) -> usize {
+        self.s() + self.n
+    }
+    fn der_s(&self) -> usize {
+        self.der_q() + self.n
+    }
+    fn qd(&self) -> usize {
+        self.der_s() + self.n
+    }
+    fn y(&self) -> usize {
+        self.qd() + self.n
+    }
+}
+
+/// A stable identifier of the model text and start values (FNV-1a, 128 bits as two halves).
+fn guid(text: &str, start: &[f64]) -> String {
+    let fnv = |seed: u64| {
+        let mut h = seed;
+        for b in text.bytes().chain(start.iter().flat_map(|v| v.to_le_bytes())) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x100_0000_01b3);
+        }
+        h
+    };
+    let (a, b) = (fnv(0xcbf2_9ce4_8422_2325), fnv(0x84222325_cbf29ce4));
+    format!("{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}", a >> 32, (a >> 16) & 0xffff, a & 0xffff, b >> 48, b & 0xffff_ffff_ffff)
+}
+
+fn xml(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// `modelDescription.xml`.
+fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> String {
+    let m = &c.model;
+    let name = &m.name;
+    let mut x = String::new();
+    let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{name}\" guid=\"{guid}\" description=\"{}\" generationTool=\"cargo xtask fmu\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">",
+        xml(&m.doc.first().cloned().unwrap_or_default())
+    );
+    let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{name}\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>");
+    let _ = writeln!(
+        x,
+        "  <CoSimulation modelIdentifier=\"{name}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>"
+    );
+    let _ = writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"1\"/>");
+    x.push_str("  <ModelVariables>\n");
+    let mut index = 0usize;
+    let mut var = |x: &mut String, name: &str, vr: usize, attrs: &str, real: &str, desc: &str| {
+        index += 1;
+        let _ = writeln!(
+            x,
+            "    <!-- {index} --><ScalarVariable name=\"{}\" valueReference=\"{vr}\" {attrs} description=\"{}\"><Real {real}/></ScalarVariable>",
+            xml(name),
+            xml(desc)
+        );
+        index
+    };
+    for (k, p) in m.params.iter().enumerate() {
+        var(
+            &mut x,
+            &p.name,
+            k,
+            "causality=\"parameter\" variability=\"tunable\"",
+            &format!("start=\"{:e}\"", start[k]),
+            &format!("[{}] {}", p.unit, p.doc.join(" ")),
+        );
+    }
+    for (j, u) in m.inputs.iter().enumerate() {
+        var(
+            &mut x,
+            &u.name,
+            l.input() + j,
+            "causality=\"input\" variability=\"continuous\"",
+            "start=\"0\"",
+            &format!("[{}] {}", u.unit, u.doc.join(" ")),
+        );
+    }
+    let mut q_index = Vec::new();
+    for (i, q) in m.coords.iter().enumerate() {
+        q_index.push(var(
+            &mut x,
+            &q.name,
+            l.q() + i,
+            "causality=\"output\" variability=\"continuous\" initial=\"exact\"",
+            "start=\"0\"",
+            &format!("[{}] coordinate", q.unit),
+        ));
+    }
+    let mut s_index = Vec::new();
+    for (i, q) in m.coords.iter().enumerate() {
+        let name = format!("_s.{}", q.name);
+        s_index.push(var(
+            &mut x,
+            &name,
+            l.s() + i,
+            "causality=\"local\" variability=\"continuous\" initial=\"exact\"",
+            "start=\"0\"",
+            "state s = der(q) - inv(M)*B1*u",
+        ));
+    }
+    let mut der_index = Vec::new();
+    for (i, q) in m.coords.iter().enumerate() {
+        der_index.push(var(
+            &mut x,
+            &format!("der({})", q.name),
+            l.der_q() + i,
+            "causality=\"local\" variability=\"continuous\"",
+            &format!("derivative=\"{}\"", q_index[i]),
+            "rate of the coordinate",
+        ));
+    }
+    for (i, q) in m.coords.iter().enumerate() {
+        der_index.push(var(
+            &mut x,
+            &format!("der(_s.{})", q.name),
+            l.der_s() + i,
+            "causality=\"local\" variability=\"continuous\"",
+            &format!("derivative=\"{}\"", s_index[i]),
+            "rate of the state s",
+        ));
+    }
+    let mut outputs = q_index.clone();
+    let mut calculated = Vec::new();
+    for (i, q) in m.coords.iter().enumerate() {
+        let k = var(
+            &mut x,
+            &format!("v.{}", q.name),
+            l.qd() + i,
+            "causality=\"output\" variability=\"continuous\"",
+            "",
+            &format!("[{}/s] rate of the coordinate", q.unit),
+        );
+        outputs.push(k);
+        calculated.push(k);
+    }
+    for (e, &k) in l.outputs.iter().enumerate() {
+        let o = &m.outputs[k];
+        let idx = var(
+            &mut x,
+            &o.name,
+            l.y() + e,
+            "causality=\"output\" variability=\"continuous\"",
+            "",
+            &format!("[{}] {}", o.unit, o.doc.join(" ")),
+        );
+        outputs.push(idx);
+        calculated.push(idx);
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    for k in &outputs {
+        let _ = writeln!(x, "      <Unknown index=\"{k}\"/>");
+    }
+    x.push_str("    </Outputs>\n    <Derivatives>\n");
+    for k in &der_index {
+        let _ = writeln!(x, "      <Unknown index=\"{k}\"/>");
+    }
+    x.push_str("    </Derivatives>\n    <InitialUnknowns>\n");
+    let mut initial: Vec<usize> = der_index.iter().chain(&calculated).copied().collect();
+    initial.sort_unstable();
+    for k in initial {
+        let _ = writeln!(x, "      <Unknown index=\"{k}\"/>");
+    }
+    x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
+
+/// `layout.rs`: value references, start values, the GUID and the exported outputs.
+fn layout_rs(l: &Layout, start: &[f64], guid: &str) -> String {
+    let starts: Vec<String> = start.iter().map(|v| format!("f64::from_bits({:#018x})", v.to_bits())).collect();
+    let outs: Vec<String> = l.outputs.iter().map(usize::to_string).collect();
+    format!(
+        "//! Value references of this FMU (written by `cargo xtask fmu`).\n\
+         pub const VR_PARAM: usize = 0;\npub const VR_INPUT: usize = {};\npub const VR_Q: usize = {};\npub const VR_S: usize = {};\n\
+         pub const VR_DER_Q: usize = {};\npub const VR_DER_S: usize = {};\npub const VR_QD: usize = {};\npub const VR_Y: usize = {};\n\
+         pub const GUID: &str = \"{guid}\";\n\
+         pub const START_PARAMS: [f64; crate::kernel::NP] = [{}];\n\
+         /// Rows of the kernel's outputs that the FMU exports (no accelerations).\n\
+         pub const EXPORTED_OUTPUTS: [usize; {}] = [{}];\n",
+        l.input(),
+        l.q(),
+        l.s(),
+        l.der_q(),
+        l.der_s(),
+        l.qd(),
+        l.y(),
+        starts.join(", "),
+        outs.len(),
+        outs.join(", ")
+    )
+}
+
+/// Parameter start values from a TOML file of `name = number` (a `[meta]` table ignored);
+/// zeros without one (the FMU's initialisation then names what is invalid).
+fn start_values(c: &Compiled, params: Option<&Path>) -> Result<Vec<f64>, FmuError> {
+    let names = c.model.param_names();
+    let Some(path) = params else { return Ok(vec![0.0; names.len()]) };
+    let text = std::fs::read_to_string(path).map_err(|e| FmuError::Params(format!("cannot read {}: {e}", path.display())))?;
+    let table: toml::Table = text.parse().map_err(|e| FmuError::Params(format!("{}: {e}", path.display())))?;
+    let mut out = Vec::with_capacity(names.len());
+    let mut missing = Vec::new();
+    for n in &names {
+        match table.get(n).and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))) {
+            Some(v) if v.is_finite() => out.push(v),
+            _ => missing.push(n.clone()),
+        }
+    }
+    if let Some(k) = table.keys().find(|k| *k != "meta" && !names.contains(k)) {
+        return Err(FmuError::Params(format!("{}: `{k}` is not a parameter of {}", path.display(), c.model.name)));
+    }
+    if !missing.is_empty() {
+        return Err(FmuError::Params(format!("{}: missing or not a finite number: {}", path.display(), missing.join(", "))));
+    }
+    Ok(out)
+}
+
+/// Builds the FMU of `model` (start values from `params`) into the archive `out`.
+pub fn export(model: &Path, params: Option<&Path>, out: &Path) -> Result<PathBuf, FmuError> {
+    let shown = model.display().to_string();
+    let c = model_spec::compile_path(model).map_err(|r| FmuError::Model(Box::new(r)))?;
+    if out.exists() && !is_our_fmu(out) {
+        return Err(FmuError::Write(format!(
+            "{} exists and is not an FMU written by `cargo xtask fmu`; refusing to replace it (choose another --out, or remove it yourself)",
+            out.display()
+        )));
+    }
+    let start = start_values(&c, params)?;
+    let text = std::fs::read_to_string(model).unwrap_or_default();
+    let id = guid(&text, &start);
+    let l = Layout::of(&c);
+    let kernel = codegen::generate(&c, &shown).kernel;
+    let root = crate::workspace_root();
+    let crate_dir = root.join("target/eom-fmu").join(&c.model.name);
+    let name = &c.model.name;
+    let files = [
+        (
+            "Cargo.toml",
+            format!(
+                "# Written by `cargo xtask fmu`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n[lib]\ncrate-type = [\"cdylib\"]\npath = \"src/lib.rs\"\n\n[profile.release]\npanic = \"abort\"\n\n[workspace]\n"
+            ),
+        ),
+        (
+            "src/lib.rs",
+            "//! The FMU of one model (written by `cargo xtask fmu`).\n#![allow(non_snake_case, clippy::missing_safety_doc)]\n// The generated kernel is whole; the FMU uses part of it.\n#[allow(dead_code, clippy::all)]\nmod kernel;\nmod layout;\nmod fmi;\n".to_string(),
+        ),
+        ("src/kernel.rs", kernel),
+        ("src/layout.rs", layout_rs(&l, &start, &id)),
+        ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
+    ];
+    for (rel, text) in &files {
+        let path = crate_dir.join(rel);
+        std::fs::create_dir_all(path.parent().unwrap_or(&crate_dir)).map_err(|e| FmuError::Build(e.to_string()))?;
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            std::fs::write(&path, text).map_err(|e| FmuError::Build(format!("{}: {e}", path.display())))?;
+        }
+    }
+    let target = root.join("target/eom-fmu/target");
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let built = std::process::Command::new(cargo)
+        .args(["build", "--release", "--quiet", "--manifest-path"])
+        .arg(crate_dir.join("Cargo.toml"))
+        .arg("--target-dir")
+        .arg(&target)
+        .env("CARGO_TERM_COLOR", "never")
+        .output()
+        .map_err(|e| FmuError::Build(format!("cannot run cargo: {e}")))?;
+    if !built.status.success() {
+        return Err(FmuError::Build(String::from_utf8_lossy(&built.stderr).into_owned()));
+    }
+    let [_, shared] = crate::c::library_files(name);
+    let binary = std::fs::read(target.join("release").join(&shared)).map_err(|e| FmuError::Build(format!("{shared}: {e}")))?;
+    let platform = if cfg!(target_os = "macos") {
+        "darwin64"
+    } else if cfg!(windows) {
+        "win64"
+    } else {
+        "linux64"
+    };
+    let ext = Path::new(&shared).extension().and_then(|e| e.to_str()).unwrap_or("so");
+    let archive = zip_archive(&[
+        ("modelDescription.xml".to_string(), model_description(&c, &l, &start, &id).into_bytes()),
+        (format!("binaries/{platform}/{name}.{ext}"), binary),
+        (format!("sources/{name}.eom"), text.into_bytes()),
+    ])
+    .map_err(FmuError::Write)?;
+    crate::write_bytes_all_or_nothing(&[(out.to_path_buf(), archive)]).map_err(|e| FmuError::Write(e.to_string()))?;
+    Ok(out.to_path_buf())
+}
+
+/// Is `path` a zip whose model description says this tool wrote it?
+fn is_our_fmu(path: &Path) -> bool {
+    let Ok(f) = std::fs::File::open(path) else { return false };
+    let Ok(mut z) = zip::ZipArchive::new(f) else { return false };
+    let Ok(mut md) = z.by_name("modelDescription.xml") else { return false };
+    let mut s = String::new();
+    std::io::Read::read_to_string(&mut md, &mut s).is_ok() && s.contains("generationTool=\"cargo xtask fmu\"")
+}
+
+/// A zip of stored entries.
+fn zip_archive(entries: &[(String, Vec<u8>)]) -> Result<Vec<u8>, String> {
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, data) in entries {
+        w.start_file(name.as_str(), opts).map_err(|e| e.to_string())?;
+        std::io::Write::write_all(&mut w, data).map_err(|e| e.to_string())?;
+    }
+    Ok(w.finish().map_err(|e| e.to_string())?.into_inner())
+}

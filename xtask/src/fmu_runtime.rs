@@ -1,0 +1,627 @@
+//! FMI 2.0 Model Exchange and Co-Simulation around one generated kernel (`mod kernel`),
+//! written into an FMU's scratch crate by `cargo xtask fmu`.
+//!
+//! The linear model M q̈ + C q̇ + K q = B0 u + B1 u̇ becomes first-order without u̇ by
+//! the state s = q̇ − M⁻¹B1 u: q̇ = s + M⁻¹B1 u and ṡ = M⁻¹(B0 u − C q̇ − K q). The states
+//! are q and s; q̇ and the model's outputs without accelerations are outputs. Parameters
+//! are tunable: setting one marks the factorised matrices stale, and the next evaluation
+//! re-validates and re-assembles them. Co-Simulation integrates with classical RK4 in
+//! sub-steps of at most `MAX_SUBSTEP` with the inputs held over the communication step.
+
+use crate::kernel;
+use crate::layout::*;
+use core::ffi::{c_char, c_int, c_uint, c_void};
+
+type Status = c_int;
+const OK: Status = 0;
+const ERROR: Status = 3;
+
+/// Longest RK4 sub-step of `fmi2DoStep`, s.
+const MAX_SUBSTEP: f64 = 5.0e-4;
+
+type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
+
+#[repr(C)]
+pub struct Callbacks {
+    logger: Option<Logger>,
+    allocate: *const c_void,
+    free: *const c_void,
+    step_finished: *const c_void,
+    env: *mut c_void,
+}
+
+/// One instance.
+struct Instance {
+    name: Vec<u8>,
+    logger: Option<Logger>,
+    env: *mut c_void,
+    params: [f64; kernel::NP],
+    u: [f64; kernel::NU],
+    q: [f64; kernel::N],
+    s: [f64; kernel::N],
+    time: f64,
+    /// M⁻¹K, M⁻¹C (N×N), M⁻¹B0, M⁻¹B1 (N×NU), row-major; `None` while stale.
+    solved: Option<Solved>,
+    /// C_q, C_v (NY×N), D (NY×NU) of the exported outputs.
+    outputs: Option<OutputMatrices>,
+}
+
+/// C_q, C_v, D of the kernel's outputs.
+type OutputMatrices = ([[f64; kernel::N]; kernel::NY], [[f64; kernel::N]; kernel::NY], [[f64; kernel::NU]; kernel::NY]);
+
+struct Solved {
+    k: Vec<f64>,
+    c: Vec<f64>,
+    b0: Vec<f64>,
+    b1: Vec<f64>,
+}
+
+/// Solves M X = B for the columns of B (row-major, `cols` columns) by Gaussian elimination
+/// with partial pivoting; `None` for a singular M.
+fn solve(m: &[f64], b: &[f64], cols: usize) -> Option<Vec<f64>> {
+    let n = kernel::N;
+    let (mut a, mut x) = (m.to_vec(), b.to_vec());
+    for p in 0..n {
+        let piv = (p..n).max_by(|&i, &j| a[i * n + p].abs().total_cmp(&a[j * n + p].abs()))?;
+        if a[piv * n + p] == 0.0 {
+            return None;
+        }
+        for j in 0..n {
+            a.swap(p * n + j, piv * n + j);
+        }
+        for j in 0..cols {
+            x.swap(p * cols + j, piv * cols + j);
+        }
+        for i in p + 1..n {
+            let f = a[i * n + p] / a[p * n + p];
+            for j in p..n {
+                a[i * n + j] -= f * a[p * n + j];
+            }
+            for j in 0..cols {
+                x[i * cols + j] -= f * x[p * cols + j];
+            }
+        }
+    }
+    for p in (0..n).rev() {
+        for j in 0..cols {
+            let mut v = x[p * cols + j];
+            for k in p + 1..n {
+                v -= a[p * n + k] * x[k * cols + j];
+            }
+            x[p * cols + j] = v / a[p * n + p];
+        }
+    }
+    Some(x)
+}
+
+impl Instance {
+    fn log(&self, status: Status, message: &str) {
+        if let Some(log) = self.logger {
+            let mut msg = message.replace('%', "%%").into_bytes();
+            msg.push(0);
+            unsafe { log(self.env, self.name.as_ptr().cast(), status, c"eom".as_ptr(), c"%s".as_ptr(), msg.as_ptr()) };
+        }
+    }
+
+    /// Validates the parameters and factorises the matrices if they are stale.
+    fn ensure(&mut self) -> Result<(), String> {
+        if self.solved.is_some() {
+            return Ok(());
+        }
+        let p = kernel::Params::from_slice(&self.params).ok_or("parameter count")?;
+        p.validate().map_err(|e| e.to_string())?;
+        let mut x = kernel::Matrices::zeros();
+        kernel::assemble(&p, &mut x);
+        let m = x.m.as_flattened();
+        let err = || "the mass matrix is singular".to_string();
+        let solved = Solved {
+            k: solve(m, x.k.as_flattened(), kernel::N).ok_or_else(err)?,
+            c: solve(m, x.c.as_flattened(), kernel::N).ok_or_else(err)?,
+            b0: solve(m, x.b0.as_flattened(), kernel::NU).ok_or_else(err)?,
+            b1: solve(m, x.b1.as_flattened(), kernel::NU).ok_or_else(err)?,
+        };
+        let (mut cq, mut cv, mut ca, mut d) = ([[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::NU]; kernel::NY]);
+        kernel::assemble_outputs(&p, &mut cq, &mut cv, &mut ca, &mut d);
+        self.outputs = Some((cq, cv, d));
+        self.solved = Some(solved);
+        Ok(())
+    }
+
+    /// q̇ = s + M⁻¹B1 u.
+    fn qdot(&self, s: &[f64; kernel::N]) -> [f64; kernel::N] {
+        let sv = self.solved.as_ref().expect("ensured");
+        let mut out = *s;
+        for (i, o) in out.iter_mut().enumerate() {
+            for j in 0..kernel::NU {
+                *o += sv.b1[i * kernel::NU + j] * self.u[j];
+            }
+        }
+        out
+    }
+
+    /// (q̇, ṡ) at the state (q, s) and the current inputs.
+    fn derivatives(&self, q: &[f64; kernel::N], s: &[f64; kernel::N]) -> ([f64; kernel::N], [f64; kernel::N]) {
+        let sv = self.solved.as_ref().expect("ensured");
+        let qd = self.qdot(s);
+        let mut sd = [0.0; kernel::N];
+        for (i, o) in sd.iter_mut().enumerate() {
+            let mut v = 0.0;
+            for j in 0..kernel::N {
+                v -= sv.k[i * kernel::N + j] * q[j] + sv.c[i * kernel::N + j] * qd[j];
+            }
+            for j in 0..kernel::NU {
+                v += sv.b0[i * kernel::NU + j] * self.u[j];
+            }
+            *o = v;
+        }
+        (qd, sd)
+    }
+
+    /// One classical Runge–Kutta step of length h.
+    fn rk4(&mut self, h: f64) {
+        let add = |a: &[f64; kernel::N], b: &[f64; kernel::N], f: f64| {
+            let mut o = *a;
+            o.iter_mut().zip(b).for_each(|(x, y)| *x += f * y);
+            o
+        };
+        let (q, s) = (self.q, self.s);
+        let (k1q, k1s) = self.derivatives(&q, &s);
+        let (k2q, k2s) = self.derivatives(&add(&q, &k1q, h / 2.0), &add(&s, &k1s, h / 2.0));
+        let (k3q, k3s) = self.derivatives(&add(&q, &k2q, h / 2.0), &add(&s, &k2s, h / 2.0));
+        let (k4q, k4s) = self.derivatives(&add(&q, &k3q, h), &add(&s, &k3s, h));
+        for i in 0..kernel::N {
+            self.q[i] += h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
+            self.s[i] += h / 6.0 * (k1s[i] + 2.0 * k2s[i] + 2.0 * k3s[i] + k4s[i]);
+        }
+        self.time += h;
+    }
+
+    fn get(&mut self, vr: usize) -> Result<f64, String> {
+        if vr < VR_INPUT {
+            return Ok(self.params[vr - VR_PARAM]);
+        }
+        if vr < VR_Q {
+            return Ok(self.u[vr - VR_INPUT]);
+        }
+        if vr < VR_S {
+            return Ok(self.q[vr - VR_Q]);
+        }
+        if vr < VR_DER_Q {
+            return Ok(self.s[vr - VR_S]);
+        }
+        self.ensure()?;
+        let (qd, sd) = self.derivatives(&self.q, &self.s);
+        if vr < VR_DER_S {
+            return Ok(qd[vr - VR_DER_Q]);
+        }
+        if vr < VR_QD {
+            return Ok(sd[vr - VR_DER_S]);
+        }
+        if vr < VR_Y {
+            return Ok(qd[vr - VR_QD]);
+        }
+        let k = *EXPORTED_OUTPUTS.get(vr - VR_Y).ok_or_else(|| format!("no value reference {vr}"))?;
+        let (cq, cv, d) = self.outputs.as_ref().expect("ensured");
+        let positions: f64 = cq[k].iter().zip(&self.q).map(|(c, q)| c * q).sum();
+        let rates: f64 = cv[k].iter().zip(&qd).map(|(c, v)| c * v).sum();
+        let inputs: f64 = d[k].iter().zip(&self.u).map(|(c, u)| c * u).sum();
+        Ok(positions + rates + inputs)
+    }
+
+    fn set(&mut self, vr: usize, v: f64) -> Result<(), String> {
+        if vr < VR_INPUT {
+            self.params[vr - VR_PARAM] = v;
+            self.solved = None;
+        } else if vr < VR_Q {
+            self.u[vr - VR_INPUT] = v;
+        } else if vr < VR_S {
+            self.q[vr - VR_Q] = v;
+        } else if vr < VR_DER_Q {
+            self.s[vr - VR_S] = v;
+        } else {
+            return Err(format!("value reference {vr} cannot be set"));
+        }
+        Ok(())
+    }
+}
+
+unsafe fn instance<'a>(c: *mut c_void) -> Option<&'a mut Instance> {
+    unsafe { c.cast::<Instance>().as_mut() }
+}
+
+/// Runs `f` on the instance, logging an error as the FMU's message.
+fn with(c: *mut c_void, f: impl FnOnce(&mut Instance) -> Result<(), String>) -> Status {
+    let Some(inst) = (unsafe { instance(c) }) else { return ERROR };
+    match f(inst) {
+        Ok(()) => OK,
+        Err(e) => {
+            inst.log(ERROR, &e);
+            ERROR
+        }
+    }
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetDebugLogging(_c: *mut c_void, _on: c_int, _n: usize, _cats: *const *const c_char) -> Status {
+    OK
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2Instantiate(
+    name: *const c_char,
+    _kind: c_int,
+    guid: *const c_char,
+    _resources: *const c_char,
+    functions: *const Callbacks,
+    _visible: c_int,
+    _logging: c_int,
+) -> *mut c_void {
+    let cb = unsafe { functions.as_ref() };
+    let name_bytes = if name.is_null() { b"eom".to_vec() } else { unsafe { core::ffi::CStr::from_ptr(name) }.to_bytes().to_vec() };
+    let inst = Instance {
+        name: [name_bytes, vec![0]].concat(),
+        logger: cb.and_then(|c| c.logger),
+        env: cb.map_or(core::ptr::null_mut(), |c| c.env),
+        params: START_PARAMS,
+        u: [0.0; kernel::NU],
+        q: [0.0; kernel::N],
+        s: [0.0; kernel::N],
+        time: 0.0,
+        solved: None,
+        outputs: None,
+    };
+    if guid.is_null() || unsafe { core::ffi::CStr::from_ptr(guid) }.to_bytes() != GUID.as_bytes() {
+        inst.log(ERROR, "the GUID does not match this FMU's modelDescription.xml");
+        return core::ptr::null_mut();
+    }
+    Box::into_raw(Box::new(inst)).cast()
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
+    if !c.is_null() {
+        drop(unsafe { Box::from_raw(c.cast::<Instance>()) });
+    }
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetupExperiment(c: *mut c_void, _tol_defined: c_int, _tol: f64, start: f64, _stop_defined: c_int, _stop: f64) -> Status {
+    with(c, |i| {
+        i.time = start;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
+    with(c, |_| Ok(()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
+    with(c, |i| i.ensure())
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
+    with(c, |_| Ok(()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
+    with(c, |i| {
+        i.params = START_PARAMS;
+        i.u = [0.0; kernel::NU];
+        i.q = [0.0; kernel::N];
+        i.s = [0.0; kernel::N];
+        i.time = 0.0;
+        i.solved = None;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: *const c_uint, n: usize, value: *mut f64) -> Status {
+    if n > 0 && (vr.is_null() || value.is_null()) {
+        return ERROR;
+    }
+    with(c, |i| {
+        for k in 0..n {
+            let v = i.get(unsafe { *vr.add(k) } as usize)?;
+            unsafe { *value.add(k) = v };
+        }
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vr: *const c_uint, n: usize, value: *const f64) -> Status {
+    if n > 0 && (vr.is_null() || value.is_null()) {
+        return ERROR;
+    }
+    with(c, |i| {
+        for k in 0..n {
+            i.set(unsafe { *vr.add(k) } as usize, unsafe { *value.add(k) })?;
+        }
+        Ok(())
+    })
+}
+
+/// Integer, Boolean and String variables: there are none.
+fn none_of_this_type(c: *mut c_void, n: usize) -> Status {
+    if n == 0 {
+        return OK;
+    }
+    with(c, |_| Err("this FMU has only Real variables".into()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetInteger(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> Status {
+    none_of_this_type(c, n)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetInteger(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> Status {
+    none_of_this_type(c, n)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetBoolean(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> Status {
+    none_of_this_type(c, n)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetBoolean(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> Status {
+    none_of_this_type(c, n)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetString(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut *const c_char) -> Status {
+    none_of_this_type(c, n)
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetString(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const *const c_char) -> Status {
+    none_of_this_type(c, n)
+}
+
+/// FMU states, serialisation and directional derivatives are not offered (the model
+/// description says so); a call is an error.
+fn unsupported(c: *mut c_void, what: &str) -> Status {
+    with(c, |_| Err(format!("{what} is not supported by this FMU")))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
+    unsupported(c, "fmi2GetFMUstate")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetFMUstate(c: *mut c_void, _s: *mut c_void) -> Status {
+    unsupported(c, "fmi2SetFMUstate")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2FreeFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
+    unsupported(c, "fmi2FreeFMUstate")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SerializedFMUstateSize(c: *mut c_void, _s: *mut c_void, _n: *mut usize) -> Status {
+    unsupported(c, "fmi2SerializedFMUstateSize")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SerializeFMUstate(c: *mut c_void, _s: *mut c_void, _b: *mut c_char, _n: usize) -> Status {
+    unsupported(c, "fmi2SerializeFMUstate")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2DeSerializeFMUstate(c: *mut c_void, _b: *const c_char, _n: usize, _s: *mut *mut c_void) -> Status {
+    unsupported(c, "fmi2DeSerializeFMUstate")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: *mut c_void,
+    _u: *const c_uint,
+    _nu: usize,
+    _z: *const c_uint,
+    _nz: usize,
+    _dv: *const f64,
+    _dz: *mut f64,
+) -> Status {
+    unsupported(c, "fmi2GetDirectionalDerivative")
+}
+
+// ---- Model Exchange ---------------------------------------------------------------------
+
+#[repr(C)]
+pub struct EventInfo {
+    new_discrete_states_needed: c_int,
+    terminate_simulation: c_int,
+    nominals_changed: c_int,
+    values_changed: c_int,
+    next_event_time_defined: c_int,
+    next_event_time: f64,
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2EnterEventMode(c: *mut c_void) -> Status {
+    with(c, |_| Ok(()))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventInfo) -> Status {
+    if let Some(info) = unsafe { info.as_mut() } {
+        *info = EventInfo {
+            new_discrete_states_needed: 0,
+            terminate_simulation: 0,
+            nominals_changed: 0,
+            values_changed: 0,
+            next_event_time_defined: 0,
+            next_event_time: 0.0,
+        };
+    }
+    with(c, |_| Ok(()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2EnterContinuousTimeMode(c: *mut c_void) -> Status {
+    with(c, |_| Ok(()))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: *mut c_void, _no_set: c_int, enter_event: *mut c_int, terminate: *mut c_int) -> Status {
+    unsafe {
+        if !enter_event.is_null() {
+            *enter_event = 0;
+        }
+        if !terminate.is_null() {
+            *terminate = 0;
+        }
+    }
+    with(c, |_| Ok(()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetTime(c: *mut c_void, t: f64) -> Status {
+    with(c, |i| {
+        i.time = t;
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, n: usize) -> Status {
+    if n != 2 * kernel::N || x.is_null() {
+        return with(c, |_| Err(format!("{n} continuous states given, the model has {}", 2 * kernel::N)));
+    }
+    with(c, |i| {
+        let x = unsafe { core::slice::from_raw_parts(x, n) };
+        i.q.copy_from_slice(&x[..kernel::N]);
+        i.s.copy_from_slice(&x[kernel::N..]);
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
+    if n != 2 * kernel::N || x.is_null() {
+        return with(c, |_| Err(format!("{n} continuous states asked, the model has {}", 2 * kernel::N)));
+    }
+    with(c, |i| {
+        let x = unsafe { core::slice::from_raw_parts_mut(x, n) };
+        x[..kernel::N].copy_from_slice(&i.q);
+        x[kernel::N..].copy_from_slice(&i.s);
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, n: usize) -> Status {
+    if n != 2 * kernel::N || dx.is_null() {
+        return with(c, |_| Err(format!("{n} derivatives asked, the model has {}", 2 * kernel::N)));
+    }
+    with(c, |i| {
+        i.ensure()?;
+        let (qd, sd) = i.derivatives(&i.q, &i.s);
+        let dx = unsafe { core::slice::from_raw_parts_mut(dx, n) };
+        dx[..kernel::N].copy_from_slice(&qd);
+        dx[kernel::N..].copy_from_slice(&sd);
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _z: *mut f64, n: usize) -> Status {
+    if n == 0 { with(c, |_| Ok(())) } else { with(c, |_| Err("this FMU has no event indicators".into())) }
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
+    if !x.is_null() {
+        unsafe { core::slice::from_raw_parts_mut(x, n) }.fill(1.0);
+    }
+    with(c, |_| Ok(()))
+}
+
+// ---- Co-Simulation ------------------------------------------------------------------------
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2SetRealInputDerivatives(c: *mut c_void, _vr: *const c_uint, _n: usize, _o: *const c_int, _v: *const f64) -> Status {
+    unsupported(c, "fmi2SetRealInputDerivatives")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetRealOutputDerivatives(c: *mut c_void, _vr: *const c_uint, _n: usize, _o: *const c_int, _v: *mut f64) -> Status {
+    unsupported(c, "fmi2GetRealOutputDerivatives")
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, h: f64, _no_set_prior: c_int) -> Status {
+    with(c, |i| {
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(format!("communication step {h} is not positive"));
+        }
+        i.ensure()?;
+        i.time = current;
+        let steps = (h / MAX_SUBSTEP).ceil().max(1.0) as usize;
+        for _ in 0..steps {
+            i.rk4(h / steps as f64);
+        }
+        i.time = current + h;
+        if i.q.iter().chain(&i.s).any(|x| !x.is_finite()) {
+            return Err(format!("the state is not finite at t = {} s", i.time));
+        }
+        Ok(())
+    })
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2CancelStep(c: *mut c_void) -> Status {
+    unsupported(c, "fmi2CancelStep")
+}
+
+/// Status queries: the FMU is never asynchronous.
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
+    with(c, |_| Err("fmi2GetStatus: no asynchronous step".into()))
+}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *mut f64) -> Status {
+    // fmi2LastSuccessfulTime = 2.
+    if kind == 2 && !value.is_null() {
+        return with(c, |i| {
+            unsafe { *value = i.time };
+            Ok(())
+        });
+    }
+    with(c, |_| Err("fmi2GetRealStatus: only fmi2LastSuccessfulTime".into()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetIntegerStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
+    with(c, |_| Err("fmi2GetIntegerStatus: none".into()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
+    with(c, |_| Err("fmi2GetBooleanStatus: none".into()))
+}
+
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi2GetStringStatus(c: *mut c_void, _kind: c_int, _value: *mut *const c_char) -> Status {
+    with(c, |_| Err("fmi2GetStringStatus: none".into()))
+}
