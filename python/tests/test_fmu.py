@@ -66,6 +66,17 @@ def dipped_joint_inputs():
     return signal
 
 
+def test_any_model_exports_a_valid_fmu(tmp_path):
+    """The language tour (bodies, derived parameters, an acceleration output, loads, a
+    component) without start values: valid, its acceleration output left out."""
+    path = str(tmp_path / "tour.fmu")
+    cargo("xtask", "fmu", "--model", os.path.join(ROOT, "model_spec", "tests", "models", "language_tour.eom"), "--out", path)
+    assert validate_fmu(path) == []
+    names = {v.name for v in read_model_description(path).modelVariables}
+    assert {"z_c", "theta_c", "phi", "x_b", "v.z_c", "travel"} <= names
+    assert "acc_car" not in names
+
+
 def test_the_model_description_is_valid(fmu):
     assert validate_fmu(fmu) == []
     md = read_model_description(fmu)
