@@ -105,6 +105,9 @@ def test_modes_and_frequency_response(car, loaded):
     b = loaded[car.param_names.index("b")]
     hz = car.frf(loaded, ["z1"], ["z_f", "theta_f"], f)
     assert np.allclose(h[2, 0], hz[0, 0] + b / 2 * hz[1, 0] - 0.5, rtol=1e-12, atol=1e-15)
+    for bad in (float("nan"), -1.0):
+        with pytest.raises(ValueError, match="frequencies must be finite and not negative"):
+            car.frf(loaded, ["z1"], ["z_f"], [1.0, bad])
 
 
 def test_the_benchmark_bicycles_published_weave_and_capsize_speeds():

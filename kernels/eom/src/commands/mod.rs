@@ -176,6 +176,9 @@ impl FrfResult {
         names: &[String],
         freqs: Vec<f64>,
     ) -> Result<FrfResult, AnalysisError> {
+        if let Some(f) = freqs.iter().find(|f| !(f.is_finite() && **f >= 0.0)) {
+            return Err(AnalysisError::BadArgument(format!("frequencies must be finite and not negative, got {f} Hz")));
+        }
         let cols: Vec<usize> = inputs.iter().map(|i| sys.input(i)).collect::<Result<_, _>>()?;
         let rows: Vec<Row> = names
             .iter()
