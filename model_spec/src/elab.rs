@@ -251,19 +251,10 @@ impl Model {
         for (i, p) in self.params.iter().enumerate() {
             names.insert(p.name.clone(), Binding::Param(i));
         }
-        let mut el = Elaborator {
-            names,
-            lets: Vec::new(),
-            params: self.params.clone(),
-            coords: Vec::new(),
-            inputs: Vec::new(),
-            diags: Vec::new(),
-            linearised: Vec::new(),
-            load: Vec::new(),
-            outputs: Vec::new(),
-            derived: self.derived.clone(),
-            derived_keys: self.derived.iter().enumerate().map(|(i, d)| ((d.func, d.arg.clone()), (self.params.len() + i) as u32)).collect(),
-        };
+        let derived_keys =
+            self.derived.iter().enumerate().map(|(i, d)| ((d.func, d.arg.clone()), (self.params.len() + i) as u32)).collect();
+        let mut el =
+            Elaborator { names, params: self.params.clone(), derived: self.derived.clone(), derived_keys, ..Elaborator::default() };
         match el.eval(&expr).and_then(|v| el.param_only(&v, expr.span, "the expression")) {
             Ok(_) if el.derived.len() > self.derived.len() => Err(report(vec![
                 Diagnostic::error(
@@ -381,6 +372,7 @@ struct Let {
     state: LetState,
 }
 
+#[derive(Default)]
 struct Elaborator {
     names: HashMap<String, Binding>,
     lets: Vec<Let>,
@@ -414,19 +406,7 @@ fn unit_text(file: &SourceFile, u: &Unit) -> String {
 
 /// Checks a parsed model. Warnings come back with the model; errors instead of it.
 pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut el = Elaborator {
-        names: HashMap::new(),
-        lets: Vec::new(),
-        params: Vec::new(),
-        coords: Vec::new(),
-        inputs: Vec::new(),
-        diags: Vec::new(),
-        linearised: Vec::new(),
-        load: Vec::new(),
-        outputs: Vec::new(),
-        derived: Vec::new(),
-        derived_keys: BTreeMap::new(),
-    };
+    let mut el = Elaborator::default();
     el.declare(ast, file);
     let body = el.evaluate(ast, file);
     el.finish(ast, file, body)

@@ -38,6 +38,11 @@ pub use units::Dim;
 /// model takes sines, cosines or square roots of parameters.
 pub const MATH_SOURCE: &str = include_str!("math.rs");
 
+/// Why a derived parameter is not finite, in the messages of the generated `validate` and
+/// of the run-time model alike.
+pub const OUT_OF_DOMAIN: &str =
+    "its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)";
+
 /// Relative tolerance of a `require` relation: `|lhs − rhs| ≤ REQUIRE_RTOL·max(|lhs|, |rhs|)`.
 pub const REQUIRE_RTOL: f64 = 1e-9;
 

@@ -13,7 +13,16 @@ const MODELS: &[&str] = &[
     include_str!("models/language_tour.eom"),
 ];
 
-const TOKENS: &[&str] = &[
+/// What mutations insert: every keyword of the language (so a new one is mutated as soon
+/// as it exists), and the other words, units, names and numbers below.
+static TOKENS: std::sync::LazyLock<Vec<&'static str>> = std::sync::LazyLock::new(|| {
+    let mut t: Vec<&'static str> = model_spec::DSL_KEYWORDS.to_vec();
+    t.extend(OTHER_TOKENS.iter().filter(|w| !model_spec::DSL_KEYWORDS.contains(w)));
+    t
+});
+
+const OTHER_TOKENS: &[&str] = &[
+    "moves",
     "model",
     "param",
     "coord",

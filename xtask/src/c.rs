@@ -19,8 +19,9 @@ pub struct CLibrary {
     pub name: String,
     /// `<name>.h`.
     pub header: String,
-    /// The scratch crate's `Cargo.toml` and `src/lib.rs`, and the kernel `src/kernel.rs`.
-    pub crate_files: [(PathBuf, String); 3],
+    /// The scratch crate's `Cargo.toml` and `src/lib.rs`, and the kernel `src/kernel.rs`
+    /// (paths relative to the crate).
+    pub crate_files: [(&'static str, String); 3],
 }
 
 /// The C header of a compiled model.
@@ -248,7 +249,7 @@ pub unsafe extern "C" fn {name}_assemble_outputs(p: *const f64, cq: *mut f64, cv
 }
 
 /// The header and the scratch crate for a compiled model whose kernel text is `kernel`.
-pub fn library(c: &Compiled, kernel: &str, source: &str, crate_dir: &Path) -> CLibrary {
+pub fn library(c: &Compiled, kernel: &str, source: &str) -> CLibrary {
     let name = c.model.name.clone();
     let cargo = format!(
         "# Written by `cargo xtask gen --emit c`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
@@ -256,11 +257,7 @@ pub fn library(c: &Compiled, kernel: &str, source: &str, crate_dir: &Path) -> CL
     );
     CLibrary {
         header: header(c, source),
-        crate_files: [
-            (crate_dir.join("Cargo.toml"), cargo),
-            (crate_dir.join("src/lib.rs"), wrappers(&name, &name_tables(c))),
-            (crate_dir.join("src/kernel.rs"), kernel.to_string()),
-        ],
+        crate_files: [("Cargo.toml", cargo), ("src/lib.rs", wrappers(&name, &name_tables(c))), ("src/kernel.rs", kernel.to_string())],
         name,
     }
 }
@@ -308,32 +305,12 @@ pub fn emit(model: &Path, dir: &Path) -> Result<Vec<PathBuf>, EmitError> {
     let kernel = codegen::generate(&compiled, &shown).kernel;
     let root = crate::workspace_root();
     let crate_dir = root.join("target/eom-c").join(&compiled.model.name);
-    let lib = library(&compiled, &kernel, &shown, &crate_dir);
-    for (path, text) in &lib.crate_files {
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| EmitError::Build(format!("{}: {e}", parent.display())))?;
-        }
-        if std::fs::read_to_string(path).ok().as_deref() != Some(text.as_str()) {
-            std::fs::write(path, text).map_err(|e| EmitError::Build(format!("{}: {e}", path.display())))?;
-        }
-    }
-    let target = root.join("target/eom-c/target");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let out = std::process::Command::new(cargo)
-        .args(["build", "--release", "--quiet", "--manifest-path"])
-        .arg(crate_dir.join("Cargo.toml"))
-        .arg("--target-dir")
-        .arg(&target)
-        .env("CARGO_TERM_COLOR", "never")
-        .output()
-        .map_err(|e| EmitError::Build(format!("cannot run cargo: {e}")))?;
-    if !out.status.success() {
-        return Err(EmitError::Build(String::from_utf8_lossy(&out.stderr).into_owned()));
-    }
+    let lib = library(&compiled, &kernel, &shown);
+    let release = crate::build_scratch_crate(&crate_dir, &lib.crate_files, &root.join("target/eom-c/target")).map_err(EmitError::Build)?;
     let header_path = dir.join(format!("{}.h", lib.name));
     let mut files = vec![(header_path.clone(), lib.header.into_bytes())];
     for f in library_files(&lib.name) {
-        let built = std::fs::read(target.join("release").join(&f)).map_err(|e| EmitError::Build(format!("{f}: {e}")))?;
+        let built = std::fs::read(release.join(&f)).map_err(|e| EmitError::Build(format!("{f}: {e}")))?;
         files.push((dir.join(&f), built));
     }
     // The header decides: it is ours (or absent), or nothing is written.
@@ -348,13 +325,9 @@ pub fn emit(model: &Path, dir: &Path) -> Result<Vec<PathBuf>, EmitError> {
         // A library without our header beside it is someone else's.
         return Err(EmitError::Write(crate::WriteError::NotOurs(p.clone())));
     }
-    if files.iter().any(|(p, _)| same(p, model)) {
+    if files.iter().any(|(p, _)| crate::same_file(p, model)) {
         return Err(EmitError::Write(crate::WriteError::SameFile(model.to_path_buf())));
     }
     crate::write_bytes_all_or_nothing(&files).map_err(EmitError::Write)?;
     Ok(files.into_iter().map(|(p, _)| p).collect())
-}
-
-fn same(a: &Path, b: &Path) -> bool {
-    a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
 }

@@ -310,28 +310,9 @@ pub fn export(model: &Path, params: Option<&Path>, out: &Path) -> Result<PathBuf
         ("src/layout.rs", layout_rs(&l, &start, &id)),
         ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
     ];
-    for (rel, text) in &files {
-        let path = crate_dir.join(rel);
-        std::fs::create_dir_all(path.parent().unwrap_or(&crate_dir)).map_err(|e| FmuError::Build(e.to_string()))?;
-        if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
-            std::fs::write(&path, text).map_err(|e| FmuError::Build(format!("{}: {e}", path.display())))?;
-        }
-    }
-    let target = root.join("target/eom-fmu/target");
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let built = std::process::Command::new(cargo)
-        .args(["build", "--release", "--quiet", "--manifest-path"])
-        .arg(crate_dir.join("Cargo.toml"))
-        .arg("--target-dir")
-        .arg(&target)
-        .env("CARGO_TERM_COLOR", "never")
-        .output()
-        .map_err(|e| FmuError::Build(format!("cannot run cargo: {e}")))?;
-    if !built.status.success() {
-        return Err(FmuError::Build(String::from_utf8_lossy(&built.stderr).into_owned()));
-    }
+    let release = crate::build_scratch_crate(&crate_dir, &files, &root.join("target/eom-fmu/target")).map_err(FmuError::Build)?;
     let [_, shared] = crate::c::library_files(name);
-    let binary = std::fs::read(target.join("release").join(&shared)).map_err(|e| FmuError::Build(format!("{shared}: {e}")))?;
+    let binary = std::fs::read(release.join(&shared)).map_err(|e| FmuError::Build(format!("{shared}: {e}")))?;
     let platform = if cfg!(target_os = "macos") {
         "darwin64"
     } else if cfg!(windows) {

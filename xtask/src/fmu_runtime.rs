@@ -176,7 +176,9 @@ impl Instance {
         self.time += h;
     }
 
-    fn get(&mut self, vr: usize) -> Result<f64, String> {
+    /// The value of `vr`; `rates` holds (q̇, ṡ) once computed for this call of
+    /// `fmi2GetReal`, so asking for many derived values costs one evaluation.
+    fn get(&mut self, vr: usize, rates: &mut Option<([f64; kernel::N], [f64; kernel::N])>) -> Result<f64, String> {
         if vr < VR_INPUT {
             return Ok(self.params[vr - VR_PARAM]);
         }
@@ -190,7 +192,7 @@ impl Instance {
             return Ok(self.s[vr - VR_S]);
         }
         self.ensure()?;
-        let (qd, sd) = self.derivatives(&self.q, &self.s);
+        let (qd, sd) = *rates.get_or_insert_with(|| self.derivatives(&self.q, &self.s));
         if vr < VR_DER_S {
             return Ok(qd[vr - VR_DER_Q]);
         }
@@ -336,8 +338,9 @@ pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: *const c_uint, n: usize
         return ERROR;
     }
     with(c, |i| {
+        let mut rates = None;
         for k in 0..n {
-            let v = i.get(unsafe { *vr.add(k) } as usize)?;
+            let v = i.get(unsafe { *vr.add(k) } as usize, &mut rates)?;
             unsafe { *value.add(k) = v };
         }
         Ok(())

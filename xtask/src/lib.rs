@@ -160,7 +160,7 @@ impl std::fmt::Display for WriteError {
 impl std::error::Error for WriteError {}
 
 /// The same file, also through `..` or links, when both exist.
-fn same_file(a: &Path, b: &Path) -> bool {
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
     a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
 }
 
@@ -179,6 +179,32 @@ pub fn check_targets(files: &[(PathBuf, String)], inputs: &[&Path]) -> Result<()
         }
     }
     Ok(())
+}
+
+/// Writes a scratch crate's files under `crate_dir` (only those that differ, so cargo's
+/// fingerprints survive) and builds it in release mode with cargo into `target`; returns
+/// the directory of the built artifacts, or cargo's messages.
+pub(crate) fn build_scratch_crate(crate_dir: &Path, files: &[(&str, String)], target: &Path) -> Result<PathBuf, String> {
+    for (rel, text) in files {
+        let path = crate_dir.join(rel);
+        std::fs::create_dir_all(path.parent().unwrap_or(crate_dir)).map_err(|e| format!("{}: {e}", crate_dir.display()))?;
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+            std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        }
+    }
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .args(["build", "--release", "--quiet", "--manifest-path"])
+        .arg(crate_dir.join("Cargo.toml"))
+        .arg("--target-dir")
+        .arg(target)
+        .env("CARGO_TERM_COLOR", "never")
+        .output()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !out.status.success() {
+        return Err(String::from_utf8_lossy(&out.stderr).into_owned());
+    }
+    Ok(target.join("release"))
 }
 
 /// Writes every file whose contents differ, all or nothing: each goes to a temporary

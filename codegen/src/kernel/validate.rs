@@ -49,7 +49,7 @@ impl ::core::fmt::Display for ParamError {
             ),
             ParamError::OutOfDomain { derived, value } => ::core::write!(
                 f,
-                "`{}` is {} for these values: its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)",
+                "`{}` is {} for these values: @OUT_OF_DOMAIN@",
                 derived,
                 value
             ),
@@ -139,7 +139,7 @@ fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
 "#;
 
 pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5]) {
-    out.push_str(PARAM_ERROR);
+    out.push_str(&PARAM_ERROR.replace("@OUT_OF_DOMAIN@", model_spec::OUT_OF_DOMAIN));
     if !c.model.requires.is_empty() {
         out.push_str(CLOSE_FN);
     }
