@@ -33,6 +33,8 @@ pub trait Model {
     const PATTERNS: [&'static [(usize, usize)]; 5];
     /// Indices of the parameters that enter the matrices (the others' derivatives are 0).
     const SENSITIVE_PARAMS: &'static [usize];
+    /// Indices of the parameters that enter M (M is the same for any value of the others).
+    const MASS_PARAMS: &'static [usize];
     /// Output names (rows of the output matrices).
     const OUTPUTS: &'static [&'static str];
     /// Output units.
@@ -81,7 +83,7 @@ pub trait Model {
 /// ```ignore
 /// mod my_kernel; // the generated file
 /// kernels::impl_model!(my_kernel);
-/// let sys = eom_analysis::System::of::<my_kernel::Kernel>(&my_kernel::Params { /* … */ });
+/// let sys = analysis::System::of::<my_kernel::Kernel>(&my_kernel::Params { /* … */ });
 /// ```
 #[macro_export]
 macro_rules! impl_model {
@@ -108,6 +110,7 @@ macro_rules! impl_model {
                 &$($m)+::B1_PATTERN,
             ];
             const SENSITIVE_PARAMS: &'static [usize] = &$($m)+::SENSITIVE_PARAMS;
+            const MASS_PARAMS: &'static [usize] = &$($m)+::MASS_PARAMS;
             const OUTPUTS: &'static [&'static str] = &$($m)+::OUTPUTS;
             const OUTPUT_UNITS: &'static [&'static str] = &$($m)+::OUTPUT_UNITS;
             fn validate(p: &Self::Params) -> Result<(), Self::Error> {

@@ -10,7 +10,7 @@ stability bands, studies, a Monte Carlo quantity) are the Rust ones the ``eom`` 
 
 >>> import eom
 >>> car = eom.Model.bundled("freight_car_13dof")
->>> p = car.params("kernels/data/loaded_100t.toml")          # doctest: +SKIP
+>>> p = car.params("freightcar/data/loaded_100t.toml")          # doctest: +SKIP
 >>> car.matrices(p).K.shape                                   # doctest: +SKIP
 (13, 13)
 """

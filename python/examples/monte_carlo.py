@@ -30,7 +30,7 @@ def main() -> None:
     ap.add_argument("--chunk", type=int, default=5000)
     args = ap.parse_args()
     car, creep = eom.Model.bundled("freight_car_13dof"), eom.Model.bundled("freight_car_13dof_creep")
-    p = creep.params(os.path.join(ROOT, "kernels/data/creep_loaded_100t.toml"), base=(car, os.path.join(ROOT, "kernels/data/loaded_100t.toml")))
+    p = creep.params(os.path.join(ROOT, "freightcar/data/creep_loaded_100t.toml"), base=(car, os.path.join(ROOT, "freightcar/data/loaded_100t.toml")))
     rng = np.random.default_rng(1)
     sets = np.tile(p, (args.sets, 1))
     # At 30 m/s, inside the loaded car's stable window (24.8–36.8 m/s, `freightcar stability`).

@@ -1,11 +1,11 @@
 //! `eom._native`: the Python package's Rust core (PyO3). A model is a bundled generated
-//! kernel or a `.eom` file compiled at run time (`eom::runtime::Runtime`), both seen
-//! through `eom_analysis::Parametric`, so every analysis is the one the `eom` and
+//! kernel or a `.eom` file compiled at run time (`cli::runtime::Runtime`), both seen
+//! through `analysis::Parametric`, so every analysis is the one the `eom` and
 //! `freightcar` tools run. Results cross as plain lists; `eom/__init__.py` turns them into
 //! numpy arrays and typed records. Errors are `ValueError`s with the tools' messages.
 
-use eom::commands::FrfResult;
-use eom_analysis::{AnalysisError, Generated, Parametric, bands, modes, parallel, stability};
+use cli::commands::FrfResult;
+use analysis::{AnalysisError, Generated, Parametric, bands, modes, parallel, stability};
 use kernels::generated as g;
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
@@ -107,7 +107,7 @@ impl NativeModel {
     /// Compiles a `.eom` file at run time (a located error report on failure).
     #[staticmethod]
     fn load(path: &str) -> PyResult<NativeModel> {
-        let rt = eom::runtime::Runtime::load(std::path::Path::new(path)).map_err(|r| value_error(r.render_plain()))?;
+        let rt = cli::runtime::Runtime::load(std::path::Path::new(path)).map_err(|r| value_error(r.render_plain()))?;
         NativeModel::new(Box::new(rt))
     }
 
@@ -115,7 +115,7 @@ impl NativeModel {
     #[staticmethod]
     fn from_text(file_name: &str, text: &str) -> PyResult<NativeModel> {
         let c = model_spec::compile(file_name, text).map_err(|r| value_error(r.render_plain()))?;
-        NativeModel::new(Box::new(eom::runtime::Runtime::from_compiled(c)))
+        NativeModel::new(Box::new(cli::runtime::Runtime::from_compiled(c)))
     }
 
     /// A bundled generated kernel by name.
@@ -165,7 +165,7 @@ impl NativeModel {
     /// Parameter values from TOML text (every parameter, named; `[meta]` allowed), in
     /// `param_names` order. `origin` names the source in messages.
     fn values_from_toml(&self, text: &str, origin: &str) -> PyResult<Vec<f64>> {
-        let f = eom::paramfile::parse(self.inner.as_ref(), text, origin).map_err(value_error)?;
+        let f = cli::paramfile::parse(self.inner.as_ref(), text, origin).map_err(value_error)?;
         Ok(f.values)
     }
 
@@ -179,7 +179,7 @@ impl NativeModel {
         text: &str,
         origin: &str,
     ) -> PyResult<Vec<f64>> {
-        let f = eom::paramfile::parse_layered((base.inner.as_ref(), (base_text, base_origin)), self.inner.as_ref(), (text, origin))
+        let f = cli::paramfile::parse_layered((base.inner.as_ref(), (base_text, base_origin)), self.inner.as_ref(), (text, origin))
             .map_err(value_error)?;
         Ok(f.values)
     }

@@ -58,7 +58,7 @@ fn values<M: Model>(c: &mut Criterion, values: &[f64]) {
 /// 173 stores, of a constant (`codegen::store_floor_source`, expanded at compile time).
 mod car_floor {
     use kernels::generated::freight_car_13dof::{Matrices, coord, input};
-    eom_macros::include_store_floor!("../model_spec/models/freight_car_13dof.eom");
+    macros::include_store_floor!("../model_spec/models/freight_car_13dof.eom");
 }
 
 /// The second floor of the dense layout, in the same run: writing each output once with
@@ -95,7 +95,7 @@ fn generator(c: &mut Criterion) {
         generate(c, &name, &text);
     }
     for n in [200, 2000] {
-        generate(c, &format!("chain_{n}"), &eom_tests::random_model::chain_model(n));
+        generate(c, &format!("chain_{n}"), &tests::random_model::chain_model(n));
     }
 }
 

@@ -1,14 +1,14 @@
 //! Numerical effect of each erratum of the report (docs/ERRATA.md):
-//! `cargo run -p eom_tests --example errata_effects`.
+//! `cargo run -p tests --example errata_effects`.
 //!
 //! For the bundled loaded car and an asymmetric variant of it, the damped eigenvalues of
 //! the report's system Z(s) = M s² + C s + K (rows of tests/src/report.rs) with every
 //! correction applied are compared with those of the same system with one correction
 //! reverted; input-only errata are measured by a static response instead.
 
-use eom_tests::report::{self, Erratum, Form, N, NU, Row};
 use kernels::generated::freight_car_13dof::{Kernel, Params};
 use nalgebra::{Complex, DMatrix, DVector};
+use tests::report::{self, Erratum, Form, N, NU, Row};
 
 fn system(rows: &[Row], p: usize) -> DMatrix<f64> {
     DMatrix::from_fn(N, N, |i, j| rows[i].q[j][p])

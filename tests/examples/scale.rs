@@ -1,9 +1,9 @@
 //! How generation and compilation scale with the model: for each size N, a chain of N
-//! masses (`eom_tests::random_model::chain_model`) is generated (best of three runs) and
+//! masses (`tests::random_model::chain_model`) is generated (best of three runs) and
 //! its kernel compiled by rustc as a library, unoptimised and with `-O`, measuring wall
 //! time and rustc's peak resident memory (VmHWM, polled from /proc: Linux only).
 //!
-//! `cargo run --release -p eom_tests --example scale -- 13 200 1000 2000`
+//! `cargo run --release -p tests --example scale -- 13 200 1000 2000`
 
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -16,7 +16,7 @@ fn main() {
     println!("| coordinates | non-zeros | layout | generate | kernel | rustc (debug) | rustc -O |");
     println!("|---:|---:|---|---:|---:|---:|---:|");
     for n in sizes {
-        let text = eom_tests::random_model::chain_model(n);
+        let text = tests::random_model::chain_model(n);
         let (generated, gen_time) = best_of_three(|| {
             let c = model_spec::compile("chain.eom", &text).expect("the chain compiles");
             let layout = codegen::Layout::for_model(&c);

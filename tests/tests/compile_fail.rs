@@ -8,10 +8,10 @@ use std::process::Command;
 fn scratch_crate(dir: &Path, root: &Path) {
     std::fs::create_dir_all(dir.join("src")).unwrap();
     std::fs::create_dir_all(dir.join("models")).unwrap();
-    let macros = root.join("codegen/macros");
+    let macros = root.join("macros");
     let manifest = format!(
         "[package]\nname = \"compile_fail_probe\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
-         [dependencies]\neom_macros = {{ path = {:?} }}\n\n[workspace]\n",
+         [dependencies]\neom_macros = {{ package = \"macros\", path = {:?} }}\n\n[workspace]\n",
         macros.display().to_string()
     );
     std::fs::write(dir.join("Cargo.toml"), manifest).unwrap();

@@ -7,12 +7,12 @@
 //! API (`from_slice`, `to_array`, `get`, `set`, `validate`) must work by name. This
 //! catches what an interpreter cannot: names, types, hygiene and warnings.
 
-use eom_tests::differential::Values;
-use eom_tests::interp;
-use eom_tests::random_model::{REPRODUCTIONS, chain_model, seeded_model};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
+use tests::differential::Values;
+use tests::interp;
+use tests::random_model::{REPRODUCTIONS, chain_model, seeded_model};
 
 /// Number of seeded random models.
 const SEEDED: u64 = 64;
@@ -160,8 +160,8 @@ fn check_validate(k: usize, c: &Case, verdict: &str) {
 /// values, naming the same relation or coordinate: on random models with hostile names,
 /// not only on the bundled ones.
 fn run_time_agrees(k: usize, c: &Case, verdict: &str) {
-    use eom_analysis::Parametric;
-    let rt = eom::runtime::Runtime::from_compiled(c.compiled.clone());
+    use analysis::Parametric;
+    let rt = cli::runtime::Runtime::from_compiled(c.compiled.clone());
     let got = rt.validate(&c.values);
     let words: Vec<&str> = verdict.split(' ').collect();
     match (words[0], &got) {

@@ -2,10 +2,10 @@
 //! by element: q̇ᵀ(K q + C q̇) = q̇ᵀK_s q + 2D − P, where q̇ᵀK_s q comes from the springs'
 //! energy by polarisation and P is the power of the creep forces (model_spec's evaluator).
 
-use eom_tests::{DRAWS, bundled, plausible};
 use kernels::generated::freight_car_13dof_creep::{self as creep, Matrices, N, NU};
 use model_spec::energy::{State, energies};
 use proptest::prelude::*;
+use tests::{DRAWS, bundled, plausible};
 /// A creep-model parameter set: the plausible car plus creep values.
 fn creep_params(x: &[f64; DRAWS], f: f64, v: f64) -> Option<creep::Params> {
     let base = plausible(x)?;

@@ -1,8 +1,8 @@
 //! Derived matrices against matrices known by hand: a two-mass chain, and the
 //! single-truck lateral model of the report's §3.1 (eqs. 14–16, 19–25, 36–38).
 
-use eom_tests::bundled;
 use model_spec::{Compiled, Matrix, Poly};
+use tests::bundled;
 /// Checks every entry of `m` against `expected` (row-major, parameter expressions; "0" for zero).
 fn assert_matrix(c: &Compiled, what: &str, m: &Matrix, expected: &[&[&str]]) {
     assert_eq!(m.rows(), expected.len(), "{what}: rows");

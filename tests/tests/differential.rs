@@ -4,11 +4,11 @@
 //! satisfy Lagrange's equations from the element-wise energies.
 //!
 //! 256 models by default; a long run: `PROPTEST_CASES=10000 cargo test --release -p
-//! eom_tests --test differential` (docs/VERIFICATION.md records the runs).
+//! tests --test differential` (docs/VERIFICATION.md records the runs).
 
-use eom_tests::differential;
-use eom_tests::random_model::{Choices, choices, random_model};
 use proptest::prelude::*;
+use tests::differential;
+use tests::random_model::{Choices, choices, random_model};
 
 fn cases() -> u32 {
     std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
@@ -35,7 +35,7 @@ proptest! {
 /// The reproductions of the bugs this suite was built for, each a regression test.
 #[test]
 fn reported_reproductions() {
-    for (k, text) in eom_tests::random_model::REPRODUCTIONS.iter().enumerate() {
+    for (k, text) in tests::random_model::REPRODUCTIONS.iter().enumerate() {
         check_text(text, k as u64).unwrap_or_else(|e| panic!("{e}"));
     }
 }
@@ -81,7 +81,7 @@ fn entries_of_thousands_of_terms() {
 #[test]
 fn chains_of_hundreds_of_coordinates() {
     for n in [65, 300] {
-        let text = eom_tests::random_model::chain_model(n);
+        let text = tests::random_model::chain_model(n);
         let c = model_spec::compile("chain.eom", &text).unwrap_or_else(|r| panic!("{r}"));
         assert_eq!(codegen::Layout::for_model(&c), codegen::Layout::Sparse);
         differential::check(&c, n as u64).unwrap_or_else(|e| panic!("chain of {n}: {e}"));

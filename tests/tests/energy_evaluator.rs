@@ -2,10 +2,10 @@
 //! ½q̇ᵀMq̇ = T, ½qᵀKq = V(q, 0), ½q̇ᵀCq̇ = D(q̇, 0), and the input couplings B0, B1 are
 //! the bilinear parts of V, D plus the power of the forces. Two paths, one answer.
 
-use eom_tests::bundled;
 use model_spec::Compiled;
 use model_spec::energy::{State, energies};
 use proptest::prelude::*;
+use tests::bundled;
 fn quad(m: &[f64], n: usize, x: &[f64], y: &[f64]) -> f64 {
     (0..n).map(|i| (0..n).map(|j| x[i] * m[i * n + j] * y[j]).sum::<f64>()).sum()
 }

@@ -8,11 +8,11 @@
 //!   and through equal solutions of Z(s) q = B(s) u at random complex s.
 //! - Each erratum: reverting only that correction breaks exactly the rows it names.
 
-use eom_tests::report::{self, Erratum, Form, HORIZONTAL, N, NU, Row, S};
-use eom_tests::{DRAWS, plausible};
 use kernels::generated::freight_car_13dof::{self as car, Matrices, Params};
 use nalgebra::{Complex, DMatrix, DVector};
 use proptest::prelude::*;
+use tests::report::{self, Erratum, Form, HORIZONTAL, N, NU, Row, S};
+use tests::{DRAWS, plausible};
 
 fn matrices(p: &Params) -> Matrices {
     let mut m = Matrices::zeros();

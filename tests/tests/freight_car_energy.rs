@@ -3,11 +3,11 @@
 //! = V, ½q̇ᵀCq̇ = D (against model_spec's element-by-element evaluator), and a simulated
 //! free response that conserves energy without damping and loses it at the rate 2D.
 
-use eom_tests::{DRAWS, bundled, plausible};
 use kernels::generated::freight_car_13dof::{self as car, Matrices, N, NU, Params};
 use model_spec::energy::{State, energies};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use tests::{DRAWS, bundled, plausible};
 fn params() -> impl Strategy<Value = Params> {
     proptest::array::uniform::<_, DRAWS>(0.0f64..1.0).prop_filter_map("aft C.G. outside the section", |x| plausible(&x))
 }

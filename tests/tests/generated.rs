@@ -1,7 +1,6 @@
 //! The committed kernels: current (byte for byte; the committed kernel and listing are
 //! the one review surface of an equation change), equal to the symbolic system, allocation-free, and the same code the proc-macro expands to.
 
-use eom_tests::bundled;
 use kernels::Model;
 use kernels::generated::{
     freight_car_13dof as car, freight_car_13dof_creep as creep, rigid_truck_creep as rigid, single_truck_lateral as truck,
@@ -9,6 +8,7 @@ use kernels::generated::{
 };
 use model_spec::Compiled;
 use proptest::prelude::*;
+use tests::bundled;
 
 fn root() -> std::path::PathBuf {
     xtask::workspace_root()
@@ -52,7 +52,7 @@ fn editing_a_coefficient_makes_the_kernel_stale() {
 }
 
 mod via_macro {
-    eom_macros::include_model!("../model_spec/models/two_mass_chain.eom");
+    macros::include_model!("../model_spec/models/two_mass_chain.eom");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! computes the model's equations (the macro shares the generator with `cargo xtask gen`).
 
 mod hostile {
-    eom_macros::include_model!("models/hostile.eom");
+    macros::include_model!("models/hostile.eom");
 }
 // A user's kernel gets the `Model` trait, and every analysis with it.
 kernels::impl_model!(hostile);
@@ -11,7 +11,7 @@ kernels::impl_model!(hostile);
 fn hostile_model_through_the_macro_equals_its_equations() {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/hostile.eom")).unwrap();
     let c = model_spec::compile("hostile.eom", &text).unwrap();
-    let mut v = eom_tests::differential::Values::new(7);
+    let mut v = tests::differential::Values::new(7);
     let values: Vec<f64> = (0..hostile::NP).map(|_| v.param()).collect();
     let p = hostile::Params::from_slice(&values).unwrap();
     let mut out = hostile::Matrices::zeros();
@@ -28,7 +28,7 @@ fn hostile_model_through_the_macro_equals_its_equations() {
     // Through the trait: the same matrices, and the analysis accepts it.
     use kernels::Model;
     assert_eq!(<hostile::Kernel as Model>::COORDS, hostile::COORDS);
-    let sys = eom_analysis::System::of::<hostile::Kernel>(&p);
+    let sys = analysis::System::of::<hostile::Kernel>(&p);
     assert_eq!(sys.m.as_slice().len(), hostile::N * hostile::N);
     assert_eq!(sys.m[(0, 0)], out.m[0][0]);
     // The field names are the model's, whatever they shadow in Rust.
@@ -37,7 +37,7 @@ fn hostile_model_through_the_macro_equals_its_equations() {
 }
 
 mod inertia {
-    eom_macros::include_model!("models/products_of_inertia.eom");
+    macros::include_model!("models/products_of_inertia.eom");
 }
 
 /// Only M positive definite is required: a negative product of inertia and a zero

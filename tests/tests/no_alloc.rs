@@ -92,8 +92,8 @@ fn validate_does_not_allocate() {
 
 #[test]
 fn frf_sweep_points_do_not_allocate() {
-    use eom_analysis::System;
-    use eom_analysis::frf::FrfWorkspace;
+    use analysis::System;
+    use analysis::frf::FrfWorkspace;
     use kernels::generated::freight_car_13dof as car;
     let p = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap();
     let sys = System::of::<car::Kernel>(&p);

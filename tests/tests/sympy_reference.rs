@@ -49,7 +49,7 @@ fn compare_text(text: &str, v: &Value) -> Result<(), String> {
     }
     let value = |n: &str| params.get(n).and_then(Value::as_f64);
     let kernel = codegen::generate(&c, &format!("tests/sympy/models/{name}.eom")).kernel;
-    let a = eom_tests::interp::assemble(&kernel, &value)?;
+    let a = tests::interp::assemble(&kernel, &value)?;
     let (coords, inputs) = (names(v, "coordinates"), names(v, "inputs"));
     let row = |i: usize| model.coord_index(&coords[i]).ok_or_else(|| format!("{name}: no coordinate {}", coords[i]));
     let col_input = |j: usize| model.input_index(&inputs[j]).ok_or_else(|| format!("{name}: no input {}", inputs[j]));

@@ -38,6 +38,7 @@ pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5], layout:
     out.push_str("/// Indices (in [`Params::to_array`] order) of the parameters that enter the matrices;\n");
     out.push_str("/// [`assemble_derivative`] writes zeros for every other one.\n");
     list(out, "", "pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = ", &idx, ";\n");
+    write_mass_params(out, c);
     let (holder, output, fill) = match layout {
         Layout::Dense => ("assemble_derivative", "Matrices", "dense [`Matrices`], entries by name"),
         Layout::Sparse => ("assemble_derivative_values", "Values", "the pattern order of [`Values`]"),
@@ -60,6 +61,16 @@ pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5], layout:
         Layout::Dense => gather(),
         Layout::Sparse => scatter(),
     });
+}
+
+/// `MASS_PARAMS`: the parameters M depends on (structurally: ∂M/∂p is not the zero
+/// polynomial). A speed scan checks M once when the speed is not among them.
+fn write_mass_params(out: &mut String, c: &Compiled) {
+    let idx: Vec<String> = c.sensitivities.iter().enumerate().filter(|(_, d)| d.m.nonzeros() > 0).map(|(k, _)| k.to_string()).collect();
+    let _ = writeln!(out, "/// Number of parameters that enter M.\npub const NP_MASS: usize = {};", idx.len());
+    out.push_str("/// Indices (in [`Params::to_array`] order) of the parameters that enter M: M is the same\n");
+    out.push_str("/// for every value of any other parameter (a speed scan checks it once).\n");
+    list(out, "", "pub const MASS_PARAMS: [usize; NP_MASS] = ", &idx, ";\n");
 }
 
 /// `assemble_derivative_values` of the dense layout.

@@ -868,6 +868,12 @@ pub const SENSITIVE_PARAMS: [usize; NP_SENSITIVE] = [
     20,
 ];
 
+/// Number of parameters that enter M.
+pub const NP_MASS: usize = 11;
+/// Indices (in [`Params::to_array`] order) of the parameters that enter M: M is the same
+/// for every value of any other parameter (a speed scan checks it once).
+pub const MASS_PARAMS: [usize; NP_MASS] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 19, 20];
+
 /// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p for the parameter of index `param` (in
 /// [`Params::to_array`] order), differentiated exactly by the generator, into
 /// dense [`Matrices`], entries by name (entries that do not depend on it are zero), without

@@ -1,0 +1,481 @@
+//! Stability as a design engineer reads it: every speed band in which the model is
+//! unstable, with the crossing that opens it and the one that closes it, each located to
+//! rounding level, and the class of the mode that goes unstable.
+//!
+//! A root crosses the imaginary axis when the number of roots in the right half plane
+//! changes. The scan counts them on a speed grid, bisects each change of the count down
+//! to a bracket, then polishes the crossing on a smooth function that is zero exactly
+//! there: Re λ of the crossing root for an oscillatory (Hopf) crossing, and det K(V) for
+//! a real root through zero (λ = 0 is a root of det(λ²M + λC + K) exactly when
+//! det K = 0). No threshold moves a crossing: a root is "rigid" only when the model has
+//! it at every speed scanned (a free rigid-body motion), and then it is left out.
+
+use super::modes::{self, ModeLabel};
+use super::sensitivity;
+use super::stability::{self, SpeedFamily};
+use super::{AnalysisError, Checked, Complex, System};
+use nalgebra::DVector;
+
+/// A root's real part at or below this fraction of the largest |λ| counts as on the axis
+/// (rounding level of a dense eigen-solver), so an undamped mode does not flicker.
+const NEUTRAL_TOL: f64 = 1e-11;
+
+/// A root whose |Im λ| is at most this fraction of |λ| (or of the largest root) is real.
+const REAL_TOL: f64 = 1e-9;
+
+/// Largest number of polishing (Illinois) steps after the bisection.
+const POLISH_STEPS: usize = 40;
+
+/// How the root crosses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RootKind {
+    /// A complex pair (hunting, flutter, weave): oscillatory instability.
+    Oscillatory,
+    /// A real root through zero (capsize, divergence).
+    Real,
+}
+
+/// Which way it crosses as speed increases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Into the right half plane.
+    Destabilising,
+    /// Back into the left half plane.
+    Stabilising,
+}
+
+/// What kind of instability a band is, at its onset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BandClass {
+    /// An oscillatory mode whose kinetic energy is mostly (≥ 50 %) in the body
+    /// coordinates the caller named: carbody hunting, controlled by damping.
+    BodyHunting,
+    /// An oscillatory mode mostly in the other coordinates (trucks, wheelsets): truck hunting.
+    TruckHunting,
+    /// Oscillatory, and the caller named no body coordinates.
+    Oscillatory,
+    /// A real root through zero: a divergence (capsize), not a hunting motion.
+    Divergence,
+}
+
+impl BandClass {
+    /// `body hunting`, `truck hunting`, `oscillatory`, `divergence`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BandClass::BodyHunting => "body hunting",
+            BandClass::TruckHunting => "truck hunting",
+            BandClass::Oscillatory => "oscillatory",
+            BandClass::Divergence => "divergence",
+        }
+    }
+}
+
+/// A root on the imaginary axis at one speed.
+#[derive(Debug, Clone)]
+pub struct Crossing {
+    /// Speed, m/s, polished to rounding level (see [`Crossing::bracket`]).
+    pub speed: f64,
+    /// The bisection bracket it was polished in, m/s.
+    pub bracket: (f64, f64),
+    /// Into or out of the right half plane.
+    pub direction: Direction,
+    /// Real root or complex pair.
+    pub kind: RootKind,
+    /// The crossing root at `speed` (Im λ ≥ 0; Re λ at rounding level).
+    pub eigenvalue: Complex<f64>,
+    /// Im λ / 2π, Hz (0 for a real root).
+    pub frequency_hz: f64,
+    /// Kinematic wavelength V / f, m (`None` for a real root).
+    pub wavelength_m: Option<f64>,
+    /// dRe λ / dV at the crossing, 1/(s·m/s), exact (the speed parameter's derivative
+    /// matrices); positive for a destabilising crossing.
+    pub slope: f64,
+    /// The mode's dominant coordinates.
+    pub label: ModeLabel,
+    /// The mode's shape (coordinate part, unit kinetic norm), for a tool to name it.
+    pub shape: DVector<Complex<f64>>,
+    /// Share of the mode's kinetic energy in the body coordinates (0 when none named).
+    pub body_share: f64,
+    /// Roots in the right half plane just above this speed.
+    pub unstable_after: usize,
+}
+
+/// A speed range in which the model is unstable.
+#[derive(Debug, Clone)]
+pub struct Band {
+    /// Where it opens (`None`: already unstable at the lowest speed scanned).
+    pub onset: Option<Crossing>,
+    /// Where it closes (`None`: still unstable at the highest speed scanned).
+    pub end: Option<Crossing>,
+    /// The mode that goes unstable at the onset (or the least stable at the lowest speed).
+    pub mode: Crossing,
+    /// Its class.
+    pub class: BandClass,
+}
+
+impl Band {
+    /// Lowest speed of the band, m/s (the scan's lowest when it opens below it).
+    pub fn from(&self, v_min: f64) -> f64 {
+        self.onset.as_ref().map_or(v_min, |c| c.speed)
+    }
+
+    /// Highest speed, m/s (`None`: unbounded within the scan).
+    pub fn to(&self) -> Option<f64> {
+        self.end.as_ref().map(|c| c.speed)
+    }
+
+    /// Does the band close within the scan?
+    pub fn bounded(&self) -> bool {
+        self.end.is_some()
+    }
+}
+
+/// Everything a speed scan found.
+#[derive(Debug, Clone)]
+pub struct StabilityMap {
+    /// The grid, m/s.
+    pub speeds: Vec<f64>,
+    /// All 2N state eigenvalues at each grid speed.
+    pub roots: Vec<Vec<Complex<f64>>>,
+    /// Largest Re λ of the roots that move (rigid-body zeros left out), 1/s, per speed.
+    pub growth: Vec<f64>,
+    /// Number of roots in the right half plane, per speed.
+    pub unstable: Vec<usize>,
+    /// Zero roots present at every speed (free rigid-body motions), left out.
+    pub rigid: usize,
+    /// Every crossing, by speed.
+    pub crossings: Vec<Crossing>,
+    /// The unstable bands, by speed.
+    pub bands: Vec<Band>,
+}
+
+impl StabilityMap {
+    /// The first onset of instability in the scan (the lowest speed when unstable there).
+    pub fn critical(&self) -> Option<&Band> {
+        self.bands.first()
+    }
+
+    /// The first band of a given class.
+    pub fn first(&self, class: BandClass) -> Option<&Band> {
+        self.bands.iter().find(|b| b.class == class)
+    }
+}
+
+/// Where to scan and how finely: speeds `v_min..=v_max` (v_min ≥ 0) every `step`, each
+/// change of the unstable count bisected to `tol` and then polished.
+#[derive(Debug, Clone, Copy)]
+pub struct ScanSpec {
+    /// Lowest speed, m/s.
+    pub v_min: f64,
+    /// Highest speed, m/s.
+    pub v_max: f64,
+    /// Grid step, m/s: bands narrower than this may be missed.
+    pub step: f64,
+    /// Bisection bracket, m/s, before polishing.
+    pub tol: f64,
+}
+
+impl ScanSpec {
+    /// The grid of speeds (the last one `v_max`), after [`stability::check_scan`].
+    pub fn grid(&self) -> Result<Vec<f64>, AnalysisError> {
+        stability::check_scan(self.v_min, self.v_max, self.step)?;
+        if !(self.tol > 0.0 && self.tol.is_finite()) {
+            return Err(AnalysisError::BadArgument(format!("need a positive tolerance, got {}", self.tol)));
+        }
+        let n = ((self.v_max - self.v_min) / self.step).ceil() as usize + 1;
+        Ok((0..n).map(|i| (self.v_min + self.step * i as f64).min(self.v_max)).collect())
+    }
+}
+
+/// Scans `spec`'s grid and returns every band and crossing; `body` are the indices of the
+/// coordinates that make a mode "body" (empty: classify oscillatory/divergence only);
+/// `progress(i)` after the i-th grid speed.
+pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl Fn(usize)) -> Result<StabilityMap, AnalysisError> {
+    let speeds = spec.grid()?;
+    let mut roots = Vec::with_capacity(speeds.len());
+    for (i, &v) in speeds.iter().enumerate() {
+        roots.push(stability::eigenvalues(f, v)?);
+        progress(i);
+    }
+    let rigid = roots.iter().map(|ev| rigid_count(ev)).min().unwrap_or(0);
+    let unstable: Vec<usize> = roots.iter().map(|ev| unstable_count(ev, rigid)).collect();
+    let growth: Vec<f64> = roots.iter().map(|ev| moving(ev, rigid).iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max)).collect();
+    let probe = Probe { f, rigid, body };
+    let mut crossings = Vec::new();
+    for k in 1..speeds.len() {
+        if unstable[k] != unstable[k - 1] {
+            probe.locate_all((speeds[k - 1], unstable[k - 1]), (speeds[k], unstable[k]), spec.tol, &mut crossings)?;
+        }
+    }
+    let bands = probe.bands(&speeds, &unstable, &crossings)?;
+    Ok(StabilityMap { speeds, roots, growth, unstable, rigid, crossings, bands })
+}
+
+/// Roots at rounding level of the largest: rigid-body zeros if present at every speed.
+fn rigid_count(ev: &[Complex<f64>]) -> usize {
+    let scale = modes::root_scale(ev);
+    ev.iter().filter(|l| modes::is_rigid(**l, scale)).count()
+}
+
+/// The roots that move with speed: all but the `rigid` smallest in modulus.
+fn moving(ev: &[Complex<f64>], rigid: usize) -> Vec<Complex<f64>> {
+    let mut v = ev.to_vec();
+    v.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    v.split_off(rigid.min(v.len()))
+}
+
+/// Roots in the right half plane (each of a complex pair counts).
+fn unstable_count(ev: &[Complex<f64>], rigid: usize) -> usize {
+    let eps = NEUTRAL_TOL * modes::root_scale(ev);
+    moving(ev, rigid).iter().filter(|l| l.re > eps).count()
+}
+
+/// A speed and the number of unstable roots there.
+type Sample = (f64, usize);
+
+/// What locating and describing a crossing needs.
+struct Probe<'a, 'f> {
+    f: &'a SpeedFamily<'f>,
+    rigid: usize,
+    body: &'a [usize],
+}
+
+impl Probe<'_, '_> {
+    fn roots(&self, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
+        Ok(moving(&stability::eigenvalues(self.f, v)?, self.rigid))
+    }
+
+    fn count(&self, v: f64) -> Result<usize, AnalysisError> {
+        Ok(unstable_count(&self.roots(v)?, 0))
+    }
+
+    /// Every change of the count between `a` and `b`: bisect to the first, then go on
+    /// from just after it (two crossings in one grid step are both found when they
+    /// change the count at different speeds).
+    fn locate_all(&self, mut a: Sample, b: Sample, tol: f64, out: &mut Vec<Crossing>) -> Result<(), AnalysisError> {
+        for _ in 0..64 {
+            if a.1 == b.1 {
+                return Ok(());
+            }
+            let (lo, hi) = self.bisect(a, b, tol)?;
+            out.push(self.polish(lo, hi)?);
+            a = hi;
+        }
+        Ok(())
+    }
+
+    /// Narrows `a..b` (different counts) to a bracket no wider than `tol` around the
+    /// first speed at which the count leaves `a.1`.
+    fn bisect(&self, mut a: Sample, mut b: Sample, tol: f64) -> Result<(Sample, Sample), AnalysisError> {
+        while b.0 - a.0 > tol {
+            let mid = 0.5 * (a.0 + b.0);
+            let c = self.count(mid)?;
+            if c == a.1 { a = (mid, c) } else { b = (mid, c) }
+        }
+        Ok((a, b))
+    }
+
+    /// The crossing in the bracket `lo..hi`: which root, which way, then its speed
+    /// polished by the Illinois method on a function that is zero exactly there.
+    fn polish(&self, lo: Sample, hi: Sample) -> Result<Crossing, AnalysisError> {
+        let direction = if hi.1 > lo.1 { Direction::Destabilising } else { Direction::Stabilising };
+        let near = self.axis_root(hi.0)?;
+        let scale = modes::root_scale(&self.roots(hi.0)?);
+        let kind = if near.im.abs() <= REAL_TOL * near.norm().max(REAL_TOL * scale) { RootKind::Real } else { RootKind::Oscillatory };
+        let residual = |v: f64| -> Result<f64, AnalysisError> {
+            match kind {
+                RootKind::Real if self.rigid == 0 => stiffness_det(&self.f.at(v)?),
+                _ => Ok(self.tracked(v, near)?.re),
+            }
+        };
+        let speed = polish_speed(residual, lo.0, hi.0)?;
+        let mut c = self.crossing(speed, (lo.0, hi.0), direction, kind, near)?;
+        c.unstable_after = hi.1;
+        Ok(c)
+    }
+
+    /// The root nearest the imaginary axis at `v` (Im ≥ 0).
+    fn axis_root(&self, v: f64) -> Result<Complex<f64>, AnalysisError> {
+        let roots = self.roots(v)?;
+        roots
+            .into_iter()
+            .filter(|l| l.im >= 0.0)
+            .min_by(|a, b| a.re.abs().total_cmp(&b.re.abs()))
+            .ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))
+    }
+
+    /// The root at `v` nearest to `guess` (Im ≥ 0): the same root followed over a short
+    /// speed change.
+    fn tracked(&self, v: f64, guess: Complex<f64>) -> Result<Complex<f64>, AnalysisError> {
+        let roots = self.roots(v)?;
+        roots
+            .into_iter()
+            .filter(|l| l.im >= 0.0)
+            .min_by(|a, b| (a - guess).norm().total_cmp(&(b - guess).norm()))
+            .ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))
+    }
+
+    fn crossing(
+        &self,
+        v: f64,
+        bracket: (f64, f64),
+        direction: Direction,
+        kind: RootKind,
+        near: Complex<f64>,
+    ) -> Result<Crossing, AnalysisError> {
+        let lam = self.tracked(v, near)?;
+        let lam = if kind == RootKind::Real { Complex::new(lam.re, 0.0) } else { lam };
+        let sys = self.f.checked_at(v)?;
+        // dRe λ/dV exactly, from the speed parameter's own derivative matrices.
+        let slope = sensitivity::gradient_at(self.f.model(), &self.f.values_at(v), &sys, lam, &[self.f.speed_index()])?[0].re;
+        self.describe(&sys, v, bracket, direction, kind, lam, slope)
+    }
+
+    /// The mode of root `lam` of `sys` (the matrices at speed `v`): shape, label, body share.
+    #[allow(clippy::too_many_arguments)]
+    fn describe(
+        &self,
+        sys: &Checked,
+        v: f64,
+        bracket: (f64, f64),
+        direction: Direction,
+        kind: RootKind,
+        lam: Complex<f64>,
+        slope: f64,
+    ) -> Result<Crossing, AnalysisError> {
+        let mode = modes::mode_of(sys, lam);
+        let shares = modes::shares(sys, &mode.shape);
+        let body_share = self.body.iter().filter_map(|&i| shares.get(i)).sum();
+        let frequency_hz = if kind == RootKind::Real { 0.0 } else { lam.im / (2.0 * std::f64::consts::PI) };
+        Ok(Crossing {
+            speed: v,
+            bracket,
+            direction,
+            kind,
+            eigenvalue: lam,
+            frequency_hz,
+            wavelength_m: (frequency_hz > 0.0).then(|| v / frequency_hz),
+            slope,
+            // A root on the axis is a moving root, even where it is zero (capsize).
+            label: ModeLabel { name: String::new(), ..mode.label },
+            shape: mode.shape,
+            body_share,
+            unstable_after: 0,
+        })
+    }
+
+    /// Bands: maximal speed ranges with a positive unstable count.
+    fn bands(&self, speeds: &[f64], unstable: &[usize], crossings: &[Crossing]) -> Result<Vec<Band>, AnalysisError> {
+        let mut bands = Vec::new();
+        let mut open: Option<(Option<Crossing>, Crossing)> = None;
+        if unstable.first().is_some_and(|&n| n > 0) {
+            let v = speeds[0];
+            let lam = self.roots(v)?.into_iter().filter(|l| l.im >= 0.0).max_by(|a, b| a.re.total_cmp(&b.re));
+            let lam = lam.ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))?;
+            let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
+            let mut mode = self.describe(&self.f.checked_at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;
+            mode.unstable_after = unstable[0];
+            open = Some((None, mode));
+        }
+        // The count after each crossing decides whether a band opens or closes there.
+        let mut count = unstable.first().copied().unwrap_or(0);
+        for c in crossings {
+            let after = c.unstable_after;
+            if count == 0 && after > 0 {
+                open = Some((Some(c.clone()), c.clone()));
+            } else if count > 0
+                && after == 0
+                && let Some((onset, mode)) = open.take()
+            {
+                bands.push(self.band(onset, Some(c.clone()), mode));
+            }
+            count = after;
+        }
+        if let Some((onset, mode)) = open {
+            bands.push(self.band(onset, None, mode));
+        }
+        Ok(bands)
+    }
+
+    fn band(&self, onset: Option<Crossing>, end: Option<Crossing>, mode: Crossing) -> Band {
+        let class = match (mode.kind, self.body.is_empty()) {
+            (RootKind::Real, _) => BandClass::Divergence,
+            (RootKind::Oscillatory, true) => BandClass::Oscillatory,
+            (RootKind::Oscillatory, false) if mode.body_share >= 0.5 => BandClass::BodyHunting,
+            (RootKind::Oscillatory, false) => BandClass::TruckHunting,
+        };
+        Band { onset, end, mode, class }
+    }
+}
+
+/// det K with each row scaled to unit largest entry: the same zeros as det K, and no
+/// overflow for a model of many stiff coordinates. Zero roots of det(λ²M + λC + K) are
+/// exactly the zeros of det K.
+fn stiffness_det(sys: &System) -> Result<f64, AnalysisError> {
+    let mut k = sys.k.clone();
+    for mut row in k.row_iter_mut() {
+        let m = row.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if m > 0.0 {
+            row /= m;
+        }
+    }
+    Ok(k.lu().determinant())
+}
+
+/// The zero of `g` (Re λ of the crossing root, or det K) for a crossing the count put in
+/// `lo..hi`. The count calls a root with |Re λ| at rounding level ([`NEUTRAL_TOL`])
+/// neutral, so the zero may lie just outside the bracket: g is also evaluated one bracket
+/// width beyond each end, and the sign change nearest the bracket is polished. Without
+/// any sign change, the end with the smaller |g|.
+fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, lo: f64, hi: f64) -> Result<f64, AnalysisError> {
+    let w = hi - lo;
+    let xs = [(lo - w).max(0.0), lo, hi, hi + w];
+    let gs = [g(xs[0])?, g(xs[1])?, g(xs[2])?, g(xs[3])?];
+    // The bracket itself first, then the cells beside it.
+    for k in [1, 0, 2] {
+        let (a, b) = (gs[k], gs[k + 1]);
+        if a.is_finite() && b.is_finite() && (a == 0.0 || b == 0.0 || a.signum() != b.signum()) && xs[k] < xs[k + 1] {
+            return illinois(&g, (xs[k], a), (xs[k + 1], b));
+        }
+    }
+    Ok(if gs[1].abs() <= gs[2].abs() { lo } else { hi })
+}
+
+/// A zero of `g` between `a` and `b`, where it changes sign, by the Illinois variant of
+/// regula falsi.
+fn illinois(g: impl Fn(f64) -> Result<f64, AnalysisError>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
+    if ga == 0.0 {
+        return Ok(a);
+    }
+    if gb == 0.0 {
+        return Ok(b);
+    }
+    let (mut a, mut b, mut ga, mut gb) = (a, b, ga, gb);
+    let mut side = 0i8;
+    for _ in 0..POLISH_STEPS {
+        let c = (a * gb - b * ga) / (gb - ga);
+        if !(c > a && c < b) || b - a <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
+            break;
+        }
+        let gc = g(c)?;
+        if gc == 0.0 {
+            return Ok(c);
+        }
+        if gc.signum() == gb.signum() {
+            b = c;
+            gb = gc;
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        } else {
+            a = c;
+            ga = gc;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    Ok(if ga.abs() < gb.abs() { a } else { b })
+}

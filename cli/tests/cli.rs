@@ -1,0 +1,431 @@
+//! `eom` as a user meets it: every subcommand answers --help, a broken model names its
+//! line and column, a bad parameter set or argument is a named error with exit code 2
+//! and nothing on stdout, and the commands run on the tutorial's quarter car.
+
+use std::path::PathBuf;
+use std::process::Output;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn eom(args: &[&str]) -> Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_eom")).args(args).current_dir(root()).output().unwrap()
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn out(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+const QC: &str = "docs/tutorial/quarter_car.eom";
+const QP: &str = "docs/tutorial/quarter_car.toml";
+
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("eom-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Exit 2, nothing on stdout, and stderr mentions `needle`.
+fn refused(o: &Output, needle: &str) {
+    assert_eq!(o.status.code(), Some(2), "stdout {} stderr {}", out(o), err(o));
+    assert!(o.stdout.is_empty(), "nothing on stdout: {}", out(o));
+    assert!(err(o).contains(needle), "stderr names `{needle}`: {}", err(o));
+}
+
+#[test]
+fn every_subcommand_answers_help() {
+    for cmd in ["check", "matrices", "modes", "frf", "time", "stability", "study", "completions"] {
+        for flag in ["--help", "-h"] {
+            let o = eom(&[cmd, flag]);
+            assert!(o.status.success() && out(&o).contains("Usage: eom"), "{cmd} {flag}: {}", err(&o));
+        }
+    }
+    assert!(eom(&["--version"]).status.success());
+    assert!(eom(&["completions", "bash"]).status.success());
+}
+
+#[test]
+fn every_analysis_runs_on_the_quarter_car_in_every_format() {
+    let runs: [&[&str]; 4] = [
+        &["matrices"],
+        &["modes"],
+        &["frf", "--points", "20", "--output", "z_s"],
+        &["time", "--duration", "0.05", "--dt", "0.01", "--signal", "sine", "--frequency", "2"],
+    ];
+    for args in runs {
+        for format in ["table", "csv", "json"] {
+            let mut a = vec![args[0], QC, "--params", QP, "--format", format];
+            a.extend_from_slice(&args[1..]);
+            let o = eom(&a);
+            assert!(o.status.success(), "{a:?}: {}", err(&o));
+            if format == "json" {
+                serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap_or_else(|e| panic!("{a:?}: {e}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_broken_model_names_its_line_and_column() {
+    let text = std::fs::read_to_string(root().join(QC)).unwrap().replace("param k_t: N/m;", "param k_t: N/mm;");
+    let p = temp("broken.eom", &text);
+    let o = eom(&["modes", p.to_str().unwrap(), "--params", QP]);
+    refused(&o, "broken.eom:12:18");
+    assert!(err(&o).contains("help"), "{}", err(&o));
+}
+
+#[test]
+fn bad_parameter_sets_and_arguments_are_named() {
+    refused(&eom(&["modes", QC]), "give --params FILE");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "m_u=0"]), "mass matrix is not positive definite");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "m_s=5e-324"]), "M[z_s, z_s] = 5e-324 is not a finite, normal number");
+    // Masses 1e300 and 1e-300 pass the kernel's LDLᵀ but leave M singular to rounding.
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "m_s=1e300", "--set", "m_u=1e-300"]), "nearly singular");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "k_tt=1"]), "unknown parameter `k_tt`");
+    refused(&eom(&["modes", QC, "--params", QP, "--set", "k_t"]), "NAME=VALUE");
+    let p = temp("typo.toml", &std::fs::read_to_string(root().join(QP)).unwrap().replace("k_t =", "k_tt ="));
+    refused(&eom(&["modes", QC, "--params", p.to_str().unwrap()]), "did you mean `k_t`");
+    // No parameter in m/s: stability must be told which parameter is the speed.
+    refused(&eom(&["stability", QC, "--params", QP]), "--speed-param PARAM");
+    refused(&eom(&["stability", QC, "--params", QP, "--speed", "k_s", "--vmax", "1e12", "--step", "1"]), "more than");
+    refused(&eom(&["study", QC, "--params", QP, "--param", "k_s", "--from", "1", "--to", "1", "--speed", "c_s"]), "must differ");
+    refused(&eom(&["frf", QC, "--params", QP, "--input", "nope"]), "unknown input `nope`");
+    let o = eom(&["modes", QC, "--params", QP, "--format=xml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+}
+
+#[test]
+fn a_huge_value_never_prints_infinity_with_exit_0() {
+    let o = eom(&["time", QC, "--params", QP, "--set", "k_t=1e308", "--set", "k_s=1e308", "--duration", "0.01", "--dt", "0.001"]);
+    assert_eq!(o.status.code(), Some(2), "{}", out(&o));
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn stability_and_study_scan_a_named_speed_parameter() {
+    let model = std::fs::read_to_string(root().join("model_spec/models/wheelset_creep.eom")).unwrap();
+    let m = temp("ws.eom", &model);
+    let params = "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n";
+    let p = temp("ws.toml", params);
+    let (m, p) = (m.to_str().unwrap(), p.to_str().unwrap());
+    let o = eom(&["stability", m, "--params", p, "--vmax", "20", "--step", "2", "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["sweep"]["rows"].as_array().unwrap().len(), 11);
+    let o = eom(&[
+        "study", m, "--params", p, "--param", "f11", "--from", "1e6", "--to", "1e7", "--steps", "2", "--vmax", "20", "--format", "csv",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    assert!(out(&o).starts_with("# study\nf11 (N),critical_speed (m/s)"), "{}", out(&o));
+    assert!(out(&o).contains("# bands\nf11 (N),from (m/s),to (m/s),class"), "{}", out(&o));
+    refused(&eom(&["study", m, "--params", p, "--param", "V", "--from", "1", "--to", "2"]), "the speed is what the study scans");
+}
+
+#[test]
+fn plots_are_written_when_asked() {
+    let dir = std::env::temp_dir().join(format!("eom-plots-{}", std::process::id()));
+    let prefix = dir.join("bode");
+    let o = eom(&["frf", QC, "--params", QP, "--points", "30", "--plot", prefix.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", err(&o));
+    for ext in ["svg", "png"] {
+        assert!(std::fs::metadata(prefix.with_extension(ext)).map(|m| m.len()).unwrap_or(0) > 1000, "{ext}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_eom"))
+        .args(["frf", QC, "--params", QP, "--points", "100000", "--format", "csv"])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    let mut stderr = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    let status = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(status.success() || status.code().is_some(), "ended by itself");
+}
+
+const BIKE: &str = "tests/models/benchmark_bicycle.eom";
+const BIKE_P: &str = "tests/models/benchmark_bicycle.toml";
+
+/// The published benchmark (Meijaard et al. 2007, Table 2(a)): self-stable between the
+/// weave speed, where the weave pair leaves the right half plane, and the capsize speed,
+/// where a real root enters it through zero. Both through the CLI, from speed 0, with
+/// the speed parameter named.
+#[test]
+fn benchmark_bicycle_weave_and_capsize_speeds_through_the_cli() {
+    const WEAVE: f64 = 4.29238253634111;
+    const CAPSIZE: f64 = 6.02426201538837;
+    let dir = std::env::temp_dir().join(format!("eom-bike-{}", std::process::id()));
+    let prefix = dir.join("bike");
+    let o = eom(&[
+        "stability",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0",
+        "--vmax",
+        "10",
+        "--step",
+        "0.25",
+        "--format",
+        "json",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let crossings = v["crossings"]["rows"].as_array().unwrap();
+    assert_eq!(crossings.len(), 2, "{crossings:?}");
+    let (weave, capsize) = (&crossings[0], &crossings[1]);
+    assert_eq!((weave["direction"].as_str(), weave["root"].as_str()), (Some("stabilising"), Some("oscillatory")));
+    assert_eq!((capsize["direction"].as_str(), capsize["root"].as_str()), (Some("destabilising"), Some("real")));
+    let rel = |x: &serde_json::Value, want: f64| (x.as_f64().unwrap() - want).abs() / want;
+    assert!(rel(&weave["speed"], WEAVE) < 1e-9, "weave {}", weave["speed"]);
+    assert!(rel(&capsize["speed"], CAPSIZE) < 1e-9, "capsize {}", capsize["speed"]);
+    // Independently: λ = 0 is a root exactly where det(g K0 + v² K2) = 0; with K2's first
+    // column zero that is linear in v².
+    let (g, k0pp, k0pd, k0dd, k2pd, k2dd): (f64, f64, f64, f64, f64, f64) =
+        (9.81, -80.95, -2.59951685249872, -0.80329488458618, 76.59734589573222, 2.65431523794604);
+    let v2 = g * (k0pd * k0pd - k0pp * k0dd) / (k0pp * k2dd - k0pd * k2pd);
+    assert!(rel(&capsize["speed"], v2.sqrt()) < 1e-12, "capsize {} vs det K = 0 at {}", capsize["speed"], v2.sqrt());
+    // Weave frequency at the weave speed, published ω = 3.43503384866144 rad/s.
+    assert!(rel(&weave["frequency"], 3.43503384866144 / (2.0 * std::f64::consts::PI)) < 1e-8);
+    let bands = v["bands"]["rows"].as_array().unwrap();
+    assert_eq!(bands.len(), 2);
+    assert!(bands[0]["from"].is_null() && bands[1]["to"].is_null(), "unstable from 0, and again above the capsize speed: {bands:?}");
+    assert_eq!(bands[1]["class"], "divergence");
+    for p in ["bike.svg", "bike.png", "bike-locus.svg", "bike-locus.png"] {
+        assert!(dir.join(p).is_file(), "{p} written");
+    }
+}
+
+/// A model that divides by the speed cannot be scanned from 0: a named error, not inf.
+#[test]
+fn a_scan_from_zero_speed_of_a_creep_model_is_refused_by_name() {
+    let model = std::fs::read_to_string(root().join("model_spec/models/wheelset_creep.eom")).unwrap();
+    let m = temp("ws0.eom", &model);
+    let params = "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n";
+    let p = temp("ws0.toml", params);
+    refused(&eom(&["stability", m.to_str().unwrap(), "--params", p.to_str().unwrap(), "--vmin", "0"]), "at V = 0");
+}
+
+/// The bicycle's weave and capsize speeds move with its matrices as the exact crossing
+/// derivatives say (implicit function theorem), checked against rescans.
+#[test]
+fn benchmark_bicycle_crossing_derivatives_match_rescans() {
+    use analysis::Parametric;
+    use analysis::bands::{self, ScanSpec};
+    use analysis::sensitivity::crossing_gradient;
+    use analysis::stability::SpeedFamily;
+    let rt = cli::runtime::Runtime::load(&root().join(BIKE)).unwrap();
+    let values = cli::paramfile::load(&rt, &root().join(BIKE_P)).unwrap().values;
+    let spec = ScanSpec { v_min: 0.0, v_max: 10.0, step: 0.25, tol: 0.01 };
+    let scan = |v: &[f64]| bands::scan(&SpeedFamily::new(&rt, v.to_vec(), "v").unwrap(), spec, &[], |_| {}).unwrap();
+    let map = scan(&values);
+    let params: Vec<usize> = ["K2_pd", "C1_dd", "M_dd", "K0_pd", "g"].iter().map(|n| rt.param(n).unwrap()).collect();
+    let family = SpeedFamily::new(&rt, values.clone(), "v").unwrap();
+    for (k, c) in map.crossings.iter().enumerate() {
+        let exact = crossing_gradient(&family, (c.speed, c.eigenvalue), &params).unwrap();
+        for (&p, d) in params.iter().zip(&exact) {
+            let h = 1e-5 * values[p].abs();
+            let at = |s: f64| {
+                let mut v = values.clone();
+                v[p] += s * h;
+                scan(&v).crossings[k].speed
+            };
+            let fd = (at(1.0) - at(-1.0)) / (2.0 * h);
+            assert!(
+                (fd - d).abs() <= 1e-5 * d.abs() + 1e-9,
+                "crossing {k} at {}: d/d{} exact {d}, rescans {fd}",
+                c.speed,
+                rt.param_names()[p]
+            );
+        }
+    }
+}
+
+/// `eom optimize` on any model with a speed parameter: the bicycle's first band that
+/// opens in the scan is capsize; the base design is start 0, so the optimum cannot be
+/// worse, and here it moves the capsize speed up.
+#[test]
+fn eom_optimize_raises_the_bicycle_capsize_speed() {
+    let o = eom(&[
+        "optimize",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0",
+        "--vmax",
+        "10",
+        "--step",
+        "0.25",
+        "--vars",
+        "K2_dd=1.5:4,C1_dd=1:3",
+        "--starts",
+        "2",
+        "--iters",
+        "10",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let base = v["base_speed"].as_f64().unwrap();
+    assert!((base - 6.02426201538837).abs() < 1e-9, "{base}");
+    let best = v["optimum_speed"].as_f64().unwrap_or(10.0);
+    assert!(best > base, "{v}");
+}
+
+/// Steady loads: gravity written as a potential with a first-order part and a constant
+/// force along a coordinate give the static deflection K q = Q0.
+#[test]
+fn eom_static_gives_the_deflection_under_gravity_and_a_steady_force() {
+    let m = temp(
+        "hang.eom",
+        "model hanging_mass {\n    param m: kg;\n    param k: N/m;\n    param g: m/s^2;\n    param F0: N;\n    coord z: m;\n    mass m on z;\n    spring k on z;\n    load m*g*z;\n    load F0 along z;\n}\n",
+    );
+    let p = temp("hang.toml", "m = 10.0\nk = 1000.0\ng = 9.81\nF0 = 20.0\n");
+    let o = eom(&["static", m.to_str().unwrap(), "--params", p.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let row = &v["static"]["rows"][0];
+    assert!((row["load"].as_f64().unwrap() - (-10.0 * 9.81 + 20.0)).abs() < 1e-12, "{row}");
+    assert!((row["deflection"].as_f64().unwrap() - (-98.1 + 20.0) / 1000.0).abs() < 1e-14, "{row}");
+    assert!(o.stderr.is_empty(), "no warnings: {}", err(&o));
+    // A free body cannot be held by a steady load.
+    let free =
+        temp("free.eom", "model free {\n    param m: kg;\n    param F0: N;\n    coord x: m;\n    mass m on x;\n    load F0 along x;\n}\n");
+    let p = temp("free.toml", "m = 1.0\nF0 = 1.0\n");
+    refused(&eom(&["static", free.to_str().unwrap(), "--params", p.to_str().unwrap()]), "singular");
+}
+
+/// `output`s in a frequency response: a deflection output equals the difference of its
+/// coordinates' responses, a rate output jω times the coordinate's and an acceleration
+/// output −ω² times it, at every frequency; in a time response each at every step, the
+/// acceleration the integrator's (checked by the average-acceleration identity
+/// q₊ − 2q + q₋ = dt²/4·(a₊ + 2a + a₋), exact for its steps).
+#[test]
+fn outputs_respond_as_their_combinations() {
+    let text = std::fs::read_to_string(root().join(QC)).unwrap().replace(
+        "    spring k_t on z_u - z_r;\n}",
+        "    spring k_t on z_u - z_r;\n    /// suspension travel\n    output travel = z_s - z_u;\n    output body_velocity = der(z_s);\n    output tyre = z_u - z_r;\n    output body_acceleration = der(der(z_s));\n}",
+    );
+    let m = temp("qc_out.eom", &text);
+    let o = eom(&["frf", m.to_str().unwrap(), "--params", QP, "--points", "12", "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["frf"]["rows"].as_array().unwrap();
+    let h = |row: &serde_json::Value, name: &str| {
+        (row[format!("{name}/z_r_re")].as_f64().unwrap(), row[format!("{name}/z_r_im")].as_f64().unwrap())
+    };
+    assert!(!rows.is_empty());
+    assert_eq!(v["frf"]["units"]["body_velocity/z_r_re"], "m/s/m");
+    for row in rows {
+        let f = row["frequency"].as_f64().unwrap();
+        let w = 2.0 * std::f64::consts::PI * f;
+        let ((sr, si), (ur, ui)) = (h(row, "z_s"), h(row, "z_u"));
+        let (tr, ti) = h(row, "travel");
+        assert!((tr - (sr - ur)).abs() < 1e-12 * (1.0 + sr.abs()) && (ti - (si - ui)).abs() < 1e-12 * (1.0 + si.abs()), "{row}");
+        let (vr, vi) = h(row, "body_velocity");
+        assert!((vr - (-w * si)).abs() < 1e-10 * (1.0 + w * si.abs()) && (vi - w * sr).abs() < 1e-10 * (1.0 + w * sr.abs()), "{row}");
+        let (yr, yi) = h(row, "tyre");
+        assert!((yr - (ur - 1.0)).abs() < 1e-12 && (yi - ui).abs() < 1e-12, "{row}");
+        let (ar, ai) = h(row, "body_acceleration");
+        let scale = 1e-10 * (1.0 + w * w * (sr.abs() + si.abs()));
+        assert!((ar + w * w * sr).abs() < scale && (ai + w * w * si).abs() < scale, "{row}");
+    }
+    // In the time response too: travel = z_s − z_u, tyre = z_u − z_r(t) at every step.
+    let o = eom(&["time", m.to_str().unwrap(), "--params", QP, "--duration", "0.05", "--dt", "0.005", "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["time"]["rows"].as_array().unwrap();
+    assert!(rows.len() > 5);
+    for row in rows {
+        let g = |k: &str| row[k].as_f64().unwrap();
+        assert!((g("travel") - (g("z_s") - g("z_u"))).abs() < 1e-12, "{row}");
+        let t = g("t");
+        // The default drive: a 1 m half-cosine step over 0.01 s.
+        let zr = if t >= 0.01 { 1.0 } else { 0.5 * (1.0 - (std::f64::consts::PI * t / 0.01).cos()) };
+        assert!((g("tyre") - (g("z_u") - zr)).abs() < 1e-12, "{row}");
+    }
+    let dt = 0.005;
+    for w in rows.windows(3) {
+        let (z, a) = (|k: usize| w[k]["z_s"].as_f64().unwrap(), |k: usize| w[k]["body_acceleration"].as_f64().unwrap());
+        let (lhs, rhs) = (z(2) - 2.0 * z(1) + z(0), dt * dt / 4.0 * (a(2) + 2.0 * a(1) + a(0)));
+        assert!((lhs - rhs).abs() <= 1e-9 * (z(1).abs() + dt * dt * a(1).abs() + 1e-12), "{lhs} vs {rhs}");
+    }
+    assert!(rows.iter().any(|r| r["body_acceleration"].as_f64().unwrap().abs() > 1.0), "the drive accelerates the body");
+}
+
+/// `--pareto N` traces the optimum against N limits of the last constraint (here the
+/// damping ratio over an operating range inside the bicycle's self-stable window) and
+/// writes its plot; every traced point satisfies its limit (to the optimizer's
+/// feasibility tolerance, `cli::optimize::FEASIBLE` of the limit's scale).
+#[test]
+fn eom_optimize_traces_a_pareto_front_and_plots_it() {
+    let dir = std::env::temp_dir().join(format!("eom-pareto-{}", std::process::id()));
+    let prefix = dir.join("front");
+    let o = eom(&[
+        "optimize",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0",
+        "--vmax",
+        "10",
+        "--step",
+        "0.25",
+        "--vars",
+        "K2_dd=1.5:4,C1_dd=1:3",
+        "--operating",
+        "4.6:5.6",
+        "--starts",
+        "2",
+        "--iters",
+        "5",
+        "--pareto",
+        "3",
+        "--format",
+        "json",
+        "--plot",
+        prefix.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = v["pareto"]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3, "{v}");
+    for r in rows {
+        if let (Some(limit), Some(value)) = (r["limit"].as_f64(), r["value"].as_f64()) {
+            // Feasible as the optimizer defines it: within 1e-3 of the limit's scale.
+            assert!(value >= limit - 1e-3 * limit.abs().max(0.01), "a traced optimum breaks its limit: {r}");
+        }
+    }
+    for p in ["front.svg", "front.png"] {
+        assert!(dir.join(p).is_file(), "{p} written");
+    }
+}
