@@ -7,7 +7,7 @@
 //! lateral and vertical blocks of a vehicle model are sparse), then a row-oriented back
 //! substitution across all right-hand sides at once.
 
-use super::{AnalysisError, Complex, System};
+use super::{AnalysisError, Complex, Outputs, System};
 
 /// Reusable buffers and the model's matrices for repeated H(jω) evaluations.
 #[derive(Debug, Clone)]
@@ -197,4 +197,96 @@ pub fn linear_sweep(f0: f64, f1: f64, n: usize) -> Result<Vec<f64>, AnalysisErro
         return Err(AnalysisError::BadArgument(format!("a linear sweep needs 0 ≤ f0 < f1 and at least 2 points (got {f0}, {f1}, {n})")));
     }
     Ok((0..n).map(|i| f0 + (f1 - f0) * i as f64 / (n - 1) as f64).collect())
+}
+
+/// Frequency responses of named rows (coordinates or model outputs) to named inputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Response {
+    /// Frequencies, Hz.
+    pub freqs: Vec<f64>,
+    /// `(row, input, unit of row per unit of input)`, row-major.
+    pub pairs: Vec<(String, String, String)>,
+    /// H at each frequency, per pair.
+    pub h: Vec<Vec<Complex<f64>>>,
+}
+
+/// A row of a frequency response.
+enum Row {
+    /// A coordinate.
+    Coord(usize),
+    /// A model output.
+    Output(usize),
+}
+
+/// Solves Z(jω) H = B at each frequency for the named inputs and rows, each row a
+/// coordinate or one of the model's `output`s (`outs`): an output's response is
+/// Σᵢ (C_q + jω C_v − ω² C_a)ᵢ Hᵢ + D. A negative or non-finite frequency is refused by name.
+pub fn response(sys: &System, outs: &Outputs, inputs: &[String], rows: &[String], freqs: Vec<f64>) -> Result<Response, AnalysisError> {
+    if let Some(f) = freqs.iter().find(|f| !(f.is_finite() && **f >= 0.0)) {
+        return Err(AnalysisError::BadArgument(format!("frequencies must be finite and not negative, got {f} Hz")));
+    }
+    let cols: Vec<usize> = inputs.iter().map(|i| sys.input(i)).collect::<Result<_, _>>()?;
+    let rows: Vec<Row> = rows
+        .iter()
+        .map(|o| match (sys.coord(o), outs.index(o)) {
+            (Ok(i), _) => Ok(Row::Coord(i)),
+            (Err(_), Some(k)) => Ok(Row::Output(k)),
+            (Err(e), None) => {
+                Err(if outs.names.is_empty() { e } else { AnalysisError::UnknownName { kind: "coordinate or output", name: o.clone() } })
+            }
+        })
+        .collect::<Result<_, _>>()?;
+    let mut ws = FrfWorkspace::for_inputs(sys, &cols);
+    let mut h: Vec<Vec<Complex<f64>>> = vec![Vec::with_capacity(freqs.len()); cols.len() * rows.len()];
+    for &f in &freqs {
+        let omega = 2.0 * std::f64::consts::PI * f;
+        let frf = ws.solve(omega)?;
+        for (a, r) in rows.iter().enumerate() {
+            for (b, &col) in cols.iter().enumerate() {
+                let v = match *r {
+                    Row::Coord(i) => frf.get(i, b),
+                    Row::Output(k) => {
+                        (0..sys.n())
+                            .map(|i| {
+                                Complex::new(outs.cq[(k, i)] - omega * omega * outs.ca[(k, i)], omega * outs.cv[(k, i)]) * frf.get(i, b)
+                            })
+                            .sum::<Complex<f64>>()
+                            + outs.d[(k, col)]
+                    }
+                };
+                h[a * cols.len() + b].push(v);
+            }
+        }
+    }
+    let unit = |r: &Row| match *r {
+        Row::Coord(i) => (sys.coords[i].clone(), sys.coord_units[i].clone()),
+        Row::Output(k) => (outs.names[k].clone(), outs.units[k].clone()),
+    };
+    let pairs = rows
+        .iter()
+        .flat_map(|r| cols.iter().map(move |&c| (r, c)))
+        .map(|(r, c)| {
+            let (name, u) = unit(r);
+            (name, sys.inputs[c].clone(), format!("{u}/{}", sys.input_units[c]))
+        })
+        .collect();
+    Ok(Response { freqs, pairs, h })
+}
+
+/// Unwrapped phase in degrees: no jumps of 360° between neighbouring frequencies.
+pub fn unwrapped_phase_deg(h: &[Complex<f64>]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(h.len());
+    let mut offset = 0.0;
+    let mut last: Option<f64> = None;
+    for c in h {
+        let p = c.arg().to_degrees();
+        if let Some(prev) = last {
+            let q = p + offset;
+            offset += -360.0 * ((q - prev) / 360.0).round();
+        }
+        let q = p + offset;
+        out.push(q);
+        last = Some(q);
+    }
+    out
 }

@@ -3,7 +3,7 @@
 //! balance for linear systems — fit for stiff structural dynamics.
 
 use super::track::Wheel;
-use super::{AnalysisError, Checkable};
+use super::{AnalysisError, Checkable, System};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -28,12 +28,23 @@ pub fn newmark(
     steps: usize,
     q0: DVector<f64>,
     v0: DVector<f64>,
+    input: impl FnMut(f64, &mut [f64], &mut [f64]),
+) -> Result<TimeHistory, AnalysisError> {
+    integrate(sys.ensure_checked()?, dt, steps, q0, v0, input)
+}
+
+/// [`newmark`] on a checked system.
+fn integrate(
+    sys: &System,
+    dt: f64,
+    steps: usize,
+    q0: DVector<f64>,
+    v0: DVector<f64>,
     mut input: impl FnMut(f64, &mut [f64], &mut [f64]),
 ) -> Result<TimeHistory, AnalysisError> {
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
     }
-    let sys = sys.ensure_checked()?;
     let (n, nu) = (sys.n(), sys.nu());
     let (beta, gamma) = (0.25, 0.5);
     let eff: DMatrix<f64> = &sys.m + &sys.c * (gamma * dt) + &sys.k * (beta * dt * dt);
@@ -110,4 +121,75 @@ impl DippedJoint {
             ud[w.input] = zd;
         }
     }
+}
+
+/// What drives a time response: u(t) and u̇(t) of every input.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Drive {
+    /// A half-cosine step of `amplitude` over `rise` s in input `input` (u̇ finite, so
+    /// B1 u̇ is honoured).
+    Step { input: usize, amplitude: f64, rise: f64 },
+    /// A sine of `amplitude` at `frequency` Hz in input `input`.
+    Sine { input: usize, amplitude: f64, frequency: f64 },
+    /// A dipped joint passed by every wheel.
+    Joint { joint: DippedJoint, wheels: Vec<Wheel> },
+}
+
+impl Drive {
+    /// Writes u(t) and u̇(t) (inputs the drive does not touch are left as they are).
+    pub fn write(&self, t: f64, u: &mut [f64], ud: &mut [f64]) {
+        match *self {
+            Drive::Step { input, amplitude: a, rise } => {
+                (u[input], ud[input]) = if t >= rise {
+                    (a, 0.0)
+                } else {
+                    let x = PI * t / rise;
+                    (0.5 * a * (1.0 - x.cos()), 0.5 * a * PI / rise * x.sin())
+                };
+            }
+            Drive::Sine { input, amplitude: a, frequency } => {
+                let w = 2.0 * PI * frequency;
+                (u[input], ud[input]) = (a * (w * t).sin(), a * w * (w * t).cos());
+            }
+            Drive::Joint { joint, ref wheels } => joint.inputs(wheels, t, u, ud),
+        }
+    }
+
+    /// Refuses a drive that cannot be integrated: a rise, frequency, speed, depth or
+    /// length that is not positive and finite.
+    pub fn check(&self) -> Result<(), AnalysisError> {
+        let positive = |x: f64| x > 0.0 && x.is_finite();
+        let ok = match self {
+            Drive::Step { amplitude, rise, .. } => positive(*rise) && amplitude.is_finite(),
+            Drive::Sine { amplitude, frequency, .. } => positive(*frequency) && amplitude.is_finite(),
+            Drive::Joint { joint, .. } => positive(joint.speed) && positive(joint.depth) && positive(joint.length),
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(AnalysisError::BadArgument(format!("a drive needs positive, finite times, rates and sizes: {self:?}")))
+        }
+    }
+}
+
+/// The response from rest to `drive` over `steps` steps of `dt` (at most 1e7), and u at
+/// every step (for outputs with direct input terms).
+pub fn response(sys: &impl Checkable, drive: &Drive, dt: f64, steps: usize) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
+    drive.check()?;
+    if steps > 10_000_000 {
+        return Err(AnalysisError::BadArgument(format!("{steps} time steps: at most 1e7")));
+    }
+    let sys = sys.ensure_checked()?;
+    let n = sys.n();
+    let hist = integrate(sys, dt, steps, DVector::zeros(n), DVector::zeros(n), |t, u, ud| drive.write(t, u, ud))?;
+    let (mut u, mut ud) = (vec![0.0; sys.nu()], vec![0.0; sys.nu()]);
+    let inputs = hist
+        .t
+        .iter()
+        .map(|&t| {
+            drive.write(t, &mut u, &mut ud);
+            u.clone()
+        })
+        .collect();
+    Ok((hist, inputs))
 }

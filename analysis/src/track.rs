@@ -30,6 +30,89 @@ pub struct Wheel {
     pub rail: Rail,
 }
 
+/// One wheel: `INPUT@DISTANCE:RAIL`, e.g. `z3@a:left` — the input that is the rail height
+/// under the wheel, its distance behind the leading axle (a sum of numbers in m and
+/// parameter names, `l+a`), and its rail.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelSpec {
+    /// The input.
+    pub input: String,
+    /// Terms of the distance behind the leading axle: numbers (m) and parameter names.
+    pub behind: Vec<Term>,
+    /// Left or right rail.
+    pub rail: Rail,
+}
+
+/// A term of a wheel's distance.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Term {
+    /// Metres.
+    Metres(f64),
+    /// A parameter's value, m.
+    Param(String),
+}
+
+impl WheelSpec {
+    /// Parses `INPUT@DISTANCE:RAIL` (a clap value parser).
+    pub fn parse(s: &str) -> Result<WheelSpec, String> {
+        let shape = || format!("`{s}`: write INPUT@DISTANCE:RAIL, e.g. z3@a:left or z5@l+a:right");
+        let (input, rest) = s.split_once('@').ok_or_else(shape)?;
+        let (dist, rail) = rest.rsplit_once(':').ok_or_else(shape)?;
+        let rail = match rail.trim() {
+            "left" => Rail::Left,
+            "right" => Rail::Right,
+            other => return Err(format!("`{s}`: the rail is left or right, not `{other}`")),
+        };
+        let behind = dist
+            .split('+')
+            .map(|t| match t.trim() {
+                "" => Err(shape()),
+                t if t.starts_with(|c: char| c.is_ascii_digit() || c == '.') => t
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .map(Term::Metres)
+                    .ok_or_else(|| format!("`{s}`: `{t}` needs a finite number")),
+                t => Ok(Term::Param(t.to_string())),
+            })
+            .collect::<Result<_, _>>()?;
+        if input.trim().is_empty() {
+            return Err(shape());
+        }
+        Ok(WheelSpec { input: input.trim().to_string(), behind, rail })
+    }
+}
+
+/// The wheels of `sys` by their specs, at parameter values `values` of a model with
+/// parameter names `names`; an unknown input or parameter, or a negative distance, is named.
+pub fn wheels(specs: &[WheelSpec], sys: &System, names: &[String], values: &[f64]) -> Result<Vec<Wheel>, AnalysisError> {
+    specs
+        .iter()
+        .map(|w| {
+            let input = sys.input(&w.input)?;
+            let behind = w
+                .behind
+                .iter()
+                .map(|t| match t {
+                    Term::Metres(x) => Ok(*x),
+                    Term::Param(p) => names
+                        .iter()
+                        .position(|n| n == p)
+                        .map(|i| values[i])
+                        .ok_or_else(|| AnalysisError::UnknownName { kind: "parameter (in a wheel's distance)", name: p.clone() }),
+                })
+                .sum::<Result<f64, AnalysisError>>()?;
+            if !(behind.is_finite() && behind >= 0.0) {
+                return Err(AnalysisError::BadArgument(format!(
+                    "wheel `{}` is {behind} m behind the leading axle; distances are finite and not negative",
+                    w.input
+                )));
+            }
+            Ok(Wheel { input, behind, rail: w.rail })
+        })
+        .collect()
+}
+
 /// A response quantity: d^k/dt^k of a combination of coordinates and inputs,
 /// e.g. a spring deflection `z_f + b/2·θ_f − (z1 + z3)/2` or a carbody acceleration.
 #[derive(Debug, Clone, PartialEq)]
@@ -416,5 +499,22 @@ mod tests {
         assert!(format!("{e:?}").contains("mixes positions, rates and accelerations"), "{e:?}");
         assert!(Output::from_model(&o, 4).is_err());
         assert!(Output::all_from_model(&o).is_err());
+    }
+}
+
+#[cfg(test)]
+mod wheel_specs {
+    use super::{Rail, Term, WheelSpec};
+
+    #[test]
+    fn wheel_specs_parse_and_refuse_by_name() {
+        let w = WheelSpec::parse("z7@l+a:left").unwrap();
+        assert_eq!(w, WheelSpec { input: "z7".into(), behind: vec![Term::Param("l".into()), Term::Param("a".into())], rail: Rail::Left });
+        assert_eq!(WheelSpec::parse("z1@0:right").unwrap().behind, vec![Term::Metres(0.0)]);
+        assert_eq!(WheelSpec::parse("z1@2.5+a:right").unwrap().behind, vec![Term::Metres(2.5), Term::Param("a".into())]);
+        assert!(WheelSpec::parse("z1@0:up").unwrap_err().contains("left or right"));
+        assert!(WheelSpec::parse("z1:left").unwrap_err().contains("INPUT@DISTANCE:RAIL"));
+        assert!(WheelSpec::parse("z1@1e999:left").unwrap_err().contains("finite"));
+        assert!(WheelSpec::parse("@0:left").is_err());
     }
 }

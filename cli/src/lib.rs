@@ -1,14 +1,25 @@
-//! Analysis of any model from the shell. The library holds what the `eom` and
-//! `freightcar` command lines share: a `.eom` model compiled at run time ([`runtime`]),
-//! TOML parameter files with named errors ([`paramfile`]), the analyses as commands
-//! ([`commands`]), design optimisation on exact gradients ([`optimize`]), their results
-//! as tables, CSV or JSON ([`report`]), plots ([`plot`]) and the conventions of a command
-//! line ([`cli`]).
+//! One command tree for every tool of the project. A tool is a [`preset::Preset`]: how its
+//! commands find their model and parameter set, and its defaults. `eom` ([`Generic`],
+//! this crate's binary) takes any `.eom` file or bundled model; `freightcar` (its own
+//! crate) is a preset of the 13-DOF car. Both run the same commands.
+//!
+//! - [`app`]: the clap tree, the tool's defaults applied, and the path arguments →
+//!   preset → [`session::Session`] (the set validated once) → command → plots → report;
+//! - [`commands`]: one module per command, its `Args` and `run`, its result a
+//!   [`commands::Render`];
+//! - [`report`]: every result as titled tables with units, rendered as text, CSV or JSON;
+//!   [`plot`]: SVG and PNG charts;
+//! - [`args`], [`error`], [`progress`]: what the commands share.
 
-pub mod cli;
+pub mod app;
+pub mod args;
 pub mod commands;
-pub mod optimize;
-pub mod paramfile;
+pub mod error;
 pub mod plot;
+pub mod preset;
+pub mod progress;
 pub mod report;
-pub mod runtime;
+pub mod session;
+
+pub use app::main;
+pub use preset::Generic;

@@ -4,19 +4,9 @@
 //! output format of every command has units, the same rounding rules, and the same
 //! refusal to print a non-finite number.
 
+pub use crate::args::Format;
 use serde_json::{Map, Value};
 use std::fmt::Write;
-
-/// The output formats of every command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// Aligned text, numbers to 5 significant digits.
-    Table,
-    /// Comma-separated values, one block per table, headers `key (unit)`.
-    Csv,
-    /// One JSON object: summary fields, then each table with its units and rows.
-    Json,
-}
 
 /// One cell of a table or one summary value.
 #[derive(Debug, Clone, PartialEq)]

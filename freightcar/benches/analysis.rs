@@ -187,8 +187,8 @@ fn optimisation(c: &mut Criterion) {
     use analysis::bands::ScanSpec;
     use analysis::stability::SpeedFamily;
     use analysis::{Generated, Parametric};
-    use cli::optimize::{self, Constraint, Damping, Problem, Variable};
     use kernels::generated::freight_car_13dof_creep as creep;
+    use optimize::{Constraint, Damping, Problem, Variable};
     let p = freightcar::data::layered::<car::Kernel, creep::Kernel>(
         (freightcar::data::LOADED_100T, "loaded"),
         (freightcar::data::CREEP_LOADED_100T, "creep"),

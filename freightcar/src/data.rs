@@ -15,19 +15,19 @@ pub const CREEP_LOADED_100T: &str = include_str!("../data/creep_loaded_100t.toml
 pub const CREEP_EMPTY_100T: &str = include_str!("../data/creep_empty_100t.toml");
 
 use analysis::Generated;
-use cli::paramfile::{self, ParamFileError};
 use kernels::Model;
+use runtime::params::{self, ParamFileError};
 
 /// A validated parameter set of kernel `M` from TOML text; `origin` names it in errors.
 pub fn params<M: Model>(text: &str, origin: &str) -> Result<M::Params, ParamFileError> {
-    let file = paramfile::parse(&Generated::<M>::new(), text, origin)?;
+    let file = params::parse(&Generated::<M>::new(), text, origin)?;
     typed::<M>(&file.values, origin)
 }
 
 /// A validated set of kernel `M` layered on a set of kernel `B`, each `(text, origin)`
 /// (e.g. the creep model's set on the car's).
 pub fn layered<B: Model, M: Model>(base: (&str, &str), extra: (&str, &str)) -> Result<M::Params, ParamFileError> {
-    let file = paramfile::parse_layered((&Generated::<B>::new(), base), &Generated::<M>::new(), extra)?;
+    let file = params::parse_layered((&Generated::<B>::new(), base), &Generated::<M>::new(), extra)?;
     typed::<M>(&file.values, extra.1)
 }
 

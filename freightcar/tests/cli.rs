@@ -133,7 +133,7 @@ fn argument_errors_exit_2() {
 fn bundled_sets_load_and_validate() {
     use kernels::generated::freight_car_13dof::Kernel;
     for (name, text) in freightcar::data::BUNDLED {
-        let f = cli::paramfile::parse(&analysis::Generated::<Kernel>::new(), text, name).unwrap_or_else(|e| panic!("{e}"));
+        let f = runtime::params::parse(&analysis::Generated::<Kernel>::new(), text, name).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(f.name, name);
         assert!(!f.description.is_empty() && f.sources.len() >= 2, "{name}: describe and cite");
     }

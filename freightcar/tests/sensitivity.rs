@@ -6,7 +6,7 @@ use analysis::bands::{self, Crossing, ScanSpec};
 use analysis::sensitivity;
 use analysis::stability::{self, SpeedFamily};
 use analysis::track::{self, TrackClass, TrackResponse};
-use analysis::{Complex, Generated, Parametric, System};
+use analysis::{Complex, Generated, Parametric, System, ValidSet};
 use kernels::Model;
 use kernels::generated::{
     freight_car_13dof as car, freight_car_13dof_creep as creep, rigid_truck_creep as truck, single_truck_lateral as single,
@@ -212,22 +212,26 @@ fn speed_derivative_of_the_wheelset_roots() {
 /// and the carbody RMS on a track class, as the creep model's parameters move.
 #[test]
 fn optimisation_constraint_gradients_match_differences() {
-    use cli::optimize::{Constraint, Damping};
+    use optimize::{Constraint, Damping, TrackRms};
     let m = Generated::<creep::Kernel>::new();
     let values = loaded_creep();
     let family = SpeedFamily::new(&m, values.clone(), "V").unwrap();
     let body = freightcar::car::body_coords(&m.system(&values).unwrap()).unwrap();
-    let speeds = cli::optimize::speeds(2.0, 12.0, 1.0);
+    let speeds = optimize::speeds(2.0, 12.0, 1.0);
     let all = Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 };
     let damping = Damping { family, body, speeds, zeta: 0.0 };
-    let rms = freightcar::car::CarbodyRms::new(&m, loaded_car(), 2, (TrackClass::new(4).unwrap(), 25.0), 1.0).unwrap();
+    let car_model = Generated::<car::Kernel>::new();
+    let car_set = ValidSet::new(&car_model, loaded_car()).unwrap();
+    let layout = freightcar::car::wheel_layout;
+    let rms = TrackRms::new(&m, (&car_model, &car_set, &layout), "acc_centre", (TrackClass::new(4).unwrap(), 25.0), 1.0).unwrap();
     let vars: Vec<usize> = ["K_bf", "C_lf", "K_of", "C_of", "f11"].iter().map(|n| m.param(n).unwrap()).collect();
+    let set = |v: Vec<f64>| ValidSet::new(&m, v).unwrap();
     for c in [&damping as &dyn Constraint, &all, &rms] {
-        let (value, grad) = c.evaluate(&values, &vars).unwrap();
+        let (value, grad) = c.evaluate(&set(values.clone()), &vars).unwrap();
         for (&k, g) in vars.iter().zip(&grad) {
             let h = 1e-6 * values[k].abs();
-            let fd =
-                (c.evaluate(&shifted(&values, k, h), &[]).unwrap().0 - c.evaluate(&shifted(&values, k, -h), &[]).unwrap().0) / (2.0 * h);
+            let fd = (c.evaluate(&set(shifted(&values, k, h)), &[]).unwrap().0 - c.evaluate(&set(shifted(&values, k, -h)), &[]).unwrap().0)
+                / (2.0 * h);
             assert!(
                 (fd - g).abs() <= 1e-4 * g.abs() + 1e-5 * value.abs().max(1e-3) / values[k].abs(),
                 "{}: d/d{} exact {g}, difference {fd}",

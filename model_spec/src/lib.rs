@@ -111,6 +111,19 @@ pub(crate) fn on_parser_thread<T: Send>(
     })
 }
 
+/// The dimension of a unit as a model writes it (`N*m/rad`, `m/s^2`, `1`): kernels and
+/// tools carry units as text, and compare them as dimensions (`N*m/rad` and `J` are one).
+pub fn unit_dim(text: &str) -> Result<Dim, String> {
+    let file = SourceFile::new("<unit>", text);
+    let report = |diagnostics| Report { file: file.clone(), diagnostics };
+    let unit = on_parser_thread(&file, || {
+        let tokens = lex::tokenize(&file).map_err(|d| vec![d])?;
+        parse::parse_standalone_unit(&file, tokens)
+    })
+    .map_err(|d| report(d).render_plain())?;
+    elab::dim_of_unit(&unit).map_err(|d| report(d).render_plain())
+}
+
 /// Parses and checks a model without deriving its matrices.
 pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
     let file = SourceFile::new(file_name, text);

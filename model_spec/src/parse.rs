@@ -924,6 +924,20 @@ pub fn parse_standalone_expr(file: &SourceFile, tokens: TokenStream) -> Result<E
     r.map_err(|e| vec![to_diagnostic(e, file, file.end_span())])
 }
 
+/// Parses a standalone unit as a model writes it (`N*m/rad`, `kg*m^2`): kernels carry
+/// units as text, and tools compare them as dimensions.
+pub fn parse_standalone_unit(file: &SourceFile, tokens: TokenStream) -> Result<Unit, Vec<Diagnostic>> {
+    let cx = Cx { file, depth: Cell::new(0) };
+    let r = run(tokens, |input| {
+        let u = parse_unit(input, &cx)?;
+        if !input.is_empty() {
+            return Err(fail(input.span(), "unexpected token after the unit", "expected the end", UNIT_HELP));
+        }
+        Ok(u)
+    });
+    r.map_err(|e| vec![to_diagnostic(e, file, file.end_span())])
+}
+
 /// `term (('+' | '-') term)*`, as one [`ExprKind::Chain`].
 fn parse_expr(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     let first = parse_term(input, cx)?;
@@ -988,6 +1002,31 @@ fn parse_unary(input: ParseStream, cx: &Cx) -> PResult<Expr> {
 const EXPR_HELP: &str =
     "expressions combine names and numbers with `+ - * /`, integer powers `^n`, parentheses, `der(…)`, `sin(…)`, `cos(…)` and `sqrt(…)`";
 
+/// The language's function names as syn keywords: a call is recognised by its tokens
+/// (`sin` followed by parentheses), not by comparing identifier text.
+mod kw {
+    syn::custom_keyword!(sin);
+    syn::custom_keyword!(cos);
+    syn::custom_keyword!(sqrt);
+    syn::custom_keyword!(der);
+}
+
+/// The function of a call `sin(…)`, `cos(…)` or `sqrt(…)` starting here, if any.
+fn peek_func(input: ParseStream) -> Option<Func> {
+    if !input.peek2(syn::token::Paren) {
+        return None;
+    }
+    if input.peek(kw::sin) {
+        Some(Func::Sin)
+    } else if input.peek(kw::cos) {
+        Some(Func::Cos)
+    } else if input.peek(kw::sqrt) {
+        Some(Func::Sqrt)
+    } else {
+        None
+    }
+}
+
 fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
     if input.peek(syn::token::Paren) {
         let (p, inner) = parens(input)?;
@@ -1026,49 +1065,41 @@ fn parse_atom(input: ParseStream, cx: &Cx) -> PResult<Expr> {
         })?;
         return Ok(Expr { kind: ExprKind::Number(q), span: cx.sp(span) });
     }
+    if let Some(func) = peek_func(input) {
+        let head = Ident::parse_any(input)?;
+        let text = head.to_string();
+        let (p, inner) = parens(input)?;
+        if inner.is_empty() {
+            return Err(fail(p.span.join(), format!("empty `{text}()`"), "expected an angle inside", EXPR_HELP));
+        }
+        let arg = nested(cx, &inner, |i| parse_expr(i, cx))?;
+        if !inner.is_empty() {
+            return Err(fail(inner.span(), "unexpected token", format!("`{text}` takes one argument"), EXPR_HELP));
+        }
+        let span = cx.sp(head.span()).join(cx.sp(p.span.close()));
+        return Ok(Expr { kind: ExprKind::Call(func, Box::new(arg)), span });
+    }
+    if input.peek(kw::der) && input.peek2(syn::token::Paren) {
+        let head = input.parse::<kw::der>()?;
+        let (p, inner) = parens(input)?;
+        if inner.is_empty() {
+            return Err(fail(
+                p.span.join(),
+                "empty `der()`",
+                "expected a combination inside",
+                "write `der(y)` for the rate of a coordinate, e.g. `der(y_sf + a/2*psi_sf)`",
+            ));
+        }
+        let e = nested(cx, &inner, |i| parse_expr(i, cx))?;
+        if !inner.is_empty() {
+            return Err(fail(inner.span(), "unexpected token in `der()`", "expected an operator or `)`", EXPR_HELP));
+        }
+        let span = cx.sp(head.span).join(cx.sp(p.span.close()));
+        return Ok(Expr { kind: ExprKind::Der(Box::new(e)), span });
+    }
     if input.peek(Ident::peek_any) {
-        let fork = input.fork();
-        let ident = Ident::parse_any(&fork)?;
+        let ident = input.fork().call(Ident::parse_any)?;
         let text = ident.to_string();
-        let func = match text.as_str() {
-            "sin" => Some(Func::Sin),
-            "cos" => Some(Func::Cos),
-            "sqrt" => Some(Func::Sqrt),
-            _ => None,
-        };
-        if let Some(func) = func
-            && fork.peek(syn::token::Paren)
-        {
-            let head = Ident::parse_any(input)?;
-            let (p, inner) = parens(input)?;
-            if inner.is_empty() {
-                return Err(fail(p.span.join(), format!("empty `{text}()`"), "expected an angle inside", EXPR_HELP));
-            }
-            let arg = nested(cx, &inner, |i| parse_expr(i, cx))?;
-            if !inner.is_empty() {
-                return Err(fail(inner.span(), "unexpected token", format!("`{text}` takes one argument"), EXPR_HELP));
-            }
-            let span = cx.sp(head.span()).join(cx.sp(p.span.close()));
-            return Ok(Expr { kind: ExprKind::Call(func, Box::new(arg)), span });
-        }
-        if text == "der" && fork.peek(syn::token::Paren) {
-            Ident::parse_any(input)?;
-            let (p, inner) = parens(input)?;
-            if inner.is_empty() {
-                return Err(fail(
-                    p.span.join(),
-                    "empty `der()`",
-                    "expected a combination inside",
-                    "write `der(y)` for the rate of a coordinate, e.g. `der(y_sf + a/2*psi_sf)`",
-                ));
-            }
-            let e = nested(cx, &inner, |i| parse_expr(i, cx))?;
-            if !inner.is_empty() {
-                return Err(fail(inner.span(), "unexpected token in `der()`", "expected an operator or `)`", EXPR_HELP));
-            }
-            let span = cx.sp(ident.span()).join(cx.sp(p.span.close()));
-            return Ok(Expr { kind: ExprKind::Der(Box::new(e)), span });
-        }
         if DSL_KEYWORDS.contains(&text.as_str()) || text.starts_with("r#") || text == "_" {
             return Err(fail(ident.span(), format!("expected an expression, found `{text}`"), "expected a name or a number", EXPR_HELP));
         }

@@ -3,10 +3,13 @@
 A :class:`Model` is a bundled generated kernel (``Model.bundled("freight_car_13dof")``)
 or any ``.eom`` file compiled at run time (``Model.load("my.eom")``). Parameter sets
 come from a dict of names, a TOML file or an array in ``param_names`` order; every
-analysis validates them first with the kernel's own rules and raises ``ValueError`` with
-its message. Matrices are numpy arrays; the analyses (modes, frequency response,
-stability bands, studies, a Monte Carlo quantity) are the Rust ones the ``eom`` and
-``freightcar`` tools run, on all cores where they are parallel.
+analysis validates them once with the kernel's own rules and raises ``ValueError`` with
+its message. Results are numpy arrays made in Rust (no Python object per element); the
+analyses — matrices and their exact parameter derivatives, static deflection, undamped
+and damped modes, frequency, time and track responses, stability bands, studies, design
+optimisation, a Monte Carlo quantity — are the Rust ones the ``eom`` and ``freightcar``
+tools run, with the same defaults, on all cores where they are parallel; a model loaded
+from a file or text exports to Rust, C and FMI as ``eom export`` does.
 
 >>> import eom
 >>> car = eom.Model.bundled("freight_car_13dof")
@@ -26,7 +29,20 @@ import numpy as np
 
 from . import _native
 
-__all__ = ["Model", "Matrices", "Mode", "Band", "Crossing", "StabilityMap", "bundled_names"]
+__all__ = [
+    "Model",
+    "Matrices",
+    "Mode",
+    "UndampedModes",
+    "Static",
+    "TimeResponse",
+    "TrackResponse",
+    "Band",
+    "Crossing",
+    "StabilityMap",
+    "Optimum",
+    "bundled_names",
+]
 __version__: str = _native.__version__
 
 ParamSource = Union[Mapping[str, float], str, "os.PathLike[str]", Sequence[float], np.ndarray]
@@ -58,6 +74,67 @@ class Mode:
     damped_frequency_hz: float
     damping_ratio: float
     label: str
+
+
+@dataclass(frozen=True)
+class UndampedModes:
+    """Undamped natural modes, lowest first: frequencies (Hz, negative for a negative
+    stiffness eigenvalue), M-normalised shapes (one row per mode) and labels."""
+
+    frequency_hz: np.ndarray
+    shapes: np.ndarray
+    labels: List[str]
+
+
+@dataclass(frozen=True)
+class Static:
+    """The steady load Q0 of the model's ``load`` statements and the static deflection
+    K q = Q0, per coordinate."""
+
+    load: np.ndarray
+    deflection: np.ndarray
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """A time history from rest: times (s), coordinates, rates and accelerations (one row
+    per time), and the model's outputs y = C_q q + C_v q' + C_a q'' + D u (one row per time)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    outputs: np.ndarray
+
+
+@dataclass(frozen=True)
+class TrackResponse:
+    """Responses of every output to an FRA track class at one speed: RMS per output and
+    one-sided PSDs ((unit)²/Hz, one row per output) on the frequency grid."""
+
+    outputs: List[str]
+    frequencies_hz: np.ndarray
+    rms: np.ndarray
+    psd: np.ndarray
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """What :meth:`Model.optimize` found: the hunting speeds (m/s; ``None``: stable to the
+    top of the scan) at the base design and at the optimum, the class of the optimum's
+    first band, feasibility, the design variables ``(name, lower, upper, base, optimum,
+    d speed / d variable)``, the constraints ``(name, unit, limit, at_least, base,
+    optimum)``, the cost evaluations, and the optimum's full parameter array."""
+
+    objective: str
+    base_speed: Optional[float]
+    optimum_speed: Optional[float]
+    band: Optional[str]
+    feasible: bool
+    design: List[Tuple[str, float, float, float, float, float]]
+    constraints: List[Tuple[str, str, float, bool, float, float]]
+    evaluations: int
+    params: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -182,7 +259,7 @@ class Model:
                 raise TypeError("a layered parameter set is read from a TOML file")
             base_model, base_path = base
             base_path, path = os.fspath(base_path), os.fspath(source)
-            return np.array(self._m.values_from_toml_layered(base_model._m, _read(base_path), base_path, _read(path), path))
+            return self._m.values_from_toml_layered(base_model._m, _read(base_path), base_path, _read(path), path)
         if isinstance(source, Mapping):
             unknown = [k for k in source if k not in names]
             if unknown:
@@ -195,7 +272,7 @@ class Model:
             return np.array([float(source[n]) for n in names])
         if isinstance(source, (str, os.PathLike)):
             path = os.fspath(source)
-            return np.array(self._m.values_from_toml(_read(path), path))
+            return self._m.values_from_toml(_read(path), path)
         values = np.asarray(source, dtype=float)
         if values.shape != (len(names),):
             raise ValueError(f"{self.name} takes {len(names)} parameter values, got shape {values.shape}")
@@ -203,63 +280,105 @@ class Model:
 
     def validate(self, p: ParamSource) -> Optional[str]:
         """``None`` if the parameter set is valid, else the kernel's reason."""
-        return self._m.validate(self._values(p))
-
-    def _values(self, p: ParamSource) -> List[float]:
-        return [float(x) for x in self.params(p)]
+        return self._m.validate(self._array(p))
 
     # ---- analyses -----------------------------------------------------------------------
     def matrices(self, p: ParamSource) -> Matrices:
         """M, C, K (N×N) and B0, B1 (N×NU) at a validated parameter set."""
-        n, nu = len(self.coord_names), len(self.input_names)
-        m, c, k, b0, b1 = self._m.matrices(self._values(p))
-        sq = lambda x: np.array(x, dtype=float).reshape(n, n)  # noqa: E731
-        inp = lambda x: np.array(x, dtype=float).reshape(n, nu)  # noqa: E731
-        return Matrices(M=sq(m), C=sq(c), K=sq(k), B0=inp(b0), B1=inp(b1))
+        return Matrices(*self._m.matrices(self._array(p)))
+
+    def derivative(self, p: ParamSource, param: str) -> Matrices:
+        """The exact derivatives ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p of parameter ``param``."""
+        return Matrices(*self._m.derivative(self._array(p), param))
+
+    def static(self, p: ParamSource) -> Static:
+        """The static deflection under the model's steady loads (``load`` statements)."""
+        load, q = self._m.statics(self._array(p))
+        return Static(load=load, deflection=q)
 
     def modes(self, p: ParamSource) -> List[Mode]:
         """The damped modes, by frequency."""
         return [
             Mode(eigenvalue=complex(re, im), frequency_hz=f, damped_frequency_hz=fd, damping_ratio=z, label=label)
-            for re, im, f, fd, z, label in self._m.modes(self._values(p))
+            for re, im, f, fd, z, label in self._m.modes(self._array(p))
         ]
+
+    def undamped_modes(self, p: ParamSource) -> UndampedModes:
+        """The undamped natural modes (Cholesky of M and a symmetric eigenproblem)."""
+        f, shapes, labels = self._m.undamped_modes(self._array(p))
+        return UndampedModes(frequency_hz=f, shapes=shapes, labels=list(labels))
 
     def frf(self, p: ParamSource, inputs: Sequence[str], rows: Sequence[str], frequencies_hz: Sequence[float]) -> np.ndarray:
         """H(j2πf) as a complex array of shape (len(rows), len(inputs), len(frequencies)):
         rows are coordinates or outputs, in their units per unit of the input."""
-        pairs, h = self._m.frf(self._values(p), list(inputs), list(rows), [float(f) for f in frequencies_hz])
-        out = np.empty((len(rows), len(inputs), len(frequencies_hz)), dtype=complex)
-        for k, values in enumerate(h):
-            out[k // len(inputs), k % len(inputs), :] = [complex(re, im) for re, im in values]
-        return out
+        return self._m.frf(self._array(p), list(inputs), list(rows), [float(f) for f in frequencies_hz])
+
+    def time(
+        self,
+        p: ParamSource,
+        signal: str = "step",
+        input: Optional[str] = None,
+        amplitude: float = 1.0,
+        rise: float = 0.01,
+        frequency: float = 1.0,
+        speed: float = 10.0,
+        depth: float = 0.010,
+        length: float = 2.0,
+        wheels: Optional[str] = None,
+        duration: float = 2.0,
+        dt: float = 0.001,
+    ) -> TimeResponse:
+        """The time response from rest (Newmark average acceleration) to a half-cosine
+        ``"step"`` of ``amplitude`` over ``rise`` s or a ``"sine"`` at ``frequency`` Hz in one
+        input (default: the first), or to a dipped rail ``"joint"`` of ``depth`` m over
+        ``length`` m passed at ``speed`` m/s under ``wheels`` (``"z1@0:left,z2@0:right,…"``,
+        as ``eom time --wheels``). The defaults are ``eom time``'s."""
+        t, q, v, a, y = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt)
+        return TimeResponse(t=t, q=q, v=v, a=a, outputs=y)
+
+    def track(self, p: ParamSource, wheels: str, track_class: int = 4, speed: float = 20.0, frequencies_hz: Optional[Sequence[float]] = None) -> TrackResponse:
+        """The response of every output to FRA track class ``track_class`` at ``speed`` m/s
+        under ``wheels`` (as ``eom track --wheels``); default grid 400 points from 0.2 to
+        30 Hz, log-spaced, as ``eom track``'s."""
+        freqs = np.geomspace(0.2, 30.0, 400) if frequencies_hz is None else np.asarray(frequencies_hz, dtype=float)
+        rms, psd = self._m.track(self._array(p), wheels, track_class, speed, [float(f) for f in freqs])
+        return TrackResponse(outputs=self.output_names, frequencies_hz=np.asarray(freqs), rms=rms, psd=psd)
 
     def stability(
         self,
         p: ParamSource,
-        speed: str,
-        v_min: float = 0.0,
+        speed: Optional[str] = None,
+        v_min: float = 1.0,
         v_max: float = 60.0,
         step: float = 0.5,
         tol: float = 0.01,
         body: Sequence[str] = (),
     ) -> StabilityMap:
-        """Unstable bands over ``v_min..v_max`` m/s of the speed parameter ``speed``: the
-        grid is bisected to ``tol`` at every change and each crossing polished. A band's
-        class is body hunting when half its mode's kinetic energy is in ``body``."""
-        bands, crossings, speeds, growth = self._m.stability(self._values(p), speed, v_min, v_max, step, tol, list(body))
+        """Unstable bands over ``v_min..v_max`` m/s of the speed parameter ``speed`` (default:
+        the model's only parameter in m/s): the grid is bisected to ``tol`` at every change
+        and each crossing polished. A band's class is body hunting when half its mode's
+        kinetic energy is in ``body``. The defaults are ``eom stability``'s; ``v_min = 0`` is
+        refused only by a model that divides by the speed."""
+        bands, crossings, speeds, growth = self._m.stability(self._array(p), speed, v_min, v_max, step, tol, list(body))
         return StabilityMap(
             bands=[_band(b) for b in bands],
             crossings=[Crossing(s, d, k, complex(re, im), f, share, label) for s, d, k, re, im, f, share, label in crossings],
-            speeds=np.array(speeds),
-            growth=np.array(growth),
+            speeds=speeds,
+            growth=growth,
         )
 
-    def study(self, sets: Union[np.ndarray, Sequence[Sequence[float]]], speed: str, v_min: float, v_max: float, body: Sequence[str] = ()) -> List[Union[List[Band], str]]:
+    def study(
+        self,
+        sets: Union[np.ndarray, Sequence[Sequence[float]]],
+        speed: Optional[str] = None,
+        v_min: float = 1.0,
+        v_max: float = 60.0,
+        body: Sequence[str] = (),
+    ) -> List[Union[List[Band], str]]:
         """The bands of many parameter sets (rows of ``sets``), in parallel: per set, its
         list of bands, or the reason it could not be analysed (a string)."""
-        rows = [[float(x) for x in row] for row in np.asarray(sets, dtype=float)]
         out: List[Union[List[Band], str]] = []
-        for bands, err in self._m.study(rows, speed, v_min, v_max, list(body)):
+        for bands, err in self._m.study(self._rows(sets), speed, v_min, v_max, list(body)):
             out.append([_band(b) for b in bands] if err is None else err)
         return out
 
@@ -271,11 +390,71 @@ class Model:
 
     def _least_damping_from(self, sets: Union[np.ndarray, Sequence[Sequence[float]]], first: int) -> np.ndarray:
         """:meth:`least_damping` of rows numbered from ``first`` in error messages."""
-        rows = [[float(x) for x in row] for row in np.asarray(sets, dtype=float)]
-        out = np.empty(len(rows))
-        for i, (z, err) in enumerate(self._m.least_damping(rows)):
-            if err is not None:
-                raise ValueError(f"parameter set {first + i}: {err}")
-            out[i] = z
-        return out
+        values, errors = self._m.least_damping(self._rows(sets))
+        if errors:
+            i, err = errors[0]
+            raise ValueError(f"parameter set {first + i}: {err}")
+        return values
 
+    def optimize(
+        self,
+        p: ParamSource,
+        vars: Sequence[str],
+        speed: Optional[str] = None,
+        v_min: float = 1.0,
+        v_max: float = 60.0,
+        step: float = 0.5,
+        operating: Optional[Tuple[float, float]] = None,
+        zeta: float = 0.0,
+        body: Sequence[str] = (),
+        starts: int = 8,
+        iters: int = 40,
+        rms_max: Optional[float] = None,
+        rms_output: Optional[str] = None,
+        rms_class: int = 4,
+        rms_speed: float = 25.0,
+        wheels: Optional[str] = None,
+    ) -> Optimum:
+        """Maximises the hunting speed (the first band that opens in the scan) over the
+        design variables ``vars`` (``"NAME"``: ¼ to 4 × the base value, or
+        ``"NAME=LO:HI"``), with every mode stable over ``operating`` (m/s), the body modes
+        damped to ``zeta`` there, and with ``rms_max`` the RMS of ``rms_output`` on track
+        class ``rms_class`` at ``rms_speed`` under ``wheels`` limited — ``eom optimize``,
+        with its defaults."""
+        rms = None
+        if rms_max is not None:
+            if rms_output is None or wheels is None:
+                raise ValueError("rms_max limits an output on a track: give rms_output and wheels")
+            rms = (rms_output, float(rms_max), int(rms_class), float(rms_speed), wheels)
+        r = self._m.optimize(self._array(p), list(vars), speed, v_min, v_max, step, operating, zeta, list(body), starts, iters, rms)
+        objective, base, best, band, feasible, design, constraints, evaluations, params = r
+        return Optimum(objective, base, best, band, feasible, list(design), list(constraints), evaluations, params)
+
+    # ---- export ---------------------------------------------------------------------------
+    def export_rust(self, out: Union[str, "os.PathLike[str]"]) -> List[str]:
+        """Writes the Rust kernel to ``out`` and its equation listing beside it (``eom
+        export rust``); never over a file the generator did not write."""
+        return list(self._m.export_rust(os.fspath(out)))
+
+    def export_c(self, out: Union[str, "os.PathLike[str]"], p: Optional[ParamSource] = None) -> List[str]:
+        """Writes ``NAME.h`` and the kernel as static and shared C libraries into the
+        directory ``out`` (``eom export c``), the parameter set ``p`` (validated) as the
+        header's ``NAME_DEFAULTS``. Builds with cargo (a Rust toolchain must be installed)."""
+        name = os.fspath(p) if isinstance(p, (str, os.PathLike)) else "given to export_c"
+        return list(self._m.export_c(os.fspath(out), None if p is None else self._array(p), name))
+
+    def export_fmu(self, out: Union[str, "os.PathLike[str]"], p: Optional[ParamSource] = None) -> str:
+        """Writes an FMI 2.0 FMU (Model Exchange and Co-Simulation) to ``out`` (``eom export
+        fmu``), the parameter set ``p`` (validated) as its start values; without one they
+        start at 0 and the FMU's initialisation refuses them until set."""
+        return self._m.export_fmu(os.fspath(out), None if p is None else self._array(p))
+
+    # ---- arrays ---------------------------------------------------------------------------
+    def _array(self, p: ParamSource) -> np.ndarray:
+        return np.ascontiguousarray(self.params(p), dtype=float)
+
+    def _rows(self, sets: Union[np.ndarray, Sequence[Sequence[float]]]) -> np.ndarray:
+        rows = np.ascontiguousarray(sets, dtype=float)
+        if rows.ndim != 2 or rows.shape[1] != len(self.param_names):
+            raise ValueError(f"{self.name} takes sets of {len(self.param_names)} parameter values, one per row; got shape {rows.shape}")
+        return rows

@@ -1,22 +1,32 @@
 //! `eom._native`: the Python package's Rust core (PyO3). A model is a bundled generated
-//! kernel or a `.eom` file compiled at run time (`cli::runtime::Runtime`), both seen
-//! through `analysis::Parametric`, so every analysis is the one the `eom` and
-//! `freightcar` tools run. Results cross as plain lists; `eom/__init__.py` turns them into
-//! numpy arrays and typed records. Errors are `ValueError`s with the tools' messages.
+//! kernel or a `.eom` file compiled at run time (`runtime::Runtime`), both seen through
+//! `analysis::Parametric`, so every analysis is the one the `eom` and `freightcar` tools
+//! run: each call validates its parameter set once (`analysis::ValidSet`) and computes on
+//! it. Arrays cross as numpy arrays made from Rust buffers (no Python object per element);
+//! records as tuples that `eom/__init__.py` turns into dataclasses. Errors are
+//! `ValueError`s (`KeyError` for an unknown name) with the tools' messages.
 
-use cli::commands::FrfResult;
-use analysis::{AnalysisError, Generated, Parametric, bands, modes, parallel, stability};
-use kernels::generated as g;
+use analysis::bands::{self, ScanSpec, StabilityMap};
+use analysis::stability::SpeedFamily;
+use analysis::time::{DippedJoint, Drive};
+use analysis::track::{self, Output, TrackClass, TrackResponse, WheelSpec};
+use analysis::{AnalysisError, Complex, Parametric, System, ValidSet, modes, parallel};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
+use runtime::Runtime;
 
-type Shared = Box<dyn Parametric + Send>;
+/// A model: compiled from text (it can be exported), or a bundled kernel.
+enum Inner {
+    File(Box<Runtime>),
+    Kernel(Box<dyn Parametric + Send>),
+}
 
-/// A model: its names, and its analyses at parameter values (a list of NP floats in the
+/// A model, its names, and its analyses at parameter values (an array of NP floats in the
 /// order of `param_names`).
 #[pyclass(module = "eom._native", frozen)]
 struct NativeModel {
-    inner: Shared,
+    inner: Inner,
     coords: Vec<(String, String)>,
     inputs: Vec<String>,
     outputs: Vec<(String, String)>,
@@ -26,61 +36,43 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-fn analysis(e: AnalysisError) -> PyErr {
-    value_error(e)
+fn analysis_error(e: AnalysisError) -> PyErr {
+    match e {
+        AnalysisError::UnknownName { .. } => PyKeyError::new_err(e.to_string()),
+        e => value_error(e),
+    }
 }
 
-/// The bundled kernels by name.
-const BUNDLED: [&str; 6] =
-    ["freight_car_13dof", "freight_car_13dof_creep", "rigid_truck_creep", "single_truck_lateral", "two_mass_chain", "wheelset_creep"];
+type Arr1<'py> = Bound<'py, PyArray1<f64>>;
+type Arr2<'py> = Bound<'py, PyArray2<f64>>;
 
-fn bundled(name: &str) -> Option<Shared> {
-    Some(match name {
-        "freight_car_13dof" => Box::new(Generated::<g::freight_car_13dof::Kernel>::new()),
-        "freight_car_13dof_creep" => Box::new(Generated::<g::freight_car_13dof_creep::Kernel>::new()),
-        "rigid_truck_creep" => Box::new(Generated::<g::rigid_truck_creep::Kernel>::new()),
-        "single_truck_lateral" => Box::new(Generated::<g::single_truck_lateral::Kernel>::new()),
-        "two_mass_chain" => Box::new(Generated::<g::two_mass_chain::Kernel>::new()),
-        "wheelset_creep" => Box::new(Generated::<g::wheelset_creep::Kernel>::new()),
-        _ => return None,
-    })
+/// A row-major nalgebra matrix as a numpy array.
+fn array2<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> PyResult<Arr2<'py>> {
+    let data: Vec<f64> = (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect();
+    data.into_pyarray(py).reshape([m.nrows(), m.ncols()])
 }
 
-impl NativeModel {
-    fn new(inner: Shared) -> PyResult<NativeModel> {
-        // Names and units of coordinates, inputs and outputs from one assembly at NaN
-        // parameters (the structure does not depend on the values).
-        let nan = vec![f64::NAN; inner.param_names().len()];
-        let sys = inner.assemble_unchecked(&nan);
-        let outs = inner.outputs_unchecked(&nan);
-        let coords = sys.coords.iter().cloned().zip(sys.coord_units.iter().cloned()).collect();
-        let outputs = outs.names.iter().cloned().zip(outs.units.iter().cloned()).collect();
-        Ok(NativeModel { inner, coords, inputs: sys.inputs.clone(), outputs })
-    }
+/// Rows of equal length as a 2-D numpy array.
+fn rows2<'py>(py: Python<'py>, rows: &[Vec<f64>], width: usize) -> PyResult<Arr2<'py>> {
+    let data: Vec<f64> = rows.iter().flatten().copied().collect();
+    data.into_pyarray(py).reshape([rows.len(), width])
+}
 
-    /// The values, checked by the model's own `validate`.
-    fn checked<'v>(&self, values: &'v [f64]) -> PyResult<&'v [f64]> {
-        self.inner.validate(values).map_err(value_error)?;
-        Ok(values)
-    }
+/// M, C, K, B0, B1 as numpy arrays.
+type MatricesOut<'py> = (Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>);
 
-    fn speed_family(&self, values: &[f64], speed: &str) -> PyResult<stability::SpeedFamily<'_>> {
-        stability::SpeedFamily::new(self.inner.as_ref(), values.to_vec(), speed).map_err(analysis)
-    }
-
-    fn coord_indices(&self, names: &[String]) -> PyResult<Vec<usize>> {
-        names
-            .iter()
-            .map(|n| self.coords.iter().position(|(c, _)| c == n).ok_or_else(|| PyKeyError::new_err(format!("no coordinate `{n}`"))))
-            .collect()
-    }
+fn matrices_out<'py>(py: Python<'py>, s: &System) -> PyResult<MatricesOut<'py>> {
+    Ok((array2(py, &s.m)?, array2(py, &s.c)?, array2(py, &s.k)?, array2(py, &s.b0)?, array2(py, &s.b1)?))
 }
 
 /// A damped mode: (Re λ, Im λ, frequency Hz, damped frequency Hz, damping ratio, label).
 type ModeRow = (f64, f64, f64, f64, f64, String);
 
-/// One crossing of the imaginary axis, as a Python dict-ready tuple.
+/// One crossing of the imaginary axis: (speed, direction, kind, Re λ, Im λ, f Hz, body share, label).
 type CrossingRow = (f64, String, String, f64, f64, f64, f64, String);
+
+/// A band: (from, to or None, class, its onset mode's frequency in Hz).
+type BandRow = (f64, Option<f64>, String, f64);
 
 fn crossing(c: &bands::Crossing) -> CrossingRow {
     (
@@ -95,11 +87,76 @@ fn crossing(c: &bands::Crossing) -> CrossingRow {
     )
 }
 
-/// A band: (from, to or None, class, its onset mode's frequency in Hz).
-type BandRow = (f64, Option<f64>, String, f64);
-
-fn band_rows(map: &bands::StabilityMap, v_min: f64) -> Vec<BandRow> {
+fn band_rows(map: &StabilityMap, v_min: f64) -> Vec<BandRow> {
     map.bands.iter().map(|b| (b.from(v_min), b.to(), b.class.name().to_string(), b.mode.frequency_hz)).collect()
+}
+
+/// A per-set result as Python reads it: (value, None) or (None, reason).
+fn split<T>(r: Result<T, String>) -> (Option<T>, Option<String>) {
+    match r {
+        Ok(v) => (Some(v), None),
+        Err(e) => (None, Some(e)),
+    }
+}
+
+fn wheel_specs(wheels: &str) -> PyResult<Vec<WheelSpec>> {
+    wheels.split(',').map(|w| WheelSpec::parse(w.trim())).collect::<Result<_, _>>().map_err(value_error)
+}
+
+impl NativeModel {
+    fn new(inner: Inner) -> NativeModel {
+        let m = match &inner {
+            Inner::File(r) => r.as_ref() as &dyn Parametric,
+            Inner::Kernel(k) => k.as_ref(),
+        };
+        // Names and units from one assembly at NaN parameters (the structure does not
+        // depend on the values).
+        let nan = vec![f64::NAN; m.param_names().len()];
+        let sys = m.assemble_unchecked(&nan);
+        let outs = m.outputs_unchecked(&nan);
+        let coords = sys.coords.iter().cloned().zip(sys.coord_units.iter().cloned()).collect();
+        let outputs = outs.names.iter().cloned().zip(outs.units.iter().cloned()).collect();
+        NativeModel { inner, coords, inputs: sys.inputs.clone(), outputs }
+    }
+
+    fn model(&self) -> &dyn Parametric {
+        match &self.inner {
+            Inner::File(r) => r.as_ref(),
+            Inner::Kernel(k) => k.as_ref(),
+        }
+    }
+
+    /// The values, validated once by the model's own rules.
+    fn set(&self, values: PyReadonlyArray1<'_, f64>) -> PyResult<ValidSet<'_>> {
+        ValidSet::new(self.model(), values.as_slice()?.to_vec()).map_err(analysis_error)
+    }
+
+    fn coord_indices(&self, names: &[String]) -> PyResult<Vec<usize>> {
+        names
+            .iter()
+            .map(|n| self.coords.iter().position(|(c, _)| c == n).ok_or_else(|| PyKeyError::new_err(format!("no coordinate `{n}`"))))
+            .collect()
+    }
+
+    fn speed(&self, given: Option<&str>) -> PyResult<String> {
+        runtime::speed_param(self.model(), given).map_err(value_error)
+    }
+
+    /// The compiled model of a model from text, for export.
+    fn compiled(&self) -> PyResult<&model_spec::Compiled> {
+        match &self.inner {
+            Inner::File(r) => Ok(r.compiled()),
+            Inner::Kernel(k) => Err(value_error(format!(
+                "the bundled kernel `{}` carries no model text to export: load its .eom file (Model.load) and export that",
+                k.name()
+            ))),
+        }
+    }
+
+    /// The optional start values of an export, validated.
+    fn export_values(&self, values: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<Option<Vec<f64>>> {
+        values.map(|v| self.set(v).map(|s| s.values().to_vec())).transpose()
+    }
 }
 
 #[pymethods]
@@ -107,44 +164,42 @@ impl NativeModel {
     /// Compiles a `.eom` file at run time (a located error report on failure).
     #[staticmethod]
     fn load(path: &str) -> PyResult<NativeModel> {
-        let rt = cli::runtime::Runtime::load(std::path::Path::new(path)).map_err(|r| value_error(r.render_plain()))?;
-        NativeModel::new(Box::new(rt))
+        let rt = Runtime::load(std::path::Path::new(path)).map_err(|r| value_error(r.render_plain()))?;
+        Ok(NativeModel::new(Inner::File(Box::new(rt))))
     }
 
     /// Compiles model text (`file_name` names it in error reports).
     #[staticmethod]
     fn from_text(file_name: &str, text: &str) -> PyResult<NativeModel> {
-        let c = model_spec::compile(file_name, text).map_err(|r| value_error(r.render_plain()))?;
-        NativeModel::new(Box::new(cli::runtime::Runtime::from_compiled(c)))
+        let rt = Runtime::from_text(file_name, text).map_err(|r| value_error(r.render_plain()))?;
+        Ok(NativeModel::new(Inner::File(Box::new(rt))))
     }
 
     /// A bundled generated kernel by name.
     #[staticmethod]
     fn bundled(name: &str) -> PyResult<NativeModel> {
-        let inner = bundled(name)
-            .ok_or_else(|| PyKeyError::new_err(format!("no bundled model `{name}`; the bundled ones are {}", BUNDLED.join(", "))))?;
-        NativeModel::new(inner)
+        Ok(NativeModel::new(Inner::Kernel(runtime::bundled::find(name).map_err(PyKeyError::new_err)?)))
     }
 
     /// The names of the bundled models.
     #[staticmethod]
     fn bundled_names() -> Vec<&'static str> {
-        BUNDLED.to_vec()
+        runtime::bundled::NAMES.to_vec()
     }
 
     #[getter]
     fn name(&self) -> String {
-        self.inner.name().to_string()
+        self.model().name().to_string()
     }
 
     #[getter]
     fn param_names(&self) -> Vec<String> {
-        self.inner.param_names().to_vec()
+        self.model().param_names().to_vec()
     }
 
     #[getter]
     fn param_units(&self) -> Vec<String> {
-        self.inner.param_units().to_vec()
+        self.model().param_units().to_vec()
     }
 
     #[getter]
@@ -163,108 +218,208 @@ impl NativeModel {
     }
 
     /// Parameter values from TOML text (every parameter, named; `[meta]` allowed), in
-    /// `param_names` order. `origin` names the source in messages.
-    fn values_from_toml(&self, text: &str, origin: &str) -> PyResult<Vec<f64>> {
-        let f = cli::paramfile::parse(self.inner.as_ref(), text, origin).map_err(value_error)?;
-        Ok(f.values)
+    /// `param_names` order, validated. `origin` names the source in messages.
+    fn values_from_toml<'py>(&self, py: Python<'py>, text: &str, origin: &str) -> PyResult<Arr1<'py>> {
+        let f = runtime::params::parse(self.model(), text, origin).map_err(value_error)?;
+        Ok(f.values.into_pyarray(py))
     }
 
     /// Parameter values layered on a base set of another model (the creep car's own
     /// parameters over the car's): the shared ones from `base_text`, the rest from `text`.
-    fn values_from_toml_layered(
+    fn values_from_toml_layered<'py>(
         &self,
+        py: Python<'py>,
         base: &NativeModel,
         base_text: &str,
         base_origin: &str,
         text: &str,
         origin: &str,
-    ) -> PyResult<Vec<f64>> {
-        let f = cli::paramfile::parse_layered((base.inner.as_ref(), (base_text, base_origin)), self.inner.as_ref(), (text, origin))
-            .map_err(value_error)?;
-        Ok(f.values)
+    ) -> PyResult<Arr1<'py>> {
+        let f = runtime::params::parse_layered((base.model(), (base_text, base_origin)), self.model(), (text, origin)).map_err(value_error)?;
+        Ok(f.values.into_pyarray(py))
     }
 
     /// `None` for a valid parameter set, else the reason.
-    fn validate(&self, values: Vec<f64>) -> Option<String> {
-        self.inner.validate(&values).err()
+    fn validate(&self, values: PyReadonlyArray1<'_, f64>) -> PyResult<Option<String>> {
+        Ok(self.model().validate(values.as_slice()?).err())
     }
 
-    /// (M, C, K, B0, B1) row-major after validation.
-    #[allow(clippy::type_complexity)]
-    fn matrices(&self, values: Vec<f64>) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
-        let sys = self.inner.system(self.checked(&values)?).map_err(analysis)?;
-        let rows =
-            |m: &nalgebra::DMatrix<f64>| -> Vec<f64> { (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect() };
-        Ok((rows(&sys.m), rows(&sys.c), rows(&sys.k), rows(&sys.b0), rows(&sys.b1)))
+    /// (M, C, K, B0, B1) after validation.
+    fn matrices<'py>(&self, py: Python<'py>, values: PyReadonlyArray1<'_, f64>) -> PyResult<MatricesOut<'py>> {
+        matrices_out(py, &self.set(values)?.system())
+    }
+
+    /// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p of parameter `param`, exact.
+    fn derivative<'py>(&self, py: Python<'py>, values: PyReadonlyArray1<'_, f64>, param: &str) -> PyResult<MatricesOut<'py>> {
+        let set = self.set(values)?;
+        let k = self.model().param(param).map_err(analysis_error)?;
+        matrices_out(py, &self.model().derivative_unchecked(set.values(), k))
+    }
+
+    /// The steady load Q0 and the static deflection K q = Q0.
+    fn statics<'py>(&self, py: Python<'py>, values: PyReadonlyArray1<'_, f64>) -> PyResult<(Arr1<'py>, Arr1<'py>)> {
+        let set = self.set(values)?;
+        let load = set.load();
+        let q = set.checked().and_then(|s| s.static_deflection(&load)).map_err(analysis_error)?;
+        Ok((load.into_pyarray(py), q.as_slice().to_vec().into_pyarray(py)))
     }
 
     /// Damped modes: (Re λ, Im λ, frequency Hz, damped frequency Hz, damping ratio, label).
-    fn modes(&self, values: Vec<f64>) -> PyResult<Vec<ModeRow>> {
-        let sys = self.inner.system(self.checked(&values)?).map_err(analysis)?;
-        let m = modes::damped(&sys).map_err(analysis)?;
-        Ok(m.iter()
-            .map(|d| (d.eigenvalue.re, d.eigenvalue.im, d.frequency_hz, d.damped_frequency_hz, d.damping_ratio, d.label.describe()))
-            .collect())
+    fn modes(&self, values: PyReadonlyArray1<'_, f64>) -> PyResult<Vec<ModeRow>> {
+        let sys = self.set(values)?.checked().map_err(analysis_error)?;
+        let m = modes::damped(&sys).map_err(analysis_error)?;
+        Ok(m.iter().map(|d| (d.eigenvalue.re, d.eigenvalue.im, d.frequency_hz, d.damped_frequency_hz, d.damping_ratio, d.label.describe())).collect())
     }
 
-    /// H(jω) for every (row, input) pair at each frequency: rows are coordinates or
-    /// outputs. Returns (pairs (row, input, unit), [[(re, im) per frequency] per pair]).
-    #[allow(clippy::type_complexity)]
-    fn frf(
+    /// Undamped modes: (frequencies Hz, M-normalised shapes as rows, labels).
+    fn undamped_modes<'py>(&self, py: Python<'py>, values: PyReadonlyArray1<'_, f64>) -> PyResult<(Arr1<'py>, Arr2<'py>, Vec<String>)> {
+        let sys = self.set(values)?.checked().map_err(analysis_error)?;
+        let m = modes::undamped(&sys).map_err(analysis_error)?;
+        let shapes: Vec<Vec<f64>> = m.iter().map(|u| u.shape.as_slice().to_vec()).collect();
+        let freqs: Vec<f64> = m.iter().map(|u| u.frequency_hz).collect();
+        Ok((freqs.into_pyarray(py), rows2(py, &shapes, sys.n())?, m.iter().map(|u| u.label.describe()).collect()))
+    }
+
+    /// H(j2πf) of every (row, input) pair: a complex array (rows, inputs, frequencies);
+    /// rows are coordinates or outputs.
+    fn frf<'py>(
         &self,
-        values: Vec<f64>,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
         inputs: Vec<String>,
         rows: Vec<String>,
         freqs: Vec<f64>,
-    ) -> PyResult<(Vec<(String, String, String)>, Vec<Vec<(f64, f64)>>)> {
-        let values = self.checked(&values)?;
-        let sys = self.inner.system(values).map_err(analysis)?;
-        let outs = self.inner.outputs_unchecked(values);
-        let r = FrfResult::compute_with(&sys, &outs, &inputs, &rows, freqs).map_err(analysis)?;
-        Ok((r.pairs, r.h.iter().map(|h| h.iter().map(|z| (z.re, z.im)).collect()).collect()))
+    ) -> PyResult<Bound<'py, PyArray3<Complex<f64>>>> {
+        let set = self.set(values)?;
+        let nf = freqs.len();
+        let r = analysis::frf::response(&set.system(), &set.outputs(), &inputs, &rows, freqs).map_err(analysis_error)?;
+        let data: Vec<Complex<f64>> = r.h.into_iter().flatten().collect();
+        data.into_pyarray(py).reshape([rows.len(), inputs.len(), nf])
+    }
+
+    /// The time response from rest: (t, q, q̇, q̈, outputs y) as arrays (steps × coordinates,
+    /// steps × outputs). `signal` is "step" or "sine" in `input`, or "joint" under `wheels`.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (values, signal, input, amplitude, rise, frequency, joint, wheels, duration, dt))]
+    fn time<'py>(
+        &self,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
+        signal: &str,
+        input: Option<String>,
+        amplitude: f64,
+        rise: f64,
+        frequency: f64,
+        joint: (f64, f64, f64),
+        wheels: Option<String>,
+        duration: f64,
+        dt: f64,
+    ) -> PyResult<(Arr1<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>)> {
+        let set = self.set(values)?;
+        let sys = set.checked().map_err(analysis_error)?;
+        let pick = |name: Option<String>| -> PyResult<usize> {
+            match name {
+                Some(n) => sys.input(&n).map_err(analysis_error),
+                None if sys.nu() > 0 => Ok(0),
+                None => Err(value_error("the model has no input to drive")),
+            }
+        };
+        let drive = match signal {
+            "step" => Drive::Step { input: pick(input)?, amplitude, rise },
+            "sine" => Drive::Sine { input: pick(input)?, amplitude, frequency },
+            "joint" => {
+                let specs = wheel_specs(wheels.as_deref().ok_or_else(|| value_error("a joint needs the model's wheels: wheels=\"z1@0:left,…\""))?)?;
+                let wheels = track::wheels(&specs, &sys, self.model().param_names(), set.values()).map_err(analysis_error)?;
+                let (speed, depth, length) = joint;
+                Drive::Joint { joint: DippedJoint { depth, length, speed, start: 0.5, left: true, right: true }, wheels }
+            }
+            other => return Err(value_error(format!("signal is \"step\", \"sine\" or \"joint\", not {other:?}"))),
+        };
+        if !(duration > 0.0 && dt > 0.0 && duration / dt <= 1e7) {
+            return Err(value_error("need positive duration and dt and at most 1e7 steps"));
+        }
+        let (hist, us) = analysis::time::response(&sys, &drive, dt, (duration / dt).round() as usize).map_err(analysis_error)?;
+        let outs = set.outputs();
+        let y: Vec<Vec<f64>> = hist
+            .q
+            .iter()
+            .zip(&hist.v)
+            .zip(&hist.a)
+            .zip(&us)
+            .map(|(((q, v), a), u)| (&outs.cq * q + &outs.cv * v + &outs.ca * a + &outs.d * nalgebra::DVector::from_column_slice(u)).as_slice().to_vec())
+            .collect();
+        let n = sys.n();
+        let rows = |x: &[nalgebra::DVector<f64>]| x.iter().map(|r| r.as_slice().to_vec()).collect::<Vec<_>>();
+        Ok((
+            hist.t.clone().into_pyarray(py),
+            rows2(py, &rows(&hist.q), n)?,
+            rows2(py, &rows(&hist.v), n)?,
+            rows2(py, &rows(&hist.a), n)?,
+            rows2(py, &y, outs.names.len())?,
+        ))
+    }
+
+    /// The response of every output to an FRA track class: (rms per output, PSD outputs × frequencies).
+    fn track<'py>(
+        &self,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
+        wheels: &str,
+        class: u8,
+        speed: f64,
+        freqs: Vec<f64>,
+    ) -> PyResult<(Arr1<'py>, Arr2<'py>)> {
+        let set = self.set(values)?;
+        let sys = set.system();
+        let wheels = track::wheels(&wheel_specs(wheels)?, &sys, self.model().param_names(), set.values()).map_err(analysis_error)?;
+        let outputs = Output::all_from_model(&set.outputs()).map_err(analysis_error)?;
+        let mut tr = TrackResponse::new(&sys, wheels, outputs);
+        let r = track::random_response(&mut tr, TrackClass::new(class).map_err(analysis_error)?, speed, &freqs).map_err(analysis_error)?;
+        Ok((r.rms.into_pyarray(py), rows2(py, &r.psd, freqs.len())?))
     }
 
     /// The unstable bands over a speed range: (bands, crossings, speeds, growth).
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     #[pyo3(signature = (values, speed, v_min, v_max, step, tol, body))]
-    fn stability(
+    fn stability<'py>(
         &self,
-        values: Vec<f64>,
-        speed: &str,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
+        speed: Option<&str>,
         v_min: f64,
         v_max: f64,
         step: f64,
         tol: f64,
         body: Vec<String>,
-    ) -> PyResult<(Vec<BandRow>, Vec<CrossingRow>, Vec<f64>, Vec<f64>)> {
-        let fam = self.speed_family(self.checked(&values)?, speed)?;
+    ) -> PyResult<(Vec<BandRow>, Vec<CrossingRow>, Arr1<'py>, Arr1<'py>)> {
+        let speed = self.speed(speed)?;
+        let fam = SpeedFamily::of(self.set(values)?, &speed).map_err(analysis_error)?;
         let body = self.coord_indices(&body)?;
-        let map = bands::scan(&fam, bands::ScanSpec { v_min, v_max, step, tol }, &body, |_| {}).map_err(analysis)?;
-        Ok((band_rows(&map, v_min), map.crossings.iter().map(crossing).collect(), map.speeds.clone(), map.growth.clone()))
+        let map = bands::scan(&fam, ScanSpec { v_min, v_max, step, tol }, &body, |_| {}).map_err(analysis_error)?;
+        Ok((band_rows(&map, v_min), map.crossings.iter().map(crossing).collect(), map.speeds.clone().into_pyarray(py), map.growth.clone().into_pyarray(py)))
     }
 
-    /// The bands of many parameter sets (in parallel on all cores): per set, (its bands,
-    /// None) or (None, the reason it failed).
+    /// The bands of many parameter sets (rows of `sets`, in parallel on all cores): per set,
+    /// (its bands, None) or (None, the reason it failed).
     #[allow(clippy::type_complexity)]
     fn study(
         &self,
-        sets: Vec<Vec<f64>>,
-        speed: &str,
+        sets: PyReadonlyArray2<'_, f64>,
+        speed: Option<&str>,
         v_min: f64,
         v_max: f64,
         body: Vec<String>,
     ) -> PyResult<Vec<(Option<Vec<BandRow>>, Option<String>)>> {
+        let speed = self.speed(speed)?;
         let body = self.coord_indices(&body)?;
-        let fams: Vec<Result<stability::SpeedFamily<'_>, String>> = sets
-            .iter()
-            .map(|v| {
-                self.inner
-                    .validate(v)
-                    .and_then(|()| stability::SpeedFamily::new(self.inner.as_ref(), v.clone(), speed).map_err(|e| e.to_string()))
-            })
+        let sets = sets.as_array();
+        let fams: Vec<Result<SpeedFamily<'_>, String>> = sets
+            .rows()
+            .into_iter()
+            .map(|row| ValidSet::new(self.model(), row.to_vec()).and_then(|s| SpeedFamily::of(s, &speed)).map_err(|e| e.to_string()))
             .collect();
-        let ok: Vec<stability::SpeedFamily<'_>> = fams.iter().filter_map(|f| f.as_ref().ok().cloned()).collect();
-        let mut results = stability::study(&ok, v_min, v_max, &body, |_| {}).into_iter();
+        let ok: Vec<SpeedFamily<'_>> = fams.iter().filter_map(|f| f.as_ref().ok().cloned()).collect();
+        let mut results = analysis::study::study(&ok, v_min, v_max, &body, |_| {}).into_iter();
         Ok(fams
             .into_iter()
             .map(|f| match f {
@@ -279,15 +434,15 @@ impl NativeModel {
             .collect())
     }
 
-    /// The least damping ratio of the damped modes of each parameter set (rigid-body
-    /// roots left out), in parallel on all cores: a Monte Carlo's per-set quantity. NaN
-    /// never leaves: an invalid set gives its reason instead.
-    fn least_damping(&self, sets: Vec<Vec<f64>>) -> Vec<(Option<f64>, Option<String>)> {
-        parallel::map(
-            &sets,
+    /// The least damping ratio of the damped modes of each row of `sets` (rigid-body roots
+    /// left out), in parallel on all cores: (values, [(row, reason)] of the rows that failed;
+    /// their values are 0 and must not be read). NaN never leaves.
+    fn least_damping<'py>(&self, py: Python<'py>, sets: PyReadonlyArray2<'_, f64>) -> PyResult<(Arr1<'py>, Vec<(usize, String)>)> {
+        let rows: Vec<Vec<f64>> = sets.as_array().rows().into_iter().map(|r| r.to_vec()).collect();
+        let results = parallel::map(
+            &rows,
             |v| {
-                self.inner.validate(v)?;
-                let sys = self.inner.system(v).map_err(|e| e.to_string())?;
+                let sys = ValidSet::new(self.model(), v.clone()).and_then(|s| s.checked()).map_err(|e| e.to_string())?;
                 let m = modes::damped(&sys).map_err(|e| e.to_string())?;
                 m.iter()
                     .filter(|d| d.label.name != "rigid body")
@@ -296,18 +451,134 @@ impl NativeModel {
                     .ok_or_else(|| "no mode that moves".to_string())
             },
             |_| {},
-        )
-        .into_iter()
-        .map(|r| split(r.unwrap_or_else(|| Err("a worker did not finish".into()))))
-        .collect()
+        );
+        let mut values = Vec::with_capacity(rows.len());
+        let mut errors = Vec::new();
+        for (i, r) in results.into_iter().enumerate() {
+            match r.unwrap_or_else(|| Err("a worker did not finish".into())) {
+                Ok(z) => values.push(z),
+                Err(e) => {
+                    values.push(0.0);
+                    errors.push((i, e));
+                }
+            }
+        }
+        Ok((values.into_pyarray(py), errors))
     }
-}
 
-/// A per-set result as Python reads it: (value, None) or (None, reason).
-fn split<T>(r: Result<T, String>) -> (Option<T>, Option<String>) {
-    match r {
-        Ok(v) => (Some(v), None),
-        Err(e) => (None, Some(e)),
+    /// Maximises the hunting speed (`eom optimize`): returns (objective, base speed or None,
+    /// optimum speed or None, optimum band class, feasible, [(variable, lower, upper, base,
+    /// optimum, d speed / d variable)], [(constraint, unit, limit, at least, base, optimum)],
+    /// evaluations, the optimum's parameter values).
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    #[pyo3(signature = (values, vars, speed, v_min, v_max, step, operating, zeta, body, starts, iters, rms))]
+    fn optimize<'py>(
+        &self,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
+        vars: Vec<String>,
+        speed: Option<&str>,
+        v_min: f64,
+        v_max: f64,
+        step: f64,
+        operating: Option<(f64, f64)>,
+        zeta: f64,
+        body: Vec<String>,
+        starts: usize,
+        iters: u64,
+        rms: Option<(String, f64, u8, f64, String)>,
+    ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let speed = self.speed(speed)?;
+        let set = self.set(values)?;
+        let family = SpeedFamily::of(set.clone(), &speed).map_err(analysis_error)?;
+        let body = self.coord_indices(&body)?;
+        let variables = vars.iter().map(|v| optimize::Variable::parse(v, self.model().param_names(), set.values())).collect::<Result<Vec<_>, _>>().map_err(value_error)?;
+        if variables.iter().any(|v| v.name == speed) {
+            return Err(value_error(format!("{speed} is the speed the scans vary; choose design parameters")));
+        }
+        if !(1..=10_000).contains(&starts) || !(1..=10_000).contains(&iters) {
+            return Err(value_error("starts and iters are whole numbers from 1 to 10000"));
+        }
+        let scan = ScanSpec { v_min, v_max, step, tol: analysis::study::STUDY_TOL };
+        scan.grid().map_err(analysis_error)?;
+        let specs;
+        let layout;
+        let mut constraints: Vec<Box<dyn optimize::Constraint + '_>> = Vec::new();
+        if let Some((lo, hi)) = operating {
+            if !(lo >= 0.0 && hi > lo && hi - lo <= 500.0) {
+                return Err(value_error("operating is (from, to) m/s with 0 <= from < to and a span of at most 500 m/s"));
+            }
+            let speeds = optimize::speeds(lo, hi, 1.0);
+            constraints.push(Box::new(optimize::Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 }));
+            if zeta != 0.0 {
+                if body.is_empty() {
+                    return Err(value_error("zeta limits the body modes: name them with body=[…]"));
+                }
+                constraints.push(Box::new(optimize::Damping { family: family.clone(), body: body.clone(), speeds, zeta }));
+            }
+        } else if zeta != 0.0 {
+            return Err(value_error("zeta needs an operating range"));
+        }
+        if let Some((output, limit, class, rms_speed, wheels)) = &rms {
+            if !(*limit > 0.0 && limit.is_finite()) {
+                return Err(value_error(format!("an RMS limit must be positive, got {limit}")));
+            }
+            specs = wheel_specs(wheels)?;
+            let names = self.model().param_names().to_vec();
+            layout = move |sys: &System, v: &[f64]| track::wheels(&specs, sys, &names, v);
+            let class = TrackClass::new(*class).map_err(analysis_error)?;
+            constraints.push(Box::new(
+                optimize::TrackRms::new(self.model(), (self.model(), &set, &layout), output, (class, *rms_speed), *limit).map_err(analysis_error)?,
+            ));
+        }
+        let problem = optimize::Problem { family, vars: variables, scan, body, constraints };
+        let o = optimize::solve(&problem, (starts, iters, 0), |_| {}).map_err(analysis_error)?;
+        let best = o.best_run().ok_or_else(|| value_error("no start could be evaluated"))?;
+        let e = &best.end;
+        let found = |e: &optimize::Evaluation| e.found.then_some(e.speed);
+        let design: Vec<(String, f64, f64, f64, f64, f64)> =
+            o.vars.iter().enumerate().map(|(k, v)| (v.name.clone(), v.lo, v.hi, o.base.design[k], e.design[k], e.speed_gradient[k])).collect();
+        let cons: Vec<(String, String, f64, bool, f64, f64)> = o
+            .constraints
+            .iter()
+            .zip(&o.base.constraints)
+            .zip(&e.constraints)
+            .map(|(((n, u, l, at_least), b), v)| (n.clone(), u.clone(), *l, *at_least, b.0, v.0))
+            .collect();
+        let mut optimum = set.values().to_vec();
+        for (v, x) in o.vars.iter().zip(&e.design) {
+            optimum[v.index] = *x;
+        }
+        let evaluations: usize = o.runs.iter().flatten().map(|r| r.evaluations).sum();
+        (o.objective.clone(), found(&o.base), found(e), e.class.map(|c| c.name().to_string()), e.feasible(), design, cons, evaluations, optimum.into_pyarray(py))
+            .into_pyobject(py)
+    }
+
+    /// Writes the Rust kernel and its listing (`out` and `out` with `.equations.md`).
+    fn export_rust(&self, out: &str) -> PyResult<Vec<String>> {
+        let c = self.compiled()?;
+        let k = export::rust::files(c, c.model.source.name(), std::path::Path::new(out));
+        export::rust::write(&k, &[std::path::Path::new(c.model.source.name())]).map_err(value_error)?;
+        Ok(k.files.iter().map(|(p, _)| p.display().to_string()).collect())
+    }
+
+    /// Writes the C header (the values, if given, as its defaults) and libraries into `out`.
+    fn export_c(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>, set_name: &str) -> PyResult<Vec<String>> {
+        let c = self.compiled()?;
+        let values = self.export_values(values)?;
+        let defaults = values.as_deref().map(|v| export::c::Defaults { name: set_name, values: v });
+        let files = export::c::emit(c, c.model.source.name(), defaults, std::path::Path::new(out), &[std::path::Path::new(c.model.source.name())])
+            .map_err(value_error)?;
+        Ok(files.iter().map(|p| p.display().to_string()).collect())
+    }
+
+    /// Writes an FMI 2.0 FMU to `out` (the values, if given, as its start values).
+    fn export_fmu(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<String> {
+        let c = self.compiled()?;
+        let values = self.export_values(values)?;
+        let path = export::fmu::export(c, (c.model.source.text(), c.model.source.name()), values.as_deref(), std::path::Path::new(out), &[std::path::Path::new(c.model.source.name())])
+            .map_err(value_error)?;
+        Ok(path.display().to_string())
     }
 }
 

@@ -12,8 +12,8 @@ import eom.distributed
 distributed = pytest.importorskip("dask.distributed")
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
-LOADED = os.path.join(ROOT, "kernels", "data", "loaded_100t.toml")
-CREEP_LOADED = os.path.join(ROOT, "kernels", "data", "creep_loaded_100t.toml")
+LOADED = os.path.join(ROOT, "freightcar", "data", "loaded_100t.toml")
+CREEP_LOADED = os.path.join(ROOT, "freightcar", "data", "creep_loaded_100t.toml")
 SPEC = ("bundled", "freight_car_13dof_creep")
 
 

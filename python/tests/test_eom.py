@@ -11,8 +11,8 @@ import eom
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 CAR = os.path.join(ROOT, "model_spec", "models", "freight_car_13dof.eom")
-LOADED = os.path.join(ROOT, "kernels", "data", "loaded_100t.toml")
-CREEP_LOADED = os.path.join(ROOT, "kernels", "data", "creep_loaded_100t.toml")
+LOADED = os.path.join(ROOT, "freightcar", "data", "loaded_100t.toml")
+CREEP_LOADED = os.path.join(ROOT, "freightcar", "data", "creep_loaded_100t.toml")
 BIKE = os.path.join(ROOT, "tests", "models", "benchmark_bicycle.eom")
 BIKE_P = os.path.join(ROOT, "tests", "models", "benchmark_bicycle.toml")
 BODY = ["theta_f", "theta_a", "psi_c", "y_c", "z_f", "z_a", "alpha"]

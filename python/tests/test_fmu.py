@@ -1,8 +1,8 @@
-"""The FMI export: `cargo xtask fmu` of the bundled car passes FMPy's model-description
-validation, and FMPy's simulation of the dipped-joint run (Model Exchange with CVode, and
-Co-Simulation with the FMU's own integrator) equals the Rust time response
-(`freightcar time`, Newmark average acceleration). Needs cargo on PATH (run from the
-repository); skipped without FMPy."""
+"""The FMI export: `Model.export_fmu` (the code of `eom export fmu`) of the car passes
+FMPy's model-description validation, and FMPy's simulation of the dipped-joint run (Model
+Exchange with FMPy's Euler, and Co-Simulation with the FMU's own integrator) equals the
+Rust time response (`freightcar time`, Newmark average acceleration). Needs cargo on PATH
+(the export builds the FMU's binary; run from the repository); skipped without FMPy."""
 
 import json
 import math
@@ -20,7 +20,7 @@ import eom  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 CAR = os.path.join(ROOT, "model_spec", "models", "freight_car_13dof.eom")
-LOADED = os.path.join(ROOT, "kernels", "data", "loaded_100t.toml")
+LOADED = os.path.join(ROOT, "freightcar", "data", "loaded_100t.toml")
 SPEED, DEPTH, LENGTH, START, DURATION, DT = 10.0, 0.01, 2.0, 0.5, 2.0, 2e-4
 # The masters hold an input between their communication points (FMPy applies inputs there):
 # a 2e-5 s interval makes that hold 100 times shorter than the dip's 0.2 s.
@@ -36,7 +36,8 @@ def cargo(*args):
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
     path = str(tmp_path_factory.mktemp("fmu") / "freight_car_13dof.fmu")
-    cargo("xtask", "fmu", "--model", CAR, "--params", LOADED, "--out", path)
+    car = eom.Model.load(CAR)
+    car.export_fmu(path, car.params(LOADED))
     return path
 
 
@@ -70,7 +71,7 @@ def test_any_model_exports_a_valid_fmu(tmp_path):
     """The language tour (bodies, derived parameters, an acceleration output, loads, a
     component) without start values: valid, its acceleration output left out."""
     path = str(tmp_path / "tour.fmu")
-    cargo("xtask", "fmu", "--model", os.path.join(ROOT, "model_spec", "tests", "models", "language_tour.eom"), "--out", path)
+    eom.Model.load(os.path.join(ROOT, "model_spec", "tests", "models", "language_tour.eom")).export_fmu(path)
     assert validate_fmu(path) == []
     names = {v.name for v in read_model_description(path).modelVariables}
     assert {"z_c", "theta_c", "phi", "x_b", "v.z_c", "travel"} <= names

@@ -1,4 +1,4 @@
-//! The C path: `cargo xtask gen --emit c` for the bundled car writes a header and a C-ABI
+//! The C path: `eom export c` (the `export` crate) for the bundled car writes a header and a C-ABI
 //! library; a C program compiled with `cc` against them validates the loaded 100-ton car,
 //! assembles its matrices, a derivative, its outputs, and prints every value's bits, which
 //! must equal the Rust kernel's bit for bit. A bad parameter set comes back as the
@@ -41,6 +41,12 @@ fn c_program(values: &[f64]) -> String {
     s
 }
 
+/// `eom export c` of a model file without defaults, as the command runs it.
+fn emit(model: &std::path::Path, dir: &std::path::Path) -> Result<Vec<std::path::PathBuf>, String> {
+    let c = model_spec::compile_path(model).map_err(|r| r.render_plain())?;
+    export::c::emit(&c, &model.display().to_string(), None, dir, &[model]).map_err(|e| e.to_string())
+}
+
 fn bits(x: &[f64]) -> String {
     x.iter().map(|v| format!(" {:016x}", v.to_bits())).collect()
 }
@@ -50,7 +56,7 @@ fn a_c_program_gets_the_rust_kernels_matrices_bit_for_bit() {
     let root = xtask::workspace_root();
     let dir = root.join("target/c_embedding");
     let _ = std::fs::remove_dir_all(&dir);
-    let files = xtask::c::emit(&root.join("model_spec/models/freight_car_13dof.eom"), &dir).unwrap_or_else(|e| panic!("{e}"));
+    let files = emit(&root.join("model_spec/models/freight_car_13dof.eom"), &dir).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(files.len(), 3, "{files:?}");
     let p = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded_100t").unwrap();
     let values = p.to_array();
@@ -102,7 +108,7 @@ fn a_c_program_gets_the_rust_kernels_matrices_bit_for_bit() {
     assert_eq!(line("null"), "null -1 -1");
 }
 
-/// `--emit c` never writes over a header it did not write, nor a library without its header.
+/// `eom export c` never writes over a header it did not write, nor a library without its header.
 #[test]
 fn emit_c_refuses_foreign_files() {
     let root = xtask::workspace_root();
@@ -111,17 +117,17 @@ fn emit_c_refuses_foreign_files() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("two_mass_chain.h"), "/* mine */\n").unwrap();
-    let e = xtask::c::emit(&model, &dir).unwrap_err().to_string();
+    let e = emit(&model, &dir).unwrap_err().to_string();
     assert!(e.contains("was not written by `cargo xtask gen`"), "{e}");
     assert_eq!(std::fs::read_to_string(dir.join("two_mass_chain.h")).unwrap(), "/* mine */\n");
     std::fs::remove_file(dir.join("two_mass_chain.h")).unwrap();
     std::fs::write(dir.join("libtwo_mass_chain.a"), "mine").unwrap();
-    let e = xtask::c::emit(&model, &dir).unwrap_err().to_string();
+    let e = emit(&model, &dir).unwrap_err().to_string();
     assert!(e.contains("libtwo_mass_chain.a"), "{e}");
     assert_eq!(std::fs::read_to_string(dir.join("libtwo_mass_chain.a")).unwrap(), "mine");
     assert!(!dir.join("two_mass_chain.h").exists(), "nothing written");
     // A model error is the front end's located report.
     std::fs::write(dir.join("bad.eom"), "model bad {\n    param m: kg;\n    coord x: m;\n    mass m on y;\n}\n").unwrap();
-    let e = xtask::c::emit(&dir.join("bad.eom"), &dir).unwrap_err().to_string();
+    let e = emit(&dir.join("bad.eom"), &dir).unwrap_err().to_string();
     assert!(e.contains("bad.eom:4:15") && e.contains("unknown name `y`"), "{e}");
 }

@@ -161,7 +161,7 @@ fn check_validate(k: usize, c: &Case, verdict: &str) {
 /// not only on the bundled ones.
 fn run_time_agrees(k: usize, c: &Case, verdict: &str) {
     use analysis::Parametric;
-    let rt = cli::runtime::Runtime::from_compiled(c.compiled.clone());
+    let rt = runtime::Runtime::from_compiled(c.compiled.clone());
     let got = rt.validate(&c.values);
     let words: Vec<&str> = verdict.split(' ').collect();
     match (words[0], &got) {

@@ -86,8 +86,8 @@ fn command_line_refuses_what_it_cannot_do_safely() {
     fails(&["gen", "--model", "--out", "x.rs"], "a value is required for '--model <FILE>'");
     fails(&["gen", "--model", "chain.eom", "--model", "chain.eom", "--out", "k.rs"], "cannot be used multiple times");
     fails(&["gen", "--model", "chain.eom"], "--out <PATH>");
-    fails(&["fmu", "--model", "chain.eom"], "--out <FILE>");
-    fails(&["gen", "--emit", "c"], "--model <FILE>");
+    // C and FMI export moved to `eom export` (cli/tests/cli.rs checks its arguments).
+    fails(&["fmu", "--model", "chain.eom"], "unrecognized subcommand 'fmu'");
     fails(&["gen", "--modle", "chain.eom"], "tip: a similar argument exists: '--model'");
     fails(&["check", "extra"], "unexpected argument 'extra'");
     fails(&["gen", "--model=", "--out=k.rs"], "needs a non-empty value");

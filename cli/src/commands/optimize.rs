@@ -1,11 +1,23 @@
-//! `optimize` as a report and a plot: the optimum of a [`Problem`] from several starts,
-//! the active bounds and constraints there, the exact sensitivities of the hunting speed
-//! at the optimum, and optionally a Pareto trace against the last constraint's limit.
+//! `optimize`: maximise the hunting speed (the first band that opens in the scan) over
+//! design variables (L-BFGS on exact gradients, several starts in parallel), with every
+//! mode stable over --operating, the body modes damped to --zeta there and, with
+//! --rms-max, an output's RMS response to an FRA track class limited; --pareto traces
+//! the optimum against the last constraint's limit. The report: the optimum, the active
+//! bounds and constraints there, the exact sensitivities of the hunting speed, every run.
 
-use crate::optimize::{self, Evaluation, Problem, Run};
+use super::Render;
+use super::stability::family;
+use crate::args::{ScanArgs, WheelArgs, finite, small_count, track_class};
+use crate::error::{Fail, Res};
 use crate::plot::{self, Chart, Series, Shade};
+use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
-use analysis::AnalysisError;
+use crate::session::Session;
+use analysis::bands::ScanSpec;
+use analysis::stability::SpeedFamily;
+use analysis::track::TrackClass;
+use analysis::{AnalysisError, System};
+use optimize::{Constraint, Damping, Evaluation, Outcome, Problem, Run, TrackRms, Variable};
 use std::path::{Path, PathBuf};
 
 /// A design variable is at a bound when within this fraction of the range (log range
@@ -19,108 +31,134 @@ const ACTIVE: f64 = 1e-2;
 /// crossings have slopes of 0.08–0.26.
 const KINK_SLOPE: f64 = 1e-3;
 
-/// What `optimize` found.
+/// Widest operating range accepted, m/s (checked every 1 m/s).
+pub const MAX_OPERATING_SPAN: f64 = 500.0;
+
+/// The design problem.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Design variables, comma-separated: NAME (bounds ¼ and 4 × the base value) or NAME=LO:HI.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub vars: Vec<String>,
+    /// Operating speeds, FROM:TO m/s: every mode must be stable there.
+    #[arg(long)]
+    pub operating: Option<String>,
+    /// Least damping ratio of the body modes over the operating range (needs body coordinates).
+    #[arg(long, default_value_t = 0.0, value_parser = finite, allow_negative_numbers = true)]
+    pub zeta: f64,
+    /// Speed step of the scans, m/s.
+    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
+    pub step: f64,
+    /// Number of starts (the base design and spread designs), run in parallel.
+    #[arg(long, default_value_t = 8, value_parser = small_count)]
+    pub starts: usize,
+    /// Largest number of L-BFGS iterations per start.
+    #[arg(long, default_value_t = 40, value_parser = small_count)]
+    pub iters: usize,
+    /// Also trace the optimum against N limits of the last constraint (a Pareto front).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=100))]
+    pub pareto: u16,
+    /// Upper limit of an output's RMS response on a track (no RMS constraint without it).
+    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    pub rms_max: Option<f64>,
+    /// The output whose RMS is limited (an `output` of the model the track drives).
+    #[arg(long, value_name = "OUTPUT")]
+    pub rms_output: Option<String>,
+    /// FRA track class of the RMS constraint (1 worst … 6 best).
+    #[arg(long, default_value = "4", value_parser = track_class)]
+    pub rms_class: TrackClass,
+    /// Speed of the RMS constraint, m/s.
+    #[arg(long, default_value_t = 25.0, value_parser = finite)]
+    pub rms_speed: f64,
+}
+
+/// What `optimize` found, for the report and the plot.
 #[derive(Debug)]
-pub struct OptimizeResult {
-    /// What is maximised, for the report (`truck hunting speed`).
-    pub objective: String,
-    /// The base design, evaluated.
-    pub base: Evaluation,
-    /// Every start's run (an error for a start whose evaluation failed).
-    pub runs: Vec<Result<Run, String>>,
-    /// Index of the best run in `runs`.
-    pub best: usize,
-    /// (limit, best run at that limit) of the Pareto trace, if asked for.
-    pub pareto: Vec<(f64, Option<Run>)>,
-    /// The variables: name, bounds.
-    pub vars: Vec<optimize::Variable>,
-    /// Constraint names, units, limits and senses.
-    pub constraints: Vec<(String, String, f64, bool)>,
-    /// Top of the speed scan, m/s.
-    pub v_max: f64,
+pub struct Optimum {
+    o: Outcome,
+    title: String,
+    model: String,
 }
 
-/// `n` limits for the Pareto trace of a constraint with limit `limit` and value `base`
-/// at the base design: from half to one and a half times the limit (0 to 0.1 for a
-/// limit of zero, the usual damping-ratio floor).
-pub fn pareto_limits(limit: f64, n: usize) -> Vec<f64> {
-    let (a, b) = if limit == 0.0 { (0.0, 0.1) } else { (0.5 * limit, 1.5 * limit) };
-    let n = n.max(2);
-    (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()
-}
-
-impl OptimizeResult {
-    /// Runs `starts` starts of at most `iters` L-BFGS iterations on `problem`, and when
-    /// `pareto` > 0 as many again at each of `pareto` limits of the last constraint;
-    /// `progress(done)` after each start.
-    pub fn compute(
-        problem: &Problem<'_>,
-        (starts, iters, pareto): (usize, u64, usize),
-        progress: impl Fn(usize) + Sync,
-    ) -> Result<OptimizeResult, AnalysisError> {
-        let base_design: Vec<f64> = problem.vars.iter().map(|v| problem.family.values()[v.index]).collect();
-        let base = problem.evaluate(&base_design)?;
-        let points = optimize::starts(problem, starts, 0x5eed);
-        let runs = optimize::multistart(problem, &points, iters, &progress);
-        let best = optimize::best(&runs).ok_or_else(|| failed(&runs))?;
-        let best = runs.iter().position(|r| r.as_ref().is_ok_and(|r| std::ptr::eq(r, best))).unwrap_or(0);
-        let mut trace = Vec::new();
-        if pareto > 0
-            && let Some(last) = problem.constraints.last()
-        {
-            for limit in pareto_limits(last.limit(), pareto) {
-                let mut constraints: Vec<Box<dyn optimize::Constraint + '_>> = Vec::new();
-                for c in &problem.constraints[..problem.constraints.len() - 1] {
-                    constraints.push(c.with_limit(c.limit()));
-                }
-                constraints.push(last.with_limit(limit));
-                let p = Problem {
-                    family: problem.family.clone(),
-                    vars: problem.vars.clone(),
-                    scan: problem.scan,
-                    body: problem.body.clone(),
-                    constraints,
-                };
-                let runs = optimize::multistart(&p, &points, iters, &progress);
-                let b = optimize::best(&runs).filter(|r| r.end.feasible()).cloned();
-                trace.push((limit, b));
-            }
+/// The constraints over the operating range: every mode stable there, and with `body`
+/// coordinates and a positive --zeta the body modes damped to it.
+fn operating_constraints<'a>(a: &Args, family: &SpeedFamily<'a>, body: &[usize]) -> Res<Vec<Box<dyn Constraint + 'a>>> {
+    let Some(range) = a.operating.as_deref() else {
+        if a.zeta != 0.0 {
+            crate::fail!("--zeta needs an operating range: give --operating FROM:TO");
         }
-        let constraints = problem.constraints.iter().map(|c| (c.name(), c.unit(), c.limit(), c.at_least())).collect();
-        let objective = "hunting speed (first onset of instability)".to_string();
-        Ok(OptimizeResult {
-            objective,
-            base,
-            runs: runs.into_iter().map(|r| r.map_err(|e| e.to_string())).collect(),
-            best,
-            pareto: trace,
-            vars: problem.vars.clone(),
-            constraints,
-            v_max: problem.scan.v_max,
-        })
+        return Ok(Vec::new());
+    };
+    let (lo, hi) = optimize::parse_range(range).map_err(|e| Fail(format!("--operating {e}")))?;
+    if hi - lo > MAX_OPERATING_SPAN {
+        crate::fail!(
+            "--operating {range}: a range of more than {MAX_OPERATING_SPAN} m/s (every operating speed is an eigenproblem per evaluation); narrow it"
+        );
     }
-
-    fn best_run(&self) -> Option<&Run> {
-        self.runs.get(self.best).and_then(|r| r.as_ref().ok())
+    let speeds = optimize::speeds(lo, hi, 1.0);
+    let mut out: Vec<Box<dyn Constraint + 'a>> =
+        vec![Box::new(Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 })];
+    if a.zeta != 0.0 {
+        if body.is_empty() {
+            crate::fail!("--zeta limits the body modes: name them with --body COORDS");
+        }
+        out.push(Box::new(Damping { family: family.clone(), body: body.to_vec(), speeds, zeta: a.zeta }));
     }
+    Ok(out)
+}
 
+/// Runs the optimisation on the session's set.
+pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Optimum> {
+    if let Some(limit) = a.rms_max
+        && limit <= 0.0
+    {
+        crate::fail!("--rms-max {limit}: an RMS limit must be positive");
+    }
+    let (family, body) = family(s, scan)?;
+    let speed = &s.model().param_names()[family.speed_index()];
+    let vars =
+        a.vars.iter().map(|v| Variable::parse(v, s.model().param_names(), s.set.values())).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
+    if vars.iter().any(|v| &v.name == speed) {
+        crate::fail!("--vars {speed}: the speed is what the scans vary; choose design parameters");
+    }
+    let scan_spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: analysis::study::STUDY_TOL };
+    scan_spec.grid()?;
+    let layout = |sys: &System, values: &[f64]| {
+        wheels.resolve(sys, s.track().model().param_names(), values).map_err(|f| AnalysisError::BadArgument(f.0))
+    };
+    let mut constraints = operating_constraints(a, &family, &body)?;
+    if let Some(limit) = a.rms_max {
+        let track = s.track();
+        layout(&track.system(), track.values())?;
+        let output = a.rms_output.as_deref().ok_or_else(|| Fail("--rms-max limits an output: name it with --rms-output OUTPUT".into()))?;
+        constraints.push(Box::new(TrackRms::new(s.model(), (track.model(), track, &layout), output, (a.rms_class, a.rms_speed), limit)?));
+    }
+    let problem = Problem { family, vars, scan: scan_spec, body, constraints };
+    let bar = Progress::new(a.starts * (1 + a.pareto as usize));
+    let o = optimize::solve(&problem, (a.starts, a.iters as u64, a.pareto as usize), |d| bar.tick(d))?;
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(a.starts);
+    let title = format!("{}: {} over {}, {} starts on {workers} threads", s.title, o.objective, a.vars.join(", "), a.starts);
+    Ok(Optimum { o, title, model: s.model().name().to_string() })
+}
+
+impl Optimum {
     /// Summary, design table (bounds, base, optimum, active bound, sensitivities), the
     /// constraints (limit, base, optimum, active), the runs and the Pareto trace.
-    pub fn report(&self, title: &str) -> Report {
-        let mut r = Report::new(title);
-        let Some(best) = self.best_run() else {
+    fn summary(&self) -> Report {
+        let mut r = Report::new(self.title.clone());
+        let Some(best) = self.o.best_run() else {
             r.field("verdict", "", "no start could be evaluated");
             return r;
         };
         let e = &best.end;
-        let speed_cell = |e: &Evaluation| if e.found { Cell::Num(e.speed) } else { Cell::Empty(format!("> {}", self.v_max)) };
-        r.field("objective", "", self.objective.as_str());
-        r.field("base_speed", "m/s", speed_cell(&self.base));
+        let speed_cell = |e: &Evaluation| if e.found { Cell::Num(e.speed) } else { Cell::Empty(format!("> {}", self.o.v_max)) };
+        r.field("objective", "", self.o.objective.as_str());
+        r.field("base_speed", "m/s", speed_cell(&self.o.base));
         r.field("optimum_speed", "m/s", speed_cell(e));
         r.field(
             "optimum_speed_mph",
             "mph",
-            if e.found { Cell::Num(mph(e.speed)) } else { Cell::Empty(format!("> {:.1}", mph(self.v_max))) },
+            if e.found { Cell::Num(mph(e.speed)) } else { Cell::Empty(format!("> {:.1}", mph(self.o.v_max))) },
         );
         if let Some(c) = e.class {
             r.field("optimum_band", "", c.name());
@@ -130,7 +168,7 @@ impl OptimizeResult {
         }
         let feasible = e.feasible();
         r.field("feasible", "", if feasible { "yes" } else { "no: a constraint is violated at the best design found" });
-        r.field("evaluations", "", Cell::Int(self.runs.iter().flatten().map(|r| r.evaluations as i64).sum()));
+        r.field("evaluations", "", Cell::Int(self.o.runs.iter().flatten().map(|r| r.evaluations as i64).sum()));
         if e.onset_slope.is_finite() && e.onset_slope.abs() < KINK_SLOPE {
             r.field(
                 "note",
@@ -141,7 +179,7 @@ impl OptimizeResult {
         r.tables.push(self.design_table(best));
         r.tables.push(self.constraint_table(e));
         r.tables.push(self.runs_table());
-        if !self.pareto.is_empty() {
+        if !self.o.pareto.is_empty() {
             r.tables.push(self.pareto_table());
         }
         r
@@ -161,7 +199,7 @@ impl OptimizeResult {
                 ("speed_per_10_percent", "m/s"),
             ],
         );
-        for (k, v) in self.vars.iter().enumerate() {
+        for (k, v) in self.o.vars.iter().enumerate() {
             let x = best.end.design[k];
             let bound = at_bound(v, x);
             let g = best.end.speed_gradient[k];
@@ -169,7 +207,7 @@ impl OptimizeResult {
                 v.name.as_str().into(),
                 Cell::Num(v.lo),
                 Cell::Num(v.hi),
-                Cell::Num(self.base.design[k]),
+                Cell::Num(self.o.base.design[k]),
                 Cell::Num(x),
                 bound.into(),
                 Cell::Num(g),
@@ -184,7 +222,8 @@ impl OptimizeResult {
             "constraints",
             &[("constraint", ""), ("unit", ""), ("sense", ""), ("limit", ""), ("base", ""), ("optimum", ""), ("active", "")],
         );
-        for (((c, (v, _)), (b, _)), violation) in self.constraints.iter().zip(&e.constraints).zip(&self.base.constraints).zip(&e.violations)
+        for (((c, (v, _)), (b, _)), violation) in
+            self.o.constraints.iter().zip(&e.constraints).zip(&self.o.base.constraints).zip(&e.violations)
         {
             let (name, unit, limit, at_least) = c;
             let active = if *violation > optimize::FEASIBLE {
@@ -210,13 +249,13 @@ impl OptimizeResult {
     fn runs_table(&self) -> Table {
         let mut t =
             Table::new("runs", &[("start", ""), ("speed", "m/s"), ("feasible", ""), ("iterations", ""), ("evaluations", ""), ("stop", "")]);
-        for (k, r) in self.runs.iter().enumerate() {
+        for (k, r) in self.o.runs.iter().enumerate() {
             t.row(match r {
                 Ok(r) => {
                     let ok = r.end.feasible();
                     vec![
                         Cell::Int(k as i64),
-                        if r.end.found { Cell::Num(r.end.speed) } else { Cell::Empty(format!("> {}", self.v_max)) },
+                        if r.end.found { Cell::Num(r.end.speed) } else { Cell::Empty(format!("> {}", self.o.v_max)) },
                         if ok { "yes" } else { "no" }.into(),
                         Cell::Int(r.iterations as i64),
                         Cell::Int(r.evaluations as i64),
@@ -230,13 +269,13 @@ impl OptimizeResult {
     }
 
     fn pareto_table(&self) -> Table {
-        let (name, unit, _, _) = self.constraints.last().cloned().unwrap_or_default();
+        let (name, unit, _, _) = self.o.constraints.last().cloned().unwrap_or_default();
         let mut t = Table::new("pareto", &[("limit", unit.as_str()), ("value", unit.as_str()), ("speed", "m/s"), ("constraint", "")]);
-        for (limit, run) in &self.pareto {
+        for (limit, run) in &self.o.pareto {
             t.row(match run {
                 Some(r) => {
                     let v = r.end.constraints.last().map_or(f64::NAN, |c| c.0);
-                    let speed = if r.end.found { Cell::Num(r.end.speed) } else { Cell::Empty(format!("> {}", self.v_max)) };
+                    let speed = if r.end.found { Cell::Num(r.end.speed) } else { Cell::Empty(format!("> {}", self.o.v_max)) };
                     vec![Cell::Num(*limit), Cell::Num(v), speed, name.as_str().into()]
                 }
                 None => vec![Cell::Num(*limit), Cell::Empty("infeasible".into()), Cell::Empty(String::new()), name.as_str().into()],
@@ -248,9 +287,9 @@ impl OptimizeResult {
     /// Without a Pareto trace: the largest Re λ against speed at the base design and at
     /// the optimum, the optimum's unstable bands shaded. With one: the hunting speed
     /// against the last constraint's value at each limit.
-    pub fn plot(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
-        let best = self.best_run().ok_or("no run to plot")?;
-        if self.pareto.is_empty() {
+    fn chart(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
+        let best = self.o.best_run().ok_or("no run to plot")?;
+        if self.o.pareto.is_empty() {
             let m = &best.end.map;
             let v0 = m.speeds[0];
             let shades: Vec<Shade> = m
@@ -259,16 +298,17 @@ impl OptimizeResult {
                 .map(|b| Shade {
                     name: format!("optimum unstable: {}", b.class.name()),
                     from: b.from(v0),
-                    to: b.to().unwrap_or(self.v_max),
+                    to: b.to().unwrap_or(self.o.v_max),
                 })
                 .collect();
-            let base = if self.base.map.speeds == m.speeds { self.base.map.growth.clone() } else { vec![f64::NAN; m.speeds.len()] };
+            let base = if self.o.base.map.speeds == m.speeds { self.o.base.map.growth.clone() } else { vec![f64::NAN; m.speeds.len()] };
             let series = [Series::new("largest Re λ, base design", base), Series::new("largest Re λ, optimum", m.growth.clone())];
             let chart = Chart { title, x_label: "speed (m/s)", y_label: "largest Re λ (1/s)", log_x: false, log_y: false };
             return plot::speed_bands(prefix, &chart, &m.speeds, &series, &shades);
         }
-        let (name, unit, _, _) = self.constraints.last().cloned().unwrap_or_default();
+        let (name, unit, _, _) = self.o.constraints.last().cloned().unwrap_or_default();
         let pts: Vec<(f64, f64)> = self
+            .o
             .pareto
             .iter()
             .filter_map(|(_, r)| r.as_ref())
@@ -277,13 +317,25 @@ impl OptimizeResult {
         let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
         let x_label = if unit.is_empty() { name.clone() } else { format!("{name} ({unit})") };
         let title = format!("{title}: Pareto trace");
-        let chart = Chart { title: &title, x_label: &x_label, y_label: &format!("{} (m/s)", self.objective), log_x: false, log_y: false };
-        let label = format!("optimum at each limit ({} m/s: stable to the top of the scan)", self.v_max);
+        let chart = Chart { title: &title, x_label: &x_label, y_label: &format!("{} (m/s)", self.o.objective), log_x: false, log_y: false };
+        let label = format!("optimum at each limit ({} m/s: stable to the top of the scan)", self.o.v_max);
         plot::points(prefix, &chart, &x, &[Series::new(label, y)])
     }
 }
 
-fn at_bound(v: &optimize::Variable, x: f64) -> &'static str {
+impl Render for Optimum {
+    fn report(&self) -> Report {
+        self.summary()
+    }
+
+    /// Without a Pareto trace, the largest Re λ at the base design and at the optimum; with
+    /// one, the hunting speed against the last constraint's value.
+    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+        Ok(vec![self.chart(prefix, &format!("{}: optimum", self.model))?])
+    }
+}
+
+fn at_bound(v: &Variable, x: f64) -> &'static str {
     let frac = if v.lo > 0.0 { (x / v.lo).ln() / (v.hi / v.lo).ln() } else { (x - v.lo) / (v.hi - v.lo) };
     if frac <= AT_BOUND {
         "lower"
@@ -292,8 +344,4 @@ fn at_bound(v: &optimize::Variable, x: f64) -> &'static str {
     } else {
         ""
     }
-}
-
-fn failed(runs: &[Result<Run, AnalysisError>]) -> AnalysisError {
-    runs.iter().find_map(|r| r.as_ref().err().cloned()).unwrap_or_else(|| AnalysisError::BadArgument("no start was run".into()))
 }

@@ -1,10 +1,10 @@
 //! The run-time model is the generated kernel: same verdicts on parameter sets (message
-//! for message), same matrices, and `eom modes` on a user's model gives the modes of
-//! that model's generated kernel.
+//! for message), same matrices, same derivatives (`eom modes` on a user's model giving
+//! the modes of that model's generated kernel is in cli/tests/cli.rs).
 
-use analysis::{Generated, Parametric, System, modes};
-use cli::runtime::Runtime;
+use analysis::{Generated, Parametric, System};
 use kernels::generated as g;
+use runtime::Runtime;
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
@@ -79,10 +79,10 @@ fn bundled_values(name: &str, model: &dyn Parametric) -> Option<Vec<f64>> {
     let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
     let car = Generated::<g::freight_car_13dof::Kernel>::new();
     match name {
-        "freight_car_13dof" => Some(cli::paramfile::parse(model, &read("loaded_100t.toml"), "loaded").unwrap().values),
+        "freight_car_13dof" => Some(runtime::params::parse(model, &read("loaded_100t.toml"), "loaded").unwrap().values),
         "freight_car_13dof_creep" => {
             let (base, extra) = (read("loaded_100t.toml"), read("creep_loaded_100t.toml"));
-            Some(cli::paramfile::parse_layered((&car, (&base, "loaded")), model, (&extra, "creep")).unwrap().values)
+            Some(runtime::params::parse_layered((&car, (&base, "loaded")), model, (&extra, "creep")).unwrap().values)
         }
         _ => None,
     }
@@ -137,40 +137,6 @@ fn mass_params_are_exactly_the_parameters_m_depends_on() {
                 if changed { "changes" } else { "does not change" },
                 kernel.param_names()[k]
             );
-        }
-    }
-}
-
-mod quarter_car {
-    macros::include_model!("../docs/tutorial/quarter_car.eom");
-}
-kernels::impl_model!(quarter_car);
-
-fn eom(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_eom")).args(args).current_dir(root()).output().unwrap()
-}
-
-#[test]
-fn eom_modes_of_the_tutorial_quarter_car_equal_its_generated_kernel() {
-    let o = eom(&["modes", "docs/tutorial/quarter_car.eom", "--params", "docs/tutorial/quarter_car.toml", "--format", "json"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let kernel = Generated::<quarter_car::Kernel>::new();
-    let text = std::fs::read_to_string(root().join("docs/tutorial/quarter_car.toml")).unwrap();
-    let values = cli::paramfile::parse(&kernel, &text, "quarter_car.toml").unwrap().values;
-    let sys = kernel.system(&values).unwrap();
-    let (und, dam) = (modes::undamped(&sys).unwrap(), modes::damped(&sys).unwrap());
-    let rows = |t: &str| v[t]["rows"].as_array().unwrap().clone();
-    assert_eq!(rows("undamped").len(), und.len());
-    for (r, m) in rows("undamped").iter().zip(&und) {
-        let f = r["frequency"].as_f64().unwrap();
-        assert!((f - m.frequency_hz).abs() <= 1e-12 * m.frequency_hz.abs(), "{f} vs {}", m.frequency_hz);
-    }
-    assert_eq!(rows("damped").len(), dam.len());
-    for (r, m) in rows("damped").iter().zip(&dam) {
-        for (key, want) in [("re", m.eigenvalue.re), ("im", m.eigenvalue.im), ("damping_ratio", m.damping_ratio)] {
-            let got = r[key].as_f64().unwrap();
-            assert!((got - want).abs() <= 1e-9 * want.abs().max(1e-9), "{key}: {got} vs {want}");
         }
     }
 }

@@ -1,38 +1,16 @@
-//! `cargo xtask fmu`: a model as an FMI 2.0 FMU for Model Exchange and Co-Simulation.
+//! `eom export fmu`: a model as an FMI 2.0 FMU for Model Exchange and Co-Simulation.
 //!
 //! The FMU's binary is the generated kernel with the FMI runtime (`fmu_runtime.rs`, the
 //! state-space form without u̇, its integrator and the FMI functions) and a per-model
 //! `layout.rs` (value references, start values, the GUID), built by cargo as a `cdylib` in
-//! a scratch crate under `target/eom-fmu/`; `modelDescription.xml` lists the variables in
-//! the same value-reference order. The archive is written whole or not at all, never over
-//! a file that is not an FMU this tool wrote.
+//! a build directory of its own ([`crate::build`]); `modelDescription.xml` lists the
+//! variables in the same value-reference order, each with its unit, and the units in its
+//! `UnitDefinitions` by their SI base units. The archive is written whole or not at all,
+//! never over a file that is not an FMU this tool wrote.
 
 use model_spec::Compiled;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Why no FMU was written.
-#[derive(Debug)]
-pub enum FmuError {
-    /// The model does not compile.
-    Model(Box<model_spec::Report>),
-    /// The parameter file is unreadable or incomplete.
-    Params(String),
-    /// cargo could not build the binary; its output.
-    Build(String),
-    /// The target is not ours, or the file system refused.
-    Write(String),
-}
-
-impl std::fmt::Display for FmuError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            FmuError::Model(r) => write!(f, "{}", r.render_plain()),
-            FmuError::Params(e) | FmuError::Write(e) => write!(f, "{e}"),
-            FmuError::Build(e) => write!(f, "building the FMU's binary failed:\n{e}"),
-        }
-    }
-}
 
 /// Value-reference bases, in `modelDescription.xml` order.
 struct Layout {
@@ -98,7 +76,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
     let _ = writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
         x,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{name}\" guid=\"{guid}\" description=\"{}\" generationTool=\"cargo xtask fmu\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">",
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{name}\" guid=\"{guid}\" description=\"{}\" generationTool=\"{TOOL}\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">",
         xml(&m.doc.first().cloned().unwrap_or_default())
     );
     let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{name}\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>");
@@ -106,14 +84,16 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
         x,
         "  <CoSimulation modelIdentifier=\"{name}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>"
     );
+    unit_definitions(&mut x, &units(c));
     let _ = writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"1\"/>");
     x.push_str("  <ModelVariables>\n");
     let mut index = 0usize;
-    let mut var = |x: &mut String, name: &str, vr: usize, attrs: &str, real: &str, desc: &str| {
+    let mut var = |x: &mut String, name: &str, vr: usize, attrs: &str, (real, unit): (&str, &str), desc: &str| {
         index += 1;
+        let unit = if unit.is_empty() { String::new() } else { format!(" unit=\"{}\"", xml(unit)) };
         let _ = writeln!(
             x,
-            "    <!-- {index} --><ScalarVariable name=\"{}\" valueReference=\"{vr}\" {attrs} description=\"{}\"><Real {real}/></ScalarVariable>",
+            "    <!-- {index} --><ScalarVariable name=\"{}\" valueReference=\"{vr}\" {attrs} description=\"{}\"><Real {real}{unit}/></ScalarVariable>",
             xml(name),
             xml(desc)
         );
@@ -125,7 +105,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &p.name,
             k,
             "causality=\"parameter\" variability=\"tunable\"",
-            &format!("start=\"{:e}\"", start[k]),
+            (&format!("start=\"{:e}\"", start[k]), &p.unit),
             &format!("[{}] {}", p.unit, p.doc.join(" ")),
         );
     }
@@ -135,7 +115,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &u.name,
             l.input() + j,
             "causality=\"input\" variability=\"continuous\"",
-            "start=\"0\"",
+            ("start=\"0\"", &u.unit),
             &format!("[{}] {}", u.unit, u.doc.join(" ")),
         );
     }
@@ -146,7 +126,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &q.name,
             l.q() + i,
             "causality=\"output\" variability=\"continuous\" initial=\"exact\"",
-            "start=\"0\"",
+            ("start=\"0\"", &q.unit),
             &format!("[{}] coordinate", q.unit),
         ));
     }
@@ -158,7 +138,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &name,
             l.s() + i,
             "causality=\"local\" variability=\"continuous\" initial=\"exact\"",
-            "start=\"0\"",
+            ("start=\"0\"", &rate(&q.unit)),
             "state s = der(q) - inv(M)*B1*u",
         ));
     }
@@ -169,7 +149,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &format!("der({})", q.name),
             l.der_q() + i,
             "causality=\"local\" variability=\"continuous\"",
-            &format!("derivative=\"{}\"", q_index[i]),
+            (&format!("derivative=\"{}\"", q_index[i]), &rate(&q.unit)),
             "rate of the coordinate",
         ));
     }
@@ -179,7 +159,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &format!("der(_s.{})", q.name),
             l.der_s() + i,
             "causality=\"local\" variability=\"continuous\"",
-            &format!("derivative=\"{}\"", s_index[i]),
+            (&format!("derivative=\"{}\"", s_index[i]), &rate(&rate(&q.unit))),
             "rate of the state s",
         ));
     }
@@ -191,7 +171,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &format!("v.{}", q.name),
             l.qd() + i,
             "causality=\"output\" variability=\"continuous\"",
-            "",
+            ("", &rate(&q.unit)),
             &format!("[{}/s] rate of the coordinate", q.unit),
         );
         outputs.push(k);
@@ -204,7 +184,7 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
             &o.name,
             l.y() + e,
             "causality=\"output\" variability=\"continuous\"",
-            "",
+            ("", &o.unit),
             &format!("[{}] {}", o.unit, o.doc.join(" ")),
         );
         outputs.push(idx);
@@ -233,7 +213,7 @@ fn layout_rs(l: &Layout, start: &[f64], guid: &str) -> String {
     let starts: Vec<String> = start.iter().map(|v| format!("f64::from_bits({:#018x})", v.to_bits())).collect();
     let outs: Vec<String> = l.outputs.iter().map(usize::to_string).collect();
     format!(
-        "//! Value references of this FMU (written by `cargo xtask fmu`).\n\
+        "//! Value references of this FMU (written by `eom export fmu`).\n\
          pub const VR_PARAM: usize = 0;\npub const VR_INPUT: usize = {};\npub const VR_Q: usize = {};\npub const VR_S: usize = {};\n\
          pub const VR_DER_Q: usize = {};\npub const VR_DER_S: usize = {};\npub const VR_QD: usize = {};\npub const VR_Y: usize = {};\n\
          pub const GUID: &str = \"{guid}\";\n\
@@ -253,66 +233,92 @@ fn layout_rs(l: &Layout, start: &[f64], guid: &str) -> String {
     )
 }
 
-/// Parameter start values from a TOML file of `name = number` (a `[meta]` table ignored);
-/// zeros without one (the FMU's initialisation then names what is invalid).
-fn start_values(c: &Compiled, params: Option<&Path>) -> Result<Vec<f64>, FmuError> {
-    let names = c.model.param_names();
-    let Some(path) = params else { return Ok(vec![0.0; names.len()]) };
-    let text = std::fs::read_to_string(path).map_err(|e| FmuError::Params(format!("cannot read {}: {e}", path.display())))?;
-    let table: toml::Table = text.parse().map_err(|e| FmuError::Params(format!("{}: {e}", path.display())))?;
-    let mut out = Vec::with_capacity(names.len());
-    let mut missing = Vec::new();
-    for n in &names {
-        match table.get(n).and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64))) {
-            Some(v) if v.is_finite() => out.push(v),
-            _ => missing.push(n.clone()),
-        }
-    }
-    if let Some(k) = table.keys().find(|k| *k != "meta" && !names.contains(k)) {
-        return Err(FmuError::Params(format!("{}: `{k}` is not a parameter of {}", path.display(), c.model.name)));
-    }
-    if !missing.is_empty() {
-        return Err(FmuError::Params(format!("{}: missing or not a finite number: {}", path.display(), missing.join(", "))));
-    }
-    Ok(out)
+/// How the model description names the tool, now and before: an FMU either wrote is ours.
+const TOOL: &str = "eom export fmu";
+const OLD_TOOL: &str = "cargo xtask fmu";
+
+/// The unit of the rate of a quantity in `unit`.
+fn rate(unit: &str) -> String {
+    if unit.contains(['*', '/', '^']) { format!("({unit})/s") } else { format!("{unit}/s") }
 }
 
-/// Builds the FMU of `model` (start values from `params`) into the archive `out`.
-pub fn export(model: &Path, params: Option<&Path>, out: &Path) -> Result<PathBuf, FmuError> {
-    let shown = model.display().to_string();
-    let c = model_spec::compile_path(model).map_err(|r| FmuError::Model(Box::new(r)))?;
+/// Every unit the FMU's variables carry, once each, in order of first use.
+fn units(c: &Compiled) -> Vec<String> {
+    let m = &c.model;
+    let mut all: Vec<String> = m.params.iter().chain(&m.inputs).map(|s| s.unit.clone()).collect();
+    for q in &m.coords {
+        all.extend([q.unit.clone(), rate(&q.unit), rate(&rate(&q.unit))]);
+    }
+    all.extend(m.outputs.iter().map(|o| o.unit.clone()));
+    let mut seen = Vec::new();
+    for u in all {
+        if !u.is_empty() && !seen.contains(&u) {
+            seen.push(u);
+        }
+    }
+    seen
+}
+
+/// `<UnitDefinitions>`: each unit by its exponents of the SI base units kg, m, s (rad is
+/// dimensionless, as in the model language).
+fn unit_definitions(x: &mut String, units: &[String]) {
+    x.push_str("  <UnitDefinitions>\n");
+    for u in units {
+        let base = match model_spec::unit_dim(u) {
+            Ok(d) => [("kg", d.mass), ("m", d.length), ("s", d.time)]
+                .iter()
+                .filter(|(_, e)| *e != 0)
+                .map(|(n, e)| format!(" {n}=\"{e}\""))
+                .collect::<String>(),
+            Err(_) => String::new(),
+        };
+        let _ = writeln!(x, "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>", xml(u));
+    }
+    x.push_str("  </UnitDefinitions>\n");
+}
+
+/// Builds the FMU of a compiled model into the archive `out`: `text` is the model's source
+/// (packed under `sources/`), `shown` its name in the kernel's header, `start` the
+/// parameters' start values (validated by the caller; zeros without them, and the FMU's
+/// initialisation then names what is invalid). Never over `inputs` or a foreign file.
+pub fn export(
+    c: &Compiled,
+    (text, shown): (&str, &str),
+    start: Option<&[f64]>,
+    out: &Path,
+    inputs: &[&Path],
+) -> Result<PathBuf, crate::ExportError> {
     if out.exists() && !is_our_fmu(out) {
-        return Err(FmuError::Write(format!(
-            "{} exists and is not an FMU written by `cargo xtask fmu`; refusing to replace it (choose another --out, or remove it yourself)",
+        return Err(crate::ExportError::Write(format!(
+            "{} exists and is not an FMU written by `eom export fmu` (or `cargo xtask fmu`); refusing to replace it (choose another --out, or remove it yourself)",
             out.display()
         )));
     }
-    let start = start_values(&c, params)?;
-    let text = std::fs::read_to_string(model).unwrap_or_default();
-    let id = guid(&text, &start);
-    let l = Layout::of(&c);
-    let kernel = codegen::generate(&c, &shown).kernel;
-    let root = crate::workspace_root();
-    let crate_dir = root.join("target/eom-fmu").join(&c.model.name);
+    if inputs.iter().any(|i| crate::files::same_file(out, i)) {
+        return Err(crate::files::WriteError::SameFile(out.to_path_buf()).into());
+    }
+    let start = start.map_or_else(|| vec![0.0; c.model.params.len()], <[f64]>::to_vec);
+    let id = guid(text, &start);
+    let l = Layout::of(c);
+    let kernel = codegen::generate(c, shown).kernel;
     let name = &c.model.name;
     let files = [
         (
             "Cargo.toml",
             format!(
-                "# Written by `cargo xtask fmu`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n[lib]\ncrate-type = [\"cdylib\"]\npath = \"src/lib.rs\"\n\n[profile.release]\npanic = \"abort\"\n\n[workspace]\n"
+                "# Written by `eom export fmu`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n[lib]\ncrate-type = [\"cdylib\"]\npath = \"src/lib.rs\"\n\n[profile.release]\npanic = \"abort\"\n\n[workspace]\n"
             ),
         ),
         (
             "src/lib.rs",
-            "//! The FMU of one model (written by `cargo xtask fmu`).\n#![allow(non_snake_case, clippy::missing_safety_doc)]\n// The generated kernel is whole; the FMU uses part of it.\n#[allow(dead_code, clippy::all)]\nmod kernel;\nmod layout;\nmod fmi;\n".to_string(),
+            "//! The FMU of one model (written by `eom export fmu`).\n#![allow(non_snake_case, clippy::missing_safety_doc)]\n// The generated kernel is whole; the FMU uses part of it.\n#[allow(dead_code, clippy::all)]\nmod kernel;\nmod layout;\nmod fmi;\n".to_string(),
         ),
         ("src/kernel.rs", kernel),
         ("src/layout.rs", layout_rs(&l, &start, &id)),
         ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
     ];
-    let release = crate::build_scratch_crate(&crate_dir, &files, &root.join("target/eom-fmu/target")).map_err(FmuError::Build)?;
     let [_, shared] = crate::c::library_files(name);
-    let binary = std::fs::read(release.join(&shared)).map_err(|e| FmuError::Build(format!("{shared}: {e}")))?;
+    let binary = crate::build::build(&files, std::slice::from_ref(&shared))?.remove(0);
     let platform = if cfg!(target_os = "macos") {
         "darwin64"
     } else if cfg!(windows) {
@@ -322,12 +328,12 @@ pub fn export(model: &Path, params: Option<&Path>, out: &Path) -> Result<PathBuf
     };
     let ext = Path::new(&shared).extension().and_then(|e| e.to_str()).unwrap_or("so");
     let archive = zip_archive(&[
-        ("modelDescription.xml".to_string(), model_description(&c, &l, &start, &id).into_bytes()),
+        ("modelDescription.xml".to_string(), model_description(c, &l, &start, &id).into_bytes()),
         (format!("binaries/{platform}/{name}.{ext}"), binary),
-        (format!("sources/{name}.eom"), text.into_bytes()),
+        (format!("sources/{name}.eom"), text.as_bytes().to_vec()),
     ])
-    .map_err(FmuError::Write)?;
-    crate::write_bytes_all_or_nothing(&[(out.to_path_buf(), archive)]).map_err(|e| FmuError::Write(e.to_string()))?;
+    .map_err(crate::ExportError::Write)?;
+    crate::files::write_bytes_all_or_nothing(&[(out.to_path_buf(), archive)])?;
     Ok(out.to_path_buf())
 }
 
@@ -337,7 +343,8 @@ fn is_our_fmu(path: &Path) -> bool {
     let Ok(mut z) = zip::ZipArchive::new(f) else { return false };
     let Ok(mut md) = z.by_name("modelDescription.xml") else { return false };
     let mut s = String::new();
-    std::io::Read::read_to_string(&mut md, &mut s).is_ok() && s.contains("generationTool=\"cargo xtask fmu\"")
+    std::io::Read::read_to_string(&mut md, &mut s).is_ok()
+        && (s.contains(&format!("generationTool=\"{TOOL}\"")) || s.contains(&format!("generationTool=\"{OLD_TOOL}\"")))
 }
 
 /// A zip of stored entries.

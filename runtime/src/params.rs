@@ -1,12 +1,16 @@
 //! Parameter sets as TOML: keys are the model's parameter names, plus a `[meta]` table
 //! with `name`, `description` and `sources`. Every problem is a named [`ParamFileError`];
-//! nothing here panics, and nothing is returned unless the whole set is valid for the
-//! model (any [`Parametric`] model: a generated kernel or one compiled at run time).
+//! nothing here panics. [`read`] checks the file against the model's names (every
+//! parameter, nothing else, finite numbers) and leaves validation to the caller, who
+//! validates once (`analysis::ValidSet`) after any overrides; [`parse`] and [`load`] read
+//! and validate (any [`Parametric`] model: a generated kernel or one compiled at run
+//! time).
 
 use analysis::Parametric;
 use std::fmt;
 
-/// A loaded, validated parameter set.
+/// A parameter set read from a file: validated if it came from [`parse`], [`load`] or
+/// [`parse_layered`], not yet if from [`read`].
 #[derive(Debug, Clone)]
 pub struct ParamFile {
     /// `[meta] name`.
@@ -15,10 +19,12 @@ pub struct ParamFile {
     pub description: String,
     /// `[meta] sources`.
     pub sources: Vec<String>,
-    /// The values in the model's parameter order, validated by the model.
+    /// The values in the model's parameter order.
     pub values: Vec<f64>,
     /// What is legal but worth a word: a negative stiffness or damping.
     pub warnings: Vec<String>,
+    /// Where it came from, as errors name it (a path, `bundled loaded_100t.toml`).
+    pub origin: String,
 }
 
 /// Why a parameter file was rejected.
@@ -161,13 +167,13 @@ struct Meta {
     sources: Vec<String>,
 }
 
-fn validated(model: &dyn Parametric, values: Vec<f64>, path: &str) -> Result<Vec<f64>, ParamFileError> {
-    model.validate(&values).map_err(|message| ParamFileError::Invalid { path: path.into(), message })?;
-    Ok(values)
+fn validated(model: &dyn Parametric, file: &ParamFile, path: &str) -> Result<(), ParamFileError> {
+    model.validate(&file.values).map_err(|message| ParamFileError::Invalid { path: path.into(), message })
 }
 
-/// Parses and validates a parameter set for `model`; `path` names it in errors.
-pub fn parse(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile, ParamFileError> {
+/// Reads a parameter set for `model` (every parameter, nothing else, finite numbers;
+/// not validated); `path` names it in errors.
+pub fn read(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile, ParamFileError> {
     let table = toml_table(text, path)?;
     let all: Vec<usize> = (0..model.param_names().len()).collect();
     let (pairs, meta) = read_values(&table, path, model, &all, |_| None)?;
@@ -175,9 +181,15 @@ pub fn parse(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile
     for (i, x) in pairs {
         values[i] = x;
     }
-    let values = validated(model, values, path)?;
     let warnings = negative_springs_and_dampers(model, &values, &all, path);
-    Ok(ParamFile { name: meta.name, description: meta.description, sources: meta.sources, values, warnings })
+    Ok(ParamFile { name: meta.name, description: meta.description, sources: meta.sources, values, warnings, origin: path.to_string() })
+}
+
+/// Reads and validates a parameter set for `model`; `path` names it in errors.
+pub fn parse(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile, ParamFileError> {
+    let file = read(model, text, path)?;
+    validated(model, &file, path)?;
+    Ok(file)
 }
 
 /// The `[meta]` table: `name`, `description` (strings) and `sources` (an array of
@@ -222,14 +234,25 @@ fn parse_meta(value: &toml::Value, path: &str, params: &[&String]) -> Result<Met
     Ok(Meta { name: meta_string(meta, "name", path)?, description: meta_string(meta, "description", path)?, sources })
 }
 
-/// A stiffness or damping (a parameter in N/m, N·s/m, N·m/rad or N·m·s/rad) below zero,
-/// among the parameters `which`: legal (a destabilising spring is a model), but worth a word.
+/// A negative stiffness or damping among the parameters `which`: a parameter with the
+/// dimension of a stiffness (N/m, N·m/rad) that enters K, or of a damping (N·s/m,
+/// N·m·s/rad) that enters C, below zero. Legal (a destabilising spring is a model), but
+/// worth a word. Units are compared as dimensions and the role is read from the exact
+/// derivative matrices, so `kg/s^2` is a stiffness and a negative moment in N·m is not.
 fn negative_springs_and_dampers(model: &dyn Parametric, values: &[f64], which: &[usize], path: &str) -> Vec<String> {
-    const UNITS: [&str; 4] = ["N/m", "N*s/m", "N*m/rad", "N*m*s/rad"];
+    use model_spec::Dim;
+    const STIFFNESS: [Dim; 2] = [Dim::new(1, 0, -2), Dim::new(1, 2, -2)];
+    const DAMPING: [Dim; 2] = [Dim::new(1, 0, -1), Dim::new(1, 2, -1)];
     let (names, units) = (model.param_names(), model.param_units());
+    let enters = |m: &nalgebra::DMatrix<f64>| m.iter().any(|x| *x != 0.0);
     which
         .iter()
-        .filter(|&&i| UNITS.contains(&units[i].as_str()) && values[i] < 0.0)
+        .filter(|&&i| values[i] < 0.0)
+        .filter(|&&i| {
+            let Some(dim) = crate::dim(&units[i]) else { return false };
+            let d = model.derivative_unchecked(values, i);
+            (STIFFNESS.contains(&dim) && enters(&d.k)) || (DAMPING.contains(&dim) && enters(&d.c))
+        })
         .map(|&i| {
             format!("{path}: `{}` = {} {} is negative (a destabilising spring or damper); is that meant?", names[i], values[i], units[i])
         })
@@ -242,39 +265,63 @@ fn read_text(path: &std::path::Path) -> Result<(String, String), ParamFileError>
     Ok((text, shown))
 }
 
-/// Reads and parses a parameter file.
+/// Reads a parameter file (not validated: see [`read`]).
+pub fn read_path(model: &dyn Parametric, path: &std::path::Path) -> Result<ParamFile, ParamFileError> {
+    let (text, shown) = read_text(path)?;
+    read(model, &text, &shown)
+}
+
+/// Reads and validates a parameter file.
 pub fn load(model: &dyn Parametric, path: &std::path::Path) -> Result<ParamFile, ParamFileError> {
     let (text, shown) = read_text(path)?;
     parse(model, &text, &shown)
 }
 
-/// A parameter set of `model` layered on a validated set of a `base` model: every
-/// parameter the two share comes from `base` (checked by the base model first), the
-/// others from `extra`, which may hold nothing else. E.g. the creep model on top of the
-/// 13-DOF car's set. Each part is `(text, path)`.
+/// A parameter set of `model` layered on a set of a `base` model: every parameter the two
+/// share comes from `base`, the others from `extra` = `(text, path)`, which may hold
+/// nothing else (e.g. the creep model on top of the 13-DOF car's set). Not validated: see
+/// [`parse_layered`].
+pub fn read_layered(
+    (base_model, base): (&dyn Parametric, &ParamFile),
+    model: &dyn Parametric,
+    extra: (&str, &str),
+) -> Result<ParamFile, ParamFileError> {
+    let (text, path) = extra;
+    let table = toml_table(text, path)?;
+    let base_names = base_model.param_names();
+    let shared = |n: &String| base_names.iter().position(|b| b == n);
+    let own: Vec<usize> = (0..model.param_names().len()).filter(|&i| shared(&model.param_names()[i]).is_none()).collect();
+    let elsewhere = |key: &str| base_names.iter().any(|b| b == key).then(|| format!("{key}` belongs in the base set `{}", base.origin));
+    // Checked as strictly as a car file's: a mistyped key is an error, not ignored.
+    let (pairs, meta) = read_values(&table, path, model, &own, elsewhere)?;
+    let mut values: Vec<f64> = model.param_names().iter().map(|n| shared(n).map_or(f64::NAN, |b| base.values[b])).collect();
+    for (i, x) in pairs {
+        values[i] = x;
+    }
+    // The shared parameters were looked at with the base set; here only the file's own.
+    let mut warnings = base.warnings.clone();
+    warnings.extend(negative_springs_and_dampers(model, &values, &own, path));
+    let mut sources = base.sources.clone();
+    sources.extend(meta.sources);
+    Ok(ParamFile {
+        name: format!("{} + {}", base.name, path),
+        description: base.description.clone(),
+        sources,
+        values,
+        warnings,
+        origin: path.to_string(),
+    })
+}
+
+/// [`read_layered`] with both sets validated: the base by the base model first, then the
+/// layered set by `model`. Each part is `(text, path)`.
 pub fn parse_layered(
     (base_model, base): (&dyn Parametric, (&str, &str)),
     model: &dyn Parametric,
     extra: (&str, &str),
 ) -> Result<ParamFile, ParamFileError> {
     let base_file = parse(base_model, base.0, base.1)?;
-    let (text, path) = extra;
-    let table = toml_table(text, path)?;
-    let base_names = base_model.param_names();
-    let shared = |n: &String| base_names.iter().position(|b| b == n);
-    let own: Vec<usize> = (0..model.param_names().len()).filter(|&i| shared(&model.param_names()[i]).is_none()).collect();
-    let elsewhere = |key: &str| base_names.iter().any(|b| b == key).then(|| format!("{key}` belongs in the base set `{}", base.1));
-    // Checked as strictly as a car file's: a mistyped key is an error, not ignored.
-    let (pairs, meta) = read_values(&table, path, model, &own, elsewhere)?;
-    let mut values: Vec<f64> = model.param_names().iter().map(|n| shared(n).map_or(f64::NAN, |b| base_file.values[b])).collect();
-    for (i, x) in pairs {
-        values[i] = x;
-    }
-    let values = validated(model, values, path)?;
-    // The shared parameters were looked at with the base set; here only the file's own.
-    let mut warnings = base_file.warnings;
-    warnings.extend(negative_springs_and_dampers(model, &values, &own, path));
-    let mut sources = base_file.sources;
-    sources.extend(meta.sources);
-    Ok(ParamFile { name: format!("{} + {}", base_file.name, path), description: base_file.description, sources, values, warnings })
+    let file = read_layered((base_model, &base_file), model, extra)?;
+    validated(model, &file, extra.1)?;
+    Ok(file)
 }

@@ -1,0 +1,177 @@
+//! `time`: the time response from rest (Newmark average acceleration) to a smooth step or
+//! a sine in one input, or to a dipped rail joint under every wheel, with a column per
+//! coordinate and per model output.
+
+use super::{Render, coord_indices};
+use crate::args::{WheelArgs, finite};
+use crate::error::Res;
+use crate::plot::{self, Chart, Series};
+use crate::report::{Cell, Report, Table, mph};
+use crate::session::Session;
+use analysis::time::{self, DippedJoint, Drive, TimeHistory};
+use analysis::{Outputs, System};
+use nalgebra::DVector;
+use std::path::{Path, PathBuf};
+
+/// The drive's shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Signal {
+    /// A half-cosine step of --amplitude over --rise in one input.
+    Step,
+    /// A sine of --amplitude at --frequency in one input.
+    Sine,
+    /// A cosine dip of --depth over --length passed at --speed under every wheel (--wheels).
+    Joint,
+}
+
+impl Signal {
+    fn name(self) -> &'static str {
+        match self {
+            Signal::Step => "step",
+            Signal::Sine => "sine",
+            Signal::Joint => "joint",
+        }
+    }
+}
+
+/// The drive and the integration.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Signal shape.
+    #[arg(long, value_enum, default_value_t = Signal::Step)]
+    pub signal: Signal,
+    /// Step, sine: the input driven (default: the first input).
+    #[arg(long)]
+    pub input: Option<String>,
+    /// Step, sine: amplitude, in the input's unit.
+    #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
+    pub amplitude: f64,
+    /// Step: rise time (half-cosine), s.
+    #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
+    pub rise: f64,
+    /// Sine: frequency, Hz.
+    #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
+    pub frequency: f64,
+    /// Joint: speed, m/s.
+    #[arg(long, default_value_t = 10.0, value_parser = finite, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Joint: dip depth, m.
+    #[arg(long, default_value_t = 0.010, value_parser = finite, allow_negative_numbers = true)]
+    pub depth: f64,
+    /// Joint: dip length, m.
+    #[arg(long, default_value_t = 2.0, value_parser = finite, allow_negative_numbers = true)]
+    pub length: f64,
+    /// Duration, s.
+    #[arg(long, default_value_t = 2.0, value_parser = finite, allow_negative_numbers = true)]
+    pub duration: f64,
+    /// Time step, s.
+    #[arg(long, default_value_t = 0.001, value_parser = finite, allow_negative_numbers = true)]
+    pub dt: f64,
+    /// Coordinates to plot (comma-separated; default: the first six).
+    #[arg(long, value_delimiter = ',', value_name = "COORDS")]
+    pub show: Vec<String>,
+}
+
+/// A time history with what drove it.
+#[derive(Debug)]
+pub struct TimeResponse {
+    title: String,
+    sys: System,
+    outs: Outputs,
+    hist: TimeHistory,
+    /// u at each step (for the outputs' direct terms).
+    inputs: Vec<Vec<f64>>,
+    shown: Vec<usize>,
+}
+
+fn steps(a: &Args) -> Res<usize> {
+    if !(a.duration > 0.0 && a.dt > 0.0 && a.duration / a.dt <= 1e7) {
+        crate::fail!("need positive --duration and --dt and at most 1e7 steps");
+    }
+    Ok((a.duration / a.dt).round() as usize)
+}
+
+/// The drive of `a` for `sys`, and the title's account of it.
+fn drive(s: &Session, sys: &System, a: &Args, wheels: &WheelArgs) -> Res<(Drive, String)> {
+    if a.signal == Signal::Joint {
+        if !(a.speed > 0.0 && a.depth > 0.0 && a.length > 0.0) {
+            crate::fail!("need positive --speed, --depth and --length for a joint");
+        }
+        let joint = DippedJoint { depth: a.depth, length: a.length, speed: a.speed, start: 0.5, left: true, right: true };
+        let wheels = wheels.resolve(sys, s.model().param_names(), s.set.values())?;
+        let what =
+            format!("dipped joint ({:.0} mm over {} m) passed at {} m/s ({:.1} mph)", a.depth * 1e3, a.length, a.speed, mph(a.speed));
+        return Ok((Drive::Joint { joint, wheels }, what));
+    }
+    if !(a.rise > 0.0 && a.frequency > 0.0) {
+        crate::fail!("need positive --rise and --frequency");
+    }
+    let input = match &a.input {
+        Some(name) => sys.input(name)?,
+        None if sys.nu() > 0 => 0,
+        None => crate::fail!("the model has no input to drive"),
+    };
+    let what = format!("{} of {} {} in {}", a.signal.name(), a.amplitude, sys.input_units[input], sys.inputs[input]);
+    let drive = if a.signal == Signal::Sine {
+        Drive::Sine { input, amplitude: a.amplitude, frequency: a.frequency }
+    } else {
+        Drive::Step { input, amplitude: a.amplitude, rise: a.rise }
+    };
+    Ok((drive, what))
+}
+
+/// Integrates from rest.
+pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
+    let steps = steps(a)?;
+    let sys = s.set.checked()?;
+    let (drive, what) = drive(s, &sys, a, wheels)?;
+    let (hist, inputs) = time::response(&sys, &drive, a.dt, steps)?;
+    let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, &a.show)? };
+    Ok(TimeResponse { title: format!("{}: {what}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
+}
+
+impl Render for TimeResponse {
+    /// t, every coordinate in its unit, and every output y = C_q q + C_v q̇ + C_a q̈ + D u(t)
+    /// (q̈ the integrator's, which satisfies the equations of motion at each step).
+    fn report(&self) -> Report {
+        let (sys, outs, hist) = (&self.sys, &self.outs, &self.hist);
+        let mut t = Table::new("time", &[("t", "s")]);
+        for (c, u) in sys.coords.iter().zip(&sys.coord_units) {
+            t.column(c.clone(), u.clone());
+        }
+        for (c, u) in outs.names.iter().zip(&outs.units) {
+            t.column(c.clone(), u.clone());
+        }
+        for ((((time, q), v), a), u) in hist.t.iter().zip(&hist.q).zip(&hist.v).zip(&hist.a).zip(&self.inputs) {
+            let mut row = vec![Cell::Num(*time)];
+            row.extend(q.iter().map(|x| Cell::Num(*x)));
+            if !outs.names.is_empty() {
+                let y = &outs.cq * q + &outs.cv * v + &outs.ca * a + &outs.d * DVector::from_column_slice(u);
+                row.extend(y.iter().map(|x| Cell::Num(*x)));
+            }
+            t.row(row);
+        }
+        let mut r = Report::new(self.title.clone());
+        r.tables.push(t);
+        r.text_rows = Some(40);
+        r
+    }
+
+    /// The shown coordinates against time.
+    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+        let (sys, hist) = (&self.sys, &self.hist);
+        let series: Vec<Series> = self
+            .shown
+            .iter()
+            .map(|&c| Series::new(format!("{} ({})", sys.coords[c], sys.coord_units[c]), hist.q.iter().map(|q| q[c]).collect()))
+            .collect();
+        let unit = self.shown.first().map_or(String::new(), |&c| sys.coord_units[c].clone());
+        let y = if self.shown.iter().all(|&c| sys.coord_units[c] == unit) {
+            format!("displacement ({unit})")
+        } else {
+            "displacement (SI)".into()
+        };
+        let chart = Chart { title: &self.title, x_label: "time (s)", y_label: &y, log_x: false, log_y: false };
+        Ok(vec![plot::lines(prefix, &chart, &hist.t, &series)?])
+    }
+}

@@ -1,0 +1,143 @@
+//! `track`: response PSDs and RMS of every model output to an FRA track class at a speed
+//! (vertical profile and cross-level under the model's wheels).
+
+use super::{Render, suffixed};
+use crate::args::{WheelArgs, count, finite, track_class};
+use crate::error::Res;
+use crate::plot::{self, Chart, Series};
+use crate::report::{Cell, Report, Table, mph};
+use crate::session::Session;
+use analysis::frf::log_sweep;
+use analysis::track::{self, Output, RandomResponse, TrackClass, TrackResponse};
+use std::path::{Path, PathBuf};
+
+/// The track, the speed and the frequency grid.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// FRA track class, 1 (worst) to 6 (best).
+    #[arg(long, default_value = "4", value_parser = track_class)]
+    pub class: TrackClass,
+    /// Speed, m/s.
+    #[arg(long, default_value_t = 20.0, value_parser = finite, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Lowest frequency, Hz.
+    #[arg(long, default_value_t = 0.2, value_parser = finite, allow_negative_numbers = true)]
+    pub from: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, default_value_t = 30.0, value_parser = finite, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Number of frequencies.
+    #[arg(long, default_value_t = 400, value_parser = count)]
+    pub points: usize,
+}
+
+/// The response of every output.
+#[derive(Debug)]
+pub struct Track {
+    title: String,
+    class: TrackClass,
+    speed: f64,
+    outputs: Vec<Output>,
+    response: RandomResponse,
+    charts: &'static [(&'static str, &'static str, &'static str)],
+}
+
+/// The model's outputs as track outputs (a model without outputs has nothing to respond).
+pub(crate) fn model_outputs(s: &Session) -> Res<Vec<Output>> {
+    let outputs = Output::all_from_model(&s.set.outputs())?;
+    if outputs.is_empty() {
+        crate::fail!("model `{}` declares no output: a track response is of its `output` statements", s.model().name());
+    }
+    Ok(outputs)
+}
+
+/// The random response to the track class at the speed.
+pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Track> {
+    let sys = s.set.system();
+    let wheels = wheels.resolve(&sys, s.model().param_names(), s.set.values())?;
+    let outputs = model_outputs(s)?;
+    let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
+    let freqs = log_sweep(a.from, a.to, a.points)?;
+    let response = track::random_response(&mut tr, a.class, a.speed, &freqs)?;
+    let title = format!(
+        "{}: FRA class {} track at {} m/s ({:.1} mph), vertical profile and cross-level, {}–{} Hz",
+        s.title,
+        a.class.number(),
+        a.speed,
+        mph(a.speed),
+        a.from,
+        a.to
+    );
+    Ok(Track { title, class: a.class, speed: a.speed, outputs, response, charts: s.track_charts })
+}
+
+/// A chart's file suffix and subject for outputs of `unit`: the tool's own name for it,
+/// else one from the unit's dimension.
+pub(crate) fn chart_for(unit: &str, charts: &[(&'static str, &'static str, &'static str)]) -> (String, String) {
+    let dim = runtime::dim(unit);
+    if let Some((_, suffix, what)) = charts.iter().find(|(u, _, _)| runtime::dim(u) == dim) {
+        return (suffix.to_string(), what.to_string());
+    }
+    let named = match dim.map(|d| (d.mass, d.length, d.time)) {
+        Some((0, 1, 0)) => "displacement",
+        Some((0, 1, -1)) => "velocity",
+        Some((0, 1, -2)) => "acceleration",
+        Some((0, 0, 0)) => "angle",
+        Some((0, 0, -1)) => "angular-velocity",
+        Some((0, 0, -2)) => "angular-acceleration",
+        _ => "response",
+    };
+    (format!("{named}-{}", unit.replace(['/', '*', '^'], "_")), named.replace('-', " "))
+}
+
+impl Render for Track {
+    fn report(&self) -> Report {
+        let mut rep = Report::new(self.title.clone());
+        let mut rms = Table::new("rms", &[("output", ""), ("rms", ""), ("unit", "")]);
+        for (o, v) in self.outputs.iter().zip(&self.response.rms) {
+            rms.row(vec![o.name.as_str().into(), Cell::Num(*v), o.unit.as_str().into()]);
+        }
+        let mut psd = Table::new("psd", &[("frequency", "Hz")]);
+        psd.text_columns = Some(4);
+        for o in &self.outputs {
+            psd.column(format!("{} PSD", o.name), format!("({})²/Hz", o.unit));
+        }
+        for (k, f) in self.response.frequencies_hz.iter().enumerate() {
+            let mut row = vec![Cell::Num(*f)];
+            row.extend(self.response.psd.iter().map(|s| Cell::Num(s[k])));
+            psd.row(row);
+        }
+        rep.tables.extend([rms, psd]);
+        rep.text_rows = Some(20);
+        rep
+    }
+
+    /// One chart per unit (PSDs of different units share no axis): every output is drawn.
+    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+        let mut units: Vec<&str> = Vec::new();
+        for o in &self.outputs {
+            if !units.contains(&o.unit.as_str()) {
+                units.push(&o.unit);
+            }
+        }
+        let freqs = &self.response.frequencies_hz;
+        units
+            .iter()
+            .map(|unit| {
+                let (suffix, what) = chart_for(unit, self.charts);
+                let series: Vec<Series> = self
+                    .outputs
+                    .iter()
+                    .zip(&self.response.psd)
+                    .filter(|(o, _)| o.unit == *unit)
+                    .map(|(o, s)| Series::new(o.name.clone(), s.clone()))
+                    .collect();
+                let title =
+                    format!("{what} PSD, FRA class {} track at {} m/s ({:.0} mph)", self.class.number(), self.speed, mph(self.speed));
+                let y = format!("PSD (({unit})²/Hz)");
+                let chart = Chart { title: &title, x_label: "frequency (Hz)", y_label: &y, log_x: true, log_y: true };
+                plot::lines(&suffixed(prefix, &suffix), &chart, freqs, &series)
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,153 @@
+//! `freightcar`: the command tree of `eom` on the 13-DOF car of the FRA report, its
+//! bundled parameter sets and creep sets, its wheels, mode names and plot defaults.
+
+use crate::car::{self, WHEELS};
+use crate::data;
+use analysis::{Generated, Parametric};
+use cli::error::{Fail, Res};
+use cli::preset::{self, Loaded, ModeNamer, Opened, Preset, Purpose};
+use kernels::generated::{freight_car_13dof as car_kernel, freight_car_13dof_creep as creep_kernel};
+use runtime::params;
+use std::path::PathBuf;
+
+/// The bundled cars.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Car {
+    /// 100-ton covered hopper, loaded to 263,000 lb (data/loaded_100t.toml).
+    Loaded,
+    /// The same car empty (data/empty_100t.toml).
+    Empty,
+}
+
+impl Car {
+    /// `(file name, car set, creep set)`.
+    fn bundled(self) -> (&'static str, &'static str, &'static str) {
+        match self {
+            Car::Loaded => ("loaded_100t.toml", data::LOADED_100T, data::CREEP_LOADED_100T),
+            Car::Empty => ("empty_100t.toml", data::EMPTY_100T, data::CREEP_EMPTY_100T),
+        }
+    }
+}
+
+/// Which car's parameters.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CarSet {
+    /// The bundled car.
+    #[arg(long, value_enum, default_value_t = Car::Loaded)]
+    pub car: Car,
+    /// A TOML parameter set instead of the bundled car's.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Creep parameters for stability, study and optimize (default: the bundled car's
+    /// creep set; required with --params).
+    #[arg(long, value_name = "FILE")]
+    pub creep: Option<PathBuf>,
+    /// Overrides one parameter, e.g. `--set K_lf=2e6` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// The freight car tool.
+#[derive(Debug)]
+pub struct FreightCar;
+
+/// `BODY` as `--body` takes it.
+const BODY_LIST: &str = "theta_f,theta_a,psi_c,y_c,z_f,z_a,alpha";
+
+impl Preset for FreightCar {
+    type Set = CarSet;
+    const TOOL: &'static str = "freightcar";
+    const ABOUT: &'static str = "The 13-DOF freight car of the FRA report (Vol. V): matrices, modes, frequency and track responses, \
+        time response, hunting stability, design studies and truck design optimization, on its bundled parameter sets.";
+    const PLOT_DIR: Option<&'static str> = Some("freightcar-plots");
+    /// The bundled kernels carry no model text to export: `eom export` takes the .eom file.
+    const WITHOUT: &'static [&'static str] = &["export"];
+    const DEFAULTS: &'static [(&'static str, &'static str, &'static str)] = &[
+        ("frf", "input", "z1"),
+        ("frf", "output", "z_f,theta_f"),
+        ("frf", "to", "30"),
+        ("frf", "points", "400"),
+        ("time", "signal", "joint"),
+        ("time", "duration", "6"),
+        ("time", "dt", "0.002"),
+        ("time", "show", "z_f,z_a"),
+        ("time", "wheels", WHEELS),
+        ("track", "wheels", WHEELS),
+        ("speed-sweep", "wheels", WHEELS),
+        ("speed-sweep", "roll", "theta_f,theta_a"),
+        ("stability", "body", BODY_LIST),
+        ("study", "body", BODY_LIST),
+        ("study", "steps", "21"),
+        ("optimize", "body", BODY_LIST),
+        ("optimize", "operating", "1:30"),
+        ("optimize", "rms_output", "acc_centre"),
+        ("optimize", "wheels", WHEELS),
+    ];
+
+    fn open(set: &CarSet, purpose: Purpose) -> Res<Opened> {
+        let (file, text, creep_text) = set.car.bundled();
+        let car_model = Generated::<car_kernel::Kernel>::new();
+        let car = preset::read_set(&car_model, set.params.as_deref(), (file, text))?;
+        if purpose != Purpose::Speed {
+            if let Some(c) = &set.creep {
+                cli::fail!("--creep {}: creep parameters are for the commands that scan speed (stability, study, optimize)", c.display());
+            }
+            let values = preset::values_with_overrides(&car_model, Some(car.values.clone()), &set.sets, purpose)?;
+            let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
+            return Ok(Opened {
+                model: Loaded::Kernel(Box::new(car_model)),
+                values,
+                name,
+                origin: car.origin,
+                warnings: car.warnings,
+                companion: None,
+            });
+        }
+        // A car set of the user's own with the bundled car's creep set would mix two cars silently.
+        let (creep_text, creep_origin) = match &set.creep {
+            Some(path) => (
+                std::fs::read_to_string(path).map_err(|e| Fail(format!("{}: cannot read: {e} [io]", path.display())))?,
+                path.display().to_string(),
+            ),
+            None if set.params.is_some() => cli::fail!(
+                "--params {} needs its creep set: give --creep FILE (the bundled ones are freightcar/data/creep_loaded_100t.toml and creep_empty_100t.toml)",
+                car.origin
+            ),
+            None => (creep_text.to_string(), format!("bundled creep_{file}")),
+        };
+        car_model
+            .validate(&car.values)
+            .map_err(|message| preset::tagged(params::ParamFileError::Invalid { path: car.origin.clone(), message }))?;
+        let creep_model = Generated::<creep_kernel::Kernel>::new();
+        let creep = params::read_layered((&car_model, &car), &creep_model, (&creep_text, &creep_origin)).map_err(preset::tagged)?;
+        let values = preset::values_with_overrides(&creep_model, Some(creep.values.clone()), &set.sets, purpose)?;
+        Ok(Opened {
+            model: Loaded::Kernel(Box::new(creep_model)),
+            values,
+            name: creep.name,
+            origin: creep.origin,
+            warnings: creep.warnings,
+            companion: Some((Box::new(car_model), car.values)),
+        })
+    }
+
+    fn mode_name() -> ModeNamer {
+        car::mode_name
+    }
+
+    fn track_charts() -> &'static [(&'static str, &'static str, &'static str)] {
+        &[
+            ("m/s^2", "vertical", "carbody vertical acceleration"),
+            ("rad/s^2", "roll", "carbody roll acceleration"),
+            ("m", "deflection", "spring deflection"),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_body_list_is_the_body_coordinates() {
+        assert_eq!(super::BODY_LIST.split(',').collect::<Vec<_>>(), crate::car::BODY);
+    }
+}
