@@ -237,8 +237,8 @@ fn dispatch<P: Preset>(cli: &Cli<P::Set>) -> Res<String> {
     let opened = P::open(set, purpose(&cli.command))?;
     warn(P::TOOL, &opened.warnings);
     match &cli.command {
-        Command::Check { .. } => return render(&check::run(&opened)?, cli.format),
-        Command::Export { target, args, .. } => return render(&export::run(&opened, *target, args)?, cli.format),
+        Command::Check { .. } => return render(&check::run(&opened)?, cli.format, (P::TOOL, name)),
+        Command::Export { target, args, .. } => return render(&export::run(&opened, *target, args)?, cli.format, (P::TOOL, name)),
         _ => {}
     }
     let s = Session::new(&opened, P::mode_name(), P::track_charts())?;
@@ -262,13 +262,13 @@ fn dispatch<P: Preset>(cli: &Cli<P::Set>) -> Res<String> {
             eprintln!("{}: wrote {} and {}", P::TOOL, a.display(), b.display());
         }
     }
-    render(out.as_ref(), cli.format)
+    render(out.as_ref(), cli.format, (P::TOOL, name))
 }
 
-/// Renders a result in `format`; a non-finite number is an error, so that NaN or an
-/// infinity never leaves with exit code 0.
-fn render(out: &dyn Render, format: Format) -> Res<String> {
-    out.report().render(format).map_err(Fail)
+/// Renders a result in `format` ([`crate::render`]); a non-finite number is an error, so
+/// that NaN or an infinity never leaves with exit code 0.
+fn render(out: &dyn Render, format: Format, names: (&str, &str)) -> Res<String> {
+    crate::render::render(out, format, names).map_err(Fail)
 }
 
 /// `error` or `warning`, in bold red or yellow when stderr is a terminal (as clap's own

@@ -7,8 +7,9 @@
 //!   preset → [`session::Session`] (the set validated once) → command → plots → report;
 //! - [`commands`]: one module per command, its `Args` and `run`, its result a
 //!   [`commands::Render`];
-//! - [`report`]: every result as titled tables with units, rendered as text, CSV or JSON;
-//!   [`plot`]: SVG and PNG charts;
+//! - [`render`]: the one renderer — text and CSV from a result's [`report`] tables, JSON
+//!   from its typed (`Serialize`) view, every number checked finite; [`plot`]: SVG and
+//!   PNG charts;
 //! - [`args`], [`error`], [`progress`]: what the commands share.
 
 pub mod app;
@@ -18,6 +19,7 @@ pub mod error;
 pub mod plot;
 pub mod preset;
 pub mod progress;
+pub mod render;
 pub mod report;
 pub mod session;
 

@@ -1,11 +1,10 @@
-//! Every command's result as one [`Report`]: a title, summary fields and tables whose
-//! columns carry units, rendered as an aligned text table, as CSV or as JSON (through
-//! serde_json). Commands build reports and never format numbers themselves, so every
-//! output format of every command has units, the same rounding rules, and the same
-//! refusal to print a non-finite number.
+//! A command's result as people and spreadsheets read it: one [`Report`] — a title,
+//! summary fields and tables whose columns carry units — rendered as an aligned text
+//! table or as CSV. (JSON is the result's typed view, [`crate::render`].) Commands build
+//! reports and never format numbers themselves, so both formats of every command have
+//! units, the same rounding rules, and the same refusal to print a non-finite number.
 
 pub use crate::args::Format;
-use serde_json::{Map, Value};
 use std::fmt::Write;
 
 /// One cell of a table or one summary value.
@@ -122,14 +121,15 @@ impl Report {
         self.fields.push(Field { key: key.into(), unit: unit.into(), value: value.into() });
     }
 
-    /// Renders in `format`; a NaN or infinite number anywhere is an error naming it.
+    /// Renders as text (`Format::Table`) or CSV (`Format::Csv`; JSON is not a report's);
+    /// a NaN or infinite number anywhere is an error naming it.
     pub fn render(&self, format: Format) -> Result<String, String> {
         self.check_finite()?;
-        Ok(match format {
-            Format::Table => self.text(),
-            Format::Csv => self.csv(),
-            Format::Json => self.json(),
-        })
+        match format {
+            Format::Table => Ok(self.text()),
+            Format::Csv => Ok(self.csv()),
+            Format::Json => Err("JSON is rendered from the typed result, not from its tables".into()),
+        }
     }
 
     fn check_finite(&self) -> Result<(), String> {
@@ -179,35 +179,6 @@ impl Report {
             }
         }
         s
-    }
-
-    fn json(&self) -> String {
-        let mut doc = Map::new();
-        doc.insert("title".into(), Value::String(self.title.clone()));
-        let mut units = Map::new();
-        for f in &self.fields {
-            doc.insert(f.key.clone(), json_cell(&f.value));
-            if !f.unit.is_empty() {
-                units.insert(f.key.clone(), Value::String(f.unit.clone()));
-            }
-        }
-        doc.insert("units".into(), Value::Object(units));
-        for t in &self.tables {
-            let mut table = Map::new();
-            let units: Map<String, Value> =
-                t.columns.iter().filter(|c| !c.unit.is_empty()).map(|c| (c.key.clone(), Value::String(c.unit.clone()))).collect();
-            table.insert("units".into(), Value::Object(units));
-            let rows: Vec<Value> = t
-                .rows
-                .iter()
-                .map(|r| Value::Object(t.columns.iter().zip(r).map(|(c, v)| (c.key.clone(), json_cell(v))).collect()))
-                .collect();
-            table.insert("rows".into(), Value::Array(rows));
-            doc.insert(t.name.clone(), Value::Object(table));
-        }
-        let mut out = serde_json::to_string_pretty(&Value::Object(doc)).unwrap_or_default();
-        out.push('\n');
-        out
     }
 }
 
@@ -268,15 +239,6 @@ fn csv_cell(c: &Cell) -> String {
         Cell::Int(n) => n.to_string(),
         Cell::Text(s) => csv_text(s),
         Cell::Empty(_) => String::new(),
-    }
-}
-
-fn json_cell(c: &Cell) -> Value {
-    match c {
-        Cell::Num(x) => serde_json::Number::from_f64(clean(*x)).map_or(Value::Null, Value::Number),
-        Cell::Int(n) => Value::from(*n),
-        Cell::Text(s) => Value::String(s.clone()),
-        Cell::Empty(_) => Value::Null,
     }
 }
 
@@ -347,14 +309,15 @@ mod tests {
         let mut t = Table::new("rows", &[("x", "m")]);
         t.row(vec![Cell::Num(f64::NAN)]);
         r.tables.push(t);
-        for f in [Format::Table, Format::Csv, Format::Json] {
+        // (JSON, the typed result's, is checked by crate::render::checked.)
+        for f in [Format::Table, Format::Csv] {
             let e = r.render(f).unwrap_err();
             assert!(e.contains("`x`") && e.contains("NaN"), "{e}");
         }
     }
 
     #[test]
-    fn units_reach_every_format() {
+    fn units_reach_text_and_csv() {
         let mut r = Report::new("t");
         r.field("critical_speed", "m/s", 5.25);
         let mut t = Table::new("sweep", &[("speed", "m/s"), ("mode", "")]);
@@ -362,10 +325,6 @@ mod tests {
         r.tables.push(t);
         let csv = r.render(Format::Csv).unwrap();
         assert_eq!(csv, "speed (m/s),mode\n1.0,\"a, \"\"b\"\"\"\n");
-        let v: Value = serde_json::from_str(&r.render(Format::Json).unwrap()).unwrap();
-        assert_eq!(v["units"]["critical_speed"], "m/s");
-        assert_eq!(v["sweep"]["units"]["speed"], "m/s");
-        assert_eq!(v["sweep"]["rows"][0]["mode"], "a, \"b\"");
         let text = r.render(Format::Table).unwrap();
         assert!(text.contains("critical_speed: 5.25 m/s") && text.contains("speed (m/s)"), "{text}");
     }

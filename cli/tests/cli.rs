@@ -33,6 +33,47 @@ fn temp(name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// The `result` of a command's JSON.
+fn result(o: &Output) -> serde_json::Value {
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", out(o)));
+    v["result"].clone()
+}
+
+/// `frf`'s pairs as one object per frequency keyed `ROW/INPUT_re`, `_im` (the tests' view).
+fn frf_rows(r: &serde_json::Value) -> Vec<serde_json::Value> {
+    let freqs = r["frequencies"].as_array().unwrap();
+    (0..freqs.len())
+        .map(|k| {
+            let mut row = serde_json::Map::new();
+            row.insert("frequency".into(), freqs[k].clone());
+            for p in r["pairs"].as_array().unwrap() {
+                let key = format!("{}/{}", p["row"].as_str().unwrap(), p["input"].as_str().unwrap());
+                for part in ["re", "im", "magnitude", "phase"] {
+                    row.insert(format!("{key}_{part}"), p[part][k].clone());
+                }
+            }
+            serde_json::Value::Object(row)
+        })
+        .collect()
+}
+
+/// `time`'s columns as one object per time keyed by coordinate and output (the tests' view).
+fn time_rows(r: &serde_json::Value) -> Vec<serde_json::Value> {
+    let t = r["t"].as_array().unwrap();
+    (0..t.len())
+        .map(|k| {
+            let mut row = serde_json::Map::new();
+            row.insert("t".into(), t[k].clone());
+            for (names, cols) in [("coords", "q"), ("outputs", "y")] {
+                for (i, n) in r[names].as_array().unwrap().iter().enumerate() {
+                    row.insert(n.as_str().unwrap().into(), r[cols][i][k].clone());
+                }
+            }
+            serde_json::Value::Object(row)
+        })
+        .collect()
+}
+
 /// Exit 2, nothing on stdout, and stderr mentions `needle`.
 fn refused(o: &Output, needle: &str) {
     assert_eq!(o.status.code(), Some(2), "stdout {} stderr {}", out(o), err(o));
@@ -118,8 +159,7 @@ fn stability_and_study_scan_a_named_speed_parameter() {
     let (m, p) = (m.to_str().unwrap(), p.to_str().unwrap());
     let o = eom(&["stability", m, "--params", p, "--vmax", "20", "--step", "2", "--format", "json"]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["sweep"]["rows"].as_array().unwrap().len(), 11);
+    assert_eq!(result(&o)["sweep"]["speeds"].as_array().unwrap().len(), 11);
     let o = eom(&[
         "study", m, "--params", p, "--param", "f11", "--from", "1e6", "--to", "1e7", "--steps", "2", "--vmax", "20", "--format", "csv",
     ]);
@@ -193,8 +233,8 @@ fn benchmark_bicycle_weave_and_capsize_speeds_through_the_cli() {
         prefix.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let crossings = v["crossings"]["rows"].as_array().unwrap();
+    let v = result(&o);
+    let crossings = v["crossings"].as_array().unwrap();
     assert_eq!(crossings.len(), 2, "{crossings:?}");
     let (weave, capsize) = (&crossings[0], &crossings[1]);
     assert_eq!((weave["direction"].as_str(), weave["root"].as_str()), (Some("stabilising"), Some("oscillatory")));
@@ -210,7 +250,7 @@ fn benchmark_bicycle_weave_and_capsize_speeds_through_the_cli() {
     assert!(rel(&capsize["speed"], v2.sqrt()) < 1e-12, "capsize {} vs det K = 0 at {}", capsize["speed"], v2.sqrt());
     // Weave frequency at the weave speed, published ω = 3.43503384866144 rad/s.
     assert!(rel(&weave["frequency"], 3.43503384866144 / (2.0 * std::f64::consts::PI)) < 1e-8);
-    let bands = v["bands"]["rows"].as_array().unwrap();
+    let bands = v["bands"].as_array().unwrap();
     assert_eq!(bands.len(), 2);
     assert!(bands[0]["from"].is_null() && bands[1]["to"].is_null(), "unstable from 0, and again above the capsize speed: {bands:?}");
     assert_eq!(bands[1]["class"], "divergence");
@@ -292,7 +332,7 @@ fn eom_optimize_raises_the_bicycle_capsize_speed() {
         "json",
     ]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = result(&o);
     let base = v["base_speed"].as_f64().unwrap();
     assert!((base - 6.02426201538837).abs() < 1e-9, "{base}");
     let best = v["optimum_speed"].as_f64().unwrap_or(10.0);
@@ -310,10 +350,9 @@ fn eom_static_gives_the_deflection_under_gravity_and_a_steady_force() {
     let p = temp("hang.toml", "m = 10.0\nk = 1000.0\ng = 9.81\nF0 = 20.0\n");
     let o = eom(&["static", m.to_str().unwrap(), "--params", p.to_str().unwrap(), "--format", "json"]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let row = &v["static"]["rows"][0];
-    assert!((row["load"].as_f64().unwrap() - (-10.0 * 9.81 + 20.0)).abs() < 1e-12, "{row}");
-    assert!((row["deflection"].as_f64().unwrap() - (-98.1 + 20.0) / 1000.0).abs() < 1e-14, "{row}");
+    let row = result(&o);
+    assert!((row["load"][0].as_f64().unwrap() - (-10.0 * 9.81 + 20.0)).abs() < 1e-12, "{row}");
+    assert!((row["deflection"][0].as_f64().unwrap() - (-98.1 + 20.0) / 1000.0).abs() < 1e-14, "{row}");
     assert!(o.stderr.is_empty(), "no warnings: {}", err(&o));
     // A free body cannot be held by a steady load.
     let free =
@@ -336,13 +375,14 @@ fn outputs_respond_as_their_combinations() {
     let m = temp("qc_out.eom", &text);
     let o = eom(&["frf", m.to_str().unwrap(), "--params", QP, "--points", "12", "--format", "json"]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let rows = v["frf"]["rows"].as_array().unwrap();
+    let v = result(&o);
+    let rows = &frf_rows(&v);
     let h = |row: &serde_json::Value, name: &str| {
         (row[format!("{name}/z_r_re")].as_f64().unwrap(), row[format!("{name}/z_r_im")].as_f64().unwrap())
     };
     assert!(!rows.is_empty());
-    assert_eq!(v["frf"]["units"]["body_velocity/z_r_re"], "m/s/m");
+    let pair = v["pairs"].as_array().unwrap().iter().find(|p| p["row"] == "body_velocity" && p["input"] == "z_r").unwrap();
+    assert_eq!(pair["unit"], "m/s/m");
     for row in rows {
         let f = row["frequency"].as_f64().unwrap();
         let w = 2.0 * std::f64::consts::PI * f;
@@ -360,8 +400,7 @@ fn outputs_respond_as_their_combinations() {
     // In the time response too: travel = z_s − z_u, tyre = z_u − z_r(t) at every step.
     let o = eom(&["time", m.to_str().unwrap(), "--params", QP, "--duration", "0.05", "--dt", "0.005", "--format", "json"]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let rows = v["time"]["rows"].as_array().unwrap();
+    let rows = &time_rows(&result(&o));
     assert!(rows.len() > 5);
     for row in rows {
         let g = |k: &str| row[k].as_f64().unwrap();
@@ -417,8 +456,8 @@ fn eom_optimize_traces_a_pareto_front_and_plots_it() {
         prefix.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let rows = v["pareto"]["rows"].as_array().unwrap();
+    let v = result(&o);
+    let rows = v["pareto"].as_array().unwrap();
     assert_eq!(rows.len(), 3, "{v}");
     for r in rows {
         if let (Some(limit), Some(value)) = (r["limit"].as_f64(), r["value"].as_f64()) {
@@ -440,13 +479,13 @@ kernels::impl_model!(quarter_car);
 fn eom_modes_of_the_tutorial_quarter_car_equal_its_generated_kernel() {
     let o = eom(&["modes", "docs/tutorial/quarter_car.eom", "--params", "docs/tutorial/quarter_car.toml", "--format", "json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = result(&o);
     let kernel = Generated::<quarter_car::Kernel>::new();
     let text = std::fs::read_to_string(root().join("docs/tutorial/quarter_car.toml")).unwrap();
     let values = runtime::params::parse(&kernel, &text, "quarter_car.toml").unwrap().values;
     let sys = kernel.system(&values).unwrap();
     let (und, dam) = (modes::undamped(&sys).unwrap(), modes::damped(&sys).unwrap());
-    let rows = |t: &str| v[t]["rows"].as_array().unwrap().clone();
+    let rows = |t: &str| v[t].as_array().unwrap().clone();
     assert_eq!(rows("undamped").len(), und.len());
     for (r, m) in rows("undamped").iter().zip(&und) {
         let f = r["frequency"].as_f64().unwrap();
@@ -481,8 +520,8 @@ fn eom_export_writes_rust_c_and_fmu_and_refuses_by_name() {
     assert!(dir.join("qc.equations.md").is_file());
     let o = eom(&["export", "c", QC, "--params", QP, "--out", c.to_str().unwrap(), "--format", "json"]);
     assert!(o.status.success(), "{}", err(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["files"]["rows"].as_array().unwrap().len(), 3, "{v}");
+    let v = result(&o);
+    assert_eq!(v["files"].as_array().unwrap().len(), 3, "{v}");
     let header = std::fs::read_to_string(c.join("quarter_car.h")).unwrap();
     let params = std::fs::read_to_string(root().join(QP)).unwrap();
     assert!(header.contains("static const double QUARTER_CAR_DEFAULTS[QUARTER_CAR_NP] = {"), "{header}");

@@ -35,12 +35,18 @@ fn temp_file(name: &str, text: &str) -> std::path::PathBuf {
 
 /// A matrix of the matrices JSON as rows of numbers, in coordinate order.
 fn json_matrix(v: &serde_json::Value, key: &str) -> Vec<Vec<f64>> {
-    let rows = v[key]["rows"].as_array().unwrap();
-    rows.iter().map(|r| r.as_object().unwrap().values().skip(1).map(|x| x.as_f64().unwrap()).collect()).collect()
+    let rows = v["result"][key].as_array().unwrap();
+    rows.iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect()
 }
 
 fn json_param(v: &serde_json::Value, name: &str) -> Option<f64> {
-    v["params"]["rows"].as_array()?.iter().find(|r| r["name"] == name)?["value"].as_f64()
+    v["result"]["params"].as_array()?.iter().find(|r| r["name"] == name)?["value"].as_f64()
+}
+
+/// A command's JSON `result`.
+fn result(o: &Output) -> serde_json::Value {
+    let v: serde_json::Value = serde_json::from_str(&stdout(o)).expect("valid JSON");
+    v["result"].clone()
 }
 
 #[test]
@@ -49,12 +55,11 @@ fn matrices_json_is_the_bundled_loaded_car() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("valid JSON");
     assert!(v["title"].as_str().unwrap().starts_with("freight_car_13dof"));
-    let row0 = v["M"]["rows"][0].as_object().unwrap();
-    let coords: Vec<&String> = row0.keys().skip(1).collect();
+    let coords: Vec<&str> = v["result"]["coords"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
     assert_eq!(coords.len(), 13);
-    assert_eq!((coords[0].as_str(), coords[12].as_str()), ("y_sf", "alpha"));
-    let inputs: Vec<&String> = v["B0"]["rows"][0].as_object().unwrap().keys().skip(1).collect();
-    assert_eq!((inputs.len(), inputs[23].as_str()), (24, "F16a"));
+    assert_eq!((coords[0], coords[12]), ("y_sf", "alpha"));
+    let inputs: Vec<&str> = v["result"]["inputs"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
+    assert_eq!((inputs.len(), inputs[23]), (24, "F16a"));
     assert_eq!(json_param(&v, "m_s"), Some(4815.1));
     for key in ["M", "C", "K"] {
         let m = json_matrix(&v, key);
@@ -179,23 +184,22 @@ fn analysis_commands_run_on_bundled_data_and_write_plots() {
 
 #[test]
 fn analysis_outputs_parse() {
-    let o = run(&["modes", "--format", "json"]);
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("modes JSON");
-    assert_eq!(v["undamped"]["rows"].as_array().unwrap().len(), 13);
-    assert_eq!(v["undamped"]["units"]["frequency"], "Hz");
-    assert!(v["damped"]["rows"].as_array().unwrap().iter().any(|m| m["description"].as_str().unwrap().starts_with("bounce: ")));
-    let o = run(&["frf", "--format", "json", "--no-plot", "--points", "10"]);
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("frf JSON");
-    let rows = v["frf"]["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 10);
-    assert_eq!(rows[0].as_object().unwrap().len(), 1 + 2 * 4, "frequency and re, im, magnitude, phase of 2 pairs");
-    assert_eq!(v["frf"]["units"]["theta_f/z1_magnitude"], "rad/m");
-    let o = run(&["speed-sweep", "--format", "json", "--no-plot", "--steps", "20"]);
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("speed-sweep JSON");
+    let v = result(&run(&["modes", "--format", "json"]));
+    assert_eq!(v["undamped"].as_array().unwrap().len(), 13);
+    assert_eq!(v["units"]["frequency"], "Hz");
+    assert!(v["damped"].as_array().unwrap().iter().any(|m| m["description"].as_str().unwrap().starts_with("bounce: ")));
+    let v = result(&run(&["frf", "--format", "json", "--no-plot", "--points", "10"]));
+    assert_eq!(v["frequencies"].as_array().unwrap().len(), 10);
+    let pairs = v["pairs"].as_array().unwrap();
+    assert_eq!(pairs.len(), 2, "re, im, magnitude, phase of 2 pairs");
+    for p in pairs {
+        assert!(["re", "im", "magnitude", "phase"].iter().all(|k| p[k].as_array().unwrap().len() == 10), "{p}");
+    }
+    assert_eq!(pairs.iter().find(|p| p["row"] == "theta_f" && p["input"] == "z1").unwrap()["unit"], "rad/m");
+    let v = result(&run(&["speed-sweep", "--format", "json", "--no-plot", "--steps", "20"]));
     assert!(v["peak_roll"].as_f64().unwrap() > 0.0 && v["units"]["peak_roll"] == "deg");
-    let o = run(&["track", "--format", "json", "--no-plot", "--points", "5"]);
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("track JSON");
-    assert_eq!(v["rms"]["rows"].as_array().unwrap().len(), 9);
+    let v = result(&run(&["track", "--format", "json", "--no-plot", "--points", "5"]));
+    assert_eq!(v["outputs"].as_array().unwrap().len(), 9);
     let o = run(&["modes", "--format", "json", "--no-plot"]);
     assert!(o.status.success(), "--no-plot is accepted everywhere");
     // Two CSV blocks: "# rms" with 9 outputs, a blank line, "# psd" with 5 frequencies.
@@ -231,7 +235,7 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
     let prefix = dir.join("stability");
     let o = run(&["stability", "--vmax", "30", "--step", "1", "--format", "json", "--plot", prefix.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("stability JSON");
+    let v = result(&o);
     let vc = v["critical_speed"].as_f64().expect("the bundled loaded car has a critical speed below 30 m/s");
     assert_eq!(v["units"]["critical_speed"], "m/s");
     assert!(vc > 1.0 && vc < 30.0);
@@ -281,9 +285,9 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
         "--no-plot",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    let rows: Vec<f64> = v["study"]["rows"].as_array().unwrap().iter().map(|r| r["critical_speed"].as_f64().unwrap()).collect();
-    assert!(v["study"]["units"]["K_cf+K_ca"] == "N*m/rad" && rows.len() == 2 && rows[1] > rows[0], "{v}");
+    let v = result(&o);
+    let rows: Vec<f64> = v["values"].as_array().unwrap().iter().map(|r| r["critical_speed"].as_f64().unwrap()).collect();
+    assert!(v["parameter"] == "K_cf+K_ca" && v["unit"] == "N*m/rad" && rows.len() == 2 && rows[1] > rows[0], "{v}");
 }
 
 /// The bundled loaded car as the stability command reports it: bands in speed order,
@@ -293,8 +297,8 @@ fn stability_and_study_run_on_bundled_data_and_write_plots() {
 fn the_loaded_car_has_classified_bands() {
     let o = run(&["stability", "--format", "json", "--no-plot"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    let bands = v["bands"]["rows"].as_array().unwrap();
+    let v = result(&o);
+    let bands = v["bands"].as_array().unwrap();
     assert!(bands.len() >= 2, "{bands:?}");
     let mut last = 0.0;
     for (k, b) in bands.iter().enumerate() {
@@ -489,8 +493,8 @@ fn study_says_when_a_set_is_unstable_from_the_lowest_speed() {
         "--no-plot",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
-    let rows = v["study"]["rows"].as_array().unwrap();
+    let v = result(&o);
+    let rows = v["values"].as_array().unwrap();
     assert_eq!(rows[0]["status"], "unstable already at 1 m/s", "{rows:?}");
     assert_eq!(rows[1]["status"], "onset", "{rows:?}");
 }
@@ -518,12 +522,12 @@ fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
         prefix.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let v = result(&o);
     assert_eq!(v["objective"], "hunting speed (first onset of instability)");
     // The base design's first onset is its body hunting at 5.4 m/s, inside the operating range.
     assert!(v["base_speed"].as_f64().unwrap() < 10.0, "{v}");
-    assert!(v["constraints"]["rows"][0]["base"].as_f64().unwrap() < 0.0, "{v}");
-    let design = v["design"]["rows"].as_array().unwrap();
+    assert!(v["constraints"][0]["base"].as_f64().unwrap() < 0.0, "{v}");
+    let design = v["design"].as_array().unwrap();
     assert_eq!(design.len(), 2);
     for d in design {
         let (x, lo, hi) = (d["optimum"].as_f64().unwrap(), d["lower"].as_f64().unwrap(), d["upper"].as_f64().unwrap());
@@ -531,8 +535,8 @@ fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
         assert!(d["d_speed_d_variable"].as_f64().unwrap().is_finite());
     }
     assert_eq!(design[1]["lower"].as_f64(), Some(1e4));
-    assert_eq!(v["constraints"]["rows"].as_array().unwrap().len(), 1);
-    assert_eq!(v["runs"]["rows"].as_array().unwrap().len(), 2);
+    assert_eq!(v["constraints"].as_array().unwrap().len(), 1);
+    assert_eq!(v["runs"].as_array().unwrap().len(), 2);
     for p in ["optimize.svg", "optimize.png"] {
         assert!(std::fs::metadata(dir.join(p)).map(|m| m.len()).unwrap_or(0) > 1000, "{p}");
     }

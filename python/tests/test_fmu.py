@@ -45,8 +45,10 @@ def fmu(tmp_path_factory):
 def rust():
     text = cargo("run", "-q", "-p", "freightcar", "--", "time", "--no-plot", "--format", "json",
                  "--speed", str(SPEED), "--depth", str(DEPTH), "--length", str(LENGTH), "--duration", str(DURATION), "--dt", str(DT))
-    rows = json.loads(text)["time"]["rows"]
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    r = json.loads(text)["result"]
+    columns = {"t": np.array(r["t"])}
+    columns.update({name: np.array(q) for name, q in zip(r["coords"], r["q"])})
+    return columns
 
 
 def dipped_joint_inputs():

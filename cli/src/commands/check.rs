@@ -7,6 +7,7 @@ use crate::error::{Fail, Res};
 use crate::preset::{Loaded, Opened};
 use crate::report::{Cell, Report, Table};
 use analysis::ValidSet;
+use serde::Serialize;
 
 /// What `check` found.
 #[derive(Debug)]
@@ -50,7 +51,30 @@ pub fn run(opened: &Opened) -> Res<Summary> {
     Ok(Summary { title, lists, set })
 }
 
+/// A declared symbol in JSON.
+#[derive(Serialize)]
+struct Symbol<'a> {
+    kind: &'a str,
+    name: &'a str,
+    unit: &'a str,
+}
+
 impl Render for Summary {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct View<'a> {
+            params: Option<&'a str>,
+            symbols: Vec<Symbol<'a>>,
+        }
+        let symbols =
+            self.lists.iter().flat_map(|(kind, items)| items.iter().map(move |(n, u)| Symbol { kind, name: n, unit: u })).collect();
+        crate::render::checked(&View { params: self.set.as_deref(), symbols })
+    }
+
     fn report(&self) -> Report {
         let mut r = Report::new(self.title.clone());
         if let Some(s) = &self.set {

@@ -75,6 +75,20 @@ pub fn run(opened: &Opened, target: Target, a: &Args) -> Res<Exported> {
 }
 
 impl Render for Exported {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(serde::Serialize)]
+        struct View<'a> {
+            status: &'a str,
+            files: Vec<String>,
+        }
+        let status = if self.changed { "written" } else { "unchanged" };
+        crate::render::checked(&View { status, files: self.files.iter().map(|f| f.display().to_string()).collect() })
+    }
+
     fn report(&self) -> Report {
         let mut r = Report::new(self.title.clone());
         r.field("status", "", if self.changed { "written" } else { "unchanged" });

@@ -8,6 +8,7 @@ use crate::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::session::Session;
 use analysis::frf::{self, Response, linear_sweep, log_sweep, unwrapped_phase_deg};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The frequency grid and the pairs responded.
@@ -59,6 +60,51 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
 }
 
 impl Render for Frf {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    /// The frequencies, and per (row, input) pair its unit and its Re, Im, magnitude and
+    /// unwrapped phase at each frequency.
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct Pair<'a> {
+            row: &'a str,
+            input: &'a str,
+            unit: &'a str,
+            re: Vec<f64>,
+            im: Vec<f64>,
+            magnitude: Vec<f64>,
+            phase: Vec<f64>,
+        }
+        #[derive(Serialize)]
+        struct View<'a> {
+            frequencies: &'a [f64],
+            pairs: Vec<Pair<'a>>,
+            units: std::collections::BTreeMap<&'static str, &'static str>,
+        }
+        let r = &self.response;
+        let pairs = r
+            .pairs
+            .iter()
+            .zip(&r.h)
+            .map(|((o, i, u), h)| Pair {
+                row: o,
+                input: i,
+                unit: u,
+                re: h.iter().map(|c| c.re).collect(),
+                im: h.iter().map(|c| c.im).collect(),
+                magnitude: h.iter().map(|c| c.norm()).collect(),
+                phase: unwrapped_phase_deg(h),
+            })
+            .collect();
+        crate::render::checked(&View {
+            frequencies: &r.freqs,
+            pairs,
+            units: super::units([("frequencies", "Hz"), ("phase", "deg"), ("re", "unit"), ("im", "unit"), ("magnitude", "unit")]),
+        })
+    }
+
     /// Re, Im, magnitude and unwrapped phase per pair, by frequency.
     fn report(&self) -> Report {
         let r = &self.response;

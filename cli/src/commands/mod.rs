@@ -1,7 +1,7 @@
 //! The commands, one per file: each has its clap `Args` and a `run(&Session, &Args)` that
-//! computes a result type implementing [`Render`] — its tables (text, CSV and JSON come
-//! from them through [`crate::report`]) and its plots. Nothing here formats a number or
-//! prints; [`crate::app`] renders and writes.
+//! computes a result type implementing [`Render`] — its typed JSON (a
+//! `#[derive(Serialize)]` view), its tables for text and CSV, and its plots. Nothing here
+//! formats a number or prints; [`crate::render`] renders and [`crate::app`] writes.
 
 pub mod check;
 pub mod export;
@@ -17,7 +17,7 @@ pub mod time;
 pub mod track;
 
 use crate::preset::ModeNamer;
-use crate::report::{Cell, Report, Table};
+use crate::report::Report;
 use analysis::modes::ModeLabel;
 use analysis::{Complex, Parametric, System};
 use nalgebra::DVector;
@@ -25,7 +25,12 @@ use std::path::{Path, PathBuf};
 
 /// What a command computed, ready for every output format.
 pub trait Render {
-    /// The result as tables (every format is rendered from them).
+    /// One line saying what was computed.
+    fn title(&self) -> String;
+    /// The result as JSON: serde's serialisation of a typed view, every number checked
+    /// finite ([`crate::render::checked`]); model names only as values, never as keys.
+    fn json(&self) -> Result<serde_json::Value, String>;
+    /// The result as tables, for the text and CSV formats.
     fn report(&self) -> Report;
     /// Writes the command's plots under `prefix` (each chart as PREFIX[-suffix].svg and
     /// .png); returns the pairs written. Most commands draw one chart; some none.
@@ -41,19 +46,15 @@ pub(crate) fn describe(sys: &System, label: &ModeLabel, shape: &DVector<Complex<
     ModeLabel { name, dominant: label.dominant.clone() }.describe()
 }
 
-/// The parameter values with their units.
-pub fn params_table(model: &dyn Parametric, values: &[f64]) -> Table {
-    let mut t = Table::new("params", &[("name", ""), ("value", ""), ("unit", "")]);
-    for ((n, u), v) in model.param_names().iter().zip(model.param_units()).zip(values) {
-        t.row(vec![n.as_str().into(), Cell::Num(*v), u.as_str().into()]);
-    }
-    t
-}
-
 /// `PREFIX` with `-suffix` appended to the file name (`plots/stability-locus`).
 pub fn suffixed(prefix: &Path, suffix: &str) -> PathBuf {
     let name = prefix.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     prefix.with_file_name(format!("{name}-{suffix}"))
+}
+
+/// A units map of a view's own field names.
+pub(crate) fn units<const N: usize>(pairs: [(&'static str, &'static str); N]) -> std::collections::BTreeMap<&'static str, &'static str> {
+    pairs.into_iter().collect()
 }
 
 /// Indices of named coordinates.

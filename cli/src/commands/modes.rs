@@ -7,6 +7,7 @@ use crate::report::{Cell, Report, Table};
 use crate::session::Session;
 use analysis::Complex;
 use analysis::modes::{self, DampedMode, UndampedMode};
+use serde::Serialize;
 
 /// The modes of a parameter set, each with its description.
 #[derive(Debug)]
@@ -37,6 +38,57 @@ pub fn run(s: &Session) -> Res<Modes> {
 }
 
 impl Render for Modes {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct Undamped<'a> {
+            mode: usize,
+            frequency: f64,
+            description: &'a str,
+        }
+        #[derive(Serialize)]
+        struct Damped<'a> {
+            mode: usize,
+            re: f64,
+            im: f64,
+            frequency: f64,
+            damped_frequency: f64,
+            damping_ratio: f64,
+            description: &'a str,
+        }
+        #[derive(Serialize)]
+        struct View<'a> {
+            undamped: Vec<Undamped<'a>>,
+            damped: Vec<Damped<'a>>,
+            units: std::collections::BTreeMap<&'static str, &'static str>,
+        }
+        let undamped = self
+            .undamped
+            .iter()
+            .enumerate()
+            .map(|(i, (m, d))| Undamped { mode: i + 1, frequency: m.frequency_hz, description: d })
+            .collect();
+        let damped = self
+            .damped
+            .iter()
+            .enumerate()
+            .map(|(i, (m, d))| Damped {
+                mode: i + 1,
+                re: m.eigenvalue.re,
+                im: m.eigenvalue.im,
+                frequency: m.frequency_hz,
+                damped_frequency: m.damped_frequency_hz,
+                damping_ratio: m.damping_ratio,
+                description: d,
+            })
+            .collect();
+        let units = super::units([("frequency", "Hz"), ("damped_frequency", "Hz"), ("re", "1/s"), ("im", "1/s")]);
+        crate::render::checked(&View { undamped, damped, units })
+    }
+
     fn report(&self) -> Report {
         let mut r = Report::new(self.title.clone());
         let mut u = Table::new("undamped", &[("mode", ""), ("frequency", "Hz"), ("description", "")]);

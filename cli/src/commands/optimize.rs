@@ -18,6 +18,7 @@ use analysis::stability::SpeedFamily;
 use analysis::track::TrackClass;
 use analysis::{AnalysisError, System};
 use optimize::{Constraint, Damping, Evaluation, Outcome, Problem, Run, TrackRms, Variable};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// A design variable is at a bound when within this fraction of the range (log range
@@ -169,12 +170,8 @@ impl Optimum {
         let feasible = e.feasible();
         r.field("feasible", "", if feasible { "yes" } else { "no: a constraint is violated at the best design found" });
         r.field("evaluations", "", Cell::Int(self.o.runs.iter().flatten().map(|r| r.evaluations as i64).sum()));
-        if e.onset_slope.is_finite() && e.onset_slope.abs() < KINK_SLOPE {
-            r.field(
-                "note",
-                "",
-                "the onset root barely crosses the axis (|dRe λ/dV| small): the optimum sits at a kink, and the sensitivities hold on one side of it only",
-            );
+        if let Some(note) = kink_note(e) {
+            r.field("note", "", note);
         }
         r.tables.push(self.design_table(best));
         r.tables.push(self.constraint_table(e));
@@ -226,13 +223,7 @@ impl Optimum {
             self.o.constraints.iter().zip(&e.constraints).zip(&self.o.base.constraints).zip(&e.violations)
         {
             let (name, unit, limit, at_least) = c;
-            let active = if *violation > optimize::FEASIBLE {
-                "violated"
-            } else if (v - limit).abs() <= ACTIVE * limit.abs().max(1e-3) {
-                "active"
-            } else {
-                ""
-            };
+            let active = constraint_state(*limit, *v, *violation).unwrap_or("");
             t.row(vec![
                 name.as_str().into(),
                 unit.as_str().into(),
@@ -323,7 +314,197 @@ impl Optimum {
     }
 }
 
+/// A design variable in JSON.
+#[derive(Serialize)]
+struct VariableView<'a> {
+    variable: &'a str,
+    lower: f64,
+    upper: f64,
+    base: f64,
+    optimum: f64,
+    at_bound: Option<&'a str>,
+    d_speed_d_variable: f64,
+    speed_per_10_percent: f64,
+}
+
+/// A constraint in JSON (`at_least`: the value must be at least the limit).
+#[derive(Serialize)]
+struct ConstraintView<'a> {
+    constraint: &'a str,
+    unit: &'a str,
+    at_least: bool,
+    limit: f64,
+    base: f64,
+    optimum: f64,
+    state: Option<&'a str>,
+}
+
+/// A start's run in JSON (`speed` null: stable to the top of the scan, or not evaluated).
+#[derive(Serialize)]
+struct RunView<'a> {
+    start: usize,
+    speed: Option<f64>,
+    feasible: bool,
+    iterations: u64,
+    evaluations: usize,
+    stop: &'a str,
+}
+
+/// A point of the Pareto trace (`value`, `speed` null: no feasible design at the limit).
+#[derive(Serialize)]
+struct ParetoView {
+    limit: f64,
+    value: Option<f64>,
+    speed: Option<f64>,
+}
+
+/// `optimize` in JSON.
+#[derive(Serialize)]
+struct View<'a> {
+    objective: &'a str,
+    v_max: f64,
+    base_speed: Option<f64>,
+    optimum_speed: Option<f64>,
+    optimum_speed_mph: Option<f64>,
+    optimum_band: Option<&'a str>,
+    onset_slope: Option<f64>,
+    feasible: bool,
+    evaluations: usize,
+    note: Option<&'a str>,
+    design: Vec<VariableView<'a>>,
+    constraints: Vec<ConstraintView<'a>>,
+    runs: Vec<RunView<'a>>,
+    pareto: Vec<ParetoView>,
+    pareto_constraint: Option<&'a str>,
+    units: std::collections::BTreeMap<&'static str, &'static str>,
+}
+
+/// The note on an onset at a kink, when it is one.
+fn kink_note(e: &Evaluation) -> Option<&'static str> {
+    (e.onset_slope.is_finite() && e.onset_slope.abs() < KINK_SLOPE).then_some(
+        "the onset root barely crosses the axis (|dRe λ/dV| small): the optimum sits at a kink, and the sensitivities hold on one side of it only",
+    )
+}
+
+/// A constraint's state at the optimum: violated, active (at its limit) or neither.
+fn constraint_state(limit: f64, value: f64, violation: f64) -> Option<&'static str> {
+    if violation > optimize::FEASIBLE {
+        Some("violated")
+    } else if (value - limit).abs() <= ACTIVE * limit.abs().max(1e-3) {
+        Some("active")
+    } else {
+        None
+    }
+}
+
+impl Optimum {
+    fn view(&self) -> Result<View<'_>, String> {
+        let best = self.o.best_run().ok_or("no start could be evaluated")?;
+        let e = &best.end;
+        let found = |e: &Evaluation| e.found.then_some(e.speed);
+        let design = self
+            .o
+            .vars
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let (x, g) = (e.design[k], e.speed_gradient[k]);
+                let bound = at_bound(v, x);
+                VariableView {
+                    variable: &v.name,
+                    lower: v.lo,
+                    upper: v.hi,
+                    base: self.o.base.design[k],
+                    optimum: x,
+                    at_bound: (!bound.is_empty()).then_some(bound),
+                    d_speed_d_variable: g,
+                    speed_per_10_percent: 0.1 * x * g,
+                }
+            })
+            .collect();
+        let constraints = self
+            .o
+            .constraints
+            .iter()
+            .zip(&e.constraints)
+            .zip(&self.o.base.constraints)
+            .zip(&e.violations)
+            .map(|((((name, unit, limit, at_least), (v, _)), (b, _)), violation)| ConstraintView {
+                constraint: name,
+                unit,
+                at_least: *at_least,
+                limit: *limit,
+                base: *b,
+                optimum: *v,
+                state: constraint_state(*limit, *v, *violation),
+            })
+            .collect();
+        let runs = self
+            .o
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(k, r)| match r {
+                Ok(r) => RunView {
+                    start: k,
+                    speed: found(&r.end),
+                    feasible: r.end.feasible(),
+                    iterations: r.iterations,
+                    evaluations: r.evaluations,
+                    stop: &r.stop,
+                },
+                Err(e) => RunView { start: k, speed: None, feasible: false, iterations: 0, evaluations: 0, stop: e },
+            })
+            .collect();
+        let pareto = self
+            .o
+            .pareto
+            .iter()
+            .map(|(limit, run)| ParetoView {
+                limit: *limit,
+                value: run.as_ref().and_then(|r| r.end.constraints.last().map(|c| c.0)),
+                speed: run.as_ref().and_then(|r| found(&r.end)),
+            })
+            .collect();
+        Ok(View {
+            objective: &self.o.objective,
+            v_max: self.o.v_max,
+            base_speed: found(&self.o.base),
+            optimum_speed: found(e),
+            optimum_speed_mph: found(e).map(mph),
+            optimum_band: e.class.map(|c| c.name()),
+            onset_slope: e.onset_slope.is_finite().then_some(e.onset_slope),
+            feasible: e.feasible(),
+            evaluations: self.o.runs.iter().flatten().map(|r| r.evaluations).sum(),
+            note: kink_note(e),
+            design,
+            constraints,
+            runs,
+            pareto,
+            pareto_constraint: (!self.o.pareto.is_empty()).then(|| self.o.constraints.last().map(|c| c.0.as_str())).flatten(),
+            units: super::units([
+                ("v_max", "m/s"),
+                ("base_speed", "m/s"),
+                ("optimum_speed", "m/s"),
+                ("optimum_speed_mph", "mph"),
+                ("onset_slope", "1/s per m/s"),
+                ("d_speed_d_variable", "m/s per unit"),
+                ("speed_per_10_percent", "m/s"),
+                ("speed", "m/s"),
+            ]),
+        })
+    }
+}
+
 impl Render for Optimum {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        crate::render::checked(&self.view()?)
+    }
+
     fn report(&self) -> Report {
         self.summary()
     }

@@ -11,6 +11,7 @@ use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::frf::linear_sweep;
 use analysis::track::{self, Output, PeriodicResponse, RailJoints, TrackResponse};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The speeds, the joints and the roll coordinates.
@@ -111,18 +112,91 @@ impl Sweep {
     }
 }
 
-impl Render for Sweep {
-    fn report(&self) -> Report {
+impl Sweep {
+    /// The speed of the largest roll (its index), that roll, and the band where the roll is
+    /// at least half of it.
+    fn peak(&self) -> (usize, f64, (f64, f64)) {
         let roll = self.roll();
         let (imax, rmax) = roll.iter().copied().enumerate().fold((0, 0.0), |a, (i, v)| if v > a.1 { (i, v) } else { a });
         let band: Vec<f64> = self.speeds.iter().zip(&roll).filter(|(_, r)| **r >= 0.5 * rmax).map(|(v, _)| *v).collect();
         let (v0, v1) = (self.speeds[0], self.speeds[self.speeds.len() - 1]);
+        (imax, rmax, (band.first().copied().unwrap_or(v0), band.last().copied().unwrap_or(v1)))
+    }
+}
+
+impl Render for Sweep {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    /// The peak and band, the speeds with the peak roll at each, and per output (the roll
+    /// coordinates first) its peak and RMS at each speed.
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            name: &'a str,
+            unit: &'a str,
+            peak: Vec<f64>,
+            rms: Vec<f64>,
+        }
+        #[derive(Serialize)]
+        struct View<'a> {
+            peak_speed: f64,
+            peak_speed_mph: f64,
+            peak_roll: f64,
+            band_from: f64,
+            band_to: f64,
+            speeds: &'a [f64],
+            speeds_mph: Vec<f64>,
+            roll: Vec<f64>,
+            outputs: Vec<Out<'a>>,
+            units: std::collections::BTreeMap<&'static str, &'static str>,
+        }
+        let (imax, rmax, (b0, b1)) = self.peak();
+        let outputs = self
+            .outputs
+            .iter()
+            .enumerate()
+            .map(|(k, o)| Out {
+                name: &o.name,
+                unit: &o.unit,
+                peak: self.results.iter().map(|r| r.peak[k]).collect(),
+                rms: self.results.iter().map(|r| r.rms[k]).collect(),
+            })
+            .collect();
+        let units = super::units([
+            ("peak_speed", "m/s"),
+            ("peak_speed_mph", "mph"),
+            ("peak_roll", "deg"),
+            ("band_from", "m/s"),
+            ("band_to", "m/s"),
+            ("speeds", "m/s"),
+            ("speeds_mph", "mph"),
+            ("roll", "deg"),
+        ]);
+        crate::render::checked(&View {
+            peak_speed: self.speeds[imax],
+            peak_speed_mph: mph(self.speeds[imax]),
+            peak_roll: rmax,
+            band_from: b0,
+            band_to: b1,
+            speeds: &self.speeds,
+            speeds_mph: self.speeds.iter().map(|v| mph(*v)).collect(),
+            roll: self.roll(),
+            outputs,
+            units,
+        })
+    }
+
+    fn report(&self) -> Report {
+        let roll = self.roll();
+        let (imax, rmax, (b0, b1)) = self.peak();
         let mut rep = Report::new(self.title.clone());
         rep.field("peak_speed", "m/s", self.speeds[imax]);
         rep.field("peak_speed_mph", "mph", mph(self.speeds[imax]));
         rep.field("peak_roll", "deg", rmax);
-        rep.field("band_from", "m/s", band.first().copied().unwrap_or(v0));
-        rep.field("band_to", "m/s", band.last().copied().unwrap_or(v1));
+        rep.field("band_from", "m/s", b0);
+        rep.field("band_to", "m/s", b1);
         let mut t = Table::new("sweep", &[("speed", "m/s"), ("speed_mph", "mph"), ("peak_roll", "deg")]);
         for o in &self.outputs {
             t.column(format!("{} peak", o.name), o.unit.clone());

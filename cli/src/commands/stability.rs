@@ -11,6 +11,7 @@ use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::bands::{self, Band, BandClass, Crossing, Direction, RootKind, ScanSpec, StabilityMap};
 use analysis::stability::SpeedFamily;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// Damping ratio above which a root is left out of the root-locus plot.
@@ -98,21 +99,102 @@ impl StabilityResult {
 
     /// Summary (the first onset, the first truck-hunting onset), the bands, every
     /// crossing, and the sweep of the largest Re λ.
+    /// What the scan says in one sentence.
+    fn verdict(&self) -> String {
+        let (v0, v1) = (self.v_min(), self.v_max());
+        let n = self.map.bands.len();
+        match self.map.critical() {
+            None => format!("stable from {v0} to {v1} m/s"),
+            Some(b) if b.onset.is_none() => format!("unstable already at {v0} m/s, the lowest speed scanned; {n} unstable band(s)"),
+            Some(_) => format!("{n} unstable band(s) from {v0} to {v1} m/s"),
+        }
+    }
+
+    /// The typed view of the result (bands, crossings, the sweep as columns).
+    fn view(&self) -> View<'_> {
+        let (v0, v1) = (self.v_min(), self.v_max());
+        let critical = self.map.critical();
+        let bands = self
+            .map
+            .bands
+            .iter()
+            .zip(&self.band_modes)
+            .map(|(b, mode)| BandView {
+                from: b.onset.as_ref().map(|c| c.speed),
+                from_mph: mph(b.from(v0)),
+                to: b.to(),
+                to_mph: b.to().map(mph),
+                class: b.class.name(),
+                bounded: b.bounded(),
+                frequency: b.mode.frequency_hz,
+                wavelength: b.mode.wavelength_m,
+                body_share: b.mode.body_share,
+                mode,
+            })
+            .collect();
+        let crossings = self
+            .map
+            .crossings
+            .iter()
+            .zip(&self.crossing_modes)
+            .map(|(c, mode)| CrossingView {
+                speed: c.speed,
+                speed_mph: mph(c.speed),
+                direction: direction(c.direction),
+                root: kind(c.kind),
+                frequency: c.frequency_hz,
+                wavelength: c.wavelength_m,
+                slope: c.slope.is_finite().then_some(c.slope),
+                unstable_roots_after: c.unstable_after,
+                mode,
+            })
+            .collect();
+        let sweep = SweepView {
+            speeds: &self.map.speeds,
+            speeds_mph: self.map.speeds.iter().map(|v| mph(*v)).collect(),
+            max_re: self.map.growth.iter().map(|l| l.is_finite().then_some(*l)).collect(),
+            unstable_roots: &self.map.unstable,
+        };
+        View {
+            verdict: self.verdict(),
+            v_min: v0,
+            v_max: v1,
+            critical_speed: critical.map(|b| b.from(v0)),
+            critical_speed_mph: critical.map(|b| mph(b.from(v0))),
+            frequency: critical.map(|b| b.mode.frequency_hz),
+            class: critical.map(|b| b.class.name()),
+            mode: critical.map(|_| self.band_modes[0].as_str()),
+            truck_hunting_speed: self.map.first(BandClass::TruckHunting).map(|b| b.from(v0)),
+            bands,
+            crossings,
+            sweep,
+            units: super::units([
+                ("v_min", "m/s"),
+                ("v_max", "m/s"),
+                ("critical_speed", "m/s"),
+                ("critical_speed_mph", "mph"),
+                ("truck_hunting_speed", "m/s"),
+                ("frequency", "Hz"),
+                ("from", "m/s"),
+                ("to", "m/s"),
+                ("speed", "m/s"),
+                ("speeds", "m/s"),
+                ("wavelength", "m"),
+                ("slope", "1/s per m/s"),
+                ("max_re", "1/s"),
+            ]),
+        }
+    }
+
     fn summary(&self) -> Report {
         let mut r = Report::new(self.title.clone());
         let (v0, v1) = (self.v_min(), self.v_max());
+        r.field("verdict", "", self.verdict());
         match self.map.critical() {
             None => {
-                r.field("verdict", "", format!("stable from {v0} to {v1} m/s"));
                 r.field("critical_speed", "m/s", Cell::Empty(format!("> {v1}")));
             }
             Some(b) => {
-                let n = self.map.bands.len();
-                let verdict = match &b.onset {
-                    None => format!("unstable already at {v0} m/s, the lowest speed scanned; {n} unstable band(s)"),
-                    Some(_) => format!("{n} unstable band(s) from {v0} to {v1} m/s"),
-                };
-                r.field("verdict", "", verdict);
                 r.field("critical_speed", "m/s", b.from(v0));
                 r.field("critical_speed_mph", "mph", mph(b.from(v0)));
                 r.field("frequency", "Hz", b.mode.frequency_hz);
@@ -263,7 +345,72 @@ impl StabilityResult {
     }
 }
 
+/// A band in JSON: `from` is null when the scan starts inside it, `to` when it does not close.
+#[derive(Serialize)]
+struct BandView<'a> {
+    from: Option<f64>,
+    from_mph: f64,
+    to: Option<f64>,
+    to_mph: Option<f64>,
+    class: &'a str,
+    bounded: bool,
+    frequency: f64,
+    wavelength: Option<f64>,
+    body_share: f64,
+    mode: &'a str,
+}
+
+/// A crossing in JSON.
+#[derive(Serialize)]
+struct CrossingView<'a> {
+    speed: f64,
+    speed_mph: f64,
+    direction: &'a str,
+    root: &'a str,
+    frequency: f64,
+    wavelength: Option<f64>,
+    slope: Option<f64>,
+    unstable_roots_after: usize,
+    mode: &'a str,
+}
+
+/// The grid as columns: the largest Re λ (null where no root moves) and the number of
+/// unstable roots at each speed.
+#[derive(Serialize)]
+struct SweepView<'a> {
+    speeds: &'a [f64],
+    speeds_mph: Vec<f64>,
+    max_re: Vec<Option<f64>>,
+    unstable_roots: &'a [usize],
+}
+
+/// `stability` in JSON.
+#[derive(Serialize)]
+struct View<'a> {
+    verdict: String,
+    v_min: f64,
+    v_max: f64,
+    critical_speed: Option<f64>,
+    critical_speed_mph: Option<f64>,
+    frequency: Option<f64>,
+    class: Option<&'a str>,
+    mode: Option<&'a str>,
+    truck_hunting_speed: Option<f64>,
+    bands: Vec<BandView<'a>>,
+    crossings: Vec<CrossingView<'a>>,
+    sweep: SweepView<'a>,
+    units: std::collections::BTreeMap<&'static str, &'static str>,
+}
+
 impl Render for StabilityResult {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        crate::render::checked(&self.view())
+    }
+
     /// Summary (the first onset, the first truck-hunting onset), the bands, every crossing,
     /// and the sweep of the largest Re λ.
     fn report(&self) -> Report {

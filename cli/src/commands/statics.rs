@@ -5,6 +5,7 @@ use super::Render;
 use crate::error::Res;
 use crate::report::{Cell, Report, Table};
 use crate::session::Session;
+use serde::Serialize;
 
 /// The load and the deflection per coordinate.
 #[derive(Debug)]
@@ -25,6 +26,30 @@ pub fn run(s: &Session) -> Res<Statics> {
 }
 
 impl Render for Statics {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct View<'a> {
+            coords: Vec<&'a str>,
+            coord_units: Vec<&'a str>,
+            load: Vec<f64>,
+            deflection: Vec<f64>,
+            units: std::collections::BTreeMap<&'static str, &'static str>,
+            note: Option<&'static str>,
+        }
+        crate::render::checked(&View {
+            coords: self.rows.iter().map(|r| r.0.as_str()).collect(),
+            coord_units: self.rows.iter().map(|r| r.3.as_str()).collect(),
+            load: self.rows.iter().map(|r| r.1).collect(),
+            deflection: self.rows.iter().map(|r| r.2).collect(),
+            units: super::units([("load", "N or N*m (per coordinate)"), ("deflection", "coord_units")]),
+            note: self.no_load.then_some("the model declares no load: the deflection is zero"),
+        })
+    }
+
     fn report(&self) -> Report {
         let mut t = Table::new("static", &[("coordinate", ""), ("load", "N or N*m"), ("deflection", ""), ("unit", "")]);
         for (c, l, q, u) in &self.rows {

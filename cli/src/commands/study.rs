@@ -12,6 +12,7 @@ use analysis::ValidSet;
 use analysis::bands::{BandClass, StabilityMap};
 use analysis::stability::{self, SpeedFamily};
 use analysis::study::STUDY_STEP;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The studied parameters and their values.
@@ -73,7 +74,110 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args) -> Res<StudyResult> {
     Ok(StudyResult { label: names.join("+"), unit, values, maps, v_min: scan.vmin, v_max: scan.vmax, title })
 }
 
+/// One studied value in JSON: its first onset (null: stable to the top of the scan).
+#[derive(Serialize)]
+struct RowView<'a> {
+    value: f64,
+    critical_speed: Option<f64>,
+    critical_speed_mph: Option<f64>,
+    frequency: Option<f64>,
+    class: Option<&'a str>,
+    truck_hunting_speed: Option<f64>,
+    bands: usize,
+    status: String,
+}
+
+/// A band of one studied value.
+#[derive(Serialize)]
+struct BandView<'a> {
+    value: f64,
+    from: f64,
+    to: Option<f64>,
+    class: &'a str,
+    frequency: f64,
+    body_share: f64,
+}
+
+/// `study` in JSON: the studied parameter(s) by name as a value, never as a key.
+#[derive(Serialize)]
+struct View<'a> {
+    parameter: &'a str,
+    unit: &'a str,
+    v_min: f64,
+    v_max: f64,
+    values: Vec<RowView<'a>>,
+    bands: Vec<BandView<'a>>,
+    units: std::collections::BTreeMap<&'static str, &'static str>,
+}
+
+impl StudyResult {
+    /// Why a set's row says what it says.
+    fn status(&self, m: &StabilityMap) -> String {
+        match m.critical() {
+            Some(b) if b.onset.is_none() => format!("unstable already at {} m/s", self.v_min),
+            Some(_) => "onset".into(),
+            None => format!("stable up to {} m/s", self.v_max),
+        }
+    }
+
+    fn view(&self) -> View<'_> {
+        let values = self
+            .values
+            .iter()
+            .zip(&self.maps)
+            .map(|(x, m)| {
+                let c = m.critical();
+                RowView {
+                    value: *x,
+                    critical_speed: c.map(|b| b.from(self.v_min)),
+                    critical_speed_mph: c.map(|b| mph(b.from(self.v_min))),
+                    frequency: c.map(|b| b.mode.frequency_hz),
+                    class: c.map(|b| b.class.name()),
+                    truck_hunting_speed: m.first(BandClass::TruckHunting).map(|b| b.from(self.v_min)),
+                    bands: m.bands.len(),
+                    status: self.status(m),
+                }
+            })
+            .collect();
+        let bands = self
+            .values
+            .iter()
+            .zip(&self.maps)
+            .flat_map(|(x, m)| {
+                m.bands.iter().map(move |b| BandView {
+                    value: *x,
+                    from: b.from(self.v_min),
+                    to: b.to(),
+                    class: b.class.name(),
+                    frequency: b.mode.frequency_hz,
+                    body_share: b.mode.body_share,
+                })
+            })
+            .collect();
+        let units = super::units([
+            ("value", "unit"),
+            ("v_min", "m/s"),
+            ("v_max", "m/s"),
+            ("critical_speed", "m/s"),
+            ("critical_speed_mph", "mph"),
+            ("truck_hunting_speed", "m/s"),
+            ("from", "m/s"),
+            ("to", "m/s"),
+            ("frequency", "Hz"),
+        ]);
+        View { parameter: &self.label, unit: &self.unit, v_min: self.v_min, v_max: self.v_max, values, bands, units }
+    }
+}
+
 impl Render for StudyResult {
+    fn title(&self) -> String {
+        format!("{}: unstable bands versus {}", self.title, self.label)
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        crate::render::checked(&self.view())
+    }
+
     /// The first onset (critical speed), the first truck-hunting onset and the number of
     /// bands by studied value; then every band of every set.
     fn report(&self) -> Report {
@@ -102,7 +206,7 @@ impl Render for StudyResult {
             t.row(match m.critical() {
                 Some(b) => {
                     let v = b.from(self.v_min);
-                    let status = if b.onset.is_none() { format!("unstable already at {} m/s", self.v_min) } else { "onset".into() };
+                    let status = self.status(m);
                     vec![
                         Cell::Num(*x),
                         Cell::Num(v),

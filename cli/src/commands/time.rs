@@ -11,6 +11,7 @@ use crate::session::Session;
 use analysis::time::{self, DippedJoint, Drive, TimeHistory};
 use analysis::{Outputs, System};
 use nalgebra::DVector;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The drive's shape.
@@ -130,7 +131,53 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     Ok(TimeResponse { title: format!("{}: {what}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
 }
 
+impl TimeResponse {
+    /// y = C_q q + C_v q̇ + C_a q̈ + D u(t) at each step.
+    fn outputs(&self) -> Vec<DVector<f64>> {
+        let (outs, hist) = (&self.outs, &self.hist);
+        hist.q
+            .iter()
+            .zip(&hist.v)
+            .zip(&hist.a)
+            .zip(&self.inputs)
+            .map(|(((q, v), a), u)| &outs.cq * q + &outs.cv * v + &outs.ca * a + &outs.d * DVector::from_column_slice(u))
+            .collect()
+    }
+}
+
 impl Render for TimeResponse {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    /// The time array, then one column (an array over time) per coordinate and per output,
+    /// their names and units beside them.
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct View<'a> {
+            t: &'a [f64],
+            coords: &'a [String],
+            coord_units: &'a [String],
+            q: Vec<Vec<f64>>,
+            outputs: &'a [String],
+            output_units: &'a [String],
+            y: Vec<Vec<f64>>,
+            units: std::collections::BTreeMap<&'static str, &'static str>,
+        }
+        let columns = |rows: &[DVector<f64>], n: usize| (0..n).map(|i| rows.iter().map(|r| r[i]).collect()).collect();
+        let y = if self.outs.names.is_empty() { Vec::new() } else { columns(&self.outputs(), self.outs.names.len()) };
+        crate::render::checked(&View {
+            t: &self.hist.t,
+            coords: &self.sys.coords,
+            coord_units: &self.sys.coord_units,
+            q: columns(&self.hist.q, self.sys.n()),
+            outputs: &self.outs.names,
+            output_units: &self.outs.units,
+            y,
+            units: super::units([("t", "s"), ("q", "coord_units"), ("y", "output_units")]),
+        })
+    }
+
     /// t, every coordinate in its unit, and every output y = C_q q + C_v q̇ + C_a q̈ + D u(t)
     /// (q̈ the integrator's, which satisfies the equations of motion at each step).
     fn report(&self) -> Report {
@@ -142,13 +189,11 @@ impl Render for TimeResponse {
         for (c, u) in outs.names.iter().zip(&outs.units) {
             t.column(c.clone(), u.clone());
         }
-        for ((((time, q), v), a), u) in hist.t.iter().zip(&hist.q).zip(&hist.v).zip(&hist.a).zip(&self.inputs) {
+        let ys = self.outputs();
+        for ((time, q), y) in hist.t.iter().zip(&hist.q).zip(&ys) {
             let mut row = vec![Cell::Num(*time)];
             row.extend(q.iter().map(|x| Cell::Num(*x)));
-            if !outs.names.is_empty() {
-                let y = &outs.cq * q + &outs.cv * v + &outs.ca * a + &outs.d * DVector::from_column_slice(u);
-                row.extend(y.iter().map(|x| Cell::Num(*x)));
-            }
+            row.extend(y.iter().map(|x| Cell::Num(*x)));
             t.row(row);
         }
         let mut r = Report::new(self.title.clone());

@@ -9,6 +9,7 @@ use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::frf::log_sweep;
 use analysis::track::{self, Output, RandomResponse, TrackClass, TrackResponse};
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The track, the speed and the frequency grid.
@@ -91,6 +92,44 @@ pub(crate) fn chart_for(unit: &str, charts: &[(&'static str, &'static str, &'sta
 }
 
 impl Render for Track {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    /// The class, the speed, the frequencies, and per output its RMS and PSD.
+    fn json(&self) -> Result<serde_json::Value, String> {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            name: &'a str,
+            unit: &'a str,
+            rms: f64,
+            psd: &'a [f64],
+        }
+        #[derive(Serialize)]
+        struct View<'a> {
+            class: u8,
+            speed: f64,
+            frequencies: &'a [f64],
+            outputs: Vec<Out<'a>>,
+            units: std::collections::BTreeMap<&'static str, &'static str>,
+        }
+        let outputs = self
+            .outputs
+            .iter()
+            .zip(&self.response.rms)
+            .zip(&self.response.psd)
+            .map(|((o, rms), psd)| Out { name: &o.name, unit: &o.unit, rms: *rms, psd })
+            .collect();
+        let units = super::units([("speed", "m/s"), ("frequencies", "Hz"), ("rms", "unit"), ("psd", "(unit)²/Hz")]);
+        crate::render::checked(&View {
+            class: self.class.number(),
+            speed: self.speed,
+            frequencies: &self.response.frequencies_hz,
+            outputs,
+            units,
+        })
+    }
+
     fn report(&self) -> Report {
         let mut rep = Report::new(self.title.clone());
         let mut rms = Table::new("rms", &[("output", ""), ("rms", ""), ("unit", "")]);

@@ -130,7 +130,14 @@ impl Elaborator {
 
     /// `output NAME = EXPR;`: the first-order part of EXPR in coordinates, their rates
     /// and inputs; a constant part or an input rate is an error.
-    pub(super) fn output(&mut self, name: &ast::Name, unit: Option<&Unit>, value: &ast::Expr, item: &ast::Item, file: &SourceFile) -> Res<OutputDef> {
+    pub(super) fn output(
+        &mut self,
+        name: &ast::Name,
+        unit: Option<&Unit>,
+        value: &ast::Expr,
+        item: &ast::Item,
+        file: &SourceFile,
+    ) -> Res<OutputDef> {
         let v = self.eval(value)?;
         let written = match unit {
             None => v.dim.written(),

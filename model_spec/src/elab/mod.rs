@@ -283,10 +283,6 @@ impl Model {
     }
 }
 
-
-
-
-
 /// An `output`: y = C_q q + C_v q̇ + D u, each part a list of (index, coefficient).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OutputDef {
@@ -325,9 +321,6 @@ pub struct Linearisation {
     pub result: String,
 }
 
-
-
-
 #[derive(Default)]
 struct Elaborator {
     names: HashMap<String, Binding>,
@@ -347,8 +340,6 @@ struct Elaborator {
 
 type Res<T> = Result<T, ()>;
 
-
-
 /// Checks a parsed model. Warnings come back with the model; errors instead of it.
 pub fn elaborate(ast: &ast::Model, file: &SourceFile) -> Result<(Model, Vec<Diagnostic>), Vec<Diagnostic>> {
     let mut el = Elaborator::default();
@@ -363,7 +354,6 @@ struct Body {
     requires: Vec<Require>,
     mass_failed: bool,
 }
-
 
 impl Elaborator {
     /// Pass 1: declarations and `let` names, so that declarations may come in any order.
