@@ -6,10 +6,27 @@
 //! (serde_json would write it as `null`).
 
 use crate::args::Format;
-use crate::commands::Render;
+use crate::report::Report;
 use serde::Serialize;
 use serde::ser;
 use std::fmt::Display;
+use std::path::{Path, PathBuf};
+
+/// What a command computed, ready for every output format.
+pub trait Render {
+    /// One line saying what was computed.
+    fn title(&self) -> String;
+    /// The result as JSON: serde's serialisation of a typed view, every number checked
+    /// finite ([`crate::render::checked`]); model names only as values, never as keys.
+    fn json(&self) -> Result<serde_json::Value, String>;
+    /// The result as tables, for the text and CSV formats.
+    fn report(&self) -> Report;
+    /// Writes the command's plots under `prefix` (each chart as PREFIX[-suffix].svg and
+    /// .png); returns the pairs written. Most commands draw one chart; some none.
+    fn plot(&self, _prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+        Ok(Vec::new())
+    }
+}
 
 /// `result` in `format`.
 pub fn render(out: &dyn Render, format: Format, (tool, command): (&str, &str)) -> Result<String, String> {

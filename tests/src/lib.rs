@@ -13,6 +13,12 @@ pub mod report;
 
 use kernels::generated::freight_car_13dof::Params;
 
+/// Whether this is a deep run (`EOM_DEEP=1`, as `.ci/run` sets it for its second pass):
+/// the random-model tests then take their long depth instead of the default run's.
+pub fn deep() -> bool {
+    std::env::var("EOM_DEEP").is_ok_and(|v| v == "1")
+}
+
 /// A bundled model (`model_spec/models/<name>.eom`), compiled once per test binary.
 pub fn bundled(name: &str) -> &'static model_spec::Compiled {
     static ALL: std::sync::OnceLock<Vec<(String, model_spec::Compiled)>> = std::sync::OnceLock::new();

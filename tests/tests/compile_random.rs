@@ -1,4 +1,4 @@
-//! Random models compiled by rustc: 64 fixed-seed models, the reproductions from
+//! Random models compiled by rustc: 24 fixed-seed models (64 with `EOM_DEEP=1`), the reproductions from
 //! the issue and a chain of 120 coordinates, each in both layouts (dense and sparse), are emitted as modules of one
 //! scratch crate (`#![deny(warnings)]`), built with cargo, and run. Each module's
 //! `assemble` must equal the interpreter's result bit for bit and the symbolic system
@@ -14,8 +14,11 @@ use tests::differential::Values;
 use tests::interp;
 use tests::random_model::{REPRODUCTIONS, chain_model, seeded_model};
 
-/// Number of seeded random models.
-const SEEDED: u64 = 64;
+/// Number of seeded random models: 24 in the default run, 64 in a deep one
+/// (`EOM_DEEP=1`); each is compiled in both layouts.
+fn seeded() -> u64 {
+    if tests::deep() { 64 } else { 24 }
+}
 
 struct Case {
     compiled: model_spec::Compiled,
@@ -25,7 +28,7 @@ struct Case {
 
 fn cases() -> Vec<Case> {
     let texts: Vec<String> =
-        (0..SEEDED).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).chain([chain_model(120)]).collect();
+        (0..seeded()).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).chain([chain_model(120)]).collect();
     let layouts = [codegen::Layout::Dense, codegen::Layout::Sparse];
     texts
         .iter()

@@ -3,15 +3,18 @@
 //! system; the listing must read back to the same equations; and the equations must
 //! satisfy Lagrange's equations from the element-wise energies.
 //!
-//! 256 models by default; a long run: `PROPTEST_CASES=10000 cargo test --release -p
-//! tests --test differential` (docs/VERIFICATION.md records the runs).
+//! 256 models by default, 1024 with `EOM_DEEP=1` (as `.ci/run` runs it); a long run:
+//! `PROPTEST_CASES=10000 cargo test --release -p tests --test differential`
+//! (docs/VERIFICATION.md records the runs).
 
 use proptest::prelude::*;
 use tests::differential;
 use tests::random_model::{Choices, choices, random_model};
 
+/// 256 random models by default, 1024 in a deep run (`EOM_DEEP=1`), or `PROPTEST_CASES`.
 fn cases() -> u32 {
-    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256)
+    let default = if tests::deep() { 1024 } else { 256 };
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 /// Compiles `text` (it must compile) and runs every check on it.

@@ -17,27 +17,12 @@ pub mod time;
 pub mod track;
 
 use crate::preset::ModeNamer;
-use crate::report::Report;
 use analysis::modes::ModeLabel;
 use analysis::{Complex, Parametric, System};
 use nalgebra::DVector;
 use std::path::{Path, PathBuf};
 
-/// What a command computed, ready for every output format.
-pub trait Render {
-    /// One line saying what was computed.
-    fn title(&self) -> String;
-    /// The result as JSON: serde's serialisation of a typed view, every number checked
-    /// finite ([`crate::render::checked`]); model names only as values, never as keys.
-    fn json(&self) -> Result<serde_json::Value, String>;
-    /// The result as tables, for the text and CSV formats.
-    fn report(&self) -> Report;
-    /// Writes the command's plots under `prefix` (each chart as PREFIX[-suffix].svg and
-    /// .png); returns the pairs written. Most commands draw one chart; some none.
-    fn plot(&self, _prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
-        Ok(Vec::new())
-    }
-}
+pub use crate::render::Render;
 
 /// A mode's description: the tool's name for it, else the analysis's ("rigid body"), then
 /// the dominant coordinates.
