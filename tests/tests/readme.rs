@@ -46,8 +46,10 @@ fn runs(line: &str) -> bool {
 
 /// A directory with the repository's folders the examples read, and a `bin/` with the tools.
 fn sandbox() -> (PathBuf, PathBuf) {
+    // The same targets as `cargo test --workspace` builds, so after it this is a no-op
+    // (a narrower selection would resolve features differently and rebuild).
     let built = Command::new(env!("CARGO"))
-        .args(["build", "--quiet", "--offline", "-p", "cli", "-p", "freightcar", "--bins", "--manifest-path"])
+        .args(["build", "--quiet", "--offline", "--workspace", "--bins", "--tests", "--examples", "--manifest-path"])
         .arg(root().join("Cargo.toml"))
         .status()
         .unwrap();
