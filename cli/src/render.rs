@@ -195,27 +195,22 @@ struct Fields {
     parent: Finite,
 }
 
-impl ser::SerializeStruct for Fields {
-    type Ok = ();
-    type Error = NotFinite;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) -> Result<(), NotFinite> {
-        value.serialize(self.parent.at(key))
-    }
-    fn end(self) -> Result<(), NotFinite> {
-        Ok(())
-    }
+macro_rules! fields {
+    ($($tr:ident),*) => {
+        $(impl ser::$tr for Fields {
+            type Ok = ();
+            type Error = NotFinite;
+            fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) -> Result<(), NotFinite> {
+                value.serialize(self.parent.at(key))
+            }
+            fn end(self) -> Result<(), NotFinite> {
+                Ok(())
+            }
+        })*
+    };
 }
 
-impl ser::SerializeStructVariant for Fields {
-    type Ok = ();
-    type Error = NotFinite;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) -> Result<(), NotFinite> {
-        value.serialize(self.parent.at(key))
-    }
-    fn end(self) -> Result<(), NotFinite> {
-        Ok(())
-    }
-}
+fields!(SerializeStruct, SerializeStructVariant);
 
 macro_rules! elements {
     ($($tr:ident: $method:ident),*) => {
