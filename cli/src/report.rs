@@ -187,12 +187,6 @@ fn header(c: &Column) -> String {
     if c.unit.is_empty() { c.key.clone() } else { format!("{} ({})", c.key, c.unit) }
 }
 
-/// A number rounded to 15 significant digits, printed in the shortest form that reads
-/// back as that: `0.1`, not the `0.10000000000000002` of a sum of steps.
-pub fn clean(x: f64) -> f64 {
-    format!("{x:.14e}").parse().unwrap_or(x)
-}
-
 /// Numbers to 5 significant digits for reading: see [`significant`].
 pub fn readable(x: f64) -> String {
     significant(x, 5)
@@ -235,7 +229,8 @@ fn csv_text(s: &str) -> String {
 
 fn csv_cell(c: &Cell) -> String {
     match c {
-        Cell::Num(x) => format!("{:?}", clean(*x)),
+        // Rust's shortest representation that reads back as the same double.
+        Cell::Num(x) => format!("{x:?}"),
         Cell::Int(n) => n.to_string(),
         Cell::Text(s) => csv_text(s),
         Cell::Empty(_) => String::new(),
@@ -293,14 +288,30 @@ mod tests {
 
     #[test]
     fn numbers_read_without_noise() {
-        assert_eq!(format!("{:?}", clean(0.1 + 0.2)), "0.3");
-        assert_eq!(format!("{:?}", clean(2.5e-20)), "2.5e-20");
         assert_eq!(readable(9.999999999999999e-5), "1e-4");
         assert_eq!(readable(1_000_000.0), "1e6");
         assert_eq!(readable(5.075e6), "5.075e6");
         assert_eq!(readable(123.456789), "123.46");
         assert_eq!(readable(0.5), "0.5");
         assert_eq!(readable(-0.0012345), "-0.0012345");
+    }
+
+    /// Numbers written for machines read back as the same double (issue 23, item 5: CSV
+    /// rounded to 15 significant digits lost bits); text tables keep their rounding.
+    #[test]
+    fn csv_numbers_round_trip_bit_for_bit() {
+        let xs = [0.1 + 0.2, 1e-300, 123456789.12345678, f64::MIN_POSITIVE, -2.0 / 3.0, 5e-324, 1.0];
+        let mut r = Report::new("t");
+        let mut t = Table::new("x", &[("x", "")]);
+        for x in xs {
+            t.row(vec![Cell::Num(x)]);
+        }
+        r.tables.push(t);
+        let csv = r.render(Format::Csv).unwrap();
+        let back: Vec<f64> = csv.lines().skip(1).map(|l| l.parse().unwrap()).collect();
+        assert_eq!(back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), xs.map(f64::to_bits));
+        let text = r.render(Format::Table).unwrap();
+        assert!(text.lines().any(|l| l.trim() == "0.3"), "text tables still round: {text}");
     }
 
     #[test]
