@@ -191,6 +191,8 @@ impl ScanSpec {
 /// coordinates that make a mode "body" (empty: classify oscillatory/divergence only);
 /// `progress(i)` after the i-th grid speed.
 pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl Fn(usize)) -> Result<StabilityMap, AnalysisError> {
+    // A body coordinate given twice would count its energy share twice.
+    crate::distinct("body coordinates (indices)", &body.iter().map(usize::to_string).collect::<Vec<_>>())?;
     let speeds = spec.grid()?;
     let mut roots = Vec::with_capacity(speeds.len());
     for (i, &v) in speeds.iter().enumerate() {

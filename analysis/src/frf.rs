@@ -225,6 +225,8 @@ pub fn response(sys: &System, outs: &Outputs, inputs: &[String], rows: &[String]
     if let Some(f) = freqs.iter().find(|f| !(f.is_finite() && **f >= 0.0)) {
         return Err(AnalysisError::BadArgument(format!("frequencies must be finite and not negative, got {f} Hz")));
     }
+    crate::distinct("inputs", inputs)?;
+    crate::distinct("rows", rows)?;
     let cols: Vec<usize> = inputs.iter().map(|i| sys.input(i)).collect::<Result<_, _>>()?;
     let rows: Vec<Row> = rows
         .iter()

@@ -274,6 +274,18 @@ impl Outputs {
     }
 }
 
+/// Refuses a list of names that gives one twice: a coordinate named twice as a body
+/// coordinate would count its energy share twice, a variable named twice would be two
+/// optima of one parameter. `what` names the list in the message (`--body`, `vars`).
+pub fn distinct<S: AsRef<str>>(what: &str, names: &[S]) -> Result<(), AnalysisError> {
+    for (i, a) in names.iter().enumerate() {
+        if names[..i].iter().any(|b| b.as_ref() == a.as_ref()) {
+            return Err(AnalysisError::BadArgument(format!("{what}: `{}` is given twice; name each once", a.as_ref())));
+        }
+    }
+    Ok(())
+}
+
 /// Smallest accepted λmin/λmax of M in [`System::check`].
 pub const MIN_MASS_RCOND: f64 = 1e-12;
 

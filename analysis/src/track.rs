@@ -86,6 +86,7 @@ impl WheelSpec {
 /// The wheels of `sys` by their specs, at parameter values `values` of a model with
 /// parameter names `names`; an unknown input or parameter, or a negative distance, is named.
 pub fn wheels(specs: &[WheelSpec], sys: &System, names: &[String], values: &[f64]) -> Result<Vec<Wheel>, AnalysisError> {
+    crate::distinct("wheels (their inputs)", &specs.iter().map(|w| w.input.as_str()).collect::<Vec<_>>())?;
     specs
         .iter()
         .map(|w| {

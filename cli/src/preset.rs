@@ -178,6 +178,8 @@ pub fn values_with_overrides(model: &dyn Parametric, file: Option<Vec<f64>>, set
         );
     }
     let mut values = file.unwrap_or_else(|| vec![f64::NAN; names.len()]);
+    let given: Vec<&str> = sets.iter().map(|s| s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim()).collect();
+    analysis::distinct("--set", &given)?;
     for s in sets {
         let (k, v) = s.split_once('=').ok_or_else(|| Fail(format!("--set {s}: write NAME=VALUE")))?;
         let i = model.param(k.trim())?;

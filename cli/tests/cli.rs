@@ -548,3 +548,22 @@ fn eom_export_writes_rust_c_and_fmu_and_refuses_by_name() {
     refused(&eom(&["export", "rust", QC, "--out", QC]), "both read and written");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A name given twice in a list is refused by name (issue 23, item 3): `--body psi` five
+/// times raised the body share fivefold and flipped a band's class; `--vars kp,kp=…`
+/// reported two optima for one parameter.
+#[test]
+fn names_given_twice_are_refused() {
+    let model = std::fs::read_to_string(root().join("model_spec/models/wheelset_creep.eom")).unwrap();
+    let m = temp("ws_dup.eom", &model);
+    let params = "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n";
+    let p = temp("ws_dup.toml", params);
+    let (m, p) = (m.to_str().unwrap(), p.to_str().unwrap());
+    refused(&eom(&["stability", m, "--params", p, "--vmax", "20", "--body", "psi,psi,psi"]), "--body: `psi` is given twice");
+    refused(&eom(&["stability", m, "--params", p, "--vmax", "20", "--body", "psi", "--body", "psi"]), "given twice");
+    refused(&eom(&["optimize", m, "--params", p, "--vmax", "20", "--vars", "f11,f11=1e6:2e7"]), "--vars: `f11` is given twice");
+    refused(&eom(&["study", m, "--params", p, "--param", "f11,f11", "--from", "1e6", "--to", "1e7"]), "--param: `f11` is given twice");
+    refused(&eom(&["modes", m, "--params", p, "--set", "f11=1", "--set", "f11=2"]), "--set: `f11` is given twice");
+    refused(&eom(&["frf", QC, "--params", QP, "--output", "z_s,z_s"]), "--output: `z_s` is given twice");
+    refused(&eom(&["time", QC, "--params", QP, "--show", "z_s,z_s"]), "--show: `z_s` is given twice");
+}

@@ -556,3 +556,17 @@ fn optimize_runs_on_the_bundled_car_and_writes_its_plot() {
         assert!(o.stdout.is_empty() && stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// The car's wheels or a roll coordinate given twice are refused by name (issue 23, item 3).
+#[test]
+fn wheels_and_roll_coordinates_given_twice_are_refused() {
+    for (args, says) in [
+        (&["track", "--no-plot", "--wheels", "z1@0:left,z1@0:right"][..], "`z1` is given twice"),
+        (&["speed-sweep", "--no-plot", "--roll", "theta_f,theta_f"], "--roll: `theta_f` is given twice"),
+        (&["stability", "--no-plot", "--body", "psi_c,psi_c"], "--body: `psi_c` is given twice"),
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+    }
+}

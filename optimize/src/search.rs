@@ -192,6 +192,8 @@ pub fn solve(
     (starts, iters, pareto): (usize, u64, usize),
     progress: impl Fn(usize) + Sync,
 ) -> Result<Outcome, AnalysisError> {
+    let names: Vec<&str> = problem.vars.iter().map(|v| v.name.as_str()).collect();
+    analysis::distinct("optimization variables", &names)?;
     let base_design: Vec<f64> = problem.vars.iter().map(|v| problem.family.values()[v.index]).collect();
     let base = problem.evaluate(&base_design)?;
     let points = self::starts(problem, starts, 0x5eed);

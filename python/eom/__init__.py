@@ -53,6 +53,12 @@ def bundled_names() -> List[str]:
     return list(_native.NativeModel.bundled_names())
 
 
+def _name_list(names: Union[str, Sequence[str]]) -> List[str]:
+    """A list of names, where one name given as a plain string is one name: ``body="psi"``
+    means ``["psi"]``, not the letters ``p``, ``s``, ``i``."""
+    return [names] if isinstance(names, str) else [str(n) for n in names]
+
+
 @dataclass(frozen=True)
 class Matrices:
     """M q'' + C q' + K q = B0 u + B1 u' at one parameter set (SI units of the model's
@@ -308,10 +314,10 @@ class Model:
         f, shapes, labels = self._m.undamped_modes(self._array(p))
         return UndampedModes(frequency_hz=f, shapes=shapes, labels=list(labels))
 
-    def frf(self, p: ParamSource, inputs: Sequence[str], rows: Sequence[str], frequencies_hz: Sequence[float]) -> np.ndarray:
+    def frf(self, p: ParamSource, inputs: Union[str, Sequence[str]], rows: Union[str, Sequence[str]], frequencies_hz: Sequence[float]) -> np.ndarray:
         """H(j2πf) as a complex array of shape (len(rows), len(inputs), len(frequencies)):
         rows are coordinates or outputs, in their units per unit of the input."""
-        return self._m.frf(self._array(p), list(inputs), list(rows), [float(f) for f in frequencies_hz])
+        return self._m.frf(self._array(p), _name_list(inputs), _name_list(rows), [float(f) for f in frequencies_hz])
 
     def time(
         self,
@@ -352,14 +358,14 @@ class Model:
         v_max: float = 60.0,
         step: float = 0.5,
         tol: float = 0.01,
-        body: Sequence[str] = (),
+        body: Union[str, Sequence[str]] = (),
     ) -> StabilityMap:
         """Unstable bands over ``v_min..v_max`` m/s of the speed parameter ``speed`` (default:
         the model's only parameter in m/s): the grid is bisected to ``tol`` at every change
         and each crossing polished. A band's class is body hunting when half its mode's
         kinetic energy is in ``body``. The defaults are ``eom stability``'s; ``v_min = 0`` is
         refused only by a model that divides by the speed."""
-        bands, crossings, speeds, growth = self._m.stability(self._array(p), speed, v_min, v_max, step, tol, list(body))
+        bands, crossings, speeds, growth = self._m.stability(self._array(p), speed, v_min, v_max, step, tol, _name_list(body))
         return StabilityMap(
             bands=[_band(b) for b in bands],
             crossings=[Crossing(s, d, k, complex(re, im), f, share, label) for s, d, k, re, im, f, share, label in crossings],
@@ -373,12 +379,12 @@ class Model:
         speed: Optional[str] = None,
         v_min: float = 1.0,
         v_max: float = 60.0,
-        body: Sequence[str] = (),
+        body: Union[str, Sequence[str]] = (),
     ) -> List[Union[List[Band], str]]:
         """The bands of many parameter sets (rows of ``sets``), in parallel: per set, its
         list of bands, or the reason it could not be analysed (a string)."""
         out: List[Union[List[Band], str]] = []
-        for bands, err in self._m.study(self._rows(sets), speed, v_min, v_max, list(body)):
+        for bands, err in self._m.study(self._rows(sets), speed, v_min, v_max, _name_list(body)):
             out.append([_band(b) for b in bands] if err is None else err)
         return out
 
@@ -399,14 +405,14 @@ class Model:
     def optimize(
         self,
         p: ParamSource,
-        vars: Sequence[str],
+        vars: Union[str, Sequence[str]],
         speed: Optional[str] = None,
         v_min: float = 1.0,
         v_max: float = 60.0,
         step: float = 0.5,
         operating: Optional[Tuple[float, float]] = None,
         zeta: float = 0.0,
-        body: Sequence[str] = (),
+        body: Union[str, Sequence[str]] = (),
         starts: int = 8,
         iters: int = 40,
         rms_max: Optional[float] = None,
@@ -426,7 +432,7 @@ class Model:
             if rms_output is None or wheels is None:
                 raise ValueError("rms_max limits an output on a track: give rms_output and wheels")
             rms = (rms_output, float(rms_max), int(rms_class), float(rms_speed), wheels)
-        r = self._m.optimize(self._array(p), list(vars), speed, v_min, v_max, step, operating, zeta, list(body), starts, iters, rms)
+        r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms)
         objective, base, best, band, feasible, design, constraints, evaluations, params = r
         return Optimum(objective, base, best, band, feasible, list(design), list(constraints), evaluations, params)
 

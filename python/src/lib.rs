@@ -132,6 +132,7 @@ impl NativeModel {
     }
 
     fn coord_indices(&self, names: &[String]) -> PyResult<Vec<usize>> {
+        analysis::distinct("body", names).map_err(analysis_error)?;
         names
             .iter()
             .map(|n| self.coords.iter().position(|(c, _)| c == n).ok_or_else(|| PyKeyError::new_err(format!("no coordinate `{n}`"))))

@@ -149,3 +149,23 @@ def test_least_damping_is_a_monte_carlo_quantity_without_nan(car):
     bad[2, 0] = float("inf")
     with pytest.raises(ValueError, match="parameter set 2"):
         creep.least_damping(bad)
+
+
+def test_one_name_as_a_string_is_one_name_and_a_name_twice_is_refused(car, loaded):
+    f = [0.5, 2.0]
+    one = car.frf(loaded, "z1", "z_f", f)
+    assert one.shape == (1, 1, 2)
+    assert np.array_equal(one, car.frf(loaded, ["z1"], ["z_f"], f))
+    with pytest.raises(ValueError, match="inputs: `z1` is given twice"):
+        car.frf(loaded, ["z1", "z1"], ["z_f"], f)
+    with pytest.raises(ValueError, match="rows: `z_f` is given twice"):
+        car.frf(loaded, ["z1"], ["z_f", "z_f"], f)
+    creep = eom.Model.bundled("freight_car_13dof_creep")
+    p = creep.params(CREEP_LOADED, base=(car, LOADED))
+    with pytest.raises(ValueError, match="body: `psi_c` is given twice"):
+        creep.stability(p, "V", 1.0, 10.0, 0.5, 0.01, body=["psi_c", "psi_c"])
+    alone = creep.stability(p, "V", 1.0, 10.0, 0.5, 0.01, body="psi_c")
+    listed = creep.stability(p, "V", 1.0, 10.0, 0.5, 0.01, body=["psi_c"])
+    assert [(b.start, b.to, b.cls) for b in alone.bands] == [(b.start, b.to, b.cls) for b in listed.bands]
+    with pytest.raises(ValueError, match="optimization variables: `K_cf` is given twice"):
+        creep.optimize(p, ["K_cf", "K_cf"], "V", 1.0, 10.0, 0.5, starts=1, iters=1)

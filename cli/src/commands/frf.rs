@@ -50,6 +50,8 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
     };
     let sys = s.set.system();
     let outs = s.set.outputs();
+    analysis::distinct("--input", &a.input)?;
+    analysis::distinct("--output", &a.output)?;
     let inputs = if a.input.is_empty() { sys.inputs.iter().take(1).cloned().collect() } else { a.input.clone() };
     if inputs.is_empty() {
         crate::fail!("model `{}` has no input to respond to", s.model().name());

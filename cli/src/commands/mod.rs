@@ -43,8 +43,11 @@ pub(crate) fn units<const N: usize>(pairs: [(&'static str, &'static str); N]) ->
 }
 
 /// Indices of named coordinates.
-pub(crate) fn coord_indices(sys: &System, names: &[String]) -> crate::error::Res<Vec<usize>> {
-    Ok(names.iter().map(|n| sys.coord(n.trim())).collect::<Result<_, _>>()?)
+/// Indices of the coordinates `names` of the option `what` (each named once).
+pub(crate) fn coord_indices(sys: &System, what: &str, names: &[String]) -> crate::error::Res<Vec<usize>> {
+    let names: Vec<&str> = names.iter().map(|n| n.trim()).collect();
+    analysis::distinct(what, &names)?;
+    Ok(names.iter().map(|n| sys.coord(n)).collect::<Result<_, _>>()?)
 }
 
 /// The speed parameter: the one named, or the model's only parameter in m/s

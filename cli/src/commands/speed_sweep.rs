@@ -73,6 +73,7 @@ fn joints(a: &Args) -> Res<RailJoints> {
 /// The steady responses at every speed.
 pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Sweep> {
     let joints = joints(a)?;
+    analysis::distinct("--roll", &a.roll)?;
     if a.roll.is_empty() {
         crate::fail!("name the roll coordinates whose peak marks the band with --roll COORDS");
     }

@@ -45,7 +45,7 @@ pub struct StabilityResult {
 pub(crate) fn family<'m>(s: &Session<'m>, scan: &ScanArgs) -> Res<(SpeedFamily<'m>, Vec<usize>)> {
     let speed = speed_param(s.model(), scan.speed.as_deref())?;
     let family = SpeedFamily::of(s.set.clone(), &speed)?;
-    let body = coord_indices(&s.set.system(), &scan.body)?;
+    let body = coord_indices(&s.set.system(), "--body", &scan.body)?;
     Ok((family, body))
 }
 

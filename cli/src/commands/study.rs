@@ -54,8 +54,9 @@ pub struct StudyResult {
 /// The study of the session's set.
 pub fn run(s: &Session, scan: &ScanArgs, a: &Args) -> Res<StudyResult> {
     let speed = super::speed_param(s.model(), scan.speed.as_deref())?;
-    let body = super::coord_indices(&s.set.system(), &scan.body)?;
+    let body = super::coord_indices(&s.set.system(), "--body", &scan.body)?;
     let names: Vec<&str> = a.param.iter().map(|s| s.trim()).filter(|n| !n.is_empty()).collect();
+    analysis::distinct("--param", &names)?;
     if a.from == a.to {
         crate::fail!("--from and --to must differ");
     }

@@ -127,7 +127,7 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     let sys = s.set.checked()?;
     let (drive, what) = drive(s, &sys, a, wheels)?;
     let (hist, inputs) = time::response(&sys, &drive, a.dt, steps)?;
-    let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, &a.show)? };
+    let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, "--show", &a.show)? };
     Ok(TimeResponse { title: format!("{}: {what}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
 }
 
