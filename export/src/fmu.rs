@@ -50,18 +50,11 @@ impl Layout {
     }
 }
 
-/// A stable identifier of the model text and start values (FNV-1a, 128 bits as two halves).
+/// A stable identifier of the model text and start values, written as a GUID.
 fn guid(text: &str, start: &[f64]) -> String {
-    let fnv = |seed: u64| {
-        let mut h = seed;
-        for b in text.bytes().chain(start.iter().flat_map(|v| v.to_le_bytes())) {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x100_0000_01b3);
-        }
-        h
-    };
-    let (a, b) = (fnv(0xcbf2_9ce4_8422_2325), fnv(0x84222325_cbf29ce4));
-    format!("{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}", a >> 32, (a >> 16) & 0xffff, a & 0xffff, b >> 48, b & 0xffff_ffff_ffff)
+    let bits: Vec<u8> = start.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let h = crate::build::fingerprint(&[text.as_bytes(), &bits]);
+    format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
 }
 
 fn xml(s: &str) -> String {
@@ -318,7 +311,7 @@ pub fn export(
         ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
     ];
     let [_, shared] = crate::c::library_files(name);
-    let binary = crate::build::build(&files, std::slice::from_ref(&shared))?.remove(0);
+    let binary = crate::build::build(&files, std::slice::from_ref(&shared), &id)?.remove(0);
     let platform = if cfg!(target_os = "macos") {
         "darwin64"
     } else if cfg!(windows) {

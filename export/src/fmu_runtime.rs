@@ -282,7 +282,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
         solved: None,
         outputs: None,
     };
-    if guid.is_null() || unsafe { core::ffi::CStr::from_ptr(guid) }.to_bytes() != GUID.as_bytes() {
+    // black_box keeps the GUID's bytes whole in the binary, where the export checks them.
+    if guid.is_null() || unsafe { core::ffi::CStr::from_ptr(guid) }.to_bytes() != core::hint::black_box(GUID.as_bytes()) {
         inst.log(ERROR, "the GUID does not match this FMU's modelDescription.xml");
         return core::ptr::null_mut();
     }

@@ -21,6 +21,8 @@ pub enum ExportError {
     Files(files::WriteError),
     /// The archive could not be made or written.
     Write(String),
+    /// The model's name cannot be exported in this form.
+    Name(String),
 }
 
 impl std::fmt::Display for ExportError {
@@ -28,7 +30,7 @@ impl std::fmt::Display for ExportError {
         match self {
             ExportError::Build(e) => write!(f, "{e}"),
             ExportError::Files(e) => write!(f, "{e}"),
-            ExportError::Write(e) => write!(f, "{e}"),
+            ExportError::Write(e) | ExportError::Name(e) => write!(f, "{e}"),
         }
     }
 }

@@ -36,6 +36,7 @@ fn c_program(values: &[f64]) -> String {
          int bad = freight_car_13dof_validate(p, msg, sizeof msg);\n\
          printf(\"invalid %d %s\\n\", bad, msg);\n\
          printf(\"null %d %d\\n\", freight_car_13dof_validate(NULL, msg, sizeof msg), freight_car_13dof_assemble(p, NULL, c, k, b0, b1));\n\
+         printf(\"build %d\\n\", strcmp(FREIGHT_CAR_13DOF_BUILD_ID, freight_car_13dof_build_id()) == 0);\n\
          return 0;\n}\n",
     );
     s
@@ -106,6 +107,8 @@ fn a_c_program_gets_the_rust_kernels_matrices_bit_for_bit() {
     let want = bad.validate().unwrap_err().to_string();
     assert_eq!(line("invalid"), format!("invalid 1 {want}"));
     assert_eq!(line("null"), "null -1 -1");
+    // The library is the one built with this header.
+    assert_eq!(line("build"), "build 1");
 }
 
 /// `eom export c` never writes over a header it did not write, nor a library without its header.
