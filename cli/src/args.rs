@@ -42,7 +42,7 @@ pub enum Format {
     Table,
     /// Comma-separated values, one block per table, headers `key (unit)`.
     Csv,
-    /// One JSON object: summary fields, then each table with its units and rows.
+    /// One JSON object {tool, command, title, result}: the typed result, names only as values.
     Json,
 }
 

@@ -567,3 +567,147 @@ fn names_given_twice_are_refused() {
     refused(&eom(&["frf", QC, "--params", QP, "--output", "z_s,z_s"]), "--output: `z_s` is given twice");
     refused(&eom(&["time", QC, "--params", QP, "--show", "z_s,z_s"]), "--show: `z_s` is given twice");
 }
+
+/// A model whose names are the reports' own keys (`row`, `t`, `critical_speed`, `values`,
+/// `inputs`, `title`), or bland names of the same lengths.
+fn named_model(hostile: bool) -> String {
+    let text = "model hostile {\n    param critical_speed: kg;\n    param values: N/m;\n    param V: m/s;\n    param c: N*s/m;\n    param v0: m/s;\n    \
+                coord row: m;\n    coord t: m;\n    input inputs: m;\n    output title: m = row + t;\n    mass critical_speed on row;\n    mass critical_speed on t;\n    \
+                spring values, damper c on row - inputs;\n    spring values on t - row;\n    damper c * V / v0 on t;\n}\n";
+    if hostile { text.to_string() } else { relabel(text, &NAME_PAIRS.map(|(h, b)| (h, b))) }
+}
+
+/// (hostile, bland) names, the bland ones of the same length and in no report's text.
+const NAME_PAIRS: [(&str, &str); 6] =
+    [("critical_speed", "kkkkkkkkkkkkkk"), ("values", "gggggg"), ("row", "jjj"), ("t", "j"), ("inputs", "hhhhhh"), ("title", "fffff")];
+
+/// `text` with each whole word `from` replaced by `to`; words are identifiers, or with
+/// `split` runs of letters and digits (so `hhhhhh` is found in a header `row/hhhhhh_re`).
+fn relabel_words(text: &str, pairs: &[(&str, &str)], split: bool) -> String {
+    let mut out = String::new();
+    let mut word = String::new();
+    let flush = |word: &mut String, out: &mut String| {
+        out.push_str(pairs.iter().find(|(f, _)| f == word).map_or(word.as_str(), |(_, t)| t));
+        word.clear();
+    };
+    for ch in text.chars() {
+        if ch.is_alphanumeric() || (ch == '_' && !split) {
+            word.push(ch);
+        } else {
+            flush(&mut word, &mut out);
+            out.push(ch);
+        }
+    }
+    flush(&mut word, &mut out);
+    out
+}
+
+/// `text` with each identifier `from` replaced by `to`.
+fn relabel(text: &str, pairs: &[(&str, &str)]) -> String {
+    relabel_words(text, pairs, false)
+}
+
+/// A JSON value with every string emptied: its shape and numbers.
+fn blank(v: &serde_json::Value) -> serde_json::Value {
+    match v {
+        serde_json::Value::String(_) => serde_json::Value::String(String::new()),
+        serde_json::Value::Array(a) => a.iter().map(blank).collect(),
+        serde_json::Value::Object(o) => o.iter().map(|(k, v)| (k.clone(), blank(v))).collect(),
+        other => other.clone(),
+    }
+}
+
+/// Names are data: a model whose names are the reports' own keys gets the same JSON shape
+/// and numbers, and the same table and CSV text up to the names, as one with bland names.
+/// Before, JSON rows were keyed by name: a coordinate `row` erased M's row labels, `t` the
+/// time column, a parameter `critical_speed` the studied values.
+#[test]
+fn reports_are_the_same_whatever_the_models_names() {
+    let params = "critical_speed = 10.0\nvalues = 1000.0\nV = 1.0\nc = 5.0\nv0 = 1.0\n";
+    let (hm, hp) = (temp("names_h.eom", &named_model(true)), temp("names_h.toml", params));
+    let dir = std::env::temp_dir().join(format!("eom-cli-bland-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (bm, bp) = (dir.join("names_h.eom"), dir.join("names_h.toml"));
+    std::fs::write(&bm, named_model(false)).unwrap();
+    std::fs::write(&bp, relabel(params, &NAME_PAIRS)).unwrap();
+    let runs: [&[&str]; 8] = [
+        &["check"],
+        &["matrices"],
+        &["modes"],
+        &["static"],
+        &["frf", "--input", "inputs", "--output", "row,t,title", "--from", "0.5", "--to", "5", "--points", "4"],
+        &["time", "--input", "inputs", "--duration", "0.02", "--dt", "0.005", "--show", "row,t"],
+        &["stability", "--speed-param", "V", "--vmax", "5", "--body", "row,t"],
+        &["study", "--speed-param", "V", "--vmax", "5", "--param", "critical_speed", "--from", "5", "--to", "10", "--steps", "2"],
+    ];
+    let back: Vec<(&str, &str)> = NAME_PAIRS.iter().map(|(h, b)| (*b, *h)).collect();
+    for args in runs {
+        for format in ["json", "csv", "table"] {
+            let run = |model: &PathBuf, p: &PathBuf, names: &[(&str, &str)]| {
+                let mut a: Vec<String> = vec![args[0].to_string(), model.display().to_string()];
+                if args[0] != "check" {
+                    a.extend(["--params".to_string(), p.display().to_string()]);
+                }
+                a.extend(args[1..].iter().map(|s| relabel(s, names)));
+                a.extend(["--format".to_string(), format.to_string()]);
+                let o = eom(&a.iter().map(String::as_str).collect::<Vec<_>>());
+                assert!(o.status.success(), "{a:?}: {}", err(&o));
+                o
+            };
+            let h = run(&hm, &hp, &[]);
+            let b = run(&bm, &bp, &NAME_PAIRS);
+            if format == "json" {
+                let (hv, bv): (serde_json::Value, serde_json::Value) =
+                    (serde_json::from_slice(&h.stdout).unwrap(), serde_json::from_slice(&b.stdout).unwrap());
+                assert_eq!(blank(&hv), blank(&bv), "{args:?} json: the shape depends on the names");
+            } else {
+                let clean = |o: &Output, d: &std::path::Path| out(o).replace(&d.display().to_string(), "DIR");
+                let hdir = hm.parent().unwrap();
+                assert_eq!(
+                    clean(&h, hdir),
+                    relabel_words(&clean(&b, &dir), &back, true),
+                    "{args:?} {format}: the text depends on the names"
+                );
+            }
+        }
+    }
+    // And what the JSON holds is right: M's rows, the time, the studied values.
+    let m = result(&eom(&["matrices", hm.to_str().unwrap(), "--params", hp.to_str().unwrap(), "--format", "json"]));
+    assert_eq!(m["coords"], serde_json::json!(["row", "t"]));
+    assert_eq!(m["M"], serde_json::json!([[10.0, 0.0], [0.0, 10.0]]));
+    let t = result(&eom(&[
+        "time",
+        hm.to_str().unwrap(),
+        "--params",
+        hp.to_str().unwrap(),
+        "--duration",
+        "0.01",
+        "--dt",
+        "0.005",
+        "--format",
+        "json",
+    ]));
+    assert_eq!(t["t"], serde_json::json!([0.0, 0.005, 0.01]));
+    let s = result(&eom(&[
+        "study",
+        hm.to_str().unwrap(),
+        "--params",
+        hp.to_str().unwrap(),
+        "--speed-param",
+        "V",
+        "--vmax",
+        "5",
+        "--param",
+        "critical_speed",
+        "--from",
+        "5",
+        "--to",
+        "10",
+        "--steps",
+        "2",
+        "--format",
+        "json",
+    ]));
+    let studied: Vec<f64> = s["values"].as_array().unwrap().iter().map(|r| r["value"].as_f64().unwrap()).collect();
+    assert_eq!(studied, [5.0, 10.0]);
+}
