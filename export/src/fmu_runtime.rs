@@ -44,6 +44,11 @@ struct Instance {
     solved: Option<Solved>,
     /// C_q, C_v (NY×N), D (NY×NU) of the exported outputs.
     outputs: Option<OutputMatrices>,
+    /// Past initialisation: a parameter change then keeps q̇ (not s) continuous.
+    running: bool,
+    /// q̇ and u when a parameter changed while running, until `ensure` re-expresses s
+    /// = q̇ − M⁻¹B1·u with the new M⁻¹B1 (else the velocity would jump where B1 u ≠ 0).
+    keep_qdot: Option<([f64; kernel::N], [f64; kernel::NU])>,
 }
 
 /// C_q, C_v, D of the kernel's outputs.
@@ -123,6 +128,11 @@ impl Instance {
         let (mut cq, mut cv, mut ca, mut d) = ([[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::NU]; kernel::NY]);
         kernel::assemble_outputs(&p, &mut cq, &mut cv, &mut ca, &mut d);
         self.outputs = Some((cq, cv, d));
+        if let Some((qd, u)) = self.keep_qdot.take() {
+            for (i, s) in self.s.iter_mut().enumerate() {
+                *s = qd[i] - (0..kernel::NU).map(|j| solved.b1[i * kernel::NU + j] * u[j]).sum::<f64>();
+            }
+        }
         self.solved = Some(solved);
         Ok(())
     }
@@ -179,6 +189,10 @@ impl Instance {
     /// The value of `vr`; `rates` holds (q̇, ṡ) once computed for this call of
     /// `fmi2GetReal`, so asking for many derived values costs one evaluation.
     fn get(&mut self, vr: usize, rates: &mut Option<([f64; kernel::N], [f64; kernel::N])>) -> Result<f64, String> {
+        if self.keep_qdot.is_some() {
+            // s awaits its re-expression under the new parameters.
+            self.ensure()?;
+        }
         if vr < VR_INPUT {
             return Ok(self.params[vr - VR_PARAM]);
         }
@@ -212,6 +226,9 @@ impl Instance {
 
     fn set(&mut self, vr: usize, v: f64) -> Result<(), String> {
         if vr < VR_INPUT {
+            if self.running && self.keep_qdot.is_none() && self.solved.is_some() {
+                self.keep_qdot = Some((self.qdot(&self.s), self.u));
+            }
             self.params[vr - VR_PARAM] = v;
             self.solved = None;
         } else if vr < VR_Q {
@@ -220,6 +237,8 @@ impl Instance {
             self.q[vr - VR_Q] = v;
         } else if vr < VR_DER_Q {
             self.s[vr - VR_S] = v;
+            // A state set explicitly is the state; nothing to carry over.
+            self.keep_qdot = None;
         } else {
             return Err(format!("value reference {vr} cannot be set"));
         }
@@ -281,6 +300,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
         time: 0.0,
         solved: None,
         outputs: None,
+        running: false,
+        keep_qdot: None,
     };
     // black_box keeps the GUID's bytes whole in the binary, where the export checks them.
     if guid.is_null() || unsafe { core::ffi::CStr::from_ptr(guid) }.to_bytes() != core::hint::black_box(GUID.as_bytes()) {
@@ -312,7 +333,11 @@ pub extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
-    with(c, |i| i.ensure())
+    with(c, |i| {
+        i.ensure()?;
+        i.running = true;
+        Ok(())
+    })
 }
 
 #[unsafe(no_mangle)]
@@ -329,6 +354,8 @@ pub extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
         i.s = [0.0; kernel::N];
         i.time = 0.0;
         i.solved = None;
+        i.running = false;
+        i.keep_qdot = None;
         Ok(())
     })
 }
@@ -467,17 +494,27 @@ pub extern "C" fn fmi2EnterEventMode(c: *mut c_void) -> Status {
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventInfo) -> Status {
+    let mut changed = 0;
+    let status = with(c, |i| {
+        // A parameter changed at this event: s is re-expressed to keep q̇, so the
+        // importer must read the states again.
+        if i.keep_qdot.is_some() {
+            i.ensure()?;
+            changed = 1;
+        }
+        Ok(())
+    });
     if let Some(info) = unsafe { info.as_mut() } {
         *info = EventInfo {
             new_discrete_states_needed: 0,
             terminate_simulation: 0,
             nominals_changed: 0,
-            values_changed: 0,
+            values_changed: changed,
             next_event_time_defined: 0,
             next_event_time: 0.0,
         };
     }
-    with(c, |_| Ok(()))
+    status
 }
 
 #[unsafe(no_mangle)]
@@ -515,6 +552,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, 
         let x = unsafe { core::slice::from_raw_parts(x, n) };
         i.q.copy_from_slice(&x[..kernel::N]);
         i.s.copy_from_slice(&x[kernel::N..]);
+        i.keep_qdot = None;
         Ok(())
     })
 }
@@ -525,6 +563,9 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, n:
         return with(c, |_| Err(format!("{n} continuous states asked, the model has {}", 2 * kernel::N)));
     }
     with(c, |i| {
+        if i.keep_qdot.is_some() {
+            i.ensure()?;
+        }
         let x = unsafe { core::slice::from_raw_parts_mut(x, n) };
         x[..kernel::N].copy_from_slice(&i.q);
         x[kernel::N..].copy_from_slice(&i.s);

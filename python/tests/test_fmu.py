@@ -125,3 +125,42 @@ def test_a_tunable_parameter_changes_the_response(fmu):
 def test_an_invalid_parameter_set_fails_initialisation_by_name(fmu):
     with pytest.raises(Exception, match="fmi2ExitInitializationMode|Error"):
         simulate_fmu(fmu, stop_time=0.01, fmi_type="CoSimulation", start_values={"m_c": -1.0}, input=dipped_joint_inputs())
+
+
+def test_a_parameter_changed_during_a_run_keeps_the_velocity_continuous(tmp_path):
+    """Two masses on a moving base: the damper c1 on x1 − u puts c1 in B1, so with u ≠ 0
+    the state s = q̇ − M⁻¹B1·u depends on c1 and m1. Changing either mid-run must keep
+    q̇ (FMPy reads it as v.x1) where it was; before, s was kept and v.x1 jumped by
+    Δ(c1/m1)·u."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    chain = eom.Model.load(os.path.join(ROOT, "model_spec", "models", "two_mass_chain.eom"))
+    p = chain.params({"m1": 2.0, "m2": 1.0, "k1": 400.0, "k2": 200.0, "c1": 10.0, "c2": 1.0})
+    path = str(tmp_path / "two_mass_chain.fmu")
+    chain.export_fmu(path, p)
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier, instanceName="chain")
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        slave.setReal([vr["u"]], [0.05])
+        t, h = 0.0, 1e-3
+        for _ in range(300):
+            slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            t += h
+        for name, value in [("c1", 40.0), ("m1", 0.5), ("c1", 5.0)]:
+            before = slave.getReal([vr["v.x1"], vr["v.x2"], vr["x1"]])
+            slave.setReal([vr[name]], [value])
+            after = slave.getReal([vr["v.x1"], vr["v.x2"], vr["x1"]])
+            assert after == pytest.approx(before, rel=1e-12, abs=1e-15), (name, before, after)
+            # The run goes on from there, smoothly: one short step moves v.x1 by O(h).
+            slave.doStep(currentCommunicationPoint=t, communicationStepSize=1e-6)
+            t += 1e-6
+            assert abs(slave.getReal([vr["v.x1"]])[0] - after[0]) < 1e-3 * (abs(after[0]) + 1e-3), name
+    finally:
+        slave.terminate()
+        slave.freeInstance()
