@@ -233,6 +233,24 @@ impl Poly {
         self.terms.is_empty()
     }
 
+    /// This polynomial with every power `c^e`, e ≥ 2, of the symbol `c` written as
+    /// `c^(e mod 2)·(1 − s²)^(e div 2)`: the identity sin²u + cos²u = 1 for `c` = cos u
+    /// and `s` = sin u. Negative powers are left as they are.
+    pub fn with_squares_of(&self, c: u32, s: u32) -> Result<Poly, AlgebraError> {
+        let one_minus_s2 = Poly::int(1).sub(&Poly::symbol(s).pow(2)?)?;
+        let mut out = Poly::zero();
+        for (m, q) in self.terms() {
+            let e = m.0.iter().find(|f| f.0 == c).map_or(0, |f| f.1);
+            if e < 2 {
+                out.add_assign(&Poly::term(q, m.clone()))?;
+                continue;
+            }
+            let rest = Monomial(m.0.iter().map(|&(x, y)| (x, if x == c { e % 2 } else { y })).filter(|f| f.1 != 0).collect());
+            out.add_assign(&Poly::term(q, rest).mul(&one_minus_s2.pow(e / 2)?)?)?;
+        }
+        Ok(out)
+    }
+
     /// Symbols that occur, sorted and deduplicated.
     pub fn symbols(&self) -> Vec<u32> {
         let mut s: Vec<u32> = self.terms.keys().flat_map(|m| m.0.iter().map(|f| f.0)).collect();

@@ -97,6 +97,20 @@ proptest! {
     }
 
     #[test]
+    fn squares_of_a_cosine_as_sines_keep_the_value_and_leave_no_square(a in poly(), t in -3.0f64..3.0, w in 0.3f64..3.0) {
+        // Symbol 0 is cos t, symbol 1 sin t, symbol 2 anything.
+        let v = [t.cos(), t.sin(), w];
+        let r = a.with_squares_of(0, 1).unwrap();
+        prop_assert!(close(r.eval(&v), a.eval(&v), 16.0 * a.eval_abs(&v).max(r.eval_abs(&v))));
+        prop_assert!(r.terms().all(|(m, _)| m.factors().iter().all(|&(s, e)| s != 0 || e < 2)));
+        // sin² + cos² − 1 times a is zero exactly, where a has no negative power of the
+        // cosine (those are left alone: s²/c is not rewritten).
+        prop_assume!(a.terms().all(|(m, _)| m.factors().iter().all(|&(s, e)| s != 0 || e > 0)));
+        let one = Poly::symbol(0).pow(2).unwrap().add(&Poly::symbol(1).pow(2).unwrap()).unwrap().sub(&Poly::int(1)).unwrap();
+        prop_assert!(one.mul(&a).unwrap().with_squares_of(0, 1).unwrap().is_zero());
+    }
+
+    #[test]
     fn printing_is_deterministic_and_injective_on_samples(a in poly(), b in poly()) {
         let names: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
         let (pa, pb) = (a.display(&names).to_string(), b.display(&names).to_string());

@@ -135,3 +135,54 @@ fn parameters_inside_derived_ones_are_used_and_tools_see_only_the_models_own() {
     let err = c.model.param_expr("sqrt(k*m)").unwrap_err().render_plain();
     assert!(err.contains("is not a function of parameters that the model computes"), "{err}");
 }
+
+/// sin²u + cos²u = 1 is known to the algebra where a derived parameter's argument would
+/// otherwise cancel in f64: 10⁻²⁰/(sin²a + cos²a − 1 + 10⁻²⁰) is 1 exactly (it came out
+/// 50 % off, or refused a valid set), √(sin²a + cos²a) is 1, sin(cos²a + sin²a − 1) is 0.
+#[test]
+fn the_pythagorean_identity_decides_a_cancelling_argument() {
+    let c = compiled(
+        "model pythagoras {
+            param k: N/m; param a: rad; param b: rad; param m: kg;
+            coord x: m; coord y: m; coord z: m;
+            spring k*1e-20/(sin(a)^2 + cos(a)^2 - 1 + 1e-20) on x;
+            spring k*sqrt(sin(b)^2 + cos(b)^2) on y;
+            spring k*(2 + sin(cos(a)^2 + sin(a)^2 - 1)) on z;
+            mass m on x; mass m on y; mass m on z;
+        }",
+    );
+    for a in [0.3, 1.1, -2.5, 1e3] {
+        let v = symbols(&c, &[("k", 7.0), ("a", a), ("b", 0.7), ("m", 1.0)]);
+        let kk = c.system.k.eval(&v);
+        assert_eq!([kk[0], kk[4], kk[8]], [7.0, 7.0, 14.0], "a = {a}");
+    }
+    // None of the three needed a reciprocal, a root or a sine of its own.
+    assert!(c.model.derived.iter().all(|d| d.func != DerivedFunc::Inv && d.func != DerivedFunc::Sqrt), "{:?}", c.model.derived);
+}
+
+/// The identity is used only where it shortens: cos⁴a stays cos⁴a (1 − 2 sin²a + sin⁴a
+/// is longer), and an argument that is not an identity keeps its value.
+#[test]
+fn the_pythagorean_identity_only_shortens() {
+    let c = compiled(
+        "model longer {
+            param k: N/m; param a: rad; param m: kg;
+            coord x: m;
+            spring k/(cos(a)^4 + 1) on x;
+            mass m on x;
+        }",
+    );
+    let inv = c.model.derived.iter().find(|d| d.func == DerivedFunc::Inv).expect("a reciprocal");
+    assert_eq!(inv.arg.len(), 2, "{}", inv.name);
+    let v = symbols(&c, &[("k", 3.0), ("a", 0.4), ("m", 1.0)]);
+    assert!(close(c.system.k.eval(&v)[0], 3.0 / (0.4f64.cos().powi(4) + 1.0)));
+}
+
+/// A divisor that the identity makes zero is a located division by zero, not `inv(0)`
+/// refusing every parameter set.
+#[test]
+fn a_divisor_that_is_zero_by_the_identity_is_a_located_error() {
+    let text = "model z {\n    param k: N/m; param a: rad; param m: kg;\n    coord x: m;\n    spring k/(sin(a)^2 + cos(a)^2 - 1) on x;\n    mass m on x;\n}\n";
+    let e = compile("z.eom", text).err().expect("refused").render_plain();
+    assert!(e.contains("division by zero") && e.contains("z.eom:4:14") && e.contains("sin²u + cos²u = 1"), "{e}");
+}

@@ -253,9 +253,29 @@ impl Elaborator {
         Ok(r)
     }
 
+    /// `p` with sin²u + cos²u = 1 applied for each sine–cosine pair in it where that makes
+    /// it shorter (cos²u → 1 − sin²u): an argument such as sin²a + cos²a − 1 + 10⁻²⁰ is
+    /// then 10⁻²⁰ exactly, where evaluating it in f64 keeps no correct digit. Applied to
+    /// the arguments of derived parameters (a reciprocal, a root, a sine), where such a
+    /// cancellation decides between a pole, a domain error and a number.
+    pub(super) fn pythagorean(&self, p: &Poly) -> Poly {
+        let mut best = p.clone();
+        for c in p.symbols() {
+            let Some(d) = (c as usize).checked_sub(self.params.len()).and_then(|i| self.derived.get(i)) else { continue };
+            if let (DerivedFunc::Cos, Some(s)) = (d.func, d.partner)
+                && let Ok(r) = best.with_squares_of(c, s)
+                && r.len() < best.len()
+            {
+                best = r;
+            }
+        }
+        best
+    }
+
     /// sin c and cos c of a parameter expression c: (0, 1) for zero, else the derived pair,
     /// with sin(−u) = −sin u and cos(−u) = cos u so that a sign does not make a new pair.
     pub(super) fn sin_cos(&mut self, c: &Poly, span: Span) -> Res<(Poly, Poly)> {
+        let c = &self.pythagorean(c);
         if c.is_zero() {
             return Ok((Poly::zero(), Poly::int(1)));
         }
@@ -271,7 +291,8 @@ impl Elaborator {
 
     /// `sqrt(v)` of a parameter expression whose unit has even exponents: a derived
     /// parameter (a perfect square of a number is folded, `sqrt(9/4)` = 3/2).
-    pub(super) fn square_root(&mut self, v: Val, span: Span) -> Res<Val> {
+    pub(super) fn square_root(&mut self, mut v: Val, span: Span) -> Res<Val> {
+        v.konst = self.pythagorean(&v.konst);
         if v.varies() {
             self.diags.push(
                 Diagnostic::error(span, format!("`sqrt` of an expression that depends on {}", self.describe_vars(&v)))
@@ -311,6 +332,15 @@ impl Elaborator {
     /// else the derived `inv` of b scaled so that its first coefficient is 1 (so `a + b`,
     /// `2*a + 2*b` and `-a - b` share one).
     pub(super) fn reciprocal(&mut self, b: &Poly, dim: Dim, span: Span) -> Res<Poly> {
+        let b = &self.pythagorean(b);
+        if b.is_zero() {
+            self.diags.push(
+                Diagnostic::error(span, "division by zero")
+                    .with_label("this is zero: sin²u + cos²u = 1")
+                    .with_help("remove the division, or check the expression"),
+            );
+            return Err(());
+        }
         if b.as_monomial().is_some() {
             return self.algebra(Poly::int(1).div(b), span);
         }
