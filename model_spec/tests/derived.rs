@@ -183,6 +183,6 @@ fn the_pythagorean_identity_only_shortens() {
 #[test]
 fn a_divisor_that_is_zero_by_the_identity_is_a_located_error() {
     let text = "model z {\n    param k: N/m; param a: rad; param m: kg;\n    coord x: m;\n    spring k/(sin(a)^2 + cos(a)^2 - 1) on x;\n    mass m on x;\n}\n";
-    let e = compile("z.eom", text).err().expect("refused").render_plain();
+    let e = compile("z.eom", text).map(|_| ()).expect_err("refused").render_plain();
     assert!(e.contains("division by zero") && e.contains("z.eom:4:14") && e.contains("sin²u + cos²u = 1"), "{e}");
 }
