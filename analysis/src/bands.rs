@@ -255,12 +255,13 @@ impl Probe<'_, '_> {
     /// from just after it (two crossings in one grid step are both found when they
     /// change the count at different speeds).
     fn locate_all(&self, mut a: Sample, b: Sample, tol: f64, out: &mut Vec<Crossing>) -> Result<(), AnalysisError> {
+        let reach = b.0 - a.0;
         for _ in 0..64 {
             if a.1 == b.1 {
                 return Ok(());
             }
             let (lo, hi) = self.bisect(a, b, tol)?;
-            out.push(self.polish(lo, hi)?);
+            out.push(self.polish(lo, hi, reach)?);
             a = hi;
         }
         Ok(())
@@ -279,7 +280,7 @@ impl Probe<'_, '_> {
 
     /// The crossing in the bracket `lo..hi`: which root, which way, then its speed
     /// polished by the Illinois method on a function that is zero exactly there.
-    fn polish(&self, lo: Sample, hi: Sample) -> Result<Crossing, AnalysisError> {
+    fn polish(&self, lo: Sample, hi: Sample, reach: f64) -> Result<Crossing, AnalysisError> {
         let direction = if hi.1 > lo.1 { Direction::Destabilising } else { Direction::Stabilising };
         let near = self.axis_root(hi.0)?;
         let scale = modes::root_scale(&self.roots(hi.0)?);
@@ -290,7 +291,7 @@ impl Probe<'_, '_> {
                 _ => Ok(self.tracked(v, near)?.re),
             }
         };
-        let speed = polish_speed(residual, lo.0, hi.0)?;
+        let speed = polish_speed(residual, (lo.0, hi.0), reach)?;
         let mut c = self.crossing(speed, (lo.0, hi.0), direction, kind, near)?;
         c.unstable_after = hi.1;
         Ok(c)
@@ -426,21 +427,36 @@ fn stiffness_det(sys: &System) -> Result<f64, AnalysisError> {
 
 /// The zero of `g` (Re λ of the crossing root, or det K) for a crossing the count put in
 /// `lo..hi`. The count calls a root with |Re λ| at rounding level ([`NEUTRAL_TOL`])
-/// neutral, so the zero may lie just outside the bracket: g is also evaluated one bracket
-/// width beyond each end, and the sign change nearest the bracket is polished. Without
-/// any sign change, the end with the smaller |g|.
-fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, lo: f64, hi: f64) -> Result<f64, AnalysisError> {
-    let w = hi - lo;
-    let xs = [(lo - w).max(0.0), lo, hi, hi + w];
-    let gs = [g(xs[0])?, g(xs[1])?, g(xs[2])?, g(xs[3])?];
-    // The bracket itself first, then the cells beside it.
-    for k in [1, 0, 2] {
-        let (a, b) = (gs[k], gs[k + 1]);
-        if a.is_finite() && b.is_finite() && (a == 0.0 || b == 0.0 || a.signum() != b.signum()) && xs[k] < xs[k + 1] {
-            return illinois(&g, (xs[k], a), (xs[k + 1], b));
+/// neutral, so the zero may lie outside the bracket, by more than its width when the
+/// bracket is narrow (`--tol 1e-12` put the capsize speed 1e-9 m/s off): look outward,
+/// a growing distance each side, until g changes sign or `reach` (the scan's cell) is
+/// passed, and polish the sign change nearest the bracket. Without any, the end with
+/// the smaller |g|.
+fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, (lo, hi): (f64, f64), reach: f64) -> Result<f64, AnalysisError> {
+    let changes = |a: f64, b: f64| a.is_finite() && b.is_finite() && (a == 0.0 || b == 0.0 || a.signum() != b.signum());
+    let (glo, ghi) = (g(lo)?, g(hi)?);
+    if changes(glo, ghi) {
+        return illinois(&g, (lo, glo), (hi, ghi));
+    }
+    let (mut left, mut right) = ((lo, glo), (hi, ghi));
+    let mut w = (hi - lo).max(f64::EPSILON * hi.abs().max(1.0));
+    while w <= 4.0 * reach {
+        let l = ((lo - w).max(0.0), 0.0);
+        let l = (l.0, if l.0 < left.0 { g(l.0)? } else { left.1 });
+        let r = (hi + w, g(hi + w)?);
+        let found_left = l.0 < left.0 && changes(l.1, left.1);
+        let found_right = changes(right.1, r.1);
+        match (found_left, found_right) {
+            (true, false) => return illinois(&g, l, left),
+            (false, true) => return illinois(&g, right, r),
+            (true, true) => {
+                let (a, b) = (illinois(&g, l, left)?, illinois(&g, right, r)?);
+                return Ok(if lo - a <= b - hi { a } else { b });
+            }
+            (false, false) => (left, right, w) = (l, r, 4.0 * w),
         }
     }
-    Ok(if gs[1].abs() <= gs[2].abs() { lo } else { hi })
+    Ok(if glo.abs() <= ghi.abs() { lo } else { hi })
 }
 
 /// A zero of `g` between `a` and `b`, where it changes sign, by the Illinois variant of

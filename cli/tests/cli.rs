@@ -711,3 +711,37 @@ fn reports_are_the_same_whatever_the_models_names() {
     let studied: Vec<f64> = s["values"].as_array().unwrap().iter().map(|r| r["value"].as_f64().unwrap()).collect();
     assert_eq!(studied, [5.0, 10.0]);
 }
+
+/// The polished crossing is the zero of Re λ (or det K) whatever the bracket's width:
+/// with `--tol 1e-12` the count's bracket lay 1e-9 m/s from the capsize zero (the count
+/// calls |Re λ| at rounding level neutral) and the speed came out 1e-9 off.
+#[test]
+fn the_polished_crossing_does_not_depend_on_the_tolerance() {
+    const PUBLISHED: [f64; 2] = [4.29238253634111, 6.02426201538837];
+    for tol in ["1e-3", "1e-6", "1e-9", "1e-12", "1e-14"] {
+        let o = eom(&[
+            "stability",
+            BIKE,
+            "--params",
+            BIKE_P,
+            "--speed-param",
+            "v",
+            "--vmin",
+            "0",
+            "--vmax",
+            "10",
+            "--step",
+            "0.1",
+            "--tol",
+            tol,
+            "--format",
+            "json",
+        ]);
+        assert!(o.status.success(), "{}", err(&o));
+        let speeds: Vec<f64> = result(&o)["crossings"].as_array().unwrap().iter().map(|c| c["speed"].as_f64().unwrap()).collect();
+        assert_eq!(speeds.len(), 2, "--tol {tol}: {speeds:?}");
+        for (v, p) in speeds.iter().zip(PUBLISHED) {
+            assert!((v - p).abs() < 1e-12, "--tol {tol}: {v} vs the published {p} ({:e} off)", v - p);
+        }
+    }
+}
