@@ -30,18 +30,31 @@ pub fn newmark(
     v0: DVector<f64>,
     input: impl FnMut(f64, &mut [f64], &mut [f64]),
 ) -> Result<TimeHistory, AnalysisError> {
-    integrate(sys.ensure_checked()?, dt, steps, q0, v0, input)
+    let mut hist = TimeHistory { t: Vec::new(), q: Vec::new(), v: Vec::new(), a: Vec::new() };
+    integrate(sys.ensure_checked()?, dt, steps, (q0, v0), input, |_, t, q, v, a| hist.push(t, q, v, a))?;
+    Ok(hist)
 }
 
-/// [`newmark`] on a checked system.
+impl TimeHistory {
+    fn push(&mut self, t: f64, q: &DVector<f64>, v: &DVector<f64>, a: &DVector<f64>) {
+        self.t.push(t);
+        self.q.push(q.clone());
+        self.v.push(v.clone());
+        self.a.push(a.clone());
+    }
+}
+
+/// [`newmark`] on a checked system, handing each step `(step, t, q, q̇, q̈)` to `keep`
+/// (step 0 is the start) instead of holding the history: the caller decides what to
+/// keep, so memory need not grow with the step count.
 fn integrate(
     sys: &System,
     dt: f64,
     steps: usize,
-    q0: DVector<f64>,
-    v0: DVector<f64>,
+    (q0, v0): (DVector<f64>, DVector<f64>),
     mut input: impl FnMut(f64, &mut [f64], &mut [f64]),
-) -> Result<TimeHistory, AnalysisError> {
+    mut keep: impl FnMut(usize, f64, &DVector<f64>, &DVector<f64>, &DVector<f64>),
+) -> Result<(), AnalysisError> {
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
     }
@@ -58,7 +71,7 @@ fn integrate(
     let f0 = force(0.0, &mut u, &mut ud);
     let mut a = m_lu.solve(&(f0 - &sys.c * &v0 - &sys.k * &q0)).ok_or(AnalysisError::MassNotPositiveDefinite)?;
     let (mut q, mut v) = (q0, v0);
-    let mut hist = TimeHistory { t: vec![0.0], q: vec![q.clone()], v: vec![v.clone()], a: vec![a.clone()] };
+    keep(0, 0.0, &q, &v, &a);
     for step in 1..=steps {
         let t = step as f64 * dt;
         let q_pred = &q + &v * dt + &a * ((0.5 - beta) * dt * dt);
@@ -75,12 +88,9 @@ fn integrate(
         }
         a = a1;
         debug_assert_eq!(q.len(), n);
-        hist.t.push(t);
-        hist.q.push(q.clone());
-        hist.v.push(v.clone());
-        hist.a.push(a.clone());
+        keep(step, t, &q, &v, &a);
     }
-    Ok(hist)
+    Ok(())
 }
 
 /// A single dipped joint on both rails (or one), a cosine dip of `depth` over `length`,
@@ -172,24 +182,65 @@ impl Drive {
     }
 }
 
-/// The response from rest to `drive` over `steps` steps of `dt` (at most 1e7), and u at
-/// every step (for outputs with direct input terms).
-pub fn response(sys: &impl Checkable, drive: &Drive, dt: f64, steps: usize) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
+/// Most values a time response keeps (q, q̇, q̈ and u of every kept step): 160 MB.
+pub const MAX_KEPT_VALUES: usize = 20_000_000;
+
+/// The number of steps kept of `steps` when keeping every `every`-th: step 0, each
+/// multiple of `every`, and the last.
+pub fn kept_steps(steps: usize, every: usize) -> usize {
+    steps / every + 1 + usize::from(!steps.is_multiple_of(every))
+}
+
+/// The response from rest to `drive` over `steps` steps of `dt` (at most 1e7), keeping
+/// every `every`-th step and the last (memory follows the kept steps, not the steps),
+/// and u at every kept step (for outputs with direct input terms). More than
+/// [`MAX_KEPT_VALUES`] kept is refused before integrating, with the `every` that fits.
+pub fn response(
+    sys: &impl Checkable,
+    drive: &Drive,
+    dt: f64,
+    steps: usize,
+    every: usize,
+) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
     drive.check()?;
     if steps > 10_000_000 {
         return Err(AnalysisError::BadArgument(format!("{steps} time steps: at most 1e7")));
     }
+    if every == 0 {
+        return Err(AnalysisError::BadArgument("keep every 0th step: `every` must be at least 1".into()));
+    }
     let sys = sys.ensure_checked()?;
-    let n = sys.n();
-    let hist = integrate(sys, dt, steps, DVector::zeros(n), DVector::zeros(n), |t, u, ud| drive.write(t, u, ud))?;
-    let (mut u, mut ud) = (vec![0.0; sys.nu()], vec![0.0; sys.nu()]);
-    let inputs = hist
-        .t
-        .iter()
-        .map(|&t| {
-            drive.write(t, &mut u, &mut ud);
-            u.clone()
-        })
-        .collect();
+    let (n, nu) = (sys.n(), sys.nu());
+    let per_step = 3 * n + nu;
+    let kept = kept_steps(steps, every);
+    if kept.saturating_mul(per_step) > MAX_KEPT_VALUES {
+        let rows = (MAX_KEPT_VALUES / per_step).saturating_sub(2).max(1);
+        let mut fits = steps.div_ceil(rows).max(1);
+        while fits < steps && kept_steps(steps, fits).saturating_mul(per_step) > MAX_KEPT_VALUES {
+            fits += 1;
+        }
+        return Err(AnalysisError::BadArgument(format!(
+            "{steps} time steps, {kept} of them kept (one in {every}), of {per_step} values each ({} MB): at most {MAX_KEPT_VALUES} values are kept; keep one step in {fits} or more (`--every {fits}`, Python `every={fits}`) or shorten the run",
+            kept * per_step * 8 / 1_000_000
+        )));
+    }
+    let mut hist =
+        TimeHistory { t: Vec::with_capacity(kept), q: Vec::with_capacity(kept), v: Vec::with_capacity(kept), a: Vec::with_capacity(kept) };
+    let mut inputs = Vec::with_capacity(kept);
+    let (mut u, mut ud) = (vec![0.0; nu], vec![0.0; nu]);
+    integrate(
+        sys,
+        dt,
+        steps,
+        (DVector::zeros(n), DVector::zeros(n)),
+        |t, u, ud| drive.write(t, u, ud),
+        |step, t, q, v, a| {
+            if step.is_multiple_of(every) || step == steps {
+                hist.push(t, q, v, a);
+                drive.write(t, &mut u, &mut ud);
+                inputs.push(u.clone());
+            }
+        },
+    )?;
     Ok((hist, inputs))
 }

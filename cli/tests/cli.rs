@@ -745,3 +745,22 @@ fn the_polished_crossing_does_not_depend_on_the_tolerance() {
         }
     }
 }
+
+/// `--every N` keeps step 0, each N-th step and the last, with the very numbers of the
+/// full run there (the integration is the same; only what is kept differs), and a run
+/// that would keep more than the bound is refused before integrating, with the N that fits.
+#[test]
+fn a_time_response_keeps_every_nth_step_and_bounds_what_it_keeps() {
+    let run = |every: &str| {
+        let o = eom(&["time", QC, "--params", QP, "--duration", "0.01", "--dt", "0.001", "--every", every, "--format", "csv"]);
+        assert!(o.status.success(), "{}", err(&o));
+        out(&o).lines().skip(1).take_while(|l| !l.is_empty()).map(str::to_string).collect::<Vec<_>>()
+    };
+    let all = run("1");
+    assert_eq!(all.len(), 11);
+    let kept = run("3");
+    let want: Vec<String> = [0, 3, 6, 9, 10].iter().map(|&k| all[k].clone()).collect();
+    assert_eq!(kept, want);
+    refused(&eom(&["time", QC, "--params", QP, "--duration", "10000", "--dt", "0.001"]), "keep one step in 4 or more (`--every 4`");
+    refused(&eom(&["time", QC, "--params", QP, "--every", "0"]), "at least 1");
+}

@@ -333,13 +333,17 @@ class Model:
         wheels: Optional[str] = None,
         duration: float = 2.0,
         dt: float = 0.001,
+        every: int = 1,
     ) -> TimeResponse:
         """The time response from rest (Newmark average acceleration) to a half-cosine
         ``"step"`` of ``amplitude`` over ``rise`` s or a ``"sine"`` at ``frequency`` Hz in one
         input (default: the first), or to a dipped rail ``"joint"`` of ``depth`` m over
         ``length`` m passed at ``speed`` m/s under ``wheels`` (``"z1@0:left,z2@0:right,…"``,
-        as ``eom time --wheels``). The defaults are ``eom time``'s."""
-        t, q, v, a, y = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt)
+        as ``eom time --wheels``). Every ``every``-th step and the last are kept (memory
+        follows the kept steps; at most 2e7 values). The defaults are ``eom time``'s."""
+        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+            raise ValueError(f"every is a whole number of steps, at least 1; got {every!r}")
+        t, q, v, a, y = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt, int(every))
         return TimeResponse(t=t, q=q, v=v, a=a, outputs=y)
 
     def track(self, p: ParamSource, wheels: str, track_class: int = 4, speed: float = 20.0, frequencies_hz: Optional[Sequence[float]] = None) -> TrackResponse:

@@ -299,9 +299,10 @@ impl NativeModel {
     }
 
     /// The time response from rest: (t, q, q̇, q̈, outputs y) as arrays (steps × coordinates,
-    /// steps × outputs). `signal` is "step" or "sine" in `input`, or "joint" under `wheels`.
+    /// steps × outputs). `signal` is "step" or "sine" in `input`, or "joint" under `wheels`;
+    /// every `every`-th step (and the last) is kept.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (values, signal, input, amplitude, rise, frequency, joint, wheels, duration, dt))]
+    #[pyo3(signature = (values, signal, input, amplitude, rise, frequency, joint, wheels, duration, dt, every))]
     fn time<'py>(
         &self,
         py: Python<'py>,
@@ -315,6 +316,7 @@ impl NativeModel {
         wheels: Option<String>,
         duration: f64,
         dt: f64,
+        every: usize,
     ) -> PyResult<(Arr1<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>)> {
         let set = self.set(values)?;
         let sys = set.checked().map_err(analysis_error)?;
@@ -339,7 +341,7 @@ impl NativeModel {
         if !(duration > 0.0 && dt > 0.0 && duration / dt <= 1e7) {
             return Err(value_error("need positive duration and dt and at most 1e7 steps"));
         }
-        let (hist, us) = analysis::time::response(&sys, &drive, dt, (duration / dt).round() as usize).map_err(analysis_error)?;
+        let (hist, us) = analysis::time::response(&sys, &drive, dt, (duration / dt).round() as usize, every).map_err(analysis_error)?;
         let outs = set.outputs();
         let y: Vec<Vec<f64>> = hist
             .q

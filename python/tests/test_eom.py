@@ -169,3 +169,45 @@ def test_one_name_as_a_string_is_one_name_and_a_name_twice_is_refused(car, loade
     assert [(b.start, b.to, b.cls) for b in alone.bands] == [(b.start, b.to, b.cls) for b in listed.bands]
     with pytest.raises(ValueError, match="optimization variables: `K_cf` is given twice"):
         creep.optimize(p, ["K_cf", "K_cf"], "V", 1.0, 10.0, 0.5, starts=1, iters=1)
+
+
+def test_a_long_time_response_keeps_memory_bounded_by_what_it_keeps():
+    """2e5 steps of a 16-mass chain kept one in 1000: the process's peak memory grows by
+    far less than the 100 MB the whole history took before (q, q̇, q̈ of every step).
+    Measured in a fresh interpreter, so no earlier test's peak hides the growth."""
+    import subprocess
+    import sys
+
+    code = r'''
+import resource, eom
+n = 16
+lines = ["model chain16 {", "    param m: kg;", "    param k: N/m;", "    param c: N*s/m;", "    input u: m;"]
+for i in range(n):
+    lines += [f"    coord x{i}: m;", f"    mass m on x{i};"]
+lines.append("    spring k, damper c on x0 - u;")
+lines += [f"    spring k, damper c on x{i} - x{i - 1};" for i in range(1, n)]
+lines.append("}")
+chain = eom.Model.from_text("\n".join(lines), "chain16.eom")
+p = chain.params({"m": 1.0, "k": 1e4, "c": 5.0})
+chain.time(p, duration=0.01, dt=1e-3)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+r = chain.time(p, duration=200.0, dt=1e-3, every=1000)
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(len(r.t), r.t[-1], after - before)
+'''
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    kept, last, grown_kb = int(out[0]), float(out[1]), int(out[2])
+    assert kept == 201 and last == pytest.approx(200.0)
+    assert grown_kb < 20_000, f"peak memory grew by {grown_kb} kB"
+
+
+def test_every_keeps_the_full_runs_steps():
+    chain = eom.Model.load(os.path.join(ROOT, "model_spec", "models", "two_mass_chain.eom"))
+    p = chain.params({"m1": 2.0, "m2": 1.0, "k1": 400.0, "k2": 200.0, "c1": 10.0, "c2": 1.0})
+    full = chain.time(p, duration=0.1, dt=1e-3)
+    kept = chain.time(p, duration=0.1, dt=1e-3, every=7)
+    idx = list(range(0, 101, 7)) + [100]
+    assert np.array_equal(kept.t, full.t[idx]) and np.array_equal(kept.q, full.q[idx]) and np.array_equal(kept.outputs, full.outputs[idx])
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ValueError, match="every"):
+            chain.time(p, every=bad)

@@ -68,6 +68,10 @@ pub struct Args {
     /// Time step, s.
     #[arg(long, default_value_t = 0.001, value_parser = finite, allow_negative_numbers = true)]
     pub dt: f64,
+    /// Keep every N-th step (and the last): memory and output follow the kept steps, so
+    /// a long run at a fine step need not be held whole (at most 2e7 values are kept).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub every: usize,
     /// Coordinates to plot (comma-separated; default: the first six).
     #[arg(long, value_delimiter = ',', value_name = "COORDS")]
     pub show: Vec<String>,
@@ -126,7 +130,7 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     let steps = steps(a)?;
     let sys = s.set.checked()?;
     let (drive, what) = drive(s, &sys, a, wheels)?;
-    let (hist, inputs) = time::response(&sys, &drive, a.dt, steps)?;
+    let (hist, inputs) = time::response(&sys, &drive, a.dt, steps, a.every)?;
     let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, "--show", &a.show)? };
     Ok(TimeResponse { title: format!("{}: {what}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
 }
