@@ -764,3 +764,14 @@ fn a_time_response_keeps_every_nth_step_and_bounds_what_it_keeps() {
     refused(&eom(&["time", QC, "--params", QP, "--duration", "10000", "--dt", "0.001"]), "keep one step in 4 or more (`--every 4`");
     refused(&eom(&["time", QC, "--params", QP, "--every", "0"]), "at least 1");
 }
+
+/// A model or parameter file that never ends (`/dev/zero`) is refused after the size
+/// limit, never read whole (it read ~2 GB before): exit 2, named, nothing on stdout.
+#[test]
+fn a_file_that_never_ends_is_refused_after_the_limit() {
+    if !std::path::Path::new("/dev/zero").exists() {
+        return;
+    }
+    refused(&eom(&["check", "/dev/zero"]), "larger than 16 MiB");
+    refused(&eom(&["modes", QC, "--params", "/dev/zero"]), "/dev/zero: cannot read: it is larger than 16 MiB");
+}

@@ -105,10 +105,7 @@ impl Preset for FreightCar {
         }
         // A car set of the user's own with the bundled car's creep set would mix two cars silently.
         let (creep_text, creep_origin) = match &set.creep {
-            Some(path) => (
-                std::fs::read_to_string(path).map_err(|e| Fail(format!("{}: cannot read: {e} [io]", path.display())))?,
-                path.display().to_string(),
-            ),
+            Some(path) => params::read_text(path).map_err(|e| Fail(format!("{e} [io]")))?,
             None if set.params.is_some() => cli::fail!(
                 "--params {} needs its creep set: give --creep FILE (the bundled ones are freightcar/data/creep_loaded_100t.toml and creep_empty_100t.toml)",
                 car.origin

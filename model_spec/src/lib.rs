@@ -29,6 +29,7 @@ pub use derive::{Matrix, System};
 pub use derived::{Derived, DerivedFunc};
 pub use diag::{Diagnostic, Report, Severity, SourceFile, Span};
 pub use elab::{Element, ElementKind, Linear, Linearisation, Model, OutputDef, Require, Rules, Symbol, edit_distance_within};
+pub use lex::MAX_SOURCE_BYTES;
 pub use parse::DSL_KEYWORDS;
 pub use poly::{AlgebraError, Monomial, Poly};
 pub use rational::Rational;
@@ -162,10 +163,28 @@ pub fn compile(file_name: &str, text: &str) -> Result<Compiled, Report> {
     Ok(Compiled { model, system, sensitivities, warnings })
 }
 
-/// Reads and compiles a model file; an unreadable file is reported like a model error.
+/// Reads a text file of at most `limit` bytes, reading no more than `limit + 1`: a file
+/// that is larger, or a device that never ends (`/dev/zero`), is refused without being
+/// read whole. The error says why, for a message `<path>: cannot read: <why>`.
+pub fn read_text_bounded(path: &std::path::Path, limit: usize) -> Result<String, String> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    file.take(limit as u64 + 1).read_to_end(&mut bytes).map_err(|e| e.to_string())?;
+    if bytes.len() > limit {
+        return Err(format!(
+            "it is larger than {} MiB, the most a model or parameter file may hold; check that this is the file meant",
+            limit >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| format!("it is not UTF-8 text (byte {} is not)", e.utf8_error().valid_up_to()))
+}
+
+/// Reads and compiles a model file (at most [`MAX_SOURCE_BYTES`], read no further);
+/// an unreadable file is reported like a model error.
 pub fn compile_path(path: &std::path::Path) -> Result<Compiled, Report> {
     let name = path.display().to_string();
-    match std::fs::read_to_string(path) {
+    match read_text_bounded(path, MAX_SOURCE_BYTES) {
         Ok(text) => compile(&name, &text),
         Err(e) => Err(Report {
             file: SourceFile::new(&name, ""),

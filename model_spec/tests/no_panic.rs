@@ -233,3 +233,22 @@ fn deep_long_and_error_laden_inputs_stay_bounded() {
     let r = model_spec::compile("long.eom", &format!("model m {{ param {}: kg; }}", "b".repeat(100_000))).unwrap_err();
     assert!(r.errors().next().unwrap().message.contains("100000 characters"), "{r}");
 }
+
+/// Reading stops at the limit: a device that never ends is refused, a file of exactly the
+/// limit is read, one byte more is refused, a directory and bad UTF-8 are named.
+#[test]
+fn bounded_reads_stop_at_the_limit() {
+    let dir = std::env::temp_dir().join(format!("eom-bounded-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let at = dir.join("at.eom");
+    std::fs::write(&at, "x".repeat(1024)).unwrap();
+    assert_eq!(model_spec::read_text_bounded(&at, 1024).map(|t| t.len()), Ok(1024));
+    assert!(model_spec::read_text_bounded(&at, 1023).unwrap_err().contains("larger than"));
+    if std::path::Path::new("/dev/zero").exists() {
+        assert!(model_spec::read_text_bounded(std::path::Path::new("/dev/zero"), 1 << 20).unwrap_err().contains("larger than"));
+    }
+    let bad = dir.join("bad.eom");
+    std::fs::write(&bad, [b'a', 0xff, b'b']).unwrap();
+    assert!(model_spec::read_text_bounded(&bad, 1024).unwrap_err().contains("byte 1"));
+    assert!(model_spec::read_text_bounded(&dir, 1024).is_err());
+}

@@ -180,8 +180,17 @@ class StabilityMap:
 
 
 def _read(path: str) -> str:
-    with open(path, encoding="utf-8") as fh:
-        return fh.read()
+    """A parameter file's text, read no further than the limit the Rust side keeps (a
+    path such as ``/dev/zero`` is refused, not read until memory runs out)."""
+    limit = _native.MAX_SOURCE_BYTES
+    with open(path, "rb") as fh:
+        data = fh.read(limit + 1)
+    if len(data) > limit:
+        raise ValueError(f"{path}: cannot read: it is larger than {limit >> 20} MiB, the most a model or parameter file may hold")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: cannot read: it is not UTF-8 text (byte {e.start} is not)") from None
 
 
 def _band(row: Tuple[float, Optional[float], str, float]) -> Band:

@@ -589,5 +589,7 @@ impl NativeModel {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeModel>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The most a model or parameter file may hold (the Python side reads no further).
+    m.add("MAX_SOURCE_BYTES", model_spec::MAX_SOURCE_BYTES)?;
     Ok(())
 }

@@ -211,3 +211,14 @@ def test_every_keeps_the_full_runs_steps():
     for bad in (0, -1, 2.5, True):
         with pytest.raises(ValueError, match="every"):
             chain.time(p, every=bad)
+
+
+def test_a_model_or_parameter_file_is_read_no_further_than_the_limit(car):
+    """/dev/zero never ends: a model or parameter file pointed at it is refused after the
+    limit, not read until memory runs out (it read ~2 GB before)."""
+    if not os.path.exists("/dev/zero"):
+        pytest.skip("no /dev/zero")
+    with pytest.raises(ValueError, match="larger than 16 MiB"):
+        eom.Model.load("/dev/zero")
+    with pytest.raises(ValueError, match="larger than 16 MiB"):
+        car.params("/dev/zero")

@@ -259,9 +259,13 @@ fn negative_springs_and_dampers(model: &dyn Parametric, values: &[f64], which: &
         .collect()
 }
 
-fn read_text(path: &std::path::Path) -> Result<(String, String), ParamFileError> {
+/// A parameter file's text and its name as shown, read no further than
+/// [`model_spec::MAX_SOURCE_BYTES`] (a parameter file pointed at `/dev/zero` is refused,
+/// not read until memory runs out).
+pub fn read_text(path: &std::path::Path) -> Result<(String, String), ParamFileError> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ParamFileError::Io { path: shown.clone(), message: e.to_string() })?;
+    let text = model_spec::read_text_bounded(path, model_spec::MAX_SOURCE_BYTES)
+        .map_err(|message| ParamFileError::Io { path: shown.clone(), message })?;
     Ok((text, shown))
 }
 
