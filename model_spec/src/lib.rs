@@ -125,8 +125,20 @@ pub fn unit_dim(text: &str) -> Result<Dim, String> {
     elab::dim_of_unit(&unit).map_err(|d| report(d).render_plain())
 }
 
+/// Most term operations of exact arithmetic one compile may do ([`poly::metered`]): the
+/// largest test model (an entry of 3,432 terms and its sensitivities) needs 223,308, the
+/// 13-DOF car 1,985; 5e6 take about a second in a release build (7 s in a debug one), so
+/// no model text makes a compile run for minutes (1,000 `let`s squaring a 511-term
+/// polynomial did 2.6e8 in 52 s). Measured with `cargo run --release -p model_spec
+/// --example work_of -- FILE.eom`.
+pub const MAX_WORK: u64 = 5_000_000;
+
 /// Parses and checks a model without deriving its matrices.
 pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
+    poly::metered(MAX_WORK, || check_unmetered(file_name, text)).0
+}
+
+fn check_unmetered(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
     let file = SourceFile::new(file_name, text);
     let report = |diagnostics| Report { file: file.clone(), diagnostics };
     let ast = on_parser_thread(&file, || {
@@ -139,9 +151,18 @@ pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
     Ok((model, report(warnings)))
 }
 
-/// Parses, checks and derives a model: the whole front end.
+/// Parses, checks and derives a model: the whole front end, within [`MAX_WORK`].
 pub fn compile(file_name: &str, text: &str) -> Result<Compiled, Report> {
-    let (model, warnings) = check(file_name, text)?;
+    compile_metered(file_name, text, MAX_WORK).0
+}
+
+/// [`compile`] within a budget of `budget` term operations, and the operations done.
+pub fn compile_metered(file_name: &str, text: &str, budget: u64) -> (Result<Compiled, Report>, u64) {
+    poly::metered(budget, || compile_unmetered(file_name, text))
+}
+
+fn compile_unmetered(file_name: &str, text: &str) -> Result<Compiled, Report> {
+    let (model, warnings) = check_unmetered(file_name, text)?;
     let report = |diagnostics| Report { file: model.source.clone(), diagnostics };
     let system = derive::derive(&model).map_err(|d| report(vec![d]))?;
     let errors = structure::check(&model, &system);

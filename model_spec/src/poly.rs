@@ -25,6 +25,8 @@ pub enum AlgebraError {
     NegativePowerOfSum,
     /// The expansion would exceed [`MAX_TERMS`] terms.
     TooLarge,
+    /// The arithmetic under [`metered`] passed its budget of term operations.
+    WorkBudget,
 }
 
 impl From<Overflow> for AlgebraError {
@@ -40,11 +42,52 @@ impl fmt::Display for AlgebraError {
             AlgebraError::NotMonomial => "division by zero or by a sum",
             AlgebraError::NegativePowerOfSum => "negative power of a sum",
             AlgebraError::TooLarge => "expansion has too many terms",
+            AlgebraError::WorkBudget => "the model's expansions passed the bound on exact arithmetic work",
         })
     }
 }
 
 impl std::error::Error for AlgebraError {}
+
+thread_local! {
+    /// (term operations done, budget) of the [`metered`] run on this thread.
+    static METER: std::cell::Cell<(u64, u64)> = const { std::cell::Cell::new((0, u64::MAX)) };
+}
+
+/// Runs `f` allowing at most `budget` term operations of polynomial arithmetic on this
+/// thread (each term added to a polynomial counts one, so a product of an m-term and an
+/// n-term polynomial costs m·n); past the budget every operation fails with
+/// [`AlgebraError::WorkBudget`]. Returns f's result and the operations it did. Why:
+/// a result can be small while the work is not (a 511-term polynomial squared in 1,000
+/// unused `let`s took minutes); the budget bounds the time of any compile. Nested runs
+/// count toward the outer one.
+pub fn metered<T>(budget: u64, f: impl FnOnce() -> T) -> (T, u64) {
+    /// Restores the outer meter, adding this run's work to it, even if `f` panics.
+    struct Restore((u64, u64));
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let (outer_done, outer_budget) = self.0;
+            METER.with(|m| m.set((outer_done.saturating_add(m.get().0), outer_budget)));
+        }
+    }
+    let restore = Restore(METER.with(|m| m.replace((0, budget))));
+    let r = f();
+    let done = METER.with(|m| m.get().0);
+    drop(restore);
+    (r, done)
+}
+
+/// Counts one term operation against the budget of the [`metered`] run.
+fn charge() -> Result<(), AlgebraError> {
+    METER.with(|m| {
+        let (done, budget) = m.get();
+        if done >= budget {
+            return Err(AlgebraError::WorkBudget);
+        }
+        m.set((done + 1, budget));
+        Ok(())
+    })
+}
 
 /// A product of symbols with non-zero integer exponents, sorted by symbol.
 ///
@@ -261,6 +304,7 @@ impl Poly {
 
     fn add_term(&mut self, m: Monomial, q: Rational) -> Result<(), AlgebraError> {
         use std::collections::btree_map::Entry;
+        charge()?;
         match self.terms.entry(m) {
             Entry::Vacant(v) => {
                 if !q.is_zero() {

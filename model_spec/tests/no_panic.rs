@@ -252,3 +252,31 @@ fn bounded_reads_stop_at_the_limit() {
     assert!(model_spec::read_text_bounded(&bad, 1024).unwrap_err().contains("byte 1"));
     assert!(model_spec::read_text_bounded(&dir, 1024).is_err());
 }
+
+/// Exact arithmetic is bounded by its work, not only by its result's size: 1,000 unused
+/// `let`s each squaring a 511-term polynomial took 52 s (2.6e8 term operations); now the
+/// compile stops at `MAX_WORK` with an error located at the `let` that passed it.
+#[test]
+fn exact_arithmetic_work_is_bounded_and_located() {
+    let terms: Vec<String> = (0..23).flat_map(|i| (0..23).map(move |j| format!("a^{i}*b^{j}"))).take(511).collect();
+    let mut text = format!(
+        "model work {{\n    param a: 1; param b: 1; param k: N/m; param m: kg;\n    coord x: m;\n    let p = {};\n",
+        terms.join(" + ")
+    );
+    for i in 0..1000 {
+        text.push_str(&format!("    let q{i} = p * p + {i};\n"));
+    }
+    text.push_str("    mass m on x;\n    spring k on x;\n}\n");
+    let (r, work) = model_spec::compile_metered("work.eom", &text, model_spec::MAX_WORK);
+    assert!(work <= model_spec::MAX_WORK, "{work} term operations");
+    let e = r.map(|_| ()).expect_err("refused").render_plain();
+    assert!(e.contains("bound on exact arithmetic work") && e.contains("introduce a parameter"), "{e}");
+    // Located at a `let` of the product (line 5 is q0's): the 19th square passes 5e6.
+    let line = e
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("┌─ work.eom:"))
+        .and_then(|l| l.split(':').next())
+        .and_then(|n| n.parse::<usize>().ok());
+    assert!(line.is_some_and(|l| (5..1005).contains(&l)), "{e}");
+    assert!(model_spec::check("work.eom", &text).is_err(), "check is bounded too");
+}

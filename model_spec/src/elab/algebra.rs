@@ -63,6 +63,9 @@ impl Elaborator {
                 AlgebraError::TooLarge => "the expanded polynomial would be too large; introduce a parameter for part of it",
                 AlgebraError::NotMonomial => "divide only by a single product of parameters",
                 AlgebraError::NegativePowerOfSum => "a negative power of a sum is not a polynomial; introduce a parameter for it",
+                AlgebraError::WorkBudget => {
+                    "expanding this passed the bound on the whole model's exact arithmetic (a large sum multiplied out many times, e.g. in many `let`s or a high power); introduce a parameter for the repeated part"
+                }
             };
             self.diags
                 .push(Diagnostic::error(span, format!("cannot evaluate this expression exactly: {e}")).with_label("here").with_help(help));
