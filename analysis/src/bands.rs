@@ -279,43 +279,52 @@ impl Probe<'_, '_> {
     }
 
     /// The crossing in the bracket `lo..hi`: which root, which way, then its speed
-    /// polished by the Illinois method on a function that is zero exactly there.
+    /// polished by the Illinois method on a function that is zero exactly there. The
+    /// root is found by rank, not by tracking: the count changes where the r-th largest
+    /// Re λ (upper half plane) changes sign, r the count before a destabilising crossing
+    /// plus one, or the count before a stabilising one. That order statistic is
+    /// continuous in the speed, where a root tracked by distance can jump to a
+    /// neighbour where two modes veer (the polish then found another crossing 0.2 m/s
+    /// away, or none).
     fn polish(&self, lo: Sample, hi: Sample, reach: f64) -> Result<Crossing, AnalysisError> {
         let direction = if hi.1 > lo.1 { Direction::Destabilising } else { Direction::Stabilising };
-        let near = self.axis_root(hi.0)?;
+        let before = self.upper_unstable(lo.0)?;
+        let rank = if direction == Direction::Destabilising { before } else { before.saturating_sub(1) };
+        let near = self.ranked(hi.0, rank)?;
         let scale = modes::root_scale(&self.roots(hi.0)?);
         let kind = if near.im.abs() <= REAL_TOL * near.norm().max(REAL_TOL * scale) { RootKind::Real } else { RootKind::Oscillatory };
         let residual = |v: f64| -> Result<f64, AnalysisError> {
             match kind {
                 RootKind::Real if self.rigid == 0 => stiffness_det(&self.f.at(v)?),
-                _ => Ok(self.tracked(v, near)?.re),
+                _ => Ok(self.ranked(v, rank)?.re),
             }
         };
         let speed = polish_speed(residual, (lo.0, hi.0), reach)?;
-        let mut c = self.crossing(speed, (lo.0, hi.0), direction, kind, near)?;
+        let mut c = self.crossing(speed, (lo.0, hi.0), direction, kind, self.ranked(speed, rank)?)?;
         c.unstable_after = hi.1;
         Ok(c)
     }
 
-    /// The root nearest the imaginary axis at `v` (Im ≥ 0).
-    fn axis_root(&self, v: f64) -> Result<Complex<f64>, AnalysisError> {
+    /// The moving roots at `v` in the upper half plane (Im ≥ 0: a pair once, a real
+    /// root once), by Re λ, largest first.
+    fn upper_by_re(&self, v: f64) -> Result<(Vec<Complex<f64>>, f64), AnalysisError> {
         let roots = self.roots(v)?;
-        roots
-            .into_iter()
-            .filter(|l| l.im >= 0.0)
-            .min_by(|a, b| a.re.abs().total_cmp(&b.re.abs()))
-            .ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))
+        let eps = NEUTRAL_TOL * modes::root_scale(&roots);
+        let mut upper: Vec<Complex<f64>> = roots.into_iter().filter(|l| l.im >= 0.0).collect();
+        upper.sort_by(|a, b| b.re.total_cmp(&a.re));
+        Ok((upper, eps))
     }
 
-    /// The root at `v` nearest to `guess` (Im ≥ 0): the same root followed over a short
-    /// speed change.
-    fn tracked(&self, v: f64, guess: Complex<f64>) -> Result<Complex<f64>, AnalysisError> {
-        let roots = self.roots(v)?;
-        roots
-            .into_iter()
-            .filter(|l| l.im >= 0.0)
-            .min_by(|a, b| (a - guess).norm().total_cmp(&(b - guess).norm()))
-            .ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))
+    /// How many of [`Self::upper_by_re`] are unstable (Re λ beyond rounding level).
+    fn upper_unstable(&self, v: f64) -> Result<usize, AnalysisError> {
+        let (upper, eps) = self.upper_by_re(v)?;
+        Ok(upper.iter().filter(|l| l.re > eps).count())
+    }
+
+    /// The root of rank `rank` (0: largest Re λ) of [`Self::upper_by_re`] at `v`.
+    fn ranked(&self, v: f64, rank: usize) -> Result<Complex<f64>, AnalysisError> {
+        let (upper, _) = self.upper_by_re(v)?;
+        upper.get(rank).copied().ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))
     }
 
     fn crossing(
@@ -326,7 +335,7 @@ impl Probe<'_, '_> {
         kind: RootKind,
         near: Complex<f64>,
     ) -> Result<Crossing, AnalysisError> {
-        let lam = self.tracked(v, near)?;
+        let lam = near;
         let lam = if kind == RootKind::Real { Complex::new(lam.re, 0.0) } else { lam };
         let sys = self.f.checked_at(v)?;
         // dRe λ/dV exactly, from the speed parameter's own derivative matrices.
@@ -440,7 +449,7 @@ fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, (lo, hi): (f64, f
     }
     let (mut left, mut right) = ((lo, glo), (hi, ghi));
     let mut w = (hi - lo).max(f64::EPSILON * hi.abs().max(1.0));
-    while w <= 4.0 * reach {
+    while w <= reach {
         let l = ((lo - w).max(0.0), 0.0);
         let l = (l.0, if l.0 < left.0 { g(l.0)? } else { left.1 });
         let r = (hi + w, g(hi + w)?);

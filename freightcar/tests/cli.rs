@@ -570,3 +570,40 @@ fn wheels_and_roll_coordinates_given_twice_are_refused() {
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// Where two truck modes veer (max Re λ jumps by 0.0035 1/s within 0.01 m/s at this
+/// design, the optimizer's), the crossing is the same whatever the scan: found by the
+/// rank of Re λ, not by tracking the nearest root, which jumped to the neighbour (38.08
+/// on a fine grid, the next crossing 38.2877 on the default one).
+#[test]
+fn a_crossing_between_veering_modes_does_not_depend_on_the_scan() {
+    let design = [
+        "--set",
+        "K_bf=4634771.939477096",
+        "--set",
+        "K_cf=104957.7446410026",
+        "--set",
+        "C_lf=127234.70876997757",
+        "--set",
+        "C_cf=133194.83678034804",
+        "--set",
+        "K_lf=1332445.1169818852",
+    ];
+    let first = |scan: &[&str]| {
+        let mut args = vec!["stability", "--no-plot", "--format", "json"];
+        args.extend(design);
+        args.extend(scan);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r = result(&o);
+        let c = r["crossings"].as_array().unwrap().iter().find(|c| c["speed"].as_f64().unwrap() > 38.0).cloned().unwrap();
+        (c["speed"].as_f64().unwrap(), c["slope"].as_f64().unwrap())
+    };
+    let default = first(&[]);
+    for scan in [&["--vmin", "37.9", "--vmax", "38.4", "--step", "0.01"][..], &["--tol", "1e-9"], &["--step", "0.25"]] {
+        let (v, slope) = first(scan);
+        assert!((v - default.0).abs() < 1e-6, "{scan:?}: {v} vs {}", default.0);
+        assert!((slope - default.1).abs() < 1e-3 * default.1.abs(), "{scan:?}: slope {slope} vs {}", default.1);
+    }
+    assert!((default.0 - 38.0859).abs() < 1e-3, "{default:?}");
+}
