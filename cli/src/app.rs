@@ -258,7 +258,7 @@ fn dispatch<P: Preset>(cli: &Cli<P::Set>) -> Res<String> {
         }
     };
     if let Some(prefix) = plot.and_then(|p| p.prefix(P::PLOT_DIR, name)) {
-        for [a, b] in out.plot(&prefix).map_err(Fail)? {
+        for [a, b] in crate::plot::write(out.plot(&prefix).map_err(Fail)?).map_err(Fail)? {
             eprintln!("{}: wrote {} and {}", P::TOOL, a.display(), b.display());
         }
     }

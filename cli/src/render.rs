@@ -10,7 +10,7 @@ use crate::report::Report;
 use serde::Serialize;
 use serde::ser;
 use std::fmt::Display;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// What a command computed, ready for every output format.
 pub trait Render {
@@ -21,9 +21,10 @@ pub trait Render {
     fn json(&self) -> Result<serde_json::Value, String>;
     /// The result as tables, for the text and CSV formats.
     fn report(&self) -> Report;
-    /// Writes the command's plots under `prefix` (each chart as PREFIX[-suffix].svg and
-    /// .png); returns the pairs written. Most commands draw one chart; some none.
-    fn plot(&self, _prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    /// Draws the command's charts for `prefix` (each as PREFIX[-suffix].svg and .png), in
+    /// memory: the caller writes them all or none ([`crate::plot::write`]). Most commands
+    /// draw one chart; some none.
+    fn plot(&self, _prefix: &Path) -> Result<Vec<crate::plot::Drawn>, String> {
         Ok(Vec::new())
     }
 }

@@ -9,7 +9,7 @@ use crate::report::{Cell, Report, Table};
 use crate::session::Session;
 use analysis::frf::{self, Response, linear_sweep, log_sweep, unwrapped_phase_deg};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The frequency grid and the pairs responded.
 #[derive(Debug, Clone, clap::Args)]
@@ -132,7 +132,7 @@ impl Render for Frf {
     }
 
     /// A Bode plot: magnitude and unwrapped phase.
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         let r = &self.response;
         let mag: Vec<Series> = r
             .pairs

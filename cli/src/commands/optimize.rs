@@ -19,7 +19,7 @@ use analysis::track::TrackClass;
 use analysis::{AnalysisError, System};
 use optimize::{Constraint, Damping, Evaluation, Outcome, Problem, Run, TrackRms, Variable};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A design variable is at a bound when within this fraction of the range (log range
 /// for log variables) of it.
@@ -279,7 +279,7 @@ impl Optimum {
     /// Without a Pareto trace: the largest Re λ against speed at the base design and at
     /// the optimum, the optimum's unstable bands shaded. With one: the hunting speed
     /// against the last constraint's value at each limit.
-    fn chart(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
+    fn chart(&self, prefix: &Path, title: &str) -> Result<plot::Drawn, String> {
         let best = self.o.best_run().ok_or("no run to plot")?;
         if self.o.pareto.is_empty() {
             let m = &best.end.map;
@@ -512,7 +512,7 @@ impl Render for Optimum {
 
     /// Without a Pareto trace, the largest Re λ at the base design and at the optimum; with
     /// one, the hunting speed against the last constraint's value.
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         Ok(vec![self.chart(prefix, &format!("{}: optimum", self.model))?])
     }
 }

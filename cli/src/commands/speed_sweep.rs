@@ -12,7 +12,7 @@ use crate::session::Session;
 use analysis::frf::linear_sweep;
 use analysis::track::{self, Output, PeriodicResponse, RailJoints, TrackResponse};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The speeds, the joints and the roll coordinates.
 #[derive(Debug, Clone, clap::Args)]
@@ -218,7 +218,7 @@ impl Render for Sweep {
     }
 
     /// The peak roll of each roll coordinate against speed (mph alongside).
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         let series: Vec<Series> = (0..self.rolls)
             .map(|k| {
                 let name = self.outputs[k].name.trim_start_matches("roll ").to_string();

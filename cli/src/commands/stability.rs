@@ -12,7 +12,7 @@ use crate::session::Session;
 use analysis::bands::{self, Band, BandClass, Crossing, Direction, RootKind, ScanSpec, StabilityMap};
 use analysis::stability::SpeedFamily;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Damping ratio above which a root is left out of the root-locus plot.
 pub const LOCUS_MAX_DAMPING: f64 = 0.5;
@@ -294,7 +294,7 @@ impl StabilityResult {
 
     /// The largest Re λ against speed with the unstable bands shaded by class
     /// (`PREFIX.svg/png`).
-    fn plot_growth(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
+    fn plot_growth(&self, prefix: &Path, title: &str) -> Result<plot::Drawn, String> {
         let shades: Vec<Shade> = self
             .map
             .bands
@@ -313,7 +313,7 @@ impl StabilityResult {
     /// below [`LOCUS_MAX_DAMPING`] (heavily damped roots, far to the left, would squeeze
     /// the stability boundary into a line), coloured by speed range, Re λ = 0 drawn,
     /// every destabilising crossing marked.
-    fn plot_locus(&self, prefix: &Path, title: &str) -> Result<[PathBuf; 2], String> {
+    fn plot_locus(&self, prefix: &Path, title: &str) -> Result<plot::Drawn, String> {
         let speeds = &self.map.speeds;
         let groups_n = 5.min(speeds.len());
         let groups: Vec<(String, Vec<(f64, f64)>)> = (0..groups_n)
@@ -418,7 +418,7 @@ impl Render for StabilityResult {
     }
 
     /// The largest Re λ with the bands shaded (PREFIX), and the root locus (PREFIX-locus).
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         Ok(vec![
             self.plot_growth(prefix, &format!("{}: largest Re λ and unstable bands", self.model))?,
             self.plot_locus(&suffixed(prefix, "locus"), &format!("{}: root locus", self.model))?,

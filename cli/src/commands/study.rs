@@ -13,7 +13,7 @@ use analysis::bands::{BandClass, StabilityMap};
 use analysis::stability::{self, SpeedFamily};
 use analysis::study::STUDY_STEP;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The studied parameters and their values.
 #[derive(Debug, Clone, clap::Args)]
@@ -251,7 +251,7 @@ impl Render for StudyResult {
     /// The onset of each band against the studied value, one marked series per class,
     /// so that a switch of the mode that goes unstable first shows as a change of
     /// colour; stable sets are a series at the top.
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         let title = &self.title;
         let mut classes: Vec<BandClass> = self.maps.iter().flat_map(|m| m.bands.iter().map(|b| b.class)).collect();
         classes.dedup();

@@ -12,7 +12,7 @@ use analysis::time::{self, DippedJoint, Drive, TimeHistory};
 use analysis::{Outputs, System};
 use nalgebra::DVector;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The drive's shape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -207,7 +207,7 @@ impl Render for TimeResponse {
     }
 
     /// The shown coordinates against time.
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         let (sys, hist) = (&self.sys, &self.hist);
         let series: Vec<Series> = self
             .shown

@@ -10,7 +10,7 @@ use crate::session::Session;
 use analysis::frf::log_sweep;
 use analysis::track::{self, Output, RandomResponse, TrackClass, TrackResponse};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The track, the speed and the frequency grid.
 #[derive(Debug, Clone, clap::Args)]
@@ -152,7 +152,7 @@ impl Render for Track {
     }
 
     /// One chart per unit (PSDs of different units share no axis): every output is drawn.
-    fn plot(&self, prefix: &Path) -> Result<Vec<[PathBuf; 2]>, String> {
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         let mut units: Vec<&str> = Vec::new();
         for o in &self.outputs {
             if !units.contains(&o.unit.as_str()) {
