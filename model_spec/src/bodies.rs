@@ -154,7 +154,13 @@ impl Lowering {
                         self.twice(name, first, "point");
                         continue;
                     }
-                    self.points.insert(name.text.clone(), PointInfo { body: body.text.clone(), at: at.clone() });
+                    let mut at = at.clone();
+                    for e in at.iter_mut().filter(|e| is_plain_number(e) && !is_zero(e)) {
+                        self.plain_offset(&name.text, e);
+                        // Kept as 0, so that the links using the point say nothing more.
+                        *e = Expr { kind: ExprKind::Number(Rational::ZERO), span: e.span };
+                    }
+                    self.points.insert(name.text.clone(), PointInfo { body: body.text.clone(), at });
                 }
                 _ => {}
             }
@@ -177,6 +183,17 @@ impl Lowering {
                 );
             }
         }
+    }
+
+    /// A point's offset component written as a plain number: an offset is a length, and
+    /// the language has no unit literals, so `1.5` would be refused later at the link that
+    /// uses the point, as a sum of a length and a number. Said here, at the number.
+    fn plain_offset(&mut self, point: &str, plain: &Expr) {
+        self.diags.push(
+            Diagnostic::error(plain.span, format!("the offset of point `{point}` is a length, but this is a plain number"))
+                .with_label("a number without a unit")
+                .with_help("declare a length and write it here (`param x_p: m;` … `at (x_p, 0, 0)`), or a multiple of one (`1.5*a`); 0 needs no unit"),
+        );
     }
 
     fn twice(&mut self, name: &Name, first: Span, what: &str) {
@@ -373,4 +390,23 @@ fn sorted(names: &[&str]) -> String {
     let mut v: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
     v.sort();
     v.join(", ")
+}
+
+/// Does `e` hold no name (only numbers and operators)?
+fn is_plain_number(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number(_) => true,
+        ExprKind::Name(_) => false,
+        ExprKind::Neg(x) | ExprKind::Pow(x, _) | ExprKind::Der(x) | ExprKind::Call(_, x) => is_plain_number(x),
+        ExprKind::Chain(first, rest) => is_plain_number(first) && rest.iter().all(|(_, _, x)| is_plain_number(x)),
+    }
+}
+
+/// Is `e` the literal 0 (or −0), which needs no unit?
+fn is_zero(e: &Expr) -> bool {
+    match &e.kind {
+        ExprKind::Number(q) => q.is_zero(),
+        ExprKind::Neg(x) => is_zero(x),
+        _ => false,
+    }
 }

@@ -145,6 +145,13 @@ fn one_token_unit_change_is_rejected_at_that_element() {
     assert!(errors[0].message.contains("unit mismatch in damper"), "{r}");
 }
 
+// A point's offset is a length: a plain number is said at the offset (it was said at the
+// link as a sum of a length and a number); 0 needs no unit.
+case!(
+    point_offset_plain_number,
+    "model m {\n    param m1: kg;\n    param J: kg*m^2;\n    param k: N/m;\n    param a: m;\n    body car: mass m1, inertia (J, J, J), free (z = z_c, pitch = th);\n    point p on car at (1.5, 0, -2*3);\n    point q on car at (a, 0, 0);\n    spring k between p and ground along z;\n    spring k between q and ground along z;\n}\n"
+);
+
 #[test]
 fn a_zero_adds_to_any_unit_and_a_first_power_is_the_term() {
     // `0` is unitless but exactly zero: it may be added to a length.
