@@ -192,6 +192,9 @@ fn instantiate(
 fn substitute(stream: TokenStream, map: &HashMap<&str, &[TokenTree]>) -> Result<TokenStream, TemplateError> {
     let tokens: Vec<TokenTree> = stream.into_iter().collect();
     let mut out: Vec<TokenTree> = Vec::new();
+    // Where the last splice into a name ended: a `$` right there splices into the same
+    // name again (`y_w$t$a`), though the name's token keeps the span of its first part.
+    let mut spliced_to: Option<Span> = None;
     let mut i = 0;
     while i < tokens.len() {
         match &tokens[i] {
@@ -213,7 +216,7 @@ fn substitute(stream: TokenStream, map: &HashMap<&str, &[TokenTree]>) -> Result<
                     ));
                 };
                 // Glued to a preceding name (no space between): a suffix, one token.
-                let glued = matches!(out.last(), Some(TokenTree::Ident(prev)) if adjacent(prev.span(), p.span()));
+                let glued = matches!(out.last(), Some(TokenTree::Ident(prev)) if adjacent(prev.span(), p.span()) || spliced_to.is_some_and(|end| adjacent(end, p.span())));
                 if glued && let Some(TokenTree::Ident(prev)) = out.pop() {
                     let arg_text = match arg {
                         [one] => one.to_string(),
@@ -231,12 +234,15 @@ fn substitute(stream: TokenStream, map: &HashMap<&str, &[TokenTree]>) -> Result<
                         return Err((prev.span(), "raw identifiers are not allowed".into(), "raw identifier".into(), "rename it".into()));
                     }
                     let text = format!("{prev}{arg_text}");
-                    out.push(TokenTree::Ident(Ident::new(&text, prev.span())));
+                    out.push(TokenTree::Ident(Ident::new(&text, prev.span().join(param.span()).unwrap_or(prev.span()))));
+                    spliced_to = Some(param.span());
                 } else if let [one] = arg {
+                    spliced_to = None;
                     let mut t = one.clone();
                     t.set_span(param.span());
                     out.push(t);
                 } else {
+                    spliced_to = None;
                     // An expression argument stands in parentheses: `($x, 0, 0)` with x = -l/2.
                     let mut g = Group::new(Delimiter::Parenthesis, arg.iter().cloned().collect());
                     g.set_span(param.span());
@@ -245,12 +251,14 @@ fn substitute(stream: TokenStream, map: &HashMap<&str, &[TokenTree]>) -> Result<
                 i += 2;
             }
             TokenTree::Group(g) => {
+                spliced_to = None;
                 let mut ng = Group::new(g.delimiter(), substitute(g.stream(), map)?);
                 ng.set_span(g.span());
                 out.push(TokenTree::Group(ng));
                 i += 1;
             }
             t => {
+                spliced_to = None;
                 out.push(t.clone());
                 i += 1;
             }

@@ -116,3 +116,28 @@ fn misused_components_are_located_errors() {
     // And a clean one compiles.
     assert!(compile("c.eom", &format!("{head}    use part(1);\n    use part(2);\n}}\n")).is_ok());
 }
+
+/// Two parameters spliced into one name (`y_w$t$a`: truck, axle) make one name; an
+/// expression splice after a spliced name is its own token. Before, only the first was
+/// spliced and the parser stopped at the second ("expected `:`").
+#[test]
+fn two_splices_make_one_name() {
+    let text = "model axles {
+        param m: kg;
+        param k: N/m;
+        param d: m;
+        component wheel(t, a, x) {
+            coord y_w$t$a: m;
+            mass m on y_w$t$a;
+            spring k*$x/d on y_w$t$a;
+        }
+        use wheel(f, 1, d);
+        use wheel(f, 2, 2*d);
+        use wheel(r, 1, 3*d);
+    }";
+    let c = compile("axles.eom", text).unwrap_or_else(|e| panic!("{}", e.render_plain()));
+    let coords: Vec<&str> = c.model.coords.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(coords, ["y_wf1", "y_wf2", "y_wr1"]);
+    let values: Vec<f64> = c.model.params.iter().map(|p| if p.name == "k" { 10.0 } else { 1.0 }).collect();
+    assert_eq!(c.system.k.eval(&values), [10.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0, 0.0, 30.0]);
+}
