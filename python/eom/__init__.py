@@ -53,6 +53,19 @@ def bundled_names() -> List[str]:
     return list(_native.NativeModel.bundled_names())
 
 
+def _frequencies(freqs: Union[float, Sequence[float], np.ndarray]) -> List[float]:
+    """Frequencies in Hz as a list: one number is one frequency; anything but a number or a
+    1-D sequence of numbers is named (``float(np.float64)`` in a loop said "'numpy.float64'
+    object is not iterable")."""
+    try:
+        a = np.asarray(freqs, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"frequencies are numbers in Hz, one or a 1-D sequence; got {freqs!r} ({e})") from None
+    if a.ndim > 1:
+        raise ValueError(f"frequencies are numbers in Hz, one or a 1-D sequence; got an array of shape {a.shape}")
+    return [float(f) for f in a.reshape(-1)]
+
+
 def _name_list(names: Union[str, Sequence[str]]) -> List[str]:
     """A list of names, where one name given as a plain string is one name: ``body="psi"``
     means ``["psi"]``, not the letters ``p``, ``s``, ``i``."""
@@ -323,10 +336,10 @@ class Model:
         f, shapes, labels = self._m.undamped_modes(self._array(p))
         return UndampedModes(frequency_hz=f, shapes=shapes, labels=list(labels))
 
-    def frf(self, p: ParamSource, inputs: Union[str, Sequence[str]], rows: Union[str, Sequence[str]], frequencies_hz: Sequence[float]) -> np.ndarray:
+    def frf(self, p: ParamSource, inputs: Union[str, Sequence[str]], rows: Union[str, Sequence[str]], frequencies_hz: Union[float, Sequence[float]]) -> np.ndarray:
         """H(j2πf) as a complex array of shape (len(rows), len(inputs), len(frequencies)):
         rows are coordinates or outputs, in their units per unit of the input."""
-        return self._m.frf(self._array(p), _name_list(inputs), _name_list(rows), [float(f) for f in frequencies_hz])
+        return self._m.frf(self._array(p), _name_list(inputs), _name_list(rows), _frequencies(frequencies_hz))
 
     def time(
         self,
@@ -359,7 +372,7 @@ class Model:
         """The response of every output to FRA track class ``track_class`` at ``speed`` m/s
         under ``wheels`` (as ``eom track --wheels``); default grid 400 points from 0.2 to
         30 Hz, log-spaced, as ``eom track``'s."""
-        freqs = np.geomspace(0.2, 30.0, 400) if frequencies_hz is None else np.asarray(frequencies_hz, dtype=float)
+        freqs = np.geomspace(0.2, 30.0, 400) if frequencies_hz is None else np.asarray(_frequencies(frequencies_hz))
         rms, psd = self._m.track(self._array(p), wheels, track_class, speed, [float(f) for f in freqs])
         return TrackResponse(outputs=self.output_names, frequencies_hz=np.asarray(freqs), rms=rms, psd=psd)
 

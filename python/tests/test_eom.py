@@ -222,3 +222,18 @@ def test_a_model_or_parameter_file_is_read_no_further_than_the_limit(car):
         eom.Model.load("/dev/zero")
     with pytest.raises(ValueError, match="larger than 16 MiB"):
         car.params("/dev/zero")
+
+
+def test_wrong_shapes_are_named(car, loaded):
+    """A frequency given as one number is one frequency; a 2-D array or text is a named
+    error (they read "'numpy.float64' object is not iterable" before)."""
+    one = car.frf(loaded, "z1", "z_f", np.float64(2.0))
+    assert one.shape == (1, 1, 1)
+    assert np.array_equal(one, car.frf(loaded, "z1", "z_f", [2.0]))
+    for bad in (np.ones((2, 2)), "fast", [[1.0, 2.0]]):
+        with pytest.raises(ValueError, match="frequencies are numbers in Hz"):
+            car.frf(loaded, "z1", "z_f", bad)
+    with pytest.raises(ValueError, match="frequencies are numbers in Hz"):
+        car.track(loaded, "z1@0:left", 4, 20.0, np.ones((3, 3)))
+    with pytest.raises(ValueError, match="takes 49 parameter values, got shape"):
+        car.matrices(np.tile(loaded, (2, 1)))
