@@ -117,8 +117,12 @@ impl FrfWorkspace {
                     best = i;
                 }
             }
-            if best_mag <= 0.0 || !best_mag.is_finite() {
-                return Err(AnalysisError::Singular { frequency_hz: omega / (2.0 * std::f64::consts::PI) });
+            let f_hz = omega / (2.0 * std::f64::consts::PI);
+            if !best_mag.is_finite() {
+                return Err(AnalysisError::Overflow(format!("Z(jω) = K − ω²M + jωC at {f_hz:.6e} Hz")));
+            }
+            if best_mag <= 0.0 {
+                return Err(AnalysisError::Singular { frequency_hz: f_hz });
             }
             if best != p {
                 for j in p..width {

@@ -237,6 +237,19 @@ fn state_matrix(sys: &System) -> Result<DMatrix<f64>, AnalysisError> {
     Ok(a)
 }
 
+/// A frequency for a message: 4 decimals in the everyday range, else scientific
+/// (never the 23 digits `{}` gives 7.66e22).
+fn hz(f: f64) -> String {
+    if f == 0.0 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&f.abs()) {
+        let s = format!("{f:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{f:.4e}")
+    }
+}
+
 /// K q = Q0 for a checked system.
 fn static_deflection(sys: &System, load: &[f64]) -> Result<nalgebra::DVector<f64>, AnalysisError> {
     if load.len() != sys.n() || load.iter().any(|x| !x.is_finite()) {
@@ -245,7 +258,8 @@ fn static_deflection(sys: &System, load: &[f64]) -> Result<nalgebra::DVector<f64
     let q = sys.k.clone().lu().solve(&nalgebra::DVector::from_column_slice(load));
     match q {
         Some(q) if q.iter().all(|x| x.is_finite()) => Ok(q),
-        _ => Err(AnalysisError::Singular { frequency_hz: 0.0 }),
+        Some(_) => Err(AnalysisError::Overflow("the static deflection K⁻¹Q0".into())),
+        None => Err(AnalysisError::SingularStiffness),
     }
 }
 
@@ -300,6 +314,10 @@ pub enum AnalysisError {
     BadEntry { matrix: &'static str, row: String, col: String, value: f64 },
     /// Z(jω) is singular at this frequency (e.g. a rigid-body mode at ω = 0).
     Singular { frequency_hz: f64 },
+    /// A computation left f64's range (what overflowed), which is not a singularity.
+    Overflow(String),
+    /// K is singular: a motion without stiffness has no unique static deflection.
+    SingularStiffness,
     /// A coordinate or input name that the model does not have.
     UnknownName { kind: &'static str, name: String },
     /// A bad argument (range, count, speed …).
@@ -319,7 +337,14 @@ impl fmt::Display for AnalysisError {
             AnalysisError::BadEntry { matrix, row, col, value } => {
                 write!(f, "{matrix}[{row}, {col}] = {value:e} is not a finite, normal number: check the parameters that enter it")
             }
-            AnalysisError::Singular { frequency_hz } => write!(f, "Z(jω) is singular at {frequency_hz} Hz"),
+            AnalysisError::Singular { frequency_hz } => write!(f, "Z(jω) is singular at {} Hz", hz(*frequency_hz)),
+            AnalysisError::SingularStiffness => write!(
+                f,
+                "K is singular for these parameters: a motion without stiffness (free, or a rigid-body mode) has no unique static deflection; hold it with a spring, or compute modes or a time response instead"
+            ),
+            AnalysisError::Overflow(what) => {
+                write!(f, "{what} overflows for these parameters (a value beyond f64): check the parameters' magnitudes and units")
+            }
             AnalysisError::UnknownName { kind, name } => write!(f, "unknown {kind} `{name}`"),
             AnalysisError::BadArgument(s) | AnalysisError::InvalidParams(s) => write!(f, "{s}"),
         }

@@ -77,7 +77,11 @@ fn integrate(
         let q_pred = &q + &v * dt + &a * ((0.5 - beta) * dt * dt);
         let v_pred = &v + &a * ((1.0 - gamma) * dt);
         let f = force(t, &mut u, &mut ud);
-        let a1 = lu.solve(&(f - &sys.c * &v_pred - &sys.k * &q_pred)).ok_or(AnalysisError::Singular { frequency_hz: 0.0 })?;
+        let a1 = lu.solve(&(f - &sys.c * &v_pred - &sys.k * &q_pred)).ok_or_else(|| {
+            AnalysisError::BadArgument(format!(
+                "the Newmark step matrix M + C·dt/2 + K·dt²/4 is singular at dt = {dt} s; choose another --dt"
+            ))
+        })?;
         q = q_pred + &a1 * (beta * dt * dt);
         v = v_pred + &a1 * (gamma * dt);
         if q.iter().chain(v.iter()).any(|x| !x.is_finite()) {

@@ -831,3 +831,45 @@ fn plots_never_replace_a_foreign_file_and_are_written_all_or_none() {
     assert!(!both.with_extension("svg").exists() && !both.with_extension("png").exists(), "the first chart was written");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Messages that said the wrong thing: an overflow is not a domain error nor a
+/// singularity, a free motion is not "Z(jω) singular at 0 Hz", and a model whose load is
+/// zero at its values still declares one.
+#[test]
+fn messages_name_what_happened() {
+    // √(m²k²) with m, k = 1e200: the argument overflows (it read "a square root of a
+    // negative, a reciprocal of zero, an angle beyond 1e6").
+    let m = temp(
+        "ovf.eom",
+        "model ovf {\n    param k: N/m;\n    param m: kg;\n    coord x: m;\n    spring sqrt(m^2*k^2)/m on x;\n    mass m on x;\n}\n",
+    );
+    let p = temp("ovf.toml", "k = 1e200\nm = 1e200\n");
+    refused(&eom(&["modes", m.to_str().unwrap(), "--params", p.to_str().unwrap()]), "is inf for these values: its argument overflowed");
+    let p = temp("neg.toml", "k = 1.0\nm = 1.0\n");
+    let o = eom(&["modes", m.to_str().unwrap(), "--params", p.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", err(&o));
+    // An FRF past f64: an overflow, its frequency written as a number people read (it
+    // read "singular at 7663410868007950000…000 Hz").
+    let o = eom(&["frf", QC, "--params", QP, "--from", "1e150", "--to", "1e160", "--points", "3"]);
+    refused(&o, "at 1.000000e150 Hz overflows for these parameters");
+    assert!(!err(&o).contains("singular"), "{}", err(&o));
+    // A free motion under `static`: K is singular, said as such.
+    let free =
+        temp("free2.eom", "model free {\n    param m: kg;\n    param F0: N;\n    coord x: m;\n    mass m on x;\n    load F0 along x;\n}\n");
+    let p = temp("free2.toml", "m = 1.0\nF0 = 1.0\n");
+    refused(
+        &eom(&["static", free.to_str().unwrap(), "--params", p.to_str().unwrap()]),
+        "K is singular for these parameters: a motion without stiffness",
+    );
+    // A load that is zero at these values is still a declared load.
+    let hang = temp(
+        "hang0.eom",
+        "model hang {\n    param m: kg;\n    param k: N/m;\n    param g: m/s^2;\n    coord z: m;\n    mass m on z;\n    spring k on z;\n    load m*g*z;\n}\n",
+    );
+    let p = temp("hang0.toml", "m = 1.0\nk = 10.0\ng = 0.0\n");
+    let o = eom(&["static", hang.to_str().unwrap(), "--params", p.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    assert_eq!(result(&o)["note"], "the model's loads are zero for these parameter values: the deflection is zero");
+    let o = eom(&["static", QC, "--params", QP, "--format", "json"]);
+    assert_eq!(result(&o)["note"], "the model declares no load: the deflection is zero");
+}

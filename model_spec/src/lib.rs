@@ -14,6 +14,7 @@ mod bodies;
 mod derive;
 pub mod derived;
 mod diag;
+pub mod domain;
 mod elab;
 pub mod energy;
 mod lex;
@@ -39,10 +40,10 @@ pub use units::Dim;
 /// model takes sines, cosines or square roots of parameters.
 pub const MATH_SOURCE: &str = include_str!("math.rs");
 
-/// Why a derived parameter is not finite, in the messages of the generated `validate` and
+/// The text of [`domain`], which every generated kernel carries as its `mod __domain`:
+/// why a derived parameter is not finite, in the messages of the generated `validate` and
 /// of the run-time model alike.
-pub const OUT_OF_DOMAIN: &str =
-    "its argument is outside its domain (a square root of a negative, a reciprocal of zero, an angle beyond 1e6 rad)";
+pub const DOMAIN_SOURCE: &str = include_str!("domain.rs");
 
 /// Relative tolerance of a `require` relation: `|lhs − rhs| ≤ REQUIRE_RTOL·max(|lhs|, |rhs|)`.
 pub const REQUIRE_RTOL: f64 = 1e-9;

@@ -19,7 +19,7 @@ const PIO2_2: f64 = 6.077100506303966e-11;
 /// The rest of π/2, rounded.
 const PIO2_3: f64 = 2.0222662487959506e-21;
 /// Largest |x| reduced exactly enough.
-const MAX_ANGLE: f64 = 1.0e6;
+pub const MAX_ANGLE: f64 = 1.0e6;
 
 /// √x: NaN for x < 0 or NaN, x for ±0 and +∞. Newton's iteration from an estimate that
 /// halves the exponent in the bits, with x scaled into the normal range first.

@@ -152,6 +152,10 @@ case!(
     "model m {\n    param m1: kg;\n    param J: kg*m^2;\n    param k: N/m;\n    param a: m;\n    body car: mass m1, inertia (J, J, J), free (z = z_c, pitch = th);\n    point p on car at (1.5, 0, -2*3);\n    point q on car at (a, 0, 0);\n    spring k between p and ground along z;\n    spring k between q and ground along z;\n}\n"
 );
 
+// A sine of a number beyond the kernel's ±1e6 rad: said at the sine, not by refusing
+// every parameter set later.
+case!(sine_of_a_huge_number, &with_head("    spring k*(2 + sin(2000000)) on x;\n"));
+
 #[test]
 fn a_zero_adds_to_any_unit_and_a_first_power_is_the_term() {
     // `0` is unitless but exactly zero: it may be added to a length.

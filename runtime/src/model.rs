@@ -126,7 +126,7 @@ impl Parametric for Runtime {
         let symbols = model.symbol_values(values);
         let np = values.len();
         if let Some((d, v)) = model.derived.iter().zip(&symbols[np..]).find(|(_, v)| !v.is_finite()) {
-            return Err(format!("`{}` is {v} for these values: {}", d.name, model_spec::OUT_OF_DOMAIN));
+            return Err(format!("`{}` is {v} for these values: {}", d.name, model_spec::domain::reason(&d.name, *v)));
         }
         if let Some(&i) = self.divisors.iter().find(|&&i| symbols[i] == 0.0) {
             let name = if i < np { self.params[i].clone() } else { model.derived[i - np].name.clone() };

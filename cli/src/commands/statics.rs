@@ -12,7 +12,8 @@ use serde::Serialize;
 pub struct Statics {
     title: String,
     rows: Vec<(String, f64, f64, String)>,
-    no_load: bool,
+    /// Why the deflection is zero, when it is: no load declared, or a load zero here.
+    note: Option<&'static str>,
 }
 
 /// Solves K q = Q0 at the session's set (a free motion that no load can hold is an error).
@@ -22,7 +23,14 @@ pub fn run(s: &Session) -> Res<Statics> {
     let q = sys.static_deflection(&load)?;
     let rows = (0..sys.n()).map(|i| (sys.coords[i].clone(), load[i], q[i], sys.coord_units[i].clone())).collect();
     let title = format!("{}: static deflection under the steady load (K q = Q0)", s.title);
-    Ok(Statics { title, rows, no_load: load.iter().all(|x| *x == 0.0) })
+    let note = if !s.set.declares_load() {
+        Some("the model declares no load: the deflection is zero")
+    } else if load.iter().all(|x| *x == 0.0) {
+        Some("the model's loads are zero for these parameter values: the deflection is zero")
+    } else {
+        None
+    };
+    Ok(Statics { title, rows, note })
 }
 
 impl Render for Statics {
@@ -46,7 +54,7 @@ impl Render for Statics {
             load: self.rows.iter().map(|r| r.1).collect(),
             deflection: self.rows.iter().map(|r| r.2).collect(),
             units: super::units([("load", "N or N*m (per coordinate)"), ("deflection", "coord_units")]),
-            note: self.no_load.then_some("the model declares no load: the deflection is zero"),
+            note: self.note,
         })
     }
 
@@ -56,8 +64,8 @@ impl Render for Statics {
             t.row(vec![c.as_str().into(), Cell::Num(*l), Cell::Num(*q), u.as_str().into()]);
         }
         let mut r = Report::new(self.title.clone());
-        if self.no_load {
-            r.field("note", "", "the model declares no load: the deflection is zero");
+        if let Some(note) = self.note {
+            r.field("note", "", note);
         }
         r.tables.push(t);
         r

@@ -135,8 +135,19 @@ fn math_module(out: &mut String, c: &Compiled) {
     if c.model.derived.iter().all(|d| d.func == model_spec::DerivedFunc::Inv) {
         return;
     }
-    out.push_str("/// Square root, sine and cosine in `core` arithmetic, for the derived parameters\n/// (the text of model_spec/src/math.rs).\n#[allow(dead_code, clippy::all)]\nmod __math {\n");
-    for line in model_spec::MATH_SOURCE.lines() {
+    verbatim_module(
+        out,
+        "Square root, sine and cosine in `core` arithmetic, for the derived parameters\n/// (the text of model_spec/src/math.rs).",
+        "__math",
+        model_spec::MATH_SOURCE,
+    );
+}
+
+/// `mod NAME { SOURCE }` with `doc`, the source indented but otherwise verbatim: the
+/// kernel carries model_spec's own code, so kernel and run time compute (and say) the same.
+pub(super) fn verbatim_module(out: &mut String, doc: &str, name: &str, source: &str) {
+    let _ = writeln!(out, "/// {doc}\n#[allow(dead_code, clippy::all)]\nmod {name} {{");
+    for line in source.lines() {
         if line.is_empty() {
             out.push('\n');
         } else {

@@ -24,7 +24,8 @@ pub enum ParamError {
     /// The mass matrix is not positive definite; the LDLᵀ factorisation failed at `coordinate`.
     MassNotPositiveDefinite { coordinate: &'static str, pivot: f64 },
     /// A derived parameter (`sqrt`, `sin`, `cos` of parameters, `inv` of a sum) is not
-    /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad.
+    /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad, or
+    /// an overflow (`__domain::reason` says which the value shows).
     OutOfDomain { derived: &'static str, value: f64 },
 }
 
@@ -49,9 +50,10 @@ impl ::core::fmt::Display for ParamError {
             ),
             ParamError::OutOfDomain { derived, value } => ::core::write!(
                 f,
-                "`{}` is {} for these values: @OUT_OF_DOMAIN@",
+                "`{}` is {} for these values: {}",
                 derived,
-                value
+                value,
+                __domain::reason(derived, *value)
             ),
         }
     }
@@ -139,7 +141,14 @@ fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
 "#;
 
 pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5]) {
-    out.push_str(&PARAM_ERROR.replace("@OUT_OF_DOMAIN@", model_spec::OUT_OF_DOMAIN));
+    out.push_str(PARAM_ERROR);
+    super::verbatim_module(
+        out,
+        "Why a derived parameter is not finite (the text of model_spec/src/domain.rs).",
+        "__domain",
+        model_spec::DOMAIN_SOURCE,
+    );
+    out.push('\n');
     if !c.model.requires.is_empty() {
         out.push_str(CLOSE_FN);
     }

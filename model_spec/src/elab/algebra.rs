@@ -282,6 +282,17 @@ impl Elaborator {
         if c.is_zero() {
             return Ok((Poly::zero(), Poly::int(1)));
         }
+        if let Some(q) = c.as_constant()
+            && q.to_f64().abs() > crate::math::MAX_ANGLE
+        {
+            // Else every parameter set would be refused, the angle being the same for all.
+            self.diags.push(
+                Diagnostic::error(span, format!("a sine or cosine of the number {q}, beyond the ±1e6 rad the kernel's sine covers"))
+                    .with_label("angle too large")
+                    .with_help("reduce the angle modulo 2π, or check the number"),
+            );
+            return Err(());
+        }
         let negative = c.terms().next().is_some_and(|(_, q)| q.is_negative());
         let u = if negative { self.algebra(c.neg(), span)? } else { c.clone() };
         let s = self.atom(DerivedFunc::Sin, u.clone(), Dim::ONE, span);
