@@ -26,7 +26,15 @@ pub const SPEED: model_spec::Dim = model_spec::Dim::new(0, 1, -1);
 /// parameter whose unit is a speed (compared as a dimension: `m/s` and `m*s^-1` alike).
 pub fn speed_param(model: &dyn analysis::Parametric, given: Option<&str>) -> Result<String, String> {
     if let Some(name) = given {
-        model.param(name).map_err(|e| e.to_string())?;
+        let i = model.param(name).map_err(|e| e.to_string())?;
+        let unit = &model.param_units()[i];
+        // The scan, its plots and its mph columns read the speed as m/s.
+        if dim(unit) != Some(SPEED) {
+            return Err(format!(
+                "--speed-param {name}: `{name}` is in {}, not a speed in m/s; the scan reads the speed as m/s: name a parameter in m/s",
+                if unit.is_empty() { "no unit" } else { unit.as_str() }
+            ));
+        }
         return Ok(name.to_string());
     }
     let speeds: Vec<&String> =
