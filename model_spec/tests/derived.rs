@@ -186,3 +186,22 @@ fn a_divisor_that_is_zero_by_the_identity_is_a_located_error() {
     let e = compile("z.eom", text).map(|_| ()).expect_err("refused").render_plain();
     assert!(e.contains("division by zero") && e.contains("z.eom:4:14") && e.contains("sin²u + cos²u = 1"), "{e}");
 }
+
+/// A parameter used only in an output (its acceleration part too) is used: no warning.
+/// It was called unused ("remove it") when it scaled only `der(der(x))`.
+#[test]
+fn a_parameter_used_only_in_an_output_is_used() {
+    let c = compiled(
+        "model outp {
+            param k: N/m; param m: kg; param s: 1; param r: 1; param t: 1;
+            input u: m;
+            coord x: m;
+            spring k on x - u;
+            mass m on x;
+            output acc: m/s^2 = s*der(der(x));
+            output vel: m/s = r*der(x);
+            output rel: m = t*u;
+        }",
+    );
+    assert!(c.warnings.diagnostics.is_empty(), "{}", c.warnings.render_plain());
+}

@@ -227,7 +227,7 @@ impl Elaborator {
             mark(q);
         }
         for o in &self.outputs {
-            o.cq.iter().chain(&o.cv).chain(&o.d).for_each(|(_, c)| mark(c));
+            o.cq.iter().chain(&o.cv).chain(&o.ca).chain(&o.d).for_each(|(_, c)| mark(c));
         }
         for r in requires {
             mark(&r.lhs);
@@ -241,9 +241,9 @@ impl Elaborator {
         }
         for p in self.params.iter().zip(&used_p).filter(|(_, used)| !**used).map(|(p, _)| p) {
             self.diags.push(
-                Diagnostic::warning(p.span, format!("parameter `{}` has no effect on the equations", p.name))
+                Diagnostic::warning(p.span, format!("parameter `{}` has no effect on the equations or the outputs", p.name))
                     .with_label("unused")
-                    .with_help("remove it, or use it in an element or a `require`"),
+                    .with_help("remove it, or use it in an element, a load, an output or a `require`"),
             );
         }
         for u in self.inputs.iter().zip(&used_u).filter(|(_, used)| !**used).map(|(u, _)| u) {
