@@ -109,11 +109,28 @@ pub struct Band {
     pub end: Option<Crossing>,
     /// The mode that goes unstable at the onset (or the least stable at the lowest speed).
     pub mode: Crossing,
-    /// Its class.
+    /// Its class: that of the mode at its onset (or at the lowest speed).
     pub class: BandClass,
+    /// What it is over its range: `(from, class)` in order, the first from the band's
+    /// start; more than one where the least stable root changes kind inside the band
+    /// (the benchmark bicycle from 0.5 m/s: two real roots, a divergence, that merge
+    /// into the weave pair, oscillatory, before the band closes at the weave speed).
+    /// Part boundaries are at the scan's grid, not polished.
+    pub parts: Vec<(f64, BandClass)>,
 }
 
 impl Band {
+    /// Its class over its range: the class, or its parts (`divergence, then oscillatory
+    /// from 1 m/s`).
+    pub fn class_over_range(&self) -> String {
+        let mut s = self.class.name().to_string();
+        for (v, c) in self.parts.iter().skip(1) {
+            // A grid speed, shown as the grid was given (0.7, not 0.7000000000000001).
+            s.push_str(&format!(", then {} from {} m/s", c.name(), (v * 1e9).round() / 1e9));
+        }
+        s
+    }
+
     /// Lowest speed of the band, m/s (the scan's lowest when it opens below it).
     pub fn from(&self, v_min: f64) -> f64 {
         self.onset.as_ref().map_or(v_min, |c| c.speed)
@@ -209,7 +226,8 @@ pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl 
             probe.locate_all((speeds[k - 1], unstable[k - 1]), (speeds[k], unstable[k]), spec.tol, &mut crossings)?;
         }
     }
-    let bands = probe.bands(&speeds, &unstable, &crossings)?;
+    let mut bands = probe.bands(&speeds, &unstable, &crossings)?;
+    probe.split_parts(&mut bands, &speeds, &roots)?;
     Ok(StabilityMap { speeds, roots, growth, unstable, rigid, crossings, bands })
 }
 
@@ -416,7 +434,43 @@ impl Probe<'_, '_> {
             (RootKind::Oscillatory, false) if mode.body_share >= 0.5 => BandClass::BodyHunting,
             (RootKind::Oscillatory, false) => BandClass::TruckHunting,
         };
-        Band { onset, end, mode, class }
+        let parts = vec![(onset.as_ref().map_or(mode.speed, |c| c.speed), class)];
+        Band { onset, end, mode, class, parts }
+    }
+
+    /// The class a band whose least stable mode is `mode` has.
+    fn class_of(&self, mode: &Crossing) -> BandClass {
+        self.band(None, None, mode.clone()).class
+    }
+
+    /// Splits each band into the parts over which its least stable root keeps its kind
+    /// (real or oscillatory), from the scan's own roots; a part of the other kind than the
+    /// band's mode is classed by the mode at its first grid speed.
+    fn split_parts(&self, bands: &mut [Band], speeds: &[f64], roots: &[Vec<Complex<f64>>]) -> Result<(), AnalysisError> {
+        for b in bands.iter_mut() {
+            let (from, to) = (b.from(speeds[0]), b.to().unwrap_or(f64::INFINITY));
+            let mut last = b.mode.kind;
+            for (k, &v) in speeds.iter().enumerate().filter(|(_, v)| **v > from && **v < to) {
+                let Some(lam) = moving(&roots[k], self.rigid).into_iter().filter(|l| l.im >= 0.0).max_by(|a, c| a.re.total_cmp(&c.re))
+                else {
+                    continue;
+                };
+                let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
+                if kind == last {
+                    continue;
+                }
+                last = kind;
+                let class = if kind == b.mode.kind {
+                    b.class
+                } else {
+                    self.class_of(&self.describe(&self.f.checked_at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?)
+                };
+                if b.parts.last().is_some_and(|p| p.1 != class) {
+                    b.parts.push((v, class));
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -52,6 +52,17 @@ fn tick(v: &f64) -> String {
     significant(*v, 4)
 }
 
+/// [`tick`] on an axis spanning `span`: a tick within 1e-9 of the span of zero is 0
+/// (plotters' tick values accumulate rounding: the zero tick read `1.735e-18`).
+fn tick_on(span: f64) -> impl Fn(&f64) -> String {
+    move |v: &f64| tick(&snap(*v, span))
+}
+
+/// `v`, or 0 when it is zero to rounding on an axis spanning `span`.
+fn snap(v: f64, span: f64) -> f64 {
+    if v.abs() <= 1e-9 * span.abs() { 0.0 } else { v }
+}
+
 /// A line chart: title, axis labels, log axes.
 #[derive(Debug, Clone)]
 pub struct Chart<'a> {
@@ -115,6 +126,11 @@ fn mph_tick(v: &f64) -> String {
     format!("{} ({:.0} mph)", tick(v), mph(*v))
 }
 
+/// [`mph_tick`] on an axis spanning `span`, zero snapped as in [`tick_on`].
+fn mph_tick_on(span: f64) -> impl Fn(&f64) -> String {
+    move |v: &f64| mph_tick(&snap(*v, span))
+}
+
 /// A shaded x range with a legend entry (an unstable speed band); shades of the same
 /// name share one colour and one legend entry.
 #[derive(Debug, Clone)]
@@ -150,8 +166,8 @@ where
             ctx.configure_mesh()
                 .x_desc(chart.x_label)
                 .y_desc(chart.y_label)
-                .x_label_formatter(if style.mph { &mph_tick } else { &tick })
-                .y_label_formatter(&tick)
+                .x_label_formatter(&|v: &f64| if style.mph { mph_tick_on(x1 - x0)(v) } else { tick_on(x1 - x0)(v) })
+                .y_label_formatter(&tick_on(y1 - y0))
                 .label_style(("sans-serif", 15))
                 .draw()
                 .map_err(e)?;
@@ -401,8 +417,8 @@ pub fn root_locus(
         ctx.configure_mesh()
             .x_desc(chart.x_label)
             .y_desc(chart.y_label)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .x_label_formatter(&tick_on(x1 - x0))
+            .y_label_formatter(&tick_on(y1 - y0))
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(e)?;
@@ -431,4 +447,32 @@ pub fn root_locus(
         |svg| one(SVGBackend::with_string(svg, SIZE).into_drawing_area(), chart, groups, marks),
         |png| one(BitMapBackend::with_buffer(png, SIZE).into_drawing_area(), chart, groups, marks),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tick_at_zero_to_rounding_reads_0() {
+        assert_eq!(tick_on(4.0)(&1.735e-18), "0");
+        assert_eq!(tick_on(4.0)(&-2.2e-17), "0");
+        assert_eq!(tick_on(4.0)(&0.5), "0.5");
+        assert_eq!(tick_on(1e-12)(&1e-18), "1e-18");
+        assert_eq!(mph_tick_on(60.0)(&3e-16), "0 (0 mph)");
+    }
+
+    #[test]
+    fn a_png_is_ours_by_its_text_chunk_only() {
+        let ours = encode_png(&vec![255u8; SIZE.0 as usize * SIZE.1 as usize * 3]).unwrap();
+        assert!(png_has_mark(&ours));
+        // The same image without the chunk, and truncated or foreign bytes, are not.
+        let mut plain = Vec::new();
+        let mut enc = png::Encoder::new(&mut plain, 2, 2);
+        enc.set_color(png::ColorType::Rgb);
+        enc.write_header().unwrap().write_image_data(&[0u8; 12]).unwrap();
+        assert!(!png_has_mark(&plain));
+        assert!(!png_has_mark(&ours[..20]));
+        assert!(!png_has_mark(b"my picture"));
+    }
 }

@@ -276,6 +276,9 @@ fn text_table(s: &mut String, t: &Table, max: Option<usize>, keep: &[usize]) {
     for r in &cells {
         let _ = writeln!(s, "{}", line(r));
     }
+    if rows.len() < t.rows.len() {
+        let _ = writeln!(s, "  ({} of {} rows shown, evenly spaced; every row in --format csv or json)", rows.len(), t.rows.len());
+    }
     if ncols < t.columns.len() {
         let _ = writeln!(s, "  ({} more columns in --format csv or json)", t.columns.len() - ncols);
     }
@@ -343,6 +346,15 @@ mod tests {
     #[test]
     fn long_tables_keep_first_last_and_marked_rows() {
         assert_eq!(shown_rows(10, Some(3), &[5]), vec![0, 4, 5, 8, 9]);
+        // A thinned table says so, with the counts.
+        let mut t = Table::new("t", &[("x", "")]);
+        (0..10).for_each(|i| t.row(vec![Cell::Int(i)]));
+        let mut thinned = String::new();
+        text_table(&mut thinned, &t, Some(3), &[5]);
+        assert!(thinned.contains("(5 of 10 rows shown, evenly spaced; every row in --format csv or json)"), "{thinned}");
+        let mut whole = String::new();
+        text_table(&mut whole, &t, None, &[]);
+        assert!(!whole.contains("rows shown"), "{whole}");
         assert_eq!(shown_rows(3, Some(30), &[]), vec![0, 1, 2]);
     }
 }

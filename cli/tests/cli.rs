@@ -873,3 +873,124 @@ fn messages_name_what_happened() {
     let o = eom(&["static", QC, "--params", QP, "--format", "json"]);
     assert_eq!(result(&o)["note"], "the model declares no load: the deflection is zero");
 }
+
+/// A band is classed over its range: the benchmark bicycle from 0.5 m/s is unstable by
+/// two real roots (a divergence) that merge into the weave pair (oscillatory) before the
+/// band closes at the weave speed; it was called a divergence throughout.
+#[test]
+fn a_band_whose_root_changes_kind_lists_its_parts() {
+    let o = eom(&[
+        "stability",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0.5",
+        "--vmax",
+        "10",
+        "--step",
+        "0.05",
+        "--no-plot",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let r = result(&o);
+    let first = &r["bands"][0];
+    assert_eq!(first["class"], "divergence");
+    let parts: Vec<(f64, String)> = first["parts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["from"].as_f64().unwrap(), p["class"].as_str().unwrap().to_string()))
+        .collect();
+    assert_eq!(parts.len(), 2, "{parts:?}");
+    assert_eq!((parts[0].0, parts[0].1.as_str()), (0.5, "divergence"));
+    // Meijaard et al. (2007): the two real roots meet near 0.68 m/s; the grid has 0.05.
+    assert!((parts[1].0 - 0.7).abs() < 1e-9 && parts[1].1 == "oscillatory", "{parts:?}");
+    // The capsize band is one part.
+    assert_eq!(r["bands"][1]["parts"].as_array().unwrap().len(), 1);
+    let text = out(&eom(&[
+        "stability",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "0.5",
+        "--vmax",
+        "10",
+        "--step",
+        "0.05",
+        "--no-plot",
+    ]));
+    assert!(text.contains("divergence, then oscillatory from 0.7 m/s"), "{text}");
+}
+
+/// `--speed-param` must name a speed: a length scanned as m/s gave bands in m/s of a
+/// parameter in m.
+#[test]
+fn the_speed_parameter_must_be_a_speed() {
+    refused(&eom(&["stability", QC, "--params", QP, "--speed-param", "m_s"]), "--speed-param m_s: `m_s` is in kg, not a speed in m/s");
+    refused(
+        &eom(&["study", BIKE, "--params", BIKE_P, "--speed-param", "g", "--param", "M_pp", "--from", "0.5", "--to", "1"]),
+        "`g` is in m/s^2, not a speed",
+    );
+}
+
+/// A set stable over the whole scan shows the scan's top in each speed column in that
+/// column's unit (the mph column printed the m/s value).
+#[test]
+fn a_stable_study_row_shows_the_bound_in_mph_too() {
+    let o = eom(&[
+        "study",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "4.5",
+        "--vmax",
+        "5.5",
+        "--param",
+        "M_pp",
+        "--from",
+        "80",
+        "--to",
+        "81",
+        "--steps",
+        "2",
+        "--no-plot",
+        "--format",
+        "csv",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let row = out(&o).lines().nth(2).unwrap().to_string();
+    assert!(row.starts_with("80.0,,,"), "{row}");
+    let text = out(&eom(&[
+        "study",
+        BIKE,
+        "--params",
+        BIKE_P,
+        "--speed-param",
+        "v",
+        "--vmin",
+        "4.5",
+        "--vmax",
+        "5.5",
+        "--param",
+        "M_pp",
+        "--from",
+        "80",
+        "--to",
+        "81",
+        "--steps",
+        "2",
+        "--no-plot",
+    ]));
+    assert!(text.contains("> 5.5") && text.contains("> 12.303"), "{text}");
+}

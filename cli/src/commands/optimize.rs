@@ -200,7 +200,7 @@ impl Optimum {
         for (k, v) in self.o.vars.iter().enumerate() {
             let x = best.end.design[k];
             let bound = at_bound(v, x);
-            let g = best.end.speed_gradient[k];
+            let sens = Sensitivity::at(&best.end, x, best.end.speed_gradient[k]);
             t.row(vec![
                 v.name.as_str().into(),
                 Cell::Num(v.lo),
@@ -208,8 +208,8 @@ impl Optimum {
                 Cell::Num(self.o.base.design[k]),
                 Cell::Num(x),
                 bound.into(),
-                Cell::Num(g),
-                Cell::Num(0.1 * x * g),
+                sens.cell(sens.per_unit),
+                sens.cell(sens.per_10_percent),
             ]);
         }
         t
@@ -324,8 +324,9 @@ struct VariableView<'a> {
     base: f64,
     optimum: f64,
     at_bound: Option<&'a str>,
-    d_speed_d_variable: f64,
-    speed_per_10_percent: f64,
+    /// None where the hunting speed is not differentiable (at a kink).
+    d_speed_d_variable: Option<f64>,
+    speed_per_10_percent: Option<f64>,
 }
 
 /// A constraint in JSON (`at_least`: the value must be at least the limit).
@@ -380,9 +381,42 @@ struct View<'a> {
     units: std::collections::BTreeMap<&'static str, &'static str>,
 }
 
+/// Is the onset at a kink: its root barely crossing the axis, so that the hunting speed
+/// is not differentiable there (a linear prediction would read 3×10⁵ m/s per 10 %)?
+fn at_kink(onset_slope: f64) -> bool {
+    onset_slope.is_finite() && onset_slope.abs() < KINK_SLOPE
+}
+
+/// The hunting speed's sensitivity to one variable at value `x`: per unit and per 10 %
+/// of it, or neither where the speed is not differentiable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sensitivity {
+    per_unit: Option<f64>,
+    per_10_percent: Option<f64>,
+}
+
+impl Sensitivity {
+    fn at(e: &Evaluation, x: f64, gradient: f64) -> Sensitivity {
+        Sensitivity::of(e.onset_slope, x, gradient)
+    }
+
+    fn of(onset_slope: f64, x: f64, gradient: f64) -> Sensitivity {
+        if at_kink(onset_slope) {
+            Sensitivity { per_unit: None, per_10_percent: None }
+        } else {
+            Sensitivity { per_unit: Some(gradient), per_10_percent: Some(0.1 * x * gradient) }
+        }
+    }
+
+    /// A table cell: the number, or why there is none.
+    fn cell(&self, v: Option<f64>) -> Cell {
+        v.map_or_else(|| Cell::Empty("not differentiable here".into()), Cell::Num)
+    }
+}
+
 /// The note on an onset at a kink, when it is one.
 fn kink_note(e: &Evaluation) -> Option<&'static str> {
-    (e.onset_slope.is_finite() && e.onset_slope.abs() < KINK_SLOPE).then_some(
+    at_kink(e.onset_slope).then_some(
         "the onset root barely crosses the axis (|dRe λ/dV| small): the optimum sits at a kink, and the sensitivities hold on one side of it only",
     )
 }
@@ -409,7 +443,8 @@ impl Optimum {
             .iter()
             .enumerate()
             .map(|(k, v)| {
-                let (x, g) = (e.design[k], e.speed_gradient[k]);
+                let x = e.design[k];
+                let sens = Sensitivity::at(e, x, e.speed_gradient[k]);
                 let bound = at_bound(v, x);
                 VariableView {
                     variable: &v.name,
@@ -418,8 +453,8 @@ impl Optimum {
                     base: self.o.base.design[k],
                     optimum: x,
                     at_bound: (!bound.is_empty()).then_some(bound),
-                    d_speed_d_variable: g,
-                    speed_per_10_percent: 0.1 * x * g,
+                    d_speed_d_variable: sens.per_unit,
+                    speed_per_10_percent: sens.per_10_percent,
                 }
             })
             .collect();
@@ -525,5 +560,21 @@ fn at_bound(v: &Variable, x: f64) -> &'static str {
         "upper"
     } else {
         ""
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn at_a_kink_the_sensitivities_are_not_numbers() {
+        // The grazing onset the old polish reported: dRe λ/dV = 5.6e-6 gave 3e5 m/s per 10 %.
+        let kink = Sensitivity::of(5.6e-6, 4.6e6, 0.65);
+        assert_eq!(kink, Sensitivity { per_unit: None, per_10_percent: None });
+        assert!(matches!(kink.cell(kink.per_10_percent), Cell::Empty(ref s) if s == "not differentiable here"));
+        let smooth = Sensitivity::of(0.14, 4.6e6, 2.6e-5);
+        assert_eq!(smooth.per_unit, Some(2.6e-5));
+        assert!((smooth.per_10_percent.unwrap() - 11.96).abs() < 1e-9);
     }
 }

@@ -125,6 +125,7 @@ impl StabilityResult {
                 to: b.to(),
                 to_mph: b.to().map(mph),
                 class: b.class.name(),
+                parts: b.parts.iter().map(|(from, c)| PartView { from: *from, class: c.name() }).collect(),
                 bounded: b.bounded(),
                 frequency: b.mode.frequency_hz,
                 wavelength: b.mode.wavelength_m,
@@ -198,7 +199,7 @@ impl StabilityResult {
                 r.field("critical_speed", "m/s", b.from(v0));
                 r.field("critical_speed_mph", "mph", mph(b.from(v0)));
                 r.field("frequency", "Hz", b.mode.frequency_hz);
-                r.field("class", "", b.class.name());
+                r.field("class", "", b.class_over_range());
                 r.field("mode", "", self.band_modes[0].as_str());
             }
         }
@@ -250,7 +251,7 @@ impl StabilityResult {
                 Cell::Num(mph(b.from(v0))),
                 to,
                 to_mph,
-                b.class.name().into(),
+                b.class_over_range().into(),
                 if b.bounded() { "yes" } else { "no" }.into(),
                 Cell::Num(b.mode.frequency_hz),
                 optional(b.mode.wavelength_m),
@@ -352,12 +353,23 @@ struct BandView<'a> {
     from_mph: f64,
     to: Option<f64>,
     to_mph: Option<f64>,
+    /// The class at the onset (or the lowest speed).
     class: &'a str,
+    /// What the band is over its range, in order (more than one where its least stable
+    /// root changes kind inside it).
+    parts: Vec<PartView<'a>>,
     bounded: bool,
     frequency: f64,
     wavelength: Option<f64>,
     body_share: f64,
     mode: &'a str,
+}
+
+/// A part of a band: from which grid speed it is of which class.
+#[derive(Serialize)]
+struct PartView<'a> {
+    from: f64,
+    class: &'a str,
 }
 
 /// A crossing in JSON.

@@ -6,7 +6,7 @@ use crate::args::{ScanArgs, count, finite};
 use crate::error::{Fail, Res};
 use crate::plot::{self, Chart, Series};
 use crate::progress::Progress;
-use crate::report::{Cell, Report, Table, mph};
+use crate::report::{Cell, Report, Table, mph, significant};
 use crate::session::Session;
 use analysis::ValidSet;
 use analysis::bands::{BandClass, StabilityMap};
@@ -202,6 +202,8 @@ impl Render for StudyResult {
         );
         for (x, m) in self.values.iter().zip(&self.maps) {
             let none = || Cell::Empty(format!("> {}", self.v_max));
+            // The same bound in the mph column (it printed the m/s value there).
+            let none_mph = || Cell::Empty(format!("> {}", significant(mph(self.v_max), 5)));
             let truck = m.first(BandClass::TruckHunting).map_or_else(none, |b| Cell::Num(b.from(self.v_min)));
             let n = Cell::Int(m.bands.len() as i64);
             t.row(match m.critical() {
@@ -222,7 +224,7 @@ impl Render for StudyResult {
                 None => vec![
                     Cell::Num(*x),
                     none(),
-                    none(),
+                    none_mph(),
                     Cell::Empty(String::new()),
                     Cell::Empty(String::new()),
                     truck,
