@@ -136,8 +136,9 @@ fn bad_parameter_sets_and_arguments_are_named() {
     refused(&eom(&["modes", QC, "--params", p.to_str().unwrap()]), "did you mean `k_t`");
     // No parameter in m/s: stability must be told which parameter is the speed.
     refused(&eom(&["stability", QC, "--params", QP]), "--speed-param PARAM");
-    refused(&eom(&["stability", QC, "--params", QP, "--speed", "k_s", "--vmax", "1e12", "--step", "1"]), "more than");
-    refused(&eom(&["study", QC, "--params", QP, "--param", "k_s", "--from", "1", "--to", "1", "--speed", "c_s"]), "must differ");
+    // (A speed in m/s: naming k_s, in N/m, is itself refused now.)
+    refused(&eom(&["stability", BIKE, "--params", BIKE_P, "--speed", "v", "--vmax", "1e12", "--step", "1"]), "more than");
+    refused(&eom(&["study", BIKE, "--params", BIKE_P, "--param", "M_pp", "--from", "1", "--to", "1", "--speed", "v"]), "must differ");
     refused(&eom(&["frf", QC, "--params", QP, "--input", "nope"]), "unknown input `nope`");
     let o = eom(&["modes", QC, "--params", QP, "--format=xml"]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));

@@ -62,6 +62,19 @@ pub fn fingerprint(parts: &[&[u8]]) -> String {
     format!("{:016x}{:016x}", fnv(0xcbf2_9ce4_8422_2325), fnv(0x8422_2325_cbf2_9ce4))
 }
 
+/// Platform file names of the static and the shared library of crate `name`.
+pub fn library_files(name: &str) -> [String; 2] {
+    let shared = if cfg!(target_os = "macos") {
+        format!("lib{name}.dylib")
+    } else if cfg!(windows) {
+        format!("{name}.dll")
+    } else {
+        format!("lib{name}.so")
+    };
+    let static_lib = if cfg!(windows) { format!("{name}.lib") } else { format!("lib{name}.a") };
+    [static_lib, shared]
+}
+
 /// Writes `files` (paths relative to the crate) into a new temporary directory, builds
 /// the crate in release mode there, and returns the bytes of each artifact named in
 /// `artifacts` (file names in `target/release/`), each checked to hold the bytes of
@@ -121,7 +134,7 @@ mod tests {
 
     #[test]
     fn a_library_without_the_stamp_of_its_sources_is_refused() {
-        let [_, shared] = crate::c::library_files("stamped");
+        let [_, shared] = library_files("stamped");
         let files = stamped("eom-build:stamped:0123");
         let ok = build(&files, std::slice::from_ref(&shared), "eom-build:stamped:0123").unwrap_or_else(|e| panic!("{e}"));
         assert!(holds(&ok[0], b"eom-build:stamped:0123"));

@@ -315,19 +315,6 @@ pub fn library(c: &Compiled, kernel: &str, source: &str, defaults: Option<Defaul
     }
 }
 
-/// Platform file names of the static and the shared library of crate `name`.
-pub fn library_files(name: &str) -> [String; 2] {
-    let shared = if cfg!(target_os = "macos") {
-        format!("lib{name}.dylib")
-    } else if cfg!(windows) {
-        format!("{name}.dll")
-    } else {
-        format!("lib{name}.so")
-    };
-    let static_lib = if cfg!(windows) { format!("{name}.lib") } else { format!("lib{name}.a") };
-    [static_lib, shared]
-}
-
 /// Writes `<name>.h`, `lib<name>.a` and the shared library of a compiled model into
 /// `dir`, all or nothing; never over `inputs` (the model, its parameter file) nor over a
 /// file the export did not write (a library is replaced only beside a header it wrote).
@@ -342,7 +329,7 @@ pub fn emit(
     unambiguous_prefix(&c.model.name)?;
     let kernel = codegen::generate(c, source).kernel;
     let lib = library(c, &kernel, source, defaults);
-    let names = library_files(&lib.name);
+    let names = crate::build::library_files(&lib.name);
     let built = crate::build::build(&lib.crate_files, &names, &lib.build_id)?;
     let header_path = dir.join(format!("{}.h", lib.name));
     let mut files = vec![(header_path.clone(), lib.header.into_bytes())];

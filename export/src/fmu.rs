@@ -310,7 +310,7 @@ pub fn export(
         ("src/layout.rs", layout_rs(&l, &start, &id)),
         ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
     ];
-    let [_, shared] = crate::c::library_files(name);
+    let [_, shared] = crate::build::library_files(name);
     let binary = crate::build::build(&files, std::slice::from_ref(&shared), &id)?.remove(0);
     let platform = if cfg!(target_os = "macos") {
         "darwin64"
