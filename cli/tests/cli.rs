@@ -880,23 +880,9 @@ fn messages_name_what_happened() {
 /// band closes at the weave speed; it was called a divergence throughout.
 #[test]
 fn a_band_whose_root_changes_kind_lists_its_parts() {
-    let o = eom(&[
-        "stability",
-        BIKE,
-        "--params",
-        BIKE_P,
-        "--speed-param",
-        "v",
-        "--vmin",
-        "0.5",
-        "--vmax",
-        "10",
-        "--step",
-        "0.05",
-        "--no-plot",
-        "--format",
-        "json",
-    ]);
+    const SCAN: [&str; 13] =
+        ["stability", BIKE, "--params", BIKE_P, "--speed-param", "v", "--vmin", "0.5", "--vmax", "10", "--step", "0.05", "--no-plot"];
+    let o = eom(&[&SCAN[..], &["--format", "json"]].concat());
     assert!(o.status.success(), "{}", err(&o));
     let r = result(&o);
     let first = &r["bands"][0];
@@ -913,21 +899,7 @@ fn a_band_whose_root_changes_kind_lists_its_parts() {
     assert!((parts[1].0 - 0.7).abs() < 1e-9 && parts[1].1 == "oscillatory", "{parts:?}");
     // The capsize band is one part.
     assert_eq!(r["bands"][1]["parts"].as_array().unwrap().len(), 1);
-    let text = out(&eom(&[
-        "stability",
-        BIKE,
-        "--params",
-        BIKE_P,
-        "--speed-param",
-        "v",
-        "--vmin",
-        "0.5",
-        "--vmax",
-        "10",
-        "--step",
-        "0.05",
-        "--no-plot",
-    ]));
+    let text = out(&eom(&SCAN));
     assert!(text.contains("divergence, then oscillatory from 0.7 m/s"), "{text}");
 }
 
@@ -946,7 +918,7 @@ fn the_speed_parameter_must_be_a_speed() {
 /// column's unit (the mph column printed the m/s value).
 #[test]
 fn a_stable_study_row_shows_the_bound_in_mph_too() {
-    let o = eom(&[
+    const STUDY: [&str; 19] = [
         "study",
         BIKE,
         "--params",
@@ -966,32 +938,11 @@ fn a_stable_study_row_shows_the_bound_in_mph_too() {
         "--steps",
         "2",
         "--no-plot",
-        "--format",
-        "csv",
-    ]);
+    ];
+    let o = eom(&[&STUDY[..], &["--format", "csv"]].concat());
     assert!(o.status.success(), "{}", err(&o));
     let row = out(&o).lines().nth(2).unwrap().to_string();
     assert!(row.starts_with("80.0,,,"), "{row}");
-    let text = out(&eom(&[
-        "study",
-        BIKE,
-        "--params",
-        BIKE_P,
-        "--speed-param",
-        "v",
-        "--vmin",
-        "4.5",
-        "--vmax",
-        "5.5",
-        "--param",
-        "M_pp",
-        "--from",
-        "80",
-        "--to",
-        "81",
-        "--steps",
-        "2",
-        "--no-plot",
-    ]));
+    let text = out(&eom(&STUDY));
     assert!(text.contains("> 5.5") && text.contains("> 12.303"), "{text}");
 }
