@@ -215,7 +215,7 @@ pub struct Response {
 }
 
 /// A row of a frequency response.
-enum Row {
+pub(crate) enum Row {
     /// A coordinate.
     Coord(usize),
     /// A model output.
@@ -232,16 +232,7 @@ pub fn response(sys: &System, outs: &Outputs, inputs: &[String], rows: &[String]
     crate::distinct("inputs", inputs)?;
     crate::distinct("rows", rows)?;
     let cols: Vec<usize> = inputs.iter().map(|i| sys.input(i)).collect::<Result<_, _>>()?;
-    let rows: Vec<Row> = rows
-        .iter()
-        .map(|o| match (sys.coord(o), outs.index(o)) {
-            (Ok(i), _) => Ok(Row::Coord(i)),
-            (Err(_), Some(k)) => Ok(Row::Output(k)),
-            (Err(e), None) => {
-                Err(if outs.names.is_empty() { e } else { AnalysisError::UnknownName { kind: "coordinate or output", name: o.clone() } })
-            }
-        })
-        .collect::<Result<_, _>>()?;
+    let rows = resolve_rows(sys, outs, rows)?;
     let mut ws = FrfWorkspace::for_inputs(sys, &cols);
     let mut h: Vec<Vec<Complex<f64>>> = vec![Vec::with_capacity(freqs.len()); cols.len() * rows.len()];
     for &f in &freqs {
@@ -249,34 +240,54 @@ pub fn response(sys: &System, outs: &Outputs, inputs: &[String], rows: &[String]
         let frf = ws.solve(omega)?;
         for (a, r) in rows.iter().enumerate() {
             for (b, &col) in cols.iter().enumerate() {
-                let v = match *r {
-                    Row::Coord(i) => frf.get(i, b),
-                    Row::Output(k) => {
-                        (0..sys.n())
-                            .map(|i| {
-                                Complex::new(outs.cq[(k, i)] - omega * omega * outs.ca[(k, i)], omega * outs.cv[(k, i)]) * frf.get(i, b)
-                            })
-                            .sum::<Complex<f64>>()
-                            + outs.d[(k, col)]
-                    }
-                };
-                h[a * cols.len() + b].push(v);
+                h[a * cols.len() + b].push(row_value(r, outs, omega, col, &|i| frf.get(i, b)));
             }
         }
     }
+    let pairs = pairs(sys, outs, &rows, &cols);
+    Ok(Response { freqs, pairs, h })
+}
+
+/// Each named row as a coordinate or an output (a coordinate's name first).
+pub(crate) fn resolve_rows(sys: &System, outs: &Outputs, rows: &[String]) -> Result<Vec<Row>, AnalysisError> {
+    rows.iter()
+        .map(|o| match (sys.coord(o), outs.index(o)) {
+            (Ok(i), _) => Ok(Row::Coord(i)),
+            (Err(_), Some(k)) => Ok(Row::Output(k)),
+            (Err(e), None) => {
+                Err(if outs.names.is_empty() { e } else { AnalysisError::UnknownName { kind: "coordinate or output", name: o.clone() } })
+            }
+        })
+        .collect()
+}
+
+/// A row's response per unit of input `col` from the coordinates' responses `x(i)`: an
+/// output's is Σᵢ (C_q + jω C_v − ω² C_a)ᵢ xᵢ + D.
+pub(crate) fn row_value(r: &Row, outs: &Outputs, omega: f64, col: usize, x: &dyn Fn(usize) -> Complex<f64>) -> Complex<f64> {
+    match *r {
+        Row::Coord(i) => x(i),
+        Row::Output(k) => {
+            (0..outs.cq.ncols())
+                .map(|i| Complex::new(outs.cq[(k, i)] - omega * omega * outs.ca[(k, i)], omega * outs.cv[(k, i)]) * x(i))
+                .sum::<Complex<f64>>()
+                + outs.d[(k, col)]
+        }
+    }
+}
+
+/// `(row, input, unit per unit)` of every row–input pair, row-major.
+pub(crate) fn pairs(sys: &System, outs: &Outputs, rows: &[Row], cols: &[usize]) -> Vec<(String, String, String)> {
     let unit = |r: &Row| match *r {
         Row::Coord(i) => (sys.coords[i].clone(), sys.coord_units[i].clone()),
         Row::Output(k) => (outs.names[k].clone(), outs.units[k].clone()),
     };
-    let pairs = rows
-        .iter()
+    rows.iter()
         .flat_map(|r| cols.iter().map(move |&c| (r, c)))
         .map(|(r, c)| {
             let (name, u) = unit(r);
             (name, sys.inputs[c].clone(), format!("{u}/{}", sys.input_units[c]))
         })
-        .collect();
-    Ok(Response { freqs, pairs, h })
+        .collect()
 }
 
 /// Unwrapped phase in degrees: no jumps of 360° between neighbouring frequencies.

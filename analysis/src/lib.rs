@@ -10,12 +10,16 @@
 
 pub mod bands;
 pub mod frf;
+pub mod friction;
+pub mod harmonic;
 pub mod modes;
 pub mod parallel;
 mod parametric;
 pub mod sensitivity;
 mod set;
 pub mod stability;
+pub mod statistical;
+pub mod stick_slip;
 pub mod study;
 pub mod time;
 pub mod track;
@@ -24,6 +28,7 @@ use kernels::Model;
 use nalgebra::DMatrix;
 use std::fmt;
 
+pub use friction::Friction;
 pub use nalgebra::Complex;
 pub use parametric::{Generated, Parametric};
 pub use set::ValidSet;

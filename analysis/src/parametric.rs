@@ -5,7 +5,7 @@
 //! ([`Generated`]) and on a model compiled from a `.eom` file at run time (the `eom`
 //! tool), and knows nothing of any particular model.
 
-use super::{AnalysisError, Outputs, System};
+use super::{AnalysisError, Friction, Outputs, System};
 use kernels::Model;
 use nalgebra::DMatrix;
 use std::marker::PhantomData;
@@ -41,6 +41,9 @@ pub trait Parametric: Sync {
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64>;
     /// The matrices of the model's `output`s at `values`, without validation.
     fn outputs_unchecked(&self, values: &[f64]) -> Outputs;
+    /// The model's Coulomb friction elements at `values` (none for most models), without
+    /// validation.
+    fn friction_unchecked(&self, values: &[f64]) -> Friction;
 
     /// Index of a parameter by name.
     fn param(&self, name: &str) -> Result<usize, AnalysisError> {
@@ -147,6 +150,19 @@ impl<M: Model> Parametric for Generated<M> {
             cv: DMatrix::from_row_slice(ny, n, &cv),
             ca: DMatrix::from_row_slice(ny, n, &ca),
             d: DMatrix::from_row_slice(ny, nu, &d),
+        }
+    }
+
+    fn friction_unchecked(&self, values: &[f64]) -> Friction {
+        let p = M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>());
+        let (nf, n, nu) = (M::FRICTIONS.len(), M::N, M::NU);
+        let (mut f, mut dq, mut du) = (vec![0.0; nf], vec![0.0; nf * n], vec![0.0; nf * nu]);
+        M::assemble_friction(&p, &mut f, &mut dq, &mut du);
+        Friction {
+            labels: M::FRICTIONS.iter().map(|x| x.to_string()).collect(),
+            magnitude: f,
+            dq: DMatrix::from_row_slice(nf, n, &dq),
+            du: DMatrix::from_row_slice(nf, nu, &du),
         }
     }
 

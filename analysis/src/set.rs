@@ -69,6 +69,11 @@ impl<'m> ValidSet<'m> {
         self.model.outputs_unchecked(&self.values)
     }
 
+    /// The Coulomb friction elements.
+    pub fn friction(&self) -> super::Friction {
+        self.model.friction_unchecked(&self.values)
+    }
+
     /// The steady load Q0.
     pub fn load(&self) -> Vec<f64> {
         self.model.load_unchecked(&self.values)

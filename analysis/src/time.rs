@@ -3,7 +3,7 @@
 //! balance for linear systems — fit for stiff structural dynamics.
 
 use super::track::Wheel;
-use super::{AnalysisError, Checkable, System};
+use super::{AnalysisError, Checkable, Friction, System};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -206,6 +206,20 @@ pub fn response(
     steps: usize,
     every: usize,
 ) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
+    response_with_friction(sys, &Friction::default(), drive, dt, steps, every)
+}
+
+/// [`response`] of a model with Coulomb friction elements `fr`, simulated exactly
+/// (stick–slip with located events, [`crate::stick_slip`]); without elements, the same
+/// Newmark steps as [`response`].
+pub fn response_with_friction(
+    sys: &impl Checkable,
+    fr: &Friction,
+    drive: &Drive,
+    dt: f64,
+    steps: usize,
+    every: usize,
+) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
     drive.check()?;
     if steps > 10_000_000 {
         return Err(AnalysisError::BadArgument(format!("{steps} time steps: at most 1e7")));
@@ -232,19 +246,18 @@ pub fn response(
         TimeHistory { t: Vec::with_capacity(kept), q: Vec::with_capacity(kept), v: Vec::with_capacity(kept), a: Vec::with_capacity(kept) };
     let mut inputs = Vec::with_capacity(kept);
     let (mut u, mut ud) = (vec![0.0; nu], vec![0.0; nu]);
-    integrate(
-        sys,
-        dt,
-        steps,
-        (DVector::zeros(n), DVector::zeros(n)),
-        |t, u, ud| drive.write(t, u, ud),
-        |step, t, q, v, a| {
-            if step.is_multiple_of(every) || step == steps {
-                hist.push(t, q, v, a);
-                drive.write(t, &mut u, &mut ud);
-                inputs.push(u.clone());
-            }
-        },
-    )?;
+    let mut keep = |step: usize, t: f64, q: &DVector<f64>, v: &DVector<f64>, a: &DVector<f64>| {
+        if step.is_multiple_of(every) || step == steps {
+            hist.push(t, q, v, a);
+            drive.write(t, &mut u, &mut ud);
+            inputs.push(u.clone());
+        }
+    };
+    let rest = (DVector::zeros(n), DVector::zeros(n));
+    if fr.is_empty() {
+        integrate(sys, dt, steps, rest, |t, u, ud| drive.write(t, u, ud), keep)?;
+    } else {
+        crate::stick_slip::integrate(sys, fr, dt, steps, rest, &mut |t, u, ud| drive.write(t, u, ud), &mut keep)?;
+    }
     Ok((hist, inputs))
 }

@@ -73,6 +73,7 @@ pub fn header(c: &Compiled, source: &str, defaults: Option<Defaults<'_>>, build_
     let _ = writeln!(h, "#define {up}_NU {}", m.inputs.len());
     let _ = writeln!(h, "#define {up}_NP {}", m.params.len());
     let _ = writeln!(h, "#define {up}_NY {}", m.outputs.len());
+    let _ = writeln!(h, "#define {up}_NF {}", m.frictions().count());
     let _ = writeln!(h, "#define {up}_BUILD_ID \"{build_id}\"\n");
     let index = |h: &mut String, what: &str, tag: &str, names: &mut dyn Iterator<Item = (&str, &str)>| {
         let _ = writeln!(h, "/* {what} */");
@@ -90,6 +91,14 @@ pub fn header(c: &Compiled, source: &str, defaults: Option<Defaults<'_>>, build_
     index(&mut h, "Coordinates: row of the matrices, index into q.", "Q", &mut m.coords.iter().map(|s| (s.name.as_str(), s.unit.as_str())));
     index(&mut h, "Inputs: column of B0, B1, index into u.", "U", &mut m.inputs.iter().map(|s| (s.name.as_str(), s.unit.as_str())));
     index(&mut h, "Outputs: row of the output matrices.", "Y", &mut m.outputs.iter().map(|o| (o.name.as_str(), o.unit.as_str())));
+    let frictions = m.friction_labels();
+    if !frictions.is_empty() {
+        let _ = writeln!(h, "/* Coulomb friction elements (rows of the friction arrays), by sliding combination: */");
+        for (k, l) in frictions.iter().enumerate() {
+            let _ = writeln!(h, "/*   {k}: {} */", comment(l));
+        }
+        h.push('\n');
+    }
     if let Some(d) = defaults {
         // Rust's shortest representation that reads back as the same double; C parses it.
         let values: Vec<String> = d.values.iter().map(|v| format!("{v:?}")).collect();
@@ -119,7 +128,10 @@ pub fn header(c: &Compiled, source: &str, defaults: Option<Defaults<'_>>, build_
          /* The steady load Q0 (N values; the static deflection solves K q = Q0). 0, or -1. */\n\
          int {name}_assemble_load(const double *p, double *q0);\n\n\
          /* C_q, C_v, C_a (NY*N) and D (NY*NU) of y = C_q q + C_v q' + C_a q'' + D u. 0, or -1. */\n\
-         int {name}_assemble_outputs(const double *p, double *cq, double *cv, double *ca, double *d);\n"
+         int {name}_assemble_outputs(const double *p, double *cq, double *cv, double *ca, double *d);\n\n\
+         /* Coulomb friction: magnitudes f (NF), rows dq (NF*N) and du (NF*NU) of each sliding\n\
+         \x20* combination; element k adds -f[k]*sgn(dq_k.q' + du_k.u')*dq_k to the forces. 0, or -1. */\n\
+         int {name}_assemble_friction(const double *p, double *f, double *dq, double *du);\n"
     );
     let _ = writeln!(h, "\n#ifdef __cplusplus\n}}\n#endif\n\n#endif /* EOM_{up}_H */");
     h
@@ -289,6 +301,22 @@ pub unsafe extern "C" fn {name}_assemble_outputs(p: *const f64, cq: *mut f64, cv
         put(b.as_flattened(), cv);
         put(e.as_flattened(), ca);
         put(f.as_flattened(), d);
+    }}
+    0
+}}
+
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn {name}_assemble_friction(p: *const f64, f: *mut f64, dq: *mut f64, du: *mut f64) -> i32 {{
+    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
+    if any_null(&[f, dq, du]) {{
+        return -1;
+    }}
+    let (mut a, mut b, mut e) = ([0.0; kernel::NF], [[0.0; kernel::N]; kernel::NF], [[0.0; kernel::NU]; kernel::NF]);
+    kernel::assemble_friction(&p, &mut a, &mut b, &mut e);
+    unsafe {{
+        put(&a, f);
+        put(b.as_flattened(), dq);
+        put(e.as_flattened(), du);
     }}
     0
 }}

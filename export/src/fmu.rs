@@ -281,6 +281,15 @@ pub fn export(
     out: &Path,
     inputs: &[&Path],
 ) -> Result<PathBuf, crate::ExportError> {
+    let frictions = c.model.frictions().count();
+    if frictions > 0 {
+        // The FMU's integrators are those of the linear model: exporting it would drop the
+        // friction silently.
+        return Err(crate::ExportError::Unsupported(format!(
+            "`{}` has {frictions} friction element(s), which the FMU's integrators do not simulate yet; export C (`eom export c`: `assemble_friction` gives each element) or simulate with `eom time`",
+            c.model.name
+        )));
+    }
     if out.exists() && !is_our_fmu(out) {
         return Err(crate::ExportError::Write(format!(
             "{} exists and is not an FMU written by `eom export fmu` (or `cargo xtask fmu`); refusing to replace it (choose another --out, or remove it yourself)",

@@ -122,6 +122,9 @@ impl analysis::Parametric for Counting<'_> {
     fn outputs_unchecked(&self, values: &[f64]) -> analysis::Outputs {
         self.inner.outputs_unchecked(values)
     }
+    fn friction_unchecked(&self, values: &[f64]) -> analysis::Friction {
+        self.inner.friction_unchecked(values)
+    }
 }
 
 /// The gradient of the truck-hunting speed of the loaded car with respect to five truck

@@ -39,6 +39,8 @@ pub trait Model {
     const OUTPUTS: &'static [&'static str];
     /// Output units.
     const OUTPUT_UNITS: &'static [&'static str];
+    /// Each Coulomb friction element's sliding combination (its label); `NF` of them.
+    const FRICTIONS: &'static [&'static str];
 
     /// Checks a parameter set.
     fn validate(p: &Self::Params) -> Result<(), Self::Error>;
@@ -55,6 +57,10 @@ pub trait Model {
     fn assemble_load(p: &Self::Params, out: &mut [f64]);
     /// C_q, C_v, C_a (NY×N) and D (NY×NU) of y = C_q q + C_v q̇ + C_a q̈ + D u, row-major.
     fn assemble_outputs(p: &Self::Params, cq: &mut [f64], cv: &mut [f64], ca: &mut [f64], d: &mut [f64]);
+    /// Each friction element's magnitude F (`f`, NF values) and the rows ∂Δ/∂q (`dq`,
+    /// NF×N) and ∂Δ/∂u (`du`, NF×NU) of its sliding combination, row-major: element k
+    /// adds −f[k]·sgn(Δ̇)·∂Δ/∂q to the generalized forces.
+    fn assemble_friction(p: &Self::Params, f: &mut [f64], dq: &mut [f64], du: &mut [f64]);
     /// The non-zero values of M, C, K, B0, B1, in the order of [`Model::PATTERNS`].
     fn values(v: &Self::Values) -> [&[f64]; 5];
     /// Parameters from values in `PARAMS` order.
@@ -113,6 +119,7 @@ macro_rules! impl_model {
             const MASS_PARAMS: &'static [usize] = &$($m)+::MASS_PARAMS;
             const OUTPUTS: &'static [&'static str] = &$($m)+::OUTPUTS;
             const OUTPUT_UNITS: &'static [&'static str] = &$($m)+::OUTPUT_UNITS;
+            const FRICTIONS: &'static [&'static str] = &$($m)+::FRICTIONS;
             fn validate(p: &Self::Params) -> Result<(), Self::Error> {
                 p.validate()
             }
@@ -151,6 +158,21 @@ macro_rules! impl_model {
                     *o = *v;
                 }
                 for (o, v) in d.iter_mut().zip(c.as_flattened()) {
+                    *o = *v;
+                }
+            }
+            fn assemble_friction(p: &Self::Params, f: &mut [f64], dq: &mut [f64], du: &mut [f64]) {
+                let mut a = [0.0; $($m)+::NF];
+                let mut b = [[0.0; $($m)+::N]; $($m)+::NF];
+                let mut c = [[0.0; $($m)+::NU]; $($m)+::NF];
+                $($m)+::assemble_friction(p, &mut a, &mut b, &mut c);
+                for (o, v) in f.iter_mut().zip(a) {
+                    *o = v;
+                }
+                for (o, v) in dq.iter_mut().zip(b.as_flattened()) {
+                    *o = *v;
+                }
+                for (o, v) in du.iter_mut().zip(c.as_flattened()) {
                     *o = *v;
                 }
             }

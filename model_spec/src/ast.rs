@@ -107,6 +107,15 @@ pub enum ItemKind {
         /// Direction: its virtual displacement.
         along: Expr,
     },
+    /// `friction F on D;`: Coulomb friction of magnitude F (parameters only) opposing the
+    /// rate of D (coordinates and inputs): a generalized force −F·sgn(Ḋ)·∂D/∂q, outside
+    /// the linear matrices.
+    Friction {
+        /// The friction force (or moment), a parameter expression.
+        magnitude: Expr,
+        /// The sliding combination.
+        on: Expr,
+    },
     /// `require LHS == RHS;`
     Require {
         /// Left side.

@@ -188,6 +188,8 @@ pub fn derive(model: &Model) -> Result<System, Diagnostic> {
                 .and_then(|()| outer(&mut sys.b1, &e.coef, &e.delta, &mag.input_rates))
                 .and_then(|()| outer(&mut sys.k, &neg, &e.delta, &mag.coords))
                 .and_then(|()| outer(&mut sys.c, &neg, &e.delta, &mag.coord_rates)),
+            // Coulomb friction is not linear: it stays an element (`Model::frictions`).
+            ElementKind::Friction => Ok(()),
         });
         r.map_err(|err| {
             Diagnostic::error(e.span, format!("cannot derive this element's terms exactly: {err}"))

@@ -30,6 +30,8 @@ pub struct Energies {
     pub dissipation: f64,
     /// Power of the forces Σ F(q, q̇, u, u̇)·(L·q̇).
     pub power: f64,
+    /// Power dissipated by Coulomb friction Σ F·|L·q̇ + G·u̇| (never negative).
+    pub friction: f64,
 }
 
 /// Sums every element's contribution at `params` (indexed like `model.params`).
@@ -44,6 +46,7 @@ pub fn energies(model: &Model, params: &[f64], s: State<'_>) -> Energies {
             ElementKind::Spring => out.potential += 0.5 * c * e.delta.eval(params, s.q, s.u).powi(2),
             ElementKind::Damper => out.dissipation += 0.5 * c * e.delta.eval(params, s.qd, s.ud).powi(2),
             ElementKind::Force(mag) => out.power += mag.eval_with_rates(params, s.q, s.qd, s.u, s.ud) * e.delta.eval(params, s.qd, &none),
+            ElementKind::Friction => out.friction += c * e.delta.eval(params, s.qd, s.ud).abs(),
         }
     }
     out

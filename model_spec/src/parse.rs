@@ -24,6 +24,7 @@ pub const DSL_KEYWORDS: &[&str] = &[
     "spring",
     "damper",
     "force",
+    "friction",
     "along",
     "on",
     "require",
@@ -66,6 +67,7 @@ const STATEMENTS: &[Statement] = &[
     Statement { keyword: "spring", parse: parse_spring_damper },
     Statement { keyword: "damper", parse: parse_spring_damper },
     Statement { keyword: "force", parse: |input, cx, _| parse_force(input, cx) },
+    Statement { keyword: "friction", parse: |input, cx, _| parse_friction(input, cx) },
     Statement { keyword: "require", parse: |input, cx, _| parse_require(input, cx) },
     Statement { keyword: "body", parse: |input, cx, _| parse_rigid_body(input, cx) },
     Statement { keyword: "point", parse: |input, cx, _| parse_point(input, cx) },
@@ -442,6 +444,13 @@ fn parse_force(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
     expect_word(input, "along", "write `force <input> along <combination of coordinates>;`")?;
     let along = parse_expr(input, cx)?;
     Ok(ItemKind::Force { magnitude, along })
+}
+
+fn parse_friction(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
+    let magnitude = parse_expr(input, cx)?;
+    expect_word(input, "on", "write `friction <force or moment> on <sliding combination>;`, e.g. `friction mu*N on z_b - z_s;`")?;
+    let on = parse_expr(input, cx)?;
+    Ok(ItemKind::Friction { magnitude, on })
 }
 
 fn parse_require(input: ParseStream, cx: &Cx) -> PResult<ItemKind> {
@@ -1127,7 +1136,7 @@ mod tests {
         }
         assert_eq!(
             help,
-            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `require`, `body`, `point`, `potential`, `load` and `output`, each ending with `;`"
+            "statements are `param`, `coord`, `input`, `let`, `mass`, `spring`, `damper`, `force`, `friction`, `require`, `body`, `point`, `potential`, `load` and `output`, each ending with `;`"
         );
     }
 }

@@ -186,3 +186,40 @@ fn force_magnitudes_without_a_linear_part_say_why() {
     assert!(case("    force P along x;\n").contains("a constant force"));
     assert!(case("    force 0*F along x;\n").contains("identically zero"));
 }
+
+// Coulomb friction: its magnitude is a force for a sliding length (a moment for an
+// angle), of parameters only, never a negative constant; its Δ must hold a coordinate.
+case!(friction_of_the_wrong_unit, &with_head("    spring k on x;\n    friction k on x;\n"));
+case!(
+    friction_of_a_moment_on_a_length,
+    "model m {\n    param m1: kg;\n    param k: N/m;\n    param T: N*m;\n    coord x: m;\n    mass m1 on x;\n    spring k on x;\n    friction T on x;\n}\n"
+);
+case!(friction_negative_constant, &with_head("    spring k on x;\n    friction -20 on x;\n"));
+case!(
+    friction_on_inputs_only,
+    "model m {\n    param m1: kg;\n    param k: N/m;\n    param F: N;\n    coord x: m;\n    input u: m;\n    mass m1 on x;\n    spring k on x;\n    friction F on u;\n}\n"
+);
+case!(
+    friction_of_a_coordinate,
+    "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    mass m1 on x;\n    spring k on x;\n    friction k*x on x;\n}\n"
+);
+case!(
+    friction_without_on,
+    "model m {\n    param m1: kg;\n    param F: N;\n    coord x: m;\n    mass m1 on x;\n    friction F along x;\n}\n"
+);
+case!(
+    friction_identically_zero,
+    "model m {\n    param m1: kg;\n    param k: N/m;\n    coord x: m;\n    mass m1 on x;\n    spring k on x;\n    friction 0 on x;\n}\n"
+);
+
+#[test]
+fn friction_is_accepted_against_a_moving_support_and_on_angles() {
+    // A force on a length, a moment on an angle, an input in Δ (friction against a moving
+    // support), a product of parameters (µ·N): no diagnostics at all.
+    let src = "model m {\n    param m1: kg;\n    param J: kg*m^2;\n    param k: N/m;\n    param mu: 1;\n    param N_w: N;\n    param T: N*m;\n    param kt: N*m/rad;\n    coord x: m;\n    coord th: rad;\n    input u: m;\n    mass m1 on x;\n    mass J on th;\n    spring k on x - u;\n    spring kt on th;\n    friction mu*N_w on x - u;\n    friction T on th;\n}\n";
+    let c = model_spec::compile("f.eom", src).unwrap_or_else(|r| panic!("{}", r.render_plain()));
+    assert!(c.warnings.diagnostics.is_empty(), "{}", c.warnings.render_plain());
+    assert_eq!(c.model.friction_labels(), ["x - u", "th"]);
+    // Friction is outside the linear matrices: C has no entry for it.
+    assert_eq!(c.system.c.nonzeros(), 0);
+}

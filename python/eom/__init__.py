@@ -36,6 +36,8 @@ __all__ = [
     "UndampedModes",
     "Static",
     "TimeResponse",
+    "Friction",
+    "DescribingResponse",
     "TrackResponse",
     "Band",
     "Crossing",
@@ -124,6 +126,36 @@ class TimeResponse:
     v: np.ndarray
     a: np.ndarray
     outputs: np.ndarray
+
+
+@dataclass(frozen=True)
+class Friction:
+    """The model's Coulomb friction elements: each one's label (its sliding combination),
+    magnitude F (N or N*m) and the rows dq = dDelta/dq (NF x N) and du = dDelta/du (NF x NU);
+    element k adds -F[k]*sgn(dq[k].q' + du[k].u')*dq[k] to the generalized forces."""
+
+    labels: List[str]
+    magnitude: np.ndarray
+    dq: np.ndarray
+    du: np.ndarray
+
+
+@dataclass(frozen=True)
+class DescribingResponse:
+    """The describing-function (harmonically linearised) response to a sine of
+    ``amplitude`` in ``input``: ``h`` per unit of the amplitude (rows x frequencies,
+    complex), and per friction element (rows, in ``labels`` order) and frequency whether it
+    slips, the amplitude of its sliding combination (0 when stuck) and of its force (4F/pi
+    slipping, the holding force stuck)."""
+
+    input: str
+    amplitude: float
+    frequencies_hz: np.ndarray
+    h: np.ndarray
+    labels: List[str]
+    slipping: np.ndarray
+    relative_amplitude: np.ndarray
+    force_amplitude: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -341,6 +373,30 @@ class Model:
         rows are coordinates or outputs, in their units per unit of the input."""
         return self._m.frf(self._array(p), _name_list(inputs), _name_list(rows), _frequencies(frequencies_hz))
 
+    def friction(self, p: ParamSource) -> Friction:
+        """The friction elements at a parameter set (none for most models)."""
+        labels, f, dq, du = self._m.friction(self._array(p))
+        return Friction(labels=list(labels), magnitude=f, dq=dq, du=du)
+
+    def describing_frf(self, p: ParamSource, input: str, amplitude: float, rows: Union[str, Sequence[str]], frequencies_hz: Union[float, Sequence[float]]) -> DescribingResponse:
+        """The response to ``amplitude``*sin(2*pi*f*t) in ``input`` with every friction element
+        replaced by its describing function (as ``eom frf --amplitude``): c_eq = 4F/(pi*w*X) at
+        its own relative amplitude X, solved self-consistently; stuck elements are rigid."""
+        freqs = _frequencies(frequencies_hz)
+        names = _name_list(rows)
+        h, slipping, rel, force = self._m.describing_frf(self._array(p), input, float(amplitude), names, freqs)
+        labels = self.friction(p).labels
+        return DescribingResponse(
+            input=input,
+            amplitude=float(amplitude),
+            frequencies_hz=np.asarray(freqs, dtype=float),
+            h=h,
+            labels=labels,
+            slipping=slipping.astype(bool),
+            relative_amplitude=rel,
+            force_amplitude=force,
+        )
+
     def time(
         self,
         p: ParamSource,
@@ -357,7 +413,8 @@ class Model:
         dt: float = 0.001,
         every: int = 1,
     ) -> TimeResponse:
-        """The time response from rest (Newmark average acceleration) to a half-cosine
+        """The time response from rest (Newmark average acceleration; friction elements
+        stick-slip exact, as ``eom time``) to a half-cosine
         ``"step"`` of ``amplitude`` over ``rise`` s or a ``"sine"`` at ``frequency`` Hz in one
         input (default: the first), or to a dipped rail ``"joint"`` of ``depth`` m over
         ``length`` m passed at ``speed`` m/s under ``wheels`` (``"z1@0:left,z2@0:right,…"``,

@@ -58,6 +58,10 @@ fn rows2<'py>(py: Python<'py>, rows: &[Vec<f64>], width: usize) -> PyResult<Arr2
     data.into_pyarray(py).reshape([rows.len(), width])
 }
 
+/// A describing-function response: H (rows × frequencies), and per element and frequency
+/// slipping (1/0), Δ's amplitude, the force's amplitude.
+type DescribingOut<'py> = (Bound<'py, PyArray2<Complex<f64>>>, Arr2<'py>, Arr2<'py>, Arr2<'py>);
+
 /// M, C, K, B0, B1 as numpy arrays.
 type MatricesOut<'py> = (Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>);
 
@@ -298,6 +302,45 @@ impl NativeModel {
         data.into_pyarray(py).reshape([rows.len(), inputs.len(), nf])
     }
 
+    /// The friction elements: (labels, magnitudes F, ∂Δ/∂q as NF×N, ∂Δ/∂u as NF×NU).
+    fn friction<'py>(&self, py: Python<'py>, values: PyReadonlyArray1<'_, f64>) -> PyResult<(Vec<String>, Arr1<'py>, Arr2<'py>, Arr2<'py>)> {
+        let f = self.set(values)?.friction();
+        Ok((f.labels.clone(), f.magnitude.clone().into_pyarray(py), array2(py, &f.dq)?, array2(py, &f.du)?))
+    }
+
+    /// The describing-function response to `amplitude`·sin in `input`: H per unit
+    /// amplitude (rows × frequencies, complex), and per element and frequency whether it
+    /// slips, Δ's amplitude and the force's amplitude (NF × frequencies each).
+    fn describing_frf<'py>(
+        &self,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
+        input: String,
+        amplitude: f64,
+        rows: Vec<String>,
+        freqs: Vec<f64>,
+    ) -> PyResult<DescribingOut<'py>> {
+        use analysis::harmonic::ElementState;
+        let set = self.set(values)?;
+        let fr = set.friction();
+        let nf = freqs.len();
+        let h = analysis::harmonic::response(&set.system(), &set.outputs(), &fr, &input, amplitude, &rows, freqs).map_err(analysis_error)?;
+        let data: Vec<Complex<f64>> = h.response.h.into_iter().flatten().collect();
+        let per_element = |f: &dyn Fn(&ElementState, usize) -> f64| {
+            (0..fr.len()).map(|e| h.states.iter().map(|s| f(&s[e], e)).collect::<Vec<f64>>()).collect::<Vec<_>>()
+        };
+        let slipping = per_element(&|s, _| f64::from(u8::from(matches!(s, ElementState::Slipping { .. }))));
+        let relative = per_element(&|s, _| match s {
+            ElementState::Slipping { amplitude, .. } => *amplitude,
+            ElementState::Stuck { .. } => 0.0,
+        });
+        let force = per_element(&|s, e| match s {
+            ElementState::Slipping { .. } => 4.0 * fr.magnitude[e] / std::f64::consts::PI,
+            ElementState::Stuck { force } => *force,
+        });
+        Ok((data.into_pyarray(py).reshape([rows.len(), nf])?, rows2(py, &slipping, nf)?, rows2(py, &relative, nf)?, rows2(py, &force, nf)?))
+    }
+
     /// The time response from rest: (t, q, q̇, q̈, outputs y) as arrays (steps × coordinates,
     /// steps × outputs). `signal` is "step" or "sine" in `input`, or "joint" under `wheels`;
     /// every `every`-th step (and the last) is kept.
@@ -341,7 +384,8 @@ impl NativeModel {
         if !(duration > 0.0 && dt > 0.0 && duration / dt <= 1e7) {
             return Err(value_error("need positive duration and dt and at most 1e7 steps"));
         }
-        let (hist, us) = analysis::time::response(&sys, &drive, dt, (duration / dt).round() as usize, every).map_err(analysis_error)?;
+        let steps = (duration / dt).round() as usize;
+        let (hist, us) = analysis::time::response_with_friction(&sys, &set.friction(), &drive, dt, steps, every).map_err(analysis_error)?;
         let outs = set.outputs();
         let y: Vec<Vec<f64>> = hist
             .q

@@ -139,6 +139,12 @@ impl Parametric for Runtime {
                 return Err(format!("relation `{}` does not hold: {lhs} vs {rhs}", r.text));
             }
         }
+        for (e, label) in model.frictions().zip(model.friction_labels()) {
+            let f = e.coef.eval(&symbols);
+            if e.coef.as_constant().is_none() && (f < 0.0 || f.is_nan()) {
+                return Err(format!("the friction on `{label}` has magnitude {f}: a Coulomb friction force is never negative"));
+            }
+        }
         self.check_entries(&symbols)?;
         self.check_mass(&symbols)
     }
@@ -168,6 +174,26 @@ impl Parametric for Runtime {
             cv: fill(ny, n, &|o| &o.cv),
             ca: fill(ny, n, &|o| &o.ca),
             d: fill(ny, nu, &|o| &o.d),
+        }
+    }
+
+    fn friction_unchecked(&self, values: &[f64]) -> analysis::Friction {
+        let m = &self.compiled.model;
+        let symbols = m.symbol_values(values);
+        let (n, nu) = (m.coords.len(), m.inputs.len());
+        let row = |part: &[(usize, model_spec::Poly)], cols: usize| {
+            let mut r = vec![0.0; cols];
+            part.iter().for_each(|(i, p)| r[*i] = p.eval(&symbols));
+            r
+        };
+        let es: Vec<&model_spec::Element> = m.frictions().collect();
+        let dq: Vec<f64> = es.iter().flat_map(|e| row(&e.delta.coords, n)).collect();
+        let du: Vec<f64> = es.iter().flat_map(|e| row(&e.delta.inputs, nu)).collect();
+        analysis::Friction {
+            labels: m.friction_labels(),
+            magnitude: es.iter().map(|e| e.coef.eval(&symbols)).collect(),
+            dq: DMatrix::from_row_slice(es.len(), n, &dq),
+            du: DMatrix::from_row_slice(es.len(), nu, &du),
         }
     }
 

@@ -71,9 +71,11 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
         derivatives_are_exact(c, &g.kernel, &p)?;
         load_is_exact(c, &g.kernel, &p)?;
         outputs_are_exact(c, &g.kernel, &p)?;
+        friction_is_exact(c, &g.kernel, &p)?;
         let s = State { q: [v.state(n), v.state(n), v.state(n)], u: [v.state(nu), v.state(nu)] };
         listing_check::check(c, &g.listing, &p, &s).map_err(|e| format!("listing: {e}"))?;
         lagrange(c, &a, &p, &s, &v.state(n))?;
+        friction_power(c, &g.kernel, &p, &s)?;
     }
     Ok(())
 }
@@ -207,6 +209,55 @@ fn outputs_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String
                 }
             }
         }
+    }
+    Ok(())
+}
+
+/// The emitted `assemble_friction`, interpreted, equals the model's friction elements:
+/// labels, magnitudes and the rows ∂Δ/∂q, ∂Δ/∂u (1e-12 of each term scale).
+fn friction_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
+    let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
+    let got = interp::friction(kernel, &lookup)?;
+    if got.labels != c.model.friction_labels() {
+        return Err(format!("kernel FRICTIONS {:?}, model {:?}", got.labels, c.model.friction_labels()));
+    }
+    let sv = c.model.symbol_values(p);
+    let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
+    let close = |g: f64, q: &model_spec::Poly| (g - q.eval(&sv)).abs() <= 1e-12 * q.eval_abs(&sv);
+    for (k, e) in c.model.frictions().enumerate() {
+        let mut ok = close(got.f[k], &e.coef);
+        let row = |terms: &[(usize, model_spec::Poly)], cols: usize, kernel: &[f64]| {
+            (0..cols)
+                .all(|j| terms.iter().find(|(i, _)| *i == j).map_or(kernel[k * cols + j] == 0.0, |(_, q)| close(kernel[k * cols + j], q)))
+        };
+        ok &= row(&e.delta.coords, n, &got.dq) && row(&e.delta.inputs, nu, &got.du);
+        if !ok {
+            return Err(format!("kernel friction {k} ({}) differs from the model's element at {p:?}: {got:?}", got.labels[k]));
+        }
+    }
+    Ok(())
+}
+
+/// The power of the kernel's friction forces, −Σ F·sgn(Δ̇)·(∂Δ/∂q·q̇), equals minus the
+/// dissipation Σ F·|Δ̇| summed element by element (model_spec::energy), for a state with
+/// the inputs at rest (u̇ = 0, so that Δ̇ = ∂Δ/∂q·q̇ and nothing is fed in by a support).
+fn friction_power(c: &Compiled, kernel: &str, p: &[f64], s: &State) -> Result<(), String> {
+    let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
+    let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
+    let k = interp::friction(kernel, &lookup)?;
+    let qd = &s.q[1];
+    let rest = vec![0.0; nu];
+    let mut power = 0.0;
+    let mut scale = 0.0;
+    for e in 0..k.f.len() {
+        let rate: f64 = (0..n).map(|j| k.dq[e * n + j] * qd[j]).sum();
+        let sgn = if rate == 0.0 { 0.0 } else { rate.signum() };
+        power -= k.f[e] * sgn * rate;
+        scale += k.f[e].abs() * (0..n).map(|j| (k.dq[e * n + j] * qd[j]).abs()).sum::<f64>();
+    }
+    let want = -energies(&c.model, p, EState { q: &s.q[0], qd, u: &s.u[0], ud: &rest }).friction;
+    if (power - want).abs() > 1e-12 * scale.max(1e-300) {
+        return Err(format!("the kernel's friction forces do {power} W, the elements dissipate {}", -want));
     }
     Ok(())
 }

@@ -305,6 +305,68 @@ fn outputs_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<[Vec<
     Ok(out)
 }
 
+/// Friction elements as the kernel gives them: labels, magnitudes, ∂Δ/∂q (NF×N) and
+/// ∂Δ/∂u (NF×NU), row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frictions {
+    /// `FRICTIONS`.
+    pub labels: Vec<String>,
+    /// F of each element.
+    pub f: Vec<f64>,
+    /// ∂Δ/∂q.
+    pub dq: Vec<f64>,
+    /// ∂Δ/∂u.
+    pub du: Vec<f64>,
+}
+
+/// Runs `assemble_friction(p, f, dq, du)` of the kernel text: its three zero fills, lets,
+/// and writes `f[k] = …;`, `dq[k][coord::x] = …;`, `du[k][input::u] = …;`, each at most once.
+pub fn friction(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<Frictions, String> {
+    std::thread::scope(|s| s.spawn(|| friction_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+}
+
+fn friction_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Frictions, String> {
+    let file = parse_kernel(text)?;
+    let (n, nu) = (string_array(&file, "COORDS")?.len(), string_array(&file, "INPUTS")?.len());
+    let labels = string_array(&file, "FRICTIONS")?;
+    let nf = labels.len();
+    let idx = Indices::of(&file)?;
+    let f = function(&file, "assemble_friction")?;
+    let fills = ["* f = [0.0 ; NF] ;", "* dq = [[0.0 ; N] ; NF] ;", "* du = [[0.0 ; NU] ; NF] ;"];
+    if f.block.stmts.len() < 3 || f.block.stmts[..3].iter().map(quote).collect::<Vec<_>>() != fills {
+        return Err(format!("assemble_friction does not start with its three zero fills: {}", quote(&f.block)));
+    }
+    let mut out = [vec![0.0; nf], vec![0.0; nf * n], vec![0.0; nf * nu]];
+    let mut written = [vec![false; nf], vec![false; nf * n], vec![false; nf * nu]];
+    let mut env = HashMap::new();
+    for stmt in &f.block.stmts[3..] {
+        match stmt {
+            Stmt::Local(local) => bind(local, &file, &mut env, param)?,
+            Stmt::Expr(Expr::Assign(a), Some(_)) => {
+                let bad = || format!("unsupported target {}", quote(&a.left));
+                let Expr::Index(outer) = &*a.left else { return Err(bad()) };
+                let (which, at) = if quote(&outer.expr) == "f" {
+                    (0, literal_index(&outer.index).filter(|k| *k < nf).ok_or_else(bad)?)
+                } else {
+                    let Expr::Index(inner) = &*outer.expr else { return Err(bad()) };
+                    let which = ["dq", "du"].iter().position(|m| quote(&inner.expr) == *m).ok_or_else(bad)? + 1;
+                    let row = literal_index(&inner.index).filter(|k| *k < nf).ok_or_else(bad)?;
+                    let (module, cols) = if which == 1 { ("coord", n) } else { ("input", nu) };
+                    let col = idx.resolve(&outer.index, module).filter(|c| *c < cols).ok_or_else(bad)?;
+                    (which, row * cols + col)
+                };
+                if std::mem::replace(&mut written[which][at], true) {
+                    return Err(format!("{} written twice", quote(&a.left)));
+                }
+                out[which][at] = eval(&a.right, &env, param)?;
+            }
+            other => return Err(format!("unsupported statement in assemble_friction: {}", quote(other))),
+        }
+    }
+    let [f, dq, du] = out;
+    Ok(Frictions { labels, f, dq, du })
+}
+
 /// Names of the pattern constants, in the order of [`FIELDS`].
 const PATTERNS: [&str; 5] = ["M_PATTERN", "C_PATTERN", "K_PATTERN", "B0_PATTERN", "B1_PATTERN"];
 

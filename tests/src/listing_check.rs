@@ -144,12 +144,15 @@ impl Parser<'_> {
         match t {
             Tok::Num(x) => Ok(x),
             // A derived parameter `f(…)`: a name directly followed by `(` (a product is `n·(…)`).
-            Tok::Name(n) if self.peek_op('(') && ["sin", "cos", "sqrt", "inv"].contains(&n.as_str()) => {
+            // `sgn(Δ̇)`: a friction element's direction (0 at rest).
+            Tok::Name(n) if self.peek_op('(') && ["sin", "cos", "sqrt", "inv", "sgn"].contains(&n.as_str()) => {
                 let x = self.atom()?;
                 Ok(match n.as_str() {
                     "sin" => x.sin(),
                     "cos" => x.cos(),
                     "sqrt" => x.sqrt(),
+                    "sgn" if x == 0.0 => 0.0,
+                    "sgn" => x.signum(),
                     _ => 1.0 / x,
                 })
             }
@@ -312,6 +315,14 @@ fn check_rows(c: &Compiled, listing: &str, p: &[f64], s: &State, lookup: &dyn Fn
                 want -= b[i * nu + j] * x[j];
                 scale += ba[i * nu + j] * x[j].abs();
             }
+        }
+        // Friction: + F·sgn(Δ̇)·∂Δ/∂qᵢ, from the model's elements (not from the matrices).
+        for e in model.frictions() {
+            let Some((_, li)) = e.delta.coords.iter().find(|(k, _)| *k == i) else { continue };
+            let rate = e.delta.eval(p, &s.q[1], &s.u[1]);
+            let sgn = if rate == 0.0 { 0.0 } else { rate.signum() };
+            want += e.coef.eval(p) * sgn * li.eval(p);
+            scale += e.coef.eval_abs(p) * li.eval_abs(p);
         }
         if (got - want).abs() > 1e-9 * scale.max(1e-300) {
             return Err(format!("row `{label}` evaluates to {got}, the system's row to {want}\n{}", shorten(line)));

@@ -274,6 +274,12 @@ pub fn random_model(ch: &mut Choices<'_>) -> String {
     for _ in 0..g.ch.below(3) {
         g.output();
     }
+    // Drawn last, so that the models of earlier seeds are those they were before friction.
+    if g.ch.chance(30) {
+        for _ in 0..1 + g.ch.below(3) {
+            g.friction();
+        }
+    }
     g.render(&model_name)
 }
 
@@ -673,6 +679,24 @@ impl Gen<'_, '_> {
         }
     }
 
+    /// Coulomb friction on a random combination (inputs allowed): a force for a length, a
+    /// moment for an angle, as a parameter or its product with a ratio or a positive number.
+    fn friction(&mut self) {
+        self.doc();
+        let d = self.unit_of_delta();
+        let on = self.delta(d, true);
+        let force = match self.ch.below(3) {
+            0 => self.param(Kind::Force),
+            1 => format!("{}*{}", self.param(Kind::Ratio), self.param(Kind::Force)),
+            _ => format!("{}*{}", self.number(true), self.param(Kind::Force)),
+        };
+        let magnitude = match d {
+            Dim::Angle => format!("{force}*{}", self.param(Kind::Length)),
+            _ => force,
+        };
+        self.body.push(format!("friction {magnitude} on {on};"));
+    }
+
     /// A steady load: a potential with a first-order part (`load F·x`, a pendulum's
     /// `F·l·(1 − cos θ) + k·θ`) or a constant force along Δ.
     fn load(&mut self) {
@@ -950,4 +974,15 @@ pub fn chain_model(n: usize) -> String {
     }
     s.push_str("}\n");
     s
+}
+
+#[cfg(test)]
+mod friction_coverage {
+    #[test]
+    /// The default differential and compile runs (24 seeds) meet friction elements.
+    fn the_default_seeds_draw_friction_elements() {
+        let models: Vec<String> = (0..24).map(super::seeded_model).collect();
+        let frictions: Vec<&str> = models.iter().flat_map(|m| m.lines()).filter(|l| l.trim_start().starts_with("friction ")).collect();
+        assert!(frictions.len() >= 5, "{frictions:?}");
+    }
 }

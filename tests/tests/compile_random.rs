@@ -98,6 +98,7 @@ fn write_crate(dir: &Path, cases: &[Case]) {
             Err(k{k}::ParamError::Violated {{ relation, lhs, rhs }}) => println!(\"model {k} violated {{:016x}} {{:016x}} {{}}\", lhs.to_bits(), rhs.to_bits(), relation.replace(' ', \"\")),
             Err(k{k}::ParamError::MassNotPositiveDefinite {{ coordinate, pivot }}) => println!(\"model {k} mass {{coordinate}} {{:016x}}\", pivot.to_bits()),
             Err(k{k}::ParamError::OutOfDomain {{ derived, .. }}) => println!(\"model {k} domain {{}}\", derived.replace(' ', \"\")),
+            Err(k{k}::ParamError::NegativeFriction {{ friction, .. }}) => println!(\"model {k} friction {{}}\", friction.replace(' ', \"\")),
             Err(e) => println!(\"model {k} other {{}}\", e.to_string().replace(' ', \"_\")),
         }}
         dump(out.m.as_flattened());
@@ -105,6 +106,11 @@ fn write_crate(dir: &Path, cases: &[Case]) {
         dump(out.k.as_flattened());
         dump(out.b0.as_flattened());
         dump(out.b1.as_flattened());
+        let (mut f, mut dq, mut du) = ([0.0; k{k}::NF], [[0.0; k{k}::N]; k{k}::NF], [[0.0; k{k}::NU]; k{k}::NF]);
+        k{k}::assemble_friction(&p, &mut f, &mut dq, &mut du);
+        dump(&f);
+        dump(dq.as_flattened());
+        dump(du.as_flattened());
     }}
 ",
             vals = vals.join(", ")
@@ -144,6 +150,11 @@ fn check_validate(k: usize, c: &Case, verdict: &str) {
         );
         return;
     }
+    let negative = model.frictions().zip(model.friction_labels()).find(|(e, _)| e.coef.as_constant().is_none() && e.coef.eval(v) < 0.0);
+    if let Some((_, label)) = negative {
+        assert_eq!(verdict, format!("friction {}", label.replace(' ', "")), "model {k}: the friction on `{label}` is negative");
+        return;
+    }
     let n = model.coords.len();
     let m = nalgebra::DMatrix::from_row_slice(n, n, &c.compiled.system.m.eval(v));
     let minor = |j: usize| if j == 0 { 1.0 } else { m.view((0, 0), (j, j)).determinant() };
@@ -175,6 +186,10 @@ fn run_time_agrees(k: usize, c: &Case, verdict: &str) {
         }
         ("mass", Err(e)) => {
             assert!(e.contains(&format!("pivot at `{}`", words[1])), "model {k}: kernel says {verdict}, run time {e}");
+        }
+        ("friction", Err(e)) => {
+            let label = e.split('`').nth(1).unwrap_or_default();
+            assert_eq!(label.replace(' ', ""), words[1], "model {k}: the first negative friction");
         }
         ("domain", Err(e)) => {
             let name = e.split('`').nth(1).unwrap_or_default();
@@ -234,6 +249,22 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
                 let domain = verdict.starts_with("domain");
                 assert!(domain || (g - want).abs() <= 1e-12 * scale, "model {k} {}[{e}] = {g}, symbolic {want}", interp::FIELDS[w]);
             }
+        }
+        let frictions: [Vec<f64>; 3] = std::array::from_fn(|_| parse_bits(lines.next().unwrap_or_default()));
+        let want = interp::friction(&c.kernel, &lookup).unwrap_or_else(|e| panic!("model {k}: {e}"));
+        for (w, (got, interpreted)) in frictions.iter().zip([&want.f, &want.dq, &want.du]).enumerate() {
+            assert_eq!(got.len(), interpreted.len(), "model {k} friction array {w}");
+            for (e, (g, i)) in got.iter().zip(interpreted).enumerate() {
+                assert!(g.to_bits() == i.to_bits(), "model {k} friction array {w}[{e}]: rustc {g}, interpreter {i}");
+            }
+        }
+        for (e, el) in model.frictions().enumerate() {
+            let (want, scale) = (el.coef.eval(&symbols), el.coef.eval_abs(&symbols));
+            assert!(
+                verdict.starts_with("domain") || (frictions[0][e] - want).abs() <= 1e-12 * scale,
+                "model {k} friction {e}: {} vs {want}",
+                frictions[0][e]
+            );
         }
     }
     // The random values exercise every verdict: valid, a violated relation, an indefinite

@@ -1,5 +1,6 @@
 //! `frf`: frequency responses H(jω) = Z⁻¹B of coordinates and model outputs to inputs,
-//! with a Bode plot.
+//! with a Bode plot; with `--amplitude`, the describing-function response of a model with
+//! friction elements to a sine of that amplitude, and each element's stick/slip state.
 
 use super::Render;
 use crate::args::{Scale, count, finite};
@@ -8,6 +9,7 @@ use crate::plot::{self, Series};
 use crate::report::{Cell, Report, Table};
 use crate::session::Session;
 use analysis::frf::{self, Response, linear_sweep, log_sweep, unwrapped_phase_deg};
+use analysis::harmonic::{self, ElementState};
 use serde::Serialize;
 use std::path::Path;
 
@@ -32,6 +34,12 @@ pub struct Args {
     /// Frequency spacing.
     #[arg(long, value_enum, default_value_t = Scale::Log)]
     pub scale: Scale,
+    /// The amplitude of a sine in the one --input, in its unit: each friction element is
+    /// replaced by its describing function (c_eq = 4F/(π ω X) at its own relative
+    /// amplitude, stuck elements rigid) and H is the response per unit of it. Without it
+    /// the linear FRF omits the friction elements.
+    #[arg(long, value_parser = finite, allow_negative_numbers = true)]
+    pub amplitude: Option<f64>,
 }
 
 /// A frequency response and what it is of.
@@ -40,6 +48,20 @@ pub struct Frf {
     title: String,
     model: String,
     response: Response,
+    /// The friction elements' states of a describing-function response.
+    friction: Option<Friction>,
+}
+
+/// The friction elements in a describing-function response.
+#[derive(Debug)]
+struct Friction {
+    amplitude: f64,
+    input: String,
+    labels: Vec<String>,
+    /// `states[f][e]`.
+    states: Vec<Vec<ElementState>>,
+    /// 4F/π of each element: the force amplitude of a slipping one.
+    harmonic_force: Vec<f64>,
 }
 
 /// Responds the chosen rows to the chosen inputs at the session's set.
@@ -57,8 +79,36 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
         crate::fail!("model `{}` has no input to respond to", s.model().name());
     }
     let rows = if a.output.is_empty() { sys.coords.iter().chain(&outs.names).cloned().collect() } else { a.output.clone() };
-    let response = frf::response(&sys, &outs, &inputs, &rows, freqs)?;
-    Ok(Frf { title: s.title.clone(), model: s.model().name().to_string(), response })
+    let model = s.model().name().to_string();
+    let fr = s.set.friction();
+    let Some(amplitude) = a.amplitude else {
+        let response = frf::response(&sys, &outs, &inputs, &rows, freqs)?;
+        let title = match fr.len() {
+            0 => s.title.clone(),
+            n => format!("{} (linear: its {n} friction element(s) omitted; --amplitude gives their describing function)", s.title),
+        };
+        return Ok(Frf { title, model, response, friction: None });
+    };
+    let [input] = inputs.as_slice() else {
+        crate::fail!("--amplitude drives one input with a sine; give one --input, not {}", inputs.len());
+    };
+    let h = harmonic::response(&sys, &outs, &fr, input, amplitude, &rows, freqs)?;
+    let unit = sys.input(input).map(|j| sys.input_units[j].clone()).unwrap_or_default();
+    let title = format!("{}: describing function at {amplitude} {unit} in {input}", s.title);
+    let harmonic_force = fr.magnitude.iter().map(|f| 4.0 * f / std::f64::consts::PI).collect();
+    let friction = Friction { amplitude, input: h.input, labels: h.labels, states: h.states, harmonic_force };
+    Ok(Frf { title, model, response: h.response, friction: Some(friction) })
+}
+
+impl Friction {
+    /// Element e at frequency k: "slip" or "stick", Δ's amplitude, the force's amplitude
+    /// (4F/π slipping, |Λ| stuck) and the equivalent damping (slipping only).
+    fn at(&self, k: usize, e: usize) -> (&'static str, f64, f64, Option<f64>) {
+        match self.states[k][e] {
+            ElementState::Slipping { amplitude, damping } => ("slip", amplitude, self.harmonic_force[e], Some(damping)),
+            ElementState::Stuck { force } => ("stick", 0.0, force, None),
+        }
+    }
 }
 
 impl Render for Frf {
@@ -80,11 +130,43 @@ impl Render for Frf {
             phase: Vec<f64>,
         }
         #[derive(Serialize)]
+        struct Element<'a> {
+            label: &'a str,
+            state: Vec<&'static str>,
+            relative_amplitude: Vec<f64>,
+            force_amplitude: Vec<f64>,
+            equivalent_damping: Vec<Option<f64>>,
+        }
+        #[derive(Serialize)]
+        struct FrictionView<'a> {
+            input: &'a str,
+            amplitude: f64,
+            elements: Vec<Element<'a>>,
+        }
+        #[derive(Serialize)]
         struct View<'a> {
             frequencies: &'a [f64],
             pairs: Vec<Pair<'a>>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            friction: Option<FrictionView<'a>>,
             units: std::collections::BTreeMap<&'static str, &'static str>,
         }
+        let friction = self.friction.as_ref().map(|f| FrictionView {
+            input: &f.input,
+            amplitude: f.amplitude,
+            elements: (0..f.labels.len())
+                .map(|e| {
+                    let at: Vec<_> = (0..f.states.len()).map(|k| f.at(k, e)).collect();
+                    Element {
+                        label: &f.labels[e],
+                        state: at.iter().map(|a| a.0).collect(),
+                        relative_amplitude: at.iter().map(|a| a.1).collect(),
+                        force_amplitude: at.iter().map(|a| a.2).collect(),
+                        equivalent_damping: at.iter().map(|a| a.3).collect(),
+                    }
+                })
+                .collect(),
+        });
         let r = &self.response;
         let pairs = r
             .pairs
@@ -103,7 +185,18 @@ impl Render for Frf {
         crate::render::checked(&View {
             frequencies: &r.freqs,
             pairs,
-            units: super::units([("frequencies", "Hz"), ("phase", "deg"), ("re", "unit"), ("im", "unit"), ("magnitude", "unit")]),
+            friction,
+            units: super::units([
+                ("frequencies", "Hz"),
+                ("phase", "deg"),
+                ("re", "unit"),
+                ("im", "unit"),
+                ("magnitude", "unit"),
+                ("amplitude", "the input's unit"),
+                ("relative_amplitude", "m or rad"),
+                ("force_amplitude", "N or N*m"),
+                ("equivalent_damping", "N*s/m or N*m*s/rad"),
+            ]),
         })
     }
 
@@ -127,6 +220,9 @@ impl Render for Frf {
         }
         let mut rep = Report::new(self.title.clone());
         rep.tables.push(t);
+        if let Some(f) = &self.friction {
+            rep.tables.push(f.table(&r.freqs));
+        }
         rep.text_rows = Some(40);
         rep
     }
@@ -144,5 +240,26 @@ impl Render for Frf {
             r.pairs.iter().zip(&r.h).map(|((o, i, _), v)| Series::new(format!("{o} / {i}"), unwrapped_phase_deg(v))).collect();
         let unit = if r.pairs.iter().all(|p| p.2 == r.pairs[0].2) { r.pairs[0].2.clone() } else { "output unit per input unit".into() };
         Ok(vec![plot::bode(prefix, &format!("{}: frequency response", self.model), &unit, &r.freqs, &mag, &phase)?])
+    }
+}
+
+impl Friction {
+    /// Each element's state, relative amplitude and force amplitude, by frequency.
+    fn table(&self, freqs: &[f64]) -> Table {
+        let mut t = Table::new("friction", &[("frequency", "Hz")]);
+        for l in &self.labels {
+            t.column(format!("{l}_state"), "");
+            t.column(format!("{l}_amplitude"), "m or rad");
+            t.column(format!("{l}_force"), "N or N*m");
+        }
+        for (k, f) in freqs.iter().enumerate() {
+            let mut row = vec![Cell::Num(*f)];
+            for e in 0..self.labels.len() {
+                let (state, amplitude, force, _) = self.at(k, e);
+                row.extend([Cell::Text(state.to_string()), Cell::Num(amplitude), Cell::Num(force)]);
+            }
+            t.row(row);
+        }
+        t
     }
 }

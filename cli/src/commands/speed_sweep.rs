@@ -10,6 +10,7 @@ use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::frf::linear_sweep;
+use analysis::statistical;
 use analysis::track::{self, Output, PeriodicResponse, RailJoints, TrackResponse};
 use serde::Serialize;
 use std::path::Path;
@@ -89,12 +90,24 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Sweep> {
     }
     let rolls = outputs.len();
     outputs.extend(Output::all_from_model(&s.set.outputs())?);
-    let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let speeds = linear_sweep(a.from, a.to, a.steps)?;
     let bar = Progress::new(speeds.len());
-    let results = track::speed_sweep(&mut tr, &joints, &speeds, |i| bar.tick(i))?;
+    let fr = s.set.friction();
+    let results = if fr.is_empty() {
+        let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
+        track::speed_sweep(&mut tr, &joints, &speeds, |i| bar.tick(i))?
+    } else {
+        // Friction linearised at each speed on its own periodic sliding (describing function).
+        let mut out = Vec::with_capacity(speeds.len());
+        for (i, &v) in speeds.iter().enumerate() {
+            out.push(statistical::joint_response(&sys, &fr, &wheels, &outputs, &joints, v)?.0);
+            bar.tick(i);
+        }
+        out
+    };
+    let with = if fr.is_empty() { String::new() } else { format!("; {} friction element(s) linearised per speed", fr.len()) };
     let title = format!(
-        "{}: staggered {:.1} m joints, {:.0} mm × {:.1} m cosine dips, {} speeds {}–{} m/s",
+        "{}: staggered {:.1} m joints, {:.0} mm × {:.1} m cosine dips, {} speeds {}–{} m/s{with}",
         s.title,
         joints.rail_length,
         joints.depth * 1e3,

@@ -1,6 +1,7 @@
 //! `time`: the time response from rest (Newmark average acceleration) to a smooth step or
 //! a sine in one input, or to a dipped rail joint under every wheel, with a column per
-//! coordinate and per model output.
+//! coordinate and per model output. A model's friction elements are simulated exactly
+//! (stick–slip with located events).
 
 use super::{Render, coord_indices};
 use crate::args::{WheelArgs, finite};
@@ -130,9 +131,14 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     let steps = steps(a)?;
     let sys = s.set.checked()?;
     let (drive, what) = drive(s, &sys, a, wheels)?;
-    let (hist, inputs) = time::response(&sys, &drive, a.dt, steps, a.every)?;
+    let friction = s.set.friction();
+    let (hist, inputs) = time::response_with_friction(&sys, &friction, &drive, a.dt, steps, a.every)?;
     let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, "--show", &a.show)? };
-    Ok(TimeResponse { title: format!("{}: {what}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
+    let with = match friction.len() {
+        0 => String::new(),
+        n => format!(", {n} friction element(s) stick–slip exact"),
+    };
+    Ok(TimeResponse { title: format!("{}: {what}{with}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
 }
 
 impl TimeResponse {

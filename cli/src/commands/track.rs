@@ -1,5 +1,6 @@
 //! `track`: response PSDs and RMS of every model output to an FRA track class at a speed
-//! (vertical profile and cross-level under the model's wheels).
+//! (vertical profile and cross-level under the model's wheels). A model's friction
+//! elements are statistically linearised (c = sqrt(2/π)·F/σ_v, iterated to consistency).
 
 use super::{Render, suffixed};
 use crate::args::{WheelArgs, count, finite, track_class};
@@ -8,6 +9,7 @@ use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::frf::log_sweep;
+use analysis::statistical::{self, Linearised};
 use analysis::track::{self, Output, RandomResponse, TrackClass, TrackResponse};
 use serde::Serialize;
 use std::path::Path;
@@ -41,6 +43,8 @@ pub struct Track {
     outputs: Vec<Output>,
     response: RandomResponse,
     charts: &'static [(&'static str, &'static str, &'static str)],
+    /// The friction elements' labels and their consistent equivalent dampers.
+    friction: Option<(Vec<String>, Linearised)>,
 }
 
 /// The model's outputs as track outputs (a model without outputs has nothing to respond).
@@ -57,9 +61,15 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Track> {
     let sys = s.set.system();
     let wheels = wheels.resolve(&sys, s.model().param_names(), s.set.values())?;
     let outputs = model_outputs(s)?;
-    let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
     let freqs = log_sweep(a.from, a.to, a.points)?;
-    let response = track::random_response(&mut tr, a.class, a.speed, &freqs)?;
+    let fr = s.set.friction();
+    let (response, friction) = if fr.is_empty() {
+        let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
+        (track::random_response(&mut tr, a.class, a.speed, &freqs)?, None)
+    } else {
+        let (r, lin) = statistical::track_response(&sys, &fr, &wheels, &outputs, a.class, a.speed, &freqs)?;
+        (r, Some((fr.labels.clone(), lin)))
+    };
     let title = format!(
         "{}: FRA class {} track at {} m/s ({:.1} mph), vertical profile and cross-level, {}–{} Hz",
         s.title,
@@ -69,7 +79,11 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Track> {
         a.from,
         a.to
     );
-    Ok(Track { title, class: a.class, speed: a.speed, outputs, response, charts: s.track_charts })
+    let title = match &friction {
+        Some((labels, _)) => format!("{title}; {} friction element(s) statistically linearised", labels.len()),
+        None => title,
+    };
+    Ok(Track { title, class: a.class, speed: a.speed, outputs, response, charts: s.track_charts, friction })
 }
 
 /// A chart's file suffix and subject for outputs of `unit`: the tool's own name for it,
@@ -106,13 +120,27 @@ impl Render for Track {
             psd: &'a [f64],
         }
         #[derive(Serialize)]
+        struct Element<'a> {
+            label: &'a str,
+            equivalent_damping: f64,
+            rms_rate: f64,
+            locked: bool,
+        }
+        #[derive(Serialize)]
         struct View<'a> {
             class: u8,
             speed: f64,
             frequencies: &'a [f64],
             outputs: Vec<Out<'a>>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            friction: Option<Vec<Element<'a>>>,
             units: std::collections::BTreeMap<&'static str, &'static str>,
         }
+        let friction = self.friction.as_ref().map(|(labels, lin)| {
+            (0..labels.len())
+                .map(|e| Element { label: &labels[e], equivalent_damping: lin.damping[e], rms_rate: lin.sigma_v[e], locked: lin.locked[e] })
+                .collect()
+        });
         let outputs = self
             .outputs
             .iter()
@@ -120,12 +148,20 @@ impl Render for Track {
             .zip(&self.response.psd)
             .map(|((o, rms), psd)| Out { name: &o.name, unit: &o.unit, rms: *rms, psd })
             .collect();
-        let units = super::units([("speed", "m/s"), ("frequencies", "Hz"), ("rms", "unit"), ("psd", "(unit)²/Hz")]);
+        let units = super::units([
+            ("speed", "m/s"),
+            ("frequencies", "Hz"),
+            ("rms", "unit"),
+            ("psd", "(unit)²/Hz"),
+            ("equivalent_damping", "N*s/m or N*m*s/rad"),
+            ("rms_rate", "m/s or rad/s"),
+        ]);
         crate::render::checked(&View {
             class: self.class.number(),
             speed: self.speed,
             frequencies: &self.response.frequencies_hz,
             outputs,
+            friction,
             units,
         })
     }
@@ -147,6 +183,17 @@ impl Render for Track {
             psd.row(row);
         }
         rep.tables.extend([rms, psd]);
+        if let Some((labels, lin)) = &self.friction {
+            let mut t = Table::new(
+                "friction",
+                &[("element", ""), ("equivalent damping", "N*s/m or N*m*s/rad"), ("rms rate", "m/s or rad/s"), ("locked", "")],
+            );
+            for (e, l) in labels.iter().enumerate() {
+                let locked = if lin.locked[e] { "locked" } else { "" };
+                t.row(vec![l.as_str().into(), Cell::Num(lin.damping[e]), Cell::Num(lin.sigma_v[e]), locked.into()]);
+            }
+            rep.tables.push(t);
+        }
         rep.text_rows = Some(20);
         rep
     }

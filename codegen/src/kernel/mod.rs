@@ -17,6 +17,7 @@
 
 mod assemble;
 mod consts;
+mod friction;
 mod load;
 mod outputs;
 mod params;
@@ -171,6 +172,7 @@ pub fn kernel_source(c: &Compiled, layout: Layout) -> (String, Stats) {
     sensitivity::write(&mut out, c, &mats, layout);
     load::write(&mut out, c);
     outputs::write(&mut out, c);
+    friction::write(&mut out, c);
     math_module(&mut out, c);
     let stats = Stats {
         coords: c.model.coords.len(),

@@ -27,6 +27,8 @@ pub enum ParamError {
     /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad, or
     /// an overflow (`__domain::reason` says which the value shows).
     OutOfDomain { derived: &'static str, value: f64 },
+    /// A Coulomb friction magnitude is negative (or NaN): friction opposes sliding by itself.
+    NegativeFriction { friction: &'static str, value: f64 },
 }
 
 impl ::core::fmt::Display for ParamError {
@@ -54,6 +56,12 @@ impl ::core::fmt::Display for ParamError {
                 derived,
                 value,
                 __domain::reason(derived, *value)
+            ),
+            ParamError::NegativeFriction { friction, value } => ::core::write!(
+                f,
+                "the friction on `{}` has magnitude {}: a Coulomb friction force is never negative",
+                friction,
+                value
             ),
         }
     }
@@ -179,6 +187,14 @@ fn validate_fn(out: &mut String, c: &Compiled) {
     let mut plan = Plan::new(&labels, []).with_derived(np, &model.derived);
     let derived: Vec<Expr> = (0..model.derived.len()).map(|i| plan.symbol((np + i) as u32)).collect();
     let relations: Vec<(Expr, Expr)> = model.requires.iter().map(|r| (plan.entry(&r.lhs, "__lhs"), plan.entry(&r.rhs, "__rhs"))).collect();
+    // Friction magnitudes that parameters can make negative (a constant one is checked by the front end).
+    let labels_f = model.friction_labels();
+    let frictions: Vec<(&String, Expr)> = model
+        .frictions()
+        .zip(&labels_f)
+        .filter(|(e, _)| e.coef.as_constant().is_none())
+        .map(|(e, l)| (l, plan.entry(&e.coef, "__friction")))
+        .collect();
     let temps = plan.temps().to_vec();
     let access = |s: u32| format!("self.{}", model.params[s as usize].name);
     let pr = Printer { param: &access, temps: &temps };
@@ -209,6 +225,14 @@ fn validate_fn(out: &mut String, c: &Compiled) {
             out,
             "        if !__close(lhs, rhs) {{\n            return ::core::result::Result::Err(ParamError::Violated {{ relation: {}, lhs, rhs }});\n        }}",
             str_lit(&r.text)
+        );
+    }
+    for (label, e) in &frictions {
+        let _ = writeln!(
+            out,
+            "        if !({v} >= 0.0) {{\n            return ::core::result::Result::Err(ParamError::NegativeFriction {{ friction: {n}, value: {v} }});\n        }}",
+            v = e.text(&pr),
+            n = str_lit(label)
         );
     }
     out.push_str("        let mut x = Values::zeros();\n        assemble_values(self, &mut x);\n        __check_values(&x)\n    }\n}\n\n");

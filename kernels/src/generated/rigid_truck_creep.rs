@@ -293,6 +293,8 @@ pub enum ParamError {
     /// finite: a root of a negative, a reciprocal of zero, an angle beyond ±1e6 rad, or
     /// an overflow (`__domain::reason` says which the value shows).
     OutOfDomain { derived: &'static str, value: f64 },
+    /// A Coulomb friction magnitude is negative (or NaN): friction opposes sliding by itself.
+    NegativeFriction { friction: &'static str, value: f64 },
 }
 
 impl ::core::fmt::Display for ParamError {
@@ -320,6 +322,12 @@ impl ::core::fmt::Display for ParamError {
                 derived,
                 value,
                 __domain::reason(derived, *value)
+            ),
+            ParamError::NegativeFriction { friction, value } => ::core::write!(
+                f,
+                "the friction on `{}` has magnitude {}: a Coulomb friction force is never negative",
+                friction,
+                value
             ),
         }
     }
@@ -680,5 +688,20 @@ pub fn assemble_outputs(
     *cv = [[0.0; N]; NY];
     *ca = [[0.0; N]; NY];
     *d = [[0.0; NU]; NY];
+}
+
+/// Number of Coulomb friction elements (`friction` statements).
+pub const NF: usize = 0;
+/// Each friction element's sliding combination Δ: the `let` it acts on, or Δ as written.
+pub const FRICTIONS: [&str; NF] = [];
+/// The Coulomb friction elements: magnitude F (never negative for a valid set) and the
+/// rows ∂Δ/∂q, ∂Δ/∂u of each sliding combination, in the order of [`FRICTIONS`]. The
+/// generalized force of element k is −F[k]·sgn(Δ̇)·∂Δ/∂q with Δ̇ = dq[k]·q̇ + du[k]·u̇; while
+/// Δ̇ = 0 it holds any force of magnitude up to F[k]. Call [`Params::validate`] first.
+#[allow(non_snake_case, unused_variables, clippy::all)]
+pub fn assemble_friction(p: &Params, f: &mut [f64; NF], dq: &mut [[f64; N]; NF], du: &mut [[f64; NU]; NF]) {
+    *f = [0.0; NF];
+    *dq = [[0.0; N]; NF];
+    *du = [[0.0; NU]; NF];
 }
 

@@ -50,8 +50,8 @@ impl Elaborator {
         Ok(lin)
     }
 
-    /// A mass, spring or damper: coefficient of parameters only, Δ a combination of
-    /// coordinates (and inputs where allowed), and units that make its energy a J or a W.
+    /// A mass, spring, damper or friction: coefficient of parameters only, Δ a combination
+    /// of coordinates (and inputs where allowed), and units that make its energy a J or a W.
     pub(super) fn element(&mut self, coef: &ast::Expr, on: &ast::Expr, span: Span, kind: ElementKind) -> Res<Option<Element>> {
         let (c, d) = (self.eval(coef), self.eval(on));
         let (c, mut d) = (c?, d?);
@@ -77,9 +77,13 @@ impl Elaborator {
             );
             return Err(());
         }
-        // The element's energy ½·coef·(dᵏΔ/dtᵏ)² must be in its energy unit.
-        let d2 = d.dim.pow(2).unwrap_or(Dim::ONE);
-        let per = d2.checked_div(Dim::SECOND.pow(2 * rules.rate_order).unwrap_or(Dim::ONE));
+        if kind == ElementKind::Friction {
+            self.friction_sign(&coef_poly, coef.span)?;
+        }
+        // The element's energy ½·coef·(dᵏΔ/dtᵏ)² (friction's power F·|Δ̇|: degree 1) must
+        // be in its energy unit.
+        let d2 = d.dim.pow(rules.degree).unwrap_or(Dim::ONE);
+        let per = d2.checked_div(Dim::SECOND.pow(rules.degree * rules.rate_order).unwrap_or(Dim::ONE));
         let got = per.and_then(|p| c.dim.checked_mul(p));
         if got != Some(target) {
             let need = per.and_then(|p| target.checked_div(p));
@@ -94,6 +98,21 @@ impl Elaborator {
             return Err(());
         }
         Ok(Some(Element { kind, coef: coef_poly, delta, delta_name: self.let_name(on), span }))
+    }
+
+    /// A friction magnitude that is a negative constant would push along the sliding
+    /// direction: refused. (A parameter expression is checked per parameter set.)
+    fn friction_sign(&mut self, magnitude: &Poly, span: Span) -> Res<()> {
+        let Some(value) = magnitude.as_constant() else { return Ok(()) };
+        if value.is_negative() {
+            self.diags.push(
+                Diagnostic::error(span, format!("the friction magnitude is negative ({value})"))
+                    .with_label("a Coulomb friction force is never negative")
+                    .with_help("friction opposes the sliding rate by itself: give its magnitude, e.g. `friction 2000 on z_b - z_s;`"),
+            );
+            return Err(());
+        }
+        Ok(())
     }
 
     /// A Δ written nonlinearly whose first-order part holds no coordinate contributes only

@@ -87,6 +87,11 @@ pub enum ElementKind {
     Damper,
     /// Virtual work `F δΔ`; the coefficient is 1 and the magnitude is `force`.
     Force(Linear),
+    /// Coulomb friction: the generalized force `−F·sgn(Δ̇)·∂Δ/∂q`, `F` the coefficient (a
+    /// force or moment, parameters only, never negative), Δ̇ = L·q̇ + G·u̇. It is outside
+    /// M, C, K: the kernel's `assemble_friction` gives F, L and G, and the nonlinear
+    /// analyses (describing functions, the time response) use them.
+    Friction,
 }
 
 /// What the language asks of an element kind: its keyword, the name of its coefficient,
@@ -103,6 +108,8 @@ pub struct Rules {
     pub energy_unit: Dim,
     /// The time derivative of Δ in the energy: 1 for ½·m·Δ̇² and ½·c·Δ̇², 0 for ½·k·Δ².
     pub rate_order: i32,
+    /// The power of that derivative: 2 for the quadratic energies, 1 for friction's F·|Δ̇|.
+    pub degree: i32,
     /// May Δ hold inputs? `None`, or why not.
     pub no_inputs: Option<&'static str>,
 }
@@ -115,6 +122,7 @@ impl ElementKind {
         energy: "virtual work F·δΔ",
         energy_unit: Dim::JOULE,
         rate_order: 0,
+        degree: 1,
         no_inputs: Some("a force does work only through the coordinates; put input-dependent deflections in a spring or damper"),
     };
 
@@ -129,6 +137,7 @@ impl ElementKind {
                 energy: "kinetic energy ½·m·Δ̇²",
                 energy_unit: Dim::JOULE,
                 rate_order: 1,
+                degree: 2,
                 no_inputs: Some(NO_INPUT_ACCELERATION),
             },
             ElementKind::Spring => Rules {
@@ -137,6 +146,7 @@ impl ElementKind {
                 energy: "potential energy ½·k·Δ²",
                 energy_unit: Dim::JOULE,
                 rate_order: 0,
+                degree: 2,
                 no_inputs: None,
             },
             ElementKind::Damper => Rules {
@@ -145,6 +155,16 @@ impl ElementKind {
                 energy: "dissipation ½·c·Δ̇²",
                 energy_unit: Dim::WATT,
                 rate_order: 1,
+                degree: 2,
+                no_inputs: None,
+            },
+            ElementKind::Friction => Rules {
+                keyword: "friction",
+                coefficient: "the friction magnitude",
+                energy: "dissipated power F·|Δ̇|",
+                energy_unit: Dim::WATT,
+                rate_order: 1,
+                degree: 1,
                 no_inputs: None,
             },
             ElementKind::Force(_) => Self::FORCE_RULES,
@@ -213,6 +233,40 @@ pub struct Model {
 }
 
 impl Model {
+    /// The Coulomb friction elements, in source order (the kernel's friction index).
+    pub fn frictions(&self) -> impl Iterator<Item = &Element> {
+        self.elements.iter().filter(|e| e.kind == ElementKind::Friction)
+    }
+
+    /// Each friction element's label for reports and the kernel's `FRICTIONS`: the `let`
+    /// it acts on by name, else its Δ in ASCII (`z_b - z_s`, `(1/2)*y1 - u`).
+    pub fn friction_labels(&self) -> Vec<String> {
+        let names = self.symbol_names();
+        self.frictions().map(|e| e.delta_name.clone().unwrap_or_else(|| self.ascii_combination(&e.delta, &names))).collect()
+    }
+
+    /// `c1*q1 + c2*q2 - …` of a Δ's coordinate and input parts.
+    fn ascii_combination(&self, l: &Linear, names: &[String]) -> String {
+        let vars = l.coords.iter().map(|(i, c)| (&self.coords[*i].name, c)).chain(l.inputs.iter().map(|(j, c)| (&self.inputs[*j].name, c)));
+        let mut out = String::new();
+        for (k, (name, c)) in vars.enumerate() {
+            let (neg, mag) = match c.as_constant() {
+                Some(q) if q.is_negative() => (true, c.neg().unwrap_or_else(|_| c.clone())),
+                _ => (false, c.clone()),
+            };
+            out.push_str(match (k, neg) {
+                (0, false) => "",
+                (0, true) => "-",
+                (_, true) => " - ",
+                (_, false) => " + ",
+            });
+            if mag != Poly::int(1) {
+                let _ = std::fmt::Write::write_fmt(&mut out, format_args!("({})*", mag.display(names)));
+            }
+            out.push_str(name);
+        }
+        out
+    }
     /// Parameter names, indexable by symbol, for printing polynomials.
     pub fn param_names(&self) -> Vec<String> {
         self.params.iter().map(|p| p.name.clone()).collect()
@@ -414,6 +468,11 @@ impl Elaborator {
                         {
                             body.elements.extend(e);
                         }
+                    }
+                }
+                ItemKind::Friction { magnitude, on } => {
+                    if let Ok(Some(e)) = self.element(magnitude, on, item.span, ElementKind::Friction) {
+                        body.elements.push(e);
                     }
                 }
                 ItemKind::Force { magnitude, along } => {

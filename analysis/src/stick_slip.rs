@@ -1,0 +1,391 @@
+//! The time response with Coulomb friction, exactly: stick–slip with located switching
+//! events, the reference for the describing functions.
+//!
+//! Between events the system is linear: each slipping element pushes with the constant
+//! force −F·s·∂Δ/∂q (s = ±1, the sense of its sliding), each stuck element is a rigid
+//! connection Δ̇ = 0 whose force λ (a Lagrange multiplier) is whatever holds it. A step
+//! is Newmark's average-acceleration step of the constrained equations,
+//!
+//! ```text
+//! [ M + C·h/2 + K·h²/4   −Gᵀ ] [a₁]   [ f − C·v_p − K·q_p ]
+//! [ G·h/2                  0 ] [λ ] = [ −G·v_p − D·u̇₁    ]   (G, D: the stuck rows of ∂Δ/∂q, ∂Δ/∂u)
+//! ```
+//!
+//! and a step in which a slipping element's Δ̇ changes sign, or a stuck element's |λ|
+//! exceeds F, is cut at the event: the substep length τ at which it happens is found by
+//! regula falsi (Illinois) on the Newmark step of length τ, to 1e-12 of the step. At the
+//! event the element sticks if the force that holds it, from the instantaneous
+//! equations [M −Gᵀ; G 0][q̈; λ] = [f − C q̇ − K q; −D ü], is at most F, else it slides
+//! the other way; stuck elements that would need more than F are released one at a time.
+//! The only approximations are Newmark's (second order in the step) and two sign changes
+//! of one element within one step, which a step shorter than the sliding periods avoids.
+
+use super::{AnalysisError, Friction, System};
+use nalgebra::{DMatrix, DVector};
+
+/// An element's state: sliding in sense `s` (= sgn Δ̇), or stuck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Slide {
+    Slip(f64),
+    Stuck,
+}
+
+/// Writes u(t) and u̇(t) of every input.
+pub type Input<'a> = &'a mut dyn FnMut(f64, &mut [f64], &mut [f64]);
+/// Receives `(step, t, q, q̇, q̈)` of each step.
+pub type Sink<'a> = &'a mut dyn FnMut(usize, f64, &DVector<f64>, &DVector<f64>, &DVector<f64>);
+
+/// Most events within one step before the run is refused as chattering.
+const MAX_EVENTS_PER_STEP: usize = 64;
+
+/// A state: time, q, q̇, q̈.
+#[derive(Debug, Clone)]
+struct State {
+    t: f64,
+    q: DVector<f64>,
+    v: DVector<f64>,
+    a: DVector<f64>,
+}
+
+/// The integrator: the system, its friction, the input, the elements' states.
+struct Stepper<'a> {
+    sys: &'a System,
+    fr: &'a Friction,
+    input: Input<'a>,
+    mode: Vec<Slide>,
+}
+
+/// What a step of length h in the current mode gives: the end state and the stuck forces.
+struct Trial {
+    end: State,
+    lambda: Vec<f64>,
+}
+
+/// Integrates from `(q0, v0)` over `steps` steps of `dt`, handing `(step, t, q, q̇, q̈)` of
+/// each step to `keep` (step 0 is the start).
+pub fn integrate(
+    sys: &System,
+    fr: &Friction,
+    dt: f64,
+    steps: usize,
+    (q0, v0): (DVector<f64>, DVector<f64>),
+    input: Input<'_>,
+    keep: Sink<'_>,
+) -> Result<(), AnalysisError> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
+    }
+    let mut st = Stepper { sys, fr, input, mode: vec![Slide::Stuck; fr.len()] };
+    let mut s = State { t: 0.0, a: DVector::zeros(q0.len()), q: q0, v: v0 };
+    st.start(&mut s)?;
+    keep(0, 0.0, &s.q, &s.v, &s.a);
+    for step in 1..=steps {
+        let t1 = step as f64 * dt;
+        st.advance(&mut s, t1)?;
+        if s.q.iter().chain(s.v.iter()).any(|x| !x.is_finite()) {
+            return Err(AnalysisError::BadArgument(format!(
+                "the time response is not finite at t = {t1} s (an input or a state overflowed)"
+            )));
+        }
+        keep(step, t1, &s.q, &s.v, &s.a);
+    }
+    Ok(())
+}
+
+impl Stepper<'_> {
+    fn inputs(&mut self, t: f64) -> (DVector<f64>, DVector<f64>) {
+        let nu = self.sys.nu();
+        let (mut u, mut ud) = (vec![0.0; nu], vec![0.0; nu]);
+        (self.input)(t, &mut u, &mut ud);
+        (DVector::from_vec(u), DVector::from_vec(ud))
+    }
+
+    /// ü by a central difference of u̇ (the drives give u and u̇ only).
+    fn input_accel(&mut self, t: f64) -> DVector<f64> {
+        let d = 1e-7 * (1.0 + t.abs());
+        let (_, up) = self.inputs(t + d);
+        let (_, um) = self.inputs(t - d);
+        (up - um) / (2.0 * d)
+    }
+
+    /// Δ̇ of element e.
+    fn rate(&self, e: usize, v: &DVector<f64>, ud: &DVector<f64>) -> f64 {
+        self.fr.dq.row(e).dot(&v.transpose()) + self.fr.du.row(e).dot(&ud.transpose())
+    }
+
+    /// B0 u + B1 u̇ − Σ_slipping F·s·∂Δ/∂q at time t.
+    fn force(&mut self, t: f64) -> (DVector<f64>, DVector<f64>) {
+        let (u, ud) = self.inputs(t);
+        let mut f = &self.sys.b0 * &u + &self.sys.b1 * &ud;
+        for (e, m) in self.mode.iter().enumerate() {
+            if let Slide::Slip(s) = *m {
+                f -= self.fr.dq.row(e).transpose() * (self.fr.magnitude[e] * s);
+            }
+        }
+        (f, ud)
+    }
+
+    fn stuck(&self) -> Vec<usize> {
+        (0..self.mode.len()).filter(|&e| self.mode[e] == Slide::Stuck).collect()
+    }
+
+    /// Solves [A −Gᵀ; w·G 0][x; λ] = [r; c] for the stuck rows G.
+    fn constrained(&self, a: DMatrix<f64>, w: f64, r: DVector<f64>, c: DVector<f64>) -> Result<(DVector<f64>, Vec<f64>), AnalysisError> {
+        let stuck = self.stuck();
+        let (n, ns) = (a.nrows(), stuck.len());
+        let mut big = DMatrix::<f64>::zeros(n + ns, n + ns);
+        big.view_mut((0, 0), (n, n)).copy_from(&a);
+        let mut rhs = DVector::<f64>::zeros(n + ns);
+        rhs.rows_mut(0, n).copy_from(&r);
+        for (k, &e) in stuck.iter().enumerate() {
+            for i in 0..n {
+                big[(i, n + k)] = -self.fr.dq[(e, i)];
+                big[(n + k, i)] = w * self.fr.dq[(e, i)];
+            }
+            rhs[n + k] = c[k];
+        }
+        let sol = big.lu().solve(&rhs).ok_or_else(|| {
+            AnalysisError::BadArgument(format!(
+                "the equations with the stuck friction elements {:?} are singular (two stuck elements on one motion?)",
+                stuck.iter().map(|&e| &self.fr.labels[e]).collect::<Vec<_>>()
+            ))
+        })?;
+        Ok((sol.rows(0, n).into_owned(), sol.rows(n, ns).iter().copied().collect()))
+    }
+
+    /// q̈ and the stuck forces at a state, from the instantaneous equations.
+    fn accel(&mut self, t: f64, q: &DVector<f64>, v: &DVector<f64>) -> Result<(DVector<f64>, Vec<f64>), AnalysisError> {
+        let (f, _) = self.force(t);
+        let r = f - &self.sys.c * v - &self.sys.k * q;
+        let udd = self.input_accel(t);
+        let c = DVector::from_iterator(self.stuck().len(), self.stuck().into_iter().map(|e| -self.fr.du.row(e).dot(&udd.transpose())));
+        self.constrained(self.sys.m.clone(), 1.0, r, c)
+    }
+
+    /// One Newmark step of length h from `s` in the current mode.
+    fn trial(&mut self, s: &State, h: f64) -> Result<Trial, AnalysisError> {
+        let (beta, gamma) = (0.25, 0.5);
+        let t1 = s.t + h;
+        let q_pred = &s.q + &s.v * h + &s.a * ((0.5 - beta) * h * h);
+        let v_pred = &s.v + &s.a * ((1.0 - gamma) * h);
+        let (f, ud) = self.force(t1);
+        let eff = &self.sys.m + &self.sys.c * (gamma * h) + &self.sys.k * (beta * h * h);
+        let r = f - &self.sys.c * &v_pred - &self.sys.k * &q_pred;
+        let stuck = self.stuck();
+        let c = DVector::from_iterator(stuck.len(), stuck.iter().map(|&e| -self.rate(e, &v_pred, &ud)));
+        let (a1, lambda) = self.constrained(eff, gamma * h, r, c)?;
+        let end = State { t: t1, q: q_pred + &a1 * (beta * h * h), v: v_pred + &a1 * (gamma * h), a: a1 };
+        Ok(Trial { end, lambda })
+    }
+
+    /// The event function of element e after a trial: positive while its state holds.
+    fn margin(&mut self, e: usize, tr: &Trial) -> f64 {
+        match self.mode[e] {
+            Slide::Slip(sense) => {
+                let (_, ud) = self.inputs(tr.end.t);
+                sense * self.rate(e, &tr.end.v, &ud)
+            }
+            Slide::Stuck => {
+                let k = self.stuck().iter().position(|&x| x == e).unwrap_or(0);
+                self.fr.magnitude[e] - tr.lambda[k].abs()
+            }
+        }
+    }
+
+    /// The initial states: elements moving at t = 0 slide, the others stick where they can.
+    fn start(&mut self, s: &mut State) -> Result<(), AnalysisError> {
+        let (_, ud) = self.inputs(s.t);
+        for e in 0..self.mode.len() {
+            let r = self.rate(e, &s.v, &ud);
+            self.mode[e] = if r != 0.0 { Slide::Slip(r.signum()) } else { Slide::Stuck };
+        }
+        s.a = self.settle(s)?;
+        Ok(())
+    }
+
+    /// Releases stuck elements that would need more than F (the furthest beyond first,
+    /// sliding against the force that held them), then q̈ of the final states.
+    fn settle(&mut self, s: &State) -> Result<DVector<f64>, AnalysisError> {
+        for _ in 0..=self.mode.len() {
+            let (a, lambda) = self.accel(s.t, &s.q, &s.v)?;
+            let stuck = self.stuck();
+            let worst = stuck
+                .iter()
+                .zip(&lambda)
+                .map(|(&e, l)| (e, *l, l.abs() / self.fr.magnitude[e]))
+                .filter(|(_, _, ratio)| *ratio > 1.0 + 1e-12)
+                .max_by(|a, b| a.2.total_cmp(&b.2));
+            match worst {
+                // Held by λ beyond F: it slides so that friction (−F·s) pushes as λ did.
+                Some((e, l, _)) => self.mode[e] = Slide::Slip(-l.signum()),
+                None => return Ok(a),
+            }
+        }
+        Err(AnalysisError::BadArgument(format!("no consistent stick/slip state at t = {} s", s.t)))
+    }
+
+    /// Advances `s` to time `t1`, cutting the step at every event.
+    fn advance(&mut self, s: &mut State, t1: f64) -> Result<(), AnalysisError> {
+        for _ in 0..MAX_EVENTS_PER_STEP {
+            let h = t1 - s.t;
+            if h <= 1e-12 * t1.abs().max(1.0) * f64::EPSILON.sqrt() {
+                return Ok(());
+            }
+            let tr = self.trial(s, h)?;
+            let crossing: Vec<(usize, f64)> = (0..self.mode.len()).map(|e| (e, self.margin(e, &tr))).filter(|(_, m)| *m < 0.0).collect();
+            if crossing.is_empty() {
+                *s = tr.end;
+                return Ok(());
+            }
+            // The earliest event of the step.
+            let mut first: Option<(usize, f64)> = None;
+            for (e, _) in crossing {
+                let tau = self.locate(s, e, h)?;
+                if first.is_none_or(|(_, t)| tau < t) {
+                    first = Some((e, tau));
+                }
+            }
+            let (e, tau) = first.unwrap_or((0, h));
+            *s = self.trial(s, tau)?.end;
+            self.switch(s, e)?;
+        }
+        Err(AnalysisError::BadArgument(format!(
+            "more than {MAX_EVENTS_PER_STEP} stick/slip events in the step ending at t = {t1} s: the friction chatters; shorten --dt"
+        )))
+    }
+
+    /// The substep τ ∈ (0, h] at which element e's margin reaches zero (Illinois).
+    fn locate(&mut self, s: &State, e: usize, h: f64) -> Result<f64, AnalysisError> {
+        let at_start = match self.mode[e] {
+            Slide::Slip(sense) => {
+                let (_, ud) = self.inputs(s.t);
+                sense * self.rate(e, &s.v, &ud)
+            }
+            Slide::Stuck => {
+                let (_, lambda) = self.accel(s.t, &s.q, &s.v)?;
+                let k = self.stuck().iter().position(|&x| x == e).unwrap_or(0);
+                self.fr.magnitude[e] - lambda[k].abs()
+            }
+        };
+        let (mut lo, mut glo) = (0.0, at_start.max(0.0));
+        let (mut hi, mut ghi) = (h, {
+            let tr = self.trial(s, h)?;
+            self.margin(e, &tr)
+        });
+        let mut side = 0;
+        for _ in 0..100 {
+            if hi - lo <= 1e-12 * h {
+                break;
+            }
+            // Regula falsi kept inside the bracket (never a step of length 0).
+            let guard = 1e-3 * (hi - lo);
+            let mid = if glo == ghi { 0.5 * (lo + hi) } else { (lo * ghi - hi * glo) / (ghi - glo) }.clamp(lo + guard, hi - guard);
+            let tr = self.trial(s, mid)?;
+            let g = self.margin(e, &tr);
+            if g >= 0.0 {
+                (lo, glo) = (mid, g);
+                if side == 1 {
+                    ghi *= 0.5;
+                }
+                side = 1;
+            } else {
+                (hi, ghi) = (mid, g);
+                if side == -1 {
+                    glo *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        Ok(hi)
+    }
+
+    /// At element e's event: a stuck element breaks away, sliding so that friction pushes
+    /// as the force that held it did; a sliding one sticks if it can, else slides the
+    /// other way. Then every state is settled and q̈ recomputed.
+    fn switch(&mut self, s: &mut State, e: usize) -> Result<(), AnalysisError> {
+        if self.mode[e] == Slide::Stuck {
+            let (_, lambda) = self.accel(s.t, &s.q, &s.v)?;
+            let k = self.stuck().iter().position(|&x| x == e).unwrap_or(0);
+            self.mode[e] = Slide::Slip(-lambda[k].signum());
+        } else {
+            self.mode[e] = Slide::Stuck;
+            if self.fr.du.row(e).iter().all(|x| *x == 0.0) {
+                // The event leaves Δ̇ within rounding of zero; sticking sets it to zero.
+                self.project(s, e);
+            }
+        }
+        s.a = self.settle(s)?;
+        Ok(())
+    }
+
+    /// Removes the residual rate of element e from q̇ (M-orthogonally, the least kinetic
+    /// energy change), so that a stuck element starts exactly at rest.
+    fn project(&mut self, s: &mut State, e: usize) {
+        let g = self.fr.dq.row(e).transpose();
+        let Some(minv_g) = self.sys.m.clone().lu().solve(&g) else { return };
+        let denom = g.dot(&minv_g);
+        if denom > 0.0 {
+            let r = g.dot(&s.v);
+            s.v -= minv_g * (r / denom);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn oscillator(m: f64, k: f64, f: f64) -> (System, Friction) {
+        let d = |v: f64| DMatrix::from_element(1, 1, v);
+        let sys = System {
+            m: d(m),
+            c: d(0.0),
+            k: d(k),
+            b0: d(1.0),
+            b1: d(0.0),
+            coords: vec!["x".into()],
+            coord_units: vec!["m".into()],
+            inputs: vec!["F".into()],
+            input_units: vec!["N".into()],
+        };
+        (sys, Friction { labels: vec!["x".into()], magnitude: vec![f], dq: d(1.0), du: DMatrix::zeros(1, 1) })
+    }
+
+    #[test]
+    fn free_decay_loses_four_f_over_k_per_cycle_and_stops_in_the_dead_band() {
+        // x0 = 1, F/k = 0.03: each half cycle is a cosine about ±F/k, so the turning points
+        // are x_{j+1} = −x_j + 2F/k·sgn(x_j): −0.94, 0.88, …, +0.04 (j = 16), then +0.02,
+        // inside |x| ≤ F/k, where the spring cannot overcome the friction: it stops there.
+        let (m, k, f) = (1.0, 100.0, 3.0);
+        let (sys, fr) = oscillator(m, k, f);
+        let dt = 1e-4;
+        let mut last = (0.0, 0.0);
+        let mut turning = Vec::new();
+        let mut prev_v = 0.0_f64;
+        integrate(
+            &sys,
+            &fr,
+            dt,
+            80_000,
+            (DVector::from_element(1, 1.0), DVector::zeros(1)),
+            &mut |_, u, ud| {
+                u[0] = 0.0;
+                ud[0] = 0.0;
+            },
+            &mut |_, _, q, v, _| {
+                if prev_v != 0.0 && (v[0] == 0.0 || v[0].signum() != prev_v.signum()) {
+                    turning.push(q[0]);
+                }
+                prev_v = v[0];
+                last = (q[0], v[0]);
+            },
+        )
+        .unwrap();
+        // Amplitudes 1 − 0.06·j at the turning points, alternating in sign.
+        for (j, x) in turning.iter().enumerate().take(16) {
+            let want = (1.0 - 0.06 * (j + 1) as f64) * if j % 2 == 0 { -1.0 } else { 1.0 };
+            assert!((x - want).abs() < 1e-5, "turning point {j}: {x} vs {want}");
+        }
+        assert!((last.0 - 0.02).abs() < 1e-9 && last.1 == 0.0, "{last:?}");
+    }
+}

@@ -1,0 +1,53 @@
+"""Friction elements from Python against closed forms: the describing function of one
+mass on a spring with friction, X = (F0/k)*sqrt(1 - (4F/(pi*F0))**2)/|1 - r**2|, and the
+time response's steady amplitude against Den Hartog's exact one (Trans. ASME 53, 1931)."""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+import eom
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+MODEL = os.path.join(ROOT, "tests", "models", "coulomb_oscillator.eom")
+P = {"m": 1.5, "k": 600.0, "F_c": 30.0}
+WN = math.sqrt(600.0 / 1.5)
+
+
+@pytest.fixture(scope="module")
+def osc():
+    return eom.Model.load(MODEL)
+
+
+def test_the_friction_elements_are_the_models(osc):
+    f = osc.friction(P)
+    assert f.labels == ["x"] and f.magnitude.tolist() == [30.0]
+    assert f.dq.shape == (1, 1) and f.dq[0, 0] == 1.0 and f.du.shape == (1, 1)
+    with pytest.raises(ValueError, match="never negative"):
+        osc.friction({**P, "F_c": -1.0})
+
+
+def test_the_describing_function_is_its_closed_form_and_sticks_below_the_threshold(osc):
+    r = np.array([0.3, 0.8, 1.6, 2.5])
+    d = osc.describing_frf(P, "f", 100.0, "x", r * WN / (2 * math.pi))
+    x = np.abs(d.h[0]) * 100.0
+    want = 100.0 / 600.0 * math.sqrt(1 - (4 * 30.0 / (math.pi * 100.0)) ** 2) / np.abs(1 - r**2)
+    np.testing.assert_allclose(x, want, rtol=1e-9)
+    assert d.slipping.all() and d.labels == ["x"]
+    np.testing.assert_allclose(d.relative_amplitude[0], want, rtol=1e-9)
+    stuck = osc.describing_frf(P, "f", 35.0, "x", [1.0])
+    assert not stuck.slipping[0, 0] and abs(stuck.h[0, 0]) < 1e-15
+    with pytest.raises(ValueError, match="positive, finite frequencies"):
+        osc.describing_frf(P, "f", 100.0, "x", [0.0])
+
+
+def test_the_time_response_reaches_den_hartogs_amplitude(osc):
+    r, f0, f, k = 1.6, 100.0, 30.0, 600.0
+    period = 2 * math.pi / (r * WN)
+    res = osc.time(P, signal="sine", input="f", amplitude=f0, frequency=1 / period, duration=120 * period, dt=period / 1000)
+    last = np.abs(res.q[-1000:, 0]).max()
+    u = math.tan(math.pi / (2 * r)) / r
+    exact = f0 / k * math.sqrt((1 / (1 - r * r)) ** 2 - (f / f0 * u) ** 2)
+    assert abs(last - exact) < 1e-4 * exact, (last, exact)
