@@ -3,13 +3,13 @@
 //! that dissipates what it dissipates per cycle at its own relative amplitude X,
 //! c_eq = 4F/(π ω X), solved self-consistently at each frequency.
 //!
-//! An element whose drive cannot overcome it sticks: it is a rigid connection
-//! (Δ = 0, a Lagrange multiplier Λ in the equations), and it stays stuck while the
-//! first harmonic of the force it must carry, |Λ|, is at most that of a slipping friction,
-//! 4F/π. The stuck set and the slipping amplitudes are found together: Newton's method on
-//! ln X (the residual ln|Δ(X)| − ln X, Jacobian by differences) for the slipping set,
-//! then the stuck elements checked and released one at a time. For one mass on a spring
-//! with friction the result is X = (F0/k)·sqrt(1 − (4F/(πF0))²)/|1 − r²| exactly.
+//! An element whose drive cannot overcome it sticks: it is a rigid connection (Δ = 0),
+//! and stays stuck while the first harmonic of the force it must carry is at most that of a
+//! slipping friction, 4F/π. The balance is solved in the elements' force phasors P (the
+//! response is linear in them), as the projection equation P = Π(P − ρ·jΔ(P)) (ρ > 0 per element) onto the
+//! disks |P_e| ≤ 4F/π, whose solutions are exactly the consistent stick/slip states:
+//! extragradient steps (which converge for a passive model), then Newton's method to 1e-13.
+//! For one mass on a spring with friction the result is X = (F0/k)·sqrt(1 − (4F/(πF0))²)/|1 − r²|.
 
 use super::frf::{self, Response};
 use super::{AnalysisError, Complex, Friction, Outputs, System};
@@ -49,11 +49,7 @@ pub struct HarmonicResponse {
     pub states: Vec<Vec<ElementState>>,
 }
 
-/// Most stick/slip changes tried at one frequency, per element.
-const MAX_SWITCHES_PER_ELEMENT: usize = 4;
-/// Newton iterations on the slipping amplitudes.
-const MAX_NEWTON: usize = 200;
-/// Converged when every ln-amplitude residual is below this.
+/// Converged when every element's residual is below this, relative to its 4F/π.
 const TOLERANCE: f64 = 1e-13;
 
 /// The describing-function response to `amplitude`·sin ωt in `input` at each frequency
@@ -81,9 +77,17 @@ pub fn response(
     let resolved = frf::resolve_rows(sys, outs, rows)?;
     let mut h: Vec<Vec<Complex<f64>>> = vec![Vec::with_capacity(freqs.len()); resolved.len()];
     let mut states = Vec::with_capacity(freqs.len());
+    // Each frequency starts from the previous one's forces (continuation), and from none
+    // if that fails.
+    let mut previous: Option<Vec<Complex<f64>>> = None;
     for &f in &freqs {
         let omega = 2.0 * PI * f;
-        let point = Balance::new(sys, fr, col, amplitude, omega).solve()?;
+        let balance = Balance::new(sys, fr, col, amplitude, omega)?;
+        let point = match previous.as_deref().map(|start| balance.solve(Some(start), fr)) {
+            Some(Ok(p)) => p,
+            _ => balance.solve(None, fr)?,
+        };
+        previous = Some(point.force.clone());
         for (a, r) in resolved.iter().enumerate() {
             h[a].push(frf::row_value(r, outs, omega, col, &|i| point.x[i] / amplitude));
         }
@@ -97,236 +101,184 @@ pub fn response(
 struct Point {
     /// Coordinate amplitudes (complex: q = Re(X e^{jωt})).
     x: DVector<Complex<f64>>,
+    /// Each element's force phasor.
+    force: Vec<Complex<f64>>,
     states: Vec<ElementState>,
 }
 
-/// The harmonic balance at one frequency: Z(ω) and the drive, fixed; the elements' states vary.
-struct Balance<'a> {
-    fr: &'a Friction,
+/// The harmonic balance at one frequency, reduced to the elements: with each element's
+/// force phasor P_e acting along ∂Δ_e/∂q, the response is X = X0 + W·P and the sliding
+/// amplitudes Δ = Δ0 + G·P (G = ∂Δ/∂q·Z⁻¹·∂Δ/∂qᵀ). The friction law in first harmonics is
+/// P_e = Π_e(P_e − ρ·jΔ_e): Π_e the projection onto the disk |P| ≤ 4F/π, jΔ_e the phase of
+/// the sliding velocity. Its solutions are exactly the consistent states: an element that
+/// slips (Δ_e ≠ 0) pushes with 4F/π against its velocity — the damper c_eq = 4F/(πωX) — and
+/// one that sticks (Δ_e = 0) carries any force up to 4F/π.
+struct Balance {
     omega: f64,
-    n: usize,
-    /// K − ω²M + jωC.
-    z: DMatrix<Complex<f64>>,
-    /// (B0 + jωB1)·A of the driven input.
-    b: DVector<Complex<f64>>,
-    /// ∂Δ/∂u·U of each element (the support's motion in Δ).
-    support: Vec<f64>,
-    /// 4F/π of each element: the first harmonic of a slipping friction force.
-    harmonic_force: Vec<f64>,
+    x0: DVector<Complex<f64>>,
+    w: DMatrix<Complex<f64>>,
+    d0: DVector<Complex<f64>>,
+    g: DMatrix<Complex<f64>>,
+    /// 4F/π of each element.
+    disk: Vec<f64>,
+    /// The step ρ_e of each element's projection, 1/|G_ee| (the solutions are the same for
+    /// any ρ_e > 0; this scales each element's equation to order one).
+    rho: Vec<f64>,
 }
 
-/// The equations' solution for one choice of states: X and each stuck element's Λ.
-struct Solved {
-    x: DVector<Complex<f64>>,
-    lambda: Vec<Complex<f64>>,
-}
+/// Semismooth Newton iterations at one frequency.
+const MAX_NEWTON: usize = 100;
+/// Projected (extragradient) iterations before and between Newton's.
+const MAX_PROJECTED: usize = 20_000;
 
-impl<'a> Balance<'a> {
-    fn new(sys: &System, fr: &'a Friction, col: usize, amplitude: f64, omega: f64) -> Balance<'a> {
-        let n = sys.n();
+impl Balance {
+    fn new(sys: &System, fr: &Friction, col: usize, amplitude: f64, omega: f64) -> Result<Balance, AnalysisError> {
+        let (n, nf) = (sys.n(), fr.len());
+        let hz = omega / (2.0 * PI);
         let z = DMatrix::from_fn(n, n, |i, j| Complex::new(sys.k[(i, j)] - omega * omega * sys.m[(i, j)], omega * sys.c[(i, j)]));
-        let b = DVector::from_fn(n, |i, _| Complex::new(sys.b0[(i, col)], omega * sys.b1[(i, col)]) * amplitude);
-        let support = (0..fr.len()).map(|e| fr.du[(e, col)] * amplitude).collect();
-        let harmonic_force = fr.magnitude.iter().map(|f| 4.0 * f / PI).collect();
-        Balance { fr, omega, n, z, b, support, harmonic_force }
+        // Right-hand sides: ∂Δ_e/∂qᵀ per element (forces P_e), then the drive (B0 + jωB1)·A.
+        let rhs = DMatrix::from_fn(n, nf + 1, |i, k| {
+            if k < nf { Complex::new(fr.dq[(k, i)], 0.0) } else { Complex::new(sys.b0[(i, col)], omega * sys.b1[(i, col)]) * amplitude }
+        });
+        if z.iter().chain(rhs.iter()).any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+            return Err(AnalysisError::Overflow(format!("Z(jω) at {hz:.6e} Hz")));
+        }
+        let sol = z.lu().solve(&rhs).filter(|s| s.iter().all(|v| v.re.is_finite() && v.im.is_finite()));
+        let sol = sol.ok_or(AnalysisError::Singular { frequency_hz: hz })?;
+        let (w, x0) = (sol.columns(0, nf).into_owned(), sol.column(nf).into_owned());
+        let dq = fr.dq.map(|v| Complex::new(v, 0.0));
+        let g = &dq * &w;
+        let support = DVector::from_fn(nf, |e, _| Complex::new(fr.du[(e, col)] * amplitude, 0.0));
+        let d0 = &dq * &x0 + support;
+        let disk = fr.magnitude.iter().map(|f| 4.0 * f / PI).collect();
+        let gmax = (0..nf).map(|e| g[(e, e)].norm()).fold(0.0, f64::max);
+        let diag: Vec<f64> =
+            (0..nf).map(|e| g[(e, e)].norm()).map(|d| if d > 1e-12 * gmax { 1.0 / d } else { 1.0 / gmax.max(f64::MIN_POSITIVE) }).collect();
+        // Extragradient steps need ρ below 1/L, L the norm of the scaled operator: ρ_e =
+        // θ·diag_e with θ = 0.9/‖D^½ G D^½‖.
+        let scaled = DMatrix::from_fn(nf, nf, |i, j| g[(i, j)] * (diag[i] * diag[j]).sqrt());
+        let norm = scaled.singular_values().amax();
+        let theta = if norm > 0.0 && norm.is_finite() { 0.9 / norm } else { 1.0 };
+        let rho = diag.iter().map(|d| d * theta).collect();
+        Ok(Balance { omega, x0, w, d0, g, disk, rho })
     }
 
-    /// Δ of element e for coordinate amplitudes x.
-    fn delta(&self, e: usize, x: &DVector<Complex<f64>>) -> Complex<f64> {
-        (0..self.n).map(|i| x[i] * self.fr.dq[(e, i)]).sum::<Complex<f64>>() + self.support[e]
+    fn delta(&self, p: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {
+        &self.d0 + &self.g * p
     }
 
-    /// Solves the linear equations with the slipping elements' dampers `c[e]` (`None`: stuck).
-    fn linear(&self, c: &[Option<f64>]) -> Result<Solved, AnalysisError> {
-        let stuck: Vec<usize> = (0..c.len()).filter(|&e| c[e].is_none()).collect();
-        let (n, ns) = (self.n, stuck.len());
-        let mut a = DMatrix::<Complex<f64>>::zeros(n + ns, n + ns);
-        a.view_mut((0, 0), (n, n)).copy_from(&self.z);
-        let mut rhs = DVector::<Complex<f64>>::zeros(n + ns);
-        rhs.rows_mut(0, n).copy_from(&self.b);
-        let dq = &self.fr.dq;
-        for (e, ce) in c.iter().enumerate() {
-            let Some(ce) = *ce else { continue };
-            // −c·(dq·q̇ + du·u̇)·dqᵀ: jωc·dqᵀdq on the left, −jωc·dqᵀ·(du·U) on the right.
-            let jwc = Complex::new(0.0, self.omega * ce);
-            for i in 0..n {
-                for j in 0..n {
-                    a[(i, j)] += jwc * (dq[(e, i)] * dq[(e, j)]);
-                }
-                rhs[i] -= jwc * (dq[(e, i)] * self.support[e]);
+    /// Π(P − ρ·jΔ(P)), element by element.
+    fn step(&self, p: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {
+        let d = self.delta(p);
+        DVector::from_fn(p.len(), |e, _| {
+            let v = p[e] - Complex::new(0.0, self.rho[e]) * d[e];
+            let r = v.norm();
+            if r <= self.disk[e] { v } else { v * (self.disk[e] / r) }
+        })
+    }
+
+    /// The residual P − Π(P − ρ·jΔ(P)) as 2·NF reals, relative to the disks.
+    fn residual(&self, p: &DVector<Complex<f64>>) -> DVector<f64> {
+        let f = p - self.step(p);
+        DVector::from_fn(2 * p.len(), |k, _| {
+            let (e, im) = (k / 2, k % 2 == 1);
+            (if im { f[e].im } else { f[e].re }) / self.disk[e].max(f64::MIN_POSITIVE)
+        })
+    }
+
+    /// Extragradient steps (Korpelevich), which converge for the monotone (passive) case.
+    fn projected(&self, mut p: DVector<Complex<f64>>, steps: usize, tol: f64) -> DVector<Complex<f64>> {
+        for _ in 0..steps {
+            let half = self.step(&p);
+            let d = self.delta(&half);
+            let next = DVector::from_fn(p.len(), |e, _| {
+                let v = p[e] - Complex::new(0.0, self.rho[e]) * d[e];
+                let r = v.norm();
+                if r <= self.disk[e] { v } else { v * (self.disk[e] / r) }
+            });
+            let moved = (&next - &p).iter().zip(&self.disk).map(|(v, m)| v.norm() / m).fold(0.0, f64::max);
+            p = next;
+            if moved < tol {
+                break;
             }
         }
-        for (r, &e) in stuck.iter().enumerate() {
-            // Z X − dqᵀΛ = b and dq·X = −du·U.
-            for i in 0..n {
-                a[(i, n + r)] = Complex::new(-dq[(e, i)], 0.0);
-                a[(n + r, i)] = Complex::new(dq[(e, i)], 0.0);
-            }
-            rhs[n + r] = Complex::new(-self.support[e], 0.0);
-        }
-        let hz = self.omega / (2.0 * PI);
-        if a.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
-            return Err(AnalysisError::Overflow(format!("the harmonically linearised Z(jω) at {hz:.6e} Hz")));
-        }
-        let sol = a.lu().solve(&rhs).ok_or(AnalysisError::Singular { frequency_hz: hz })?;
-        if sol.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
-            return Err(AnalysisError::Singular { frequency_hz: hz });
-        }
-        Ok(Solved { x: sol.rows(0, n).into_owned(), lambda: sol.rows(n, ns).iter().copied().collect() })
+        p
     }
 
-    /// The dampers of amplitudes `ln_a` for the slipping elements (`None` where stuck).
-    fn dampers(&self, slipping: &[bool], ln_a: &[f64]) -> Vec<Option<f64>> {
-        (0..slipping.len())
-            .map(|e| slipping[e].then(|| Friction::equivalent_damping(self.fr.magnitude[e], self.omega, ln_a[e].exp())))
-            .collect()
-    }
-
-    /// ln|Δ_e| − ln a_e of every slipping element, and the solution there.
-    fn residual(&self, slipping: &[bool], ln_a: &[f64]) -> Result<(Vec<f64>, Solved), AnalysisError> {
-        let s = self.linear(&self.dampers(slipping, ln_a))?;
-        let r = (0..slipping.len()).map(|e| if slipping[e] { self.delta(e, &s.x).norm().ln() - ln_a[e] } else { 0.0 }).collect();
-        Ok((r, s))
-    }
-
-    /// The consistent stick/slip states and the response.
-    fn solve(&self) -> Result<Point, AnalysisError> {
-        let nf = self.fr.len();
-        if nf == 0 {
-            return Ok(Point { x: self.linear(&[])?.x, states: Vec::new() });
-        }
-        let mut slipping = self.initial_states();
-        let mut ln_a = self.initial_amplitudes(&slipping);
-        for _ in 0..MAX_SWITCHES_PER_ELEMENT * nf + 2 {
-            let s = self.slip_amplitudes(&mut slipping, &mut ln_a)?;
-            // A stuck element that must carry more than a slipping friction can, slips: the
-            // one furthest beyond first, since releasing it changes the others' forces.
-            let stuck: Vec<usize> = (0..nf).filter(|&e| !slipping[e]).collect();
-            let excess = stuck
-                .iter()
-                .zip(&s.lambda)
-                .map(|(&e, l)| (e, l.norm() / self.harmonic_force[e]))
-                .filter(|(_, ratio)| *ratio > 1.0 + 1e-9)
-                .max_by(|a, b| a.1.total_cmp(&b.1));
-            match excess {
-                Some((e, _)) => {
-                    slipping[e] = true;
-                    ln_a[e] = self.release_amplitude(e, &slipping, &ln_a);
-                }
-                None => return Ok(self.point(&slipping, &ln_a, s)),
-            }
-        }
-        Err(AnalysisError::BadArgument(format!(
-            "the describing function found no consistent stick/slip state of the {nf} friction element(s) at {:.6e} Hz",
-            self.omega / (2.0 * PI)
-        )))
-    }
-
-    /// Stuck where the rigid connection carries at most 4F/π (all elements stuck at once),
-    /// slipping elsewhere; all slipping if the rigid system cannot be solved.
-    fn initial_states(&self) -> Vec<bool> {
-        let nf = self.fr.len();
-        match self.linear(&vec![None; nf]) {
-            Ok(s) => (0..nf).map(|e| s.lambda[e].norm() > self.harmonic_force[e]).collect(),
-            Err(_) => vec![true; nf],
-        }
-    }
-
-    /// ln of each slipping element's amplitude without friction in it (the largest it can
-    /// be), or of a unit amplitude where that response is singular or zero.
-    fn initial_amplitudes(&self, slipping: &[bool]) -> Vec<f64> {
-        let free: Vec<Option<f64>> = slipping.iter().map(|&s| s.then_some(0.0)).collect();
-        let x = self.linear(&free).ok().map(|s| s.x);
-        (0..slipping.len())
-            .map(|e| x.as_ref().map(|x| self.delta(e, x).norm()).filter(|a| *a > 0.0 && a.is_finite()).unwrap_or(1.0).ln())
-            .collect()
-    }
-
-    /// A starting amplitude for an element just released: a thousandth of the largest
-    /// slipping amplitude, or of its support's motion, or 1e-6.
-    fn release_amplitude(&self, e: usize, slipping: &[bool], ln_a: &[f64]) -> f64 {
-        let others = (0..slipping.len()).filter(|&k| k != e && slipping[k]).map(|k| ln_a[k].exp()).fold(0.0, f64::max);
-        let scale = others.max(self.support[e].abs());
-        (if scale > 0.0 { 1e-3 * scale } else { 1e-6 }).ln()
-    }
-
-    /// Newton's method on the slipping amplitudes; an element whose amplitude falls to
-    /// nothing (its drive cannot overcome it) becomes stuck.
-    fn slip_amplitudes(&self, slipping: &mut [bool], ln_a: &mut [f64]) -> Result<Solved, AnalysisError> {
-        let nf = slipping.len();
+    /// Newton's method on the residual (Jacobian by differences; the residual is piecewise
+    /// smooth), with a backtracking line search; `None` when it stalls.
+    fn newton(&self, mut p: DVector<Complex<f64>>) -> Option<DVector<Complex<f64>>> {
+        let nf = p.len();
+        let mut r = self.residual(&p);
         for _ in 0..MAX_NEWTON {
-            let (r, s) = self.residual(slipping, ln_a)?;
-            let active: Vec<usize> = (0..nf).filter(|&e| slipping[e]).collect();
-            if active.iter().all(|&e| r[e].abs() < TOLERANCE) {
-                return Ok(s);
+            if r.amax() < TOLERANCE {
+                return Some(p);
             }
-            let step = self.newton_step(slipping, ln_a, &r, &active)?;
-            let norm = |r: &[f64]| active.iter().map(|&e| r[e] * r[e]).sum::<f64>();
-            let (mut t, r0) = (1.0, norm(&r));
+            let mut j = DMatrix::<f64>::zeros(2 * nf, 2 * nf);
+            for c in 0..2 * nf {
+                let (e, im) = (c / 2, c % 2 == 1);
+                let h = 1e-7 * self.disk[e];
+                let mut moved = p.clone();
+                moved[e] += if im { Complex::new(0.0, h) } else { Complex::new(h, 0.0) };
+                let rm = self.residual(&moved);
+                j.set_column(c, &((rm - &r) / h));
+            }
+            let d = j.lu().solve(&(-&r))?;
+            let mut t = 1.0;
             loop {
-                let trial: Vec<f64> = (0..nf).map(|e| ln_a[e] + t * step[e]).collect();
-                match self.residual(slipping, &trial) {
-                    Ok((rt, _)) if norm(&rt) < r0 || t < 1e-4 => {
-                        ln_a.copy_from_slice(&trial);
-                        break;
-                    }
-                    _ => t *= 0.5,
+                let trial = DVector::from_fn(nf, |e, _| p[e] + Complex::new(d[2 * e], d[2 * e + 1]) * t);
+                let rt = self.residual(&trial);
+                if rt.norm() < r.norm() {
+                    (p, r) = (trial, rt);
+                    break;
+                }
+                t *= 0.5;
+                if t < 1e-6 {
+                    return None;
                 }
             }
-            // Amplitude gone to nothing next to the drive: the element sticks.
-            let floor = self.amplitude_floor(&s);
-            if let Some(e) = active.iter().copied().find(|&e| ln_a[e] < floor) {
-                slipping[e] = false;
+        }
+        (r.amax() < TOLERANCE).then_some(p)
+    }
+
+    /// The consistent states from the force phasors `start` (none stuck at zero force
+    /// where none is given): projected steps, then Newton, alternating until converged.
+    fn solve(&self, start: Option<&[Complex<f64>]>, fr: &Friction) -> Result<Point, AnalysisError> {
+        let nf = self.disk.len();
+        let mut p = DVector::from_fn(nf, |e, _| start.map_or(Complex::new(0.0, 0.0), |s| s[e]));
+        for _ in 0..4 {
+            p = self.projected(p, MAX_PROJECTED / 4, 1e-6);
+            if let Some(done) = self.newton(p.clone()) {
+                return Ok(self.point(done, fr));
             }
         }
+        // Newton stalled every time: the projected steps alone, to the tolerance.
+        p = self.projected(p, MAX_PROJECTED, TOLERANCE * 1e-2);
+        if self.residual(&p).amax() < 1e3 * TOLERANCE {
+            return Ok(self.point(p, fr));
+        }
         Err(AnalysisError::BadArgument(format!(
-            "the describing function did not converge at {:.6e} Hz ({MAX_NEWTON} Newton steps)",
+            "the describing function did not converge at {:.6e} Hz (the friction elements' harmonic balance)",
             self.omega / (2.0 * PI)
         )))
     }
 
-    /// ln of an amplitude that counts as none: 1e-14 of the response's size.
-    fn amplitude_floor(&self, s: &Solved) -> f64 {
-        let scale = s.x.iter().map(|v| v.norm()).fold(0.0, f64::max).max(self.support.iter().fold(0.0, |m, v| m.max(v.abs())));
-        (1e-14 * scale.max(f64::MIN_POSITIVE)).ln()
-    }
-
-    /// The Newton step −J⁻¹r on the active amplitudes, J by forward differences.
-    fn newton_step(&self, slipping: &[bool], ln_a: &[f64], r: &[f64], active: &[usize]) -> Result<Vec<f64>, AnalysisError> {
-        let na = active.len();
-        let mut j = DMatrix::<f64>::zeros(na, na);
-        const H: f64 = 1e-7;
-        for (c, &e) in active.iter().enumerate() {
-            let mut moved = ln_a.to_vec();
-            moved[e] += H;
-            let (rm, _) = self.residual(slipping, &moved)?;
-            for (row, &k) in active.iter().enumerate() {
-                j[(row, c)] = (rm[k] - r[k]) / H;
-            }
-        }
-        let rv = DVector::from_iterator(na, active.iter().map(|&e| -r[e]));
-        let mut step = vec![0.0; slipping.len()];
-        // A singular Jacobian: a fixed-point step (ln a ← ln|Δ|) instead.
-        let d = j.lu().solve(&rv).filter(|d| d.iter().all(|v| v.is_finite())).unwrap_or_else(|| rv.map(|v| -v));
-        for (c, &e) in active.iter().enumerate() {
-            step[e] = d[c];
-        }
-        Ok(step)
-    }
-
-    fn point(&self, slipping: &[bool], ln_a: &[f64], s: Solved) -> Point {
-        let mut stuck = s.lambda.iter();
-        let states = (0..slipping.len())
+    fn point(&self, p: DVector<Complex<f64>>, fr: &Friction) -> Point {
+        let x = &self.x0 + &self.w * &p;
+        let d = self.delta(&p);
+        let scale = d.iter().map(|v| v.norm()).fold(0.0, f64::max).max(x.iter().map(|v| v.norm()).fold(0.0, f64::max));
+        let states = (0..p.len())
             .map(|e| {
-                if slipping[e] {
-                    let amplitude = ln_a[e].exp();
-                    ElementState::Slipping { amplitude, damping: Friction::equivalent_damping(self.fr.magnitude[e], self.omega, amplitude) }
+                let amplitude = d[e].norm();
+                // Sliding with the full 4F/π, or at rest within rounding: stuck.
+                if amplitude > 1e-10 * scale && p[e].norm() >= self.disk[e] * (1.0 - 1e-9) {
+                    ElementState::Slipping { amplitude, damping: Friction::equivalent_damping(fr.magnitude[e], self.omega, amplitude) }
                 } else {
-                    ElementState::Stuck { force: stuck.next().map_or(0.0, |l| l.norm()) }
+                    ElementState::Stuck { force: p[e].norm() }
                 }
             })
             .collect();
-        Point { x: s.x, states }
+        Point { x, force: p.iter().copied().collect(), states }
     }
 }
 
@@ -369,7 +321,7 @@ mod tests {
         // F0 ≤ 4F/π: the drive cannot overcome the friction's first harmonic.
         let hz = 0.7 * wn / (2.0 * PI);
         let h = response(&sys, &Outputs::default(), &fr, "F", 35.0, &["x".into()], vec![hz]).unwrap();
-        assert_eq!(h.response.h[0][0], Complex::new(0.0, 0.0));
+        assert!(h.response.h[0][0].norm() < 1e-15, "{}", h.response.h[0][0]);
         assert!(matches!(h.states[0][0], ElementState::Stuck { force } if (force - 35.0).abs() < 1e-12));
     }
 
