@@ -9,6 +9,13 @@ pub const EMPTY_100T: &str = include_str!("../data/empty_100t.toml");
 /// `(name, TOML text)` of every bundled set.
 pub const BUNDLED: [(&str, &str); 2] = [("loaded_100t", LOADED_100T), ("empty_100t", EMPTY_100T)];
 
+/// The car with the dry friction of its trucks (compiled at run time).
+pub const FRICTION_MODEL: &str = include_str!("../models/freight_car_13dof_friction.eom");
+/// The loaded car's set for [`FRICTION_MODEL`]: friction instead of the viscous truck dampers.
+pub const FRICTION_LOADED_100T: &str = include_str!("../data/friction_loaded_100t.toml");
+/// The empty car's set for [`FRICTION_MODEL`].
+pub const FRICTION_EMPTY_100T: &str = include_str!("../data/friction_empty_100t.toml");
+
 /// Creep parameters of the loaded car, layered on [`LOADED_100T`].
 pub const CREEP_LOADED_100T: &str = include_str!("../data/creep_loaded_100t.toml");
 /// Creep parameters of the empty car, layered on [`EMPTY_100T`].

@@ -45,6 +45,11 @@ pub struct CarSet {
     /// Overrides one parameter, e.g. `--set K_lf=2e6` (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub sets: Vec<String>,
+    /// The car with the dry friction of its trucks (wedges, centre plate, side bearings;
+    /// models/freight_car_13dof_friction.eom, data/friction_*.toml) instead of viscous
+    /// dampers: frf --amplitude, time, track and speed-sweep simulate or linearise it.
+    #[arg(long)]
+    pub friction: bool,
 }
 
 /// The freight car tool.
@@ -53,6 +58,28 @@ pub struct FreightCar;
 
 /// `BODY` as `--body` takes it.
 const BODY_LIST: &str = "theta_f,theta_a,psi_c,y_c,z_f,z_a,alpha";
+
+/// The friction car: compiled from its bundled text, with its bundled or given set.
+fn open_friction(set: &CarSet, purpose: Purpose) -> Res<Opened> {
+    if purpose == Purpose::Speed {
+        cli::fail!(
+            "--friction: the friction car has no creep model yet, so stability, study and optimize run on the viscous car (drop --friction)"
+        );
+    }
+    if let Some(c) = &set.creep {
+        cli::fail!("--creep {}: creep parameters are for the commands that scan speed (stability, study, optimize)", c.display());
+    }
+    let rt = runtime::Runtime::from_text("freight_car_13dof_friction.eom", data::FRICTION_MODEL)
+        .map_err(|r| Fail(format!("the bundled friction car does not compile:\n{}", r.render_plain())))?;
+    let bundled = match set.car {
+        Car::Loaded => ("friction_loaded_100t.toml", data::FRICTION_LOADED_100T),
+        Car::Empty => ("friction_empty_100t.toml", data::FRICTION_EMPTY_100T),
+    };
+    let car = preset::read_set(&rt, set.params.as_deref(), bundled)?;
+    let values = preset::values_with_overrides(&rt, Some(car.values.clone()), &set.sets, purpose)?;
+    let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
+    Ok(Opened { model: Loaded::File(Box::new(rt)), values, name, origin: car.origin, warnings: car.warnings, companion: None })
+}
 
 impl Preset for FreightCar {
     type Set = CarSet;
@@ -85,6 +112,9 @@ impl Preset for FreightCar {
     ];
 
     fn open(set: &CarSet, purpose: Purpose) -> Res<Opened> {
+        if set.friction {
+            return open_friction(set, purpose);
+        }
         let (file, text, creep_text) = set.car.bundled();
         let car_model = Generated::<car_kernel::Kernel>::new();
         let car = preset::read_set(&car_model, set.params.as_deref(), (file, text))?;

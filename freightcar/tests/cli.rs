@@ -607,3 +607,28 @@ fn a_crossing_between_veering_modes_does_not_depend_on_the_scan() {
     }
     assert!((default.0 - 38.0859).abs() < 1e-3, "{default:?}");
 }
+
+#[test]
+fn the_friction_car_linearises_its_friction_and_refuses_the_speed_commands() {
+    // Track: the same outputs as the viscous car, and every friction element with its
+    // consistent damper; the wedges slide, their damper is sqrt(2/π)·F/σ_v.
+    let o = run(&["track", "--friction", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = result(&o);
+    let elements = v["friction"].as_array().unwrap();
+    assert_eq!(elements.len(), 10);
+    assert_eq!(elements[0]["label"], "wedges_left_f");
+    let (c, s) = (elements[0]["equivalent_damping"].as_f64().unwrap(), elements[0]["rms_rate"].as_f64().unwrap());
+    assert!((c * s - (2.0 / std::f64::consts::PI).sqrt() * 8.0e3).abs() < 1e-6 * c * s, "{c} {s}");
+    assert_eq!(v["outputs"].as_array().unwrap().len(), 9);
+    // The describing function names each element's state.
+    let o = run(&["frf", "--friction", "--car", "empty", "--amplitude", "0.02", "--points", "3", "--no-plot", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = result(&o);
+    assert_eq!(v["friction"]["elements"].as_array().unwrap().len(), 10);
+    // No creep model with friction: the speed commands say so instead of dropping it.
+    for cmd in [&["stability"][..], &["study", "--param", "K_lf", "--from", "1e6", "--to", "2e6"], &["optimize", "--vars", "K_lf:1e6:4e6"]] {
+        let o = run(&[cmd, &["--friction"]].concat());
+        assert!(!o.status.success() && is_error(&stderr(&o)) && stderr(&o).contains("no creep model"), "{cmd:?}: {}", stderr(&o));
+    }
+}
