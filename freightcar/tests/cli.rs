@@ -627,7 +627,8 @@ fn the_friction_car_linearises_its_friction_and_refuses_the_speed_commands() {
     let v = result(&o);
     assert_eq!(v["friction"]["elements"].as_array().unwrap().len(), 10);
     // No creep model with friction: the speed commands say so instead of dropping it.
-    for cmd in [&["stability"][..], &["study", "--param", "K_lf", "--from", "1e6", "--to", "2e6"], &["optimize", "--vars", "K_lf:1e6:4e6"]] {
+    for cmd in [&["stability"][..], &["study", "--param", "K_lf", "--from", "1e6", "--to", "2e6"], &["optimize", "--vars", "K_lf:1e6:4e6"]]
+    {
         let o = run(&[cmd, &["--friction"]].concat());
         assert!(!o.status.success() && is_error(&stderr(&o)) && stderr(&o).contains("no creep model"), "{cmd:?}: {}", stderr(&o));
     }

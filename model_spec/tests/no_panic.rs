@@ -11,6 +11,7 @@ const MODELS: &[&str] = &[
     include_str!("../models/wheelset_creep.eom"),
     include_str!("../models/rigid_truck_creep.eom"),
     include_str!("models/language_tour.eom"),
+    include_str!("models/friction_tour.eom"),
 ];
 
 /// What mutations insert: every keyword of the language (so a new one is mutated as soon

@@ -51,3 +51,11 @@ def test_the_time_response_reaches_den_hartogs_amplitude(osc):
     u = math.tan(math.pi / (2 * r)) / r
     exact = f0 / k * math.sqrt((1 / (1 - r * r)) ** 2 - (f / f0 * u) ** 2)
     assert abs(last - exact) < 1e-4 * exact, (last, exact)
+
+
+def test_the_fmu_export_refuses_friction_by_name(osc, tmp_path):
+    # Its integrators would drop the friction: refused, nothing written.
+    path = tmp_path / "osc.fmu"
+    with pytest.raises(ValueError, match="friction element"):
+        osc.export_fmu(str(path))
+    assert not path.exists()

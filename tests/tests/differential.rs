@@ -100,3 +100,13 @@ fn the_language_tour_passes_every_check() {
         check_text(text, seed).unwrap_or_else(|e| panic!("{e}"));
     }
 }
+
+/// Every form of friction (on a let, against a support, on an angle, a derived magnitude,
+/// in a component) through the same checks: kernel, listing and friction power.
+#[test]
+fn the_friction_tour_passes_every_check() {
+    let text = include_str!("../../model_spec/tests/models/friction_tour.eom");
+    for seed in 0..4 {
+        check_text(text, seed).unwrap_or_else(|e| panic!("{e}"));
+    }
+}
