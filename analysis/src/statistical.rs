@@ -75,7 +75,8 @@ impl Friction {
     }
 }
 
-/// The dampers c = κ·F/σ_v(c) for every element, by relaxed fixed-point iteration on ln c;
+/// The dampers c = κ·F/σ_v(c) for every element, by secant-accelerated fixed-point
+/// iteration on ln c;
 /// `sigma(c)` gives each element's RMS relative velocity with dampers `c`.
 pub fn equivalent_dampers(
     sys: &System,
@@ -92,14 +93,26 @@ pub fn equivalent_dampers(
     // Start from the frictionless response's σ (the largest σ), or half-locked where it has none.
     let s0 = sigma(&vec![0.0; nf]).ok().filter(|s| s.iter().all(|x| x.is_finite()));
     let mut c: Vec<f64> = (0..nf).map(|e| s0.as_ref().map_or(1e-3 * lock[e], |s| target(s, e)).max(1e-12 * lock[e])).collect();
+    // x = ln c, g(x) = ln(κF/σ_v): each element steps by the secant estimate of its own
+    // slope g' (x ← x + (g − x)/(1 − g')), the multiplier kept within [1/2, 20]; the first
+    // step, and any without a usable slope, is relaxed by half.
+    let mut last: Option<(Vec<f64>, Vec<f64>)> = None;
     for it in 1..=MAX_ITERATIONS {
         let s = sigma(&c)?;
+        let x: Vec<f64> = c.iter().map(|v| v.ln()).collect();
+        let g: Vec<f64> = (0..nf).map(|e| target(&s, e).max(1e-12 * lock[e]).ln()).collect();
         let mut change: f64 = 0.0;
         for e in 0..nf {
-            let next = (0.5 * (c[e].ln() + target(&s, e).max(1e-12 * lock[e]).ln())).exp();
+            let slope = last.as_ref().and_then(|(lx, lg)| {
+                let dx = x[e] - lx[e];
+                (dx.abs() > 1e-14).then(|| (g[e] - lg[e]) / dx)
+            });
+            let gain = slope.map_or(0.5, |d| (1.0 / (1.0 - d)).clamp(0.5, 20.0));
+            let next = (x[e] + gain * (g[e] - x[e])).exp();
             change = change.max((next / c[e] - 1.0).abs());
             c[e] = next;
         }
+        last = Some((x, g));
         if change < TOLERANCE {
             let s = sigma(&c)?;
             let locked = (0..nf).map(|e| c[e] >= lock[e] * (1.0 - 1e-9)).collect();
@@ -179,10 +192,12 @@ pub fn joint_response(
     speed: f64,
 ) -> Result<(track::PeriodicResponse, Linearised), AnalysisError> {
     let rates = fr.rate_outputs();
+    // The profile's harmonics once, not at every iteration.
+    let coeffs = joints.coefficients();
     let lin = equivalent_dampers(sys, fr, SINUSOIDAL, |c| {
         let mut tr = TrackResponse::new(&fr.damped(sys, c), wheels.to_vec(), rates.clone());
-        Ok(track::joint_response(&mut tr, joints, speed)?.rms)
+        Ok(track::joint_response_with(&mut tr, joints, &coeffs, speed)?.rms)
     })?;
     let mut tr = TrackResponse::new(&fr.damped(sys, &lin.damping), wheels.to_vec(), outputs.to_vec());
-    Ok((track::joint_response(&mut tr, joints, speed)?, lin))
+    Ok((track::joint_response_with(&mut tr, joints, &coeffs, speed)?, lin))
 }

@@ -321,7 +321,8 @@ pub fn speed_sweep(
         .collect()
 }
 
-fn joint_response_with(
+/// [`joint_response`] with the profile's harmonics (`joints.coefficients()`) given.
+pub fn joint_response_with(
     tr: &mut TrackResponse,
     joints: &RailJoints,
     coeffs: &[Complex<f64>],
