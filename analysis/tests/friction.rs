@@ -7,7 +7,7 @@
 
 use analysis::harmonic::{self, ElementState};
 use analysis::track::Output;
-use analysis::{Friction, Outputs, System, statistical, stick_slip};
+use analysis::{AnalysisError, Friction, Outputs, System, statistical, stick_slip};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -162,4 +162,73 @@ fn statistical_linearisation_is_within_fifteen_percent_of_monte_carlo_under_whit
     // standard error 2 %). Tolerance 15 %: that approximation error and the sampling error.
     let (mc, se) = monte_carlo_rms(&sys, &fr, &samples, tau, total, dt);
     assert!((rms[0] / mc - 1.0).abs() < 0.15, "friction: Monte Carlo {mc} ± {se}, statistical linearisation {}", rms[0]);
+}
+
+#[test]
+fn one_mass_matches_the_closed_form_and_sticks_below_the_threshold() {
+    let (m, k, f, f0) = (2.0, 800.0, 30.0, 100.0);
+    let (sys, fr) = oscillator(m, k, f);
+    let wn = (k / m).sqrt();
+    for r in [0.3, 0.7, 1.3, 2.5] {
+        let hz = r * wn / (2.0 * PI);
+        let h = harmonic::response(&sys, &Outputs::default(), &fr, "F", f0, &["x".into()], vec![hz]).unwrap();
+        let x = h.response.h[0][0].norm() * f0;
+        let a = 4.0 * f / (PI * f0);
+        let want = f0 / k * (1.0 - a * a).sqrt() / (1.0 - r * r).abs();
+        assert!((x - want).abs() <= 1e-9 * want, "r = {r}: {x} vs {want}");
+        assert!(matches!(h.states[0][0], ElementState::Slipping { amplitude, .. } if (amplitude - x).abs() <= 1e-9 * x));
+    }
+    // F0 ≤ 4F/π: the drive cannot overcome the friction's first harmonic.
+    let hz = 0.7 * wn / (2.0 * PI);
+    let h = harmonic::response(&sys, &Outputs::default(), &fr, "F", 35.0, &["x".into()], vec![hz]).unwrap();
+    assert!(h.response.h[0][0].norm() < 1e-15, "{}", h.response.h[0][0]);
+    assert!(matches!(h.states[0][0], ElementState::Stuck { force } if (force - 35.0).abs() < 1e-12));
+}
+
+#[test]
+fn bad_amplitudes_and_frequencies_are_named() {
+    let (sys, fr) = oscillator(1.0, 1.0, 0.1);
+    let o = Outputs::default();
+    for (a, f) in [(0.0, 1.0), (f64::NAN, 1.0), (1.0, 0.0), (1.0, -2.0)] {
+        let e = harmonic::response(&sys, &o, &fr, "F", a, &["x".into()], vec![f]).unwrap_err();
+        assert!(matches!(e, AnalysisError::BadArgument(_)), "{e}");
+    }
+}
+
+#[test]
+fn free_decay_loses_four_f_over_k_per_cycle_and_stops_in_the_dead_band() {
+    // x0 = 1, F/k = 0.03: each half cycle is a cosine about ±F/k, so the turning points
+    // are x_{j+1} = −x_j + 2F/k·sgn(x_j): −0.94, 0.88, …, +0.04 (j = 16), then +0.02,
+    // inside |x| ≤ F/k, where the spring cannot overcome the friction: it stops there.
+    let (m, k, f) = (1.0, 100.0, 3.0);
+    let (sys, fr) = oscillator(m, k, f);
+    let dt = 1e-4;
+    let mut last = (0.0, 0.0);
+    let mut turning = Vec::new();
+    let mut prev_v = 0.0_f64;
+    stick_slip::integrate(
+        &sys,
+        &fr,
+        dt,
+        80_000,
+        (DVector::from_element(1, 1.0), DVector::zeros(1)),
+        &mut |_, u, ud| {
+            u[0] = 0.0;
+            ud[0] = 0.0;
+        },
+        &mut |_, _, q, v, _| {
+            if prev_v != 0.0 && (v[0] == 0.0 || v[0].signum() != prev_v.signum()) {
+                turning.push(q[0]);
+            }
+            prev_v = v[0];
+            last = (q[0], v[0]);
+        },
+    )
+    .unwrap();
+    // Amplitudes 1 − 0.06·j at the turning points, alternating in sign.
+    for (j, x) in turning.iter().enumerate().take(16) {
+        let want = (1.0 - 0.06 * (j + 1) as f64) * if j % 2 == 0 { -1.0 } else { 1.0 };
+        assert!((x - want).abs() < 1e-5, "turning point {j}: {x} vs {want}");
+    }
+    assert!((last.0 - 0.02).abs() < 1e-9 && last.1 == 0.0, "{last:?}");
 }
