@@ -54,6 +54,15 @@ impl<'m> Session<'m> {
         self.set.model()
     }
 
+    /// The title of a linear analysis (modes, static deflection, stability, study,
+    /// optimize), which omits the model's friction elements: it says so when there are any.
+    pub fn linear_title(&self) -> String {
+        match self.set.friction().len() {
+            0 => self.title.clone(),
+            n => format!("{} (linear: its {n} friction element(s) omitted)", self.title),
+        }
+    }
+
     /// The model a track drives: the companion if there is one, else the model itself.
     pub fn track(&self) -> &ValidSet<'m> {
         self.companion.as_ref().unwrap_or(&self.set)

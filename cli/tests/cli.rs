@@ -946,3 +946,64 @@ fn a_stable_study_row_shows_the_bound_in_mph_too() {
     let text = out(&eom(&STUDY));
     assert!(text.contains("> 5.5") && text.contains("> 12.303"), "{text}");
 }
+
+#[test]
+fn a_model_with_friction_is_simulated_linearised_or_said_to_be_omitted() {
+    let model = root().join("tests/models/coulomb_oscillator.eom");
+    let params = root().join("tests/models/coulomb_oscillator.toml");
+    let (m, p) = (model.to_str().unwrap(), params.to_str().unwrap());
+    // Linear analyses say they omit the friction.
+    for cmd in [&["modes"][..], &["static"], &["frf", "--input", "f", "--no-plot"]] {
+        let o = eom(&[cmd, &[m, "--params", p]].concat());
+        assert!(o.status.success(), "{cmd:?}: {}", err(&o));
+        assert!(out(&o).lines().next().unwrap_or("").contains("1 friction element(s) omitted"), "{cmd:?}: {}", out(&o));
+    }
+    // The describing function and the time response do not.
+    let o = eom(&[
+        "frf",
+        m,
+        "--params",
+        p,
+        "--input",
+        "f",
+        "--amplitude",
+        "100",
+        "--from",
+        "1",
+        "--to",
+        "5",
+        "--points",
+        "3",
+        "--no-plot",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_str(&out(&o)).unwrap();
+    assert_eq!(v["result"]["friction"]["elements"][0]["label"], "x");
+    assert_eq!(v["result"]["friction"]["amplitude"], 100.0);
+    let o = eom(&[
+        "time",
+        m,
+        "--params",
+        p,
+        "--signal",
+        "sine",
+        "--input",
+        "f",
+        "--amplitude",
+        "100",
+        "--frequency",
+        "3",
+        "--duration",
+        "0.5",
+        "--no-plot",
+    ]);
+    assert!(o.status.success() && out(&o).lines().next().unwrap_or("").contains("stick–slip exact"), "{}", err(&o));
+    // --amplitude drives one input; a negative friction magnitude is the set's named error.
+    let o = eom(&["frf", m, "--params", p, "--amplitude", "0", "--no-plot"]);
+    assert!(!o.status.success() && err(&o).contains("amplitude must be positive"), "{}", err(&o));
+    let bad = temp("negative_friction.toml", "m = 1.5\nk = 600.0\nF_c = -3.0\n");
+    let o = eom(&["modes", m, "--params", bad.to_str().unwrap()]);
+    assert!(!o.status.success() && err(&o).contains("never negative"), "{}", err(&o));
+}

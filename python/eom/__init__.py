@@ -370,7 +370,9 @@ class Model:
 
     def frf(self, p: ParamSource, inputs: Union[str, Sequence[str]], rows: Union[str, Sequence[str]], frequencies_hz: Union[float, Sequence[float]]) -> np.ndarray:
         """H(j2πf) as a complex array of shape (len(rows), len(inputs), len(frequencies)):
-        rows are coordinates or outputs, in their units per unit of the input."""
+        rows are coordinates or outputs, in their units per unit of the input. Linear: a
+        model's friction elements are omitted (``describing_frf`` gives their describing
+        function)."""
         return self._m.frf(self._array(p), _name_list(inputs), _name_list(rows), _frequencies(frequencies_hz))
 
     def friction(self, p: ParamSource) -> Friction:
@@ -428,7 +430,8 @@ class Model:
     def track(self, p: ParamSource, wheels: str, track_class: int = 4, speed: float = 20.0, frequencies_hz: Optional[Sequence[float]] = None) -> TrackResponse:
         """The response of every output to FRA track class ``track_class`` at ``speed`` m/s
         under ``wheels`` (as ``eom track --wheels``); default grid 400 points from 0.2 to
-        30 Hz, log-spaced, as ``eom track``'s."""
+        30 Hz, log-spaced, as ``eom track``'s. Friction elements are statistically
+        linearised (c = sqrt(2/pi)*F/sigma_v, iterated to consistency), as there."""
         freqs = np.geomspace(0.2, 30.0, 400) if frequencies_hz is None else np.asarray(_frequencies(frequencies_hz))
         rms, psd = self._m.track(self._array(p), wheels, track_class, speed, [float(f) for f in freqs])
         return TrackResponse(outputs=self.output_names, frequencies_hz=np.asarray(freqs), rms=rms, psd=psd)

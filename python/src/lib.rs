@@ -406,7 +406,8 @@ impl NativeModel {
         ))
     }
 
-    /// The response of every output to an FRA track class: (rms per output, PSD outputs × frequencies).
+    /// The response of every output to an FRA track class: (rms per output, PSD outputs ×
+    /// frequencies); friction elements statistically linearised.
     fn track<'py>(
         &self,
         py: Python<'py>,
@@ -420,8 +421,15 @@ impl NativeModel {
         let sys = set.system();
         let wheels = track::wheels(&wheel_specs(wheels)?, &sys, self.model().param_names(), set.values()).map_err(analysis_error)?;
         let outputs = Output::all_from_model(&set.outputs()).map_err(analysis_error)?;
-        let mut tr = TrackResponse::new(&sys, wheels, outputs);
-        let r = track::random_response(&mut tr, TrackClass::new(class).map_err(analysis_error)?, speed, &freqs).map_err(analysis_error)?;
+        let class = TrackClass::new(class).map_err(analysis_error)?;
+        let fr = set.friction();
+        // Friction statistically linearised, as `eom track` does.
+        let r = if fr.is_empty() {
+            track::random_response(&mut TrackResponse::new(&sys, wheels, outputs), class, speed, &freqs)
+        } else {
+            analysis::statistical::track_response(&sys, &fr, &wheels, &outputs, class, speed, &freqs).map(|(r, _)| r)
+        }
+        .map_err(analysis_error)?;
         Ok((r.rms.into_pyarray(py), rows2(py, &r.psd, freqs.len())?))
     }
 

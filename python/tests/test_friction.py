@@ -59,3 +59,14 @@ def test_the_fmu_export_refuses_friction_by_name(osc, tmp_path):
     with pytest.raises(ValueError, match="friction element"):
         osc.export_fmu(str(path))
     assert not path.exists()
+
+
+def test_the_track_response_linearises_friction_as_eom_track_does():
+    car = eom.Model.load(os.path.join(ROOT, "freightcar", "models", "freight_car_13dof_friction.eom"))
+    p = car.params(os.path.join(ROOT, "freightcar", "data", "friction_loaded_100t.toml"))
+    wheels = "z1@0:left,z2@0:right,z3@a:left,z4@a:right,z5@l:left,z6@l:right,z7@l+a:left,z8@l+a:right"
+    with_friction = car.track(p, wheels)
+    # The same set with the friction at zero: the undamped wedges' response, larger.
+    without = car.track({**dict(zip(car.param_names, p)), **{n: 0.0 for n in ["F_vf", "F_va", "F_lf", "F_la", "M_bf", "M_ba", "M_cf", "M_ca"]}}, wheels)
+    k = with_friction.outputs.index("acc_centre")
+    assert with_friction.rms[k] < without.rms[k]

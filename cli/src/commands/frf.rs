@@ -85,7 +85,7 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
         let response = frf::response(&sys, &outs, &inputs, &rows, freqs)?;
         let title = match fr.len() {
             0 => s.title.clone(),
-            n => format!("{} (linear: its {n} friction element(s) omitted; --amplitude gives their describing function)", s.title),
+            _ => format!("{}; --amplitude gives the friction's describing function", s.linear_title()),
         };
         return Ok(Frf { title, model, response, friction: None });
     };

@@ -34,7 +34,7 @@ pub fn run(s: &Session) -> Res<Modes> {
             (m, d)
         })
         .collect();
-    Ok(Modes { title: s.title.clone(), undamped, damped })
+    Ok(Modes { title: s.linear_title(), undamped, damped })
 }
 
 impl Render for Modes {

@@ -139,7 +139,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
     let bar = Progress::new(a.starts * (1 + a.pareto as usize));
     let o = optimize::solve(&problem, (a.starts, a.iters as u64, a.pareto as usize), |d| bar.tick(d))?;
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(a.starts);
-    let title = format!("{}: {} over {}, {} starts on {workers} threads", s.title, o.objective, a.vars.join(", "), a.starts);
+    let title = format!("{}: {} over {}, {} starts on {workers} threads", s.linear_title(), o.objective, a.vars.join(", "), a.starts);
     Ok(Optimum { o, title, model: s.model().name().to_string() })
 }
 

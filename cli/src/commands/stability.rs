@@ -58,7 +58,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args) -> Res<StabilityResult> {
     let name = |c: &Crossing| -> Res<String> { Ok(describe(&f.at(c.speed)?, &c.label, &c.shape, s.mode_name)) };
     let band_modes = map.bands.iter().map(|b| name(&b.mode)).collect::<Res<_>>()?;
     let crossing_modes = map.crossings.iter().map(name).collect::<Res<_>>()?;
-    let title = format!("{}: unstable bands from {} to {} m/s (grid {} m/s)", s.title, scan.vmin, scan.vmax, a.step);
+    let title = format!("{}: unstable bands from {} to {} m/s (grid {} m/s)", s.linear_title(), scan.vmin, scan.vmax, a.step);
     Ok(StabilityResult { map, band_modes, crossing_modes, title, model: s.model().name().to_string() })
 }
 

@@ -22,7 +22,7 @@ pub fn run(s: &Session) -> Res<Statics> {
     let load = s.set.load();
     let q = sys.static_deflection(&load)?;
     let rows = (0..sys.n()).map(|i| (sys.coords[i].clone(), load[i], q[i], sys.coord_units[i].clone())).collect();
-    let title = format!("{}: static deflection under the steady load (K q = Q0)", s.title);
+    let title = format!("{}: static deflection under the steady load (K q = Q0)", s.linear_title());
     let note = if !s.set.declares_load() {
         Some("the model declares no load: the deflection is zero")
     } else if load.iter().all(|x| *x == 0.0) {

@@ -71,7 +71,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args) -> Res<StudyResult> {
         analysis::study::study(&families, scan.vmin, scan.vmax, &body, |d| bar.tick(d)).into_iter().collect::<Result<Vec<_>, _>>()?;
     let unit = s.model().param_units()[s.model().param(names[0])?].clone();
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(a.steps);
-    let title = format!("{}, {} values on {workers} threads", s.title, a.steps);
+    let title = format!("{}, {} values on {workers} threads", s.linear_title(), a.steps);
     Ok(StudyResult { label: names.join("+"), unit, values, maps, v_min: scan.vmin, v_max: scan.vmax, title })
 }
 
