@@ -134,3 +134,61 @@ fn emit_c_refuses_foreign_files() {
     let e = emit(&dir.join("bad.eom"), &dir).unwrap_err().to_string();
     assert!(e.contains("bad.eom:4:15") && e.contains("unknown name `y`"), "{e}");
 }
+
+/// The friction car from C: `NAME_assemble_friction` gives each element's F and its rows
+/// ∂Δ/∂q, ∂Δ/∂u as the run-time model evaluates them (to rounding), and `validate` refuses
+/// a negative friction with the run time's message.
+#[test]
+fn a_c_program_gets_the_friction_elements() {
+    use analysis::Parametric;
+    let root = xtask::workspace_root();
+    let dir = root.join("target/c_embedding_friction");
+    let _ = std::fs::remove_dir_all(&dir);
+    let model = root.join("freightcar/models/freight_car_13dof_friction.eom");
+    emit(&model, &dir).unwrap_or_else(|e| panic!("{e}"));
+    let rt = runtime::Runtime::load(&model).unwrap();
+    let text = std::fs::read_to_string(root.join("freightcar/data/friction_loaded_100t.toml")).unwrap();
+    let values = runtime::params::parse(&rt, &text, "friction_loaded_100t.toml").unwrap().values;
+    let bits: Vec<String> = values.iter().map(|v| format!("0x{:016x}ULL", v.to_bits())).collect();
+    let program = format!(
+        "#include <stdio.h>\n#include <string.h>\n#include <stdint.h>\n#include \"freight_car_13dof_friction.h\"\n\
+         enum {{ N = FREIGHT_CAR_13DOF_FRICTION_N, NU = FREIGHT_CAR_13DOF_FRICTION_NU, NF = FREIGHT_CAR_13DOF_FRICTION_NF }};\n\
+         int main(void) {{\n    const uint64_t bits[FREIGHT_CAR_13DOF_FRICTION_NP] = {{{}}};\n    double p[FREIGHT_CAR_13DOF_FRICTION_NP];\n    memcpy(p, bits, sizeof p);\n\
+         static double f[NF], dq[NF * N], du[NF * NU];\n    char msg[256];\n\
+         printf(\"validate %d\\n\", freight_car_13dof_friction_validate(p, msg, sizeof msg));\n\
+         if (freight_car_13dof_friction_assemble_friction(p, f, dq, du) != 0) return 2;\n\
+         printf(\"f\"); for (int i = 0; i < NF; i++) printf(\" %.17g\", f[i]); printf(\"\\n\");\n\
+         printf(\"dq\"); for (int i = 0; i < NF * N; i++) printf(\" %.17g\", dq[i]); printf(\"\\n\");\n\
+         printf(\"du\"); for (int i = 0; i < NF * NU; i++) printf(\" %.17g\", du[i]); printf(\"\\n\");\n\
+         p[FREIGHT_CAR_13DOF_FRICTION_P_F_vf] = -1.0;\n\
+         printf(\"invalid %d %s\\n\", freight_car_13dof_friction_validate(p, msg, sizeof msg), msg);\n\
+         printf(\"null %d\\n\", freight_car_13dof_friction_assemble_friction(p, NULL, dq, du));\n    return 0;\n}}\n",
+        bits.join(", ")
+    );
+    std::fs::write(dir.join("main.c"), program).unwrap();
+    let exe = dir.join("main");
+    let cc = Command::new("cc")
+        .current_dir(&dir)
+        .args(["-std=c99", "-O2", "-Wall", "-Werror", "main.c", "-o"])
+        .arg(&exe)
+        .args(["-L.", "-l:libfreight_car_13dof_friction.a", "-lpthread", "-ldl", "-lm"])
+        .output()
+        .expect("cc runs");
+    assert!(cc.status.success(), "cc failed:\n{}", String::from_utf8_lossy(&cc.stderr));
+    let run = Command::new(&exe).output().expect("the C program runs");
+    let out = String::from_utf8_lossy(&run.stdout).into_owned();
+    let line =
+        |tag: &str| out.lines().find(|l| l.split(' ').next() == Some(tag)).unwrap_or_else(|| panic!("no `{tag}` in\n{out}")).to_string();
+    let numbers = |tag: &str| line(tag).split(' ').skip(1).map(|x| x.parse::<f64>().unwrap()).collect::<Vec<f64>>();
+    assert_eq!(line("validate"), "validate 0");
+    let fr = rt.friction_unchecked(&values);
+    let close = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-15 * x.abs().max(y.abs()));
+    assert!(close(&numbers("f"), &fr.magnitude), "{out}");
+    let row_major = |m: &nalgebra::DMatrix<f64>| (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect::<Vec<f64>>();
+    assert!(close(&numbers("dq"), &row_major(&fr.dq)), "{out}");
+    assert!(close(&numbers("du"), &row_major(&fr.du)), "{out}");
+    let mut bad = values.clone();
+    bad[rt.param("F_vf").unwrap()] = -1.0;
+    assert_eq!(line("invalid"), format!("invalid 1 {}", rt.validate(&bad).unwrap_err()));
+    assert_eq!(line("null"), "null -1");
+}
