@@ -72,7 +72,11 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
         "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{name}\" guid=\"{guid}\" description=\"{}\" generationTool=\"{TOOL}\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">",
         xml(&m.doc.first().cloned().unwrap_or_default())
     );
-    let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{name}\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>");
+    // Friction makes the right-hand side discontinuous and needs stick states: offered as
+    // Co-Simulation only (its own time-stepping of the stick–slip), not Model Exchange.
+    if m.frictions().next().is_none() {
+        let _ = writeln!(x, "  <ModelExchange modelIdentifier=\"{name}\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>");
+    }
     let _ = writeln!(
         x,
         "  <CoSimulation modelIdentifier=\"{name}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\"/>"
@@ -281,15 +285,6 @@ pub fn export(
     out: &Path,
     inputs: &[&Path],
 ) -> Result<PathBuf, crate::ExportError> {
-    let frictions = c.model.frictions().count();
-    if frictions > 0 {
-        // The FMU's integrators are those of the linear model: exporting it would drop the
-        // friction silently.
-        return Err(crate::ExportError::Unsupported(format!(
-            "`{}` has {frictions} friction element(s), which the FMU's integrators do not simulate yet; export C (`eom export c`: `assemble_friction` gives each element) or simulate with `eom time`",
-            c.model.name
-        )));
-    }
     if out.exists() && !is_our_fmu(out) {
         return Err(crate::ExportError::Write(format!(
             "{} exists and is not an FMU written by `eom export fmu` (or `cargo xtask fmu`); refusing to replace it (choose another --out, or remove it yourself)",

@@ -7,6 +7,12 @@
 //! are tunable: setting one marks the factorised matrices stale, and the next evaluation
 //! re-validates and re-assembles them. Co-Simulation integrates with classical RK4 in
 //! sub-steps of at most `MAX_SUBSTEP` with the inputs held over the communication step.
+//!
+//! A model with Coulomb friction (`kernel::NF > 0`) is Co-Simulation only: each sub-step
+//! is Moreau's time-stepping of the stick–slip (a free step of the smooth forces, then
+//! each element's friction impulse, at most F·h, found by projected Gauss–Seidel so that
+//! the element sticks or slides against its rate) — first order in the step, and exactly
+//! at rest where an element sticks; Model Exchange calls are refused.
 
 use crate::kernel;
 use crate::layout::*;
@@ -46,6 +52,10 @@ struct Instance {
     outputs: Option<OutputMatrices>,
     /// Past initialisation: a parameter change then keeps q̇ (not s) continuous.
     running: bool,
+    /// The inputs at the end of the last communication step, and their rate over it (the
+    /// support's rate a friction element sees).
+    u_last: [f64; kernel::NU],
+    u_rate: [f64; kernel::NU],
     /// q̇ and u when a parameter changed while running, until `ensure` re-expresses s
     /// = q̇ − M⁻¹B1·u with the new M⁻¹B1 (else the velocity would jump where B1 u ≠ 0).
     keep_qdot: Option<([f64; kernel::N], [f64; kernel::NU])>,
@@ -59,6 +69,30 @@ struct Solved {
     c: Vec<f64>,
     b0: Vec<f64>,
     b1: Vec<f64>,
+    friction: Friction,
+}
+
+/// The friction elements at the current parameters: F, ∂Δ/∂q (NF×N), M⁻¹·∂Δ/∂qᵀ (N×NF)
+/// ∂Δ/∂u (NF×NU) and the Delassus matrix W = ∂Δ/∂q·M⁻¹·∂Δ/∂qᵀ (NF×NF), row-major.
+struct Friction {
+    f: Vec<f64>,
+    dq: Vec<f64>,
+    du: Vec<f64>,
+    minv_dqt: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Friction {
+    fn of(p: &kernel::Params, m: &[f64]) -> Option<Friction> {
+        let (n, nf) = (kernel::N, kernel::NF);
+        let (mut f, mut dq, mut du) = ([0.0; kernel::NF], [[0.0; kernel::N]; kernel::NF], [[0.0; kernel::NU]; kernel::NF]);
+        kernel::assemble_friction(p, &mut f, &mut dq, &mut du);
+        let (dq, du): (Vec<f64>, Vec<f64>) = (dq.as_flattened().to_vec(), du.as_flattened().to_vec());
+        let dqt: Vec<f64> = (0..n * nf).map(|k| dq[(k % nf) * n + k / nf]).collect();
+        let minv_dqt = solve(m, &dqt, nf)?;
+        let w = (0..nf * nf).map(|k| (0..n).map(|i| dq[(k / nf) * n + i] * minv_dqt[i * nf + k % nf]).sum()).collect();
+        Some(Friction { f: f.to_vec(), dq, du, minv_dqt, w })
+    }
 }
 
 /// Solves M X = B for the columns of B (row-major, `cols` columns) by Gaussian elimination
@@ -124,6 +158,7 @@ impl Instance {
             c: solve(m, x.c.as_flattened(), kernel::N).ok_or_else(err)?,
             b0: solve(m, x.b0.as_flattened(), kernel::NU).ok_or_else(err)?,
             b1: solve(m, x.b1.as_flattened(), kernel::NU).ok_or_else(err)?,
+            friction: Friction::of(&p, m).ok_or_else(err)?,
         };
         let (mut cq, mut cv, mut ca, mut d) = ([[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::NU]; kernel::NY]);
         kernel::assemble_outputs(&p, &mut cq, &mut cv, &mut ca, &mut d);
@@ -183,6 +218,59 @@ impl Instance {
             self.q[i] += h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
             self.s[i] += h / 6.0 * (k1s[i] + 2.0 * k2s[i] + 2.0 * k3s[i] + k4s[i]);
         }
+        self.time += h;
+    }
+
+    /// One sub-step of Moreau's time-stepping with the friction elements: the free step
+    /// s* = s + h·ṡ(q, s), then impulses p (|p_e| ≤ F_e·h) that make each element's rate
+    /// after the step zero where it can (stuck) and oppose it with F_e·h where not (slip),
+    /// by projected Gauss–Seidel on the Delassus matrix; then q += h·q̇ (symplectic Euler).
+    fn moreau(&mut self, h: f64) {
+        let (n, nf) = (kernel::N, kernel::NF);
+        let (_, sd) = self.derivatives(&self.q, &self.s);
+        let mut s = self.s;
+        for i in 0..n {
+            s[i] += h * sd[i];
+        }
+        let fr = &self.solved.as_ref().expect("ensured").friction;
+        let qd = self.qdot(&s);
+        // The rates after the free step; a support's rate is its input's change over the
+        // previous communication step (the inputs are held within one).
+        let nu = kernel::NU;
+        let mut rate: Vec<f64> = (0..nf)
+            .map(|e| (0..n).map(|i| fr.dq[e * n + i] * qd[i]).sum::<f64>() + (0..nu).map(|j| fr.du[e * nu + j] * self.u_rate[j]).sum::<f64>())
+            .collect();
+        let mut p = [0.0; kernel::NF];
+        for _ in 0..200 {
+            let mut moved: f64 = 0.0;
+            for e in 0..nf {
+                let wee = fr.w[e * nf + e];
+                if wee <= 0.0 {
+                    continue;
+                }
+                let cap = fr.f[e] * h;
+                let next = (p[e] - rate[e] / wee).clamp(-cap, cap);
+                let dp = next - p[e];
+                if dp != 0.0 {
+                    for (k, r) in rate.iter_mut().enumerate() {
+                        *r += fr.w[k * nf + e] * dp;
+                    }
+                    p[e] = next;
+                }
+                moved = moved.max(dp.abs() / cap.max(f64::MIN_POSITIVE));
+            }
+            if moved < 1e-14 {
+                break;
+            }
+        }
+        for i in 0..n {
+            s[i] += (0..nf).map(|e| fr.minv_dqt[i * nf + e] * p[e]).sum::<f64>();
+        }
+        let qd = self.qdot(&s);
+        for i in 0..n {
+            self.q[i] += h * qd[i];
+        }
+        self.s = s;
         self.time += h;
     }
 
@@ -302,6 +390,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
         outputs: None,
         running: false,
         keep_qdot: None,
+        u_last: [0.0; kernel::NU],
+        u_rate: [0.0; kernel::NU],
     };
     // black_box keeps the GUID's bytes whole in the binary, where the export checks them.
     if guid.is_null() || unsafe { core::ffi::CStr::from_ptr(guid) }.to_bytes() != core::hint::black_box(GUID.as_bytes()) {
@@ -336,6 +426,8 @@ pub extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
     with(c, |i| {
         i.ensure()?;
         i.running = true;
+        // The inputs as initialised: the first step's support rate is their change from here.
+        i.u_last = i.u;
         Ok(())
     })
 }
@@ -356,6 +448,8 @@ pub extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
         i.solved = None;
         i.running = false;
         i.keep_qdot = None;
+        i.u_last = [0.0; kernel::NU];
+        i.u_rate = [0.0; kernel::NU];
         Ok(())
     })
 }
@@ -579,6 +673,9 @@ pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, n: usi
         return with(c, |_| Err(format!("{n} derivatives asked, the model has {}", 2 * kernel::N)));
     }
     with(c, |i| {
+        if kernel::NF > 0 {
+            return Err("a model with friction is Co-Simulation only: its derivatives are not continuous".into());
+        }
         i.ensure()?;
         let (qd, sd) = i.derivatives(&i.q, &i.s);
         let dx = unsafe { core::slice::from_raw_parts_mut(dx, n) };
@@ -622,8 +719,16 @@ pub extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, h: f64, _no_set_prior
         i.ensure()?;
         i.time = current;
         let steps = (h / MAX_SUBSTEP).ceil().max(1.0) as usize;
+        for j in 0..kernel::NU {
+            i.u_rate[j] = (i.u[j] - i.u_last[j]) / h;
+            i.u_last[j] = i.u[j];
+        }
         for _ in 0..steps {
-            i.rk4(h / steps as f64);
+            if kernel::NF > 0 {
+                i.moreau(h / steps as f64);
+            } else {
+                i.rk4(h / steps as f64);
+            }
         }
         i.time = current + h;
         if i.q.iter().chain(&i.s).any(|x| !x.is_finite()) {

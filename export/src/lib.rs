@@ -23,8 +23,6 @@ pub enum ExportError {
     Write(String),
     /// The model's name cannot be exported in this form.
     Name(String),
-    /// The model has something this form cannot carry yet (what, and what to use instead).
-    Unsupported(String),
 }
 
 impl std::fmt::Display for ExportError {
@@ -32,7 +30,7 @@ impl std::fmt::Display for ExportError {
         match self {
             ExportError::Build(e) => write!(f, "{e}"),
             ExportError::Files(e) => write!(f, "{e}"),
-            ExportError::Write(e) | ExportError::Name(e) | ExportError::Unsupported(e) => write!(f, "{e}"),
+            ExportError::Write(e) | ExportError::Name(e) => write!(f, "{e}"),
         }
     }
 }

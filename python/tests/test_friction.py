@@ -53,12 +53,32 @@ def test_the_time_response_reaches_den_hartogs_amplitude(osc):
     assert abs(last - exact) < 1e-4 * exact, (last, exact)
 
 
-def test_the_fmu_export_refuses_friction_by_name(osc, tmp_path):
-    # Its integrators would drop the friction: refused, nothing written.
-    path = tmp_path / "osc.fmu"
-    with pytest.raises(ValueError, match="friction element"):
-        osc.export_fmu(str(path))
-    assert not path.exists()
+def test_the_fmu_simulates_friction_in_co_simulation(osc, tmp_path):
+    """FMPy drives the oscillator's FMU (Co-Simulation only: Model Exchange is not offered
+    for friction) with the sine force; its steady amplitude is Den Hartog's within 0.2 %
+    (Moreau's time-stepping is first order; measured 0.015 % at 2000 steps a period)."""
+    fmpy = pytest.importorskip("fmpy")
+    from fmpy import read_model_description, simulate_fmu
+    from fmpy.validation import validate_fmu
+
+    path = str(tmp_path / "osc.fmu")
+    osc.export_fmu(path, osc.params(P))
+    assert validate_fmu(path) == []
+    md = read_model_description(path)
+    assert md.modelExchange is None and md.coSimulation is not None
+    r, f0, f, k = 1.6, 100.0, 30.0, 600.0
+    omega = r * WN
+    period = 2 * math.pi / omega
+    comm = period / 2000
+    t = np.arange(0.0, 60 * period, comm)
+    signal = np.zeros(len(t), dtype=[("time", float), ("f", float)])
+    signal["time"] = t
+    signal["f"] = f0 * np.sin(omega * t)
+    res = simulate_fmu(path, fmi_type="CoSimulation", stop_time=t[-1], output_interval=comm, input=signal, output=["x"])
+    last = np.abs(res["x"][res["time"] > t[-1] - period]).max()
+    u = math.tan(math.pi / (2 * r)) / r
+    exact = f0 / k * math.sqrt((1 / (1 - r * r)) ** 2 - (f / f0 * u) ** 2)
+    assert abs(last - exact) < 2e-3 * exact, f"FMU {last}, Den Hartog {exact}: {abs(last / exact - 1):.2%}"
 
 
 def test_the_track_response_linearises_friction_as_eom_track_does():
