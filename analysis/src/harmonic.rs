@@ -6,8 +6,8 @@
 //! An element whose drive cannot overcome it sticks: it is a rigid connection (Δ = 0),
 //! and stays stuck while the first harmonic of the force it must carry is at most that of a
 //! slipping friction, 4F/π. The balance is solved in the elements' force phasors P (the
-//! response is linear in them), as the projection equation P = Π(P − ρ·jΔ(P)) (ρ > 0 per element) onto the
-//! disks |P_e| ≤ 4F/π, whose solutions are exactly the consistent stick/slip states:
+//! response is linear in them), as the projection equation P = Π(P − ρ·jΔ(P)) (ρ > 0 per
+//! element) onto the disks |P_e| ≤ 4F/π, whose solutions are exactly the consistent states:
 //! extragradient steps (which converge for a passive model), then Newton's method to 1e-13.
 //! For one mass on a spring with friction the result is X = (F0/k)·sqrt(1 − (4F/(πF0))²)/|1 − r²|.
 
@@ -157,7 +157,8 @@ impl Balance {
         // Extragradient steps need ρ below 1/L, L the norm of the scaled operator: ρ_e =
         // θ·diag_e with θ = 0.9/‖D^½ G D^½‖.
         let scaled = DMatrix::from_fn(nf, nf, |i, j| g[(i, j)] * (diag[i] * diag[j]).sqrt());
-        let norm = scaled.singular_values().amax();
+        // (No elements, no operator: nalgebra has no SVD of an empty matrix.)
+        let norm = if nf == 0 { 0.0 } else { scaled.singular_values().amax() };
         let theta = if norm > 0.0 && norm.is_finite() { 0.9 / norm } else { 1.0 };
         let rho = diag.iter().map(|d| d * theta).collect();
         Ok(Balance { omega, x0, w, d0, g, disk, rho })
@@ -245,6 +246,9 @@ impl Balance {
     /// where none is given): projected steps, then Newton, alternating until converged.
     fn solve(&self, start: Option<&[Complex<f64>]>, fr: &Friction) -> Result<Point, AnalysisError> {
         let nf = self.disk.len();
+        if nf == 0 {
+            return Ok(self.point(DVector::zeros(0), fr));
+        }
         let mut p = DVector::from_fn(nf, |e, _| start.map_or(Complex::new(0.0, 0.0), |s| s[e]));
         for _ in 0..4 {
             p = self.projected(p, MAX_PROJECTED / 4, 1e-6);

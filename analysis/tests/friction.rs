@@ -232,3 +232,28 @@ fn free_decay_loses_four_f_over_k_per_cycle_and_stops_in_the_dead_band() {
     }
     assert!((last.0 - 0.02).abs() < 1e-9 && last.1 == 0.0, "{last:?}");
 }
+
+#[test]
+fn without_friction_the_describing_function_is_the_linear_frf() {
+    // Two masses on a moving base with viscous dampers and no friction: H(jω)·A / A.
+    let d = |rows: usize, cols: usize, v: &[f64]| DMatrix::from_row_slice(rows, cols, v);
+    let sys = System {
+        m: d(2, 2, &[2.0, 0.0, 0.0, 1.0]),
+        c: d(2, 2, &[11.0, -1.0, -1.0, 1.0]),
+        k: d(2, 2, &[600.0, -200.0, -200.0, 200.0]),
+        b0: d(2, 1, &[400.0, 0.0]),
+        b1: d(2, 1, &[10.0, 0.0]),
+        coords: vec!["x1".into(), "x2".into()],
+        coord_units: vec!["m".into(), "m".into()],
+        inputs: vec!["u".into()],
+        input_units: vec!["m".into()],
+    };
+    let rows = vec!["x1".to_string(), "x2".to_string()];
+    let freqs = vec![0.5, 2.0, 3.1, 8.0];
+    let linear = analysis::frf::response(&sys, &Outputs::default(), &["u".into()], &rows, freqs.clone()).unwrap();
+    let df = harmonic::response(&sys, &Outputs::default(), &Friction::none(2, 1), "u", 0.01, &rows, freqs).unwrap();
+    for (a, b) in linear.h.iter().flatten().zip(df.response.h.iter().flatten()) {
+        assert!((a - b).norm() <= 1e-12 * a.norm(), "{a} vs {b}");
+    }
+    assert!(df.states.iter().all(|s| s.is_empty()));
+}
