@@ -37,6 +37,24 @@ impl Friction {
         self.magnitude.is_empty()
     }
 
+    /// The elements that act on the coordinates at this parameter set (∂Δ/∂q not all
+    /// zero): one whose Δ holds coordinates only through coefficients that are zero here
+    /// pushes on nothing, whatever it does.
+    pub fn acting(&self) -> Vec<bool> {
+        (0..self.len()).map(|e| self.dq.row(e).iter().any(|v| *v != 0.0)).collect()
+    }
+
+    /// Only the elements of `keep`.
+    pub fn only(&self, keep: &[bool]) -> Friction {
+        let rows: Vec<usize> = (0..self.len()).filter(|&e| keep[e]).collect();
+        Friction {
+            labels: rows.iter().map(|&e| self.labels[e].clone()).collect(),
+            magnitude: rows.iter().map(|&e| self.magnitude[e]).collect(),
+            dq: self.dq.select_rows(&rows),
+            du: self.du.select_rows(&rows),
+        }
+    }
+
     /// The equivalent viscous damping of a friction of magnitude `f` sliding harmonically
     /// at relative amplitude `x` and circular frequency `omega`: the damper that
     /// dissipates the same energy per cycle (4·F·X) as the friction does.

@@ -85,14 +85,21 @@ pub fn equivalent_dampers(
     mut sigma: impl FnMut(&[f64]) -> Result<Vec<f64>, AnalysisError>,
 ) -> Result<Linearised, AnalysisError> {
     let nf = fr.len();
+    let acting = fr.acting();
     let lock: Vec<f64> = fr.effective_masses(sys).iter().map(|m| LOCK_RATE * m).collect();
-    if lock.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
+    if (0..nf).any(|e| acting[e] && !(lock[e].is_finite() && lock[e] > 0.0)) {
         return Err(AnalysisError::BadArgument("a friction element's effective mass is not finite: check M".into()));
     }
-    let target = |s: &[f64], e: usize| if s[e] > 0.0 { (kappa * fr.magnitude[e] / s[e]).min(lock[e]) } else { lock[e] };
+    // An element that pushes on no coordinate here keeps no damper (it would damp nothing).
+    let target = |s: &[f64], e: usize| match () {
+        _ if !acting[e] => 0.0,
+        _ if s[e] > 0.0 => (kappa * fr.magnitude[e] / s[e]).min(lock[e]),
+        _ => lock[e],
+    };
     // Start from the frictionless response's σ (the largest σ), or half-locked where it has none.
     let s0 = sigma(&vec![0.0; nf]).ok().filter(|s| s.iter().all(|x| x.is_finite()));
-    let mut c: Vec<f64> = (0..nf).map(|e| s0.as_ref().map_or(1e-3 * lock[e], |s| target(s, e)).max(1e-12 * lock[e])).collect();
+    let floor = |e: usize| if acting[e] { 1e-12 * lock[e] } else { 0.0 };
+    let mut c: Vec<f64> = (0..nf).map(|e| s0.as_ref().map_or(1e-3 * lock[e], |s| target(s, e)).max(floor(e))).collect();
     // x = ln c, g(x) = ln(κF/σ_v): each element steps by the secant estimate of its own
     // slope g' (x ← x + (g − x)/(1 − g')), the multiplier kept within [1/2, 20]; the first
     // step, and any without a usable slope, is relaxed by half.
@@ -100,9 +107,9 @@ pub fn equivalent_dampers(
     for it in 1..=MAX_ITERATIONS {
         let s = sigma(&c)?;
         let x: Vec<f64> = c.iter().map(|v| v.ln()).collect();
-        let g: Vec<f64> = (0..nf).map(|e| target(&s, e).max(1e-12 * lock[e]).ln()).collect();
+        let g: Vec<f64> = (0..nf).map(|e| target(&s, e).max(floor(e)).ln()).collect();
         let mut change: f64 = 0.0;
-        for e in 0..nf {
+        for e in (0..nf).filter(|&e| acting[e]) {
             let slope = last.as_ref().and_then(|(lx, lg)| {
                 let dx = x[e] - lx[e];
                 (dx.abs() > 1e-14).then(|| (g[e] - lg[e]) / dx)
@@ -115,7 +122,7 @@ pub fn equivalent_dampers(
         last = Some((x, g));
         if change < TOLERANCE {
             let s = sigma(&c)?;
-            let locked = (0..nf).map(|e| c[e] >= lock[e] * (1.0 - 1e-9)).collect();
+            let locked = (0..nf).map(|e| acting[e] && c[e] >= lock[e] * (1.0 - 1e-9)).collect();
             return Ok(Linearised { damping: c, sigma_v: s, locked, iterations: it });
         }
     }

@@ -75,6 +75,8 @@ pub fn integrate(
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
     }
+    // An element that pushes on no coordinate here changes nothing: left out.
+    let fr = &fr.only(&fr.acting());
     let mut st = Stepper { sys, fr, input, mode: vec![Slide::Stuck; fr.len()] };
     let mut s = State { t: 0.0, a: DVector::zeros(q0.len()), q: q0, v: v0 };
     st.start(&mut s)?;

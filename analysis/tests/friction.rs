@@ -257,3 +257,28 @@ fn without_friction_the_describing_function_is_the_linear_frf() {
     }
     assert!(df.states.iter().all(|s| s.is_empty()));
 }
+
+#[test]
+fn an_element_that_pushes_on_nothing_here_changes_nothing() {
+    // `friction F on a*x` with a = 0 at this set: ∂Δ/∂q is a zero row. The time response
+    // is the frictionless one, the statistical damper 0 (not a singular stuck system, not
+    // an infinite effective mass).
+    let (sys, mut fr) = oscillator(1.0, 100.0, 2.0);
+    fr.dq = DMatrix::zeros(1, 1);
+    let drive = |t: f64, u: &mut [f64], ud: &mut [f64]| {
+        u[0] = (7.0 * t).sin();
+        ud[0] = 7.0 * (7.0 * t).cos();
+    };
+    let run = |fr: &Friction| {
+        let mut xs = Vec::new();
+        let mut input = drive;
+        stick_slip::integrate(&sys, fr, 1e-3, 500, (DVector::zeros(1), DVector::zeros(1)), &mut input, &mut |_, _, q, _, _| xs.push(q[0]))
+            .unwrap();
+        xs
+    };
+    assert_eq!(run(&fr), run(&Friction::none(1, 1)));
+    let x = [Output { name: "x".into(), unit: "m".into(), q: vec![(0, 1.0)], u: vec![], derivative: 0 }];
+    let freqs: Vec<f64> = (1..=100).map(|k| k as f64 * 0.1).collect();
+    let (_, lin) = statistical::input_response(&sys, &fr, 0, &vec![1.0; 100], &x, &freqs).unwrap();
+    assert_eq!((lin.damping[0], lin.locked[0]), (0.0, false));
+}
