@@ -268,6 +268,11 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
         }
     }
     // The random values exercise every verdict: valid, a violated relation, an indefinite
-    // M, a derived parameter outside its domain.
-    assert_eq!(verdicts.into_iter().collect::<Vec<_>>(), ["domain", "mass", "valid", "violated"]);
+    // M, a derived parameter outside its domain; the deep run's 64 seeds also a negative
+    // friction (the default 24 draw none).
+    let mut want = vec!["domain", "mass", "valid", "violated"];
+    if tests::deep() {
+        want.insert(1, "friction");
+    }
+    assert_eq!(verdicts.into_iter().collect::<Vec<_>>(), want);
 }
