@@ -124,7 +124,8 @@ fn kernel_equals_symbolic(c: &Compiled, a: &interp::Assembled, p: &[f64]) -> Res
 /// every entry for every parameter (1e-12 of its term scale); and the symbolic
 /// derivative equals central differences of the symbolic entries (extrapolated), which do
 /// not use the derivative code at all (relative step 1e-5: truncation error ~1e-10 of the
-/// entry's scale for the powers and sines a model has, rounding ~1e-11).
+/// entry's scale for the powers and sines a model has, rounding ~1e-11; near a pole, where
+/// the truncation error stays larger, again at an eighth of the step).
 fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
     let lookup = |name: &str| c.model.param_index(name).map(|i| p[i]);
     let interpreted = interp::derivatives(kernel, &lookup)?;
@@ -156,9 +157,22 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
                     // Richardson's extrapolation of two central differences: error O(h⁴), so
                     // that sin(250·r) moves by a few hundredths of a radian per step.
                     let (wide, narrow) = ((e.eval(&up) - e.eval(&down)) / (2.0 * h), (e.eval(&up2) - e.eval(&down2)) / h);
-                    let fd = (4.0 * narrow - wide) / 3.0;
+                    let mut fd = (4.0 * narrow - wide) / 3.0;
                     let entry_scale = e.eval_abs(&sv).max(e.eval_abs(&up)) / p[s].abs();
-                    if (fd - want).abs() > 1e-6 * (scale + entry_scale) {
+                    let tol = 1e-6 * (scale + entry_scale);
+                    if (fd - want).abs() > tol {
+                        // An entry near a pole (cos²(p/(N + r²)) with N + r² small) keeps a
+                        // truncation error above the tolerance at this step: the same
+                        // extrapolation at an eighth of it, where that error is 4096 times
+                        // smaller and a wrong derivative is as wrong as before.
+                        let at8 = |d: f64| at(d / 8.0);
+                        let (w8, n8) = (
+                            (e.eval(&at8(h)) - e.eval(&at8(-h))) / (h / 4.0),
+                            (e.eval(&at8(h / 2.0)) - e.eval(&at8(-h / 2.0))) / (h / 8.0),
+                        );
+                        fd = (4.0 * n8 - w8) / 3.0;
+                    }
+                    if (fd - want).abs() > tol {
                         return Err(format!(
                             "symbolic ∂{}[{i}][{j}]/∂{} = {want} ({}), central difference {fd} of {}",
                             interp::FIELDS[k],
