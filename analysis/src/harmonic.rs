@@ -47,6 +47,18 @@ pub struct HarmonicResponse {
     pub labels: Vec<String>,
     /// `states[f][e]`: element e at frequency f.
     pub states: Vec<Vec<ElementState>>,
+    /// 4F/π of each element: the first harmonic of its force while it slips.
+    pub slipping_force: Vec<f64>,
+}
+
+impl HarmonicResponse {
+    /// The amplitude of element e's force at frequency k: 4F/π slipping, |Λ| stuck.
+    pub fn force(&self, k: usize, e: usize) -> f64 {
+        match self.states[k][e] {
+            ElementState::Slipping { .. } => self.slipping_force[e],
+            ElementState::Stuck { force } => force,
+        }
+    }
 }
 
 /// Converged when every element's residual is below this, relative to its 4F/π.
@@ -94,7 +106,15 @@ pub fn response(
         states.push(point.states);
     }
     let pairs = frf::pairs(sys, outs, &resolved, &[col]);
-    Ok(HarmonicResponse { response: Response { freqs, pairs, h }, input: input.to_string(), amplitude, labels: fr.labels.clone(), states })
+    let slipping_force = fr.magnitude.iter().map(|f| 4.0 * f / PI).collect();
+    Ok(HarmonicResponse {
+        response: Response { freqs, pairs, h },
+        input: input.to_string(),
+        amplitude,
+        labels: fr.labels.clone(),
+        states,
+        slipping_force,
+    })
 }
 
 /// The solution at one frequency.
@@ -170,7 +190,11 @@ impl Balance {
 
     /// Π(P − ρ·jΔ(P)), element by element.
     fn step(&self, p: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {
-        let d = self.delta(p);
+        self.project(p, &self.delta(p))
+    }
+
+    /// Π(P − ρ·jΔ) for given sliding amplitudes Δ: each element's disk |P| ≤ 4F/π.
+    fn project(&self, p: &DVector<Complex<f64>>, d: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {
         DVector::from_fn(p.len(), |e, _| {
             let v = p[e] - Complex::new(0.0, self.rho[e]) * d[e];
             let r = v.norm();
@@ -190,13 +214,8 @@ impl Balance {
     /// Extragradient steps (Korpelevich), which converge for the monotone (passive) case.
     fn projected(&self, mut p: DVector<Complex<f64>>, steps: usize, tol: f64) -> DVector<Complex<f64>> {
         for _ in 0..steps {
-            let half = self.step(&p);
-            let d = self.delta(&half);
-            let next = DVector::from_fn(p.len(), |e, _| {
-                let v = p[e] - Complex::new(0.0, self.rho[e]) * d[e];
-                let r = v.norm();
-                if r <= self.disk[e] { v } else { v * (self.disk[e] / r) }
-            });
+            // The extragradient: project from P along the rate at the half step.
+            let next = self.project(&p, &self.delta(&self.step(&p)));
             let moved = (&next - &p).iter().zip(&self.disk).map(|(v, m)| v.norm() / m).fold(0.0, f64::max);
             p = next;
             if moved < tol {

@@ -177,10 +177,7 @@ pub fn input_response(
                 p.push(track::output_amplitude(o, &wheel, &one, omega, |i, j| h.get(i, j), true).norm_sqr() * sf);
             }
         }
-        Ok(power
-            .iter()
-            .map(|p| frequencies_hz.windows(2).zip(p.windows(2)).map(|(f, p)| 0.5 * (p[0] + p[1]) * (f[1] - f[0])).sum::<f64>().sqrt())
-            .collect())
+        Ok(power.iter().map(|p| track::rms_of_psd(frequencies_hz, p)).collect())
     };
     let rates = fr.rate_outputs();
     let lin = equivalent_dampers(sys, fr, GAUSSIAN, |c| rms(&fr.damped(sys, c), &rates))?;

@@ -454,19 +454,18 @@ pub fn random_response(
             psd[o].push(hv[o].norm_sqr() * sv + hc[o].norm_sqr() * sc);
         }
     }
-    let rms = psd
-        .iter()
-        .map(|s| {
-            let area: f64 = frequencies_hz.windows(2).zip(s.windows(2)).map(|(f, p)| 0.5 * (p[0] + p[1]) * (f[1] - f[0])).sum();
-            area.sqrt()
-        })
-        .collect::<Vec<f64>>();
+    let rms = psd.iter().map(|s| rms_of_psd(frequencies_hz, s)).collect::<Vec<f64>>();
     if psd.iter().flatten().chain(&rms).any(|x| !x.is_finite()) {
         return Err(AnalysisError::BadArgument(format!(
             "the response at {speed:e} m/s is not finite (the track spectrum or the response overflowed): choose a physical speed"
         )));
     }
     Ok(RandomResponse { frequencies_hz: frequencies_hz.to_vec(), psd, rms })
+}
+
+/// The RMS of a one-sided PSD on a frequency grid: the square root of its area by trapezoids.
+pub fn rms_of_psd(frequencies_hz: &[f64], psd: &[f64]) -> f64 {
+    frequencies_hz.windows(2).zip(psd.windows(2)).map(|(f, p)| 0.5 * (p[0] + p[1]) * (f[1] - f[0])).sum::<f64>().sqrt()
 }
 
 #[cfg(test)]

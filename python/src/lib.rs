@@ -325,7 +325,7 @@ impl NativeModel {
         let fr = set.friction();
         let nf = freqs.len();
         let h = analysis::harmonic::response(&set.system(), &set.outputs(), &fr, &input, amplitude, &rows, freqs).map_err(analysis_error)?;
-        let data: Vec<Complex<f64>> = h.response.h.into_iter().flatten().collect();
+        let force: Vec<Vec<f64>> = (0..fr.len()).map(|e| (0..h.states.len()).map(|k| h.force(k, e)).collect()).collect();
         let per_element = |f: &dyn Fn(&ElementState, usize) -> f64| {
             (0..fr.len()).map(|e| h.states.iter().map(|s| f(&s[e], e)).collect::<Vec<f64>>()).collect::<Vec<_>>()
         };
@@ -334,10 +334,7 @@ impl NativeModel {
             ElementState::Slipping { amplitude, .. } => *amplitude,
             ElementState::Stuck { .. } => 0.0,
         });
-        let force = per_element(&|s, e| match s {
-            ElementState::Slipping { .. } => 4.0 * fr.magnitude[e] / std::f64::consts::PI,
-            ElementState::Stuck { force } => *force,
-        });
+        let data: Vec<Complex<f64>> = h.response.h.into_iter().flatten().collect();
         Ok((data.into_pyarray(py).reshape([rows.len(), nf])?, rows2(py, &slipping, nf)?, rows2(py, &relative, nf)?, rows2(py, &force, nf)?))
     }
 

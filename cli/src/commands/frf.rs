@@ -61,7 +61,7 @@ struct Friction {
     /// `states[f][e]`.
     states: Vec<Vec<ElementState>>,
     /// 4F/π of each element: the force amplitude of a slipping one.
-    harmonic_force: Vec<f64>,
+    slipping_force: Vec<f64>,
 }
 
 /// Responds the chosen rows to the chosen inputs at the session's set.
@@ -95,8 +95,7 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
     let h = harmonic::response(&sys, &outs, &fr, input, amplitude, &rows, freqs)?;
     let unit = sys.input(input).map(|j| sys.input_units[j].clone()).unwrap_or_default();
     let title = format!("{}: describing function at {amplitude} {unit} in {input}", s.title);
-    let harmonic_force = fr.magnitude.iter().map(|f| 4.0 * f / std::f64::consts::PI).collect();
-    let friction = Friction { amplitude, input: h.input, labels: h.labels, states: h.states, harmonic_force };
+    let friction = Friction { amplitude, input: h.input, labels: h.labels, states: h.states, slipping_force: h.slipping_force };
     Ok(Frf { title, model, response: h.response, friction: Some(friction) })
 }
 
@@ -105,7 +104,7 @@ impl Friction {
     /// (4F/π slipping, |Λ| stuck) and the equivalent damping (slipping only).
     fn at(&self, k: usize, e: usize) -> (&'static str, f64, f64, Option<f64>) {
         match self.states[k][e] {
-            ElementState::Slipping { amplitude, damping } => ("slip", amplitude, self.harmonic_force[e], Some(damping)),
+            ElementState::Slipping { amplitude, damping } => ("slip", amplitude, self.slipping_force[e], Some(damping)),
             ElementState::Stuck { force } => ("stick", 0.0, force, None),
         }
     }
