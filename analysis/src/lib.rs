@@ -14,6 +14,7 @@ pub mod friction;
 pub mod harmonic;
 pub mod modes;
 pub mod parallel;
+pub mod quasi_linear;
 mod parametric;
 pub mod sensitivity;
 mod set;

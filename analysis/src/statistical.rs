@@ -85,12 +85,12 @@ pub fn equivalent_dampers(
     mut sigma: impl FnMut(&[f64]) -> Result<Vec<f64>, AnalysisError>,
 ) -> Result<Linearised, AnalysisError> {
     let nf = fr.len();
-    let acting = fr.acting();
+    // An element of magnitude zero, or pushing on no coordinate, does nothing: no damper.
+    let acting: Vec<bool> = fr.acting().iter().zip(&fr.magnitude).map(|(a, f)| *a && *f > 0.0).collect();
     let lock: Vec<f64> = fr.effective_masses(sys).iter().map(|m| LOCK_RATE * m).collect();
     if (0..nf).any(|e| acting[e] && !(lock[e].is_finite() && lock[e] > 0.0)) {
         return Err(AnalysisError::BadArgument("a friction element's effective mass is not finite: check M".into()));
     }
-    // An element that pushes on no coordinate here keeps no damper (it would damp nothing).
     let target = |s: &[f64], e: usize| match () {
         _ if !acting[e] => 0.0,
         _ if s[e] > 0.0 => (kappa * fr.magnitude[e] / s[e]).min(lock[e]),
