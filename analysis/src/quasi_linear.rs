@@ -16,9 +16,8 @@
 
 use super::bands::ScanSpec;
 use super::stability::SpeedFamily;
-use super::statistical::{self, SINUSOIDAL};
 use super::{AnalysisError, Complex, Friction, System, modes};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 /// A mode that moves its reference less than this, relative to its largest component,
 /// does not oscillate "at an amplitude of the reference" and is left out.
@@ -37,8 +36,10 @@ pub struct QuasiMode {
     pub damping: Vec<f64>,
     /// Each element's relative amplitude X_e in this mode, m or rad.
     pub amplitude: Vec<f64>,
-    /// Each element locked (its damper at the lock).
+    /// Each element locked (its describing damper beyond the lock).
     pub locked: Vec<bool>,
+    /// Each element's lock: its damper is c_f/(1 + (c_f/lock)⁴)^¼, c_f = 4F/(πωX).
+    pub lock: Vec<f64>,
 }
 
 impl QuasiMode {
@@ -80,30 +81,45 @@ impl<'a> QuasiLinear<'a> {
         self.family.model().friction_unchecked(&self.family.values_at(v))
     }
 
-    /// Every consistent mode at speed `v` (distinct, by decreasing growth rate).
-    pub fn modes(&self, v: f64) -> Result<Vec<QuasiMode>, AnalysisError> {
+    /// Every consistent mode at speed `v` (distinct, by decreasing growth rate), and the
+    /// seeds whose mode could not be followed to its friction.
+    pub fn at(&self, v: f64) -> Result<AtSpeed, AnalysisError> {
+        self.at_from(v, &[])
+    }
+
+    /// [`QuasiLinear::at`], each of `previous` (the modes at a nearby speed) also followed
+    /// to `v` by Newton's method from where it was: a mode stays found across speeds even
+    /// where its own seed at `v` does not reach it.
+    pub fn at_from(&self, v: f64, previous: &[QuasiMode]) -> Result<AtSpeed, AnalysisError> {
         let sys = self.family.checked_at(v)?.into_inner();
         let fr = self.friction_at(v);
+        let mut out = AtSpeed { modes: Vec::new(), unresolved: Vec::new() };
+        for p in previous {
+            let balance = Balance::new(&sys, &fr, &self.reference, self.amplitude, p.eigenvalue.norm())?;
+            if let Some((z, _)) = balance.newton(&pack(&p.shape, p.eigenvalue), 1.0) {
+                out.add(balance.mode(&z));
+            }
+        }
         let ev = sys.state_matrix()?.complex_eigenvalues();
         let scale = modes::root_scale(ev.as_slice());
-        let mut found: Vec<QuasiMode> = Vec::new();
         for &seed in ev.iter().filter(|l| l.im > 0.0 && !modes::is_rigid(**l, scale)) {
             if !self.moves_reference(&modes::mode_of(&sys, seed).shape) {
                 continue;
             }
-            let Some(m) = self.consistent(&sys, &fr, seed)? else { continue };
-            if !found.iter().any(|f| (f.eigenvalue - m.eigenvalue).norm() <= SAME_ROOT * m.eigenvalue.norm()) {
-                found.push(m);
+            match self.consistent(&sys, &fr, seed)? {
+                Followed::Mode(m) => out.add(m),
+                Followed::Lost => {}
+                Followed::Unresolved(why) => out.unresolved.push(why),
             }
         }
-        found.sort_by(|a, b| b.eigenvalue.re.total_cmp(&a.eigenvalue.re));
-        Ok(found)
+        out.modes.sort_by(|a, b| b.eigenvalue.re.total_cmp(&a.eigenvalue.re));
+        Ok(out)
     }
 
     /// The largest growth rate σ at speed `v` and its mode (None: no oscillatory mode
     /// moves the reference).
     pub fn growth(&self, v: f64) -> Result<Option<QuasiMode>, AnalysisError> {
-        Ok(self.modes(v)?.into_iter().next())
+        Ok(self.at(v)?.modes.into_iter().next())
     }
 
     fn moves_reference(&self, shape: &DVector<Complex<f64>>) -> bool {
@@ -117,48 +133,456 @@ impl<'a> QuasiLinear<'a> {
     }
 
     /// The root followed from `seed` with its dampers made consistent, or None if it stops
-    /// oscillating on the way (an overdamped root is no hunting).
-    fn consistent(&self, sys: &System, fr: &Friction, seed: Complex<f64>) -> Result<Option<QuasiMode>, AnalysisError> {
-        let mut root = seed;
-        let mut lost = false;
-        let lin = statistical::equivalent_dampers(sys, fr, SINUSOIDAL, |c| {
-            let damped = fr.damped(sys, c);
-            let Some(next) = nearest_oscillatory(&damped, root)? else {
-                lost = true;
-                return Err(AnalysisError::BadArgument("the mode stopped oscillating".into()));
-            };
-            root = next;
-            let (_, x) = self.scaled(&damped, fr, root);
-            Ok(x.iter().map(|xe| root.im * xe / std::f64::consts::SQRT_2).collect())
-        });
-        let lin = match lin {
-            Err(_) if lost => return Ok(None),
-            other => other?,
+    /// oscillating on the way (an overdamped root is no hunting): continuation in the
+    /// friction magnitudes from zero (where the seed is exact) to their values, each step
+    /// solved by Newton's method on the balance (λ²M + λ(C + Σ c_e g_e g_eᵀ) + K)φ = 0,
+    /// r·φ = A, with c_e = 4F_e/(π ω X_e) at the state's own X_e.
+    fn consistent(&self, sys: &System, fr: &Friction, seed: Complex<f64>) -> Result<Followed, AnalysisError> {
+        let balance = Balance::new(sys, fr, &self.reference, self.amplitude, seed.norm())?;
+        let shape = modes::mode_of(sys, seed).shape;
+        let at_reference = self.reference.iter().zip(shape.iter()).map(|(w, c)| c * *w).sum::<Complex<f64>>();
+        let start = pack(&(shape * (Complex::new(self.amplitude, 0.0) / at_reference)), seed);
+        let z = match balance.follow(start, seed.norm()) {
+            Ok(Some(z)) => z,
+            Ok(None) => return Ok(Followed::Lost),
+            Err(why) => return Ok(Followed::Unresolved(format!("the mode of {:.4} Hz: {why}", seed.im / (2.0 * std::f64::consts::PI)))),
         };
-        let damped = fr.damped(sys, &lin.damping);
-        let Some(root) = nearest_oscillatory(&damped, root)? else { return Ok(None) };
-        let (shape, amplitude) = self.scaled(&damped, fr, root);
-        Ok(Some(QuasiMode { eigenvalue: root, shape, damping: lin.damping, amplitude, locked: lin.locked }))
-    }
-
-    /// The shape of `root` in `damped` scaled to the stated amplitude of the reference, and
-    /// each element's relative amplitude in it.
-    fn scaled(&self, damped: &System, fr: &Friction, root: Complex<f64>) -> (DVector<Complex<f64>>, Vec<f64>) {
-        let shape = modes::mode_of(damped, root).shape;
-        let at_reference = self.reference_amplitude(&shape);
-        let shape = if at_reference > 0.0 { shape * Complex::new(self.amplitude / at_reference, 0.0) } else { shape * Complex::new(f64::INFINITY, 0.0) };
-        let x = (0..fr.len()).map(|e| fr.dq.row(e).iter().zip(shape.iter()).map(|(d, c)| c * *d).sum::<Complex<f64>>().norm()).collect();
-        (shape, x)
+        Ok(Followed::Mode(balance.mode(&z)))
     }
 }
 
-/// The oscillatory root of `sys` nearest to `root` (None: every root is real).
-fn nearest_oscillatory(sys: &System, root: Complex<f64>) -> Result<Option<Complex<f64>>, AnalysisError> {
-    sys.check_entries()?;
-    let ev = sys.state_matrix()?.complex_eigenvalues();
-    let scale = modes::root_scale(ev.as_slice());
-    let tiny = 1e-9 * scale;
-    Ok(ev.iter().copied().filter(|l| l.im > tiny).min_by(|a, b| (a - root).norm().total_cmp(&(b - root).norm())))
+/// What following one seed to its friction gave.
+enum Followed {
+    Mode(QuasiMode),
+    /// It stopped oscillating, or returned to no friction: no consistent mode from it.
+    Lost,
+    /// The continuation failed; why.
+    Unresolved(String),
+}
+
+/// The consistent modes at one speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtSpeed {
+    /// Distinct, by decreasing growth rate.
+    pub modes: Vec<QuasiMode>,
+    /// Each seed whose mode could not be followed to its friction, and why: the largest
+    /// growth rate is that of the modes that could.
+    pub unresolved: Vec<String>,
+}
+
+impl AtSpeed {
+    /// `m`, unless it is one found already.
+    fn add(&mut self, m: QuasiMode) {
+        if !self.modes.iter().any(|f| (f.eigenvalue - m.eigenvalue).norm() <= SAME_ROOT * m.eigenvalue.norm()) {
+            self.modes.push(m);
+        }
+    }
+}
+
+/// An element locks at the damper c = LOCK·|λ|·m_e (m_e its effective mass): the
+/// time constant m_e/c of its relative motion is 1/LOCK of the mode's 1/|λ|, so that
+/// it is rigid to about 1/LOCK, while the balance stays well conditioned for Newton's
+/// method (a lock of 1 µs, as the statistical linearisation's, is not: its knee in the
+/// damper is too sharp to converge on).
+const LOCK: f64 = 1e4;
+
+/// A describing damper `cf` saturated smoothly at the lock `l`: c = c_f/(1 + (c_f/l)⁴)^¼
+/// (within (c_f/l)⁴/4 of c_f below the lock, l at most; a hard min(c_f, l) would leave
+/// Newton's method a kink where an element locks), and dc/dc_f.
+fn saturated(cf: f64, l: f64) -> (f64, f64) {
+    if !cf.is_finite() {
+        return (l, 0.0);
+    }
+    let r4 = (cf / l).powi(4);
+    (cf * (1.0 + r4).powf(-0.25), (1.0 + r4).powf(-1.25))
+}
+
+/// A root whose Im λ falls below this fraction of its seed's |λ| has stopped oscillating.
+const LOST_OSCILLATION: f64 = 1e-6;
+/// The smallest arclength step of the continuation.
+const MIN_STEP: f64 = 1e-7;
+/// The most arclength steps.
+const MAX_STEPS: usize = 20_000;
+/// Newton iterations per continuation step.
+const NEWTON_STEPS: usize = 30;
+/// The balance is solved when its residual is this small against its terms …
+const CONVERGED: f64 = 1e-13;
+/// … or when Newton steps stop lowering a residual this small (rounding level where an
+/// element sits at its lock, the kink of c = min(4F/(πωX), lock)).
+const ROUNDING: f64 = 1e-9;
+
+/// The state (φ, λ) as 2N + 2 reals: Re φ, Im φ, σ, ω.
+fn pack(shape: &DVector<Complex<f64>>, lam: Complex<f64>) -> DVector<f64> {
+    let n = shape.len();
+    DVector::from_fn(2 * n + 2, |i, _| match i {
+        i if i < n => shape[i].re,
+        i if i < 2 * n => shape[i - n].im,
+        i if i == 2 * n => lam.re,
+        _ => lam.im,
+    })
+}
+
+fn unpack(z: &DVector<f64>) -> (DVector<Complex<f64>>, Complex<f64>) {
+    let n = (z.len() - 2) / 2;
+    (DVector::from_fn(n, |i, _| Complex::new(z[i], z[n + i])), Complex::new(z[2 * n], z[2 * n + 1]))
+}
+
+/// Σ w_i·x_i of real weights and a complex vector.
+fn along(w: &DVector<f64>, x: &DVector<Complex<f64>>) -> Complex<f64> {
+    w.iter().zip(x.iter()).map(|(a, b)| b * *a).sum()
+}
+
+/// The harmonic balance of a free oscillation at one speed with friction dampers at the
+/// state's own amplitudes.
+struct Balance<'s> {
+    /// M, C, K as complex matrices.
+    m: DMatrix<Complex<f64>>,
+    c: DMatrix<Complex<f64>>,
+    k: DMatrix<Complex<f64>>,
+    /// ∂Δ_e/∂q of each element.
+    g: Vec<DVector<f64>>,
+    /// 4F/π of each element (zero for one that does nothing here).
+    force: Vec<f64>,
+    /// The damper that locks each element ([`LOCK`] times the mode's rate |λ| and its effective mass).
+    lock: Vec<f64>,
+    reference: &'s DVector<f64>,
+    amplitude: f64,
+}
+
+impl<'s> Balance<'s> {
+    fn new(sys: &System, fr: &Friction, reference: &'s DVector<f64>, amplitude: f64, rate: f64) -> Result<Balance<'s>, AnalysisError> {
+        let acting = fr.acting();
+        let lock: Vec<f64> = fr.effective_masses(sys).iter().map(|m| LOCK * rate * m).collect();
+        if (0..fr.len()).any(|e| acting[e] && !(lock[e].is_finite() && lock[e] > 0.0)) {
+            return Err(AnalysisError::BadArgument("a friction element's effective mass is not finite: check M".into()));
+        }
+        let force = (0..fr.len()).map(|e| if acting[e] { 4.0 * fr.magnitude[e] / std::f64::consts::PI } else { 0.0 }).collect();
+        let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
+        Ok(Balance {
+            m: cx(&sys.m),
+            c: cx(&sys.c),
+            k: cx(&sys.k),
+            g: (0..fr.len()).map(|e| fr.dq.row(e).transpose()).collect(),
+            force,
+            lock,
+            reference,
+            amplitude,
+        })
+    }
+
+    /// The mode of a solved state at full friction.
+    fn mode(&self, z: &DVector<f64>) -> QuasiMode {
+        let (shape, root) = unpack(z);
+        let damping = self.dampers(&shape, root, 1.0);
+        let amplitude = self.amplitudes(&shape);
+        let locked = self.describing(&shape, root, 1.0).iter().zip(&self.lock).map(|(cf, l)| *cf >= *l).collect();
+        QuasiMode { eigenvalue: root, shape, damping, amplitude, locked, lock: self.lock.clone() }
+    }
+
+    /// Follows the consistent state from `start` (the seed's mode at friction scale 0) to
+    /// scale 1 by pseudo-arclength continuation in (φ, λ, scale), which passes the folds
+    /// where the state turns back in scale; Ok(None) if it stops oscillating or returns to
+    /// scale 0 (no consistent state of this mode with the friction), Err if it cannot be
+    /// followed. `root` scales λ in the arclength.
+    fn follow(&self, start: DVector<f64>, root: f64) -> Result<Option<DVector<f64>>, String> {
+        let nz = start.len();
+        let big = start.rows(0, nz - 2).amax();
+        let d = DVector::from_fn(nz + 1, |i, _| match i {
+            i if i < nz - 2 => big,
+            i if i < nz => root,
+            _ => 1.0,
+        });
+        let mut y = start.clone().insert_row(nz, 0.0);
+        let mut t = DVector::from_fn(nz + 1, |i, _| if i == nz { 1.0 } else { 0.0 });
+        let mut h = 0.1;
+        for _ in 0..MAX_STEPS {
+            t = self.tangent(&y, &t, &d).ok_or("the continuation's tangent is singular")?;
+            let predicted = &y + d.component_mul(&t) * h;
+            let corrected = self.correct(&predicted, &t, &d);
+            let Some((next, iterations)) = corrected else {
+                h *= 0.5;
+                if h < MIN_STEP {
+                    return Err(format!("Newton's method failed at {:.3}% of the friction magnitudes", 100.0 * y[nz]));
+                }
+                continue;
+            };
+            if next[nz] >= 1.0 {
+                // Land on scale 1 from the chord's crossing.
+                let f = (1.0 - y[nz]) / (next[nz] - y[nz]);
+                let guess = (&y + (&next - &y) * f).rows(0, nz).into_owned();
+                if let Some((z, _)) = self.newton(&guess, 1.0) {
+                    return Ok(Some(z));
+                }
+                h *= 0.5;
+                continue;
+            }
+            let (_, lam) = unpack(&next.rows(0, nz).into_owned());
+            if next[nz] <= 0.0 || lam.im <= LOST_OSCILLATION * root {
+                return Ok(None);
+            }
+            y = next;
+            if iterations <= 3 {
+                h = (h * 1.5).min(0.5);
+            }
+        }
+        Err(format!("{MAX_STEPS} continuation steps did not reach the friction magnitudes"))
+    }
+
+    /// The residual's Jacobian in (φ, λ, scale), columns scaled by `d`.
+    fn extended_jacobian(&self, y: &DVector<f64>, d: &DVector<f64>) -> DMatrix<f64> {
+        let nz = y.len() - 1;
+        let (z, scale) = (y.rows(0, nz).into_owned(), y[nz]);
+        let mut j = self.jacobian(&z, scale).insert_column(nz, 0.0);
+        j.set_column(nz, &self.by_scale(&z, scale));
+        for c in 0..=nz {
+            j.column_mut(c).scale_mut(d[c]);
+        }
+        j
+    }
+
+    /// The unit tangent of the branch at `y` (scaled by `d`) on the side of `previous`.
+    fn tangent(&self, y: &DVector<f64>, previous: &DVector<f64>, d: &DVector<f64>) -> Option<DVector<f64>> {
+        let n = y.len();
+        let a = self.extended_jacobian(y, d).insert_row(n - 1, 0.0);
+        let mut a = a;
+        a.set_row(n - 1, &previous.transpose());
+        let mut rhs = DVector::zeros(n);
+        rhs[n - 1] = 1.0;
+        let t = a.lu().solve(&rhs)?;
+        let norm = t.norm();
+        (norm.is_finite() && norm > 0.0).then(|| t / norm)
+    }
+
+    /// Newton's method on the residual and the arclength condition t·(ŷ − ŷ_predicted) = 0,
+    /// each step halved until it lowers the residual.
+    fn correct(&self, predicted: &DVector<f64>, t: &DVector<f64>, d: &DVector<f64>) -> Option<(DVector<f64>, usize)> {
+        let n = predicted.len();
+        let size = |y: &DVector<f64>| -> (DVector<f64>, f64) {
+            let z = y.rows(0, n - 1).into_owned();
+            let r = self.residual(&z, y[n - 1]);
+            let arc = t.dot(&(y - predicted).component_div(d));
+            let m = self.merit(&z, &r, y[n - 1]).max(arc.abs());
+            (r.insert_row(n - 1, arc), m)
+        };
+        let mut y = predicted.clone();
+        let (mut g, mut m) = size(&y);
+        for it in 1..=NEWTON_STEPS {
+            if m <= CONVERGED {
+                return Some((y, it));
+            }
+            let mut a = self.extended_jacobian(&y, d).insert_row(n - 1, 0.0);
+            a.set_row(n - 1, &t.transpose());
+            let step = self.step(&y.rows(0, n - 1).into_owned(), y[n - 1], a, &g)?.component_mul(d);
+            let mut f = 1.0;
+            loop {
+                let trial = &y + &step * f;
+                let (gt, mt) = size(&trial);
+                if mt < m {
+                    (y, g, m) = (trial, gt, mt);
+                    break;
+                }
+                f *= 0.5;
+                if f < 1e-4 {
+                    return (m <= ROUNDING).then_some((y, it));
+                }
+            }
+        }
+        (m <= ROUNDING).then_some((y, NEWTON_STEPS))
+    }
+
+    /// ∂(residual)/∂scale: each free damper is proportional to the scale.
+    fn by_scale(&self, z: &DVector<f64>, scale: f64) -> DVector<f64> {
+        let (shape, lam) = unpack(z);
+        let n = shape.len();
+        let x = self.amplitudes(&shape);
+        let cf = self.describing(&shape, lam, scale);
+        let mut d = DVector::<Complex<f64>>::zeros(n);
+        for e in 0..self.g.len() {
+            if self.force[e] > 0.0 && cf[e].is_finite() && lam.im > 0.0 && x[e] > 0.0 {
+                let rate = saturated(cf[e], self.lock[e]).1 * self.force[e] / (lam.im * x[e]);
+                let push = along(&self.g[e], &shape) * lam * rate;
+                for (i, gi) in self.g[e].iter().enumerate() {
+                    d[i] += push * *gi;
+                }
+            }
+        }
+        DVector::from_fn(2 * n + 2, |i, _| match i {
+            i if i < n => d[i].re,
+            i if i < 2 * n => d[i - n].im,
+            _ => 0.0,
+        })
+    }
+
+    /// Each element's relative amplitude X_e = A·|g_e·φ| / |r·φ|.
+    fn amplitudes(&self, shape: &DVector<Complex<f64>>) -> Vec<f64> {
+        let at_reference = along(self.reference, shape).norm();
+        self.g.iter().map(|g| self.amplitude * along(g, shape).norm() / at_reference).collect()
+    }
+
+    /// Each element's describing damper c_f = `scale`·4F/(π ω X) (infinite where X or ω
+    /// is zero; zero for an element that does nothing).
+    fn describing(&self, shape: &DVector<Complex<f64>>, lam: Complex<f64>, scale: f64) -> Vec<f64> {
+        let x = self.amplitudes(shape);
+        (0..self.g.len())
+            .map(|e| match self.force[e] * scale {
+                0.0 => 0.0,
+                p if lam.im > 0.0 && x[e] > 0.0 => p / (lam.im * x[e]),
+                _ => f64::INFINITY,
+            })
+            .collect()
+    }
+
+    /// Each element's damper at friction scale `scale`: its describing damper saturated at
+    /// its lock ([`saturated`]).
+    fn dampers(&self, shape: &DVector<Complex<f64>>, lam: Complex<f64>, scale: f64) -> Vec<f64> {
+        self.describing(shape, lam, scale).iter().zip(&self.lock).map(|(cf, l)| saturated(*cf, *l).0).collect()
+    }
+
+    /// The balance's residual: Re and Im of Z(λ)φ, then r·φ − A.
+    fn residual(&self, z: &DVector<f64>, scale: f64) -> DVector<f64> {
+        let (shape, lam) = unpack(z);
+        let n = shape.len();
+        let c = self.dampers(&shape, lam, scale);
+        let mut zphi = &self.m * &shape * (lam * lam) + &self.c * &shape * lam + &self.k * &shape;
+        for (g, ce) in self.g.iter().zip(&c) {
+            if *ce != 0.0 {
+                let push = along(g, &shape) * lam * *ce;
+                for (i, gi) in g.iter().enumerate() {
+                    zphi[i] += push * *gi;
+                }
+            }
+        }
+        let at_reference = along(self.reference, &shape);
+        DVector::from_fn(2 * n + 2, |i, _| match i {
+            i if i < n => zphi[i].re,
+            i if i < 2 * n => zphi[i - n].im,
+            i if i == 2 * n => at_reference.re - self.amplitude,
+            _ => at_reference.im,
+        })
+    }
+
+    /// ∂(residual)/∂z: column by column, the balance's change along each real direction
+    /// of (φ, λ); an element's damper changes with its amplitude and the frequency unless
+    /// it is locked (or does nothing).
+    fn jacobian(&self, z: &DVector<f64>, scale: f64) -> DMatrix<f64> {
+        let (shape, lam) = unpack(z);
+        let n = shape.len();
+        let c = self.dampers(&shape, lam, scale);
+        let rho = along(self.reference, &shape);
+        let u: Vec<Complex<f64>> = self.g.iter().map(|g| along(g, &shape)).collect();
+        let cf = self.describing(&shape, lam, scale);
+        let slope: Vec<f64> = cf.iter().zip(&self.lock).map(|(f, l)| saturated(*f, *l).1).collect();
+        let free: Vec<bool> = (0..c.len()).map(|e| cf[e] > 0.0 && cf[e].is_finite() && u[e].norm() > 0.0).collect();
+        let z0 = &self.m * (lam * lam) + &self.c * lam + &self.k;
+        // ∂R/∂λ at fixed dampers: (2λM + C + Σ c g gᵀ)φ.
+        let mut by_lam = &self.m * &shape * (lam * 2.0) + &self.c * &shape;
+        for e in 0..c.len() {
+            for (i, gi) in self.g[e].iter().enumerate() {
+                by_lam[i] += u[e] * (c[e] * gi);
+            }
+        }
+        let mut jac = DMatrix::zeros(2 * n + 2, 2 * n + 2);
+        for j in 0..2 * n + 2 {
+            // The direction: δφ = e_i or j·e_i, or δλ = 1 or j.
+            let (i, unit) = (j % n, if (j / n) % 2 == 0 { Complex::new(1.0, 0.0) } else { Complex::new(0.0, 1.0) });
+            let (dphi_at, dlam) = match j {
+                j if j < 2 * n => (Some((i, unit)), Complex::new(0.0, 0.0)),
+                j if j == 2 * n => (None, Complex::new(1.0, 0.0)),
+                _ => (None, Complex::new(0.0, 1.0)),
+            };
+            let mut d: DVector<Complex<f64>> = &by_lam * dlam;
+            let mut drho = Complex::new(0.0, 0.0);
+            let mut du = vec![Complex::new(0.0, 0.0); c.len()];
+            if let Some((i, unit)) = dphi_at {
+                d += z0.column(i) * unit;
+                drho = unit * self.reference[i];
+                for (d, g) in du.iter_mut().zip(&self.g) {
+                    *d = unit * g[i];
+                }
+            }
+            for e in 0..c.len() {
+                // λ·c·g·(g·δφ) and λ·δc·g·u.
+                let dc = if free[e] {
+                    slope[e] * cf[e] * ((rho.conj() * drho).re / rho.norm_sqr() - (u[e].conj() * du[e]).re / u[e].norm_sqr() - dlam.im / lam.im)
+                } else {
+                    0.0
+                };
+                let push = lam * (du[e] * c[e] + u[e] * dc);
+                for (k, gk) in self.g[e].iter().enumerate() {
+                    d[k] += push * *gk;
+                }
+            }
+            for k in 0..n {
+                jac[(k, j)] = d[k].re;
+                jac[(n + k, j)] = d[k].im;
+            }
+            jac[(2 * n, j)] = drho.re;
+            jac[(2 * n + 1, j)] = drho.im;
+        }
+        jac
+    }
+
+    /// The size of the balance's terms at state `z` (the scale of the rows of Z(λ)φ) and of
+    /// the normalisation's (the amplitude).
+    fn row_scales(&self, z: &DVector<f64>, scale: f64) -> (f64, f64) {
+        let (shape, lam) = unpack(z);
+        let dampers: f64 = self.dampers(&shape, lam, scale).iter().zip(&self.g).map(|(c, g)| c * g.norm_squared()).sum();
+        let terms = (self.k.norm() + lam.norm() * (self.c.norm() + dampers) + lam.norm_sqr() * self.m.norm()) * shape.norm();
+        (terms.max(f64::MIN_POSITIVE), self.amplitude)
+    }
+
+    /// The size of a residual against the balance's terms at state `z`: a step is taken
+    /// only if it lowers this, and [`CONVERGED`] of it is converged.
+    fn merit(&self, z: &DVector<f64>, r: &DVector<f64>, scale: f64) -> f64 {
+        let n = (z.len() - 2) / 2;
+        let (terms, amp) = self.row_scales(z, scale);
+        (r.rows(0, 2 * n).norm() / terms).max(r.rows(2 * n, 2).norm() / amp)
+    }
+
+    /// The Newton step of `jac`·δ = −`r`, its balance rows divided by their scales at `z`
+    /// (the rows differ by many orders of magnitude: K·A against A).
+    fn step(&self, z: &DVector<f64>, scale: f64, mut jac: DMatrix<f64>, r: &DVector<f64>) -> Option<DVector<f64>> {
+        let n = (z.len() - 2) / 2;
+        let (terms, amp) = self.row_scales(z, scale);
+        let mut rhs = -r;
+        for i in 0..2 * n + 2 {
+            let w = if i < 2 * n { 1.0 / terms } else { 1.0 / amp };
+            jac.row_mut(i).scale_mut(w);
+            rhs[i] *= w;
+        }
+        let dz = jac.lu().solve(&rhs)?;
+        dz.iter().all(|v| v.is_finite()).then_some(dz)
+    }
+
+    /// Newton's method from `z` at friction scale `scale`, each step halved until it
+    /// lowers the residual: the solution and the iterations it took, or None if it does
+    /// not converge.
+    fn newton(&self, z: &DVector<f64>, scale: f64) -> Option<(DVector<f64>, usize)> {
+        let mut z = z.clone();
+        let mut r = self.residual(&z, scale);
+        let mut size = self.merit(&z, &r, scale);
+        for it in 1..=NEWTON_STEPS {
+            if size <= CONVERGED {
+                return Some((z, it));
+            }
+            let dz = self.step(&z, scale, self.jacobian(&z, scale), &r)?;
+            let mut t = 1.0;
+            loop {
+                let trial = &z + &dz * t;
+                let rt = self.residual(&trial, scale);
+                let st = self.merit(&trial, &rt, scale);
+                if st < size {
+                    (z, r, size) = (trial, rt, st);
+                    break;
+                }
+                t *= 0.5;
+                if t < 1e-4 {
+                    return (size <= ROUNDING).then_some((z, it));
+                }
+            }
+        }
+        (size <= ROUNDING).then_some((z, NEWTON_STEPS))
+    }
 }
 
 /// One speed range where an oscillation of the stated amplitude grows.
@@ -185,6 +609,8 @@ pub struct QuasiMap {
     pub frequency_hz: Vec<f64>,
     /// Where σ > 0.
     pub bands: Vec<QuasiBand>,
+    /// `(grid speed, why)` for each seed whose mode could not be followed to its friction.
+    pub unresolved: Vec<(f64, String)>,
 }
 
 impl QuasiMap {
@@ -197,20 +623,26 @@ impl QuasiMap {
 /// The growth rate over `spec`'s grid, each change of sign polished to rounding level.
 pub fn scan(q: &QuasiLinear<'_>, spec: ScanSpec, progress: impl Fn(usize)) -> Result<QuasiMap, AnalysisError> {
     let speeds = spec.grid()?;
-    let mut top = Vec::with_capacity(speeds.len());
+    let mut all: Vec<Vec<QuasiMode>> = Vec::with_capacity(speeds.len());
+    let mut unresolved = Vec::new();
     for (i, &v) in speeds.iter().enumerate() {
-        top.push(q.growth(v)?);
+        let at = q.at_from(v, all.last().map_or(&[][..], |m| &m[..]))?;
+        unresolved.extend(at.unresolved.into_iter().map(|why| (v, why)));
+        all.push(at.modes);
         progress(i);
     }
+    let top: Vec<Option<QuasiMode>> = all.iter().map(|m| m.first().cloned()).collect();
     let growth: Vec<f64> = top.iter().map(|m| m.as_ref().map_or(f64::NEG_INFINITY, |m| m.eigenvalue.re)).collect();
     let frequency_hz = top.iter().map(|m| m.as_ref().map_or(f64::NAN, QuasiMode::frequency_hz)).collect();
-    let sigma = |v: f64| -> Result<f64, AnalysisError> { Ok(q.growth(v)?.map_or(f64::NEG_INFINITY, |m| m.eigenvalue.re)) };
+    // Between grid speeds, the modes of the lower one are followed too.
+    let at_between = |v: f64, k: usize| -> Result<Option<QuasiMode>, AnalysisError> { Ok(q.at_from(v, &all[k - 1])?.modes.into_iter().next()) };
     let edge = |k: usize| -> Result<f64, AnalysisError> {
         let (a, b) = (speeds[k - 1], speeds[k]);
         let (ga, gb) = (growth[k - 1], growth[k]);
         if !(ga.is_finite() && gb.is_finite()) {
             return Ok(if ga.is_finite() { a } else { b });
         }
+        let sigma = |v: f64| -> Result<f64, AnalysisError> { Ok(at_between(v, k)?.map_or(f64::NEG_INFINITY, |m| m.eigenvalue.re)) };
         super::bands::illinois(sigma, (a, ga), (b, gb))
     };
     let mut bands = Vec::new();
@@ -221,7 +653,7 @@ pub fn scan(q: &QuasiLinear<'_>, spec: ScanSpec, progress: impl Fn(usize)) -> Re
             (None, true) => {
                 let onset = if k == 0 { None } else { Some(edge(k)?) };
                 let mode = match onset {
-                    Some(v) => q.growth(v)?.or_else(|| top[k].clone()),
+                    Some(v) => at_between(v, k)?.or_else(|| top[k].clone()),
                     None => top[k].clone(),
                 };
                 open = mode.map(|m| (onset, m));
@@ -237,5 +669,57 @@ pub fn scan(q: &QuasiLinear<'_>, spec: ScanSpec, progress: impl Fn(usize)) -> Re
     if let Some((onset, mode)) = open {
         bands.push(QuasiBand { onset, end: None, mode });
     }
-    Ok(QuasiMap { amplitude: q.amplitude, speeds, growth, frequency_hz, bands })
+    Ok(QuasiMap { amplitude: q.amplitude, speeds, growth, frequency_hz, bands, unresolved })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 4-coordinate system with three friction elements, one relative.
+    fn case() -> (System, Friction) {
+        let n = 4;
+        let sym = |f: &dyn Fn(usize, usize) -> f64| DMatrix::from_fn(n, n, |i, j| f(i.min(j), i.max(j)));
+        let sys = System {
+            m: sym(&|i, j| if i == j { 2.0 + i as f64 } else { 0.1 }),
+            c: sym(&|i, j| if i == j { 0.3 } else { -0.05 * (i + j) as f64 }),
+            k: DMatrix::from_fn(n, n, |i, j| if i == j { 400.0 + 50.0 * i as f64 } else { 20.0 * (i as f64 - j as f64) - 10.0 }),
+            b0: DMatrix::zeros(n, 0),
+            b1: DMatrix::zeros(n, 0),
+            coords: (0..n).map(|i| format!("q{i}")).collect(),
+            coord_units: vec!["m".into(); n],
+            inputs: vec![],
+            input_units: vec![],
+        };
+        let dq = DMatrix::from_row_slice(3, n, &[1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 0.0, -2.0]);
+        (sys, Friction { labels: vec!["a".into(), "b".into(), "c".into()], magnitude: vec![3.0, 5.0, 2.0], dq, du: DMatrix::zeros(3, 0) })
+    }
+
+    #[test]
+    fn the_jacobians_are_the_derivatives_of_the_residual() {
+        let (sys, fr) = case();
+        let r = DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0]);
+        let b = Balance::new(&sys, &fr, &r, 0.01, 13.0).unwrap();
+        let shape = DVector::from_fn(4, |i, _| Complex::new(0.01 / (1.0 + i as f64), 0.003 * i as f64));
+        // A balance whose locks are near the describing dampers: the saturation's slope.
+        let mut tight = Balance::new(&sys, &fr, &r, 0.01, 13.0).unwrap();
+        tight.lock = vec![20.0, 5.0, 80.0];
+        for (b, scale) in [(&b, 0.3), (&b, 1.0), (&tight, 1.0)] {
+            let z = pack(&shape, Complex::new(-0.4, 13.0));
+            let jac = b.jacobian(&z, scale);
+            for j in 0..z.len() {
+                let h = 1e-6 * z[j].abs().max(1e-4);
+                let (mut up, mut down) = (z.clone(), z.clone());
+                up[j] += h;
+                down[j] -= h;
+                let fd = (b.residual(&up, scale) - b.residual(&down, scale)) / (2.0 * h);
+                let err = (&fd - jac.column(j)).norm() / fd.norm().max(1e-12);
+                assert!(err < 1e-6, "scale {scale}, column {j}: relative error {err}");
+            }
+            let h = 1e-6;
+            let fd = (b.residual(&z, scale + h) - b.residual(&z, scale - h)) / (2.0 * h);
+            let err = (&fd - b.by_scale(&z, scale)).norm() / fd.norm();
+            assert!(err < 1e-6, "scale {scale}, ∂/∂scale: relative error {err}");
+        }
+    }
 }

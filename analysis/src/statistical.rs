@@ -51,7 +51,7 @@ impl Friction {
     }
 
     /// Each element's effective mass 1/(∂Δ/∂q·M⁻¹·∂Δ/∂qᵀ) (M is positive definite).
-    fn effective_masses(&self, sys: &System) -> Vec<f64> {
+    pub(crate) fn effective_masses(&self, sys: &System) -> Vec<f64> {
         let lu = sys.m.clone().lu();
         (0..self.len())
             .map(|e| {

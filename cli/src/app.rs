@@ -250,7 +250,7 @@ fn dispatch<P: Preset>(cli: &Cli<P::Set>) -> Res<String> {
         Command::Time { args, wheels, plot, .. } => (Box::new(time::run(&s, args, wheels)?), Some(plot)),
         Command::Track { args, wheels, plot, .. } => (Box::new(track::run(&s, args, wheels)?), Some(plot)),
         Command::SpeedSweep { args, wheels, plot, .. } => (Box::new(speed_sweep::run(&s, args, wheels)?), Some(plot)),
-        Command::Stability { scan, args, plot, .. } => (Box::new(stability::run(&s, scan, args)?), Some(plot)),
+        Command::Stability { scan, args, plot, .. } => (stability::dispatch(&s, scan, args)?, Some(plot)),
         Command::Study { scan, args, plot, .. } => (Box::new(study::run(&s, scan, args)?), Some(plot)),
         Command::Optimize { scan, args, wheels, plot, .. } => (Box::new(optimize::run(&s, scan, args, wheels)?), Some(plot)),
         Command::Check { .. } | Command::Export { .. } | Command::Completions { .. } => {

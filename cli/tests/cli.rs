@@ -1007,3 +1007,30 @@ fn a_model_with_friction_is_simulated_linearised_or_said_to_be_omitted() {
     let o = eom(&["modes", m, "--params", bad.to_str().unwrap()]);
     assert!(!o.status.success() && err(&o).contains("never negative"), "{}", err(&o));
 }
+
+#[test]
+fn stability_at_an_amplitude_finds_the_describing_function_onset() {
+    let model = root().join("tests/models/self_excited_friction.eom");
+    let params = temp("self_excited.toml", "m = 2.0\nk = 800.0\nc0 = 4.0\na = 0.5\nF_c = 0.5\nV = 10.0\n");
+    let (m, p) = (model.to_str().unwrap(), params.to_str().unwrap());
+    let scan = ["--vmin", "0", "--vmax", "40", "--step", "2", "--no-plot", "--format", "json"];
+    let o = eom(&[&["stability", m, "--params", p, "--amplitude", "0.01", "--of", "x"][..], &scan].concat());
+    assert!(o.status.success(), "{}", err(&o));
+    let r = result(&o);
+    // c0 − aV + 4F/(π ωn A) = 0 with ωn = 20 rad/s.
+    let exact = (4.0 + 4.0 * 0.5 / (std::f64::consts::PI * 20.0 * 0.01)) / 0.5;
+    let onset = r["critical_speed"].as_f64().unwrap();
+    assert!((onset / exact - 1.0).abs() < 1e-9, "{onset} vs {exact}");
+    assert_eq!(r["amplitude"], 0.01);
+    assert_eq!(r["reference"], "x");
+    assert_eq!(r["bands"][0]["elements"][0]["element"], "x");
+    assert_eq!(r["unresolved"].as_array().unwrap().len(), 0);
+    // Without its coordinate, or on a model without friction, it is refused by name.
+    refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0.01"][..], &scan].concat()), "--of");
+    refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0", "--of", "x"][..], &scan].concat()), "amplitude");
+    refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0.01", "--of", "nope"][..], &scan].concat()), "nope");
+    let ws = root().join("model_spec/models/wheelset_creep.eom");
+    let wp = temp("ws_amp.toml", "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n");
+    let o = eom(&["stability", ws.to_str().unwrap(), "--params", wp.to_str().unwrap(), "--amplitude", "0.01", "--of", "y", "--no-plot"]);
+    refused(&o, "has none: drop --amplitude");
+}

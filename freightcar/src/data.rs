@@ -11,6 +11,8 @@ pub const BUNDLED: [(&str, &str); 2] = [("loaded_100t", LOADED_100T), ("empty_10
 
 /// The car with the dry friction of its trucks (compiled at run time).
 pub const FRICTION_MODEL: &str = include_str!("../models/freight_car_13dof_friction.eom");
+/// The friction car with linear creep forces, for the speed scans (compiled at run time).
+pub const CREEP_FRICTION_MODEL: &str = include_str!("../models/freight_car_13dof_creep_friction.eom");
 /// The loaded car's set for [`FRICTION_MODEL`]: friction instead of the viscous truck dampers.
 pub const FRICTION_LOADED_100T: &str = include_str!("../data/friction_loaded_100t.toml");
 /// The empty car's set for [`FRICTION_MODEL`].

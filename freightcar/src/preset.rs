@@ -7,7 +7,7 @@ use analysis::{Generated, Parametric};
 use cli::error::{Fail, Res};
 use cli::preset::{self, Loaded, ModeNamer, Opened, Preset, Purpose};
 use kernels::generated::{freight_car_13dof as car_kernel, freight_car_13dof_creep as creep_kernel};
-use runtime::params;
+use runtime::params::{self, ParamFile};
 use std::path::PathBuf;
 
 /// The bundled cars.
@@ -47,7 +47,8 @@ pub struct CarSet {
     pub sets: Vec<String>,
     /// The car with the dry friction of its trucks (wedges, centre plate, side bearings;
     /// models/freight_car_13dof_friction.eom, data/friction_*.toml) instead of viscous
-    /// dampers: frf --amplitude, time, track and speed-sweep simulate or linearise it.
+    /// dampers: frf --amplitude, time, track and speed-sweep simulate or linearise it;
+    /// stability --amplitude linearises its creep variant at an amplitude.
     #[arg(long)]
     pub friction: bool,
 }
@@ -59,26 +60,67 @@ pub struct FreightCar;
 /// `BODY` as `--body` takes it.
 const BODY_LIST: &str = "theta_f,theta_a,psi_c,y_c,z_f,z_a,alpha";
 
-/// The friction car: compiled from its bundled text, with its bundled or given set.
-fn open_friction(set: &CarSet, purpose: Purpose) -> Res<Opened> {
-    if purpose == Purpose::Speed {
-        cli::fail!(
-            "--friction: the friction car has no creep model yet, so stability, study and optimize run on the viscous car (drop --friction)"
-        );
-    }
+/// A bundled model text compiled at run time (the friction cars).
+fn compiled(file: &str, text: &str) -> Res<runtime::Runtime> {
+    runtime::Runtime::from_text(file, text).map_err(|r| Fail(format!("the bundled model {file} does not compile:\n{}", r.render_plain())))
+}
+
+/// The car's set as it is, for the commands that do not scan speed (no creep set).
+fn opened_as_is(model: Loaded, car: ParamFile, set: &CarSet, purpose: Purpose) -> Res<Opened> {
     if let Some(c) = &set.creep {
         cli::fail!("--creep {}: creep parameters are for the commands that scan speed (stability, study, optimize)", c.display());
     }
-    let rt = runtime::Runtime::from_text("freight_car_13dof_friction.eom", data::FRICTION_MODEL)
-        .map_err(|r| Fail(format!("the bundled friction car does not compile:\n{}", r.render_plain())))?;
+    let values = preset::values_with_overrides(model.parametric(), Some(car.values.clone()), &set.sets, purpose)?;
+    let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
+    Ok(Opened { model, values, name, origin: car.origin, warnings: car.warnings, companion: None })
+}
+
+/// The creep model `creep_model` with the car's set `car` of `car_model` under the creep
+/// set (the bundled car's, or --creep), for the commands that scan speed; the car itself
+/// is the companion a track drives.
+fn opened_with_creep(
+    (car_model, car): (Box<dyn Parametric + Send>, ParamFile),
+    creep_model: Loaded,
+    set: &CarSet,
+    purpose: Purpose,
+) -> Res<Opened> {
+    let file = set.car.bundled().0;
+    // A car set of the user's own with the bundled car's creep set would mix two cars silently.
+    let (creep_text, creep_origin) = match &set.creep {
+        Some(path) => params::read_text(path).map_err(|e| Fail(format!("{e} [io]")))?,
+        None if set.params.is_some() => cli::fail!(
+            "--params {} needs its creep set: give --creep FILE (the bundled ones are freightcar/data/creep_loaded_100t.toml and creep_empty_100t.toml)",
+            car.origin
+        ),
+        None => (set.car.bundled().2.to_string(), format!("bundled creep_{file}")),
+    };
+    car_model.validate(&car.values).map_err(|message| preset::tagged(params::ParamFileError::Invalid { path: car.origin.clone(), message }))?;
+    let creep = params::read_layered((car_model.as_ref(), &car), creep_model.parametric(), (&creep_text, &creep_origin)).map_err(preset::tagged)?;
+    let values = preset::values_with_overrides(creep_model.parametric(), Some(creep.values.clone()), &set.sets, purpose)?;
+    Ok(Opened {
+        model: creep_model,
+        values,
+        name: creep.name,
+        origin: creep.origin,
+        warnings: creep.warnings,
+        companion: Some((car_model, car.values)),
+    })
+}
+
+/// The friction car (compiled from its bundled text) with its bundled or given set; for
+/// the speed scans, its creep variant under the creep set.
+fn open_friction(set: &CarSet, purpose: Purpose) -> Res<Opened> {
+    let rt = compiled("freight_car_13dof_friction.eom", data::FRICTION_MODEL)?;
     let bundled = match set.car {
         Car::Loaded => ("friction_loaded_100t.toml", data::FRICTION_LOADED_100T),
         Car::Empty => ("friction_empty_100t.toml", data::FRICTION_EMPTY_100T),
     };
     let car = preset::read_set(&rt, set.params.as_deref(), bundled)?;
-    let values = preset::values_with_overrides(&rt, Some(car.values.clone()), &set.sets, purpose)?;
-    let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
-    Ok(Opened { model: Loaded::File(Box::new(rt)), values, name, origin: car.origin, warnings: car.warnings, companion: None })
+    if purpose != Purpose::Speed {
+        return opened_as_is(Loaded::File(Box::new(rt)), car, set, purpose);
+    }
+    let creep = compiled("freight_car_13dof_creep_friction.eom", data::CREEP_FRICTION_MODEL)?;
+    opened_with_creep((Box::new(rt), car), Loaded::File(Box::new(creep)), set, purpose)
 }
 
 impl Preset for FreightCar {
@@ -115,47 +157,13 @@ impl Preset for FreightCar {
         if set.friction {
             return open_friction(set, purpose);
         }
-        let (file, text, creep_text) = set.car.bundled();
+        let (file, text, _) = set.car.bundled();
         let car_model = Generated::<car_kernel::Kernel>::new();
         let car = preset::read_set(&car_model, set.params.as_deref(), (file, text))?;
         if purpose != Purpose::Speed {
-            if let Some(c) = &set.creep {
-                cli::fail!("--creep {}: creep parameters are for the commands that scan speed (stability, study, optimize)", c.display());
-            }
-            let values = preset::values_with_overrides(&car_model, Some(car.values.clone()), &set.sets, purpose)?;
-            let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
-            return Ok(Opened {
-                model: Loaded::Kernel(Box::new(car_model)),
-                values,
-                name,
-                origin: car.origin,
-                warnings: car.warnings,
-                companion: None,
-            });
+            return opened_as_is(Loaded::Kernel(Box::new(car_model)), car, set, purpose);
         }
-        // A car set of the user's own with the bundled car's creep set would mix two cars silently.
-        let (creep_text, creep_origin) = match &set.creep {
-            Some(path) => params::read_text(path).map_err(|e| Fail(format!("{e} [io]")))?,
-            None if set.params.is_some() => cli::fail!(
-                "--params {} needs its creep set: give --creep FILE (the bundled ones are freightcar/data/creep_loaded_100t.toml and creep_empty_100t.toml)",
-                car.origin
-            ),
-            None => (creep_text.to_string(), format!("bundled creep_{file}")),
-        };
-        car_model
-            .validate(&car.values)
-            .map_err(|message| preset::tagged(params::ParamFileError::Invalid { path: car.origin.clone(), message }))?;
-        let creep_model = Generated::<creep_kernel::Kernel>::new();
-        let creep = params::read_layered((&car_model, &car), &creep_model, (&creep_text, &creep_origin)).map_err(preset::tagged)?;
-        let values = preset::values_with_overrides(&creep_model, Some(creep.values.clone()), &set.sets, purpose)?;
-        Ok(Opened {
-            model: Loaded::Kernel(Box::new(creep_model)),
-            values,
-            name: creep.name,
-            origin: creep.origin,
-            warnings: creep.warnings,
-            companion: Some((Box::new(car_model), car.values)),
-        })
+        opened_with_creep((Box::new(car_model), car), Loaded::Kernel(Box::new(Generated::<creep_kernel::Kernel>::new())), set, purpose)
     }
 
     fn mode_name() -> ModeNamer {

@@ -88,21 +88,23 @@ fn every_reported_mode_is_an_eigenmode_of_its_own_dampers() {
     for amp in [0.001, 0.01] {
         let q = QuasiLinear::new(&family, reference.clone(), amp).unwrap();
         for v in [0.0, 10.0, 20.0, 40.0] {
-            let modes = q.modes(v).unwrap();
+            let at = q.at(v).unwrap();
+            assert!(at.unresolved.is_empty(), "A {amp}, V {v}: {:?}", at.unresolved);
+            let modes = at.modes;
             assert!(!modes.is_empty(), "A {amp}, V {v}");
             let set = family.values_at(v);
             let fr = rt.friction_unchecked(&set);
             for m in &modes {
                 // The shape has the stated amplitude at the reference …
                 assert!((m.shape[0].norm() / amp - 1.0).abs() < 1e-9);
-                // … each damper is the describing function at its own amplitude (or locked) …
+                // … each damper is the describing function at its own amplitude, saturated at its lock …
                 for e in 0..fr.len() {
                     let x = (m.shape[1] * fr.dq[(e, 1)] + m.shape[0] * fr.dq[(e, 0)]).norm();
                     assert!((m.amplitude[e] / x - 1.0).abs() < 1e-9);
-                    if !m.locked[e] {
-                        let c = 4.0 * fr.magnitude[e] / (PI * m.eigenvalue.im * x);
-                        assert!((m.damping[e] / c - 1.0).abs() < 1e-8, "A {amp}, V {v}, element {e}: {} vs {c}", m.damping[e]);
-                    }
+                    let cf = 4.0 * fr.magnitude[e] / (PI * m.eigenvalue.im * x);
+                    let c = cf / (1.0 + (cf / m.lock[e]).powi(4)).powf(0.25);
+                    assert!((m.damping[e] / c - 1.0).abs() < 1e-8, "A {amp}, V {v}, element {e}: {} vs {c}", m.damping[e]);
+                    assert_eq!(m.locked[e], cf >= m.lock[e]);
                 }
                 // … and λ, φ solve (λ²M + λC + K)φ = 0 with those dampers (to the inverse
                 // iteration's accuracy, against a Z whose norm a locked element's damper sets).

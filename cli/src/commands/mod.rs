@@ -9,6 +9,7 @@ pub mod frf;
 pub mod matrices;
 pub mod modes;
 pub mod optimize;
+pub mod quasi;
 pub mod speed_sweep;
 pub mod stability;
 pub mod statics;

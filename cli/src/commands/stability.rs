@@ -26,6 +26,14 @@ pub struct Args {
     /// Bisection bracket of each crossing before it is polished to rounding level, m/s.
     #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
     pub tol: f64,
+    /// Harmonically linearise the model's friction elements at this amplitude of the
+    /// coordinate --of (its unit, m or rad): the bands where an oscillation of that
+    /// amplitude grows (each element at its describing function in the mode).
+    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of")]
+    pub amplitude: Option<f64>,
+    /// The coordinate whose amplitude --amplitude states (e.g. a truck's lateral y_sf).
+    #[arg(long, value_name = "COORD", requires = "amplitude")]
+    pub of: Option<String>,
 }
 
 /// The bands and crossings of one parameter set over a speed range.
@@ -47,6 +55,14 @@ pub(crate) fn family<'m>(s: &Session<'m>, scan: &ScanArgs) -> Res<(SpeedFamily<'
     let family = SpeedFamily::of(s.set.clone(), &speed)?;
     let body = coord_indices(&s.set.system(), "--body", &scan.body)?;
     Ok((family, body))
+}
+
+/// The linear scan, or with `--amplitude` the harmonically linearised one.
+pub fn dispatch(s: &Session, scan: &ScanArgs, a: &Args) -> Res<Box<dyn Render>> {
+    Ok(match (a.amplitude, &a.of) {
+        (Some(amp), Some(of)) => Box::new(super::quasi::run(s, scan, a, amp, of)?),
+        _ => Box::new(run(s, scan, a)?),
+    })
 }
 
 /// Scans the session's set.
