@@ -524,7 +524,11 @@ fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, (lo, hi): (f64, f
 
 /// A zero of `g` between `a` and `b`, where it changes sign, by the Illinois variant of
 /// regula falsi.
-pub(crate) fn illinois(g: impl Fn(f64) -> Result<f64, AnalysisError>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
+pub(crate) fn illinois(
+    g: impl Fn(f64) -> Result<f64, AnalysisError>,
+    (a, ga): (f64, f64),
+    (b, gb): (f64, f64),
+) -> Result<f64, AnalysisError> {
     if ga == 0.0 {
         return Ok(a);
     }

@@ -503,7 +503,9 @@ impl<'s> Balance<'s> {
             for e in 0..c.len() {
                 // λ·c·g·(g·δφ) and λ·δc·g·u.
                 let dc = if free[e] {
-                    slope[e] * cf[e] * ((rho.conj() * drho).re / rho.norm_sqr() - (u[e].conj() * du[e]).re / u[e].norm_sqr() - dlam.im / lam.im)
+                    slope[e]
+                        * cf[e]
+                        * ((rho.conj() * drho).re / rho.norm_sqr() - (u[e].conj() * du[e]).re / u[e].norm_sqr() - dlam.im / lam.im)
                 } else {
                     0.0
                 };
@@ -635,7 +637,8 @@ pub fn scan(q: &QuasiLinear<'_>, spec: ScanSpec, progress: impl Fn(usize)) -> Re
     let growth: Vec<f64> = top.iter().map(|m| m.as_ref().map_or(f64::NEG_INFINITY, |m| m.eigenvalue.re)).collect();
     let frequency_hz = top.iter().map(|m| m.as_ref().map_or(f64::NAN, QuasiMode::frequency_hz)).collect();
     // Between grid speeds, the modes of the lower one are followed too.
-    let at_between = |v: f64, k: usize| -> Result<Option<QuasiMode>, AnalysisError> { Ok(q.at_from(v, &all[k - 1])?.modes.into_iter().next()) };
+    let at_between =
+        |v: f64, k: usize| -> Result<Option<QuasiMode>, AnalysisError> { Ok(q.at_from(v, &all[k - 1])?.modes.into_iter().next()) };
     let edge = |k: usize| -> Result<f64, AnalysisError> {
         let (a, b) = (speeds[k - 1], speeds[k]);
         let (ga, gb) = (growth[k - 1], growth[k]);

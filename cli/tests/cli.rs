@@ -1011,7 +1011,7 @@ fn a_model_with_friction_is_simulated_linearised_or_said_to_be_omitted() {
 #[test]
 fn stability_at_an_amplitude_finds_the_describing_function_onset() {
     let model = root().join("tests/models/self_excited_friction.eom");
-    let params = temp("self_excited.toml", "m = 2.0\nk = 800.0\nc0 = 4.0\na = 0.5\nF_c = 0.5\nV = 10.0\n");
+    let params = root().join("tests/models/self_excited_friction.toml");
     let (m, p) = (model.to_str().unwrap(), params.to_str().unwrap());
     let scan = ["--vmin", "0", "--vmax", "40", "--step", "2", "--no-plot", "--format", "json"];
     let o = eom(&[&["stability", m, "--params", p, "--amplitude", "0.01", "--of", "x"][..], &scan].concat());
@@ -1030,7 +1030,8 @@ fn stability_at_an_amplitude_finds_the_describing_function_onset() {
     refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0", "--of", "x"][..], &scan].concat()), "amplitude");
     refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0.01", "--of", "nope"][..], &scan].concat()), "nope");
     let ws = root().join("model_spec/models/wheelset_creep.eom");
-    let wp = temp("ws_amp.toml", "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n");
+    let wp =
+        temp("ws_amp.toml", "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n");
     let o = eom(&["stability", ws.to_str().unwrap(), "--params", wp.to_str().unwrap(), "--amplitude", "0.01", "--of", "y", "--no-plot"]);
     refused(&o, "has none: drop --amplitude");
 }

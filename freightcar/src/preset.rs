@@ -94,8 +94,11 @@ fn opened_with_creep(
         ),
         None => (set.car.bundled().2.to_string(), format!("bundled creep_{file}")),
     };
-    car_model.validate(&car.values).map_err(|message| preset::tagged(params::ParamFileError::Invalid { path: car.origin.clone(), message }))?;
-    let creep = params::read_layered((car_model.as_ref(), &car), creep_model.parametric(), (&creep_text, &creep_origin)).map_err(preset::tagged)?;
+    car_model
+        .validate(&car.values)
+        .map_err(|message| preset::tagged(params::ParamFileError::Invalid { path: car.origin.clone(), message }))?;
+    let creep =
+        params::read_layered((car_model.as_ref(), &car), creep_model.parametric(), (&creep_text, &creep_origin)).map_err(preset::tagged)?;
     let values = preset::values_with_overrides(creep_model.parametric(), Some(creep.values.clone()), &set.sets, purpose)?;
     Ok(Opened {
         model: creep_model,

@@ -609,7 +609,7 @@ fn a_crossing_between_veering_modes_does_not_depend_on_the_scan() {
 }
 
 #[test]
-fn the_friction_car_linearises_its_friction_and_refuses_the_speed_commands() {
+fn the_friction_car_linearises_its_friction_in_every_command_that_can() {
     // Track: the same outputs as the viscous car, and every friction element with its
     // consistent damper; the wedges slide, their damper is sqrt(2/π)·F/σ_v.
     let o = run(&["track", "--friction", "--format", "json"]);
@@ -626,10 +626,39 @@ fn the_friction_car_linearises_its_friction_and_refuses_the_speed_commands() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v = result(&o);
     assert_eq!(v["friction"]["elements"].as_array().unwrap().len(), 10);
-    // No creep model with friction: the speed commands say so instead of dropping it.
-    for cmd in [&["stability"][..], &["study", "--param", "K_lf", "--from", "1e6", "--to", "2e6"], &["optimize", "--vars", "K_lf:1e6:4e6"]]
-    {
+    // The speed commands run the creep car with friction: stability at an amplitude sees
+    // the friction; the linear scans say that they omit it, and refuse a friction
+    // magnitude as a study or design variable by name.
+    let o = run(&[
+        "stability",
+        "--friction",
+        "--car",
+        "empty",
+        "--amplitude",
+        "0.01",
+        "--of",
+        "y_sf",
+        "--vmin",
+        "10",
+        "--vmax",
+        "16",
+        "--no-plot",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = result(&o);
+    let onset = v["critical_speed"].as_f64().unwrap();
+    assert!(onset > 10.0 && onset < 16.0, "{onset}");
+    assert_eq!(v["bands"][0]["elements"].as_array().unwrap().len(), 10);
+    let o = run(&["stability", "--friction", "--vmax", "3", "--no-plot"]);
+    assert!(o.status.success() && stdout(&o).lines().next().unwrap_or("").contains("10 friction element(s) omitted"), "{}", stdout(&o));
+    for cmd in [&["study", "--param", "F_vf", "--from", "1e3", "--to", "2e4"][..], &["optimize", "--vars", "M_cf=1e4:3e4"]] {
         let o = run(&[cmd, &["--friction"]].concat());
-        assert!(!o.status.success() && is_error(&stderr(&o)) && stderr(&o).contains("no creep model"), "{cmd:?}: {}", stderr(&o));
+        assert!(
+            !o.status.success() && is_error(&stderr(&o)) && stderr(&o).contains("enters none of the model's matrices"),
+            "{cmd:?}: {}",
+            stderr(&o)
+        );
     }
 }

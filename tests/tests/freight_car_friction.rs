@@ -61,3 +61,30 @@ fn describing_functions_of_the_loaded_friction_car_are_within_ten_percent_of_the
         }
     }
 }
+
+#[test]
+fn the_creep_friction_car_is_the_creep_car_plus_the_same_ten_elements() {
+    let creep = compile_path(&root("model_spec/models/freight_car_13dof_creep.eom")).unwrap();
+    let cf =
+        compile_path(&root("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap_or_else(|r| panic!("{}", r.render_plain()));
+    let names = |m: &model_spec::Model| m.params.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&cf.model)[..creep.model.params.len()], names(&creep.model)[..]);
+    for (k, (x, y)) in creep.system.matrices().into_iter().zip(cf.system.matrices()).enumerate() {
+        assert_eq!(x, y, "{} differs", ["M", "C", "K", "B0", "B1"][k]);
+    }
+    // The elements push on the coordinates exactly as the friction car's do.
+    let (car, cfr) = (
+        Runtime::load(&root("freightcar/models/freight_car_13dof_friction.eom")).unwrap(),
+        Runtime::load(&root("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap(),
+    );
+    let text = std::fs::read_to_string(root("freightcar/data/friction_loaded_100t.toml")).unwrap();
+    let base = runtime::params::parse(&car, &text, "friction_loaded_100t.toml").unwrap();
+    let creep_text = std::fs::read_to_string(root("freightcar/data/creep_loaded_100t.toml")).unwrap();
+    let layered = runtime::params::read_layered((&car, &base), &cfr, (&creep_text, "creep_loaded_100t.toml")).unwrap();
+    let (a, b) = (car.friction_unchecked(&base.values), cfr.friction_unchecked(&layered.values));
+    assert_eq!(a.labels, b.labels);
+    assert_eq!(a.magnitude, b.magnitude);
+    for e in 0..a.len() {
+        assert!((a.dq.row(e) - b.dq.row(e)).norm() <= 1e-12 * a.dq.row(e).norm(), "{}", a.labels[e]);
+    }
+}

@@ -110,7 +110,9 @@ fn every_reported_mode_is_an_eigenmode_of_its_own_dampers() {
                 // iteration's accuracy, against a Z whose norm a locked element's damper sets).
                 let damped = fr.damped(&rt.assemble_unchecked(&set), &m.damping);
                 let l = m.eigenvalue;
-                let z = damped.m.map(|x| Complex::new(x, 0.0)) * l * l + damped.c.map(|x| Complex::new(x, 0.0)) * l + damped.k.map(|x| Complex::new(x, 0.0));
+                let z = damped.m.map(|x| Complex::new(x, 0.0)) * l * l
+                    + damped.c.map(|x| Complex::new(x, 0.0)) * l
+                    + damped.k.map(|x| Complex::new(x, 0.0));
                 let r = (&z * &m.shape).norm() / (z.norm() * m.shape.norm());
                 assert!(r < 1e-7, "A {amp}, V {v}: residual {r}");
             }

@@ -56,3 +56,18 @@ pub(crate) fn coord_indices(sys: &System, what: &str, names: &[String]) -> crate
 pub(crate) fn speed_param(model: &dyn Parametric, given: Option<&str>) -> crate::error::Res<String> {
     runtime::speed_param(model, given).map_err(crate::error::Fail)
 }
+
+/// Refuses a parameter of `option` that enters none of the matrices: a linear speed scan
+/// cannot see it (a friction magnitude acts only in the analyses that treat friction).
+pub(crate) fn entering_matrices(model: &dyn Parametric, option: &str, names: &[&str]) -> crate::error::Res<()> {
+    let sensitive = model.sensitive_params();
+    for name in names {
+        let i = model.param(name)?;
+        if !sensitive.contains(&i) {
+            crate::fail!(
+                "{option} {name}: `{name}` enters none of the model's matrices, so the linear scan cannot see it (a friction magnitude acts only in frf --amplitude, time, track, speed-sweep and stability --amplitude)"
+            );
+        }
+    }
+    Ok(())
+}

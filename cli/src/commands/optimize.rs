@@ -120,6 +120,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
     let vars =
         a.vars.iter().map(|v| Variable::parse(v, s.model().param_names(), s.set.values())).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
     analysis::distinct("--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
+    super::entering_matrices(s.model(), "--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
     if vars.iter().any(|v| &v.name == speed) {
         crate::fail!("--vars {speed}: the speed is what the scans vary; choose design parameters");
     }

@@ -91,7 +91,9 @@ impl QuasiResult {
         let (v0, v1, a, (of, unit)) = (self.v_min(), self.v_max(), self.map.amplitude, &self.reference);
         match self.map.bands.first() {
             None => format!("an oscillation of {a} {unit} in {of} decays from {v0} to {v1} m/s"),
-            Some(b) if b.onset.is_none() => format!("an oscillation of {a} {unit} in {of} grows already at {v0} m/s, the lowest speed scanned"),
+            Some(b) if b.onset.is_none() => {
+                format!("an oscillation of {a} {unit} in {of} grows already at {v0} m/s, the lowest speed scanned")
+            }
             Some(_) => format!("an oscillation of {a} {unit} in {of} grows in {} band(s) from {v0} to {v1} m/s", self.map.bands.len()),
         }
     }
@@ -153,7 +155,12 @@ impl QuasiResult {
 
     fn elements_view(&self, m: &QuasiMode) -> Vec<ElementView<'_>> {
         (0..self.elements.len())
-            .map(|e| ElementView { element: &self.elements[e], relative_amplitude: m.amplitude[e], damping: m.damping[e], locked: m.locked[e] })
+            .map(|e| ElementView {
+                element: &self.elements[e],
+                relative_amplitude: m.amplitude[e],
+                damping: m.damping[e],
+                locked: m.locked[e],
+            })
             .collect()
     }
 
@@ -220,9 +227,17 @@ impl QuasiResult {
 
     /// What each friction element does in the first band's mode at its onset.
     fn elements_table(&self, m: &QuasiMode) -> Table {
-        let mut t = Table::new("elements_at_onset", &[("element", ""), ("relative_amplitude", "m or rad"), ("damping", "N*s/m or N*m*s/rad"), ("locked", "")]);
+        let mut t = Table::new(
+            "elements_at_onset",
+            &[("element", ""), ("relative_amplitude", "m or rad"), ("damping", "N*s/m or N*m*s/rad"), ("locked", "")],
+        );
         for e in self.elements_view(m) {
-            t.row(vec![e.element.into(), Cell::Num(e.relative_amplitude), Cell::Num(e.damping), if e.locked { "yes" } else { "no" }.into()]);
+            t.row(vec![
+                e.element.into(),
+                Cell::Num(e.relative_amplitude),
+                Cell::Num(e.damping),
+                if e.locked { "yes" } else { "no" }.into(),
+            ]);
         }
         t
     }
@@ -308,6 +323,12 @@ impl Render for QuasiResult {
         let (of, unit) = &self.reference;
         let title = format!("{}: growth at {} {unit} of {of}, friction harmonically linearised", self.model, self.map.amplitude);
         let chart = Chart { title: &title, x_label: "speed (m/s)", y_label: "largest growth rate (1/s)", log_x: false, log_y: false };
-        Ok(vec![plot::speed_bands(prefix, &chart, &self.map.speeds, &[Series::new("largest growth rate", self.map.growth.iter().map(|g| if g.is_finite() { *g } else { f64::NAN }).collect())], &shades)?])
+        Ok(vec![plot::speed_bands(
+            prefix,
+            &chart,
+            &self.map.speeds,
+            &[Series::new("largest growth rate", self.map.growth.iter().map(|g| if g.is_finite() { *g } else { f64::NAN }).collect())],
+            &shades,
+        )?])
     }
 }

@@ -57,6 +57,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args) -> Res<StudyResult> {
     let body = super::coord_indices(&s.set.system(), "--body", &scan.body)?;
     let names: Vec<&str> = a.param.iter().map(|s| s.trim()).filter(|n| !n.is_empty()).collect();
     analysis::distinct("--param", &names)?;
+    super::entering_matrices(s.model(), "--param", &names)?;
     if a.from == a.to {
         crate::fail!("--from and --to must differ");
     }
