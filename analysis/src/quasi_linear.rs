@@ -49,6 +49,15 @@ impl QuasiMode {
     }
 }
 
+/// Where an analysis linearises friction: at `amplitude` of the combination `reference·q`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtAmplitude {
+    /// One weight per coordinate.
+    pub reference: DVector<f64>,
+    /// m or rad, > 0.
+    pub amplitude: f64,
+}
+
 /// A speed family with friction, linearised at amplitude `amplitude` of `reference·q`.
 #[derive(Debug)]
 pub struct QuasiLinear<'a> {
@@ -120,6 +129,38 @@ impl<'a> QuasiLinear<'a> {
     /// moves the reference).
     pub fn growth(&self, v: f64) -> Result<Option<QuasiMode>, AnalysisError> {
         Ok(self.at(v)?.modes.into_iter().next())
+    }
+
+    /// The growth rate σ at parameter values `values` (the speed among them) of the
+    /// consistent mode followed from `near` by Newton's method.
+    fn growth_of(&self, values: &[f64], near: &QuasiMode) -> Result<f64, AnalysisError> {
+        let model = self.family.model();
+        let sys = model.assemble_unchecked(values);
+        sys.check_entries()?;
+        let fr = model.friction_unchecked(values);
+        let balance = Balance::new(&sys, &fr, &self.reference, self.amplitude, near.eigenvalue.norm())?;
+        let (z, _) = balance
+            .newton(&pack(&near.shape, near.eigenvalue), 1.0)
+            .ok_or_else(|| AnalysisError::BadArgument("the onset's mode could not be followed to a neighbouring design".into()))?;
+        Ok(unpack(&z).1.re)
+    }
+
+    /// d(onset speed)/d(parameter) for each of `params` at an onset `onset` (m/s) whose
+    /// mode is `mode`: −(∂σ/∂p)/(∂σ/∂V), the implicit function of σ(V, p) = 0, each
+    /// partial derivative by central differences of σ re-solved by Newton's method.
+    pub fn onset_gradient(&self, onset: f64, mode: &QuasiMode, params: &[usize]) -> Result<Vec<f64>, AnalysisError> {
+        let base = self.family.values_at(onset);
+        let sigma_along = |i: usize, h: f64| -> Result<f64, AnalysisError> {
+            let (mut up, mut down) = (base.clone(), base.clone());
+            up[i] += h;
+            down[i] -= h;
+            Ok((self.growth_of(&up, mode)? - self.growth_of(&down, mode)?) / (2.0 * h))
+        };
+        let by_speed = sigma_along(self.family.speed_index(), 1e-6 * onset.max(1.0))?;
+        if !(by_speed.is_finite() && by_speed != 0.0) {
+            return Err(AnalysisError::BadArgument(format!("the growth rate does not change with speed at the onset {onset} m/s")));
+        }
+        params.iter().map(|&i| Ok(-sigma_along(i, 1e-6 * base[i].abs().max(1e-9))? / by_speed)).collect()
     }
 
     fn moves_reference(&self, shape: &DVector<Complex<f64>>) -> bool {

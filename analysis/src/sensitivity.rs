@@ -26,10 +26,15 @@ fn z_of(sys: &System, lam: C) -> DMatrix<C> {
 /// diagonal: three steps make the error (shift/gap)³.
 fn null_vector(z: &DMatrix<C>) -> Result<DVector<C>, AnalysisError> {
     let n = z.nrows();
-    let scale = z.iter().map(|v| v.norm()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let mut x = DVector::from_fn(n, |i, _| C::new(1.0 + 0.37 * i as f64, 0.21 * i as f64 - 0.5));
+    let scale = z.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    if scale == 0.0 {
+        // Z(λ) vanishes (one coordinate exactly at its root): every vector is null.
+        let norm = x.norm();
+        return Ok(x / C::new(norm, 0.0));
+    }
     let shifted = z + DMatrix::<C>::identity(n, n) * C::new(1e-10 * scale, 1e-10 * scale);
     let lu = shifted.lu();
-    let mut x = DVector::from_fn(n, |i, _| C::new(1.0 + 0.37 * i as f64, 0.21 * i as f64 - 0.5));
     for _ in 0..3 {
         let y = lu.solve(&x).ok_or_else(|| AnalysisError::BadArgument("Z(λ) could not be factorised for the eigenvector".into()))?;
         let norm = y.norm();

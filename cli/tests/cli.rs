@@ -1025,6 +1025,11 @@ fn stability_at_an_amplitude_finds_the_describing_function_onset() {
     assert_eq!(r["reference"], "x");
     assert_eq!(r["bands"][0]["elements"][0]["element"], "x");
     assert_eq!(r["unresolved"].as_array().unwrap().len(), 0);
+    // The linear scan (friction omitted) crosses where c0 − aV = 0, where Z(λ) of this one
+    // coordinate vanishes exactly (its null vector is then any vector).
+    let o = eom(&[&["stability", m, "--params", p][..], &scan].concat());
+    assert!(o.status.success(), "{}", err(&o));
+    assert!((result(&o)["critical_speed"].as_f64().unwrap() - 8.0).abs() < 1e-12);
     // Without its coordinate, or on a model without friction, it is refused by name.
     refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0.01"][..], &scan].concat()), "--of");
     refused(&eom(&[&["stability", m, "--params", p, "--amplitude", "0", "--of", "x"][..], &scan].concat()), "amplitude");
@@ -1034,4 +1039,40 @@ fn stability_at_an_amplitude_finds_the_describing_function_onset() {
         temp("ws_amp.toml", "m_w = 1777.55\nJ_w = 1179.6\nf11 = 1e7\nf22 = 1e7\nlambda = 0.2\nr0 = 0.4572\na0 = 0.75\nV = 10.0\nW = 0.0\n");
     let o = eom(&["stability", ws.to_str().unwrap(), "--params", wp.to_str().unwrap(), "--amplitude", "0.01", "--of", "y", "--no-plot"]);
     refused(&o, "has none: drop --amplitude");
+}
+
+#[test]
+fn optimize_at_an_amplitude_takes_a_friction_magnitude_as_a_design_variable() {
+    let model = root().join("tests/models/self_excited_friction.eom");
+    let params = root().join("tests/models/self_excited_friction.toml");
+    let (m, p) = (model.to_str().unwrap(), params.to_str().unwrap());
+    let args = [
+        "--vars",
+        "F_c=0.1:2",
+        "--vmin",
+        "0",
+        "--vmax",
+        "40",
+        "--step",
+        "2",
+        "--starts",
+        "2",
+        "--iters",
+        "10",
+        "--no-plot",
+        "--format",
+        "json",
+    ];
+    let o = eom(&[&["optimize", m, "--params", p, "--amplitude", "0.01", "--of", "x"][..], &args].concat());
+    assert!(o.status.success(), "{}", err(&o));
+    let r = result(&o);
+    // V* = (c0 + 4F/(π ωn A))/a grows with F: the optimum is F at its upper bound.
+    let (wn, a, amp) = (20.0, 0.5, 0.01);
+    let onset = |f: f64| (4.0 + 4.0 * f / (std::f64::consts::PI * wn * amp)) / a;
+    let got = r["optimum_speed"].as_f64().unwrap();
+    assert!((got / onset(2.0) - 1.0).abs() < 1e-6, "{got} vs {}", onset(2.0));
+    assert!((r["base_speed"].as_f64().unwrap() / onset(0.5) - 1.0).abs() < 1e-9);
+    // The linear objective cannot see a friction magnitude and says so.
+    let o = eom(&[&["optimize", m, "--params", p][..], &args].concat());
+    refused(&o, "enters none of the model's matrices");
 }

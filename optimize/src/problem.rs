@@ -3,6 +3,7 @@
 
 use crate::{Constraint, Variable};
 use analysis::bands::{self, BandClass, ScanSpec, StabilityMap};
+use analysis::quasi_linear::{self, AtAmplitude, QuasiLinear};
 use analysis::stability::SpeedFamily;
 use analysis::{AnalysisError, ValidSet, sensitivity};
 
@@ -19,6 +20,10 @@ pub struct Problem<'a> {
     pub body: Vec<usize>,
     /// Constraints.
     pub constraints: Vec<Box<dyn Constraint + 'a>>,
+    /// Maximise instead the onset of growth of an oscillation at this amplitude, the
+    /// model's friction harmonically linearised ([`analysis::quasi_linear`]); friction
+    /// magnitudes are then design variables like any other parameter.
+    pub at_amplitude: Option<AtAmplitude>,
 }
 
 impl std::fmt::Debug for Problem<'_> {
@@ -110,13 +115,25 @@ impl Problem<'_> {
         // body-hunting band and look better.
         let band = map.bands.iter().find(|b| b.onset.is_some());
         let class = band.map(|b| b.class);
-        let (speed, found, speed_gradient, onset_slope) = match band.and_then(|b| b.onset.as_ref()) {
-            Some(c) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
-            None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
+        let (speed, found, speed_gradient, onset_slope) = match (&self.at_amplitude, band.and_then(|b| b.onset.as_ref())) {
+            (Some(at), _) => self.quasi_onset(&family, at, &idx)?,
+            (None, Some(c)) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
+            (None, None) => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
         };
+        let class = if self.at_amplitude.is_some() { None } else { class };
         let constraints: Vec<(f64, Vec<f64>)> = self.constraints.iter().map(|c| c.evaluate(&set, &idx)).collect::<Result<_, _>>()?;
         let violations = constraints.iter().zip(&self.constraints).map(|((v, _), c)| violation(c.as_ref(), *v)).collect();
         Ok(Evaluation { design: design.to_vec(), speed, found, class, speed_gradient, onset_slope, constraints, violations, map })
+    }
+
+    /// The first onset of growth at the stated amplitude, its gradient and (NaN) slope.
+    fn quasi_onset(&self, family: &SpeedFamily<'_>, at: &AtAmplitude, idx: &[usize]) -> Result<(f64, bool, Vec<f64>, f64), AnalysisError> {
+        let q = QuasiLinear::new(family, at.reference.clone(), at.amplitude)?;
+        let map = quasi_linear::scan(&q, self.scan, |_| {})?;
+        Ok(match map.bands.iter().find_map(|b| b.onset.map(|v| (v, &b.mode))) {
+            Some((v, mode)) => (v, true, q.onset_gradient(v, mode, idx)?, f64::NAN),
+            None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
+        })
     }
 
     /// Cost (to minimise) and its gradient in z.

@@ -216,6 +216,7 @@ pub fn solve(
                 scan: problem.scan,
                 body: problem.body.clone(),
                 constraints,
+                at_amplitude: problem.at_amplitude.clone(),
             };
             let runs = multistart(&p, &points, iters, &progress);
             let b = self::best(&runs).filter(|r| r.end.feasible()).cloned();
@@ -224,7 +225,10 @@ pub fn solve(
     }
     let constraints = problem.constraints.iter().map(|c| (c.name(), c.unit(), c.limit(), c.at_least())).collect();
     Ok(Outcome {
-        objective: "hunting speed (first onset of instability)".to_string(),
+        objective: match &problem.at_amplitude {
+            None => "hunting speed (first onset of instability)".to_string(),
+            Some(at) => format!("onset of growth at amplitude {} (friction harmonically linearised)", at.amplitude),
+        },
         base,
         runs: runs.into_iter().map(|r| r.map_err(|e| e.to_string())).collect(),
         best,

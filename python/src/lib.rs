@@ -583,7 +583,7 @@ impl NativeModel {
                 optimize::TrackRms::new(self.model(), (self.model(), &set, &layout), output, (class, *rms_speed), *limit).map_err(analysis_error)?,
             ));
         }
-        let problem = optimize::Problem { family, vars: variables, scan, body, constraints };
+        let problem = optimize::Problem { family, vars: variables, scan, body, constraints, at_amplitude: None };
         let o = optimize::solve(&problem, (starts, iters, 0), |_| {}).map_err(analysis_error)?;
         let best = o.best_run().ok_or_else(|| value_error("no start could be evaluated"))?;
         let e = &best.end;

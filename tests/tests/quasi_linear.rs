@@ -133,3 +133,23 @@ fn bad_amplitudes_and_references_are_named() {
         assert!(e.contains("reference"), "{e}");
     }
 }
+
+#[test]
+fn the_onset_gradient_is_the_closed_forms_derivative() {
+    let (rt, values) = one_mass();
+    let family = SpeedFamily::new(&rt, values, "V").unwrap();
+    let amp = 0.01;
+    let q = QuasiLinear::new(&family, DVector::from_element(1, 1.0), amp).unwrap();
+    let map = quasi_linear::scan(&q, ScanSpec { v_min: 0.0, v_max: 80.0, step: 2.0, tol: 0.01 }, |_| {}).unwrap();
+    let band = &map.bands[0];
+    let onset = band.onset.unwrap();
+    // V* = (c0 + 4F/(π ωn A))/a, ωn = sqrt(k/m): its derivatives in m, k, c0, a, F.
+    let wn = (K / M).sqrt();
+    let df = 4.0 / (PI * wn * amp * A_COEF);
+    let dwn = -4.0 * F / (PI * wn * wn * amp * A_COEF);
+    let exact = [dwn * (-0.5 * wn / M), dwn * (0.5 * wn / K), 1.0 / A_COEF, -onset / A_COEF, df];
+    let g = q.onset_gradient(onset, &band.mode, &[0, 1, 2, 3, 4]).unwrap();
+    for (k, (got, want)) in g.iter().zip(exact).enumerate() {
+        assert!((got - want).abs() <= 1e-5 * want.abs(), "parameter {k}: {got} vs {want}");
+    }
+}

@@ -14,6 +14,7 @@ use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::bands::ScanSpec;
+use analysis::quasi_linear::AtAmplitude;
 use analysis::stability::SpeedFamily;
 use analysis::track::TrackClass;
 use analysis::{AnalysisError, System};
@@ -71,6 +72,25 @@ pub struct Args {
     /// Speed of the RMS constraint, m/s.
     #[arg(long, default_value_t = 25.0, value_parser = finite)]
     pub rms_speed: f64,
+    /// Maximise the onset of growth of an oscillation of this amplitude of --of (m or
+    /// rad), the friction harmonically linearised (as `stability --amplitude`): friction
+    /// magnitudes become design variables.
+    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of")]
+    pub amplitude: Option<f64>,
+    /// The coordinate whose amplitude --amplitude states.
+    #[arg(long, value_name = "COORD", requires = "amplitude")]
+    pub of: Option<String>,
+}
+
+/// The amplitude at which the objective linearises friction, if asked.
+fn at_amplitude(s: &Session, a: &Args) -> Res<Option<AtAmplitude>> {
+    let (Some(amplitude), Some(of)) = (a.amplitude, &a.of) else { return Ok(None) };
+    if s.set.friction().is_empty() {
+        crate::fail!("--amplitude linearises friction elements at an amplitude; model `{}` has none: drop --amplitude", s.model().name());
+    }
+    let sys = s.set.system();
+    let k = sys.coord(of)?;
+    Ok(Some(AtAmplitude { reference: nalgebra::DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 }), amplitude }))
 }
 
 /// What `optimize` found, for the report and the plot.
@@ -120,7 +140,10 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
     let vars =
         a.vars.iter().map(|v| Variable::parse(v, s.model().param_names(), s.set.values())).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
     analysis::distinct("--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
-    super::entering_matrices(s.model(), "--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
+    let at_amplitude = at_amplitude(s, a)?;
+    if at_amplitude.is_none() {
+        super::entering_matrices(s.model(), "--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
+    }
     if vars.iter().any(|v| &v.name == speed) {
         crate::fail!("--vars {speed}: the speed is what the scans vary; choose design parameters");
     }
@@ -136,11 +159,26 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
         let output = a.rms_output.as_deref().ok_or_else(|| Fail("--rms-max limits an output: name it with --rms-output OUTPUT".into()))?;
         constraints.push(Box::new(TrackRms::new(s.model(), (track.model(), track, &layout), output, (a.rms_class, a.rms_speed), limit)?));
     }
-    let problem = Problem { family, vars, scan: scan_spec, body, constraints };
+    let linearised = at_amplitude.as_ref().map(|at| {
+        format!(
+            "{} (friction harmonically linearised at {} {} of {})",
+            s.title,
+            at.amplitude,
+            s.set.system().coord_units[at.reference.iamax()],
+            a.of.as_deref().unwrap_or("")
+        )
+    });
+    let problem = Problem { family, vars, scan: scan_spec, body, constraints, at_amplitude };
     let bar = Progress::new(a.starts * (1 + a.pareto as usize));
     let o = optimize::solve(&problem, (a.starts, a.iters as u64, a.pareto as usize), |d| bar.tick(d))?;
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(a.starts);
-    let title = format!("{}: {} over {}, {} starts on {workers} threads", s.linear_title(), o.objective, a.vars.join(", "), a.starts);
+    let title = format!(
+        "{}: {} over {}, {} starts on {workers} threads",
+        linearised.unwrap_or_else(|| s.linear_title()),
+        o.objective,
+        a.vars.join(", "),
+        a.starts
+    );
     Ok(Optimum { o, title, model: s.model().name().to_string() })
 }
 
