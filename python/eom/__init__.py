@@ -42,6 +42,8 @@ __all__ = [
     "Band",
     "Crossing",
     "StabilityMap",
+    "QuasiBand",
+    "QuasiMap",
     "Optimum",
     "bundled_names",
 ]
@@ -222,6 +224,33 @@ class StabilityMap:
     crossings: List[Crossing]
     speeds: np.ndarray
     growth: np.ndarray
+
+
+@dataclass(frozen=True)
+class QuasiBand:
+    """A speed range (m/s) in which an oscillation of the stated amplitude grows (``start``
+    None: already at the lowest speed; ``to`` None: still at the highest), the frequency
+    of its mode at the onset and the friction elements locked in it."""
+
+    start: Optional[float]
+    to: Optional[float]
+    frequency_hz: float
+    locked: List[str]
+
+
+@dataclass(frozen=True)
+class QuasiMap:
+    """Stability with friction harmonically linearised at ``amplitude`` of ``of``: its
+    bands, the largest growth rate (1/s, -inf where no mode moves ``of``) at each grid
+    speed, and ``(speed, why)`` for each mode that could not be followed to its friction
+    (left out of the growth rates)."""
+
+    amplitude: float
+    of: str
+    bands: List[QuasiBand]
+    speeds: np.ndarray
+    growth: np.ndarray
+    unresolved: List[Tuple[float, str]]
 
 
 def _read(path: str) -> str:
@@ -457,6 +486,30 @@ class Model:
             crossings=[Crossing(s, d, k, complex(re, im), f, share, label) for s, d, k, re, im, f, share, label in crossings],
             speeds=speeds,
             growth=growth,
+        )
+
+    def quasi_stability(
+        self,
+        p: ParamSource,
+        of: str,
+        amplitude: float,
+        speed: Optional[str] = None,
+        v_min: float = 1.0,
+        v_max: float = 60.0,
+        step: float = 0.5,
+        tol: float = 0.01,
+    ) -> QuasiMap:
+        """Where an oscillation of ``amplitude`` (m or rad) in coordinate ``of`` grows,
+        each friction element replaced by its describing function 4F/(pi w X) at its
+        relative amplitude X in the mode (``eom stability --amplitude A --of COORD``)."""
+        bands, speeds, growth, unresolved = self._m.quasi_stability(self._array(p), speed, of, amplitude, v_min, v_max, step, tol)
+        return QuasiMap(
+            amplitude=amplitude,
+            of=of,
+            bands=[QuasiBand(a, b, f, list(locked)) for a, b, f, locked in bands],
+            speeds=speeds,
+            growth=growth,
+            unresolved=[(v, why) for v, why in unresolved],
         )
 
     def study(

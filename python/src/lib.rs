@@ -451,6 +451,39 @@ impl NativeModel {
         Ok((band_rows(&map, v_min), map.crossings.iter().map(crossing).collect(), map.speeds.clone().into_pyarray(py), map.growth.clone().into_pyarray(py)))
     }
 
+    /// The bands where an oscillation of `amplitude` in coordinate `of` grows, friction
+    /// harmonically linearised: ([(from, to, frequency Hz, [locked element])], speeds,
+    /// largest growth rates, [(speed, why)] of modes that could not be followed).
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn quasi_stability<'py>(
+        &self,
+        py: Python<'py>,
+        values: PyReadonlyArray1<'_, f64>,
+        speed: Option<&str>,
+        of: &str,
+        amplitude: f64,
+        v_min: f64,
+        v_max: f64,
+        step: f64,
+        tol: f64,
+    ) -> PyResult<(Vec<(Option<f64>, Option<f64>, f64, Vec<String>)>, Arr1<'py>, Arr1<'py>, Vec<(f64, String)>)> {
+        use analysis::quasi_linear::{self, QuasiLinear};
+        let speed = self.speed(speed)?;
+        let set = self.set(values)?;
+        let fr = set.friction();
+        if fr.is_empty() {
+            return Err(value_error(format!("amplitude linearises friction elements; model `{}` has none", self.model().name())));
+        }
+        let k = self.coord_indices(&[of.to_string()])?[0];
+        let fam = SpeedFamily::of(set, &speed).map_err(analysis_error)?;
+        let reference = nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 });
+        let q = QuasiLinear::new(&fam, reference, amplitude).map_err(analysis_error)?;
+        let map = quasi_linear::scan(&q, ScanSpec { v_min, v_max, step, tol }, |_| {}).map_err(analysis_error)?;
+        let locked = |m: &quasi_linear::QuasiMode| fr.labels.iter().zip(&m.locked).filter(|(_, l)| **l).map(|(n, _)| n.clone()).collect();
+        let bands = map.bands.iter().map(|b| (b.onset, b.end, b.mode.frequency_hz(), locked(&b.mode))).collect();
+        Ok((bands, map.speeds.clone().into_pyarray(py), map.growth.clone().into_pyarray(py), map.unresolved.clone()))
+    }
+
     /// The bands of many parameter sets (rows of `sets`, in parallel on all cores): per set,
     /// (its bands, None) or (None, the reason it failed).
     #[allow(clippy::type_complexity)]

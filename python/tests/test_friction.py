@@ -90,3 +90,19 @@ def test_the_track_response_linearises_friction_as_eom_track_does():
     without = car.track({**dict(zip(car.param_names, p)), **{n: 0.0 for n in ["F_vf", "F_va", "F_lf", "F_la", "M_bf", "M_ba", "M_cf", "M_ca"]}}, wheels)
     k = with_friction.outputs.index("acc_centre")
     assert with_friction.rms[k] < without.rms[k]
+
+
+def test_stability_at_an_amplitude_is_the_closed_form_onset():
+    # One mass with damping c0 - a*V and friction F: an oscillation of amplitude A grows
+    # from V* = (c0 + 4F/(pi*wn*A))/a.
+    m = eom.Model.load(os.path.join(ROOT, "tests", "models", "self_excited_friction.eom"))
+    p = os.path.join(ROOT, "tests", "models", "self_excited_friction.toml")
+    q = m.quasi_stability(p, of="x", amplitude=0.01, v_min=0.0, v_max=40.0, step=2.0)
+    exact = (4.0 + 4.0 * 0.5 / (math.pi * 20.0 * 0.01)) / 0.5
+    assert len(q.bands) == 1 and q.bands[0].to is None and q.unresolved == []
+    assert abs(q.bands[0].start / exact - 1.0) < 1e-9
+    assert q.growth.shape == q.speeds.shape
+    with pytest.raises(KeyError, match="nope"):
+        m.quasi_stability(p, of="nope", amplitude=0.01)
+    with pytest.raises(ValueError, match="amplitude"):
+        m.quasi_stability(p, of="x", amplitude=-1.0)
