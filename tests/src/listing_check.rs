@@ -82,6 +82,9 @@ struct Parser<'a> {
     toks: Vec<Tok>,
     pos: usize,
     lookup: &'a dyn Fn(&str) -> Option<f64>,
+    /// The largest |x| of a sin(x) or cos(x) met: its rounding, amplified by x, bounds how
+    /// closely two correct forms of one entry agree.
+    angle: f64,
 }
 
 impl Parser<'_> {
@@ -147,6 +150,9 @@ impl Parser<'_> {
             // `sgn(Δ̇)`: a friction element's direction (0 at rest).
             Tok::Name(n) if self.peek_op('(') && ["sin", "cos", "sqrt", "inv", "sgn"].contains(&n.as_str()) => {
                 let x = self.atom()?;
+                if n == "sin" || n == "cos" {
+                    self.angle = self.angle.max(x.abs());
+                }
                 Ok(match n.as_str() {
                     "sin" => x.sin(),
                     "cos" => x.cos(),
@@ -172,12 +178,17 @@ impl Parser<'_> {
 
 /// Evaluates one expression of the listing, names resolved by `lookup`.
 pub fn eval(text: &str, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<f64, String> {
-    let mut p = Parser { toks: tokens(text)?, pos: 0, lookup };
+    Ok(eval_with_angle(text, lookup)?.0)
+}
+
+/// [`eval`], and the largest |x| of the sines and cosines in it.
+pub fn eval_with_angle(text: &str, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<(f64, f64), String> {
+    let mut p = Parser { toks: tokens(text)?, pos: 0, lookup, angle: 0.0 };
     let v = p.expr()?;
     if p.pos != p.toks.len() {
         return Err(format!("trailing tokens in `{text}`"));
     }
-    Ok(v)
+    Ok((v, p.angle))
 }
 
 /// A state at which the rows are evaluated.
@@ -360,9 +371,11 @@ fn check_entries(c: &Compiled, listing: &str, p: &[f64]) -> Result<(), String> {
         if e.is_zero() {
             return Err(format!("a zero entry is listed: {line}"));
         }
-        let got = eval(value, &by_name)?;
+        // The listing's sin(r/n) and the kernel's may round their argument apart by an ulp,
+        // which the function multiplies by up to |x|: the tolerance grows with the angle.
+        let (got, angle) = eval_with_angle(value, &by_name)?;
         let (want, scale) = (e.eval(p), e.eval_abs(p));
-        if (got - want).abs() > 1e-12 * scale {
+        if (got - want).abs() > 1e-12 * scale * (1.0 + angle) {
             return Err(format!("{}: evaluates to {got}, the entry is {want}", shorten(line)));
         }
     }
