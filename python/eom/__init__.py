@@ -559,19 +559,26 @@ class Model:
         rms_class: int = 4,
         rms_speed: float = 25.0,
         wheels: Optional[str] = None,
+        amplitude: Optional[float] = None,
+        of: Optional[str] = None,
     ) -> Optimum:
         """Maximises the hunting speed (the first band that opens in the scan) over the
         design variables ``vars`` (``"NAME"``: ¼ to 4 × the base value, or
         ``"NAME=LO:HI"``), with every mode stable over ``operating`` (m/s), the body modes
         damped to ``zeta`` there, and with ``rms_max`` the RMS of ``rms_output`` on track
         class ``rms_class`` at ``rms_speed`` under ``wheels`` limited — ``eom optimize``,
-        with its defaults."""
+        with its defaults. With ``amplitude`` and ``of`` it maximises instead the onset of
+        growth of an oscillation of that amplitude in coordinate ``of``, friction
+        harmonically linearised (friction magnitudes are then design variables)."""
+        if (amplitude is None) != (of is None):
+            raise ValueError("amplitude and of go together: the amplitude of which coordinate")
         rms = None
         if rms_max is not None:
             if rms_output is None or wheels is None:
                 raise ValueError("rms_max limits an output on a track: give rms_output and wheels")
             rms = (rms_output, float(rms_max), int(rms_class), float(rms_speed), wheels)
-        r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms)
+        at = None if amplitude is None else (of, float(amplitude))
+        r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms, at)
         objective, base, best, band, feasible, design, constraints, evaluations, params = r
         return Optimum(objective, base, best, band, feasible, list(design), list(constraints), evaluations, params)
 

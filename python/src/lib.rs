@@ -556,7 +556,7 @@ impl NativeModel {
     /// optimum, d speed / d variable)], [(constraint, unit, limit, at least, base, optimum)],
     /// evaluations, the optimum's parameter values).
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
-    #[pyo3(signature = (values, vars, speed, v_min, v_max, step, operating, zeta, body, starts, iters, rms))]
+    #[pyo3(signature = (values, vars, speed, v_min, v_max, step, operating, zeta, body, starts, iters, rms, at_amplitude=None))]
     fn optimize<'py>(
         &self,
         py: Python<'py>,
@@ -572,9 +572,20 @@ impl NativeModel {
         starts: usize,
         iters: u64,
         rms: Option<(String, f64, u8, f64, String)>,
+        at_amplitude: Option<(String, f64)>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let speed = self.speed(speed)?;
         let set = self.set(values)?;
+        let at_amplitude = match at_amplitude {
+            None => None,
+            Some(_) if set.friction().is_empty() => {
+                return Err(value_error(format!("amplitude linearises friction elements; model `{}` has none", self.model().name())));
+            }
+            Some((of, amplitude)) => {
+                let k = self.coord_indices(&[of])?[0];
+                Some(analysis::quasi_linear::AtAmplitude { reference: nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 }), amplitude })
+            }
+        };
         let family = SpeedFamily::of(set.clone(), &speed).map_err(analysis_error)?;
         let body = self.coord_indices(&body)?;
         let variables = vars.iter().map(|v| optimize::Variable::parse(v, self.model().param_names(), set.values())).collect::<Result<Vec<_>, _>>().map_err(value_error)?;
@@ -616,7 +627,7 @@ impl NativeModel {
                 optimize::TrackRms::new(self.model(), (self.model(), &set, &layout), output, (class, *rms_speed), *limit).map_err(analysis_error)?,
             ));
         }
-        let problem = optimize::Problem { family, vars: variables, scan, body, constraints, at_amplitude: None };
+        let problem = optimize::Problem { family, vars: variables, scan, body, constraints, at_amplitude };
         let o = optimize::solve(&problem, (starts, iters, 0), |_| {}).map_err(analysis_error)?;
         let best = o.best_run().ok_or_else(|| value_error("no start could be evaluated"))?;
         let e = &best.end;

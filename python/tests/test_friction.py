@@ -106,3 +106,13 @@ def test_stability_at_an_amplitude_is_the_closed_form_onset():
         m.quasi_stability(p, of="nope", amplitude=0.01)
     with pytest.raises(ValueError, match="amplitude"):
         m.quasi_stability(p, of="x", amplitude=-1.0)
+
+
+def test_optimize_at_an_amplitude_takes_the_friction_as_a_design_variable():
+    m = eom.Model.load(os.path.join(ROOT, "tests", "models", "self_excited_friction.eom"))
+    p = os.path.join(ROOT, "tests", "models", "self_excited_friction.toml")
+    o = m.optimize(p, "F_c=0.1:2", v_min=0.0, v_max=40.0, step=2.0, starts=2, iters=10, amplitude=0.01, of="x")
+    # V* = (c0 + 4F/(pi*wn*A))/a grows with F: the optimum is F at its upper bound.
+    assert abs(o.optimum_speed / ((4.0 + 4.0 * 2.0 / (math.pi * 20.0 * 0.01)) / 0.5) - 1.0) < 1e-6
+    with pytest.raises(ValueError, match="go together"):
+        m.optimize(p, "F_c=0.1:2", amplitude=0.01)
