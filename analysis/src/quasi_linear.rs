@@ -6,13 +6,15 @@
 //! amplitude A moves each friction element's Δ with amplitude X_e = A·|∂Δ_e/∂q·φ| / |r·φ|;
 //! the element becomes the viscous damper c_e = 4F_e/(π ω X_e) (its describing function),
 //! and the mode is that of the damped system. The mode and its dampers are solved together
-//! by the fixed point of [`crate::statistical::equivalent_dampers`] (κ = 2√2/π with
-//! σ_v = ωX/√2 is the same damper), starting from each oscillatory mode of the system
-//! without friction that moves the reference, and following that root. The growth rate
-//! at (V, A) is the largest σ of the consistent modes; where it is positive the
-//! oscillation of amplitude A grows, where negative it decays; its zeros are the speeds of
-//! the limit cycles of amplitude A. An element whose damper would exceed the lock of
-//! [`crate::statistical::LOCK_RATE`] is locked (rigid to within a 1 µs time constant).
+//! as one balance, (λ²M + λ(C + Σ c_e g_e g_eᵀ) + K)φ = 0 with r·φ = A, by Newton's method
+//! with its exact Jacobian (`Balance`): each oscillatory mode of the system without
+//! friction that moves the reference is followed from zero friction to the full
+//! magnitudes by pseudo-arclength continuation (which passes folds), and the modes found
+//! at one speed are followed to the next. The growth rate at (V, A) is the largest σ of
+//! the consistent modes; where it is positive the oscillation of amplitude A grows, where
+//! negative it decays; its zeros are the speeds of the limit cycles of amplitude A. An
+//! element's damper saturates at a lock of `LOCK`·|λ|·m_e (rigid to about 1/LOCK); a
+//! mode that cannot be followed is reported, not dropped.
 
 use super::bands::ScanSpec;
 use super::stability::SpeedFamily;
