@@ -95,18 +95,35 @@ fn no_aliases(kernel: &str) -> Result<(), String> {
     }
 }
 
-/// Every entry within 1e-12 of the term scale Σ|q·monomial| of the symbolic entry.
+/// The relative tolerance of a kernel value against its symbolic entry: 1e-12, times
+/// 1 + the largest |x| of the model's sin(x) and cos(x) at `sv` — the kernel and the
+/// symbolic side may round x an ulp apart (1/r^2 against r^-2), which the function
+/// multiplies by up to |x| (a random draw with cos(1/r25²) failed at 1.25e-12).
+pub fn tolerance(c: &Compiled, sv: &[f64]) -> f64 {
+    use model_spec::derived::DerivedFunc;
+    let angle = c
+        .model
+        .derived
+        .iter()
+        .filter(|d| matches!(d.func, DerivedFunc::Sin | DerivedFunc::Cos))
+        .map(|d| d.arg.eval(sv).abs())
+        .fold(0.0, f64::max);
+    1e-12 * (1.0 + angle)
+}
+
+/// Every entry within [`tolerance`] of the term scale Σ|q·monomial| of the symbolic entry.
 fn kernel_equals_symbolic(c: &Compiled, a: &interp::Assembled, p: &[f64]) -> Result<(), String> {
     let sys = &c.system;
     let names = c.model.symbol_names();
     let sv = c.model.symbol_values(p);
+    let tol = tolerance(c, &sv);
     for (k, m) in [&sys.m, &sys.c, &sys.k, &sys.b0, &sys.b1].into_iter().enumerate() {
         for i in 0..m.rows() {
             for j in 0..m.cols() {
                 let e = m.get(i, j);
                 let (want, scale, got) = (e.eval(&sv), e.eval_abs(&sv), a.matrices[k][i * m.cols() + j]);
                 // NaN on either side fails too.
-                let close = (got - want).abs() <= 1e-12 * scale;
+                let close = (got - want).abs() <= tol * scale;
                 if !close {
                     return Err(format!(
                         "kernel {}[{i}][{j}] = {got}, symbolic {want} ({}) at {p:?}",
@@ -131,6 +148,7 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
     let interpreted = interp::derivatives(kernel, &lookup)?;
     let names = c.model.symbol_names();
     let sv = c.model.symbol_values(p);
+    let tol = tolerance(c, &sv);
     for (s, got) in interpreted.iter().enumerate() {
         let h = 1e-5 * p[s].abs();
         // Every symbol's value with parameter s moved by d (derived ones recomputed).
@@ -146,7 +164,7 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
                     let (e, de) = (m.get(i, j), d.get(i, j));
                     let (want, scale) = (de.eval(&sv), de.eval_abs(&sv));
                     let g = got[k][i * m.cols() + j];
-                    if (g - want).abs() > 1e-12 * scale {
+                    if (g - want).abs() > tol * scale {
                         return Err(format!(
                             "kernel ∂{}[{i}][{j}]/∂{} = {g}, symbolic {want} ({})",
                             interp::FIELDS[k],
@@ -195,7 +213,7 @@ fn load_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String> {
     let sv = c.model.symbol_values(p);
     for (i, q) in c.model.load.iter().enumerate() {
         let (want, scale) = (q.eval(&sv), q.eval_abs(&sv));
-        if (got[i] - want).abs() > 1e-12 * scale {
+        if (got[i] - want).abs() > tolerance(c, &sv) * scale {
             return Err(format!("kernel load[{}] = {}, symbolic {want}", c.model.coords[i].name, got[i]));
         }
     }
@@ -218,7 +236,7 @@ fn outputs_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String
             }
             for j in 0..cols {
                 let g = got[k][r * cols + j];
-                if (g - want[j]).abs() > 1e-12 * scale[j] {
+                if (g - want[j]).abs() > tolerance(c, &sv) * scale[j] {
                     return Err(format!("kernel output {}[{k}][{j}] = {g}, symbolic {}", o.name, want[j]));
                 }
             }
@@ -237,7 +255,8 @@ fn friction_is_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), String
     }
     let sv = c.model.symbol_values(p);
     let (n, nu) = (c.model.coords.len(), c.model.inputs.len());
-    let close = |g: f64, q: &model_spec::Poly| (g - q.eval(&sv)).abs() <= 1e-12 * q.eval_abs(&sv);
+    let tol = tolerance(c, &sv);
+    let close = |g: f64, q: &model_spec::Poly| (g - q.eval(&sv)).abs() <= tol * q.eval_abs(&sv);
     for (k, e) in c.model.frictions().enumerate() {
         let mut ok = close(got.f[k], &e.coef);
         let row = |terms: &[(usize, model_spec::Poly)], cols: usize, kernel: &[f64]| {

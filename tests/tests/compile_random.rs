@@ -2,7 +2,7 @@
 //! the issue and a chain of 120 coordinates, each in both layouts (dense and sparse), are emitted as modules of one
 //! scratch crate (`#![deny(warnings)]`), built with cargo, and run. Each module's
 //! `assemble` must equal the interpreter's result bit for bit and the symbolic system
-//! to 1e-12 of the term scale, its `assemble_values` must hold exactly the entries of
+//! to 1e-12 of the term scale (more with large trig arguments: `differential::tolerance`), its `assemble_values` must hold exactly the entries of
 //! `assemble` at its patterns (and `assemble` zeros everywhere else), and its `Params`
 //! API (`from_slice`, `to_array`, `get`, `set`, `validate`) must work by name. This
 //! catches what an interpreter cannot: names, types, hygiene and warnings.
@@ -10,7 +10,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
-use tests::differential::Values;
+use tests::differential::{Values, tolerance};
 use tests::interp;
 use tests::random_model::{REPRODUCTIONS, chain_model, seeded_model};
 
@@ -234,6 +234,7 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
         let lookup = |n: &str| model.param_index(n).map(|i| c.values[i]);
         let symbols = model.symbol_values(&c.values);
         let interpreted = interp::assemble(&c.kernel, &lookup).unwrap_or_else(|e| panic!("model {k}: {e}"));
+        let tol = tolerance(&c.compiled, &symbols);
         for (w, (got, sym)) in compiled
             .iter()
             .zip([&c.compiled.system.m, &c.compiled.system.c, &c.compiled.system.k, &c.compiled.system.b0, &c.compiled.system.b1])
@@ -247,7 +248,7 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
                 let (want, scale) = (p.eval(&symbols), p.eval_abs(&symbols));
                 // Outside a derived parameter's domain the entries are NaN on both sides.
                 let domain = verdict.starts_with("domain");
-                assert!(domain || (g - want).abs() <= 1e-12 * scale, "model {k} {}[{e}] = {g}, symbolic {want}", interp::FIELDS[w]);
+                assert!(domain || (g - want).abs() <= tol * scale, "model {k} {}[{e}] = {g}, symbolic {want}", interp::FIELDS[w]);
             }
         }
         let frictions: [Vec<f64>; 3] = std::array::from_fn(|_| parse_bits(lines.next().unwrap_or_default()));
@@ -261,7 +262,7 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
         for (e, el) in model.frictions().enumerate() {
             let (want, scale) = (el.coef.eval(&symbols), el.coef.eval_abs(&symbols));
             assert!(
-                verdict.starts_with("domain") || (frictions[0][e] - want).abs() <= 1e-12 * scale,
+                verdict.starts_with("domain") || (frictions[0][e] - want).abs() <= tol * scale,
                 "model {k} friction {e}: {} vs {want}",
                 frictions[0][e]
             );
