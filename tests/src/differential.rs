@@ -149,14 +149,30 @@ fn derivatives_are_exact(c: &Compiled, kernel: &str, p: &[f64]) -> Result<(), St
     let names = c.model.symbol_names();
     let sv = c.model.symbol_values(p);
     let tol = tolerance(c, &sv);
+    let angles: Vec<&model_spec::Poly> = c
+        .model
+        .derived
+        .iter()
+        .filter(|d| matches!(d.func, model_spec::derived::DerivedFunc::Sin | model_spec::derived::DerivedFunc::Cos))
+        .map(|d| &d.arg)
+        .collect();
     for (s, got) in interpreted.iter().enumerate() {
-        let h = 1e-5 * p[s].abs();
         // Every symbol's value with parameter s moved by d (derived ones recomputed).
         let at = |d: f64| {
             let mut q = p.to_vec();
             q[s] += d;
             c.model.symbol_values(&q)
         };
+        // A large sin/cos argument turns through radians over a relative step of 1e-5 (a
+        // deep-run draw with cos(f64/(r19² + r14)) did): the step is cut by eighths until
+        // every argument moves by at most 0.02 rad across it.
+        let mut h = 1e-5 * p[s].abs();
+        while h > 1e-11 * p[s].abs() && {
+            let (a, b) = (at(h), at(-h));
+            angles.iter().any(|x| (x.eval(&a) - x.eval(&b)).abs() > 0.02)
+        } {
+            h /= 8.0;
+        }
         let (up, down, up2, down2) = (at(h), at(-h), at(h / 2.0), at(-h / 2.0));
         for (k, (m, d)) in c.system.matrices().into_iter().zip(c.sensitivities[s].matrices()).enumerate() {
             for i in 0..m.rows() {
