@@ -8,10 +8,12 @@
 //! its coordinates and inputs, and a [`Parametric`] model (a generated kernel through
 //! [`Generated`], or a model compiled at run time) assembles one from parameter values.
 
+pub mod amplitude;
 pub mod bands;
 pub mod frf;
 pub mod friction;
 pub mod harmonic;
+pub mod limit_cycle;
 pub mod modes;
 pub mod parallel;
 mod parametric;

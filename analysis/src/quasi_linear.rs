@@ -133,6 +133,21 @@ impl<'a> QuasiLinear<'a> {
         Ok(self.at(v)?.modes.into_iter().next())
     }
 
+    /// The consistent mode at speed `v` followed by Newton's method from `near` (a mode of
+    /// a nearby speed, amplitude or design, its shape rescaled to this amplitude), or None
+    /// where Newton's method does not converge from there.
+    pub fn follow(&self, v: f64, near: &QuasiMode) -> Result<Option<QuasiMode>, AnalysisError> {
+        let sys = self.family.checked_at(v)?.into_inner();
+        let fr = self.friction_at(v);
+        let balance = Balance::new(&sys, &fr, &self.reference, self.amplitude, near.eigenvalue.norm())?;
+        let at_reference = along(&self.reference, &near.shape);
+        if at_reference.norm() == 0.0 {
+            return Ok(None);
+        }
+        let start = pack(&(&near.shape * (Complex::new(self.amplitude, 0.0) / at_reference)), near.eigenvalue);
+        Ok(balance.newton(&start, 1.0).map(|(z, _)| balance.mode(&z)))
+    }
+
     /// The growth rate σ at parameter values `values` (the speed among them) of the
     /// consistent mode followed from `near` by Newton's method.
     fn growth_of(&self, values: &[f64], near: &QuasiMode) -> Result<f64, AnalysisError> {
@@ -172,7 +187,7 @@ impl<'a> QuasiLinear<'a> {
     }
 
     fn reference_amplitude(&self, shape: &DVector<Complex<f64>>) -> f64 {
-        self.reference.iter().zip(shape.iter()).map(|(w, c)| c * *w).sum::<Complex<f64>>().norm()
+        along(&self.reference, shape).norm()
     }
 
     /// The root followed from `seed` with its dampers made consistent, or None if it stops
@@ -183,7 +198,7 @@ impl<'a> QuasiLinear<'a> {
     fn consistent(&self, sys: &System, fr: &Friction, seed: Complex<f64>) -> Result<Followed, AnalysisError> {
         let balance = Balance::new(sys, fr, &self.reference, self.amplitude, seed.norm())?;
         let shape = modes::mode_of(sys, seed).shape;
-        let at_reference = self.reference.iter().zip(shape.iter()).map(|(w, c)| c * *w).sum::<Complex<f64>>();
+        let at_reference = along(&self.reference, &shape);
         let start = pack(&(shape * (Complex::new(self.amplitude, 0.0) / at_reference)), seed);
         let z = match balance.follow(start, seed.norm()) {
             Ok(Some(z)) => z,
@@ -656,6 +671,8 @@ pub struct QuasiMap {
     pub bands: Vec<QuasiBand>,
     /// `(grid speed, why)` for each seed whose mode could not be followed to its friction.
     pub unresolved: Vec<(f64, String)>,
+    /// The consistent modes at each grid speed, by decreasing growth rate.
+    pub modes: Vec<Vec<QuasiMode>>,
 }
 
 impl QuasiMap {
@@ -667,11 +684,25 @@ impl QuasiMap {
 
 /// The growth rate over `spec`'s grid, each change of sign polished to rounding level.
 pub fn scan(q: &QuasiLinear<'_>, spec: ScanSpec, progress: impl Fn(usize)) -> Result<QuasiMap, AnalysisError> {
+    scan_from(q, spec, &[], progress)
+}
+
+/// [`scan`], with the modes `nearby[i]` (those of a neighbouring amplitude at the same
+/// grid speed, [`QuasiMap::modes`]) followed into each grid speed i too: continuation in
+/// amplitude as well as in speed.
+pub fn scan_from(
+    q: &QuasiLinear<'_>,
+    spec: ScanSpec,
+    nearby: &[Vec<QuasiMode>],
+    progress: impl Fn(usize),
+) -> Result<QuasiMap, AnalysisError> {
     let speeds = spec.grid()?;
     let mut all: Vec<Vec<QuasiMode>> = Vec::with_capacity(speeds.len());
     let mut unresolved = Vec::new();
     for (i, &v) in speeds.iter().enumerate() {
-        let at = q.at_from(v, all.last().map_or(&[][..], |m| &m[..]))?;
+        let mut previous: Vec<QuasiMode> = all.last().cloned().unwrap_or_default();
+        previous.extend(nearby.get(i).into_iter().flatten().cloned());
+        let at = q.at_from(v, &previous)?;
         unresolved.extend(at.unresolved.into_iter().map(|why| (v, why)));
         all.push(at.modes);
         progress(i);
@@ -715,7 +746,7 @@ pub fn scan(q: &QuasiLinear<'_>, spec: ScanSpec, progress: impl Fn(usize)) -> Re
     if let Some((onset, mode)) = open {
         bands.push(QuasiBand { onset, end: None, mode });
     }
-    Ok(QuasiMap { amplitude: q.amplitude, speeds, growth, frequency_hz, bands, unresolved })
+    Ok(QuasiMap { amplitude: q.amplitude, speeds, growth, frequency_hz, bands, unresolved, modes: all })
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 //! - [`params`]: parameter sets as TOML files, with named errors, validated once.
 
 pub mod bundled;
+pub mod laws;
 mod model;
 pub mod params;
 

@@ -7,6 +7,7 @@
 //! time).
 
 use analysis::Parametric;
+use analysis::amplitude::AmplitudeLaw;
 use std::fmt;
 
 /// A parameter set read from a file: validated if it came from [`parse`], [`load`] or
@@ -25,6 +26,9 @@ pub struct ParamFile {
     pub warnings: Vec<String>,
     /// Where it came from, as errors name it (a path, `bundled loaded_100t.toml`).
     pub origin: String,
+    /// The amplitude-dependent parameters (a table in place of a number); `values` holds
+    /// each one's value at rest (zero amplitude), which the linear analyses take.
+    pub laws: Vec<AmplitudeLaw>,
 }
 
 /// Why a parameter file was rejected.
@@ -46,6 +50,8 @@ pub enum ParamFileError {
     BadMeta { path: String, message: String },
     /// The model's validation failed (non-positive mass, violated relation, …).
     Invalid { path: String, message: String },
+    /// A malformed amplitude law (the table given for parameter `key`), at `line`:`col`.
+    BadLaw { path: String, line: usize, col: usize, key: String, message: String },
 }
 
 impl fmt::Display for ParamFileError {
@@ -62,6 +68,9 @@ impl fmt::Display for ParamFileError {
             ParamFileError::NotFinite { path, key } => write!(f, "{path}: parameter `{key}` is not finite"),
             ParamFileError::BadMeta { path, message } => write!(f, "{path}: [meta]: {message}"),
             ParamFileError::Invalid { path, message } => write!(f, "{path}: {message}"),
+            ParamFileError::BadLaw { path, line, col, key, message } => {
+                write!(f, "{path}:{line}:{col}: the amplitude law of `{key}`: {message}")
+            }
         }
     }
 }
@@ -80,6 +89,7 @@ impl ParamFileError {
             ParamFileError::NotFinite { .. } => "not-finite",
             ParamFileError::BadMeta { .. } => "bad-meta",
             ParamFileError::Invalid { .. } => "invalid",
+            ParamFileError::BadLaw { .. } => "bad-law",
         }
     }
 }
@@ -127,17 +137,19 @@ fn toml_table(text: &str, path: &str) -> Result<toml::Table, ParamFileError> {
 
 /// The values of the parameters `own` (indices into `model`'s names) from `table`, which
 /// may hold nothing else but `[meta]`; `elsewhere(key)` explains a key that belongs to
-/// another file. Returns the values by index and the meta table's contents.
+/// another file. Returns the values by index, the tables given in place of a value (the
+/// amplitude laws, read by [`laws`]) and the meta table's contents.
 fn read_values(
     table: &toml::Table,
     path: &str,
     model: &dyn Parametric,
     own: &[usize],
     elsewhere: impl Fn(&str) -> Option<String>,
-) -> Result<(Vec<(usize, f64)>, Meta), ParamFileError> {
+) -> Result<(Vec<(usize, f64)>, Vec<(usize, toml::Table)>, Meta), ParamFileError> {
     let names = model.param_names();
     let own_names: Vec<&String> = own.iter().map(|&i| &names[i]).collect();
     let mut values = Vec::with_capacity(own.len());
+    let mut laws = Vec::new();
     let mut meta = Meta::default();
     for (key, value) in table {
         if key == "meta" {
@@ -150,13 +162,18 @@ fn read_values(
             }
             return Err(unknown_key(path, key, &own_names));
         };
+        if let toml::Value::Table(law) = value {
+            laws.push((i, law.clone()));
+            continue;
+        }
         values.push((i, number(value, key, path)?));
     }
-    let missing: Vec<String> = own.iter().filter(|i| !values.iter().any(|(j, _)| j == *i)).map(|&i| names[i].clone()).collect();
+    let given = |i: &usize| values.iter().any(|(j, _)| j == i) || laws.iter().any(|(j, _)| j == i);
+    let missing: Vec<String> = own.iter().filter(|i| !given(i)).map(|&i| names[i].clone()).collect();
     if !missing.is_empty() {
         return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
     }
-    Ok((values, meta))
+    Ok((values, laws, meta))
 }
 
 /// `[meta]`: name, description, sources.
@@ -176,13 +193,22 @@ fn validated(model: &dyn Parametric, file: &ParamFile, path: &str) -> Result<(),
 pub fn read(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile, ParamFileError> {
     let table = toml_table(text, path)?;
     let all: Vec<usize> = (0..model.param_names().len()).collect();
-    let (pairs, meta) = read_values(&table, path, model, &all, |_| None)?;
+    let (pairs, tables, meta) = read_values(&table, path, model, &all, |_| None)?;
     let mut values = vec![f64::NAN; all.len()];
     for (i, x) in pairs {
         values[i] = x;
     }
+    let laws = crate::laws::read(model, &mut values, &tables, (text, path))?;
     let warnings = negative_springs_and_dampers(model, &values, &all, path);
-    Ok(ParamFile { name: meta.name, description: meta.description, sources: meta.sources, values, warnings, origin: path.to_string() })
+    Ok(ParamFile {
+        name: meta.name,
+        description: meta.description,
+        sources: meta.sources,
+        values,
+        warnings,
+        origin: path.to_string(),
+        laws,
+    })
 }
 
 /// Reads and validates a parameter set for `model`; `path` names it in errors.
@@ -297,11 +323,13 @@ pub fn read_layered(
     let own: Vec<usize> = (0..model.param_names().len()).filter(|&i| shared(&model.param_names()[i]).is_none()).collect();
     let elsewhere = |key: &str| base_names.iter().any(|b| b == key).then(|| format!("{key}` belongs in the base set `{}", base.origin));
     // Checked as strictly as a car file's: a mistyped key is an error, not ignored.
-    let (pairs, meta) = read_values(&table, path, model, &own, elsewhere)?;
+    let (pairs, tables, meta) = read_values(&table, path, model, &own, elsewhere)?;
     let mut values: Vec<f64> = model.param_names().iter().map(|n| shared(n).map_or(f64::NAN, |b| base.values[b])).collect();
     for (i, x) in pairs {
         values[i] = x;
     }
+    let mut laws = crate::laws::carried(model, &base.laws);
+    laws.extend(crate::laws::read(model, &mut values, &tables, (text, path))?);
     // The shared parameters were looked at with the base set; here only the file's own.
     let mut warnings = base.warnings.clone();
     warnings.extend(negative_springs_and_dampers(model, &values, &own, path));
@@ -314,6 +342,7 @@ pub fn read_layered(
         values,
         warnings,
         origin: path.to_string(),
+        laws,
     })
 }
 

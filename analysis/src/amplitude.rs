@@ -1,0 +1,224 @@
+//! Amplitude-dependent parameters: a parameter whose value depends on the amplitude of one
+//! coordinate of the model, given as a table of (amplitude, value) pairs — the railway's
+//! equivalent conicity versus wheelset lateral amplitude (UIC 519, EN 15302) is the case
+//! in point.
+//!
+//! The table states the *equivalent* value at each amplitude: the value the harmonically
+//! linearised model takes when that coordinate oscillates with that amplitude, as an
+//! equivalent conicity is. Between points it is interpolated linearly, outside them held
+//! at the nearest point's value (a table is a measurement, not a law to extrapolate).
+//! A time-domain integration needs the *instantaneous* law g(|x|) whose describing
+//! function is the table: for a term p·x, the first harmonic of g(|A sin θ|)·A sin θ is
+//! A·(4/π)∫₀^{π/2} g(A sin θ) sin²θ dθ, so the table's p(A) = (4/π)∫₀^{π/2} g(A sin θ)
+//! sin²θ dθ, an Abel equation in g; [`AmplitudeLaw::instantaneous`] solves it for a g
+//! piecewise linear on the table's amplitudes (exact at every table amplitude).
+
+use nalgebra::DVector;
+
+/// How a table is read between its points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Piecewise linear in the amplitude; constant beyond the first and last point.
+    Linear,
+}
+
+impl Interpolation {
+    /// Its name as a parameter file writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::Linear => "linear",
+        }
+    }
+}
+
+/// A parameter's value as a function of the amplitude of one coordinate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AmplitudeLaw {
+    /// The parameter's index.
+    pub param: usize,
+    /// The parameter's name.
+    pub name: String,
+    /// The coordinate whose amplitude it depends on.
+    pub of: String,
+    /// That coordinate's index.
+    pub coord: usize,
+    /// (amplitude ≥ 0, value), amplitudes strictly increasing, every number finite.
+    pub points: Vec<(f64, f64)>,
+    /// How the table is read between its points.
+    pub interpolation: Interpolation,
+}
+
+/// Most points a table may hold (the instantaneous law's solve is quadratic in them).
+pub const MAX_POINTS: usize = 1000;
+
+impl AmplitudeLaw {
+    /// A law, or why the table is not one (fewer than two points, an amplitude negative or
+    /// not increasing, a number not finite, more than [`MAX_POINTS`]).
+    pub fn new(
+        (param, name): (usize, &str),
+        (coord, of): (usize, &str),
+        points: Vec<(f64, f64)>,
+        interpolation: Interpolation,
+    ) -> Result<AmplitudeLaw, String> {
+        if points.len() < 2 || points.len() > MAX_POINTS {
+            return Err(format!("a table needs 2 to {MAX_POINTS} (amplitude, value) pairs, found {}", points.len()));
+        }
+        if let Some((a, v)) = points.iter().find(|(a, v)| !(a.is_finite() && v.is_finite())) {
+            return Err(format!("the pair ({a}, {v}) is not finite"));
+        }
+        if let Some((a, _)) = points.iter().find(|(a, _)| *a < 0.0) {
+            return Err(format!("the amplitude {a} is negative: amplitudes are ≥ 0"));
+        }
+        if let Some(w) = points.windows(2).find(|w| w[1].0 <= w[0].0) {
+            return Err(format!("amplitudes must increase strictly: {} follows {}", w[1].0, w[0].0));
+        }
+        Ok(AmplitudeLaw { param, name: name.into(), of: of.into(), coord, points, interpolation })
+    }
+
+    /// The equivalent value at amplitude `a` ≥ 0.
+    pub fn value(&self, a: f64) -> f64 {
+        linear(&self.points, a)
+    }
+
+    /// The value the linear analyses take: the law at zero amplitude.
+    pub fn at_rest(&self) -> f64 {
+        self.value(0.0)
+    }
+
+    /// The instantaneous law g(|x|), piecewise linear on the table's amplitudes (with 0
+    /// added in front when the table starts later), whose describing function equals the
+    /// table at every table amplitude; constant beyond the last.
+    pub fn instantaneous(&self) -> Vec<(f64, f64)> {
+        let mut knots: Vec<f64> = self.points.iter().map(|p| p.0).collect();
+        if knots[0] > 0.0 {
+            knots.insert(0, 0.0);
+        }
+        // The describing function at knot i depends on g at knots 0..=i only: solve in order.
+        let mut g: Vec<f64> = Vec::with_capacity(knots.len());
+        for (i, &a) in knots.iter().enumerate() {
+            let target = self.value(a);
+            if i == 0 {
+                g.push(target);
+                continue;
+            }
+            let mut trial = g.clone();
+            trial.push(0.0);
+            let base = describing(&knots[..=i], &trial, a);
+            trial[i] = 1.0;
+            let unit = describing(&knots[..=i], &trial, a) - base;
+            g.push((target - base) / unit);
+        }
+        knots.into_iter().zip(g).collect()
+    }
+}
+
+/// The piecewise-linear table `points` at `a`, constant outside.
+pub fn linear(points: &[(f64, f64)], a: f64) -> f64 {
+    let (first, last) = (points[0], points[points.len() - 1]);
+    if a <= first.0 {
+        return first.1;
+    }
+    if a >= last.0 {
+        return last.1;
+    }
+    let k = points.partition_point(|p| p.0 <= a);
+    let ((a0, v0), (a1, v1)) = (points[k - 1], points[k]);
+    v0 + (v1 - v0) * (a - a0) / (a1 - a0)
+}
+
+/// Gauss–Legendre nodes and weights on [−1, 1], 8 points.
+const GAUSS: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (-0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
+    (0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+];
+
+/// (4/π)∫₀^{π/2} g(a sin θ) sin²θ dθ for g piecewise linear on `knots` with values `g`
+/// (constant beyond the last knot): integrated exactly piece by piece in θ (between
+/// the angles where a sin θ meets a knot, the integrand is smooth: 8-point Gauss is
+/// within 1e-12 relative there).
+pub fn describing(knots: &[f64], g: &[f64], a: f64) -> f64 {
+    let table: Vec<(f64, f64)> = knots.iter().copied().zip(g.iter().copied()).collect();
+    if a <= 0.0 {
+        return linear(&table, 0.0);
+    }
+    let mut angles: Vec<f64> = knots.iter().filter(|&&k| k > 0.0 && k < a).map(|k| (k / a).asin()).collect();
+    angles.insert(0, 0.0);
+    angles.push(std::f64::consts::FRAC_PI_2);
+    let mut sum = 0.0;
+    for w in angles.windows(2) {
+        let (mid, half) = (0.5 * (w[0] + w[1]), 0.5 * (w[1] - w[0]));
+        for (x, weight) in GAUSS {
+            let t = mid + half * x;
+            sum += weight * half * linear(&table, a * t.sin()) * t.sin().powi(2);
+        }
+    }
+    sum * 4.0 / std::f64::consts::PI
+}
+
+/// `values` with each law's parameter at its value for the amplitude `amplitude(law)`.
+pub fn values_at(values: &[f64], laws: &[AmplitudeLaw], amplitude: impl Fn(&AmplitudeLaw) -> f64) -> Vec<f64> {
+    let mut out = values.to_vec();
+    for law in laws {
+        out[law.param] = law.value(amplitude(law));
+    }
+    out
+}
+
+/// `values` with each law's parameter at its instantaneous value for the displacement
+/// `q` (the integrators' use).
+pub fn values_instantaneous(values: &[f64], laws: &[(usize, usize, Vec<(f64, f64)>)], q: &DVector<f64>) -> Vec<f64> {
+    let mut out = values.to_vec();
+    for (param, coord, g) in laws {
+        out[*param] = linear(g, q[*coord].abs());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn law(points: Vec<(f64, f64)>) -> AmplitudeLaw {
+        AmplitudeLaw::new((0, "lambda"), (0, "y"), points, Interpolation::Linear).unwrap()
+    }
+
+    #[test]
+    fn a_constant_law_is_its_own_describing_function() {
+        let g = law(vec![(0.0, 0.2), (0.01, 0.2)]).instantaneous();
+        assert!(g.iter().all(|(_, v)| (v - 0.2).abs() < 1e-14), "{g:?}");
+    }
+
+    #[test]
+    fn the_instantaneous_law_reproduces_the_table() {
+        let l = law(vec![(0.001, 0.05), (0.003, 0.3), (0.006, 0.12), (0.01, 0.1)]);
+        let g = l.instantaneous();
+        let (knots, values): (Vec<f64>, Vec<f64>) = g.iter().copied().unzip();
+        for &(a, v) in &l.points {
+            assert!((describing(&knots, &values, a) - v).abs() < 1e-12, "at {a}");
+        }
+    }
+
+    #[test]
+    fn a_linear_instantaneous_law_has_the_closed_form_describing_function() {
+        // g(x) = x: (4/π)∫ A sin³θ dθ = (8/3π)·A.
+        let (knots, values) = (vec![0.0, 1.0], vec![0.0, 1.0]);
+        let a = 0.7;
+        let d = describing(&knots, &values, a) - 8.0 * a / (3.0 * std::f64::consts::PI);
+        assert!(d.abs() < 1e-12, "{d}");
+    }
+
+    #[test]
+    fn bad_tables_are_named() {
+        let bad = |p: Vec<(f64, f64)>| AmplitudeLaw::new((0, "l"), (0, "y"), p, Interpolation::Linear).unwrap_err();
+        assert!(bad(vec![(0.0, 1.0)]).contains("2 to"));
+        assert!(bad(vec![(0.0, 1.0), (0.0, 2.0)]).contains("increase strictly"));
+        assert!(bad(vec![(-1.0, 1.0), (0.0, 2.0)]).contains("negative"));
+        assert!(bad(vec![(0.0, f64::NAN), (1.0, 2.0)]).contains("not finite"));
+    }
+}

@@ -1,0 +1,243 @@
+//! Limit cycles: the bifurcation diagram of a model with friction elements and
+//! amplitude-dependent parameters ([`crate::amplitude`]) — limit-cycle amplitude versus
+//! speed — and its lowest speed, the nonlinear critical speed.
+//!
+//! At an amplitude A of the reference combination r·q the model is harmonically
+//! linearised ([`crate::quasi_linear`]: each friction element at its describing function
+//! in the mode, each law's parameter at its table value for the amplitude of its
+//! coordinate); a limit cycle of amplitude A is a speed where that system's least damped
+//! consistent mode has σ = 0. The first amplitude is scanned over the whole speed range;
+//! each later one is scanned with the modes of the previous amplitude followed into it
+//! (Newton's method on the harmonic balance from the previous amplitude's modes,
+//! [`QuasiLinear::follow`]), and every zero of σ is polished to rounding level.
+//! Consecutive points of one kind (an onset: σ rising through zero with speed, or an
+//! end) of one mode (frequencies within a quarter) are joined into branches by the
+//! nearest speed to the branch's prediction. A
+//! point's stability is the sign of ∂σ/∂A at its speed (central differences of σ
+//! re-solved by Newton at A(1 ± 1e-4)): growth that falls as the amplitude grows
+//! returns a disturbed cycle to it (stable); growth that rises sends it away (unstable).
+//!
+//! A law's amplitude in a mode is that of its coordinate; this module asks that
+//! coordinate to be the reference (the coordinate whose amplitude is stated), so that
+//! the law's value is fixed at each amplitude and the balance stays the quasi-linear
+//! one; a law of another coordinate is refused by name.
+
+use super::amplitude::{self, AmplitudeLaw};
+use super::bands::{self, ScanSpec};
+use super::quasi_linear::{self, QuasiLinear, QuasiMap, QuasiMode};
+use super::stability::SpeedFamily;
+use super::{AnalysisError, ValidSet};
+use nalgebra::DVector;
+
+/// Points at consecutive amplitudes whose frequencies differ by less than this share
+/// (relative) can be one mode's branch.
+const SAME_MODE: f64 = 0.25;
+
+/// Relative step in amplitude of the stability derivative ∂σ/∂A.
+const AMPLITUDE_STEP: f64 = 1e-4;
+
+/// One limit cycle: a speed at which the oscillation of one amplitude neither grows nor
+/// decays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CyclePoint {
+    /// Amplitude of the reference, m or rad.
+    pub amplitude: f64,
+    /// Speed, m/s.
+    pub speed: f64,
+    /// Whether σ rises through zero here as the speed rises (an onset) or falls (an end).
+    pub onset: bool,
+    /// ∂σ/∂A at this speed, 1/s per unit of amplitude (NaN where the mode could not be
+    /// followed to the neighbouring amplitudes).
+    pub growth_slope: f64,
+    /// Its mode (σ = 0 to rounding level).
+    pub mode: QuasiMode,
+}
+
+impl CyclePoint {
+    /// Stable: σ falls as the amplitude grows (∂σ/∂A < 0). None where ∂σ/∂A is unknown.
+    pub fn stable(&self) -> Option<bool> {
+        self.growth_slope.is_finite().then_some(self.growth_slope < 0.0)
+    }
+}
+
+/// The bifurcation diagram over the amplitudes asked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagram {
+    /// The amplitudes, increasing.
+    pub amplitudes: Vec<f64>,
+    /// The quasi-linear map at each amplitude.
+    pub maps: Vec<QuasiMap>,
+    /// Branches: indices (amplitude, point) into `points`, by increasing amplitude.
+    pub branches: Vec<Vec<usize>>,
+    /// Every limit cycle found.
+    pub points: Vec<CyclePoint>,
+    /// The first onset of the linear model with every law at rest (friction omitted), m/s.
+    pub linear_critical: Option<f64>,
+}
+
+impl Diagram {
+    /// The nonlinear critical speed: the lowest speed of any limit cycle found, and its
+    /// point. (An oscillation of that amplitude is self-sustained there, below any speed
+    /// at which the linear model is unstable if the branch bends back.)
+    pub fn nonlinear_critical(&self) -> Option<&CyclePoint> {
+        self.points.iter().min_by(|a, b| a.speed.total_cmp(&b.speed))
+    }
+
+    /// The seeds that could not be followed, by (amplitude, speed).
+    pub fn unresolved(&self) -> Vec<(f64, f64, &str)> {
+        self.maps.iter().flat_map(|m| m.unresolved.iter().map(move |(v, why)| (m.amplitude, *v, why.as_str()))).collect()
+    }
+}
+
+/// What the diagram is asked: the set, its speed parameter, the reference combination
+/// and its amplitudes (increasing, > 0), the laws, and the speed grid.
+#[derive(Debug, Clone)]
+pub struct DiagramSpec<'a> {
+    /// The speed parameter's name.
+    pub speed: &'a str,
+    /// One weight per coordinate.
+    pub reference: DVector<f64>,
+    /// Amplitudes of the reference, increasing, > 0.
+    pub amplitudes: Vec<f64>,
+    /// The set's amplitude-dependent parameters.
+    pub laws: &'a [AmplitudeLaw],
+    /// The speed grid of each amplitude's scan.
+    pub scan: ScanSpec,
+}
+
+/// Each law's amplitude per unit amplitude of the reference: its coordinate's weight
+/// must be the reference's only one.
+fn law_ratios(reference: &DVector<f64>, laws: &[AmplitudeLaw]) -> Result<Vec<f64>, AnalysisError> {
+    laws.iter()
+        .map(|law| {
+            let own = reference.get(law.coord).copied().unwrap_or(0.0);
+            let alone = reference.iter().enumerate().all(|(i, w)| i == law.coord || *w == 0.0);
+            if own == 0.0 || !alone {
+                return Err(AnalysisError::BadArgument(format!(
+                    "`{}` depends on the amplitude of `{}`: state the amplitudes of `{}` (--of {})",
+                    law.name, law.of, law.of, law.of
+                )));
+            }
+            Ok(1.0 / own.abs())
+        })
+        .collect()
+}
+
+/// The set at amplitude `a` of the reference: each law's parameter at its value there,
+/// validated (a table value the model refuses is named with its amplitude).
+fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[f64], a: f64) -> Result<ValidSet<'m>, AnalysisError> {
+    if laws.is_empty() {
+        return Ok(set.clone());
+    }
+    let ratio = |law: &AmplitudeLaw| ratios[laws.iter().position(|l| l == law).unwrap_or(0)];
+    let values = amplitude::values_at(set.values(), laws, |law| a * ratio(law));
+    ValidSet::new(set.model(), values).map_err(|e| AnalysisError::InvalidParams(format!("at amplitude {a}: {e}")))
+}
+
+/// The diagram of `set` as `spec` asks.
+pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usize)) -> Result<Diagram, AnalysisError> {
+    check_amplitudes(&spec.amplitudes)?;
+    let ratios = law_ratios(&spec.reference, spec.laws)?;
+    let mut maps = Vec::with_capacity(spec.amplitudes.len());
+    let mut points = Vec::new();
+    let mut previous: Vec<Vec<QuasiMode>> = Vec::new();
+    for (i, &a) in spec.amplitudes.iter().enumerate() {
+        let family = SpeedFamily::of(set_at(set, spec.laws, &ratios, a)?, spec.speed)?;
+        let q = QuasiLinear::new(&family, spec.reference.clone(), a)?;
+        let map = quasi_linear::scan_from(&q, spec.scan, &previous, |_| {})?;
+        for band in &map.bands {
+            for (speed, onset) in [(band.onset, true), (band.end, false)] {
+                let Some(speed) = speed else { continue };
+                let mode = q.follow(speed, &band.mode)?.unwrap_or_else(|| band.mode.clone());
+                let growth_slope = slope(set, spec, &ratios, a, speed, &mode)?;
+                points.push((i, CyclePoint { amplitude: a, speed, onset, growth_slope, mode }));
+            }
+        }
+        previous = map.modes.clone();
+        maps.push(map);
+        progress(i);
+    }
+    let branches = join(&points, &spec.amplitudes);
+    let points: Vec<CyclePoint> = points.into_iter().map(|(_, p)| p).collect();
+    let linear_critical = linear_critical(set, spec, &ratios)?;
+    Ok(Diagram { amplitudes: spec.amplitudes.clone(), maps, branches, points, linear_critical })
+}
+
+fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
+    if amplitudes.is_empty() || amplitudes.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
+        return Err(AnalysisError::BadArgument(format!("amplitudes must be finite and > 0, got {amplitudes:?}")));
+    }
+    if amplitudes.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(AnalysisError::BadArgument("amplitudes must increase".into()));
+    }
+    Ok(())
+}
+
+/// ∂σ/∂A at (`speed`, `a`) of the mode `mode`: σ re-solved by Newton's method at
+/// a(1 ± [`AMPLITUDE_STEP`]) with the laws there (NaN where it does not converge).
+fn slope(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, ratios: &[f64], a: f64, speed: f64, mode: &QuasiMode) -> Result<f64, AnalysisError> {
+    let sigma = |b: f64| -> Result<Option<f64>, AnalysisError> {
+        let family = SpeedFamily::of(set_at(set, spec.laws, ratios, b)?, spec.speed)?;
+        let q = QuasiLinear::new(&family, spec.reference.clone(), b)?;
+        Ok(q.follow(speed, mode)?.map(|m| m.eigenvalue.re))
+    };
+    let h = AMPLITUDE_STEP * a;
+    Ok(match (sigma(a + h)?, sigma(a - h)?) {
+        (Some(up), Some(down)) => (up - down) / (2.0 * h),
+        _ => f64::NAN,
+    })
+}
+
+/// Joins points of consecutive amplitudes into branches: each branch takes the point of
+/// its kind at the next amplitude nearest its predicted speed (linear extrapolation of
+/// its last two points) whose frequency is within [`SAME_MODE`] of its own; the points
+/// no branch takes start new ones.
+fn join(points: &[(usize, CyclePoint)], amplitudes: &[f64]) -> Vec<Vec<usize>> {
+    let mut branches: Vec<Vec<usize>> = Vec::new();
+    for (k, &a) in amplitudes.iter().enumerate() {
+        let here: Vec<usize> = (0..points.len()).filter(|&j| points[j].0 == k).collect();
+        let mut taken = vec![false; points.len()];
+        for branch in branches.iter_mut() {
+            let last = *branch.last().expect("a branch has a point");
+            if points[last].0 + 1 != k {
+                continue;
+            }
+            let predicted = predict(points, branch, a);
+            let near = |j: usize| (points[j].1.speed - predicted).abs();
+            let best = here
+                .iter()
+                .copied()
+                .filter(|&j| !taken[j] && points[j].1.onset == points[last].1.onset)
+                .min_by(|&x, &y| near(x).total_cmp(&near(y)));
+            let f_last = points[last].1.mode.frequency_hz();
+            let same_mode = |j: usize| (points[j].1.mode.frequency_hz() - f_last).abs() <= SAME_MODE * f_last;
+            if let Some(j) = best.filter(|&j| same_mode(j)) {
+                taken[j] = true;
+                branch.push(j);
+            }
+        }
+        branches.extend(here.iter().filter(|&&j| !taken[j]).map(|&j| vec![j]));
+    }
+    branches
+}
+
+/// The branch's speed extrapolated linearly in amplitude to `a` (its last speed if it
+/// has one point).
+fn predict(points: &[(usize, CyclePoint)], branch: &[usize], a: f64) -> f64 {
+    let last = &points[branch[branch.len() - 1]].1;
+    match branch.len() {
+        1 => last.speed,
+        n => {
+            let before = &points[branch[n - 2]].1;
+            last.speed + (last.speed - before.speed) * (a - last.amplitude) / (last.amplitude - before.amplitude)
+        }
+    }
+}
+
+/// The first onset of the linear model with every law at rest.
+fn linear_critical(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, ratios: &[f64]) -> Result<Option<f64>, AnalysisError> {
+    let rest = set_at(set, spec.laws, ratios, 0.0)?;
+    let family = SpeedFamily::of(rest, spec.speed)?;
+    let map = bands::scan(&family, spec.scan, &[], |_| {})?;
+    Ok(map.critical().map(|b| b.from(spec.scan.v_min)))
+}

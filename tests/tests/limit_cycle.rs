@@ -1,0 +1,77 @@
+//! Limit cycles (analysis::limit_cycle) against closed forms: a single wheelset whose
+//! conicity is a table of its lateral amplitude. Harmonically linearised at amplitude A
+//! it is the linear wheelset at λ(A), so each limit cycle's speed is the wheelset's
+//! linear critical speed at that conicity, derived here from Routh–Hurwitz on its
+//! characteristic quartic.
+
+use analysis::ValidSet;
+use analysis::bands::ScanSpec;
+use analysis::limit_cycle::{self, DiagramSpec};
+use nalgebra::DVector;
+use runtime::Runtime;
+
+fn wheelset() -> (Runtime, runtime::params::ParamFile) {
+    let root = xtask::workspace_root();
+    let rt = Runtime::load(&root.join("tests/models/hunting_wheelset.eom")).unwrap_or_else(|e| panic!("{e:?}"));
+    let file = runtime::params::load(&rt, &root.join("tests/models/hunting_wheelset.toml")).unwrap();
+    (rt, file)
+}
+
+/// The critical speed of the wheelset m ÿ + (2f22/V) ẏ + k_y y − 2 f22 ψ = 0,
+/// J ψ̈ + (2 f11 a0²/V) ψ̇ + k_ψ ψ + (2 f11 a0 λ/r0) y = 0. Its characteristic polynomial
+/// is (m s² + α s/V + k_y)(J s² + β s/V + k_ψ) + 4 f11 f22 a0 λ/r0 with α = 2 f22,
+/// β = 2 f11 a0², i.e. a4 s⁴ + a3 s³ + a2 s² + a1 s + a0 with a4 = mJ, a3 = P/V,
+/// a2 = Q + αβ/V², a1 = R/V, a0 = k_y k_ψ + 4 f11 f22 a0 λ/r0, P = mβ + Jα,
+/// Q = m k_ψ + J k_y, R = α k_ψ + β k_y. Routh–Hurwitz for a quartic with positive
+/// coefficients: stable iff a3 a2 a1 − a4 a1² − a3² a0 > 0; times V² that is
+/// P R Q + P R αβ/V² − mJ R² − P² a0, which falls through zero at
+/// V² = P R αβ / (mJ R² + P² a0 − P R Q).
+fn critical_speed(p: &[f64], lambda: f64) -> f64 {
+    let [m, j, ky, kp, f11, f22, _, r0, a0] = [p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]];
+    let (alpha, beta) = (2.0 * f22, 2.0 * f11 * a0 * a0);
+    let (pp, q, r) = (m * beta + j * alpha, m * kp + j * ky, alpha * kp + beta * ky);
+    let c0 = ky * kp + 4.0 * f11 * f22 * a0 * lambda / r0;
+    (pp * r * alpha * beta / (m * j * r * r + pp * pp * c0 - pp * r * q)).sqrt()
+}
+
+const SCAN: ScanSpec = ScanSpec { v_min: 5.0, v_max: 150.0, step: 2.5, tol: 0.01 };
+
+#[test]
+fn each_limit_cycle_is_the_routh_hurwitz_critical_speed_at_its_conicity() {
+    let (rt, file) = wheelset();
+    assert_eq!(file.laws.len(), 1);
+    let law = &file.laws[0];
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let amplitudes: Vec<f64> = law.points.iter().map(|p| p.0).filter(|a| *a > 0.0).collect();
+    let spec = DiagramSpec { speed: "V", reference: DVector::from_vec(vec![1.0, 0.0]), amplitudes, laws: &file.laws, scan: SCAN };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    assert_eq!(d.points.len(), spec.amplitudes.len(), "one limit cycle per amplitude: {:?}", d.points);
+    for point in &d.points {
+        let exact = critical_speed(&file.values, law.value(point.amplitude));
+        assert!((point.speed / exact - 1.0).abs() <= 1e-9, "A {}: {} m/s, Routh–Hurwitz {exact} m/s", point.amplitude, point.speed);
+        assert!(point.onset && point.mode.eigenvalue.re.abs() <= 1e-9 * point.mode.eigenvalue.im);
+    }
+    // Conicity rising with amplitude lowers the critical speed: an unstable cycle; falling, stable.
+    let stable: Vec<Option<bool>> = d.points.iter().map(|p| p.stable()).collect();
+    assert_eq!(stable, [Some(false), Some(false), Some(true), Some(true)], "{:?}", d.points);
+    assert_eq!(d.branches, vec![vec![0, 1, 2, 3]]);
+    let linear = critical_speed(&file.values, law.at_rest());
+    assert!((d.linear_critical.unwrap() / linear - 1.0).abs() <= 1e-9, "linear {:?} vs {linear}", d.linear_critical);
+    let lowest = d.nonlinear_critical().unwrap();
+    assert_eq!(lowest.amplitude, 0.004);
+    assert!(lowest.speed < 0.6 * linear, "the branch bends back below the linear critical speed");
+}
+
+#[test]
+fn a_law_of_another_coordinate_is_refused_by_name() {
+    let (rt, file) = wheelset();
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let spec =
+        DiagramSpec { speed: "V", reference: DVector::from_vec(vec![0.0, 1.0]), amplitudes: vec![0.001], laws: &file.laws, scan: SCAN };
+    let e = limit_cycle::diagram(&set, &spec, |_| {}).unwrap_err().to_string();
+    assert!(e.contains("`lambda` depends on the amplitude of `y`") && e.contains("--of y"), "{e}");
+    for bad in [vec![], vec![0.0], vec![0.002, 0.001], vec![f64::NAN]] {
+        let spec = DiagramSpec { amplitudes: bad.clone(), reference: DVector::from_vec(vec![1.0, 0.0]), ..spec.clone() };
+        assert!(limit_cycle::diagram(&set, &spec, |_| {}).is_err(), "{bad:?}");
+    }
+}
