@@ -48,8 +48,12 @@ pub struct AmplitudeLaw {
     pub interpolation: Interpolation,
 }
 
-/// Most points a table may hold (the instantaneous law's solve is quadratic in them).
-pub const MAX_POINTS: usize = 1000;
+/// Points per table interval at which the instantaneous law's describing function is
+/// made equal to the table.
+const SUBDIVISIONS: usize = 8;
+
+/// Most points a table may hold (the instantaneous law's solve is cubic in them).
+pub const MAX_POINTS: usize = 200;
 
 impl AmplitudeLaw {
     /// A law, or why the table is not one (fewer than two points, an amplitude negative or
@@ -86,13 +90,19 @@ impl AmplitudeLaw {
     }
 
     /// The instantaneous law g(|x|), piecewise linear on the table's amplitudes (with 0
-    /// added in front when the table starts later), whose describing function equals the
-    /// table at every table amplitude; constant beyond the last.
+    /// added in front when the table starts later) each interval cut in [`SUBDIVISIONS`],
+    /// whose describing function equals the table at every one of those amplitudes;
+    /// constant beyond the last.
     pub fn instantaneous(&self) -> Vec<(f64, f64)> {
-        let mut knots: Vec<f64> = self.points.iter().map(|p| p.0).collect();
-        if knots[0] > 0.0 {
-            knots.insert(0, 0.0);
+        let mut table: Vec<f64> = self.points.iter().map(|p| p.0).collect();
+        if table[0] > 0.0 {
+            table.insert(0, 0.0);
         }
+        // Matched at SUBDIVISIONS points per table interval, so that between the table's
+        // points too the describing function follows the table to a fraction of its change.
+        let mut knots: Vec<f64> =
+            table.windows(2).flat_map(|w| (0..SUBDIVISIONS).map(move |k| w[0] + (w[1] - w[0]) * k as f64 / SUBDIVISIONS as f64)).collect();
+        knots.push(table[table.len() - 1]);
         // The describing function at knot i depends on g at knots 0..=i only: solve in order.
         let mut g: Vec<f64> = Vec::with_capacity(knots.len());
         for (i, &a) in knots.iter().enumerate() {

@@ -147,6 +147,8 @@ pub enum Drive {
     Sine { input: usize, amplitude: f64, frequency: f64 },
     /// A dipped joint passed by every wheel.
     Joint { joint: DippedJoint, wheels: Vec<Wheel> },
+    /// No input: the free motion from an initial displacement.
+    Free,
 }
 
 impl Drive {
@@ -166,6 +168,7 @@ impl Drive {
                 (u[input], ud[input]) = (a * (w * t).sin(), a * w * (w * t).cos());
             }
             Drive::Joint { joint, ref wheels } => joint.inputs(wheels, t, u, ud),
+            Drive::Free => {}
         }
     }
 
@@ -177,6 +180,7 @@ impl Drive {
             Drive::Step { amplitude, rise, .. } => positive(*rise) && amplitude.is_finite(),
             Drive::Sine { amplitude, frequency, .. } => positive(*frequency) && amplitude.is_finite(),
             Drive::Joint { joint, .. } => positive(joint.speed) && positive(joint.depth) && positive(joint.length),
+            Drive::Free => true,
         };
         if ok {
             Ok(())
@@ -258,6 +262,86 @@ pub fn response_with_friction(
         integrate(sys, dt, steps, rest, |t, u, ud| drive.write(t, u, ud), keep)?;
     } else {
         crate::stick_slip::integrate(sys, fr, dt, steps, rest, &mut |t, u, ud| drive.write(t, u, ud), &mut keep)?;
+    }
+    Ok((hist, inputs))
+}
+
+/// The free response of `set` from the displacement `q0` (at rest otherwise) with its
+/// amplitude-dependent parameters `laws` by their instantaneous laws
+/// ([`crate::amplitude::AmplitudeLaw::instantaneous`]: the parameter at |q_coord(t)|, whose
+/// describing function is the table), driven by `drive`: Newmark's average acceleration
+/// with the matrices reassembled at each step at the predicted displacement. A model
+/// with friction elements is refused (the stick–slip integrator keeps its matrices).
+pub fn response_with_laws(
+    set: &crate::ValidSet<'_>,
+    laws: &[crate::amplitude::AmplitudeLaw],
+    drive: &Drive,
+    q0: DVector<f64>,
+    (dt, steps, every): (f64, usize, usize),
+) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
+    drive.check()?;
+    if !set.friction().is_empty() {
+        return Err(AnalysisError::BadArgument(
+            "a time response with both friction elements and amplitude-dependent parameters is not implemented: give the parameters as numbers (--set NAME=VALUE) or drop the friction".into(),
+        ));
+    }
+    if !(dt > 0.0 && dt.is_finite()) || steps > 10_000_000 || every == 0 {
+        return Err(AnalysisError::BadArgument(format!("need dt > 0, at most 1e7 steps and every ≥ 1 (got {dt}, {steps}, {every})")));
+    }
+    let model = set.model();
+    let instantaneous: Vec<(usize, usize, Vec<(f64, f64)>)> = laws.iter().map(|l| (l.param, l.coord, l.instantaneous())).collect();
+    let at = |q: &DVector<f64>| -> Result<System, AnalysisError> {
+        let sys = model.assemble_unchecked(&crate::amplitude::values_instantaneous(set.values(), &instantaneous, q));
+        sys.check_entries()?;
+        Ok(sys)
+    };
+    let first = at(&q0)?;
+    let (n, nu) = (first.n(), first.nu());
+    if q0.len() != n {
+        return Err(AnalysisError::BadArgument(format!("the initial displacement needs {n} values, got {}", q0.len())));
+    }
+    if kept_steps(steps, every).saturating_mul(3 * n + nu) > MAX_KEPT_VALUES {
+        return Err(AnalysisError::BadArgument(format!("too many values kept: keep fewer steps (every > {every})")));
+    }
+    let (beta, gamma) = (0.25, 0.5);
+    let (mut u, mut ud) = (vec![0.0; nu], vec![0.0; nu]);
+    let mut force = |sys: &System, t: f64| {
+        drive.write(t, &mut u, &mut ud);
+        &sys.b0 * DVector::from_row_slice(&u) + &sys.b1 * DVector::from_row_slice(&ud)
+    };
+    let mut hist = TimeHistory { t: Vec::new(), q: Vec::new(), v: Vec::new(), a: Vec::new() };
+    let mut inputs = Vec::new();
+    let (mut q, mut v) = (q0, DVector::zeros(n));
+    let f0 = force(&first, 0.0);
+    let mut a = first.m.clone().lu().solve(&(f0 - &first.k * &q)).ok_or(AnalysisError::MassNotPositiveDefinite)?;
+    let mut keep = |step: usize, t: f64, q: &DVector<f64>, v: &DVector<f64>, a: &DVector<f64>, u: Vec<f64>| {
+        if step.is_multiple_of(every) || step == steps {
+            hist.push(t, q, v, a);
+            inputs.push(u);
+        }
+    };
+    keep(0, 0.0, &q, &v, &a, vec![0.0; nu]);
+    for step in 1..=steps {
+        let t = step as f64 * dt;
+        let q_pred = &q + &v * dt + &a * ((0.5 - beta) * dt * dt);
+        let v_pred = &v + &a * ((1.0 - gamma) * dt);
+        // The parameters at the displacement this step is expected to reach.
+        let sys = at(&(&q_pred + &a * (beta * dt * dt)))?;
+        let eff: DMatrix<f64> = &sys.m + &sys.c * (gamma * dt) + &sys.k * (beta * dt * dt);
+        let f = force(&sys, t);
+        let a1 = eff
+            .lu()
+            .solve(&(f - &sys.c * &v_pred - &sys.k * &q_pred))
+            .ok_or_else(|| AnalysisError::BadArgument(format!("the Newmark step matrix is singular at t = {t} s; choose another dt")))?;
+        q = q_pred + &a1 * (beta * dt * dt);
+        v = v_pred + &a1 * (gamma * dt);
+        if q.iter().chain(v.iter()).any(|x| !x.is_finite()) {
+            return Err(AnalysisError::BadArgument(format!("the time response is not finite at t = {t} s (a state overflowed)")));
+        }
+        a = a1;
+        let mut u_now = vec![0.0; nu];
+        drive.write(t, &mut u_now, &mut vec![0.0; nu]);
+        keep(step, t, &q, &v, &a, u_now);
     }
     Ok((hist, inputs))
 }

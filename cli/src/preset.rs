@@ -72,6 +72,8 @@ pub struct Opened {
     /// A second model and its values that a track drives while `model` is scanned (the
     /// freight car under its creep model: an RMS constraint of `optimize` is on it).
     pub companion: Option<(Box<dyn Parametric + Send>, Vec<f64>)>,
+    /// The set's amplitude-dependent parameters, but those a `--set` made constant.
+    pub laws: Vec<analysis::amplitude::AmplitudeLaw>,
 }
 
 impl Debug for Opened {
@@ -139,9 +141,22 @@ impl Preset for Generic {
         };
         let name = file.as_ref().map_or(origin.clone(), |f| if f.name.is_empty() { origin.clone() } else { f.name.clone() });
         let warnings = file.as_ref().map_or(Vec::new(), |f| f.warnings.clone());
+        let laws = file.as_ref().map_or(Vec::new(), |f| laws_kept(model.parametric(), &f.laws, &set.sets));
         let values = values_with_overrides(model.parametric(), file.map(|f| f.values), &set.sets, purpose)?;
-        Ok(Opened { model, values, name, origin, warnings, companion: None })
+        Ok(Opened { model, values, name, origin, warnings, companion: None, laws })
     }
+}
+
+/// `laws` without those of the parameters `--set` gives a constant value.
+pub fn laws_kept(
+    model: &dyn Parametric,
+    laws: &[analysis::amplitude::AmplitudeLaw],
+    sets: &[String],
+) -> Vec<analysis::amplitude::AmplitudeLaw> {
+    let set_here = |law: &analysis::amplitude::AmplitudeLaw| {
+        sets.iter().any(|s| s.split_once('=').is_some_and(|(k, _)| model.param(k.trim()).ok() == Some(law.param)))
+    };
+    laws.iter().filter(|l| !set_here(l)).cloned().collect()
 }
 
 /// A parameter-file error with its kind, as the tools print it: `path: … [unknown-key]`.

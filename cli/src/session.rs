@@ -20,6 +20,8 @@ pub struct Session<'m> {
     pub mode_name: ModeNamer,
     /// Track charts by unit: (unit, file suffix, what).
     pub track_charts: &'static [(&'static str, &'static str, &'static str)],
+    /// The set's amplitude-dependent parameters (their values in `set` are at rest).
+    pub laws: Vec<analysis::amplitude::AmplitudeLaw>,
 }
 
 impl std::fmt::Debug for Session<'_> {
@@ -46,7 +48,7 @@ impl<'m> Session<'m> {
             None => None,
         };
         let title = format!("{} with {}", model.name(), opened.name);
-        Ok(Session { set, name: opened.name.clone(), title, companion, mode_name, track_charts })
+        Ok(Session { set, name: opened.name.clone(), title, companion, mode_name, track_charts, laws: opened.laws.clone() })
     }
 
     /// The model.

@@ -72,7 +72,8 @@ fn opened_as_is(model: Loaded, car: ParamFile, set: &CarSet, purpose: Purpose) -
     }
     let values = preset::values_with_overrides(model.parametric(), Some(car.values.clone()), &set.sets, purpose)?;
     let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
-    Ok(Opened { model, values, name, origin: car.origin, warnings: car.warnings, companion: None })
+    let laws = preset::laws_kept(model.parametric(), &car.laws, &set.sets);
+    Ok(Opened { model, values, name, origin: car.origin, warnings: car.warnings, companion: None, laws })
 }
 
 /// The creep model `creep_model` with the car's set `car` of `car_model` under the creep
@@ -100,7 +101,9 @@ fn opened_with_creep(
     let creep =
         params::read_layered((car_model.as_ref(), &car), creep_model.parametric(), (&creep_text, &creep_origin)).map_err(preset::tagged)?;
     let values = preset::values_with_overrides(creep_model.parametric(), Some(creep.values.clone()), &set.sets, purpose)?;
+    let laws = preset::laws_kept(creep_model.parametric(), &creep.laws, &set.sets);
     Ok(Opened {
+        laws,
         model: creep_model,
         values,
         name: creep.name,

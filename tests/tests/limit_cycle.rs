@@ -4,9 +4,9 @@
 //! linear critical speed at that conicity, derived here from Routh–Hurwitz on its
 //! characteristic quartic.
 
-use analysis::ValidSet;
 use analysis::bands::ScanSpec;
 use analysis::limit_cycle::{self, DiagramSpec};
+use analysis::{Parametric, ValidSet};
 use nalgebra::DVector;
 use runtime::Runtime;
 
@@ -73,5 +73,53 @@ fn a_law_of_another_coordinate_is_refused_by_name() {
     for bad in [vec![], vec![0.0], vec![0.002, 0.001], vec![f64::NAN]] {
         let spec = DiagramSpec { amplitudes: bad.clone(), reference: DVector::from_vec(vec![1.0, 0.0]), ..spec.clone() };
         assert!(limit_cycle::diagram(&set, &spec, |_| {}).is_err(), "{bad:?}");
+    }
+}
+
+/// The largest |y| over the last `tail` seconds of a free response from `y0` at speed `v`,
+/// the conicity by its instantaneous law.
+fn settled_amplitude(rt: &Runtime, file: &runtime::params::ParamFile, v: f64, y0: f64, (duration, tail): (f64, f64)) -> f64 {
+    let mut values = file.values.clone();
+    values[rt.param("V").unwrap()] = v;
+    let set = ValidSet::new(rt, values).unwrap();
+    let dt = 2.5e-4;
+    let steps = (duration / dt) as usize;
+    let (hist, _) = analysis::time::response_with_laws(
+        &set,
+        &file.laws,
+        &analysis::time::Drive::Free,
+        DVector::from_vec(vec![y0, 0.0]),
+        (dt, steps, 1),
+    )
+    .unwrap();
+    hist.t.iter().zip(&hist.q).filter(|(t, _)| **t >= duration - tail).map(|(_, q)| q[0].abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn the_time_response_settles_on_the_stable_limit_cycles() {
+    let (rt, file) = wheelset();
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: DVector::from_vec(vec![1.0, 0.0]),
+        amplitudes: vec![0.005, 0.006, 0.007],
+        laws: &file.laws,
+        scan: SCAN,
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    for p in &d.points {
+        assert_eq!(p.stable(), Some(true), "{p:?}");
+        // From above and from below the cycle (both inside its basin, above the unstable branch at 4 mm).
+        for y0 in [1.3 * p.amplitude, 0.9 * p.amplitude] {
+            let settled = settled_amplitude(&rt, &file, p.speed, y0, (60.0, 1.0));
+            let error = settled / p.amplitude - 1.0;
+            eprintln!(
+                "V {:.3} m/s from {y0:.4} m: settled {settled:.5} m, harmonic balance {} m ({:+.1} %)",
+                p.speed,
+                p.amplitude,
+                100.0 * error
+            );
+            assert!(error.abs() <= 0.10, "V {} m/s: time domain {settled} m, harmonic balance {} m", p.speed, p.amplitude);
+        }
     }
 }

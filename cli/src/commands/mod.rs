@@ -6,6 +6,7 @@
 pub mod check;
 pub mod export;
 pub mod frf;
+pub mod limit_cycle;
 pub mod matrices;
 pub mod modes;
 pub mod optimize;

@@ -29,10 +29,16 @@ pub struct Args {
     /// Harmonically linearise the model's friction elements at this amplitude of the
     /// coordinate --of (its unit, m or rad): the bands where an oscillation of that
     /// amplitude grows (each element at its describing function in the mode).
-    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of")]
+    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of", conflicts_with = "amplitudes")]
     pub amplitude: Option<f64>,
-    /// The coordinate whose amplitude --amplitude states (e.g. a truck's lateral y_sf).
-    #[arg(long, value_name = "COORD", requires = "amplitude")]
+    /// The limit cycles at amplitudes A1:A2:N of --of (N evenly from A1 to A2; default
+    /// --of: the coordinate of the set's amplitude-dependent parameters): the bifurcation
+    /// diagram, the linear and the nonlinear critical speed.
+    #[arg(long, value_name = "A1:A2:N", value_parser = super::limit_cycle::amplitude_range)]
+    pub amplitudes: Option<super::limit_cycle::Amplitudes>,
+    /// The coordinate whose amplitude --amplitude or --amplitudes states (e.g. a truck's
+    /// lateral y_sf).
+    #[arg(long, value_name = "COORD")]
     pub of: Option<String>,
 }
 
@@ -59,8 +65,12 @@ pub(crate) fn family<'m>(s: &Session<'m>, scan: &ScanArgs) -> Res<(SpeedFamily<'
 
 /// The linear scan, or with `--amplitude` the harmonically linearised one.
 pub fn dispatch(s: &Session, scan: &ScanArgs, a: &Args) -> Res<Box<dyn Render>> {
-    Ok(match (a.amplitude, &a.of) {
-        (Some(amp), Some(of)) => Box::new(super::quasi::run(s, scan, a, amp, of)?),
+    Ok(match (a.amplitude, &a.amplitudes, &a.of) {
+        (Some(amp), _, Some(of)) => Box::new(super::quasi::run(s, scan, a, amp, of)?),
+        (None, Some(amps), _) => Box::new(super::limit_cycle::run(s, scan, a, &amps.0)?),
+        (None, None, Some(_)) => {
+            crate::fail!("--of states whose amplitude --amplitude or --amplitudes gives: give one of them, or drop --of")
+        }
         _ => Box::new(run(s, scan, a)?),
     })
 }

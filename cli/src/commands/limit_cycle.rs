@@ -1,0 +1,312 @@
+//! `stability --amplitudes A1:A2:N [--of COORD]`: the bifurcation diagram of a model with
+//! friction elements or amplitude-dependent parameters ([`analysis::limit_cycle`]) — the
+//! limit cycles (speed, amplitude, stable or not) by branch, the linear critical speed
+//! (the small-amplitude end) and the nonlinear critical speed (the lowest of any cycle).
+
+use super::Render;
+use super::stability::Args;
+use crate::args::ScanArgs;
+use crate::error::Res;
+use crate::plot::{self, Chart, Series};
+use crate::progress::Progress;
+use crate::report::{Cell, Report, Table, mph};
+use crate::session::Session;
+use analysis::bands::ScanSpec;
+use analysis::limit_cycle::{self, CyclePoint, Diagram, DiagramSpec};
+use nalgebra::DVector;
+use serde::Serialize;
+use std::path::Path;
+
+/// The diagram of one set.
+#[derive(Debug, Clone)]
+pub struct DiagramResult {
+    diagram: Diagram,
+    /// The reference coordinate and its unit.
+    reference: (String, String),
+    /// Each law: parameter, coordinate, its table.
+    laws: Vec<(String, String, Vec<(f64, f64)>)>,
+    title: String,
+    model: String,
+}
+
+/// The amplitudes of `--amplitudes`, increasing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Amplitudes(pub Vec<f64>);
+
+/// `A1:A2:N`: N amplitudes evenly from A1 to A2 (0 < A1 < A2, 2 ≤ N ≤ 200).
+pub fn amplitude_range(text: &str) -> Result<Amplitudes, String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let [a1, a2, n] = parts[..] else { return Err(format!("`{text}`: write A1:A2:N, e.g. 0.001:0.01:10")) };
+    let number = |s: &str| crate::args::finite(s.trim());
+    let (a1, a2) = (number(a1)?, number(a2)?);
+    let n: usize = n.trim().parse().map_err(|_| format!("`{n}`: N must be a whole number"))?;
+    if !(a1 > 0.0 && a2 > a1) || !(2..=200).contains(&n) {
+        return Err(format!("`{text}`: need 0 < A1 < A2 and 2 ≤ N ≤ 200"));
+    }
+    Ok(Amplitudes((0..n).map(|i| if i + 1 == n { a2 } else { a1 + (a2 - a1) * i as f64 / (n - 1) as f64 }).collect()))
+}
+
+/// The reference coordinate: `--of`, else the coordinate of the set's laws.
+fn reference_name(s: &Session, of: Option<&str>) -> Res<String> {
+    if let Some(of) = of {
+        return Ok(of.to_string());
+    }
+    match s.laws.first() {
+        Some(law) => Ok(law.of.clone()),
+        None => crate::fail!("--amplitudes needs --of COORD: the coordinate whose amplitudes they are"),
+    }
+}
+
+/// The diagram of the session's set.
+pub fn run(s: &Session, scan: &ScanArgs, a: &Args, amplitudes: &[f64]) -> Res<DiagramResult> {
+    if s.set.friction().is_empty() && s.laws.is_empty() {
+        crate::fail!(
+            "--amplitudes follows limit cycles of friction elements and amplitude-dependent parameters; model `{}` with this set has neither: give a parameter as a table of its amplitude in the set, or drop --amplitudes",
+            s.model().name()
+        );
+    }
+    let of = reference_name(s, a.of.as_deref())?;
+    let sys = s.set.system();
+    let k = sys.coord(&of)?;
+    let speed = super::speed_param(s.model(), scan.speed.as_deref())?;
+    let spec = DiagramSpec {
+        speed: &speed,
+        reference: DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 }),
+        amplitudes: amplitudes.to_vec(),
+        laws: &s.laws,
+        scan: ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol },
+    };
+    let bar = Progress::new(amplitudes.len());
+    let diagram = limit_cycle::diagram(&s.set, &spec, |i| bar.tick(i))?;
+    let unit = sys.coord_units[k].clone();
+    let laws = s.laws.iter().map(|l| (l.name.clone(), l.of.clone(), l.points.clone())).collect();
+    let title = format!(
+        "{}: limit cycles at {} amplitudes of {of} from {} to {} {unit} ({} friction element(s), {} amplitude-dependent parameter(s)), {} to {} m/s (grid {} m/s)",
+        s.title,
+        amplitudes.len(),
+        amplitudes[0],
+        amplitudes[amplitudes.len() - 1],
+        s.set.friction().len(),
+        s.laws.len(),
+        scan.vmin,
+        scan.vmax,
+        a.step
+    );
+    Ok(DiagramResult { diagram, reference: (of, unit), laws, title, model: s.model().name().to_string() })
+}
+
+fn stability(p: &CyclePoint) -> &'static str {
+    match p.stable() {
+        Some(true) => "stable",
+        Some(false) => "unstable",
+        None => "unknown",
+    }
+}
+
+impl DiagramResult {
+    fn verdict(&self) -> String {
+        let (of, unit) = &self.reference;
+        let linear = match self.diagram.linear_critical {
+            Some(v) => format!("the linear critical speed is {v:.4} m/s"),
+            None => "the linear model is stable over the scan".into(),
+        };
+        let lowest = match self.diagram.nonlinear_critical() {
+            Some(p) => {
+                format!("the lowest limit cycle (the nonlinear critical speed) is at {:.4} m/s, {} {unit} of {of}", p.speed, p.amplitude)
+            }
+            None => "no limit cycle at the amplitudes asked".into(),
+        };
+        let caveat = match self.diagram.unresolved().len() {
+            0 => String::new(),
+            n => format!(" ({n} mode(s) could not be followed: see `unresolved`)"),
+        };
+        format!("{linear}; {lowest}{caveat}")
+    }
+
+    fn view(&self) -> View<'_> {
+        let point = |p: &CyclePoint| PointView {
+            amplitude: p.amplitude,
+            speed: p.speed,
+            speed_mph: mph(p.speed),
+            frequency: p.mode.frequency_hz(),
+            kind: if p.onset { "onset" } else { "end" },
+            stability: stability(p),
+            growth_slope: p.growth_slope.is_finite().then_some(p.growth_slope),
+        };
+        let low = self.diagram.nonlinear_critical();
+        View {
+            verdict: self.verdict(),
+            reference: &self.reference.0,
+            reference_unit: &self.reference.1,
+            amplitudes: &self.diagram.amplitudes,
+            linear_critical_speed: self.diagram.linear_critical,
+            nonlinear_critical_speed: low.map(|p| p.speed),
+            nonlinear_critical_amplitude: low.map(|p| p.amplitude),
+            branches: self
+                .diagram
+                .branches
+                .iter()
+                .map(|b| BranchView { points: b.iter().map(|&i| point(&self.diagram.points[i])).collect() })
+                .collect(),
+            laws: self
+                .laws
+                .iter()
+                .map(|(p, of, t)| LawView { parameter: p, of, table: t.iter().map(|&(a, v)| [a, v]).collect() })
+                .collect(),
+            unresolved: self
+                .diagram
+                .unresolved()
+                .into_iter()
+                .map(|(amplitude, speed, why)| UnresolvedView { amplitude, speed, why })
+                .collect(),
+            units: super::units([
+                ("amplitude", "the reference's unit (m or rad)"),
+                ("speed", "m/s"),
+                ("speed_mph", "mph"),
+                ("frequency", "Hz"),
+                ("growth_slope", "1/s per unit of amplitude"),
+                ("linear_critical_speed", "m/s"),
+                ("nonlinear_critical_speed", "m/s"),
+            ]),
+        }
+    }
+
+    fn summary(&self) -> Report {
+        let mut r = Report::new(self.title.clone());
+        r.field("verdict", "", self.verdict());
+        match self.diagram.linear_critical {
+            Some(v) => r.field("linear_critical_speed", "m/s", v),
+            None => r.field("linear_critical_speed", "m/s", Cell::Empty("none in the scan".into())),
+        }
+        if let Some(p) = self.diagram.nonlinear_critical() {
+            r.field("nonlinear_critical_speed", "m/s", p.speed);
+            r.field("nonlinear_critical_speed_mph", "mph", mph(p.speed));
+            r.field("at_amplitude", &self.reference.1, p.amplitude);
+        }
+        let mut t = Table::new(
+            "limit_cycles",
+            &[
+                ("branch", ""),
+                ("amplitude", self.reference.1.as_str()),
+                ("speed", "m/s"),
+                ("speed_mph", "mph"),
+                ("frequency", "Hz"),
+                ("kind", ""),
+                ("stability", ""),
+            ],
+        );
+        for (b, branch) in self.diagram.branches.iter().enumerate() {
+            for &i in branch {
+                let p = &self.diagram.points[i];
+                t.row(vec![
+                    Cell::Num((b + 1) as f64),
+                    Cell::Num(p.amplitude),
+                    Cell::Num(p.speed),
+                    Cell::Num(mph(p.speed)),
+                    Cell::Num(p.mode.frequency_hz()),
+                    if p.onset { "onset" } else { "end" }.into(),
+                    stability(p).into(),
+                ]);
+            }
+        }
+        r.tables.push(t);
+        let unresolved = self.diagram.unresolved();
+        if !unresolved.is_empty() {
+            let mut t = Table::new("unresolved", &[("amplitude", self.reference.1.as_str()), ("speed", "m/s"), ("why", "")]);
+            for (a, v, why) in unresolved {
+                t.row(vec![Cell::Num(a), Cell::Num(v), why.into()]);
+            }
+            r.tables.push(t);
+        }
+        r
+    }
+}
+
+#[derive(Serialize)]
+struct PointView {
+    amplitude: f64,
+    speed: f64,
+    speed_mph: f64,
+    frequency: f64,
+    /// `onset`: the growth rate rises through zero with speed here; `end`: it falls.
+    kind: &'static str,
+    /// `stable` (∂σ/∂A < 0), `unstable`, or `unknown`.
+    stability: &'static str,
+    growth_slope: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct BranchView {
+    points: Vec<PointView>,
+}
+
+#[derive(Serialize)]
+struct LawView<'a> {
+    parameter: &'a str,
+    of: &'a str,
+    table: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct UnresolvedView<'a> {
+    amplitude: f64,
+    speed: f64,
+    why: &'a str,
+}
+
+/// `stability --amplitudes` in JSON.
+#[derive(Serialize)]
+struct View<'a> {
+    verdict: String,
+    reference: &'a str,
+    reference_unit: &'a str,
+    amplitudes: &'a [f64],
+    linear_critical_speed: Option<f64>,
+    nonlinear_critical_speed: Option<f64>,
+    nonlinear_critical_amplitude: Option<f64>,
+    branches: Vec<BranchView>,
+    laws: Vec<LawView<'a>>,
+    unresolved: Vec<UnresolvedView<'a>>,
+    units: std::collections::BTreeMap<&'static str, &'static str>,
+}
+
+impl Render for DiagramResult {
+    fn title(&self) -> String {
+        self.title.clone()
+    }
+
+    fn json(&self) -> Result<serde_json::Value, String> {
+        crate::render::checked(&self.view())
+    }
+
+    /// The verdict, the critical speeds, and every limit cycle by branch.
+    fn report(&self) -> Report {
+        self.summary()
+    }
+
+    /// Limit-cycle amplitude against speed, stable and unstable cycles apart, the linear
+    /// critical speed marked at zero amplitude.
+    fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
+        let mut x: Vec<f64> = self.diagram.points.iter().map(|p| p.speed).collect();
+        x.extend(self.diagram.linear_critical);
+        x.sort_by(f64::total_cmp);
+        x.dedup();
+        let series = |name: &str, keep: &dyn Fn(&CyclePoint) -> bool| {
+            let y =
+                x.iter().map(|v| self.diagram.points.iter().find(|p| p.speed == *v && keep(p)).map_or(f64::NAN, |p| p.amplitude)).collect();
+            Series::new(name, y)
+        };
+        let mut all = vec![
+            series("unstable limit cycles", &|p| p.stable() == Some(false)),
+            series("stable limit cycles", &|p| p.stable() == Some(true)),
+        ];
+        if let Some(v) = self.diagram.linear_critical {
+            all.push(Series::new("linear critical speed", x.iter().map(|s| if *s == v { 0.0 } else { f64::NAN }).collect()));
+        }
+        let (of, unit) = &self.reference;
+        let title = format!("{}: limit cycles (amplitude of {of} against speed)", self.model);
+        let y_label = format!("amplitude of {of} ({unit})");
+        let chart = Chart { title: &title, x_label: "speed (m/s)", y_label: &y_label, log_x: false, log_y: false };
+        Ok(vec![plot::points(prefix, &chart, &x, &all)?])
+    }
+}
