@@ -1076,3 +1076,68 @@ fn optimize_at_an_amplitude_takes_a_friction_magnitude_as_a_design_variable() {
     let o = eom(&[&["optimize", m, "--params", p][..], &args].concat());
     refused(&o, "enters none of the model's matrices");
 }
+
+/// The wheelset set of tests/models with its conicity law replaced by `law` (TOML lines).
+fn wheelset_law(name: &str, law: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("tests/models/hunting_wheelset.toml")).unwrap();
+    let head = text.split("[lambda]").next().unwrap();
+    temp(name, &format!("{head}{law}\n"))
+}
+
+#[test]
+fn stability_at_amplitudes_draws_the_bifurcation_diagram() {
+    let model = root().join("tests/models/hunting_wheelset.eom");
+    let params = root().join("tests/models/hunting_wheelset.toml");
+    let (m, p) = (model.to_str().unwrap(), params.to_str().unwrap());
+    let scan = ["--vmin", "5", "--vmax", "150", "--step", "2.5", "--no-plot", "--format", "json"];
+    let o = eom(&[&["stability", m, "--params", p, "--amplitudes", "0.002:0.008:4"][..], &scan].concat());
+    assert!(o.status.success(), "{}", err(&o));
+    let r = result(&o);
+    assert_eq!(r["reference"], "y", "--of defaults to the law's coordinate");
+    let points = r["branches"][0]["points"].as_array().unwrap();
+    assert_eq!(r["branches"].as_array().unwrap().len(), 1);
+    let stability: Vec<&str> = points.iter().map(|p| p["stability"].as_str().unwrap()).collect();
+    assert_eq!(stability, ["unstable", "unstable", "stable", "stable"]);
+    let lowest = r["nonlinear_critical_speed"].as_f64().unwrap();
+    assert_eq!(lowest, points[1]["speed"].as_f64().unwrap());
+    assert_eq!(r["nonlinear_critical_amplitude"], 0.004);
+    assert!(lowest < r["linear_critical_speed"].as_f64().unwrap());
+    assert_eq!(r["laws"][0]["parameter"], "lambda");
+    assert_eq!(r["laws"][0]["table"][2], serde_json::json!([0.004, 0.3]));
+    // A --set makes the parameter constant again: then nothing depends on amplitude.
+    refused(&eom(&[&["stability", m, "--params", p, "--set", "lambda=0.2", "--amplitudes", "0.002:0.008:4"][..], &scan].concat()), "neither");
+    for bad in ["0.002:0.008", "0:0.008:4", "0.008:0.002:4", "0.002:0.008:1", "a:b:c"] {
+        refused(&eom(&[&["stability", m, "--params", p, "--amplitudes", bad][..], &scan].concat()), "--amplitudes");
+    }
+    refused(&eom(&[&["stability", m, "--params", p, "--of", "y"][..], &scan].concat()), "--of states");
+    refused(&eom(&[&["stability", m, "--params", p, "--amplitudes", "0.002:0.008:4", "--of", "psi"][..], &scan].concat()), "--of y");
+    // The free motion with the instantaneous law.
+    let o = eom(&["time", m, "--params", p, "--set", "V=49.79", "--signal", "free", "--initial", "y=0.007", "--duration", "0.5", "--format", "json", "--no-plot"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["title"].as_str().unwrap().contains("instantaneous laws"));
+    refused(&eom(&["time", m, "--params", p, "--signal", "free", "--initial", "nope=1", "--no-plot"]), "nope");
+}
+
+#[test]
+fn a_bad_amplitude_law_names_its_line_column_and_fix() {
+    let m = root().join("tests/models/hunting_wheelset.eom");
+    let m = m.to_str().unwrap();
+    let cases = [
+        ("of = \"z\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "not a coordinate", 15),
+        ("of = \"y\"\nunit = \"rad\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "write them in that unit", 16),
+        ("of = \"y\"\nunit = \"m\"\ninterpolation = \"cubic\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "unknown interpolation", 17),
+        ("of = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.01, 0.1], [0.0, 0.2]]", "increase strictly", 18),
+        ("of = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1]]", "2 to", 18),
+        ("of = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, \"x\"], [0.01, 0.2]]", "two numbers", 18),
+        ("of = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]\nslope = 2", "unknown key `slope`", 19),
+        ("unit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "`of` is missing", 14),
+        ("of = \"y\"\nunit = \"m\"\nvalue_unit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "the values are in `m`", 17),
+    ];
+    for (i, (law, needle, line)) in cases.iter().enumerate() {
+        let p = wheelset_law(&format!("law{i}.toml"), &format!("[lambda]\n{law}"));
+        let o = eom(&["modes", m, "--params", p.to_str().unwrap()]);
+        refused(&o, needle);
+        assert!(err(&o).contains(&format!(":{line}:")) && err(&o).contains("[bad-law]"), "case {i}: line {line}: {}", err(&o));
+    }
+}

@@ -24,6 +24,8 @@ pub enum Signal {
     Sine,
     /// A cosine dip of --depth over --length passed at --speed under every wheel (--wheels).
     Joint,
+    /// No input: the free motion from --initial (e.g. onto a limit cycle).
+    Free,
 }
 
 impl Signal {
@@ -32,6 +34,7 @@ impl Signal {
             Signal::Step => "step",
             Signal::Sine => "sine",
             Signal::Joint => "joint",
+            Signal::Free => "free motion",
         }
     }
 }
@@ -73,6 +76,9 @@ pub struct Args {
     /// a long run at a fine step need not be held whole (at most 2e7 values are kept).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub every: usize,
+    /// An initial displacement `COORD=VALUE` (repeatable; the others start at rest).
+    #[arg(long = "initial", value_name = "COORD=VALUE")]
+    pub initial: Vec<String>,
     /// Coordinates to plot (comma-separated; default: the first six).
     #[arg(long, value_delimiter = ',', value_name = "COORDS")]
     pub show: Vec<String>,
@@ -97,6 +103,18 @@ fn steps(a: &Args) -> Res<usize> {
     Ok((a.duration / a.dt).round() as usize)
 }
 
+/// The initial displacement of `--initial COORD=VALUE` (each coordinate once).
+fn initial(sys: &System, given: &[String]) -> Res<DVector<f64>> {
+    let mut q0 = DVector::zeros(sys.n());
+    let names: Vec<&str> = given.iter().map(|g| g.split_once('=').map_or(g.as_str(), |(k, _)| k).trim()).collect();
+    analysis::distinct("--initial", &names)?;
+    for g in given {
+        let (k, v) = g.split_once('=').ok_or_else(|| crate::error::Fail(format!("--initial {g}: write COORD=VALUE")))?;
+        q0[sys.coord(k.trim())?] = finite(v.trim()).map_err(|e| crate::error::Fail(format!("--initial {g}: {e}")))?;
+    }
+    Ok(q0)
+}
+
 /// The drive of `a` for `sys`, and the title's account of it.
 fn drive(s: &Session, sys: &System, a: &Args, wheels: &WheelArgs) -> Res<(Drive, String)> {
     if a.signal == Signal::Joint {
@@ -108,6 +126,9 @@ fn drive(s: &Session, sys: &System, a: &Args, wheels: &WheelArgs) -> Res<(Drive,
         let what =
             format!("dipped joint ({:.0} mm over {} m) passed at {} m/s ({:.1} mph)", a.depth * 1e3, a.length, a.speed, mph(a.speed));
         return Ok((Drive::Joint { joint, wheels }, what));
+    }
+    if a.signal == Signal::Free {
+        return Ok((Drive::Free, "free motion".into()));
     }
     if !(a.rise > 0.0 && a.frequency > 0.0) {
         crate::fail!("need positive --rise and --frequency");
@@ -132,12 +153,23 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     let sys = s.set.checked()?;
     let (drive, what) = drive(s, &sys, a, wheels)?;
     let friction = s.set.friction();
-    let (hist, inputs) = time::response_with_friction(&sys, &friction, &drive, a.dt, steps, a.every)?;
+    let q0 = initial(&sys, &a.initial)?;
+    let (hist, inputs) = if s.laws.is_empty() && q0.iter().all(|x| *x == 0.0) {
+        time::response_with_friction(&sys, &friction, &drive, a.dt, steps, a.every)?
+    } else {
+        time::response_with_laws(&s.set, &s.laws, &drive, q0, (a.dt, steps, a.every))?
+    };
     let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, "--show", &a.show)? };
-    let with = match friction.len() {
+    let mut with = match friction.len() {
         0 => String::new(),
         n => format!(", {n} friction element(s) stick–slip exact"),
     };
+    if !s.laws.is_empty() {
+        with.push_str(&format!(", {} amplitude-dependent parameter(s) by their instantaneous laws", s.laws.len()));
+    }
+    if !a.initial.is_empty() {
+        with.push_str(&format!(", from {}", a.initial.join(", ")));
+    }
     Ok(TimeResponse { title: format!("{}: {what}{with}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
 }
 
