@@ -123,6 +123,18 @@ fn law_ratios(reference: &DVector<f64>, laws: &[AmplitudeLaw]) -> Result<Vec<f64
         .collect()
 }
 
+/// The set at amplitude `a` of `reference`: each law's parameter at its value there,
+/// validated (a table value the model refuses is named with its amplitude); a law of a
+/// coordinate other than the reference is refused by name.
+pub fn set_at_amplitude<'m>(
+    set: &ValidSet<'m>,
+    laws: &[AmplitudeLaw],
+    reference: &DVector<f64>,
+    a: f64,
+) -> Result<ValidSet<'m>, AnalysisError> {
+    set_at(set, laws, &law_ratios(reference, laws)?, a)
+}
+
 /// The set at amplitude `a` of the reference: each law's parameter at its value there,
 /// validated (a table value the model refuses is named with its amplitude).
 fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[f64], a: f64) -> Result<ValidSet<'m>, AnalysisError> {
@@ -163,7 +175,7 @@ pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usi
     Ok(Diagram { amplitudes: spec.amplitudes.clone(), maps, branches, points, linear_critical })
 }
 
-fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
+pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
     if amplitudes.is_empty() || amplitudes.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
         return Err(AnalysisError::BadArgument(format!("amplitudes must be finite and > 0, got {amplitudes:?}")));
     }

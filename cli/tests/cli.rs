@@ -1105,14 +1105,33 @@ fn stability_at_amplitudes_draws_the_bifurcation_diagram() {
     assert_eq!(r["laws"][0]["parameter"], "lambda");
     assert_eq!(r["laws"][0]["table"][2], serde_json::json!([0.004, 0.3]));
     // A --set makes the parameter constant again: then nothing depends on amplitude.
-    refused(&eom(&[&["stability", m, "--params", p, "--set", "lambda=0.2", "--amplitudes", "0.002:0.008:4"][..], &scan].concat()), "neither");
+    refused(
+        &eom(&[&["stability", m, "--params", p, "--set", "lambda=0.2", "--amplitudes", "0.002:0.008:4"][..], &scan].concat()),
+        "neither",
+    );
     for bad in ["0.002:0.008", "0:0.008:4", "0.008:0.002:4", "0.002:0.008:1", "a:b:c"] {
         refused(&eom(&[&["stability", m, "--params", p, "--amplitudes", bad][..], &scan].concat()), "--amplitudes");
     }
     refused(&eom(&[&["stability", m, "--params", p, "--of", "y"][..], &scan].concat()), "--of states");
     refused(&eom(&[&["stability", m, "--params", p, "--amplitudes", "0.002:0.008:4", "--of", "psi"][..], &scan].concat()), "--of y");
     // The free motion with the instantaneous law.
-    let o = eom(&["time", m, "--params", p, "--set", "V=49.79", "--signal", "free", "--initial", "y=0.007", "--duration", "0.5", "--format", "json", "--no-plot"]);
+    let o = eom(&[
+        "time",
+        m,
+        "--params",
+        p,
+        "--set",
+        "V=49.79",
+        "--signal",
+        "free",
+        "--initial",
+        "y=0.007",
+        "--duration",
+        "0.5",
+        "--format",
+        "json",
+        "--no-plot",
+    ]);
     assert!(o.status.success(), "{}", err(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v["title"].as_str().unwrap().contains("instantaneous laws"));
@@ -1132,7 +1151,11 @@ fn a_bad_amplitude_law_names_its_line_column_and_fix() {
         ("of = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, \"x\"], [0.01, 0.2]]", "two numbers", 18),
         ("of = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]\nslope = 2", "unknown key `slope`", 19),
         ("unit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "`of` is missing", 14),
-        ("of = \"y\"\nunit = \"m\"\nvalue_unit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]", "the values are in `m`", 17),
+        (
+            "of = \"y\"\nunit = \"m\"\nvalue_unit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.01, 0.2]]",
+            "the values are in `m`",
+            17,
+        ),
     ];
     for (i, (law, needle, line)) in cases.iter().enumerate() {
         let p = wheelset_law(&format!("law{i}.toml"), &format!("[lambda]\n{law}"));

@@ -205,8 +205,15 @@ fn optimisation(c: &mut Criterion) {
         ["K_bf", "K_cf", "C_lf", "C_cf", "K_lf"].iter().map(|n| Variable::parse(n, model.param_names(), &values).expect("var")).collect();
     let damping = Damping { family: family.clone(), body: Vec::new(), speeds: optimize::speeds(1.0, 30.0, 1.0), zeta: 0.0 };
     let constraints: Vec<Box<dyn Constraint + '_>> = vec![Box::new(damping)];
-    let problem =
-        Problem { family, vars, scan: ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 }, body, constraints, at_amplitude: None };
+    let problem = Problem {
+        family,
+        vars,
+        scan: ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 },
+        body,
+        constraints,
+        at_amplitude: None,
+        over_amplitudes: None,
+    };
     let start: Vec<f64> = problem.vars.iter().map(|v| values[v.index]).collect();
     let run = optimize::run(&problem, &start, 20).expect("run");
     eprintln!(

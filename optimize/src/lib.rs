@@ -20,7 +20,7 @@ pub mod search;
 pub mod variable;
 
 pub use constraint::{Constraint, Damping, TrackRms, WheelLayout};
-pub use problem::{Evaluation, FEASIBLE, Problem};
+pub use problem::{Evaluation, FEASIBLE, OverAmplitudes, Problem};
 pub use search::{Outcome, Run, best, multistart, pareto_limits, run, solve, starts};
 pub use variable::Variable;
 

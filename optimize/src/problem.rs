@@ -2,7 +2,9 @@
 //! quadratic penalty on the constraints' violations.
 
 use crate::{Constraint, Variable};
+use analysis::amplitude::AmplitudeLaw;
 use analysis::bands::{self, BandClass, ScanSpec, StabilityMap};
+use analysis::limit_cycle;
 use analysis::quasi_linear::{self, AtAmplitude, QuasiLinear};
 use analysis::stability::SpeedFamily;
 use analysis::{AnalysisError, ValidSet, sensitivity};
@@ -24,6 +26,23 @@ pub struct Problem<'a> {
     /// model's friction harmonically linearised ([`analysis::quasi_linear`]); friction
     /// magnitudes are then design variables like any other parameter.
     pub at_amplitude: Option<AtAmplitude>,
+    /// Maximise instead the nonlinear critical speed: the lowest first onset over several
+    /// amplitudes, with amplitude-dependent parameters ([`analysis::limit_cycle`]).
+    pub over_amplitudes: Option<OverAmplitudes>,
+}
+
+/// The nonlinear critical speed as an objective: the lowest first onset of growth over
+/// `amplitudes` of `reference`, each law's parameter at its value there. Its gradient is
+/// the onset gradient at the amplitude that gives the lowest (the derivative of a minimum
+/// over a finite set, away from ties).
+#[derive(Debug, Clone)]
+pub struct OverAmplitudes {
+    /// One weight per coordinate (the laws' coordinate).
+    pub reference: nalgebra::DVector<f64>,
+    /// Increasing, > 0.
+    pub amplitudes: Vec<f64>,
+    /// The set's amplitude-dependent parameters (none of them a design variable).
+    pub laws: Vec<AmplitudeLaw>,
 }
 
 impl std::fmt::Debug for Problem<'_> {
@@ -116,11 +135,12 @@ impl Problem<'_> {
         let band = map.bands.iter().find(|b| b.onset.is_some());
         let class = band.map(|b| b.class);
         let (speed, found, speed_gradient, onset_slope) = match (&self.at_amplitude, band.and_then(|b| b.onset.as_ref())) {
+            _ if self.over_amplitudes.is_some() => self.lowest_onset(&set, self.over_amplitudes.as_ref().expect("checked"), &idx)?,
             (Some(at), _) => self.quasi_onset(&family, at, &idx)?,
             (None, Some(c)) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
             (None, None) => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
         };
-        let class = if self.at_amplitude.is_some() { None } else { class };
+        let class = if self.at_amplitude.is_some() || self.over_amplitudes.is_some() { None } else { class };
         let constraints: Vec<(f64, Vec<f64>)> = self.constraints.iter().map(|c| c.evaluate(&set, &idx)).collect::<Result<_, _>>()?;
         let violations = constraints.iter().zip(&self.constraints).map(|((v, _), c)| violation(c.as_ref(), *v)).collect();
         Ok(Evaluation { design: design.to_vec(), speed, found, class, speed_gradient, onset_slope, constraints, violations, map })
@@ -132,6 +152,28 @@ impl Problem<'_> {
         let map = quasi_linear::scan(&q, self.scan, |_| {})?;
         Ok(match map.bands.iter().find_map(|b| b.onset.map(|v| (v, &b.mode))) {
             Some((v, mode)) => (v, true, q.onset_gradient(v, mode, idx)?, f64::NAN),
+            None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
+        })
+    }
+
+    /// The lowest first onset over the amplitudes (the nonlinear critical speed), its
+    /// gradient at the amplitude that gives it, and (NaN) slope.
+    fn lowest_onset(&self, set: &ValidSet<'_>, over: &OverAmplitudes, idx: &[usize]) -> Result<(f64, bool, Vec<f64>, f64), AnalysisError> {
+        limit_cycle::check_amplitudes(&over.amplitudes)?;
+        let speed_name = &self.family.model().param_names()[self.family.speed_index()];
+        let mut lowest: Option<(f64, Vec<f64>)> = None;
+        for &a in &over.amplitudes {
+            let family = SpeedFamily::of(limit_cycle::set_at_amplitude(set, &over.laws, &over.reference, a)?, speed_name)?;
+            let q = QuasiLinear::new(&family, over.reference.clone(), a)?;
+            let map = quasi_linear::scan(&q, self.scan, |_| {})?;
+            if let Some((v, mode)) = map.bands.iter().find_map(|b| b.onset.map(|v| (v, &b.mode)))
+                && lowest.as_ref().is_none_or(|(w, _)| v < *w)
+            {
+                lowest = Some((v, q.onset_gradient(v, mode, idx)?));
+            }
+        }
+        Ok(match lowest {
+            Some((v, g)) => (v, true, g, f64::NAN),
             None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
         })
     }

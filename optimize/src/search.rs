@@ -217,6 +217,7 @@ pub fn solve(
                 body: problem.body.clone(),
                 constraints,
                 at_amplitude: problem.at_amplitude.clone(),
+                over_amplitudes: problem.over_amplitudes.clone(),
             };
             let runs = multistart(&p, &points, iters, &progress);
             let b = self::best(&runs).filter(|r| r.end.feasible()).cloned();
@@ -225,9 +226,15 @@ pub fn solve(
     }
     let constraints = problem.constraints.iter().map(|c| (c.name(), c.unit(), c.limit(), c.at_least())).collect();
     Ok(Outcome {
-        objective: match &problem.at_amplitude {
-            None => "hunting speed (first onset of instability)".to_string(),
-            Some(at) => format!("onset of growth at amplitude {} (friction harmonically linearised)", at.amplitude),
+        objective: match (&problem.at_amplitude, &problem.over_amplitudes) {
+            (_, Some(over)) => format!(
+                "nonlinear critical speed (the lowest onset over {} amplitudes from {} to {}, harmonically linearised)",
+                over.amplitudes.len(),
+                over.amplitudes.first().unwrap_or(&f64::NAN),
+                over.amplitudes.last().unwrap_or(&f64::NAN)
+            ),
+            (None, None) => "hunting speed (first onset of instability)".to_string(),
+            (Some(at), None) => format!("onset of growth at amplitude {} (friction harmonically linearised)", at.amplitude),
         },
         base,
         runs: runs.into_iter().map(|r| r.map_err(|e| e.to_string())).collect(),

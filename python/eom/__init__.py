@@ -23,7 +23,7 @@ from __future__ import annotations
 import difflib
 import os
 from dataclasses import dataclass
-from typing import List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -44,6 +44,8 @@ __all__ = [
     "StabilityMap",
     "QuasiBand",
     "QuasiMap",
+    "LimitCycle",
+    "LimitCycles",
     "Optimum",
     "bundled_names",
 ]
@@ -251,6 +253,40 @@ class QuasiMap:
     speeds: np.ndarray
     growth: np.ndarray
     unresolved: List[Tuple[float, str]]
+
+
+@dataclass(frozen=True)
+class LimitCycle:
+    """One limit cycle: ``amplitude`` of the reference coordinate at ``speed`` (m/s),
+    ``frequency`` (Hz), ``kind`` ("onset": the growth rate rises through zero with speed;
+    "end": it falls), ``stable`` (the growth rate falls as the amplitude grows; None if
+    unknown), on branch ``branch``."""
+
+    branch: int
+    amplitude: float
+    speed: float
+    frequency: float
+    kind: str
+    stable: Optional[bool]
+
+
+@dataclass(frozen=True)
+class LimitCycles:
+    """The bifurcation diagram: the linear critical speed (the laws at rest, friction
+    omitted; None if stable over the scan), every limit cycle by branch, the nonlinear
+    critical speed (the lowest cycle; None if none) and ``(amplitude, speed, why)`` for
+    each mode that could not be followed."""
+
+    of: str
+    amplitudes: List[float]
+    linear_critical: Optional[float]
+    cycles: List[LimitCycle]
+    unresolved: List[Tuple[float, float, str]]
+
+    @property
+    def nonlinear_critical(self) -> Optional[LimitCycle]:
+        """The limit cycle of lowest speed."""
+        return min(self.cycles, key=lambda c: c.speed) if self.cycles else None
 
 
 def _read(path: str) -> str:
@@ -512,6 +548,56 @@ class Model:
             unresolved=[(v, why) for v, why in unresolved],
         )
 
+    def laws(
+        self, source: Union[str, "os.PathLike[str]"], base: Optional[Tuple["Model", Union[str, "os.PathLike[str]"]]] = None
+    ) -> Dict[str, Tuple[str, List[Tuple[float, float]]]]:
+        """The amplitude-dependent parameters of a TOML parameter file (a parameter given
+        as a table: ``[lambda]`` with ``of``, ``unit``, ``interpolation``, ``table``), by
+        name: ``(coordinate, [(amplitude, value)])``. ``base`` as for :meth:`params`."""
+        path = os.fspath(source)
+        if base is not None:
+            base_model, base_path = base
+            base_path = os.fspath(base_path)
+            rows = self._m.laws_from_toml_layered(base_model._m, _read(base_path), base_path, _read(path), path)
+        else:
+            rows = self._m.laws_from_toml(_read(path), path)
+        return {name: (of, [(a, v) for a, v in table]) for name, of, table in rows}
+
+    def limit_cycles(
+        self,
+        p: ParamSource,
+        amplitudes: Sequence[float],
+        of: Optional[str] = None,
+        laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None,
+        speed: Optional[str] = None,
+        v_min: float = 1.0,
+        v_max: float = 60.0,
+        step: float = 0.5,
+        tol: float = 0.01,
+    ) -> LimitCycles:
+        """The bifurcation diagram at ``amplitudes`` (increasing, > 0) of coordinate ``of``
+        (default: the laws' coordinate): friction elements at their describing functions,
+        each amplitude-dependent parameter at its table value (``eom stability
+        --amplitudes``). ``laws`` by parameter name: ``(coordinate, [(amplitude, value)])``
+        (read from ``p`` when it is a TOML file and ``laws`` is not given)."""
+        if laws is None:
+            laws = self.laws(p) if isinstance(p, (str, os.PathLike)) else {}
+        rows = [(name, c, [(float(a), float(v)) for a, v in table]) for name, (c, table) in laws.items()]
+        if of is None:
+            if not rows:
+                raise ValueError("give `of`: the coordinate whose amplitudes these are")
+            of = rows[0][1]
+        values = self._array(p)
+        amps = [float(a) for a in amplitudes]
+        linear, cycles, unresolved = self._m.limit_cycles(values, rows, of, amps, speed, v_min, v_max, step, tol)
+        return LimitCycles(
+            of=of,
+            amplitudes=amps,
+            linear_critical=linear,
+            cycles=[LimitCycle(b, a, v, f, "onset" if onset else "end", stable) for b, a, v, f, onset, stable in cycles],
+            unresolved=[(a, v, why) for a, v, why in unresolved],
+        )
+
     def study(
         self,
         sets: Union[np.ndarray, Sequence[Sequence[float]]],
@@ -561,6 +647,8 @@ class Model:
         wheels: Optional[str] = None,
         amplitude: Optional[float] = None,
         of: Optional[str] = None,
+        amplitudes: Optional[Sequence[float]] = None,
+        laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None,
     ) -> Optimum:
         """Maximises the hunting speed (the first band that opens in the scan) over the
         design variables ``vars`` (``"NAME"``: ¼ to 4 × the base value, or
@@ -569,8 +657,22 @@ class Model:
         class ``rms_class`` at ``rms_speed`` under ``wheels`` limited — ``eom optimize``,
         with its defaults. With ``amplitude`` and ``of`` it maximises instead the onset of
         growth of an oscillation of that amplitude in coordinate ``of``, friction
-        harmonically linearised (friction magnitudes are then design variables)."""
-        if (amplitude is None) != (of is None):
+        harmonically linearised (friction magnitudes are then design variables). With
+        ``amplitudes`` it maximises the nonlinear critical speed (the lowest onset over
+        them, ``laws`` as for :meth:`limit_cycles`, read from ``p`` when it is a TOML file)."""
+        over = None
+        if amplitudes is not None:
+            if amplitude is not None:
+                raise ValueError("give amplitude or amplitudes, not both")
+            if laws is None:
+                laws = self.laws(p) if isinstance(p, (str, os.PathLike)) else {}
+            rows = [(name, c, [(float(a), float(v)) for a, v in table]) for name, (c, table) in laws.items()]
+            if of is None:
+                if not rows:
+                    raise ValueError("give `of`: the coordinate whose amplitudes these are")
+                of = rows[0][1]
+            over = (of, [float(a) for a in amplitudes], rows)
+        elif (amplitude is None) != (of is None):
             raise ValueError("amplitude and of go together: the amplitude of which coordinate")
         rms = None
         if rms_max is not None:
@@ -578,7 +680,7 @@ class Model:
                 raise ValueError("rms_max limits an output on a track: give rms_output and wheels")
             rms = (rms_output, float(rms_max), int(rms_class), float(rms_speed), wheels)
         at = None if amplitude is None else (of, float(amplitude))
-        r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms, at)
+        r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms, at, over)
         objective, base, best, band, feasible, design, constraints, evaluations, params = r
         return Optimum(objective, base, best, band, feasible, list(design), list(constraints), evaluations, params)
 

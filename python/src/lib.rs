@@ -162,6 +162,22 @@ impl NativeModel {
     fn export_values(&self, values: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<Option<Vec<f64>>> {
         values.map(|v| self.set(v).map(|s| s.values().to_vec())).transpose()
     }
+
+    /// The laws of `rows` for this model, each parameter's value in `values` set to its
+    /// value at rest.
+    fn laws(&self, rows: Vec<LawRow>, values: &mut [f64]) -> PyResult<Vec<analysis::amplitude::AmplitudeLaw>> {
+        use analysis::amplitude::{AmplitudeLaw, Interpolation};
+        rows.into_iter()
+            .map(|(name, coord, table)| {
+                let param = self.model().param(&name).map_err(analysis_error)?;
+                let k = self.coord_indices(std::slice::from_ref(&coord))?[0];
+                let law = AmplitudeLaw::new((param, &name), (k, &coord), table, Interpolation::Linear)
+                    .map_err(|e| value_error(format!("the amplitude law of `{name}`: {e}")))?;
+                values[param] = law.at_rest();
+                Ok(law)
+            })
+            .collect()
+    }
 }
 
 #[pymethods]
@@ -484,6 +500,61 @@ impl NativeModel {
         Ok((bands, map.speeds.clone().into_pyarray(py), map.growth.clone().into_pyarray(py), map.unresolved.clone()))
     }
 
+    /// The amplitude laws of a TOML parameter file: (parameter, coordinate, table) each.
+    fn laws_from_toml(&self, text: &str, origin: &str) -> PyResult<Vec<LawRow>> {
+        let f = runtime::params::parse(self.model(), text, origin).map_err(value_error)?;
+        Ok(law_rows(&f.laws))
+    }
+
+    /// [`NativeModel::laws_from_toml`] of a set layered on a base model's (as
+    /// `values_from_toml_layered`).
+    fn laws_from_toml_layered(&self, base: &NativeModel, base_text: &str, base_origin: &str, text: &str, origin: &str) -> PyResult<Vec<LawRow>> {
+        let f = runtime::params::parse_layered((base.model(), (base_text, base_origin)), self.model(), (text, origin)).map_err(value_error)?;
+        Ok(law_rows(&f.laws))
+    }
+
+    /// The bifurcation diagram at `amplitudes` of coordinate `of` with the laws `laws`
+    /// ((parameter, coordinate, table) each): (linear critical speed, [(branch, amplitude,
+    /// speed, frequency Hz, onset, stable)], [(amplitude, speed, why)] unresolved).
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn limit_cycles(
+        &self,
+        values: PyReadonlyArray1<'_, f64>,
+        laws: Vec<LawRow>,
+        of: &str,
+        amplitudes: Vec<f64>,
+        speed: Option<&str>,
+        v_min: f64,
+        v_max: f64,
+        step: f64,
+        tol: f64,
+    ) -> PyResult<(Option<f64>, Vec<(usize, f64, f64, f64, bool, Option<bool>)>, Vec<(f64, f64, String)>)> {
+        use analysis::limit_cycle::{self, DiagramSpec};
+        let speed = self.speed(speed)?;
+        let mut values = values.as_slice()?.to_vec();
+        let laws = self.laws(laws, &mut values)?;
+        if laws.is_empty() && self.model().friction_unchecked(&values).is_empty() {
+            return Err(value_error(format!("model `{}` has neither friction elements nor amplitude laws: nothing depends on amplitude", self.model().name())));
+        }
+        let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
+        let k = self.coord_indices(&[of.to_string()])?[0];
+        let reference = nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 });
+        let spec = DiagramSpec { speed: &speed, reference, amplitudes, laws: &laws, scan: ScanSpec { v_min, v_max, step, tol } };
+        let d = limit_cycle::diagram(&set, &spec, |_| {}).map_err(analysis_error)?;
+        let cycles = d
+            .branches
+            .iter()
+            .enumerate()
+            .flat_map(|(b, branch)| branch.iter().map(move |&i| (b, i)))
+            .map(|(b, i)| {
+                let p = &d.points[i];
+                (b, p.amplitude, p.speed, p.mode.frequency_hz(), p.onset, p.stable())
+            })
+            .collect();
+        let unresolved = d.unresolved().into_iter().map(|(a, v, why)| (a, v, why.to_string())).collect();
+        Ok((d.linear_critical, cycles, unresolved))
+    }
+
     /// The bands of many parameter sets (rows of `sets`, in parallel on all cores): per set,
     /// (its bands, None) or (None, the reason it failed).
     #[allow(clippy::type_complexity)]
@@ -556,7 +627,7 @@ impl NativeModel {
     /// optimum, d speed / d variable)], [(constraint, unit, limit, at least, base, optimum)],
     /// evaluations, the optimum's parameter values).
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
-    #[pyo3(signature = (values, vars, speed, v_min, v_max, step, operating, zeta, body, starts, iters, rms, at_amplitude=None))]
+    #[pyo3(signature = (values, vars, speed, v_min, v_max, step, operating, zeta, body, starts, iters, rms, at_amplitude=None, over_amplitudes=None))]
     fn optimize<'py>(
         &self,
         py: Python<'py>,
@@ -573,9 +644,23 @@ impl NativeModel {
         iters: u64,
         rms: Option<(String, f64, u8, f64, String)>,
         at_amplitude: Option<(String, f64)>,
+        over_amplitudes: Option<(String, Vec<f64>, Vec<LawRow>)>,
     ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
         let speed = self.speed(speed)?;
-        let set = self.set(values)?;
+        let mut values = values.as_slice()?.to_vec();
+        let over_amplitudes = match over_amplitudes {
+            None => None,
+            Some((of, amplitudes, rows)) => {
+                let laws = self.laws(rows, &mut values)?;
+                if laws.is_empty() && self.model().friction_unchecked(&values).is_empty() {
+                    return Err(value_error(format!("model `{}` has neither friction elements nor amplitude laws: nothing depends on amplitude", self.model().name())));
+                }
+                let k = self.coord_indices(&[of])?[0];
+                let reference = nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 });
+                Some(optimize::OverAmplitudes { reference, amplitudes, laws })
+            }
+        };
+        let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
         let at_amplitude = match at_amplitude {
             None => None,
             Some(_) if set.friction().is_empty() => {
@@ -591,6 +676,9 @@ impl NativeModel {
         let variables = vars.iter().map(|v| optimize::Variable::parse(v, self.model().param_names(), set.values())).collect::<Result<Vec<_>, _>>().map_err(value_error)?;
         if variables.iter().any(|v| v.name == speed) {
             return Err(value_error(format!("{speed} is the speed the scans vary; choose design parameters")));
+        }
+        if let Some(law) = over_amplitudes.iter().flat_map(|o| &o.laws).find(|l| variables.iter().any(|v| v.index == l.param)) {
+            return Err(value_error(format!("{} is a table of the amplitude of {}: drop its law to vary it", law.name, law.of)));
         }
         if !(1..=10_000).contains(&starts) || !(1..=10_000).contains(&iters) {
             return Err(value_error("starts and iters are whole numbers from 1 to 10000"));
@@ -627,7 +715,7 @@ impl NativeModel {
                 optimize::TrackRms::new(self.model(), (self.model(), &set, &layout), output, (class, *rms_speed), *limit).map_err(analysis_error)?,
             ));
         }
-        let problem = optimize::Problem { family, vars: variables, scan, body, constraints, at_amplitude };
+        let problem = optimize::Problem { family, vars: variables, scan, body, constraints, at_amplitude, over_amplitudes };
         let o = optimize::solve(&problem, (starts, iters, 0), |_| {}).map_err(analysis_error)?;
         let best = o.best_run().ok_or_else(|| value_error("no start could be evaluated"))?;
         let e = &best.end;
@@ -676,6 +764,13 @@ impl NativeModel {
             .map_err(value_error)?;
         Ok(path.display().to_string())
     }
+}
+
+/// An amplitude law across the boundary: (parameter, coordinate, [(amplitude, value)]).
+type LawRow = (String, String, Vec<(f64, f64)>);
+
+fn law_rows(laws: &[analysis::amplitude::AmplitudeLaw]) -> Vec<LawRow> {
+    laws.iter().map(|l| (l.name.clone(), l.of.clone(), l.points.clone())).collect()
 }
 
 #[pymodule]

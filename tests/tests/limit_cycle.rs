@@ -123,3 +123,32 @@ fn the_time_response_settles_on_the_stable_limit_cycles() {
         }
     }
 }
+
+#[test]
+fn optimize_maximises_the_nonlinear_critical_speed_of_the_closed_form() {
+    let (rt, file) = wheelset();
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let family = analysis::stability::SpeedFamily::of(set, "V").unwrap();
+    let amplitudes = vec![0.002, 0.004, 0.006, 0.008];
+    let vars = vec![optimize::Variable::parse("k_y=2e5:5e6", rt.param_names(), &file.values).unwrap()];
+    let over =
+        optimize::OverAmplitudes { reference: DVector::from_vec(vec![1.0, 0.0]), amplitudes: amplitudes.clone(), laws: file.laws.clone() };
+    let problem =
+        optimize::Problem { family, vars, scan: SCAN, body: vec![], constraints: vec![], at_amplitude: None, over_amplitudes: Some(over) };
+    let o = optimize::solve(&problem, (2, 30, 0), |_| {}).unwrap();
+    // The objective: the lowest closed-form critical speed over the amplitudes' conicities.
+    let lowest = |k_y: f64| -> f64 {
+        let mut p = file.values.clone();
+        p[2] = k_y;
+        amplitudes.iter().map(|a| critical_speed(&p, file.laws[0].value(*a))).fold(f64::INFINITY, f64::min)
+    };
+    assert!((o.base.speed / lowest(1e6) - 1.0).abs() <= 1e-9, "base {} vs {}", o.base.speed, lowest(1e6));
+    let best = o.best_run().unwrap();
+    let k_y = best.end.design[0];
+    // It rises with k_y here: the optimum is the upper bound.
+    assert!((k_y / 5e6 - 1.0).abs() <= 1e-5, "k_y {k_y}");
+    assert!((best.end.speed / lowest(k_y) - 1.0).abs() <= 1e-9, "{} vs {}", best.end.speed, lowest(k_y));
+    let h = 1e-3 * k_y;
+    let exact = (lowest(k_y + h) - lowest(k_y - h)) / (2.0 * h);
+    assert!((best.end.speed_gradient[0] / exact - 1.0).abs() <= 1e-5, "gradient {} vs {exact}", best.end.speed_gradient[0]);
+}

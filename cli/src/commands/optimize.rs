@@ -18,6 +18,7 @@ use analysis::quasi_linear::AtAmplitude;
 use analysis::stability::SpeedFamily;
 use analysis::track::TrackClass;
 use analysis::{AnalysisError, System};
+use optimize::OverAmplitudes;
 use optimize::{Constraint, Damping, Evaluation, Outcome, Problem, Run, TrackRms, Variable};
 use serde::Serialize;
 use std::path::Path;
@@ -75,10 +76,15 @@ pub struct Args {
     /// Maximise the onset of growth of an oscillation of this amplitude of --of (m or
     /// rad), the friction harmonically linearised (as `stability --amplitude`): friction
     /// magnitudes become design variables.
-    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of")]
+    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of", conflicts_with = "amplitudes")]
     pub amplitude: Option<f64>,
-    /// The coordinate whose amplitude --amplitude states.
-    #[arg(long, value_name = "COORD", requires = "amplitude")]
+    /// Maximise the nonlinear critical speed: the lowest onset over the amplitudes A1:A2:N
+    /// of --of (default: the coordinate of the set's amplitude-dependent parameters), each
+    /// table at its amplitude (as `stability --amplitudes`).
+    #[arg(long, value_name = "A1:A2:N", value_parser = super::limit_cycle::amplitude_range)]
+    pub amplitudes: Option<super::limit_cycle::Amplitudes>,
+    /// The coordinate whose amplitude --amplitude or --amplitudes states.
+    #[arg(long, value_name = "COORD")]
     pub of: Option<String>,
 }
 
@@ -91,6 +97,31 @@ fn at_amplitude(s: &Session, a: &Args) -> Res<Option<AtAmplitude>> {
     let sys = s.set.system();
     let k = sys.coord(of)?;
     Ok(Some(AtAmplitude { reference: nalgebra::DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 }), amplitude }))
+}
+
+/// The nonlinear critical speed as the objective, if asked (`--amplitudes`).
+fn over_amplitudes(s: &Session, a: &Args) -> Res<Option<OverAmplitudes>> {
+    let Some(amplitudes) = &a.amplitudes else {
+        if a.of.is_some() && a.amplitude.is_none() {
+            crate::fail!("--of states whose amplitude --amplitude or --amplitudes gives: give one of them, or drop --of");
+        }
+        return Ok(None);
+    };
+    if s.set.friction().is_empty() && s.laws.is_empty() {
+        crate::fail!(
+            "--amplitudes needs friction elements or amplitude-dependent parameters; model `{}` with this set has neither",
+            s.model().name()
+        );
+    }
+    let of = match (&a.of, s.laws.first()) {
+        (Some(of), _) => of.clone(),
+        (None, Some(law)) => law.of.clone(),
+        (None, None) => crate::fail!("--amplitudes needs --of COORD: the coordinate whose amplitudes they are"),
+    };
+    let sys = s.set.system();
+    let k = sys.coord(&of)?;
+    let reference = nalgebra::DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 });
+    Ok(Some(OverAmplitudes { reference, amplitudes: amplitudes.0.clone(), laws: s.laws.clone() }))
 }
 
 /// What `optimize` found, for the report and the plot.
@@ -141,7 +172,16 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
         a.vars.iter().map(|v| Variable::parse(v, s.model().param_names(), s.set.values())).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
     analysis::distinct("--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
     let at_amplitude = at_amplitude(s, a)?;
-    if at_amplitude.is_none() {
+    let over_amplitudes = over_amplitudes(s, a)?;
+    if let Some(law) = s.laws.iter().find(|l| vars.iter().any(|v| v.index == l.param)) {
+        crate::fail!(
+            "--vars {}: its value is a table of the amplitude of {} in the set; give it as a number (--set {}=VALUE) to vary it",
+            law.name,
+            law.of,
+            law.name
+        );
+    }
+    if at_amplitude.is_none() && over_amplitudes.is_none() {
         super::entering_matrices(s.model(), "--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
     }
     if vars.iter().any(|v| &v.name == speed) {
@@ -159,6 +199,16 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
         let output = a.rms_output.as_deref().ok_or_else(|| Fail("--rms-max limits an output: name it with --rms-output OUTPUT".into()))?;
         constraints.push(Box::new(TrackRms::new(s.model(), (track.model(), track, &layout), output, (a.rms_class, a.rms_speed), limit)?));
     }
+    let over_title = over_amplitudes.as_ref().map(|o| {
+        format!(
+            "{} (the nonlinear critical speed over {} amplitudes of {} from {} to {}, harmonically linearised)",
+            s.title,
+            o.amplitudes.len(),
+            s.set.system().coords[o.reference.iamax()],
+            o.amplitudes[0],
+            o.amplitudes[o.amplitudes.len() - 1]
+        )
+    });
     let linearised = at_amplitude.as_ref().map(|at| {
         format!(
             "{} (friction harmonically linearised at {} {} of {})",
@@ -168,7 +218,8 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
             a.of.as_deref().unwrap_or("")
         )
     });
-    let problem = Problem { family, vars, scan: scan_spec, body, constraints, at_amplitude };
+    let linearised = over_title.or(linearised);
+    let problem = Problem { family, vars, scan: scan_spec, body, constraints, at_amplitude, over_amplitudes };
     let bar = Progress::new(a.starts * (1 + a.pareto as usize));
     let o = optimize::solve(&problem, (a.starts, a.iters as u64, a.pareto as usize), |d| bar.tick(d))?;
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(a.starts);
