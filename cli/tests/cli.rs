@@ -1164,3 +1164,60 @@ fn a_bad_amplitude_law_names_its_line_column_and_fix() {
         assert!(err(&o).contains(&format!(":{line}:")) && err(&o).contains("[bad-law]"), "case {i}: line {line}: {}", err(&o));
     }
 }
+
+/// The C header carries a set's amplitude laws (table and instantaneous law, numbered):
+/// a C program compiled against it (-Wall -Werror) reads the conicity at 5 mm from the
+/// table and the kernel validates the set with it.
+#[test]
+fn the_c_header_carries_the_amplitude_laws() {
+    let dir = std::env::temp_dir().join(format!("eom-export-laws-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (m, p) = ("tests/models/hunting_wheelset.eom", "tests/models/hunting_wheelset.toml");
+    let out = dir.join("c");
+    let o = eom(&["export", "c", m, "--params", p, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", err(&o));
+    let header = std::fs::read_to_string(out.join("hunting_wheelset.h")).unwrap();
+    assert!(header.contains("#define HUNTING_WHEELSET_NLAW 1") && header.contains("#define HUNTING_WHEELSET_LAW0_PARAM HUNTING_WHEELSET_P_lambda"), "{header}");
+    let rt = runtime::Runtime::load(&root().join(m)).unwrap();
+    let file = runtime::params::load(&rt, &root().join(p)).unwrap();
+    let g = file.laws[0].instantaneous();
+    let line = header.lines().find(|l| l.contains("LAW0_INSTANTANEOUS[")).unwrap();
+    let body = &line[line.find("= {").unwrap() + 3..line.rfind("};").unwrap()];
+    let got: Vec<f64> = body.replace(['{', '}'], "").split(", ").map(|x| x.parse().unwrap()).collect();
+    let want: Vec<f64> = g.iter().flat_map(|(a, v)| [*a, *v]).collect();
+    assert_eq!(got, want, "the instantaneous law, shortest round-trip form");
+    let main = r#"#include <stdio.h>
+#include "hunting_wheelset.h"
+static double law0(double a) {
+    const double (*t)[2] = HUNTING_WHEELSET_LAW0_TABLE;
+    int n = HUNTING_WHEELSET_LAW0_POINTS, i;
+    if (a <= t[0][0]) return t[0][1];
+    for (i = 1; i < n; i++) if (a < t[i][0]) return t[i-1][1] + (t[i][1] - t[i-1][1]) * (a - t[i-1][0]) / (t[i][0] - t[i-1][0]);
+    return t[n-1][1];
+}
+int main(void) {
+    double p[HUNTING_WHEELSET_NP];
+    char msg[256];
+    int i;
+    for (i = 0; i < HUNTING_WHEELSET_NP; i++) p[i] = HUNTING_WHEELSET_DEFAULTS[i];
+    p[HUNTING_WHEELSET_LAW0_PARAM] = law0(0.005);
+    if (hunting_wheelset_validate(p, msg, sizeof msg) != 0) { puts(msg); return 1; }
+    printf("%d %.17g %.17g\n", HUNTING_WHEELSET_LAW0_COORD, p[HUNTING_WHEELSET_LAW0_PARAM], HUNTING_WHEELSET_DEFAULTS[HUNTING_WHEELSET_LAW0_PARAM]);
+    return 0;
+}
+"#;
+    std::fs::write(dir.join("main.c"), main).unwrap();
+    let cc = std::process::Command::new("cc")
+        .current_dir(&dir)
+        .args(["-std=c99", "-Wall", "-Werror", "main.c", "-Ic", "-Lc", "-l:libhunting_wheelset.a", "-lpthread", "-ldl", "-lm", "-o", "main"])
+        .output()
+        .unwrap();
+    assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
+    let run = std::process::Command::new(dir.join("main")).output().unwrap();
+    let printed = String::from_utf8_lossy(&run.stdout).trim().to_string();
+    let numbers: Vec<f64> = printed.split(' ').map(|x| x.parse().unwrap()).collect();
+    // The coordinate's index, the table at 5 mm as C reads it, the value at rest: as in Rust, bit for bit.
+    assert_eq!(numbers, [0.0, file.laws[0].value(0.005), file.laws[0].at_rest()], "{printed}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -750,7 +750,7 @@ impl NativeModel {
     fn export_c(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>, set_name: &str) -> PyResult<Vec<String>> {
         let c = self.compiled()?;
         let values = self.export_values(values)?;
-        let defaults = values.as_deref().map(|v| export::c::Defaults { name: set_name, values: v });
+        let defaults = values.as_deref().map(|v| export::c::Defaults { name: set_name, values: v, laws: &[] });
         let files = export::c::emit(c, c.model.source.name(), defaults, std::path::Path::new(out), &[std::path::Path::new(c.model.source.name())])
             .map_err(value_error)?;
         Ok(files.iter().map(|p| p.display().to_string()).collect())

@@ -58,7 +58,14 @@ pub fn run(opened: &Opened, target: Target, a: &Args) -> Res<Exported> {
             (k.files.into_iter().map(|(p, _)| p).collect(), changed)
         }
         Target::C => {
-            let defaults = set.as_ref().map(|s| export::c::Defaults { name: &opened.name, values: s.values() });
+            let instantaneous: Vec<Vec<(f64, f64)>> = opened.laws.iter().map(|l| l.instantaneous()).collect();
+            let laws: Vec<export::c::Law> = opened
+                .laws
+                .iter()
+                .zip(&instantaneous)
+                .map(|(l, g)| export::c::Law { param: &l.name, coord: &l.of, table: &l.points, instantaneous: g })
+                .collect();
+            let defaults = set.as_ref().map(|s| export::c::Defaults { name: &opened.name, values: s.values(), laws: &laws });
             (export::c::emit(c, &shown, defaults, &a.out, &inputs)?, true)
         }
         Target::Fmu => {
