@@ -190,6 +190,31 @@ pub fn values_instantaneous(values: &[f64], laws: &[(usize, usize, Vec<(f64, f64
     out
 }
 
+/// Whether `laws` can follow their instantaneous laws in a first-order simulation with the
+/// states q and s = q̇ − M⁻¹B1 u (an FMU's): not if a law's parameter enters M or B1 (the
+/// state s would change its meaning with q), nor with friction elements (their stepping
+/// keeps the matrices). The error names the parameter and the fix.
+pub fn fit_first_order_states(set: &crate::ValidSet<'_>, laws: &[AmplitudeLaw]) -> Result<(), String> {
+    if let Some(law) = laws.first()
+        && !set.friction().is_empty()
+    {
+        return Err(format!(
+            "a simulation with both friction elements and amplitude laws is not implemented: give `{}` as a number (--set {}=VALUE)",
+            law.name, law.name
+        ));
+    }
+    for law in laws {
+        let d = set.model().derivative_unchecked(set.values(), law.param);
+        if d.m.iter().chain(d.b1.iter()).any(|x| *x != 0.0) {
+            return Err(format!(
+                "`{}` enters M or B1, so it cannot follow its amplitude law in the states q, q̇ − M⁻¹B1·u: give it as a number (--set {}=VALUE)",
+                law.name, law.name
+            ));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1178,7 +1178,11 @@ fn the_c_header_carries_the_amplitude_laws() {
     let o = eom(&["export", "c", m, "--params", p, "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", err(&o));
     let header = std::fs::read_to_string(out.join("hunting_wheelset.h")).unwrap();
-    assert!(header.contains("#define HUNTING_WHEELSET_NLAW 1") && header.contains("#define HUNTING_WHEELSET_LAW0_PARAM HUNTING_WHEELSET_P_lambda"), "{header}");
+    assert!(
+        header.contains("#define HUNTING_WHEELSET_NLAW 1")
+            && header.contains("#define HUNTING_WHEELSET_LAW0_PARAM HUNTING_WHEELSET_P_lambda"),
+        "{header}"
+    );
     let rt = runtime::Runtime::load(&root().join(m)).unwrap();
     let file = runtime::params::load(&rt, &root().join(p)).unwrap();
     let g = file.laws[0].instantaneous();
@@ -1210,7 +1214,20 @@ int main(void) {
     std::fs::write(dir.join("main.c"), main).unwrap();
     let cc = std::process::Command::new("cc")
         .current_dir(&dir)
-        .args(["-std=c99", "-Wall", "-Werror", "main.c", "-Ic", "-Lc", "-l:libhunting_wheelset.a", "-lpthread", "-ldl", "-lm", "-o", "main"])
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Werror",
+            "main.c",
+            "-Ic",
+            "-Lc",
+            "-l:libhunting_wheelset.a",
+            "-lpthread",
+            "-ldl",
+            "-lm",
+            "-o",
+            "main",
+        ])
         .output()
         .unwrap();
     assert!(cc.status.success(), "{}", String::from_utf8_lossy(&cc.stderr));
@@ -1220,4 +1237,19 @@ int main(void) {
     // The coordinate's index, the table at 5 mm as C reads it, the value at rest: as in Rust, bit for bit.
     assert_eq!(numbers, [0.0, file.laws[0].value(0.005), file.laws[0].at_rest()], "{printed}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An FMU's states q, s = q̇ − M⁻¹B1·u cannot follow a law on a parameter in M: refused by name.
+#[test]
+fn an_fmu_refuses_a_law_on_a_mass() {
+    let p = wheelset_law(
+        "law_mass.toml",
+        "lambda = 0.1\n\n[m]\nof = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 1250.0], [0.01, 1300.0]]",
+    );
+    let text = std::fs::read_to_string(&p).unwrap().replace("m = 1250.0\n", "");
+    std::fs::write(&p, text).unwrap();
+    let out = p.with_extension("fmu");
+    let o = eom(&["export", "fmu", "tests/models/hunting_wheelset.eom", "--params", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    refused(&o, "`m` enters M or B1");
+    assert!(!out.exists());
 }

@@ -50,10 +50,14 @@ impl Layout {
     }
 }
 
-/// A stable identifier of the model text and start values, written as a GUID.
-fn guid(text: &str, start: &[f64]) -> String {
+/// A stable identifier of the model text, start values and laws, written as a GUID.
+fn guid(text: &str, start: &[f64], laws: &str) -> String {
     let bits: Vec<u8> = start.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let h = crate::build::fingerprint(&[text.as_bytes(), &bits]);
+    let h = if laws.is_empty() {
+        crate::build::fingerprint(&[text.as_bytes(), &bits])
+    } else {
+        crate::build::fingerprint(&[text.as_bytes(), &bits, laws.as_bytes()])
+    };
     format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
 }
 
@@ -205,6 +209,36 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
     x
 }
 
+/// `LAWS` of `layout.rs`: (parameter index, coordinate index, instantaneous law) each.
+fn laws_rs(c: &Compiled, laws: &[crate::c::Law<'_>]) -> Result<String, crate::ExportError> {
+    let m = &c.model;
+    let mut rows = Vec::new();
+    for l in laws {
+        let param = m.params.iter().position(|p| p.name == l.param);
+        let coord = m.coords.iter().position(|q| q.name == l.coord);
+        let (Some(param), Some(coord)) = (param, coord) else {
+            return Err(crate::ExportError::Write(format!(
+                "the amplitude law of `{}` of `{}` names no parameter or coordinate of the model",
+                l.param, l.coord
+            )));
+        };
+        let g: Vec<String> = l
+            .instantaneous
+            .iter()
+            .map(|(a, v)| format!("(f64::from_bits({:#018x}), f64::from_bits({:#018x}))", a.to_bits(), v.to_bits()))
+            .collect();
+        rows.push(format!("    ({param}, {coord}, &[{}]),", g.join(", ")));
+    }
+    Ok(format!(
+        "/// Amplitude laws: (parameter, coordinate, instantaneous law (|q|, value), linear between points).
+pub const LAWS: &[(usize, usize, &[(f64, f64)])] = &[
+{}
+];
+",
+        rows.join("\n")
+    ))
+}
+
 /// `layout.rs`: value references, start values, the GUID and the exported outputs.
 fn layout_rs(l: &Layout, start: &[f64], guid: &str) -> String {
     let starts: Vec<String> = start.iter().map(|v| format!("f64::from_bits({:#018x})", v.to_bits())).collect();
@@ -285,6 +319,19 @@ pub fn export(
     out: &Path,
     inputs: &[&Path],
 ) -> Result<PathBuf, crate::ExportError> {
+    export_with_laws(c, (text, shown), (start, &[]), out, inputs)
+}
+
+/// [`export`] with a set's amplitude laws: each such parameter follows its instantaneous
+/// law g(|q_coord|) in the FMU's simulation (the caller checks that it enters neither M
+/// nor B1 and that the model has no friction elements).
+pub fn export_with_laws(
+    c: &Compiled,
+    (text, shown): (&str, &str),
+    (start, laws): (Option<&[f64]>, &[crate::c::Law<'_>]),
+    out: &Path,
+    inputs: &[&Path],
+) -> Result<PathBuf, crate::ExportError> {
     if out.exists() && !is_our_fmu(out) {
         return Err(crate::ExportError::Write(format!(
             "{} exists and is not an FMU written by `eom export fmu` (or `cargo xtask fmu`); refusing to replace it (choose another --out, or remove it yourself)",
@@ -295,7 +342,8 @@ pub fn export(
         return Err(crate::files::WriteError::SameFile(out.to_path_buf()).into());
     }
     let start = start.map_or_else(|| vec![0.0; c.model.params.len()], <[f64]>::to_vec);
-    let id = guid(text, &start);
+    let laws_src = laws_rs(c, laws)?;
+    let id = guid(text, &start, if laws.is_empty() { "" } else { &laws_src });
     let l = Layout::of(c);
     let kernel = codegen::generate(c, shown).kernel;
     let name = &c.model.name;
@@ -311,7 +359,7 @@ pub fn export(
             "//! The FMU of one model (written by `eom export fmu`).\n#![allow(non_snake_case, clippy::missing_safety_doc)]\n// The generated kernel is whole; the FMU uses part of it.\n#[allow(dead_code, clippy::all)]\nmod kernel;\nmod layout;\nmod fmi;\n".to_string(),
         ),
         ("src/kernel.rs", kernel),
-        ("src/layout.rs", layout_rs(&l, &start, &id)),
+        ("src/layout.rs", layout_rs(&l, &start, &id) + &laws_src),
         ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
     ];
     let [_, shared] = crate::build::library_files(name);

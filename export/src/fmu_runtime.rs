@@ -8,6 +8,11 @@
 //! re-validates and re-assembles them. Co-Simulation integrates with classical RK4 in
 //! sub-steps of at most `MAX_SUBSTEP` with the inputs held over the communication step.
 //!
+//! A set with amplitude laws (`LAWS`: a parameter that follows its instantaneous law
+//! g(|q_coord|), from `eom export fmu` with a parameter file that gives it as a table)
+//! re-assembles and re-solves the matrices at each evaluation of the derivatives; the
+//! parameter's own value is then only its value at rest.
+//!
 //! A model with Coulomb friction (`kernel::NF > 0`) is Co-Simulation only: each sub-step
 //! is Moreau's time-stepping of the stick–slip (a free step of the smooth forces, then
 //! each element's friction impulse, at most F·h, found by projected Gauss–Seidel so that
@@ -82,6 +87,36 @@ struct Friction {
     w: Vec<f64>,
 }
 
+impl Solved {
+    /// M⁻¹ times K, C, B0, B1 and the friction elements at `p` (None: M singular).
+    fn of(p: &kernel::Params) -> Option<Solved> {
+        let mut x = kernel::Matrices::zeros();
+        kernel::assemble(p, &mut x);
+        let m = x.m.as_flattened();
+        Some(Solved {
+            k: solve(m, x.k.as_flattened(), kernel::N)?,
+            c: solve(m, x.c.as_flattened(), kernel::N)?,
+            b0: solve(m, x.b0.as_flattened(), kernel::NU)?,
+            b1: solve(m, x.b1.as_flattened(), kernel::NU)?,
+            friction: Friction::of(p, m)?,
+        })
+    }
+}
+
+/// The piecewise-linear table `t` ((x, value) pairs, x increasing) at `x`, constant outside.
+fn interpolate(t: &[(f64, f64)], x: f64) -> f64 {
+    let (first, last) = (t[0], t[t.len() - 1]);
+    if x <= first.0 {
+        return first.1;
+    }
+    if x >= last.0 {
+        return last.1;
+    }
+    let k = t.partition_point(|p| p.0 <= x);
+    let ((x0, v0), (x1, v1)) = (t[k - 1], t[k]);
+    v0 + (v1 - v0) * (x - x0) / (x1 - x0)
+}
+
 impl Friction {
     fn of(p: &kernel::Params, m: &[f64]) -> Option<Friction> {
         let (n, nf) = (kernel::N, kernel::NF);
@@ -149,17 +184,7 @@ impl Instance {
         }
         let p = kernel::Params::from_slice(&self.params).ok_or("parameter count")?;
         p.validate().map_err(|e| e.to_string())?;
-        let mut x = kernel::Matrices::zeros();
-        kernel::assemble(&p, &mut x);
-        let m = x.m.as_flattened();
-        let err = || "the mass matrix is singular".to_string();
-        let solved = Solved {
-            k: solve(m, x.k.as_flattened(), kernel::N).ok_or_else(err)?,
-            c: solve(m, x.c.as_flattened(), kernel::N).ok_or_else(err)?,
-            b0: solve(m, x.b0.as_flattened(), kernel::NU).ok_or_else(err)?,
-            b1: solve(m, x.b1.as_flattened(), kernel::NU).ok_or_else(err)?,
-            friction: Friction::of(&p, m).ok_or_else(err)?,
-        };
+        let solved = Solved::of(&p).ok_or_else(|| "the mass matrix is singular".to_string())?;
         let (mut cq, mut cv, mut ca, mut d) = ([[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::NU]; kernel::NY]);
         kernel::assemble_outputs(&p, &mut cq, &mut cv, &mut ca, &mut d);
         self.outputs = Some((cq, cv, d));
@@ -184,9 +209,24 @@ impl Instance {
         out
     }
 
+    /// The matrices at displacement `q`: each amplitude law's parameter at its
+    /// instantaneous value g(|q_coord|) (`LAWS`; such a parameter enters neither M nor
+    /// B1, so q̇ = s + M⁻¹B1 u keeps its meaning); None without laws (the ensured ones hold).
+    fn solved_at(&self, q: &[f64; kernel::N]) -> Option<Solved> {
+        if LAWS.is_empty() {
+            return None;
+        }
+        let mut values = self.params;
+        for (param, coord, g) in LAWS {
+            values[*param] = interpolate(g, q[*coord].abs());
+        }
+        Solved::of(&kernel::Params::from_slice(&values)?)
+    }
+
     /// (q̇, ṡ) at the state (q, s) and the current inputs.
     fn derivatives(&self, q: &[f64; kernel::N], s: &[f64; kernel::N]) -> ([f64; kernel::N], [f64; kernel::N]) {
-        let sv = self.solved.as_ref().expect("ensured");
+        let at_q = self.solved_at(q);
+        let sv = at_q.as_ref().or(self.solved.as_ref()).expect("ensured");
         let qd = self.qdot(s);
         let mut sd = [0.0; kernel::N];
         for (i, o) in sd.iter_mut().enumerate() {

@@ -479,6 +479,8 @@ class Model:
         duration: float = 2.0,
         dt: float = 0.001,
         every: int = 1,
+        initial: Optional[Mapping[str, float]] = None,
+        laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None,
     ) -> TimeResponse:
         """The time response from rest (Newmark average acceleration; friction elements
         stick-slip exact, as ``eom time``) to a half-cosine
@@ -486,10 +488,15 @@ class Model:
         input (default: the first), or to a dipped rail ``"joint"`` of ``depth`` m over
         ``length`` m passed at ``speed`` m/s under ``wheels`` (``"z1@0:left,z2@0:right,…"``,
         as ``eom time --wheels``). Every ``every``-th step and the last are kept (memory
-        follows the kept steps; at most 2e7 values). The defaults are ``eom time``'s."""
+        follows the kept steps; at most 2e7 values). ``signal="free"``: no input, the free
+        motion from the displacement ``initial`` (by coordinate name); each amplitude law
+        (``laws`` as for :meth:`limit_cycles`, read from ``p`` when it is a TOML file) by
+        its instantaneous law. The defaults are ``eom time``'s."""
         if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
             raise ValueError(f"every is a whole number of steps, at least 1; got {every!r}")
-        t, q, v, a, y = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt, int(every))
+        rows = self._law_rows(p, laws)
+        start = [(k, float(x)) for k, x in (initial or {}).items()]
+        t, q, v, a, y = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt, int(every), start, rows)
         return TimeResponse(t=t, q=q, v=v, a=a, outputs=y)
 
     def track(self, p: ParamSource, wheels: str, track_class: int = 4, speed: float = 20.0, frequencies_hz: Optional[Sequence[float]] = None) -> TrackResponse:
@@ -580,9 +587,7 @@ class Model:
         each amplitude-dependent parameter at its table value (``eom stability
         --amplitudes``). ``laws`` by parameter name: ``(coordinate, [(amplitude, value)])``
         (read from ``p`` when it is a TOML file and ``laws`` is not given)."""
-        if laws is None:
-            laws = self.laws(p) if isinstance(p, (str, os.PathLike)) else {}
-        rows = [(name, c, [(float(a), float(v)) for a, v in table]) for name, (c, table) in laws.items()]
+        rows = self._law_rows(p, laws)
         if of is None:
             if not rows:
                 raise ValueError("give `of`: the coordinate whose amplitudes these are")
@@ -664,9 +669,7 @@ class Model:
         if amplitudes is not None:
             if amplitude is not None:
                 raise ValueError("give amplitude or amplitudes, not both")
-            if laws is None:
-                laws = self.laws(p) if isinstance(p, (str, os.PathLike)) else {}
-            rows = [(name, c, [(float(a), float(v)) for a, v in table]) for name, (c, table) in laws.items()]
+            rows = self._law_rows(p, laws)
             if of is None:
                 if not rows:
                     raise ValueError("give `of`: the coordinate whose amplitudes these are")
@@ -690,20 +693,31 @@ class Model:
         export rust``); never over a file the generator did not write."""
         return list(self._m.export_rust(os.fspath(out)))
 
-    def export_c(self, out: Union[str, "os.PathLike[str]"], p: Optional[ParamSource] = None) -> List[str]:
+    def export_c(self, out: Union[str, "os.PathLike[str]"], p: Optional[ParamSource] = None, laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None) -> List[str]:
         """Writes ``NAME.h`` and the kernel as static and shared C libraries into the
         directory ``out`` (``eom export c``), the parameter set ``p`` (validated) as the
-        header's ``NAME_DEFAULTS``. Builds with cargo (a Rust toolchain must be installed)."""
+        header's ``NAME_DEFAULTS`` and its amplitude laws (``laws``, else those of a TOML
+        ``p``) as ``NAME_LAWk_*``. Builds with cargo (a Rust toolchain must be installed)."""
         name = os.fspath(p) if isinstance(p, (str, os.PathLike)) else "given to export_c"
-        return list(self._m.export_c(os.fspath(out), None if p is None else self._array(p), name))
+        rows = None if p is None else self._law_rows(p, laws)
+        return list(self._m.export_c(os.fspath(out), None if p is None else self._array(p), name, rows))
 
-    def export_fmu(self, out: Union[str, "os.PathLike[str]"], p: Optional[ParamSource] = None) -> str:
+    def export_fmu(self, out: Union[str, "os.PathLike[str]"], p: Optional[ParamSource] = None, laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None) -> str:
         """Writes an FMI 2.0 FMU (Model Exchange and Co-Simulation) to ``out`` (``eom export
         fmu``), the parameter set ``p`` (validated) as its start values; without one they
-        start at 0 and the FMU's initialisation refuses them until set."""
-        return self._m.export_fmu(os.fspath(out), None if p is None else self._array(p))
+        start at 0 and the FMU's initialisation refuses them until set. Its amplitude laws
+        (``laws``, else those of a TOML ``p``) follow their instantaneous laws in the
+        simulation."""
+        rows = None if p is None else self._law_rows(p, laws)
+        return self._m.export_fmu(os.fspath(out), None if p is None else self._array(p), rows)
 
     # ---- arrays ---------------------------------------------------------------------------
+    def _law_rows(self, p: Optional[ParamSource], laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]]) -> List[Tuple[str, str, List[Tuple[float, float]]]]:
+        """``laws`` (or, if None, those of ``p`` when it is a TOML file) as rows for the native side."""
+        if laws is None:
+            laws = self.laws(p) if isinstance(p, (str, os.PathLike)) else {}
+        return [(name, c, [(float(a), float(v)) for a, v in table]) for name, (c, table) in laws.items()]
+
     def _array(self, p: ParamSource) -> np.ndarray:
         return np.ascontiguousarray(self.params(p), dtype=float)
 

@@ -158,9 +158,18 @@ impl NativeModel {
         }
     }
 
-    /// The optional start values of an export, validated.
-    fn export_values(&self, values: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<Option<Vec<f64>>> {
-        values.map(|v| self.set(v).map(|s| s.values().to_vec())).transpose()
+    /// The optional start values of an export with its laws (each at rest), validated.
+    fn export_set(&self, values: Option<PyReadonlyArray1<'_, f64>>, laws: Option<Vec<LawRow>>) -> PyResult<(Option<Vec<f64>>, Vec<analysis::amplitude::AmplitudeLaw>)> {
+        let Some(v) = values else {
+            if laws.as_ref().is_some_and(|l| !l.is_empty()) {
+                return Err(value_error("amplitude laws belong to a parameter set: give p too"));
+            }
+            return Ok((None, Vec::new()));
+        };
+        let mut v = v.as_slice()?.to_vec();
+        let laws = self.laws(laws.unwrap_or_default(), &mut v)?;
+        let set = ValidSet::new(self.model(), v).map_err(analysis_error)?;
+        Ok((Some(set.values().to_vec()), laws))
     }
 
     /// The laws of `rows` for this model, each parameter's value in `values` set to its
@@ -355,10 +364,11 @@ impl NativeModel {
     }
 
     /// The time response from rest: (t, q, q̇, q̈, outputs y) as arrays (steps × coordinates,
-    /// steps × outputs). `signal` is "step" or "sine" in `input`, or "joint" under `wheels`;
-    /// every `every`-th step (and the last) is kept.
+    /// steps × outputs). `signal` is "step" or "sine" in `input`, "joint" under `wheels`,
+    /// or "free" (no input); from the displacement `initial` ((coordinate, value) pairs),
+    /// each of `laws` by its instantaneous law; every `every`-th step (and the last) is kept.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (values, signal, input, amplitude, rise, frequency, joint, wheels, duration, dt, every))]
+    #[pyo3(signature = (values, signal, input, amplitude, rise, frequency, joint, wheels, duration, dt, every, initial=Vec::new(), laws=Vec::new()))]
     fn time<'py>(
         &self,
         py: Python<'py>,
@@ -373,8 +383,12 @@ impl NativeModel {
         duration: f64,
         dt: f64,
         every: usize,
+        initial: Vec<(String, f64)>,
+        laws: Vec<LawRow>,
     ) -> PyResult<(Arr1<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>)> {
-        let set = self.set(values)?;
+        let mut values = values.as_slice()?.to_vec();
+        let laws = self.laws(laws, &mut values)?;
+        let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
         let sys = set.checked().map_err(analysis_error)?;
         let pick = |name: Option<String>| -> PyResult<usize> {
             match name {
@@ -392,13 +406,23 @@ impl NativeModel {
                 let (speed, depth, length) = joint;
                 Drive::Joint { joint: DippedJoint { depth, length, speed, start: 0.5, left: true, right: true }, wheels }
             }
-            other => return Err(value_error(format!("signal is \"step\", \"sine\" or \"joint\", not {other:?}"))),
+            "free" => Drive::Free,
+            other => return Err(value_error(format!("signal is \"step\", \"sine\", \"joint\" or \"free\", not {other:?}"))),
         };
+        let mut q0 = nalgebra::DVector::zeros(sys.n());
+        for (name, x) in &initial {
+            q0[self.coord_indices(std::slice::from_ref(name))?[0]] = *x;
+        }
         if !(duration > 0.0 && dt > 0.0 && duration / dt <= 1e7) {
             return Err(value_error("need positive duration and dt and at most 1e7 steps"));
         }
         let steps = (duration / dt).round() as usize;
-        let (hist, us) = analysis::time::response_with_friction(&sys, &set.friction(), &drive, dt, steps, every).map_err(analysis_error)?;
+        let (hist, us) = if laws.is_empty() && initial.is_empty() {
+            analysis::time::response_with_friction(&sys, &set.friction(), &drive, dt, steps, every)
+        } else {
+            analysis::time::response_with_laws(&set, &laws, &drive, q0, (dt, steps, every))
+        }
+        .map_err(analysis_error)?;
         let outs = set.outputs();
         let y: Vec<Vec<f64>> = hist
             .q
@@ -746,21 +770,34 @@ impl NativeModel {
         Ok(k.files.iter().map(|(p, _)| p.display().to_string()).collect())
     }
 
-    /// Writes the C header (the values, if given, as its defaults) and libraries into `out`.
-    fn export_c(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>, set_name: &str) -> PyResult<Vec<String>> {
+    /// Writes the C header (the values, if given, as its defaults, with the amplitude
+    /// laws `laws`) and libraries into `out`.
+    #[pyo3(signature = (out, values, set_name, laws=None))]
+    fn export_c(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>, set_name: &str, laws: Option<Vec<LawRow>>) -> PyResult<Vec<String>> {
         let c = self.compiled()?;
-        let values = self.export_values(values)?;
-        let defaults = values.as_deref().map(|v| export::c::Defaults { name: set_name, values: v, laws: &[] });
+        let (values, laws) = self.export_set(values, laws)?;
+        let g: Vec<Vec<(f64, f64)>> = laws.iter().map(|l| l.instantaneous()).collect();
+        let rows = export_laws(&laws, &g);
+        let defaults = values.as_deref().map(|v| export::c::Defaults { name: set_name, values: v, laws: &rows });
         let files = export::c::emit(c, c.model.source.name(), defaults, std::path::Path::new(out), &[std::path::Path::new(c.model.source.name())])
             .map_err(value_error)?;
         Ok(files.iter().map(|p| p.display().to_string()).collect())
     }
 
-    /// Writes an FMI 2.0 FMU to `out` (the values, if given, as its start values).
-    fn export_fmu(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>) -> PyResult<String> {
+    /// Writes an FMI 2.0 FMU to `out` (the values, if given, as its start values; each
+    /// of `laws` followed by its instantaneous law in the simulation).
+    #[pyo3(signature = (out, values, laws=None))]
+    fn export_fmu(&self, out: &str, values: Option<PyReadonlyArray1<'_, f64>>, laws: Option<Vec<LawRow>>) -> PyResult<String> {
         let c = self.compiled()?;
-        let values = self.export_values(values)?;
-        let path = export::fmu::export(c, (c.model.source.text(), c.model.source.name()), values.as_deref(), std::path::Path::new(out), &[std::path::Path::new(c.model.source.name())])
+        let (values, laws) = self.export_set(values, laws)?;
+        if let Some(v) = &values {
+            let set = ValidSet::new(self.model(), v.clone()).map_err(analysis_error)?;
+            analysis::amplitude::fit_first_order_states(&set, &laws).map_err(value_error)?;
+        }
+        let g: Vec<Vec<(f64, f64)>> = laws.iter().map(|l| l.instantaneous()).collect();
+        let rows = export_laws(&laws, &g);
+        let source = (c.model.source.text(), c.model.source.name());
+        let path = export::fmu::export_with_laws(c, source, (values.as_deref(), &rows), std::path::Path::new(out), &[std::path::Path::new(c.model.source.name())])
             .map_err(value_error)?;
         Ok(path.display().to_string())
     }
@@ -768,6 +805,11 @@ impl NativeModel {
 
 /// An amplitude law across the boundary: (parameter, coordinate, [(amplitude, value)]).
 type LawRow = (String, String, Vec<(f64, f64)>);
+
+/// `laws` with their instantaneous laws `g` as the exports take them.
+fn export_laws<'a>(laws: &'a [analysis::amplitude::AmplitudeLaw], g: &'a [Vec<(f64, f64)>]) -> Vec<export::c::Law<'a>> {
+    laws.iter().zip(g).map(|(l, g)| export::c::Law { param: &l.name, coord: &l.of, table: &l.points, instantaneous: g }).collect()
+}
 
 fn law_rows(laws: &[analysis::amplitude::AmplitudeLaw]) -> Vec<LawRow> {
     laws.iter().map(|l| (l.name.clone(), l.of.clone(), l.points.clone())).collect()

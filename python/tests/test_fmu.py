@@ -164,3 +164,30 @@ def test_a_parameter_changed_during_a_run_keeps_the_velocity_continuous(tmp_path
     finally:
         slave.terminate()
         slave.freeInstance()
+
+
+def test_an_fmu_follows_its_amplitude_laws_onto_the_limit_cycle(tmp_path):
+    """The wheelset with its conicity table (tests/models/hunting_wheelset.toml) exported
+    with its law: FMPy's Co-Simulation from y = 7.8 mm settles on the limit cycle of the
+    Rust time response (the same instantaneous law, Newmark) and near the harmonic
+    balance's 6 mm at that speed."""
+    model = os.path.join(ROOT, "tests", "models", "hunting_wheelset.eom")
+    params = os.path.join(ROOT, "tests", "models", "hunting_wheelset.toml")
+    ws = eom.Model.load(model)
+    d = ws.limit_cycles(params, [0.006], v_min=5, v_max=150, step=2.5)
+    (cycle,) = d.cycles
+    p = dict(zip(ws.param_names, ws.params(params)))
+    p["V"] = cycle.speed
+    laws = ws.laws(params)
+    path = str(tmp_path / "ws.fmu")
+    ws.export_fmu(path, p, laws=laws)
+    r = simulate_fmu(path, fmi_type="CoSimulation", start_values={"y": 0.0078}, stop_time=20.0, output_interval=2.5e-4, output=["y"])
+    fmu_amp = np.abs(r["y"][r["time"] >= 19.0]).max()
+    rust = ws.time(p, signal="free", initial={"y": 0.0078}, laws=laws, duration=20.0, dt=2.5e-4)
+    rust_amp = np.abs(rust.q[rust.t >= 19.0, 0]).max()
+    assert fmu_amp == pytest.approx(rust_amp, rel=1e-3), (fmu_amp, rust_amp)
+    assert fmu_amp == pytest.approx(0.006, rel=0.10)
+    # Without the law the FMU is the linear wheelset at rest conicity: no cycle there.
+    ws.export_fmu(path, p, laws={})
+    r = simulate_fmu(path, fmi_type="CoSimulation", start_values={"y": 0.0078}, stop_time=5.0, output_interval=1e-3, output=["y"])
+    assert np.abs(r["y"][r["time"] >= 4.0]).max() < 0.5 * fmu_amp

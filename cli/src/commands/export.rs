@@ -37,6 +37,21 @@ pub struct Exported {
     changed: bool,
 }
 
+/// Each of the set's laws' instantaneous law.
+fn instantaneous_laws(opened: &Opened) -> Vec<Vec<(f64, f64)>> {
+    opened.laws.iter().map(|l| l.instantaneous()).collect()
+}
+
+/// The set's laws as the exports take them.
+fn export_laws<'a>(opened: &'a Opened, instantaneous: &'a [Vec<(f64, f64)>]) -> Vec<export::c::Law<'a>> {
+    opened
+        .laws
+        .iter()
+        .zip(instantaneous)
+        .map(|(l, g)| export::c::Law { param: &l.name, coord: &l.of, table: &l.points, instantaneous: g })
+        .collect()
+}
+
 /// Exports the opened model (a `.eom` file) as `target`.
 pub fn run(opened: &Opened, target: Target, a: &Args) -> Res<Exported> {
     let Loaded::File(rt) = &opened.model else {
@@ -58,13 +73,8 @@ pub fn run(opened: &Opened, target: Target, a: &Args) -> Res<Exported> {
             (k.files.into_iter().map(|(p, _)| p).collect(), changed)
         }
         Target::C => {
-            let instantaneous: Vec<Vec<(f64, f64)>> = opened.laws.iter().map(|l| l.instantaneous()).collect();
-            let laws: Vec<export::c::Law> = opened
-                .laws
-                .iter()
-                .zip(&instantaneous)
-                .map(|(l, g)| export::c::Law { param: &l.name, coord: &l.of, table: &l.points, instantaneous: g })
-                .collect();
+            let instantaneous = instantaneous_laws(opened);
+            let laws = export_laws(opened, &instantaneous);
             let defaults = set.as_ref().map(|s| export::c::Defaults { name: &opened.name, values: s.values(), laws: &laws });
             (export::c::emit(c, &shown, defaults, &a.out, &inputs)?, true)
         }
@@ -75,7 +85,12 @@ pub fn run(opened: &Opened, target: Target, a: &Args) -> Res<Exported> {
                 );
             }
             let start = set.as_ref().map(|s| s.values());
-            (vec![export::fmu::export(c, (c.model.source.text(), &shown), start, &a.out, &inputs)?], true)
+            if let Some(s) = &set {
+                analysis::amplitude::fit_first_order_states(s, &opened.laws).map_err(Fail)?;
+            }
+            let instantaneous = instantaneous_laws(opened);
+            let laws = export_laws(opened, &instantaneous);
+            (vec![export::fmu::export_with_laws(c, (c.model.source.text(), &shown), (start, &laws), &a.out, &inputs)?], true)
         }
     };
     Ok(Exported { title: format!("{}: exported as {target:?}", c.model.name).to_lowercase(), files, changed })
