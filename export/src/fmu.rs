@@ -209,8 +209,9 @@ fn model_description(c: &Compiled, l: &Layout, start: &[f64], guid: &str) -> Str
     x
 }
 
-/// `LAWS` of `layout.rs`: (parameter index, coordinate index, instantaneous law) each.
-fn laws_rs(c: &Compiled, laws: &[crate::c::Law<'_>]) -> Result<String, crate::ExportError> {
+/// `LAWS` of `layout.rs`: (parameter index, coordinate index, instantaneous law) each,
+/// every number as its bits (`f64::from_bits`), so the FMU's law is the set's exactly.
+pub fn laws_rs(c: &Compiled, laws: &[crate::c::Law<'_>]) -> Result<String, crate::ExportError> {
     let m = &c.model;
     let mut rows = Vec::new();
     for l in laws {

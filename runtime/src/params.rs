@@ -151,8 +151,11 @@ fn read_values(
     let mut values = Vec::with_capacity(own.len());
     let mut laws = Vec::new();
     let mut meta = Meta::default();
+    let meta_is_a_parameter = own_names.iter().any(|n| *n == "meta");
     for (key, value) in table {
-        if key == "meta" {
+        // A model may name a parameter `meta`: its number or its law is the parameter, a
+        // table of meta keys the [meta] table.
+        if key == "meta" && !(meta_is_a_parameter && !is_meta_table(value)) {
             meta = parse_meta(value, path, &own_names)?;
             continue;
         }
@@ -174,6 +177,11 @@ fn read_values(
         return Err(ParamFileError::MissingKeys { path: path.into(), keys: missing });
     }
     Ok((values, laws, meta))
+}
+
+/// Whether `value` is a table of `[meta]`'s keys only (name, description, sources).
+fn is_meta_table(value: &toml::Value) -> bool {
+    matches!(value, toml::Value::Table(t) if t.keys().all(|k| ["name", "description", "sources"].contains(&k.as_str())))
 }
 
 /// `[meta]`: name, description, sources.

@@ -4,8 +4,10 @@
 //! `assemble` must equal the interpreter's result bit for bit and the symbolic system
 //! to 1e-12 of the term scale (more with large trig arguments: `differential::tolerance`), its `assemble_values` must hold exactly the entries of
 //! `assemble` at its patterns (and `assemble` zeros everywhere else), and its `Params`
-//! API (`from_slice`, `to_array`, `get`, `set`, `validate`) must work by name. This
-//! catches what an interpreter cannot: names, types, hygiene and warnings.
+//! API (`from_slice`, `to_array`, `get`, `set`, `validate`) must work by name; beside each
+//! kernel, the FMU export's `LAWS` text of an amplitude law on one of its parameters
+//! compiles and holds the law bit for bit. This catches what an interpreter cannot:
+//! names, types, hygiene and warnings.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -24,6 +26,26 @@ struct Case {
     compiled: model_spec::Compiled,
     kernel: String,
     values: Vec<f64>,
+    /// An amplitude law on a drawn parameter and coordinate (the new parameter kind): its
+    /// instantaneous law, and the FMU's `LAWS` text of it, compiled with the kernel.
+    law: Option<(usize, usize, Vec<(f64, f64)>, String)>,
+}
+
+/// A law of parameter `k mod NP` of the amplitude of coordinate `k mod N`: a table of
+/// three points around the drawn value, and the text the FMU export writes for it.
+fn law_of(compiled: &model_spec::Compiled, values: &[f64], k: usize) -> Option<(usize, usize, Vec<(f64, f64)>, String)> {
+    let (np, n) = (compiled.model.params.len(), compiled.model.coords.len());
+    if np == 0 || n == 0 {
+        return None;
+    }
+    let (i, j) = (k % np, k % n);
+    let table = vec![(0.0, values[i]), (1e-3, 1.5 * values[i]), (3e-3, 0.75 * values[i])];
+    let (param, coord) = (&compiled.model.params[i].name, &compiled.model.coords[j].name);
+    let law =
+        analysis::amplitude::AmplitudeLaw::new((i, param), (j, coord), table.clone(), analysis::amplitude::Interpolation::Linear).ok()?;
+    let g = law.instantaneous();
+    let text = export::fmu::laws_rs(compiled, &[export::c::Law { param, coord, table: &table, instantaneous: &g }]).ok()?;
+    Some((i, j, g, text))
 }
 
 fn cases() -> Vec<Case> {
@@ -38,8 +60,9 @@ fn cases() -> Vec<Case> {
             let compiled = model_spec::compile("random.eom", text).unwrap_or_else(|r| panic!("model {k} rejected:\n{text}\n{r}"));
             let kernel = codegen::generate_with(&compiled, &format!("random model {k}"), layout).kernel;
             let mut v = Values::new(k as u64);
-            let values = compiled.model.params.iter().map(|_| v.param()).collect();
-            Case { compiled, kernel, values }
+            let values: Vec<f64> = compiled.model.params.iter().map(|_| v.param()).collect();
+            let law = law_of(&compiled, &values, k);
+            Case { compiled, kernel, values, law }
         })
         .collect()
 }
@@ -63,6 +86,8 @@ fn write_crate(dir: &Path, cases: &[Case]) {
     for (k, c) in cases.iter().enumerate() {
         std::fs::write(dir.join(format!("src/k{k}.rs")), &c.kernel).unwrap();
         let _ = writeln!(lib, "pub mod k{k};");
+        let law_text = c.law.as_ref().map_or("pub const LAWS: &[(usize, usize, &[(f64, f64)])] = &[];\n", |l| l.3.as_str());
+        let _ = writeln!(lib, "pub mod laws{k} {{\n{law_text}}}");
         let vals: Vec<String> = c.values.iter().map(|&x| f64_lit(x)).collect();
         let _ = write!(
             main,
@@ -111,6 +136,10 @@ fn write_crate(dir: &Path, cases: &[Case]) {
         dump(&f);
         dump(dq.as_flattened());
         dump(du.as_flattened());
+        for (param, coord, g) in laws{k}::LAWS {{
+            println!(\"law {{param}} {{coord}}\");
+            dump(&g.iter().flat_map(|(a, v)| [*a, *v]).collect::<Vec<f64>>());
+        }}
     }}
 ",
             vals = vals.join(", ")
@@ -258,6 +287,16 @@ fn random_kernels_compile_without_warnings_and_compute_their_equations() {
             for (e, (g, i)) in got.iter().zip(interpreted).enumerate() {
                 assert!(g.to_bits() == i.to_bits(), "model {k} friction array {w}[{e}]: rustc {g}, interpreter {i}");
             }
+        }
+        if let Some((i, j, g, _)) = &c.law {
+            // The FMU's law, compiled: the parameter, the coordinate and every pair bit for bit.
+            assert_eq!(lines.next().unwrap_or_default(), format!("law {i} {j}"), "model {k}: the law's indices");
+            let want: Vec<f64> = g.iter().flat_map(|(a, v)| [*a, *v]).collect();
+            let got = parse_bits(lines.next().unwrap_or_default());
+            assert!(
+                got.len() == want.len() && got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "model {k}: the law's pairs"
+            );
         }
         for (e, el) in model.frictions().enumerate() {
             let (want, scale) = (el.coef.eval(&symbols), el.coef.eval_abs(&symbols));

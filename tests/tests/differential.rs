@@ -1,7 +1,9 @@
 //! Differential testing of the generator on random valid models: each goes through the
 //! whole pipeline and its emitted kernel text, interpreted, must equal the symbolic
 //! system; the listing must read back to the same equations; and the equations must
-//! satisfy Lagrange's equations from the element-wise energies.
+//! satisfy Lagrange's equations from the element-wise energies. On each, an amplitude
+//! law (the parameter kind of issue 25) on a drawn parameter round-trips through a
+//! parameter file written with the model's own names.
 //!
 //! 256 models by default, 1024 with `EOM_DEEP=1` (as `.ci/run` runs it); a long run:
 //! `PROPTEST_CASES=10000 cargo test --release -p tests --test differential`
@@ -20,7 +22,66 @@ fn cases() -> u32 {
 /// Compiles `text` (it must compile) and runs every check on it.
 fn check_text(text: &str, seed: u64) -> Result<(), String> {
     let c = model_spec::compile("random.eom", text).map_err(|r| format!("a valid model was rejected:\n{text}\n{r}"))?;
-    differential::check(&c, seed).map_err(|e| format!("{e}\n--- model ---\n{text}"))
+    differential::check(&c, seed).map_err(|e| format!("{e}\n--- model ---\n{text}"))?;
+    amplitude_law_round_trips(c, seed).map_err(|e| format!("amplitude law: {e}\n--- model ---\n{text}"))
+}
+
+/// The new parameter kind on every random model: one parameter (drawn) given as a table
+/// of the amplitude of one coordinate (drawn) in a parameter file written with the
+/// model's own names reads back exactly (every pair bit for bit, the value at rest, the
+/// other values), and its instantaneous law's describing function is the table at every
+/// table amplitude.
+fn amplitude_law_round_trips(c: model_spec::Compiled, seed: u64) -> Result<(), String> {
+    let (params, coords) = (c.model.params.clone(), c.model.coords.clone());
+    if params.is_empty() || coords.is_empty() || runtime::dim(&coords[0].unit).is_none() {
+        return Ok(());
+    }
+    let mut v = differential::Values::new(seed ^ 0x1a3);
+    let values: Vec<f64> = params.iter().map(|_| v.param()).collect();
+    let (i, k) = ((v.unit() * params.len() as f64) as usize, (v.unit() * coords.len() as f64) as usize);
+    if runtime::dim(&coords[k].unit).is_none() {
+        return Ok(());
+    }
+    let mut a = if v.unit() < 0.5 { 0.0 } else { 1e-3 * v.unit() };
+    let table: Vec<(f64, f64)> = (0..2 + (v.unit() * 5.0) as usize)
+        .map(|_| {
+            let point = (a, values[i] * (0.5 + 1.5 * v.unit()));
+            a += 1e-3 * (0.1 + v.unit());
+            point
+        })
+        .collect();
+    let mut file = String::new();
+    for (j, p) in params.iter().enumerate().filter(|(j, _)| *j != i) {
+        file.push_str(&format!("{} = {:?}\n", p.name, values[j]));
+    }
+    let pairs: Vec<String> = table.iter().map(|(a, x)| format!("[{a:?}, {x:?}]")).collect();
+    file.push_str(&format!(
+        "\n[{}]\nof = \"{}\"\nunit = \"{}\"\ninterpolation = \"linear\"\ntable = [{}]\n",
+        params[i].name,
+        coords[k].name,
+        coords[k].unit,
+        pairs.join(", ")
+    ));
+    let rt = runtime::Runtime::from_compiled(c);
+    let read = runtime::params::read(&rt, &file, "random.toml").map_err(|e| format!("{e}\n--- file ---\n{file}"))?;
+    let [law] = &read.laws[..] else { return Err(format!("{} laws read back\n{file}", read.laws.len())) };
+    if law.param != i || law.coord != k || law.points != table {
+        return Err(format!("read back as {law:?}\n{file}"));
+    }
+    let expected: Vec<f64> = (0..params.len()).map(|j| if j == i { table[0].1 } else { values[j] }).collect();
+    if read.values != expected {
+        return Err(format!("values {:?}, expected {expected:?}", read.values));
+    }
+    let g = law.instantaneous();
+    let (knots, gv): (Vec<f64>, Vec<f64>) = g.iter().copied().unzip();
+    let scale = table.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    for &(a, x) in &table {
+        let df = analysis::amplitude::describing(&knots, &gv, a);
+        if (df - x).abs() > 1e-9 * scale {
+            return Err(format!("the instantaneous law's describing function at {a} is {df}, the table {x}"));
+        }
+    }
+    Ok(())
 }
 
 proptest! {
