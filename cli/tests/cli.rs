@@ -1253,3 +1253,19 @@ fn an_fmu_refuses_a_law_on_a_mass() {
     refused(&o, "`m` enters M or B1");
     assert!(!out.exists());
 }
+
+/// A model may name a parameter `meta`: its number (or its law) is that parameter in a
+/// parameter file, not the [meta] table.
+#[test]
+fn a_parameter_named_meta_is_a_parameter() {
+    let m = temp("meta.eom", "model m { param meta: kg; param k: N/m; coord x: m; mass meta on x; spring k on x; }");
+    let m = m.to_str().unwrap();
+    let p = temp("meta.toml", "meta = 2.0\nk = 800.0\n");
+    let o = eom(&["modes", m, "--params", p.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+    let f = result(&o)["undamped"][0]["frequency"].as_f64().unwrap();
+    assert!((f - 20.0 / (2.0 * std::f64::consts::PI)).abs() < 1e-12, "{f}");
+    let p = temp("meta_law.toml", "k = 800.0\n[meta]\nof = \"x\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 2.0], [0.01, 3.0]]\n");
+    let o = eom(&["modes", m, "--params", p.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", err(&o));
+}
