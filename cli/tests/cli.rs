@@ -1265,7 +1265,10 @@ fn a_parameter_named_meta_is_a_parameter() {
     assert!(o.status.success(), "{}", err(&o));
     let f = result(&o)["undamped"][0]["frequency"].as_f64().unwrap();
     assert!((f - 20.0 / (2.0 * std::f64::consts::PI)).abs() < 1e-12, "{f}");
-    let p = temp("meta_law.toml", "k = 800.0\n[meta]\nof = \"x\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 2.0], [0.01, 3.0]]\n");
+    let p = temp(
+        "meta_law.toml",
+        "k = 800.0\n[meta]\nof = \"x\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 2.0], [0.01, 3.0]]\n",
+    );
     let o = eom(&["modes", m, "--params", p.to_str().unwrap(), "--format", "json"]);
     assert!(o.status.success(), "{}", err(&o));
 }

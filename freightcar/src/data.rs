@@ -22,6 +22,15 @@ pub const FRICTION_EMPTY_100T: &str = include_str!("../data/friction_empty_100t.
 pub const CREEP_LOADED_100T: &str = include_str!("../data/creep_loaded_100t.toml");
 /// Creep parameters of the empty car, layered on [`EMPTY_100T`].
 pub const CREEP_EMPTY_100T: &str = include_str!("../data/creep_empty_100t.toml");
+/// [`CREEP_LOADED_100T`] with the conicity a table of the fore truck's lateral amplitude:
+/// new profiles ([U], see the file).
+pub const CREEP_LOADED_100T_NEW: &str = include_str!("../data/creep_loaded_100t_new_table.toml");
+/// The same, worn profiles ([U]).
+pub const CREEP_LOADED_100T_WORN: &str = include_str!("../data/creep_loaded_100t_worn_table.toml");
+/// [`CREEP_EMPTY_100T`] with the new profiles' conicity table ([U]).
+pub const CREEP_EMPTY_100T_NEW: &str = include_str!("../data/creep_empty_100t_new_table.toml");
+/// The same, worn profiles ([U]).
+pub const CREEP_EMPTY_100T_WORN: &str = include_str!("../data/creep_empty_100t_worn_table.toml");
 
 use analysis::Generated;
 use kernels::Model;

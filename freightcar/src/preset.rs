@@ -20,12 +20,38 @@ pub enum Car {
 }
 
 impl Car {
-    /// `(file name, car set, creep set)`.
-    fn bundled(self) -> (&'static str, &'static str, &'static str) {
+    /// `(file name, car set)`.
+    fn bundled(self) -> (&'static str, &'static str) {
         match self {
-            Car::Loaded => ("loaded_100t.toml", data::LOADED_100T, data::CREEP_LOADED_100T),
-            Car::Empty => ("empty_100t.toml", data::EMPTY_100T, data::CREEP_EMPTY_100T),
+            Car::Loaded => ("loaded_100t.toml", data::LOADED_100T),
+            Car::Empty => ("empty_100t.toml", data::EMPTY_100T),
         }
+    }
+}
+
+/// The wheel–rail conicity of the creep set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Conicity {
+    /// The bundled creep set's constant λ.
+    Constant,
+    /// A table of the fore truck's lateral amplitude, new profiles (data/creep_*_new_table.toml, [U]).
+    New,
+    /// A table of the fore truck's lateral amplitude, worn profiles (data/creep_*_worn_table.toml, [U]).
+    Worn,
+}
+
+impl Car {
+    /// `(file name, creep set)` of the car's bundled creep set with `conicity`.
+    fn creep(self, conicity: Conicity) -> (String, &'static str) {
+        let (file, text) = match (self, conicity) {
+            (Car::Loaded, Conicity::Constant) => ("creep_loaded_100t.toml", data::CREEP_LOADED_100T),
+            (Car::Loaded, Conicity::New) => ("creep_loaded_100t_new_table.toml", data::CREEP_LOADED_100T_NEW),
+            (Car::Loaded, Conicity::Worn) => ("creep_loaded_100t_worn_table.toml", data::CREEP_LOADED_100T_WORN),
+            (Car::Empty, Conicity::Constant) => ("creep_empty_100t.toml", data::CREEP_EMPTY_100T),
+            (Car::Empty, Conicity::New) => ("creep_empty_100t_new_table.toml", data::CREEP_EMPTY_100T_NEW),
+            (Car::Empty, Conicity::Worn) => ("creep_empty_100t_worn_table.toml", data::CREEP_EMPTY_100T_WORN),
+        };
+        (format!("bundled {file}"), text)
     }
 }
 
@@ -45,6 +71,10 @@ pub struct CarSet {
     /// Overrides one parameter, e.g. `--set K_lf=2e6` (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub sets: Vec<String>,
+    /// The bundled creep set's conicity: constant, or a table of the fore truck's lateral
+    /// amplitude for new or worn profiles (for stability --amplitudes: the limit cycles).
+    #[arg(long, value_enum, default_value_t = Conicity::Constant)]
+    pub conicity: Conicity,
     /// The car with the dry friction of its trucks (wedges, centre plate, side bearings;
     /// models/freight_car_13dof_friction.eom, data/friction_*.toml) instead of viscous
     /// dampers: frf --amplitude, time, track and speed-sweep simulate or linearise it;
@@ -70,6 +100,9 @@ fn opened_as_is(model: Loaded, car: ParamFile, set: &CarSet, purpose: Purpose) -
     if let Some(c) = &set.creep {
         cli::fail!("--creep {}: creep parameters are for the commands that scan speed (stability, study, optimize)", c.display());
     }
+    if set.conicity != Conicity::Constant {
+        cli::fail!("--conicity is the creep set's, for the commands that scan speed (stability, study, optimize)");
+    }
     let values = preset::values_with_overrides(model.parametric(), Some(car.values.clone()), &set.sets, purpose)?;
     let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
     let laws = preset::laws_kept(model.parametric(), &car.laws, &set.sets);
@@ -85,15 +118,20 @@ fn opened_with_creep(
     set: &CarSet,
     purpose: Purpose,
 ) -> Res<Opened> {
-    let file = set.car.bundled().0;
     // A car set of the user's own with the bundled car's creep set would mix two cars silently.
+    if set.creep.is_some() && set.conicity != Conicity::Constant {
+        cli::fail!("--conicity chooses a bundled creep set; with --creep FILE give the conicity in that file (a table: see README)");
+    }
     let (creep_text, creep_origin) = match &set.creep {
         Some(path) => params::read_text(path).map_err(|e| Fail(format!("{e} [io]")))?,
         None if set.params.is_some() => cli::fail!(
             "--params {} needs its creep set: give --creep FILE (the bundled ones are freightcar/data/creep_loaded_100t.toml and creep_empty_100t.toml)",
             car.origin
         ),
-        None => (set.car.bundled().2.to_string(), format!("bundled creep_{file}")),
+        None => {
+            let (origin, text) = set.car.creep(set.conicity);
+            (text.to_string(), origin)
+        }
     };
     car_model
         .validate(&car.values)
@@ -163,7 +201,7 @@ impl Preset for FreightCar {
         if set.friction {
             return open_friction(set, purpose);
         }
-        let (file, text, _) = set.car.bundled();
+        let (file, text) = set.car.bundled();
         let car_model = Generated::<car_kernel::Kernel>::new();
         let car = preset::read_set(&car_model, set.params.as_deref(), (file, text))?;
         if purpose != Purpose::Speed {

@@ -662,3 +662,31 @@ fn the_friction_car_linearises_its_friction_in_every_command_that_can() {
         );
     }
 }
+
+/// `--conicity new|worn` picks the bundled creep set whose λ is a table of the fore truck's
+/// lateral amplitude: the linear scans take it at rest (the table's first value), and it is
+/// refused where there is no creep set or beside --creep.
+#[test]
+fn the_conicity_tables_are_bundled_creep_sets() {
+    let o = run(&["stability", "--conicity", "worn", "--vmin", "1", "--vmax", "3", "--no-plot", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (args, needle) in [
+        (&["frf", "--conicity", "worn"][..], "--conicity is the creep set's"),
+        (
+            &["stability", "--conicity", "new", "--creep", "freightcar/data/creep_loaded_100t.toml"][..],
+            "--conicity chooses a bundled creep set",
+        ),
+    ] {
+        let o = run(args);
+        assert!(!o.status.success() && stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+    // The tables read as laws of y_sf whose value at rest is the constant set's λ (0.2) for worn wheels.
+    let rt = runtime::Runtime::from_text("creep.eom", freightcar::data::CREEP_FRICTION_MODEL).unwrap();
+    let car = runtime::Runtime::from_text("car.eom", freightcar::data::FRICTION_MODEL).unwrap();
+    let base = runtime::params::parse(&car, freightcar::data::FRICTION_LOADED_100T, "car").unwrap();
+    for (text, at_rest) in [(freightcar::data::CREEP_LOADED_100T_WORN, 0.2), (freightcar::data::CREEP_EMPTY_100T_NEW, 0.05)] {
+        let f = runtime::params::read_layered((&car, &base), &rt, (text, "table")).unwrap();
+        assert_eq!(f.laws.len(), 1);
+        assert_eq!((f.laws[0].name.as_str(), f.laws[0].of.as_str(), f.laws[0].at_rest()), ("lambda", "y_sf", at_rest));
+    }
+}
