@@ -140,10 +140,10 @@ pub fn linear(points: &[(f64, f64)], a: f64) -> f64 {
 const GAUSS: [(f64, f64); 8] = [
     (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
-    (-0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
-    (-0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.183_434_642_495_649_8, 0.362_683_783_378_362_0),
-    (0.525_532_409_916_329_0, 0.313_706_645_877_887_3),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
     (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
     (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
 ];
@@ -180,9 +180,12 @@ pub fn values_at(values: &[f64], laws: &[AmplitudeLaw], amplitude: impl Fn(&Ampl
     out
 }
 
+/// A law as an integrator uses it: (parameter, coordinate, instantaneous law).
+pub type Instantaneous = (usize, usize, Vec<(f64, f64)>);
+
 /// `values` with each law's parameter at its instantaneous value for the displacement
 /// `q` (the integrators' use).
-pub fn values_instantaneous(values: &[f64], laws: &[(usize, usize, Vec<(f64, f64)>)], q: &DVector<f64>) -> Vec<f64> {
+pub fn values_instantaneous(values: &[f64], laws: &[Instantaneous], q: &DVector<f64>) -> Vec<f64> {
     let mut out = values.to_vec();
     for (param, coord, g) in laws {
         out[*param] = linear(g, q[*coord].abs());

@@ -289,7 +289,7 @@ pub fn response_with_laws(
         return Err(AnalysisError::BadArgument(format!("need dt > 0, at most 1e7 steps and every ≥ 1 (got {dt}, {steps}, {every})")));
     }
     let model = set.model();
-    let instantaneous: Vec<(usize, usize, Vec<(f64, f64)>)> = laws.iter().map(|l| (l.param, l.coord, l.instantaneous())).collect();
+    let instantaneous: Vec<crate::amplitude::Instantaneous> = laws.iter().map(|l| (l.param, l.coord, l.instantaneous())).collect();
     let at = |q: &DVector<f64>| -> Result<System, AnalysisError> {
         let sys = model.assemble_unchecked(&crate::amplitude::values_instantaneous(set.values(), &instantaneous, q));
         sys.check_entries()?;

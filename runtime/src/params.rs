@@ -145,7 +145,7 @@ fn read_values(
     model: &dyn Parametric,
     own: &[usize],
     elsewhere: impl Fn(&str) -> Option<String>,
-) -> Result<(Vec<(usize, f64)>, Vec<(usize, toml::Table)>, Meta), ParamFileError> {
+) -> Result<Read, ParamFileError> {
     let names = model.param_names();
     let own_names: Vec<&String> = own.iter().map(|&i| &names[i]).collect();
     let mut values = Vec::with_capacity(own.len());
@@ -155,7 +155,7 @@ fn read_values(
     for (key, value) in table {
         // A model may name a parameter `meta`: its number or its law is the parameter, a
         // table of meta keys the [meta] table.
-        if key == "meta" && !(meta_is_a_parameter && !is_meta_table(value)) {
+        if key == "meta" && (!meta_is_a_parameter || is_meta_table(value)) {
             meta = parse_meta(value, path, &own_names)?;
             continue;
         }
@@ -183,6 +183,10 @@ fn read_values(
 fn is_meta_table(value: &toml::Value) -> bool {
     matches!(value, toml::Value::Table(t) if t.keys().all(|k| ["name", "description", "sources"].contains(&k.as_str())))
 }
+
+/// What [`read_values`] found: the values by index, the tables given in place of a value
+/// (by index), and the `[meta]` table.
+type Read = (Vec<(usize, f64)>, Vec<(usize, toml::Table)>, Meta);
 
 /// `[meta]`: name, description, sources.
 #[derive(Debug, Default)]

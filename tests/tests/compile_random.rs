@@ -28,12 +28,15 @@ struct Case {
     values: Vec<f64>,
     /// An amplitude law on a drawn parameter and coordinate (the new parameter kind): its
     /// instantaneous law, and the FMU's `LAWS` text of it, compiled with the kernel.
-    law: Option<(usize, usize, Vec<(f64, f64)>, String)>,
+    law: Option<Law>,
 }
+
+/// (parameter, coordinate, instantaneous law, the FMU's `LAWS` text).
+type Law = (usize, usize, Vec<(f64, f64)>, String);
 
 /// A law of parameter `k mod NP` of the amplitude of coordinate `k mod N`: a table of
 /// three points around the drawn value, and the text the FMU export writes for it.
-fn law_of(compiled: &model_spec::Compiled, values: &[f64], k: usize) -> Option<(usize, usize, Vec<(f64, f64)>, String)> {
+fn law_of(compiled: &model_spec::Compiled, values: &[f64], k: usize) -> Option<Law> {
     let (np, n) = (compiled.model.params.len(), compiled.model.coords.len());
     if np == 0 || n == 0 {
         return None;

@@ -11,6 +11,7 @@ use crate::plot::{self, Chart, Series};
 use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
+use analysis::amplitude::AmplitudeLaw;
 use analysis::bands::ScanSpec;
 use analysis::limit_cycle::{self, CyclePoint, Diagram, DiagramSpec};
 use nalgebra::DVector;
@@ -23,8 +24,8 @@ pub struct DiagramResult {
     diagram: Diagram,
     /// The reference coordinate and its unit.
     reference: (String, String),
-    /// Each law: parameter, coordinate, its table.
-    laws: Vec<(String, String, Vec<(f64, f64)>)>,
+    /// The set's amplitude-dependent parameters.
+    laws: Vec<AmplitudeLaw>,
     title: String,
     model: String,
 }
@@ -40,7 +41,7 @@ pub fn amplitude_range(text: &str) -> Result<Amplitudes, String> {
     let number = |s: &str| crate::args::finite(s.trim());
     let (a1, a2) = (number(a1)?, number(a2)?);
     let n: usize = n.trim().parse().map_err(|_| format!("`{n}`: N must be a whole number"))?;
-    if !(a1 > 0.0 && a2 > a1) || !(2..=200).contains(&n) {
+    if !(a1 > 0.0 && a2 > a1 && (2..=200).contains(&n)) {
         return Err(format!("`{text}`: need 0 < A1 < A2 and 2 ≤ N ≤ 200"));
     }
     Ok(Amplitudes((0..n).map(|i| if i + 1 == n { a2 } else { a1 + (a2 - a1) * i as f64 / (n - 1) as f64 }).collect()))
@@ -79,7 +80,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, amplitudes: &[f64]) -> Res<Di
     let bar = Progress::new(amplitudes.len());
     let diagram = limit_cycle::diagram(&s.set, &spec, |i| bar.tick(i))?;
     let unit = sys.coord_units[k].clone();
-    let laws = s.laws.iter().map(|l| (l.name.clone(), l.of.clone(), l.points.clone())).collect();
+    let laws = s.laws.clone();
     let title = format!(
         "{}: limit cycles at {} amplitudes of {of} from {} to {} {unit} ({} friction element(s), {} amplitude-dependent parameter(s)), {} to {} m/s (grid {} m/s)",
         s.title,
@@ -151,7 +152,7 @@ impl DiagramResult {
             laws: self
                 .laws
                 .iter()
-                .map(|(p, of, t)| LawView { parameter: p, of, table: t.iter().map(|&(a, v)| [a, v]).collect() })
+                .map(|l| LawView { parameter: &l.name, of: &l.of, table: l.points.iter().map(|&(a, v)| [a, v]).collect() })
                 .collect(),
             unresolved: self
                 .diagram
