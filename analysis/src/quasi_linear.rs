@@ -60,6 +60,11 @@ pub struct AtAmplitude {
     pub amplitude: f64,
 }
 
+/// The reference combination of one coordinate: weight 1 on coordinate `k` of `n`.
+pub fn one_coordinate(n: usize, k: usize) -> DVector<f64> {
+    DVector::from_fn(n, |i, _| if i == k { 1.0 } else { 0.0 })
+}
+
 /// A speed family with friction, linearised at amplitude `amplitude` of `reference·q`.
 #[derive(Debug)]
 pub struct QuasiLinear<'a> {

@@ -516,7 +516,7 @@ impl NativeModel {
         }
         let k = self.coord_indices(&[of.to_string()])?[0];
         let fam = SpeedFamily::of(set, &speed).map_err(analysis_error)?;
-        let reference = nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 });
+        let reference = analysis::quasi_linear::one_coordinate(self.coords.len(), k);
         let q = QuasiLinear::new(&fam, reference, amplitude).map_err(analysis_error)?;
         let map = quasi_linear::scan(&q, ScanSpec { v_min, v_max, step, tol }, |_| {}).map_err(analysis_error)?;
         let locked = |m: &quasi_linear::QuasiMode| fr.labels.iter().zip(&m.locked).filter(|(_, l)| **l).map(|(n, _)| n.clone()).collect();
@@ -562,7 +562,7 @@ impl NativeModel {
         }
         let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
         let k = self.coord_indices(&[of.to_string()])?[0];
-        let reference = nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 });
+        let reference = analysis::quasi_linear::one_coordinate(self.coords.len(), k);
         let spec = DiagramSpec { speed: &speed, reference, amplitudes, laws: &laws, scan: ScanSpec { v_min, v_max, step, tol } };
         let d = limit_cycle::diagram(&set, &spec, |_| {}).map_err(analysis_error)?;
         let cycles = d
@@ -680,7 +680,7 @@ impl NativeModel {
                     return Err(value_error(format!("model `{}` has neither friction elements nor amplitude laws: nothing depends on amplitude", self.model().name())));
                 }
                 let k = self.coord_indices(&[of])?[0];
-                let reference = nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 });
+                let reference = analysis::quasi_linear::one_coordinate(self.coords.len(), k);
                 Some(optimize::OverAmplitudes { reference, amplitudes, laws })
             }
         };
@@ -692,7 +692,7 @@ impl NativeModel {
             }
             Some((of, amplitude)) => {
                 let k = self.coord_indices(&[of])?[0];
-                Some(analysis::quasi_linear::AtAmplitude { reference: nalgebra::DVector::from_fn(self.coords.len(), |i, _| if i == k { 1.0 } else { 0.0 }), amplitude })
+                Some(analysis::quasi_linear::AtAmplitude { reference: analysis::quasi_linear::one_coordinate(self.coords.len(), k), amplitude })
             }
         };
         let family = SpeedFamily::of(set.clone(), &speed).map_err(analysis_error)?;

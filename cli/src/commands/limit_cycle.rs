@@ -14,7 +14,6 @@ use crate::session::Session;
 use analysis::amplitude::AmplitudeLaw;
 use analysis::bands::ScanSpec;
 use analysis::limit_cycle::{self, CyclePoint, Diagram, DiagramSpec};
-use nalgebra::DVector;
 use serde::Serialize;
 use std::path::Path;
 
@@ -72,7 +71,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, amplitudes: &[f64]) -> Res<Di
     let speed = super::speed_param(s.model(), scan.speed.as_deref())?;
     let spec = DiagramSpec {
         speed: &speed,
-        reference: DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 }),
+        reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
         amplitudes: amplitudes.to_vec(),
         laws: &s.laws,
         scan: ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol },

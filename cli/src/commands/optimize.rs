@@ -96,7 +96,7 @@ fn at_amplitude(s: &Session, a: &Args) -> Res<Option<AtAmplitude>> {
     }
     let sys = s.set.system();
     let k = sys.coord(of)?;
-    Ok(Some(AtAmplitude { reference: nalgebra::DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 }), amplitude }))
+    Ok(Some(AtAmplitude { reference: analysis::quasi_linear::one_coordinate(sys.n(), k), amplitude }))
 }
 
 /// The nonlinear critical speed as the objective, if asked (`--amplitudes`).
@@ -120,7 +120,7 @@ fn over_amplitudes(s: &Session, a: &Args) -> Res<Option<OverAmplitudes>> {
     };
     let sys = s.set.system();
     let k = sys.coord(&of)?;
-    let reference = nalgebra::DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 });
+    let reference = analysis::quasi_linear::one_coordinate(sys.n(), k);
     Ok(Some(OverAmplitudes { reference, amplitudes: amplitudes.0.clone(), laws: s.laws.clone() }))
 }
 

@@ -15,7 +15,6 @@ use crate::session::Session;
 use analysis::bands::ScanSpec;
 use analysis::quasi_linear::{self, QuasiBand, QuasiLinear, QuasiMap, QuasiMode};
 use analysis::stability::SpeedFamily;
-use nalgebra::DVector;
 use serde::Serialize;
 use std::path::Path;
 
@@ -42,7 +41,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, amplitude: f64, of: &str) -> 
     let (f, _) = family(s, scan)?;
     let sys = s.set.system();
     let k = sys.coord(of)?;
-    let reference = DVector::from_fn(sys.n(), |i, _| if i == k { 1.0 } else { 0.0 });
+    let reference = quasi_linear::one_coordinate(sys.n(), k);
     let q = QuasiLinear::new(&f, reference, amplitude)?;
     let spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol };
     let bar = Progress::new(spec.grid()?.len());
