@@ -13,28 +13,42 @@
 //! amplitude) is what every linear analysis takes. Errors name the file, the line and
 //! column of the law (or of its offending key) and the fix.
 
-use crate::params::ParamFileError;
 use analysis::Parametric;
 use analysis::amplitude::{AmplitudeLaw, Interpolation};
+
+/// A malformed law: the parameter it is given for, where (1-based line and column of the
+/// law or of its offending key), and what is wrong with the fix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawError {
+    /// The parameter.
+    pub key: String,
+    /// Line, 1-based.
+    pub line: usize,
+    /// Column, 1-based.
+    pub col: usize,
+    /// What is wrong, and the fix.
+    pub message: String,
+}
 
 /// The keys a law may hold.
 const KEYS: [&str; 5] = ["of", "unit", "value_unit", "interpolation", "table"];
 
 /// The laws of `tables` ((parameter index, its table) pairs) for `model`; each
-/// parameter's value in `values` becomes its value at rest. `source` = (text, path).
+/// parameter's value in `values` becomes its value at rest; `text` is the file's, for
+/// the errors' lines and columns.
 pub fn read(
     model: &dyn Parametric,
     values: &mut [f64],
     tables: &[(usize, toml::Table)],
-    source: (&str, &str),
-) -> Result<Vec<AmplitudeLaw>, ParamFileError> {
+    text: &str,
+) -> Result<Vec<AmplitudeLaw>, LawError> {
     if tables.is_empty() {
         return Ok(Vec::new());
     }
     let sys = model.assemble_unchecked(values);
     let mut laws = Vec::with_capacity(tables.len());
     for (param, table) in tables {
-        let law = one(model, (&sys.coords, &sys.coord_units), *param, table, source)?;
+        let law = one(model, (&sys.coords, &sys.coord_units), *param, table, text)?;
         values[*param] = law.at_rest();
         laws.push(law);
     }
@@ -63,24 +77,24 @@ fn one(
     (coords, coord_units): (&[String], &[String]),
     param: usize,
     table: &toml::Table,
-    (text, path): (&str, &str),
-) -> Result<AmplitudeLaw, ParamFileError> {
+    text: &str,
+) -> Result<AmplitudeLaw, LawError> {
     let name = &model.param_names()[param];
     let bad = |key: Option<&str>, message: String| {
         let (line, col) = locate(text, name, key);
-        ParamFileError::BadLaw { path: path.into(), line, col, key: name.clone(), message }
+        LawError { key: name.clone(), line, col, message }
     };
     if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(bad(Some(k), format!("unknown key `{k}` (a law holds {})", KEYS.join(", "))));
     }
-    let string = |key: &str| -> Result<Option<&str>, ParamFileError> {
+    let string = |key: &str| -> Result<Option<&str>, LawError> {
         match table.get(key) {
             None => Ok(None),
             Some(toml::Value::String(s)) => Ok(Some(s)),
             Some(_) => Err(bad(Some(key), format!("`{key}` must be a string"))),
         }
     };
-    let required = |key: &str, what: &str| -> Result<&str, ParamFileError> {
+    let required = |key: &str, what: &str| -> Result<&str, LawError> {
         string(key)?.ok_or_else(|| bad(None, format!("`{key}` is missing: give {what}")))
     };
     let of = required("of", "the coordinate whose amplitude the value depends on, e.g. of = \"y_sf\"")?;

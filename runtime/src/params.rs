@@ -196,6 +196,11 @@ struct Meta {
     sources: Vec<String>,
 }
 
+/// A law's error as the file's.
+fn bad_law(path: &str, e: crate::laws::LawError) -> ParamFileError {
+    ParamFileError::BadLaw { path: path.into(), line: e.line, col: e.col, key: e.key, message: e.message }
+}
+
 fn validated(model: &dyn Parametric, file: &ParamFile, path: &str) -> Result<(), ParamFileError> {
     model.validate(&file.values).map_err(|message| ParamFileError::Invalid { path: path.into(), message })
 }
@@ -210,7 +215,7 @@ pub fn read(model: &dyn Parametric, text: &str, path: &str) -> Result<ParamFile,
     for (i, x) in pairs {
         values[i] = x;
     }
-    let laws = crate::laws::read(model, &mut values, &tables, (text, path))?;
+    let laws = crate::laws::read(model, &mut values, &tables, text).map_err(|e| bad_law(path, e))?;
     let warnings = negative_springs_and_dampers(model, &values, &all, path);
     Ok(ParamFile {
         name: meta.name,
@@ -341,7 +346,7 @@ pub fn read_layered(
         values[i] = x;
     }
     let mut laws = crate::laws::carried(model, &base.laws);
-    laws.extend(crate::laws::read(model, &mut values, &tables, (text, path))?);
+    laws.extend(crate::laws::read(model, &mut values, &tables, text).map_err(|e| bad_law(path, e))?);
     // The shared parameters were looked at with the base set; here only the file's own.
     let mut warnings = base.warnings.clone();
     warnings.extend(negative_springs_and_dampers(model, &values, &own, path));
