@@ -7,9 +7,9 @@
 //! in the mode, each law's parameter at its table value for the amplitude of its
 //! coordinate); a limit cycle of amplitude A is a speed where that system's least damped
 //! consistent mode has σ = 0. The first amplitude is scanned over the whole speed range;
-//! each later one is scanned with the modes of the previous amplitude followed into it
-//! (Newton's method on the harmonic balance from the previous amplitude's modes,
-//! [`QuasiLinear::follow`]), and every zero of σ is polished to rounding level.
+//! each later one is scanned with the least damped mode of the previous amplitude at each
+//! grid speed followed into it (Newton's method on the harmonic balance,
+//! [`quasi_linear::scan_from`]), and every zero of σ is polished to rounding level.
 //! Consecutive points of one kind (an onset: σ rising through zero with speed, or an
 //! end) of one mode (frequencies within a quarter) are joined into branches by the
 //! nearest speed to the branch's prediction. A
@@ -165,7 +165,11 @@ pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usi
                 points.push((i, CyclePoint { amplitude: a, speed, onset, growth_slope, mode }));
             }
         }
-        previous = map.modes.clone();
+        // Only the least damped mode of each grid speed is carried into the next amplitude:
+        // the balance has many consistent solutions (a mode in each of its elements'
+        // stick/slip patterns), and carrying all of them multiplied them amplitude by
+        // amplitude (hundreds per speed on the friction car).
+        previous = map.modes.iter().map(|m| m.iter().take(1).cloned().collect()).collect();
         maps.push(map);
         progress(i);
     }

@@ -708,6 +708,7 @@ pub fn scan_from(
         let mut previous: Vec<QuasiMode> = all.last().cloned().unwrap_or_default();
         previous.extend(nearby.get(i).into_iter().flatten().cloned());
         let at = q.at_from(v, &previous)?;
+
         unresolved.extend(at.unresolved.into_iter().map(|why| (v, why)));
         all.push(at.modes);
         progress(i);
