@@ -224,6 +224,18 @@ pub fn response_with_friction(
     steps: usize,
     every: usize,
 ) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
+    response_from(sys, fr, drive, None, (dt, steps, every))
+}
+
+/// [`response_with_friction`] from the displacement `q0` (at rest when None; its rates
+/// zero), e.g. onto a limit cycle.
+pub fn response_from(
+    sys: &impl Checkable,
+    fr: &Friction,
+    drive: &Drive,
+    q0: Option<DVector<f64>>,
+    (dt, steps, every): (f64, usize, usize),
+) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
     drive.check()?;
     if steps > 10_000_000 {
         return Err(AnalysisError::BadArgument(format!("{steps} time steps: at most 1e7")));
@@ -257,7 +269,11 @@ pub fn response_with_friction(
             inputs.push(u.clone());
         }
     };
-    let rest = (DVector::zeros(n), DVector::zeros(n));
+    let q0 = q0.unwrap_or_else(|| DVector::zeros(n));
+    if q0.len() != n {
+        return Err(AnalysisError::BadArgument(format!("the initial displacement needs {n} values, got {}", q0.len())));
+    }
+    let rest = (q0, DVector::zeros(n));
     if fr.is_empty() {
         integrate(sys, dt, steps, rest, |t, u, ud| drive.write(t, u, ud), keep)?;
     } else {

@@ -417,8 +417,8 @@ impl NativeModel {
             return Err(value_error("need positive duration and dt and at most 1e7 steps"));
         }
         let steps = (duration / dt).round() as usize;
-        let (hist, us) = if laws.is_empty() && initial.is_empty() {
-            analysis::time::response_with_friction(&sys, &set.friction(), &drive, dt, steps, every)
+        let (hist, us) = if laws.is_empty() {
+            analysis::time::response_from(&sys, &set.friction(), &drive, Some(q0), (dt, steps, every))
         } else {
             analysis::time::response_with_laws(&set, &laws, &drive, q0, (dt, steps, every))
         }

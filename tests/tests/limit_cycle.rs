@@ -152,3 +152,51 @@ fn optimize_maximises_the_nonlinear_critical_speed_of_the_closed_form() {
     let exact = (lowest(k_y + h) - lowest(k_y - h)) / (2.0 * h);
     assert!((best.end.speed_gradient[0] / exact - 1.0).abs() <= 1e-5, "gradient {} vs {exact}", best.end.speed_gradient[0]);
 }
+
+/// With friction: one mass whose damping falls with speed, with Coulomb friction
+/// (tests/models/self_excited_friction.eom). Its limit cycle of amplitude A at
+/// V* = (c0 + 4F/(π ωn A))/a is unstable (the friction's equivalent damping falls as the
+/// amplitude grows); the exact stick–slip time response at V* shows it: from 10 % above A
+/// the oscillation grows, from 10 % below it decays.
+#[test]
+fn the_friction_limit_cycle_separates_growth_from_decay_in_the_time_domain() {
+    let root = xtask::workspace_root();
+    let rt = Runtime::load(&root.join("tests/models/self_excited_friction.eom")).unwrap();
+    let file = runtime::params::load(&rt, &root.join("tests/models/self_excited_friction.toml")).unwrap();
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: DVector::from_vec(vec![1.0]),
+        amplitudes: vec![0.005, 0.01, 0.02],
+        laws: &[],
+        scan: ScanSpec { v_min: 0.0, v_max: 80.0, step: 2.0, tol: 0.01 },
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    assert_eq!(d.points.len(), 3, "{:?}", d.points);
+    let (m, k, c0, a, f) = (file.values[0], file.values[1], file.values[2], file.values[3], file.values[4]);
+    let wn = (k / m).sqrt();
+    for p in &d.points {
+        let exact = (c0 + 4.0 * f / (std::f64::consts::PI * wn * p.amplitude)) / a;
+        assert!((p.speed / exact - 1.0).abs() <= 1e-9, "{} vs {exact}", p.speed);
+        assert_eq!(p.stable(), Some(false));
+        let mut values = file.values.clone();
+        values[rt.param("V").unwrap()] = p.speed;
+        let set = ValidSet::new(&rt, values).unwrap();
+        let sys = set.checked().unwrap();
+        let last_peak = |x0: f64| -> f64 {
+            let (dt, duration) = (1e-3, 3.0);
+            let (h, _) = analysis::time::response_from(
+                &sys,
+                &set.friction(),
+                &analysis::time::Drive::Free,
+                Some(DVector::from_vec(vec![x0])),
+                (dt, (duration / dt) as usize, 1),
+            )
+            .unwrap();
+            h.t.iter().zip(&h.q).filter(|(t, _)| **t >= duration - 0.5).map(|(_, q)| q[0].abs()).fold(0.0, f64::max)
+        };
+        let (above, below) = (last_peak(1.1 * p.amplitude), last_peak(0.9 * p.amplitude));
+        assert!(above > 1.1 * p.amplitude, "A {}: from 10 % above, {above} after 3 s (it should grow)", p.amplitude);
+        assert!(below < 0.9 * p.amplitude, "A {}: from 10 % below, {below} after 3 s (it should decay)", p.amplitude);
+    }
+}

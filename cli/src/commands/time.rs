@@ -154,8 +154,8 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     let (drive, what) = drive(s, &sys, a, wheels)?;
     let friction = s.set.friction();
     let q0 = initial(&sys, &a.initial)?;
-    let (hist, inputs) = if s.laws.is_empty() && q0.iter().all(|x| *x == 0.0) {
-        time::response_with_friction(&sys, &friction, &drive, a.dt, steps, a.every)?
+    let (hist, inputs) = if s.laws.is_empty() {
+        time::response_from(&sys, &friction, &drive, Some(q0), (a.dt, steps, a.every))?
     } else {
         time::response_with_laws(&s.set, &s.laws, &drive, q0, (a.dt, steps, a.every))?
     };
