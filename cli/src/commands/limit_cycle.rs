@@ -43,7 +43,14 @@ pub fn amplitude_range(text: &str) -> Result<Amplitudes, String> {
     if !(a1 > 0.0 && a2 > a1 && (2..=200).contains(&n)) {
         return Err(format!("`{text}`: need 0 < A1 < A2 and 2 ≤ N ≤ 200"));
     }
-    Ok(Amplitudes((0..n).map(|i| if i + 1 == n { a2 } else { a1 + (a2 - a1) * i as f64 / (n - 1) as f64 }).collect()))
+    // Rounded to 12 significant digits, so that 0.001:0.01:10 gives 0.006, not 0.006000000000000001.
+    let even = |i: usize| a1 + (a2 - a1) * i as f64 / (n - 1) as f64;
+    let round = |x: f64| format!("{x:.11e}").parse().unwrap_or(x);
+    let grid: Vec<f64> = (0..n).map(|i| if i + 1 == n { a2 } else { round(even(i)) }).collect();
+    if grid.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(format!("`{text}`: the amplitudes are closer than 12 significant digits tell apart"));
+    }
+    Ok(Amplitudes(grid))
 }
 
 /// The reference coordinate: `--of`, else the coordinate of the set's laws.
