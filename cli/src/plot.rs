@@ -102,14 +102,29 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 /// it in the middle of the data).
 fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     ctx: &mut ChartContext<'a, DB, CT>,
-    low: bool,
+    at: LegendAt,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let position = match at {
+        LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
+        LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
+        LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
+    };
     ctx.configure_series_labels()
-        .position(if low { SeriesLabelPosition::LowerRight } else { SeriesLabelPosition::UpperRight })
+        .position(position)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
         .draw()
+}
+
+/// Where a chart's legend sits.
+#[derive(Debug, Clone, Copy, Default)]
+enum LegendAt {
+    #[default]
+    UpperRight,
+    LowerRight,
+    /// Clear of a bifurcation diagram's small-amplitude end (its linear critical speed).
+    UpperLeft,
 }
 
 /// How a line chart draws: point marks, and x ticks as speeds in m/s with mph.
@@ -117,8 +132,8 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
 struct Style {
     marks: bool,
     mph: bool,
-    /// Legend in the lower right (a study's stable sets run along the top).
-    legend_low: bool,
+    /// Where the legend sits (lower right for a study: its stable sets run along the top).
+    legend: LegendAt,
 }
 
 /// `10 (22 mph)`: a speed tick in m/s with its value in mph.
@@ -205,7 +220,7 @@ where
                     .label(s.name.clone())
                     .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 20, py)], color.stroke_width(2)));
             }
-            legend(&mut ctx, style.legend_low).map_err(e)?;
+            legend(&mut ctx, style.legend).map_err(e)?;
         }};
     }
     match (chart.log_x, chart.log_y) {
@@ -225,18 +240,24 @@ pub fn lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Resu
 
 /// Line chart with every point marked (few points, e.g. a study).
 pub fn points(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<Drawn, String> {
-    line_chart(prefix, chart, x, series, Style { marks: true, mph: false, legend_low: true })
+    line_chart(prefix, chart, x, series, Style { marks: true, mph: false, legend: LegendAt::LowerRight })
+}
+
+/// A bifurcation diagram: points marked and joined, x in m/s with mph, the legend upper
+/// left (clear of the small-amplitude end at the right).
+pub fn diagram(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<Drawn, String> {
+    line_chart(prefix, chart, x, series, Style { marks: true, mph: true, legend: LegendAt::UpperLeft })
 }
 
 /// Line chart over speeds in m/s, each tick with its mph.
 pub fn speed_lines(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series]) -> Result<Drawn, String> {
-    line_chart(prefix, chart, x, series, Style { marks: false, mph: true, legend_low: false })
+    line_chart(prefix, chart, x, series, Style { marks: false, mph: true, legend: LegendAt::UpperRight })
 }
 
 /// Line chart over speeds with shaded speed ranges (unstable bands) and y = 0 drawn.
 pub fn speed_bands(prefix: &Path, chart: &Chart, x: &[f64], series: &[Series], shades: &[Shade]) -> Result<Drawn, String> {
     register_font()?;
-    let style = Style { marks: false, mph: true, legend_low: false };
+    let style = Style { marks: false, mph: true, legend: LegendAt::UpperRight };
     draw_pair(
         prefix,
         |svg| draw(&SVGBackend::with_string(svg, SIZE).into_drawing_area(), chart, x, series, style, shades),
@@ -439,7 +460,7 @@ pub fn root_locus(
                 .label(name.clone())
                 .legend(|(px, py)| Cross::new((px + 10, py), 6, RED.stroke_width(3)));
         }
-        legend(&mut ctx, false).map_err(e)?;
+        legend(&mut ctx, LegendAt::UpperRight).map_err(e)?;
         root.present().map_err(e)
     }
     draw_pair(

@@ -314,6 +314,6 @@ impl Render for DiagramResult {
         let title = format!("{}: limit cycles (amplitude of {of} against speed)", self.model);
         let y_label = format!("amplitude of {of} ({unit})");
         let chart = Chart { title: &title, x_label: "speed (m/s)", y_label: &y_label, log_x: false, log_y: false };
-        Ok(vec![plot::points(prefix, &chart, &x, &all)?])
+        Ok(vec![plot::diagram(prefix, &chart, &x, &all)?])
     }
 }
