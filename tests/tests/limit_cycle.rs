@@ -200,3 +200,85 @@ fn the_friction_limit_cycle_separates_growth_from_decay_in_the_time_domain() {
         assert!(below < 0.9 * p.amplitude, "A {}: from 10 % below, {below} after 3 s (it should decay)", p.amplitude);
     }
 }
+
+/// The amplitude of the first harmonic of `y(t)` over the whole periods between its first
+/// and last upward zero crossing after `from` (the period from those crossings), and its
+/// frequency, Hz.
+fn first_harmonic(t: &[f64], y: &[f64], from: f64) -> (f64, f64) {
+    let up: Vec<f64> = (1..t.len())
+        .filter(|&i| t[i - 1] >= from && y[i - 1] < 0.0 && y[i] >= 0.0)
+        .map(|i| t[i - 1] + (t[i] - t[i - 1]) * (-y[i - 1]) / (y[i] - y[i - 1]))
+        .collect();
+    let (t0, t1) = (up[0], up[up.len() - 1]);
+    let periods = (up.len() - 1) as f64;
+    let w = 2.0 * std::f64::consts::PI * periods / (t1 - t0);
+    let (mut a, mut b) = (0.0, 0.0);
+    for i in 1..t.len() {
+        if t[i - 1] >= t0 && t[i] <= t1 {
+            let (tm, ym, h) = (0.5 * (t[i] + t[i - 1]), 0.5 * (y[i] + y[i - 1]), t[i] - t[i - 1]);
+            a += ym * (w * tm).cos() * h;
+            b += ym * (w * tm).sin() * h;
+        }
+    }
+    (2.0 / (t1 - t0) * a.hypot(b), w / (2.0 * std::f64::consts::PI))
+}
+
+/// The friction car (the creep model with its ten friction elements, constant conicity,
+/// empty): each stable limit cycle of the fore truck's lateral amplitude found by the
+/// diagram is where the exact stick–slip time response settles — from 20 % above it, the
+/// first harmonic of y_sf over the last 10 s of 60 s is within 10 % of the cycle's
+/// amplitude, at three speeds on the branch (7, 8, 9 mm: +3.0, +4.4, +8.2 % measured; at
+/// 10 mm it is +11.9 %, the one harmonic's error growing with the amplitude). Release only
+/// (`.ci/run`): about 20 s there, many minutes in a debug build.
+#[test]
+#[ignore = "release: cargo test --release -p tests --test limit_cycle -- --ignored (in .ci/run)"]
+fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
+    let root = xtask::workspace_root();
+    let car = Runtime::load(&root.join("freightcar/models/freight_car_13dof_friction.eom")).unwrap();
+    let creep = Runtime::load(&root.join("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap();
+    let base =
+        runtime::params::parse(&car, &std::fs::read_to_string(root.join("freightcar/data/friction_empty_100t.toml")).unwrap(), "car")
+            .unwrap();
+    let text = std::fs::read_to_string(root.join("freightcar/data/creep_empty_100t.toml")).unwrap();
+    let file = runtime::params::read_layered((&car, &base), &creep, (&text, "creep")).unwrap();
+    let set = ValidSet::new(&creep, file.values.clone()).unwrap();
+    let sys = set.system();
+    let k = sys.coord("y_sf").unwrap();
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
+        amplitudes: vec![0.007, 0.008, 0.009],
+        laws: &[],
+        scan: ScanSpec { v_min: 1.0, v_max: 40.0, step: 0.5, tol: 0.01 },
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    let stable: Vec<_> = d.points.iter().filter(|p| p.stable() == Some(true)).collect();
+    assert!(
+        stable.len() >= 3,
+        "three stable cycles: {:?}",
+        d.points.iter().map(|p| (p.amplitude, p.speed, p.stable())).collect::<Vec<_>>()
+    );
+    for p in stable {
+        let mut values = file.values.clone();
+        values[creep.param("V").unwrap()] = p.speed;
+        let s = ValidSet::new(&creep, values).unwrap();
+        let mut q0 = nalgebra::DVector::zeros(sys.n());
+        q0[k] = 1.2 * p.amplitude;
+        let (dt, duration) = (1e-3, 60.0);
+        let free = analysis::time::Drive::Free;
+        let (h, _) =
+            analysis::time::response_from(&s.checked().unwrap(), &s.friction(), &free, Some(q0), (dt, (duration / dt) as usize, 5))
+                .unwrap();
+        let y: Vec<f64> = h.q.iter().map(|q| q[k]).collect();
+        let (amplitude, hz) = first_harmonic(&h.t, &y, duration - 10.0);
+        let error = amplitude / p.amplitude - 1.0;
+        eprintln!(
+            "V {:.3} m/s: time domain {amplitude:.5} m at {hz:.3} Hz, harmonic balance {} m at {:.3} Hz ({:+.1} %)",
+            p.speed,
+            p.amplitude,
+            p.mode.frequency_hz(),
+            100.0 * error
+        );
+        assert!(error.abs() <= 0.10, "V {} m/s: time domain {amplitude} m, harmonic balance {} m", p.speed, p.amplitude);
+    }
+}
