@@ -262,7 +262,7 @@ fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
         let mut values = file.values.clone();
         values[creep.param("V").unwrap()] = p.speed;
         let s = ValidSet::new(&creep, values).unwrap();
-        let mut q0 = nalgebra::DVector::zeros(sys.n());
+        let mut q0 = DVector::zeros(sys.n());
         q0[k] = 1.2 * p.amplitude;
         let (dt, duration) = (1e-3, 60.0);
         let free = analysis::time::Drive::Free;
