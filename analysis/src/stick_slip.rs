@@ -47,9 +47,10 @@ struct State {
     a: DVector<f64>,
 }
 
-/// The integrator: the system, its friction, the input, the elements' states.
+/// The integrator: the system (replaced between steps where it varies with q), its
+/// friction, the input, the elements' states.
 struct Stepper<'a> {
-    sys: &'a System,
+    sys: System,
     fr: &'a Friction,
     input: Input<'a>,
     mode: Vec<Slide>,
@@ -68,6 +69,25 @@ pub fn integrate(
     fr: &Friction,
     dt: f64,
     steps: usize,
+    state: (DVector<f64>, DVector<f64>),
+    input: Input<'_>,
+    keep: Sink<'_>,
+) -> Result<(), AnalysisError> {
+    integrate_varying(sys, None, fr, (dt, steps), state, input, keep)
+}
+
+/// The matrices at a displacement (a model whose parameters follow laws of q).
+pub type AtDisplacement<'a> = &'a dyn Fn(&DVector<f64>) -> Result<System, AnalysisError>;
+
+/// [`integrate`] with the matrices `at(q)` taken at the start of each step (`sys` at the
+/// start of the run; the friction elements' geometry and magnitudes stay `fr`'s): the
+/// system is linear over each step, so the step is the constrained Newmark step of
+/// those matrices and its events are located as in [`integrate`].
+pub fn integrate_varying(
+    sys: &System,
+    at: Option<AtDisplacement<'_>>,
+    fr: &Friction,
+    (dt, steps): (f64, usize),
     (q0, v0): (DVector<f64>, DVector<f64>),
     input: Input<'_>,
     keep: Sink<'_>,
@@ -77,12 +97,15 @@ pub fn integrate(
     }
     // An element that pushes on no coordinate here changes nothing: left out.
     let fr = &fr.only(&fr.acting());
-    let mut st = Stepper { sys, fr, input, mode: vec![Slide::Stuck; fr.len()] };
+    let mut st = Stepper { sys: sys.clone(), fr, input, mode: vec![Slide::Stuck; fr.len()] };
     let mut s = State { t: 0.0, a: DVector::zeros(q0.len()), q: q0, v: v0 };
     st.start(&mut s)?;
     keep(0, 0.0, &s.q, &s.v, &s.a);
     for step in 1..=steps {
         let t1 = step as f64 * dt;
+        if let Some(at) = at {
+            st.sys = at(&s.q)?;
+        }
         st.advance(&mut s, t1)?;
         if s.q.iter().chain(s.v.iter()).any(|x| !x.is_finite()) {
             return Err(AnalysisError::BadArgument(format!(

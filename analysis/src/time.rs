@@ -296,11 +296,6 @@ pub fn response_with_laws(
     (dt, steps, every): (f64, usize, usize),
 ) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
     drive.check()?;
-    if !set.friction().is_empty() {
-        return Err(AnalysisError::BadArgument(
-            "a time response with both friction elements and amplitude-dependent parameters is not implemented: give the parameters as numbers (--set NAME=VALUE) or drop the friction".into(),
-        ));
-    }
     if !(dt > 0.0 && dt.is_finite()) || steps > 10_000_000 || every == 0 {
         return Err(AnalysisError::BadArgument(format!("need dt > 0, at most 1e7 steps and every ≥ 1 (got {dt}, {steps}, {every})")));
     }
@@ -318,6 +313,10 @@ pub fn response_with_laws(
     }
     if kept_steps(steps, every).saturating_mul(3 * n + nu) > MAX_KEPT_VALUES {
         return Err(AnalysisError::BadArgument(format!("too many values kept: keep fewer steps (every > {every})")));
+    }
+    let fr = set.friction();
+    if !fr.is_empty() {
+        return with_friction_and_laws(set, laws, (&first, &fr, &at), drive, q0, (dt, steps, every));
     }
     let (beta, gamma) = (0.25, 0.5);
     let (mut u, mut ud) = (vec![0.0; nu], vec![0.0; nu]);
@@ -359,5 +358,54 @@ pub fn response_with_laws(
         drive.write(t, &mut u_now, &mut vec![0.0; nu]);
         keep(step, t, &q, &v, &a, u_now);
     }
+    Ok((hist, inputs))
+}
+
+/// [`response_with_laws`] of a model with friction elements: the stick–slip integrator
+/// with the matrices at each step's starting displacement ([`crate::stick_slip::integrate_varying`]).
+/// A law's parameter must not change the friction elements (their magnitudes and
+/// geometry are the set's): refused by name if it does.
+fn with_friction_and_laws(
+    set: &crate::ValidSet<'_>,
+    laws: &[crate::amplitude::AmplitudeLaw],
+    (first, fr, at): (&System, &Friction, crate::stick_slip::AtDisplacement<'_>),
+    drive: &Drive,
+    q0: DVector<f64>,
+    (dt, steps, every): (f64, usize, usize),
+) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
+    for law in laws {
+        let changes = law.points.iter().any(|&(_, value)| {
+            let mut other = set.values().to_vec();
+            other[law.param] = value;
+            let f = set.model().friction_unchecked(&other);
+            f.magnitude != fr.magnitude || f.dq != fr.dq || f.du != fr.du
+        });
+        if changes {
+            return Err(AnalysisError::BadArgument(format!(
+                "`{}` changes the friction elements, which the stick–slip integrator holds fixed: give it as a number (--set {}=VALUE)",
+                law.name, law.name
+            )));
+        }
+    }
+    let n = first.n();
+    let (mut hist, mut inputs) = (TimeHistory { t: Vec::new(), q: Vec::new(), v: Vec::new(), a: Vec::new() }, Vec::new());
+    let nu = first.nu();
+    let mut keep = |step: usize, t: f64, q: &DVector<f64>, v: &DVector<f64>, a: &DVector<f64>| {
+        if step.is_multiple_of(every) || step == steps {
+            hist.push(t, q, v, a);
+            let (mut u, mut ud) = (vec![0.0; nu], vec![0.0; nu]);
+            drive.write(t, &mut u, &mut ud);
+            inputs.push(u);
+        }
+    };
+    crate::stick_slip::integrate_varying(
+        first,
+        Some(at),
+        fr,
+        (dt, steps),
+        (q0, DVector::zeros(n)),
+        &mut |t, u, ud| drive.write(t, u, ud),
+        &mut keep,
+    )?;
     Ok((hist, inputs))
 }

@@ -233,13 +233,19 @@ fn first_harmonic(t: &[f64], y: &[f64], from: f64) -> (f64, f64) {
 #[test]
 #[ignore = "release: cargo test --release -p tests --test limit_cycle -- --ignored (in .ci/run)"]
 fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
+    friction_car_cycles_settle("freightcar/data/creep_empty_100t.toml", &[0.007, 0.008, 0.009]);
+}
+
+/// The empty friction car under the creep set `creep`: each stable cycle at `amplitudes`
+/// of y_sf, against the first harmonic of the time response from 20 % above it.
+fn friction_car_cycles_settle(creep_set: &str, amplitudes: &[f64]) {
     let root = xtask::workspace_root();
     let car = Runtime::load(&root.join("freightcar/models/freight_car_13dof_friction.eom")).unwrap();
     let creep = Runtime::load(&root.join("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap();
     let base =
         runtime::params::parse(&car, &std::fs::read_to_string(root.join("freightcar/data/friction_empty_100t.toml")).unwrap(), "car")
             .unwrap();
-    let text = std::fs::read_to_string(root.join("freightcar/data/creep_empty_100t.toml")).unwrap();
+    let text = std::fs::read_to_string(root.join(creep_set)).unwrap();
     let file = runtime::params::read_layered((&car, &base), &creep, (&text, "creep")).unwrap();
     let set = ValidSet::new(&creep, file.values.clone()).unwrap();
     let sys = set.system();
@@ -247,8 +253,8 @@ fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
     let spec = DiagramSpec {
         speed: "V",
         reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
-        amplitudes: vec![0.007, 0.008, 0.009],
-        laws: &[],
+        amplitudes: amplitudes.to_vec(),
+        laws: &file.laws,
         scan: ScanSpec { v_min: 1.0, v_max: 40.0, step: 0.5, tol: 0.01 },
     };
     let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
@@ -266,14 +272,16 @@ fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
         q0[k] = 1.2 * p.amplitude;
         let (dt, duration) = (1e-3, 60.0);
         let free = analysis::time::Drive::Free;
-        let (h, _) =
-            analysis::time::response_from(&s.checked().unwrap(), &s.friction(), &free, Some(q0), (dt, (duration / dt) as usize, 5))
-                .unwrap();
+        let (h, _) = if file.laws.is_empty() {
+            analysis::time::response_from(&s.checked().unwrap(), &s.friction(), &free, Some(q0), (dt, (duration / dt) as usize, 5)).unwrap()
+        } else {
+            analysis::time::response_with_laws(&s, &file.laws, &free, q0, (dt, (duration / dt) as usize, 5)).unwrap()
+        };
         let y: Vec<f64> = h.q.iter().map(|q| q[k]).collect();
         let (amplitude, hz) = first_harmonic(&h.t, &y, duration - 10.0);
         let error = amplitude / p.amplitude - 1.0;
         eprintln!(
-            "V {:.3} m/s: time domain {amplitude:.5} m at {hz:.3} Hz, harmonic balance {} m at {:.3} Hz ({:+.1} %)",
+            "{creep_set}: V {:.3} m/s: time domain {amplitude:.5} m at {hz:.3} Hz, harmonic balance {} m at {:.3} Hz ({:+.1} %)",
             p.speed,
             p.amplitude,
             p.mode.frequency_hz(),
@@ -281,4 +289,65 @@ fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
         );
         assert!(error.abs() <= 0.10, "V {} m/s: time domain {amplitude} m, harmonic balance {} m", p.speed, p.amplitude);
     }
+}
+
+/// Friction and an amplitude law together: the closed-form mass with its stiffness a
+/// table of its amplitude. Harmonically linearised, its cycle of amplitude A is at
+/// V* = (c0 + 4F/(π ωn(A) A))/a with ωn(A) = sqrt(k(A)/m) (to 1e-9); the stick–slip time
+/// response with k by its instantaneous law separates growth from decay there (10 % above
+/// grows, 10 % below decays); and a law that holds k at its value changes nothing (the
+/// run equals the one without it to 1e-9).
+#[test]
+fn friction_and_a_law_together_keep_the_closed_form() {
+    let root = xtask::workspace_root();
+    let rt = Runtime::load(&root.join("tests/models/self_excited_friction.eom")).unwrap();
+    let file = runtime::params::load(&rt, &root.join("tests/models/self_excited_friction.toml")).unwrap();
+    let (m, c0, a, f) = (file.values[0], file.values[2], file.values[3], file.values[4]);
+    let law = |table: Vec<(f64, f64)>| {
+        analysis::amplitude::AmplitudeLaw::new((1, "k"), (0, "x"), table, analysis::amplitude::Interpolation::Linear).unwrap()
+    };
+    let stiffening = law(vec![(0.0, 800.0), (0.01, 900.0), (0.03, 1400.0)]);
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let laws = [stiffening.clone()];
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: DVector::from_vec(vec![1.0]),
+        amplitudes: vec![0.005, 0.01, 0.02],
+        laws: &laws,
+        scan: ScanSpec { v_min: 0.0, v_max: 80.0, step: 2.0, tol: 0.01 },
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    assert_eq!(d.points.len(), 3, "{:?}", d.points);
+    let (dt, duration) = (1e-3, 3.0);
+    for p in &d.points {
+        let wn = (stiffening.value(p.amplitude) / m).sqrt();
+        let exact = (c0 + 4.0 * f / (std::f64::consts::PI * wn * p.amplitude)) / a;
+        assert!((p.speed / exact - 1.0).abs() <= 1e-9, "{} vs {exact}", p.speed);
+        let mut values = file.values.clone();
+        values[rt.param("V").unwrap()] = p.speed;
+        let s = ValidSet::new(&rt, values).unwrap();
+        let last_peak = |x0: f64| -> f64 {
+            let (h, _) = analysis::time::response_with_laws(
+                &s,
+                &laws,
+                &analysis::time::Drive::Free,
+                DVector::from_vec(vec![x0]),
+                (dt, (duration / dt) as usize, 1),
+            )
+            .unwrap();
+            h.t.iter().zip(&h.q).filter(|(t, _)| **t >= duration - 0.5).map(|(_, q)| q[0].abs()).fold(0.0, f64::max)
+        };
+        let (above, below) = (last_peak(1.1 * p.amplitude), last_peak(0.9 * p.amplitude));
+        assert!(above > 1.1 * p.amplitude && below < 0.9 * p.amplitude, "A {}: from above {above}, from below {below}", p.amplitude);
+    }
+    // A law at the set's own value: the same stick–slip run as without it (to the rounding
+    // of the instantaneous law's solve, which holds the constant to about 1e-13).
+    let flat = [law(vec![(0.0, file.values[1]), (0.01, file.values[1])])];
+    let free = analysis::time::Drive::Free;
+    let (with, _) = analysis::time::response_with_laws(&set, &flat, &free, DVector::from_vec(vec![0.01]), (dt, 2000, 1)).unwrap();
+    let (without, _) =
+        analysis::time::response_from(&set.checked().unwrap(), &set.friction(), &free, Some(DVector::from_vec(vec![0.01])), (dt, 2000, 1))
+            .unwrap();
+    let gap = with.q.iter().zip(&without.q).map(|(a, b)| (a[0] - b[0]).abs()).fold(0.0, f64::max);
+    assert!(with.q.len() == without.q.len() && gap <= 1e-9 * 0.01, "the runs differ by {gap} m");
 }
