@@ -171,15 +171,6 @@ pub fn describing(knots: &[f64], g: &[f64], a: f64) -> f64 {
     sum * 4.0 / std::f64::consts::PI
 }
 
-/// `values` with each law's parameter at its value for the amplitude `amplitude(law)`.
-pub fn values_at(values: &[f64], laws: &[AmplitudeLaw], amplitude: impl Fn(&AmplitudeLaw) -> f64) -> Vec<f64> {
-    let mut out = values.to_vec();
-    for law in laws {
-        out[law.param] = law.value(amplitude(law));
-    }
-    out
-}
-
 /// A law as an integrator uses it: (parameter, coordinate, instantaneous law).
 pub type Instantaneous = (usize, usize, Vec<(f64, f64)>);
 

@@ -22,7 +22,7 @@
 //! the law's value is fixed at each amplitude and the balance stays the quasi-linear
 //! one; a law of another coordinate is refused by name.
 
-use super::amplitude::{self, AmplitudeLaw};
+use super::amplitude::AmplitudeLaw;
 use super::bands::{self, ScanSpec};
 use super::quasi_linear::{self, QuasiLinear, QuasiMap, QuasiMode};
 use super::stability::SpeedFamily;
@@ -141,8 +141,10 @@ fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[f64], a: f64)
     if laws.is_empty() {
         return Ok(set.clone());
     }
-    let ratio = |law: &AmplitudeLaw| ratios[laws.iter().position(|l| l == law).unwrap_or(0)];
-    let values = amplitude::values_at(set.values(), laws, |law| a * ratio(law));
+    let mut values = set.values().to_vec();
+    for (law, ratio) in laws.iter().zip(ratios) {
+        values[law.param] = law.value(a * ratio);
+    }
     ValidSet::new(set.model(), values).map_err(|e| AnalysisError::InvalidParams(format!("at amplitude {a}: {e}")))
 }
 
