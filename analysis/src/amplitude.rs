@@ -84,6 +84,18 @@ impl AmplitudeLaw {
         linear(&self.points, a)
     }
 
+    /// d(value)/d(amplitude) at `a` ≥ 0: the slope of the table's interval holding `a`
+    /// (the interval above at a table point; zero beyond the table).
+    pub fn slope(&self, a: f64) -> f64 {
+        let points = &self.points;
+        if a < points[0].0 || a >= points[points.len() - 1].0 {
+            return 0.0;
+        }
+        let k = points.partition_point(|p| p.0 <= a);
+        let ((a0, v0), (a1, v1)) = (points[k - 1], points[k]);
+        (v1 - v0) / (a1 - a0)
+    }
+
     /// The value the linear analyses take: the law at zero amplitude.
     pub fn at_rest(&self) -> f64 {
         self.value(0.0)
@@ -215,6 +227,16 @@ mod tests {
 
     fn law(points: Vec<(f64, f64)>) -> AmplitudeLaw {
         AmplitudeLaw::new((0, "lambda"), (0, "y"), points, Interpolation::Linear).unwrap()
+    }
+
+    #[test]
+    fn the_slope_is_the_tables_difference_quotient() {
+        let l = law(vec![(0.001, 0.05), (0.003, 0.3), (0.006, 0.12)]);
+        for a in [0.0, 0.0015, 0.002, 0.0049, 0.007] {
+            let h = 1e-7;
+            let quotient = (l.value(a + h) - l.value(a - h)) / (2.0 * h);
+            assert!((l.slope(a) - quotient).abs() <= 1e-6 * quotient.abs().max(1.0), "at {a}: {} vs {quotient}", l.slope(a));
+        }
     }
 
     #[test]

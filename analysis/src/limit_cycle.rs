@@ -17,10 +17,11 @@
 //! re-solved by Newton at A(1 ± 1e-4)): growth that falls as the amplitude grows
 //! returns a disturbed cycle to it (stable); growth that rises sends it away (unstable).
 //!
-//! A law's amplitude in a mode is that of its coordinate; this module asks that
-//! coordinate to be the reference (the coordinate whose amplitude is stated), so that
-//! the law's value is fixed at each amplitude and the balance stays the quasi-linear
-//! one; a law of another coordinate is refused by name.
+//! A law's amplitude in a mode is that of its coordinate. A law of the reference's own
+//! coordinate has its value fixed at each amplitude (set in the set, the balance the
+//! quasi-linear one); a law of another coordinate (the aft truck's conicity of its own
+//! lateral amplitude when the fore truck's is stated) is solved in the balance with the
+//! mode, at that coordinate's amplitude in it ([`QuasiLinear::with_laws`]).
 
 use super::amplitude::AmplitudeLaw;
 use super::bands::{self, ScanSpec};
@@ -73,6 +74,9 @@ pub struct Diagram {
     pub points: Vec<CyclePoint>,
     /// The first onset of the linear model with every law at rest (friction omitted), m/s.
     pub linear_critical: Option<f64>,
+    /// The laws solved with the mode (of a coordinate other than the reference), in the
+    /// order of each point's `mode.laws`.
+    pub in_mode: Vec<AmplitudeLaw>,
 }
 
 impl Diagram {
@@ -105,45 +109,49 @@ pub struct DiagramSpec<'a> {
     pub scan: ScanSpec,
 }
 
-/// Each law's amplitude per unit amplitude of the reference: its coordinate's weight
-/// must be the reference's only one.
-fn law_ratios(reference: &DVector<f64>, laws: &[AmplitudeLaw]) -> Result<Vec<f64>, AnalysisError> {
+/// Each law's amplitude per unit amplitude of the reference where its coordinate's weight
+/// is the reference's only one (the law is then set in the set at each amplitude); None
+/// for a law of another coordinate, solved in the balance at that coordinate's own
+/// amplitude in the mode ([`QuasiLinear::with_laws`]).
+fn law_ratios(reference: &DVector<f64>, laws: &[AmplitudeLaw]) -> Vec<Option<f64>> {
     laws.iter()
         .map(|law| {
             let own = reference.get(law.coord).copied().unwrap_or(0.0);
             let alone = reference.iter().enumerate().all(|(i, w)| i == law.coord || *w == 0.0);
-            if own == 0.0 || !alone {
-                return Err(AnalysisError::BadArgument(format!(
-                    "`{}` depends on the amplitude of `{}`: state the amplitudes of `{}` (--of {})",
-                    law.name, law.of, law.of, law.of
-                )));
-            }
-            Ok(1.0 / own.abs())
+            (own != 0.0 && alone).then(|| 1.0 / own.abs())
         })
         .collect()
 }
 
-/// The set at amplitude `a` of `reference`: each law's parameter at its value there,
-/// validated (a table value the model refuses is named with its amplitude); a law of a
-/// coordinate other than the reference is refused by name.
-pub fn set_at_amplitude<'m>(
+/// The laws solved in the balance: those without a ratio.
+fn in_balance(laws: &[AmplitudeLaw], ratios: &[Option<f64>]) -> Vec<AmplitudeLaw> {
+    laws.iter().zip(ratios).filter(|(_, r)| r.is_none()).map(|(l, _)| l.clone()).collect()
+}
+
+/// The set harmonically linearised at amplitude `a` of `reference`, and the laws its
+/// balance solves: each law of the reference's own coordinate at its value there, each
+/// other law at its value at `a` (where the balance starts it) and returned for
+/// [`QuasiLinear::with_laws`]; validated (a table value the model refuses is named with
+/// its amplitude).
+pub fn linearised_at<'m>(
     set: &ValidSet<'m>,
     laws: &[AmplitudeLaw],
     reference: &DVector<f64>,
     a: f64,
-) -> Result<ValidSet<'m>, AnalysisError> {
-    set_at(set, laws, &law_ratios(reference, laws)?, a)
+) -> Result<(ValidSet<'m>, Vec<AmplitudeLaw>), AnalysisError> {
+    let ratios = law_ratios(reference, laws);
+    Ok((set_at(set, laws, &ratios, a)?, in_balance(laws, &ratios)))
 }
 
-/// The set at amplitude `a` of the reference: each law's parameter at its value there,
-/// validated (a table value the model refuses is named with its amplitude).
-fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[f64], a: f64) -> Result<ValidSet<'m>, AnalysisError> {
+/// The set at amplitude `a` of the reference: each law's parameter at its value there (a
+/// law of another coordinate at its value at `a`, the balance's start), validated.
+fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[Option<f64>], a: f64) -> Result<ValidSet<'m>, AnalysisError> {
     if laws.is_empty() {
         return Ok(set.clone());
     }
     let mut values = set.values().to_vec();
     for (law, ratio) in laws.iter().zip(ratios) {
-        values[law.param] = law.value(a * ratio);
+        values[law.param] = law.value(a * ratio.unwrap_or(1.0));
     }
     ValidSet::new(set.model(), values).map_err(|e| AnalysisError::InvalidParams(format!("at amplitude {a}: {e}")))
 }
@@ -151,13 +159,14 @@ fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[f64], a: f64)
 /// The diagram of `set` as `spec` asks.
 pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usize)) -> Result<Diagram, AnalysisError> {
     check_amplitudes(&spec.amplitudes)?;
-    let ratios = law_ratios(&spec.reference, spec.laws)?;
+    let ratios = law_ratios(&spec.reference, spec.laws);
+    let balance_laws = in_balance(spec.laws, &ratios);
     let mut maps = Vec::with_capacity(spec.amplitudes.len());
     let mut points = Vec::new();
     let mut previous: Vec<Vec<QuasiMode>> = Vec::new();
     for (i, &a) in spec.amplitudes.iter().enumerate() {
         let family = SpeedFamily::of(set_at(set, spec.laws, &ratios, a)?, spec.speed)?;
-        let q = QuasiLinear::new(&family, spec.reference.clone(), a)?;
+        let q = QuasiLinear::new(&family, spec.reference.clone(), a)?.with_laws(balance_laws.clone());
         let map = quasi_linear::scan_from(&q, spec.scan, &previous, |_| {})?;
         for band in &map.bands {
             for (speed, onset) in [(band.onset, true), (band.end, false)] {
@@ -178,7 +187,7 @@ pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usi
     let branches = join(&points, &spec.amplitudes);
     let points: Vec<CyclePoint> = points.into_iter().map(|(_, p)| p).collect();
     let linear_critical = linear_critical(set, spec, &ratios)?;
-    Ok(Diagram { amplitudes: spec.amplitudes.clone(), maps, branches, points, linear_critical })
+    Ok(Diagram { amplitudes: spec.amplitudes.clone(), maps, branches, points, linear_critical, in_mode: balance_laws })
 }
 
 pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
@@ -193,10 +202,17 @@ pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
 
 /// ∂σ/∂A at (`speed`, `a`) of the mode `mode`: σ re-solved by Newton's method at
 /// a(1 ± [`AMPLITUDE_STEP`]) with the laws there (NaN where it does not converge).
-fn slope(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, ratios: &[f64], a: f64, speed: f64, mode: &QuasiMode) -> Result<f64, AnalysisError> {
+fn slope(
+    set: &ValidSet<'_>,
+    spec: &DiagramSpec<'_>,
+    ratios: &[Option<f64>],
+    a: f64,
+    speed: f64,
+    mode: &QuasiMode,
+) -> Result<f64, AnalysisError> {
     let sigma = |b: f64| -> Result<Option<f64>, AnalysisError> {
         let family = SpeedFamily::of(set_at(set, spec.laws, ratios, b)?, spec.speed)?;
-        let q = QuasiLinear::new(&family, spec.reference.clone(), b)?;
+        let q = QuasiLinear::new(&family, spec.reference.clone(), b)?.with_laws(in_balance(spec.laws, ratios));
         Ok(q.follow(speed, mode)?.map(|m| m.eigenvalue.re))
     };
     let h = AMPLITUDE_STEP * a;
@@ -253,7 +269,7 @@ fn predict(points: &[(usize, CyclePoint)], branch: &[usize], a: f64) -> f64 {
 }
 
 /// The first onset of the linear model with every law at rest.
-fn linear_critical(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, ratios: &[f64]) -> Result<Option<f64>, AnalysisError> {
+fn linear_critical(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, ratios: &[Option<f64>]) -> Result<Option<f64>, AnalysisError> {
     let rest = set_at(set, spec.laws, ratios, 0.0)?;
     let family = SpeedFamily::of(rest, spec.speed)?;
     let map = bands::scan(&family, spec.scan, &[], |_| {})?;

@@ -15,10 +15,17 @@
 //! negative it decays; its zeros are the speeds of the limit cycles of amplitude A. An
 //! element's damper saturates at a lock of `LOCK`·|λ|·m_e (rigid to about 1/LOCK); a
 //! mode that cannot be followed is reported, not dropped.
+//!
+//! An amplitude-dependent parameter of a coordinate other than the reference (each
+//! truck's conicity of its own lateral amplitude, say) is solved in the balance the same
+//! way ([`QuasiLinear::with_laws`]): at its coordinate's amplitude in the mode,
+//! X = A·|w·φ|/|r·φ|, it takes its table's value p(X), the matrices being affine in it
+//! (their exact derivative ∂/∂p from the kernel, checked constant over the table).
 
+use super::amplitude::AmplitudeLaw;
 use super::bands::ScanSpec;
 use super::stability::SpeedFamily;
-use super::{AnalysisError, Complex, Friction, System, modes};
+use super::{AnalysisError, Complex, Friction, Parametric, System, modes};
 use nalgebra::{DMatrix, DVector};
 
 /// A mode that moves its reference less than this, relative to its largest component,
@@ -42,6 +49,9 @@ pub struct QuasiMode {
     pub locked: Vec<bool>,
     /// Each element's lock: its damper is c_f/(1 + (c_f/lock)⁴)^¼, c_f = 4F/(πωX).
     pub lock: Vec<f64>,
+    /// Each law solved in the balance ([`QuasiLinear::with_laws`]): its parameter's value
+    /// in this mode.
+    pub laws: Vec<f64>,
 }
 
 impl QuasiMode {
@@ -71,6 +81,8 @@ pub struct QuasiLinear<'a> {
     family: &'a SpeedFamily<'a>,
     reference: DVector<f64>,
     amplitude: f64,
+    /// The amplitude laws solved in the balance, each at its own coordinate's amplitude.
+    laws: Vec<AmplitudeLaw>,
 }
 
 impl<'a> QuasiLinear<'a> {
@@ -84,7 +96,23 @@ impl<'a> QuasiLinear<'a> {
         if reference.len() != n || reference.iter().all(|w| *w == 0.0) || reference.iter().any(|w| !w.is_finite()) {
             return Err(AnalysisError::BadArgument(format!("the reference needs {n} finite weights, not all zero")));
         }
-        Ok(QuasiLinear { family, reference, amplitude })
+        Ok(QuasiLinear { family, reference, amplitude, laws: Vec::new() })
+    }
+
+    /// With `laws` solved in the balance: each parameter at its table's value at its own
+    /// coordinate's amplitude in the mode (where that coordinate is the reference alone,
+    /// setting the parameter in the set at the reference's amplitude is the same and
+    /// cheaper). The family's value of each is where the seeds start.
+    pub fn with_laws(mut self, laws: Vec<AmplitudeLaw>) -> QuasiLinear<'a> {
+        self.laws = laws;
+        self
+    }
+
+    /// The balance at parameter values `values` (`sys`, `fr` assembled there), its rate
+    /// `rate` (|λ| of the mode it starts from).
+    fn balance(&self, values: &[f64], (sys, fr): (&System, &Friction), rate: f64) -> Result<Balance<'_>, AnalysisError> {
+        let terms = law_terms(self.family.model(), values, &self.laws)?;
+        Balance::new(sys, fr, &self.reference, self.amplitude, rate, terms)
     }
 
     /// The stated amplitude.
@@ -109,9 +137,10 @@ impl<'a> QuasiLinear<'a> {
     pub fn at_from(&self, v: f64, previous: &[QuasiMode]) -> Result<AtSpeed, AnalysisError> {
         let sys = self.family.checked_at(v)?.into_inner();
         let fr = self.friction_at(v);
+        let values = self.family.values_at(v);
         let mut out = AtSpeed { modes: Vec::new(), unresolved: Vec::new() };
         for p in previous {
-            let balance = Balance::new(&sys, &fr, &self.reference, self.amplitude, p.eigenvalue.norm())?;
+            let balance = self.balance(&values, (&sys, &fr), p.eigenvalue.norm())?;
             if let Some((z, _)) = balance.newton(&pack(&p.shape, p.eigenvalue), 1.0) {
                 out.add(balance.mode(&z));
             }
@@ -122,7 +151,7 @@ impl<'a> QuasiLinear<'a> {
             if !self.moves_reference(&modes::mode_of(&sys, seed).shape) {
                 continue;
             }
-            match self.consistent(&sys, &fr, seed)? {
+            match self.consistent(&values, (&sys, &fr), seed)? {
                 Followed::Mode(m) => out.add(m),
                 Followed::Lost => {}
                 Followed::Unresolved(why) => out.unresolved.push(why),
@@ -144,7 +173,7 @@ impl<'a> QuasiLinear<'a> {
     pub fn follow(&self, v: f64, near: &QuasiMode) -> Result<Option<QuasiMode>, AnalysisError> {
         let sys = self.family.checked_at(v)?.into_inner();
         let fr = self.friction_at(v);
-        let balance = Balance::new(&sys, &fr, &self.reference, self.amplitude, near.eigenvalue.norm())?;
+        let balance = self.balance(&self.family.values_at(v), (&sys, &fr), near.eigenvalue.norm())?;
         let at_reference = along(&self.reference, &near.shape);
         if at_reference.norm() == 0.0 {
             return Ok(None);
@@ -160,7 +189,7 @@ impl<'a> QuasiLinear<'a> {
         let sys = model.assemble_unchecked(values);
         sys.check_entries()?;
         let fr = model.friction_unchecked(values);
-        let balance = Balance::new(&sys, &fr, &self.reference, self.amplitude, near.eigenvalue.norm())?;
+        let balance = self.balance(values, (&sys, &fr), near.eigenvalue.norm())?;
         let (z, _) = balance
             .newton(&pack(&near.shape, near.eigenvalue), 1.0)
             .ok_or_else(|| AnalysisError::BadArgument("the onset's mode could not be followed to a neighbouring design".into()))?;
@@ -197,11 +226,12 @@ impl<'a> QuasiLinear<'a> {
 
     /// The root followed from `seed` with its dampers made consistent, or None if it stops
     /// oscillating on the way (an overdamped root is no hunting): continuation in the
-    /// friction magnitudes from zero (where the seed is exact) to their values, each step
-    /// solved by Newton's method on the balance (λ²M + λ(C + Σ c_e g_e g_eᵀ) + K)φ = 0,
-    /// r·φ = A, with c_e = 4F_e/(π ω X_e) at the state's own X_e.
-    fn consistent(&self, sys: &System, fr: &Friction, seed: Complex<f64>) -> Result<Followed, AnalysisError> {
-        let balance = Balance::new(sys, fr, &self.reference, self.amplitude, seed.norm())?;
+    /// friction magnitudes from zero (where the seed is exact) to their values, and of the
+    /// balance's laws from the set's values to their tables', each step solved by Newton's
+    /// method on the balance (λ²M + λ(C + Σ c_e g_e g_eᵀ) + K)φ = 0, r·φ = A, with
+    /// c_e = 4F_e/(π ω X_e) at the state's own X_e.
+    fn consistent(&self, values: &[f64], (sys, fr): (&System, &Friction), seed: Complex<f64>) -> Result<Followed, AnalysisError> {
+        let balance = self.balance(values, (sys, fr), seed.norm())?;
         let shape = modes::mode_of(sys, seed).shape;
         let at_reference = along(&self.reference, &shape);
         let start = pack(&(shape * (Complex::new(self.amplitude, 0.0) / at_reference)), seed);
@@ -295,6 +325,68 @@ fn along(w: &DVector<f64>, x: &DVector<Complex<f64>>) -> Complex<f64> {
     w.iter().zip(x.iter()).map(|(a, b)| b * *a).sum()
 }
 
+/// A law in the balance: its parameter is p0 + s·(p(X) − p0) at continuation scale s,
+/// X = A·|w·φ|/|r·φ| its coordinate's amplitude in the state, p0 its value where the
+/// matrices were assembled; they change by (p − p0)·(λ²M' + λC' + K').
+#[derive(Debug)]
+struct LawTerm {
+    law: AmplitudeLaw,
+    /// One weight on the law's coordinate.
+    w: DVector<f64>,
+    base: f64,
+    /// ∂M/∂p, ∂C/∂p, ∂K/∂p.
+    dm: DMatrix<Complex<f64>>,
+    dc: DMatrix<Complex<f64>>,
+    dk: DMatrix<Complex<f64>>,
+}
+
+impl LawTerm {
+    /// (λ²M' + λC' + K').
+    fn z(&self, lam: Complex<f64>) -> DMatrix<Complex<f64>> {
+        &self.dm * (lam * lam) + &self.dc * lam + &self.dk
+    }
+}
+
+/// Relative change of ∂(M, C, K)/∂p over a law's table within which the matrices count
+/// as affine in p.
+const AFFINE: f64 = 1e-9;
+
+/// Each of `laws` as a term of the balance at `values`: the matrices' exact derivative in
+/// its parameter, which must be the same at the table's smallest and largest value (the
+/// balance adds (p − p0)·derivative).
+fn law_terms(model: &dyn Parametric, values: &[f64], laws: &[AmplitudeLaw]) -> Result<Vec<LawTerm>, AnalysisError> {
+    let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));
+    laws.iter()
+        .map(|law| {
+            let at = |p: f64| {
+                let mut v = values.to_vec();
+                v[law.param] = p;
+                model.derivative_unchecked(&v, law.param)
+            };
+            let lo = law.points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let hi = law.points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            let (d, d_lo, d_hi) = (at(values[law.param]), at(lo), at(hi));
+            let size = d.m.norm() + d.c.norm() + d.k.norm();
+            let change = (&d_hi.m - &d_lo.m).norm() + (&d_hi.c - &d_lo.c).norm() + (&d_hi.k - &d_lo.k).norm();
+            if !(size.is_finite() && change <= AFFINE * size) {
+                return Err(AnalysisError::BadArgument(format!(
+                    "`{}` (a law of `{}`) is solved in the balance only where the matrices are affine in it, and they are not \
+                     (or not finite) over its table: give the amplitudes of `{}` (--of {})",
+                    law.name, law.of, law.of, law.of
+                )));
+            }
+            Ok(LawTerm {
+                law: law.clone(),
+                w: one_coordinate(d.m.nrows(), law.coord),
+                base: values[law.param],
+                dm: cx(&d.m),
+                dc: cx(&d.c),
+                dk: cx(&d.k),
+            })
+        })
+        .collect()
+}
+
 /// The harmonic balance of a free oscillation at one speed with friction dampers at the
 /// state's own amplitudes.
 struct Balance<'s> {
@@ -310,10 +402,19 @@ struct Balance<'s> {
     lock: Vec<f64>,
     reference: &'s DVector<f64>,
     amplitude: f64,
+    /// The laws solved in the balance.
+    laws: Vec<LawTerm>,
 }
 
 impl<'s> Balance<'s> {
-    fn new(sys: &System, fr: &Friction, reference: &'s DVector<f64>, amplitude: f64, rate: f64) -> Result<Balance<'s>, AnalysisError> {
+    fn new(
+        sys: &System,
+        fr: &Friction,
+        reference: &'s DVector<f64>,
+        amplitude: f64,
+        rate: f64,
+        laws: Vec<LawTerm>,
+    ) -> Result<Balance<'s>, AnalysisError> {
         let acting = fr.acting();
         let lock: Vec<f64> = fr.effective_masses(sys).iter().map(|m| LOCK * rate * m).collect();
         if (0..fr.len()).any(|e| acting[e] && !(lock[e].is_finite() && lock[e] > 0.0)) {
@@ -330,7 +431,19 @@ impl<'s> Balance<'s> {
             lock,
             reference,
             amplitude,
+            laws,
         })
+    }
+
+    /// Each law's coordinate amplitude X = A·|w·φ|/|r·φ| in `shape`.
+    fn law_amplitudes(&self, shape: &DVector<Complex<f64>>) -> Vec<f64> {
+        let at_reference = along(self.reference, shape).norm();
+        self.laws.iter().map(|t| self.amplitude * along(&t.w, shape).norm() / at_reference).collect()
+    }
+
+    /// Each law's p − p0 at continuation scale `scale`.
+    fn law_shifts(&self, shape: &DVector<Complex<f64>>, scale: f64) -> Vec<f64> {
+        self.laws.iter().zip(self.law_amplitudes(shape)).map(|(t, x)| scale * (t.law.value(x) - t.base)).collect()
     }
 
     /// The mode of a solved state at full friction.
@@ -339,7 +452,8 @@ impl<'s> Balance<'s> {
         let damping = self.dampers(&shape, root, 1.0);
         let amplitude = self.amplitudes(&shape);
         let locked = self.describing(&shape, root, 1.0).iter().zip(&self.lock).map(|(cf, l)| *cf >= *l).collect();
-        QuasiMode { eigenvalue: root, shape, damping, amplitude, locked, lock: self.lock.clone() }
+        let laws = self.laws.iter().zip(self.law_shifts(&shape, 1.0)).map(|(t, d)| t.base + d).collect();
+        QuasiMode { eigenvalue: root, shape, damping, amplitude, locked, lock: self.lock.clone(), laws }
     }
 
     /// Follows the consistent state from `start` (the seed's mode at friction scale 0) to
@@ -469,6 +583,9 @@ impl<'s> Balance<'s> {
                 }
             }
         }
+        for (t, x) in self.laws.iter().zip(self.law_amplitudes(&shape)) {
+            d += t.z(lam) * &shape * Complex::new(t.law.value(x) - t.base, 0.0);
+        }
         DVector::from_fn(2 * n + 2, |i, _| match i {
             i if i < n => d[i].re,
             i if i < 2 * n => d[i - n].im,
@@ -515,6 +632,9 @@ impl<'s> Balance<'s> {
                 }
             }
         }
+        for (t, shift) in self.laws.iter().zip(self.law_shifts(&shape, scale)) {
+            zphi += t.z(lam) * &shape * Complex::new(shift, 0.0);
+        }
         let at_reference = along(self.reference, &shape);
         DVector::from_fn(2 * n + 2, |i, _| match i {
             i if i < n => zphi[i].re,
@@ -536,9 +656,18 @@ impl<'s> Balance<'s> {
         let cf = self.describing(&shape, lam, scale);
         let slope: Vec<f64> = cf.iter().zip(&self.lock).map(|(f, l)| saturated(*f, *l).1).collect();
         let free: Vec<bool> = (0..c.len()).map(|e| cf[e] > 0.0 && cf[e].is_finite() && u[e].norm() > 0.0).collect();
-        let z0 = &self.m * (lam * lam) + &self.c * lam + &self.k;
-        // ∂R/∂λ at fixed dampers: (2λM + C + Σ c g gᵀ)φ.
+        let shifts = self.law_shifts(&shape, scale);
+        let mut z0 = &self.m * (lam * lam) + &self.c * lam + &self.k;
+        // ∂R/∂λ at fixed dampers and laws: (2λM + C + Σ c g gᵀ)φ, each law's (p − p0)(2λM' + C')φ.
         let mut by_lam = &self.m * &shape * (lam * 2.0) + &self.c * &shape;
+        // Each law: its (λ²M' + λC' + K')φ, its u = w·φ and ∂p/∂X.
+        let mut law_push = Vec::with_capacity(self.laws.len());
+        for ((t, shift), x) in self.laws.iter().zip(&shifts).zip(self.law_amplitudes(&shape)) {
+            let zl = t.z(lam);
+            by_lam += (&t.dm * &shape * (lam * 2.0) + &t.dc * &shape) * Complex::new(*shift, 0.0);
+            law_push.push((&zl * &shape, along(&t.w, &shape), scale * t.law.slope(x) * x));
+            z0 += zl * Complex::new(*shift, 0.0);
+        }
         for e in 0..c.len() {
             for (i, gi) in self.g[e].iter().enumerate() {
                 by_lam[i] += u[e] * (c[e] * gi);
@@ -575,6 +704,16 @@ impl<'s> Balance<'s> {
                 let push = lam * (du[e] * c[e] + u[e] * dc);
                 for (k, gk) in self.g[e].iter().enumerate() {
                     d[k] += push * *gk;
+                }
+            }
+            if let Some((i, unit)) = dphi_at {
+                // δp = ∂p/∂X · X·(Re(ū·δu)/|u|² − Re(ρ̄·δρ)/|ρ|²), δu = w·δφ.
+                for ((zl_phi, u, dp_dlnx), t) in law_push.iter().zip(&self.laws) {
+                    if *dp_dlnx != 0.0 && u.norm() > 0.0 {
+                        let du = unit * t.w[i];
+                        let dp = dp_dlnx * ((u.conj() * du).re / u.norm_sqr() - (rho.conj() * drho).re / rho.norm_sqr());
+                        d += zl_phi * Complex::new(dp, 0.0);
+                    }
                 }
             }
             for k in 0..n {
@@ -782,12 +921,30 @@ mod tests {
     fn the_jacobians_are_the_derivatives_of_the_residual() {
         let (sys, fr) = case();
         let r = DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0]);
-        let b = Balance::new(&sys, &fr, &r, 0.01, 13.0).unwrap();
+        let b = Balance::new(&sys, &fr, &r, 0.01, 13.0, Vec::new()).unwrap();
         let shape = DVector::from_fn(4, |i, _| Complex::new(0.01 / (1.0 + i as f64), 0.003 * i as f64));
         // A balance whose locks are near the describing dampers: the saturation's slope.
-        let mut tight = Balance::new(&sys, &fr, &r, 0.01, 13.0).unwrap();
+        let mut tight = Balance::new(&sys, &fr, &r, 0.01, 13.0, Vec::new()).unwrap();
         tight.lock = vec![20.0, 5.0, 80.0];
-        for (b, scale) in [(&b, 0.3), (&b, 1.0), (&tight, 1.0)] {
+        // A balance with a law of coordinate 2 (X ≈ 6.9e-3 here, on the table's slope 600).
+        let law = AmplitudeLaw::new(
+            (0, "p"),
+            (2, "q2"),
+            vec![(0.0, 1.0), (0.005, 2.0), (0.01, 5.0)],
+            super::super::amplitude::Interpolation::Linear,
+        )
+        .unwrap();
+        let cx = |f: &dyn Fn(usize, usize) -> f64| DMatrix::from_fn(4, 4, |i, j| Complex::new(f(i, j), 0.0));
+        let term = LawTerm {
+            law,
+            w: one_coordinate(4, 2),
+            base: 1.5,
+            dm: cx(&|i, j| if i == j { 0.1 } else { 0.0 }),
+            dc: cx(&|i, j| 0.02 * (i + 2 * j) as f64),
+            dk: cx(&|i, j| 30.0 * i as f64 - 7.0 * j as f64 + 3.0),
+        };
+        let with_law = Balance::new(&sys, &fr, &r, 0.01, 13.0, vec![term]).unwrap();
+        for (b, scale) in [(&b, 0.3), (&b, 1.0), (&tight, 1.0), (&with_law, 0.3), (&with_law, 1.0)] {
             let z = pack(&shape, Complex::new(-0.4, 13.0));
             let jac = b.jacobian(&z, scale);
             for j in 0..z.len() {

@@ -1113,7 +1113,16 @@ fn stability_at_amplitudes_draws_the_bifurcation_diagram() {
         refused(&eom(&[&["stability", m, "--params", p, "--amplitudes", bad][..], &scan].concat()), "--amplitudes");
     }
     refused(&eom(&[&["stability", m, "--params", p, "--of", "y"][..], &scan].concat()), "--of states");
-    refused(&eom(&[&["stability", m, "--params", p, "--amplitudes", "0.002:0.008:4", "--of", "psi"][..], &scan].concat()), "--of y");
+    // Stated in the yaw, the law of y is solved with each mode: listed with y's amplitude in it.
+    let o = eom(&[&["stability", m, "--params", p, "--amplitudes", "0.002:0.008:4", "--of", "psi"][..], &scan].concat());
+    assert!(o.status.success(), "{}", err(&o));
+    let r = result(&o);
+    let point = &r["branches"][0]["points"][0];
+    assert_eq!(point["laws_in_mode"][0]["parameter"], "lambda");
+    assert_eq!(point["laws_in_mode"][0]["of"], "y");
+    let (x, value) = (point["laws_in_mode"][0]["amplitude"].as_f64().unwrap(), point["laws_in_mode"][0]["value"].as_f64().unwrap());
+    let table = |a: f64| if a <= 0.002 { 0.1 + 0.01 * a / 0.002 * 2.0 } else { 0.12 + (0.3 - 0.12) * (a - 0.002) / 0.002 };
+    assert!(x > 0.0 && x < 0.004 && (value / table(x) - 1.0).abs() < 1e-9, "λ {value} at {x} m of y");
     // The free motion with the instantaneous law.
     let o = eom(&[
         "time",

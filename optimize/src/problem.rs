@@ -163,8 +163,9 @@ impl Problem<'_> {
         let speed_name = &self.family.model().param_names()[self.family.speed_index()];
         let mut lowest: Option<(f64, Vec<f64>)> = None;
         for &a in &over.amplitudes {
-            let family = SpeedFamily::of(limit_cycle::set_at_amplitude(set, &over.laws, &over.reference, a)?, speed_name)?;
-            let q = QuasiLinear::new(&family, over.reference.clone(), a)?;
+            let (at, balance_laws) = limit_cycle::linearised_at(set, &over.laws, &over.reference, a)?;
+            let family = SpeedFamily::of(at, speed_name)?;
+            let q = QuasiLinear::new(&family, over.reference.clone(), a)?.with_laws(balance_laws);
             let map = quasi_linear::scan(&q, self.scan, |_| {})?;
             if let Some((v, mode)) = map.bands.iter().find_map(|b| b.onset.map(|v| (v, &b.mode)))
                 && lowest.as_ref().is_none_or(|(w, _)| v < *w)

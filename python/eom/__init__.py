@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import difflib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -260,7 +260,9 @@ class LimitCycle:
     """One limit cycle: ``amplitude`` of the reference coordinate at ``speed`` (m/s),
     ``frequency`` (Hz), ``kind`` ("onset": the growth rate rises through zero with speed;
     "end": it falls), ``stable`` (the growth rate falls as the amplitude grows; None if
-    unknown), on branch ``branch``."""
+    unknown), on branch ``branch``. ``laws_in_mode``: each law of a coordinate other than
+    the reference, solved with the mode, as parameter → (its coordinate's amplitude in
+    the mode, its value there)."""
 
     branch: int
     amplitude: float
@@ -268,6 +270,7 @@ class LimitCycle:
     frequency: float
     kind: str
     stable: Optional[bool]
+    laws_in_mode: Dict[str, Tuple[float, float]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -599,7 +602,10 @@ class Model:
             of=of,
             amplitudes=amps,
             linear_critical=linear,
-            cycles=[LimitCycle(b, a, v, f, "onset" if onset else "end", stable) for b, a, v, f, onset, stable in cycles],
+            cycles=[
+                LimitCycle(b, a, v, f, "onset" if onset else "end", stable, {p: (x, value) for p, x, value in in_mode})
+                for b, a, v, f, onset, stable, in_mode in cycles
+            ],
             unresolved=[(a, v, why) for a, v, why in unresolved],
         )
 

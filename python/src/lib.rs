@@ -539,7 +539,8 @@ impl NativeModel {
 
     /// The bifurcation diagram at `amplitudes` of coordinate `of` with the laws `laws`
     /// ((parameter, coordinate, table) each): (linear critical speed, [(branch, amplitude,
-    /// speed, frequency Hz, onset, stable)], [(amplitude, speed, why)] unresolved).
+    /// speed, frequency Hz, onset, stable, [(parameter, its coordinate's amplitude, its
+    /// value)] of each law solved with the mode)], [(amplitude, speed, why)] unresolved).
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn limit_cycles(
         &self,
@@ -552,7 +553,7 @@ impl NativeModel {
         v_max: f64,
         step: f64,
         tol: f64,
-    ) -> PyResult<(Option<f64>, Vec<(usize, f64, f64, f64, bool, Option<bool>)>, Vec<(f64, f64, String)>)> {
+    ) -> PyResult<(Option<f64>, Vec<CycleRow>, Vec<(f64, f64, String)>)> {
         use analysis::limit_cycle::{self, DiagramSpec};
         let speed = self.speed(speed)?;
         let mut values = values.as_slice()?.to_vec();
@@ -572,7 +573,8 @@ impl NativeModel {
             .flat_map(|(b, branch)| branch.iter().map(move |&i| (b, i)))
             .map(|(b, i)| {
                 let p = &d.points[i];
-                (b, p.amplitude, p.speed, p.mode.frequency_hz(), p.onset, p.stable())
+                let in_mode = d.in_mode.iter().zip(&p.mode.laws).map(|(l, &v)| (l.name.clone(), p.mode.shape[l.coord].norm(), v)).collect();
+                (b, p.amplitude, p.speed, p.mode.frequency_hz(), p.onset, p.stable(), in_mode)
             })
             .collect();
         let unresolved = d.unresolved().into_iter().map(|(a, v, why)| (a, v, why.to_string())).collect();
@@ -805,6 +807,10 @@ impl NativeModel {
 
 /// An amplitude law across the boundary: (parameter, coordinate, [(amplitude, value)]).
 type LawRow = (String, String, Vec<(f64, f64)>);
+
+/// A limit cycle across the boundary: (branch, amplitude, speed, frequency Hz, onset,
+/// stable, [(parameter, its coordinate's amplitude, its value)] of the laws solved with the mode).
+type CycleRow = (usize, f64, f64, f64, bool, Option<bool>, Vec<(String, f64, f64)>);
 
 /// `laws` with their instantaneous laws `g` as the exports take them.
 fn export_laws<'a>(laws: &'a [analysis::amplitude::AmplitudeLaw], g: &'a [Vec<(f64, f64)>]) -> Vec<export::c::Law<'a>> {

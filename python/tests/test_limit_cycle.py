@@ -58,6 +58,15 @@ def test_the_limit_cycles_are_the_routh_hurwitz_speeds(wheelset):
     assert [c.stable for c in d.cycles] == [False, False, True, True]
     assert d.linear_critical == pytest.approx(critical_speed(p, table[0.0]), rel=1e-9)
     assert d.nonlinear_critical.amplitude == 0.004
+    assert all(c.laws_in_mode == {} for c in d.cycles), "a law of the reference is not solved with the mode"
+    # In the yaw: each cycle is the Routh-Hurwitz speed at the table's value at y's amplitude in its mode.
+    points = sorted(table.items())
+    for c in wheelset.limit_cycles(PARAMS, [0.002, 0.004], of="psi", v_min=5, v_max=150, step=2.5).cycles:
+        x, lam = c.laws_in_mode["lambda"]
+        k = next(i for i in range(1, len(points)) if points[i][0] >= x)
+        (a0, v0), (a1, v1) = points[k - 1], points[k]
+        assert lam == pytest.approx(v0 + (v1 - v0) * (x - a0) / (a1 - a0), rel=1e-9)
+        assert c.speed == pytest.approx(critical_speed(p, lam), rel=1e-9)
 
 
 def test_laws_can_be_given_in_python_and_misuse_is_named(wheelset):
@@ -71,8 +80,10 @@ def test_laws_can_be_given_in_python_and_misuse_is_named(wheelset):
         wheelset.limit_cycles(p, [0.001], laws={"lambda": ("y", [(0.01, 0.2), (0.0, 0.2)])})
     with pytest.raises(ValueError, match="nothing depends on amplitude"):
         wheelset.limit_cycles(p, [0.001], of="y")
-    with pytest.raises(ValueError, match="amplitude of `y`"):
-        wheelset.limit_cycles(p, [0.001], of="psi", laws=flat)
+    # Stated in the yaw, the law of y is solved with each mode.
+    for c in wheelset.limit_cycles(p, [0.001, 0.003], of="psi", laws=flat, v_min=5, v_max=150, step=2.5).cycles:
+        assert c.speed == pytest.approx(critical_speed(p2, 0.2), rel=1e-9)
+        assert c.laws_in_mode["lambda"][1] == pytest.approx(0.2, rel=1e-12)
     with pytest.raises(Exception, match="nope"):
         wheelset.limit_cycles(p, [0.001], laws={"lambda": ("nope", [(0.0, 0.2), (0.01, 0.2)])})
 

@@ -2,7 +2,7 @@
 //! conicity is a table of its lateral amplitude. Harmonically linearised at amplitude A
 //! it is the linear wheelset at λ(A), so each limit cycle's speed is the wheelset's
 //! linear critical speed at that conicity, derived here from Routh–Hurwitz on its
-//! characteristic quartic.
+//! characteristic quartic; stated in its yaw amplitude, the law solved with the mode.
 
 use analysis::bands::ScanSpec;
 use analysis::limit_cycle::{self, DiagramSpec};
@@ -62,16 +62,71 @@ fn each_limit_cycle_is_the_routh_hurwitz_critical_speed_at_its_conicity() {
     assert!(lowest.speed < 0.6 * linear, "the branch bends back below the linear critical speed");
 }
 
+/// The wheelset's diagram in its yaw amplitude B, the conicity a law of its lateral
+/// amplitude: the law is solved with the mode (limit_cycle, quasi_linear::with_laws). At
+/// the Routh–Hurwitz boundary s = jω with ω² = a1/a3 = R/P (P, R as in
+/// [`critical_speed`], independent of λ), and the lateral row gives |y/ψ| =
+/// 2 f22 / |k_y − mω² + jαω/V|; so each cycle is the fixed point X = B·|y/ψ|(λ(X), V),
+/// V = V_c(λ(X)). Checked to 1e-9: the speed, the mode's lateral amplitude and the
+/// law's value in the mode.
 #[test]
-fn a_law_of_another_coordinate_is_refused_by_name() {
+fn a_law_of_another_coordinate_is_solved_with_the_mode() {
+    let (rt, file) = wheelset();
+    let law = &file.laws[0];
+    let set = ValidSet::new(&rt, file.values.clone()).unwrap();
+    let p = &file.values;
+    let (m, ky, f11, f22, a0) = (p[0], p[2], p[4], p[5], p[8]);
+    let (alpha, beta) = (2.0 * f22, 2.0 * f11 * a0 * a0);
+    let omega = ((alpha * p[3] + beta * ky) / (m * beta + p[1] * alpha)).sqrt();
+    let ratio = |v: f64| 2.0 * f22 / nalgebra::Complex::new(ky - m * omega * omega, alpha * omega / v).norm();
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: DVector::from_vec(vec![0.0, 1.0]),
+        amplitudes: vec![0.001, 0.002, 0.003, 0.004, 0.005],
+        laws: &file.laws,
+        scan: SCAN,
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    assert_eq!(d.points.len(), spec.amplitudes.len(), "one limit cycle per amplitude: {:?}", d.points);
+    for point in &d.points {
+        let x = point.mode.shape[0].norm();
+        let lambda = law.value(x);
+        assert!((point.mode.shape[1].norm() / point.amplitude - 1.0).abs() <= 1e-12, "the yaw amplitude is the stated one");
+        assert!(
+            (point.mode.laws[0] / lambda - 1.0).abs() <= 1e-9,
+            "B {}: λ {} in the mode, λ(X) {lambda}",
+            point.amplitude,
+            point.mode.laws[0]
+        );
+        let exact = critical_speed(p, lambda);
+        assert!((point.speed / exact - 1.0).abs() <= 1e-9, "B {}: {} m/s, Routh–Hurwitz at λ(X) {exact} m/s", point.amplitude, point.speed);
+        let closed = point.amplitude * ratio(exact);
+        assert!((x / closed - 1.0).abs() <= 1e-9, "B {}: X {x} m, closed form {closed} m", point.amplitude);
+        assert!((point.mode.frequency_hz() * 2.0 * std::f64::consts::PI / omega - 1.0).abs() <= 1e-9);
+    }
+    assert!(d.points.windows(2).any(|w| w[0].speed != w[1].speed), "the laws moved the speeds: {:?}", d.points);
+}
+
+/// A law solved with the mode needs the matrices affine in its parameter: a law on the
+/// contact half-spacing a0 (in a0² of the yaw damping) of the lateral amplitude, with the
+/// yaw stated, is refused by name; and bad amplitude grids are refused.
+#[test]
+fn a_law_the_balance_cannot_solve_and_bad_amplitudes_are_refused() {
     let (rt, file) = wheelset();
     let set = ValidSet::new(&rt, file.values.clone()).unwrap();
-    let spec =
-        DiagramSpec { speed: "V", reference: DVector::from_vec(vec![0.0, 1.0]), amplitudes: vec![0.001], laws: &file.laws, scan: SCAN };
+    let a0 = analysis::amplitude::AmplitudeLaw::new(
+        (rt.param("a0").unwrap(), "a0"),
+        (0, "y"),
+        vec![(0.0, 0.7), (0.01, 0.8)],
+        analysis::amplitude::Interpolation::Linear,
+    )
+    .unwrap();
+    let laws = [a0];
+    let spec = DiagramSpec { speed: "V", reference: DVector::from_vec(vec![0.0, 1.0]), amplitudes: vec![0.001], laws: &laws, scan: SCAN };
     let e = limit_cycle::diagram(&set, &spec, |_| {}).unwrap_err().to_string();
-    assert!(e.contains("`lambda` depends on the amplitude of `y`") && e.contains("--of y"), "{e}");
+    assert!(e.contains("`a0` (a law of `y`)") && e.contains("affine") && e.contains("--of y"), "{e}");
     for bad in [vec![], vec![0.0], vec![0.002, 0.001], vec![f64::NAN]] {
-        let spec = DiagramSpec { amplitudes: bad.clone(), reference: DVector::from_vec(vec![1.0, 0.0]), ..spec.clone() };
+        let spec = DiagramSpec { amplitudes: bad.clone(), reference: DVector::from_vec(vec![1.0, 0.0]), laws: &file.laws, ..spec.clone() };
         assert!(limit_cycle::diagram(&set, &spec, |_| {}).is_err(), "{bad:?}");
     }
 }
@@ -289,6 +344,104 @@ fn friction_car_cycles_settle(creep_set: &str, amplitudes: &[f64]) {
         );
         assert!(error.abs() <= 0.10, "V {} m/s: time domain {amplitude} m, harmonic balance {} m", p.speed, p.amplitude);
     }
+}
+
+/// The empty friction car with each truck's conicity a table of its own lateral amplitude
+/// (the worn table; the bundled model's one λ split here into `lambda` for the fore
+/// truck and `lambda_a` for the aft, by rewriting its text): the aft truck's law is
+/// solved with the mode (the diagram states y_sf). Each stable cycle's law value is the
+/// table at y_sa's amplitude in its mode (to 1e-9), and the stick–slip time response
+/// started on its mode shape 20 % above settles with both trucks hunting (y_sa within
+/// 15 % of y_sf: +2.5, +2.1, +10.4 % measured) at an amplitude *above* the balance's:
+/// +23.9 / +10.7 / +7.8 % at 7, 9,
+/// 10 mm measured, the harmonic balance's one harmonic being coarse on this steep table
+/// (the constant-conicity car is within +3 to +8 %, above). Asserted: 0 to +30 %.
+/// Release only (`.ci/run`).
+#[test]
+#[ignore = "release: cargo test --release -p tests --test limit_cycle -- --ignored (in .ci/run)"]
+fn each_trucks_conicity_of_its_own_amplitude_in_the_friction_car() {
+    let root = xtask::workspace_root();
+    let text = std::fs::read_to_string(root.join("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap();
+    let per_truck = per_truck_conicity(&text);
+    let creep = Runtime::from_text("per_truck.eom", &per_truck).unwrap_or_else(|e| panic!("{}", e.render_plain()));
+    let car = Runtime::load(&root.join("freightcar/models/freight_car_13dof_friction.eom")).unwrap();
+    let base =
+        runtime::params::parse(&car, &std::fs::read_to_string(root.join("freightcar/data/friction_empty_100t.toml")).unwrap(), "car")
+            .unwrap();
+    let worn = std::fs::read_to_string(root.join("freightcar/data/creep_empty_100t_worn_table.toml")).unwrap();
+    let fore = &worn[worn.find("[lambda]").unwrap()..worn.find("[meta]").unwrap()];
+    let aft = fore.replace("[lambda]", "[lambda_a]").replace("of = \"y_sf\"", "of = \"y_sa\"");
+    let both = worn.replace("[meta]", &format!("{aft}[meta]"));
+    let file = runtime::params::read_layered((&car, &base), &creep, (&both, "creep")).unwrap();
+    assert_eq!(file.laws.iter().map(|l| l.of.as_str()).collect::<Vec<_>>(), ["y_sf", "y_sa"]);
+    let set = ValidSet::new(&creep, file.values.clone()).unwrap();
+    let sys = set.system();
+    let (k, ka) = (sys.coord("y_sf").unwrap(), sys.coord("y_sa").unwrap());
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
+        amplitudes: vec![0.007, 0.009, 0.010],
+        laws: &file.laws,
+        scan: ScanSpec { v_min: 1.0, v_max: 40.0, step: 0.5, tol: 0.01 },
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    assert_eq!(d.in_mode.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(), ["lambda_a"]);
+    let stable: Vec<_> = d.points.iter().filter(|p| p.stable() == Some(true)).collect();
+    assert!(
+        stable.len() >= 3,
+        "three stable cycles: {:?}",
+        d.points.iter().map(|p| (p.amplitude, p.speed, p.stable())).collect::<Vec<_>>()
+    );
+    for p in stable {
+        let in_mode = file.laws[1].value(p.mode.shape[ka].norm());
+        assert!(
+            (p.mode.laws[0] / in_mode - 1.0).abs() <= 1e-9,
+            "λ_a {} in the mode, the table at y_sa's amplitude {in_mode}",
+            p.mode.laws[0]
+        );
+        let mut values = file.values.clone();
+        values[creep.param("V").unwrap()] = p.speed;
+        let s = ValidSet::new(&creep, values).unwrap();
+        let q0 = p.mode.shape.map(|c| 1.2 * c.re);
+        let (dt, duration) = (1e-3, 60.0);
+        let (h, _) =
+            analysis::time::response_with_laws(&s, &file.laws, &analysis::time::Drive::Free, q0, (dt, (duration / dt) as usize, 5))
+                .unwrap();
+        let along = |c: usize| -> Vec<f64> { h.q.iter().map(|q| q[c]).collect() };
+        let (fore, hz) = first_harmonic(&h.t, &along(k), duration - 10.0);
+        let (aft, _) = first_harmonic(&h.t, &along(ka), duration - 10.0);
+        let error = fore / p.amplitude - 1.0;
+        eprintln!(
+            "per-truck worn conicity: V {:.3} m/s: time domain y_sf {fore:.5} m, y_sa {aft:.5} m at {hz:.3} Hz; harmonic balance {} m at {:.3} Hz ({:+.1} %)",
+            p.speed,
+            p.amplitude,
+            p.mode.frequency_hz(),
+            100.0 * error
+        );
+        assert!((0.0..=0.30).contains(&error), "V {} m/s: time domain {fore} m, harmonic balance {} m", p.speed, p.amplitude);
+        assert!((aft / fore - 1.0).abs() <= 0.15, "both trucks hunt: y_sf {fore} m, y_sa {aft} m");
+    }
+}
+
+/// The creep friction model's text with the aft truck's conicity its own parameter
+/// `lambda_a` (declared after `lambda`; the four creep statements of the aft wheelsets use it).
+fn per_truck_conicity(text: &str) -> String {
+    let declared =
+        text.replacen("    param lambda: 1;\n", "    param lambda: 1;\n    /// the aft truck's conicity\n    param lambda_a: 1;\n", 1);
+    let mut changed = 0;
+    let lines: Vec<String> = declared
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("force") && (l.contains("y_lead_a") || l.contains("y_trail_a")) && l.contains("lambda") {
+                changed += 1;
+                l.replace("lambda", "lambda_a")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert_eq!(changed, 4, "the aft truck's four creep statements");
+    lines.join("\n")
 }
 
 /// Friction and an amplitude law together: the closed-form mass with its stiffness a

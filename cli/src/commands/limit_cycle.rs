@@ -139,6 +139,13 @@ impl DiagramResult {
             kind: if p.onset { "onset" } else { "end" },
             stability: stability(p),
             growth_slope: p.growth_slope.is_finite().then_some(p.growth_slope),
+            laws_in_mode: self
+                .diagram
+                .in_mode
+                .iter()
+                .zip(&p.mode.laws)
+                .map(|(l, &value)| InModeView { parameter: &l.name, of: &l.of, amplitude: p.mode.shape[l.coord].norm(), value })
+                .collect(),
         };
         let low = self.diagram.nonlinear_critical();
         View {
@@ -230,7 +237,7 @@ impl DiagramResult {
 }
 
 #[derive(Serialize)]
-struct PointView {
+struct PointView<'a> {
     amplitude: f64,
     speed: f64,
     speed_mph: f64,
@@ -240,11 +247,22 @@ struct PointView {
     /// `stable` (∂σ/∂A < 0), `unstable`, or `unknown`.
     stability: &'static str,
     growth_slope: Option<f64>,
+    /// Each law of a coordinate other than the reference, solved with the mode.
+    laws_in_mode: Vec<InModeView<'a>>,
+}
+
+/// A law solved with a point's mode: its coordinate's amplitude in the mode and its value there.
+#[derive(Serialize)]
+struct InModeView<'a> {
+    parameter: &'a str,
+    of: &'a str,
+    amplitude: f64,
+    value: f64,
 }
 
 #[derive(Serialize)]
-struct BranchView {
-    points: Vec<PointView>,
+struct BranchView<'a> {
+    points: Vec<PointView<'a>>,
 }
 
 #[derive(Serialize)]
@@ -271,7 +289,7 @@ struct View<'a> {
     linear_critical_speed: Option<f64>,
     nonlinear_critical_speed: Option<f64>,
     nonlinear_critical_amplitude: Option<f64>,
-    branches: Vec<BranchView>,
+    branches: Vec<BranchView<'a>>,
     laws: Vec<LawView<'a>>,
     unresolved: Vec<UnresolvedView<'a>>,
     units: std::collections::BTreeMap<&'static str, &'static str>,
