@@ -1,5 +1,5 @@
 //! `assemble` per bundled model beside its physical floor (a memset of the same output),
-//! `assemble_values` beside its floor, and the whole generator (parse + derive + codegen)
+//! `assemble_values` beside its floor and the ideal flat kernel (SymPy's cse), and the whole generator (parse + derive + codegen)
 //! per bundled model and for chains of 200 and 2,000 coordinates.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -61,6 +61,25 @@ mod car_floor {
     macros::include_store_floor!("../model_spec/models/freight_car_13dof.eom");
 }
 
+/// The 13-DOF car's non-zeros by a peer: SymPy's cse and Rust printer over the same
+/// entries (tests/sympy/ideal_kernel.py; `tests/tests/generated.rs` checks its values).
+mod car_ideal {
+    use kernels::generated::freight_car_13dof::{Params, Values};
+    include!("ideal/freight_car_13dof.rs");
+}
+
+/// `assemble_values` of the car beside the ideal flat kernel, in the same run.
+fn ideal(c: &mut Criterion, values: &[f64]) {
+    let p = car::Kernel::params_from_slice(values).expect("parameter count");
+    let mut out = car::Values::default();
+    c.bench_function("ideal/sympy_cse/freight_car_13dof", |b| {
+        b.iter(|| {
+            car_ideal::ideal(black_box(&p), &mut out);
+            black_box(&out);
+        })
+    });
+}
+
 /// The second floor of the dense layout, in the same run: writing each output once with
 /// scattered non-zeros costs the zero fill and one store per non-zero.
 fn zero_fill_and_stores(c: &mut Criterion) {
@@ -82,6 +101,7 @@ fn kernels(c: &mut Criterion) {
     zero_fill::<car::Kernel>(c);
     zero_fill_and_stores(c);
     values::<car::Kernel>(c, &loaded.to_array());
+    ideal(c, &loaded.to_array());
     assemble::<creep::Kernel>(c, &[1.25; creep::NP]);
     assemble::<wheelset::Kernel>(c, &[1.25; wheelset::NP]);
     assemble::<rigid::Kernel>(c, &[1.25; rigid::NP]);

@@ -68,6 +68,7 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
             return Err(format!("the kernel's COORDS/INPUTS/PARAMS differ from the model: {:?} {:?} {:?}", a.coords, a.inputs, a.params));
         }
         kernel_equals_symbolic(c, &a, &p)?;
+        values_equal_assemble(&g.kernel, &a, &lookup)?;
         derivatives_are_exact(c, &g.kernel, &p)?;
         load_is_exact(c, &g.kernel, &p)?;
         outputs_are_exact(c, &g.kernel, &p)?;
@@ -76,6 +77,18 @@ fn check_layout(c: &Compiled, seed: u64, layout: codegen::Layout) -> Result<(), 
         listing_check::check(c, &g.listing, &p, &s).map_err(|e| format!("listing: {e}"))?;
         lagrange(c, &a, &p, &s, &v.state(n))?;
         friction_power(c, &g.kernel, &p, &s)?;
+    }
+    Ok(())
+}
+
+/// `assemble_values` (its own expressions in either layout) interpreted gives `assemble`'s
+/// entries bit for bit, zero outside its patterns.
+fn values_equal_assemble(kernel: &str, a: &interp::Assembled, lookup: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<(), String> {
+    let v = interp::assemble_values(kernel, lookup)?;
+    for (k, (x, y)) in a.matrices.iter().zip(&v.matrices).enumerate() {
+        if let Some(e) = (0..x.len()).find(|&e| x[e].to_bits() != y[e].to_bits()) {
+            return Err(format!("assemble_values' {}[{e}] = {}, assemble's {}", interp::FIELDS[k], y[e], x[e]));
+        }
     }
     Ok(())
 }

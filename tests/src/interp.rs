@@ -12,7 +12,8 @@
 //! and required to be of the right kind for the row or column).
 //!
 //! A kernel of the sparse layout holds its expressions in `assemble_values` (writes
-//! `out.<matrix>[slot] = …`); there the slots are mapped to entries through the file's
+//! `out.<matrix>[slot] = …`), and a dense one its own copy of them there as well
+//! ([`assemble_values`] runs that one in either layout); the slots are mapped to entries through the file's
 //! `*_PATTERN` constants, and every entry outside the patterns is zero (what the fixed
 //! scatter loop of its `assemble` does, which compiled kernels check). Anything
 //! else in the function is an error, so a construct the interpreter does not know cannot
@@ -44,10 +45,16 @@ pub const FIELDS: [&str; 5] = ["m", "c", "k", "b0", "b1"];
 /// every parsed source in a per-thread map, which would grow without bound in a fuzzer
 /// or a long test run that interprets thousands of kernels on one thread.
 pub fn assemble(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<Assembled, String> {
-    std::thread::scope(|s| s.spawn(|| assemble_here(text, param)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+    std::thread::scope(|s| s.spawn(|| assemble_here(text, param, false)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
 }
 
-fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Assembled, String> {
+/// Runs `assemble_values` of the kernel source `text` (in either layout it holds its own
+/// expressions), its slots mapped to entries through the file's patterns.
+pub fn assemble_values(text: &str, param: &(dyn Fn(&str) -> Option<f64> + Sync)) -> Result<Assembled, String> {
+    std::thread::scope(|s| s.spawn(|| assemble_here(text, param, true)).join()).unwrap_or_else(|_| Err("the interpreter panicked".into()))
+}
+
+fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>, values: bool) -> Result<Assembled, String> {
     let file = parse_kernel(text)?;
     let coords = string_array(&file, "COORDS")?;
     let inputs = string_array(&file, "INPUTS")?;
@@ -55,7 +62,7 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>) -> Result<Asse
     let idx = Indices::of(&file)?;
     let dense = function(&file, "assemble")?;
     // The sparse layout's `assemble` is the fixed scatter loop; its expressions are in `assemble_values`.
-    let sparse = dense.block.stmts.iter().any(|s| matches!(s, Stmt::Expr(Expr::ForLoop(_), _)));
+    let sparse = values || dense.block.stmts.iter().any(|s| matches!(s, Stmt::Expr(Expr::ForLoop(_), _)));
     let f = if sparse { function(&file, "assemble_values")? } else { dense };
     let (n, nu) = (coords.len(), inputs.len());
     let sizes = [n * n, n * n, n * n, n * nu, n * nu];

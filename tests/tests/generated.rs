@@ -180,3 +180,35 @@ fn the_store_floor_writes_where_assemble_writes() {
         assert_eq!(a, b, "{name}");
     }
 }
+
+/// The benchmarks' ideal flat kernel of the car (SymPy's cse over the kernel's entries,
+/// `tests/benches/ideal/`), compiled here too.
+mod car_ideal {
+    use kernels::generated::freight_car_13dof::{Params, Values};
+    include!("../benches/ideal/freight_car_13dof.rs");
+}
+
+/// The ideal kernel the benchmarks measure `assemble_values` against computes the same
+/// values (to 1e-12 relative to each entry's size): a peer that skipped work would make
+/// the comparison meaningless.
+#[test]
+fn the_ideal_kernel_computes_the_cars_values() {
+    use kernels::generated::freight_car_13dof as car;
+    let loaded = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap();
+    let (mut ours, mut ideal) = (car::Values::default(), car::Values::default());
+    car::assemble_values(&loaded, &mut ours);
+    car_ideal::ideal(&loaded, &mut ideal);
+    let pairs = [
+        (&ours.m[..], &ideal.m[..]),
+        (&ours.c[..], &ideal.c[..]),
+        (&ours.k[..], &ideal.k[..]),
+        (&ours.b0[..], &ideal.b0[..]),
+        (&ours.b1[..], &ideal.b1[..]),
+    ];
+    for (k, (a, b)) in pairs.iter().enumerate() {
+        let scale = a.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        for (e, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+            assert!((x - y).abs() <= 1e-12 * scale.max(x.abs()), "matrix {k} slot {e}: assemble_values {x}, ideal {y}");
+        }
+    }
+}

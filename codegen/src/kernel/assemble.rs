@@ -33,10 +33,28 @@ fn zero_fills(mats: &[Mat<'_>; 5]) -> bool {
 }
 
 pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assembly {
-    let names = c.model.symbol_labels();
     let zero_fill = zero_fills(mats);
-    // Zeros are written only by a small dense output; elsewhere the fill does it.
-    let (plan, writes) = plan_writes(c, &names, mats, layout == Layout::Dense && !zero_fill);
+    let sym = mats[..3].iter().all(|m| m.symmetric);
+    let symmetric_note = format!("M, C and K are {}symmetric; each symmetric pair is computed once.", if sym { "" } else { "not all " });
+    // `assemble_values` has its own expressions in every layout: through a dense scratch it
+    // kept the scratch's zero fill (a 9 KB memset on the car) and a load and store per entry.
+    let (values, values_ops) = body(c, mats, Layout::Sparse, false);
+    let (text, ops) = match layout {
+        Layout::Dense => {
+            // Zeros are written only by a small dense output; elsewhere the fill does it.
+            let (dense_body, ops) = body(c, mats, Layout::Dense, !zero_fill);
+            (dense(&dense_body, &symmetric_note, zero_fill) + &sparse(&values, &symmetric_note, Layout::Dense), ops)
+        }
+        Layout::Sparse => (sparse(&values, &symmetric_note, Layout::Sparse) + "\n" + &scatter(), values_ops),
+    };
+    Assembly { text, ops }
+}
+
+/// The statements of one assembly function writing into `layout`'s places (zeros too,
+/// when `with_zeros`), and its arithmetic operations.
+fn body(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout, with_zeros: bool) -> (String, usize) {
+    let names = c.model.symbol_labels();
+    let (plan, writes) = plan_writes(c, &names, mats, with_zeros);
     let temps = plan.temps().to_vec();
     let access = |s: u32| format!("p.{}", names[s as usize]);
     let pr = Printer { param: &access, temps: &temps };
@@ -66,13 +84,7 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
             }
         }
     }
-    let sym = mats[..3].iter().all(|m| m.symmetric);
-    let symmetric_note = format!("M, C and K are {}symmetric; each symmetric pair is computed once.", if sym { "" } else { "not all " });
-    let text = match layout {
-        Layout::Dense => dense(&body, &symmetric_note, zero_fill) + &gather(mats),
-        Layout::Sparse => sparse(&body, &symmetric_note) + &scatter(),
-    };
-    Assembly { text, ops }
+    (body, ops)
 }
 
 /// The shared `let`s and the writes, in the order of the entries (row-major; the upper
@@ -139,13 +151,18 @@ fn dense(body: &str, symmetric_note: &str, zero_fill: bool) -> String {
     )
 }
 
-fn sparse(body: &str, symmetric_note: &str) -> String {
+fn sparse(body: &str, symmetric_note: &str, layout: Layout) -> String {
+    let touch = match layout {
+        Layout::Sparse => "without touching N² memory",
+        Layout::Dense => "with its own expressions (no dense scratch)",
+    };
     format!(
         "/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without\n\
-         /// allocating and without touching N² memory; each entry once. {symmetric_note}\n\
+         /// allocating and {touch}; each entry once.\n\
+         /// {symmetric_note}\n\
          /// Call [`Params::validate`] first: `assemble_values` trusts its input.\n\
          #[allow(non_snake_case, clippy::all)]\n\
-         pub fn assemble_values(p: &Params, out: &mut Values) {{\n{body}}}\n\n"
+         pub fn assemble_values(p: &Params, out: &mut Values) {{\n{body}}}\n"
     )
 }
 
@@ -173,26 +190,6 @@ pub(crate) fn store_floor(c: &Compiled) -> String {
         for (k, i, j) in places {
             let _ = writeln!(out, "    {} = 1.0;", target.at(k, i, j).0);
         }
-    }
-    out.push_str("}\n");
-    out
-}
-
-/// `assemble_values` of the dense layout: each `Values` array as a literal of reads from
-/// a dense scratch, one entry per line in pattern order (so a new entry adds one line).
-/// `assemble` inlines into it, and the compiler then drops the scratch's unread zeros.
-fn gather(mats: &[Mat<'_>; 5]) -> String {
-    let mut out = String::from(
-        "/// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without\n\
-         /// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model\n\
-         /// is small enough for the dense layout). Call [`Params::validate`] first.\n\
-         #[allow(clippy::all)]\n\
-         pub fn assemble_values(p: &Params, out: &mut Values) {\n    let mut x = Matrices::zeros();\n    assemble(p, &mut x);\n",
-    );
-    for m in mats {
-        let reads: Vec<String> =
-            m.pattern.iter().map(|&(i, j)| format!("x.{}[coord::{}][{}::{}]", m.field, m.rows[i], m.col_mod, m.cols[j])).collect();
-        crate::text::list(&mut out, "    ", &format!("out.{} = ", m.field), &reads, ";");
     }
     out.push_str("}\n");
     out

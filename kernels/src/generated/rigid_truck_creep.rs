@@ -511,17 +511,29 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
 }
 
 /// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
-/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
-/// is small enough for the dense layout). Call [`Params::validate`] first.
-#[allow(clippy::all)]
+/// allocating and with its own expressions (no dense scratch); each entry once.
+/// M, C and K are not all symmetric; each symmetric pair is computed once.
+/// Call [`Params::validate`] first: `assemble_values` trusts its input.
+#[allow(non_snake_case, clippy::all)]
 pub fn assemble_values(p: &Params, out: &mut Values) {
-    let mut x = Matrices::zeros();
-    assemble(p, &mut x);
-    out.m = [x.m[coord::y][coord::y], x.m[coord::psi][coord::psi]];
-    out.c = [x.c[coord::y][coord::y], x.c[coord::psi][coord::psi]];
-    out.k = [x.k[coord::y][coord::psi], x.k[coord::psi][coord::y]];
-    out.b0 = [];
-    out.b1 = [];
+    let __inv_V = 1.0 / p.V;
+    let __f22_inv_V = p.f22 * __inv_V;
+    let __a0_pow2 = p.a0 * p.a0;
+    let __f11_a0_pow2 = p.f11 * __a0_pow2;
+    let __f11_a0_pow2_inv_V = __f11_a0_pow2 * __inv_V;
+    let __b_t_pow2 = p.b_t * p.b_t;
+    let __f22_b_t_pow2 = p.f22 * __b_t_pow2;
+    let __f22_b_t_pow2_inv_V = __f22_b_t_pow2 * __inv_V;
+    let __f11_lambda = p.f11 * p.lambda;
+    let __inv_r0 = 1.0 / p.r0;
+    let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
+    let __f11_lambda_inv_r0_a0 = __f11_lambda_inv_r0 * p.a0;
+    out.m[0] = p.m_t; // M[y, y]
+    out.m[1] = p.J_t; // M[psi, psi]
+    out.c[0] = 4.0 * __f22_inv_V; // C[y, y]
+    out.c[1] = 4.0 * (__f11_a0_pow2_inv_V + __f22_b_t_pow2_inv_V); // C[psi, psi]
+    out.k[0] = -4.0 * p.f22; // K[y, psi]
+    out.k[1] = 4.0 * __f11_lambda_inv_r0_a0; // K[psi, y]
 }
 
 /// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the

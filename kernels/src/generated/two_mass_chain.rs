@@ -478,27 +478,26 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
 }
 
 /// Writes the non-zero entries of M, C, K, B0, B1 for `p` in pattern order, without
-/// allocating: through [`assemble`] into a scratch [`Matrices`] on the stack (this model
-/// is small enough for the dense layout). Call [`Params::validate`] first.
-#[allow(clippy::all)]
+/// allocating and with its own expressions (no dense scratch); each entry once.
+/// M, C and K are symmetric; each symmetric pair is computed once.
+/// Call [`Params::validate`] first: `assemble_values` trusts its input.
+#[allow(non_snake_case, clippy::all)]
 pub fn assemble_values(p: &Params, out: &mut Values) {
-    let mut x = Matrices::zeros();
-    assemble(p, &mut x);
-    out.m = [x.m[coord::x1][coord::x1], x.m[coord::x2][coord::x2]];
-    out.c = [
-        x.c[coord::x1][coord::x1],
-        x.c[coord::x1][coord::x2],
-        x.c[coord::x2][coord::x1],
-        x.c[coord::x2][coord::x2],
-    ];
-    out.k = [
-        x.k[coord::x1][coord::x1],
-        x.k[coord::x1][coord::x2],
-        x.k[coord::x2][coord::x1],
-        x.k[coord::x2][coord::x2],
-    ];
-    out.b0 = [x.b0[coord::x1][input::u], x.b0[coord::x2][input::F]];
-    out.b1 = [x.b1[coord::x1][input::u]];
+    out.m[0] = p.m1; // M[x1, x1]
+    out.m[1] = p.m2; // M[x2, x2]
+    out.c[0] = p.c1 + p.c2; // C[x1, x1]
+    let __c_x1_x2 = -p.c2;
+    out.c[1] = __c_x1_x2; // C[x1, x2]
+    out.c[2] = __c_x1_x2; // C[x2, x1]
+    out.c[3] = p.c2; // C[x2, x2]
+    out.k[0] = p.k1 + p.k2; // K[x1, x1]
+    let __k_x1_x2 = -p.k2;
+    out.k[1] = __k_x1_x2; // K[x1, x2]
+    out.k[2] = __k_x1_x2; // K[x2, x1]
+    out.k[3] = p.k2; // K[x2, x2]
+    out.b0[0] = p.k1; // B0[x1, u]
+    out.b0[1] = 1.0; // B0[x2, F]
+    out.b1[0] = p.c1; // B1[x1, u]
 }
 
 /// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the
