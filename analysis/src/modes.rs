@@ -139,6 +139,25 @@ pub fn damped(sys: &impl Checkable) -> Result<Vec<DampedMode>, AnalysisError> {
         .collect())
 }
 
+/// The least damping ratio of the damped modes of `sys` that are not rigid-body roots,
+/// from the eigenvalues alone (None: every root is rigid). The same number, bit for bit,
+/// as the least `damping_ratio` of [`damped`]'s modes not labelled "rigid body", without
+/// their shapes and labels (a Monte Carlo's per-set quantity).
+pub fn least_damping(sys: &impl Checkable) -> Result<Option<f64>, AnalysisError> {
+    let sys = sys.ensure_checked()?;
+    let a = super::state_matrix(sys)?;
+    let ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
+    let scale = root_scale(&ev);
+    Ok(ev
+        .into_iter()
+        .filter(|&lam| !is_rigid(lam, scale))
+        .map(|lam| {
+            let r = Complex::new(lam.re, lam.im.max(0.0)).norm();
+            if r > 0.0 { -lam.re / r } else { 0.0 }
+        })
+        .fold(None, |acc: Option<f64>, z| Some(acc.map_or(z, |a| a.min(z)))))
+}
+
 /// The damped mode of one eigenvalue λ of `sys` (already computed, Im λ ≥ 0): its shape
 /// by inverse iteration, frequency, damping ratio and label, without another eigenproblem.
 pub fn mode_of(sys: &System, lam: Complex<f64>) -> DampedMode {

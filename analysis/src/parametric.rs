@@ -31,6 +31,14 @@ pub trait Parametric: Sync {
     /// the parameter of index `param` at `values`, exact (differentiated symbolically);
     /// like [`Parametric::assemble_unchecked`], without validation, and NaN for a bad index.
     fn derivative_unchecked(&self, values: &[f64], param: usize) -> System;
+    /// M, C, K, B0, B1 at `values` as row-major buffers (N×N, N×NU), without validation
+    /// and without a [`System`]'s names: for callers that hand the matrices on as they are
+    /// (the Python boundary builds its arrays on these buffers, no copy).
+    fn matrices_unchecked(&self, values: &[f64]) -> [Vec<f64>; 5] {
+        let s = self.assemble_unchecked(values);
+        let rows = |m: &DMatrix<f64>| (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect();
+        [rows(&s.m), rows(&s.c), rows(&s.k), rows(&s.b0), rows(&s.b1)]
+    }
     /// Indices of the parameters that enter the matrices: every other derivative is zero.
     fn sensitive_params(&self) -> Vec<usize>;
     /// Indices of the parameters that enter M: for any other, M is the same at every value
@@ -127,6 +135,14 @@ impl<M: Model> Parametric for Generated<M> {
             return System::of::<M>(&nan_params::<M>());
         }
         System::from_matrices::<M>(&out)
+    }
+
+    fn matrices_unchecked(&self, values: &[f64]) -> [Vec<f64>; 5] {
+        // The kernel's `Matrices` are row-major already: one assembly, five copies.
+        let p = M::params_from_slice(values).unwrap_or_else(|| nan_params::<M>());
+        let mut out = M::Matrices::default();
+        M::assemble(&p, &mut out);
+        [M::m(&out).to_vec(), M::c(&out).to_vec(), M::k(&out).to_vec(), M::b0(&out).to_vec(), M::b1(&out).to_vec()]
     }
 
     fn sensitive_params(&self) -> Vec<usize> {

@@ -18,6 +18,10 @@ fn benches(c: &mut Criterion) {
     let sys = System::of::<car::Kernel>(&p);
     c.bench_function("modes/undamped", |b| b.iter(|| black_box(modes::undamped(black_box(&sys)).expect("modes"))));
     c.bench_function("modes/damped", |b| b.iter(|| black_box(modes::damped(black_box(&sys)).expect("modes"))));
+    // The Monte Carlo quantity from the eigenvalues alone, beside `damped` (shapes and labels).
+    c.bench_function("modes/least_damping_eigenvalues_only", |b| {
+        b.iter(|| black_box(modes::least_damping(black_box(&sys)).expect("modes")))
+    });
     let mut ws = FrfWorkspace::new(&sys);
     c.bench_function("frf/point_all_24_inputs", |b| {
         b.iter(|| {

@@ -315,6 +315,8 @@ class Model:
 
     def __init__(self, native: "_native.NativeModel") -> None:
         self._m = native
+        # The names never change: read once (each read from the native model builds a list).
+        self._param_names = list(native.param_names)
 
     # ---- construction ---------------------------------------------------------------
     @classmethod
@@ -342,7 +344,7 @@ class Model:
     @property
     def param_names(self) -> List[str]:
         """Parameter names, in the order of a parameter array."""
-        return list(self._m.param_names)
+        return list(self._param_names)
 
     @property
     def param_units(self) -> List[str]:
@@ -381,7 +383,7 @@ class Model:
         "loaded_100t.toml"))``). Unknown or missing names are ``KeyError``s naming them
         (``ValueError`` from a TOML file); a dict or array is validated by :meth:`validate`
         and by every analysis, a TOML file here."""
-        names = self.param_names
+        names = self._param_names
         if base is not None:
             if not isinstance(source, (str, os.PathLike)):
                 raise TypeError("a layered parameter set is read from a TOML file")
@@ -414,6 +416,17 @@ class Model:
     def matrices(self, p: ParamSource) -> Matrices:
         """M, C, K (N×N) and B0, B1 (N×NU) at a validated parameter set."""
         return Matrices(*self._m.matrices(self._array(p)))
+
+    def matrices_many(self, sets: Union[np.ndarray, Sequence[Sequence[float]]]) -> Matrices:
+        """:meth:`matrices` of each row of ``sets`` (parameter arrays), stacked on a first
+        axis: ``M`` is S×N×N, ``B0`` S×N×NU, built on Rust buffers in one call (a Monte
+        Carlo loop's matrices without a Python call per set). Raises ``ValueError`` naming
+        the first set that is not valid."""
+        stacked, error = self._m.matrices_many(self._rows(sets))
+        if error is not None:
+            i, why = error
+            raise ValueError(f"parameter set {i}: {why}")
+        return Matrices(*stacked)
 
     def derivative(self, p: ParamSource, param: str) -> Matrices:
         """The exact derivatives ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p of parameter ``param``."""
@@ -725,10 +738,13 @@ class Model:
         return [(name, c, [(float(a), float(v)) for a, v in table]) for name, (c, table) in laws.items()]
 
     def _array(self, p: ParamSource) -> np.ndarray:
+        # An array of the right shape goes as it is (the native side validates its values).
+        if type(p) is np.ndarray and p.dtype == np.float64 and p.shape == (len(self._param_names),) and p.flags.c_contiguous:
+            return p
         return np.ascontiguousarray(self.params(p), dtype=float)
 
     def _rows(self, sets: Union[np.ndarray, Sequence[Sequence[float]]]) -> np.ndarray:
         rows = np.ascontiguousarray(sets, dtype=float)
-        if rows.ndim != 2 or rows.shape[1] != len(self.param_names):
-            raise ValueError(f"{self.name} takes sets of {len(self.param_names)} parameter values, one per row; got shape {rows.shape}")
+        if rows.ndim != 2 or rows.shape[1] != len(self._param_names):
+            raise ValueError(f"{self.name} takes sets of {len(self._param_names)} parameter values, one per row; got shape {rows.shape}")
         return rows

@@ -52,6 +52,27 @@ fn array2<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> PyResult<Arr2<'py
     data.into_pyarray(py).reshape([m.nrows(), m.ncols()])
 }
 
+/// A row-major buffer as a numpy array of `shape` that owns it (no copy, no per-element objects).
+fn owned_array<'py>(py: Python<'py>, buf: Vec<f64>, shape: [usize; 2]) -> PyResult<Arr2<'py>> {
+    let a = numpy::ndarray::Array2::from_shape_vec(shape, buf).map_err(|e| value_error(e.to_string()))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// [`owned_array`] in three dimensions.
+fn owned_array3<'py>(py: Python<'py>, buf: Vec<f64>, shape: [usize; 3]) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let a = numpy::ndarray::Array3::from_shape_vec(shape, buf).map_err(|e| value_error(e.to_string()))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// M, C, K, B0, B1 of many sets, stacked on a first axis.
+type Stacked<'py> = (
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray3<f64>>,
+);
+
 /// Rows of equal length as a 2-D numpy array.
 fn rows2<'py>(py: Python<'py>, rows: &[Vec<f64>], width: usize) -> PyResult<Arr2<'py>> {
     let data: Vec<f64> = rows.iter().flatten().copied().collect();
@@ -276,7 +297,33 @@ impl NativeModel {
 
     /// (M, C, K, B0, B1) after validation.
     fn matrices<'py>(&self, py: Python<'py>, values: PyReadonlyArray1<'_, f64>) -> PyResult<MatricesOut<'py>> {
-        matrices_out(py, &self.set(values)?.system())
+        let set = self.set(values)?;
+        let [m, c, k, b0, b1] = self.model().matrices_unchecked(set.values());
+        let (n, nu) = (self.coords.len(), self.inputs.len());
+        let on = |buf: Vec<f64>, cols: usize| owned_array(py, buf, [n, cols]);
+        Ok((on(m, n)?, on(c, n)?, on(k, n)?, on(b0, nu)?, on(b1, nu)?))
+    }
+
+    /// [`NativeModel::matrices`] of each row of `sets`, stacked: (S×N×N, …, S×N×NU), or the
+    /// first invalid row's index and why.
+    #[allow(clippy::type_complexity)]
+    fn matrices_many<'py>(&self, py: Python<'py>, sets: PyReadonlyArray2<'_, f64>) -> PyResult<(Stacked<'py>, Option<(usize, String)>)> {
+        let sets = sets.as_array();
+        let (n, nu, count) = (self.coords.len(), self.inputs.len(), sets.nrows());
+        let mut bufs: [Vec<f64>; 5] = std::array::from_fn(|k| Vec::with_capacity(count * n * if k < 3 { n } else { nu }));
+        for (i, row) in sets.rows().into_iter().enumerate() {
+            let values = row.to_vec();
+            if let Err(e) = ValidSet::new(self.model(), values.clone()) {
+                let empty = |cols: usize| owned_array3(py, Vec::new(), [0, n, cols]);
+                return Ok(((empty(n)?, empty(n)?, empty(n)?, empty(nu)?, empty(nu)?), Some((i, e.to_string()))));
+            }
+            for (buf, part) in bufs.iter_mut().zip(self.model().matrices_unchecked(&values)) {
+                buf.extend_from_slice(&part);
+            }
+        }
+        let [m, c, k, b0, b1] = bufs;
+        let on = |buf: Vec<f64>, cols: usize| owned_array3(py, buf, [count, n, cols]);
+        Ok(((on(m, n)?, on(c, n)?, on(k, n)?, on(b0, nu)?, on(b1, nu)?), None))
     }
 
     /// ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p of parameter `param`, exact.
@@ -625,12 +672,8 @@ impl NativeModel {
             &rows,
             |v| {
                 let sys = ValidSet::new(self.model(), v.clone()).and_then(|s| s.checked()).map_err(|e| e.to_string())?;
-                let m = modes::damped(&sys).map_err(|e| e.to_string())?;
-                m.iter()
-                    .filter(|d| d.label.name != "rigid body")
-                    .map(|d| d.damping_ratio)
-                    .fold(None, |acc: Option<f64>, z| Some(acc.map_or(z, |a| a.min(z))))
-                    .ok_or_else(|| "no mode that moves".to_string())
+                // Eigenvalues only: the shapes and labels of `modes::damped` are not reported here.
+                modes::least_damping(&sys).map_err(|e| e.to_string())?.ok_or_else(|| "no mode that moves".to_string())
             },
             |_| {},
         );

@@ -237,3 +237,23 @@ def test_wrong_shapes_are_named(car, loaded):
         car.track(loaded, "z1@0:left", 4, 20.0, np.ones((3, 3)))
     with pytest.raises(ValueError, match="takes 49 parameter values, got shape"):
         car.matrices(np.tile(loaded, (2, 1)))
+
+
+def test_matrices_many_stacks_each_sets_matrices(car, loaded):
+    p = np.asarray(loaded, dtype=float)
+    sets = np.tile(p, (4, 1))
+    sets[1, car.param_names.index("m_s")] *= 1.5
+    stacked = car.matrices_many(sets)
+    assert stacked.M.shape == (4, 13, 13) and stacked.B0.shape == (4, 13, 24)
+    for i in range(4):
+        one = car.matrices(sets[i])
+        for name in ("M", "C", "K", "B0", "B1"):
+            assert np.array_equal(getattr(stacked, name)[i], getattr(one, name)), (i, name)
+            assert getattr(one, name).flags["C_CONTIGUOUS"]
+    assert not np.array_equal(stacked.M[0], stacked.M[1])
+    bad = sets.copy()
+    bad[3, 0] = float("nan")
+    with pytest.raises(ValueError, match="parameter set 3"):
+        car.matrices_many(bad)
+    with pytest.raises(ValueError, match="one per row"):
+        car.matrices_many(p)

@@ -212,3 +212,26 @@ fn the_ideal_kernel_computes_the_cars_values() {
         }
     }
 }
+
+/// `Parametric::matrices_unchecked` (the Python boundary's buffers) is `assemble_unchecked`
+/// row-major, bit for bit: the kernel's override (one assembly, its row-major slices) and
+/// the trait's default (the run-time model of the same file).
+#[test]
+fn the_row_major_buffers_are_the_assembled_matrices() {
+    use analysis::Parametric;
+    use kernels::generated::freight_car_13dof as car;
+    let loaded = freightcar::data::params::<car::Kernel>(freightcar::data::LOADED_100T, "loaded").unwrap();
+    let values = loaded.to_array().to_vec();
+    let kernel = analysis::Generated::<car::Kernel>::new();
+    let file = runtime::Runtime::load(&root().join("model_spec/models/freight_car_13dof.eom")).unwrap();
+    for model in [&kernel as &dyn Parametric, &file] {
+        let s = model.assemble_unchecked(&values);
+        let buffers = model.matrices_unchecked(&values);
+        for (m, buf) in [&s.m, &s.c, &s.k, &s.b0, &s.b1].into_iter().zip(&buffers) {
+            assert_eq!(buf.len(), m.nrows() * m.ncols());
+            for (e, x) in buf.iter().enumerate() {
+                assert_eq!(x.to_bits(), m[(e / m.ncols(), e % m.ncols())].to_bits(), "{} entry {e}", model.name());
+            }
+        }
+    }
+}
