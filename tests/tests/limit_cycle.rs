@@ -295,31 +295,12 @@ fn the_friction_cars_stable_cycles_are_where_the_time_response_settles() {
 /// of y_sf, against the first harmonic of the time response from 20 % above it.
 fn friction_car_cycles_settle(creep_set: &str, amplitudes: &[f64]) {
     let root = xtask::workspace_root();
-    let car = Runtime::load(&root.join("freightcar/models/freight_car_13dof_friction.eom")).unwrap();
     let creep = Runtime::load(&root.join("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap();
-    let base =
-        runtime::params::parse(&car, &std::fs::read_to_string(root.join("freightcar/data/friction_empty_100t.toml")).unwrap(), "car")
-            .unwrap();
-    let text = std::fs::read_to_string(root.join(creep_set)).unwrap();
-    let file = runtime::params::read_layered((&car, &base), &creep, (&text, "creep")).unwrap();
-    let set = ValidSet::new(&creep, file.values.clone()).unwrap();
-    let sys = set.system();
+    let file = empty_friction_car_set(&creep, &std::fs::read_to_string(root.join(creep_set)).unwrap());
+    let sys = ValidSet::new(&creep, file.values.clone()).unwrap().system();
     let k = sys.coord("y_sf").unwrap();
-    let spec = DiagramSpec {
-        speed: "V",
-        reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
-        amplitudes: amplitudes.to_vec(),
-        laws: &file.laws,
-        scan: ScanSpec { v_min: 1.0, v_max: 40.0, step: 0.5, tol: 0.01 },
-    };
-    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
-    let stable: Vec<_> = d.points.iter().filter(|p| p.stable() == Some(true)).collect();
-    assert!(
-        stable.len() >= 3,
-        "three stable cycles: {:?}",
-        d.points.iter().map(|p| (p.amplitude, p.speed, p.stable())).collect::<Vec<_>>()
-    );
-    for p in stable {
+    let d = friction_car_diagram(&creep, &file, amplitudes);
+    for p in d.points.iter().filter(|p| p.stable() == Some(true)) {
         let mut values = file.values.clone();
         values[creep.param("V").unwrap()] = p.speed;
         let s = ValidSet::new(&creep, values).unwrap();
@@ -364,35 +345,17 @@ fn each_trucks_conicity_of_its_own_amplitude_in_the_friction_car() {
     let text = std::fs::read_to_string(root.join("freightcar/models/freight_car_13dof_creep_friction.eom")).unwrap();
     let per_truck = per_truck_conicity(&text);
     let creep = Runtime::from_text("per_truck.eom", &per_truck).unwrap_or_else(|e| panic!("{}", e.render_plain()));
-    let car = Runtime::load(&root.join("freightcar/models/freight_car_13dof_friction.eom")).unwrap();
-    let base =
-        runtime::params::parse(&car, &std::fs::read_to_string(root.join("freightcar/data/friction_empty_100t.toml")).unwrap(), "car")
-            .unwrap();
     let worn = std::fs::read_to_string(root.join("freightcar/data/creep_empty_100t_worn_table.toml")).unwrap();
     let fore = &worn[worn.find("[lambda]").unwrap()..worn.find("[meta]").unwrap()];
     let aft = fore.replace("[lambda]", "[lambda_a]").replace("of = \"y_sf\"", "of = \"y_sa\"");
     let both = worn.replace("[meta]", &format!("{aft}[meta]"));
-    let file = runtime::params::read_layered((&car, &base), &creep, (&both, "creep")).unwrap();
+    let file = empty_friction_car_set(&creep, &both);
     assert_eq!(file.laws.iter().map(|l| l.of.as_str()).collect::<Vec<_>>(), ["y_sf", "y_sa"]);
-    let set = ValidSet::new(&creep, file.values.clone()).unwrap();
-    let sys = set.system();
+    let sys = ValidSet::new(&creep, file.values.clone()).unwrap().system();
     let (k, ka) = (sys.coord("y_sf").unwrap(), sys.coord("y_sa").unwrap());
-    let spec = DiagramSpec {
-        speed: "V",
-        reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
-        amplitudes: vec![0.007, 0.009, 0.010],
-        laws: &file.laws,
-        scan: ScanSpec { v_min: 1.0, v_max: 40.0, step: 0.5, tol: 0.01 },
-    };
-    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    let d = friction_car_diagram(&creep, &file, &[0.007, 0.009, 0.010]);
     assert_eq!(d.in_mode.iter().map(|l| l.name.as_str()).collect::<Vec<_>>(), ["lambda_a"]);
-    let stable: Vec<_> = d.points.iter().filter(|p| p.stable() == Some(true)).collect();
-    assert!(
-        stable.len() >= 3,
-        "three stable cycles: {:?}",
-        d.points.iter().map(|p| (p.amplitude, p.speed, p.stable())).collect::<Vec<_>>()
-    );
-    for p in stable {
+    for p in d.points.iter().filter(|p| p.stable() == Some(true)) {
         let in_mode = file.laws[1].value(p.mode.shape[ka].norm());
         assert!(
             (p.mode.laws[0] / in_mode - 1.0).abs() <= 1e-9,
@@ -421,6 +384,35 @@ fn each_trucks_conicity_of_its_own_amplitude_in_the_friction_car() {
         assert!((0.0..=0.30).contains(&error), "V {} m/s: time domain {fore} m, harmonic balance {} m", p.speed, p.amplitude);
         assert!((aft / fore - 1.0).abs() <= 0.15, "both trucks hunt: y_sf {fore} m, y_sa {aft} m");
     }
+}
+
+/// The empty friction car's set (friction_empty_100t.toml) under the creep set `creep_text`,
+/// for the creep friction model `creep`.
+fn empty_friction_car_set(creep: &Runtime, creep_text: &str) -> runtime::params::ParamFile {
+    let root = xtask::workspace_root();
+    let car = Runtime::load(&root.join("freightcar/models/freight_car_13dof_friction.eom")).unwrap();
+    let base =
+        runtime::params::parse(&car, &std::fs::read_to_string(root.join("freightcar/data/friction_empty_100t.toml")).unwrap(), "car")
+            .unwrap();
+    runtime::params::read_layered((&car, &base), creep, (creep_text, "creep")).unwrap()
+}
+
+/// The friction car's diagram at `amplitudes` of y_sf over 1–40 m/s, with at least three
+/// stable cycles.
+fn friction_car_diagram(creep: &Runtime, file: &runtime::params::ParamFile, amplitudes: &[f64]) -> limit_cycle::Diagram {
+    let set = ValidSet::new(creep, file.values.clone()).unwrap();
+    let sys = set.system();
+    let spec = DiagramSpec {
+        speed: "V",
+        reference: analysis::quasi_linear::one_coordinate(sys.n(), sys.coord("y_sf").unwrap()),
+        amplitudes: amplitudes.to_vec(),
+        laws: &file.laws,
+        scan: ScanSpec { v_min: 1.0, v_max: 40.0, step: 0.5, tol: 0.01 },
+    };
+    let d = limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
+    let stable = d.points.iter().filter(|p| p.stable() == Some(true)).count();
+    assert!(stable >= 3, "three stable cycles: {:?}", d.points.iter().map(|p| (p.amplitude, p.speed, p.stable())).collect::<Vec<_>>());
+    d
 }
 
 /// The creep friction model's text with the aft truck's conicity its own parameter
