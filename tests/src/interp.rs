@@ -13,6 +13,7 @@
 //!
 //! A kernel of the sparse layout holds its expressions in `assemble_values` (writes
 //! `out.<matrix>[slot] = …`), and a dense one its own copy of them there as well
+//! (`out.<matrix> = [e0, e1, …];`, an element per slot)
 //! ([`assemble_values`] runs that one in either layout); the slots are mapped to entries through the file's
 //! `*_PATTERN` constants, and every entry outside the patterns is zero (what the fixed
 //! scatter loop of its `assemble` does, which compiled kernels check). Anything
@@ -82,38 +83,63 @@ fn assemble_here(text: &str, param: &dyn Fn(&str) -> Option<f64>, values: bool) 
             }
         }
     }
-    let mut env: HashMap<String, f64> = HashMap::new();
-    for stmt in &f.block.stmts {
-        match stmt {
-            Stmt::Local(local) => bind(local, &file, &mut env, param)?,
-            Stmt::Expr(Expr::Assign(a), Some(_)) if !sparse && is_zero_fill(a) => {
-                zeros_are_zeros(&file)?;
-                out.iter_mut().for_each(|m| m.fill(0.0));
-                written.iter_mut().for_each(|w| w.fill(true));
-            }
-            Stmt::Expr(Expr::Assign(a), Some(_)) => {
-                if env.contains_key("out") {
-                    return Err("`out` is shadowed by a local binding".into());
+    for block in parts(&file, f)? {
+        let mut env: HashMap<String, f64> = HashMap::new();
+        for stmt in &block.stmts {
+            match stmt {
+                Stmt::Local(local) => bind(local, &file, &mut env, param)?,
+                Stmt::Expr(Expr::Assign(a), Some(_)) if !sparse && is_zero_fill(a) => {
+                    zeros_are_zeros(&file)?;
+                    out.iter_mut().for_each(|m| m.fill(0.0));
+                    written.iter_mut().for_each(|w| w.fill(true));
                 }
-                let (which, i, j) = match &patterns {
-                    None => dense_target(&a.left, &idx)?,
-                    Some(pats) => {
-                        let (which, slot) = slot_target(&a.left)?;
-                        let &(i, j) = pats[which].get(slot).ok_or_else(|| format!("write to slot {slot} beyond {}", PATTERNS[which]))?;
-                        if written[which][i * if which < 3 { n } else { nu } + j] {
-                            return Err(format!("slot {slot} of `{}` written twice", FIELDS[which]));
-                        }
-                        (which, i, j)
+                Stmt::Expr(Expr::Assign(a), Some(_)) if sparse && field_of(&a.left).is_some() => {
+                    // `out.<field> = [e0, e1, …];`: the whole array of one matrix's slots.
+                    if env.contains_key("out") {
+                        return Err("`out` is shadowed by a local binding".into());
                     }
-                };
-                let cols = if which < 3 { n } else { nu };
-                if i >= n || j >= cols {
-                    return Err(format!("write out of bounds: out.{}[{i}][{j}] of a {n}×{cols} matrix", FIELDS[which]));
+                    let which = field_of(&a.left).expect("guarded");
+                    let Expr::Array(arr) = &*a.right else {
+                        return Err(format!("out.{} is assigned {}, not an array literal", FIELDS[which], quote(&a.right)));
+                    };
+                    let pats = patterns.as_ref().expect("sparse");
+                    if arr.elems.len() != pats[which].len() {
+                        return Err(format!("out.{} = [{} elements] for {} slots", FIELDS[which], arr.elems.len(), pats[which].len()));
+                    }
+                    let cols = if which < 3 { n } else { nu };
+                    for (&(i, j), el) in pats[which].iter().zip(&arr.elems) {
+                        if written[which][i * cols + j] {
+                            return Err(format!("out.{}[{i}][{j}] written twice", FIELDS[which]));
+                        }
+                        out[which][i * cols + j] = eval(el, &env, param)?;
+                        written[which][i * cols + j] = true;
+                    }
                 }
-                out[which][i * cols + j] = eval(&a.right, &env, param)?;
-                written[which][i * cols + j] = true;
+                Stmt::Expr(Expr::Assign(a), Some(_)) => {
+                    if env.contains_key("out") {
+                        return Err("`out` is shadowed by a local binding".into());
+                    }
+                    let (which, i, j) = match &patterns {
+                        None => dense_target(&a.left, &idx)?,
+                        Some(pats) => {
+                            let (which, slot) = slot_target(&a.left)?;
+                            let &(i, j) =
+                                pats[which].get(slot).ok_or_else(|| format!("write to slot {slot} beyond {}", PATTERNS[which]))?;
+                            if written[which][i * if which < 3 { n } else { nu } + j] {
+                                return Err(format!("slot {slot} of `{}` written twice", FIELDS[which]));
+                            }
+                            (which, i, j)
+                        }
+                    };
+                    let cols = if which < 3 { n } else { nu };
+                    if i >= n || j >= cols {
+                        return Err(format!("write out of bounds: out.{}[{i}][{j}] of a {n}×{cols} matrix", FIELDS[which]));
+                    }
+                    out[which][i * cols + j] = eval(&a.right, &env, param)?;
+                    written[which][i * cols + j] = true;
+                }
+                other => return Err(format!("unsupported statement in {}: {}", f.sig.ident, quote(other))),
             }
-            other => return Err(format!("unsupported statement in {}: {}", f.sig.ident, quote(other))),
         }
     }
     for (k, w) in written.iter().enumerate() {
@@ -406,6 +432,27 @@ fn math_call(c: &syn::ExprCall, x: f64) -> Result<f64, String> {
         ["__math", "cos"] => Ok(model_spec::math::cos(x)),
         _ => Err(format!("unsupported call {}", quote(c))),
     }
+}
+
+/// The blocks `f` runs: its own, or, where its body is only calls `assemble_values_part_K(p,
+/// out);` (a long function split by codegen), each part's block in order (each with its
+/// own locals: the parts share no temporary).
+fn parts<'f>(file: &'f syn::File, f: &'f syn::ItemFn) -> Result<Vec<&'f syn::Block>, String> {
+    let call = |s: &Stmt| -> Option<String> {
+        let Stmt::Expr(Expr::Call(c), Some(_)) = s else { return None };
+        let Expr::Path(callee) = &*c.func else { return None };
+        let name = callee.path.get_ident()?.to_string();
+        let args: Vec<String> = c.args.iter().map(quote).collect();
+        (name.starts_with("assemble_values_part_") && args == ["p", "out"]).then_some(name)
+    };
+    let names: Vec<Option<String>> = f.block.stmts.iter().map(call).collect();
+    if names.is_empty() || names.iter().any(Option::is_none) {
+        if names.iter().any(Option::is_some) {
+            return Err(format!("{} mixes calls of its parts with other statements", f.sig.ident));
+        }
+        return Ok(vec![&f.block]);
+    }
+    names.into_iter().flatten().map(|n| function(file, &n).map(|g| &*g.block)).collect()
 }
 
 fn function<'f>(file: &'f syn::File, name: &str) -> Result<&'f syn::ItemFn, String> {

@@ -1,7 +1,7 @@
 """The ideal flat kernel of a generated model, for the benchmarks: a peer written by SymPy.
 
-Reads the non-zero entries from the generated kernel's `assemble_values` (each slot's
-expression with the kernel's `let`s substituted, so SymPy sees the full entry, exactly:
+Reads the non-zero entries from the generated kernel's `assemble_values` (slot stores
+`out.k[3] = …` or array literals `out.k = [...]`; each slot's expression with the kernel's `let`s substituted, so SymPy sees the full entry, exactly:
 decimal literals as rationals), lets SymPy's common-subexpression elimination (`cse`)
 share what it finds, and prints the result with SymPy's Rust printer as one straight-line
 function writing each slot of `Values` once. What it costs is the arithmetic SymPy's CSE
@@ -21,6 +21,7 @@ from sympy.printing import rust_code
 
 LET = re.compile(r"^let (__\w+) = (.+)$")
 STORE = re.compile(r"^out\.(m|c|k|b0|b1)\[(\d+)\] = (.+)$")
+ARRAY = re.compile(r"^out\.(m|c|k|b0|b1) = \[(.*)\]$")
 FIELDS = ["m", "c", "k", "b0", "b1"]
 
 
@@ -54,6 +55,9 @@ def entries(kernel):
             env[m.group(1)] = to_sympy(m.group(2), env)
         elif m := STORE.match(stmt):
             out.append((m.group(1), int(m.group(2)), to_sympy(m.group(3), env)))
+        elif m := ARRAY.match(stmt):
+            elements = [e.strip() for e in m.group(2).split(",") if e.strip()]
+            out.extend((m.group(1), slot, to_sympy(e, env)) for slot, e in enumerate(elements))
         elif stmt:
             raise SystemExit(f"ideal_kernel: unexpected statement in assemble_values: {stmt}")
     return out

@@ -52,8 +52,11 @@ fn law_of(compiled: &model_spec::Compiled, values: &[f64], k: usize) -> Option<L
 }
 
 fn cases() -> Vec<Case> {
-    let texts: Vec<String> =
-        (0..seeded()).map(seeded_model).chain(REPRODUCTIONS.iter().map(|s| s.to_string())).chain([chain_model(120)]).collect();
+    let texts: Vec<String> = (0..seeded())
+        .map(seeded_model)
+        .chain(REPRODUCTIONS.iter().map(|s| s.to_string()))
+        .chain([chain_model(120), chain_model(300)])
+        .collect();
     let layouts = [codegen::Layout::Dense, codegen::Layout::Sparse];
     texts
         .iter()

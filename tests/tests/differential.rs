@@ -148,6 +148,10 @@ fn chains_of_hundreds_of_coordinates() {
         let text = tests::random_model::chain_model(n);
         let c = model_spec::compile("chain.eom", &text).unwrap_or_else(|r| panic!("{r}"));
         assert_eq!(codegen::Layout::for_model(&c), codegen::Layout::Sparse);
+        // The 300-chain's `assemble_values` is long enough to be split into parts, which the
+        // interpreter then runs part by part.
+        let parts = codegen::generate(&c, "chain.eom").kernel.matches("\nfn assemble_values_part_").count();
+        assert_eq!(parts > 1, n == 300, "chain of {n}: {parts} parts");
         differential::check(&c, n as u64).unwrap_or_else(|e| panic!("chain of {n}: {e}"));
     }
 }

@@ -1996,30 +1996,18 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
     let __b1_z_f_z2 = 0.5 * p.C_ef;
     let __b1_z_a_z5 = 0.5 * p.C_oa;
     let __b1_z_a_z6 = 0.5 * p.C_ea;
-    out.m[0] = p.m_s; // M[y_sf, y_sf]
-    out.m[1] = p.m_s; // M[y_sa, y_sa]
-    out.m[2] = p.J_s; // M[psi_sf, psi_sf]
-    out.m[3] = p.J_s; // M[psi_sa, psi_sa]
-    out.m[4] = p.J_b; // M[psi_bf, psi_bf]
-    out.m[5] = p.J_b; // M[psi_ba, psi_ba]
-    out.m[6] = p.J_rf; // M[theta_f, theta_f]
-    out.m[7] = p.J_ra; // M[theta_a, theta_a]
-    out.m[8] = p.J_c; // M[psi_c, psi_c]
-    out.m[9] = p.m_c; // M[y_c, y_c]
-    out.m[10] = p.m_f
+    let __m_z_f_z_f = p.m_f
         + __m_f_inv_l_pow2_x_cf_pow2
         + __m_a_inv_l_pow2_x_ca_pow2
         + __J_pf_inv_l_pow2
         + __J_pa_inv_l_pow2
-        - 2.0 * __m_f_inv_l_x_cf; // M[z_f, z_f]
+        - 2.0 * __m_f_inv_l_x_cf;
     let __m_z_f_z_a = __m_f_inv_l_x_cf
         - __m_f_inv_l_pow2_x_cf_pow2
         + __m_a_inv_l_x_ca
         - __m_a_inv_l_pow2_x_ca_pow2
         - __J_pf_inv_l_pow2
         - __J_pa_inv_l_pow2;
-    out.m[11] = __m_z_f_z_a; // M[z_f, z_a]
-    out.m[13] = __m_z_f_z_a; // M[z_a, z_f]
     let __m_z_f_alpha = -0.5 * (
         __m_f_x_cf
         - __m_f_inv_l_x_cf_pow2
@@ -2027,14 +2015,12 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
         - __J_pf_inv_l
         + __J_pa_inv_l
     );
-    out.m[12] = __m_z_f_alpha; // M[z_f, alpha]
-    out.m[16] = __m_z_f_alpha; // M[alpha, z_f]
-    out.m[14] = __m_f_inv_l_pow2_x_cf_pow2
+    let __m_z_a_z_a = __m_f_inv_l_pow2_x_cf_pow2
         + p.m_a
         + __m_a_inv_l_pow2_x_ca_pow2
         + __J_pf_inv_l_pow2
         + __J_pa_inv_l_pow2
-        - 2.0 * __m_a_inv_l_x_ca; // M[z_a, z_a]
+        - 2.0 * __m_a_inv_l_x_ca;
     let __m_z_a_alpha = -0.5 * (
         __m_f_inv_l_x_cf_pow2
         + __m_a_x_ca
@@ -2042,204 +2028,255 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
         + __J_pf_inv_l
         - __J_pa_inv_l
     );
-    out.m[15] = __m_z_a_alpha; // M[z_a, alpha]
-    out.m[17] = __m_z_a_alpha; // M[alpha, z_a]
-    out.m[18] = 0.25 * (__m_f_x_cf_pow2 + __m_a_x_ca_pow2 + p.J_pf + p.J_pa); // M[alpha, alpha]
-    out.c[0] = p.C_lf; // C[y_sf, y_sf]
-    out.c[1] = __C_lf_h; // C[y_sf, theta_f]
-    out.c[18] = __C_lf_h; // C[theta_f, y_sf]
+    let __m_alpha_alpha = 0.25 * (__m_f_x_cf_pow2 + __m_a_x_ca_pow2 + p.J_pf + p.J_pa);
     let __c_y_sf_psi_c = -__C_lf_x_f;
-    out.c[2] = __c_y_sf_psi_c; // C[y_sf, psi_c]
-    out.c[30] = __c_y_sf_psi_c; // C[psi_c, y_sf]
     let __c_y_sf_y_c = -p.C_lf;
-    out.c[3] = __c_y_sf_y_c; // C[y_sf, y_c]
-    out.c[38] = __c_y_sf_y_c; // C[y_c, y_sf]
-    out.c[4] = p.C_la; // C[y_sa, y_sa]
-    out.c[5] = __C_la_h; // C[y_sa, theta_a]
-    out.c[24] = __C_la_h; // C[theta_a, y_sa]
-    out.c[6] = __C_la_x_a; // C[y_sa, psi_c]
-    out.c[31] = __C_la_x_a; // C[psi_c, y_sa]
     let __c_y_sa_y_c = -p.C_la;
-    out.c[7] = __c_y_sa_y_c; // C[y_sa, y_c]
-    out.c[39] = __c_y_sa_y_c; // C[y_c, y_sa]
-    out.c[8] = p.C_bf; // C[psi_sf, psi_sf]
     let __c_psi_sf_psi_bf = -p.C_bf;
-    out.c[9] = __c_psi_sf_psi_bf; // C[psi_sf, psi_bf]
-    out.c[12] = __c_psi_sf_psi_bf; // C[psi_bf, psi_sf]
-    out.c[10] = p.C_ba; // C[psi_sa, psi_sa]
     let __c_psi_sa_psi_ba = -p.C_ba;
-    out.c[11] = __c_psi_sa_psi_ba; // C[psi_sa, psi_ba]
-    out.c[15] = __c_psi_sa_psi_ba; // C[psi_ba, psi_sa]
-    out.c[13] = p.C_bf + p.C_cf; // C[psi_bf, psi_bf]
+    let __c_psi_bf_psi_bf = p.C_bf + p.C_cf;
     let __c_psi_bf_psi_c = -p.C_cf;
-    out.c[14] = __c_psi_bf_psi_c; // C[psi_bf, psi_c]
-    out.c[32] = __c_psi_bf_psi_c; // C[psi_c, psi_bf]
-    out.c[16] = p.C_ba + p.C_ca; // C[psi_ba, psi_ba]
+    let __c_psi_ba_psi_ba = p.C_ba + p.C_ca;
     let __c_psi_ba_psi_c = -p.C_ca;
-    out.c[17] = __c_psi_ba_psi_c; // C[psi_ba, psi_c]
-    out.c[33] = __c_psi_ba_psi_c; // C[psi_c, psi_ba]
-    out.c[19] = __C_lf_h_pow2
-        + p.C_r
-        + 0.25 * (__C_of_b_pow2 + __C_ef_b_pow2); // C[theta_f, theta_f]
+    let __c_theta_f_theta_f = __C_lf_h_pow2 + p.C_r + 0.25 * (__C_of_b_pow2 + __C_ef_b_pow2);
     let __c_theta_f_theta_a = -p.C_r;
-    out.c[20] = __c_theta_f_theta_a; // C[theta_f, theta_a]
-    out.c[25] = __c_theta_f_theta_a; // C[theta_a, theta_f]
     let __c_theta_f_psi_c = -__C_lf_h_x_f;
-    out.c[21] = __c_theta_f_psi_c; // C[theta_f, psi_c]
-    out.c[34] = __c_theta_f_psi_c; // C[psi_c, theta_f]
     let __c_theta_f_y_c = -__C_lf_h;
-    out.c[22] = __c_theta_f_y_c; // C[theta_f, y_c]
-    out.c[40] = __c_theta_f_y_c; // C[y_c, theta_f]
     let __c_theta_f_z_f = 0.5 * (__C_of_b - __C_ef_b);
-    out.c[23] = __c_theta_f_z_f; // C[theta_f, z_f]
-    out.c[44] = __c_theta_f_z_f; // C[z_f, theta_f]
-    out.c[26] = __C_la_h_pow2
-        + p.C_r
-        + 0.25 * (__C_oa_b_pow2 + __C_ea_b_pow2); // C[theta_a, theta_a]
-    out.c[27] = __C_la_h_x_a; // C[theta_a, psi_c]
-    out.c[35] = __C_la_h_x_a; // C[psi_c, theta_a]
+    let __c_theta_a_theta_a = __C_la_h_pow2 + p.C_r + 0.25 * (__C_oa_b_pow2 + __C_ea_b_pow2);
     let __c_theta_a_y_c = -__C_la_h;
-    out.c[28] = __c_theta_a_y_c; // C[theta_a, y_c]
-    out.c[41] = __c_theta_a_y_c; // C[y_c, theta_a]
     let __c_theta_a_z_a = 0.5 * (__C_oa_b - __C_ea_b);
-    out.c[29] = __c_theta_a_z_a; // C[theta_a, z_a]
-    out.c[46] = __c_theta_a_z_a; // C[z_a, theta_a]
-    out.c[36] = __C_lf_x_f_pow2 + __C_la_x_a_pow2 + p.C_cf + p.C_ca; // C[psi_c, psi_c]
+    let __c_psi_c_psi_c = __C_lf_x_f_pow2 + __C_la_x_a_pow2 + p.C_cf + p.C_ca;
     let __c_psi_c_y_c = __C_lf_x_f - __C_la_x_a;
-    out.c[37] = __c_psi_c_y_c; // C[psi_c, y_c]
-    out.c[42] = __c_psi_c_y_c; // C[y_c, psi_c]
-    out.c[43] = p.C_lf + p.C_la; // C[y_c, y_c]
-    out.c[45] = p.C_of + p.C_ef; // C[z_f, z_f]
-    out.c[47] = p.C_oa + p.C_ea; // C[z_a, z_a]
-    out.c[48] = p.C_a; // C[alpha, alpha]
-    out.k[0] = p.K_lf; // K[y_sf, y_sf]
-    out.k[1] = __K_lf_h; // K[y_sf, theta_f]
-    out.k[18] = __K_lf_h; // K[theta_f, y_sf]
+    let __c_y_c_y_c = p.C_lf + p.C_la;
+    let __c_z_f_z_f = p.C_of + p.C_ef;
+    let __c_z_a_z_a = p.C_oa + p.C_ea;
     let __k_y_sf_psi_c = -__K_lf_x_f;
-    out.k[2] = __k_y_sf_psi_c; // K[y_sf, psi_c]
-    out.k[30] = __k_y_sf_psi_c; // K[psi_c, y_sf]
     let __k_y_sf_y_c = -p.K_lf;
-    out.k[3] = __k_y_sf_y_c; // K[y_sf, y_c]
-    out.k[38] = __k_y_sf_y_c; // K[y_c, y_sf]
-    out.k[4] = p.K_la; // K[y_sa, y_sa]
-    out.k[5] = __K_la_h; // K[y_sa, theta_a]
-    out.k[24] = __K_la_h; // K[theta_a, y_sa]
-    out.k[6] = __K_la_x_a; // K[y_sa, psi_c]
-    out.k[31] = __K_la_x_a; // K[psi_c, y_sa]
     let __k_y_sa_y_c = -p.K_la;
-    out.k[7] = __k_y_sa_y_c; // K[y_sa, y_c]
-    out.k[39] = __k_y_sa_y_c; // K[y_c, y_sa]
-    out.k[8] = p.K_bf; // K[psi_sf, psi_sf]
     let __k_psi_sf_psi_bf = -p.K_bf;
-    out.k[9] = __k_psi_sf_psi_bf; // K[psi_sf, psi_bf]
-    out.k[12] = __k_psi_sf_psi_bf; // K[psi_bf, psi_sf]
-    out.k[10] = p.K_ba; // K[psi_sa, psi_sa]
     let __k_psi_sa_psi_ba = -p.K_ba;
-    out.k[11] = __k_psi_sa_psi_ba; // K[psi_sa, psi_ba]
-    out.k[15] = __k_psi_sa_psi_ba; // K[psi_ba, psi_sa]
-    out.k[13] = p.K_bf + p.K_cf; // K[psi_bf, psi_bf]
+    let __k_psi_bf_psi_bf = p.K_bf + p.K_cf;
     let __k_psi_bf_psi_c = -p.K_cf;
-    out.k[14] = __k_psi_bf_psi_c; // K[psi_bf, psi_c]
-    out.k[32] = __k_psi_bf_psi_c; // K[psi_c, psi_bf]
-    out.k[16] = p.K_ba + p.K_ca; // K[psi_ba, psi_ba]
+    let __k_psi_ba_psi_ba = p.K_ba + p.K_ca;
     let __k_psi_ba_psi_c = -p.K_ca;
-    out.k[17] = __k_psi_ba_psi_c; // K[psi_ba, psi_c]
-    out.k[33] = __k_psi_ba_psi_c; // K[psi_c, psi_ba]
-    out.k[19] = __K_lf_h_pow2
-        + p.K_r
-        + 0.25 * (__K_of_b_pow2 + __K_ef_b_pow2); // K[theta_f, theta_f]
+    let __k_theta_f_theta_f = __K_lf_h_pow2 + p.K_r + 0.25 * (__K_of_b_pow2 + __K_ef_b_pow2);
     let __k_theta_f_theta_a = -p.K_r;
-    out.k[20] = __k_theta_f_theta_a; // K[theta_f, theta_a]
-    out.k[25] = __k_theta_f_theta_a; // K[theta_a, theta_f]
     let __k_theta_f_psi_c = -__K_lf_h_x_f;
-    out.k[21] = __k_theta_f_psi_c; // K[theta_f, psi_c]
-    out.k[34] = __k_theta_f_psi_c; // K[psi_c, theta_f]
     let __k_theta_f_y_c = -__K_lf_h;
-    out.k[22] = __k_theta_f_y_c; // K[theta_f, y_c]
-    out.k[40] = __k_theta_f_y_c; // K[y_c, theta_f]
     let __k_theta_f_z_f = 0.5 * (__K_of_b - __K_ef_b);
-    out.k[23] = __k_theta_f_z_f; // K[theta_f, z_f]
-    out.k[44] = __k_theta_f_z_f; // K[z_f, theta_f]
-    out.k[26] = __K_la_h_pow2
-        + p.K_r
-        + 0.25 * (__K_oa_b_pow2 + __K_ea_b_pow2); // K[theta_a, theta_a]
-    out.k[27] = __K_la_h_x_a; // K[theta_a, psi_c]
-    out.k[35] = __K_la_h_x_a; // K[psi_c, theta_a]
+    let __k_theta_a_theta_a = __K_la_h_pow2 + p.K_r + 0.25 * (__K_oa_b_pow2 + __K_ea_b_pow2);
     let __k_theta_a_y_c = -__K_la_h;
-    out.k[28] = __k_theta_a_y_c; // K[theta_a, y_c]
-    out.k[41] = __k_theta_a_y_c; // K[y_c, theta_a]
     let __k_theta_a_z_a = 0.5 * (__K_oa_b - __K_ea_b);
-    out.k[29] = __k_theta_a_z_a; // K[theta_a, z_a]
-    out.k[46] = __k_theta_a_z_a; // K[z_a, theta_a]
-    out.k[36] = __K_lf_x_f_pow2
+    let __k_psi_c_psi_c = __K_lf_x_f_pow2
         + __K_la_x_a_pow2
         + p.K_cf
         + p.K_ca
         + __x_df_pow2_inv_d_D_f
-        + __x_da_pow2_inv_d_D_a; // K[psi_c, psi_c]
+        + __x_da_pow2_inv_d_D_a;
     let __k_psi_c_y_c = __K_lf_x_f - __K_la_x_a + __x_df_inv_d_D_f - __x_da_inv_d_D_a;
-    out.k[37] = __k_psi_c_y_c; // K[psi_c, y_c]
-    out.k[42] = __k_psi_c_y_c; // K[y_c, psi_c]
-    out.k[43] = p.K_lf + p.K_la + __inv_d_D_f + __inv_d_D_a; // K[y_c, y_c]
-    out.k[45] = p.K_of + p.K_ef; // K[z_f, z_f]
-    out.k[47] = p.K_oa + p.K_ea; // K[z_a, z_a]
-    out.k[48] = p.K_a; // K[alpha, alpha]
-    out.b0[0] = 1.0; // B0[y_sf, F9f]
-    out.b0[1] = -1.0; // B0[y_sf, F10f]
-    out.b0[2] = 1.0; // B0[y_sf, F11f]
-    out.b0[3] = -1.0; // B0[y_sf, F12f]
-    out.b0[4] = 1.0; // B0[y_sa, F9a]
-    out.b0[5] = -1.0; // B0[y_sa, F10a]
-    out.b0[6] = 1.0; // B0[y_sa, F11a]
-    out.b0[7] = -1.0; // B0[y_sa, F12a]
-    out.b0[8] = __b0_psi_sf_F9f; // B0[psi_sf, F9f]
-    out.b0[9] = -__b0_psi_sf_F9f; // B0[psi_sf, F10f]
-    out.b0[10] = -__b0_psi_sf_F9f; // B0[psi_sf, F11f]
-    out.b0[11] = __b0_psi_sf_F9f; // B0[psi_sf, F12f]
-    out.b0[12] = __b0_psi_sf_F9f; // B0[psi_sa, F9a]
-    out.b0[13] = -__b0_psi_sf_F9f; // B0[psi_sa, F10a]
-    out.b0[14] = -__b0_psi_sf_F9f; // B0[psi_sa, F11a]
-    out.b0[15] = __b0_psi_sf_F9f; // B0[psi_sa, F12a]
-    out.b0[16] = -__b0_psi_bf_F13f; // B0[psi_bf, F13f]
-    out.b0[17] = __b0_psi_bf_F13f; // B0[psi_bf, F14f]
-    out.b0[18] = __b0_psi_bf_F13f; // B0[psi_bf, F15f]
-    out.b0[19] = -__b0_psi_bf_F13f; // B0[psi_bf, F16f]
-    out.b0[20] = -__b0_psi_bf_F13f; // B0[psi_ba, F13a]
-    out.b0[21] = __b0_psi_bf_F13f; // B0[psi_ba, F14a]
-    out.b0[22] = __b0_psi_bf_F13f; // B0[psi_ba, F15a]
-    out.b0[23] = -__b0_psi_bf_F13f; // B0[psi_ba, F16a]
-    out.b0[24] = __b0_theta_f_z1; // B0[theta_f, z1]
-    out.b0[25] = -__b0_theta_f_z2; // B0[theta_f, z2]
-    out.b0[26] = __b0_theta_f_z1; // B0[theta_f, z3]
-    out.b0[27] = -__b0_theta_f_z2; // B0[theta_f, z4]
-    out.b0[28] = __b0_theta_a_z5; // B0[theta_a, z5]
-    out.b0[29] = -__b0_theta_a_z6; // B0[theta_a, z6]
-    out.b0[30] = __b0_theta_a_z5; // B0[theta_a, z7]
-    out.b0[31] = -__b0_theta_a_z6; // B0[theta_a, z8]
-    out.b0[32] = __b0_z_f_z1; // B0[z_f, z1]
-    out.b0[33] = __b0_z_f_z2; // B0[z_f, z2]
-    out.b0[34] = __b0_z_f_z1; // B0[z_f, z3]
-    out.b0[35] = __b0_z_f_z2; // B0[z_f, z4]
-    out.b0[36] = __b0_z_a_z5; // B0[z_a, z5]
-    out.b0[37] = __b0_z_a_z6; // B0[z_a, z6]
-    out.b0[38] = __b0_z_a_z5; // B0[z_a, z7]
-    out.b0[39] = __b0_z_a_z6; // B0[z_a, z8]
-    out.b1[0] = __b1_theta_f_z1; // B1[theta_f, z1]
-    out.b1[1] = -__b1_theta_f_z2; // B1[theta_f, z2]
-    out.b1[2] = __b1_theta_f_z1; // B1[theta_f, z3]
-    out.b1[3] = -__b1_theta_f_z2; // B1[theta_f, z4]
-    out.b1[4] = __b1_theta_a_z5; // B1[theta_a, z5]
-    out.b1[5] = -__b1_theta_a_z6; // B1[theta_a, z6]
-    out.b1[6] = __b1_theta_a_z5; // B1[theta_a, z7]
-    out.b1[7] = -__b1_theta_a_z6; // B1[theta_a, z8]
-    out.b1[8] = __b1_z_f_z1; // B1[z_f, z1]
-    out.b1[9] = __b1_z_f_z2; // B1[z_f, z2]
-    out.b1[10] = __b1_z_f_z1; // B1[z_f, z3]
-    out.b1[11] = __b1_z_f_z2; // B1[z_f, z4]
-    out.b1[12] = __b1_z_a_z5; // B1[z_a, z5]
-    out.b1[13] = __b1_z_a_z6; // B1[z_a, z6]
-    out.b1[14] = __b1_z_a_z5; // B1[z_a, z7]
-    out.b1[15] = __b1_z_a_z6; // B1[z_a, z8]
+    let __k_y_c_y_c = p.K_lf + p.K_la + __inv_d_D_f + __inv_d_D_a;
+    let __k_z_f_z_f = p.K_of + p.K_ef;
+    let __k_z_a_z_a = p.K_oa + p.K_ea;
+    let __b0_psi_sf_F10f = -__b0_psi_sf_F9f;
+    let __b0_psi_sf_F11f = -__b0_psi_sf_F9f;
+    let __b0_psi_sa_F10a = -__b0_psi_sf_F9f;
+    let __b0_psi_sa_F11a = -__b0_psi_sf_F9f;
+    let __b0_psi_bf_F13f_2 = -__b0_psi_bf_F13f;
+    let __b0_psi_bf_F16f = -__b0_psi_bf_F13f;
+    let __b0_psi_ba_F13a = -__b0_psi_bf_F13f;
+    let __b0_psi_ba_F16a = -__b0_psi_bf_F13f;
+    let __b0_theta_f_z2_2 = -__b0_theta_f_z2;
+    let __b0_theta_f_z4 = -__b0_theta_f_z2;
+    let __b0_theta_a_z6_2 = -__b0_theta_a_z6;
+    let __b0_theta_a_z8 = -__b0_theta_a_z6;
+    let __b1_theta_f_z2_2 = -__b1_theta_f_z2;
+    let __b1_theta_f_z4 = -__b1_theta_f_z2;
+    let __b1_theta_a_z6_2 = -__b1_theta_a_z6;
+    let __b1_theta_a_z8 = -__b1_theta_a_z6;
+    out.m = [
+        p.m_s, // M[y_sf, y_sf]
+        p.m_s, // M[y_sa, y_sa]
+        p.J_s, // M[psi_sf, psi_sf]
+        p.J_s, // M[psi_sa, psi_sa]
+        p.J_b, // M[psi_bf, psi_bf]
+        p.J_b, // M[psi_ba, psi_ba]
+        p.J_rf, // M[theta_f, theta_f]
+        p.J_ra, // M[theta_a, theta_a]
+        p.J_c, // M[psi_c, psi_c]
+        p.m_c, // M[y_c, y_c]
+        __m_z_f_z_f, // M[z_f, z_f]
+        __m_z_f_z_a, // M[z_f, z_a]
+        __m_z_f_alpha, // M[z_f, alpha]
+        __m_z_f_z_a, // M[z_a, z_f]
+        __m_z_a_z_a, // M[z_a, z_a]
+        __m_z_a_alpha, // M[z_a, alpha]
+        __m_z_f_alpha, // M[alpha, z_f]
+        __m_z_a_alpha, // M[alpha, z_a]
+        __m_alpha_alpha, // M[alpha, alpha]
+    ];
+    out.c = [
+        p.C_lf, // C[y_sf, y_sf]
+        __C_lf_h, // C[y_sf, theta_f]
+        __c_y_sf_psi_c, // C[y_sf, psi_c]
+        __c_y_sf_y_c, // C[y_sf, y_c]
+        p.C_la, // C[y_sa, y_sa]
+        __C_la_h, // C[y_sa, theta_a]
+        __C_la_x_a, // C[y_sa, psi_c]
+        __c_y_sa_y_c, // C[y_sa, y_c]
+        p.C_bf, // C[psi_sf, psi_sf]
+        __c_psi_sf_psi_bf, // C[psi_sf, psi_bf]
+        p.C_ba, // C[psi_sa, psi_sa]
+        __c_psi_sa_psi_ba, // C[psi_sa, psi_ba]
+        __c_psi_sf_psi_bf, // C[psi_bf, psi_sf]
+        __c_psi_bf_psi_bf, // C[psi_bf, psi_bf]
+        __c_psi_bf_psi_c, // C[psi_bf, psi_c]
+        __c_psi_sa_psi_ba, // C[psi_ba, psi_sa]
+        __c_psi_ba_psi_ba, // C[psi_ba, psi_ba]
+        __c_psi_ba_psi_c, // C[psi_ba, psi_c]
+        __C_lf_h, // C[theta_f, y_sf]
+        __c_theta_f_theta_f, // C[theta_f, theta_f]
+        __c_theta_f_theta_a, // C[theta_f, theta_a]
+        __c_theta_f_psi_c, // C[theta_f, psi_c]
+        __c_theta_f_y_c, // C[theta_f, y_c]
+        __c_theta_f_z_f, // C[theta_f, z_f]
+        __C_la_h, // C[theta_a, y_sa]
+        __c_theta_f_theta_a, // C[theta_a, theta_f]
+        __c_theta_a_theta_a, // C[theta_a, theta_a]
+        __C_la_h_x_a, // C[theta_a, psi_c]
+        __c_theta_a_y_c, // C[theta_a, y_c]
+        __c_theta_a_z_a, // C[theta_a, z_a]
+        __c_y_sf_psi_c, // C[psi_c, y_sf]
+        __C_la_x_a, // C[psi_c, y_sa]
+        __c_psi_bf_psi_c, // C[psi_c, psi_bf]
+        __c_psi_ba_psi_c, // C[psi_c, psi_ba]
+        __c_theta_f_psi_c, // C[psi_c, theta_f]
+        __C_la_h_x_a, // C[psi_c, theta_a]
+        __c_psi_c_psi_c, // C[psi_c, psi_c]
+        __c_psi_c_y_c, // C[psi_c, y_c]
+        __c_y_sf_y_c, // C[y_c, y_sf]
+        __c_y_sa_y_c, // C[y_c, y_sa]
+        __c_theta_f_y_c, // C[y_c, theta_f]
+        __c_theta_a_y_c, // C[y_c, theta_a]
+        __c_psi_c_y_c, // C[y_c, psi_c]
+        __c_y_c_y_c, // C[y_c, y_c]
+        __c_theta_f_z_f, // C[z_f, theta_f]
+        __c_z_f_z_f, // C[z_f, z_f]
+        __c_theta_a_z_a, // C[z_a, theta_a]
+        __c_z_a_z_a, // C[z_a, z_a]
+        p.C_a, // C[alpha, alpha]
+    ];
+    out.k = [
+        p.K_lf, // K[y_sf, y_sf]
+        __K_lf_h, // K[y_sf, theta_f]
+        __k_y_sf_psi_c, // K[y_sf, psi_c]
+        __k_y_sf_y_c, // K[y_sf, y_c]
+        p.K_la, // K[y_sa, y_sa]
+        __K_la_h, // K[y_sa, theta_a]
+        __K_la_x_a, // K[y_sa, psi_c]
+        __k_y_sa_y_c, // K[y_sa, y_c]
+        p.K_bf, // K[psi_sf, psi_sf]
+        __k_psi_sf_psi_bf, // K[psi_sf, psi_bf]
+        p.K_ba, // K[psi_sa, psi_sa]
+        __k_psi_sa_psi_ba, // K[psi_sa, psi_ba]
+        __k_psi_sf_psi_bf, // K[psi_bf, psi_sf]
+        __k_psi_bf_psi_bf, // K[psi_bf, psi_bf]
+        __k_psi_bf_psi_c, // K[psi_bf, psi_c]
+        __k_psi_sa_psi_ba, // K[psi_ba, psi_sa]
+        __k_psi_ba_psi_ba, // K[psi_ba, psi_ba]
+        __k_psi_ba_psi_c, // K[psi_ba, psi_c]
+        __K_lf_h, // K[theta_f, y_sf]
+        __k_theta_f_theta_f, // K[theta_f, theta_f]
+        __k_theta_f_theta_a, // K[theta_f, theta_a]
+        __k_theta_f_psi_c, // K[theta_f, psi_c]
+        __k_theta_f_y_c, // K[theta_f, y_c]
+        __k_theta_f_z_f, // K[theta_f, z_f]
+        __K_la_h, // K[theta_a, y_sa]
+        __k_theta_f_theta_a, // K[theta_a, theta_f]
+        __k_theta_a_theta_a, // K[theta_a, theta_a]
+        __K_la_h_x_a, // K[theta_a, psi_c]
+        __k_theta_a_y_c, // K[theta_a, y_c]
+        __k_theta_a_z_a, // K[theta_a, z_a]
+        __k_y_sf_psi_c, // K[psi_c, y_sf]
+        __K_la_x_a, // K[psi_c, y_sa]
+        __k_psi_bf_psi_c, // K[psi_c, psi_bf]
+        __k_psi_ba_psi_c, // K[psi_c, psi_ba]
+        __k_theta_f_psi_c, // K[psi_c, theta_f]
+        __K_la_h_x_a, // K[psi_c, theta_a]
+        __k_psi_c_psi_c, // K[psi_c, psi_c]
+        __k_psi_c_y_c, // K[psi_c, y_c]
+        __k_y_sf_y_c, // K[y_c, y_sf]
+        __k_y_sa_y_c, // K[y_c, y_sa]
+        __k_theta_f_y_c, // K[y_c, theta_f]
+        __k_theta_a_y_c, // K[y_c, theta_a]
+        __k_psi_c_y_c, // K[y_c, psi_c]
+        __k_y_c_y_c, // K[y_c, y_c]
+        __k_theta_f_z_f, // K[z_f, theta_f]
+        __k_z_f_z_f, // K[z_f, z_f]
+        __k_theta_a_z_a, // K[z_a, theta_a]
+        __k_z_a_z_a, // K[z_a, z_a]
+        p.K_a, // K[alpha, alpha]
+    ];
+    out.b0 = [
+        1.0, // B0[y_sf, F9f]
+        -1.0, // B0[y_sf, F10f]
+        1.0, // B0[y_sf, F11f]
+        -1.0, // B0[y_sf, F12f]
+        1.0, // B0[y_sa, F9a]
+        -1.0, // B0[y_sa, F10a]
+        1.0, // B0[y_sa, F11a]
+        -1.0, // B0[y_sa, F12a]
+        __b0_psi_sf_F9f, // B0[psi_sf, F9f]
+        __b0_psi_sf_F10f, // B0[psi_sf, F10f]
+        __b0_psi_sf_F11f, // B0[psi_sf, F11f]
+        __b0_psi_sf_F9f, // B0[psi_sf, F12f]
+        __b0_psi_sf_F9f, // B0[psi_sa, F9a]
+        __b0_psi_sa_F10a, // B0[psi_sa, F10a]
+        __b0_psi_sa_F11a, // B0[psi_sa, F11a]
+        __b0_psi_sf_F9f, // B0[psi_sa, F12a]
+        __b0_psi_bf_F13f_2, // B0[psi_bf, F13f]
+        __b0_psi_bf_F13f, // B0[psi_bf, F14f]
+        __b0_psi_bf_F13f, // B0[psi_bf, F15f]
+        __b0_psi_bf_F16f, // B0[psi_bf, F16f]
+        __b0_psi_ba_F13a, // B0[psi_ba, F13a]
+        __b0_psi_bf_F13f, // B0[psi_ba, F14a]
+        __b0_psi_bf_F13f, // B0[psi_ba, F15a]
+        __b0_psi_ba_F16a, // B0[psi_ba, F16a]
+        __b0_theta_f_z1, // B0[theta_f, z1]
+        __b0_theta_f_z2_2, // B0[theta_f, z2]
+        __b0_theta_f_z1, // B0[theta_f, z3]
+        __b0_theta_f_z4, // B0[theta_f, z4]
+        __b0_theta_a_z5, // B0[theta_a, z5]
+        __b0_theta_a_z6_2, // B0[theta_a, z6]
+        __b0_theta_a_z5, // B0[theta_a, z7]
+        __b0_theta_a_z8, // B0[theta_a, z8]
+        __b0_z_f_z1, // B0[z_f, z1]
+        __b0_z_f_z2, // B0[z_f, z2]
+        __b0_z_f_z1, // B0[z_f, z3]
+        __b0_z_f_z2, // B0[z_f, z4]
+        __b0_z_a_z5, // B0[z_a, z5]
+        __b0_z_a_z6, // B0[z_a, z6]
+        __b0_z_a_z5, // B0[z_a, z7]
+        __b0_z_a_z6, // B0[z_a, z8]
+    ];
+    out.b1 = [
+        __b1_theta_f_z1, // B1[theta_f, z1]
+        __b1_theta_f_z2_2, // B1[theta_f, z2]
+        __b1_theta_f_z1, // B1[theta_f, z3]
+        __b1_theta_f_z4, // B1[theta_f, z4]
+        __b1_theta_a_z5, // B1[theta_a, z5]
+        __b1_theta_a_z6_2, // B1[theta_a, z6]
+        __b1_theta_a_z5, // B1[theta_a, z7]
+        __b1_theta_a_z8, // B1[theta_a, z8]
+        __b1_z_f_z1, // B1[z_f, z1]
+        __b1_z_f_z2, // B1[z_f, z2]
+        __b1_z_f_z1, // B1[z_f, z3]
+        __b1_z_f_z2, // B1[z_f, z4]
+        __b1_z_a_z5, // B1[z_a, z5]
+        __b1_z_a_z6, // B1[z_a, z6]
+        __b1_z_a_z5, // B1[z_a, z7]
+        __b1_z_a_z6, // B1[z_a, z8]
+    ];
 }
 
 /// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the

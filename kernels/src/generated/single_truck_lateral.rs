@@ -852,40 +852,59 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
     let __k_psi_s_psi_s = p.K3 + p.K4;
     let __b0_psi_s_F9 = 0.5 * p.a;
     let __b0_psi_b_F13 = 0.5 * p.w;
-    out.m[0] = p.m1 + p.m2 + p.m3 + p.m4; // M[y_s, y_s]
+    let __m_y_s_y_s = p.m1 + p.m2 + p.m3 + p.m4;
     let __m_y_s_psi_s = 0.5 * (__m3_a - __m4_a);
-    out.m[1] = __m_y_s_psi_s; // M[y_s, psi_s]
-    out.m[2] = __m_y_s_psi_s; // M[psi_s, y_s]
-    out.m[3] = 0.25 * (__m3_a_pow2 + __m4_a_pow2) + (p.J1 + p.J2); // M[psi_s, psi_s]
-    out.m[4] = 0.25 * (__m1_w_pow2 + __m2_w_pow2) + (p.J3 + p.J4 + p.J5); // M[psi_b, psi_b]
-    out.c[0] = __c_y_s_y_s; // C[y_s, y_s]
-    out.c[1] = __c_psi_s_psi_s; // C[psi_s, psi_s]
+    let __m_psi_s_psi_s = 0.25 * (__m3_a_pow2 + __m4_a_pow2) + (p.J1 + p.J2);
+    let __m_psi_b_psi_b = 0.25 * (__m1_w_pow2 + __m2_w_pow2) + (p.J3 + p.J4 + p.J5);
     let __c_psi_s_psi_b = -__c_psi_s_psi_s;
-    out.c[2] = __c_psi_s_psi_b; // C[psi_s, psi_b]
-    out.c[3] = __c_psi_s_psi_b; // C[psi_b, psi_s]
-    out.c[4] = p.C3 + p.C4 + p.C_c; // C[psi_b, psi_b]
-    out.k[0] = __k_y_s_y_s; // K[y_s, y_s]
-    out.k[1] = __k_psi_s_psi_s; // K[psi_s, psi_s]
+    let __c_psi_b_psi_b = p.C3 + p.C4 + p.C_c;
     let __k_psi_s_psi_b = -__k_psi_s_psi_s;
-    out.k[2] = __k_psi_s_psi_b; // K[psi_s, psi_b]
-    out.k[3] = __k_psi_s_psi_b; // K[psi_b, psi_s]
-    out.k[4] = p.K3 + p.K4 + p.K_c; // K[psi_b, psi_b]
-    out.b0[0] = __k_y_s_y_s; // B0[y_s, y_b]
-    out.b0[1] = 1.0; // B0[y_s, F9]
-    out.b0[2] = -1.0; // B0[y_s, F10]
-    out.b0[3] = 1.0; // B0[y_s, F11]
-    out.b0[4] = -1.0; // B0[y_s, F12]
-    out.b0[5] = __b0_psi_s_F9; // B0[psi_s, F9]
-    out.b0[6] = -__b0_psi_s_F9; // B0[psi_s, F10]
-    out.b0[7] = -__b0_psi_s_F9; // B0[psi_s, F11]
-    out.b0[8] = __b0_psi_s_F9; // B0[psi_s, F12]
-    out.b0[9] = p.K_c; // B0[psi_b, psi_c]
-    out.b0[10] = -__b0_psi_b_F13; // B0[psi_b, F13]
-    out.b0[11] = __b0_psi_b_F13; // B0[psi_b, F14]
-    out.b0[12] = __b0_psi_b_F13; // B0[psi_b, F15]
-    out.b0[13] = -__b0_psi_b_F13; // B0[psi_b, F16]
-    out.b1[0] = __c_y_s_y_s; // B1[y_s, y_b]
-    out.b1[1] = p.C_c; // B1[psi_b, psi_c]
+    let __k_psi_b_psi_b = p.K3 + p.K4 + p.K_c;
+    let __b0_psi_s_F10 = -__b0_psi_s_F9;
+    let __b0_psi_s_F11 = -__b0_psi_s_F9;
+    let __b0_psi_b_F13_2 = -__b0_psi_b_F13;
+    let __b0_psi_b_F16 = -__b0_psi_b_F13;
+    out.m = [
+        __m_y_s_y_s, // M[y_s, y_s]
+        __m_y_s_psi_s, // M[y_s, psi_s]
+        __m_y_s_psi_s, // M[psi_s, y_s]
+        __m_psi_s_psi_s, // M[psi_s, psi_s]
+        __m_psi_b_psi_b, // M[psi_b, psi_b]
+    ];
+    out.c = [
+        __c_y_s_y_s, // C[y_s, y_s]
+        __c_psi_s_psi_s, // C[psi_s, psi_s]
+        __c_psi_s_psi_b, // C[psi_s, psi_b]
+        __c_psi_s_psi_b, // C[psi_b, psi_s]
+        __c_psi_b_psi_b, // C[psi_b, psi_b]
+    ];
+    out.k = [
+        __k_y_s_y_s, // K[y_s, y_s]
+        __k_psi_s_psi_s, // K[psi_s, psi_s]
+        __k_psi_s_psi_b, // K[psi_s, psi_b]
+        __k_psi_s_psi_b, // K[psi_b, psi_s]
+        __k_psi_b_psi_b, // K[psi_b, psi_b]
+    ];
+    out.b0 = [
+        __k_y_s_y_s, // B0[y_s, y_b]
+        1.0, // B0[y_s, F9]
+        -1.0, // B0[y_s, F10]
+        1.0, // B0[y_s, F11]
+        -1.0, // B0[y_s, F12]
+        __b0_psi_s_F9, // B0[psi_s, F9]
+        __b0_psi_s_F10, // B0[psi_s, F10]
+        __b0_psi_s_F11, // B0[psi_s, F11]
+        __b0_psi_s_F9, // B0[psi_s, F12]
+        p.K_c, // B0[psi_b, psi_c]
+        __b0_psi_b_F13_2, // B0[psi_b, F13]
+        __b0_psi_b_F13, // B0[psi_b, F14]
+        __b0_psi_b_F13, // B0[psi_b, F15]
+        __b0_psi_b_F16, // B0[psi_b, F16]
+    ];
+    out.b1 = [
+        __c_y_s_y_s, // B1[y_s, y_b]
+        p.C_c, // B1[psi_b, psi_c]
+    ];
 }
 
 /// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the

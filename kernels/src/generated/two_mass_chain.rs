@@ -483,21 +483,33 @@ pub fn assemble(p: &Params, out: &mut Matrices) {
 /// Call [`Params::validate`] first: `assemble_values` trusts its input.
 #[allow(non_snake_case, clippy::all)]
 pub fn assemble_values(p: &Params, out: &mut Values) {
-    out.m[0] = p.m1; // M[x1, x1]
-    out.m[1] = p.m2; // M[x2, x2]
-    out.c[0] = p.c1 + p.c2; // C[x1, x1]
+    let __c_x1_x1 = p.c1 + p.c2;
     let __c_x1_x2 = -p.c2;
-    out.c[1] = __c_x1_x2; // C[x1, x2]
-    out.c[2] = __c_x1_x2; // C[x2, x1]
-    out.c[3] = p.c2; // C[x2, x2]
-    out.k[0] = p.k1 + p.k2; // K[x1, x1]
+    let __k_x1_x1 = p.k1 + p.k2;
     let __k_x1_x2 = -p.k2;
-    out.k[1] = __k_x1_x2; // K[x1, x2]
-    out.k[2] = __k_x1_x2; // K[x2, x1]
-    out.k[3] = p.k2; // K[x2, x2]
-    out.b0[0] = p.k1; // B0[x1, u]
-    out.b0[1] = 1.0; // B0[x2, F]
-    out.b1[0] = p.c1; // B1[x1, u]
+    out.m = [
+        p.m1, // M[x1, x1]
+        p.m2, // M[x2, x2]
+    ];
+    out.c = [
+        __c_x1_x1, // C[x1, x1]
+        __c_x1_x2, // C[x1, x2]
+        __c_x1_x2, // C[x2, x1]
+        p.c2, // C[x2, x2]
+    ];
+    out.k = [
+        __k_x1_x1, // K[x1, x1]
+        __k_x1_x2, // K[x1, x2]
+        __k_x1_x2, // K[x2, x1]
+        p.k2, // K[x2, x2]
+    ];
+    out.b0 = [
+        p.k1, // B0[x1, u]
+        1.0, // B0[x2, F]
+    ];
+    out.b1 = [
+        p.c1, // B1[x1, u]
+    ];
 }
 
 /// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the

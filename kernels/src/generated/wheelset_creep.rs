@@ -537,13 +537,25 @@ pub fn assemble_values(p: &Params, out: &mut Values) {
     let __inv_r0 = 1.0 / p.r0;
     let __f11_lambda_inv_r0 = __f11_lambda * __inv_r0;
     let __f11_lambda_inv_r0_a0 = __f11_lambda_inv_r0 * p.a0;
-    out.m[0] = p.m_w; // M[y, y]
-    out.m[1] = p.J_w; // M[psi, psi]
-    out.c[0] = 2.0 * __f22_inv_V; // C[y, y]
-    out.c[1] = 2.0 * __f11_a0_pow2_inv_V; // C[psi, psi]
-    out.k[0] = __lambda_inv_a0_W; // K[y, y]
-    out.k[1] = -2.0 * p.f22; // K[y, psi]
-    out.k[2] = 2.0 * __f11_lambda_inv_r0_a0; // K[psi, y]
+    let __c_y_y = 2.0 * __f22_inv_V;
+    let __c_psi_psi = 2.0 * __f11_a0_pow2_inv_V;
+    let __k_y_psi = -2.0 * p.f22;
+    let __k_psi_y = 2.0 * __f11_lambda_inv_r0_a0;
+    out.m = [
+        p.m_w, // M[y, y]
+        p.J_w, // M[psi, psi]
+    ];
+    out.c = [
+        __c_y_y, // C[y, y]
+        __c_psi_psi, // C[psi, psi]
+    ];
+    out.k = [
+        __lambda_inv_a0_W, // K[y, y]
+        __k_y_psi, // K[y, psi]
+        __k_psi_y, // K[psi, y]
+    ];
+    out.b0 = [];
+    out.b1 = [];
 }
 
 /// Number of parameters that enter M, C, K, B0 or B1: the non-zero columns of the
