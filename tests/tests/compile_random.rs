@@ -87,7 +87,12 @@ fn write_crate(dir: &Path, cases: &[Case]) {
     .unwrap();
     let mut lib = String::from("#![deny(warnings)]\n#![no_std]\n");
     let mut main = String::from(
-        "#![deny(warnings)]\nuse random_kernels::*;\n\nfn dump(m: &[f64]) {\n    for v in m {\n        print!(\"{:016x} \", v.to_bits());\n    }\n    println!();\n}\n\nfn main() {\n",
+        "#![deny(warnings)]\nuse random_kernels::*;\n\nfn dump(m: &[f64]) {\n    for v in m {\n        print!(\"{:016x} \", v.to_bits());\n    }\n    println!();\n}\n\n\
+         // Kernels of hundreds of coordinates keep megabytes of matrices on the stack, and a\n\
+         // debug build gives every block its own: run on a thread with room for them.\n\
+         fn main() {\n    \
+         std::thread::Builder::new().stack_size(1 << 30).spawn(run).expect(\"a thread\").join().expect(\"the run\");\n}\n\n\
+         fn run() {\n",
     );
     for (k, c) in cases.iter().enumerate() {
         std::fs::write(dir.join(format!("src/k{k}.rs")), &c.kernel).unwrap();
