@@ -108,11 +108,25 @@ impl<'a> QuasiLinear<'a> {
         self
     }
 
-    /// The balance at parameter values `values` (`sys`, `fr` assembled there), its rate
-    /// `rate` (|λ| of the mode it starts from).
-    fn balance(&self, values: &[f64], (sys, fr): (&System, &Friction), rate: f64) -> Result<Balance<'_>, AnalysisError> {
-        let terms = law_terms(self.family.model(), values, &self.laws)?;
-        Balance::new(sys, fr, &self.reference, self.amplitude, rate, terms)
+    /// The system, its friction and the balance's law terms at parameter values `values`
+    /// (the speed among them): what every balance at that speed shares, made once.
+    fn at_values(&self, values: &[f64]) -> Result<Here, AnalysisError> {
+        let model = self.family.model();
+        let sys = model.assemble_unchecked(values);
+        sys.check_entries()?;
+        Ok(Here { fr: model.friction_unchecked(values), terms: law_terms(model, values, &self.laws)?, sys })
+    }
+
+    /// [`QuasiLinear::at_values`] at speed `v` (the system checked as the family checks it).
+    fn at_speed(&self, v: f64) -> Result<Here, AnalysisError> {
+        let values = self.family.values_at(v);
+        let sys = self.family.checked_at(v)?.into_inner();
+        Ok(Here { fr: self.friction_at(v), terms: law_terms(self.family.model(), &values, &self.laws)?, sys })
+    }
+
+    /// The balance at `here`, its rate `rate` (|λ| of the mode it starts from).
+    fn balance(&self, here: &Here, rate: f64) -> Result<Balance<'_>, AnalysisError> {
+        Balance::new(&here.sys, &here.fr, &self.reference, self.amplitude, rate, here.terms.clone())
     }
 
     /// The stated amplitude.
@@ -135,12 +149,11 @@ impl<'a> QuasiLinear<'a> {
     /// to `v` by Newton's method from where it was: a mode stays found across speeds even
     /// where its own seed at `v` does not reach it.
     pub fn at_from(&self, v: f64, previous: &[QuasiMode]) -> Result<AtSpeed, AnalysisError> {
-        let sys = self.family.checked_at(v)?.into_inner();
-        let fr = self.friction_at(v);
-        let values = self.family.values_at(v);
+        let here = self.at_speed(v)?;
+        let sys = &here.sys;
         let mut out = AtSpeed { modes: Vec::new(), unresolved: Vec::new() };
         for p in previous {
-            let balance = self.balance(&values, (&sys, &fr), p.eigenvalue.norm())?;
+            let balance = self.balance(&here, p.eigenvalue.norm())?;
             if let Some((z, _)) = balance.newton(&pack(&p.shape, p.eigenvalue), 1.0) {
                 out.add(balance.mode(&z));
             }
@@ -148,10 +161,10 @@ impl<'a> QuasiLinear<'a> {
         let ev = sys.state_matrix()?.complex_eigenvalues();
         let scale = modes::root_scale(ev.as_slice());
         for &seed in ev.iter().filter(|l| l.im > 0.0 && !modes::is_rigid(**l, scale)) {
-            if !self.moves_reference(&modes::mode_of(&sys, seed).shape) {
+            if !self.moves_reference(&modes::mode_of(sys, seed).shape) {
                 continue;
             }
-            match self.consistent(&values, (&sys, &fr), seed)? {
+            match self.consistent(&here, seed)? {
                 Followed::Mode(m) => out.add(m),
                 Followed::Lost => {}
                 Followed::Unresolved(why) => out.unresolved.push(why),
@@ -171,9 +184,7 @@ impl<'a> QuasiLinear<'a> {
     /// a nearby speed, amplitude or design, its shape rescaled to this amplitude), or None
     /// where Newton's method does not converge from there.
     pub fn follow(&self, v: f64, near: &QuasiMode) -> Result<Option<QuasiMode>, AnalysisError> {
-        let sys = self.family.checked_at(v)?.into_inner();
-        let fr = self.friction_at(v);
-        let balance = self.balance(&self.family.values_at(v), (&sys, &fr), near.eigenvalue.norm())?;
+        let balance = self.balance(&self.at_speed(v)?, near.eigenvalue.norm())?;
         let at_reference = along(&self.reference, &near.shape);
         if at_reference.norm() == 0.0 {
             return Ok(None);
@@ -185,11 +196,7 @@ impl<'a> QuasiLinear<'a> {
     /// The growth rate σ at parameter values `values` (the speed among them) of the
     /// consistent mode followed from `near` by Newton's method.
     fn growth_of(&self, values: &[f64], near: &QuasiMode) -> Result<f64, AnalysisError> {
-        let model = self.family.model();
-        let sys = model.assemble_unchecked(values);
-        sys.check_entries()?;
-        let fr = model.friction_unchecked(values);
-        let balance = self.balance(values, (&sys, &fr), near.eigenvalue.norm())?;
+        let balance = self.balance(&self.at_values(values)?, near.eigenvalue.norm())?;
         let (z, _) = balance
             .newton(&pack(&near.shape, near.eigenvalue), 1.0)
             .ok_or_else(|| AnalysisError::BadArgument("the onset's mode could not be followed to a neighbouring design".into()))?;
@@ -230,9 +237,9 @@ impl<'a> QuasiLinear<'a> {
     /// balance's laws from the set's values to their tables', each step solved by Newton's
     /// method on the balance (λ²M + λ(C + Σ c_e g_e g_eᵀ) + K)φ = 0, r·φ = A, with
     /// c_e = 4F_e/(π ω X_e) at the state's own X_e.
-    fn consistent(&self, values: &[f64], (sys, fr): (&System, &Friction), seed: Complex<f64>) -> Result<Followed, AnalysisError> {
-        let balance = self.balance(values, (sys, fr), seed.norm())?;
-        let shape = modes::mode_of(sys, seed).shape;
+    fn consistent(&self, here: &Here, seed: Complex<f64>) -> Result<Followed, AnalysisError> {
+        let balance = self.balance(here, seed.norm())?;
+        let shape = modes::mode_of(&here.sys, seed).shape;
         let at_reference = along(&self.reference, &shape);
         let start = pack(&(shape * (Complex::new(self.amplitude, 0.0) / at_reference)), seed);
         let z = match balance.follow(start, seed.norm()) {
@@ -242,6 +249,14 @@ impl<'a> QuasiLinear<'a> {
         };
         Ok(Followed::Mode(balance.mode(&z)))
     }
+}
+
+/// What every balance at one speed (or design) shares: the system, its friction elements
+/// and the balance's law terms.
+struct Here {
+    sys: System,
+    fr: Friction,
+    terms: Vec<LawTerm>,
 }
 
 /// What following one seed to its friction gave.
@@ -328,7 +343,7 @@ fn along(w: &DVector<f64>, x: &DVector<Complex<f64>>) -> Complex<f64> {
 /// A law in the balance: its parameter is p0 + s·(p(X) − p0) at continuation scale s,
 /// X = A·|w·φ|/|r·φ| its coordinate's amplitude in the state, p0 its value where the
 /// matrices were assembled; they change by (p − p0)·(λ²M' + λC' + K').
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct LawTerm {
     law: AmplitudeLaw,
     /// One weight on the law's coordinate.

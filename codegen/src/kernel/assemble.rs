@@ -43,12 +43,12 @@ pub(super) fn write(c: &Compiled, mats: &[Mat<'_>; 5], layout: Layout) -> Assemb
             // Zeros are written only by a small dense output; elsewhere the fill does it.
             let (dense_body, ops) = body(c, mats, Layout::Dense, !zero_fill);
             let values = Parts { body: value_arrays(c, mats), functions: String::new() };
-            (dense(&dense_body, &symmetric_note, zero_fill) + &sparse(&values, &symmetric_note, Layout::Dense), ops)
+            (dense(&dense_body, &symmetric_note, zero_fill) + &values_function(&values, &symmetric_note, Layout::Dense), ops)
         }
         Layout::Sparse => {
             let (values_units, values_ops) = units(c, mats, Layout::Sparse, false);
             let values = in_parts(parts(values_units));
-            (sparse(&values, &symmetric_note, Layout::Sparse) + "\n" + &scatter(), values_ops)
+            (values_function(&values, &symmetric_note, Layout::Sparse) + "\n" + &scatter(), values_ops)
         }
     };
     Assembly { text, ops }
@@ -338,7 +338,8 @@ fn in_parts(parts: Vec<Vec<Unit>>) -> Parts {
     Parts { body, functions }
 }
 
-fn sparse(values: &Parts, symmetric_note: &str, layout: Layout) -> String {
+/// `assemble_values` around `values`, its doc saying what `layout` makes of it.
+fn values_function(values: &Parts, symmetric_note: &str, layout: Layout) -> String {
     let body = &values.body;
     let touch = match layout {
         Layout::Sparse => "without touching N² memory",
