@@ -15,6 +15,9 @@ use super::sensitivity;
 use super::stability::{self, SpeedFamily};
 use super::{AnalysisError, Checked, Complex, System};
 use nalgebra::DVector;
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::rc::Rc;
 
 /// A root's real part at or below this fraction of the largest |λ| counts as on the axis
 /// (rounding level of a dense eigen-solver), so an undamped mode does not flicker.
@@ -23,7 +26,8 @@ const NEUTRAL_TOL: f64 = 1e-11;
 /// A root whose |Im λ| is at most this fraction of |λ| (or of the largest root) is real.
 const REAL_TOL: f64 = 1e-9;
 
-/// Largest number of polishing (Illinois) steps after the bisection.
+/// Largest number of polishing steps (Newton, Illinois where it has no derivative)
+/// after the bisection.
 const POLISH_STEPS: usize = 40;
 
 /// How the root crosses.
@@ -219,7 +223,10 @@ pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl 
     let rigid = roots.iter().map(|ev| rigid_count(ev)).min().unwrap_or(0);
     let unstable: Vec<usize> = roots.iter().map(|ev| unstable_count(ev, rigid)).collect();
     let growth: Vec<f64> = roots.iter().map(|ev| moving(ev, rigid).iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max)).collect();
-    let probe = Probe { f, rigid, body };
+    let probe = Probe::new(f, rigid, body);
+    for (&v, ev) in speeds.iter().zip(&roots) {
+        probe.remember(v, moving(ev, rigid));
+    }
     let mut crossings = Vec::new();
     for k in 1..speeds.len() {
         if unstable[k] != unstable[k - 1] {
@@ -253,16 +260,35 @@ fn unstable_count(ev: &[Complex<f64>], rigid: usize) -> usize {
 /// A speed and the number of unstable roots there.
 type Sample = (f64, usize);
 
-/// What locating and describing a crossing needs.
+/// What locating and describing a crossing needs, and the moving roots of every speed
+/// solved so far: the polishing starts from the bracket's ends, which the bisection (or
+/// the grid) solved already, and each speed is an eigenvalue problem (most of a scan's
+/// time), so none is solved twice.
 struct Probe<'a, 'f> {
     f: &'a SpeedFamily<'f>,
     rigid: usize,
     body: &'a [usize],
+    solved: RefCell<HashMap<u64, Rc<Vec<Complex<f64>>>>>,
 }
 
-impl Probe<'_, '_> {
-    fn roots(&self, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
-        Ok(moving(&stability::eigenvalues(self.f, v)?, self.rigid))
+impl<'a, 'f> Probe<'a, 'f> {
+    fn new(f: &'a SpeedFamily<'f>, rigid: usize, body: &'a [usize]) -> Self {
+        Probe { f, rigid, body, solved: RefCell::new(HashMap::new()) }
+    }
+
+    /// Keeps the moving roots `roots` of speed `v`.
+    fn remember(&self, v: f64, roots: Vec<Complex<f64>>) -> Rc<Vec<Complex<f64>>> {
+        let roots = Rc::new(roots);
+        self.solved.borrow_mut().insert(v.to_bits(), Rc::clone(&roots));
+        roots
+    }
+
+    /// The moving roots at `v`, solved once.
+    fn roots(&self, v: f64) -> Result<Rc<Vec<Complex<f64>>>, AnalysisError> {
+        if let Some(r) = self.solved.borrow().get(&v.to_bits()) {
+            return Ok(Rc::clone(r));
+        }
+        Ok(self.remember(v, moving(&stability::eigenvalues(self.f, v)?, self.rigid)))
     }
 
     fn count(&self, v: f64) -> Result<usize, AnalysisError> {
@@ -311,10 +337,14 @@ impl Probe<'_, '_> {
         let near = self.ranked(hi.0, rank)?;
         let scale = modes::root_scale(&self.roots(hi.0)?);
         let kind = if near.im.abs() <= REAL_TOL * near.norm().max(REAL_TOL * scale) { RootKind::Real } else { RootKind::Oscillatory };
-        let residual = |v: f64| -> Result<f64, AnalysisError> {
+        // Re λ with its exact derivative (Newton), or det K without one (Illinois).
+        let residual = |v: f64| -> Result<(f64, Option<f64>), AnalysisError> {
             match kind {
-                RootKind::Real if self.rigid == 0 => stiffness_det(&self.f.at(v)?),
-                _ => Ok(self.ranked(v, rank)?.re),
+                RootKind::Real if self.rigid == 0 => Ok((stiffness_det(&self.f.at(v)?)?, None)),
+                _ => {
+                    let lam = self.ranked(v, rank)?;
+                    Ok((lam.re, self.slope(v, kind, lam).ok()))
+                }
             }
         };
         let speed = polish_speed(residual, (lo.0, hi.0), reach)?;
@@ -328,7 +358,7 @@ impl Probe<'_, '_> {
     fn upper_by_re(&self, v: f64) -> Result<(Vec<Complex<f64>>, f64), AnalysisError> {
         let roots = self.roots(v)?;
         let eps = NEUTRAL_TOL * modes::root_scale(&roots);
-        let mut upper: Vec<Complex<f64>> = roots.into_iter().filter(|l| l.im >= 0.0).collect();
+        let mut upper: Vec<Complex<f64>> = roots.iter().copied().filter(|l| l.im >= 0.0).collect();
         upper.sort_by(|a, b| b.re.total_cmp(&a.re));
         Ok((upper, eps))
     }
@@ -353,12 +383,17 @@ impl Probe<'_, '_> {
         kind: RootKind,
         near: Complex<f64>,
     ) -> Result<Crossing, AnalysisError> {
-        let lam = near;
+        let lam = if kind == RootKind::Real { Complex::new(near.re, 0.0) } else { near };
+        let slope = self.slope(v, kind, near)?;
+        self.describe(&self.f.checked_at(v)?, v, bracket, direction, kind, lam, slope)
+    }
+
+    /// dRe λ/dV of the root `lam` at speed `v`, exactly, from the speed parameter's own
+    /// derivative matrices (one pair of null vectors, one derivative assembly).
+    fn slope(&self, v: f64, kind: RootKind, lam: Complex<f64>) -> Result<f64, AnalysisError> {
         let lam = if kind == RootKind::Real { Complex::new(lam.re, 0.0) } else { lam };
         let sys = self.f.checked_at(v)?;
-        // dRe λ/dV exactly, from the speed parameter's own derivative matrices.
-        let slope = sensitivity::gradient_at(self.f.model(), &self.f.values_at(v), &sys, lam, &[self.f.speed_index()])?[0].re;
-        self.describe(&sys, v, bracket, direction, kind, lam, slope)
+        Ok(sensitivity::gradient_at(self.f.model(), &self.f.values_at(v), &sys, lam, &[self.f.speed_index()])?[0].re)
     }
 
     /// The mode of root `lam` of `sys` (the matrices at speed `v`): shape, label, body share.
@@ -400,7 +435,7 @@ impl Probe<'_, '_> {
         let mut open: Option<(Option<Crossing>, Crossing)> = None;
         if unstable.first().is_some_and(|&n| n > 0) {
             let v = speeds[0];
-            let lam = self.roots(v)?.into_iter().filter(|l| l.im >= 0.0).max_by(|a, b| a.re.total_cmp(&b.re));
+            let lam = self.roots(v)?.iter().copied().filter(|l| l.im >= 0.0).max_by(|a, b| a.re.total_cmp(&b.re));
             let lam = lam.ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))?;
             let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
             let mut mode = self.describe(&self.f.checked_at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;
@@ -488,6 +523,14 @@ fn stiffness_det(sys: &System) -> Result<f64, AnalysisError> {
     Ok(k.lu().determinant())
 }
 
+/// A Newton step shorter than this fraction of the speed ends the polishing: Re λ is
+/// known to about 1e-12 of the largest root, so a crossing's speed to about 1e-11 of
+/// itself, and a step below that moves it within its own rounding.
+const CONVERGED: f64 = 1e-11;
+
+/// A residual's value at a speed and, where known, its exact derivative in the speed.
+type Residual = (f64, Option<f64>);
+
 /// The zero of `g` (Re λ of the crossing root, or det K) for a crossing the count put in
 /// `lo..hi`. The count calls a root with |Re λ| at rounding level ([`NEUTRAL_TOL`])
 /// neutral, so the zero may lie outside the bracket, by more than its width when the
@@ -495,31 +538,92 @@ fn stiffness_det(sys: &System) -> Result<f64, AnalysisError> {
 /// a growing distance each side, until g changes sign or `reach` (the scan's cell) is
 /// passed, and polish the sign change nearest the bracket. Without any, the end with
 /// the smaller |g|.
-fn polish_speed(g: impl Fn(f64) -> Result<f64, AnalysisError>, (lo, hi): (f64, f64), reach: f64) -> Result<f64, AnalysisError> {
+fn polish_speed(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (lo, hi): (f64, f64), reach: f64) -> Result<f64, AnalysisError> {
     let changes = |a: f64, b: f64| a.is_finite() && b.is_finite() && (a == 0.0 || b == 0.0 || a.signum() != b.signum());
-    let (glo, ghi) = (g(lo)?, g(hi)?);
+    let value = |v: f64| g(v).map(|r| r.0);
+    let (glo, ghi) = (value(lo)?, value(hi)?);
     if changes(glo, ghi) {
-        return illinois(&g, (lo, glo), (hi, ghi));
+        return newton(&g, (lo, glo), (hi, ghi));
     }
     let (mut left, mut right) = ((lo, glo), (hi, ghi));
     let mut w = (hi - lo).max(f64::EPSILON * hi.abs().max(1.0));
     while w <= reach {
         let l = ((lo - w).max(0.0), 0.0);
-        let l = (l.0, if l.0 < left.0 { g(l.0)? } else { left.1 });
-        let r = (hi + w, g(hi + w)?);
+        let l = (l.0, if l.0 < left.0 { value(l.0)? } else { left.1 });
+        let r = (hi + w, value(hi + w)?);
         let found_left = l.0 < left.0 && changes(l.1, left.1);
         let found_right = changes(right.1, r.1);
         match (found_left, found_right) {
-            (true, false) => return illinois(&g, l, left),
-            (false, true) => return illinois(&g, right, r),
+            (true, false) => return newton(&g, l, left),
+            (false, true) => return newton(&g, right, r),
             (true, true) => {
-                let (a, b) = (illinois(&g, l, left)?, illinois(&g, right, r)?);
+                let (a, b) = (newton(&g, l, left)?, newton(&g, right, r)?);
                 return Ok(if lo - a <= b - hi { a } else { b });
             }
             (false, false) => (left, right, w) = (l, r, 4.0 * w),
         }
     }
     Ok(if glo.abs() <= ghi.abs() { lo } else { hi })
+}
+
+/// A zero of `g` between `a` and `b`, where it changes sign: Newton's method on the exact
+/// derivative `g` gives with its value (a crossing's dRe λ/dV, converging in two or three
+/// eigenvalue solves from a bisection bracket where regula falsi took a dozen), kept
+/// inside the bracket, which every step narrows; a step that would leave it, or a residual
+/// without a derivative, is the Illinois step on the bracket instead.
+fn newton(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
+    if ga == 0.0 {
+        return Ok(a);
+    }
+    if gb == 0.0 {
+        return Ok(b);
+    }
+    let (mut a, mut b, mut ga, mut gb) = (a, b, ga, gb);
+    // Start from the end nearer the zero; its derivative is the one thing not yet known.
+    let (mut x, mut gx) = if ga.abs() <= gb.abs() { (a, ga) } else { (b, gb) };
+    let mut dx = g(x)?.1;
+    let mut side = 0i8;
+    for _ in 0..POLISH_STEPS {
+        if b - a <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
+            break;
+        }
+        let step = dx.filter(|d| d.is_finite() && *d != 0.0).map(|d| x - gx / d);
+        let c = match step {
+            Some(c) if c > a && c < b => c,
+            _ => {
+                // Illinois: regula falsi with the retained end's value halved.
+                let c = (a * gb - b * ga) / (gb - ga);
+                if c > a && c < b { c } else { 0.5 * (a + b) }
+            }
+        };
+        if (c - x).abs() <= 4.0 * f64::EPSILON * x.abs().max(1.0) {
+            return Ok(c);
+        }
+        if step == Some(c) && (c - x).abs() <= CONVERGED * x.abs().max(1.0) {
+            // Newton's step is at the eigen-solver's rounding: its next would be noise.
+            return Ok(c);
+        }
+        let (gc, dc) = g(c)?;
+        if gc == 0.0 {
+            return Ok(c);
+        }
+        let newton_step = step == Some(c);
+        if gc.signum() == gb.signum() {
+            (b, gb) = (c, gc);
+            if side == 1 && !newton_step {
+                ga *= 0.5;
+            }
+            side = 1;
+        } else {
+            (a, ga) = (c, gc);
+            if side == -1 && !newton_step {
+                gb *= 0.5;
+            }
+            side = -1;
+        }
+        (x, gx, dx) = (c, gc, dc);
+    }
+    Ok(x)
 }
 
 /// A zero of `g` between `a` and `b`, where it changes sign, by the Illinois variant of

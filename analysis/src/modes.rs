@@ -63,7 +63,9 @@ pub fn shares(sys: &System, x: &DVector<Complex<f64>>) -> Vec<f64> {
 fn label(sys: &System, x: &DVector<Complex<f64>>) -> ModeLabel {
     let s = shares(sys, x);
     let mut dominant: Vec<(String, f64)> = sys.coords.iter().cloned().zip(s.iter().copied()).filter(|(_, v)| *v >= 0.05).collect();
-    dominant.sort_by(|a, b| b.1.total_cmp(&a.1));
+    // Largest first; shares equal to 1e-9 (a symmetric pitch: 50 % and 50 %, equal but
+    // for rounding) keep the coordinates' order, so rounding does not reorder the label.
+    dominant.sort_by_key(|(_, v)| std::cmp::Reverse((v * 1e9).round() as i64));
     ModeLabel { name: String::new(), dominant }
 }
 

@@ -152,7 +152,14 @@ fn gradient(c: &mut Criterion) {
     let f = SpeedFamily::new(&model, values.clone(), "V").expect("valid set");
     let body = freightcar::car::body_coords(&model.system(&values).expect("system")).expect("body");
     let spec = ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 };
+    model.take();
     let map = bands::scan(&f, spec, &body, |_| {}).expect("scan");
+    let (sa, sd) = model.take();
+    eprintln!(
+        "band map 1–60 m/s: {} grid speeds, {} crossings; {sa} assemblies (as many eigenproblems) + {sd} derivative assemblies",
+        map.speeds.len(),
+        map.crossings.len()
+    );
     let onset = map.first(BandClass::TruckHunting).and_then(|b| b.onset.clone()).expect("truck hunting below 60 m/s");
     let vars: Vec<usize> = ["K_bf", "K_cf", "C_lf", "C_cf", "K_lf"].iter().map(|n| model.param(n).expect("param")).collect();
     let near = ScanSpec { v_min: onset.speed - 1.0, v_max: onset.speed + 1.0, ..spec };

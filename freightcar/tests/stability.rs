@@ -71,6 +71,36 @@ fn root_locus_is_continuous() {
 /// Every crossing the scan reports is a real change of stability: just below it the
 /// count of unstable roots is the one before, just above it the one after (1e-6 m/s away,
 /// so the polished speed is right to that), and the bands alternate with stable ranges.
+/// The polishing (Newton on the exact dRe λ/dV) puts every crossing of the loaded and the
+/// empty car within 2e-9 m/s of its root's zero: the root nearest the crossing's
+/// eigenvalue has Re λ of opposite signs 2e-9 m/s either side, solved afresh, and the
+/// reported slope has that sign change's direction.
+#[test]
+fn every_crossing_is_its_roots_zero_to_two_nanometres_per_second() {
+    let m = Generated::<creep::Kernel>::new();
+    let empty = {
+        let p = freightcar::data::layered::<base::Kernel, creep::Kernel>(
+            (freightcar::data::EMPTY_100T, "empty_100t.toml"),
+            (freightcar::data::CREEP_EMPTY_100T, "creep_empty_100t.toml"),
+        )
+        .unwrap();
+        Generated::<creep::Kernel>::values(&p)
+    };
+    for (car, values) in [("loaded", loaded_creep()), ("empty", empty)] {
+        let f = SpeedFamily::new(&m, values, "V").unwrap();
+        let map = bands::scan(&f, ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 }, &[], |_| {}).unwrap();
+        assert!(!map.crossings.is_empty(), "the {car} car crosses below 60 m/s");
+        let re_near = |v: f64, lam: Complex<f64>| {
+            stability::eigenvalues(&f, v).unwrap().into_iter().min_by(|a, b| (a - lam).norm().total_cmp(&(b - lam).norm())).unwrap().re
+        };
+        for c in &map.crossings {
+            let (below, above) = (re_near(c.speed - 2e-9, c.eigenvalue), re_near(c.speed + 2e-9, c.eigenvalue));
+            assert!(below * above < 0.0, "{car} car at {} m/s: Re λ {below:e} below, {above:e} above", c.speed);
+            assert_eq!((above - below).signum(), c.slope.signum(), "{car} car at {} m/s: slope {}", c.speed, c.slope);
+        }
+    }
+}
+
 #[test]
 fn every_crossing_of_the_loaded_car_is_bracketed_to_a_micrometre_per_second() {
     let m = Generated::<creep::Kernel>::new();
