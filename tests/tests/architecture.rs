@@ -29,7 +29,7 @@ fn members() -> Vec<(String, PathBuf)> {
         .collect()
 }
 
-/// The package name in a manifest that is not a workspace member (python, fuzz).
+/// The package name in a manifest that is not a workspace member (python, fuzz, solvers).
 fn package_name(manifest: &Path) -> String {
     let text = std::fs::read_to_string(manifest).unwrap();
     let line = text.lines().find(|l| l.starts_with("name = ")).unwrap();
@@ -40,7 +40,7 @@ fn package_name(manifest: &Path) -> String {
 fn every_crate_is_a_top_level_folder_named_as_its_package() {
     let root = root().canonicalize().unwrap();
     let mut all = members();
-    for extra in ["python", "fuzz"] {
+    for extra in ["python", "fuzz", "solvers"] {
         let dir = root.join(extra);
         all.push((package_name(&dir.join("Cargo.toml")), dir));
     }

@@ -1,7 +1,10 @@
 //! The repository's maintenance of its bundled kernels: what `cargo xtask gen` writes,
 //! computed in memory so that `check` and the staleness test compare it byte for byte
 //! with the committed files. The files themselves are the `export` crate's (the same
-//! code as `eom export rust`), written by its rules.
+//! code as `eom export rust`), written by its rules. [`bench`] is `cargo xtask bench`:
+//! the README's performance table from one run of the benchmarks.
+
+pub mod bench;
 
 pub use export::files::{WriteError, check_targets, is_generated, write_all_or_nothing};
 pub use export::rust::KernelFiles as ModelOutput;

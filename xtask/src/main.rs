@@ -1,5 +1,5 @@
-//! `cargo xtask gen [--model FILE --out FILE]`, `cargo xtask check` and
-//! `cargo xtask completions SHELL`, parsed by clap. (C and FMI export are `eom export`,
+//! `cargo xtask gen [--model FILE --out FILE]`, `cargo xtask check`,
+//! `cargo xtask bench [--python PY]` and `cargo xtask completions SHELL`, parsed by clap. (C and FMI export are `eom export`,
 //! the installed tool's, from the same `export` crate.)
 
 use clap::{CommandFactory, Parser, Subcommand};
@@ -30,6 +30,20 @@ enum Task {
     },
     /// Exit 1 naming each generated file that is stale.
     Check,
+    /// Run the benchmarks (criterion, the Python scripts, the scale example) and write the
+    /// README's performance table from them, with the machine beside it.
+    Bench {
+        /// A Python with `eom` and SciPy installed, for the band map's SciPy port and the
+        /// Python boundary (without it those rows are left out).
+        #[arg(long, value_name = "PY")]
+        python: Option<PathBuf>,
+        /// Chain sizes for the scale example (generation and rustc time).
+        #[arg(long, value_name = "N", value_delimiter = ',', default_value = "13,200,1000")]
+        scale: Vec<usize>,
+        /// Print the block instead of writing it into README.md.
+        #[arg(long)]
+        print: bool,
+    },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
         /// The shell.
@@ -47,6 +61,7 @@ fn main() -> ExitCode {
         Task::Gen { model: Some(model), out: Some(out) } => gen_user(&model, &out),
         Task::Gen { .. } => gen_bundled(),
         Task::Check => check_cmd(),
+        Task::Bench { python, scale, print } => bench_cmd(xtask::bench::Options { root: workspace_root(), python, scale }, print),
         Task::Completions { shell } => {
             clap_complete::generate(shell, &mut Cli::command(), "cargo-xtask", &mut std::io::stdout());
             Ok(true)
@@ -112,6 +127,23 @@ fn gen_bundled() -> Result<bool, String> {
     for f in &synced.foreign {
         eprintln!("warning: {} is in the generated directory but was not written by `cargo xtask gen`; left alone", f.display());
     }
+    Ok(true)
+}
+
+/// One run of the benchmarks; the README's block replaced whole (a temporary file renamed
+/// over it, so an interrupted run leaves the old README).
+fn bench_cmd(opts: xtask::bench::Options, print: bool) -> Result<bool, String> {
+    let block = xtask::bench::run(&opts)?;
+    if print {
+        say(&block);
+        return Ok(true);
+    }
+    let path = opts.root.join("README.md");
+    let readme = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let updated = xtask::bench::replace_block(&readme, &block)?;
+    let tmp = opts.root.join("README.md.bench-tmp");
+    std::fs::write(&tmp, updated).and_then(|()| std::fs::rename(&tmp, &path)).map_err(|e| format!("{}: {e}", path.display()))?;
+    say("README.md: the performance table written");
     Ok(true)
 }
 
