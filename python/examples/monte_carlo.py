@@ -10,6 +10,7 @@ with a mode damped below 0 (unstable at 30 m/s).
 """
 
 import argparse
+import json
 import os
 import time
 
@@ -28,6 +29,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (without --scheduler)")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler")
     ap.add_argument("--chunk", type=int, default=5000)
+    ap.add_argument("--json", action="store_true", help="one JSON object: the cluster's and a local run's times (cargo xtask bench)")
     args = ap.parse_args()
     car, creep = eom.Model.bundled("freight_car_13dof"), eom.Model.bundled("freight_car_13dof_creep")
     p = creep.params(os.path.join(ROOT, "freightcar/data/creep_loaded_100t.toml"), base=(car, os.path.join(ROOT, "freightcar/data/loaded_100t.toml")))
@@ -45,6 +47,17 @@ def main() -> None:
     start = time.perf_counter()
     z = eom.distributed.least_damping(client, ("bundled", "freight_car_13dof_creep"), sets, chunk=args.chunk)
     wall = time.perf_counter() - start
+    if args.json:
+        # The same sets without the cluster (the extension's own threads, all cores).
+        start = time.perf_counter()
+        local = creep.least_damping(sets)
+        local_s = time.perf_counter() - start
+        client.close()
+        equal = bool(np.array_equal(local, z))
+        print(json.dumps({"sets": args.sets, "workers": workers, "cluster_s": wall, "local_s": local_s, "equal": equal}))
+        if not equal:
+            raise SystemExit("the cluster's least damping ratios differ from the local run's")
+        return
     print(f"{args.sets} sets on {workers} workers in {wall:.2f} s: {args.sets / wall:.0f} sets/s, {args.sets / wall / workers:.0f} sets/s per worker")
     print(f"least damping ratio: min {z.min():.5f}, median {np.median(z):.5f}, max {z.max():.5f}; unstable (< 0) {np.mean(z < 0):.1%}")
     client.close()

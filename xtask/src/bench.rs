@@ -106,10 +106,11 @@ pub fn run(opts: &Options) -> Result<String, String> {
     printed.extend(cargo_bench(&opts.root, "freightcar", "analysis")?);
     let medians = criterion_medians(&opts.root.join("target/criterion"), started)?;
     let python = match &opts.python {
-        Some(py) => Some((
-            python_json(py, &opts.root.join("python/bench/bands.py"))?,
-            python_json(py, &opts.root.join("python/bench/boundary.py"))?,
-        )),
+        Some(py) => Some([
+            python_json(py, &opts.root.join("python/bench/bands.py"), &[])?,
+            python_json(py, &opts.root.join("python/bench/boundary.py"), &[])?,
+            python_json(py, &opts.root.join("python/examples/monte_carlo.py"), &["--sets", "100000"])?,
+        ]),
         None => None,
     };
     let scale = if opts.scale.is_empty() { None } else { Some(scale_table(&opts.root, &opts.scale)?) };
@@ -132,8 +133,8 @@ pub struct Report {
     pub medians: BTreeMap<String, f64>,
     /// The lines of [`PRINTED`] the benches wrote.
     pub printed: Vec<String>,
-    /// The Python scripts' JSON: (bands.py, boundary.py).
-    pub python: Option<(Value, Value)>,
+    /// The Python scripts' JSON: bands.py, boundary.py, monte_carlo.py.
+    pub python: Option<[Value; 3]>,
     /// The scale example's markdown table.
     pub scale: Option<String>,
 }
@@ -193,9 +194,14 @@ fn estimate(new: &Path, since: SystemTime) -> Result<Option<(String, f64)>, Stri
 }
 
 /// A Python bench script's `--json` output.
-fn python_json(python: &Path, script: &Path) -> Result<Value, String> {
-    eprintln!("{} {} --json", python.display(), script.display());
-    let out = Command::new(python).arg(script).arg("--json").output().map_err(|e| format!("{} could not start: {e}", python.display()))?;
+fn python_json(python: &Path, script: &Path, args: &[&str]) -> Result<Value, String> {
+    eprintln!("{} {} {} --json", python.display(), script.display(), args.join(" "));
+    let out = Command::new(python)
+        .arg(script)
+        .args(args)
+        .arg("--json")
+        .output()
+        .map_err(|e| format!("{} could not start: {e}", python.display()))?;
     if !out.status.success() {
         return Err(format!("{} failed:\n{}", script.display(), String::from_utf8_lossy(&out.stderr)));
     }
@@ -325,7 +331,7 @@ fn ratios(r: &Report) -> Vec<String> {
     {
         out.push(format!("the hunting speed's gradient, central differences against exact: {:.0}×", d / e));
     }
-    if let Some((bands, boundary)) = &r.python {
+    if let Some([bands, boundary, cluster]) = &r.python {
         let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
         out.push(format!(
             "band map (`python/bench/bands.py`, one process, one core each): Rust {} against the SciPy port of the same scan {} ({:.2}×), {} eigenvalue problems, crossings equal to {:.1e} m/s",
@@ -344,6 +350,15 @@ fn ratios(r: &Report) -> Vec<String> {
             human(f(boundary, "least_damping_us") * 1e3),
             1e6 / f(boundary, "least_damping_us"),
             human(f(boundary, "modes_loop_us") * 1e3),
+        ));
+        let sets = f(cluster, "sets");
+        out.push(format!(
+            "Dask (`python/examples/monte_carlo.py --sets 100000`, creep car at 30 m/s, ten parameters within ±20 %): a LocalCluster of {} workers {:.2} s, {:.0} sets/s; the same sets locally (`least_damping`, all cores) {:.2} s, {:.0} sets/s; results equal",
+            f(cluster, "workers"),
+            f(cluster, "cluster_s"),
+            sets / f(cluster, "cluster_s"),
+            f(cluster, "local_s"),
+            sets / f(cluster, "local_s"),
         ));
     }
     out
