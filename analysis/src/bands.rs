@@ -338,16 +338,13 @@ impl<'a, 'f> Probe<'a, 'f> {
         let scale = modes::root_scale(&self.roots(hi.0)?);
         let kind = if near.im.abs() <= REAL_TOL * near.norm().max(REAL_TOL * scale) { RootKind::Real } else { RootKind::Oscillatory };
         // Re λ with its exact derivative (Newton), or det K without one (Illinois).
-        let residual = |v: f64| -> Result<(f64, Option<f64>), AnalysisError> {
-            match kind {
-                RootKind::Real if self.rigid == 0 => Ok((stiffness_det(&self.f.at(v)?)?, None)),
-                _ => {
-                    let lam = self.ranked(v, rank)?;
-                    Ok((lam.re, self.slope(v, kind, lam).ok()))
-                }
-            }
+        let re = |v: f64| Ok(self.ranked(v, rank)?.re);
+        let slope = |v: f64| self.slope(v, kind, self.ranked(v, rank)?);
+        let det = |v: f64| stiffness_det(&self.f.at(v)?);
+        let speed = match kind {
+            RootKind::Real if self.rigid == 0 => polish_speed(Residual { value: &det, slope: None }, (lo.0, hi.0), reach)?,
+            _ => polish_speed(Residual { value: &re, slope: Some(&slope) }, (lo.0, hi.0), reach)?,
         };
-        let speed = polish_speed(residual, (lo.0, hi.0), reach)?;
         let mut c = self.crossing(speed, (lo.0, hi.0), direction, kind, self.ranked(speed, rank)?)?;
         c.unstable_after = hi.1;
         Ok(c)
@@ -528,8 +525,22 @@ fn stiffness_det(sys: &System) -> Result<f64, AnalysisError> {
 /// itself, and a step below that moves it within its own rounding.
 const CONVERGED: f64 = 1e-11;
 
-/// A residual's value at a speed and, where known, its exact derivative in the speed.
-type Residual = (f64, Option<f64>);
+/// A function of the speed that is zero at the crossing, and its exact derivative in the
+/// speed where one is known (computed only where Newton steps from it).
+#[derive(Clone, Copy)]
+struct Residual<'a> {
+    value: &'a dyn Fn(f64) -> Result<f64, AnalysisError>,
+    slope: Option<&'a dyn Fn(f64) -> Result<f64, AnalysisError>>,
+}
+
+impl Residual<'_> {
+    /// The derivative at `v`, if known and finite and not zero (else none: no Newton step).
+    fn slope_at(&self, v: f64) -> Result<Option<f64>, AnalysisError> {
+        let Some(d) = self.slope else { return Ok(None) };
+        // A derivative that cannot be had (a defective root) only means no Newton step.
+        Ok(d(v).ok().filter(|d| d.is_finite() && *d != 0.0))
+    }
+}
 
 /// The zero of `g` (Re λ of the crossing root, or det K) for a crossing the count put in
 /// `lo..hi`. The count calls a root with |Re λ| at rounding level ([`NEUTRAL_TOL`])
@@ -538,12 +549,12 @@ type Residual = (f64, Option<f64>);
 /// a growing distance each side, until g changes sign or `reach` (the scan's cell) is
 /// passed, and polish the sign change nearest the bracket. Without any, the end with
 /// the smaller |g|.
-fn polish_speed(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (lo, hi): (f64, f64), reach: f64) -> Result<f64, AnalysisError> {
+fn polish_speed(g: Residual<'_>, (lo, hi): (f64, f64), reach: f64) -> Result<f64, AnalysisError> {
     let changes = |a: f64, b: f64| a.is_finite() && b.is_finite() && (a == 0.0 || b == 0.0 || a.signum() != b.signum());
-    let value = |v: f64| g(v).map(|r| r.0);
+    let value = g.value;
     let (glo, ghi) = (value(lo)?, value(hi)?);
     if changes(glo, ghi) {
-        return newton(&g, (lo, glo), (hi, ghi));
+        return newton(g, (lo, glo), (hi, ghi));
     }
     let (mut left, mut right) = ((lo, glo), (hi, ghi));
     let mut w = (hi - lo).max(f64::EPSILON * hi.abs().max(1.0));
@@ -554,10 +565,10 @@ fn polish_speed(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (lo, hi): (f
         let found_left = l.0 < left.0 && changes(l.1, left.1);
         let found_right = changes(right.1, r.1);
         match (found_left, found_right) {
-            (true, false) => return newton(&g, l, left),
-            (false, true) => return newton(&g, right, r),
+            (true, false) => return newton(g, l, left),
+            (false, true) => return newton(g, right, r),
             (true, true) => {
-                let (a, b) = (newton(&g, l, left)?, newton(&g, right, r)?);
+                let (a, b) = (newton(g, l, left)?, newton(g, right, r)?);
                 return Ok(if lo - a <= b - hi { a } else { b });
             }
             (false, false) => (left, right, w) = (l, r, 4.0 * w),
@@ -567,11 +578,11 @@ fn polish_speed(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (lo, hi): (f
 }
 
 /// A zero of `g` between `a` and `b`, where it changes sign: Newton's method on the exact
-/// derivative `g` gives with its value (a crossing's dRe λ/dV, converging in two or three
+/// derivative `g.slope` (a crossing's dRe λ/dV, converging in two or three
 /// eigenvalue solves from a bisection bracket where regula falsi took a dozen), kept
 /// inside the bracket, which every step narrows; a step that would leave it, or a residual
 /// without a derivative, is the Illinois step on the bracket instead.
-fn newton(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
+fn newton(g: Residual<'_>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
     if ga == 0.0 {
         return Ok(a);
     }
@@ -581,13 +592,13 @@ fn newton(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (a, ga): (f64, f64
     let (mut a, mut b, mut ga, mut gb) = (a, b, ga, gb);
     // Start from the end nearer the zero; its derivative is the one thing not yet known.
     let (mut x, mut gx) = if ga.abs() <= gb.abs() { (a, ga) } else { (b, gb) };
-    let mut dx = g(x)?.1;
+    let mut dx = g.slope_at(x)?;
     let mut side = 0i8;
     for _ in 0..POLISH_STEPS {
         if b - a <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
             break;
         }
-        let step = dx.filter(|d| d.is_finite() && *d != 0.0).map(|d| x - gx / d);
+        let step = dx.map(|d| x - gx / d);
         let c = match step {
             Some(c) if c > a && c < b => c,
             _ => {
@@ -603,10 +614,11 @@ fn newton(g: impl Fn(f64) -> Result<Residual, AnalysisError>, (a, ga): (f64, f64
             // Newton's step is at the eigen-solver's rounding: its next would be noise.
             return Ok(c);
         }
-        let (gc, dc) = g(c)?;
+        let gc = (g.value)(c)?;
         if gc == 0.0 {
             return Ok(c);
         }
+        let dc = g.slope_at(c)?;
         let newton_step = step == Some(c);
         if gc.signum() == gb.signum() {
             (b, gb) = (c, gc);
