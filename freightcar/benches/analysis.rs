@@ -70,6 +70,32 @@ fn hunting(c: &mut Criterion) {
     c.bench_function("stability/bands_1_to_60_m_s", |b| {
         b.iter(|| black_box(analysis::bands::scan(black_box(&f), spec, &[], |_| {}).expect("scan")))
     });
+    // A band map's unit of work, a full solve at one speed, beside what following one root
+    // to the next speed by Newton costs (one factorisation of Z(λ) for its null vectors).
+    let at_30 = f.checked_at(30.0).expect("matrices");
+    c.bench_function("stability/eigenvalues_one_speed", |b| {
+        b.iter(|| black_box(analysis::stability::eigenvalues(black_box(&f), 30.0).expect("roots")))
+    });
+    let lam = analysis::stability::eigenvalues(&f, 30.0)
+        .expect("roots")
+        .into_iter()
+        .filter(|l| l.im > 0.0)
+        .max_by(|a, b| a.re.total_cmp(&b.re))
+        .expect("a pair");
+    c.bench_function("stability/null_vectors_one_root", |b| {
+        b.iter(|| black_box(analysis::sensitivity::null_vectors(black_box(&at_30), black_box(lam)).expect("vectors")))
+    });
+    let near: Vec<usize> = (0..=118)
+        .map(|i| {
+            let ev = analysis::stability::eigenvalues(&f, 1.0 + 0.5 * i as f64).expect("roots");
+            ev.iter().filter(|l| l.im >= 0.0 && l.re > -2.0).count()
+        })
+        .collect();
+    eprintln!(
+        "band map grid: {}–{} roots (Im λ ≥ 0) within 2 1/s of the imaginary axis at each of the 119 grid speeds",
+        near.iter().min().expect("speeds"),
+        near.iter().max().expect("speeds")
+    );
     let sets: Vec<SpeedFamily<'_>> =
         (0..8).map(|i| family(&creep::Params { K_bf: 1e6 + 1e6 * i as f64, K_ba: 1e6 + 1e6 * i as f64, ..p })).collect();
     let mut group = c.benchmark_group("study");

@@ -104,3 +104,51 @@ fn the_example_extractor_joins_continuations_and_skips_what_it_says() {
     assert_eq!(c, ["eom a   --b c   # x", "cargo test"]);
     assert!(runs(&c[0]) && !runs(&c[1]) && !runs("freightcar optimize   # long: minutes"));
 }
+
+/// Timing figures in `text` (a number followed by ns, µs, ms or s, a rate in sets/s, or a
+/// ratio ending in ×), for the check that the README's Performance prose carries none.
+fn timing_figures(text: &str) -> Vec<String> {
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let is_number = |w: &str| {
+        let w = w.trim_start_matches(['(', '~', '≈']);
+        !w.is_empty() && w.chars().next().is_some_and(|c| c.is_ascii_digit()) && w.chars().all(|c| c.is_ascii_digit() || ".,–-".contains(c))
+    };
+    let mut found = Vec::new();
+    for (i, w) in words.iter().enumerate() {
+        let unit = words.get(i + 1).map(|u| u.trim_end_matches([',', '.', ';', ')', ':']));
+        if is_number(w) && unit.is_some_and(|u| ["ns", "µs", "ms", "s", "sets/s"].contains(&u)) {
+            found.push(format!("{w} {}", unit.unwrap_or_default()));
+        }
+        let bare = w.trim_start_matches('(');
+        if bare.contains('×') && bare.chars().next().is_some_and(|c| c.is_ascii_digit()) {
+            found.push(bare.trim_end_matches([',', '.', ';', ')']).to_string());
+        }
+    }
+    found
+}
+
+/// Every performance figure of the README is `cargo xtask bench`'s: its block is there
+/// once, says the machine, has a row for each benchmark it runs, and the Performance
+/// section's prose around it (and the rest of the README) quotes no timing of its own.
+#[test]
+fn the_readmes_performance_figures_are_the_bench_commands_own() {
+    use xtask::bench::{BEGIN, END, ROWS};
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let (b, e) = (readme.find(BEGIN).expect("the block's start"), readme.find(END).expect("the block's end"));
+    assert!(b < e && readme.matches(BEGIN).count() == 1, "one block");
+    let block = &readme[b..e];
+    assert!(block.contains(" cores), load average ") && block.contains("at commit "), "the block names the machine and commit");
+    for (id, _) in ROWS {
+        assert!(block.contains(&format!("| `{id}` |")), "the block has a row for {id}");
+    }
+    let outside = format!("{}{}", &readme[..b], &readme[e..]);
+    let performance = &outside[outside.find("## Performance").expect("the section")..];
+    assert_eq!(timing_figures(performance), Vec::<String>::new(), "figures in the Performance prose, not from the bench");
+    assert!(!outside.contains("sets/s"), "a rate outside the bench's block");
+}
+
+#[test]
+fn timing_figures_are_found_in_prose() {
+    let found = timing_figures("took 32.9 ns, then 2,130 sets/s (1.36×) and 12 ms; 9 KB and 1e-9 m/s and 5 roots are not timings");
+    assert_eq!(found, vec!["32.9 ns", "2,130 sets/s", "1.36×", "12 ms"]);
+}

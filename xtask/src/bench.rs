@@ -46,6 +46,8 @@ pub const ROWS: &[(&str, &str)] = &[
     ("frf/point_all_24_inputs", ""),
     ("frf/sweep_1000_points_all_24_inputs", ""),
     ("track/speed_sweep_100_speeds_20_harmonics", ""),
+    ("stability/eigenvalues_one_speed", "the loaded creep car's 26 state eigenvalues at 30 m/s: a band map's unit of work"),
+    ("stability/null_vectors_one_root", "what one Newton step of one root costs: a factorisation of Z(λ), its two null vectors"),
     ("stability/bands_1_to_60_m_s", "loaded creep car, every band: 119 grid speeds, each crossing located and polished"),
     ("study/8_parameter_sets_all_cores", "the bands of 8 parameter sets, on all cores"),
     ("gradient/truck_hunting_speed_exact_5_vars", "implicit function theorem on the crossing"),
@@ -55,7 +57,7 @@ pub const ROWS: &[(&str, &str)] = &[
 
 /// Lines the benches print about what they computed (evaluation counts, the optimum):
 /// kept in the block, after the table, as printed.
-const PRINTED: &[&str] = &["band map ", "gradient of ", "optimisation run"];
+const PRINTED: &[&str] = &["band map", "gradient of ", "optimisation run"];
 
 /// What one run needs.
 #[derive(Debug, Clone)]
@@ -317,6 +319,12 @@ fn ratios(r: &Report) -> Vec<String> {
     }
     if let (Some(d), Some(l)) = (m("modes/damped"), m("modes/least_damping_eigenvalues_only")) {
         out.push(format!("`modes::damped` against `least_damping` (eigenvalues only): {:.2}×", d / l));
+    }
+    if let (Some(e), Some(n)) = (m("stability/eigenvalues_one_speed"), m("stability/null_vectors_one_root")) {
+        out.push(format!("a full solve at one speed against one root's Newton step: {:.1}×", e / n));
+    }
+    if let (Some(b), Some(e)) = (m("stability/bands_1_to_60_m_s"), m("stability/eigenvalues_one_speed")) {
+        out.push(format!("the band map in full solves at one speed: {:.0}", b / e));
     }
     if let Some(t) = m("study/8_parameter_sets_all_cores") {
         let per_s = 8.0 / (t * 1e-9);
