@@ -23,7 +23,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import json  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import timeit  # noqa: E402
 
@@ -31,6 +30,7 @@ import numpy as np  # noqa: E402
 import scipy.linalg as sl  # noqa: E402
 
 import eom  # noqa: E402
+from machine import describe  # noqa: E402  (python/bench/machine.py, beside this script)
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 
@@ -199,14 +199,6 @@ def newton(g, a, b):
     return x
 
 
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            return next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        return platform.processor() or "unknown"
-
-
 def main():
     car = eom.Model.bundled("freight_car_13dof")
     creep = eom.Model.bundled("freight_car_13dof_creep")
@@ -220,7 +212,7 @@ def main():
     rust_s = min(timeit.repeat(lambda: creep.stability(q, "V", *spec), number=5, repeat=3)) / 5
     scipy_s = min(timeit.repeat(lambda: Scan(creep, q, "V").run(*spec), number=1, repeat=3))
     out = {
-        "machine": f"{cpu_model()}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}",
+        "machine": describe(),
         "crossings": len(want),
         "max_speed_difference_m_s": worst,
         "rust_ms": rust_s * 1e3,

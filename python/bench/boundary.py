@@ -13,13 +13,13 @@ With ``--json``, one JSON object of the figures in microseconds (``cargo xtask b
 
 import os
 import json
-import platform
 import sys
 import timeit
 
 import numpy as np
 
 import eom
+from machine import describe  # python/bench/machine.py, beside this script
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 
@@ -29,16 +29,8 @@ def per_call(f, number):
     return min(timeit.repeat(f, number=number, repeat=5)) / number
 
 
-def cpu_model():
-    try:
-        with open("/proc/cpuinfo") as f:
-            return next(l.split(":", 1)[1].strip() for l in f if l.startswith("model name"))
-    except (OSError, StopIteration):
-        return platform.processor() or "unknown"
-
-
 def main():
-    machine = f"{cpu_model()}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}"
+    machine = describe()
     car = eom.Model.bundled("freight_car_13dof")
     p = car.params(os.path.join(ROOT, "freightcar/data/loaded_100t.toml"))
     us = 1e6
