@@ -20,6 +20,7 @@ mod parametric;
 pub mod quasi_linear;
 pub mod sensitivity;
 mod set;
+pub mod spectrum;
 pub mod stability;
 pub mod statistical;
 pub mod stick_slip;
@@ -129,6 +130,12 @@ impl System {
         state_matrix(self)
     }
 
+    /// [`Checked::state_eigenvalues`] after [`System::check`].
+    pub fn state_eigenvalues(&self) -> Result<Vec<Complex<f64>>, AnalysisError> {
+        self.check()?;
+        spectrum::state_eigenvalues(self)
+    }
+
     /// The static deflection under a steady load Q0: the solution of K q = Q0 (after
     /// [`System::check`]). A K that is singular (a free rigid-body motion, which no steady
     /// load can hold) is an error.
@@ -205,6 +212,12 @@ impl Checked {
         state_matrix(self)
     }
 
+    /// The 2N eigenvalues of the state matrix, solved block by block where the model
+    /// decouples ([`spectrum::blocks`]): the roots of [`Checked::state_matrix`] for less work.
+    pub fn state_eigenvalues(&self) -> Result<Vec<Complex<f64>>, AnalysisError> {
+        spectrum::state_eigenvalues(self)
+    }
+
     /// [`System::static_deflection`] without checking again.
     pub fn static_deflection(&self, load: &[f64]) -> Result<nalgebra::DVector<f64>, AnalysisError> {
         static_deflection(self, load)
@@ -233,12 +246,17 @@ impl Checkable for Checked {
 
 /// A of ẋ = A x for a checked system.
 fn state_matrix(sys: &System) -> Result<DMatrix<f64>, AnalysisError> {
-    let n = sys.n();
-    let minv = sys.m.clone().cholesky().ok_or(AnalysisError::MassNotPositiveDefinite)?.inverse();
+    state_matrix_of(&sys.m, &sys.c, &sys.k)
+}
+
+/// A of ẋ = A x for the matrices `m` (checked positive definite), `c` and `k`.
+fn state_matrix_of(m: &DMatrix<f64>, c: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<DMatrix<f64>, AnalysisError> {
+    let n = m.nrows();
+    let minv = m.clone().cholesky().ok_or(AnalysisError::MassNotPositiveDefinite)?.inverse();
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     a.view_mut((0, n), (n, n)).fill_with_identity();
-    a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &sys.k));
-    a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &sys.c));
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * k));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&minv * c));
     if a.iter().any(|v| !v.is_finite()) {
         return Err(AnalysisError::BadArgument("the state matrix M⁻¹K, M⁻¹C overflows for these parameters".into()));
     }

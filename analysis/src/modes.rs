@@ -123,8 +123,8 @@ fn shape_at(sys: &System, lam: Complex<f64>) -> DVector<Complex<f64>> {
 /// Damped modes: eigenvalues of the state matrix with Im λ ≥ 0, by increasing |λ|.
 pub fn damped(sys: &impl Checkable) -> Result<Vec<DampedMode>, AnalysisError> {
     let sys = sys.ensure_checked()?;
-    let a = super::state_matrix(sys)?;
-    let mut ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
+    let mut ev: Vec<Complex<f64>> =
+        super::spectrum::state_eigenvalues(sys)?.into_iter().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
     ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()).then(x.im.total_cmp(&y.im)));
     let scale = root_scale(&ev);
     Ok(ev
@@ -147,8 +147,8 @@ pub fn damped(sys: &impl Checkable) -> Result<Vec<DampedMode>, AnalysisError> {
 /// their shapes and labels (a Monte Carlo's per-set quantity).
 pub fn least_damping(sys: &impl Checkable) -> Result<Option<f64>, AnalysisError> {
     let sys = sys.ensure_checked()?;
-    let a = super::state_matrix(sys)?;
-    let ev: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
+    let ev: Vec<Complex<f64>> =
+        super::spectrum::state_eigenvalues(sys)?.into_iter().filter(|l| l.im >= -1e-12 * l.norm().max(1.0)).collect();
     let scale = root_scale(&ev);
     Ok(ev
         .into_iter()

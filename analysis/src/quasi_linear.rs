@@ -158,8 +158,8 @@ impl<'a> QuasiLinear<'a> {
                 out.add(balance.mode(&z));
             }
         }
-        let ev = sys.state_matrix()?.complex_eigenvalues();
-        let scale = modes::root_scale(ev.as_slice());
+        let ev = sys.state_eigenvalues()?;
+        let scale = modes::root_scale(&ev);
         for &seed in ev.iter().filter(|l| l.im > 0.0 && !modes::is_rigid(**l, scale)) {
             if !self.moves_reference(&modes::mode_of(sys, seed).shape) {
                 continue;

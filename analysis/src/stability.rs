@@ -93,7 +93,7 @@ fn speed_index(model: &dyn Parametric, speed: &str) -> Result<usize, AnalysisErr
 
 /// State eigenvalues at speed `v`.
 pub fn eigenvalues(f: &SpeedFamily<'_>, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
-    Ok(f.checked_at(v)?.state_matrix()?.complex_eigenvalues().iter().copied().collect())
+    f.checked_at(v)?.state_eigenvalues()
 }
 
 /// Most speeds one scan evaluates (each is an eigenvalue problem): a bound on the time

@@ -48,8 +48,8 @@ impl Damping<'_> {
         let mut best: Option<(f64, Complex<f64>, f64)> = None;
         for &v in &self.speeds {
             let sys = family.checked_at(v)?;
-            let ev = sys.state_matrix()?.complex_eigenvalues();
-            let scale = modes::root_scale(ev.as_slice());
+            let ev = sys.state_eigenvalues()?;
+            let scale = modes::root_scale(&ev);
             for lam in ev.iter().copied().filter(|l| l.im >= 0.0 && !modes::is_rigid(*l, scale)) {
                 let zeta = -lam.re / lam.norm();
                 if best.is_some_and(|b| zeta >= b.0) {
