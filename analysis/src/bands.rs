@@ -8,7 +8,10 @@
 //! there: Re λ of the crossing root for an oscillatory (Hopf) crossing, and det K(V) for
 //! a real root through zero (λ = 0 is a root of det(λ²M + λC + K) exactly when
 //! det K = 0). No threshold moves a crossing: a root is "rigid" only when the model has
-//! it at every speed scanned (a free rigid-body motion), and then it is left out.
+//! it at every speed scanned (a free rigid-body motion), and then it is left out; a root
+//! on the axis at every speed scanned (an undamped mode the speed does not move: the
+//! friction car's pitch without its friction elements) is left out of locating crossings,
+//! where it would outrank the root that crosses on one side of it.
 
 use super::modes::{self, ModeLabel};
 use super::sensitivity;
@@ -164,6 +167,9 @@ pub struct StabilityMap {
     pub unstable: Vec<usize>,
     /// Zero roots present at every speed (free rigid-body motions), left out.
     pub rigid: usize,
+    /// Roots (Im λ ≥ 0) on the imaginary axis, to rounding, at every speed (undamped
+    /// modes the speed does not move): never unstable, left out of locating crossings.
+    pub neutral: usize,
     /// Every crossing, by speed.
     pub crossings: Vec<Crossing>,
     /// The unstable bands, by speed.
@@ -223,7 +229,8 @@ pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl 
     let rigid = roots.iter().map(|ev| rigid_count(ev)).min().unwrap_or(0);
     let unstable: Vec<usize> = roots.iter().map(|ev| unstable_count(ev, rigid)).collect();
     let growth: Vec<f64> = roots.iter().map(|ev| moving(ev, rigid).iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max)).collect();
-    let probe = Probe::new(f, rigid, body);
+    let neutral = roots.iter().map(|ev| neutral_count(&moving(ev, rigid))).min().unwrap_or(0);
+    let probe = Probe::new(f, (rigid, neutral), body);
     for (&v, ev) in speeds.iter().zip(&roots) {
         probe.remember(v, moving(ev, rigid));
     }
@@ -235,7 +242,7 @@ pub fn scan(f: &SpeedFamily<'_>, spec: ScanSpec, body: &[usize], progress: impl 
     }
     let mut bands = probe.bands(&speeds, &unstable, &crossings)?;
     probe.split_parts(&mut bands, &speeds, &roots)?;
-    Ok(StabilityMap { speeds, roots, growth, unstable, rigid, crossings, bands })
+    Ok(StabilityMap { speeds, roots, growth, unstable, rigid, neutral, crossings, bands })
 }
 
 /// Roots at rounding level of the largest: rigid-body zeros if present at every speed.
@@ -249,6 +256,13 @@ fn moving(ev: &[Complex<f64>], rigid: usize) -> Vec<Complex<f64>> {
     let mut v = ev.to_vec();
     v.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
     v.split_off(rigid.min(v.len()))
+}
+
+/// Roots of the upper half plane (Im λ ≥ 0) on the axis to rounding level (|Re λ| at most
+/// [`NEUTRAL_TOL`] of the largest root).
+fn neutral_count(moving: &[Complex<f64>]) -> usize {
+    let eps = NEUTRAL_TOL * modes::root_scale(moving);
+    moving.iter().filter(|l| l.im >= 0.0 && l.re.abs() <= eps).count()
 }
 
 /// Roots in the right half plane (each of a complex pair counts).
@@ -267,13 +281,15 @@ type Sample = (f64, usize);
 struct Probe<'a, 'f> {
     f: &'a SpeedFamily<'f>,
     rigid: usize,
+    /// [`StabilityMap::neutral`].
+    neutral: usize,
     body: &'a [usize],
     solved: RefCell<HashMap<u64, Rc<Vec<Complex<f64>>>>>,
 }
 
 impl<'a, 'f> Probe<'a, 'f> {
-    fn new(f: &'a SpeedFamily<'f>, rigid: usize, body: &'a [usize]) -> Self {
-        Probe { f, rigid, body, solved: RefCell::new(HashMap::new()) }
+    fn new(f: &'a SpeedFamily<'f>, (rigid, neutral): (usize, usize), body: &'a [usize]) -> Self {
+        Probe { f, rigid, neutral, body, solved: RefCell::new(HashMap::new()) }
     }
 
     /// Keeps the moving roots `roots` of speed `v`.
@@ -351,11 +367,14 @@ impl<'a, 'f> Probe<'a, 'f> {
     }
 
     /// The moving roots at `v` in the upper half plane (Im ≥ 0: a pair once, a real
-    /// root once), by Re λ, largest first.
+    /// root once) but the [`StabilityMap::neutral`] nearest the axis, by Re λ, largest
+    /// first.
     fn upper_by_re(&self, v: f64) -> Result<(Vec<Complex<f64>>, f64), AnalysisError> {
         let roots = self.roots(v)?;
         let eps = NEUTRAL_TOL * modes::root_scale(&roots);
         let mut upper: Vec<Complex<f64>> = roots.iter().copied().filter(|l| l.im >= 0.0).collect();
+        upper.sort_by(|a, b| a.re.abs().total_cmp(&b.re.abs()));
+        upper.drain(..self.neutral.min(upper.len()));
         upper.sort_by(|a, b| b.re.total_cmp(&a.re));
         Ok((upper, eps))
     }
@@ -432,7 +451,7 @@ impl<'a, 'f> Probe<'a, 'f> {
         let mut open: Option<(Option<Crossing>, Crossing)> = None;
         if unstable.first().is_some_and(|&n| n > 0) {
             let v = speeds[0];
-            let lam = self.roots(v)?.iter().copied().filter(|l| l.im >= 0.0).max_by(|a, b| a.re.total_cmp(&b.re));
+            let lam = self.upper_by_re(v)?.0.first().copied();
             let lam = lam.ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))?;
             let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
             let mut mode = self.describe(&self.f.checked_at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;

@@ -72,12 +72,15 @@ fn root_locus_is_continuous() {
 /// count of unstable roots is the one before, just above it the one after (1e-6 m/s away,
 /// so the polished speed is right to that), and the bands alternate with stable ranges.
 /// The polishing (Newton on the exact dRe λ/dV) puts every crossing of the loaded and the
-/// empty car within 2e-9 m/s of its root's zero: the root nearest the crossing's
-/// eigenvalue has Re λ of opposite signs 2e-9 m/s either side, solved afresh, and the
-/// reported slope has that sign change's direction.
+/// empty car, and of the friction car without its friction elements (whose pitch is
+/// undamped and on the axis at every speed), within 2e-9 m/s of its root's zero: the root
+/// nearest the crossing's eigenvalue has Re λ of opposite signs 2e-9 m/s either side,
+/// solved afresh, and the reported slope has that sign change's direction. (The pitch on
+/// the axis outranked the root that crosses on one side of it: the friction car's
+/// crossings were the pitch's, slope 1e-45, at speeds of the rounding's choosing.)
 #[test]
 fn every_crossing_is_its_roots_zero_to_two_nanometres_per_second() {
-    let m = Generated::<creep::Kernel>::new();
+    let kernel = Generated::<creep::Kernel>::new();
     let empty = {
         let p = freightcar::data::layered::<base::Kernel, creep::Kernel>(
             (freightcar::data::EMPTY_100T, "empty_100t.toml"),
@@ -86,8 +89,19 @@ fn every_crossing_is_its_roots_zero_to_two_nanometres_per_second() {
         .unwrap();
         Generated::<creep::Kernel>::values(&p)
     };
-    for (car, values) in [("loaded", loaded_creep()), ("empty", empty)] {
-        let f = SpeedFamily::new(&m, values, "V").unwrap();
+    let friction = runtime::Runtime::from_text("creep_friction.eom", freightcar::data::CREEP_FRICTION_MODEL).unwrap();
+    let friction_car = runtime::Runtime::from_text("friction.eom", freightcar::data::FRICTION_MODEL).unwrap();
+    let friction_base = runtime::params::parse(&friction_car, freightcar::data::FRICTION_LOADED_100T, "friction_loaded_100t.toml").unwrap();
+    let friction_set = runtime::params::read_layered(
+        (&friction_car, &friction_base),
+        &friction,
+        (freightcar::data::CREEP_LOADED_100T, "creep_loaded_100t.toml"),
+    )
+    .unwrap();
+    let cases: [(&str, &dyn analysis::Parametric, Vec<f64>); 3] =
+        [("loaded", &kernel, loaded_creep()), ("empty", &kernel, empty), ("friction (elements omitted)", &friction, friction_set.values)];
+    for (car, model, values) in cases {
+        let f = SpeedFamily::new(model, values, "V").unwrap();
         let map = bands::scan(&f, ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 }, &[], |_| {}).unwrap();
         assert!(!map.crossings.is_empty(), "the {car} car crosses below 60 m/s");
         let re_near = |v: f64, lam: Complex<f64>| {
