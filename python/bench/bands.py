@@ -4,8 +4,10 @@ scan beside a NumPy/SciPy port of the same scan, in one run on one core each.
     python python/bench/bands.py [--json]
 
 The port does what ``analysis::bands::scan`` does, step for step: the state matrix's
-eigenvalues (LAPACK's ``dgeev`` through ``scipy.linalg.eigvals``, no vectors) at every
-grid speed, each speed solved once (a memo), each change of the unstable count bisected
+eigenvalues (LAPACK's ``dgeev`` through ``scipy.linalg.eigvals``, no vectors; block by
+block where no entry of M, C, K couples the coordinates, as ``analysis::spectrum``, or
+whole: the port is timed both ways and the faster is the peer, since in Python the calls
+per block can cost more than the smaller solves save) at every grid speed, each speed solved once (a memo), each change of the unstable count bisected
 to the bracket, each crossing polished by Newton on Re lambda of the root of its rank,
 with the exact dRe lambda/dV from the kernel's derivative matrices (``Model.derivative``)
 and the left and right null vectors of Z(lambda) = lambda^2 M + lambda C + K (inverse
@@ -28,6 +30,7 @@ import timeit  # noqa: E402
 
 import numpy as np  # noqa: E402
 import scipy.linalg as sl  # noqa: E402
+from scipy.sparse.csgraph import connected_components  # noqa: E402
 
 import eom  # noqa: E402
 from machine import describe  # noqa: E402  (python/bench/machine.py, beside this script)
@@ -45,29 +48,32 @@ CONVERGED = 1e-11
 class Scan:
     """One scan of ``model`` at ``p`` with the speed parameter ``speed`` free."""
 
-    def __init__(self, model, p, speed):
+    def __init__(self, model, p, speed, split=True):
         self.model, self.p, self.k = model, np.array(p, dtype=float), model.param_names.index(speed)
+        self.split = split
         self.solved = {}
         self.solves = 0
         self.rigid = 0
+        self.neutral = 0
 
     def values(self, v):
         q = self.p.copy()
         q[self.k] = v
         return q
 
-    def state(self, m):
-        n = m.M.shape[0]
-        c = sl.cho_factor(m.M)
-        a = np.zeros((2 * n, 2 * n))
-        a[:n, n:] = np.eye(n)
-        a[n:, :n] = -sl.cho_solve(c, m.K)
-        a[n:, n:] = -sl.cho_solve(c, m.C)
-        return a
-
     def all_roots(self, v):
         self.solves += 1
-        return sl.eigvals(self.state(self.model.matrices(self.values(v))), check_finite=False)
+        m = self.model.matrices(self.values(v))
+        if not self.split:
+            return sl.eigvals(state(m.M, m.C, m.K), check_finite=False)
+        coupled = (m.M != 0) | (m.C != 0) | (m.K != 0)
+        count, label = connected_components(coupled | coupled.T, directed=False)
+        parts = []
+        for b in range(count):
+            i = np.flatnonzero(label == b)
+            pick = np.ix_(i, i)
+            parts.append(sl.eigvals(state(m.M[pick], m.C[pick], m.K[pick]), check_finite=False))
+        return np.concatenate(parts)
 
     def roots(self, v):
         """The moving roots at ``v`` (the ``rigid`` smallest left out), solved once."""
@@ -82,8 +88,10 @@ class Scan:
         return int(np.sum(ev.real > eps))
 
     def upper(self, v):
+        """The upper half plane's roots but the ``neutral`` nearest the axis, by Re, largest first."""
         ev = self.roots(v)
         up = ev[ev.imag >= 0.0]
+        up = up[np.argsort(np.abs(up.real), kind="stable")][self.neutral:]
         return up[np.argsort(-up.real, kind="stable")], NEUTRAL_TOL * scale(ev)
 
     def slope(self, v, lam):
@@ -103,6 +111,8 @@ class Scan:
         self.rigid = min(int(np.sum(np.abs(ev) <= RIGID_TOL * scale(ev))) for ev in grid)
         for v, ev in zip(speeds, grid):
             self.solved[v] = moving(ev, self.rigid)
+        # Roots on the axis at every speed (undamped modes the speed does not move).
+        self.neutral = min(int(np.sum((r.imag >= 0.0) & (np.abs(r.real) <= NEUTRAL_TOL * scale(r)))) for r in self.solved.values())
         counts = [self.count(v) for v in speeds]
         crossings = []
         for i in range(1, n):
@@ -139,6 +149,17 @@ class Scan:
 
         speed = newton(g, (lo[0], g(lo[0])[0]), (hi[0], g(hi[0])[0]))
         return speed, self.upper(speed)[0][rank]
+
+
+def state(m, c, k):
+    """The state matrix of x' = A x, x = (q, q')."""
+    n = m.shape[0]
+    f = sl.cho_factor(m)
+    a = np.zeros((2 * n, 2 * n))
+    a[:n, n:] = np.eye(n)
+    a[n:, :n] = -sl.cho_solve(f, k)
+    a[n:, n:] = -sl.cho_solve(f, c)
+    return a
 
 
 def scale(ev):
@@ -205,32 +226,41 @@ def main():
     q = creep.params(os.path.join(ROOT, "freightcar/data/creep_loaded_100t.toml"), base=(car, os.path.join(ROOT, "freightcar/data/loaded_100t.toml")))
     spec = (1.0, 60.0, 0.5, 0.01)
     rust = creep.stability(q, "V", *spec)
-    port = Scan(creep, q, "V")
-    crossings = port.run(*spec)
-    got, want = [c[0] for c in crossings], [c.speed for c in rust.crossings]
-    worst = max((abs(a - b) for a, b in zip(got, want)), default=0.0)
+    want = [c.speed for c in rust.crossings]
+    worst, solves, times = 0.0, 0, {}
+    for split in (True, False):
+        port = Scan(creep, q, "V", split)
+        got = [c[0] for c in port.run(*spec)]
+        if len(got) != len(want):
+            print(f"the port's crossings {got} are not the scan's {want}", file=sys.stderr)
+            return 1
+        worst = max([worst] + [abs(a - b) for a, b in zip(got, want)])
+        solves = port.solves
+        times[split] = min(timeit.repeat(lambda: Scan(creep, q, "V", split).run(*spec), number=1, repeat=3))
     rust_s = min(timeit.repeat(lambda: creep.stability(q, "V", *spec), number=5, repeat=3)) / 5
-    scipy_s = min(timeit.repeat(lambda: Scan(creep, q, "V").run(*spec), number=1, repeat=3))
+    scipy_s = min(times.values())
     out = {
         "machine": describe(),
         "crossings": len(want),
         "max_speed_difference_m_s": worst,
         "rust_ms": rust_s * 1e3,
         "scipy_ms": scipy_s * 1e3,
+        "scipy_by_blocks_ms": times[True] * 1e3,
+        "scipy_whole_ms": times[False] * 1e3,
         "ratio": scipy_s / rust_s,
-        "scipy_eigenproblems": port.solves,
+        "scipy_eigenproblems": solves,
     }
     if "--json" in sys.argv:
         print(json.dumps(out))
     else:
         print(f"machine: {out['machine']}")
         print(f"band map 1-60 m/s, {len(want)} crossings: Rust {out['rust_ms']:.2f} ms, SciPy port {out['scipy_ms']:.2f} ms "
-              f"({out['ratio']:.2f}x), {port.solves} eigenvalue problems; crossings agree to {worst:.1e} m/s")
-    if len(got) != len(want) or not worst <= 1e-9:
-        print(f"the port's crossings {got} are not the scan's {want}", file=sys.stderr)
+              f"({out['ratio']:.2f}x; by blocks {out['scipy_by_blocks_ms']:.2f} ms, whole {out['scipy_whole_ms']:.2f} ms), "
+              f"{solves} eigenvalue problems; crossings agree to {worst:.1e} m/s")
+    if not worst <= 1e-9:
+        print(f"the port's crossings differ from the scan's by {worst:e} m/s", file=sys.stderr)
         return 1
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

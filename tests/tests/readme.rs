@@ -119,9 +119,10 @@ fn timing_figures(text: &str) -> Vec<String> {
         if is_number(w) && unit.is_some_and(|u| ["ns", "µs", "ms", "s", "sets/s"].contains(&u)) {
             found.push(format!("{w} {}", unit.unwrap_or_default()));
         }
-        let bare = w.trim_start_matches('(');
-        if bare.contains('×') && bare.chars().next().is_some_and(|c| c.is_ascii_digit()) {
-            found.push(bare.trim_end_matches([',', '.', ';', ')']).to_string());
+        // A ratio ends in × (`1.36×`); a size (`20×20`) does not.
+        let bare = w.trim_start_matches('(').trim_end_matches([',', '.', ';', ')', ':']);
+        if bare.strip_suffix('×').is_some_and(is_number) {
+            found.push(bare.to_string());
         }
     }
     found
@@ -149,6 +150,6 @@ fn the_readmes_performance_figures_are_the_bench_commands_own() {
 
 #[test]
 fn timing_figures_are_found_in_prose() {
-    let found = timing_figures("took 32.9 ns, then 2,130 sets/s (1.36×) and 12 ms; 9 KB and 1e-9 m/s and 5 roots are not timings");
+    let found = timing_figures("took 32.9 ns, then 2,130 sets/s (1.36×) and 12 ms; 9 KB, 20×20, 1e-9 m/s and 5 roots are not timings");
     assert_eq!(found, vec!["32.9 ns", "2,130 sets/s", "1.36×", "12 ms"]);
 }

@@ -342,10 +342,12 @@ fn ratios(r: &Report) -> Vec<String> {
     if let Some([bands, boundary, cluster]) = &r.python {
         let f = |v: &Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
         out.push(format!(
-            "band map (`python/bench/bands.py`, one process, one core each): Rust {} against the SciPy port of the same scan {} ({:.2}×), {} eigenvalue problems, crossings equal to {:.1e} m/s",
+            "band map (`python/bench/bands.py`, one process, one core each): Rust {} against the SciPy port of the same scan {} ({:.2}×; the port by blocks {}, whole {}, the faster its figure), {} eigenvalue problems, crossings equal to {:.1e} m/s",
             human(f(bands, "rust_ms") * 1e6),
             human(f(bands, "scipy_ms") * 1e6),
             f(bands, "ratio"),
+            human(f(bands, "scipy_by_blocks_ms") * 1e6),
+            human(f(bands, "scipy_whole_ms") * 1e6),
             f(bands, "scipy_eigenproblems"),
             f(bands, "max_speed_difference_m_s"),
         ));
