@@ -27,9 +27,9 @@ pub fn blocks(sys: &System) -> Vec<Vec<usize>> {
         let (mut members, mut stack) = (Vec::new(), vec![start]);
         while let Some(i) = stack.pop() {
             members.push(i);
-            for j in 0..n {
-                if block_of[j] == usize::MAX && coupled(i, j) {
-                    block_of[j] = id;
+            for (j, b) in block_of.iter_mut().enumerate() {
+                if *b == usize::MAX && coupled(i, j) {
+                    *b = id;
                     stack.push(j);
                 }
             }
