@@ -87,6 +87,13 @@ impl Diagram {
         self.points.iter().min_by(|a, b| a.speed.total_cmp(&b.speed))
     }
 
+    /// Each law solved with the mode at cycle `p`: the law, its coordinate's amplitude in
+    /// the mode (the shape is scaled to the reference's amplitude) and the parameter's
+    /// value there, in the order of [`Diagram::in_mode`].
+    pub fn laws_in_mode<'d>(&'d self, p: &CyclePoint) -> Vec<(&'d AmplitudeLaw, f64, f64)> {
+        self.in_mode.iter().zip(&p.mode.laws).map(|(l, &value)| (l, p.mode.shape[l.coord].norm(), value)).collect()
+    }
+
     /// The seeds that could not be followed, by (amplitude, speed).
     pub fn unresolved(&self) -> Vec<(f64, f64, &str)> {
         self.maps.iter().flat_map(|m| m.unresolved.iter().map(move |(v, why)| (m.amplitude, *v, why.as_str()))).collect()

@@ -620,7 +620,7 @@ impl NativeModel {
             .flat_map(|(b, branch)| branch.iter().map(move |&i| (b, i)))
             .map(|(b, i)| {
                 let p = &d.points[i];
-                let in_mode = d.in_mode.iter().zip(&p.mode.laws).map(|(l, &v)| (l.name.clone(), p.mode.shape[l.coord].norm(), v)).collect();
+                let in_mode = d.laws_in_mode(p).into_iter().map(|(l, amplitude, v)| (l.name.clone(), amplitude, v)).collect();
                 (b, p.amplitude, p.speed, p.mode.frequency_hz(), p.onset, p.stable(), in_mode)
             })
             .collect();

@@ -141,10 +141,9 @@ impl DiagramResult {
             growth_slope: p.growth_slope.is_finite().then_some(p.growth_slope),
             laws_in_mode: self
                 .diagram
-                .in_mode
-                .iter()
-                .zip(&p.mode.laws)
-                .map(|(l, &value)| InModeView { parameter: &l.name, of: &l.of, amplitude: p.mode.shape[l.coord].norm(), value })
+                .laws_in_mode(p)
+                .into_iter()
+                .map(|(l, amplitude, value)| InModeView { parameter: &l.name, of: &l.of, amplitude, value })
                 .collect(),
         };
         let low = self.diagram.nonlinear_critical();
