@@ -312,12 +312,14 @@ impl NativeModel {
         let (n, nu, count) = (self.coords.len(), self.inputs.len(), sets.nrows());
         let mut bufs: [Vec<f64>; 5] = std::array::from_fn(|k| Vec::with_capacity(count * n * if k < 3 { n } else { nu }));
         for (i, row) in sets.rows().into_iter().enumerate() {
-            let values = row.to_vec();
-            if let Err(e) = ValidSet::new(self.model(), values.clone()) {
-                let empty = |cols: usize| owned_array3(py, Vec::new(), [0, n, cols]);
-                return Ok(((empty(n)?, empty(n)?, empty(n)?, empty(nu)?, empty(nu)?), Some((i, e.to_string()))));
-            }
-            for (buf, part) in bufs.iter_mut().zip(self.model().matrices_unchecked(&values)) {
+            let set = match ValidSet::new(self.model(), row.to_vec()) {
+                Ok(set) => set,
+                Err(e) => {
+                    let empty = |cols: usize| owned_array3(py, Vec::new(), [0, n, cols]);
+                    return Ok(((empty(n)?, empty(n)?, empty(n)?, empty(nu)?, empty(nu)?), Some((i, e.to_string()))));
+                }
+            };
+            for (buf, part) in bufs.iter_mut().zip(self.model().matrices_unchecked(set.values())) {
                 buf.extend_from_slice(&part);
             }
         }
