@@ -96,7 +96,12 @@ fn every_crossing_of_a_random_truck_is_its_roots_zero() {
                 let map = bands::scan(&f, ScanSpec { v_min: 1.0, v_max: 60.0, step: 0.5, tol: 0.01 }, &[], |_| {}).expect("the scan");
                 assert_eq!(map.neutral, usize::from(bounce), "{wheelsets} wheelsets, bounce {bounce}: neutral roots");
                 let re_near = |v: f64, lam: Complex<f64>| {
-                    stability::eigenvalues(&f, v).unwrap().into_iter().min_by(|a, b| (a - lam).norm().total_cmp(&(b - lam).norm())).unwrap().re
+                    stability::eigenvalues(&f, v)
+                        .unwrap()
+                        .into_iter()
+                        .min_by(|a, b| (a - lam).norm().total_cmp(&(b - lam).norm()))
+                        .unwrap()
+                        .re
                 };
                 let scale = |v: f64| stability::eigenvalues(&f, v).unwrap().iter().map(|l| l.norm()).fold(0.0, f64::max);
                 let count = |v: f64| {

@@ -100,8 +100,18 @@ fn load_average() -> f64 {
     std::fs::read_to_string("/proc/loadavg").ok().and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok())).unwrap_or(f64::NAN)
 }
 
+/// The largest chain the scale example is asked to build (its rustc -O run takes minutes
+/// there already).
+pub const MAX_CHAIN: usize = 5000;
+
+/// What the Python scripts import: checked before the benchmarks, not after them.
+const PYTHON_NEEDS: &str = "import eom, scipy, dask, distributed";
+
 /// Runs everything and returns the README block (between [`BEGIN`] and [`END`]).
 pub fn run(opts: &Options) -> Result<String, String> {
+    if let Some(py) = &opts.python {
+        python_ready(py)?;
+    }
     let before = Machine::now();
     let started = SystemTime::now();
     let mut printed = cargo_bench(&opts.root, "tests", "kernels")?;
@@ -193,6 +203,20 @@ fn estimate(new: &Path, since: SystemTime) -> Result<Option<(String, f64)>, Stri
         (Some(id), Some(ns)) => Ok(Some((id, ns))),
         _ => Err(format!("{}: no full_id or median", new.display())),
     }
+}
+
+/// That `python` runs and has what the scripts import (a named error, before ten minutes
+/// of benchmarks, rather than after them).
+fn python_ready(python: &Path) -> Result<(), String> {
+    let out = Command::new(python).args(["-c", PYTHON_NEEDS]).output().map_err(|e| format!("--python {}: {e}", python.display()))?;
+    if out.status.success() {
+        return Ok(());
+    }
+    Err(format!(
+        "--python {}: `{PYTHON_NEEDS}` failed (install the package and its bench needs: pip install -r python/requirements-test.txt './python[dask]'):\n{}",
+        python.display(),
+        String::from_utf8_lossy(&out.stderr).trim_end()
+    ))
 }
 
 /// A Python bench script's `--json` output.

@@ -38,7 +38,7 @@ enum Task {
         #[arg(long, value_name = "PY")]
         python: Option<PathBuf>,
         /// Chain sizes for the scale example (generation and rustc time).
-        #[arg(long, value_name = "N", value_delimiter = ',', default_value = "13,200,1000")]
+        #[arg(long, value_name = "N", value_delimiter = ',', default_value = "13,200,1000", value_parser = chain_size)]
         scale: Vec<usize>,
         /// Print the block instead of writing it into README.md.
         #[arg(long)]
@@ -49,6 +49,16 @@ enum Task {
         /// The shell.
         shell: clap_complete::Shell,
     },
+}
+
+/// A chain size for the scale example: 1 to [`xtask::bench::MAX_CHAIN`] coordinates.
+fn chain_size(s: &str) -> Result<usize, String> {
+    let n: usize = s.parse().map_err(|_| format!("`{s}` is not a whole number of coordinates"))?;
+    if (1..=xtask::bench::MAX_CHAIN).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("a chain of 1 to {} coordinates, not {n}", xtask::bench::MAX_CHAIN))
+    }
 }
 
 /// A path argument; an empty one (`--out=`) is an error rather than the current directory.
@@ -130,8 +140,8 @@ fn gen_bundled() -> Result<bool, String> {
     Ok(true)
 }
 
-/// One run of the benchmarks; the README's block replaced whole (a temporary file renamed
-/// over it, so an interrupted run leaves the old README).
+/// One run of the benchmarks; the README's block replaced whole (written all or nothing,
+/// so an interrupted run leaves the old README).
 fn bench_cmd(opts: xtask::bench::Options, print: bool) -> Result<bool, String> {
     let block = xtask::bench::run(&opts)?;
     if print {
@@ -141,8 +151,7 @@ fn bench_cmd(opts: xtask::bench::Options, print: bool) -> Result<bool, String> {
     let path = opts.root.join("README.md");
     let readme = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let updated = xtask::bench::replace_block(&readme, &block)?;
-    let tmp = opts.root.join("README.md.bench-tmp");
-    std::fs::write(&tmp, updated).and_then(|()| std::fs::rename(&tmp, &path)).map_err(|e| format!("{}: {e}", path.display()))?;
+    xtask::write_all_or_nothing(&[(path, updated)]).map_err(|e| e.to_string())?;
     say("README.md: the performance table written");
     Ok(true)
 }
