@@ -23,9 +23,17 @@ import eom.distributed
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 
 
+def positive(text: str) -> int:
+    """A count of at least one (argparse names the argument when it is not)."""
+    n = int(text)
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"need at least one set, got {n}")
+    return n
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sets", type=int, default=100_000)
+    ap.add_argument("--sets", type=positive, default=100_000)
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (without --scheduler)")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler")
     ap.add_argument("--chunk", type=int, default=5000)
