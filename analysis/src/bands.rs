@@ -597,62 +597,46 @@ fn polish_speed(g: Residual<'_>, (lo, hi): (f64, f64), reach: f64) -> Result<f64
 }
 
 /// A zero of `g` between `a` and `b`, where it changes sign: Newton's method on the exact
-/// derivative `g.slope` (a crossing's dRe λ/dV, converging in two or three
-/// eigenvalue solves from a bisection bracket where regula falsi took a dozen), kept
-/// inside the bracket, which every step narrows; a step that would leave it, or a residual
-/// without a derivative, is the Illinois step on the bracket instead.
+/// derivative `g.slope` (a crossing's dRe λ/dV, converging in two or three eigenvalue
+/// solves from a bisection bracket where regula falsi took a dozen), kept inside the
+/// bracket, which every step narrows; a step that would leave it is a bisection instead.
+/// Without a derivative (det K), [`illinois`].
 fn newton(g: Residual<'_>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
+    if g.slope.is_none() {
+        return illinois(g.value, (a, ga), (b, gb));
+    }
     if ga == 0.0 {
         return Ok(a);
     }
     if gb == 0.0 {
         return Ok(b);
     }
-    let (mut a, mut b, mut ga, mut gb) = (a, b, ga, gb);
+    let (mut a, mut b, mut gb) = (a, b, gb);
     // Start from the end nearer the zero; its derivative is the one thing not yet known.
     let (mut x, mut gx) = if ga.abs() <= gb.abs() { (a, ga) } else { (b, gb) };
     let mut dx = g.slope_at(x)?;
-    let mut side = 0i8;
     for _ in 0..POLISH_STEPS {
         if b - a <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
             break;
         }
-        let step = dx.map(|d| x - gx / d);
-        let c = match step {
-            Some(c) if c > a && c < b => c,
-            _ => {
-                // Illinois: regula falsi with the retained end's value halved.
-                let c = (a * gb - b * ga) / (gb - ga);
-                if c > a && c < b { c } else { 0.5 * (a + b) }
-            }
-        };
-        if (c - x).abs() <= 4.0 * f64::EPSILON * x.abs().max(1.0) {
-            return Ok(c);
-        }
-        if step == Some(c) && (c - x).abs() <= CONVERGED * x.abs().max(1.0) {
+        let step = dx.map(|d| x - gx / d).filter(|c| *c > a && *c < b);
+        if let Some(c) = step
+            && (c - x).abs() <= CONVERGED * x.abs().max(1.0)
+        {
             // Newton's step is at the eigen-solver's rounding: its next would be noise.
             return Ok(c);
         }
+        let c = step.unwrap_or(0.5 * (a + b));
         let gc = (g.value)(c)?;
         if gc == 0.0 {
             return Ok(c);
         }
-        let dc = g.slope_at(c)?;
-        let newton_step = step == Some(c);
         if gc.signum() == gb.signum() {
             (b, gb) = (c, gc);
-            if side == 1 && !newton_step {
-                ga *= 0.5;
-            }
-            side = 1;
         } else {
-            (a, ga) = (c, gc);
-            if side == -1 && !newton_step {
-                gb *= 0.5;
-            }
-            side = -1;
+            a = c;
         }
-        (x, gx, dx) = (c, gc, dc);
+        (x, gx, dx) = (c, gc, g.slope_at(c)?);
     }
     Ok(x)
 }
