@@ -207,7 +207,7 @@ impl ScanSpec {
     pub fn grid(&self) -> Result<Vec<f64>, AnalysisError> {
         stability::check_scan(self.v_min, self.v_max, self.step)?;
         if !(self.tol > 0.0 && self.tol.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!("need a positive tolerance, got {}", self.tol)));
+            return Err(AnalysisError::OutOfRange(format!("need a positive tolerance, got {}", self.tol)));
         }
         let n = ((self.v_max - self.v_min) / self.step).ceil() as usize + 1;
         Ok((0..n).map(|i| (self.v_min + self.step * i as f64).min(self.v_max)).collect())
@@ -388,7 +388,7 @@ impl<'a, 'f> Probe<'a, 'f> {
     /// The root of rank `rank` (0: largest Re λ) of [`Self::upper_by_re`] at `v`.
     fn ranked(&self, v: f64, rank: usize) -> Result<Complex<f64>, AnalysisError> {
         let (upper, _) = self.upper_by_re(v)?;
-        upper.get(rank).copied().ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))
+        upper.get(rank).copied().ok_or_else(|| AnalysisError::NoMovingRoot)
     }
 
     fn crossing(
@@ -452,7 +452,7 @@ impl<'a, 'f> Probe<'a, 'f> {
         if unstable.first().is_some_and(|&n| n > 0) {
             let v = speeds[0];
             let lam = self.upper_by_re(v)?.0.first().copied();
-            let lam = lam.ok_or_else(|| AnalysisError::BadArgument("the model has no root that moves with speed".into()))?;
+            let lam = lam.ok_or_else(|| AnalysisError::NoMovingRoot)?;
             let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
             let mut mode = self.describe(&self.f.checked_at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;
             mode.unstable_after = unstable[0];

@@ -189,7 +189,7 @@ impl FrfWorkspace {
 /// `n` frequencies from `f0` to `f1` Hz, evenly spaced on a log scale.
 pub fn log_sweep(f0: f64, f1: f64, n: usize) -> Result<Vec<f64>, AnalysisError> {
     if !(f0 > 0.0 && f1 > f0 && n >= 2 && f1.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("a log sweep needs 0 < f0 < f1 and at least 2 points (got {f0}, {f1}, {n})")));
+        return Err(AnalysisError::OutOfRange(format!("a log sweep needs 0 < f0 < f1 and at least 2 points (got {f0}, {f1}, {n})")));
     }
     let (a, b) = (f0.ln(), f1.ln());
     Ok((0..n).map(|i| (a + (b - a) * i as f64 / (n - 1) as f64).exp()).collect())
@@ -198,7 +198,7 @@ pub fn log_sweep(f0: f64, f1: f64, n: usize) -> Result<Vec<f64>, AnalysisError> 
 /// `n` frequencies from `f0` to `f1` Hz, evenly spaced.
 pub fn linear_sweep(f0: f64, f1: f64, n: usize) -> Result<Vec<f64>, AnalysisError> {
     if !(f0 >= 0.0 && f1 > f0 && n >= 2 && f1.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("a linear sweep needs 0 ≤ f0 < f1 and at least 2 points (got {f0}, {f1}, {n})")));
+        return Err(AnalysisError::OutOfRange(format!("a linear sweep needs 0 ≤ f0 < f1 and at least 2 points (got {f0}, {f1}, {n})")));
     }
     Ok((0..n).map(|i| f0 + (f1 - f0) * i as f64 / (n - 1) as f64).collect())
 }
@@ -227,7 +227,7 @@ pub(crate) enum Row {
 /// Σᵢ (C_q + jω C_v − ω² C_a)ᵢ Hᵢ + D. A negative or non-finite frequency is refused by name.
 pub fn response(sys: &System, outs: &Outputs, inputs: &[String], rows: &[String], freqs: Vec<f64>) -> Result<Response, AnalysisError> {
     if let Some(f) = freqs.iter().find(|f| !(f.is_finite() && **f >= 0.0)) {
-        return Err(AnalysisError::BadArgument(format!("frequencies must be finite and not negative, got {f} Hz")));
+        return Err(AnalysisError::OutOfRange(format!("frequencies must be finite and not negative, got {f} Hz")));
     }
     crate::distinct("inputs", inputs)?;
     crate::distinct("rows", rows)?;

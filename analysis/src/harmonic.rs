@@ -77,10 +77,10 @@ pub fn response(
     freqs: Vec<f64>,
 ) -> Result<HarmonicResponse, AnalysisError> {
     if !(amplitude > 0.0 && amplitude.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("the drive's amplitude must be positive and finite, got {amplitude}")));
+        return Err(AnalysisError::OutOfRange(format!("the drive's amplitude must be positive and finite, got {amplitude}")));
     }
     if let Some(f) = freqs.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
-        return Err(AnalysisError::BadArgument(format!(
+        return Err(AnalysisError::OutOfRange(format!(
             "a describing function needs positive, finite frequencies (friction has no first harmonic at rest), got {f} Hz"
         )));
     }
@@ -280,7 +280,7 @@ impl Balance {
         if self.residual(&p).amax() < 1e3 * TOLERANCE {
             return Ok(self.point(p, fr));
         }
-        Err(AnalysisError::BadArgument(format!(
+        Err(AnalysisError::NoConvergence(format!(
             "the describing function did not converge at {:.6e} Hz (the friction elements' harmonic balance)",
             self.omega / (2.0 * PI)
         )))

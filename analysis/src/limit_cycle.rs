@@ -199,10 +199,10 @@ pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usi
 
 pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
     if amplitudes.is_empty() || amplitudes.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
-        return Err(AnalysisError::BadArgument(format!("amplitudes must be finite and > 0, got {amplitudes:?}")));
+        return Err(AnalysisError::OutOfRange(format!("amplitudes must be finite and > 0, got {amplitudes:?}")));
     }
     if amplitudes.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(AnalysisError::BadArgument("amplitudes must increase".into()));
+        return Err(AnalysisError::OutOfRange("amplitudes must increase".into()));
     }
     Ok(())
 }

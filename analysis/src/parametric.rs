@@ -61,7 +61,7 @@ pub trait Parametric: Sync {
     /// Validates, then assembles: the matrices of a parameter set, or why there are none.
     fn system(&self, values: &[f64]) -> Result<System, AnalysisError> {
         if values.len() != self.param_names().len() {
-            return Err(AnalysisError::BadArgument(format!(
+            return Err(AnalysisError::WrongLength(format!(
                 "{} takes {} parameter values, got {}",
                 self.name(),
                 self.param_names().len(),

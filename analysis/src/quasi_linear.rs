@@ -90,11 +90,11 @@ impl<'a> QuasiLinear<'a> {
     /// `reference` (one weight per coordinate, not all zero).
     pub fn new(family: &'a SpeedFamily<'a>, reference: DVector<f64>, amplitude: f64) -> Result<QuasiLinear<'a>, AnalysisError> {
         if !(amplitude > 0.0 && amplitude.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!("the amplitude must be finite and > 0, got {amplitude}")));
+            return Err(AnalysisError::OutOfRange(format!("the amplitude must be finite and > 0, got {amplitude}")));
         }
         let n = family.model().friction_unchecked(family.values()).dq.ncols();
         if reference.len() != n || reference.iter().all(|w| *w == 0.0) || reference.iter().any(|w| !w.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!("the reference needs {n} finite weights, not all zero")));
+            return Err(AnalysisError::OutOfRange(format!("the reference needs {n} finite weights, not all zero")));
         }
         Ok(QuasiLinear { family, reference, amplitude, laws: Vec::new() })
     }
@@ -199,7 +199,7 @@ impl<'a> QuasiLinear<'a> {
         let balance = self.balance(&self.at_values(values)?, near.eigenvalue.norm())?;
         let (z, _) = balance
             .newton(&pack(&near.shape, near.eigenvalue), 1.0)
-            .ok_or_else(|| AnalysisError::BadArgument("the onset's mode could not be followed to a neighbouring design".into()))?;
+            .ok_or_else(|| AnalysisError::NoConvergence("the onset's mode could not be followed to a neighbouring design".into()))?;
         Ok(unpack(&z).1.re)
     }
 
@@ -216,7 +216,7 @@ impl<'a> QuasiLinear<'a> {
         };
         let by_speed = sigma_along(self.family.speed_index(), 1e-6 * onset.max(1.0))?;
         if !(by_speed.is_finite() && by_speed != 0.0) {
-            return Err(AnalysisError::BadArgument(format!("the growth rate does not change with speed at the onset {onset} m/s")));
+            return Err(AnalysisError::Degenerate(format!("the growth rate does not change with speed at the onset {onset} m/s")));
         }
         params.iter().map(|&i| Ok(-sigma_along(i, 1e-6 * base[i].abs().max(1e-9))? / by_speed)).collect()
     }
@@ -384,7 +384,7 @@ fn law_terms(model: &dyn Parametric, values: &[f64], laws: &[AmplitudeLaw]) -> R
             let size = d.m.norm() + d.c.norm() + d.k.norm();
             let change = (&d_hi.m - &d_lo.m).norm() + (&d_hi.c - &d_lo.c).norm() + (&d_hi.k - &d_lo.k).norm();
             if !(size.is_finite() && change <= AFFINE * size) {
-                return Err(AnalysisError::BadArgument(format!(
+                return Err(AnalysisError::Unsupported(format!(
                     "`{}` (a law of `{}`) is solved in the balance only where the matrices are affine in it, and they are not \
                      (or not finite) over its table: give the amplitudes of `{}` (--of {})",
                     law.name, law.of, law.of, law.of
@@ -433,7 +433,7 @@ impl<'s> Balance<'s> {
         let acting = fr.acting();
         let lock: Vec<f64> = fr.effective_masses(sys).iter().map(|m| LOCK * rate * m).collect();
         if (0..fr.len()).any(|e| acting[e] && !(lock[e].is_finite() && lock[e] > 0.0)) {
-            return Err(AnalysisError::BadArgument("a friction element's effective mass is not finite: check M".into()));
+            return Err(AnalysisError::NotFinite("a friction element's effective mass is not finite: check M".into()));
         }
         let force = (0..fr.len()).map(|e| if acting[e] { 4.0 * fr.magnitude[e] / std::f64::consts::PI } else { 0.0 }).collect();
         let cx = |m: &DMatrix<f64>| m.map(|v| Complex::new(v, 0.0));

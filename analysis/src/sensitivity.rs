@@ -36,10 +36,10 @@ fn null_vector(z: &DMatrix<C>) -> Result<DVector<C>, AnalysisError> {
     let shifted = z + DMatrix::<C>::identity(n, n) * C::new(1e-10 * scale, 1e-10 * scale);
     let lu = shifted.lu();
     for _ in 0..3 {
-        let y = lu.solve(&x).ok_or_else(|| AnalysisError::BadArgument("Z(λ) could not be factorised for the eigenvector".into()))?;
+        let y = lu.solve(&x).ok_or_else(|| AnalysisError::SingularSystem("Z(λ) could not be factorised for the eigenvector".into()))?;
         let norm = y.norm();
         if !(norm > 0.0 && norm.is_finite()) {
-            return Err(AnalysisError::BadArgument("the eigenvector iteration did not converge".into()));
+            return Err(AnalysisError::NoConvergence("the eigenvector iteration did not converge".into()));
         }
         x = y / C::new(norm, 0.0);
     }
@@ -59,7 +59,7 @@ pub fn eigenvalue_derivative(sys: &System, lam: C, (x, y): (&DVector<C>, &DVecto
     let den = y.transpose() * ((complex(&sys.m) * (lam * 2.0) + complex(&sys.c)) * x);
     let (num, den) = (num[(0, 0)], den[(0, 0)]);
     if den.norm() <= 1e-14 * (y.norm() * x.norm() * (sys.m.norm() * lam.norm() + sys.c.norm())).max(f64::MIN_POSITIVE) {
-        return Err(AnalysisError::BadArgument(format!("λ = {lam} is a multiple (defective) eigenvalue: its derivative is not defined")));
+        return Err(AnalysisError::Degenerate(format!("λ = {lam} is a multiple (defective) eigenvalue: its derivative is not defined")));
     }
     Ok(-num / den)
 }
@@ -97,7 +97,7 @@ pub fn crossing_gradient(f: &SpeedFamily<'_>, (speed, lam): (f64, C), params: &[
     let d = gradient_at(f.model(), &values, &sys, lam, &all)?;
     let dv = d[0].re;
     if dv.abs() <= f64::EPSILON * lam.norm().max(1.0) {
-        return Err(AnalysisError::BadArgument(format!("the root at {speed} m/s touches the axis without crossing it")));
+        return Err(AnalysisError::Degenerate(format!("the root at {speed} m/s touches the axis without crossing it")));
     }
     Ok(d[1..].iter().map(|x| -x.re / dv).collect())
 }

@@ -24,7 +24,7 @@ impl<'m> ValidSet<'m> {
     /// Validates `values` for `model`: the count, then the model's own rules.
     pub fn new(model: &'m dyn Parametric, values: Vec<f64>) -> Result<ValidSet<'m>, AnalysisError> {
         if values.len() != model.param_names().len() {
-            return Err(AnalysisError::BadArgument(format!(
+            return Err(AnalysisError::WrongLength(format!(
                 "{} takes {} parameter values, got {}",
                 model.name(),
                 model.param_names().len(),
@@ -39,7 +39,7 @@ impl<'m> ValidSet<'m> {
     pub fn with(&self, changes: &[(usize, f64)]) -> Result<ValidSet<'m>, AnalysisError> {
         let mut values = self.values.clone();
         for &(i, v) in changes {
-            *values.get_mut(i).ok_or_else(|| AnalysisError::BadArgument(format!("no parameter of index {i}")))? = v;
+            *values.get_mut(i).ok_or_else(|| AnalysisError::OutOfRange(format!("no parameter of index {i}")))? = v;
         }
         ValidSet::new(self.model, values)
     }

@@ -68,7 +68,7 @@ impl<'a> SpeedFamily<'a> {
     /// speed (creep forces ∝ 1/V) names the problem at V = 0 instead of overflowing.
     pub fn at(&self, v: f64) -> Result<System, AnalysisError> {
         if !(v >= 0.0 && v.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!("speed must be finite and ≥ 0, got {v}")));
+            return Err(AnalysisError::OutOfRange(format!("speed must be finite and ≥ 0, got {v}")));
         }
         let q = self.values_at(v);
         if v == 0.0 {
@@ -88,7 +88,7 @@ impl<'a> SpeedFamily<'a> {
 
 /// The index of the speed parameter, or an error naming the model.
 fn speed_index(model: &dyn Parametric, speed: &str) -> Result<usize, AnalysisError> {
-    model.param(speed).map_err(|_| AnalysisError::BadArgument(format!("model `{}` has no speed parameter `{speed}`", model.name())))
+    model.param(speed).map_err(|_| AnalysisError::Unsupported(format!("model `{}` has no speed parameter `{speed}`", model.name())))
 }
 
 /// State eigenvalues at speed `v`.
@@ -104,10 +104,10 @@ pub const MAX_SCAN_STEPS: usize = 100_000;
 /// step, and at most [`MAX_SCAN_STEPS`] speeds.
 pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError> {
     if !(v_min >= 0.0 && v_max > v_min && v_max.is_finite() && step > 0.0) {
-        return Err(AnalysisError::BadArgument(format!("need 0 ≤ vmin < vmax and a positive step (got {v_min}, {v_max}, {step})")));
+        return Err(AnalysisError::OutOfRange(format!("need 0 ≤ vmin < vmax and a positive step (got {v_min}, {v_max}, {step})")));
     }
     if (v_max - v_min) / step > MAX_SCAN_STEPS as f64 {
-        return Err(AnalysisError::BadArgument(format!(
+        return Err(AnalysisError::TooLarge(format!(
             "a scan from {v_min} to {v_max} m/s in steps of {step} m/s has more than {MAX_SCAN_STEPS} speeds: narrow the range or take larger steps"
         )));
     }

@@ -89,7 +89,7 @@ pub fn equivalent_dampers(
     let acting: Vec<bool> = fr.acting().iter().zip(&fr.magnitude).map(|(a, f)| *a && *f > 0.0).collect();
     let lock: Vec<f64> = fr.effective_masses(sys).iter().map(|m| LOCK_RATE * m).collect();
     if (0..nf).any(|e| acting[e] && !(lock[e].is_finite() && lock[e] > 0.0)) {
-        return Err(AnalysisError::BadArgument("a friction element's effective mass is not finite: check M".into()));
+        return Err(AnalysisError::NotFinite("a friction element's effective mass is not finite: check M".into()));
     }
     let target = |s: &[f64], e: usize| match () {
         _ if !acting[e] => 0.0,
@@ -126,7 +126,7 @@ pub fn equivalent_dampers(
             return Ok(Linearised { damping: c, sigma_v: s, locked, iterations: it });
         }
     }
-    Err(AnalysisError::BadArgument(format!(
+    Err(AnalysisError::NoConvergence(format!(
         "the equivalent linearisation of {nf} friction element(s) did not converge in {MAX_ITERATIONS} iterations"
     )))
 }
@@ -163,7 +163,7 @@ pub fn input_response(
     frequencies_hz: &[f64],
 ) -> Result<(Vec<f64>, Linearised), AnalysisError> {
     if psd.len() != frequencies_hz.len() || psd.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
-        return Err(AnalysisError::BadArgument("a PSD needs one finite, non-negative value per frequency".into()));
+        return Err(AnalysisError::OutOfRange("a PSD needs one finite, non-negative value per frequency".into()));
     }
     let rms = |s: &System, outs: &[Output]| -> Result<Vec<f64>, AnalysisError> {
         let wheel = [Wheel { input: col, behind: 0.0, rail: track::Rail::Left }];

@@ -93,7 +93,7 @@ pub fn integrate_varying(
     keep: Sink<'_>,
 ) -> Result<(), AnalysisError> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
+        return Err(AnalysisError::OutOfRange(format!("time step must be positive, got {dt}")));
     }
     // An element that pushes on no coordinate here changes nothing: left out.
     let fr = &fr.only(&fr.acting());
@@ -108,7 +108,7 @@ pub fn integrate_varying(
         }
         st.advance(&mut s, t1)?;
         if s.q.iter().chain(s.v.iter()).any(|x| !x.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!(
+            return Err(AnalysisError::NotFinite(format!(
                 "the time response is not finite at t = {t1} s (an input or a state overflowed)"
             )));
         }
@@ -170,7 +170,7 @@ impl Stepper<'_> {
             rhs[n + k] = c[k];
         }
         let sol = big.lu().solve(&rhs).ok_or_else(|| {
-            AnalysisError::BadArgument(format!(
+            AnalysisError::SingularSystem(format!(
                 "the equations with the stuck friction elements {:?} are singular (two stuck elements on one motion?)",
                 stuck.iter().map(|&e| &self.fr.labels[e]).collect::<Vec<_>>()
             ))
@@ -246,7 +246,7 @@ impl Stepper<'_> {
                 None => return Ok(a),
             }
         }
-        Err(AnalysisError::BadArgument(format!("no consistent stick/slip state at t = {} s", s.t)))
+        Err(AnalysisError::NoConvergence(format!("no consistent stick/slip state at t = {} s", s.t)))
     }
 
     /// Advances `s` to time `t1`, cutting the step at every event.
@@ -274,7 +274,7 @@ impl Stepper<'_> {
             *s = self.trial(s, tau)?.end;
             self.switch(s, e)?;
         }
-        Err(AnalysisError::BadArgument(format!(
+        Err(AnalysisError::NoConvergence(format!(
             "more than {MAX_EVENTS_PER_STEP} stick/slip events in the step ending at t = {t1} s: the friction chatters; shorten --dt"
         )))
     }

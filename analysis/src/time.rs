@@ -56,7 +56,7 @@ fn integrate(
     mut keep: impl FnMut(usize, f64, &DVector<f64>, &DVector<f64>, &DVector<f64>),
 ) -> Result<(), AnalysisError> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("time step must be positive, got {dt}")));
+        return Err(AnalysisError::OutOfRange(format!("time step must be positive, got {dt}")));
     }
     let (n, nu) = (sys.n(), sys.nu());
     let (beta, gamma) = (0.25, 0.5);
@@ -78,7 +78,7 @@ fn integrate(
         let v_pred = &v + &a * ((1.0 - gamma) * dt);
         let f = force(t, &mut u, &mut ud);
         let a1 = lu.solve(&(f - &sys.c * &v_pred - &sys.k * &q_pred)).ok_or_else(|| {
-            AnalysisError::BadArgument(format!(
+            AnalysisError::SingularSystem(format!(
                 "the Newmark step matrix M + C·dt/2 + K·dt²/4 is singular at dt = {dt} s; choose another --dt"
             ))
         })?;
@@ -86,9 +86,7 @@ fn integrate(
         v = v_pred + &a1 * (gamma * dt);
         if q.iter().chain(v.iter()).any(|x| !x.is_finite()) {
             // Never a history of NaN: an input or a state that overflowed is named.
-            return Err(AnalysisError::BadArgument(format!(
-                "the time response is not finite at t = {t} s (an input or a state overflowed)"
-            )));
+            return Err(AnalysisError::NotFinite(format!("the time response is not finite at t = {t} s (an input or a state overflowed)")));
         }
         a = a1;
         debug_assert_eq!(q.len(), n);
@@ -182,11 +180,7 @@ impl Drive {
             Drive::Joint { joint, .. } => positive(joint.speed) && positive(joint.depth) && positive(joint.length),
             Drive::Free => true,
         };
-        if ok {
-            Ok(())
-        } else {
-            Err(AnalysisError::BadArgument(format!("a drive needs positive, finite times, rates and sizes: {self:?}")))
-        }
+        if ok { Ok(()) } else { Err(AnalysisError::OutOfRange(format!("a drive needs positive, finite times, rates and sizes: {self:?}"))) }
     }
 }
 
@@ -238,10 +232,10 @@ pub fn response_from(
 ) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
     drive.check()?;
     if steps > 10_000_000 {
-        return Err(AnalysisError::BadArgument(format!("{steps} time steps: at most 1e7")));
+        return Err(AnalysisError::TooLarge(format!("{steps} time steps: at most 1e7")));
     }
     if every == 0 {
-        return Err(AnalysisError::BadArgument("keep every 0th step: `every` must be at least 1".into()));
+        return Err(AnalysisError::OutOfRange("keep every 0th step: `every` must be at least 1".into()));
     }
     let sys = sys.ensure_checked()?;
     let (n, nu) = (sys.n(), sys.nu());
@@ -253,7 +247,7 @@ pub fn response_from(
         while fits < steps && kept_steps(steps, fits).saturating_mul(per_step) > MAX_KEPT_VALUES {
             fits += 1;
         }
-        return Err(AnalysisError::BadArgument(format!(
+        return Err(AnalysisError::TooLarge(format!(
             "{steps} time steps, {kept} of them kept (one in {every}), of {per_step} values each ({} MB): at most {MAX_KEPT_VALUES} values are kept; keep one step in {fits} or more (`--every {fits}`, Python `every={fits}`) or shorten the run",
             kept * per_step * 8 / 1_000_000
         )));
@@ -271,7 +265,7 @@ pub fn response_from(
     };
     let q0 = q0.unwrap_or_else(|| DVector::zeros(n));
     if q0.len() != n {
-        return Err(AnalysisError::BadArgument(format!("the initial displacement needs {n} values, got {}", q0.len())));
+        return Err(AnalysisError::WrongLength(format!("the initial displacement needs {n} values, got {}", q0.len())));
     }
     let rest = (q0, DVector::zeros(n));
     if fr.is_empty() {
@@ -297,7 +291,7 @@ pub fn response_with_laws(
 ) -> Result<(TimeHistory, Vec<Vec<f64>>), AnalysisError> {
     drive.check()?;
     if !(dt > 0.0 && dt.is_finite()) || steps > 10_000_000 || every == 0 {
-        return Err(AnalysisError::BadArgument(format!("need dt > 0, at most 1e7 steps and every ≥ 1 (got {dt}, {steps}, {every})")));
+        return Err(AnalysisError::OutOfRange(format!("need dt > 0, at most 1e7 steps and every ≥ 1 (got {dt}, {steps}, {every})")));
     }
     let model = set.model();
     let instantaneous: Vec<crate::amplitude::Instantaneous> = laws.iter().map(|l| (l.param, l.coord, l.instantaneous())).collect();
@@ -309,10 +303,10 @@ pub fn response_with_laws(
     let first = at(&q0)?;
     let (n, nu) = (first.n(), first.nu());
     if q0.len() != n {
-        return Err(AnalysisError::BadArgument(format!("the initial displacement needs {n} values, got {}", q0.len())));
+        return Err(AnalysisError::WrongLength(format!("the initial displacement needs {n} values, got {}", q0.len())));
     }
     if kept_steps(steps, every).saturating_mul(3 * n + nu) > MAX_KEPT_VALUES {
-        return Err(AnalysisError::BadArgument(format!("too many values kept: keep fewer steps (every > {every})")));
+        return Err(AnalysisError::TooLarge(format!("too many values kept: keep fewer steps (every > {every})")));
     }
     let fr = set.friction();
     if !fr.is_empty() {
@@ -347,11 +341,11 @@ pub fn response_with_laws(
         let a1 = eff
             .lu()
             .solve(&(f - &sys.c * &v_pred - &sys.k * &q_pred))
-            .ok_or_else(|| AnalysisError::BadArgument(format!("the Newmark step matrix is singular at t = {t} s; choose another dt")))?;
+            .ok_or_else(|| AnalysisError::SingularSystem(format!("the Newmark step matrix is singular at t = {t} s; choose another dt")))?;
         q = q_pred + &a1 * (beta * dt * dt);
         v = v_pred + &a1 * (gamma * dt);
         if q.iter().chain(v.iter()).any(|x| !x.is_finite()) {
-            return Err(AnalysisError::BadArgument(format!("the time response is not finite at t = {t} s (a state overflowed)")));
+            return Err(AnalysisError::NotFinite(format!("the time response is not finite at t = {t} s (a state overflowed)")));
         }
         a = a1;
         let mut u_now = vec![0.0; nu];
@@ -381,7 +375,7 @@ fn with_friction_and_laws(
             f.magnitude != fr.magnitude || f.dq != fr.dq || f.du != fr.du
         });
         if changes {
-            return Err(AnalysisError::BadArgument(format!(
+            return Err(AnalysisError::Unsupported(format!(
                 "`{}` changes the friction elements, which the stick–slip integrator holds fixed: give it as a number (--set {}=VALUE)",
                 law.name, law.name
             )));

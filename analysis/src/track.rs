@@ -104,7 +104,7 @@ pub fn wheels(specs: &[WheelSpec], sys: &System, names: &[String], values: &[f64
                 })
                 .sum::<Result<f64, AnalysisError>>()?;
             if !(behind.is_finite() && behind >= 0.0) {
-                return Err(AnalysisError::BadArgument(format!(
+                return Err(AnalysisError::OutOfRange(format!(
                     "wheel `{}` is {behind} m behind the leading axle; distances are finite and not negative",
                     w.input
                 )));
@@ -135,7 +135,7 @@ impl Output {
     /// coordinates and inputs (C_q, D), of rates (C_v) or of accelerations (C_a). A row
     /// that mixes orders, or inputs with rates, has no single derivative: a named error.
     pub fn from_model(outs: &Outputs, k: usize) -> Result<Output, AnalysisError> {
-        let name = outs.names.get(k).cloned().ok_or_else(|| AnalysisError::BadArgument(format!("no output {k}")))?;
+        let name = outs.names.get(k).cloned().ok_or_else(|| AnalysisError::Unsupported(format!("no output {k}")))?;
         let row = |m: &nalgebra::DMatrix<f64>| -> Vec<(usize, f64)> {
             (0..m.ncols()).filter(|&j| m[(k, j)] != 0.0).map(|j| (j, m[(k, j)])).collect()
         };
@@ -146,7 +146,7 @@ impl Output {
                 Ok(Output { name, unit: outs.units[k].clone(), q: q.clone(), u, derivative: *derivative })
             }
             [] => Ok(Output { name, unit: outs.units[k].clone(), q: Vec::new(), u, derivative: 0 }),
-            _ => Err(AnalysisError::BadArgument(format!(
+            _ => Err(AnalysisError::Unsupported(format!(
                 "output `{name}` mixes positions, rates and accelerations (or inputs with rates); a track response takes one derivative order per output"
             ))),
         }
@@ -329,7 +329,7 @@ pub fn joint_response_with(
     speed: f64,
 ) -> Result<PeriodicResponse, AnalysisError> {
     if !(speed > 0.0 && speed.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
+        return Err(AnalysisError::OutOfRange(format!("speed must be positive, got {speed}")));
     }
     let no = tr.outputs.len();
     let mut amps = vec![vec![Complex::new(0.0, 0.0); no]; coeffs.len()];
@@ -375,7 +375,7 @@ impl TrackClass {
         if (1..=6).contains(&class) {
             Ok(TrackClass(class))
         } else {
-            Err(AnalysisError::BadArgument(format!("track class must be 1 to 6, got {class}")))
+            Err(AnalysisError::OutOfRange(format!("track class must be 1 to 6, got {class}")))
         }
     }
 
@@ -440,7 +440,7 @@ pub fn random_response(
     frequencies_hz: &[f64],
 ) -> Result<RandomResponse, AnalysisError> {
     if !(speed > 0.0 && speed.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!("speed must be positive, got {speed}")));
+        return Err(AnalysisError::OutOfRange(format!("speed must be positive, got {speed}")));
     }
     let no = tr.outputs.len();
     let (mut hv, mut hc) = (vec![Complex::new(0.0, 0.0); no], vec![Complex::new(0.0, 0.0); no]);
@@ -456,7 +456,7 @@ pub fn random_response(
     }
     let rms = psd.iter().map(|s| rms_of_psd(frequencies_hz, s)).collect::<Vec<f64>>();
     if psd.iter().flatten().chain(&rms).any(|x| !x.is_finite()) {
-        return Err(AnalysisError::BadArgument(format!(
+        return Err(AnalysisError::NotFinite(format!(
             "the response at {speed:e} m/s is not finite (the track spectrum or the response overflowed): choose a physical speed"
         )));
     }

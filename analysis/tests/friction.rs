@@ -191,7 +191,7 @@ fn bad_amplitudes_and_frequencies_are_named() {
     let o = Outputs::default();
     for (a, f) in [(0.0, 1.0), (f64::NAN, 1.0), (1.0, 0.0), (1.0, -2.0)] {
         let e = harmonic::response(&sys, &o, &fr, "F", a, &["x".into()], vec![f]).unwrap_err();
-        assert!(matches!(e, AnalysisError::BadArgument(_)), "{e}");
+        assert!(matches!(e, AnalysisError::OutOfRange(_)), "{e}");
     }
 }
 

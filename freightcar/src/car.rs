@@ -15,7 +15,7 @@ pub const WHEELS: &str = "z1@0:left,z2@0:right,z3@a:left,z4@a:right,z5@l:left,z6
 
 /// The wheels of [`WHEELS`] for wheelbase `a` and truck centre distance `l`.
 pub fn wheels(sys: &System, l: f64, a: f64) -> Result<Vec<Wheel>, AnalysisError> {
-    let specs: Vec<WheelSpec> = WHEELS.split(',').map(WheelSpec::parse).collect::<Result<_, _>>().map_err(AnalysisError::BadArgument)?;
+    let specs: Vec<WheelSpec> = WHEELS.split(',').map(WheelSpec::parse).collect::<Result<_, _>>().map_err(AnalysisError::OutOfRange)?;
     track::wheels(&specs, sys, &["l".to_string(), "a".to_string()], &[l, a])
 }
 

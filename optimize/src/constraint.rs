@@ -65,7 +65,7 @@ impl Damping<'_> {
                 }
             }
         }
-        best.ok_or_else(|| AnalysisError::BadArgument(format!("no {} in the operating range", self.what())))
+        best.ok_or_else(|| AnalysisError::Unsupported(format!("no {} in the operating range", self.what())))
     }
 
     fn what(&self) -> &'static str {
@@ -155,7 +155,7 @@ impl<'a> TrackRms<'a> {
     ) -> Result<TrackRms<'a>, AnalysisError> {
         let outs = track_values.outputs();
         let k = outs.index(output).ok_or_else(|| {
-            AnalysisError::BadArgument(format!(
+            AnalysisError::Unsupported(format!(
                 "`{output}` is not an output of `{}`; its outputs are {}",
                 track.name(),
                 outs.names.join(", ")

@@ -88,7 +88,7 @@ pub fn run(problem: &Problem<'_>, start: &[f64], iters: u64) -> Result<Run, Anal
     let solver = LBFGS::new(MoreThuenteLineSearch::new(), 6)
         .with_tolerance_grad(1e-7)
         .and_then(|s| s.with_tolerance_cost(1e-9))
-        .map_err(|e| AnalysisError::BadArgument(e.to_string()))?;
+        .map_err(|e| AnalysisError::NoConvergence(e.to_string()))?;
     let res = Executor::new(adapter, solver).configure(|s| s.param(z0.clone()).max_iters(iters)).run();
     let (z, iterations, stop) = match res {
         Ok(r) => {
@@ -134,7 +134,7 @@ pub fn multistart(
 ) -> Vec<Result<Run, AnalysisError>> {
     analysis::parallel::map(starts, |s| run(problem, s, iters), progress)
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(AnalysisError::BadArgument("an optimisation worker did not finish".into()))))
+        .map(|r| r.unwrap_or_else(|| Err(AnalysisError::WorkerLost("an optimisation"))))
         .collect()
 }
 
@@ -247,5 +247,5 @@ pub fn solve(
 }
 
 fn failed(runs: &[Result<Run, AnalysisError>]) -> AnalysisError {
-    runs.iter().find_map(|r| r.as_ref().err().cloned()).unwrap_or_else(|| AnalysisError::BadArgument("no start was run".into()))
+    runs.iter().find_map(|r| r.as_ref().err().cloned()).unwrap_or_else(|| AnalysisError::OutOfRange("no start was run".into()))
 }

@@ -190,7 +190,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
     let scan_spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: analysis::study::STUDY_TOL };
     scan_spec.grid()?;
     let layout = |sys: &System, values: &[f64]| {
-        wheels.resolve(sys, s.track().model().param_names(), values).map_err(|f| AnalysisError::BadArgument(f.0))
+        wheels.resolve(sys, s.track().model().param_names(), values).map_err(|f| AnalysisError::Unsupported(f.0))
     };
     let mut constraints = operating_constraints(a, &family, &body)?;
     if let Some(limit) = a.rms_max {

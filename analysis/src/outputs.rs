@@ -1,0 +1,28 @@
+//! The responses a model declares with `output` statements, as matrices.
+
+use nalgebra::DMatrix;
+
+/// The output matrices of a model's `output` statements: y = C_q q + C_v q̇ + C_a q̈ + D u,
+/// q̈ that of the equations of motion (accelerations of points, of spring ends …).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Outputs {
+    /// Output names.
+    pub names: Vec<String>,
+    /// Their units (SI).
+    pub units: Vec<String>,
+    /// C_q, NY×N.
+    pub cq: DMatrix<f64>,
+    /// C_v, NY×N.
+    pub cv: DMatrix<f64>,
+    /// C_a, NY×N.
+    pub ca: DMatrix<f64>,
+    /// D, NY×NU.
+    pub d: DMatrix<f64>,
+}
+
+impl Outputs {
+    /// Index of an output by name.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+}
