@@ -11,6 +11,7 @@ mod text;
 pub use kernel::{DENSE_MAX_COORDS, Layout, MASS_PIVOT_RTOL, REQUIRE_RTOL, Stats};
 pub use listing::listing;
 use model_spec::Compiled;
+pub use text::comment_text;
 
 /// A generated kernel file and its listing.
 #[derive(Debug, Clone)]
@@ -21,28 +22,6 @@ pub struct Generated {
     pub listing: String,
     /// What the kernel computes.
     pub stats: Stats,
-}
-
-/// Text that is safe inside a `//` or `///` comment line: line breaks and other control
-/// characters are written as `\u{…}` escapes, so comment text can never end its
-/// comment and become code (model_spec already cleans doc text; this also covers paths).
-pub fn comment_text(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        if needs_escape(c) && c != '\t' {
-            out.push_str(&format!("\\u{{{:x}}}", c as u32));
-        } else {
-            out.push(c);
-        }
-    }
-    out
-}
-
-/// Control characters, line and paragraph separators and bidirectional formatting
-/// characters: written as escapes in comments and string literals, so that no model text
-/// can end a comment or make the source read differently from what it is.
-fn needs_escape(c: char) -> bool {
-    c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
 }
 
 /// 64-bit FNV-1a of the model source, printed in the kernel header.

@@ -312,7 +312,7 @@ fn derived_section(s: &mut String, model: &Model, names: &[String]) {
             model_spec::DerivedFunc::Inv => format!("{arg} ≠ 0"),
             _ => format!("|{arg}| ≤ 1e6"),
         };
-        let _ = writeln!(s, "{}  [{}]  where {domain}", crate::comment_text(&names[np + i]), d.dim.written());
+        let _ = writeln!(s, "{}  [{}]  where {domain}", crate::text::comment_text(&names[np + i]), d.dim.written());
     }
     let _ = writeln!(s, "```");
     let _ = writeln!(s);
@@ -357,8 +357,8 @@ pub fn listing(c: &Compiled, source_path: &str) -> String {
         for l in &model.linearised {
             let text = model.source.text().get(l.span.lo..l.span.hi).unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ");
             let line = model.source.line_col(l.span.lo).0;
-            let _ = writeln!(s, "line {line}: {}", crate::comment_text(&text));
-            let _ = writeln!(s, "    {}", crate::comment_text(&l.result));
+            let _ = writeln!(s, "line {line}: {}", crate::text::comment_text(&text));
+            let _ = writeln!(s, "    {}", crate::text::comment_text(&l.result));
         }
         let _ = writeln!(s, "```");
         let _ = writeln!(s);

@@ -21,7 +21,7 @@ pub fn str_lit(s: &str) -> String {
         match c {
             '"' => out.push_str("\\\""),
             '\\' => out.push_str("\\\\"),
-            c if crate::needs_escape(c) => {
+            c if needs_escape(c) => {
                 let _ = write!(out, "\\u{{{:x}}}", c as u32);
             }
             c => out.push(c),
@@ -34,7 +34,7 @@ pub fn str_lit(s: &str) -> String {
 /// `///` lines at `indent`, each text made safe for a comment line.
 pub fn doc(out: &mut String, indent: &str, lines: &[String]) {
     for l in lines {
-        let l = crate::comment_text(l);
+        let l = comment_text(l);
         if l.is_empty() {
             let _ = writeln!(out, "{indent}///");
         } else {
@@ -49,7 +49,7 @@ pub fn doc(out: &mut String, indent: &str, lines: &[String]) {
 /// line of a review diff.
 pub fn statement(out: &mut String, indent: &str, lhs: &str, e: &Expr, pr: &Printer<'_>, note: Option<&str>) {
     let one = e.text(pr);
-    let note = note.map(|n| format!(" // {}", crate::comment_text(n))).unwrap_or_default();
+    let note = note.map(|n| format!(" // {}", comment_text(n))).unwrap_or_default();
     if indent.len() + lhs.len() + one.len() + 4 + note.len() <= WIDTH {
         let _ = writeln!(out, "{indent}{lhs} = {one};{note}");
         return;
@@ -90,6 +90,42 @@ pub fn list(out: &mut String, indent: &str, open: &str, items: &[String], close:
         let _ = writeln!(out, "{indent}    {it},");
     }
     let _ = writeln!(out, "{indent}]{close}");
+}
+
+/// Text that is safe inside a `//` or `///` comment line: line breaks and other control
+/// characters are written as `\u{…}` escapes, so comment text can never end its
+/// comment and become code (model_spec already cleans doc text; this also covers paths).
+pub fn comment_text(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if needs_escape(c) && c != '\t' {
+            out.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// Control characters, line and paragraph separators and bidirectional formatting
+/// characters: written as escapes in comments and string literals, so that no model text
+/// can end a comment or make the source read differently from what it is.
+pub(crate) fn needs_escape(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `mod NAME { SOURCE }` with `doc`, the source indented but otherwise verbatim: the
+/// kernel carries model_spec's own code, so kernel and run time compute (and say) the same.
+pub(crate) fn verbatim_module(out: &mut String, doc: &str, name: &str, source: &str) {
+    let _ = writeln!(out, "/// {doc}\n#[allow(dead_code, clippy::all)]\nmod {name} {{");
+    for line in source.lines() {
+        if line.is_empty() {
+            out.push('\n');
+        } else {
+            let _ = writeln!(out, "    {line}");
+        }
+    }
+    out.push_str("}\n");
 }
 
 #[cfg(test)]

@@ -17,6 +17,26 @@ pub const MAX_NESTING: usize = 128;
 /// Largest model file accepted, in bytes (a 2,000-coordinate model is a few hundred kB).
 pub const MAX_SOURCE_BYTES: usize = 16 << 20;
 
+/// Runs `f` (which lexes and parses with proc-macro2) on a scoped thread of its own.
+///
+/// proc-macro2 keeps the text of every parsed source in a thread-local map for the
+/// life of the thread; a short-lived thread frees it, so a long-running tool that
+/// compiles thousands of models does not grow. A panic there (a bug) comes back as
+/// an internal-error diagnostic instead of unwinding through the caller.
+pub(crate) fn on_parser_thread<T: Send>(
+    file: &SourceFile,
+    f: impl FnOnce() -> Result<T, Vec<Diagnostic>> + Send,
+) -> Result<T, Vec<Diagnostic>> {
+    std::thread::scope(|s| match s.spawn(f).join() {
+        Ok(r) => r,
+        Err(_) => Err(vec![
+            Diagnostic::error(file.end_span(), "internal error: the parser panicked on this input")
+                .with_label("while reading this file")
+                .with_help("this is a bug in model_spec; please report it with the model file"),
+        ]),
+    })
+}
+
 /// Tokenizes a whole file.
 pub fn tokenize(file: &SourceFile) -> Result<TokenStream, Diagnostic> {
     if file.text().len() > MAX_SOURCE_BYTES {

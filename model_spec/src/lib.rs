@@ -93,32 +93,12 @@ impl Compiled {
     }
 }
 
-/// Runs `f` (which lexes and parses with proc-macro2) on a scoped thread of its own.
-///
-/// proc-macro2 keeps the text of every parsed source in a thread-local map for the
-/// life of the thread; a short-lived thread frees it, so a long-running tool that
-/// compiles thousands of models does not grow. A panic there (a bug) comes back as
-/// an internal-error diagnostic instead of unwinding through the caller.
-pub(crate) fn on_parser_thread<T: Send>(
-    file: &SourceFile,
-    f: impl FnOnce() -> Result<T, Vec<Diagnostic>> + Send,
-) -> Result<T, Vec<Diagnostic>> {
-    std::thread::scope(|s| match s.spawn(f).join() {
-        Ok(r) => r,
-        Err(_) => Err(vec![
-            Diagnostic::error(file.end_span(), "internal error: the parser panicked on this input")
-                .with_label("while reading this file")
-                .with_help("this is a bug in model_spec; please report it with the model file"),
-        ]),
-    })
-}
-
 /// The dimension of a unit as a model writes it (`N*m/rad`, `m/s^2`, `1`): kernels and
 /// tools carry units as text, and compare them as dimensions (`N*m/rad` and `J` are one).
 pub fn unit_dim(text: &str) -> Result<Dim, String> {
     let file = SourceFile::new("<unit>", text);
     let report = |diagnostics| Report { file: file.clone(), diagnostics };
-    let unit = on_parser_thread(&file, || {
+    let unit = lex::on_parser_thread(&file, || {
         let tokens = lex::tokenize(&file).map_err(|d| vec![d])?;
         parse::parse_standalone_unit(&file, tokens)
     })
@@ -142,7 +122,7 @@ pub fn check(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
 fn check_unmetered(file_name: &str, text: &str) -> Result<(Model, Report), Report> {
     let file = SourceFile::new(file_name, text);
     let report = |diagnostics| Report { file: file.clone(), diagnostics };
-    let ast = on_parser_thread(&file, || {
+    let ast = lex::on_parser_thread(&file, || {
         let tokens = lex::tokenize(&file).map_err(|d| vec![d])?;
         parse::parse_file(&file, tokens)
     })

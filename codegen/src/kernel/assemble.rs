@@ -1,7 +1,7 @@
 //! Stage 5: the assembly functions. One of them holds the model's expressions, chosen by
 //! the [`Layout`]; the other is derived from it by a loop over the sparsity patterns.
 
-use super::{Layout, Mat};
+use super::shape::{Layout, Mat};
 use crate::plan::{Expr, Plan, Printer};
 use crate::text::statement;
 use model_spec::Compiled;
@@ -106,7 +106,8 @@ fn value_arrays(c: &Compiled, mats: &[Mat<'_>; 5]) -> String {
                 Element::Inline(e) => e.text(&pr),
                 Element::Temp(t) => temps[*t].clone(),
             };
-            let _ = writeln!(body, "        {text}, // {}", crate::comment_text(&format!("{}[{}, {}]", m.label, m.rows[i], m.cols[j])));
+            let _ =
+                writeln!(body, "        {text}, // {}", crate::text::comment_text(&format!("{}[{}, {}]", m.label, m.rows[i], m.cols[j])));
         }
         let _ = writeln!(body, "    ];");
     }
@@ -360,7 +361,7 @@ fn values_function(values: &Parts, symmetric_note: &str, layout: Layout) -> Stri
 /// a store of a constant at every place it writes, in the same order, without the
 /// arithmetic. What the kernel costs beyond it is its arithmetic and its loads.
 pub(crate) fn store_floor(c: &Compiled) -> String {
-    let mats = super::matrices(c);
+    let mats = super::shape::matrices(c);
     let names = c.model.symbol_labels();
     let zero_fill = zero_fills(&mats);
     // The places and their order are `assemble`'s own: those of its writes.
@@ -397,6 +398,6 @@ fn scatter() -> String {
          assemble_values(p, &mut v);\n    \
          for row in out.m.iter_mut().chain(out.c.iter_mut()).chain(out.k.iter_mut()) {{\n        row.fill(0.0);\n    }}\n    \
          for row in out.b0.iter_mut().chain(out.b1.iter_mut()) {{\n        row.fill(0.0);\n    }}\n{}}}\n",
-        super::pattern_loops("out", "v", true)
+        super::shape::pattern_loops("out", "v", true)
     )
 }

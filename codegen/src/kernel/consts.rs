@@ -2,9 +2,9 @@
 //! and the index modules `coord` and `input`, through which every entry is addressed by
 //! name (`out.k[coord::z_f][coord::z_f]`) rather than by position along `COORDS`.
 
-use super::{MASS_PIVOT_RTOL, REQUIRE_RTOL};
 use crate::text::{doc, list, str_lit};
 use model_spec::{Compiled, Symbol};
+use model_spec::{MASS_PIVOT_RTOL, REQUIRE_RTOL};
 use std::fmt::Write;
 
 const DERIVES: &str = "#[derive(::core::fmt::Debug, ::core::clone::Clone, ::core::marker::Copy, ::core::cmp::PartialEq, ::core::cmp::Eq, ::core::default::Default)]";

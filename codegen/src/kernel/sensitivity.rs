@@ -9,7 +9,7 @@
 //! columns iterates the emitted `SENSITIVE_PARAMS`; every other derivative is zero.
 
 use super::assemble::Target;
-use super::{Layout, Mat};
+use super::shape::{Layout, Mat};
 use crate::plan::{Plan, Printer};
 use crate::text::{list, statement};
 use model_spec::{Compiled, Poly};
@@ -83,7 +83,7 @@ fn gather() -> String {
          pub fn assemble_derivative_values(p: &Params, param: usize, out: &mut Values) -> bool {{\n    \
          let mut x = Matrices::zeros();\n    \
          let known = assemble_derivative(p, param, &mut x);\n{}    known\n}}\n",
-        super::pattern_loops("x", "out", false)
+        super::shape::pattern_loops("x", "out", false)
     )
 }
 
@@ -98,7 +98,7 @@ fn scatter() -> String {
          let mut v = Values::zeros();\n    \
          let known = assemble_derivative_values(p, param, &mut v);\n    \
          *out = Matrices::zeros();\n{}    known\n}}\n",
-        super::pattern_loops("out", "v", true)
+        super::shape::pattern_loops("out", "v", true)
     )
 }
 
@@ -131,7 +131,7 @@ fn arm(c: &Compiled, mats: &[Mat<'_>; 5], target: &Target<'_>, names: &[String],
     let temps = plan.temps().to_vec();
     let access = |x: u32| format!("p.{}", names[x as usize]);
     let pr = Printer { param: &access, temps: &temps };
-    let mut text = format!("        {s} => {{\n            // ∂/∂{}\n", crate::comment_text(&names[s]));
+    let mut text = format!("        {s} => {{\n            // ∂/∂{}\n", crate::text::comment_text(&names[s]));
     let mut ops = 0;
     for (k, e) in plan.lets() {
         ops += e.ops();

@@ -3,7 +3,7 @@
 //! (row-major (row, column) pairs, both triangles), ready for a sparse solver's
 //! triplet or CSR input.
 
-use super::Mat;
+use super::shape::Mat;
 use crate::text::list;
 use std::fmt::Write;
 

@@ -3,7 +3,7 @@
 //! LDLᵀ factorisation over M's fill pattern, which the generator computes (so validating
 //! a model of thousands of coordinates touches no N² memory either).
 
-use super::Mat;
+use super::shape::Mat;
 use crate::plan::{Expr, Plan, Printer};
 use crate::text::statement;
 use crate::text::str_lit;
@@ -150,7 +150,7 @@ fn __check_values(v: &Values) -> ::core::result::Result<(), ParamError> {
 
 pub(super) fn write(out: &mut String, c: &Compiled, mats: &[Mat<'_>; 5]) {
     out.push_str(PARAM_ERROR);
-    super::verbatim_module(
+    crate::text::verbatim_module(
         out,
         "Why a derived parameter is not finite (the text of model_spec/src/domain.rs).",
         "__domain",
@@ -294,7 +294,7 @@ fn fill_pattern(out: &mut String, m: &Mat<'_>) {
     let _ = writeln!(out, "const __L_ROWS: [&[usize]; N] = [");
     for (k, row) in rows.iter().enumerate() {
         let cols: Vec<String> = row.iter().map(usize::to_string).collect();
-        let _ = writeln!(out, "    &[{}], // {}", cols.join(", "), crate::comment_text(m.rows[k]));
+        let _ = writeln!(out, "    &[{}], // {}", cols.join(", "), crate::text::comment_text(m.rows[k]));
     }
     out.push_str("];\n\n");
 }

@@ -309,7 +309,7 @@ impl Model {
     pub fn param_expr(&self, text: &str) -> Result<Poly, crate::diag::Report> {
         let file = SourceFile::new("<expression>", text);
         let report = |diagnostics| crate::diag::Report { file: file.clone(), diagnostics };
-        let expr = crate::on_parser_thread(&file, || {
+        let expr = crate::lex::on_parser_thread(&file, || {
             let tokens = crate::lex::tokenize(&file).map_err(|d| vec![d])?;
             crate::parse::parse_standalone_expr(&file, tokens)
         })
