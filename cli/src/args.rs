@@ -125,3 +125,61 @@ impl WheelArgs {
         Ok(track::wheels(&self.wheels, sys, names, values)?)
     }
 }
+
+/// The amplitudes of `--amplitudes`, increasing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Amplitudes(pub Vec<f64>);
+
+/// `A1:A2:N`: N amplitudes evenly from A1 to A2 (0 < A1 < A2, 2 ≤ N ≤ 200).
+pub fn amplitude_range(text: &str) -> Result<Amplitudes, String> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let [a1, a2, n] = parts[..] else { return Err(format!("`{text}`: write A1:A2:N, e.g. 0.001:0.01:10")) };
+    let number = |s: &str| finite(s.trim());
+    let (a1, a2) = (number(a1)?, number(a2)?);
+    let n: usize = n.trim().parse().map_err(|_| format!("`{n}`: N must be a whole number"))?;
+    if !(a1 > 0.0 && a2 > a1 && (2..=200).contains(&n)) {
+        return Err(format!("`{text}`: need 0 < A1 < A2 and 2 ≤ N ≤ 200"));
+    }
+    // Rounded to 12 significant digits, so that 0.001:0.01:10 gives 0.006, not 0.006000000000000001.
+    let even = |i: usize| a1 + (a2 - a1) * i as f64 / (n - 1) as f64;
+    let round = |x: f64| format!("{x:.11e}").parse().unwrap_or(x);
+    let grid: Vec<f64> = (0..n).map(|i| if i + 1 == n { a2 } else { round(even(i)) }).collect();
+    if grid.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(format!("`{text}`: the amplitudes are closer than 12 significant digits tell apart"));
+    }
+    Ok(Amplitudes(grid))
+}
+
+/// The amplitude of friction's harmonic linearisation, or the amplitudes of a bifurcation
+/// diagram, of one coordinate: `stability` and `optimize` take them alike (`stability`
+/// scans or follows them, `optimize` maximises the onset or the nonlinear critical speed).
+#[derive(Debug, Clone, clap::Args)]
+pub struct AmplitudeArgs {
+    /// Harmonically linearise the model's friction elements at this amplitude of the
+    /// coordinate --of (its unit, m or rad), each element at its describing function in
+    /// the mode: `stability` gives the bands where an oscillation of that amplitude grows,
+    /// `optimize` maximises their onset (friction magnitudes become design variables).
+    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of", conflicts_with = "amplitudes")]
+    pub amplitude: Option<f64>,
+    /// The limit cycles at amplitudes A1:A2:N of --of (N evenly from A1 to A2; default
+    /// --of: the coordinate of the set's amplitude-dependent parameters), each table at its
+    /// amplitude: `stability` draws the bifurcation diagram with the linear and the nonlinear
+    /// critical speed, `optimize` maximises the nonlinear critical speed.
+    #[arg(long, value_name = "A1:A2:N", value_parser = amplitude_range)]
+    pub amplitudes: Option<Amplitudes>,
+    /// The coordinate whose amplitude --amplitude or --amplitudes states (e.g. a truck's
+    /// lateral y_sf).
+    #[arg(long, value_name = "COORD")]
+    pub of: Option<String>,
+}
+
+/// The speed grid of a scan and the bisection of its crossings (`stability`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct GridArgs {
+    /// Speed step of the scan, m/s (a band narrower than this may be missed).
+    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
+    pub step: f64,
+    /// Bisection bracket of each crossing before it is polished to rounding level, m/s.
+    #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
+    pub tol: f64,
+}

@@ -6,11 +6,9 @@
 pub mod check;
 pub mod export;
 pub mod frf;
-pub mod limit_cycle;
 pub mod matrices;
 pub mod modes;
 pub mod optimize;
-pub mod quasi;
 pub mod speed_sweep;
 pub mod stability;
 pub mod statics;
@@ -18,8 +16,12 @@ pub mod study;
 pub mod time;
 pub mod track;
 
+use crate::args::ScanArgs;
+use crate::error::Res;
 use crate::preset::ModeNamer;
+use crate::session::Session;
 use analysis::modes::ModeLabel;
+use analysis::stability::SpeedFamily;
 use analysis::{Complex, Parametric, System};
 use nalgebra::DVector;
 use std::path::{Path, PathBuf};
@@ -46,7 +48,7 @@ pub(crate) fn units<const N: usize>(pairs: [(&'static str, &'static str); N]) ->
 
 /// Indices of named coordinates.
 /// Indices of the coordinates `names` of the option `what` (each named once).
-pub(crate) fn coord_indices(sys: &System, what: &str, names: &[String]) -> crate::error::Res<Vec<usize>> {
+pub(crate) fn coord_indices(sys: &System, what: &str, names: &[String]) -> Res<Vec<usize>> {
     let names: Vec<&str> = names.iter().map(|n| n.trim()).collect();
     analysis::distinct(what, &names)?;
     Ok(names.iter().map(|n| sys.coord(n)).collect::<Result<_, _>>()?)
@@ -54,13 +56,21 @@ pub(crate) fn coord_indices(sys: &System, what: &str, names: &[String]) -> crate
 
 /// The speed parameter: the one named, or the model's only parameter in m/s
 /// ([`runtime::speed_param`]).
-pub(crate) fn speed_param(model: &dyn Parametric, given: Option<&str>) -> crate::error::Res<String> {
+pub(crate) fn speed_param(model: &dyn Parametric, given: Option<&str>) -> Res<String> {
     runtime::speed_param(model, given).map_err(crate::error::Fail)
+}
+
+/// The session's set as a speed family, and the indices of the body coordinates.
+pub(crate) fn speed_family<'m>(s: &Session<'m>, scan: &ScanArgs) -> Res<(SpeedFamily<'m>, Vec<usize>)> {
+    let speed = speed_param(s.model(), scan.speed.as_deref())?;
+    let family = SpeedFamily::of(s.set.clone(), &speed)?;
+    let body = coord_indices(&s.set.system(), "--body", &scan.body)?;
+    Ok((family, body))
 }
 
 /// Refuses a parameter of `option` that enters none of the matrices: a linear speed scan
 /// cannot see it (a friction magnitude acts only in the analyses that treat friction).
-pub(crate) fn entering_matrices(model: &dyn Parametric, option: &str, names: &[&str]) -> crate::error::Res<()> {
+pub(crate) fn entering_matrices(model: &dyn Parametric, option: &str, names: &[&str]) -> Res<()> {
     let sensitive = model.sensitive_params();
     for name in names {
         let i = model.param(name)?;

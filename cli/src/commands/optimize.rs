@@ -5,9 +5,9 @@
 //! the optimum against the last constraint's limit. The report: the optimum, the active
 //! bounds and constraints there, the exact sensitivities of the hunting speed, every run.
 
-use super::Render;
-use super::stability::family;
-use crate::args::{ScanArgs, WheelArgs, finite, small_count, track_class};
+use crate::args::{AmplitudeArgs, ScanArgs, WheelArgs, finite, small_count, track_class};
+use crate::commands::Render;
+use crate::commands::speed_family;
 use crate::error::{Fail, Res};
 use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
@@ -73,24 +73,14 @@ pub struct Args {
     /// Speed of the RMS constraint, m/s.
     #[arg(long, default_value_t = 25.0, value_parser = finite)]
     pub rms_speed: f64,
-    /// Maximise the onset of growth of an oscillation of this amplitude of --of (m or
-    /// rad), the friction harmonically linearised (as `stability --amplitude`): friction
-    /// magnitudes become design variables.
-    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of", conflicts_with = "amplitudes")]
-    pub amplitude: Option<f64>,
-    /// Maximise the nonlinear critical speed: the lowest onset over the amplitudes A1:A2:N
-    /// of --of (default: the coordinate of the set's amplitude-dependent parameters), each
-    /// table at its amplitude (as `stability --amplitudes`).
-    #[arg(long, value_name = "A1:A2:N", value_parser = super::limit_cycle::amplitude_range)]
-    pub amplitudes: Option<super::limit_cycle::Amplitudes>,
-    /// The coordinate whose amplitude --amplitude or --amplitudes states.
-    #[arg(long, value_name = "COORD")]
-    pub of: Option<String>,
+    /// The objective harmonically linearised at an amplitude, or over amplitudes.
+    #[command(flatten)]
+    pub amplitude: AmplitudeArgs,
 }
 
 /// The amplitude at which the objective linearises friction, if asked.
 fn at_amplitude(s: &Session, a: &Args) -> Res<Option<AtAmplitude>> {
-    let (Some(amplitude), Some(of)) = (a.amplitude, &a.of) else { return Ok(None) };
+    let (Some(amplitude), Some(of)) = (a.amplitude.amplitude, &a.amplitude.of) else { return Ok(None) };
     if s.set.friction().is_empty() {
         crate::fail!("--amplitude linearises friction elements at an amplitude; model `{}` has none: drop --amplitude", s.model().name());
     }
@@ -101,8 +91,8 @@ fn at_amplitude(s: &Session, a: &Args) -> Res<Option<AtAmplitude>> {
 
 /// The nonlinear critical speed as the objective, if asked (`--amplitudes`).
 fn over_amplitudes(s: &Session, a: &Args) -> Res<Option<OverAmplitudes>> {
-    let Some(amplitudes) = &a.amplitudes else {
-        if a.of.is_some() && a.amplitude.is_none() {
+    let Some(amplitudes) = &a.amplitude.amplitudes else {
+        if a.amplitude.of.is_some() && a.amplitude.amplitude.is_none() {
             crate::fail!("--of states whose amplitude --amplitude or --amplitudes gives: give one of them, or drop --of");
         }
         return Ok(None);
@@ -113,7 +103,7 @@ fn over_amplitudes(s: &Session, a: &Args) -> Res<Option<OverAmplitudes>> {
             s.model().name()
         );
     }
-    let of = match (&a.of, s.laws.first()) {
+    let of = match (&a.amplitude.of, s.laws.first()) {
         (Some(of), _) => of.clone(),
         (None, Some(law)) => law.of.clone(),
         (None, None) => crate::fail!("--amplitudes needs --of COORD: the coordinate whose amplitudes they are"),
@@ -166,7 +156,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
     {
         crate::fail!("--rms-max {limit}: an RMS limit must be positive");
     }
-    let (family, body) = family(s, scan)?;
+    let (family, body) = speed_family(s, scan)?;
     let speed = &s.model().param_names()[family.speed_index()];
     let vars =
         a.vars.iter().map(|v| Variable::parse(v, s.model().param_names(), s.set.values())).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
@@ -215,7 +205,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Op
             s.title,
             at.amplitude,
             s.set.system().coord_units[at.reference.iamax()],
-            a.of.as_deref().unwrap_or("")
+            a.amplitude.of.as_deref().unwrap_or("")
         )
     });
     let linearised = over_title.or(linearised);

@@ -3,9 +3,8 @@
 //! limit cycles (speed, amplitude, stable or not) by branch, the linear critical speed
 //! (the small-amplitude end) and the nonlinear critical speed (the lowest of any cycle).
 
-use super::Render;
-use super::stability::Args;
-use crate::args::ScanArgs;
+use crate::args::{GridArgs, ScanArgs};
+use crate::commands::Render;
 use crate::error::Res;
 use crate::plot::{self, Chart, Series};
 use crate::progress::Progress;
@@ -29,30 +28,6 @@ pub struct DiagramResult {
     model: String,
 }
 
-/// The amplitudes of `--amplitudes`, increasing.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Amplitudes(pub Vec<f64>);
-
-/// `A1:A2:N`: N amplitudes evenly from A1 to A2 (0 < A1 < A2, 2 ≤ N ≤ 200).
-pub fn amplitude_range(text: &str) -> Result<Amplitudes, String> {
-    let parts: Vec<&str> = text.split(':').collect();
-    let [a1, a2, n] = parts[..] else { return Err(format!("`{text}`: write A1:A2:N, e.g. 0.001:0.01:10")) };
-    let number = |s: &str| crate::args::finite(s.trim());
-    let (a1, a2) = (number(a1)?, number(a2)?);
-    let n: usize = n.trim().parse().map_err(|_| format!("`{n}`: N must be a whole number"))?;
-    if !(a1 > 0.0 && a2 > a1 && (2..=200).contains(&n)) {
-        return Err(format!("`{text}`: need 0 < A1 < A2 and 2 ≤ N ≤ 200"));
-    }
-    // Rounded to 12 significant digits, so that 0.001:0.01:10 gives 0.006, not 0.006000000000000001.
-    let even = |i: usize| a1 + (a2 - a1) * i as f64 / (n - 1) as f64;
-    let round = |x: f64| format!("{x:.11e}").parse().unwrap_or(x);
-    let grid: Vec<f64> = (0..n).map(|i| if i + 1 == n { a2 } else { round(even(i)) }).collect();
-    if grid.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(format!("`{text}`: the amplitudes are closer than 12 significant digits tell apart"));
-    }
-    Ok(Amplitudes(grid))
-}
-
 /// The reference coordinate: `--of`, else the coordinate of the set's laws.
 fn reference_name(s: &Session, of: Option<&str>) -> Res<String> {
     if let Some(of) = of {
@@ -65,17 +40,17 @@ fn reference_name(s: &Session, of: Option<&str>) -> Res<String> {
 }
 
 /// The diagram of the session's set.
-pub fn run(s: &Session, scan: &ScanArgs, a: &Args, amplitudes: &[f64]) -> Res<DiagramResult> {
+pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitudes: &[f64], of: Option<&str>) -> Res<DiagramResult> {
     if s.set.friction().is_empty() && s.laws.is_empty() {
         crate::fail!(
             "--amplitudes follows limit cycles of friction elements and amplitude-dependent parameters; model `{}` with this set has neither: give a parameter as a table of its amplitude in the set, or drop --amplitudes",
             s.model().name()
         );
     }
-    let of = reference_name(s, a.of.as_deref())?;
+    let of = reference_name(s, of)?;
     let sys = s.set.system();
     let k = sys.coord(&of)?;
-    let speed = super::speed_param(s.model(), scan.speed.as_deref())?;
+    let speed = crate::commands::speed_param(s.model(), scan.speed.as_deref())?;
     let spec = DiagramSpec {
         speed: &speed,
         reference: analysis::quasi_linear::one_coordinate(sys.n(), k),
@@ -172,7 +147,7 @@ impl DiagramResult {
                 .into_iter()
                 .map(|(amplitude, speed, why)| UnresolvedView { amplitude, speed, why })
                 .collect(),
-            units: super::units([
+            units: crate::commands::units([
                 ("amplitude", "the reference's unit (m or rad)"),
                 ("speed", "m/s"),
                 ("speed_mph", "mph"),

@@ -1,46 +1,20 @@
-//! `stability`: every unstable speed band of one parameter set — each crossing of the
+//! `stability` (linear): every unstable speed band of one parameter set — each crossing of the
 //! imaginary axis located to rounding level, each band's onset, end, class and mode —
 //! with plots of the largest Re λ (bands shaded) and of the root locus.
 
-use super::{Render, coord_indices, describe, speed_param, suffixed};
-use crate::args::{ScanArgs, finite};
+use crate::args::{GridArgs, ScanArgs};
+use crate::commands::{Render, describe, speed_family, suffixed};
 use crate::error::Res;
 use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::bands::{self, Band, BandClass, Crossing, Direction, RootKind, ScanSpec, StabilityMap};
-use analysis::stability::SpeedFamily;
 use serde::Serialize;
 use std::path::Path;
 
 /// Damping ratio above which a root is left out of the root-locus plot.
 pub const LOCUS_MAX_DAMPING: f64 = 0.5;
-
-/// The grid and the bisection.
-#[derive(Debug, Clone, clap::Args)]
-pub struct Args {
-    /// Speed step of the scan, m/s (a band narrower than this may be missed).
-    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
-    pub step: f64,
-    /// Bisection bracket of each crossing before it is polished to rounding level, m/s.
-    #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
-    pub tol: f64,
-    /// Harmonically linearise the model's friction elements at this amplitude of the
-    /// coordinate --of (its unit, m or rad): the bands where an oscillation of that
-    /// amplitude grows (each element at its describing function in the mode).
-    #[arg(long, value_parser = finite, allow_negative_numbers = true, requires = "of", conflicts_with = "amplitudes")]
-    pub amplitude: Option<f64>,
-    /// The limit cycles at amplitudes A1:A2:N of --of (N evenly from A1 to A2; default
-    /// --of: the coordinate of the set's amplitude-dependent parameters): the bifurcation
-    /// diagram, the linear and the nonlinear critical speed.
-    #[arg(long, value_name = "A1:A2:N", value_parser = super::limit_cycle::amplitude_range)]
-    pub amplitudes: Option<super::limit_cycle::Amplitudes>,
-    /// The coordinate whose amplitude --amplitude or --amplitudes states (e.g. a truck's
-    /// lateral y_sf).
-    #[arg(long, value_name = "COORD")]
-    pub of: Option<String>,
-}
 
 /// The bands and crossings of one parameter set over a speed range.
 #[derive(Debug, Clone)]
@@ -55,29 +29,9 @@ pub struct StabilityResult {
     model: String,
 }
 
-/// The session's set as a speed family, and the indices of the body coordinates.
-pub(crate) fn family<'m>(s: &Session<'m>, scan: &ScanArgs) -> Res<(SpeedFamily<'m>, Vec<usize>)> {
-    let speed = speed_param(s.model(), scan.speed.as_deref())?;
-    let family = SpeedFamily::of(s.set.clone(), &speed)?;
-    let body = coord_indices(&s.set.system(), "--body", &scan.body)?;
-    Ok((family, body))
-}
-
-/// The linear scan, or with `--amplitude` the harmonically linearised one.
-pub fn dispatch(s: &Session, scan: &ScanArgs, a: &Args) -> Res<Box<dyn Render>> {
-    Ok(match (a.amplitude, &a.amplitudes, &a.of) {
-        (Some(amp), _, Some(of)) => Box::new(super::quasi::run(s, scan, a, amp, of)?),
-        (None, Some(amps), _) => Box::new(super::limit_cycle::run(s, scan, a, &amps.0)?),
-        (None, None, Some(_)) => {
-            crate::fail!("--of states whose amplitude --amplitude or --amplitudes gives: give one of them, or drop --of")
-        }
-        _ => Box::new(run(s, scan, a)?),
-    })
-}
-
 /// Scans the session's set.
-pub fn run(s: &Session, scan: &ScanArgs, a: &Args) -> Res<StabilityResult> {
-    let (f, body) = family(s, scan)?;
+pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs) -> Res<StabilityResult> {
+    let (f, body) = speed_family(s, scan)?;
     let spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol };
     let bar = Progress::new(spec.grid()?.len());
     let map = bands::scan(&f, spec, &body, |i| bar.tick(i))?;
@@ -195,7 +149,7 @@ impl StabilityResult {
             bands,
             crossings,
             sweep,
-            units: super::units([
+            units: crate::commands::units([
                 ("v_min", "m/s"),
                 ("v_max", "m/s"),
                 ("critical_speed", "m/s"),

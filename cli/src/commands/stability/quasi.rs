@@ -4,9 +4,8 @@
 //! level, its mode and what its friction elements do in it (equivalent damper, relative
 //! amplitude, locked).
 
-use super::stability::{Args, family};
-use super::{Render, describe};
-use crate::args::ScanArgs;
+use crate::args::{GridArgs, ScanArgs};
+use crate::commands::{Render, describe, speed_family};
 use crate::error::Res;
 use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
@@ -33,12 +32,12 @@ pub struct QuasiResult {
 }
 
 /// Scans the session's set harmonically linearised at `--amplitude` of `--of`.
-pub fn run(s: &Session, scan: &ScanArgs, a: &Args, amplitude: f64, of: &str) -> Res<QuasiResult> {
+pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitude: f64, of: &str) -> Res<QuasiResult> {
     let fr = s.set.friction();
     if fr.is_empty() {
         crate::fail!("--amplitude linearises friction elements at an amplitude; model `{}` has none: drop --amplitude", s.model().name());
     }
-    let (f, _) = family(s, scan)?;
+    let (f, _) = speed_family(s, scan)?;
     let sys = s.set.system();
     let k = sys.coord(of)?;
     let reference = quasi_linear::one_coordinate(sys.n(), k);
@@ -135,7 +134,7 @@ impl QuasiResult {
                 growth: self.map.growth.iter().map(|g| g.is_finite().then_some(*g)).collect(),
                 frequency: self.map.frequency_hz.iter().map(|f| f.is_finite().then_some(*f)).collect(),
             },
-            units: super::units([
+            units: crate::commands::units([
                 ("amplitude", "m or rad (the reference's unit)"),
                 ("v_min", "m/s"),
                 ("v_max", "m/s"),
