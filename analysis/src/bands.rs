@@ -5,7 +5,7 @@
 //! A root crosses the imaginary axis when the number of roots in the right half plane
 //! changes. The scan counts them on a speed grid, bisects each change of the count down
 //! to a bracket, then polishes the crossing on a smooth function that is zero exactly
-//! there: Re λ of the crossing root for an oscillatory (Hopf) crossing, and det K(V) for
+//! there (Newton's method on its exact derivative where it has one): Re λ of the crossing root for an oscillatory (Hopf) crossing, and det K(V) for
 //! a real root through zero (λ = 0 is a root of det(λ²M + λC + K) exactly when
 //! det K = 0). No threshold moves a crossing: a root is "rigid" only when the model has
 //! it at every speed scanned (a free rigid-body motion), and then it is left out; a root
@@ -17,6 +17,8 @@ use super::modes::{self, ModeLabel};
 use super::sensitivity;
 use super::stability::{self, SpeedFamily};
 use super::{AnalysisError, Checked, Complex, System};
+use crate::roots;
+pub use crate::scan::ScanSpec;
 use nalgebra::DVector;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -188,32 +190,6 @@ impl StabilityMap {
     }
 }
 
-/// Where to scan and how finely: speeds `v_min..=v_max` (v_min ≥ 0) every `step`, each
-/// change of the unstable count bisected to `tol` and then polished.
-#[derive(Debug, Clone, Copy)]
-pub struct ScanSpec {
-    /// Lowest speed, m/s.
-    pub v_min: f64,
-    /// Highest speed, m/s.
-    pub v_max: f64,
-    /// Grid step, m/s: bands narrower than this may be missed.
-    pub step: f64,
-    /// Bisection bracket, m/s, before polishing.
-    pub tol: f64,
-}
-
-impl ScanSpec {
-    /// The grid of speeds (the last one `v_max`), after [`stability::check_scan`].
-    pub fn grid(&self) -> Result<Vec<f64>, AnalysisError> {
-        stability::check_scan(self.v_min, self.v_max, self.step)?;
-        if !(self.tol > 0.0 && self.tol.is_finite()) {
-            return Err(AnalysisError::OutOfRange(format!("need a positive tolerance, got {}", self.tol)));
-        }
-        let n = ((self.v_max - self.v_min) / self.step).ceil() as usize + 1;
-        Ok((0..n).map(|i| (self.v_min + self.step * i as f64).min(self.v_max)).collect())
-    }
-}
-
 /// Scans `spec`'s grid and returns every band and crossing; `body` are the indices of the
 /// coordinates that make a mode "body" (empty: classify oscillatory/divergence only);
 /// `progress(i)` after the i-th grid speed.
@@ -339,7 +315,8 @@ impl<'a, 'f> Probe<'a, 'f> {
     }
 
     /// The crossing in the bracket `lo..hi`: which root, which way, then its speed
-    /// polished by the Illinois method on a function that is zero exactly there. The
+    /// polished on a function that is zero exactly there (Newton's method on Re λ with its
+    /// exact dRe λ/dV, kept in the bracket; Illinois on det K, which has no derivative). The
     /// root is found by rank, not by tracking: the count changes where the r-th largest
     /// Re λ (upper half plane) changes sign, r the count before a destabilising crossing
     /// plus one, or the count before a stabilising one. That order statistic is
@@ -388,7 +365,7 @@ impl<'a, 'f> Probe<'a, 'f> {
     /// The root of rank `rank` (0: largest Re λ) of [`Self::upper_by_re`] at `v`.
     fn ranked(&self, v: f64, rank: usize) -> Result<Complex<f64>, AnalysisError> {
         let (upper, _) = self.upper_by_re(v)?;
-        upper.get(rank).copied().ok_or_else(|| AnalysisError::NoMovingRoot)
+        upper.get(rank).copied().ok_or(AnalysisError::NoMovingRoot)
     }
 
     fn crossing(
@@ -452,7 +429,7 @@ impl<'a, 'f> Probe<'a, 'f> {
         if unstable.first().is_some_and(|&n| n > 0) {
             let v = speeds[0];
             let lam = self.upper_by_re(v)?.0.first().copied();
-            let lam = lam.ok_or_else(|| AnalysisError::NoMovingRoot)?;
+            let lam = lam.ok_or(AnalysisError::NoMovingRoot)?;
             let kind = if lam.im.abs() <= REAL_TOL * lam.norm() { RootKind::Real } else { RootKind::Oscillatory };
             let mut mode = self.describe(&self.f.checked_at(v)?, v, (v, v), Direction::Destabilising, kind, lam, f64::NAN)?;
             mode.unstable_after = unstable[0];
@@ -600,10 +577,10 @@ fn polish_speed(g: Residual<'_>, (lo, hi): (f64, f64), reach: f64) -> Result<f64
 /// derivative `g.slope` (a crossing's dRe λ/dV, converging in two or three eigenvalue
 /// solves from a bisection bracket where regula falsi took a dozen), kept inside the
 /// bracket, which every step narrows; a step that would leave it is a bisection instead.
-/// Without a derivative (det K), [`illinois`].
+/// Without a derivative (det K), [`roots::illinois`].
 fn newton(g: Residual<'_>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f64, AnalysisError> {
     if g.slope.is_none() {
-        return illinois(g.value, (a, ga), (b, gb));
+        return roots::illinois(g.value, (a, ga), (b, gb));
     }
     if ga == 0.0 {
         return Ok(a);
@@ -639,47 +616,4 @@ fn newton(g: Residual<'_>, (a, ga): (f64, f64), (b, gb): (f64, f64)) -> Result<f
         (x, gx, dx) = (c, gc, g.slope_at(c)?);
     }
     Ok(x)
-}
-
-/// A zero of `g` between `a` and `b`, where it changes sign, by the Illinois variant of
-/// regula falsi.
-pub(crate) fn illinois(
-    g: impl Fn(f64) -> Result<f64, AnalysisError>,
-    (a, ga): (f64, f64),
-    (b, gb): (f64, f64),
-) -> Result<f64, AnalysisError> {
-    if ga == 0.0 {
-        return Ok(a);
-    }
-    if gb == 0.0 {
-        return Ok(b);
-    }
-    let (mut a, mut b, mut ga, mut gb) = (a, b, ga, gb);
-    let mut side = 0i8;
-    for _ in 0..POLISH_STEPS {
-        let c = (a * gb - b * ga) / (gb - ga);
-        if !(c > a && c < b) || b - a <= 4.0 * f64::EPSILON * b.abs().max(1.0) {
-            break;
-        }
-        let gc = g(c)?;
-        if gc == 0.0 {
-            return Ok(c);
-        }
-        if gc.signum() == gb.signum() {
-            b = c;
-            gb = gc;
-            if side == 1 {
-                ga *= 0.5;
-            }
-            side = 1;
-        } else {
-            a = c;
-            ga = gc;
-            if side == -1 {
-                gb *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    Ok(if ga.abs() < gb.abs() { a } else { b })
 }

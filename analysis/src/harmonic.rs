@@ -94,7 +94,7 @@ pub fn response(
     let mut previous: Option<Vec<Complex<f64>>> = None;
     for &f in &freqs {
         let omega = 2.0 * PI * f;
-        let balance = Balance::new(sys, fr, col, amplitude, omega)?;
+        let balance = ForcedBalance::new(sys, fr, col, amplitude, omega)?;
         let point = match previous.as_deref().map(|start| balance.solve(Some(start), fr)) {
             Some(Ok(p)) => p,
             _ => balance.solve(None, fr)?,
@@ -126,14 +126,15 @@ struct Point {
     states: Vec<ElementState>,
 }
 
-/// The harmonic balance at one frequency, reduced to the elements: with each element's
+/// The harmonic balance of the forced response at one frequency (the free oscillation's is
+/// `quasi_linear`'s), reduced to the elements: with each element's
 /// force phasor P_e acting along ∂Δ_e/∂q, the response is X = X0 + W·P and the sliding
 /// amplitudes Δ = Δ0 + G·P (G = ∂Δ/∂q·Z⁻¹·∂Δ/∂qᵀ). The friction law in first harmonics is
 /// P_e = Π_e(P_e − ρ·jΔ_e): Π_e the projection onto the disk |P| ≤ 4F/π, jΔ_e the phase of
 /// the sliding velocity. Its solutions are exactly the consistent states: an element that
 /// slips (Δ_e ≠ 0) pushes with 4F/π against its velocity — the damper c_eq = 4F/(πωX) — and
 /// one that sticks (Δ_e = 0) carries any force up to 4F/π.
-struct Balance {
+struct ForcedBalance {
     omega: f64,
     x0: DVector<Complex<f64>>,
     w: DMatrix<Complex<f64>>,
@@ -151,8 +152,8 @@ const MAX_NEWTON: usize = 100;
 /// Projected (extragradient) iterations before and between Newton's.
 const MAX_PROJECTED: usize = 20_000;
 
-impl Balance {
-    fn new(sys: &System, fr: &Friction, col: usize, amplitude: f64, omega: f64) -> Result<Balance, AnalysisError> {
+impl ForcedBalance {
+    fn new(sys: &System, fr: &Friction, col: usize, amplitude: f64, omega: f64) -> Result<ForcedBalance, AnalysisError> {
         let (n, nf) = (sys.n(), fr.len());
         let hz = omega / (2.0 * PI);
         let z = DMatrix::from_fn(n, n, |i, j| Complex::new(sys.k[(i, j)] - omega * omega * sys.m[(i, j)], omega * sys.c[(i, j)]));
@@ -181,7 +182,7 @@ impl Balance {
         let norm = if nf == 0 { 0.0 } else { scaled.singular_values().amax() };
         let theta = if norm > 0.0 && norm.is_finite() { 0.9 / norm } else { 1.0 };
         let rho = diag.iter().map(|d| d * theta).collect();
-        Ok(Balance { omega, x0, w, d0, g, disk, rho })
+        Ok(ForcedBalance { omega, x0, w, d0, g, disk, rho })
     }
 
     fn delta(&self, p: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {

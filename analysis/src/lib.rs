@@ -20,6 +20,8 @@ mod outputs;
 pub mod parallel;
 mod parametric;
 pub mod quasi_linear;
+mod roots;
+pub mod scan;
 pub mod sensitivity;
 mod set;
 pub mod spectrum;

@@ -4,6 +4,7 @@
 //! neither, so the three do not form a circle.
 
 use super::{AnalysisError, Checked, Complex, Parametric, System, ValidSet};
+pub use crate::scan::{MAX_SCAN_STEPS, check_scan};
 
 /// A validated parameter set of a model with one parameter, the speed, left free.
 #[derive(Clone)]
@@ -94,22 +95,4 @@ fn speed_index(model: &dyn Parametric, speed: &str) -> Result<usize, AnalysisErr
 /// State eigenvalues at speed `v`.
 pub fn eigenvalues(f: &SpeedFamily<'_>, v: f64) -> Result<Vec<Complex<f64>>, AnalysisError> {
     f.checked_at(v)?.state_eigenvalues()
-}
-
-/// Most speeds one scan evaluates (each is an eigenvalue problem): a bound on the time
-/// any range can take.
-pub const MAX_SCAN_STEPS: usize = 100_000;
-
-/// A scan range that [`crate::bands::scan`] accepts: 0 ≤ v_min < v_max, finite, a positive
-/// step, and at most [`MAX_SCAN_STEPS`] speeds.
-pub fn check_scan(v_min: f64, v_max: f64, step: f64) -> Result<(), AnalysisError> {
-    if !(v_min >= 0.0 && v_max > v_min && v_max.is_finite() && step > 0.0) {
-        return Err(AnalysisError::OutOfRange(format!("need 0 ≤ vmin < vmax and a positive step (got {v_min}, {v_max}, {step})")));
-    }
-    if (v_max - v_min) / step > MAX_SCAN_STEPS as f64 {
-        return Err(AnalysisError::TooLarge(format!(
-            "a scan from {v_min} to {v_max} m/s in steps of {step} m/s has more than {MAX_SCAN_STEPS} speeds: narrow the range or take larger steps"
-        )));
-    }
-    Ok(())
 }

@@ -21,6 +21,6 @@ pub fn study(sets: &[SpeedFamily<'_>], v_min: f64, v_max: f64, body: &[usize], p
     let spec = ScanSpec { v_min, v_max, step: STUDY_STEP, tol: STUDY_TOL };
     crate::parallel::map(sets, |f| bands::scan(f, spec, body, |_| {}), progress)
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(AnalysisError::WorkerLost("a study"))))
+        .map(|r| r.unwrap_or(Err(AnalysisError::WorkerLost("a study"))))
         .collect()
 }

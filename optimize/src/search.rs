@@ -134,7 +134,7 @@ pub fn multistart(
 ) -> Vec<Result<Run, AnalysisError>> {
     analysis::parallel::map(starts, |s| run(problem, s, iters), progress)
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(AnalysisError::WorkerLost("an optimisation"))))
+        .map(|r| r.unwrap_or(Err(AnalysisError::WorkerLost("an optimisation"))))
         .collect()
 }
 
