@@ -48,6 +48,40 @@ pub struct AmplitudeLaw {
     pub interpolation: Interpolation,
 }
 
+/// The coordinate whose amplitude a request states: `of` if it names one, else the
+/// coordinate of the set's amplitude laws when they are all of one. `option` is how the
+/// caller spells the option in its messages (`--of`, `of`): with no `of`, laws of two or
+/// more coordinates (each truck's conicity of its own lateral motion) or no laws at all
+/// are refused, never silently read as the first law's.
+pub fn reference_coordinate(
+    sys: &crate::System,
+    of: Option<&str>,
+    laws: &[AmplitudeLaw],
+    option: &str,
+) -> Result<usize, crate::AnalysisError> {
+    if let Some(of) = of {
+        return sys.coord(of);
+    }
+    let mut coords: Vec<&str> = laws.iter().map(|l| l.of.as_str()).collect();
+    coords.dedup();
+    match coords[..] {
+        [one] => sys.coord(one),
+        [] => Err(crate::AnalysisError::Unsupported(format!(
+            "the amplitudes need the coordinate they are of: name it with {option} (the set has no amplitude-dependent parameter whose coordinate would be the default)"
+        ))),
+        _ => {
+            let mut all = coords.clone();
+            all.sort_unstable();
+            all.dedup();
+            Err(crate::AnalysisError::Unsupported(format!(
+                "the set's amplitude-dependent parameters are of {} coordinates ({}): name the one whose amplitudes these are with {option}",
+                all.len(),
+                all.join(", ")
+            )))
+        }
+    }
+}
+
 /// Points per table interval at which the instantaneous law's describing function is
 /// made equal to the table.
 const SUBDIVISIONS: usize = 8;

@@ -20,6 +20,7 @@ mod outputs;
 pub mod parallel;
 mod parametric;
 pub mod quasi_linear;
+pub mod request;
 mod roots;
 pub mod scan;
 pub mod sensitivity;
