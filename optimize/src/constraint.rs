@@ -103,6 +103,23 @@ impl Constraint for Damping<'_> {
     }
 }
 
+/// `A:B` as a speed range, m/s, with 0 ≤ A < B.
+pub fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s.split_once(':').ok_or_else(|| format!("`{s}`: write FROM:TO in m/s"))?;
+    let num = |x: &str| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number"));
+    let (a, b) = (num(a)?, num(b)?);
+    if !(a >= 0.0 && b > a && b.is_finite()) {
+        return Err(format!("`{s}`: need 0 ≤ FROM < TO"));
+    }
+    Ok((a, b))
+}
+
+/// Every `step` m/s from `a` to `b` (both included).
+pub fn speeds(a: f64, b: f64, step: f64) -> Vec<f64> {
+    let n = ((b - a) / step).ceil().max(1.0) as usize;
+    (0..=n).map(|i| (a + step * i as f64).min(b)).collect()
+}
+
 /// Where the wheels of a track model are: the inputs that are wheels, on which rail, and
 /// how far behind the leading axle, from the track model's matrices and parameter values.
 pub type WheelLayout<'a> = dyn Fn(&System, &[f64]) -> Result<Vec<Wheel>, AnalysisError> + Sync + 'a;

@@ -12,31 +12,17 @@
 //!
 //! Modules: [`variable`] (bounds and the change of variable), [`constraint`] (damping over
 //! an operating range, RMS on a track class), [`problem`] (objective and penalty),
-//! [`search`] (L-BFGS runs, starts, the best run, the Pareto trace).
+//! [`request`] (an optimisation as a front end states it, and the rules that make it a
+//! problem), [`search`] (L-BFGS runs, starts, the best run, the Pareto trace).
 
 pub mod constraint;
 pub mod problem;
+pub mod request;
 pub mod search;
 pub mod variable;
 
-pub use constraint::{Constraint, Damping, TrackRms, WheelLayout};
+pub use constraint::{Constraint, Damping, TrackRms, WheelLayout, parse_range, speeds};
 pub use problem::{Evaluation, FEASIBLE, OverAmplitudes, Problem};
+pub use request::{ACTIVE, AT_BOUND, Bound, MAX_OPERATING_SPAN, Objective, Request, RmsLimit, Spelling, constraint_state};
 pub use search::{Outcome, Run, best, multistart, pareto_limits, run, solve, starts};
 pub use variable::Variable;
-
-/// `A:B` as a speed range, m/s, with 0 ≤ A < B.
-pub fn parse_range(s: &str) -> Result<(f64, f64), String> {
-    let (a, b) = s.split_once(':').ok_or_else(|| format!("`{s}`: write FROM:TO in m/s"))?;
-    let num = |x: &str| x.trim().parse::<f64>().map_err(|_| format!("`{x}` is not a number"));
-    let (a, b) = (num(a)?, num(b)?);
-    if !(a >= 0.0 && b > a && b.is_finite()) {
-        return Err(format!("`{s}`: need 0 ≤ FROM < TO"));
-    }
-    Ok((a, b))
-}
-
-/// Every `step` m/s from `a` to `b` (both included).
-pub fn speeds(a: f64, b: f64, step: f64) -> Vec<f64> {
-    let n = ((b - a) / step).ceil().max(1.0) as usize;
-    (0..=n).map(|i| (a + step * i as f64).min(b)).collect()
-}
