@@ -13,29 +13,14 @@ use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
-use analysis::bands::ScanSpec;
-use analysis::quasi_linear::AtAmplitude;
-use analysis::stability::SpeedFamily;
 use analysis::track::TrackClass;
-use analysis::{AnalysisError, System};
-use optimize::OverAmplitudes;
-use optimize::{Constraint, Damping, Evaluation, Outcome, Problem, Run, TrackRms, Variable};
+use optimize::{Evaluation, Objective, Outcome, Problem, Request, RmsLimit, Run, Spelling, constraint_state};
 use serde::Serialize;
 use std::path::Path;
-
-/// A design variable is at a bound when within this fraction of the range (log range
-/// for log variables) of it.
-const AT_BOUND: f64 = 1e-3;
-
-/// A constraint is active when its value is within this fraction of its limit's scale.
-const ACTIVE: f64 = 1e-2;
 
 /// |dRe λ/dV| below which an onset counts as a kink (1/s per m/s): the bundled car's
 /// crossings have slopes of 0.08–0.26.
 const KINK_SLOPE: f64 = 1e-3;
-
-/// Widest operating range accepted, m/s (checked every 1 m/s).
-pub const MAX_OPERATING_SPAN: f64 = 500.0;
 
 /// The design problem.
 #[derive(Debug, Clone, clap::Args)]
@@ -78,40 +63,16 @@ pub struct Args {
     pub amplitude: AmplitudeArgs,
 }
 
-/// The amplitude at which the objective linearises friction, if asked.
-fn at_amplitude(s: &Session, a: &Args) -> Res<Option<AtAmplitude>> {
-    let (Some(amplitude), Some(of)) = (a.amplitude.amplitude, &a.amplitude.of) else { return Ok(None) };
-    if s.set.friction().is_empty() {
-        crate::fail!("--amplitude linearises friction elements at an amplitude; model `{}` has none: drop --amplitude", s.model().name());
-    }
-    let sys = s.set.system();
-    let k = sys.coord(of)?;
-    Ok(Some(AtAmplitude { reference: analysis::quasi_linear::one_coordinate(sys.n(), k), amplitude }))
-}
-
-/// The nonlinear critical speed as the objective, if asked (`--amplitudes`).
-fn over_amplitudes(s: &Session, a: &Args) -> Res<Option<OverAmplitudes>> {
-    let Some(amplitudes) = &a.amplitude.amplitudes else {
-        if a.amplitude.of.is_some() && a.amplitude.amplitude.is_none() {
-            crate::fail!("--of states whose amplitude --amplitude or --amplitudes gives: give one of them, or drop --of");
+/// What `--amplitude`, `--amplitudes` and `--of` ask to maximise.
+fn objective(a: &AmplitudeArgs) -> Res<Objective> {
+    Ok(match (a.amplitude, &a.amplitudes, &a.of) {
+        (Some(amplitude), _, Some(of)) => Objective::AtAmplitude { of: of.clone(), amplitude },
+        (None, Some(amps), of) => Objective::OverAmplitudes { of: of.clone(), amplitudes: amps.0.clone() },
+        (None, None, Some(_)) => {
+            crate::fail!("--of states whose amplitude --amplitude or --amplitudes gives: give one of them, or drop --of")
         }
-        return Ok(None);
-    };
-    if s.set.friction().is_empty() && s.laws.is_empty() {
-        crate::fail!(
-            "--amplitudes needs friction elements or amplitude-dependent parameters; model `{}` with this set has neither",
-            s.model().name()
-        );
-    }
-    let of = match (&a.amplitude.of, s.laws.first()) {
-        (Some(of), _) => of.clone(),
-        (None, Some(law)) => law.of.clone(),
-        (None, None) => crate::fail!("--amplitudes needs --of COORD: the coordinate whose amplitudes they are"),
-    };
-    let sys = s.set.system();
-    let k = sys.coord(&of)?;
-    let reference = analysis::quasi_linear::one_coordinate(sys.n(), k);
-    Ok(Some(OverAmplitudes { reference, amplitudes: amplitudes.0.clone(), laws: s.laws.clone() }))
+        _ => Objective::Hunting,
+    })
 }
 
 /// What `optimize` found, for the report and the plot.
@@ -122,105 +83,65 @@ pub struct Optimum {
     model: String,
 }
 
-/// The constraints over the operating range: every mode stable there, and with `body`
-/// coordinates and a positive --zeta the body modes damped to it.
-fn operating_constraints<'a>(a: &Args, family: &SpeedFamily<'a>, body: &[usize]) -> Res<Vec<Box<dyn Constraint + 'a>>> {
-    let Some(range) = a.operating.as_deref() else {
-        if a.zeta != 0.0 {
-            crate::fail!("--zeta needs an operating range: give --operating FROM:TO");
-        }
-        return Ok(Vec::new());
-    };
-    let (lo, hi) = optimize::parse_range(range).map_err(|e| Fail(format!("--operating {e}")))?;
-    if hi - lo > MAX_OPERATING_SPAN {
-        crate::fail!(
-            "--operating {range}: a range of more than {MAX_OPERATING_SPAN} m/s (every operating speed is an eigenproblem per evaluation); narrow it"
-        );
+/// The RMS limit of `--rms-max`, on the model the track drives.
+fn rms_limit<'a>(s: &'a Session<'a>, a: &Args, wheels: &WheelArgs) -> Res<Option<RmsLimit<'a>>> {
+    let Some(limit) = a.rms_max else { return Ok(None) };
+    if wheels.wheels.is_empty() {
+        crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
     }
-    let speeds = optimize::speeds(lo, hi, 1.0);
-    let mut out: Vec<Box<dyn Constraint + 'a>> =
-        vec![Box::new(Damping { family: family.clone(), body: Vec::new(), speeds: speeds.clone(), zeta: 0.0 })];
-    if a.zeta != 0.0 {
-        if body.is_empty() {
-            crate::fail!("--zeta limits the body modes: name them with --body COORDS");
-        }
-        out.push(Box::new(Damping { family: family.clone(), body: body.to_vec(), speeds, zeta: a.zeta }));
-    }
-    Ok(out)
+    let output = a.rms_output.as_deref().ok_or_else(|| Fail("--rms-max limits an output: name it with --rms-output OUTPUT".into()))?;
+    Ok(Some(RmsLimit::new(output, limit, (a.rms_class, a.rms_speed), s.track(), wheels.wheels.clone())))
 }
 
-/// Runs the optimisation on the session's set.
+/// Runs the optimisation on the session's set: the arguments as an [`optimize::Request`],
+/// whose rules decide what is refused.
 pub fn run(s: &Session, scan: &ScanArgs, a: &Args, wheels: &WheelArgs) -> Res<Optimum> {
-    if let Some(limit) = a.rms_max
-        && limit <= 0.0
-    {
-        crate::fail!("--rms-max {limit}: an RMS limit must be positive");
-    }
     let (family, body) = speed_family(s, scan)?;
-    let speed = &s.model().param_names()[family.speed_index()];
-    let vars =
-        a.vars.iter().map(|v| Variable::parse(v, s.model().param_names(), s.set.values())).collect::<Result<Vec<_>, _>>().map_err(Fail)?;
-    analysis::distinct("--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
-    let at_amplitude = at_amplitude(s, a)?;
-    let over_amplitudes = over_amplitudes(s, a)?;
-    if let Some(law) = s.laws.iter().find(|l| vars.iter().any(|v| v.index == l.param)) {
-        crate::fail!(
-            "--vars {}: its value is a table of the amplitude of {} in the set; give it as a number (--set {}=VALUE) to vary it",
-            law.name,
-            law.of,
-            law.name
-        );
-    }
-    if at_amplitude.is_none() && over_amplitudes.is_none() {
-        super::entering_matrices(s.model(), "--vars", &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
-    }
-    if vars.iter().any(|v| &v.name == speed) {
-        crate::fail!("--vars {speed}: the speed is what the scans vary; choose design parameters");
-    }
-    let scan_spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: analysis::study::STUDY_TOL };
-    scan_spec.grid()?;
-    let layout = |sys: &System, values: &[f64]| {
-        wheels.resolve(sys, s.track().model().param_names(), values).map_err(|f| AnalysisError::Unsupported(f.0))
+    let operating = a.operating.as_deref().map(|r| optimize::parse_range(r).map_err(|e| Fail(format!("--operating {e}")))).transpose()?;
+    let request = Request {
+        family,
+        laws: s.laws.clone(),
+        vars: a.vars.clone(),
+        scan: (scan.vmin, scan.vmax, a.step),
+        body,
+        operating,
+        zeta: a.zeta,
+        rms: rms_limit(s, a, wheels)?,
+        objective: objective(&a.amplitude)?,
+        spelling: Spelling::Cli,
     };
-    let mut constraints = operating_constraints(a, &family, &body)?;
-    if let Some(limit) = a.rms_max {
-        let track = s.track();
-        layout(&track.system(), track.values())?;
-        let output = a.rms_output.as_deref().ok_or_else(|| Fail("--rms-max limits an output: name it with --rms-output OUTPUT".into()))?;
-        constraints.push(Box::new(TrackRms::new(s.model(), (track.model(), track, &layout), output, (a.rms_class, a.rms_speed), limit)?));
-    }
-    let over_title = over_amplitudes.as_ref().map(|o| {
-        format!(
-            "{} (the nonlinear critical speed over {} amplitudes of {} from {} to {}, harmonically linearised)",
-            s.title,
-            o.amplitudes.len(),
-            s.set.system().coords[o.reference.iamax()],
-            o.amplitudes[0],
-            o.amplitudes[o.amplitudes.len() - 1]
-        )
-    });
-    let linearised = at_amplitude.as_ref().map(|at| {
-        format!(
-            "{} (friction harmonically linearised at {} {} of {})",
-            s.title,
-            at.amplitude,
-            s.set.system().coord_units[at.reference.iamax()],
-            a.amplitude.of.as_deref().unwrap_or("")
-        )
-    });
-    let linearised = over_title.or(linearised);
-    let problem = Problem { family, vars, scan: scan_spec, body, constraints, at_amplitude, over_amplitudes };
+    let problem = request.problem()?;
+    let title = title(s, &problem, a);
     let bar = Progress::new(a.starts * (1 + a.pareto as usize));
     let o = optimize::solve(&problem, (a.starts, a.iters as u64, a.pareto as usize), |d| bar.tick(d))?;
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).min(a.starts);
-    let title = format!(
-        "{}: {} over {}, {} starts on {workers} threads",
-        linearised.unwrap_or_else(|| s.linear_title()),
-        o.objective,
-        a.vars.join(", "),
-        a.starts
-    );
+    let title = format!("{title}: {} over {}, {} starts on {workers} threads", o.objective, a.vars.join(", "), a.starts);
     Ok(Optimum { o, title, model: s.model().name().to_string() })
+}
+
+/// The report's title: the set, and how friction is treated by the objective.
+fn title(s: &Session, problem: &Problem, a: &Args) -> String {
+    let sys = s.set.system();
+    if let Some(o) = &problem.over_amplitudes {
+        return format!(
+            "{} (the nonlinear critical speed over {} amplitudes of {} from {} to {}, harmonically linearised)",
+            s.title,
+            o.amplitudes.len(),
+            sys.coords[o.reference.iamax()],
+            o.amplitudes[0],
+            o.amplitudes[o.amplitudes.len() - 1]
+        );
+    }
+    match &problem.at_amplitude {
+        Some(at) => format!(
+            "{} (friction harmonically linearised at {} {} of {})",
+            s.title,
+            at.amplitude,
+            sys.coord_units[at.reference.iamax()],
+            a.amplitude.of.as_deref().unwrap_or("")
+        ),
+        None => s.linear_title(),
+    }
 }
 
 impl Optimum {
@@ -279,7 +200,7 @@ impl Optimum {
         );
         for (k, v) in self.o.vars.iter().enumerate() {
             let x = best.end.design[k];
-            let bound = at_bound(v, x);
+            let bound = v.at_bound(x).map_or("", optimize::Bound::name);
             let sens = Sensitivity::at(&best.end, x, best.end.speed_gradient[k]);
             t.row(vec![
                 v.name.as_str().into(),
@@ -501,17 +422,6 @@ fn kink_note(e: &Evaluation) -> Option<&'static str> {
     )
 }
 
-/// A constraint's state at the optimum: violated, active (at its limit) or neither.
-fn constraint_state(limit: f64, value: f64, violation: f64) -> Option<&'static str> {
-    if violation > optimize::FEASIBLE {
-        Some("violated")
-    } else if (value - limit).abs() <= ACTIVE * limit.abs().max(1e-3) {
-        Some("active")
-    } else {
-        None
-    }
-}
-
 impl Optimum {
     fn view(&self) -> Result<View<'_>, String> {
         let best = self.o.best_run().ok_or("no start could be evaluated")?;
@@ -525,14 +435,14 @@ impl Optimum {
             .map(|(k, v)| {
                 let x = e.design[k];
                 let sens = Sensitivity::at(e, x, e.speed_gradient[k]);
-                let bound = at_bound(v, x);
+                let bound = v.at_bound(x).map(optimize::Bound::name);
                 VariableView {
                     variable: &v.name,
                     lower: v.lo,
                     upper: v.hi,
                     base: self.o.base.design[k],
                     optimum: x,
-                    at_bound: (!bound.is_empty()).then_some(bound),
+                    at_bound: bound,
                     d_speed_d_variable: sens.per_unit,
                     speed_per_10_percent: sens.per_10_percent,
                 }
@@ -629,17 +539,6 @@ impl Render for Optimum {
     /// one, the hunting speed against the last constraint's value.
     fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
         Ok(vec![self.chart(prefix, &format!("{}: optimum", self.model))?])
-    }
-}
-
-fn at_bound(v: &Variable, x: f64) -> &'static str {
-    let frac = if v.lo > 0.0 { (x / v.lo).ln() / (v.hi / v.lo).ln() } else { (x - v.lo) / (v.hi - v.lo) };
-    if frac <= AT_BOUND {
-        "lower"
-    } else if frac >= 1.0 - AT_BOUND {
-        "upper"
-    } else {
-        ""
     }
 }
 

@@ -9,7 +9,8 @@ use crate::error::Res;
 use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
-use analysis::time::{self, DippedJoint, Drive, TimeHistory};
+use analysis::request::{DriveSpec, TimeRequest};
+use analysis::time::DippedJoint;
 use analysis::{Outputs, System};
 use nalgebra::DVector;
 use serde::Serialize;
@@ -90,77 +91,60 @@ pub struct TimeResponse {
     title: String,
     sys: System,
     outs: Outputs,
-    hist: TimeHistory,
-    /// u at each step (for the outputs' direct terms).
-    inputs: Vec<Vec<f64>>,
+    response: analysis::request::TimeResponse,
     shown: Vec<usize>,
 }
 
-fn steps(a: &Args) -> Res<usize> {
-    if !(a.duration > 0.0 && a.dt > 0.0 && a.duration / a.dt <= 1e7) {
-        crate::fail!("need positive --duration and --dt and at most 1e7 steps");
-    }
-    Ok((a.duration / a.dt).round() as usize)
+/// The initial displacement of `--initial COORD=VALUE`, as (coordinate, value) pairs.
+fn initial(given: &[String]) -> Res<Vec<(String, f64)>> {
+    given
+        .iter()
+        .map(|g| {
+            let (k, v) = g.split_once('=').ok_or_else(|| crate::error::Fail(format!("--initial {g}: write COORD=VALUE")))?;
+            Ok((k.trim().to_string(), finite(v.trim()).map_err(|e| crate::error::Fail(format!("--initial {g}: {e}")))?))
+        })
+        .collect()
 }
 
-/// The initial displacement of `--initial COORD=VALUE` (each coordinate once).
-fn initial(sys: &System, given: &[String]) -> Res<DVector<f64>> {
-    let mut q0 = DVector::zeros(sys.n());
-    let names: Vec<&str> = given.iter().map(|g| g.split_once('=').map_or(g.as_str(), |(k, _)| k).trim()).collect();
-    analysis::distinct("--initial", &names)?;
-    for g in given {
-        let (k, v) = g.split_once('=').ok_or_else(|| crate::error::Fail(format!("--initial {g}: write COORD=VALUE")))?;
-        q0[sys.coord(k.trim())?] = finite(v.trim()).map_err(|e| crate::error::Fail(format!("--initial {g}: {e}")))?;
-    }
-    Ok(q0)
-}
-
-/// The drive of `a` for `sys`, and the title's account of it.
-fn drive(s: &Session, sys: &System, a: &Args, wheels: &WheelArgs) -> Res<(Drive, String)> {
-    if a.signal == Signal::Joint {
-        if !(a.speed > 0.0 && a.depth > 0.0 && a.length > 0.0) {
-            crate::fail!("need positive --speed, --depth and --length for a joint");
+/// The drive of `a` by names, and the title's account of it.
+fn drive(sys: &System, a: &Args, wheels: &WheelArgs) -> Res<(DriveSpec, String)> {
+    Ok(match a.signal {
+        Signal::Joint => {
+            let joint = DippedJoint { depth: a.depth, length: a.length, speed: a.speed, start: 0.5, left: true, right: true };
+            if wheels.wheels.is_empty() {
+                crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
+            }
+            let what =
+                format!("dipped joint ({:.0} mm over {} m) passed at {} m/s ({:.1} mph)", a.depth * 1e3, a.length, a.speed, mph(a.speed));
+            (DriveSpec::Joint { joint, wheels: wheels.wheels.clone() }, what)
         }
-        let joint = DippedJoint { depth: a.depth, length: a.length, speed: a.speed, start: 0.5, left: true, right: true };
-        let wheels = wheels.resolve(sys, s.model().param_names(), s.set.values())?;
-        let what =
-            format!("dipped joint ({:.0} mm over {} m) passed at {} m/s ({:.1} mph)", a.depth * 1e3, a.length, a.speed, mph(a.speed));
-        return Ok((Drive::Joint { joint, wheels }, what));
-    }
-    if a.signal == Signal::Free {
-        return Ok((Drive::Free, "free motion".into()));
-    }
-    if !(a.rise > 0.0 && a.frequency > 0.0) {
-        crate::fail!("need positive --rise and --frequency");
-    }
-    let input = match &a.input {
-        Some(name) => sys.input(name)?,
-        None if sys.nu() > 0 => 0,
-        None => crate::fail!("the model has no input to drive"),
-    };
-    let what = format!("{} of {} {} in {}", a.signal.name(), a.amplitude, sys.input_units[input], sys.inputs[input]);
-    let drive = if a.signal == Signal::Sine {
-        Drive::Sine { input, amplitude: a.amplitude, frequency: a.frequency }
-    } else {
-        Drive::Step { input, amplitude: a.amplitude, rise: a.rise }
-    };
-    Ok((drive, what))
+        Signal::Free => (DriveSpec::Free, "free motion".into()),
+        Signal::Step | Signal::Sine => {
+            let input = a.input.clone();
+            let k = match &input {
+                Some(name) => sys.input(name)?,
+                None if sys.nu() > 0 => 0,
+                None => crate::fail!("the model has no input to drive"),
+            };
+            let what = format!("{} of {} {} in {}", a.signal.name(), a.amplitude, sys.input_units[k], sys.inputs[k]);
+            let spec = if a.signal == Signal::Sine {
+                DriveSpec::Sine { input, amplitude: a.amplitude, frequency: a.frequency }
+            } else {
+                DriveSpec::Step { input, amplitude: a.amplitude, rise: a.rise }
+            };
+            (spec, what)
+        }
+    })
 }
 
-/// Integrates from rest.
+/// Integrates from rest (or `--initial`): the arguments as an [`analysis::request::TimeRequest`].
 pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
-    let steps = steps(a)?;
-    let sys = s.set.checked()?;
-    let (drive, what) = drive(s, &sys, a, wheels)?;
-    let friction = s.set.friction();
-    let q0 = initial(&sys, &a.initial)?;
-    let (hist, inputs) = if s.laws.is_empty() {
-        time::response_from(&sys, &friction, &drive, Some(q0), (a.dt, steps, a.every))?
-    } else {
-        time::response_with_laws(&s.set, &s.laws, &drive, q0, (a.dt, steps, a.every))?
-    };
+    let sys = s.set.system();
+    let (spec, what) = drive(&sys, a, wheels)?;
+    let request = TimeRequest { drive: spec, initial: initial(&a.initial)?, duration: a.duration, dt: a.dt, every: a.every };
+    let response = request.run(&s.set, &s.laws)?;
     let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, "--show", &a.show)? };
-    let mut with = match friction.len() {
+    let mut with = match s.set.friction().len() {
         0 => String::new(),
         n => format!(", {n} friction element(s) stick–slip exact"),
     };
@@ -170,21 +154,7 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     if !a.initial.is_empty() {
         with.push_str(&format!(", from {}", a.initial.join(", ")));
     }
-    Ok(TimeResponse { title: format!("{}: {what}{with}", s.title), outs: s.set.outputs(), sys: sys.into_inner(), hist, inputs, shown })
-}
-
-impl TimeResponse {
-    /// y = C_q q + C_v q̇ + C_a q̈ + D u(t) at each step.
-    fn outputs(&self) -> Vec<DVector<f64>> {
-        let (outs, hist) = (&self.outs, &self.hist);
-        hist.q
-            .iter()
-            .zip(&hist.v)
-            .zip(&hist.a)
-            .zip(&self.inputs)
-            .map(|(((q, v), a), u)| &outs.cq * q + &outs.cv * v + &outs.ca * a + &outs.d * DVector::from_column_slice(u))
-            .collect()
-    }
+    Ok(TimeResponse { title: format!("{}: {what}{with}", s.title), outs: s.set.outputs(), sys, response, shown })
 }
 
 impl Render for TimeResponse {
@@ -207,12 +177,12 @@ impl Render for TimeResponse {
             units: std::collections::BTreeMap<&'static str, &'static str>,
         }
         let columns = |rows: &[DVector<f64>], n: usize| (0..n).map(|i| rows.iter().map(|r| r[i]).collect()).collect();
-        let y = if self.outs.names.is_empty() { Vec::new() } else { columns(&self.outputs(), self.outs.names.len()) };
+        let y = if self.outs.names.is_empty() { Vec::new() } else { columns(&self.response.outputs, self.outs.names.len()) };
         crate::render::checked(&View {
-            t: &self.hist.t,
+            t: &self.response.history.t,
             coords: &self.sys.coords,
             coord_units: &self.sys.coord_units,
-            q: columns(&self.hist.q, self.sys.n()),
+            q: columns(&self.response.history.q, self.sys.n()),
             outputs: &self.outs.names,
             output_units: &self.outs.units,
             y,
@@ -223,7 +193,7 @@ impl Render for TimeResponse {
     /// t, every coordinate in its unit, and every output y = C_q q + C_v q̇ + C_a q̈ + D u(t)
     /// (q̈ the integrator's, which satisfies the equations of motion at each step).
     fn report(&self) -> Report {
-        let (sys, outs, hist) = (&self.sys, &self.outs, &self.hist);
+        let (sys, outs, hist) = (&self.sys, &self.outs, &self.response.history);
         let mut t = Table::new("time", &[("t", "s")]);
         for (c, u) in sys.coords.iter().zip(&sys.coord_units) {
             t.column(c.clone(), u.clone());
@@ -231,8 +201,8 @@ impl Render for TimeResponse {
         for (c, u) in outs.names.iter().zip(&outs.units) {
             t.column(c.clone(), u.clone());
         }
-        let ys = self.outputs();
-        for ((time, q), y) in hist.t.iter().zip(&hist.q).zip(&ys) {
+        let ys = &self.response.outputs;
+        for ((time, q), y) in hist.t.iter().zip(&hist.q).zip(ys) {
             let mut row = vec![Cell::Num(*time)];
             row.extend(q.iter().map(|x| Cell::Num(*x)));
             row.extend(y.iter().map(|x| Cell::Num(*x)));
@@ -246,7 +216,7 @@ impl Render for TimeResponse {
 
     /// The shown coordinates against time.
     fn plot(&self, prefix: &Path) -> Result<Vec<plot::Drawn>, String> {
-        let (sys, hist) = (&self.sys, &self.hist);
+        let (sys, hist) = (&self.sys, &self.response.history);
         let series: Vec<Series> = self
             .shown
             .iter()

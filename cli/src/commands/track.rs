@@ -9,8 +9,9 @@ use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::frf::log_sweep;
-use analysis::statistical::{self, Linearised};
-use analysis::track::{self, Output, RandomResponse, TrackClass, TrackResponse};
+use analysis::request::TrackRequest;
+use analysis::statistical::Linearised;
+use analysis::track::{Output, RandomResponse, TrackClass};
 use serde::Serialize;
 use std::path::Path;
 
@@ -47,29 +48,16 @@ pub struct Track {
     friction: Option<(Vec<String>, Linearised)>,
 }
 
-/// The model's outputs as track outputs (a model without outputs has nothing to respond).
-pub(crate) fn model_outputs(s: &Session) -> Res<Vec<Output>> {
-    let outputs = Output::all_from_model(&s.set.outputs())?;
-    if outputs.is_empty() {
-        crate::fail!("model `{}` declares no output: a track response is of its `output` statements", s.model().name());
-    }
-    Ok(outputs)
-}
-
-/// The random response to the track class at the speed.
+/// The random response to the track class at the speed: the arguments as an
+/// [`analysis::request::TrackRequest`].
 pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Track> {
-    let sys = s.set.system();
-    let wheels = wheels.resolve(&sys, s.model().param_names(), s.set.values())?;
-    let outputs = model_outputs(s)?;
-    let freqs = log_sweep(a.from, a.to, a.points)?;
-    let fr = s.set.friction();
-    let (response, friction) = if fr.is_empty() {
-        let mut tr = TrackResponse::new(&sys, wheels, outputs.clone());
-        (track::random_response(&mut tr, a.class, a.speed, &freqs)?, None)
-    } else {
-        let (r, lin) = statistical::track_response(&sys, &fr, &wheels, &outputs, a.class, a.speed, &freqs)?;
-        (r, Some((fr.labels.clone(), lin)))
-    };
+    if wheels.wheels.is_empty() {
+        crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
+    }
+    let request =
+        TrackRequest { wheels: wheels.wheels.clone(), class: a.class, speed: a.speed, frequencies_hz: log_sweep(a.from, a.to, a.points)? };
+    let answer = request.run(&s.set)?;
+    let friction = answer.friction.map(|lin| (s.set.friction().labels, lin));
     let title = format!(
         "{}: FRA class {} track at {} m/s ({:.1} mph), vertical profile and cross-level, {}–{} Hz",
         s.title,
@@ -83,7 +71,15 @@ pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Track> {
         Some((labels, _)) => format!("{title}; {} friction element(s) statistically linearised", labels.len()),
         None => title,
     };
-    Ok(Track { title, class: a.class, speed: a.speed, outputs, response, charts: s.track_charts, friction })
+    Ok(Track {
+        title,
+        class: a.class,
+        speed: a.speed,
+        outputs: answer.outputs,
+        response: answer.response,
+        charts: s.track_charts,
+        friction,
+    })
 }
 
 /// A chart's file suffix and subject for outputs of `unit`: the tool's own name for it,
