@@ -28,17 +28,6 @@ pub struct DiagramResult {
     model: String,
 }
 
-/// The reference coordinate: `--of`, else the coordinate of the set's laws.
-fn reference_name(s: &Session, of: Option<&str>) -> Res<String> {
-    if let Some(of) = of {
-        return Ok(of.to_string());
-    }
-    match s.laws.first() {
-        Some(law) => Ok(law.of.clone()),
-        None => crate::fail!("--amplitudes needs --of COORD: the coordinate whose amplitudes they are"),
-    }
-}
-
 /// The diagram of the session's set.
 pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitudes: &[f64], of: Option<&str>) -> Res<DiagramResult> {
     if s.set.friction().is_empty() && s.laws.is_empty() {
@@ -47,9 +36,9 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitudes: &[f64], of: O
             s.model().name()
         );
     }
-    let of = reference_name(s, of)?;
     let sys = s.set.system();
-    let k = sys.coord(&of)?;
+    let k = analysis::amplitude::reference_coordinate(&sys, of, &s.laws, "--of")?;
+    let of = sys.coords[k].clone();
     let speed = crate::commands::speed_param(s.model(), scan.speed.as_deref())?;
     let spec = DiagramSpec {
         speed: &speed,
