@@ -21,9 +21,10 @@ from a file or text exports to Rust, C and FMI as ``eom export`` does.
 from __future__ import annotations
 
 import difflib
+import enum
 import os
-from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from dataclasses import dataclass, field, fields
+from typing import Any, Dict, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Type, TypeVar, Union
 
 import numpy as np
 
@@ -31,6 +32,15 @@ from . import _native
 
 __all__ = [
     "Model",
+    "Direction",
+    "RootKind",
+    "BandClass",
+    "CycleKind",
+    "Bound",
+    "ConstraintState",
+    "DesignVariable",
+    "ConstraintRow",
+    "SCAN_DEFAULTS",
     "Matrices",
     "Mode",
     "UndampedModes",
@@ -50,6 +60,72 @@ __all__ = [
     "bundled_names",
 ]
 __version__: str = _native.__version__
+
+#: The speed scan every analysis takes when not told otherwise, the same numbers as the
+#: ``eom`` tool's defaults (one constant in the Rust library: ``ScanSpec::DEFAULT``).
+SCAN_DEFAULTS = _native.SCAN_DEFAULTS
+_V_MIN, _V_MAX, _STEP, _TOL = SCAN_DEFAULTS.v_min, SCAN_DEFAULTS.v_max, SCAN_DEFAULTS.step, SCAN_DEFAULTS.tol
+
+
+class Direction(str, enum.Enum):
+    """Which way a root crosses the imaginary axis as the speed rises (compares equal to
+    its value, the word the tools print)."""
+
+    DESTABILISING = "destabilising"
+    STABILISING = "stabilising"
+
+
+class RootKind(str, enum.Enum):
+    """How a root crosses: a complex pair, or a real root through zero."""
+
+    OSCILLATORY = "oscillatory"
+    REAL = "real"
+
+
+class BandClass(str, enum.Enum):
+    """What kind of instability a band is."""
+
+    BODY_HUNTING = "body hunting"
+    TRUCK_HUNTING = "truck hunting"
+    OSCILLATORY = "oscillatory"
+    DIVERGENCE = "divergence"
+
+
+class CycleKind(str, enum.Enum):
+    """A limit cycle where the growth rate rises through zero with speed (onset), or falls (end)."""
+
+    ONSET = "onset"
+    END = "end"
+
+
+class Bound(str, enum.Enum):
+    """The bound a design variable sits at."""
+
+    LOWER = "lower"
+    UPPER = "upper"
+
+
+class ConstraintState(str, enum.Enum):
+    """A constraint at the optimum: beyond its limit, at it, or neither."""
+
+    VIOLATED = "violated"
+    ACTIVE = "active"
+    INACTIVE = "inactive"
+
+
+def _enum(cls: Type[enum.Enum], native: Any) -> Any:
+    """The Python enumeration member of a native one (None stays None)."""
+    return None if native is None else cls(native.value)
+
+
+_T = TypeVar("_T")
+
+
+def _record(record: Type[_T], native: Any, /, **given: Any) -> _T:
+    """A dataclass (or named tuple) from a native record, field by field by name
+    (``given`` overrides): nothing is read by position."""
+    names = getattr(record, "_fields", None) or [f.name for f in fields(record)]  # type: ignore[arg-type]
+    return record(**{name: given[name] if name in given else getattr(native, name) for name in names})
 
 ParamSource = Union[Mapping[str, float], str, "os.PathLike[str]", Sequence[float], np.ndarray]
 
@@ -173,21 +249,48 @@ class TrackResponse:
     psd: np.ndarray
 
 
+class DesignVariable(NamedTuple):
+    """A design variable of :meth:`Model.optimize`: its bounds, base and optimum values,
+    d(speed)/d(variable) at the optimum, and the bound it sits at there (``None``: inside).
+    A named tuple: its fields read by name, or in this order by position."""
+
+    name: str
+    lower: float
+    upper: float
+    base: float
+    optimum: float
+    d_speed: float
+    at_bound: Optional[Bound]
+
+
+class ConstraintRow(NamedTuple):
+    """A constraint of :meth:`Model.optimize`: its limit and sense (``at_least``: the value
+    must be at least the limit), its value at the base design and at the optimum, and its
+    state there. A named tuple, as :class:`DesignVariable`."""
+
+    name: str
+    unit: str
+    limit: float
+    at_least: bool
+    base: float
+    optimum: float
+    state: ConstraintState
+
+
 @dataclass(frozen=True)
 class Optimum:
     """What :meth:`Model.optimize` found: the hunting speeds (m/s; ``None``: stable to the
     top of the scan) at the base design and at the optimum, the class of the optimum's
-    first band, feasibility, the design variables ``(name, lower, upper, base, optimum,
-    d speed / d variable)``, the constraints ``(name, unit, limit, at_least, base,
-    optimum)``, the cost evaluations, and the optimum's full parameter array."""
+    first band, feasibility, the design variables, the constraints, the cost evaluations,
+    and the optimum's full parameter array — the report ``eom optimize`` prints."""
 
     objective: str
     base_speed: Optional[float]
     optimum_speed: Optional[float]
-    band: Optional[str]
+    band: Optional[BandClass]
     feasible: bool
-    design: List[Tuple[str, float, float, float, float, float]]
-    constraints: List[Tuple[str, str, float, bool, float, float]]
+    design: List[DesignVariable]
+    constraints: List[ConstraintRow]
     evaluations: int
     params: np.ndarray
 
@@ -197,8 +300,8 @@ class Crossing:
     """A root crossing the imaginary axis at ``speed`` (m/s)."""
 
     speed: float
-    direction: str
-    kind: str
+    direction: Direction
+    kind: RootKind
     eigenvalue: complex
     frequency_hz: float
     body_share: float
@@ -213,7 +316,7 @@ class Band:
 
     start: float
     to: Optional[float]
-    cls: str
+    cls: BandClass
     frequency_hz: float
 
 
@@ -268,7 +371,7 @@ class LimitCycle:
     amplitude: float
     speed: float
     frequency: float
-    kind: str
+    kind: CycleKind
     stable: Optional[bool]
     laws_in_mode: Dict[str, Tuple[float, float]] = field(default_factory=dict)
 
@@ -306,8 +409,12 @@ def _read(path: str) -> str:
         raise ValueError(f"{path}: cannot read: it is not UTF-8 text (byte {e.start} is not)") from None
 
 
-def _band(row: Tuple[float, Optional[float], str, float]) -> Band:
-    return Band(start=row[0], to=row[1], cls=row[2], frequency_hz=row[3])
+def _band(native: Any) -> Band:
+    return _record(Band, native, cls=_enum(BandClass, native.cls))
+
+
+def _crossing(native: Any) -> Crossing:
+    return _record(Crossing, native, direction=_enum(Direction, native.direction), kind=_enum(RootKind, native.kind))
 
 
 class Model:
@@ -391,6 +498,9 @@ class Model:
             base_path, path = os.fspath(base_path), os.fspath(source)
             return self._m.values_from_toml_layered(base_model._m, _read(base_path), base_path, _read(path), path)
         if isinstance(source, Mapping):
+            named = [k for k in source if not isinstance(k, str)]
+            if named:
+                raise TypeError(f"a parameter set maps parameter names (strings) to values; got the key {named[0]!r} ({type(named[0]).__name__})")
             unknown = [k for k in source if k not in names]
             if unknown:
                 hints = {k: difflib.get_close_matches(k, names, n=1) for k in unknown}
@@ -415,39 +525,30 @@ class Model:
     # ---- analyses -----------------------------------------------------------------------
     def matrices(self, p: ParamSource) -> Matrices:
         """M, C, K (N×N) and B0, B1 (N×NU) at a validated parameter set."""
-        return Matrices(*self._m.matrices(self._array(p)))
+        return _record(Matrices, self._m.matrices(self._array(p)))
 
     def matrices_many(self, sets: Union[np.ndarray, Sequence[Sequence[float]]]) -> Matrices:
         """:meth:`matrices` of each row of ``sets`` (parameter arrays), stacked on a first
         axis: ``M`` is S×N×N, ``B0`` S×N×NU, built on Rust buffers in one call (a Monte
         Carlo loop's matrices without a Python call per set). Raises ``ValueError`` naming
         the first set that is not valid."""
-        stacked, error = self._m.matrices_many(self._rows(sets))
-        if error is not None:
-            i, why = error
-            raise ValueError(f"parameter set {i}: {why}")
-        return Matrices(*stacked)
+        return _record(Matrices, self._m.matrices_many(self._rows(sets)))
 
     def derivative(self, p: ParamSource, param: str) -> Matrices:
         """The exact derivatives ∂M/∂p, ∂C/∂p, ∂K/∂p, ∂B0/∂p, ∂B1/∂p of parameter ``param``."""
-        return Matrices(*self._m.derivative(self._array(p), param))
+        return _record(Matrices, self._m.derivative(self._array(p), param))
 
     def static(self, p: ParamSource) -> Static:
         """The static deflection under the model's steady loads (``load`` statements)."""
-        load, q = self._m.statics(self._array(p))
-        return Static(load=load, deflection=q)
+        return _record(Static, self._m.statics(self._array(p)))
 
     def modes(self, p: ParamSource) -> List[Mode]:
         """The damped modes, by frequency."""
-        return [
-            Mode(eigenvalue=complex(re, im), frequency_hz=f, damped_frequency_hz=fd, damping_ratio=z, label=label)
-            for re, im, f, fd, z, label in self._m.modes(self._array(p))
-        ]
+        return [_record(Mode, m) for m in self._m.modes(self._array(p))]
 
     def undamped_modes(self, p: ParamSource) -> UndampedModes:
         """The undamped natural modes (Cholesky of M and a symmetric eigenproblem)."""
-        f, shapes, labels = self._m.undamped_modes(self._array(p))
-        return UndampedModes(frequency_hz=f, shapes=shapes, labels=list(labels))
+        return _record(UndampedModes, self._m.undamped_modes(self._array(p)))
 
     def frf(self, p: ParamSource, inputs: Union[str, Sequence[str]], rows: Union[str, Sequence[str]], frequencies_hz: Union[float, Sequence[float]]) -> np.ndarray:
         """H(j2πf) as a complex array of shape (len(rows), len(inputs), len(frequencies)):
@@ -458,8 +559,7 @@ class Model:
 
     def friction(self, p: ParamSource) -> Friction:
         """The friction elements at a parameter set (none for most models)."""
-        labels, f, dq, du = self._m.friction(self._array(p))
-        return Friction(labels=list(labels), magnitude=f, dq=dq, du=du)
+        return _record(Friction, self._m.friction(self._array(p)))
 
     def describing_frf(self, p: ParamSource, input: str, amplitude: float, rows: Union[str, Sequence[str]], frequencies_hz: Union[float, Sequence[float]]) -> DescribingResponse:
         """The response to ``amplitude``*sin(2*pi*f*t) in ``input`` with every friction element
@@ -467,18 +567,9 @@ class Model:
         its own relative amplitude X, solved self-consistently; stuck elements are rigid."""
         freqs = _frequencies(frequencies_hz)
         names = _name_list(rows)
-        h, slipping, rel, force = self._m.describing_frf(self._array(p), input, float(amplitude), names, freqs)
+        r = self._m.describing_frf(self._array(p), input, float(amplitude), names, freqs)
         labels = self.friction(p).labels
-        return DescribingResponse(
-            input=input,
-            amplitude=float(amplitude),
-            frequencies_hz=np.asarray(freqs, dtype=float),
-            h=h,
-            labels=labels,
-            slipping=slipping.astype(bool),
-            relative_amplitude=rel,
-            force_amplitude=force,
-        )
+        return _record(DescribingResponse, r, input=input, amplitude=float(amplitude), frequencies_hz=np.asarray(freqs, dtype=float), labels=labels)
 
     def time(
         self,
@@ -510,10 +601,12 @@ class Model:
         its instantaneous law. The defaults are ``eom time``'s."""
         if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
             raise ValueError(f"every is a whole number of steps, at least 1; got {every!r}")
+        if initial is not None and not isinstance(initial, Mapping):
+            raise TypeError(f"initial is a mapping of coordinate names to displacements, e.g. {{'x': 0.01}}; got {initial!r}")
         rows = self._law_rows(p, laws)
-        start = [(k, float(x)) for k, x in (initial or {}).items()]
-        t, q, v, a, y = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt, int(every), start, rows)
-        return TimeResponse(t=t, q=q, v=v, a=a, outputs=y)
+        start = [(str(k), float(x)) for k, x in (initial or {}).items()]
+        r = self._m.time(self._array(p), signal, input, amplitude, rise, frequency, (speed, depth, length), wheels, duration, dt, int(every), start, rows)
+        return _record(TimeResponse, r)
 
     def track(self, p: ParamSource, wheels: str, track_class: int = 4, speed: float = 20.0, frequencies_hz: Optional[Sequence[float]] = None) -> TrackResponse:
         """The response of every output to FRA track class ``track_class`` at ``speed`` m/s
@@ -521,17 +614,17 @@ class Model:
         30 Hz, log-spaced, as ``eom track``'s. Friction elements are statistically
         linearised (c = sqrt(2/pi)*F/sigma_v, iterated to consistency), as there."""
         freqs = np.geomspace(0.2, 30.0, 400) if frequencies_hz is None else np.asarray(_frequencies(frequencies_hz))
-        rms, psd = self._m.track(self._array(p), wheels, track_class, speed, [float(f) for f in freqs])
-        return TrackResponse(outputs=self.output_names, frequencies_hz=np.asarray(freqs), rms=rms, psd=psd)
+        r = self._m.track(self._array(p), wheels, track_class, speed, [float(f) for f in freqs])
+        return _record(TrackResponse, r, outputs=self.output_names, frequencies_hz=np.asarray(freqs))
 
     def stability(
         self,
         p: ParamSource,
         speed: Optional[str] = None,
-        v_min: float = 1.0,
-        v_max: float = 60.0,
-        step: float = 0.5,
-        tol: float = 0.01,
+        v_min: float = _V_MIN,
+        v_max: float = _V_MAX,
+        step: float = _STEP,
+        tol: float = _TOL,
         body: Union[str, Sequence[str]] = (),
     ) -> StabilityMap:
         """Unstable bands over ``v_min..v_max`` m/s of the speed parameter ``speed`` (default:
@@ -539,13 +632,8 @@ class Model:
         and each crossing polished. A band's class is body hunting when half its mode's
         kinetic energy is in ``body``. The defaults are ``eom stability``'s; ``v_min = 0`` is
         refused only by a model that divides by the speed."""
-        bands, crossings, speeds, growth = self._m.stability(self._array(p), speed, v_min, v_max, step, tol, _name_list(body))
-        return StabilityMap(
-            bands=[_band(b) for b in bands],
-            crossings=[Crossing(s, d, k, complex(re, im), f, share, label) for s, d, k, re, im, f, share, label in crossings],
-            speeds=speeds,
-            growth=growth,
-        )
+        r = self._m.stability(self._array(p), speed, v_min, v_max, step, tol, _name_list(body))
+        return _record(StabilityMap, r, bands=[_band(b) for b in r.bands], crossings=[_crossing(c) for c in r.crossings])
 
     def quasi_stability(
         self,
@@ -553,23 +641,16 @@ class Model:
         of: str,
         amplitude: float,
         speed: Optional[str] = None,
-        v_min: float = 1.0,
-        v_max: float = 60.0,
-        step: float = 0.5,
-        tol: float = 0.01,
+        v_min: float = _V_MIN,
+        v_max: float = _V_MAX,
+        step: float = _STEP,
+        tol: float = _TOL,
     ) -> QuasiMap:
         """Where an oscillation of ``amplitude`` (m or rad) in coordinate ``of`` grows,
         each friction element replaced by its describing function 4F/(pi w X) at its
         relative amplitude X in the mode (``eom stability --amplitude A --of COORD``)."""
-        bands, speeds, growth, unresolved = self._m.quasi_stability(self._array(p), speed, of, amplitude, v_min, v_max, step, tol)
-        return QuasiMap(
-            amplitude=amplitude,
-            of=of,
-            bands=[QuasiBand(a, b, f, list(locked)) for a, b, f, locked in bands],
-            speeds=speeds,
-            growth=growth,
-            unresolved=[(v, why) for v, why in unresolved],
-        )
+        r = self._m.quasi_stability(self._array(p), speed, of, amplitude, v_min, v_max, step, tol)
+        return _record(QuasiMap, r, bands=[_record(QuasiBand, b) for b in r.bands], unresolved=[(u.speed, u.why) for u in r.unresolved])
 
     def laws(
         self, source: Union[str, "os.PathLike[str]"], base: Optional[Tuple["Model", Union[str, "os.PathLike[str]"]]] = None
@@ -593,10 +674,10 @@ class Model:
         of: Optional[str] = None,
         laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None,
         speed: Optional[str] = None,
-        v_min: float = 1.0,
-        v_max: float = 60.0,
-        step: float = 0.5,
-        tol: float = 0.01,
+        v_min: float = _V_MIN,
+        v_max: float = _V_MAX,
+        step: float = _STEP,
+        tol: float = _TOL,
     ) -> LimitCycles:
         """The bifurcation diagram at ``amplitudes`` (increasing, > 0) of coordinate ``of``
         (default: the laws' coordinate): friction elements at their describing functions,
@@ -604,30 +685,20 @@ class Model:
         --amplitudes``). ``laws`` by parameter name: ``(coordinate, [(amplitude, value)])``
         (read from ``p`` when it is a TOML file and ``laws`` is not given)."""
         rows = self._law_rows(p, laws)
-        if of is None:
-            if not rows:
-                raise ValueError("give `of`: the coordinate whose amplitudes these are")
-            of = rows[0][1]
-        values = self._array(p)
         amps = [float(a) for a in amplitudes]
-        linear, cycles, unresolved = self._m.limit_cycles(values, rows, of, amps, speed, v_min, v_max, step, tol)
-        return LimitCycles(
-            of=of,
-            amplitudes=amps,
-            linear_critical=linear,
-            cycles=[
-                LimitCycle(b, a, v, f, "onset" if onset else "end", stable, {p: (x, value) for p, x, value in in_mode})
-                for b, a, v, f, onset, stable, in_mode in cycles
-            ],
-            unresolved=[(a, v, why) for a, v, why in unresolved],
-        )
+        r = self._m.limit_cycles(self._array(p), rows, of, amps, speed, v_min, v_max, step, tol)
+        cycles = [
+            _record(LimitCycle, c, kind=_enum(CycleKind, c.kind), laws_in_mode={m.parameter: (m.amplitude, m.value) for m in c.laws_in_mode})
+            for c in r.cycles
+        ]
+        return _record(LimitCycles, r, cycles=cycles, unresolved=[(u.amplitude, u.speed, u.why) for u in r.unresolved])
 
     def study(
         self,
         sets: Union[np.ndarray, Sequence[Sequence[float]]],
         speed: Optional[str] = None,
-        v_min: float = 1.0,
-        v_max: float = 60.0,
+        v_min: float = _V_MIN,
+        v_max: float = _V_MAX,
         body: Union[str, Sequence[str]] = (),
     ) -> List[Union[List[Band], str]]:
         """The bands of many parameter sets (rows of ``sets``), in parallel: per set, its
@@ -656,9 +727,9 @@ class Model:
         p: ParamSource,
         vars: Union[str, Sequence[str]],
         speed: Optional[str] = None,
-        v_min: float = 1.0,
-        v_max: float = 60.0,
-        step: float = 0.5,
+        v_min: float = _V_MIN,
+        v_max: float = _V_MAX,
+        step: float = _STEP,
         operating: Optional[Tuple[float, float]] = None,
         zeta: float = 0.0,
         body: Union[str, Sequence[str]] = (),
@@ -688,12 +759,7 @@ class Model:
         if amplitudes is not None:
             if amplitude is not None:
                 raise ValueError("give amplitude or amplitudes, not both")
-            rows = self._law_rows(p, laws)
-            if of is None:
-                if not rows:
-                    raise ValueError("give `of`: the coordinate whose amplitudes these are")
-                of = rows[0][1]
-            over = (of, [float(a) for a in amplitudes], rows)
+            over = (of, [float(a) for a in amplitudes], self._law_rows(p, laws))
         elif (amplitude is None) != (of is None):
             raise ValueError("amplitude and of go together: the amplitude of which coordinate")
         rms = None
@@ -703,8 +769,9 @@ class Model:
             rms = (rms_output, float(rms_max), int(rms_class), float(rms_speed), wheels)
         at = None if amplitude is None else (of, float(amplitude))
         r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms, at, over)
-        objective, base, best, band, feasible, design, constraints, evaluations, params = r
-        return Optimum(objective, base, best, band, feasible, list(design), list(constraints), evaluations, params)
+        design = [_record(DesignVariable, d, at_bound=_enum(Bound, d.at_bound)) for d in r.design]
+        constraints = [_record(ConstraintRow, c, state=_enum(ConstraintState, c.state)) for c in r.constraints]
+        return _record(Optimum, r, band=_enum(BandClass, r.band), design=design, constraints=constraints)
 
     # ---- export ---------------------------------------------------------------------------
     def export_rust(self, out: Union[str, "os.PathLike[str]"]) -> List[str]:
