@@ -4,6 +4,7 @@
 
 use crate::error::Res;
 use analysis::System;
+use analysis::scan::ScanSpec;
 use analysis::track::{self, TrackClass, Wheel, WheelSpec};
 use std::path::PathBuf;
 
@@ -98,10 +99,10 @@ pub struct ScanArgs {
     #[arg(long, value_delimiter = ',', value_name = "COORDS")]
     pub body: Vec<String>,
     /// Lowest speed, m/s (0 allowed when the model does not divide by the speed).
-    #[arg(long, default_value_t = 1.0, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ScanSpec::DEFAULT.v_min, value_parser = finite, allow_negative_numbers = true)]
     pub vmin: f64,
     /// Highest speed, m/s.
-    #[arg(long, default_value_t = 60.0, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ScanSpec::DEFAULT.v_max, value_parser = finite, allow_negative_numbers = true)]
     pub vmax: f64,
 }
 
@@ -177,9 +178,9 @@ pub struct AmplitudeArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct GridArgs {
     /// Speed step of the scan, m/s (a band narrower than this may be missed).
-    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ScanSpec::DEFAULT.step, value_parser = finite, allow_negative_numbers = true)]
     pub step: f64,
     /// Bisection bracket of each crossing before it is polished to rounding level, m/s.
-    #[arg(long, default_value_t = 0.01, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ScanSpec::DEFAULT.tol, value_parser = finite, allow_negative_numbers = true)]
     pub tol: f64,
 }

@@ -13,6 +13,7 @@ use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
+use analysis::scan::ScanSpec;
 use analysis::track::TrackClass;
 use optimize::{Evaluation, Objective, Outcome, Problem, Request, RmsLimit, Run, Spelling, constraint_state};
 use serde::Serialize;
@@ -35,7 +36,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0, value_parser = finite, allow_negative_numbers = true)]
     pub zeta: f64,
     /// Speed step of the scans, m/s.
-    #[arg(long, default_value_t = 0.5, value_parser = finite, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ScanSpec::DEFAULT.step, value_parser = finite, allow_negative_numbers = true)]
     pub step: f64,
     /// Number of starts (the base design and spread designs), run in parallel.
     #[arg(long, default_value_t = 8, value_parser = small_count)]
