@@ -21,9 +21,9 @@ pub struct CLibrary {
     pub name: String,
     /// `<name>.h`.
     pub header: String,
-    /// The scratch crate's `Cargo.toml` and `src/lib.rs`, and the kernel `src/kernel.rs`
-    /// (paths relative to the crate).
-    pub crate_files: [(&'static str, String); 3],
+    /// The scratch crate's `Cargo.toml`, `src/lib.rs`, the kernel `src/kernel.rs`, its names
+    /// `src/names.rs` and the C ABI `src/c_abi.rs` (paths relative to the crate).
+    pub crate_files: [(&'static str, String); 5],
     /// The id compiled into the library and written into the header (`_BUILD_ID`).
     pub build_id: String,
 }
@@ -98,7 +98,7 @@ fn laws(h: &mut String, up: &str, laws: &[Law<'_>]) {
 pub fn header(c: &Compiled, source: &str, defaults: Option<Defaults<'_>>, build_id: &str) -> String {
     let m = &c.model;
     let name = &m.name;
-    let up = name.to_uppercase();
+    let up = macro_prefix(name);
     let mut h = String::new();
     let _ = writeln!(h, "{MARK} from {}; do not edit by hand. */", comment(source));
     let _ = writeln!(h, "/*");
@@ -182,14 +182,21 @@ pub fn header(c: &Compiled, source: &str, defaults: Option<Defaults<'_>>, build_
     h
 }
 
-/// `static PARAMS_C: [&[u8]; _] = [b"m_s\0", …];` for each table of names.
-fn name_tables(c: &Compiled) -> String {
+/// The C ABI's source (export/src/shims/c_abi.rs), copied verbatim into every library's
+/// scratch crate; compiled and tested in the workspace by tests/tests/shims.rs.
+pub const C_ABI_SOURCE: &str = include_str!("shims/c_abi.rs");
+
+/// The scratch crate's `names.rs`: `static PARAMS_C: [&[u8]; _] = [b"m_s\0", …];` for each
+/// table of names, and the build id, NUL-terminated (the export checks the library holds it).
+pub fn names_source(c: &Compiled, build_id: &str) -> String {
     let m = &c.model;
     let table = |id: &str, names: Vec<&str>| {
         let items: Vec<String> = names.iter().map(|n| format!("b\"{n}\\0\"")).collect();
-        format!("static {id}_C: [&[u8]; {}] = [{}];\n", items.len(), items.join(", "))
+        format!("pub static {id}_C: [&[u8]; {}] = [{}];\n", items.len(), items.join(", "))
     };
     [
+        format!("//! Names and build id of the `{}` C library (written by `eom export c`).\n", m.name),
+        format!("pub static BUILD_ID: &[u8] = b\"{build_id}\\0\";\n"),
         table("PARAMS", m.params.iter().map(|s| s.name.as_str()).collect()),
         table("COORDS", m.coords.iter().map(|s| s.name.as_str()).collect()),
         table("INPUTS", m.inputs.iter().map(|s| s.name.as_str()).collect()),
@@ -198,191 +205,38 @@ fn name_tables(c: &Compiled) -> String {
     .concat()
 }
 
-/// The `extern "C"` wrappers around the kernel module `kernel`.
-fn wrappers(name: &str, tables: &str, build_id: &str) -> String {
+/// The scratch crate's root: `exported!` (each symbol's name, the model's then the
+/// function's) and the three modules.
+fn lib_source(name: &str) -> String {
     format!(
-        r#"//! C ABI of the `{name}` kernel (written by `eom export c`).
-#![allow(clippy::missing_safety_doc)]
-
-// The kernel is whole; the C ABI uses part of it.
-#[allow(dead_code)]
-mod kernel;
-use core::ffi::c_char;
-
-/// The header's `_BUILD_ID`, NUL-terminated (the export checks the library holds it).
-static BUILD_ID: &[u8] = b"{build_id}\0";
-
-#[unsafe(no_mangle)]
-pub extern "C" fn {name}_build_id() -> *const c_char {{
-    BUILD_ID.as_ptr().cast()
-}}
-
-/// Entry `i` of a table of NUL-terminated names, or NULL past its end.
-fn c_name(names: &[&'static [u8]], i: usize) -> *const c_char {{
-    names.get(i).map_or(core::ptr::null(), |n| n.as_ptr().cast())
-}}
-
-{tables}
-unsafe fn params(p: *const f64) -> Option<kernel::Params> {{
-    if p.is_null() {{
-        return None;
-    }}
-    kernel::Params::from_slice(unsafe {{ core::slice::from_raw_parts(p, kernel::NP) }})
-}}
-
-unsafe fn put(src: &[f64], dst: *mut f64) {{
-    unsafe {{ core::ptr::copy_nonoverlapping(src.as_ptr(), dst, src.len()) }};
-}}
-
-fn any_null(ptrs: &[*mut f64]) -> bool {{
-    ptrs.iter().any(|p| p.is_null())
-}}
-
-#[unsafe(no_mangle)]
-pub extern "C" fn {name}_param_name(i: usize) -> *const c_char {{
-    c_name(&PARAMS_C, i)
-}}
-
-#[unsafe(no_mangle)]
-pub extern "C" fn {name}_coord_name(i: usize) -> *const c_char {{
-    c_name(&COORDS_C, i)
-}}
-
-#[unsafe(no_mangle)]
-pub extern "C" fn {name}_input_name(i: usize) -> *const c_char {{
-    c_name(&INPUTS_C, i)
-}}
-
-#[unsafe(no_mangle)]
-pub extern "C" fn {name}_output_name(i: usize) -> *const c_char {{
-    c_name(&OUTPUTS_C, i)
-}}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn {name}_validate(p: *const f64, msg: *mut c_char, len: usize) -> i32 {{
-    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
-    match p.validate() {{
-        Ok(()) => 0,
-        Err(e) => {{
-            if !msg.is_null() && len > 0 {{
-                let text = e.to_string();
-                let n = text.len().min(len - 1);
-                unsafe {{
-                    core::ptr::copy_nonoverlapping(text.as_ptr().cast::<c_char>(), msg, n);
-                    *msg.add(n) = 0;
-                }}
-            }}
-            1
-        }}
-    }}
-}}
-
-unsafe fn write_matrices(x: &kernel::Matrices, out: [*mut f64; 5]) {{
-    unsafe {{
-        put(x.m.as_flattened(), out[0]);
-        put(x.c.as_flattened(), out[1]);
-        put(x.k.as_flattened(), out[2]);
-        put(x.b0.as_flattened(), out[3]);
-        put(x.b1.as_flattened(), out[4]);
-    }}
-}}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn {name}_assemble(p: *const f64, m: *mut f64, c: *mut f64, k: *mut f64, b0: *mut f64, b1: *mut f64) -> i32 {{
-    let out = [m, c, k, b0, b1];
-    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
-    if any_null(&out) {{
-        return -1;
-    }}
-    let mut x = kernel::Matrices::zeros();
-    kernel::assemble(&p, &mut x);
-    unsafe {{ write_matrices(&x, out) }};
-    0
-}}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn {name}_assemble_derivative(
-    p: *const f64,
-    param: usize,
-    m: *mut f64,
-    c: *mut f64,
-    k: *mut f64,
-    b0: *mut f64,
-    b1: *mut f64,
-) -> i32 {{
-    let out = [m, c, k, b0, b1];
-    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
-    if any_null(&out) {{
-        return -1;
-    }}
-    let mut x = kernel::Matrices::zeros();
-    let known = kernel::assemble_derivative(&p, param, &mut x);
-    unsafe {{ write_matrices(&x, out) }};
-    if known {{ 0 }} else {{ 1 }}
-}}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn {name}_assemble_load(p: *const f64, q0: *mut f64) -> i32 {{
-    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
-    if q0.is_null() {{
-        return -1;
-    }}
-    let mut x = [0.0; kernel::N];
-    kernel::assemble_load(&p, &mut x);
-    unsafe {{ put(&x, q0) }};
-    0
-}}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn {name}_assemble_outputs(p: *const f64, cq: *mut f64, cv: *mut f64, ca: *mut f64, d: *mut f64) -> i32 {{
-    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
-    if any_null(&[cq, cv, ca, d]) {{
-        return -1;
-    }}
-    let (mut a, mut b, mut e, mut f) = ([[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::NU]; kernel::NY]);
-    kernel::assemble_outputs(&p, &mut a, &mut b, &mut e, &mut f);
-    unsafe {{
-        put(a.as_flattened(), cq);
-        put(b.as_flattened(), cv);
-        put(e.as_flattened(), ca);
-        put(f.as_flattened(), d);
-    }}
-    0
-}}
-
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn {name}_assemble_friction(p: *const f64, f: *mut f64, dq: *mut f64, du: *mut f64) -> i32 {{
-    let Some(p) = (unsafe {{ params(p) }}) else {{ return -1 }};
-    if any_null(&[f, dq, du]) {{
-        return -1;
-    }}
-    let (mut a, mut b, mut e) = ([0.0; kernel::NF], [[0.0; kernel::N]; kernel::NF], [[0.0; kernel::NU]; kernel::NF]);
-    kernel::assemble_friction(&p, &mut a, &mut b, &mut e);
-    unsafe {{
-        put(&a, f);
-        put(b.as_flattened(), dq);
-        put(e.as_flattened(), du);
-    }}
-    0
-}}
-"#
+        "//! C ABI of the `{name}` kernel (written by `eom export c`).\n\
+         #![allow(clippy::missing_safety_doc)]\n\n\
+         /// An exported symbol's name: the model's, then the function's (`{name}_validate`).\n\
+         macro_rules! exported {{\n    ($suffix:literal) => {{\n        concat!(\"{name}\", $suffix)\n    }};\n}}\n\n\
+         // The kernel is whole; the C ABI uses part of it.\n#[allow(dead_code)]\nmod kernel;\nmod names;\nmod c_abi;\n"
     )
 }
 
 /// The header and the scratch crate for a compiled model whose kernel text is `kernel`.
 pub fn library(c: &Compiled, kernel: &str, source: &str, defaults: Option<Defaults<'_>>) -> CLibrary {
     let name = c.model.name.clone();
-    let tables = name_tables(c);
     let bits: Vec<u8> = defaults.iter().flat_map(|d| d.values.iter().flat_map(|v| v.to_le_bytes())).collect();
-    let build_id =
-        format!("eom-build:{name}:{}", crate::build::fingerprint(&[kernel.as_bytes(), tables.as_bytes(), source.as_bytes(), &bits]));
+    let fingerprint =
+        crate::build::fingerprint(&[kernel.as_bytes(), names_source(c, "").as_bytes(), C_ABI_SOURCE.as_bytes(), source.as_bytes(), &bits]);
+    let build_id = format!("eom-build:{name}:{fingerprint}");
     let cargo = format!(
         "# Written by `eom export c`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n\
          [lib]\ncrate-type = [\"staticlib\", \"cdylib\"]\npath = \"src/lib.rs\"\n\n[profile.release]\npanic = \"abort\"\n\n[workspace]\n"
     );
     CLibrary {
         header: header(c, source, defaults, &build_id),
-        crate_files: [("Cargo.toml", cargo), ("src/lib.rs", wrappers(&name, &tables, &build_id)), ("src/kernel.rs", kernel.to_string())],
+        crate_files: [
+            ("Cargo.toml", cargo),
+            ("src/lib.rs", lib_source(&name)),
+            ("src/kernel.rs", kernel.to_string()),
+            ("src/names.rs", names_source(c, &build_id)),
+            ("src/c_abi.rs", C_ABI_SOURCE.to_string()),
+        ],
         name,
         build_id,
     }
@@ -399,7 +253,6 @@ pub fn emit(
     dir: &Path,
     inputs: &[&Path],
 ) -> Result<Vec<PathBuf>, crate::ExportError> {
-    unambiguous_prefix(&c.model.name)?;
     let kernel = codegen::generate(c, source).kernel;
     let lib = library(c, &kernel, source, defaults);
     let names = crate::build::library_files(&lib.name);
@@ -426,30 +279,23 @@ pub fn emit(
     Ok(files.into_iter().map(|(p, _)| p).collect())
 }
 
-/// Refuses a model name whose header macros could be another model's: the macros are
-/// `<NAME>_N`, `<NAME>_P_<param>`, `<NAME>_Q_<coord>`, `<NAME>_U_<input>`,
-/// `<NAME>_Y_<output>`, so a model `rig_p` (`RIG_P_N`, its size) would collide with the
-/// index macro of a parameter `N` of a model `rig` (`RIG_P_N`). A name with no
-/// `_`-separated part `p`, `q`, `u` or `y` after its first cannot.
-fn unambiguous_prefix(name: &str) -> Result<(), crate::ExportError> {
-    let parts: Vec<&str> = name.split('_').collect();
-    let Some(k) = (1..parts.len()).find(|&k| ["p", "q", "u", "y"].contains(&parts[k].to_ascii_lowercase().as_str())) else {
-        return Ok(());
+/// The prefix of a model's C macros: its name in upper case, with every part after the
+/// first (between `_`) that is `p`, `q`, `u` or `y` followed by zeros given one more `0`
+/// (`rig_p` → `RIG_P0`, `rig_p0` → `RIG_P00`). The index macros are `<PREFIX>_P_<param>`,
+/// `_Q_`, `_U_`, `_Y_`, so a prefix with a part `P` would read as another model's index
+/// macros (`RIG_P_N`, model `rig_p`'s size, is model `rig`'s index of a parameter `N`); with
+/// no such part no macro of one model is another's, and every name can be exported. Names
+/// without such a part (nearly all) keep their upper-case name as the prefix. Two names that
+/// differ only in letter case share a prefix (C macros are upper case by custom).
+pub fn macro_prefix(name: &str) -> String {
+    let escaped = |part: &str| {
+        let tagged = !part.is_empty()
+            && matches!(part.as_bytes()[0].to_ascii_lowercase(), b'p' | b'q' | b'u' | b'y')
+            && part[1..].bytes().all(|b| b == b'0');
+        if tagged { format!("{part}0") } else { part.to_string() }
     };
-    let (before, tag) = (parts[..k].join("_"), parts[k].to_uppercase());
-    let what = match tag.as_str() {
-        "P" => "parameter",
-        "Q" => "coordinate",
-        "U" => "input",
-        _ => "output",
-    };
-    let rest = if k + 1 < parts.len() { format!("{}_N", parts[k + 1..].join("_").to_uppercase()) } else { "N".to_string() };
-    Err(crate::ExportError::Name(format!(
-        "model `{name}` cannot be exported to C: its macro {}_N would also be the index macro of a {what} `{rest}` of a model `{before}` ({}_{tag}_{rest}); rename the model so that no `_`-separated part after the first is p, q, u or y (e.g. `{}`)",
-        name.to_uppercase(),
-        before.to_uppercase(),
-        [format!("{before}{}", parts[k])].into_iter().chain(parts[k + 1..].iter().map(|p| p.to_string())).collect::<Vec<_>>().join("_")
-    )))
+    let parts: Vec<String> = name.split('_').enumerate().map(|(k, part)| if k == 0 { part.to_string() } else { escaped(part) }).collect();
+    parts.join("_").to_uppercase()
 }
 
 #[cfg(test)]
@@ -464,15 +310,26 @@ mod tests {
     }
 
     #[test]
-    fn prefixes_are_refused_exactly_where_a_macro_tag_is_a_part_of_the_name() {
-        for ok in ["rig", "rig_pitch", "p_rig", "rig_y2", "rigp", "a_b_c"] {
-            assert!(unambiguous_prefix(ok).is_ok(), "{ok}");
+    fn a_prefix_with_a_tag_part_gets_a_zero_and_no_prefix_is_another_models_macro() {
+        for (name, prefix) in
+            [("rig", "RIG"), ("rig_pitch", "RIG_PITCH"), ("p_rig", "P_RIG"), ("rig_y2", "RIG_Y2"), ("two_mass_chain", "TWO_MASS_CHAIN")]
+        {
+            assert_eq!(macro_prefix(name), prefix);
         }
-        for bad in ["rig_p", "rig_q", "rig_U", "rig_y_x", "a_b_p_c"] {
-            let e = unambiguous_prefix(bad).unwrap_err().to_string();
-            assert!(e.contains(&format!("model `{bad}`")), "{e}");
+        for (name, prefix) in [
+            ("rig_p", "RIG_P0"),
+            ("rig_Q_x", "RIG_Q0_X"),
+            ("a_u", "A_U0"),
+            ("a_b_y", "A_B_Y0"),
+            ("rig_p0", "RIG_P00"),
+            ("rig_p00_q", "RIG_P000_Q0"),
+        ] {
+            assert_eq!(macro_prefix(name), prefix);
         }
-        let e = unambiguous_prefix("rig_p").unwrap_err().to_string();
-        assert!(e.contains("RIG_P_N would also be the index macro of a parameter `N` of a model `rig`") && e.contains("`rigp`"), "{e}");
+        // A prefix never holds a part that is a tag, so `<A>_P_…` is never `<B>_…`.
+        for name in ["rig_p", "rig_p_n", "a_q", "x_y_u_p", "rig_p0"] {
+            let prefix = macro_prefix(name);
+            assert!(prefix.split('_').skip(1).all(|part| !["P", "Q", "U", "Y"].contains(&part)), "{name}: {prefix}");
+        }
     }
 }

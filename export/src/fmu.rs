@@ -1,6 +1,6 @@
 //! `eom export fmu`: a model as an FMI 2.0 FMU for Model Exchange and Co-Simulation.
 //!
-//! The FMU's binary is the generated kernel with the FMI runtime (`fmu_runtime.rs`, the
+//! The FMU's binary is the generated kernel with the FMI runtime (`shims/fmi.rs`, the
 //! state-space form without u̇, its integrator and the FMI functions) and a per-model
 //! `layout.rs` (value references, start values, the GUID), built by cargo as a `cdylib` in
 //! a build directory of its own ([`crate::build`]); `modelDescription.xml` lists the
@@ -11,6 +11,10 @@
 use model_spec::Compiled;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+/// The FMI runtime's source (export/src/shims/fmi.rs), copied verbatim into every FMU's
+/// scratch crate; compiled and tested in the workspace by tests/tests/shims.rs.
+pub const FMI_SOURCE: &str = include_str!("shims/fmi.rs");
 
 /// Value-reference bases, in `modelDescription.xml` order.
 struct Layout {
@@ -240,6 +244,15 @@ pub const LAWS: &[(usize, usize, &[(f64, f64)])] = &[
     ))
 }
 
+/// The FMU's `layout.rs` for a model whose text is `text`, with start values `start` and
+/// amplitude laws `laws` (value references, start values, the GUID, the exported outputs,
+/// the laws), and the GUID.
+pub fn layout_source(c: &Compiled, text: &str, start: &[f64], laws: &[crate::c::Law<'_>]) -> Result<(String, String), crate::ExportError> {
+    let laws_src = laws_rs(c, laws)?;
+    let id = guid(text, start, if laws.is_empty() { "" } else { &laws_src });
+    Ok((layout_rs(&Layout::of(c), start, &id) + &laws_src, id))
+}
+
 /// `layout.rs`: value references, start values, the GUID and the exported outputs.
 fn layout_rs(l: &Layout, start: &[f64], guid: &str) -> String {
     let starts: Vec<String> = start.iter().map(|v| format!("f64::from_bits({:#018x})", v.to_bits())).collect();
@@ -249,7 +262,7 @@ fn layout_rs(l: &Layout, start: &[f64], guid: &str) -> String {
          pub const VR_PARAM: usize = 0;\npub const VR_INPUT: usize = {};\npub const VR_Q: usize = {};\npub const VR_S: usize = {};\n\
          pub const VR_DER_Q: usize = {};\npub const VR_DER_S: usize = {};\npub const VR_QD: usize = {};\npub const VR_Y: usize = {};\n\
          pub const GUID: &str = \"{guid}\";\n\
-         pub const START_PARAMS: [f64; crate::kernel::NP] = [{}];\n\
+         pub const START_PARAMS: [f64; super::kernel::NP] = [{}];\n\
          /// Rows of the kernel's outputs that the FMU exports (no accelerations).\n\
          pub const EXPORTED_OUTPUTS: [usize; {}] = [{}];\n",
         l.input(),
@@ -343,8 +356,7 @@ pub fn export_with_laws(
         return Err(crate::files::WriteError::SameFile(out.to_path_buf()).into());
     }
     let start = start.map_or_else(|| vec![0.0; c.model.params.len()], <[f64]>::to_vec);
-    let laws_src = laws_rs(c, laws)?;
-    let id = guid(text, &start, if laws.is_empty() { "" } else { &laws_src });
+    let (layout, id) = layout_source(c, text, &start, laws)?;
     let l = Layout::of(c);
     let kernel = codegen::generate(c, shown).kernel;
     let name = &c.model.name;
@@ -352,16 +364,16 @@ pub fn export_with_laws(
         (
             "Cargo.toml",
             format!(
-                "# Written by `eom export fmu`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n[lib]\ncrate-type = [\"cdylib\"]\npath = \"src/lib.rs\"\n\n[profile.release]\npanic = \"abort\"\n\n[workspace]\n"
+                "# Written by `eom export fmu`; rebuilt on every run.\n[package]\nname = \"{name}\"\nversion = \"0.0.0\"\nedition = \"2024\"\npublish = false\n\n[lib]\ncrate-type = [\"cdylib\"]\npath = \"src/lib.rs\"\n\n[profile.release]\n# Unwind, so that the FMI runtime's guard turns a panic into fmi2Fatal rather than an abort of the host.\npanic = \"unwind\"\n\n[workspace]\n"
             ),
         ),
         (
             "src/lib.rs",
-            "//! The FMU of one model (written by `eom export fmu`).\n#![allow(non_snake_case, clippy::missing_safety_doc)]\n// The generated kernel is whole; the FMU uses part of it.\n#[allow(dead_code, clippy::all)]\nmod kernel;\nmod layout;\nmod fmi;\n".to_string(),
+            "//! The FMU of one model (written by `eom export fmu`).\n#![allow(clippy::missing_safety_doc)]\n// The generated kernel is whole; the FMU uses part of it.\n#[allow(dead_code, clippy::all)]\nmod kernel;\nmod layout;\nmod fmi;\n".to_string(),
         ),
         ("src/kernel.rs", kernel),
-        ("src/layout.rs", layout_rs(&l, &start, &id) + &laws_src),
-        ("src/fmi.rs", include_str!("fmu_runtime.rs").to_string()),
+        ("src/layout.rs", layout),
+        ("src/fmi.rs", FMI_SOURCE.to_string()),
     ];
     let [_, shared] = crate::build::library_files(name);
     let binary = crate::build::build(&files, std::slice::from_ref(&shared), &id)?.remove(0);

@@ -118,15 +118,23 @@ fn comment_text_cannot_end_or_nest_the_headers_comments() {
 }
 
 #[test]
-fn a_model_name_whose_macros_could_be_another_models_is_refused() {
+fn a_model_name_with_a_macro_tag_part_is_exported_under_a_prefix_no_other_model_has() {
+    // `rig_p`'s size macro was `RIG_P_N`: the index macro of a parameter `N` of a model `rig`.
+    // Its prefix is `RIG_P0` now, and both headers compile in one translation unit.
     let dir = scratch("prefix");
-    for name in ["rig_p", "rig_Q_x", "a_u", "a_b_y"] {
+    let rig = rig(1).replacen("    param k: N/m;\n", "    param k: N/m;\n    param N: N/m;\n", 1).replacen(
+        "    spring k on x0 - u;\n",
+        "    spring k on x0 - u;\n    spring N on x0;\n",
+        1,
+    );
+    let rig_p = rig.replace("model rig", "model rig_p");
+    for (name, text) in [("rig", &rig), ("rig_p", &rig_p)] {
         let path = dir.join(format!("{name}.eom"));
-        std::fs::write(&path, rig(1).replace("model rig", &format!("model {name}"))).unwrap();
-        let e = export::c::emit(&compile(&path), "x.eom", None, &dir.join(name), &[&path])
-            .err()
-            .unwrap_or_else(|| panic!("{name}: exported, though its macros could be another model's"));
-        assert!(e.to_string().contains("cannot be exported to C"), "{name}: {e}");
-        assert!(!dir.join(name).exists(), "{name}: refused but wrote files");
+        std::fs::write(&path, text).unwrap();
+        export::c::emit(&compile(&path), "x.eom", None, &dir, &[&path]).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
+    let header = std::fs::read_to_string(dir.join("rig_p.h")).unwrap();
+    assert!(header.contains("#define RIG_P0_N 1") && !header.contains("#define RIG_P_N"), "{header}");
+    let main = "#include <stdio.h>\n#include \"rig.h\"\n#include \"rig_p.h\"\nint main(void) { printf(\"%d %d %d\\n\", RIG_P_N, RIG_P0_N, RIG_P0_P_N); return 0; }\n";
+    assert_eq!(run_c(&dir, "rig", main).trim(), "2 1 2", "rig's index of N, rig_p's size, rig_p's index of N");
 }

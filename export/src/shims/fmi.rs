@@ -1,5 +1,13 @@
-//! FMI 2.0 Model Exchange and Co-Simulation around one generated kernel (`mod kernel`),
-//! written into an FMU's scratch crate by `cargo xtask fmu`.
+//! FMI 2.0 Model Exchange and Co-Simulation around one generated kernel (the sibling
+//! module `kernel`) and its value references (the sibling `layout`). `eom export fmu`
+//! copies this file verbatim into the FMU's scratch crate (export/src/fmu.rs); the
+//! workspace compiles and drives it against bundled kernels in tests/tests/shims.rs, where
+//! the functions are plain Rust (`cfg(test)`: no `no_mangle`, so two instances can link).
+//!
+//! No call panics into the host simulator: a failed check is an `fmi2Error` with a logged
+//! message, and every entry point runs inside [`guard`], which turns a panic (a bug) into
+//! `fmi2Fatal` instead of unwinding across the C boundary (the FMU is built with
+//! `panic = "unwind"` for this).
 //!
 //! The linear model M q̈ + C q̇ + K q = B0 u + B1 u̇ becomes first-order without u̇ by
 //! the state s = q̇ − M⁻¹B1 u: q̇ = s + M⁻¹B1 u and ṡ = M⁻¹(B0 u − C q̇ − K q). The states
@@ -19,19 +27,37 @@
 //! the element sticks or slides against its rate) — first order in the step, and exactly
 //! at rest where an element sticks; Model Exchange calls are refused.
 
-use crate::kernel;
-use crate::layout::*;
+// FMI's names are its own; the numeric loops index several arrays of one size at once.
+#![allow(non_snake_case, clippy::needless_range_loop)]
+
+use super::kernel;
+use super::layout::*;
 use core::ffi::{c_char, c_int, c_uint, c_void};
 
 type Status = c_int;
 const OK: Status = 0;
 const ERROR: Status = 3;
+/// fmi2Fatal: the instance is unusable (an internal error).
+const FATAL: Status = 4;
+
+/// Runs an entry point's body; a panic (a bug, never an input) becomes `fatal` instead of
+/// unwinding into the host.
+pub fn guard<T>(fatal: T, body: impl FnOnce() -> T) -> T {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(body)).unwrap_or(fatal)
+}
+
+/// The model has Coulomb friction elements: Co-Simulation only, stepped by Moreau's method.
+const HAS_FRICTION: bool = kernel::NF != 0;
+
+/// Why a value needs the matrices that are not there: the parameters were never validated.
+const NOT_READY: &str = "the parameters have not been validated and factorised: call fmi2ExitInitializationMode (or a step) first";
 
 /// Longest RK4 sub-step of `fmi2DoStep`, s.
 const MAX_SUBSTEP: f64 = 5.0e-4;
 
 type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
 
+/// `fmi2CallbackFunctions`: only the logger and its environment are used.
 #[repr(C)]
 pub struct Callbacks {
     logger: Option<Logger>,
@@ -39,6 +65,14 @@ pub struct Callbacks {
     free: *const c_void,
     step_finished: *const c_void,
     env: *mut c_void,
+}
+
+impl Default for Callbacks {
+    /// No callbacks at all (a host that takes no log).
+    fn default() -> Callbacks {
+        let null = core::ptr::null();
+        Callbacks { logger: None, allocate: null, free: null, step_finished: null, env: core::ptr::null_mut() }
+    }
 }
 
 /// One instance.
@@ -185,7 +219,12 @@ impl Instance {
         let p = kernel::Params::from_slice(&self.params).ok_or("parameter count")?;
         p.validate().map_err(|e| e.to_string())?;
         let solved = Solved::of(&p).ok_or_else(|| "the mass matrix is singular".to_string())?;
-        let (mut cq, mut cv, mut ca, mut d) = ([[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::N]; kernel::NY], [[0.0; kernel::NU]; kernel::NY]);
+        let (mut cq, mut cv, mut ca, mut d) = (
+            [[0.0; kernel::N]; kernel::NY],
+            [[0.0; kernel::N]; kernel::NY],
+            [[0.0; kernel::N]; kernel::NY],
+            [[0.0; kernel::NU]; kernel::NY],
+        );
         kernel::assemble_outputs(&p, &mut cq, &mut cv, &mut ca, &mut d);
         self.outputs = Some((cq, cv, d));
         if let Some((qd, u)) = self.keep_qdot.take() {
@@ -197,16 +236,21 @@ impl Instance {
         Ok(())
     }
 
+    /// The factorised matrices, or why there are none.
+    fn solved(&self) -> Result<&Solved, String> {
+        self.solved.as_ref().ok_or_else(|| NOT_READY.to_string())
+    }
+
     /// q̇ = s + M⁻¹B1 u.
-    fn qdot(&self, s: &[f64; kernel::N]) -> [f64; kernel::N] {
-        let sv = self.solved.as_ref().expect("ensured");
+    fn qdot(&self, s: &[f64; kernel::N]) -> Result<[f64; kernel::N], String> {
+        let sv = self.solved()?;
         let mut out = *s;
         for (i, o) in out.iter_mut().enumerate() {
             for j in 0..kernel::NU {
                 *o += sv.b1[i * kernel::NU + j] * self.u[j];
             }
         }
-        out
+        Ok(out)
     }
 
     /// The matrices at displacement `q`: each amplitude law's parameter at its
@@ -224,10 +268,13 @@ impl Instance {
     }
 
     /// (q̇, ṡ) at the state (q, s) and the current inputs.
-    fn derivatives(&self, q: &[f64; kernel::N], s: &[f64; kernel::N]) -> ([f64; kernel::N], [f64; kernel::N]) {
+    fn derivatives(&self, q: &[f64; kernel::N], s: &[f64; kernel::N]) -> Result<([f64; kernel::N], [f64; kernel::N]), String> {
         let at_q = self.solved_at(q);
-        let sv = at_q.as_ref().or(self.solved.as_ref()).expect("ensured");
-        let qd = self.qdot(s);
+        let sv = match &at_q {
+            Some(sv) => sv,
+            None => self.solved()?,
+        };
+        let qd = self.qdot(s)?;
         let mut sd = [0.0; kernel::N];
         for (i, o) in sd.iter_mut().enumerate() {
             let mut v = 0.0;
@@ -239,46 +286,49 @@ impl Instance {
             }
             *o = v;
         }
-        (qd, sd)
+        Ok((qd, sd))
     }
 
     /// One classical Runge–Kutta step of length h.
-    fn rk4(&mut self, h: f64) {
+    fn rk4(&mut self, h: f64) -> Result<(), String> {
         let add = |a: &[f64; kernel::N], b: &[f64; kernel::N], f: f64| {
             let mut o = *a;
             o.iter_mut().zip(b).for_each(|(x, y)| *x += f * y);
             o
         };
         let (q, s) = (self.q, self.s);
-        let (k1q, k1s) = self.derivatives(&q, &s);
-        let (k2q, k2s) = self.derivatives(&add(&q, &k1q, h / 2.0), &add(&s, &k1s, h / 2.0));
-        let (k3q, k3s) = self.derivatives(&add(&q, &k2q, h / 2.0), &add(&s, &k2s, h / 2.0));
-        let (k4q, k4s) = self.derivatives(&add(&q, &k3q, h), &add(&s, &k3s, h));
+        let (k1q, k1s) = self.derivatives(&q, &s)?;
+        let (k2q, k2s) = self.derivatives(&add(&q, &k1q, h / 2.0), &add(&s, &k1s, h / 2.0))?;
+        let (k3q, k3s) = self.derivatives(&add(&q, &k2q, h / 2.0), &add(&s, &k2s, h / 2.0))?;
+        let (k4q, k4s) = self.derivatives(&add(&q, &k3q, h), &add(&s, &k3s, h))?;
         for i in 0..kernel::N {
             self.q[i] += h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
             self.s[i] += h / 6.0 * (k1s[i] + 2.0 * k2s[i] + 2.0 * k3s[i] + k4s[i]);
         }
         self.time += h;
+        Ok(())
     }
 
     /// One sub-step of Moreau's time-stepping with the friction elements: the free step
     /// s* = s + h·ṡ(q, s), then impulses p (|p_e| ≤ F_e·h) that make each element's rate
     /// after the step zero where it can (stuck) and oppose it with F_e·h where not (slip),
     /// by projected Gauss–Seidel on the Delassus matrix; then q += h·q̇ (symplectic Euler).
-    fn moreau(&mut self, h: f64) {
+    fn moreau(&mut self, h: f64) -> Result<(), String> {
         let (n, nf) = (kernel::N, kernel::NF);
-        let (_, sd) = self.derivatives(&self.q, &self.s);
+        let (_, sd) = self.derivatives(&self.q, &self.s)?;
         let mut s = self.s;
         for i in 0..n {
             s[i] += h * sd[i];
         }
-        let fr = &self.solved.as_ref().expect("ensured").friction;
-        let qd = self.qdot(&s);
+        let fr = &self.solved()?.friction;
+        let qd = self.qdot(&s)?;
         // The rates after the free step; a support's rate is its input's change over the
         // previous communication step (the inputs are held within one).
         let nu = kernel::NU;
         let mut rate: Vec<f64> = (0..nf)
-            .map(|e| (0..n).map(|i| fr.dq[e * n + i] * qd[i]).sum::<f64>() + (0..nu).map(|j| fr.du[e * nu + j] * self.u_rate[j]).sum::<f64>())
+            .map(|e| {
+                (0..n).map(|i| fr.dq[e * n + i] * qd[i]).sum::<f64>() + (0..nu).map(|j| fr.du[e * nu + j] * self.u_rate[j]).sum::<f64>()
+            })
             .collect();
         let mut p = [0.0; kernel::NF];
         for _ in 0..200 {
@@ -306,12 +356,13 @@ impl Instance {
         for i in 0..n {
             s[i] += (0..nf).map(|e| fr.minv_dqt[i * nf + e] * p[e]).sum::<f64>();
         }
-        let qd = self.qdot(&s);
+        let qd = self.qdot(&s)?;
         for i in 0..n {
             self.q[i] += h * qd[i];
         }
         self.s = s;
         self.time += h;
+        Ok(())
     }
 
     /// The value of `vr`; `rates` holds (q̇, ṡ) once computed for this call of
@@ -334,7 +385,10 @@ impl Instance {
             return Ok(self.s[vr - VR_S]);
         }
         self.ensure()?;
-        let (qd, sd) = *rates.get_or_insert_with(|| self.derivatives(&self.q, &self.s));
+        let (qd, sd) = match rates {
+            Some(r) => *r,
+            None => *rates.insert(self.derivatives(&self.q, &self.s)?),
+        };
         if vr < VR_DER_S {
             return Ok(qd[vr - VR_DER_Q]);
         }
@@ -345,7 +399,7 @@ impl Instance {
             return Ok(qd[vr - VR_QD]);
         }
         let k = *EXPORTED_OUTPUTS.get(vr - VR_Y).ok_or_else(|| format!("no value reference {vr}"))?;
-        let (cq, cv, d) = self.outputs.as_ref().expect("ensured");
+        let (cq, cv, d) = self.outputs.as_ref().ok_or(NOT_READY)?;
         let positions: f64 = cq[k].iter().zip(&self.q).map(|(c, q)| c * q).sum();
         let rates: f64 = cv[k].iter().zip(&qd).map(|(c, v)| c * v).sum();
         let inputs: f64 = d[k].iter().zip(&self.u).map(|(c, u)| c * u).sum();
@@ -355,7 +409,7 @@ impl Instance {
     fn set(&mut self, vr: usize, v: f64) -> Result<(), String> {
         if vr < VR_INPUT {
             if self.running && self.keep_qdot.is_none() && self.solved.is_some() {
-                self.keep_qdot = Some((self.qdot(&self.s), self.u));
+                self.keep_qdot = Some((self.qdot(&self.s)?, self.u));
             }
             self.params[vr - VR_PARAM] = v;
             self.solved = None;
@@ -378,34 +432,35 @@ unsafe fn instance<'a>(c: *mut c_void) -> Option<&'a mut Instance> {
     unsafe { c.cast::<Instance>().as_mut() }
 }
 
-/// Runs `f` on the instance, logging an error as the FMU's message.
+/// Runs `f` on the instance `c` (null, or a pointer `fmi2Instantiate` returned, as FMI
+/// requires of the host), logging an error as the FMU's message; a panic is `fmi2Fatal`.
 fn with(c: *mut c_void, f: impl FnOnce(&mut Instance) -> Result<(), String>) -> Status {
     let Some(inst) = (unsafe { instance(c) }) else { return ERROR };
-    match f(inst) {
+    guard(FATAL, || match f(inst) {
         Ok(()) => OK,
         Err(e) => {
             inst.log(ERROR, &e);
             ERROR
         }
-    }
+    })
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
     c"default".as_ptr()
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub extern "C" fn fmi2SetDebugLogging(_c: *mut c_void, _on: c_int, _n: usize, _cats: *const *const c_char) -> Status {
     OK
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2Instantiate(
     name: *const c_char,
     _kind: c_int,
@@ -415,6 +470,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: c_int,
     _logging: c_int,
 ) -> *mut c_void {
+    guard(core::ptr::null_mut(), || unsafe { instantiate(name, guid, functions) })
+}
+
+/// [`fmi2Instantiate`]'s body: the instance, or null if the GUID is not this FMU's.
+unsafe fn instantiate(name: *const c_char, guid: *const c_char, functions: *const Callbacks) -> *mut c_void {
     let cb = unsafe { functions.as_ref() };
     let name_bytes = if name.is_null() { b"eom".to_vec() } else { unsafe { core::ffi::CStr::from_ptr(name) }.to_bytes().to_vec() };
     let inst = Instance {
@@ -441,28 +501,35 @@ pub unsafe extern "C" fn fmi2Instantiate(
     Box::into_raw(Box::new(inst)).cast()
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
     if !c.is_null() {
         drop(unsafe { Box::from_raw(c.cast::<Instance>()) });
     }
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetupExperiment(c: *mut c_void, _tol_defined: c_int, _tol: f64, start: f64, _stop_defined: c_int, _stop: f64) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: *mut c_void,
+    _tol_defined: c_int,
+    _tol: f64,
+    start: f64,
+    _stop_defined: c_int,
+    _stop: f64,
+) -> Status {
     with(c, |i| {
         i.time = start;
         Ok(())
     })
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
     with(c, |_| Ok(()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
     with(c, |i| {
         i.ensure()?;
         i.running = true;
@@ -472,13 +539,13 @@ pub extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
     })
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
     with(c, |_| Ok(()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
     with(c, |i| {
         i.params = START_PARAMS;
         i.u = [0.0; kernel::NU];
@@ -494,7 +561,7 @@ pub extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
     })
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: *const c_uint, n: usize, value: *mut f64) -> Status {
     if n > 0 && (vr.is_null() || value.is_null()) {
         return ERROR;
@@ -509,7 +576,7 @@ pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vr: *const c_uint, n: usize
     })
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vr: *const c_uint, n: usize, value: *const f64) -> Status {
     if n > 0 && (vr.is_null() || value.is_null()) {
         return ERROR;
@@ -530,33 +597,33 @@ fn none_of_this_type(c: *mut c_void, n: usize) -> Status {
     with(c, |_| Err("this FMU has only Real variables".into()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetInteger(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetInteger(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> Status {
     none_of_this_type(c, n)
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetInteger(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetInteger(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> Status {
     none_of_this_type(c, n)
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetBoolean(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetBoolean(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> Status {
     none_of_this_type(c, n)
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetBoolean(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> Status {
     none_of_this_type(c, n)
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetString(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut *const c_char) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut *const c_char) -> Status {
     none_of_this_type(c, n)
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetString(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const *const c_char) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const *const c_char) -> Status {
     none_of_this_type(c, n)
 }
 
@@ -566,37 +633,37 @@ fn unsupported(c: *mut c_void, what: &str) -> Status {
     with(c, |_| Err(format!("{what} is not supported by this FMU")))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
     unsupported(c, "fmi2GetFMUstate")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetFMUstate(c: *mut c_void, _s: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, _s: *mut c_void) -> Status {
     unsupported(c, "fmi2SetFMUstate")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2FreeFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, _s: *mut *mut c_void) -> Status {
     unsupported(c, "fmi2FreeFMUstate")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SerializedFMUstateSize(c: *mut c_void, _s: *mut c_void, _n: *mut usize) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: *mut c_void, _s: *mut c_void, _n: *mut usize) -> Status {
     unsupported(c, "fmi2SerializedFMUstateSize")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SerializeFMUstate(c: *mut c_void, _s: *mut c_void, _b: *mut c_char, _n: usize) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(c: *mut c_void, _s: *mut c_void, _b: *mut c_char, _n: usize) -> Status {
     unsupported(c, "fmi2SerializeFMUstate")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2DeSerializeFMUstate(c: *mut c_void, _b: *const c_char, _n: usize, _s: *mut *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: *mut c_void, _b: *const c_char, _n: usize, _s: *mut *mut c_void) -> Status {
     unsupported(c, "fmi2DeSerializeFMUstate")
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub extern "C" fn fmi2GetDirectionalDerivative(
     c: *mut c_void,
     _u: *const c_uint,
@@ -621,12 +688,12 @@ pub struct EventInfo {
     next_event_time: f64,
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2EnterEventMode(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: *mut c_void) -> Status {
     with(c, |_| Ok(()))
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventInfo) -> Status {
     let mut changed = 0;
     let status = with(c, |i| {
@@ -651,13 +718,18 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventI
     status
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2EnterContinuousTimeMode(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: *mut c_void) -> Status {
     with(c, |_| Ok(()))
 }
 
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: *mut c_void, _no_set: c_int, enter_event: *mut c_int, terminate: *mut c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: *mut c_void,
+    _no_set: c_int,
+    enter_event: *mut c_int,
+    terminate: *mut c_int,
+) -> Status {
     unsafe {
         if !enter_event.is_null() {
             *enter_event = 0;
@@ -669,15 +741,15 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: *mut c_void, _no_set: c_
     with(c, |_| Ok(()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetTime(c: *mut c_void, t: f64) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetTime(c: *mut c_void, t: f64) -> Status {
     with(c, |i| {
         i.time = t;
         Ok(())
     })
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, n: usize) -> Status {
     if n != 2 * kernel::N || x.is_null() {
         return with(c, |_| Err(format!("{n} continuous states given, the model has {}", 2 * kernel::N)));
@@ -691,7 +763,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, 
     })
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
     if n != 2 * kernel::N || x.is_null() {
         return with(c, |_| Err(format!("{n} continuous states asked, the model has {}", 2 * kernel::N)));
@@ -707,17 +779,17 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, x: *mut f64, n:
     })
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, n: usize) -> Status {
     if n != 2 * kernel::N || dx.is_null() {
         return with(c, |_| Err(format!("{n} derivatives asked, the model has {}", 2 * kernel::N)));
     }
     with(c, |i| {
-        if kernel::NF > 0 {
+        if HAS_FRICTION {
             return Err("a model with friction is Co-Simulation only: its derivatives are not continuous".into());
         }
         i.ensure()?;
-        let (qd, sd) = i.derivatives(&i.q, &i.s);
+        let (qd, sd) = i.derivatives(&i.q, &i.s)?;
         let dx = unsafe { core::slice::from_raw_parts_mut(dx, n) };
         dx[..kernel::N].copy_from_slice(&qd);
         dx[kernel::N..].copy_from_slice(&sd);
@@ -725,12 +797,12 @@ pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, dx: *mut f64, n: usi
     })
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _z: *mut f64, n: usize) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _z: *mut f64, n: usize) -> Status {
     if n == 0 { with(c, |_| Ok(())) } else { with(c, |_| Err("this FMU has no event indicators".into())) }
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *mut f64, n: usize) -> Status {
     if !x.is_null() {
         unsafe { core::slice::from_raw_parts_mut(x, n) }.fill(1.0);
@@ -740,18 +812,30 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, x: *m
 
 // ---- Co-Simulation ------------------------------------------------------------------------
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetRealInputDerivatives(c: *mut c_void, _vr: *const c_uint, _n: usize, _o: *const c_int, _v: *const f64) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: *mut c_void,
+    _vr: *const c_uint,
+    _n: usize,
+    _o: *const c_int,
+    _v: *const f64,
+) -> Status {
     unsupported(c, "fmi2SetRealInputDerivatives")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetRealOutputDerivatives(c: *mut c_void, _vr: *const c_uint, _n: usize, _o: *const c_int, _v: *mut f64) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: *mut c_void,
+    _vr: *const c_uint,
+    _n: usize,
+    _o: *const c_int,
+    _v: *mut f64,
+) -> Status {
     unsupported(c, "fmi2GetRealOutputDerivatives")
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, h: f64, _no_set_prior: c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, h: f64, _no_set_prior: c_int) -> Status {
     with(c, |i| {
         if !(h > 0.0 && h.is_finite()) {
             return Err(format!("communication step {h} is not positive"));
@@ -764,10 +848,10 @@ pub extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, h: f64, _no_set_prior
             i.u_last[j] = i.u[j];
         }
         for _ in 0..steps {
-            if kernel::NF > 0 {
-                i.moreau(h / steps as f64);
+            if HAS_FRICTION {
+                i.moreau(h / steps as f64)?;
             } else {
-                i.rk4(h / steps as f64);
+                i.rk4(h / steps as f64)?;
             }
         }
         i.time = current + h;
@@ -778,18 +862,18 @@ pub extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, h: f64, _no_set_prior
     })
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2CancelStep(c: *mut c_void) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2CancelStep(c: *mut c_void) -> Status {
     unsupported(c, "fmi2CancelStep")
 }
 
 /// Status queries: the FMU is never asynchronous.
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
     with(c, |_| Err("fmi2GetStatus: no asynchronous step".into()))
 }
 
-#[unsafe(no_mangle)]
+#[cfg_attr(not(test), unsafe(no_mangle))]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *mut f64) -> Status {
     // fmi2LastSuccessfulTime = 2.
     if kind == 2 && !value.is_null() {
@@ -801,17 +885,17 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *
     with(c, |_| Err("fmi2GetRealStatus: only fmi2LastSuccessfulTime".into()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetIntegerStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
     with(c, |_| Err("fmi2GetIntegerStatus: none".into()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, _kind: c_int, _value: *mut c_int) -> Status {
     with(c, |_| Err("fmi2GetBooleanStatus: none".into()))
 }
 
-#[unsafe(no_mangle)]
-pub extern "C" fn fmi2GetStringStatus(c: *mut c_void, _kind: c_int, _value: *mut *const c_char) -> Status {
+#[cfg_attr(not(test), unsafe(no_mangle))]
+pub unsafe extern "C" fn fmi2GetStringStatus(c: *mut c_void, _kind: c_int, _value: *mut *const c_char) -> Status {
     with(c, |_| Err("fmi2GetStringStatus: none".into()))
 }
