@@ -239,7 +239,7 @@ fn join(points: &[(usize, CyclePoint)], amplitudes: &[f64]) -> Vec<Vec<usize>> {
         let here: Vec<usize> = (0..points.len()).filter(|&j| points[j].0 == k).collect();
         let mut taken = vec![false; points.len()];
         for branch in branches.iter_mut() {
-            let last = *branch.last().expect("a branch has a point");
+            let Some(&last) = branch.last() else { continue };
             if points[last].0 + 1 != k {
                 continue;
             }

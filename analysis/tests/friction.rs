@@ -5,6 +5,9 @@
 //! U = tan(π/(2r))/r, r = ω/ωn; and the describing function's
 //! X = (F0/k)·sqrt(1 − (4F/(πF0))²)/|1 − r²|.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::harmonic::{self, ElementState};
 use analysis::track::Output;
 use analysis::{AnalysisError, Friction, Outputs, System, statistical, stick_slip};

@@ -3,6 +3,9 @@
 //! as creep gives, a C), their coordinates shuffled, against nalgebra's Schur
 //! decomposition of the full 2N state matrix; and the blocks found are the ones planted.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::{Complex, System, spectrum};
 use nalgebra::DMatrix;
 use proptest::prelude::*;

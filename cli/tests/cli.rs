@@ -2,6 +2,9 @@
 //! line and column, a bad parameter set or argument is a named error with exit code 2
 //! and nothing on stdout, and the commands run on the tutorial's quarter car.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::{Generated, Parametric, modes};
 use std::path::PathBuf;
 use std::process::Output;

@@ -4,6 +4,9 @@
 //! Rust, C (a C program compiled with `cc` against the header and the static library reads
 //! the defaults, validates them and assembles M) and FMI.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::Path;
 use std::process::Command;
 

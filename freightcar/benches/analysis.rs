@@ -2,6 +2,9 @@
 //! of all 24 inputs, a rail-joint speed sweep, the band scan and a study, one gradient of
 //! the truck-hunting speed (exact beside central differences) and one optimisation run.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::frf::{FrfWorkspace, log_sweep};
 use analysis::track::{self, Output, RailJoints, TrackResponse};
 use analysis::{System, modes};

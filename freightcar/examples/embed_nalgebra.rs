@@ -5,6 +5,9 @@
 //!
 //! `cargo run -p freightcar --example embed_nalgebra`
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use kernels::Model;
 use kernels::generated::freight_car_13dof::{self as car, Kernel};
 use nalgebra::{Complex, DMatrix};

@@ -1,5 +1,8 @@
 //! Verification of the analysis layer against closed forms and against each other.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::frf::{FrfWorkspace, log_sweep};
 use analysis::track::{self, Output, RailJoints, TrackClass, TrackResponse};
 use analysis::{Complex, System, modes, time};

@@ -1,6 +1,9 @@
 //! The `freightcar` binary: bundled data by default, named errors and exit code 2 for
 //! bad parameter sets, never a partial result.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::process::{Command, Output};
 
 fn run(args: &[&str]) -> Output {

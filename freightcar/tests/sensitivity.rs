@@ -2,6 +2,9 @@
 //! of every bundled kernel, and on the freight car the derivatives the analysis builds
 //! on them — eigenvalues, crossing speeds, FRF magnitudes, RMS responses to a track class.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::bands::{self, Crossing, ScanSpec};
 use analysis::sensitivity;
 use analysis::stability::{self, SpeedFamily};

@@ -1,6 +1,9 @@
 //! Hunting stability: kinematic wavelengths in the limit of large creep coefficients,
 //! continuity of the root locus, and the critical-speed search.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::bands::{self, ScanSpec};
 use analysis::stability::{self, SpeedFamily};
 use analysis::{Complex, Generated};

@@ -2,6 +2,9 @@
 //! compiling each model file given, without the bound:
 //! `cargo run --release -p model_spec --example work_of -- model_spec/models/*.eom`.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 fn main() {
     for path in std::env::args().skip(1) {
         let text = match std::fs::read_to_string(&path) {

@@ -1,5 +1,8 @@
 //! Ring laws of the exact symbolic core, and evaluation as a ring homomorphism.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use model_spec::poly::{Monomial, Poly};
 use model_spec::rational::Rational;
 use proptest::prelude::*;

@@ -3,6 +3,9 @@
 //! n·(θ × r) = θ·(r × n); and a body's M holds its mass on each free translation and its
 //! principal inertias on its free rotations.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use model_spec::compile;
 
 /// Values of the parameters in declaration order.

@@ -1,6 +1,9 @@
 //! Components: a part written once and instantiated equals the same part written out by
 //! hand, symbol for symbol and matrix for matrix; misuse is a located error.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use model_spec::compile;
 
 const TRUCKS: &str = "model trucks {

@@ -2,6 +2,9 @@
 //! the same quantities computed by hand: their matrices, their sharing, their units,
 //! their sensitivities by the chain rule, and the expansion of a sine about a parameter angle.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use model_spec::{Compiled, DerivedFunc, compile};
 
 fn compiled(text: &str) -> Compiled {

@@ -1,6 +1,9 @@
 //! Snapshots of the diagnostics for distinct malformed models: what a user sees.
 //! Each case is a small model with one kind of mistake (one case has several).
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 fn render(src: &str) -> String {
     match model_spec::compile("case.eom", src) {
         Ok(c) if c.warnings.diagnostics.is_empty() => panic!("expected diagnostics, the model compiled cleanly"),

@@ -1,5 +1,8 @@
 //! The core-only `sqrt`, `sin` and `cos` that kernels carry, against std's.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use model_spec::math;
 use proptest::prelude::*;
 

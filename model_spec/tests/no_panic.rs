@@ -1,6 +1,9 @@
 //! The front end never panics: arbitrary text, token soup and mutated valid models
 //! all come back as Ok or as located diagnostics that render.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use proptest::prelude::*;
 
 const MODELS: &[&str] = &[

@@ -2,6 +2,9 @@
 //! own unit parser: every declared unit of every bundled model gives the dimension the
 //! front end computed for it, and malformed units are errors naming the problem.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use model_spec::{Dim, unit_dim};
 
 #[test]

@@ -134,12 +134,13 @@ impl Problem<'_> {
         // body-hunting band and look better.
         let band = map.bands.iter().find(|b| b.onset.is_some());
         let class = band.map(|b| b.class);
-        let (speed, found, speed_gradient, onset_slope) = match (&self.at_amplitude, band.and_then(|b| b.onset.as_ref())) {
-            _ if self.over_amplitudes.is_some() => self.lowest_onset(&set, self.over_amplitudes.as_ref().expect("checked"), &idx)?,
-            (Some(at), _) => self.quasi_onset(&family, at, &idx)?,
-            (None, Some(c)) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
-            (None, None) => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
-        };
+        let (speed, found, speed_gradient, onset_slope) =
+            match (&self.over_amplitudes, &self.at_amplitude, band.and_then(|b| b.onset.as_ref())) {
+                (Some(over), _, _) => self.lowest_onset(&set, over, &idx)?,
+                (None, Some(at), _) => self.quasi_onset(&family, at, &idx)?,
+                (None, None, Some(c)) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
+                (None, None, None) => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
+            };
         let class = if self.at_amplitude.is_some() || self.over_amplitudes.is_some() { None } else { class };
         let constraints: Vec<(f64, Vec<f64>)> = self.constraints.iter().map(|c| c.evaluate(&set, &idx)).collect::<Result<_, _>>()?;
         let violations = constraints.iter().zip(&self.constraints).map(|((v, _), c)| violation(c.as_ref(), *v)).collect();

@@ -2,6 +2,9 @@
 //! for message), same matrices, same derivatives (`eom modes` on a user's model giving
 //! the modes of that model's generated kernel is in cli/tests/cli.rs).
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use analysis::{Generated, Parametric, System};
 use kernels::generated as g;
 use runtime::Runtime;

@@ -378,3 +378,24 @@ fn the_reader_resolves_paths_at_every_depth_and_the_finder_finds_a_cycle() {
     acyclic.get_mut("a").unwrap().remove("b");
     assert_eq!(find_cycle(&acyclic), None);
 }
+
+#[test]
+fn shipped_code_is_held_to_the_no_unwrap_lint() {
+    let root = root();
+    let workspace = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    let lints = workspace.split("[workspace.lints.clippy]").nth(1).unwrap();
+    for lint in ["unwrap_used", "expect_used"] {
+        assert!(
+            lints.contains(&format!("{lint} = \"warn\"")) || lints.contains(&format!("{lint} = \"deny\"")),
+            "the workspace does not lint {lint}"
+        );
+        let python = std::fs::read_to_string(root.join("python/Cargo.toml")).unwrap();
+        assert!(python.contains(&format!("{lint} = \"warn\"")), "python/Cargo.toml does not lint {lint}");
+    }
+    // Every shipped crate inherits the workspace's lints; only the test package has its own.
+    for (name, dir) in members() {
+        let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+        let inherits = manifest.contains("[lints]\nworkspace = true");
+        assert!(inherits != (name == "tests"), "crate `{name}`: inherits the workspace lints: {inherits}");
+    }
+}

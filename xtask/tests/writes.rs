@@ -1,6 +1,9 @@
 //! `cargo xtask gen` writes all of its outputs or none, never over a model or a file it
 //! did not write, and rejects malformed arguments instead of guessing.
 
+// A test's unwrap is its assertion: the workspace's no-unwrap lint is for shipped code.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use xtask::{WriteError, check_targets, is_generated, write_all_or_nothing};

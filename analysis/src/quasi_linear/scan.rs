@@ -89,7 +89,7 @@ pub fn scan_from(
     let mut open: Option<(Option<f64>, QuasiMode)> = None;
     for k in 0..speeds.len() {
         let up = growth[k] > 0.0;
-        match (&open, up) {
+        match (open.take(), up) {
             (None, true) => {
                 let onset = if k == 0 { None } else { Some(edge(k)?) };
                 let mode = match onset {
@@ -98,12 +98,11 @@ pub fn scan_from(
                 };
                 open = mode.map(|m| (onset, m));
             }
-            (Some(_), false) => {
+            (Some((onset, mode)), false) => {
                 let end = edge(k)?;
-                let (onset, mode) = open.take().expect("open band");
                 bands.push(QuasiBand { onset, end: Some(end), mode });
             }
-            _ => {}
+            (still, _) => open = still,
         }
     }
     if let Some((onset, mode)) = open {

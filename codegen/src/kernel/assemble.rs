@@ -202,18 +202,18 @@ fn parts(units: Vec<Unit>) -> Vec<Vec<Unit>> {
     }
     let order = readers_first(units);
     let last_read: HashMap<usize, usize> = order.iter().enumerate().flat_map(|(i, u)| u.reads.iter().map(move |&t| (t, i))).collect();
-    let mut parts: Vec<Vec<Unit>> = vec![Vec::new()];
+    let (mut parts, mut here): (Vec<Vec<Unit>>, Vec<Unit>) = (Vec::new(), Vec::new());
     let mut live_until = 0;
     for (i, u) in order.into_iter().enumerate() {
         if let Some(t) = u.defines {
             live_until = live_until.max(last_read.get(&t).copied().unwrap_or(i));
         }
-        let here = parts.last_mut().expect("a part");
         here.push(u);
         if here.len() >= PART_STATEMENTS && live_until <= i {
-            parts.push(Vec::new());
+            parts.push(std::mem::take(&mut here));
         }
     }
+    parts.push(here);
     parts.retain(|p| !p.is_empty());
     parts
 }
@@ -222,7 +222,7 @@ fn parts(units: Vec<Unit>) -> Vec<Vec<Unit>> {
 /// (its own reads placed before it in turn): the values are the same, computed later.
 fn readers_first(units: Vec<Unit>) -> Vec<Unit> {
     let (lets, rest): (Vec<Unit>, Vec<Unit>) = units.into_iter().partition(|u| u.defines.is_some());
-    let mut pending: HashMap<usize, Unit> = lets.into_iter().map(|u| (u.defines.expect("a let"), u)).collect();
+    let mut pending: HashMap<usize, Unit> = lets.into_iter().filter_map(|u| Some((u.defines?, u))).collect();
     let mut out = Vec::new();
     fn place(t: usize, pending: &mut HashMap<usize, Unit>, out: &mut Vec<Unit>) {
         if let Some(u) = pending.remove(&t) {
