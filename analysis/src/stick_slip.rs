@@ -17,7 +17,11 @@
 //! event the element sticks if the force that holds it, from the instantaneous
 //! equations [M −Gᵀ; G 0][q̈; λ] = [f − C q̇ − K q; −D ü], is at most F, else it slides
 //! the other way; stuck elements that would need more than F are released one at a time.
-//! The only approximations are Newmark's (second order in the step) and two sign changes
+//! Stuck elements on one motion (in parallel, or in a loop: dependent rows of G) are solved
+//! on a basis of their rows and share the force that holds the motion as the λ of least
+//! Σ(λ_e/F_e)²: elements in parallel hold together up to the sum of their magnitudes (in a
+//! loop that share is one admissible choice, not the only one). The only approximations are
+//! Newmark's (second order in the step) and two sign changes
 //! of one element within one step, which a step shorter than the sliding periods avoids.
 
 use super::{AnalysisError, Friction, System};
@@ -35,7 +39,9 @@ pub type Input<'a> = &'a mut dyn FnMut(f64, &mut [f64], &mut [f64]);
 /// Receives `(step, t, q, q̇, q̈)` of each step.
 pub type Sink<'a> = &'a mut dyn FnMut(usize, f64, &DVector<f64>, &DVector<f64>, &DVector<f64>);
 
-/// Most events within one step before the run is refused as chattering.
+/// Most events within one step before the run is refused as chattering: this many, and
+/// four more per element (elements on one motion stick and break away together, one event
+/// each).
 const MAX_EVENTS_PER_STEP: usize = 64;
 
 /// A state: time, q, q̇, q̈.
@@ -117,6 +123,62 @@ pub fn integrate_varying(
     Ok(())
 }
 
+/// The rows of `g` that span its row space, in order (each row kept when it is not a
+/// combination of those kept before, to 1e-10 of its own size): Gram–Schmidt twice.
+fn row_basis(g: &DMatrix<f64>) -> Vec<usize> {
+    let mut kept: Vec<usize> = Vec::new();
+    let mut orthonormal: Vec<DVector<f64>> = Vec::new();
+    for k in 0..g.nrows() {
+        let row = g.row(k).transpose();
+        let mut v = row.clone();
+        for _ in 0..2 {
+            for o in &orthonormal {
+                v -= o * o.dot(&v);
+            }
+        }
+        let size = v.norm();
+        if size > 1e-10 * row.norm() {
+            orthonormal.push(v / size);
+            kept.push(k);
+        }
+    }
+    kept
+}
+
+/// A row of `g` outside `basis` whose support row (of `supports`, ∂Δ/∂u) is not the
+/// combination of the basis rows' supports that the row itself is of their rows (to 1e-9
+/// of the terms), if any: its rate constraint would then contradict theirs.
+fn inconsistent(g: &DMatrix<f64>, basis: &[usize], supports: &DMatrix<f64>) -> Option<usize> {
+    let gb = g.select_rows(basis.iter());
+    let lu = (&gb * gb.transpose()).lu();
+    (0..g.nrows()).filter(|k| !basis.contains(k)).find(|&k| {
+        let alpha = lu.solve(&(&gb * g.row(k).transpose())).unwrap_or_else(|| DVector::zeros(basis.len()));
+        let mut combined = supports.row(k).transpose();
+        let mut terms = combined.norm();
+        for (a, &j) in alpha.iter().zip(basis) {
+            combined -= supports.row(j).transpose() * *a;
+            terms += a.abs() * supports.row(j).norm();
+        }
+        combined.norm() > 1e-9 * terms
+    })
+}
+
+/// The stuck forces λ (one per row of `g`) with Gᵀλ = `held` and the least Σ(λ_e/F_e)²:
+/// λ = W g y, W = diag(F²), (gᵀ W g) y = held solved in least squares (held lies in the
+/// rows' span). With independent rows it is the one λ there is; with rows on one motion it
+/// gives each element the same share of its F.
+fn share(g: &DMatrix<f64>, magnitudes: &[f64], held: &DVector<f64>) -> Vec<f64> {
+    let w = DMatrix::from_diagonal(&DVector::from_iterator(magnitudes.len(), magnitudes.iter().map(|f| f * f)));
+    let wg = &w * g;
+    let normal = g.transpose() * &wg;
+    let y = normal
+        .clone()
+        .svd(true, true)
+        .solve(held, 1e-13 * normal.amax().max(f64::MIN_POSITIVE))
+        .unwrap_or_else(|_| DVector::zeros(held.len()));
+    (wg * y).iter().copied().collect()
+}
+
 impl Stepper<'_> {
     fn inputs(&mut self, t: f64) -> (DVector<f64>, DVector<f64>) {
         let nu = self.sys.nu();
@@ -154,28 +216,53 @@ impl Stepper<'_> {
         (0..self.mode.len()).filter(|&e| self.mode[e] == Slide::Stuck).collect()
     }
 
-    /// Solves [A −Gᵀ; w·G 0][x; λ] = [r; c] for the stuck rows G.
+    /// Solves [A −Gᵀ; w·G 0][x; λ] = [r; c] for the stuck rows G. Several stuck elements
+    /// may act on one motion (wedges on both sides of a bolster, a loop x1−x2, x2−x3, x1−x3):
+    /// their rows are then dependent, the motion is still unique and the forces that hold
+    /// it are not. The system is solved on a basis of the rows ([`row_basis`]), and the
+    /// generalised force Gᵀλ the basis needs is shared among all stuck elements as the λ
+    /// of least Σ(λ_e/F_e)² ([`share`]): equal shares of their F for elements on one
+    /// motion, so that they hold together up to the sum of their magnitudes.
     fn constrained(&self, a: DMatrix<f64>, w: f64, r: DVector<f64>, c: DVector<f64>) -> Result<(DVector<f64>, Vec<f64>), AnalysisError> {
         let stuck = self.stuck();
-        let (n, ns) = (a.nrows(), stuck.len());
-        let mut big = DMatrix::<f64>::zeros(n + ns, n + ns);
+        let n = a.nrows();
+        let g = DMatrix::from_fn(stuck.len(), n, |k, i| self.fr.dq[(stuck[k], i)]);
+        let basis = row_basis(&g);
+        let nb = basis.len();
+        let mut big = DMatrix::<f64>::zeros(n + nb, n + nb);
         big.view_mut((0, 0), (n, n)).copy_from(&a);
-        let mut rhs = DVector::<f64>::zeros(n + ns);
+        let mut rhs = DVector::<f64>::zeros(n + nb);
         rhs.rows_mut(0, n).copy_from(&r);
-        for (k, &e) in stuck.iter().enumerate() {
+        for (k, &row) in basis.iter().enumerate() {
             for i in 0..n {
-                big[(i, n + k)] = -self.fr.dq[(e, i)];
-                big[(n + k, i)] = w * self.fr.dq[(e, i)];
+                big[(i, n + k)] = -g[(row, i)];
+                big[(n + k, i)] = w * g[(row, i)];
             }
-            rhs[n + k] = c[k];
+            rhs[n + k] = c[row];
         }
+        let labels = || stuck.iter().map(|&e| self.fr.labels[e].as_str()).collect::<Vec<_>>();
         let sol = big.lu().solve(&rhs).ok_or_else(|| {
-            AnalysisError::SingularSystem(format!(
-                "the equations with the stuck friction elements {:?} are singular (two stuck elements on one motion?)",
-                stuck.iter().map(|&e| &self.fr.labels[e]).collect::<Vec<_>>()
-            ))
+            AnalysisError::SingularSystem(format!("the equations of motion with the stuck friction elements {:?} are singular", labels()))
         })?;
-        Ok((sol.rows(0, n).into_owned(), sol.rows(n, ns).iter().copied().collect()))
+        let x = sol.rows(0, n).into_owned();
+        // A dependent row's constraint must follow from the basis's: its support's rate the
+        // same combination of theirs as its row is of their rows (always so for elements on
+        // the ground). Elements on one motion whose supports move apart cannot all stick.
+        let supports = DMatrix::from_fn(stuck.len(), self.fr.du.ncols(), |k, j| self.fr.du[(stuck[k], j)]);
+        if let Some(k) = inconsistent(&g, &basis, &supports) {
+            return Err(AnalysisError::SingularSystem(format!(
+                "the stuck friction elements {:?} act on one motion but their supports move apart, so `{}` cannot stick with the others",
+                labels(),
+                self.fr.labels[stuck[k]]
+            )));
+        }
+        if nb == stuck.len() {
+            // Independent rows: the one λ there is.
+            return Ok((x, sol.rows(n, nb).iter().copied().collect()));
+        }
+        let held = g.select_rows(basis.iter()).transpose() * sol.rows(n, nb);
+        let magnitudes: Vec<f64> = stuck.iter().map(|&e| self.fr.magnitude[e]).collect();
+        Ok((x, share(&g, &magnitudes, &held)))
     }
 
     /// q̈ and the stuck forces at a state, from the instantaneous equations.
@@ -251,7 +338,8 @@ impl Stepper<'_> {
 
     /// Advances `s` to time `t1`, cutting the step at every event.
     fn advance(&mut self, s: &mut State, t1: f64) -> Result<(), AnalysisError> {
-        for _ in 0..MAX_EVENTS_PER_STEP {
+        let most = MAX_EVENTS_PER_STEP + 4 * self.mode.len();
+        for _ in 0..most {
             let h = t1 - s.t;
             if h <= 1e-12 * t1.abs().max(1.0) * f64::EPSILON.sqrt() {
                 return Ok(());
@@ -275,7 +363,7 @@ impl Stepper<'_> {
             self.switch(s, e)?;
         }
         Err(AnalysisError::NoConvergence(format!(
-            "more than {MAX_EVENTS_PER_STEP} stick/slip events in the step ending at t = {t1} s: the friction chatters; shorten --dt"
+            "more than {most} stick/slip events in the step ending at t = {t1} s: the friction chatters; shorten --dt"
         )))
     }
 
