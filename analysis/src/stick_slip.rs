@@ -19,10 +19,13 @@
 //! the other way; stuck elements that would need more than F are released one at a time.
 //! Stuck elements on one motion (in parallel, or in a loop: dependent rows of G) are solved
 //! on a basis of their rows and share the force that holds the motion as the λ of least
-//! Σ(λ_e/F_e)²: elements in parallel hold together up to the sum of their magnitudes (in a
-//! loop that share is one admissible choice, not the only one). The only approximations are
-//! Newmark's (second order in the step) and two sign changes
-//! of one element within one step, which a step shorter than the sliding periods avoids.
+//! Σ(λ_e/F_e)²: elements in parallel hold together up to the sum of their magnitudes
+//! exactly. In a loop (x1−x2, x2−x3, x1−x3) the share is one of many that hold the same
+//! motion; where it asks more than F of an element that another share would not, that
+//! element breaks away early — an approximation of the loop's stick limit, on the safe side
+//! of it (more slip, less stiffness), not of its sliding. The other approximations are
+//! Newmark's (second order in the step) and two sign changes of one element within one
+//! step, which a step shorter than the sliding periods avoids.
 
 use super::{AnalysisError, Friction, System};
 use nalgebra::{DMatrix, DVector};
