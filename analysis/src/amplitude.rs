@@ -48,6 +48,19 @@ pub struct AmplitudeLaw {
     pub interpolation: Interpolation,
 }
 
+/// Refuses a law on the speed parameter `speed` (index `index`) of a scan over speed: the
+/// scan sets the speed at every grid point, so the law's table would be read and then
+/// silently overridden.
+pub fn refuse_law_on_speed(laws: &[AmplitudeLaw], index: usize, speed: &str) -> Result<(), crate::AnalysisError> {
+    match laws.iter().find(|l| l.param == index) {
+        Some(l) => Err(crate::AnalysisError::Unsupported(format!(
+            "`{speed}` is the speed the scan varies, but the set gives it as a table of the amplitude of `{}`: give it as a number",
+            l.of
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// The coordinate whose amplitude a request states: `of` if it names one, else the
 /// coordinate of the set's amplitude laws when they are all of one. `option` is how the
 /// caller spells the option in its messages (`--of`, `of`): with no `of`, laws of two or
@@ -85,6 +98,12 @@ pub fn reference_coordinate(
 /// Points per table interval at which the instantaneous law's describing function is
 /// made equal to the table.
 const SUBDIVISIONS: usize = 8;
+
+/// How far beyond a table's last amplitude (a factor) its instantaneous law keeps the
+/// describing function at the table's last value, and in how many knots (evenly in
+/// log amplitude).
+pub const BEYOND: f64 = 4.0;
+const BEYOND_KNOTS: usize = 64;
 
 /// Most points a table may hold (the instantaneous law's solve is cubic in them).
 pub const MAX_POINTS: usize = 200;
@@ -137,8 +156,8 @@ impl AmplitudeLaw {
 
     /// The instantaneous law g(|x|), piecewise linear on the table's amplitudes (with 0
     /// added in front when the table starts later) each interval cut in [`SUBDIVISIONS`],
-    /// whose describing function equals the table at every one of those amplitudes;
-    /// constant beyond the last.
+    /// whose describing function equals the table at every one of those amplitudes and
+    /// the table's last value on to [`BEYOND`] times its last amplitude; constant beyond.
     pub fn instantaneous(&self) -> Vec<(f64, f64)> {
         let mut table: Vec<f64> = self.points.iter().map(|p| p.0).collect();
         if table[0] > 0.0 {
@@ -148,7 +167,15 @@ impl AmplitudeLaw {
         // points too the describing function follows the table to a fraction of its change.
         let mut knots: Vec<f64> =
             table.windows(2).flat_map(|w| (0..SUBDIVISIONS).map(move |k| w[0] + (w[1] - w[0]) * k as f64 / SUBDIVISIONS as f64)).collect();
-        knots.push(table[table.len() - 1]);
+        let last = table[table.len() - 1];
+        knots.push(last);
+        // Beyond the table the equivalent value is held at its last (as the harmonically
+        // linearised analyses read it): matched there too, up to BEYOND times the last
+        // amplitude, so that a time response and the diagram agree on cycles larger than
+        // the table (a g merely held constant has a describing function that drifts from
+        // the held value towards g's own).
+        let ratio = BEYOND.powf(1.0 / BEYOND_KNOTS as f64);
+        knots.extend((1..=BEYOND_KNOTS).map(|k| last * ratio.powi(k as i32)));
         // The describing function at knot i depends on g at knots 0..=i only: solve in order.
         let mut g: Vec<f64> = Vec::with_capacity(knots.len());
         for (i, &a) in knots.iter().enumerate() {
@@ -286,6 +313,18 @@ mod tests {
         let (knots, values): (Vec<f64>, Vec<f64>) = g.iter().copied().unzip();
         for &(a, v) in &l.points {
             assert!((describing(&knots, &values, a) - v).abs() < 1e-12, "at {a}");
+        }
+    }
+
+    #[test]
+    fn beyond_the_table_the_describing_function_holds_its_last_value() {
+        // The diagram holds a table at its last value beyond it; the time domain's law must too
+        // (a g merely held at its last value drifted: a cycle of 12 mm settled at 8.5 mm).
+        let l = law(vec![(0.0, 0.1), (0.002, 0.12), (0.004, 0.3), (0.006, 0.25), (0.008, 0.15)]);
+        let (knots, values): (Vec<f64>, Vec<f64>) = l.instantaneous().into_iter().unzip();
+        for a in [0.009, 0.012, 0.016, 0.024, 0.032] {
+            let d = describing(&knots, &values, a);
+            assert!((d - 0.15).abs() < 1e-3 * 0.15, "at {a}: {d} against the held 0.15");
         }
     }
 

@@ -61,7 +61,8 @@ impl HarmonicResponse {
     }
 }
 
-/// Converged when every element's residual is below this, relative to its 4F/π.
+/// Converged when every element's residual is below this, relative to its force scale
+/// (its 4F/π, or the drive's stopping force where smaller).
 const TOLERANCE: f64 = 1e-13;
 
 /// The describing-function response to `amplitude`·sin ωt in `input` at each frequency
@@ -86,6 +87,17 @@ pub fn response(
     }
     crate::distinct("rows", rows)?;
     let col = sys.input(input)?;
+    // The balance is solved for a unit drive against the magnitudes F/A (the response is
+    // homogeneous: x(A, F) = A·x(1, F/A)), so that neither a drive of 1e308 overflows nor
+    // one of 1e-12 drowns in the solver's tolerance; amplitudes and forces are scaled back.
+    let mut unit = fr.clone();
+    unit.magnitude.iter_mut().for_each(|f| *f /= amplitude);
+    if unit.magnitude.iter().any(|f| !f.is_finite()) {
+        return Err(AnalysisError::OutOfRange(format!(
+            "a drive of {amplitude:e} against friction magnitudes up to {:e}: their ratio leaves f64's range",
+            fr.magnitude.iter().fold(0.0, |a: f64, b| a.max(*b))
+        )));
+    }
     let resolved = frf::resolve_rows(sys, outs, rows)?;
     let mut h: Vec<Vec<Complex<f64>>> = vec![Vec::with_capacity(freqs.len()); resolved.len()];
     let mut states = Vec::with_capacity(freqs.len());
@@ -94,16 +106,16 @@ pub fn response(
     let mut previous: Option<Vec<Complex<f64>>> = None;
     for &f in &freqs {
         let omega = 2.0 * PI * f;
-        let balance = ForcedBalance::new(sys, fr, col, amplitude, omega)?;
-        let point = match previous.as_deref().map(|start| balance.solve(Some(start), fr)) {
+        let balance = ForcedBalance::new(sys, &unit, col, 1.0, omega)?;
+        let point = match previous.as_deref().map(|start| balance.solve(Some(start), &unit)) {
             Some(Ok(p)) => p,
-            _ => balance.solve(None, fr)?,
+            _ => balance.solve(None, &unit)?,
         };
         previous = Some(point.force.clone());
         for (a, r) in resolved.iter().enumerate() {
-            h[a].push(frf::row_value(r, outs, omega, col, &|i| point.x[i] / amplitude));
+            h[a].push(frf::row_value(r, outs, omega, col, &|i| point.x[i]));
         }
-        states.push(point.states);
+        states.push(scaled_back(point.states, amplitude, f)?);
     }
     let pairs = frf::pairs(sys, outs, &resolved, &[col]);
     let slipping_force = fr.magnitude.iter().map(|f| 4.0 * f / PI).collect();
@@ -115,6 +127,29 @@ pub fn response(
         states,
         slipping_force,
     })
+}
+
+/// Element states of the unit drive's balance as those of a drive of `amplitude`: sliding
+/// amplitudes and holding forces scale with it (the equivalent dampers do not).
+fn scaled_back(states: Vec<ElementState>, amplitude: f64, hz: f64) -> Result<Vec<ElementState>, AnalysisError> {
+    let scaled: Vec<ElementState> = states
+        .into_iter()
+        .map(|s| match s {
+            ElementState::Slipping { amplitude: x, damping } => ElementState::Slipping { amplitude: x * amplitude, damping },
+            ElementState::Stuck { force } => ElementState::Stuck { force: force * amplitude },
+        })
+        .collect();
+    let finite = scaled.iter().all(|s| match s {
+        ElementState::Slipping { amplitude, .. } => amplitude.is_finite(),
+        ElementState::Stuck { force } => force.is_finite(),
+    });
+    if finite {
+        Ok(scaled)
+    } else {
+        Err(AnalysisError::NotFinite(format!(
+            "the friction elements' amplitudes or forces under a drive of {amplitude:e} at {hz:e} Hz leave f64's range"
+        )))
+    }
 }
 
 /// The solution at one frequency.
@@ -142,6 +177,10 @@ struct ForcedBalance {
     g: DMatrix<Complex<f64>>,
     /// 4F/π of each element.
     disk: Vec<f64>,
+    /// The force each element's residual is measured against: its 4F/π, or the force that
+    /// would stop the drive's sliding of it where that is smaller (a drive far below the
+    /// friction is solved to its own size, not to the friction's).
+    size: Vec<f64>,
     /// The step ρ_e of each element's projection, 1/|G_ee| (the solutions are the same for
     /// any ρ_e > 0; this scales each element's equation to order one).
     rho: Vec<f64>,
@@ -171,7 +210,7 @@ impl ForcedBalance {
         let g = &dq * &w;
         let support = DVector::from_fn(nf, |e, _| Complex::new(fr.du[(e, col)] * amplitude, 0.0));
         let d0 = &dq * &x0 + support;
-        let disk = fr.magnitude.iter().map(|f| 4.0 * f / PI).collect();
+        let disk: Vec<f64> = fr.magnitude.iter().map(|f| 4.0 * f / PI).collect();
         let gmax = (0..nf).map(|e| g[(e, e)].norm()).fold(0.0, f64::max);
         let diag: Vec<f64> =
             (0..nf).map(|e| g[(e, e)].norm()).map(|d| if d > 1e-12 * gmax { 1.0 / d } else { 1.0 / gmax.max(f64::MIN_POSITIVE) }).collect();
@@ -182,7 +221,11 @@ impl ForcedBalance {
         let norm = if nf == 0 { 0.0 } else { scaled.singular_values().amax() };
         let theta = if norm > 0.0 && norm.is_finite() { 0.9 / norm } else { 1.0 };
         let rho = diag.iter().map(|d| d * theta).collect();
-        Ok(ForcedBalance { omega, x0, w, d0, g, disk, rho })
+        // The force that stops element e's sliding under the drive alone: |Δ0_e|/|G_ee|.
+        let stopping: Vec<f64> = (0..nf).map(|e| d0[e].norm() * diag[e]).collect();
+        let drive = stopping.iter().fold(0.0, |a: f64, b| a.max(*b));
+        let size = disk.iter().map(|m: &f64| m.min(drive).max(m * 1e-200).max(f64::MIN_POSITIVE)).collect();
+        Ok(ForcedBalance { omega, x0, w, d0, g, disk, size, rho })
     }
 
     fn delta(&self, p: &DVector<Complex<f64>>) -> DVector<Complex<f64>> {
@@ -208,7 +251,7 @@ impl ForcedBalance {
         let f = p - self.step(p);
         DVector::from_fn(2 * p.len(), |k, _| {
             let (e, im) = (k / 2, k % 2 == 1);
-            (if im { f[e].im } else { f[e].re }) / self.disk[e].max(f64::MIN_POSITIVE)
+            (if im { f[e].im } else { f[e].re }) / self.size[e]
         })
     }
 
@@ -217,7 +260,7 @@ impl ForcedBalance {
         for _ in 0..steps {
             // The extragradient: project from P along the rate at the half step.
             let next = self.project(&p, &self.delta(&self.step(&p)));
-            let moved = (&next - &p).iter().zip(&self.disk).map(|(v, m)| v.norm() / m).fold(0.0, f64::max);
+            let moved = (&next - &p).iter().zip(&self.size).map(|(v, m)| v.norm() / m).fold(0.0, f64::max);
             p = next;
             if moved < tol {
                 break;
@@ -238,7 +281,7 @@ impl ForcedBalance {
             let mut j = DMatrix::<f64>::zeros(2 * nf, 2 * nf);
             for c in 0..2 * nf {
                 let (e, im) = (c / 2, c % 2 == 1);
-                let h = 1e-7 * self.disk[e];
+                let h = 1e-7 * self.size[e];
                 let mut moved = p.clone();
                 moved[e] += if im { Complex::new(0.0, h) } else { Complex::new(h, 0.0) };
                 let rm = self.residual(&moved);

@@ -251,3 +251,54 @@ fn refuse_unstable(sys: &crate::System, with_friction: bool) -> Result<(), Analy
     }
     Ok(())
 }
+
+/// Stability harmonically linearised at one amplitude of one coordinate, as stated: the
+/// friction elements at their describing functions in the mode, and each amplitude law at
+/// its table's value there (a law of that coordinate set in the set, a law of another
+/// coordinate solved with the mode) — the laws are never left at rest.
+#[derive(Debug, Clone)]
+pub struct QuasiRequest {
+    /// The speed parameter.
+    pub speed: String,
+    /// The coordinate whose amplitude is stated.
+    pub of: String,
+    /// Its amplitude, m or rad.
+    pub amplitude: f64,
+    /// The speed grid.
+    pub scan: crate::scan::ScanSpec,
+}
+
+/// What a quasi-linear request gives: the map, and the family it was scanned on (the set
+/// with the laws of the reference's coordinate at the amplitude).
+#[derive(Debug)]
+pub struct QuasiAnswer<'m> {
+    /// The growth rates and bands.
+    pub map: crate::quasi_linear::QuasiMap,
+    /// The family scanned.
+    pub family: crate::stability::SpeedFamily<'m>,
+    /// The laws solved with the mode (of coordinates other than the reference).
+    pub in_balance: Vec<AmplitudeLaw>,
+}
+
+impl QuasiRequest {
+    /// The scan of `set` with its `laws`; `progress(i)` after each grid speed.
+    pub fn run<'m>(&self, set: &ValidSet<'m>, laws: &[AmplitudeLaw], progress: impl Fn(usize)) -> Result<QuasiAnswer<'m>, AnalysisError> {
+        use crate::quasi_linear::{self, QuasiLinear};
+        if set.friction().is_empty() && laws.is_empty() {
+            return Err(AnalysisError::Unsupported(format!(
+                "a stated amplitude linearises friction elements and amplitude-dependent parameters; model `{}` with this set has neither",
+                set.model().name()
+            )));
+        }
+        let sys = set.system();
+        let reference = quasi_linear::one_coordinate(sys.n(), sys.coord(&self.of)?);
+        let (at, in_balance) = crate::limit_cycle::linearised_at(set, laws, &reference, self.amplitude)?;
+        let family = crate::stability::SpeedFamily::of(at, &self.speed)?;
+        crate::amplitude::refuse_law_on_speed(laws, family.speed_index(), &self.speed)?;
+        let map = {
+            let q = QuasiLinear::new(&family, reference, self.amplitude)?.with_laws(in_balance.clone());
+            quasi_linear::scan(&q, self.scan, progress)?
+        };
+        Ok(QuasiAnswer { map, family, in_balance })
+    }
+}

@@ -135,16 +135,39 @@ impl Preset for Generic {
 
     fn open(set: &ModelSet, purpose: Purpose) -> Res<Opened> {
         let model = load_model(&set.model)?;
+        // Read, not validated: the session validates the set once, with --set applied (a file
+        // whose bad value a --set replaces is a valid set).
         let (file, origin) = match &set.params {
-            Some(path) => (Some(params::load(model.parametric(), path).map_err(tagged)?), path.display().to_string()),
+            Some(path) => {
+                (Some(params::read_path(model.parametric(), path).map_err(tagged)?), with_overrides(&path.display().to_string(), &set.sets))
+            }
             None => (None, "--set values".to_string()),
         };
-        let name = file.as_ref().map_or(origin.clone(), |f| if f.name.is_empty() { origin.clone() } else { f.name.clone() });
+        let shown = set.params.as_ref().map_or(origin.clone(), |p| p.display().to_string());
+        let name = file.as_ref().map_or(shown.clone(), |f| if f.name.is_empty() { shown.clone() } else { f.name.clone() });
         let warnings = file.as_ref().map_or(Vec::new(), |f| f.warnings.clone());
         let laws = file.as_ref().map_or(Vec::new(), |f| laws_kept(model.parametric(), &f.laws, &set.sets));
         let values = values_with_overrides(model.parametric(), file.map(|f| f.values), &set.sets, purpose)?;
         Ok(Opened { model, values, name, origin, warnings, companion: None, laws })
     }
+}
+
+/// Where a set came from, with the `--set` overrides applied to it named: an invalid set's
+/// message then says which values it was judged on.
+pub fn with_overrides(origin: &str, sets: &[String]) -> String {
+    if sets.is_empty() { origin.to_string() } else { format!("{origin} with --set {}", sets.join(", --set ")) }
+}
+
+/// `model`'s values with those `--set` overrides that name one of its parameters applied
+/// (the others are another model's, e.g. the creep model's own).
+pub fn overridden(model: &dyn Parametric, values: &[f64], sets: &[String]) -> Vec<f64> {
+    let mut out = values.to_vec();
+    for (k, v) in sets.iter().filter_map(|s| s.split_once('=')) {
+        if let (Ok(i), Ok(x)) = (model.param(k.trim()), v.trim().parse::<f64>()) {
+            out[i] = x;
+        }
+    }
+    out
 }
 
 /// `laws` without those of the parameters `--set` gives a constant value.

@@ -106,7 +106,8 @@ fn opened_as_is(model: Loaded, car: ParamFile, set: &CarSet, purpose: Purpose) -
     let values = preset::values_with_overrides(model.parametric(), Some(car.values.clone()), &set.sets, purpose)?;
     let name = if car.name.is_empty() { car.origin.clone() } else { car.name.clone() };
     let laws = preset::laws_kept(model.parametric(), &car.laws, &set.sets);
-    Ok(Opened { model, values, name, origin: car.origin, warnings: car.warnings, companion: None, laws })
+    let origin = preset::with_overrides(&car.origin, &set.sets);
+    Ok(Opened { model, values, name, origin, warnings: car.warnings, companion: None, laws })
 }
 
 /// The creep model `creep_model` with the car's set `car` of `car_model` under the creep
@@ -133,9 +134,11 @@ fn opened_with_creep(
             (text.to_string(), origin)
         }
     };
-    car_model
-        .validate(&car.values)
-        .map_err(|message| preset::tagged(params::ParamFileError::Invalid { path: car.origin.clone(), message }))?;
+    // The car's own set judged as the run will take it: with the --set overrides of its parameters.
+    let car_values = preset::overridden(car_model.as_ref(), &car.values, &set.sets);
+    car_model.validate(&car_values).map_err(|message| {
+        preset::tagged(params::ParamFileError::Invalid { path: preset::with_overrides(&car.origin, &set.sets), message })
+    })?;
     let creep =
         params::read_layered((car_model.as_ref(), &car), creep_model.parametric(), (&creep_text, &creep_origin)).map_err(preset::tagged)?;
     let values = preset::values_with_overrides(creep_model.parametric(), Some(creep.values.clone()), &set.sets, purpose)?;
@@ -147,7 +150,7 @@ fn opened_with_creep(
         name: creep.name,
         origin: creep.origin,
         warnings: creep.warnings,
-        companion: Some((car_model, car.values)),
+        companion: Some((car_model, car_values)),
     })
 }
 

@@ -137,6 +137,7 @@ impl<'a> Request<'a> {
             .map_err(AnalysisError::OutOfRange)?;
         analysis::distinct(&opt("vars"), &vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>())?;
         let speed = &model.param_names()[self.family.speed_index()];
+        amplitude::refuse_law_on_speed(&self.laws, self.family.speed_index(), speed)?;
         if vars.iter().any(|v| &v.name == speed) {
             return Err(AnalysisError::OutOfRange(format!(
                 "{} {speed}: the speed is what the scans vary; choose design parameters",

@@ -645,11 +645,14 @@ class Model:
         v_max: float = _V_MAX,
         step: float = _STEP,
         tol: float = _TOL,
+        laws: Optional[Mapping[str, Tuple[str, Sequence[Tuple[float, float]]]]] = None,
     ) -> QuasiMap:
         """Where an oscillation of ``amplitude`` (m or rad) in coordinate ``of`` grows,
         each friction element replaced by its describing function 4F/(pi w X) at its
-        relative amplitude X in the mode (``eom stability --amplitude A --of COORD``)."""
-        r = self._m.quasi_stability(self._array(p), speed, of, amplitude, v_min, v_max, step, tol)
+        relative amplitude X in the mode and each amplitude-dependent parameter (``laws``,
+        else those of a TOML ``p``) at its table's value (``eom stability --amplitude A
+        --of COORD``)."""
+        r = self._m.quasi_stability(self._array(p), speed, of, amplitude, v_min, v_max, step, tol, self._law_rows(p, laws))
         return _record(QuasiMap, r, bands=[_record(QuasiBand, b) for b in r.bands], unresolved=[(u.speed, u.why) for u in r.unresolved])
 
     def laws(

@@ -8,7 +8,7 @@
 use crate::arrays::{self, Arr1, analysis_error, value_error};
 use crate::records;
 use analysis::bands::{self, ScanSpec};
-use analysis::request::{DriveSpec, TimeRequest, TrackRequest};
+use analysis::request::{DriveSpec, QuasiRequest, TimeRequest, TrackRequest};
 use analysis::stability::SpeedFamily;
 use analysis::time::DippedJoint;
 use analysis::track::{TrackClass, WheelSpec};
@@ -501,9 +501,11 @@ impl NativeModel {
         })
     }
 
-    /// The bands where an oscillation of `amplitude` in coordinate `of` grows, friction
-    /// harmonically linearised.
+    /// The bands where an oscillation of `amplitude` in coordinate `of` grows
+    /// ([`analysis::request::QuasiRequest`]: friction at its describing functions, each of
+    /// `laws` at its table's value).
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (values, speed, of, amplitude, v_min, v_max, step, tol, laws=Vec::new()))]
     fn quasi_stability(
         &self,
         py: Python<'_>,
@@ -515,31 +517,23 @@ impl NativeModel {
         v_max: f64,
         step: f64,
         tol: f64,
+        laws: Vec<LawRow>,
     ) -> PyResult<records::QuasiMap> {
-        use analysis::quasi_linear::{self, QuasiLinear};
         let speed = self.speed(speed)?;
-        let set = self.set(values)?;
+        let mut values = values.as_slice()?.to_vec();
+        let laws = self.laws(laws, &mut values)?;
+        let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
         let fr = set.friction();
-        if fr.is_empty() {
-            return Err(value_error(format!("amplitude linearises friction elements; model `{}` has none", self.model().name())));
-        }
-        let k = self.coord_indices(&[of.to_string()])?[0];
-        let fam = SpeedFamily::of(set, &speed).map_err(analysis_error)?;
-        let q = QuasiLinear::new(&fam, quasi_linear::one_coordinate(self.coords.len(), k), amplitude).map_err(analysis_error)?;
-        let map = quasi_linear::scan(&q, ScanSpec { v_min, v_max, step, tol }, |_| {}).map_err(analysis_error)?;
-        let locked = |m: &quasi_linear::QuasiMode| fr.labels.iter().zip(&m.locked).filter(|(_, l)| **l).map(|(n, _)| n.clone()).collect();
+        let request = QuasiRequest { speed, of: of.to_string(), amplitude, scan: ScanSpec { v_min, v_max, step, tol } };
+        let map = request.run(&set, &laws, |_| {}).map_err(analysis_error)?.map;
+        let locked = |m: &analysis::quasi_linear::QuasiMode| fr.labels.iter().zip(&m.locked).filter(|(_, l)| **l).map(|(n, _)| n.clone()).collect();
         let bands = map
             .bands
             .iter()
-            .map(|b| {
-                Py::new(py, records::QuasiBand { start: b.onset, to: b.end, frequency_hz: b.mode.frequency_hz(), locked: locked(&b.mode) })
-            })
+            .map(|b| Py::new(py, records::QuasiBand { start: b.onset, to: b.end, frequency_hz: b.mode.frequency_hz(), locked: locked(&b.mode) }))
             .collect::<PyResult<_>>()?;
-        let unresolved = map
-            .unresolved
-            .iter()
-            .map(|(v, why)| Py::new(py, records::Unresolved { amplitude, speed: *v, why: why.clone() }))
-            .collect::<PyResult<_>>()?;
+        let unresolved =
+            map.unresolved.iter().map(|(v, why)| Py::new(py, records::Unresolved { amplitude, speed: *v, why: why.clone() })).collect::<PyResult<_>>()?;
         Ok(records::QuasiMap {
             amplitude,
             of: of.to_string(),

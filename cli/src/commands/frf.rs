@@ -87,6 +87,10 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
             0 => s.title.clone(),
             _ => format!("{}; --amplitude gives the friction's describing function", s.linear_title()),
         };
+        let title = match s.laws.len() {
+            0 => title,
+            n => format!("{title}; its {n} amplitude-dependent parameter(s) at rest"),
+        };
         return Ok(Frf { title, model, response, friction: None });
     };
     let [input] = inputs.as_slice() else {
@@ -94,7 +98,16 @@ pub fn run(s: &Session, a: &Args) -> Res<Frf> {
     };
     let h = harmonic::response(&sys, &outs, &fr, input, amplitude, &rows, freqs)?;
     let unit = sys.input(input).map(|j| sys.input_units[j].clone()).unwrap_or_default();
-    let title = format!("{}: describing function at {amplitude} {unit} in {input}", s.title);
+    // A forced response's laws would need the amplitude of their coordinates, which the
+    // response is: they are not solved here, and the title says so.
+    let laws = match s.laws.len() {
+        0 => String::new(),
+        n => format!(
+            "; its {n} amplitude-dependent parameter(s) ({}) at rest, not at their tables' values (stability --amplitude and --amplitudes solve them)",
+            s.laws.iter().map(|l| l.name.as_str()).collect::<Vec<_>>().join(", ")
+        ),
+    };
+    let title = format!("{}: describing function at {amplitude} {unit} in {input}{laws}", s.title);
     let friction = Friction { amplitude, input: h.input, labels: h.labels, states: h.states, slipping_force: h.slipping_force };
     Ok(Frf { title, model, response: h.response, friction: Some(friction) })
 }

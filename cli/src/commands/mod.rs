@@ -64,6 +64,7 @@ pub(crate) fn speed_param(model: &dyn Parametric, given: Option<&str>) -> Res<St
 pub(crate) fn speed_family<'m>(s: &Session<'m>, scan: &ScanArgs) -> Res<(SpeedFamily<'m>, Vec<usize>)> {
     let speed = speed_param(s.model(), scan.speed.as_deref())?;
     let family = SpeedFamily::of(s.set.clone(), &speed)?;
+    analysis::amplitude::refuse_law_on_speed(&s.laws, family.speed_index(), &speed)?;
     let body = coord_indices(&s.set.system(), "--body", &scan.body)?;
     Ok((family, body))
 }

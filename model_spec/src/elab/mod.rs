@@ -242,7 +242,16 @@ impl Model {
     /// it acts on by name, else its Δ in ASCII (`z_b - z_s`, `(1/2)*y1 - u`).
     pub fn friction_labels(&self) -> Vec<String> {
         let names = self.symbol_names();
-        self.frictions().map(|e| e.delta_name.clone().unwrap_or_else(|| self.ascii_combination(&e.delta, &names))).collect()
+        let plain: Vec<String> =
+            self.frictions().map(|e| e.delta_name.clone().unwrap_or_else(|| self.ascii_combination(&e.delta, &names))).collect();
+        // Labels name the elements in tables and CSV headers: a second element on the same
+        // Δ is `x #2`, not a second column `x`.
+        let mut out: Vec<String> = Vec::with_capacity(plain.len());
+        for (k, label) in plain.iter().enumerate() {
+            let seen = plain[..k].iter().filter(|l| *l == label).count();
+            out.push(if seen == 0 { label.clone() } else { format!("{label} #{}", seen + 1) });
+        }
+        out
     }
 
     /// `c1*q1 + c2*q2 - …` of a Δ's coordinate and input parts.

@@ -12,7 +12,8 @@ use crate::progress::Progress;
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::bands::ScanSpec;
-use analysis::quasi_linear::{self, QuasiBand, QuasiLinear, QuasiMap, QuasiMode};
+use analysis::quasi_linear::{QuasiBand, QuasiMap, QuasiMode};
+use analysis::request::QuasiRequest;
 use analysis::stability::SpeedFamily;
 use serde::Serialize;
 use std::path::Path;
@@ -31,24 +32,32 @@ pub struct QuasiResult {
     model: String,
 }
 
-/// Scans the session's set harmonically linearised at `--amplitude` of `--of`.
+/// Scans the session's set harmonically linearised at `--amplitude` of `--of`: the
+/// arguments as an [`analysis::request::QuasiRequest`] (its laws at their tables' values).
 pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitude: f64, of: &str) -> Res<QuasiResult> {
     let fr = s.set.friction();
-    if fr.is_empty() {
-        crate::fail!("--amplitude linearises friction elements at an amplitude; model `{}` has none: drop --amplitude", s.model().name());
+    if fr.is_empty() && s.laws.is_empty() {
+        crate::fail!(
+            "--amplitude linearises friction elements and amplitude-dependent parameters at an amplitude; model `{}` has none: drop --amplitude",
+            s.model().name()
+        );
     }
     let (f, _) = speed_family(s, scan)?;
-    let sys = s.set.system();
-    let k = sys.coord(of)?;
-    let reference = quasi_linear::one_coordinate(sys.n(), k);
-    let q = QuasiLinear::new(&f, reference, amplitude)?;
+    let speed = s.model().param_names()[f.speed_index()].clone();
     let spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol };
     let bar = Progress::new(spec.grid()?.len());
-    let map = quasi_linear::scan(&q, spec, |i| bar.tick(i))?;
-    let band_modes = map.bands.iter().map(|b| mode_name(s, &f, b, scan.vmin)).collect::<Res<_>>()?;
-    let unit = sys.coord_units[k].clone();
+    let request = QuasiRequest { speed, of: of.to_string(), amplitude, scan: spec };
+    let answer = request.run(&s.set, &s.laws, |i| bar.tick(i))?;
+    let map = answer.map;
+    let band_modes = map.bands.iter().map(|b| mode_name(s, &answer.family, b, scan.vmin)).collect::<Res<_>>()?;
+    let sys = s.set.system();
+    let unit = sys.coord_units[sys.coord(of)?].clone();
+    let laws = match s.laws.len() {
+        0 => String::new(),
+        n => format!(", {n} amplitude-dependent parameter(s) at their tables' values"),
+    };
     let title = format!(
-        "{}: harmonically linearised at {amplitude} {unit} of {of} ({} friction element(s) as their describing functions), from {} to {} m/s (grid {} m/s)",
+        "{}: harmonically linearised at {amplitude} {unit} of {of} ({} friction element(s) as their describing functions{laws}), from {} to {} m/s (grid {} m/s)",
         s.title,
         fr.len(),
         scan.vmin,
