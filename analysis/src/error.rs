@@ -32,7 +32,11 @@ pub enum AnalysisError {
     /// A computation left f64's range (what overflowed), which is not a singularity.
     Overflow(String),
     /// K is singular: a motion without stiffness has no unique static deflection.
-    SingularStiffness,
+    SingularStiffness {
+        /// The motion without stiffness (K's null vector), its leading coordinates written
+        /// out (`0.7071·x1 + 0.7071·x2`).
+        motion: String,
+    },
     /// A coordinate or input name that the model does not have.
     UnknownName { kind: &'static str, name: String },
     /// An argument outside what the analysis takes: a range, a step, a tolerance, a
@@ -78,9 +82,9 @@ impl fmt::Display for AnalysisError {
                 write!(f, "{matrix}[{row}, {col}] = {value:e} is not a finite, normal number: check the parameters that enter it")
             }
             AnalysisError::Singular { frequency_hz } => write!(f, "Z(jω) is singular at {} Hz", hz(*frequency_hz)),
-            AnalysisError::SingularStiffness => write!(
+            AnalysisError::SingularStiffness { motion } => write!(
                 f,
-                "K is singular for these parameters: a motion without stiffness (free, or a rigid-body mode) has no unique static deflection; hold it with a spring, or compute modes or a time response instead"
+                "K is singular for these parameters: a motion without stiffness (free, or a rigid-body mode) has no unique static deflection, and here {motion} has none; hold it with a spring, or compute modes or a time response instead"
             ),
             AnalysisError::Overflow(what) => {
                 write!(f, "{what} overflows for these parameters (a value beyond f64): check the parameters' magnitudes and units")

@@ -55,9 +55,21 @@ pub struct CyclePoint {
 }
 
 impl CyclePoint {
-    /// Stable: σ falls as the amplitude grows (∂σ/∂A < 0). None where ∂σ/∂A is unknown.
+    /// Stable: σ falls as the amplitude grows (∂σ/∂A < 0). None where ∂σ/∂A is unknown or
+    /// zero (neutral: neither).
     pub fn stable(&self) -> Option<bool> {
-        self.growth_slope.is_finite().then_some(self.growth_slope < 0.0)
+        (self.growth_slope.is_finite() && self.growth_slope != 0.0).then_some(self.growth_slope < 0.0)
+    }
+
+    /// `stable` (∂σ/∂A < 0), `unstable` (> 0), `neutral` (= 0: the growth rate does not
+    /// change with the amplitude here, as where a table is held constant) or `unknown`.
+    pub fn stability(&self) -> &'static str {
+        match self.growth_slope {
+            s if s < 0.0 => "stable",
+            s if s > 0.0 => "unstable",
+            s if s == 0.0 => "neutral",
+            _ => "unknown",
+        }
     }
 }
 
@@ -189,6 +201,10 @@ pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usi
         // stick/slip patterns), and carrying all of them multiplied them amplitude by
         // amplitude (hundreds per speed on the friction car).
         previous = map.modes.iter().map(|m| m.iter().take(1).cloned().collect()).collect();
+        // The other modes of each grid speed are not kept: a diagram of many amplitudes
+        // held them all (11.5 MB per amplitude on the friction car).
+        let mut map = map;
+        map.modes = Vec::new();
         maps.push(map);
         progress(i);
     }
@@ -204,6 +220,12 @@ pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
     }
     if amplitudes.windows(2).any(|w| w[1] <= w[0]) {
         return Err(AnalysisError::OutOfRange("amplitudes must increase".into()));
+    }
+    let (lo, hi) = (quasi_linear::MIN_AMPLITUDE, quasi_linear::MAX_AMPLITUDE);
+    if let Some(a) = amplitudes.iter().find(|a| !(lo..=hi).contains(*a)) {
+        return Err(AnalysisError::OutOfRange(format!(
+            "the amplitude {a:e} is outside {lo:e} to {hi:e}: the harmonic balance squares amplitudes and multiplies them by the stiffnesses, and beyond these its terms under- or overflow"
+        )));
     }
     Ok(())
 }

@@ -49,6 +49,13 @@ pub trait Parametric: Sync {
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64>;
     /// The matrices of the model's `output`s at `values`, without validation.
     fn outputs_unchecked(&self, values: &[f64]) -> Outputs;
+    /// Does the model declare a load at all (whatever its value at a set)? A kernel tells
+    /// by the load's structure: at all-NaN parameters an entry that has terms is NaN, one
+    /// that has none stays 0; a model compiled at run time knows its statements (a load
+    /// whose first-order part vanishes is still declared).
+    fn declares_load(&self) -> bool {
+        self.load_unchecked(&vec![f64::NAN; self.param_names().len()]).iter().any(|x| *x != 0.0)
+    }
     /// The model's Coulomb friction elements at `values` (none for most models), without
     /// validation.
     fn friction_unchecked(&self, values: &[f64]) -> Friction;

@@ -79,10 +79,8 @@ impl<'m> ValidSet<'m> {
         self.model.load_unchecked(&self.values)
     }
 
-    /// Does the model declare a load at all (whatever its value here)? Told by the load's
-    /// structure: at all-NaN parameters an entry that has terms is NaN, one that has none
-    /// stays 0, so a load that happens to be zero at these values still counts.
+    /// Does the model declare a load at all (whatever its value here)? [`Parametric::declares_load`].
     pub fn declares_load(&self) -> bool {
-        self.model.load_unchecked(&vec![f64::NAN; self.values.len()]).iter().any(|x| *x != 0.0)
+        self.model.declares_load()
     }
 }

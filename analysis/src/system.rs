@@ -194,10 +194,52 @@ fn static_deflection(sys: &System, load: &[f64]) -> Result<nalgebra::DVector<f64
     if load.len() != sys.n() || load.iter().any(|x| !x.is_finite()) {
         return Err(AnalysisError::WrongLength(format!("a load of {} finite values is needed, got {load:?}", sys.n())));
     }
+    if let Some(motion) = free_motion(sys) {
+        return Err(AnalysisError::SingularStiffness { motion });
+    }
     let q = sys.k.clone().lu().solve(&nalgebra::DVector::from_column_slice(load));
     match q {
         Some(q) if q.iter().all(|x| x.is_finite()) => Ok(q),
         Some(_) => Err(AnalysisError::Overflow("the static deflection K⁻¹Q0".into())),
-        None => Err(AnalysisError::SingularStiffness),
+        None => Err(AnalysisError::SingularStiffness { motion: "a combination of the coordinates".into() }),
     }
+}
+
+/// K's smallest singular value below this share of its largest: singular.
+const SINGULAR_K: f64 = 1e-12;
+
+/// The motion K does not resist, if any (its right singular vector of the smallest singular
+/// value, where that is at rounding level of the largest), its coordinates of more than a
+/// thousandth of the largest written out in their order, the largest scaled to 1.
+fn free_motion(sys: &System) -> Option<String> {
+    let n = sys.n();
+    if n == 0 {
+        return None;
+    }
+    let svd = sys.k.clone().svd(false, true);
+    let (k, smallest) = svd.singular_values.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1))?;
+    if *smallest > SINGULAR_K * svd.singular_values.amax() {
+        return None;
+    }
+    let v = svd.v_t.as_ref()?.row(k).transpose();
+    let big = v.amax();
+    let parts: Vec<(usize, f64)> = (0..n).map(|i| (i, v[i] / big)).filter(|(_, c)| c.abs() > 1e-3).collect();
+    let sign = if parts.first().is_some_and(|p| p.1 < 0.0) { -1.0 } else { 1.0 };
+    Some(
+        parts
+            .iter()
+            .enumerate()
+            .map(|(j, (i, c))| {
+                let c = c * sign;
+                let name = &sys.coords[*i];
+                let magnitude = if (c.abs() - 1.0).abs() < 1e-9 { name.clone() } else { format!("{:.4}·{name}", c.abs()) };
+                match (j, c < 0.0) {
+                    (0, _) => magnitude,
+                    (_, true) => format!("− {magnitude}"),
+                    (_, false) => format!("+ {magnitude}"),
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" "),
+    )
 }

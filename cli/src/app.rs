@@ -257,7 +257,10 @@ fn dispatch<P: Preset>(cli: &Cli<P::Set>) -> Res<String> {
             crate::fail!("`{name}` is handled before a session")
         }
     };
-    if let Some(prefix) = plot.and_then(|p| p.prefix(P::PLOT_DIR, name)) {
+    // A machine-readable run writes no file it was not asked for: the tool's default plot
+    // directory is for runs read by people.
+    let default_dir = if cli.format == Format::Json { None } else { P::PLOT_DIR };
+    if let Some(prefix) = plot.and_then(|p| p.prefix(default_dir, name)) {
         for [a, b] in crate::plot::write(out.plot(&prefix).map_err(Fail)?).map_err(Fail)? {
             eprintln!("{}: wrote {} and {}", P::TOOL, a.display(), b.display());
         }

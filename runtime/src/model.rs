@@ -197,6 +197,10 @@ impl Parametric for Runtime {
         }
     }
 
+    fn declares_load(&self) -> bool {
+        self.compiled.model.declares_load
+    }
+
     fn load_unchecked(&self, values: &[f64]) -> Vec<f64> {
         let symbols = self.compiled.model.symbol_values(values);
         self.compiled.model.load.iter().map(|p| p.eval(&symbols)).collect()

@@ -11,6 +11,12 @@ use crate::stability::SpeedFamily;
 use crate::{AnalysisError, Complex, Friction, System, modes};
 use nalgebra::DVector;
 
+/// The amplitudes the harmonic balance can represent (m or rad): within them its terms
+/// (amplitudes squared, times stiffnesses and damper rates) stay in f64's normal range.
+pub const MIN_AMPLITUDE: f64 = 1e-100;
+/// See [`MIN_AMPLITUDE`].
+pub const MAX_AMPLITUDE: f64 = 1e100;
+
 /// A mode that moves its reference less than this, relative to its largest component,
 /// does not oscillate "at an amplitude of the reference" and is left out.
 const REFERENCE_SHARE: f64 = 1e-6;
@@ -33,6 +39,11 @@ impl<'a> QuasiLinear<'a> {
     pub fn new(family: &'a SpeedFamily<'a>, reference: DVector<f64>, amplitude: f64) -> Result<QuasiLinear<'a>, AnalysisError> {
         if !(amplitude > 0.0 && amplitude.is_finite()) {
             return Err(AnalysisError::OutOfRange(format!("the amplitude must be finite and > 0, got {amplitude}")));
+        }
+        if !(MIN_AMPLITUDE..=MAX_AMPLITUDE).contains(&amplitude) {
+            return Err(AnalysisError::OutOfRange(format!(
+                "the amplitude {amplitude:e} is outside {MIN_AMPLITUDE:e} to {MAX_AMPLITUDE:e}: the harmonic balance squares amplitudes and multiplies them by the stiffnesses, and beyond these its terms under- or overflow (an answer there would be the rounding's)"
+            )));
         }
         let n = family.model().friction_unchecked(family.values()).dq.ncols();
         if reference.len() != n || reference.iter().all(|w| *w == 0.0) || reference.iter().any(|w| !w.is_finite()) {

@@ -23,8 +23,11 @@ pub fn run(s: &Session) -> Res<Statics> {
     let q = sys.static_deflection(&load)?;
     let rows = (0..sys.n()).map(|i| (sys.coords[i].clone(), load[i], q[i], sys.coord_units[i].clone())).collect();
     let title = format!("{}: static deflection under the steady load (K q = Q0)", s.linear_title());
+    let structural = s.model().load_unchecked(&vec![f64::NAN; s.set.values().len()]).iter().any(|x| *x != 0.0);
     let note = if !s.set.declares_load() {
         Some("the model declares no load: the deflection is zero")
+    } else if !structural && load.iter().all(|x| *x == 0.0) {
+        Some("the model's loads have no first-order part (their slope at q = 0 is zero): the deflection is zero")
     } else if load.iter().all(|x| *x == 0.0) {
         Some("the model's loads are zero for these parameter values: the deflection is zero")
     } else {

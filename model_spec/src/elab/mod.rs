@@ -226,6 +226,9 @@ pub struct Model {
     /// The steady generalized load Q0 per coordinate (zero without `load` statements):
     /// the static deflection solves K q = Q0.
     pub load: Vec<Poly>,
+    /// Whether the model has `load` statements at all (whose Q0 may still vanish, e.g. a
+    /// potential flat at q = 0).
+    pub declares_load: bool,
     /// The `output` responses, in source order.
     pub outputs: Vec<OutputDef>,
     /// The source it came from.
@@ -395,6 +398,8 @@ struct Elaborator {
     linearised: Vec<Linearisation>,
     /// The steady generalized load Q0, per coordinate (empty until a `load`).
     load: Vec<Poly>,
+    /// A `load` statement was met.
+    declares_load: bool,
     outputs: Vec<OutputDef>,
     derived: Vec<Derived>,
     /// The symbol of each derived parameter by function and argument, so equal ones are one.
@@ -495,11 +500,13 @@ impl Elaborator {
                     }
                 }
                 ItemKind::Load { value, along: None } => {
+                    self.declares_load = true;
                     if let Ok(es) = self.potential(value, item.span, true) {
                         body.elements.extend(es);
                     }
                 }
                 ItemKind::Load { value, along: Some(along) } => {
+                    self.declares_load = true;
                     let _ = self.steady_force(value, along, item.span);
                 }
                 ItemKind::Output { name, unit, value } => {
@@ -545,6 +552,7 @@ impl Elaborator {
             requires: body.requires,
             linearised: self.linearised,
             load: self.load,
+            declares_load: self.declares_load,
             outputs: self.outputs,
             source: file.clone(),
         };

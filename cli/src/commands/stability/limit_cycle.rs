@@ -8,7 +8,7 @@ use crate::commands::Render;
 use crate::error::Res;
 use crate::plot::{self, Chart, Series};
 use crate::progress::Progress;
-use crate::report::{Cell, Report, Table, mph};
+use crate::report::{Cell, Num, Report, Table, mph};
 use crate::session::Session;
 use analysis::amplitude::AmplitudeLaw;
 use analysis::bands::ScanSpec;
@@ -55,8 +55,8 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitudes: &[f64], of: O
         "{}: limit cycles at {} amplitudes of {of} from {} to {} {unit} ({} friction element(s), {} amplitude-dependent parameter(s)), {} to {} m/s (grid {} m/s)",
         s.title,
         amplitudes.len(),
-        amplitudes[0],
-        amplitudes[amplitudes.len() - 1],
+        Num(amplitudes[0]),
+        Num(amplitudes[amplitudes.len() - 1]),
         s.set.friction().len(),
         s.laws.len(),
         scan.vmin,
@@ -67,11 +67,7 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitudes: &[f64], of: O
 }
 
 fn stability(p: &CyclePoint) -> &'static str {
-    match p.stable() {
-        Some(true) => "stable",
-        Some(false) => "unstable",
-        None => "unknown",
-    }
+    p.stability()
 }
 
 impl DiagramResult {
@@ -83,7 +79,7 @@ impl DiagramResult {
         };
         let lowest = match self.diagram.nonlinear_critical() {
             Some(p) => {
-                format!("the lowest limit cycle (the nonlinear critical speed) is at {:.4} m/s, {} {unit} of {of}", p.speed, p.amplitude)
+                format!("the lowest limit cycle (the nonlinear critical speed) is at {:.4} m/s, {} {unit} of {of}", p.speed, Num(p.amplitude))
             }
             None => "no limit cycle at the amplitudes asked".into(),
         };

@@ -9,7 +9,7 @@ use crate::commands::{Render, describe, speed_family};
 use crate::error::Res;
 use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
-use crate::report::{Cell, Report, Table, mph};
+use crate::report::{Cell, Num, Report, Table, mph};
 use crate::session::Session;
 use analysis::bands::ScanSpec;
 use analysis::quasi_linear::{QuasiBand, QuasiMap, QuasiMode};
@@ -57,8 +57,9 @@ pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitude: f64, of: &str)
         n => format!(", {n} amplitude-dependent parameter(s) at their tables' values"),
     };
     let title = format!(
-        "{}: harmonically linearised at {amplitude} {unit} of {of} ({} friction element(s) as their describing functions{laws}), from {} to {} m/s (grid {} m/s)",
+        "{}: harmonically linearised at {} {unit} of {of} ({} friction element(s) as their describing functions{laws}), from {} to {} m/s (grid {} m/s)",
         s.title,
+        Num(amplitude),
         fr.len(),
         scan.vmin,
         scan.vmax,
@@ -95,7 +96,7 @@ impl QuasiResult {
     }
 
     fn finding(&self) -> String {
-        let (v0, v1, a, (of, unit)) = (self.v_min(), self.v_max(), self.map.amplitude, &self.reference);
+        let (v0, v1, a, (of, unit)) = (self.v_min(), self.v_max(), Num(self.map.amplitude), &self.reference);
         match self.map.bands.first() {
             None => format!("an oscillation of {a} {unit} in {of} decays from {v0} to {v1} m/s"),
             Some(b) if b.onset.is_none() => {
