@@ -64,11 +64,15 @@ impl CyclePoint {
     /// `stable` (∂σ/∂A < 0), `unstable` (> 0), `neutral` (= 0: the growth rate does not
     /// change with the amplitude here, as where a table is held constant) or `unknown`.
     pub fn stability(&self) -> &'static str {
-        match self.growth_slope {
-            s if s < 0.0 => "stable",
-            s if s > 0.0 => "unstable",
-            s if s == 0.0 => "neutral",
-            _ => "unknown",
+        let s = self.growth_slope;
+        if s < 0.0 {
+            "stable"
+        } else if s > 0.0 {
+            "unstable"
+        } else if s == 0.0 {
+            "neutral"
+        } else {
+            "unknown"
         }
     }
 }

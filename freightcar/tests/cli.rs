@@ -693,3 +693,18 @@ fn the_conicity_tables_are_bundled_creep_sets() {
         assert_eq!((f.laws[0].name.as_str(), f.laws[0].of.as_str(), f.laws[0].at_rest()), ("lambda", "y_sf", at_rest));
     }
 }
+
+/// A machine-readable run writes no file it was not asked for: with `--format json` the
+/// default plot directory is not written (it was, into the working directory).
+#[test]
+fn a_json_run_writes_no_default_plots() {
+    let dir = std::env::temp_dir().join(format!("freightcar-json-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_freightcar")).args(["frf", "--format", "json"]).current_dir(&dir).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!dir.join("freightcar-plots").exists(), "a JSON run wrote freightcar-plots/");
+    let o = Command::new(env!("CARGO_BIN_EXE_freightcar")).args(["frf", "--points", "3"]).current_dir(&dir).output().unwrap();
+    assert!(o.status.success() && dir.join("freightcar-plots").exists(), "a run for people still gets its plots");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -79,7 +79,11 @@ impl DiagramResult {
         };
         let lowest = match self.diagram.nonlinear_critical() {
             Some(p) => {
-                format!("the lowest limit cycle (the nonlinear critical speed) is at {:.4} m/s, {} {unit} of {of}", p.speed, Num(p.amplitude))
+                format!(
+                    "the lowest limit cycle (the nonlinear critical speed) is at {:.4} m/s, {} {unit} of {of}",
+                    p.speed,
+                    Num(p.amplitude)
+                )
             }
             None => "no limit cycle at the amplitudes asked".into(),
         };
