@@ -49,8 +49,11 @@ fn scratch() -> PathBuf {
     dir
 }
 
+/// A file of its own for each call (tests run at once; two writing one name raced).
 fn temp(name: &str, text: &str) -> String {
-    let p = scratch().join(name);
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let p = scratch().join(format!("{k}-{name}"));
     std::fs::write(&p, text).unwrap();
     p.to_str().unwrap().to_string()
 }
