@@ -5,8 +5,10 @@
 //!
 //! The table states the *equivalent* value at each amplitude: the value the harmonically
 //! linearised model takes when that coordinate oscillates with that amplitude, as an
-//! equivalent conicity is. Between points it is interpolated linearly, outside them held
-//! at the nearest point's value (a table is a measurement, not a law to extrapolate).
+//! equivalent conicity is. Between points it is interpolated linearly, below the first held
+//! at its value; beyond the last the instantaneous law (below) is held at its last value
+//! and the equivalent value is that law's describing function, so that the harmonic
+//! analyses and a time response extrapolate one and the same way.
 //! A time-domain integration needs the *instantaneous* law g(|x|) whose describing
 //! function is the table: for a term p·x, the first harmonic of g(|A sin θ|)·A sin θ is
 //! A·(4/π)∫₀^{π/2} g(A sin θ) sin²θ dθ, so the table's p(A) = (4/π)∫₀^{π/2} g(A sin θ)
@@ -99,12 +101,6 @@ pub fn reference_coordinate(
 /// made equal to the table.
 const SUBDIVISIONS: usize = 8;
 
-/// How far beyond a table's last amplitude (a factor) its instantaneous law keeps the
-/// describing function at the table's last value, and in how many knots (evenly in
-/// log amplitude).
-pub const BEYOND: f64 = 4.0;
-const BEYOND_KNOTS: usize = 64;
-
 /// Most points a table may hold (the instantaneous law's solve is cubic in them).
 pub const MAX_POINTS: usize = 200;
 
@@ -132,16 +128,31 @@ impl AmplitudeLaw {
         Ok(AmplitudeLaw { param, name: name.into(), of: of.into(), coord, points, interpolation })
     }
 
-    /// The equivalent value at amplitude `a` ≥ 0.
+    /// The equivalent value at amplitude `a` ≥ 0: the table (held at its first value below
+    /// it); beyond its last amplitude, the describing function of the instantaneous law,
+    /// which is held there — the one extrapolation a time response and the harmonic
+    /// analyses share (holding the table's last value instead made a cycle of 12 mm in the
+    /// diagram settle at 8.5 mm in the time domain).
     pub fn value(&self, a: f64) -> f64 {
-        linear(&self.points, a)
+        let last = self.points[self.points.len() - 1].0;
+        if a <= last {
+            return linear(&self.points, a);
+        }
+        let (knots, g): (Vec<f64>, Vec<f64>) = self.instantaneous().into_iter().unzip();
+        describing(&knots, &g, a)
     }
 
     /// d(value)/d(amplitude) at `a` ≥ 0: the slope of the table's interval holding `a`
-    /// (the interval above at a table point; zero beyond the table).
+    /// (the interval above at a table point; zero below the table; beyond it the
+    /// describing function's, by a central difference).
     pub fn slope(&self, a: f64) -> f64 {
         let points = &self.points;
-        if a < points[0].0 || a >= points[points.len() - 1].0 {
+        let last = points[points.len() - 1].0;
+        if a >= last {
+            let h = 1e-6 * a.max(last);
+            return (self.value(a + h) - self.value((a - h).max(last))) / (a + h - (a - h).max(last));
+        }
+        if a < points[0].0 {
             return 0.0;
         }
         let k = points.partition_point(|p| p.0 <= a);
@@ -156,8 +167,8 @@ impl AmplitudeLaw {
 
     /// The instantaneous law g(|x|), piecewise linear on the table's amplitudes (with 0
     /// added in front when the table starts later) each interval cut in [`SUBDIVISIONS`],
-    /// whose describing function equals the table at every one of those amplitudes and
-    /// the table's last value on to [`BEYOND`] times its last amplitude; constant beyond.
+    /// whose describing function equals the table at every one of those amplitudes;
+    /// constant beyond the last.
     pub fn instantaneous(&self) -> Vec<(f64, f64)> {
         let mut table: Vec<f64> = self.points.iter().map(|p| p.0).collect();
         if table[0] > 0.0 {
@@ -167,15 +178,7 @@ impl AmplitudeLaw {
         // points too the describing function follows the table to a fraction of its change.
         let mut knots: Vec<f64> =
             table.windows(2).flat_map(|w| (0..SUBDIVISIONS).map(move |k| w[0] + (w[1] - w[0]) * k as f64 / SUBDIVISIONS as f64)).collect();
-        let last = table[table.len() - 1];
-        knots.push(last);
-        // Beyond the table the equivalent value is held at its last (as the harmonically
-        // linearised analyses read it): matched there too, up to BEYOND times the last
-        // amplitude, so that a time response and the diagram agree on cycles larger than
-        // the table (a g merely held constant has a describing function that drifts from
-        // the held value towards g's own).
-        let ratio = BEYOND.powf(1.0 / BEYOND_KNOTS as f64);
-        knots.extend((1..=BEYOND_KNOTS).map(|k| last * ratio.powi(k as i32)));
+        knots.push(table[table.len() - 1]);
         // The describing function at knot i depends on g at knots 0..=i only: solve in order.
         let mut g: Vec<f64> = Vec::with_capacity(knots.len());
         for (i, &a) in knots.iter().enumerate() {
@@ -317,15 +320,20 @@ mod tests {
     }
 
     #[test]
-    fn beyond_the_table_the_describing_function_holds_its_last_value() {
-        // The diagram holds a table at its last value beyond it; the time domain's law must too
-        // (a g merely held at its last value drifted: a cycle of 12 mm settled at 8.5 mm).
+    fn beyond_the_table_the_equivalent_value_is_the_time_domain_laws() {
+        // The diagram held the table at its last value beyond it while the time domain's
+        // law drifted from it (a cycle of 12 mm settled at 8.5 mm): both now take the
+        // describing function of the instantaneous law, held beyond the table.
         let l = law(vec![(0.0, 0.1), (0.002, 0.12), (0.004, 0.3), (0.006, 0.25), (0.008, 0.15)]);
         let (knots, values): (Vec<f64>, Vec<f64>) = l.instantaneous().into_iter().unzip();
-        for a in [0.009, 0.012, 0.016, 0.024, 0.032] {
-            let d = describing(&knots, &values, a);
-            assert!((d - 0.15).abs() < 1e-3 * 0.15, "at {a}: {d} against the held 0.15");
+        for a in [0.009, 0.012, 0.016, 0.032] {
+            assert_eq!(l.value(a), describing(&knots, &values, a), "at {a}");
         }
+        assert!((l.value(0.012) - 0.15).abs() > 1e-3, "it is not the held table: {}", l.value(0.012));
+        assert_eq!(l.value(0.008), 0.15);
+        let h = 1e-7;
+        let quotient = (l.value(0.012 + h) - l.value(0.012 - h)) / (2.0 * h);
+        assert!((l.slope(0.012) - quotient).abs() <= 1e-5 * quotient.abs().max(1.0), "{} vs {quotient}", l.slope(0.012));
     }
 
     #[test]

@@ -244,15 +244,20 @@ fn amplitudes_the_balance_cannot_hold_are_named_and_others_print_short() {
 
 #[test]
 fn a_cycle_whose_growth_does_not_change_with_amplitude_is_neutral() {
-    // Beyond the table's 8 mm the conicity is held: the growth rate is the same at every
-    // amplitude, neither stable nor unstable.
+    // A conicity table that is the same at every amplitude, no friction: the growth rate
+    // is the same at every amplitude, neither stable nor unstable (it was "unstable").
+    let text = std::fs::read_to_string(root().join(WHEELSET_P)).unwrap();
+    let flat = text
+        .replace("table = [[0.0, 0.1], [0.002, 0.12], [0.004, 0.3], [0.006, 0.25], [0.008, 0.15]]", "table = [[0.0, 0.2], [0.01, 0.2]]");
+    assert_ne!(flat, text);
+    let p = temp("flat_table.toml", &flat);
     let r = json(&eom(&[
         "stability",
         WHEELSET,
         "--params",
-        WHEELSET_P,
+        &p,
         "--amplitudes",
-        "0.009:0.012:2",
+        "0.002:0.004:2",
         "--vmax",
         "150",
         "--step",
