@@ -50,6 +50,24 @@ pub struct AmplitudeLaw {
     pub interpolation: Interpolation,
 }
 
+/// Refuses an amplitude analysis of a set (`values` of `model`) on which nothing depends
+/// on amplitude: no friction element and no amplitude law (`option`: the option that
+/// asked, as its front end spells it).
+pub fn require_dependence(
+    model: &dyn crate::Parametric,
+    values: &[f64],
+    laws: &[AmplitudeLaw],
+    option: &str,
+) -> Result<(), crate::AnalysisError> {
+    if model.friction_unchecked(values).is_empty() && laws.is_empty() {
+        return Err(crate::AnalysisError::Unsupported(format!(
+            "model `{}` with this set has neither friction elements nor amplitude-dependent parameters — nothing depends on amplitude, for {option} it has none: drop {option}, or give a parameter as a table of its amplitude",
+            model.name()
+        )));
+    }
+    Ok(())
+}
+
 /// Refuses a law on the speed parameter `speed` (index `index`) of a scan over speed: the
 /// scan sets the speed at every grid point, so the law's table would be read and then
 /// silently overridden.

@@ -182,6 +182,7 @@ fn set_at<'m>(set: &ValidSet<'m>, laws: &[AmplitudeLaw], ratios: &[Option<f64>],
 /// The diagram of `set` as `spec` asks.
 pub fn diagram(set: &ValidSet<'_>, spec: &DiagramSpec<'_>, progress: impl Fn(usize)) -> Result<Diagram, AnalysisError> {
     check_amplitudes(&spec.amplitudes)?;
+    crate::amplitude::require_dependence(set.model(), set.values(), spec.laws, "the amplitudes")?;
     crate::amplitude::refuse_law_on_speed(spec.laws, set.model().param(spec.speed)?, spec.speed)?;
     let ratios = law_ratios(&spec.reference, spec.laws);
     let balance_laws = in_balance(spec.laws, &ratios);

@@ -266,6 +266,8 @@ pub struct QuasiRequest {
     pub amplitude: f64,
     /// The speed grid.
     pub scan: crate::scan::ScanSpec,
+    /// How messages name the options.
+    pub spelling: crate::Spelling,
 }
 
 /// What a quasi-linear request gives: the map, and the family it was scanned on (the set
@@ -284,12 +286,7 @@ impl QuasiRequest {
     /// The scan of `set` with its `laws`; `progress(i)` after each grid speed.
     pub fn run<'m>(&self, set: &ValidSet<'m>, laws: &[AmplitudeLaw], progress: impl Fn(usize)) -> Result<QuasiAnswer<'m>, AnalysisError> {
         use crate::quasi_linear::{self, QuasiLinear};
-        if set.friction().is_empty() && laws.is_empty() {
-            return Err(AnalysisError::Unsupported(format!(
-                "a stated amplitude linearises friction elements and amplitude-dependent parameters; model `{}` with this set has neither",
-                set.model().name()
-            )));
-        }
+        crate::amplitude::require_dependence(set.model(), set.values(), laws, &self.spelling.option("amplitude"))?;
         let sys = set.system();
         let reference = quasi_linear::one_coordinate(sys.n(), sys.coord(&self.of)?);
         let (at, in_balance) = crate::limit_cycle::linearised_at(set, laws, &reference, self.amplitude)?;

@@ -316,3 +316,54 @@ fn a_diagram_keeps_only_the_modes_it_carries() {
     let d = analysis::limit_cycle::diagram(&set, &spec, |_| {}).unwrap();
     assert!(!d.points.is_empty() && d.maps.iter().all(|map| map.modes.is_empty()));
 }
+
+#[test]
+fn optimize_at_an_amplitude_takes_the_tables_there_as_stability_does() {
+    // The one rule (the onset at an amplitude, each law at its table's value there) serves
+    // both: the optimiser's base design is the stability scan's onset.
+    let scan = ["--vmin", "5", "--vmax", "150", "--step", "2.5"];
+    let at = json(&eom(&[
+        &["stability", WHEELSET, "--params", WHEELSET_P, "--amplitude", "0.004", "--of", "y", "--no-plot", "--format", "json"][..],
+        &scan,
+    ]
+    .concat()));
+    let o = eom(&[
+        &[
+            "optimize",
+            WHEELSET,
+            "--params",
+            WHEELSET_P,
+            "--amplitude",
+            "0.004",
+            "--of",
+            "y",
+            "--vars",
+            "k_y=2e5:5e6",
+            "--starts",
+            "1",
+            "--iters",
+            "1",
+            "--no-plot",
+            "--format",
+            "json",
+        ][..],
+        &scan,
+    ]
+    .concat());
+    let r = json(&o);
+    assert_eq!(
+        r["base_speed"].as_f64(),
+        at["critical_speed"].as_f64(),
+        "optimize's base {} against stability's {}",
+        r["base_speed"],
+        at["critical_speed"]
+    );
+    // Without friction or laws an amplitude has nothing to act on: one reason for both commands.
+    let p = temp("no_law.toml", &std::fs::read_to_string(root().join(WHEELSET_P)).unwrap().replace("[lambda]\nof = \"y\"\nunit = \"m\"\ninterpolation = \"linear\"\ntable = [[0.0, 0.1], [0.002, 0.12], [0.004, 0.3], [0.006, 0.25], [0.008, 0.15]]\n", "lambda = 0.1\n"));
+    for cmd in [
+        &["stability", WHEELSET, "--params", &p, "--amplitude", "0.004", "--of", "y", "--no-plot"][..],
+        &["optimize", WHEELSET, "--params", &p, "--amplitude", "0.004", "--of", "y", "--vars", "k_y", "--no-plot"],
+    ] {
+        refused(&eom(cmd), "nothing depends on amplitude, for --amplitude it has none: drop --amplitude");
+    }
+}

@@ -23,8 +23,9 @@ pub struct Problem<'a> {
     /// Constraints.
     pub constraints: Vec<Box<dyn Constraint + 'a>>,
     /// Maximise instead the onset of growth of an oscillation at this amplitude, the
-    /// model's friction harmonically linearised ([`analysis::quasi_linear`]); friction
-    /// magnitudes are then design variables like any other parameter.
+    /// model's friction harmonically linearised ([`analysis::quasi_linear`]) and its laws
+    /// at their tables' values there; friction magnitudes are then design variables like
+    /// any other parameter.
     pub at_amplitude: Option<AtAmplitude>,
     /// Maximise instead the nonlinear critical speed: the lowest first onset over several
     /// amplitudes, with amplitude-dependent parameters ([`analysis::limit_cycle`]).
@@ -137,7 +138,11 @@ impl Problem<'_> {
         let (speed, found, speed_gradient, onset_slope) =
             match (&self.over_amplitudes, &self.at_amplitude, band.and_then(|b| b.onset.as_ref())) {
                 (Some(over), _, _) => self.lowest_onset(&set, over, &idx)?,
-                (None, Some(at), _) => self.quasi_onset(&family, at, &idx)?,
+                // The onset at one amplitude is the lowest over that one (its laws there).
+                (None, Some(at), _) => {
+                    let over = OverAmplitudes { reference: at.reference.clone(), amplitudes: vec![at.amplitude], laws: at.laws.clone() };
+                    self.lowest_onset(&set, &over, &idx)?
+                }
                 (None, None, Some(c)) => (c.speed, true, sensitivity::crossing_gradient(&family, (c.speed, c.eigenvalue), &idx)?, c.slope),
                 (None, None, None) => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
             };
@@ -145,16 +150,6 @@ impl Problem<'_> {
         let constraints: Vec<(f64, Vec<f64>)> = self.constraints.iter().map(|c| c.evaluate(&set, &idx)).collect::<Result<_, _>>()?;
         let violations = constraints.iter().zip(&self.constraints).map(|((v, _), c)| violation(c.as_ref(), *v)).collect();
         Ok(Evaluation { design: design.to_vec(), speed, found, class, speed_gradient, onset_slope, constraints, violations, map })
-    }
-
-    /// The first onset of growth at the stated amplitude, its gradient and (NaN) slope.
-    fn quasi_onset(&self, family: &SpeedFamily<'_>, at: &AtAmplitude, idx: &[usize]) -> Result<(f64, bool, Vec<f64>, f64), AnalysisError> {
-        let q = QuasiLinear::new(family, at.reference.clone(), at.amplitude)?;
-        let map = quasi_linear::scan(&q, self.scan, |_| {})?;
-        Ok(match map.bands.iter().find_map(|b| b.onset.map(|v| (v, &b.mode))) {
-            Some((v, mode)) => (v, true, q.onset_gradient(v, mode, idx)?, f64::NAN),
-            None => (self.scan.v_max, false, vec![0.0; idx.len()], f64::NAN),
-        })
     }
 
     /// The lowest first onset over the amplitudes (the nonlinear critical speed), its

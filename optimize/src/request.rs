@@ -6,6 +6,7 @@
 //! option as the front end spells it ([`Spelling`]).
 
 use crate::{Constraint, Damping, OverAmplitudes, Problem, TrackRms, Variable, WheelLayout};
+pub use analysis::Spelling;
 use analysis::amplitude::{self, AmplitudeLaw};
 use analysis::bands::ScanSpec;
 use analysis::quasi_linear::{AtAmplitude, one_coordinate};
@@ -16,26 +17,6 @@ use analysis::{AnalysisError, System, ValidSet};
 /// Widest operating range accepted, m/s (checked every 1 m/s: every operating speed is an
 /// eigenproblem per evaluation).
 pub const MAX_OPERATING_SPAN: f64 = 500.0;
-
-/// Whose words a message uses for an option.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Spelling {
-    /// The command line's flags (`--operating`).
-    Cli,
-    /// Python's keyword arguments (`operating`).
-    Python,
-}
-
-impl Spelling {
-    /// The option `key` (a Python keyword) as this front end writes it.
-    pub fn option(self, key: &str) -> String {
-        match (self, key) {
-            (Spelling::Cli, _) => format!("--{}", key.replace('_', "-")),
-            (Spelling::Python, "vars") => "optimization variables".into(),
-            (Spelling::Python, _) => key.to_string(),
-        }
-    }
-}
 
 /// What is maximised.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,33 +149,19 @@ impl<'a> Request<'a> {
 
     /// The amplitude objective's terms: at one amplitude, or over several.
     fn objective_terms(&self) -> Result<(Option<AtAmplitude>, Option<OverAmplitudes>), AnalysisError> {
-        let set = self.family.values();
-        let model = self.family.model();
-        let sys = model.assemble_unchecked(set);
-        let friction = model.friction_unchecked(set);
+        let (model, values) = (self.family.model(), self.family.values());
+        let sys = model.assemble_unchecked(values);
         let opt = |key: &str| self.spelling.option(key);
         match &self.objective {
             Objective::Hunting => Ok((None, None)),
             Objective::AtAmplitude { of, amplitude } => {
-                if friction.is_empty() {
-                    return Err(AnalysisError::Unsupported(format!(
-                        "{} linearises friction elements at an amplitude; model `{}` has none: drop {}",
-                        opt("amplitude"),
-                        model.name(),
-                        opt("amplitude")
-                    )));
-                }
+                amplitude::require_dependence(model, values, &self.laws, &opt("amplitude"))?;
                 let k = sys.coord(of)?;
-                Ok((Some(AtAmplitude { reference: one_coordinate(sys.n(), k), amplitude: *amplitude }), None))
+                let at = AtAmplitude { reference: one_coordinate(sys.n(), k), amplitude: *amplitude, laws: self.laws.clone() };
+                Ok((Some(at), None))
             }
             Objective::OverAmplitudes { of, amplitudes } => {
-                if friction.is_empty() && self.laws.is_empty() {
-                    return Err(AnalysisError::Unsupported(format!(
-                        "{} needs friction elements or amplitude-dependent parameters; model `{}` with this set has neither",
-                        opt("amplitudes"),
-                        model.name()
-                    )));
-                }
+                amplitude::require_dependence(model, values, &self.laws, &opt("amplitudes"))?;
                 let k = amplitude::reference_coordinate(&sys, of.as_deref(), &self.laws, &opt("of"))?;
                 let reference = one_coordinate(sys.n(), k);
                 Ok((None, Some(OverAmplitudes { reference, amplitudes: amplitudes.clone(), laws: self.laws.clone() })))

@@ -755,7 +755,8 @@ class Model:
         class ``rms_class`` at ``rms_speed`` under ``wheels`` limited — ``eom optimize``,
         with its defaults. With ``amplitude`` and ``of`` it maximises instead the onset of
         growth of an oscillation of that amplitude in coordinate ``of``, friction
-        harmonically linearised (friction magnitudes are then design variables). With
+        harmonically linearised and each law (``laws``, else those of a TOML ``p``) at its
+        table's value there (friction magnitudes are then design variables). With
         ``amplitudes`` it maximises the nonlinear critical speed (the lowest onset over
         them, ``laws`` as for :meth:`limit_cycles`, read from ``p`` when it is a TOML file)."""
         over = None
@@ -770,7 +771,7 @@ class Model:
             if rms_output is None or wheels is None:
                 raise ValueError("rms_max limits an output on a track: give rms_output and wheels")
             rms = (rms_output, float(rms_max), int(rms_class), float(rms_speed), wheels)
-        at = None if amplitude is None else (of, float(amplitude))
+        at = None if amplitude is None else (of, float(amplitude), self._law_rows(p, laws))
         r = self._m.optimize(self._array(p), _name_list(vars), speed, v_min, v_max, step, operating, zeta, _name_list(body), starts, iters, rms, at, over)
         design = [_record(DesignVariable, d, at_bound=_enum(Bound, d.at_bound)) for d in r.design]
         constraints = [_record(ConstraintRow, c, state=_enum(ConstraintState, c.state)) for c in r.constraints]

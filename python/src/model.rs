@@ -12,7 +12,7 @@ use analysis::request::{DriveSpec, QuasiRequest, TimeRequest, TrackRequest};
 use analysis::stability::SpeedFamily;
 use analysis::time::DippedJoint;
 use analysis::track::{TrackClass, WheelSpec};
-use analysis::{Complex, Parametric, ValidSet, modes, parallel};
+use analysis::{Complex, Parametric, Spelling, ValidSet, modes, parallel};
 use numpy::{IntoPyArray, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
@@ -524,16 +524,23 @@ impl NativeModel {
         let laws = self.laws(laws, &mut values)?;
         let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
         let fr = set.friction();
-        let request = QuasiRequest { speed, of: of.to_string(), amplitude, scan: ScanSpec { v_min, v_max, step, tol } };
+        let request =
+            QuasiRequest { speed, of: of.to_string(), amplitude, scan: ScanSpec { v_min, v_max, step, tol }, spelling: Spelling::Python };
         let map = request.run(&set, &laws, |_| {}).map_err(analysis_error)?.map;
-        let locked = |m: &analysis::quasi_linear::QuasiMode| fr.labels.iter().zip(&m.locked).filter(|(_, l)| **l).map(|(n, _)| n.clone()).collect();
+        let locked =
+            |m: &analysis::quasi_linear::QuasiMode| fr.labels.iter().zip(&m.locked).filter(|(_, l)| **l).map(|(n, _)| n.clone()).collect();
         let bands = map
             .bands
             .iter()
-            .map(|b| Py::new(py, records::QuasiBand { start: b.onset, to: b.end, frequency_hz: b.mode.frequency_hz(), locked: locked(&b.mode) }))
+            .map(|b| {
+                Py::new(py, records::QuasiBand { start: b.onset, to: b.end, frequency_hz: b.mode.frequency_hz(), locked: locked(&b.mode) })
+            })
             .collect::<PyResult<_>>()?;
-        let unresolved =
-            map.unresolved.iter().map(|(v, why)| Py::new(py, records::Unresolved { amplitude, speed: *v, why: why.clone() })).collect::<PyResult<_>>()?;
+        let unresolved = map
+            .unresolved
+            .iter()
+            .map(|(v, why)| Py::new(py, records::Unresolved { amplitude, speed: *v, why: why.clone() }))
+            .collect::<PyResult<_>>()?;
         Ok(records::QuasiMap {
             amplitude,
             of: of.to_string(),
@@ -587,13 +594,8 @@ impl NativeModel {
         let speed = self.speed(speed)?;
         let mut values = values.as_slice()?.to_vec();
         let laws = self.laws(laws, &mut values)?;
-        if laws.is_empty() && self.model().friction_unchecked(&values).is_empty() {
-            return Err(value_error(format!(
-                "model `{}` has neither friction elements nor amplitude laws: nothing depends on amplitude",
-                self.model().name()
-            )));
-        }
         let set = ValidSet::new(self.model(), values).map_err(analysis_error)?;
+        analysis::amplitude::require_dependence(self.model(), set.values(), &laws, "amplitudes").map_err(analysis_error)?;
         let sys = set.system();
         let k = analysis::amplitude::reference_coordinate(&sys, of, &laws, "of").map_err(analysis_error)?;
         let reference = analysis::quasi_linear::one_coordinate(self.coords.len(), k);
@@ -719,14 +721,14 @@ impl NativeModel {
         starts: usize,
         iters: u64,
         rms: Option<(String, f64, u8, f64, String)>,
-        at_amplitude: Option<(String, f64)>,
+        at_amplitude: Option<(String, f64, Vec<LawRow>)>,
         over_amplitudes: Option<(Option<String>, Vec<f64>, Vec<LawRow>)>,
     ) -> PyResult<records::Optimum> {
         let speed = self.speed(speed)?;
         let mut values = values.as_slice()?.to_vec();
         let (objective, laws) = match (at_amplitude, over_amplitudes) {
             (Some(_), Some(_)) => return Err(value_error("give amplitude or amplitudes, not both")),
-            (Some((of, amplitude)), None) => (optimize::Objective::AtAmplitude { of, amplitude }, Vec::new()),
+            (Some((of, amplitude, rows)), None) => (optimize::Objective::AtAmplitude { of, amplitude }, self.laws(rows, &mut values)?),
             (None, Some((of, amplitudes, rows))) => (optimize::Objective::OverAmplitudes { of, amplitudes }, self.laws(rows, &mut values)?),
             (None, None) => (optimize::Objective::Hunting, Vec::new()),
         };
@@ -752,7 +754,7 @@ impl NativeModel {
             zeta,
             rms,
             objective,
-            spelling: optimize::Spelling::Python,
+            spelling: Spelling::Python,
         };
         let problem = request.problem().map_err(analysis_error)?;
         let o = optimize::solve(&problem, (starts, iters, 0), |_| {}).map_err(analysis_error)?;

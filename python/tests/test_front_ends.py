@@ -97,3 +97,15 @@ def test_the_default_scan_is_the_same_through_both(cli):
     assert r["sweep"]["speeds"] == py.speeds.tolist()
     assert [c["speed"] for c in r["crossings"]] == [c.speed for c in py.crossings]
     assert all(math.isfinite(c.speed) for c in py.crossings)
+
+
+def test_an_onset_at_an_amplitude_takes_the_tables_there_in_both(cli):
+    wheelset = os.path.join(ROOT, "tests", "models", "hunting_wheelset.eom")
+    params = os.path.join(ROOT, "tests", "models", "hunting_wheelset.toml")
+    scan = ["--vmin", "5", "--vmax", "150", "--step", "2.5"]
+    o = run(cli, "optimize", wheelset, "--params", params, "--amplitude", "0.004", "--of", "y", "--vars", "k_y=2e5:5e6",
+            "--starts", "1", "--iters", "1", *scan, "--no-plot", "--format", "json")
+    assert o.returncode == 0, o.stderr
+    py = eom.Model.load(wheelset).optimize(params, "k_y=2e5:5e6", v_min=5.0, v_max=150.0, step=2.5, starts=1, iters=1,
+                                           amplitude=0.004, of="y")
+    assert json.loads(o.stdout)["result"]["base_speed"] == py.base_speed

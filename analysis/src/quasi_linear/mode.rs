@@ -31,13 +31,16 @@ impl QuasiMode {
     }
 }
 
-/// Where an analysis linearises friction: at `amplitude` of the combination `reference·q`.
+/// Where an analysis linearises friction: at `amplitude` of the combination `reference·q`,
+/// each of `laws` at its table's value there.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AtAmplitude {
     /// One weight per coordinate.
     pub reference: DVector<f64>,
     /// m or rad, > 0.
     pub amplitude: f64,
+    /// The set's amplitude-dependent parameters.
+    pub laws: Vec<crate::amplitude::AmplitudeLaw>,
 }
 
 /// The reference combination of one coordinate: weight 1 on coordinate `k` of `n`.

@@ -30,12 +30,8 @@ pub struct DiagramResult {
 
 /// The diagram of the session's set.
 pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitudes: &[f64], of: Option<&str>) -> Res<DiagramResult> {
-    if s.set.friction().is_empty() && s.laws.is_empty() {
-        crate::fail!(
-            "--amplitudes follows limit cycles of friction elements and amplitude-dependent parameters; model `{}` with this set has neither: give a parameter as a table of its amplitude in the set, or drop --amplitudes",
-            s.model().name()
-        );
-    }
+    // What a diagram needs before which coordinate it is of.
+    analysis::amplitude::require_dependence(s.model(), s.set.values(), &s.laws, "--amplitudes")?;
     let sys = s.set.system();
     let k = analysis::amplitude::reference_coordinate(&sys, of, &s.laws, "--of")?;
     let of = sys.coords[k].clone();

@@ -11,6 +11,7 @@ use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
 use crate::report::{Cell, Num, Report, Table, mph};
 use crate::session::Session;
+use analysis::Spelling;
 use analysis::bands::ScanSpec;
 use analysis::quasi_linear::{QuasiBand, QuasiMap, QuasiMode};
 use analysis::request::QuasiRequest;
@@ -36,17 +37,11 @@ pub struct QuasiResult {
 /// arguments as an [`analysis::request::QuasiRequest`] (its laws at their tables' values).
 pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitude: f64, of: &str) -> Res<QuasiResult> {
     let fr = s.set.friction();
-    if fr.is_empty() && s.laws.is_empty() {
-        crate::fail!(
-            "--amplitude linearises friction elements and amplitude-dependent parameters at an amplitude; model `{}` has none: drop --amplitude",
-            s.model().name()
-        );
-    }
     let (f, _) = speed_family(s, scan)?;
     let speed = s.model().param_names()[f.speed_index()].clone();
     let spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol };
     let bar = Progress::new(spec.grid()?.len());
-    let request = QuasiRequest { speed, of: of.to_string(), amplitude, scan: spec };
+    let request = QuasiRequest { speed, of: of.to_string(), amplitude, scan: spec, spelling: Spelling::Cli };
     let answer = request.run(&s.set, &s.laws, |i| bar.tick(i))?;
     let map = answer.map;
     let band_modes = map.bands.iter().map(|b| mode_name(s, &answer.family, b, scan.vmin)).collect::<Res<_>>()?;
