@@ -171,8 +171,10 @@ fn inconsistent(g: &DMatrix<f64>, basis: &[usize], supports: &DMatrix<f64>) -> O
 /// rows' span). With independent rows it is the one λ there is; with rows on one motion it
 /// gives each element the same share of its F.
 fn share(g: &DMatrix<f64>, magnitudes: &[f64], held: &DVector<f64>) -> Vec<f64> {
-    let w = DMatrix::from_diagonal(&DVector::from_iterator(magnitudes.len(), magnitudes.iter().map(|f| f * f)));
-    let wg = &w * g;
+    let mut wg = g.clone();
+    for (mut row, f) in wg.row_iter_mut().zip(magnitudes) {
+        row *= f * f;
+    }
     let normal = g.transpose() * &wg;
     let y = normal
         .clone()

@@ -120,10 +120,15 @@ impl WheelArgs {
     /// The wheels of `sys` at parameter values `values` of a model with parameter names
     /// `names`; an error names an unknown input or parameter, or says that none were given.
     pub fn resolve(&self, sys: &System, names: &[String], values: &[f64]) -> Res<Vec<Wheel>> {
+        Ok(track::wheels(self.given()?, sys, names, values)?)
+    }
+
+    /// The wheels as given, or the error that names the option when there are none.
+    pub fn given(&self) -> Res<&[WheelSpec]> {
         if self.wheels.is_empty() {
             crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
         }
-        Ok(track::wheels(&self.wheels, sys, names, values)?)
+        Ok(&self.wheels)
     }
 }
 

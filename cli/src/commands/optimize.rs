@@ -87,11 +87,9 @@ pub struct Optimum {
 /// The RMS limit of `--rms-max`, on the model the track drives.
 fn rms_limit<'a>(s: &'a Session<'a>, a: &Args, wheels: &WheelArgs) -> Res<Option<RmsLimit<'a>>> {
     let Some(limit) = a.rms_max else { return Ok(None) };
-    if wheels.wheels.is_empty() {
-        crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
-    }
+    let specs = wheels.given()?.to_vec();
     let output = a.rms_output.as_deref().ok_or_else(|| Fail("--rms-max limits an output: name it with --rms-output OUTPUT".into()))?;
-    Ok(Some(RmsLimit::new(output, limit, (a.rms_class, a.rms_speed), s.track(), wheels.wheels.clone())))
+    Ok(Some(RmsLimit::new(output, limit, (a.rms_class, a.rms_speed), s.track(), specs)))
 }
 
 /// Runs the optimisation on the session's set: the arguments as an [`optimize::Request`],

@@ -10,7 +10,7 @@ use crate::plot::{self, Chart, Series};
 use crate::report::{Cell, Report, Table, mph};
 use crate::session::Session;
 use analysis::request::{DriveSpec, TimeRequest};
-use analysis::time::DippedJoint;
+use analysis::time::{DippedJoint, Drive};
 use analysis::{Outputs, System};
 use nalgebra::DVector;
 use serde::Serialize;
@@ -106,41 +106,41 @@ fn initial(given: &[String]) -> Res<Vec<(String, f64)>> {
         .collect()
 }
 
-/// The drive of `a` by names, and the title's account of it.
-fn drive(sys: &System, a: &Args, wheels: &WheelArgs) -> Res<(DriveSpec, String)> {
+/// The drive of `a` by names.
+fn drive(a: &Args, wheels: &WheelArgs) -> Res<DriveSpec> {
     Ok(match a.signal {
         Signal::Joint => {
             let joint = DippedJoint { depth: a.depth, length: a.length, speed: a.speed, start: 0.5, left: true, right: true };
-            if wheels.wheels.is_empty() {
-                crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
-            }
-            let what =
-                format!("dipped joint ({:.0} mm over {} m) passed at {} m/s ({:.1} mph)", a.depth * 1e3, a.length, a.speed, mph(a.speed));
-            (DriveSpec::Joint { joint, wheels: wheels.wheels.clone() }, what)
+            DriveSpec::Joint { joint, wheels: wheels.given()?.to_vec() }
         }
-        Signal::Free => (DriveSpec::Free, "free motion".into()),
-        Signal::Step | Signal::Sine => {
-            let input = a.input.clone();
-            let k = match &input {
-                Some(name) => sys.input(name)?,
-                None if sys.nu() > 0 => 0,
-                None => crate::fail!("the model has no input to drive"),
-            };
-            let what = format!("{} of {} {} in {}", a.signal.name(), a.amplitude, sys.input_units[k], sys.inputs[k]);
-            let spec = if a.signal == Signal::Sine {
-                DriveSpec::Sine { input, amplitude: a.amplitude, frequency: a.frequency }
-            } else {
-                DriveSpec::Step { input, amplitude: a.amplitude, rise: a.rise }
-            };
-            (spec, what)
-        }
+        Signal::Free => DriveSpec::Free,
+        Signal::Sine => DriveSpec::Sine { input: a.input.clone(), amplitude: a.amplitude, frequency: a.frequency },
+        Signal::Step => DriveSpec::Step { input: a.input.clone(), amplitude: a.amplitude, rise: a.rise },
     })
+}
+
+/// The title's account of the drive, its input as the request resolved it.
+fn drive_title(sys: &System, a: &Args, drive: &Drive) -> String {
+    match drive {
+        Drive::Joint { joint, .. } => format!(
+            "dipped joint ({:.0} mm over {} m) passed at {} m/s ({:.1} mph)",
+            joint.depth * 1e3,
+            joint.length,
+            joint.speed,
+            mph(joint.speed)
+        ),
+        Drive::Free => "free motion".into(),
+        Drive::Step { input, .. } | Drive::Sine { input, .. } => {
+            format!("{} of {} {} in {}", a.signal.name(), a.amplitude, sys.input_units[*input], sys.inputs[*input])
+        }
+    }
 }
 
 /// Integrates from rest (or `--initial`): the arguments as an [`analysis::request::TimeRequest`].
 pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<TimeResponse> {
     let sys = s.set.system();
-    let (spec, what) = drive(&sys, a, wheels)?;
+    let spec = drive(a, wheels)?;
+    let what = drive_title(&sys, a, &spec.resolve(&s.set)?);
     let request = TimeRequest { drive: spec, initial: initial(&a.initial)?, duration: a.duration, dt: a.dt, every: a.every };
     let response = request.run(&s.set, &s.laws)?;
     let shown = if a.show.is_empty() { (0..sys.n().min(6)).collect() } else { coord_indices(&sys, "--show", &a.show)? };

@@ -51,11 +51,12 @@ pub struct Track {
 /// The random response to the track class at the speed: the arguments as an
 /// [`analysis::request::TrackRequest`].
 pub fn run(s: &Session, a: &Args, wheels: &WheelArgs) -> Res<Track> {
-    if wheels.wheels.is_empty() {
-        crate::fail!("this command runs the model on a track: name its wheels with --wheels INPUT@DISTANCE:RAIL,…");
-    }
-    let request =
-        TrackRequest { wheels: wheels.wheels.clone(), class: a.class, speed: a.speed, frequencies_hz: log_sweep(a.from, a.to, a.points)? };
+    let request = TrackRequest {
+        wheels: wheels.given()?.to_vec(),
+        class: a.class,
+        speed: a.speed,
+        frequencies_hz: log_sweep(a.from, a.to, a.points)?,
+    };
     let answer = request.run(&s.set)?;
     let friction = answer.friction.map(|lin| (s.set.friction().labels, lin));
     let title = format!(

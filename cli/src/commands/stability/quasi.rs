@@ -5,7 +5,7 @@
 //! amplitude, locked).
 
 use crate::args::{GridArgs, ScanArgs};
-use crate::commands::{Render, describe, speed_family};
+use crate::commands::{Render, describe, speed_param};
 use crate::error::Res;
 use crate::plot::{self, Chart, Series, Shade};
 use crate::progress::Progress;
@@ -37,8 +37,8 @@ pub struct QuasiResult {
 /// arguments as an [`analysis::request::QuasiRequest`] (its laws at their tables' values).
 pub fn run(s: &Session, scan: &ScanArgs, a: &GridArgs, amplitude: f64, of: &str) -> Res<QuasiResult> {
     let fr = s.set.friction();
-    let (f, _) = speed_family(s, scan)?;
-    let speed = s.model().param_names()[f.speed_index()].clone();
+    // The family is the request's (the set with its laws at the amplitude).
+    let speed = speed_param(s.model(), scan.speed.as_deref())?;
     let spec = ScanSpec { v_min: scan.vmin, v_max: scan.vmax, step: a.step, tol: a.tol };
     let bar = Progress::new(spec.grid()?.len());
     let request = QuasiRequest { speed, of: of.to_string(), amplitude, scan: spec, spelling: Spelling::Cli };
