@@ -19,8 +19,9 @@
 //! the other way; stuck elements that would need more than F are released one at a time.
 //! Stuck elements on one motion (in parallel, or in a loop: dependent rows of G) are solved
 //! on a basis of their rows and share the force that holds the motion as the λ of least
-//! Σ(λ_e/F_e)²: elements in parallel hold together up to the sum of their magnitudes
-//! exactly. In a loop (x1−x2, x2−x3, x1−x3) the share is one of many that hold the same
+//! Σ λ_e²·|g_e|/F_e (each element the same share of its F on one motion): elements in
+//! parallel hold together up to the sum of their magnitudes exactly, and an element
+//! sliding on a motion the stuck ones hold stops with them. In a loop (x1−x2, x2−x3, x1−x3) the share is one of many that hold the same
 //! motion; where it asks more than F of an element that another share would not, that
 //! element breaks away early — an approximation of the loop's stick limit, on the safe side
 //! of it (more slip, less stiffness), not of its sliding. The other approximations are
@@ -129,23 +130,40 @@ pub fn integrate_varying(
 /// The rows of `g` that span its row space, in order (each row kept when it is not a
 /// combination of those kept before, to 1e-10 of its own size): Gram–Schmidt twice.
 fn row_basis(g: &DMatrix<f64>) -> Vec<usize> {
-    let mut kept: Vec<usize> = Vec::new();
-    let mut orthonormal: Vec<DVector<f64>> = Vec::new();
-    for k in 0..g.nrows() {
-        let row = g.row(k).transpose();
+    let mut span = Span::default();
+    (0..g.nrows()).filter(|&k| span.extend(g.row(k).transpose())).collect()
+}
+
+/// An orthonormal basis of rows taken in so far.
+#[derive(Default)]
+struct Span(Vec<DVector<f64>>);
+
+impl Span {
+    /// The part of `row` outside the span (Gram–Schmidt twice).
+    fn outside(&self, row: &DVector<f64>) -> DVector<f64> {
         let mut v = row.clone();
         for _ in 0..2 {
-            for o in &orthonormal {
+            for o in &self.0 {
                 v -= o * o.dot(&v);
             }
         }
-        let size = v.norm();
-        if size > 1e-10 * row.norm() {
-            orthonormal.push(v / size);
-            kept.push(k);
-        }
+        v
     }
-    kept
+
+    /// Does `row` lie in the span, to 1e-10 of its own size?
+    fn holds(&self, row: &DVector<f64>) -> bool {
+        self.outside(row).norm() <= 1e-10 * row.norm()
+    }
+
+    /// Takes `row` in unless it lies in the span already; whether it did.
+    fn extend(&mut self, row: DVector<f64>) -> bool {
+        if self.holds(&row) {
+            return false;
+        }
+        let v = self.outside(&row);
+        self.0.push(&v / v.norm());
+        true
+    }
 }
 
 /// A row of `g` outside `basis` whose support row (of `supports`, ∂Δ/∂u) is not the
@@ -166,14 +184,16 @@ fn inconsistent(g: &DMatrix<f64>, basis: &[usize], supports: &DMatrix<f64>) -> O
     })
 }
 
-/// The stuck forces λ (one per row of `g`) with Gᵀλ = `held` and the least Σ(λ_e/F_e)²:
-/// λ = W g y, W = diag(F²), (gᵀ W g) y = held solved in least squares (held lies in the
-/// rows' span). With independent rows it is the one λ there is; with rows on one motion it
-/// gives each element the same share of its F.
+/// The stuck forces λ (one per row of `g`) with Gᵀλ = `held` and the least
+/// Σ λ_e²·|g_e|/F_e: λ = W g y, W = diag(F_e/|g_e|), (gᵀ W g) y = held solved in least
+/// squares (held lies in the rows' span). With independent rows it is the one λ there is;
+/// with rows on one motion (g_e = c_e·ĝ) λ_e = F_e·sgn(c_e)·ĝ·y: each element the same share
+/// of its F, as the least largest share would give.
 fn share(g: &DMatrix<f64>, magnitudes: &[f64], held: &DVector<f64>) -> Vec<f64> {
     let mut wg = g.clone();
     for (mut row, f) in wg.row_iter_mut().zip(magnitudes) {
-        row *= f * f;
+        let size = row.norm();
+        row *= f / size;
     }
     let normal = g.transpose() * &wg;
     let y = normal
@@ -226,7 +246,7 @@ impl Stepper<'_> {
     /// their rows are then dependent, the motion is still unique and the forces that hold
     /// it are not. The system is solved on a basis of the rows ([`row_basis`]), and the
     /// generalised force Gᵀλ the basis needs is shared among all stuck elements as the λ
-    /// of least Σ(λ_e/F_e)² ([`share`]): equal shares of their F for elements on one
+    /// of least Σ λ_e²·|g_e|/F_e ([`share`]): equal shares of their F for elements on one
     /// motion, so that they hold together up to the sum of their magnitudes.
     fn constrained(&self, a: DMatrix<f64>, w: f64, r: DVector<f64>, c: DVector<f64>) -> Result<(DVector<f64>, Vec<f64>), AnalysisError> {
         let stuck = self.stuck();
@@ -350,7 +370,11 @@ impl Stepper<'_> {
                 return Ok(());
             }
             let tr = self.trial(s, h)?;
-            let crossing: Vec<(usize, f64)> = (0..self.mode.len()).map(|e| (e, self.margin(e, &tr))).filter(|(_, m)| *m < 0.0).collect();
+            // An element sliding on a held motion has no rate of its own to change sign (its
+            // state changes with the stuck ones', in `settle`).
+            let held = self.held_sliding();
+            let crossing: Vec<(usize, f64)> =
+                (0..self.mode.len()).filter(|&e| !held[e]).map(|e| (e, self.margin(e, &tr))).filter(|(_, m)| *m < 0.0).collect();
             if crossing.is_empty() {
                 *s = tr.end;
                 return Ok(());
@@ -431,9 +455,33 @@ impl Stepper<'_> {
                 // The event leaves Δ̇ within rounding of zero; sticking sets it to zero.
                 self.project(s, e);
             }
+            self.stick_the_dependent();
         }
         s.a = self.settle(s)?;
         Ok(())
+    }
+
+    /// Sticks every sliding element whose row lies in the span of the stuck ones' (an
+    /// element on a motion the stuck ones hold: in parallel, or closing a loop): its rate
+    /// is theirs, zero, so it stops with them, and [`Stepper::settle`] decides which of the
+    /// group break away. Left sliding, it pushed its full F at rest and the stuck element
+    /// beside it broke away and stuck again at every step.
+    fn stick_the_dependent(&mut self) {
+        for (k, held) in self.held_sliding().into_iter().enumerate() {
+            if held {
+                self.mode[k] = Slide::Stuck;
+            }
+        }
+    }
+
+    /// Which elements slide on a motion the stuck ones hold (their rows in the stuck rows'
+    /// span): their rate is the stuck ones', zero, and only rounding moves it.
+    fn held_sliding(&self) -> Vec<bool> {
+        let mut span = Span::default();
+        for e in self.stuck() {
+            span.extend(self.fr.dq.row(e).transpose());
+        }
+        self.mode.iter().enumerate().map(|(k, m)| matches!(m, Slide::Slip(_)) && span.holds(&self.fr.dq.row(k).transpose())).collect()
     }
 
     /// Removes the residual rate of element e from q̇ (M-orthogonally, the least kinetic

@@ -89,3 +89,35 @@ fn two_hundred_elements_on_ten_coordinates_run() {
     let r = response(&m, vec![1.0, 1e4, 0.5], DriveSpec::Free, initial, 0.1);
     assert!(r.history.q.iter().flatten().all(|x| x.is_finite()));
 }
+
+#[test]
+fn random_splits_of_one_element_act_as_it() {
+    // Seeded random splits of 45 N of friction on x into 2–5 elements on c·x (magnitude
+    // F_e/|c_e| each, so that their forces on x sum to 45 N), coefficients of either sign:
+    // each run equals the one element's under the same sticking and slipping drive.
+    let one = oscillator("    friction F on x;\n", "    param F: N;\n");
+    let sine = DriveSpec::Sine { input: None, amplitude: 60.0, frequency: 1.2 };
+    let reference = response(&one, vec![1.5, 600.0, 45.0], sine.clone(), Vec::new(), 2.0);
+    let peak = reference.history.q.iter().map(|q| q[0].abs()).fold(0.0, f64::max);
+    let mut seed: u64 = 0x5eed_f41c;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for case in 0..6 {
+        let n = 2 + (next() * 4.0) as usize;
+        let shares: Vec<f64> = (0..n).map(|_| 0.2 + next()).collect();
+        let total: f64 = shares.iter().sum();
+        let (mut frictions, mut params, mut values) = (String::new(), String::new(), vec![1.5, 600.0]);
+        for (e, share) in shares.iter().enumerate() {
+            let c = (0.5 + 2.0 * next()) * if next() < 0.5 { -1.0 } else { 1.0 };
+            frictions.push_str(&format!("    friction F{e} on {c:?}*x;\n"));
+            params.push_str(&format!("    param F{e}: N;\n"));
+            values.push(45.0 * share / total / c.abs());
+        }
+        let split = oscillator(&frictions, &params);
+        let r = response(&split, values, sine.clone(), Vec::new(), 2.0);
+        let worst = reference.history.q.iter().zip(&r.history.q).map(|(x, y)| (x[0] - y[0]).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-9 * peak, "case {case}, {n} elements: {worst:e} m from the one element (peak {peak:e} m)");
+    }
+}
