@@ -120,3 +120,10 @@ fn hz(f: f64) -> String {
         format!("{f:.4e}")
     }
 }
+
+/// A number in running text (messages, titles): as `{}` writes it when that is short, else
+/// in exponent form (`0.004`, `1e-200`, never the 300 digits `{}` gives 1e300).
+pub fn short_number(x: f64) -> String {
+    let plain = x.to_string();
+    if plain.len() <= 16 { plain } else { format!("{x:e}") }
+}

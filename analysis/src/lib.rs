@@ -35,7 +35,7 @@ mod system;
 pub mod time;
 pub mod track;
 
-pub use error::{AnalysisError, MIN_MASS_RCOND, distinct};
+pub use error::{AnalysisError, MIN_MASS_RCOND, distinct, short_number};
 pub use friction::Friction;
 pub use nalgebra::Complex;
 pub use outputs::Outputs;

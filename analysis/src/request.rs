@@ -9,7 +9,7 @@
 use crate::amplitude::AmplitudeLaw;
 use crate::time::{self, DippedJoint, Drive, TimeHistory};
 use crate::track::{self, WheelSpec};
-use crate::{AnalysisError, ValidSet};
+use crate::{AnalysisError, ValidSet, short_number as short};
 use nalgebra::DVector;
 
 /// Most steps of one time response.
@@ -20,27 +20,39 @@ const WHOLE_STEPS: f64 = 1e-9;
 
 /// The number of steps of `dt` in `duration`: at least one, at most [`MAX_STEPS`], and
 /// the duration a whole number of them (a last step cut short, or one run past the end,
-/// would end the response somewhere else than asked).
+/// would end the response somewhere else than asked). Numbers in the messages are in
+/// their shortest round-trip form (1e300, not 300 digits).
 pub fn steps(duration: f64, dt: f64) -> Result<usize, AnalysisError> {
     if !(duration > 0.0 && dt > 0.0 && duration.is_finite() && dt.is_finite()) {
-        return Err(AnalysisError::OutOfRange(format!("need a positive, finite duration and step (got {duration} s and {dt} s)")));
+        return Err(AnalysisError::OutOfRange(format!(
+            "need a positive, finite duration and step (got {} s and {} s)",
+            short(duration),
+            short(dt)
+        )));
     }
     let n = duration / dt;
     if n > MAX_STEPS {
         return Err(AnalysisError::TooLarge(format!(
-            "{duration} s in steps of {dt} s is more than 1e7 steps: take a larger step or a shorter run"
+            "{} s in steps of {} s is more than 1e7 steps: take a larger step or a shorter run",
+            short(duration),
+            short(dt)
         )));
     }
     let whole = n.round();
     if whole < 1.0 {
         return Err(AnalysisError::OutOfRange(format!(
-            "the duration {duration} s is shorter than one step of {dt} s: take a step of at most {duration} s"
+            "the duration {} s is shorter than one step of {} s: take a step of at most {} s",
+            short(duration),
+            short(dt),
+            short(duration)
         )));
     }
     if (n - whole).abs() > WHOLE_STEPS * n.max(1.0) {
         let more = n.ceil();
         return Err(AnalysisError::OutOfRange(format!(
-            "the duration {duration} s is not a whole number of steps of {dt} s ({n:.6} steps): take a step of {} s ({more} steps) or a duration of {} s",
+            "the duration {} s is not a whole number of steps of {} s ({n:.6} steps): take a step of {} s ({more} steps) or a duration of {} s",
+            short(duration),
+            short(dt),
             duration / more,
             whole.max(1.0) * dt
         )));

@@ -187,15 +187,13 @@ fn header(c: &Column) -> String {
     if c.unit.is_empty() { c.key.clone() } else { format!("{} ({})", c.key, c.unit) }
 }
 
-/// A number in running text (titles, verdicts): as written when that is short, else in
-/// exponent form (`0.004`, `1e-200`, `2.5e299`; never the 300 digits `{}` gives 1e300).
+/// A number in running text (titles, verdicts): [`analysis::short_number`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Num(pub f64);
 
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let plain = self.0.to_string();
-        if plain.len() <= 16 { f.write_str(&plain) } else { write!(f, "{:e}", self.0) }
+        f.write_str(&analysis::short_number(self.0))
     }
 }
 
