@@ -152,6 +152,9 @@ impl AmplitudeLaw {
     /// analyses share (holding the table's last value instead made a cycle of 12 mm in the
     /// diagram settle at 8.5 mm in the time domain).
     pub fn value(&self, a: f64) -> f64 {
+        if a.is_nan() {
+            return f64::NAN;
+        }
         let last = self.points[self.points.len() - 1].0;
         if a <= last {
             return linear(&self.points, a);
@@ -218,6 +221,9 @@ impl AmplitudeLaw {
 
 /// The piecewise-linear table `points` at `a`, constant outside.
 pub fn linear(points: &[(f64, f64)], a: f64) -> f64 {
+    if a.is_nan() {
+        return f64::NAN;
+    }
     let (first, last) = (points[0], points[points.len() - 1]);
     if a <= first.0 {
         return first.1;
@@ -361,6 +367,12 @@ mod tests {
         let a = 0.7;
         let d = describing(&knots, &values, a) - 8.0 * a / (3.0 * std::f64::consts::PI);
         assert!(d.abs() < 1e-12, "{d}");
+    }
+
+    #[test]
+    fn a_nan_amplitude_is_nan_not_a_panic() {
+        let l = law(vec![(0.0, 0.1), (0.008, 0.15)]);
+        assert!(l.value(f64::NAN).is_nan() && linear(&l.points, f64::NAN).is_nan());
     }
 
     #[test]

@@ -162,6 +162,7 @@ pub fn linearised_at<'m>(
     reference: &DVector<f64>,
     a: f64,
 ) -> Result<(ValidSet<'m>, Vec<AmplitudeLaw>), AnalysisError> {
+    quasi_linear::check_amplitude(a)?;
     let ratios = law_ratios(reference, laws);
     Ok((set_at(set, laws, &ratios, a)?, in_balance(laws, &ratios)))
 }
@@ -226,13 +227,7 @@ pub fn check_amplitudes(amplitudes: &[f64]) -> Result<(), AnalysisError> {
     if amplitudes.windows(2).any(|w| w[1] <= w[0]) {
         return Err(AnalysisError::OutOfRange("amplitudes must increase".into()));
     }
-    let (lo, hi) = (quasi_linear::MIN_AMPLITUDE, quasi_linear::MAX_AMPLITUDE);
-    if let Some(a) = amplitudes.iter().find(|a| !(lo..=hi).contains(*a)) {
-        return Err(AnalysisError::OutOfRange(format!(
-            "the amplitude {a:e} is outside {lo:e} to {hi:e}: the harmonic balance squares amplitudes and multiplies them by the stiffnesses, and beyond these its terms under- or overflow"
-        )));
-    }
-    Ok(())
+    amplitudes.iter().try_for_each(|a| quasi_linear::check_amplitude(*a))
 }
 
 /// ∂σ/∂A at (`speed`, `a`) of the mode `mode`: σ re-solved by Newton's method at

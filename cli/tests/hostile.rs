@@ -100,7 +100,10 @@ fn a_duration_that_is_not_whole_steps_is_refused() {
     let p = osc_params(30.0);
     refused(&eom(&["time", OSC, "--params", &p, "--duration", "0.4", "--dt", "1"]), "shorter than one step");
     refused(&eom(&["time", OSC, "--params", &p, "--duration", "2.6", "--dt", "1"]), "not a whole number of steps");
-    refused(&eom(&["time", OSC, "--params", &p, "--duration", "1e300", "--dt", "1e-300"]), "1e300 s in steps of 1e-300 s is more than 1e7 steps");
+    refused(
+        &eom(&["time", OSC, "--params", &p, "--duration", "1e300", "--dt", "1e-300"]),
+        "1e300 s in steps of 1e-300 s is more than 1e7 steps",
+    );
     let r = json(&eom(&["time", OSC, "--params", &p, "--duration", "3", "--dt", "1", "--format", "json"]));
     assert_eq!(r["t"].as_array().unwrap().last().unwrap().as_f64(), Some(3.0));
 }

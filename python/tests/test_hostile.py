@@ -43,3 +43,11 @@ def test_records_come_back_with_named_fields_and_enumerations(osc):
     assert d.cycles[0].kind == "onset"  # a str-valued enumeration: it equals the word the tools print
     q = wheelset.quasi_stability(params, "y", 0.004, v_max=150.0)
     assert q.bands and abs(q.bands[0].start - d.cycles[-1].speed) < 1e-6 * q.bands[0].start
+
+
+def test_a_nan_amplitude_is_a_named_error_not_a_panic():
+    wheelset = eom.Model.load(os.path.join(ROOT, "tests", "models", "hunting_wheelset.eom"))
+    params = os.path.join(ROOT, "tests", "models", "hunting_wheelset.toml")
+    for a in [math.nan, math.inf, -1.0, 0.0]:
+        with pytest.raises(ValueError, match="the amplitude must be finite and > 0"):
+            wheelset.quasi_stability(params, "y", a)

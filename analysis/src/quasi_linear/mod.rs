@@ -29,5 +29,5 @@ mod scan;
 mod solver;
 
 pub use mode::{AtAmplitude, QuasiMode, one_coordinate};
-pub use model::{AtSpeed, MAX_AMPLITUDE, MIN_AMPLITUDE, QuasiLinear};
+pub use model::{AtSpeed, MAX_AMPLITUDE, MIN_AMPLITUDE, QuasiLinear, check_amplitude};
 pub use scan::{QuasiBand, QuasiMap, scan, scan_from};

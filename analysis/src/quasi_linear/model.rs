@@ -23,6 +23,20 @@ const REFERENCE_SHARE: f64 = 1e-6;
 /// Consistent modes closer than this (relative to |λ|) are one mode found from two seeds.
 const SAME_ROOT: f64 = 1e-6;
 
+/// An amplitude the harmonic balance can take: finite, > 0, within [`MIN_AMPLITUDE`] to
+/// [`MAX_AMPLITUDE`].
+pub fn check_amplitude(amplitude: f64) -> Result<(), AnalysisError> {
+    if !(amplitude > 0.0 && amplitude.is_finite()) {
+        return Err(AnalysisError::OutOfRange(format!("the amplitude must be finite and > 0, got {amplitude}")));
+    }
+    if !(MIN_AMPLITUDE..=MAX_AMPLITUDE).contains(&amplitude) {
+        return Err(AnalysisError::OutOfRange(format!(
+            "the amplitude {amplitude:e} is outside {MIN_AMPLITUDE:e} to {MAX_AMPLITUDE:e}: the harmonic balance squares amplitudes and multiplies them by the stiffnesses, and beyond these its terms under- or overflow (an answer there would be the rounding's)"
+        )));
+    }
+    Ok(())
+}
+
 /// A speed family with friction, linearised at amplitude `amplitude` of `reference·q`.
 #[derive(Debug)]
 pub struct QuasiLinear<'a> {
@@ -37,14 +51,7 @@ impl<'a> QuasiLinear<'a> {
     /// The family linearised at `amplitude` (m or rad, > 0) of the combination
     /// `reference` (one weight per coordinate, not all zero).
     pub fn new(family: &'a SpeedFamily<'a>, reference: DVector<f64>, amplitude: f64) -> Result<QuasiLinear<'a>, AnalysisError> {
-        if !(amplitude > 0.0 && amplitude.is_finite()) {
-            return Err(AnalysisError::OutOfRange(format!("the amplitude must be finite and > 0, got {amplitude}")));
-        }
-        if !(MIN_AMPLITUDE..=MAX_AMPLITUDE).contains(&amplitude) {
-            return Err(AnalysisError::OutOfRange(format!(
-                "the amplitude {amplitude:e} is outside {MIN_AMPLITUDE:e} to {MAX_AMPLITUDE:e}: the harmonic balance squares amplitudes and multiplies them by the stiffnesses, and beyond these its terms under- or overflow (an answer there would be the rounding's)"
-            )));
-        }
+        check_amplitude(amplitude)?;
         let n = family.model().friction_unchecked(family.values()).dq.ncols();
         if reference.len() != n || reference.iter().all(|w| *w == 0.0) || reference.iter().any(|w| !w.is_finite()) {
             return Err(AnalysisError::OutOfRange(format!("the reference needs {n} finite weights, not all zero")));

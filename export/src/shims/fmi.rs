@@ -139,6 +139,9 @@ impl Solved {
 
 /// The piecewise-linear table `t` ((x, value) pairs, x increasing) at `x`, constant outside.
 fn interpolate(t: &[(f64, f64)], x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
     let (first, last) = (t[0], t[t.len() - 1]);
     if x <= first.0 {
         return first.1;
